@@ -1,0 +1,14 @@
+include(GoogleTest)
+
+# One gtest program per folder under test; each test case is registered with CTest.
+function(enclose_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main enclose_options)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR};ENCLOSE_BINARY_DIR=${PROJECT_BINARY_DIR}")
+endfunction()
+
+enclose_add_test(control_test
+  SOURCES control/barrier_test.cpp control/lyapunov_test.cpp
+  LIBS enclose::control)
