@@ -14,7 +14,13 @@ double ExponentialBound::derivative(double t) const {
 }
 
 FunnelValue Funnel::evaluate(double t) const {
-  return FunnelValue{upper.value(t), lower.value(t), upper.derivative(t), lower.derivative(t)};
+  // One exponential serves both sides when they decay at the same rate (the usual case):
+  // this runs at every integrator stage for every robot.
+  const double xu = std::exp(-upper.rate * t);
+  const double xl = lower.rate == upper.rate ? xu : std::exp(-lower.rate * t);
+  const double du = upper.initial - upper.final, dl = lower.initial - lower.final;
+  return FunnelValue{du * xu + upper.final, dl * xl + lower.final, -upper.rate * du * xu,
+                     -lower.rate * dl * xl};
 }
 
 Funnel Funnel::constant(double eU, double eL) {

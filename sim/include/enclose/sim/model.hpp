@@ -1,0 +1,118 @@
+#pragma once
+/// @file
+/// The static, validated description of a simulation (MuJoCo's mjModel): set
+/// once by the scenario loader, never changed by a run. The dynamic part lives
+/// in sim::State.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "enclose/control/enclosing_law.hpp"
+
+namespace enclose::sim {
+
+/// How the target moves; every type is an analytic function of time.
+struct TargetMotion {
+  enum class Type {
+    stationary,         ///< p0(t) = start
+    constant_velocity,  ///< p0(t) = start + velocity t
+    sine_drift,         ///< v0 = [vx, vy + amplitude sin(omega t)] (paper IV-A)
+    circle,             ///< p0 = center + radius [cos(phase + omega t), sin(phase + omega t)] (IV-B)
+    waypoints,          ///< straight legs between points at constant speed, then stop
+  };
+  Type type = Type::stationary;
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+  double amplitude = 0.0;  ///< sine_drift: [m/s]
+  double omega = 0.0;      ///< sine_drift, circle: [rad/s]
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double radius = 0.0;
+  double phase = 0.0;  ///< circle: [rad]
+  std::vector<Eigen::Vector2d> points;  ///< waypoints, the first is the start
+  double speed = 0.0;                   ///< waypoints: [m/s]
+
+  Eigen::Vector2d position(double t) const;
+  Eigen::Vector2d velocity_at(double t) const;
+  /// v0_bar of Assumption 2: the largest speed over all time.
+  double speed_bound() const;
+};
+
+/// Lower and upper safety bound of one constrained quantity, and its desired value.
+struct Bounds {
+  double min = 0.0;
+  double desired = 0.0;
+  double max = 0.0;
+  double e_lower() const { return desired - min; }  ///< eL of (9)/(13)
+  double e_upper() const { return max - desired; }  ///< eU of (9)/(13)
+};
+
+/// The scenario's funnel for one kind of error, as written: each robot's funnel
+/// starts at its own safety bounds unless initial_* is given (NaN: not given).
+struct FunnelSpec {
+  double final = 0.0;  ///< O_inf
+  double rate = 0.3;   ///< l [1/s]
+  double initial_upper = std::numeric_limits<double>::quiet_NaN();
+  double initial_lower = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct RobotSpec {
+  Eigen::Vector3d initial_pose = Eigen::Vector3d::Zero();  ///< x, y [m], theta [rad]
+  double vhat0 = 0.0;
+  Bounds radial;  ///< beta [rad] (bearing law) or rho [m] (position law)
+  Bounds alpha;   ///< alpha_{i,i+} [rad]; unused for the driver (robot n)
+  control::RobotLawConfig law;  ///< role, funnels, gains, desired values: all derived
+};
+
+enum class TimeMode {
+  continuous,  ///< adaptive Dormand-Prince 5(4); the law at every stage
+  sampled,     ///< measurements and commands at control_rate, held in between
+};
+
+struct IntegratorSpec {
+  TimeMode mode = TimeMode::continuous;
+  double rtol = 1e-7;
+  double atol = 1e-10;
+  double max_step = 0.5;      ///< [s], continuous mode
+  double control_rate = 30;   ///< [Hz], sampled mode
+  double output_rate = 20;    ///< [Hz], rows of trajectory.csv
+};
+
+struct MeasurementNoise {
+  double phi_std = 0.0;   ///< [rad]
+  double beta_std = 0.0;  ///< [rad]
+  double rho_std = 0.0;   ///< [m], position law only
+  bool any() const { return phi_std > 0 || beta_std > 0 || rho_std > 0; }
+};
+
+struct Model {
+  std::string name;
+  std::string source_file;  ///< where it was loaded from, for messages
+  double duration = 60.0;
+  int s = -1;                 ///< direction convention (NOTES.md)
+  bool s_inferred = false;    ///< chosen from the initial layout ("direction: auto")
+  double sensor_offset = 0.2; ///< d [m]
+  double target_radius = 1.0; ///< r0 [m]
+  double robot_radius = 0.5;  ///< safety radius r_i [m]
+  control::Variant variant = control::Variant::bearing;
+  bool precision = true;      ///< false: Remark 8 (constant funnels)
+  double eps = 0.01;          ///< shared by every robot's law
+  double wbar = 0.5;
+  double guard_margin = 1e-3;
+  FunnelSpec radial_funnel;   ///< beta (or rho) funnels
+  FunnelSpec alpha_funnel;
+  std::string description;
+  std::vector<RobotSpec> robots;
+  TargetMotion target;
+  IntegratorSpec integrator;
+  MeasurementNoise noise;
+  std::uint64_t seed = 1;
+
+  int n() const { return static_cast<int>(robots.size()); }
+  /// Bounds of the closing pair alpha_{n,1} = 2 pi - sum alpha_{i,i+} (10), implied by the others.
+  Bounds closing_alpha() const;
+};
+
+}  // namespace enclose::sim

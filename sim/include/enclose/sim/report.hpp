@@ -1,0 +1,39 @@
+#pragma once
+/// @file
+/// What a run leaves behind: trajectory rows (CSV) and the summary (JSON).
+/// Writers take streams; the tools own the files.
+
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+
+#include "enclose/sim/metrics.hpp"
+
+namespace enclose::sim {
+
+/// Writes one CSV row per output sample, header first. Each row is flushed
+/// every `flush_every` rows so an interrupted run leaves a readable file whose
+/// last line is complete.
+class TrajectoryCsvWriter final : public Observer {
+ public:
+  explicit TrajectoryCsvWriter(std::ostream& out, int flush_every = 50);
+  void observe(const Model& model, const Snapshot& snap) override;
+  static std::string header(const Model& model);
+  long rows() const { return rows_; }
+
+ private:
+  std::ostream& out_;
+  int flush_every_;
+  long rows_ = 0;
+};
+
+/// Everything summary.json holds.
+struct RunInfo {
+  double wall_time_s = 0.0;
+  bool interrupted = false;
+};
+
+nlohmann::json summary_json(const Model& model, const MetricsRecorder& metrics, const State& final_state,
+                            const RunInfo& info);
+
+}  // namespace enclose::sim

@@ -1,0 +1,110 @@
+#include "enclose/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace enclose::sim {
+
+FormationErrors formation_errors(const Model& model, double t, const std::vector<Measurement>& truth) {
+  const int n = model.n();
+  const bool bearing = model.variant == control::Variant::bearing;
+  FormationErrors f;
+  f.radial.resize(n);
+  f.alpha.resize(n);
+  double sum_e = 0.0, sum_OU = 0.0, sum_OL = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const RobotSpec& r = model.robots[i];
+    ConstrainedError& c = f.radial[i];
+    c.value = bearing ? truth[i].beta : truth[i].rho;
+    c.e = c.value - r.radial.desired;
+    const control::FunnelValue fv = r.law.radial_funnel.evaluate(t);
+    c.funnel_lo = -fv.lower;
+    c.funnel_hi = fv.upper;
+    c.safe_lo = -r.radial.e_lower();
+    c.safe_hi = r.radial.e_upper();
+    if (i + 1 < n) {
+      ConstrainedError& a = f.alpha[i];
+      a.value = control::separation_angle(truth[i].phi, truth[i + 1].phi, model.s);
+      a.e = a.value - r.alpha.desired;
+      const control::FunnelValue fa = r.law.alpha_funnel.evaluate(t);
+      a.funnel_lo = -fa.lower;
+      a.funnel_hi = fa.upper;
+      a.safe_lo = -r.alpha.e_lower();
+      a.safe_hi = r.alpha.e_upper();
+      sum_e += a.e;
+      sum_OU += fa.upper;
+      sum_OL += fa.lower;
+    }
+  }
+  const Bounds closing = model.closing_alpha();
+  ConstrainedError& a = f.alpha[n - 1];
+  double sum_alpha = 0.0;
+  for (int i = 0; i + 1 < n; ++i) sum_alpha += f.alpha[i].value;
+  a.value = 2 * M_PI - sum_alpha;
+  a.e = -sum_e;
+  a.funnel_lo = -sum_OU;
+  a.funnel_hi = sum_OL;
+  a.safe_lo = -closing.e_lower();
+  a.safe_hi = closing.e_upper();
+  return f;
+}
+
+void ErrorStats::add(const ConstrainedError& c, bool in_tail) {
+  // NaN (sensor inside the disk) counts as a violation of both.
+  const double lo_s = c.e - c.safe_lo, hi_s = c.safe_hi - c.e;
+  const double lo_p = c.e - c.funnel_lo, hi_p = c.funnel_hi - c.e;
+  if (!(lo_s > 0 && hi_s > 0)) violated_safety = true;
+  if (!(lo_p > 0 && hi_p > 0)) violated_precision = true;
+  if (std::isnan(c.e)) {
+    min_safety_margin = min_precision_margin = -std::numeric_limits<double>::infinity();
+    return;
+  }
+  min_lower_safety_margin = std::min(min_lower_safety_margin, lo_s);
+  min_upper_safety_margin = std::min(min_upper_safety_margin, hi_s);
+  min_safety_margin = std::min({min_safety_margin, lo_s, hi_s});
+  min_precision_margin = std::min({min_precision_margin, lo_p, hi_p});
+  if (in_tail) max_abs_e_tail = std::max(max_abs_e_tail, std::abs(c.e));
+  final_e = c.e;
+}
+
+MetricsRecorder::MetricsRecorder(const Model& model, double tail_seconds)
+    : radial(model.n()), alpha(model.n()), tail_start(model.duration - tail_seconds) {}
+
+void MetricsRecorder::observe(const Model& model, const Snapshot& snap) {
+  const FormationErrors f = formation_errors(model, snap.t, snap.truth);
+  const bool in_tail = snap.t >= tail_start - 1e-12;
+  const int n = model.n();
+  for (int i = 0; i < n; ++i) {
+    radial[i].add(f.radial[i], in_tail);
+    alpha[i].add(f.alpha[i], in_tail);
+    min_robot_target_distance =
+        std::min(min_robot_target_distance, (snap.pose[i].head<2>() - snap.target).norm());
+    for (int j = i + 1; j < n; ++j)
+      min_robot_robot_distance =
+          std::min(min_robot_robot_distance, (snap.pose[i].head<2>() - snap.pose[j].head<2>()).norm());
+    if (!std::isfinite(snap.law[i].v) || !std::isfinite(snap.law[i].w)) non_finite_command = true;
+  }
+  last_time = snap.t;
+}
+
+bool MetricsRecorder::violated_safety() const {
+  auto any = [](const std::vector<ErrorStats>& v) {
+    return std::any_of(v.begin(), v.end(), [](const ErrorStats& s) { return s.violated_safety; });
+  };
+  return any(radial) || any(alpha);
+}
+
+bool MetricsRecorder::violated_precision() const {
+  auto any = [](const std::vector<ErrorStats>& v) {
+    return std::any_of(v.begin(), v.end(), [](const ErrorStats& s) { return s.violated_precision; });
+  };
+  return any(radial) || any(alpha);
+}
+
+double MetricsRecorder::max_abs_tail(const std::vector<ErrorStats>& s) const {
+  double m = 0.0;
+  for (const ErrorStats& e : s) m = std::max(m, e.max_abs_e_tail);
+  return m;
+}
+
+}  // namespace enclose::sim

@@ -1,0 +1,137 @@
+#include "enclose/sim/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace enclose::sim {
+
+TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every)
+    : out_(out), flush_every_(flush_every) {}
+
+std::string TrajectoryCsvWriter::header(const Model& model) {
+  const bool bearing = model.variant == control::Variant::bearing;
+  const std::string rad = bearing ? "beta" : "rho";
+  std::string h = "t,x0,y0";
+  for (int i = 1; i <= model.n(); ++i) {
+    const std::string k = std::to_string(i);
+    h += ",x_" + k + ",y_" + k + ",theta_" + k + ",v_" + k + ",w_" + k + ",vhat_" + k + ",phi_" + k;
+    // The bearing law logs beta; the position law logs beta too and its constrained rho.
+    h += ",beta_" + k;
+    if (!bearing) h += ",rho_" + k;
+    h += ",e_" + rad + "_" + k + ",lo_" + rad + "_" + k + ",hi_" + rad + "_" + k;
+  }
+  for (int i = 1; i <= model.n(); ++i) {
+    const std::string k = std::to_string(i);
+    h += ",alpha_" + k + ",e_alpha_" + k + ",lo_alpha_" + k + ",hi_alpha_" + k;
+  }
+  return h;
+}
+
+void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
+  if (!snap.is_output) return;
+  if (rows_ == 0) out_ << header(model) << '\n';
+  const bool bearing = model.variant == control::Variant::bearing;
+  const FormationErrors f = formation_errors(model, snap.t, snap.truth);
+  char buf[64];
+  auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.10g", v);
+    out_ << buf;
+  };
+  std::snprintf(buf, sizeof buf, "%.6f", snap.t);
+  out_ << buf;
+  put(snap.target.x());
+  put(snap.target.y());
+  for (int i = 0; i < model.n(); ++i) {
+    put(snap.pose[i].x());
+    put(snap.pose[i].y());
+    put(snap.pose[i].z());
+    put(snap.law[i].v);
+    put(snap.law[i].w);
+    put(snap.vhat[i]);
+    put(snap.truth[i].phi);
+    put(snap.truth[i].beta);
+    if (!bearing) put(snap.truth[i].rho);
+    put(f.radial[i].e);
+    put(f.radial[i].funnel_lo);
+    put(f.radial[i].funnel_hi);
+  }
+  for (int i = 0; i < model.n(); ++i) {
+    put(f.alpha[i].value);
+    put(f.alpha[i].e);
+    put(f.alpha[i].funnel_lo);
+    put(f.alpha[i].funnel_hi);
+  }
+  out_ << '\n';
+  if (++rows_ % flush_every_ == 0) out_.flush();
+}
+
+namespace {
+// JSON has no infinity; an extreme that was never set is reported as null.
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+nlohmann::json stats_json(const ErrorStats& s) {
+  return {{"min_safety_margin", finite_or_null(s.min_safety_margin)},
+          {"min_lower_safety_margin", finite_or_null(s.min_lower_safety_margin)},
+          {"min_upper_safety_margin", finite_or_null(s.min_upper_safety_margin)},
+          {"min_precision_margin", finite_or_null(s.min_precision_margin)},
+          {"max_abs_e_tail", s.max_abs_e_tail},
+          {"final_e", s.final_e},
+          {"violated_safety", s.violated_safety},
+          {"violated_precision", s.violated_precision}};
+}
+}  // namespace
+
+nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const State& st, const RunInfo& info) {
+  const bool bearing = model.variant == control::Variant::bearing;
+  const std::string rad = bearing ? "beta" : "rho";
+  nlohmann::json robots = nlohmann::json::array(), pairs = nlohmann::json::array();
+  std::int64_t guard_total = 0, invalid_total = 0;
+  for (int i = 0; i < model.n(); ++i) {
+    nlohmann::json r = stats_json(m.radial[i]);
+    r["robot"] = i + 1;
+    r["vhat_final"] = st.vhat[i];
+    r["guard_events_" + rad] = st.events[i].guard_radial;
+    r["guard_events_alpha"] = st.events[i].guard_alpha;
+    r["invalid_measurements"] = st.events[i].invalid_measurement;
+    guard_total += st.events[i].guard_radial + st.events[i].guard_alpha;
+    invalid_total += st.events[i].invalid_measurement;
+    robots.push_back(r);
+    nlohmann::json p = stats_json(m.alpha[i]);
+    p["pair"] = {i + 1, i + 2 <= model.n() ? i + 2 : 1};
+    p["closing_pair"] = i + 1 == model.n();
+    pairs.push_back(p);
+  }
+  const double tail_r = m.max_abs_tail(m.radial);
+  // The funnel bands bound the controlled pairs; the closing pair's error is their negated sum.
+  const std::vector<ErrorStats> controlled(m.alpha.begin(), m.alpha.end() - 1);
+  const double tail_a = m.max_abs_tail(controlled);
+  return {
+      {"scenario", model.name},
+      {"law", bearing ? "bearing" : "position"},
+      {"precision_constraints", model.precision},
+      {"direction_s", model.s},
+      {"time_mode", model.integrator.mode == TimeMode::continuous ? "continuous" : "sampled"},
+      {"duration_s", model.duration},
+      {"simulated_until_s", m.last_time},
+      {"interrupted", info.interrupted},
+      {"violated_safety", m.violated_safety()},
+      {"violated_precision", m.violated_precision()},
+      {"non_finite_command", m.non_finite_command},
+      {"tail_window_s", model.duration - m.tail_start},
+      {"max_abs_e_" + rad + "_tail", tail_r},
+      {"max_abs_e_alpha_tail", tail_a},
+      {"max_abs_e_alpha_closing_tail", m.alpha.back().max_abs_e_tail},
+      {"min_robot_target_distance_m", finite_or_null(m.min_robot_target_distance)},
+      {"min_robot_robot_distance_m", finite_or_null(m.min_robot_robot_distance)},
+      {"robots", robots},
+      {"pairs", pairs},
+      {"barrier_guard_events", guard_total},
+      {"invalid_measurements", invalid_total},
+      {"steps", st.steps},
+      {"rejected_steps", st.rejected_steps},
+      {"rhs_evaluations", st.rhs_evaluations},
+      {"wall_time_s", info.wall_time_s},
+  };
+}
+
+}  // namespace enclose::sim

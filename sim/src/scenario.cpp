@@ -1,0 +1,698 @@
+#include "enclose/sim/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "enclose/sim/dynamics.hpp"
+
+namespace enclose::sim {
+
+double parse_scalar_expression(const std::string& text) {
+  std::string s;
+  for (char c : text)
+    if (!std::isspace(static_cast<unsigned char>(c))) s += c;
+  if (s.empty()) throw std::invalid_argument("empty");
+  double scale = 1.0;
+  auto ends_with = [&](const std::string& suf) {
+    return s.size() >= suf.size() && s.compare(s.size() - suf.size(), suf.size(), suf) == 0;
+  };
+  if (ends_with("deg")) {
+    scale = M_PI / 180.0;
+    s.resize(s.size() - 3);
+  }
+  double sign = 1.0;
+  std::size_t pos = 0;
+  if (pos < s.size() && (s[pos] == '-' || s[pos] == '+')) {
+    if (s[pos] == '-') sign = -1.0;
+    ++pos;
+  }
+  // factor (('*' | '/') factor)*, factor = number | "pi"
+  double value = 1.0;
+  char op = '*';
+  bool any = false;
+  while (pos <= s.size()) {
+    double f;
+    if (s.compare(pos, 2, "pi") == 0) {
+      f = M_PI;
+      pos += 2;
+    } else {
+      const char* begin = s.c_str() + pos;
+      char* end = nullptr;
+      f = std::strtod(begin, &end);
+      if (end == begin) throw std::invalid_argument("not a number");
+      pos += static_cast<std::size_t>(end - begin);
+    }
+    value = op == '*' ? value * f : value / f;
+    any = true;
+    if (pos == s.size()) break;
+    if (s[pos] != '*' && s[pos] != '/') throw std::invalid_argument("unexpected character");
+    op = s[pos++];
+  }
+  if (!any) throw std::invalid_argument("empty");
+  return sign * value * scale;
+}
+
+namespace {
+
+std::string show(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "(empty)";
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+std::string num_str(double v) {
+  std::ostringstream o;
+  o << std::setprecision(6) << v;
+  return o.str();
+}
+
+/// Reads one YAML document with paths for every message, and rejects unknown keys.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& rule) const {
+    throw ConfigError(file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule);
+  }
+
+  void require_map(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsMap()) fail(path.empty() ? "(top level)" : path, show(n), "must be a mapping of keys");
+  }
+
+  void allow_only(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> keys) const {
+    require_map(n, path);
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      bool ok = false;
+      std::string list;
+      for (const char* a : keys) {
+        ok = ok || k == a;
+        list += (list.empty() ? "" : ", ") + std::string(a);
+      }
+      if (!ok) fail(join(path, k), "", "unknown key (allowed here: " + list + ")");
+    }
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  double number(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsScalar()) fail(path, show(n), "must be a number");
+    double v;
+    try {
+      v = parse_scalar_expression(n.Scalar());
+    } catch (const std::invalid_argument&) {
+      fail(path, show(n), "must be a number or an expression like pi/9, 2*pi/3, 7 deg");
+    }
+    if (!std::isfinite(v)) fail(path, show(n), "must be finite");
+    return v;
+  }
+
+  double number(const YAML::Node& map, const std::string& path, const char* key, double fallback) const {
+    const YAML::Node n = map[key];
+    return n.IsDefined() ? number(n, join(path, key)) : fallback;
+  }
+
+  double required_number(const YAML::Node& map, const std::string& path, const char* key) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) fail(join(path, key), "", "missing (required)");
+    return number(n, join(path, key));
+  }
+
+  std::string text(const YAML::Node& map, const std::string& path, const char* key,
+                   const std::string& fallback) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) return fallback;
+    if (!n.IsScalar()) fail(join(path, key), show(n), "must be a string");
+    return n.Scalar();
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& path, const char* key, bool fallback) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) return fallback;
+    bool b;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) fail(join(path, key), show(n), "must be true or false");
+    return b;
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& n, const std::string& path, int size) const {
+    if (!n.IsSequence() || static_cast<int>(n.size()) != size)
+      fail(path, show(n), "must be a list of " + std::to_string(size) + " numbers");
+    Eigen::VectorXd v(size);
+    for (int i = 0; i < size; ++i) v[i] = number(n[i], path + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  Eigen::Vector2d vec2(const YAML::Node& map, const std::string& path, const char* key,
+                       const Eigen::Vector2d& fallback) const {
+    const YAML::Node n = map[key];
+    return n.IsDefined() ? Eigen::Vector2d(vector(n, join(path, key), 2)) : fallback;
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+struct BoundsOverride {
+  Bounds b;
+};
+
+Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path, Bounds base) {
+  if (!n.IsDefined()) return base;
+  r.allow_only(n, path, {"min", "desired", "max"});
+  base.min = r.number(n, path, "min", base.min);
+  base.desired = r.number(n, path, "desired", base.desired);
+  base.max = r.number(n, path, "max", base.max);
+  return base;
+}
+
+control::Gains read_gains(const Reader& r, const YAML::Node& n, const std::string& path, control::Gains g) {
+  if (!n.IsDefined()) return g;
+  r.allow_only(n, path, {"k1", "k2", "gamma", "sigma"});
+  g.k1 = r.number(n, path, "k1", g.k1);
+  g.k2 = r.number(n, path, "k2", g.k2);
+  g.gamma = r.number(n, path, "gamma", g.gamma);
+  g.sigma = r.number(n, path, "sigma", g.sigma);
+  return g;
+}
+
+FunnelSpec read_funnel(const Reader& r, const YAML::Node& n, const std::string& path, FunnelSpec f) {
+  if (!n.IsDefined()) return f;
+  r.allow_only(n, path, {"final", "rate", "initial_upper", "initial_lower"});
+  f.final = r.number(n, path, "final", f.final);
+  f.rate = r.number(n, path, "rate", f.rate);
+  f.initial_upper = r.number(n, path, "initial_upper", f.initial_upper);
+  f.initial_lower = r.number(n, path, "initial_lower", f.initial_lower);
+  return f;
+}
+
+TargetMotion read_motion(const Reader& r, const YAML::Node& n, const std::string& path) {
+  TargetMotion m;
+  if (!n.IsDefined()) return m;
+  r.require_map(n, path);
+  const std::string type = r.text(n, path, "type", "stationary");
+  const std::string tp = Reader::join(path, "type");
+  if (type == "stationary") {
+    r.allow_only(n, path, {"type", "start"});
+    m.type = TargetMotion::Type::stationary;
+  } else if (type == "constant_velocity") {
+    r.allow_only(n, path, {"type", "start", "velocity"});
+    m.type = TargetMotion::Type::constant_velocity;
+  } else if (type == "sine_drift") {
+    r.allow_only(n, path, {"type", "start", "velocity", "amplitude", "omega"});
+    m.type = TargetMotion::Type::sine_drift;
+  } else if (type == "circle") {
+    r.allow_only(n, path, {"type", "center", "radius", "omega", "phase"});
+    m.type = TargetMotion::Type::circle;
+  } else if (type == "waypoints") {
+    r.allow_only(n, path, {"type", "points", "speed"});
+    m.type = TargetMotion::Type::waypoints;
+  } else {
+    r.fail(tp, "'" + type + "'", "must be one of stationary, constant_velocity, sine_drift, circle, waypoints");
+  }
+  m.start = r.vec2(n, path, "start", m.start);
+  m.velocity = r.vec2(n, path, "velocity", m.velocity);
+  m.amplitude = r.number(n, path, "amplitude", 0.0);
+  m.omega = r.number(n, path, "omega", 0.0);
+  m.center = r.vec2(n, path, "center", m.center);
+  m.radius = r.number(n, path, "radius", 0.0);
+  m.phase = r.number(n, path, "phase", 0.0);
+  m.speed = r.number(n, path, "speed", 0.0);
+  if (m.type == TargetMotion::Type::sine_drift && m.omega == 0.0)
+    r.fail(Reader::join(path, "omega"), "0", "must be nonzero for sine_drift");
+  if (m.type == TargetMotion::Type::circle) {
+    if (!(m.radius > 0)) r.fail(Reader::join(path, "radius"), num_str(m.radius), "must be > 0");
+    m.start = m.position(0.0);
+  }
+  if (m.type == TargetMotion::Type::waypoints) {
+    const YAML::Node pts = n["points"];
+    const std::string pp = Reader::join(path, "points");
+    if (!pts.IsSequence() || pts.size() < 2) r.fail(pp, show(pts), "must be a list of at least 2 points [x, y]");
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      m.points.emplace_back(r.vector(pts[i], pp + "[" + std::to_string(i) + "]", 2));
+    if (!(m.speed > 0)) r.fail(Reader::join(path, "speed"), num_str(m.speed), "must be > 0");
+    m.start = m.points.front();
+  }
+  return m;
+}
+
+control::Funnel make_funnel(const FunnelSpec& f, const Bounds& b, bool precision) {
+  if (!precision) return control::Funnel::constant(b.e_upper(), b.e_lower());
+  const double up0 = std::isnan(f.initial_upper) ? b.e_upper() : f.initial_upper;
+  const double lo0 = std::isnan(f.initial_lower) ? b.e_lower() : f.initial_lower;
+  return control::Funnel{{up0, f.final, f.rate}, {lo0, f.final, f.rate}};
+}
+
+void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, const std::string& robot,
+                  const std::string& path, const char* what) {
+  const std::string fp = path;
+  if (!(f.upper.final > 0)) r.fail(fp + ".final", num_str(f.upper.final), std::string("must be > 0 (") + what + " funnel)");
+  if (!(f.upper.rate >= 0)) r.fail(fp + ".rate", num_str(f.upper.rate), "must be >= 0 (funnels may not grow)");
+  auto side = [&](const control::ExponentialBound& e, double safety, const char* key) {
+    if (!(e.initial > 0))
+      r.fail(fp + "." + key, num_str(e.initial), "must be > 0");
+    if (e.initial > safety * (1 + 1e-12))
+      r.fail(fp + "." + key, num_str(e.initial),
+             robot + ": must not exceed its safety bound " + num_str(safety) + " (funnel inside the safety constraint)");
+    if (e.final > e.initial * (1 + 1e-12))
+      r.fail(fp + ".final", num_str(e.final),
+             robot + ": must not exceed the initial width " + num_str(e.initial) + " (funnels are non-increasing)");
+  };
+  side(f.upper, b.e_upper(), "initial_upper");
+  side(f.lower, b.e_lower(), "initial_lower");
+}
+
+std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
+
+int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& ok) {
+  for (int s : {-1, +1}) {
+    bool all = true;
+    for (int i = 0; i + 1 < m.n(); ++i) all = all && control::separation_angle(meas[i].phi, meas[i + 1].phi, s) > 0;
+    if (all) {
+      ok = true;
+      return s;
+    }
+  }
+  ok = false;
+  return -1;
+}
+
+Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
+  r.allow_only(root, "", {"name", "description", "duration", "direction", "target", "robots", "controller",
+                          "funnels", "simulation", "measurement"});
+  Model m;
+  m.source_file = r.file();
+  m.name = r.text(root, "", "name", "scenario");
+  m.description = r.text(root, "", "description", "");
+  m.duration = ov.duration > 0 ? ov.duration : r.number(root, "", "duration", 60.0);
+  if (!(m.duration > 0)) r.fail("duration", num_str(m.duration), "must be > 0 s");
+
+  // target
+  const YAML::Node target = root["target"];
+  if (target.IsDefined()) r.allow_only(target, "target", {"radius", "motion"});
+  m.target_radius = target.IsDefined() ? r.number(target, "target", "radius", 1.0) : 1.0;
+  if (!(m.target_radius > 0)) r.fail("target.radius", num_str(m.target_radius), "must be > 0 m");
+  if (target.IsDefined()) m.target = read_motion(r, target["motion"], "target.motion");
+
+  // controller
+  const YAML::Node ctl = root["controller"];
+  std::string law = "bearing";
+  if (ctl.IsDefined()) {
+    r.allow_only(ctl, "controller", {"law", "precision", "eps", "wbar", "guard_margin"});
+    law = r.text(ctl, "controller", "law", law);
+    m.precision = r.boolean(ctl, "controller", "precision", true);
+    m.eps = r.number(ctl, "controller", "eps", m.eps);
+    m.wbar = r.number(ctl, "controller", "wbar", m.wbar);
+    m.guard_margin = r.number(ctl, "controller", "guard_margin", m.guard_margin);
+  }
+  if (law == "bearing") {
+    m.variant = control::Variant::bearing;
+  } else if (law == "position") {
+    m.variant = control::Variant::position;
+  } else {
+    r.fail("controller.law", "'" + law + "'", "must be bearing (laws 18-21) or position (Remark 7)");
+  }
+  const bool bearing = m.variant == control::Variant::bearing;
+  if (!(m.eps > 0)) r.fail("controller.eps", num_str(m.eps), "must be > 0");
+  if (!(m.wbar > 0)) r.fail("controller.wbar", num_str(m.wbar), "must be > 0");
+  if (!(m.guard_margin > 0 && m.guard_margin < 0.5))
+    r.fail("controller.guard_margin", num_str(m.guard_margin), "must be in (0, 0.5), a fraction of a funnel side");
+
+  // funnels
+  const YAML::Node fun = root["funnels"];
+  const char* radial_key = bearing ? "beta" : "rho";
+  m.radial_funnel.final = bearing ? 0.005 : 0.05;
+  m.alpha_funnel.final = 0.012;
+  if (fun.IsDefined()) {
+    r.allow_only(fun, "funnels", {"beta", "alpha", "rho"});
+    if (fun[bearing ? "rho" : "beta"].IsDefined())
+      r.fail(std::string("funnels.") + (bearing ? "rho" : "beta"), "",
+             std::string("does not apply to the ") + law + " law");
+    m.radial_funnel = read_funnel(r, fun[radial_key], std::string("funnels.") + radial_key, m.radial_funnel);
+    m.alpha_funnel = read_funnel(r, fun["alpha"], "funnels.alpha", m.alpha_funnel);
+  }
+
+  // robots
+  const YAML::Node robots = root["robots"];
+  if (!robots.IsDefined()) r.fail("robots", "", "missing (required)");
+  r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "defaults", "list"});
+  m.sensor_offset = r.number(robots, "robots", "sensor_offset", 0.2);
+  if (m.sensor_offset == 0.0)
+    r.fail("robots.sensor_offset", "0", "must be nonzero (G of (3) is singular at d = 0)");
+  m.robot_radius = r.number(robots, "robots", "safety_radius", 0.5);
+  if (!(m.robot_radius >= 0)) r.fail("robots.safety_radius", num_str(m.robot_radius), "must be >= 0 m");
+
+  Bounds radial_default = bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
+  Bounds alpha_default{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
+  control::Gains gains_default{2.0, 5.0, 15.0, 0.01};
+  double vhat_default = 0.0;
+  const YAML::Node defs = robots["defaults"];
+  if (defs.IsDefined()) {
+    r.allow_only(defs, "robots.defaults", {"beta", "alpha", "rho", "gains", "vhat0"});
+    if (defs[bearing ? "rho" : "beta"].IsDefined())
+      r.fail(std::string("robots.defaults.") + (bearing ? "rho" : "beta"), "",
+             std::string("does not apply to the ") + law + " law");
+    radial_default = read_bounds(r, defs[radial_key], std::string("robots.defaults.") + radial_key, radial_default);
+    alpha_default = read_bounds(r, defs["alpha"], "robots.defaults.alpha", alpha_default);
+    gains_default = read_gains(r, defs["gains"], "robots.defaults.gains", gains_default);
+    vhat_default = r.number(defs, "robots.defaults", "vhat0", vhat_default);
+  }
+  const YAML::Node list = robots["list"];
+  if (!list.IsSequence()) r.fail("robots.list", show(list), "must be a list of robots");
+  const int n = static_cast<int>(list.size());
+  if (n < 2) r.fail("robots.list", std::to_string(n) + " robot(s)", "needs n >= 2 robots");
+  for (int i = 0; i < n; ++i) {
+    const std::string rp = robot_path(i);
+    const YAML::Node e = list[i];
+    r.allow_only(e, rp, {"pose", "vhat0", "beta", "alpha", "rho", "gains"});
+    RobotSpec spec;
+    if (!e["pose"].IsDefined()) r.fail(rp + ".pose", "", "missing (required): [x, y, theta]");
+    spec.initial_pose = r.vector(e["pose"], rp + ".pose", 3);
+    spec.vhat0 = r.number(e, rp, "vhat0", vhat_default);
+    if (!(spec.vhat0 >= 0)) r.fail(rp + ".vhat0", num_str(spec.vhat0), "must be >= 0 (an estimate of a speed bound)");
+    if (e[bearing ? "rho" : "beta"].IsDefined())
+      r.fail(rp + "." + (bearing ? "rho" : "beta"), "", std::string("does not apply to the ") + law + " law");
+    spec.radial = read_bounds(r, e[radial_key], rp + "." + radial_key, radial_default);
+    if (i == n - 1 && e["alpha"].IsDefined())
+      r.fail(rp + ".alpha", "", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
+    spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", alpha_default);
+    spec.law.gains = read_gains(r, e["gains"], rp + ".gains", gains_default);
+    const control::Gains& g = spec.law.gains;
+    const std::string gp = e["gains"].IsDefined() ? rp + ".gains" : "robots.defaults.gains";
+    if (!(g.k1 > 0)) r.fail(gp + ".k1", num_str(g.k1), "robot " + std::to_string(i + 1) + ": must be > 0");
+    if (!(g.k2 > 0)) r.fail(gp + ".k2", num_str(g.k2), "robot " + std::to_string(i + 1) + ": must be > 0");
+    if (!(g.gamma > 0)) r.fail(gp + ".gamma", num_str(g.gamma), "robot " + std::to_string(i + 1) + ": must be > 0");
+    if (!(g.sigma > 0)) r.fail(gp + ".sigma", num_str(g.sigma), "robot " + std::to_string(i + 1) + ": must be > 0");
+
+    // Safety bounds: (7) and (11)
+    const Bounds& b = spec.radial;
+    const std::string bp = rp + "." + radial_key;
+    if (bearing) {
+      if (!(b.min > 0)) r.fail(bp + ".min", num_str(b.min), "must be > 0 (0 < beta_min < beta_des < beta_max < pi/2)");
+      if (!(b.max < M_PI / 2))
+        r.fail(bp + ".max", num_str(b.max), "must be < pi/2 (0 < beta_min < beta_des < beta_max < pi/2)");
+    } else if (!(b.min > m.target_radius)) {
+      r.fail(bp + ".min", num_str(b.min), "must exceed the target radius " + num_str(m.target_radius) + " m");
+    }
+    if (!(b.min < b.desired && b.desired < b.max))
+      r.fail(bp, "{min: " + num_str(b.min) + ", desired: " + num_str(b.desired) + ", max: " + num_str(b.max) + "}",
+             std::string("must satisfy ") + radial_key + "_min < " + radial_key + "_des < " + radial_key + "_max");
+    if (i < n - 1) {
+      const Bounds& a = spec.alpha;
+      const std::string ap = rp + ".alpha";
+      if (!(a.min > 0)) r.fail(ap + ".min", num_str(a.min), "must be > 0");
+      if (!(a.max < M_PI)) r.fail(ap + ".max", num_str(a.max), "must be < pi (alpha = acos(phi_i . phi_i+))");
+      if (!(a.min < a.desired && a.desired < a.max))
+        r.fail(ap, "{min: " + num_str(a.min) + ", desired: " + num_str(a.desired) + ", max: " + num_str(a.max) + "}",
+               "must satisfy alpha_min < alpha_des < alpha_max");
+    }
+    spec.law.role = i == n - 1 ? control::Role::driver : control::Role::follower;
+    spec.law.variant = m.variant;
+    spec.law.d = m.sensor_offset;
+    spec.law.eps = m.eps;
+    spec.law.wbar = m.wbar;
+    spec.law.guard_margin = m.guard_margin;
+    spec.law.radial_des = spec.radial.desired;
+    spec.law.alpha_des = spec.alpha.desired;
+    spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
+    spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
+    const std::string who = "robot " + std::to_string(i + 1);
+    check_funnel(r, spec.law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
+    if (i < n - 1) check_funnel(r, spec.law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
+    m.robots.push_back(spec);
+  }
+  const Bounds closing = m.closing_alpha();
+  if (!(closing.min > 0))
+    r.fail("robots.list[*].alpha.max", "sum " + num_str(2 * M_PI - closing.min),
+           "must be < 2 pi: the implied lower bound of alpha_{n,1} = 2 pi - sum alpha_max is " + num_str(closing.min) +
+               " rad, not positive (eq. after (10))");
+
+  // simulation
+  const YAML::Node sim = root["simulation"];
+  std::string mode = "continuous";
+  IntegratorSpec& it = m.integrator;
+  if (sim.IsDefined()) {
+    r.allow_only(sim, "simulation", {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate"});
+    mode = r.text(sim, "simulation", "mode", mode);
+    it.rtol = r.number(sim, "simulation", "rtol", it.rtol);
+    it.atol = r.number(sim, "simulation", "atol", it.atol);
+    it.max_step = r.number(sim, "simulation", "max_step", it.max_step);
+    it.control_rate = r.number(sim, "simulation", "control_rate", it.control_rate);
+    it.output_rate = r.number(sim, "simulation", "output_rate", it.output_rate);
+  }
+  if (!ov.mode.empty()) mode = ov.mode;
+  if (ov.rtol > 0) it.rtol = ov.rtol;
+  if (mode == "continuous") {
+    it.mode = TimeMode::continuous;
+  } else if (mode == "sampled") {
+    it.mode = TimeMode::sampled;
+  } else {
+    r.fail("simulation.mode", "'" + mode + "'", "must be continuous or sampled");
+  }
+  if (!(it.rtol > 0 && it.rtol < 1)) r.fail("simulation.rtol", num_str(it.rtol), "must be in (0, 1)");
+  if (!(it.atol > 0)) r.fail("simulation.atol", num_str(it.atol), "must be > 0");
+  if (!(it.max_step > 0)) r.fail("simulation.max_step", num_str(it.max_step), "must be > 0 s");
+  if (!(it.control_rate > 0)) r.fail("simulation.control_rate", num_str(it.control_rate), "must be > 0 Hz");
+  if (!(it.output_rate > 0)) r.fail("simulation.output_rate", num_str(it.output_rate), "must be > 0 Hz");
+
+  // measurement
+  const YAML::Node meas = root["measurement"];
+  if (meas.IsDefined()) {
+    r.allow_only(meas, "measurement", {"source", "noise", "seed"});
+    const std::string src = r.text(meas, "measurement", "source", "ideal");
+    if (src != "ideal") r.fail("measurement.source", "'" + src + "'", "must be ideal");
+    const YAML::Node noise = meas["noise"];
+    if (noise.IsDefined()) {
+      r.allow_only(noise, "measurement.noise", {"phi_std", "beta_std", "rho_std"});
+      m.noise.phi_std = r.number(noise, "measurement.noise", "phi_std", 0.0);
+      m.noise.beta_std = r.number(noise, "measurement.noise", "beta_std", 0.0);
+      m.noise.rho_std = r.number(noise, "measurement.noise", "rho_std", 0.0);
+      for (auto [k, v] : {std::pair<const char*, double>{"phi_std", m.noise.phi_std},
+                          {"beta_std", m.noise.beta_std}, {"rho_std", m.noise.rho_std}})
+        if (!(v >= 0)) r.fail(std::string("measurement.noise.") + k, num_str(v), "must be >= 0");
+    }
+    const YAML::Node seed = meas["seed"];
+    if (seed.IsDefined()) {
+      long long sv;
+      if (!seed.IsScalar() || !YAML::convert<long long>::decode(seed, sv) || sv < 0)
+        r.fail("measurement.seed", show(seed), "must be a non-negative integer");
+      m.seed = static_cast<std::uint64_t>(sv);
+    }
+  }
+  if (m.noise.any() && it.mode == TimeMode::continuous)
+    r.fail("measurement.noise", "", "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
+
+  // direction convention
+  const Eigen::Vector2d p0 = m.target.position(0.0);
+  std::vector<Measurement> meas0;
+  for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
+  const YAML::Node dir = root["direction"];
+  const std::string dir_text = dir.IsDefined() && dir.IsScalar() ? dir.Scalar() : "";
+  if (!dir.IsDefined()) r.fail("direction", "", "missing: must be -1, +1 or auto (NOTES.md: the convention s is never assumed)");
+  if (dir_text == "auto") {
+    bool ok;
+    m.s = infer_direction(m, meas0, ok);
+    m.s_inferred = true;
+    if (!ok)
+      r.fail("direction", "auto", "no s in {-1, +1} makes every initial alpha_{i,i+} positive; relabel the robots in order around the target");
+  } else if (dir_text == "-1" || dir_text == "1" || dir_text == "+1") {
+    m.s = dir_text == "-1" ? -1 : 1;
+  } else {
+    r.fail("direction", show(dir), "must be -1, +1 or auto");
+  }
+  for (RobotSpec& rs : m.robots) rs.law.s = m.s;
+
+  // Assumption 1 at t = 0, on the funnel at t = 0 (which lies inside the safety bounds).
+  for (int i = 0; i < n; ++i) {
+    const RobotSpec& rs = m.robots[i];
+    const Measurement& me = meas0[i];
+    const std::string who = "robot " + std::to_string(i + 1);
+    if (!me.valid)
+      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]), who + ": its sensor is inside the target disk at t = 0");
+    const double value = bearing ? me.beta : me.rho;
+    const control::FunnelValue f = rs.law.radial_funnel.evaluate(0.0);
+    const double lo = rs.radial.desired - f.lower, hi = rs.radial.desired + f.upper;
+    if (!(value > lo && value < hi)) {
+      const double by = value <= lo ? lo - value : value - hi;
+      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+             who + ": " + radial_key + "(0) = " + num_str(value) + " is outside (" + num_str(lo) + ", " + num_str(hi) +
+                 ") by " + num_str(by) + " (Assumption 1)");
+    }
+  }
+  double sum_alpha = 0.0;
+  for (int i = 0; i + 1 < n; ++i) {
+    const RobotSpec& rs = m.robots[i];
+    const double a = control::separation_angle(meas0[i].phi, meas0[i + 1].phi, m.s);
+    sum_alpha += a;
+    const control::FunnelValue f = rs.law.alpha_funnel.evaluate(0.0);
+    const double lo = rs.alpha.desired - f.lower, hi = rs.alpha.desired + f.upper;
+    if (!(a > lo && a < hi)) {
+      const double by = a <= lo ? lo - a : a - hi;
+      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+             "pair (" + std::to_string(i + 1) + "," + std::to_string(i + 2) + "): alpha(0) = " + num_str(a) +
+                 " rad is outside (" + num_str(lo) + ", " + num_str(hi) + ") by " + num_str(by) + " rad (Assumption 1, s = " +
+                 std::to_string(m.s) + ")");
+    }
+  }
+  const double a_closing = 2 * M_PI - sum_alpha;
+  if (!(a_closing > closing.min && a_closing < closing.max))
+    r.fail(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
+           "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) + " rad is outside its implied bounds (" +
+               num_str(closing.min) + ", " + num_str(closing.max) + ") (Assumption 1, eq. (10))");
+  return m;
+}
+
+}  // namespace
+
+Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
+                     const ScenarioOverrides& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name_for_messages + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  const Reader r(name_for_messages);
+  try {
+    return build(root, r, overrides);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name_for_messages + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+Model load_scenario(const std::string& path, const ScenarioOverrides& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the scenario file (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), path, overrides);
+}
+
+namespace {
+void emit_bounds(YAML::Emitter& e, const char* key, const Bounds& b) {
+  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "min" << YAML::Value
+    << b.min << YAML::Key << "desired" << YAML::Value << b.desired << YAML::Key << "max" << YAML::Value << b.max
+    << YAML::EndMap;
+}
+void emit_vec(YAML::Emitter& e, const Eigen::VectorXd& v) {
+  e << YAML::Flow << YAML::BeginSeq;
+  for (Eigen::Index i = 0; i < v.size(); ++i) e << v[i];
+  e << YAML::EndSeq;
+}
+void emit_funnel(YAML::Emitter& e, const char* key, const FunnelSpec& f) {
+  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "final" << YAML::Value
+    << f.final << YAML::Key << "rate" << YAML::Value << f.rate;
+  if (!std::isnan(f.initial_upper)) e << YAML::Key << "initial_upper" << YAML::Value << f.initial_upper;
+  if (!std::isnan(f.initial_lower)) e << YAML::Key << "initial_lower" << YAML::Value << f.initial_lower;
+  e << YAML::EndMap;
+}
+const char* motion_name(TargetMotion::Type t) {
+  switch (t) {
+    case TargetMotion::Type::stationary: return "stationary";
+    case TargetMotion::Type::constant_velocity: return "constant_velocity";
+    case TargetMotion::Type::sine_drift: return "sine_drift";
+    case TargetMotion::Type::circle: return "circle";
+    case TargetMotion::Type::waypoints: return "waypoints";
+  }
+  return "stationary";
+}
+}  // namespace
+
+std::string resolved_scenario_yaml(const Model& m) {
+  const bool bearing = m.variant == control::Variant::bearing;
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << m.name;
+  if (!m.description.empty()) e << YAML::Key << "description" << YAML::Value << m.description;
+  e << YAML::Key << "duration" << YAML::Value << m.duration;
+  e << YAML::Key << "direction" << YAML::Value << m.s;
+  if (m.s_inferred) e << YAML::Comment("inferred from the initial layout (direction: auto)");
+  e << YAML::Key << "target" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "radius" << YAML::Value << m.target_radius;
+  e << YAML::Key << "motion" << YAML::Value << YAML::BeginMap;
+  const TargetMotion& t = m.target;
+  e << YAML::Key << "type" << YAML::Value << motion_name(t.type);
+  switch (t.type) {
+    case TargetMotion::Type::stationary:
+      e << YAML::Key << "start" << YAML::Value;
+      emit_vec(e, t.start);
+      break;
+    case TargetMotion::Type::constant_velocity:
+    case TargetMotion::Type::sine_drift:
+      e << YAML::Key << "start" << YAML::Value;
+      emit_vec(e, t.start);
+      e << YAML::Key << "velocity" << YAML::Value;
+      emit_vec(e, t.velocity);
+      if (t.type == TargetMotion::Type::sine_drift)
+        e << YAML::Key << "amplitude" << YAML::Value << t.amplitude << YAML::Key << "omega" << YAML::Value << t.omega;
+      break;
+    case TargetMotion::Type::circle:
+      e << YAML::Key << "center" << YAML::Value;
+      emit_vec(e, t.center);
+      e << YAML::Key << "radius" << YAML::Value << t.radius << YAML::Key << "omega" << YAML::Value << t.omega
+        << YAML::Key << "phase" << YAML::Value << t.phase;
+      break;
+    case TargetMotion::Type::waypoints:
+      e << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
+      for (const auto& p : t.points) emit_vec(e, p);
+      e << YAML::EndSeq << YAML::Key << "speed" << YAML::Value << t.speed;
+      break;
+  }
+  e << YAML::EndMap << YAML::EndMap;
+  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "law" << YAML::Value << (bearing ? "bearing" : "position");
+  e << YAML::Key << "precision" << YAML::Value << m.precision;
+  e << YAML::Key << "eps" << YAML::Value << m.eps << YAML::Key << "wbar" << YAML::Value << m.wbar;
+  e << YAML::Key << "guard_margin" << YAML::Value << m.guard_margin << YAML::EndMap;
+  e << YAML::Key << "funnels" << YAML::Value << YAML::BeginMap;
+  emit_funnel(e, bearing ? "beta" : "rho", m.radial_funnel);
+  emit_funnel(e, "alpha", m.alpha_funnel);
+  e << YAML::EndMap;
+  e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "sensor_offset" << YAML::Value << m.sensor_offset;
+  e << YAML::Key << "safety_radius" << YAML::Value << m.robot_radius;
+  e << YAML::Key << "list" << YAML::Value << YAML::BeginSeq;
+  for (int i = 0; i < m.n(); ++i) {
+    const RobotSpec& r = m.robots[i];
+    e << YAML::BeginMap << YAML::Key << "pose" << YAML::Value;
+    emit_vec(e, r.initial_pose);
+    e << YAML::Key << "vhat0" << YAML::Value << r.vhat0;
+    emit_bounds(e, bearing ? "beta" : "rho", r.radial);
+    if (i + 1 < m.n()) emit_bounds(e, "alpha", r.alpha);
+    const control::Gains& g = r.law.gains;
+    e << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "k1" << YAML::Value
+      << g.k1 << YAML::Key << "k2" << YAML::Value << g.k2 << YAML::Key << "gamma" << YAML::Value << g.gamma
+      << YAML::Key << "sigma" << YAML::Value << g.sigma << YAML::EndMap;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq << YAML::EndMap;
+  const IntegratorSpec& it = m.integrator;
+  e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "mode" << YAML::Value << (it.mode == TimeMode::continuous ? "continuous" : "sampled");
+  e << YAML::Key << "rtol" << YAML::Value << it.rtol << YAML::Key << "atol" << YAML::Value << it.atol;
+  e << YAML::Key << "max_step" << YAML::Value << it.max_step;
+  e << YAML::Key << "control_rate" << YAML::Value << it.control_rate;
+  e << YAML::Key << "output_rate" << YAML::Value << it.output_rate << YAML::EndMap;
+  e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "source" << YAML::Value << "ideal";
+  e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "phi_std" << YAML::Value
+    << m.noise.phi_std << YAML::Key << "beta_std" << YAML::Value << m.noise.beta_std << YAML::Key << "rho_std"
+    << YAML::Value << m.noise.rho_std << YAML::EndMap;
+  e << YAML::Key << "seed" << YAML::Value << m.seed << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace enclose::sim

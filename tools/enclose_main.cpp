@@ -1,0 +1,23 @@
+// enclose: vision-in-the-loop multirobot target enclosing.
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, enclose::tools::Command>> commands;
+  const enclose::tools::Command run = enclose::tools::add_run_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (app.got_subcommand("run")) return run();
+  } catch (const std::exception& e) {
+    std::cerr << "enclose: error: " << e.what() << "\n";
+    return 2;
+  }
+  return 1;
+}

@@ -1,0 +1,188 @@
+// enclose run SCENARIO: one closed-loop simulation, its run folder and plots.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.hpp"
+#include "enclose/sim/report.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+/// A one-line progress report on a terminal, at most a few times a second.
+class Progress final : public sim::Observer {
+ public:
+  explicit Progress(double duration) : duration_(duration), last_(std::chrono::steady_clock::now()) {}
+  void observe(const sim::Model&, const sim::Snapshot& snap) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(250)) return;
+    last_ = now;
+    std::fprintf(stderr, "\r  t = %7.2f / %.2f s (%3.0f%%)", snap.t, duration_, 100.0 * snap.t / duration_);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  ~Progress() override {
+    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+  }
+
+ private:
+  double duration_;
+  std::chrono::steady_clock::time_point last_;
+  bool shown_ = false;
+};
+
+std::string default_scenario() {
+  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml";
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  if (!f) throw std::runtime_error(p.string() + ": cannot write");
+}
+
+// Runs tools/plot_run.py on the run folder with Debian's python3 (matplotlib);
+// a missing plotter is reported, never fatal: the data files are the result.
+void make_plots(const fs::path& out, bool quiet) {
+  const char* env = std::getenv("ENCLOSE_PLOT_SCRIPT");
+  const std::string script = env ? env : std::string(ENCLOSE_SOURCE_DIR) + "/tools/plot_run.py";
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string cmd = python + " '" + script + "' '" + out.string() + "'" + (quiet ? " >/dev/null" : "");
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "enclose: warning: plotting failed (" << cmd << "); trajectory.csv and summary.json are complete\n";
+}
+
+}  // namespace
+
+void make_output_dir(const std::string& dir, const std::string& option) {
+  const fs::path p = fs::absolute(dir);
+  const fs::path parent = p.parent_path();
+  if (!fs::is_directory(parent))
+    throw std::runtime_error(option + " = '" + dir + "': its parent folder '" + parent.string() + "' does not exist");
+  std::error_code ec;
+  fs::create_directory(p, ec);
+  if (ec || !fs::is_directory(p))
+    throw std::runtime_error(option + " = '" + dir + "': cannot create the folder (" + ec.message() + ")");
+}
+
+Command add_run_command(CLI::App& app) {
+  struct Options {
+    std::string scenario = default_scenario();
+    std::string out;
+    double duration = -1;
+    std::string mode;
+    double rtol = -1;
+    int bench = 0;
+    bool no_plots = false;
+    bool quiet = false;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
+  cmd->add_option("scenario", opt->scenario, "scenario YAML (default: the paper's MATLAB scenario)");
+  cmd->add_option("--out", opt->out, "run folder (default: runs/<scenario name>); its parent must exist");
+  cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]");
+  cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
+  cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)");
+  cmd->add_option("--bench", opt->bench, "time N repetitions without writing files; print a JSON report")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
+
+  return [opt]() -> int {
+    sim::ScenarioOverrides ov;
+    ov.duration = opt->duration;
+    ov.mode = opt->mode;
+    ov.rtol = opt->rtol;
+    const sim::Model model = sim::load_scenario(opt->scenario, ov);
+
+    if (opt->bench > 0) {
+      std::vector<double> wall;
+      sim::State st;
+      for (int k = 0; k < opt->bench; ++k) {
+        sim::MetricsRecorder metrics(model);
+        sim::IdealMeasurementSource source(model);
+        const auto t0 = std::chrono::steady_clock::now();
+        st = sim::simulate(model, source, metrics);
+        wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+      std::sort(wall.begin(), wall.end());
+      const nlohmann::json report = {{"scenario", model.name},
+                                     {"repetitions", opt->bench},
+                                     {"wall_time_s_median", wall[wall.size() / 2]},
+                                     {"wall_time_s_min", wall.front()},
+                                     {"steps", st.steps},
+                                     {"rejected_steps", st.rejected_steps},
+                                     {"rhs_evaluations", st.rhs_evaluations},
+                                     {"realtime_factor", model.duration / wall[wall.size() / 2]}};
+      std::cout << report.dump(2) << "\n";
+      return 0;
+    }
+
+    const std::string out_dir = opt->out.empty() ? "runs/" + model.name : opt->out;
+    if (opt->out.empty()) fs::create_directories("runs");
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
+    write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
+
+    std::ofstream csv(out / "trajectory.csv");
+    if (!csv) throw std::runtime_error((out / "trajectory.csv").string() + ": cannot write");
+    sim::TrajectoryCsvWriter writer(csv);
+    sim::MetricsRecorder metrics(model);
+    sim::ObserverList observers;
+    observers.add(writer);
+    observers.add(metrics);
+    std::unique_ptr<Progress> progress;
+    if (!opt->quiet && isatty(STDERR_FILENO)) {
+      progress = std::make_unique<Progress>(model.duration);
+      observers.add(*progress);
+    }
+    g_stop.store(false);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    sim::IdealMeasurementSource source(model);
+    const auto t0 = std::chrono::steady_clock::now();
+    const sim::State final_state = sim::simulate(model, source, observers, &g_stop);
+    sim::RunInfo info;
+    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    info.interrupted = g_stop.load();
+    progress.reset();
+    csv.flush();
+    const nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
+    write_text(out / "summary.json", summary.dump(2) + "\n");
+    if (!opt->no_plots && !info.interrupted) make_plots(out, opt->quiet);
+    if (!opt->quiet) {
+      std::cout << "scenario   " << model.name << " (" << opt->scenario << ")\n"
+                << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, "
+                << final_state.steps << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
+                << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
+                << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
+                << "tail |e|   " << summary.value("max_abs_e_beta_tail", summary.value("max_abs_e_rho_tail", 0.0))
+                << " (radial), " << summary["max_abs_e_alpha_tail"].get<double>() << " rad (alpha), last "
+                << summary["tail_window_s"].get<double>() << " s\n"
+                << "results    " << out.string() << "/ (config.yaml, trajectory.csv, summary.json"
+                << (opt->no_plots ? "" : ", *.png") << ")\n";
+    }
+    if (info.interrupted) {
+      std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
+      return 130;
+    }
+    return 0;
+  };
+}
+
+}  // namespace enclose::tools
