@@ -12,3 +12,10 @@ endfunction()
 enclose_add_test(control_test
   SOURCES control/barrier_test.cpp control/lyapunov_test.cpp
   LIBS enclose::control)
+
+enclose_add_test(sim_test
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp
+  LIBS enclose::sim)
+target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                            ENCLOSE_CLI="$<TARGET_FILE:enclose>")
+add_dependencies(sim_test enclose)

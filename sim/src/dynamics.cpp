@@ -55,7 +55,8 @@ void IdealMeasurementSource::measure(const Model& model, const State& state,
 
 void evaluate_laws(const Model& model, double t, const std::vector<double>& vhat,
                    const std::vector<Eigen::Vector3d>& pose, const std::vector<Measurement>& meas,
-                   std::vector<control::LawOutput>& out) {
+                   std::vector<control::LawOutput>& out, const std::vector<Measurement>* neighbour_meas) {
+  const std::vector<Measurement>& sent = neighbour_meas ? *neighbour_meas : meas;
   const int n = model.n();
   out.resize(n);
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -68,7 +69,7 @@ void evaluate_laws(const Model& model, double t, const std::vector<double>& vhat
     in.rho = meas[i].rho;
     in.heading = pose[i].z();
     in.vhat = vhat[i];
-    if (r.law.role == control::Role::follower) in.phi_next = meas[i + 1].valid ? meas[i + 1].phi : kNaN;
+    if (r.law.role == control::Role::follower) in.phi_next = sent[i + 1].valid ? sent[i + 1].phi : kNaN;
     out[i] = control::enclosing_law(r.law, in);
   }
 }

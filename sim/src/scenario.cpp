@@ -389,11 +389,16 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", alpha_default);
     spec.law.gains = read_gains(r, e["gains"], rp + ".gains", gains_default);
     const control::Gains& g = spec.law.gains;
-    const std::string gp = e["gains"].IsDefined() ? rp + ".gains" : "robots.defaults.gains";
-    if (!(g.k1 > 0)) r.fail(gp + ".k1", num_str(g.k1), "robot " + std::to_string(i + 1) + ": must be > 0");
-    if (!(g.k2 > 0)) r.fail(gp + ".k2", num_str(g.k2), "robot " + std::to_string(i + 1) + ": must be > 0");
-    if (!(g.gamma > 0)) r.fail(gp + ".gamma", num_str(g.gamma), "robot " + std::to_string(i + 1) + ": must be > 0");
-    if (!(g.sigma > 0)) r.fail(gp + ".sigma", num_str(g.sigma), "robot " + std::to_string(i + 1) + ": must be > 0");
+    // Name the key where the bad gain was written: the robot's entry or the defaults.
+    auto gain_path = [&](const char* key) {
+      return (e["gains"].IsDefined() && e["gains"][key].IsDefined() ? rp + ".gains." : "robots.defaults.gains.") +
+             std::string(key);
+    };
+    const std::string who_g = "robot " + std::to_string(i + 1) + ": must be > 0";
+    if (!(g.k1 > 0)) r.fail(gain_path("k1"), num_str(g.k1), who_g);
+    if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
+    if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
+    if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
 
     // Safety bounds: (7) and (11)
     const Bounds& b = spec.radial;
@@ -443,13 +448,17 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   std::string mode = "continuous";
   IntegratorSpec& it = m.integrator;
   if (sim.IsDefined()) {
-    r.allow_only(sim, "simulation", {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate"});
+    r.allow_only(sim, "simulation", {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate", "prediction_substeps"});
     mode = r.text(sim, "simulation", "mode", mode);
     it.rtol = r.number(sim, "simulation", "rtol", it.rtol);
     it.atol = r.number(sim, "simulation", "atol", it.atol);
     it.max_step = r.number(sim, "simulation", "max_step", it.max_step);
     it.control_rate = r.number(sim, "simulation", "control_rate", it.control_rate);
     it.output_rate = r.number(sim, "simulation", "output_rate", it.output_rate);
+    const double sub = r.number(sim, "simulation", "prediction_substeps", it.prediction_substeps);
+    if (!(sub >= 1 && sub <= 1000 && sub == std::floor(sub)))
+      r.fail("simulation.prediction_substeps", num_str(sub), "must be a whole number from 1 to 1000");
+    it.prediction_substeps = static_cast<int>(sub);
   }
   if (!ov.mode.empty()) mode = ov.mode;
   if (ov.rtol > 0) it.rtol = ov.rtol;
@@ -684,7 +693,8 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "rtol" << YAML::Value << it.rtol << YAML::Key << "atol" << YAML::Value << it.atol;
   e << YAML::Key << "max_step" << YAML::Value << it.max_step;
   e << YAML::Key << "control_rate" << YAML::Value << it.control_rate;
-  e << YAML::Key << "output_rate" << YAML::Value << it.output_rate << YAML::EndMap;
+  e << YAML::Key << "output_rate" << YAML::Value << it.output_rate;
+  e << YAML::Key << "prediction_substeps" << YAML::Value << it.prediction_substeps << YAML::EndMap;
   e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "source" << YAML::Value << "ideal";
   e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "phi_std" << YAML::Value

@@ -184,25 +184,49 @@ State Loop::run_sampled(const std::atomic<bool>* stop) {
   const IntegratorSpec& spec = model_.integrator;
   State state = State::initial(model_);
   const double T = model_.duration;
-  const double dt_ctrl = 1.0 / spec.control_rate;
+  const int substeps = spec.prediction_substeps;
+  const double dt_law = 1.0 / (spec.control_rate * substeps);
   std::vector<control::LawOutput> law;
-  std::vector<Measurement> meas;
+  std::vector<Measurement> meas, used;
+  // Per robot, the target centre as last measured (sensor point + rho phi); between
+  // frames the robot predicts its own phi and beta from odometry against it.
+  std::vector<Eigen::Vector2d> anchor(model_.n());
   long tick = 0, next_out = 0;
   const long last_out = static_cast<long>(std::floor(T * spec.output_rate + 1e-9));
-  const long last_tick = static_cast<long>(std::ceil(T * spec.control_rate - 1e-9));
+  const long last_tick = static_cast<long>(std::ceil(T / dt_law - 1e-9));
   while (!(stop && stop->load())) {
-    const double t_tick = tick * dt_ctrl;
-    // A control tick: measure, evaluate, hold (zero-order hold until the next tick).
+    const double t_tick = tick * dt_law;
     if (tick < last_tick) {
       state.t = t_tick;
-      source_.measure(model_, state, meas);
-      evaluate_laws(model_, t_tick, state.vhat, state.pose, meas, law);
+      if (tick % substeps == 0) {
+        // A measurement tick: a new frame from the source.
+        source_.measure(model_, state, meas);
+        used = meas;
+        for (int i = 0; i < model_.n(); ++i) {
+          const double rho = model_.variant == control::Variant::bearing
+                                 ? model_.target_radius / std::sin(meas[i].beta)
+                                 : meas[i].rho;
+          anchor[i] = sensor_point(state.pose[i], model_.sensor_offset) +
+                      rho * control::bearing_vector(meas[i].phi);
+        }
+      } else {
+        // A prediction tick: own motion only; the neighbour's bearing stays as last received.
+        for (int i = 0; i < model_.n(); ++i) {
+          if (!meas[i].valid) continue;
+          const Measurement p = true_measurement(model_, state.pose[i], anchor[i]);
+          used[i].phi = p.phi;
+          used[i].beta = p.beta;
+          used[i].rho = p.rho;
+          used[i].valid = p.valid;
+        }
+      }
+      evaluate_laws(model_, t_tick, state.vhat, state.pose, used, law, &meas);
       ++rhs_evaluations_;
       ++state.steps;
       count_events(law, state);
       emit(t_tick, state.pose, state.vhat, law, false);
     }
-    const double t_next = std::min(T, (tick + 1) * dt_ctrl);
+    const double t_next = std::min(T, (tick + 1) * dt_law);
     // Output samples inside [t_tick, t_next), then the advance to t_next, all exact arcs.
     double t = t_tick;
     auto advance_to = [&](double t_to) {

@@ -55,8 +55,11 @@ class IdealMeasurementSource final : public MeasurementSource {
 /// i+1 as its neighbour's bearing (communicated). An invalid measurement gives a
 /// zero command for that robot (and for the follower that needs its bearing as
 /// phi_next) and is counted by the caller through LawOutput::invalid_input.
+/// `neighbour_meas` (optional) is what the neighbours communicated, when it differs
+/// from what each robot uses for itself (e.g. its own odometry-predicted bearing).
 void evaluate_laws(const Model& model, double t, const std::vector<double>& vhat,
                    const std::vector<Eigen::Vector3d>& pose, const std::vector<Measurement>& meas,
-                   std::vector<control::LawOutput>& out);
+                   std::vector<control::LawOutput>& out,
+                   const std::vector<Measurement>* neighbour_meas = nullptr);
 
 }  // namespace enclose::sim

@@ -76,7 +76,11 @@ struct IntegratorSpec {
   double rtol = 1e-7;
   double atol = 1e-10;
   double max_step = 0.5;      ///< [s], continuous mode
-  double control_rate = 30;   ///< [Hz], sampled mode
+  double control_rate = 30;   ///< [Hz], sampled mode: measurement (camera frame) rate
+  /// Sampled mode: law evaluations per measurement. 1 is a plain zero-order hold;
+  /// N > 1 re-evaluates the law N times per frame on the robot's own bearing and
+  /// subtended angle predicted from odometry against the last measured target position.
+  int prediction_substeps = 1;
   double output_rate = 20;    ///< [Hz], rows of trajectory.csv
 };
 

@@ -1,0 +1,266 @@
+// System tests of the closed loop with ideal measurements: invariants of whole
+// runs (constraints kept, final bands reached), not raw trajectories.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/metrics.hpp"
+#include "enclose/sim/report.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+
+namespace enclose::sim {
+namespace {
+
+std::string scenario_path(const std::string& name) {
+  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
+struct RunResult {
+  Model model;
+  State state;
+  std::unique_ptr<MetricsRecorder> metrics;
+};
+
+RunResult run(const Model& model) {
+  RunResult r{model, {}, std::make_unique<MetricsRecorder>(model)};
+  IdealMeasurementSource source(r.model);
+  r.state = simulate(r.model, source, *r.metrics);
+  return r;
+}
+
+double max_tail(const std::vector<ErrorStats>& s, std::size_t count) {
+  double m = 0;
+  for (std::size_t i = 0; i < count; ++i) m = std::max(m, s[i].max_abs_e_tail);
+  return m;
+}
+
+TEST(PaperScenarios, MatlabKeepsEveryConstraintAndEndsInsideTheFinalBands) {
+  const RunResult r = run(load_scenario(scenario_path("paper_matlab")));
+  const int n = r.model.n();
+  EXPECT_NEAR(r.metrics->last_time, 60.0, 1e-9);
+  EXPECT_FALSE(r.metrics->violated_safety());
+  EXPECT_FALSE(r.metrics->violated_precision());
+  EXPECT_FALSE(r.metrics->non_finite_command);
+  EXPECT_LT(max_tail(r.metrics->radial, n), 0.005);
+  EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.012);
+  for (int i = 0; i < n; ++i) EXPECT_EQ(r.state.events[i].guard_radial + r.state.events[i].guard_alpha, 0);
+  // Safety radius 0.5 m for robots and target (r0 = 1): no contact.
+  EXPECT_GT(r.metrics->min_robot_target_distance, 1.5);
+  EXPECT_GT(r.metrics->min_robot_robot_distance, 1.0);
+}
+
+TEST(PaperScenarios, GazeboKeepsEveryConstraintAndEndsInsideTheFinalBands) {
+  const RunResult r = run(load_scenario(scenario_path("paper_gazebo")));
+  const int n = r.model.n();
+  EXPECT_NEAR(r.metrics->last_time, 200.0, 1e-9);
+  EXPECT_FALSE(r.metrics->violated_safety());
+  EXPECT_FALSE(r.metrics->violated_precision());
+  EXPECT_LT(max_tail(r.metrics->radial, n), 0.03);
+  EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.05);
+}
+
+TEST(PaperScenarios, Remark8SettlesFartherFromZero) {
+  const RunResult with = run(load_scenario(scenario_path("paper_matlab")));
+  const RunResult without = run(load_scenario(scenario_path("paper_matlab_noprec")));
+  const int n = with.model.n();
+  EXPECT_FALSE(without.metrics->violated_safety());
+  // The paper's Figs. 3-4: without funnels the errors stay visibly larger,
+  // the separation errors most.
+  EXPECT_GT(max_tail(without.metrics->radial, n), 3 * max_tail(with.metrics->radial, n));
+  EXPECT_GT(max_tail(without.metrics->alpha, n - 1), 10 * max_tail(with.metrics->alpha, n - 1));
+}
+
+TEST(ContinuousMode, AgreesWithItselfAtTenTimesTighterTolerance) {
+  const Model base = load_scenario(scenario_path("paper_matlab"));
+  ScenarioOverrides tight;
+  tight.rtol = base.integrator.rtol / 10;
+  const RunResult a = run(base);
+  const RunResult b = run(load_scenario(scenario_path("paper_matlab"), tight));
+  for (int i = 0; i < base.n(); ++i) {
+    EXPECT_NEAR(a.metrics->radial[i].final_e, b.metrics->radial[i].final_e, 1e-6) << "robot " << i + 1;
+    EXPECT_NEAR(a.metrics->alpha[i].final_e, b.metrics->alpha[i].final_e, 1e-6) << "pair " << i + 1;
+  }
+  EXPECT_GT(b.state.steps, a.state.steps);  // the tolerance really was tighter
+}
+
+std::string gazebo_sampled(int substeps, double rate) {
+  std::ifstream f(scenario_path("paper_gazebo"));
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string text = ss.str();
+  text.replace(text.find("mode: continuous"), 16, "mode: sampled");
+  text.replace(text.find("control_rate: 30"), 16,
+               "control_rate: " + std::to_string(rate) + "\n  prediction_substeps: " + std::to_string(substeps));
+  return text;
+}
+
+TEST(SampledMode, ThirtyHertzFramesWithOdometryPredictionKeepTheGazeboConstraints) {
+  const RunResult r = run(parse_scenario(gazebo_sampled(4, 30), "gazebo_sampled.yaml"));
+  const int n = r.model.n();
+  EXPECT_EQ(r.state.steps, 200 * 30 * 4);  // one law evaluation per substep
+  EXPECT_FALSE(r.metrics->violated_safety());
+  EXPECT_LT(max_tail(r.metrics->radial, n), 0.03);
+  EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.05);
+}
+
+TEST(SampledMode, PlainHoldAtSixtyHertzKeepsTheGazeboConstraints) {
+  const RunResult r = run(parse_scenario(gazebo_sampled(1, 60), "gazebo_60.yaml"));
+  EXPECT_EQ(r.state.steps, 200 * 60);
+  EXPECT_FALSE(r.metrics->violated_safety());
+  EXPECT_LT(max_tail(r.metrics->alpha, r.model.n() - 1), 0.05);
+}
+
+// A plain 30 Hz hold is too slow for the barrier's gain near the funnel edge
+// (where the followers ride to match their neighbour's unknown rate): the loop
+// breaks. The guard must still keep every command finite and count each event.
+TEST(SampledMode, PlainHoldAtThirtyHertzBreaksButNeverProducesNaN) {
+  const RunResult r = run(parse_scenario(gazebo_sampled(1, 30), "gazebo_30.yaml"));
+  std::int64_t guard = 0;
+  for (const EventCounts& e : r.state.events) guard += e.guard_radial + e.guard_alpha;
+  EXPECT_TRUE(r.metrics->violated_precision());
+  EXPECT_GT(guard, 0);
+  EXPECT_FALSE(r.metrics->non_finite_command);
+}
+
+TEST(SampledMode, NoiseIsSeededAndGuardEventsAreCountedNeverNaN) {
+  std::ifstream f(scenario_path("paper_gazebo"));
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string text = ss.str();
+  auto sub = [&](const std::string& from, const std::string& to) { text.replace(text.find(from), from.size(), to); };
+  sub("  source: ideal", "  source: ideal\n  noise: {phi_std: 0.02, beta_std: 0.02}\n  seed: 7");
+  sub("mode: continuous", "mode: sampled");
+  sub("control_rate: 30", "control_rate: 30\n  prediction_substeps: 4");
+  sub("duration: 200", "duration: 30");
+  const Model m = parse_scenario(text, "noisy.yaml");
+  const RunResult a = run(m), b = run(m);
+  std::int64_t guard = 0;
+  for (const EventCounts& e : a.state.events) guard += e.guard_radial + e.guard_alpha;
+  // With 0.02 rad noise the late funnel (0.03 / 0.05) is often crossed by the measured error.
+  EXPECT_GT(guard, 0);
+  EXPECT_FALSE(a.metrics->non_finite_command);
+  // Same seed, same run, to the bit.
+  for (int i = 0; i < m.n(); ++i) {
+    EXPECT_EQ(a.state.pose[i], b.state.pose[i]);
+    EXPECT_EQ(a.state.events[i].guard_radial, b.state.events[i].guard_radial);
+  }
+}
+
+TEST(Kinematics, ArcIsExactAgainstFineIntegration) {
+  const Eigen::Vector3d p0(1.0, -2.0, 0.7);
+  for (double w : {0.0, 1e-8, 0.3, -2.5}) {
+    const Eigen::Vector3d exact = advance_unicycle(p0, 0.8, w, 1.3);
+    // Independent reference: many small midpoint steps of (1).
+    Eigen::Vector3d p = p0;
+    const int steps = 200000;
+    const double h = 1.3 / steps;
+    for (int k = 0; k < steps; ++k) {
+      const double th = p.z() + 0.5 * w * h;
+      p += Eigen::Vector3d(0.8 * h * std::cos(th), 0.8 * h * std::sin(th), w * h);
+    }
+    EXPECT_NEAR((exact - p).norm(), 0.0, 1e-9) << "w=" << w;
+  }
+}
+
+TEST(TargetMotion, VelocityIsTheDerivativeOfPositionAndBoundHolds) {
+  std::vector<TargetMotion> motions(5);
+  motions[0].type = TargetMotion::Type::stationary;
+  motions[1].type = TargetMotion::Type::constant_velocity;
+  motions[1].velocity = {0.3, -0.1};
+  motions[2].type = TargetMotion::Type::sine_drift;
+  motions[2].velocity = {0.2, 0.0};
+  motions[2].amplitude = 0.1;
+  motions[2].omega = 0.1;
+  motions[3].type = TargetMotion::Type::circle;
+  motions[3].center = {0, -10};
+  motions[3].radius = 10;
+  motions[3].omega = -0.02;
+  motions[3].phase = M_PI / 2;
+  motions[4].type = TargetMotion::Type::waypoints;
+  motions[4].points = {{0, 0}, {3, 4}, {3, 0}};
+  motions[4].speed = 0.5;
+  for (const TargetMotion& m : motions) {
+    for (double t : {0.3, 4.0, 7.7, 25.0}) {
+      if (m.type == TargetMotion::Type::waypoints && (std::abs(t - 10.0) < 0.01)) continue;
+      const double h = 1e-5;
+      const Eigen::Vector2d fd = (m.position(t + h) - m.position(t - h)) / (2 * h);
+      EXPECT_NEAR((fd - m.velocity_at(t)).norm(), 0.0, 1e-6) << static_cast<int>(m.type) << " t=" << t;
+      EXPECT_LE(m.velocity_at(t).norm(), m.speed_bound() + 1e-12);
+    }
+  }
+  // Paper IV-B: x = 10 sin(0.02 t), y = 10 cos(0.02 t) - 10.
+  const Eigen::Vector2d p = motions[3].position(37.0);
+  EXPECT_NEAR(p.x(), 10 * std::sin(0.02 * 37), 1e-12);
+  EXPECT_NEAR(p.y(), 10 * std::cos(0.02 * 37) - 10, 1e-12);
+  EXPECT_NEAR((motions[4].position(30.0) - Eigen::Vector2d(3, 0)).norm(), 0.0, 1e-12);
+}
+
+TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
+  for (const char* name : {"paper_matlab", "paper_matlab_noprec", "paper_gazebo"}) {
+    const Model a = load_scenario(scenario_path(name));
+    const Model b = parse_scenario(resolved_scenario_yaml(a), "resolved.yaml");
+    ASSERT_EQ(a.n(), b.n());
+    EXPECT_EQ(resolved_scenario_yaml(a), resolved_scenario_yaml(b)) << name;
+    for (int i = 0; i + 1 < a.n(); ++i) {
+      EXPECT_EQ(a.robots[i].initial_pose, b.robots[i].initial_pose);
+      EXPECT_EQ(a.robots[i].law.radial_funnel.upper.initial, b.robots[i].law.radial_funnel.upper.initial);
+      EXPECT_EQ(a.robots[i].alpha.max, b.robots[i].alpha.max);
+    }
+  }
+}
+
+TEST(Scenario, ExpressionsParse) {
+  EXPECT_DOUBLE_EQ(parse_scalar_expression("pi/9"), M_PI / 9);
+  EXPECT_DOUBLE_EQ(parse_scalar_expression("-2*pi/3"), -2 * M_PI / 3);
+  EXPECT_DOUBLE_EQ(parse_scalar_expression("7 deg"), 7 * M_PI / 180);
+  EXPECT_DOUBLE_EQ(parse_scalar_expression("1.5e-3"), 1.5e-3);
+  EXPECT_DOUBLE_EQ(parse_scalar_expression("-pi"), -M_PI);
+  EXPECT_THROW(parse_scalar_expression("pi/x"), std::invalid_argument);
+  EXPECT_THROW(parse_scalar_expression("3 rad"), std::invalid_argument);
+  EXPECT_THROW(parse_scalar_expression(""), std::invalid_argument);
+}
+
+TEST(Scenario, DirectionAutoInfersMinusOneForThePaperLayout) {
+  std::ifstream f(scenario_path("paper_matlab"));
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string text = ss.str();
+  text.replace(text.find("direction: -1"), 13, "direction: auto");
+  const Model m = parse_scenario(text, "auto.yaml");
+  EXPECT_EQ(m.s, -1);
+  EXPECT_TRUE(m.s_inferred);
+}
+
+TEST(Report, CsvHeaderNamesEveryColumn) {
+  const Model m = load_scenario(scenario_path("paper_matlab"));
+  std::ostringstream out;
+  TrajectoryCsvWriter w(out);
+  MetricsRecorder metrics(m);
+  ObserverList both;
+  both.add(w);
+  both.add(metrics);
+  Model shortm = m;
+  shortm.duration = 1.0;
+  IdealMeasurementSource src(shortm);
+  simulate(shortm, src, both);
+  std::istringstream in(out.str());
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("t,x0,y0,x_1,y_1,theta_1,v_1,w_1,vhat_1,phi_1,beta_1,e_beta_1,lo_beta_1,hi_beta_1", 0), 0u);
+  EXPECT_NE(header.find(",alpha_5,e_alpha_5,lo_alpha_5,hi_alpha_5"), std::string::npos);
+  const auto columns = std::count(header.begin(), header.end(), ',') + 1;
+  EXPECT_EQ(columns, 3 + 5 * 11 + 5 * 4);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ',') + 1, columns);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 21);  // 0, 0.05, ..., 1.0 at 20 Hz
+}
+
+}  // namespace
+}  // namespace enclose::sim

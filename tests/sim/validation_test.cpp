@@ -1,0 +1,150 @@
+// Every validation rule of the scenario format, fed through the real CLI: the
+// run must stop before any work with exit code 2 and one line on stderr naming
+// the file, the key, the value and the rule.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_file(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+const std::string& matlab_text() {
+  static const std::string t = read_file(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
+  return t;
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << "test bug: '" << from << "' not in the base scenario";
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
+}
+
+struct CliResult {
+  int exit_code;
+  std::string err;
+};
+
+CliResult run_cli(const std::string& yaml, const std::string& out_dir = "") {
+  const fs::path dir = fs::temp_directory_path() / ("enclose_validation_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "bad.yaml";
+  std::ofstream(file) << yaml;
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string(ENCLOSE_CLI) + " run '" + file.string() + "' --no-plots -q --out '" +
+                          (out_dir.empty() ? (dir / "out").string() : out_dir) + "' 2>'" + err.string() + "' >/dev/null";
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(err.string())};
+}
+
+struct Rule {
+  const char* name;
+  std::string yaml;
+  std::vector<std::string> expect;  // substrings of the one-line message
+};
+
+std::vector<Rule> rules() {
+  const std::string& b = matlab_text();
+  const std::string two_robots = replaced(
+      replaced(replaced(b, "    - {pose: [-1.2, 4.8, pi/12]}\n", ""), "    - {pose: [-2.3, 1, pi/3]}\n", ""),
+      "    - {pose: [-2.2, -3, 2*pi/3]}\n", "");
+  return {
+      {"OneRobot",
+       replaced(replaced(two_robots, "    - {pose: [2, 3, 0]}\n", ""), "", ""),
+       {"robots.list", "1 robot(s)", "n >= 2"}},
+      {"ZeroSensorOffset", replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"),
+       {"robots.sensor_offset", "= 0", "nonzero"}},
+      {"BetaMaxAbovePiOver2", replaced(b, "max: pi/6}", "max: 1.6}"), {"robots.list[0].beta.max", "1.6", "pi/2"}},
+      {"BetaDesOutsideBounds", replaced(b, "desired: pi/9", "desired: pi/5"),
+       {"robots.list[0].beta", "beta_min < beta_des < beta_max"}},
+      {"AlphaDesOutsideBounds", replaced(b, "desired: 2*pi/5", "desired: 0.4"),
+       {"robots.list[0].alpha", "alpha_min < alpha_des < alpha_max"}},
+      {"ClosingPairLowerBoundNotPositive", replaced(b, "max: 11*pi/24}", "max: 0.55*pi}"),
+       {"alpha_{n,1}", "not positive"}},
+      {"FunnelFinalNotPositive", replaced(b, "beta: {final: 0.005", "beta: {final: 0"), {"funnels.beta.final", "> 0"}},
+      {"FunnelGrowing", replaced(b, "rate: 0.3}\n  alpha", "rate: -0.3}\n  alpha"),
+       {"funnels.beta.rate", "-0.3", "may not grow"}},
+      {"FunnelOutsideSafety", replaced(b, "beta: {final: 0.005, rate: 0.3}", "beta: {final: 0.005, rate: 0.3, initial_upper: 0.5}"),
+       {"funnels.beta.initial_upper", "0.5", "safety bound"}},
+      {"FunnelFinalAboveInitial", replaced(b, "alpha: {final: 0.012", "alpha: {final: 0.5"),
+       {"funnels.alpha.final", "0.5", "non-increasing"}},
+      {"Assumption1Beta", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [9, 9, 0]}"),
+       {"robots.list[1].pose", "robot 2", "beta(0)", "outside", "by", "Assumption 1"}},
+      {"Assumption1Alpha", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [3.5, 0.5, 0]}"),
+       {"pair (1,2)", "alpha(0)", "outside", "Assumption 1"}},
+      {"WrongDirection", replaced(b, "direction: -1", "direction: 1"), {"pair (1,2)", "Assumption 1", "s = 1"}},
+      {"DirectionMissing", replaced(b, "direction: -1\n", ""), {"direction", "missing"}},
+      {"NegativeGain", replaced(b, "gains: {k1: 2,", "gains: {k1: -2,"), {"robots.defaults.gains.k1", "-2", "> 0"}},
+      {"ZeroGamma", replaced(b, "gains: {sigma: 0.1}", "gains: {gamma: 0}"), {"robots.list[0].gains.gamma", "> 0"}},
+      {"NegativeEps", replaced(b, "eps: 0.01", "eps: -0.01"), {"controller.eps", "> 0"}},
+      {"UnknownTopLevelKey", b + "duraton: 5\n", {"duraton", "unknown key"}},
+      {"UnknownNestedKey", replaced(b, "gains: {k1: 2,", "gains: {kl: 1, k1: 2,"),
+       {"robots.defaults.gains.kl", "unknown key", "k1, k2, gamma, sigma"}},
+      {"NaNValue", replaced(b, "wbar: 0.5", "wbar: .nan"), {"controller.wbar", "nan"}},
+      {"WrongType", replaced(b, "duration: 60", "duration: [60]"), {"duration", "must be a number"}},
+      {"WrongTypeBool", replaced(b, "precision: true", "precision: maybe"), {"controller.precision", "true or false"}},
+      {"PoseWrongLength", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [2, 3]}"),
+       {"robots.list[1].pose", "list of 3 numbers"}},
+      {"DriverWithAlpha", replaced(b, "- {pose: [-2.2, -3, 2*pi/3]}", "- {pose: [-2.2, -3, 2*pi/3], alpha: {max: 1}}"),
+       {"robots.list[4].alpha", "driver"}},
+      {"UnknownMotion", replaced(b, "type: sine_drift", "type: zigzag"), {"target.motion.type", "zigzag"}},
+      {"NoiseInContinuousMode", replaced(b, "  source: ideal", "  source: ideal\n  noise: {phi_std: 0.01}"),
+       {"measurement.noise", "sampled"}},
+      {"NegativeNoise",
+       replaced(replaced(b, "  source: ideal", "  source: ideal\n  noise: {beta_std: -1}"), "mode: continuous", "mode: sampled"),
+       {"measurement.noise.beta_std", "-1", ">= 0"}},
+      {"NegativeDuration", replaced(b, "duration: 60", "duration: -1"), {"duration", "-1", "> 0"}},
+      {"NotYaml", "robots: [unclosed\n", {"not valid YAML"}},
+  };
+}
+
+class ValidationTest : public ::testing::TestWithParam<Rule> {};
+
+TEST_P(ValidationTest, OneLineErrorAndExitCode2) {
+  const Rule& rule = GetParam();
+  const CliResult r = run_cli(rule.yaml);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // exactly one line
+  EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;      // names the file
+  for (const std::string& s : rule.expect) EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in: " << r.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRule, ValidationTest, ::testing::ValuesIn(rules()),
+                         [](const ::testing::TestParamInfo<Rule>& param_info) { return std::string(param_info.param.name); });
+
+TEST(Cli, MissingScenarioFileAndMissingOutputParent) {
+  const std::string cmd = std::string(ENCLOSE_CLI) + " run /nonexistent/x.yaml -q --no-plots 2>/dev/null";
+  const int s1 = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(s1), 2);
+  const CliResult r = run_cli(matlab_text(), "/nonexistent/dir/out");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+TEST(Cli, AGoodScenarioRunsAndWritesItsRunFolder) {
+  const fs::path out = fs::temp_directory_path() / ("enclose_run_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string cmd = std::string(ENCLOSE_CLI) + " run " + ENCLOSE_SOURCE_DIR +
+                          "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out '" + out.string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const char* f : {"config.yaml", "trajectory.csv", "summary.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  const std::string summary = read_file((out / "summary.json").string());
+  EXPECT_NE(summary.find("\"violated_safety\": false"), std::string::npos);
+  EXPECT_NE(summary.find("\"duration_s\": 2.0"), std::string::npos);
+}
+
+}  // namespace
