@@ -19,3 +19,10 @@ enclose_add_test(sim_test
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
 add_dependencies(sim_test enclose)
+
+if(ENCLOSE_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(sim_bench bench/sim_bench.cpp)
+  target_link_libraries(sim_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
+  target_compile_definitions(sim_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,68 @@
+// Speed of the closed loop with ideal measurements. Run:
+//   build/tests/sim_bench --benchmark_filter=Matlab
+// Counters: law evaluations (all robots per evaluation) and accepted steps.
+#include <benchmark/benchmark.h>
+
+#include "enclose/control/enclosing_law.hpp"
+#include "enclose/sim/metrics.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+
+namespace {
+
+using namespace enclose;
+
+sim::Model matlab(double rtol_divisor) {
+  sim::Model m = sim::load_scenario(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
+  m.integrator.rtol /= rtol_divisor;
+  return m;
+}
+
+// The 60 s MATLAB scenario in continuous mode at 10x the scenario's tolerance
+// (the tolerance the self-agreement test compares against), metrics included.
+void BM_MatlabContinuousTightTolerance(benchmark::State& st) {
+  const sim::Model m = matlab(10.0);
+  sim::State last;
+  for (auto _ : st) {
+    sim::MetricsRecorder metrics(m);
+    sim::IdealMeasurementSource source(m);
+    last = sim::simulate(m, source, metrics);
+    benchmark::DoNotOptimize(last.pose.data());
+  }
+  st.counters["law_evaluations"] = static_cast<double>(last.rhs_evaluations);
+  st.counters["steps"] = static_cast<double>(last.steps);
+  st.counters["rtol"] = m.integrator.rtol;
+}
+BENCHMARK(BM_MatlabContinuousTightTolerance)->Unit(benchmark::kMillisecond);
+
+void BM_MatlabContinuousScenarioTolerance(benchmark::State& st) {
+  const sim::Model m = matlab(1.0);
+  sim::State last;
+  for (auto _ : st) {
+    sim::MetricsRecorder metrics(m);
+    sim::IdealMeasurementSource source(m);
+    last = sim::simulate(m, source, metrics);
+  }
+  st.counters["law_evaluations"] = static_cast<double>(last.rhs_evaluations);
+  st.counters["steps"] = static_cast<double>(last.steps);
+}
+BENCHMARK(BM_MatlabContinuousScenarioTolerance)->Unit(benchmark::kMillisecond);
+
+void BM_FollowerLaw(benchmark::State& st) {
+  const sim::Model m = matlab(1.0);
+  control::LawInput in;
+  in.t = 3.0;
+  in.beta = 0.35;
+  in.phi = 0.2;
+  in.phi_next = 0.2 + 2 * M_PI / 5;
+  in.vhat = 0.3;
+  for (auto _ : st) {
+    in.phi += 1e-9;
+    benchmark::DoNotOptimize(control::enclosing_law(m.robots[0].law, in));
+  }
+}
+BENCHMARK(BM_FollowerLaw);
+
+}  // namespace
+
+BENCHMARK_MAIN();
