@@ -5,6 +5,19 @@
 
 namespace enclose::sim {
 
+namespace {
+ConstrainedError constrained(double value, const Bounds& b, const control::FunnelValue& f) {
+  ConstrainedError c;
+  c.value = value;
+  c.e = value - b.desired;
+  c.funnel_lo = -f.lower;
+  c.funnel_hi = f.upper;
+  c.safe_lo = -b.e_lower();
+  c.safe_hi = b.e_upper();
+  return c;
+}
+}  // namespace
+
 FormationErrors formation_errors(const Model& model, double t, const std::vector<Measurement>& truth) {
   const int n = model.n();
   const bool bearing = model.variant == control::Variant::bearing;
@@ -14,23 +27,11 @@ FormationErrors formation_errors(const Model& model, double t, const std::vector
   double sum_e = 0.0, sum_OU = 0.0, sum_OL = 0.0;
   for (int i = 0; i < n; ++i) {
     const RobotSpec& r = model.robots[i];
-    ConstrainedError& c = f.radial[i];
-    c.value = bearing ? truth[i].beta : truth[i].rho;
-    c.e = c.value - r.radial.desired;
-    const control::FunnelValue fv = r.law.radial_funnel.evaluate(t);
-    c.funnel_lo = -fv.lower;
-    c.funnel_hi = fv.upper;
-    c.safe_lo = -r.radial.e_lower();
-    c.safe_hi = r.radial.e_upper();
+    f.radial[i] = constrained(bearing ? truth[i].beta : truth[i].rho, r.radial, r.law.radial_funnel.evaluate(t));
     if (i + 1 < n) {
-      ConstrainedError& a = f.alpha[i];
-      a.value = control::separation_angle(truth[i].phi, truth[i + 1].phi, model.s);
-      a.e = a.value - r.alpha.desired;
       const control::FunnelValue fa = r.law.alpha_funnel.evaluate(t);
-      a.funnel_lo = -fa.lower;
-      a.funnel_hi = fa.upper;
-      a.safe_lo = -r.alpha.e_lower();
-      a.safe_hi = r.alpha.e_upper();
+      const ConstrainedError& a = f.alpha[i] =
+          constrained(control::separation_angle(truth[i].phi, truth[i + 1].phi, model.s), r.alpha, fa);
       sum_e += a.e;
       sum_OU += fa.upper;
       sum_OL += fa.lower;

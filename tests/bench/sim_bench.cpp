@@ -18,10 +18,11 @@ sim::Model matlab(double rtol_divisor) {
   return m;
 }
 
-// The 60 s MATLAB scenario in continuous mode at 10x the scenario's tolerance
-// (the tolerance the self-agreement test compares against), metrics included.
-void BM_MatlabContinuousTightTolerance(benchmark::State& st) {
-  const sim::Model m = matlab(10.0);
+// The 60 s MATLAB scenario in continuous mode, metrics included, at the
+// scenario's tolerance divided by the argument: 10 is the tolerance the
+// self-agreement test compares against (the benchmark target).
+void BM_MatlabContinuous(benchmark::State& st) {
+  const sim::Model m = matlab(static_cast<double>(st.range(0)));
   sim::State last;
   for (auto _ : st) {
     sim::MetricsRecorder metrics(m);
@@ -33,20 +34,7 @@ void BM_MatlabContinuousTightTolerance(benchmark::State& st) {
   st.counters["steps"] = static_cast<double>(last.steps);
   st.counters["rtol"] = m.integrator.rtol;
 }
-BENCHMARK(BM_MatlabContinuousTightTolerance)->Unit(benchmark::kMillisecond);
-
-void BM_MatlabContinuousScenarioTolerance(benchmark::State& st) {
-  const sim::Model m = matlab(1.0);
-  sim::State last;
-  for (auto _ : st) {
-    sim::MetricsRecorder metrics(m);
-    sim::IdealMeasurementSource source(m);
-    last = sim::simulate(m, source, metrics);
-  }
-  st.counters["law_evaluations"] = static_cast<double>(last.rhs_evaluations);
-  st.counters["steps"] = static_cast<double>(last.steps);
-}
-BENCHMARK(BM_MatlabContinuousScenarioTolerance)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MatlabContinuous)->ArgName("rtol_divisor")->Arg(1)->Arg(10)->Unit(benchmark::kMillisecond);
 
 void BM_FollowerLaw(benchmark::State& st) {
   const sim::Model m = matlab(1.0);
