@@ -25,6 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(control)
+add_subdirectory(perception)
 add_subdirectory(sim)
 add_subdirectory(tools)
 

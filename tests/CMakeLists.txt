@@ -13,6 +13,11 @@ enclose_add_test(control_test
   SOURCES control/barrier_test.cpp control/lyapunov_test.cpp
   LIBS enclose::control)
 
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+enclose_add_test(perception_test
+  SOURCES perception/camera_test.cpp
+  LIBS enclose::perception opencv_core opencv_calib3d)
+
 enclose_add_test(sim_test
   SOURCES sim/simulation_test.cpp sim/validation_test.cpp
   LIBS enclose::sim)

@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// The camera model shared by the renderer and perception (no OpenGL here):
+/// pinhole intrinsics in OpenCV's pixel convention (pixel centres at integer
+/// coordinates), plumb_bob distortion, and the pan-tilt mount at the sensor point.
+
+#include <Eigen/Geometry>
+
+namespace enclose::perception {
+
+/// Pinhole intrinsics (OpenCV convention: u = fx x + cx, the first pixel's centre at 0).
+struct Intrinsics {
+  int width = 640;
+  int height = 480;
+  double fx = 320.0;
+  double fy = 320.0;
+  double cx = 319.5;
+  double cy = 239.5;
+
+  /// Intrinsics with a given horizontal field of view [rad], square pixels, centred.
+  static Intrinsics from_horizontal_fov(int width, int height, double hfov_rad);
+  double horizontal_fov() const;
+};
+
+/// plumb_bob (Brown-Conrady) coefficients, OpenCV's order k1, k2, p1, p2, k3.
+struct Distortion {
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+  bool any() const { return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0; }
+};
+
+struct CameraModel {
+  Intrinsics intrinsics;
+  Distortion distortion;
+
+  /// Normalised image coordinates (X/Z, Y/Z) to distorted normalised coordinates.
+  Eigen::Vector2d distort(const Eigen::Vector2d& xy) const;
+  /// Inverse of distort() by Newton's method (to 1e-12 in normalised units).
+  Eigen::Vector2d undistort(const Eigen::Vector2d& xy_distorted) const;
+  /// A point in the optical frame (z forward, x right, y down) to pixels; Z > 0 expected.
+  Eigen::Vector2d project(const Eigen::Vector3d& p_C) const;
+  /// A pixel to the unit ray through it in the optical frame.
+  Eigen::Vector3d back_project(const Eigen::Vector2d& px) const;
+};
+
+/// The pan-tilt camera pose: yaw (heading + pan) about the world's vertical, then
+/// tilt (positive looks down), at the sensor point raised to `height`.
+/// Returns T_WC: optical frame to world (REP-103: x east, y north, z up).
+Eigen::Isometry3d camera_to_world(const Eigen::Vector2d& p_WS, double height, double yaw_rad, double tilt_rad);
+
+}  // namespace enclose::perception
