@@ -15,7 +15,7 @@ enclose_add_test(control_test
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp
   LIBS enclose::perception opencv_core opencv_calib3d)
 
 enclose_add_test(sim_test

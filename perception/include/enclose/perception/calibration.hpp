@@ -1,0 +1,31 @@
+#pragma once
+/// @file
+/// Camera calibration files: ROS camera_info YAML (read with yaml-cpp, which is
+/// what ROS writes) and OpenCV FileStorage YAML (as OpenCV's calibration sample
+/// writes it: %YAML:1.0, opencv-matrix nodes). plumb_bob distortion only.
+
+#include <stdexcept>
+#include <string>
+
+#include "enclose/perception/camera.hpp"
+
+namespace enclose::perception {
+
+/// A malformed or inconsistent calibration: the message is one line naming the
+/// file, the field, the value and the rule.
+class CalibrationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parses calibration text; the format is recognised from the content.
+/// `name` stands in for the file name in messages.
+CameraModel parse_calibration(const std::string& text, const std::string& name);
+
+/// Reads a calibration file of either format.
+CameraModel load_calibration(const std::string& path);
+
+/// Writes a ROS camera_info YAML for `camera` (camera_name as given).
+std::string ros_camera_info_yaml(const CameraModel& camera, const std::string& camera_name);
+
+}  // namespace enclose::perception

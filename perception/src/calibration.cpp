@@ -1,0 +1,170 @@
+#include "enclose/perception/calibration.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <vector>
+
+namespace enclose::perception {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& file, const std::string& field, const std::string& value,
+                       const std::string& rule) {
+  throw CalibrationError(file + ": " + field + (value.empty() ? "" : " = " + value) + ": " + rule);
+}
+
+std::string list_str(const std::vector<double>& v) {
+  std::ostringstream o;
+  o << "[";
+  for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+  o << "]";
+  return o.str();
+}
+
+// The checks both formats share, on the values as read.
+CameraModel assemble(const std::string& file, int width, int height, const std::vector<double>& K,
+                     const std::vector<double>& D, const std::string& model_name, const char* k_field,
+                     const char* d_field) {
+  if (width <= 0) fail(file, "image_width", std::to_string(width), "must be > 0");
+  if (height <= 0) fail(file, "image_height", std::to_string(height), "must be > 0");
+  if (K.size() != 9) fail(file, k_field, list_str(K), "must hold 9 numbers (3x3)");
+  for (double v : K)
+    if (!std::isfinite(v)) fail(file, k_field, list_str(K), "must be finite");
+  if (!(K[0] > 0 && K[4] > 0)) fail(file, k_field, list_str(K), "fx and fy must be > 0");
+  if (K[1] != 0 || K[3] != 0 || K[6] != 0 || K[7] != 0 || K[8] != 1)
+    fail(file, k_field, list_str(K), "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)");
+  if (!model_name.empty() && model_name != "plumb_bob")
+    fail(file, "distortion_model", "'" + model_name + "'", "only plumb_bob is supported");
+  if (!D.empty() && D.size() != 5 && D.size() != 4)
+    fail(file, d_field, list_str(D), "plumb_bob takes 5 coefficients k1, k2, p1, p2, k3 (or 4 without k3)");
+  for (double v : D)
+    if (!std::isfinite(v)) fail(file, d_field, list_str(D), "must be finite");
+  CameraModel cam;
+  cam.intrinsics = Intrinsics{width, height, K[0], K[4], K[2], K[5]};
+  if (!(K[2] > -0.5 && K[2] < width - 0.5 && K[5] > -0.5 && K[5] < height - 0.5))
+    fail(file, k_field, list_str(K), "the principal point (cx, cy) must lie inside the image");
+  if (D.size() >= 4) cam.distortion = Distortion{D[0], D[1], D[2], D[3], D.size() == 5 ? D[4] : 0.0};
+  return cam;
+}
+
+std::vector<double> ros_matrix(const std::string& file, const YAML::Node& root, const char* key, int rows, int cols,
+                               bool required) {
+  const YAML::Node n = root[key];
+  if (!n.IsDefined()) {
+    if (required) fail(file, key, "", "missing (required)");
+    return {};
+  }
+  if (!n.IsMap() || !n["data"].IsSequence()) fail(file, key, "", "must be a mapping with rows, cols and data");
+  std::vector<double> data;
+  try {
+    data = n["data"].as<std::vector<double>>();
+  } catch (const YAML::Exception&) {
+    fail(file, std::string(key) + ".data", "", "must be a list of numbers");
+  }
+  const int r = n["rows"].IsDefined() ? n["rows"].as<int>() : rows;
+  const int c = n["cols"].IsDefined() ? n["cols"].as<int>() : cols;
+  if (static_cast<int>(data.size()) != r * c)
+    fail(file, std::string(key) + ".data", list_str(data),
+         "holds " + std::to_string(data.size()) + " numbers but rows x cols = " + std::to_string(r * c));
+  if (rows > 0 && (r != rows || c != cols))
+    fail(file, std::string(key), std::to_string(r) + "x" + std::to_string(c),
+         "must be " + std::to_string(rows) + "x" + std::to_string(cols));
+  return data;
+}
+
+CameraModel parse_ros(const std::string& text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    fail(file, "line " + std::to_string(e.mark.line + 1), "", "not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) fail(file, "(top level)", "", "must be a ROS camera_info mapping");
+  try {
+    if (!root["image_width"].IsDefined()) fail(file, "image_width", "", "missing (required)");
+    if (!root["image_height"].IsDefined()) fail(file, "image_height", "", "missing (required)");
+    const int w = root["image_width"].as<int>(), h = root["image_height"].as<int>();
+    const std::vector<double> K = ros_matrix(file, root, "camera_matrix", 3, 3, true);
+    const std::vector<double> D = ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
+    const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
+    return assemble(file, w, h, K, D, model, "camera_matrix.data", "distortion_coefficients.data");
+  } catch (const YAML::Exception& e) {
+    fail(file, "line " + std::to_string(e.mark.line + 1), "", e.msg);
+  }
+}
+
+CameraModel parse_opencv(const std::string& text, const std::string& file) {
+  cv::FileStorage fs;
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception& e) {
+    fail(file, "(file)", "", std::string("not a readable OpenCV FileStorage YAML: ") + e.err);
+  }
+  if (!fs.isOpened()) fail(file, "(file)", "", "not a readable OpenCV FileStorage YAML");
+  auto read_int = [&](const char* key) {
+    const cv::FileNode n = fs[key];
+    if (n.empty()) fail(file, key, "", "missing (required)");
+    if (!n.isInt()) fail(file, key, "", "must be an integer");
+    return static_cast<int>(n);
+  };
+  auto read_mat = [&](const char* key, bool required) {
+    cv::Mat m;
+    const cv::FileNode n = fs[key];
+    if (n.empty()) {
+      if (required) fail(file, key, "", "missing (required)");
+      return std::vector<double>{};
+    }
+    try {
+      n >> m;
+    } catch (const cv::Exception& e) {
+      fail(file, key, "", std::string("must be an opencv-matrix: ") + e.err);
+    }
+    if (m.empty()) fail(file, key, "", "must be an opencv-matrix");
+    m.convertTo(m, CV_64F);
+    return std::vector<double>(m.begin<double>(), m.end<double>());
+  };
+  const int w = read_int("image_width"), h = read_int("image_height");
+  const std::vector<double> K = read_mat("camera_matrix", true);
+  const std::vector<double> D = read_mat("distortion_coefficients", false);
+  return assemble(file, w, h, K, D, "", "camera_matrix", "distortion_coefficients");
+}
+
+}  // namespace
+
+CameraModel parse_calibration(const std::string& text, const std::string& name) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) fail(name, "(file)", "", "is empty");
+  // OpenCV's writer starts with the %YAML:1.0 directive and tags matrices opencv-matrix.
+  const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
+  return opencv ? parse_opencv(text, name) : parse_ros(text, name);
+}
+
+CameraModel load_calibration(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CalibrationError(path + ": cannot open the calibration file (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_calibration(text.str(), path);
+}
+
+std::string ros_camera_info_yaml(const CameraModel& cam, const std::string& camera_name) {
+  const Intrinsics& k = cam.intrinsics;
+  const Distortion& d = cam.distortion;
+  std::ostringstream o;
+  o.precision(17);
+  o << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << camera_name
+    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", "
+    << k.cy << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: ["
+    << d.k1 << ", " << d.k2 << ", " << d.p1 << ", " << d.p2 << ", " << d.k3
+    << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
+    << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy
+    << ", " << k.cy << ", 0, 0, 0, 1, 0]\n";
+  return o.str();
+}
+
+}  // namespace enclose::perception

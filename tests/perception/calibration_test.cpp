@@ -1,0 +1,124 @@
+#include "enclose/perception/calibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+namespace enclose::perception {
+namespace {
+
+const char* kRos = R"(image_width: 640
+image_height: 480
+camera_name: head_camera
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [321.5, 0, 318.25, 0, 320.75, 241.5, 0, 0, 1]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.28, 0.09, 0.001, -0.0005, -0.012]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [321.5, 0, 318.25, 0, 0, 320.75, 241.5, 0, 0, 0, 1, 0]
+)";
+
+// What OpenCV's calibration sample writes, produced by OpenCV itself.
+std::string opencv_file(bool with_distortion) {
+  cv::FileStorage fs("calib.yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  fs << "image_width" << 800 << "image_height" << 600;
+  fs << "camera_matrix" << cv::Mat(cv::Matx33d(500.5, 0, 401.0, 0, 499.5, 298.0, 0, 0, 1));
+  if (with_distortion) fs << "distortion_coefficients" << cv::Mat(cv::Matx<double, 5, 1>(0.1, -0.02, 0.0, 0.001, 0.0));
+  return fs.releaseAndGetString();
+}
+
+TEST(Calibration, RosCameraInfoWithDistortion) {
+  const CameraModel c = parse_calibration(kRos, "head.yaml");
+  EXPECT_EQ(c.intrinsics.width, 640);
+  EXPECT_EQ(c.intrinsics.height, 480);
+  EXPECT_DOUBLE_EQ(c.intrinsics.fx, 321.5);
+  EXPECT_DOUBLE_EQ(c.intrinsics.fy, 320.75);
+  EXPECT_DOUBLE_EQ(c.intrinsics.cx, 318.25);
+  EXPECT_DOUBLE_EQ(c.intrinsics.cy, 241.5);
+  EXPECT_DOUBLE_EQ(c.distortion.k1, -0.28);
+  EXPECT_DOUBLE_EQ(c.distortion.k3, -0.012);
+}
+
+TEST(Calibration, RosCameraInfoWithoutDistortionAndRoundTrip) {
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  const CameraModel back = parse_calibration(ros_camera_info_yaml(cam, "sim"), "sim.yaml");
+  EXPECT_DOUBLE_EQ(back.intrinsics.fx, cam.intrinsics.fx);
+  EXPECT_DOUBLE_EQ(back.intrinsics.cx, cam.intrinsics.cx);
+  EXPECT_FALSE(back.distortion.any());
+}
+
+TEST(Calibration, OpenCvFileStorageWithAndWithoutDistortion) {
+  const CameraModel a = parse_calibration(opencv_file(true), "cv.yaml");
+  EXPECT_EQ(a.intrinsics.width, 800);
+  EXPECT_DOUBLE_EQ(a.intrinsics.fx, 500.5);
+  EXPECT_DOUBLE_EQ(a.intrinsics.cy, 298.0);
+  EXPECT_DOUBLE_EQ(a.distortion.k1, 0.1);
+  EXPECT_DOUBLE_EQ(a.distortion.p2, 0.001);
+  const CameraModel b = parse_calibration(opencv_file(false), "cv.yaml");
+  EXPECT_FALSE(b.distortion.any());
+}
+
+struct Bad {
+  const char* name;
+  std::string text;
+  std::vector<std::string> expect;
+};
+
+std::string ros_with(const std::string& from, const std::string& to) {
+  std::string t = kRos;
+  t.replace(t.find(from), from.size(), to);
+  return t;
+}
+
+class BadCalibration : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(BadCalibration, OneLineErrorNamingFieldAndRule) {
+  const Bad& b = GetParam();
+  try {
+    parse_calibration(b.text, "bad.yaml");
+    FAIL() << "accepted";
+  } catch (const CalibrationError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    EXPECT_EQ(m.rfind("bad.yaml: ", 0), 0u) << m;
+    for (const std::string& s : b.expect) EXPECT_NE(m.find(s), std::string::npos) << "'" << s << "' not in " << m;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Rules, BadCalibration,
+    ::testing::Values(
+        Bad{"Empty", "  \n", {"empty"}},
+        Bad{"NotYaml", "image_width: [640\n", {"not valid YAML"}},
+        Bad{"MissingWidth", ros_with("image_width: 640\n", ""), {"image_width", "missing"}},
+        Bad{"ZeroHeight", ros_with("image_height: 480", "image_height: 0"), {"image_height", "> 0"}},
+        Bad{"CountMismatch", ros_with("data: [321.5, 0, 318.25, 0, 320.75, 241.5, 0, 0, 1]", "data: [321.5, 0, 318.25]"),
+            {"camera_matrix.data", "rows x cols = 9"}},
+        Bad{"NegativeFocal", ros_with("data: [321.5, 0, 318.25", "data: [-321.5, 0, 318.25"), {"camera_matrix.data", "fx and fy"}},
+        Bad{"Skew", ros_with("data: [321.5, 0, 318.25", "data: [321.5, 2, 318.25"), {"no skew"}},
+        Bad{"PrincipalPointOutside", ros_with("318.25, 0, 320.75", "918.25, 0, 320.75"), {"principal point"}},
+        Bad{"OtherModel", ros_with("plumb_bob", "rational_polynomial"), {"distortion_model", "plumb_bob"}},
+        Bad{"WrongDistortionCount",
+            ros_with("cols: 5\n  data: [-0.28, 0.09, 0.001, -0.0005, -0.012]", "cols: 3\n  data: [-0.28, 0.09, 0.001]"),
+            {"distortion_coefficients.data", "5 coefficients"}},
+        Bad{"OpenCvMissingMatrix", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n", {"camera_matrix", "missing"}}),
+    [](const ::testing::TestParamInfo<Bad>& param_info) { return std::string(param_info.param.name); });
+
+TEST(Calibration, MissingFile) {
+  EXPECT_THROW(load_calibration("/nonexistent/calib.yaml"), CalibrationError);
+}
+
+}  // namespace
+}  // namespace enclose::perception
