@@ -142,9 +142,13 @@ Command add_run_command(CLI::App& app) {
     std::ofstream csv(out / "trajectory.csv");
     if (!csv) throw std::runtime_error((out / "trajectory.csv").string() + ": cannot write");
     sim::TrajectoryCsvWriter writer(csv);
+    std::ofstream events_file(out / "events.csv");
+    if (!events_file) throw std::runtime_error((out / "events.csv").string() + ": cannot write");
+    sim::EventLogWriter events(events_file);
     sim::MetricsRecorder metrics(model);
     sim::ObserverList observers;
     observers.add(writer);
+    observers.add(events);
     observers.add(metrics);
     std::unique_ptr<Progress> progress;
     if (!opt->quiet && isatty(STDERR_FILENO)) {
@@ -162,6 +166,7 @@ Command add_run_command(CLI::App& app) {
     info.interrupted = g_stop.load();
     progress.reset();
     csv.flush();
+    events_file.flush();
     const nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
     write_text(out / "summary.json", summary.dump(2) + "\n");
     if (!opt->no_plots && !info.interrupted) make_plots(out, opt->quiet);
@@ -174,7 +179,7 @@ Command add_run_command(CLI::App& app) {
                 << "tail |e|   " << summary.value("max_abs_e_beta_tail", summary.value("max_abs_e_rho_tail", 0.0))
                 << " (radial), " << summary["max_abs_e_alpha_tail"].get<double>() << " rad (alpha), last "
                 << summary["tail_window_s"].get<double>() << " s\n"
-                << "results    " << out.string() << "/ (config.yaml, trajectory.csv, summary.json"
+                << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
                 << (opt->no_plots ? "" : ", *.png") << ")\n";
     }
     if (info.interrupted) {

@@ -65,6 +65,30 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
   if (++rows_ % flush_every_ == 0) out_.flush();
 }
 
+EventLogWriter::EventLogWriter(std::ostream& out) : out_(out) {
+  out_ << "t,robot,event,e_measured,funnel_lo,funnel_hi\n";
+}
+
+void EventLogWriter::observe(const Model& model, const Snapshot& snap) {
+  // Output samples re-show a command already seen (or re-evaluate it): events are
+  // taken from the counted law evaluations only.
+  if (snap.is_output) return;
+  const std::string radial = model.variant == control::Variant::bearing ? "guard_beta" : "guard_rho";
+  char buf[160];
+  for (std::size_t i = 0; i < snap.law.size(); ++i) {
+    const control::LawOutput& l = snap.law[i];
+    auto row = [&](const std::string& kind, double e, const control::FunnelValue& f) {
+      std::snprintf(buf, sizeof buf, "%.6f,%zu,%s,%.10g,%.10g,%.10g\n", snap.t, i + 1, kind.c_str(), e, -f.lower,
+                    f.upper);
+      out_ << buf;
+      ++rows_;
+    };
+    if (l.invalid_input) row("invalid_measurement", 0.0, l.radial_funnel);
+    if (l.radial_guarded) row(radial, l.e_radial, l.radial_funnel);
+    if (l.alpha_guarded) row("guard_alpha", l.e_alpha, l.alpha_funnel);
+  }
+}
+
 namespace {
 // JSON has no infinity; an extreme that was never set is reported as null.
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }

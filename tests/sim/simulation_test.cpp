@@ -137,9 +137,24 @@ TEST(SampledMode, NoiseIsSeededAndGuardEventsAreCountedNeverNaN) {
   sub("control_rate: 30", "control_rate: 30\n  prediction_substeps: 4");
   sub("duration: 200", "duration: 30");
   const Model m = parse_scenario(text, "noisy.yaml");
-  const RunResult a = run(m), b = run(m);
-  std::int64_t guard = 0;
-  for (const EventCounts& e : a.state.events) guard += e.guard_radial + e.guard_alpha;
+  const RunResult a = run(m);
+  // The same run again, this time also writing the event log.
+  RunResult b{m, {}, std::make_unique<MetricsRecorder>(m)};
+  std::ostringstream log;
+  EventLogWriter events(log);
+  ObserverList both;
+  both.add(*b.metrics);
+  both.add(events);
+  IdealMeasurementSource source(m);
+  b.state = simulate(m, source, both);
+  std::int64_t guard = 0, invalid = 0;
+  for (const EventCounts& e : a.state.events) {
+    guard += e.guard_radial + e.guard_alpha;
+    invalid += e.invalid_measurement;
+  }
+  EXPECT_EQ(events.rows(), guard + invalid);  // every counted event is logged, once
+  const std::string log_text = log.str();
+  EXPECT_EQ(std::count(log_text.begin(), log_text.end(), '\n'), guard + invalid + 1);
   // With 0.02 rad noise the late funnel (0.03 / 0.05) is often crossed by the measured error.
   EXPECT_GT(guard, 0);
   EXPECT_FALSE(a.metrics->non_finite_command);

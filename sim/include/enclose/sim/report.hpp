@@ -27,6 +27,21 @@ class TrajectoryCsvWriter final : public Observer {
   long rows_ = 0;
 };
 
+/// Writes one CSV row per closed-loop event (events.csv): each time the barrier
+/// guard held a measured error inside its funnel, and each unusable measurement.
+/// Rows come from the law evaluations the run's counters count, so the file and
+/// summary.json agree.
+class EventLogWriter final : public Observer {
+ public:
+  explicit EventLogWriter(std::ostream& out);
+  void observe(const Model& model, const Snapshot& snap) override;
+  long rows() const { return rows_; }
+
+ private:
+  std::ostream& out_;
+  long rows_ = 0;
+};
+
 /// Everything summary.json holds.
 struct RunInfo {
   double wall_time_s = 0.0;
