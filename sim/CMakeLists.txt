@@ -2,6 +2,7 @@ add_library(enclose_sim
   src/model.cpp
   src/dynamics.cpp
   src/simulator.cpp
+  src/formation.cpp
   src/metrics.cpp
   src/scenario.cpp
   src/report.cpp)

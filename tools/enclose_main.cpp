@@ -6,7 +6,6 @@
 int main(int argc, char** argv) {
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
-  std::vector<std::pair<CLI::App*, enclose::tools::Command>> commands;
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
   try {
     app.parse(argc, argv);

@@ -31,7 +31,7 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
   if (!snap.is_output) return;
   if (rows_ == 0) out_ << header(model) << '\n';
   const bool bearing = model.variant == control::Variant::bearing;
-  const FormationErrors f = formation_errors(model, snap.t, snap.truth);
+  const FormationErrors& f = snap.errors;
   char buf[64];
   auto put = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.10g", v);

@@ -164,10 +164,6 @@ class Reader {
   std::string file_;
 };
 
-struct BoundsOverride {
-  Bounds b;
-};
-
 Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path, Bounds base) {
   if (!n.IsDefined()) return base;
   r.allow_only(n, path, {"min", "desired", "max"});
@@ -256,17 +252,16 @@ control::Funnel make_funnel(const FunnelSpec& f, const Bounds& b, bool precision
 
 void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, const std::string& robot,
                   const std::string& path, const char* what) {
-  const std::string fp = path;
-  if (!(f.upper.final > 0)) r.fail(fp + ".final", num_str(f.upper.final), std::string("must be > 0 (") + what + " funnel)");
-  if (!(f.upper.rate >= 0)) r.fail(fp + ".rate", num_str(f.upper.rate), "must be >= 0 (funnels may not grow)");
+  if (!(f.upper.final > 0)) r.fail(path + ".final", num_str(f.upper.final), std::string("must be > 0 (") + what + " funnel)");
+  if (!(f.upper.rate >= 0)) r.fail(path + ".rate", num_str(f.upper.rate), "must be >= 0 (funnels may not grow)");
   auto side = [&](const control::ExponentialBound& e, double safety, const char* key) {
     if (!(e.initial > 0))
-      r.fail(fp + "." + key, num_str(e.initial), "must be > 0");
+      r.fail(path + "." + key, num_str(e.initial), "must be > 0");
     if (e.initial > safety * (1 + 1e-12))
-      r.fail(fp + "." + key, num_str(e.initial),
+      r.fail(path + "." + key, num_str(e.initial),
              robot + ": must not exceed its safety bound " + num_str(safety) + " (funnel inside the safety constraint)");
     if (e.final > e.initial * (1 + 1e-12))
-      r.fail(fp + ".final", num_str(e.final),
+      r.fail(path + ".final", num_str(e.final),
              robot + ": must not exceed the initial width " + num_str(e.initial) + " (funnels are non-increasing)");
   };
   side(f.upper, b.e_upper(), "initial_upper");

@@ -67,6 +67,7 @@ class Loop {
     snap_.truth.resize(pose.size());
     for (std::size_t i = 0; i < pose.size(); ++i)
       snap_.truth[i] = true_measurement(model_, pose[i], snap_.target);
+    snap_.errors = formation_errors(model_, t, snap_.truth);
     snap_.is_output = is_output;
     observer_.observe(model_, snap_);
   }

@@ -129,7 +129,6 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
     return -f.lower + (f.upper + f.lower) * (0.01 + 0.98 * u01(rng));
   };
 
-  int checked = 0;
   for (int k = 0; k < 3000; ++k) {
     World w;
     w.t = 30.0 * u01(rng) * u01(rng);  // more weight on early times, where funnels move fastest
@@ -196,9 +195,7 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
     ASSERT_NEAR(Vdot_measured, Vdot_proof, 1e-4 * scale)
         << "case " << k << " t=" << w.t << " e_r=" << e_r << " e_a=" << e_a;
     ASSERT_LT(Vdot_measured, bound + 1e-4 * scale) << "case " << k;
-    ++checked;
   }
-  EXPECT_EQ(checked, 3000);
 }
 
 INSTANTIATE_TEST_SUITE_P(

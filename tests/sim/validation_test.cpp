@@ -63,7 +63,7 @@ std::vector<Rule> rules() {
       "    - {pose: [-2.2, -3, 2*pi/3]}\n", "");
   return {
       {"OneRobot",
-       replaced(replaced(two_robots, "    - {pose: [2, 3, 0]}\n", ""), "", ""),
+       replaced(two_robots, "    - {pose: [2, 3, 0]}\n", ""),
        {"robots.list", "1 robot(s)", "n >= 2"}},
       {"ZeroSensorOffset", replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"),
        {"robots.sensor_offset", "= 0", "nonzero"}},

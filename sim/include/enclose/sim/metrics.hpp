@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Formation errors from the true geometry, and the run's safety / precision
-/// metrics accumulated over every integrator point and output sample.
+/// The run's safety / precision metrics accumulated over every integrator point
+/// and output sample.
 
 #include <limits>
 #include <string>
@@ -10,25 +10,6 @@
 #include "enclose/sim/simulator.hpp"
 
 namespace enclose::sim {
-
-/// One constrained error at one time: its value, its funnel (precision) and
-/// its constant safety bounds, all as bounds on the error e.
-struct ConstrainedError {
-  double value = 0.0;   ///< the angle (or range) itself
-  double e = 0.0;       ///< value - desired
-  double funnel_lo = 0.0, funnel_hi = 0.0;  ///< -OL(t), OU(t)
-  double safe_lo = 0.0, safe_hi = 0.0;      ///< -eL, eU
-};
-
-/// Robot i's radial error (beta or rho) and pair (i, i+1)'s separation error;
-/// pair n is the closing pair alpha_{n,1} of (10), whose funnel is implied by the
-/// others: e_{n,1} = -sum e_i lies in (-sum OU_i, sum OL_i).
-struct FormationErrors {
-  std::vector<ConstrainedError> radial;
-  std::vector<ConstrainedError> alpha;
-};
-
-FormationErrors formation_errors(const Model& model, double t, const std::vector<Measurement>& truth);
 
 /// Extremes of one constrained error over a run.
 struct ErrorStats {

@@ -9,6 +9,7 @@
 
 #include "enclose/control/enclosing_law.hpp"
 #include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/formation.hpp"
 #include "enclose/sim/model.hpp"
 #include "enclose/sim/state.hpp"
 
@@ -22,6 +23,7 @@ struct Snapshot {
   std::vector<double> vhat;
   std::vector<Measurement> truth;        ///< exact geometry at t
   std::vector<control::LawOutput> law;   ///< the command in force at t
+  FormationErrors errors;                ///< from `truth`, computed once for every observer
   bool is_output = false;  ///< on the output grid (a trajectory row); else an integrator point
 };
 
