@@ -26,6 +26,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(control)
 add_subdirectory(perception)
+add_subdirectory(render)
 add_subdirectory(sim)
 add_subdirectory(tools)
 

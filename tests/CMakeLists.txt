@@ -31,3 +31,10 @@ if(ENCLOSE_BUILD_BENCHMARKS)
   target_link_libraries(sim_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
   target_compile_definitions(sim_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc)
+enclose_add_test(render_test
+  SOURCES render/render_test.cpp
+  LIBS enclose::render opencv_core opencv_calib3d opencv_imgproc)
+# The projection and warp tests read the renderer's internal render-target maths.
+target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)

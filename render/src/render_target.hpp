@@ -1,0 +1,71 @@
+#pragma once
+// The undistorted image the GL pipeline draws (larger than the camera image when the
+// camera has distortion, so that the warp has every pixel it needs), its projection,
+// and the cached warp from it to the distorted camera image.
+#include <array>
+#include <vector>
+#include <opencv2/core.hpp>
+
+#include "enclose/render/scene.hpp"
+
+namespace enclose::render {
+
+struct RenderTarget {
+  perception::Intrinsics K;  ///< pinhole intrinsics of the drawn image
+  int offset_u = 0, offset_v = 0;  ///< where the camera image's principal point moved
+  bool distorted = false;
+  double near_m = 0.02, far_m = 300.0;
+
+  static RenderTarget for_camera(const Camera& camera);
+
+  /// Camera (OpenCV optical frame) to GL clip coordinates; window x = u + 1/2, y = v + 1/2.
+  Eigen::Matrix4d clip_from_camera() const;
+  /// NDC depth = depth_a() + depth_b() / Z.
+  double depth_a() const { return (far_m + near_m) / (far_m - near_m); }
+  double depth_b() const { return -2.0 * far_m * near_m / (far_m - near_m); }
+  /// Window-coordinate rectangle {x0, y0, x1, y1} that holds the cylinder's image (with
+  /// a 2 px margin for its fringe), clipped to the target; empty when out of view.
+  std::array<double, 4> proxy_rectangle(const Cylinder& c, const Eigen::Isometry3d& T_CW) const;
+  /// Window-coordinate bounds {x0, y0, x1, y1} of the horizontal circle (center, radius)
+  /// at height z; false when part of it is behind the near plane.
+  bool circle_bounds(const Eigen::Vector2d& center, double radius, double z, const Eigen::Isometry3d& T_CW,
+                     std::array<double, 4>& bounds) const;
+};
+
+/// A horizontal band of window rows [y0, y1) of a cylinder's proxy rectangle and the
+/// shader work it needs.
+struct RowBand {
+  int y0 = 0, y1 = 0;
+  bool rims = false;  ///< a rim (top or bottom ellipse) passes through it
+  bool tags = false;  ///< the tag ring passes through it
+};
+
+/// Splits the proxy rectangle's rows into bands so that the expensive shader variants
+/// run only where rims or tags are.
+std::vector<RowBand> row_bands(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,
+                               const std::array<double, 4>& proxy);
+
+/// For each camera pixel, where to sample the drawn image: x and y maps (CV_32FC1) for
+/// each of 2 x 2 sub-pixel positions (+-1/4 px), in the order x0, y0, x1, y1, ...
+struct DistortionWarp {
+  std::vector<cv::Mat> maps;
+};
+
+/// Builds the warp for a camera once and reuses it while the camera model is unchanged.
+class DistortionWarpCache {
+ public:
+  const DistortionWarp& get(const perception::CameraModel& model, const RenderTarget& rt);
+
+ private:
+  perception::CameraModel model_;
+  int offset_u_ = -1, offset_v_ = -1;
+  DistortionWarp warp_;
+};
+
+/// The warp itself: camera pixel position -> drawn-image pixel through the exact inverse
+/// of plumb_bob (CameraModel::undistort). `offsets`: the sub-pixel positions sampled.
+DistortionWarp make_distortion_warp(const perception::CameraModel& model, const RenderTarget& rt,
+                                    const std::vector<cv::Point2d>& offsets = {{-0.25, -0.25}, {0.25, -0.25},
+                                                                               {-0.25, 0.25}, {0.25, 0.25}});
+
+}  // namespace enclose::render

@@ -1,0 +1,426 @@
+#include "enclose/render/renderer.hpp"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "enclose/render/geometry.hpp"
+#include "gl_api.hpp"
+#include "render_target.hpp"
+#include "shaders.hpp"
+
+namespace enclose::render {
+
+const char* antialiasing_name(Antialiasing a) {
+  switch (a) {
+    case Antialiasing::none: return "none";
+    case Antialiasing::analytic: return "analytic";
+    case Antialiasing::msaa4: return "msaa4";
+  }
+  return "?";
+}
+
+Antialiasing parse_antialiasing(const std::string& name) {
+  if (name == "none") return Antialiasing::none;
+  if (name == "analytic") return Antialiasing::analytic;
+  if (name == "msaa4") return Antialiasing::msaa4;
+  throw std::invalid_argument("antialiasing = '" + name + "': must be none, analytic or msaa4");
+}
+
+namespace {
+
+
+GLuint compile(const GlApi& gl, GLenum type, const char* source) {
+  const GLuint shader = gl.CreateShader(type);
+  gl.ShaderSource(shader, 1, &source, nullptr);
+  gl.CompileShader(shader);
+  GLint ok = 0;
+  gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
+    gl.DeleteShader(shader);
+    std::string one_line(log);
+    std::replace(one_line.begin(), one_line.end(), '\n', ' ');
+    throw GlError("shader compilation failed: " + one_line);
+  }
+  return shader;
+}
+
+GLuint link(const GlApi& gl, const char* vertex, const char* fragment) {
+  const GLuint vs = compile(gl, GL_VERTEX_SHADER, vertex);
+  const GLuint fs = compile(gl, GL_FRAGMENT_SHADER, fragment);
+  const GLuint program = gl.CreateProgram();
+  gl.AttachShader(program, vs);
+  gl.AttachShader(program, fs);
+  gl.LinkProgram(program);
+  gl.DeleteShader(vs);
+  gl.DeleteShader(fs);
+  GLint ok = 0;
+  gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
+    gl.DeleteProgram(program);
+    throw GlError(std::string("shader link failed: ") + log);
+  }
+  return program;
+}
+
+/// Uniform locations looked up once per program.
+class Uniforms {
+ public:
+  Uniforms(const GlApi& gl, GLuint program) : gl_(gl), program_(program) {}
+  GLint operator[](const char* name) {
+    auto it = cache_.find(name);
+    if (it != cache_.end()) return it->second;
+    return cache_[name] = gl_.GetUniformLocation(program_, name);
+  }
+
+ private:
+  const GlApi& gl_;
+  GLuint program_;
+  std::map<std::string, GLint> cache_;
+};
+
+std::array<float, 16> to_gl(const Eigen::Matrix4d& m) {
+  std::array<float, 16> out{};
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) out[c * 4 + r] = static_cast<float>(m(r, c));
+  return out;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  RendererOptions options;
+  std::unique_ptr<GlContext> context;
+  GlApi gl;
+  GLuint surface_program = 0;
+  std::unique_ptr<Uniforms> surface_uniforms;
+  /// Cylinder shader variants, index rims * 2 + tags.
+  std::array<GLuint, 4> cylinder_programs{};
+  std::array<std::unique_ptr<Uniforms>, 4> cylinder_uniforms;
+  GLuint vao = 0, vbo = 0;
+  // Framebuffers: `draw` (multisampled for msaa4) and, for msaa4, `resolve`.
+  GLuint draw_fbo = 0, draw_color = 0, draw_depth = 0, resolve_fbo = 0, resolve_color = 0;
+  int fbo_width = 0, fbo_height = 0;
+  std::map<int, std::array<GLuint, 4>> tag_bit_cache;
+  DistortionWarpCache warp_cache;
+
+  explicit Impl(RendererOptions o) : options(o) {
+    context = create_context(options.backend);
+    gl.load(*context);
+    surface_program = link(gl, shaders::kSurfaceVertex, shaders::kSurfaceFragment);
+    for (int v = 0; v < 4; ++v) {
+      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(v / 2) + "\n#define TAGS " +
+                                 std::to_string(v % 2) + "\n" + shaders::kCylinderFragment;
+      cylinder_programs[static_cast<std::size_t>(v)] = link(gl, shaders::kCylinderVertex, source.c_str());
+      cylinder_uniforms[static_cast<std::size_t>(v)] =
+          std::make_unique<Uniforms>(gl, cylinder_programs[static_cast<std::size_t>(v)]);
+    }
+    surface_uniforms = std::make_unique<Uniforms>(gl, surface_program);
+    gl.GenVertexArrays(1, &vao);
+    gl.GenBuffers(1, &vbo);
+    gl.check("renderer set-up");
+  }
+
+  ~Impl() {
+    context->make_current();
+    release_framebuffers();
+    gl.DeleteBuffers(1, &vbo);
+    gl.DeleteVertexArrays(1, &vao);
+    gl.DeleteProgram(surface_program);
+    for (GLuint p : cylinder_programs) gl.DeleteProgram(p);
+  }
+
+  void release_framebuffers() {
+    const GLuint fbos[] = {draw_fbo, resolve_fbo};
+    const GLuint rbs[] = {draw_color, draw_depth, resolve_color};
+    for (GLuint f : fbos)
+      if (f) gl.DeleteFramebuffers(1, &f);
+    for (GLuint r : rbs)
+      if (r) gl.DeleteRenderbuffers(1, &r);
+    draw_fbo = draw_color = draw_depth = resolve_fbo = resolve_color = 0;
+  }
+
+  void ensure_framebuffers(int width, int height) {
+    if (width == fbo_width && height == fbo_height && draw_fbo) return;
+    release_framebuffers();
+    const int samples = options.antialiasing == Antialiasing::msaa4 ? 4 : 0;
+    auto make_rb = [&](GLenum format, int s) {
+      GLuint rb = 0;
+      gl.GenRenderbuffers(1, &rb);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, rb);
+      gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, s, format, width, height);
+      return rb;
+    };
+    gl.GenFramebuffers(1, &draw_fbo);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+    draw_color = make_rb(GL_RGBA8, samples);
+    draw_depth = make_rb(GL_DEPTH_COMPONENT24, samples);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, draw_color);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, draw_depth);
+    if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw GlError("framebuffer " + std::to_string(width) + "x" + std::to_string(height) + " incomplete");
+    if (samples > 0) {
+      gl.GenFramebuffers(1, &resolve_fbo);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
+      resolve_color = make_rb(GL_RGBA8, 0);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_color);
+      if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw GlError("resolve framebuffer incomplete");
+    }
+    fbo_width = width;
+    fbo_height = height;
+    gl.check("framebuffer set-up");
+  }
+
+  /// The 10 x 10 cell pattern of a tag36h11 tag (with its white border) as 100 bits,
+  /// from libapriltag's own tables; cached per id.
+  const std::array<GLuint, 4>& tag_bits(int id) {
+    auto it = tag_bit_cache.find(id);
+    if (it != tag_bit_cache.end()) return it->second;
+    apriltag_family_t* family = tag36h11_create();
+    image_u8_t* img = apriltag_to_image(family, id);
+    std::array<GLuint, 4> bits{};
+    for (int y = 0; y < kTagCells; ++y)
+      for (int x = 0; x < kTagCells; ++x)
+        if (img->buf[y * img->stride + x] > 127) {
+          const int index = y * kTagCells + x;
+          bits[static_cast<std::size_t>(index >> 5)] |= 1u << (index & 31);
+        }
+    image_u8_destroy(img);
+    tag36h11_destroy(family);
+    return tag_bit_cache[id] = bits;
+  }
+
+  void upload(const std::vector<float>& data) {
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STREAM_DRAW);
+  }
+
+  void set_vector(GLint location, const Eigen::Vector3d& c) {
+    gl.Uniform3f(location, static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z()));
+  }
+
+  void set_lighting(Uniforms& u, const Lighting& L) {
+    const Eigen::Vector3d sun = L.sun_direction_W.normalized();
+    gl.Uniform3f(u["u_sun"], static_cast<float>(sun.x()), static_cast<float>(sun.y()), static_cast<float>(sun.z()));
+    gl.Uniform1f(u["u_sun_strength"], static_cast<float>(L.sun));
+    gl.Uniform1f(u["u_ambient"], static_cast<float>(L.ambient));
+  }
+
+  void draw_surfaces(const Scene& scene, const RenderTarget& rt) {
+    Uniforms& u = *surface_uniforms;
+    gl.UseProgram(surface_program);
+    const Eigen::Matrix4d clip_from_world = rt.clip_from_camera() * scene.camera.T_WC.inverse().matrix();
+    const auto m = to_gl(clip_from_world);
+    gl.UniformMatrix4fv(u["u_clip_from_world"], 1, GL_FALSE, m.data());
+    set_lighting(u, scene.lighting);
+    std::vector<float> v;  // x y z nx ny nz per vertex
+    auto vertex = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
+      for (int k = 0; k < 3; ++k) v.push_back(static_cast<float>(p[k]));
+      for (int k = 0; k < 3; ++k) v.push_back(static_cast<float>(n[k]));
+    };
+    gl.BindVertexArray(vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    gl.EnableVertexAttribArray(0);
+    gl.EnableVertexAttribArray(1);
+    if (scene.ground.visible) {
+      gl.Uniform1i(u["u_is_ground"], 1);
+      gl.Uniform1f(u["u_tile"], static_cast<float>(scene.ground.tile_size));
+      set_vector(u["u_color_a"], scene.ground.color_a);
+      set_vector(u["u_color_b"], scene.ground.color_b);
+      // A square of ground centred under the camera, reaching 90% of the far plane.
+      const Eigen::Vector3d c = scene.camera.T_WC.translation();
+      const double R = 0.9 * scene.camera.far_m;
+      const Eigen::Vector3d up(0, 0, 1);
+      const Eigen::Vector3d p00(c.x() - R, c.y() - R, 0), p10(c.x() + R, c.y() - R, 0), p11(c.x() + R, c.y() + R, 0),
+          p01(c.x() - R, c.y() + R, 0);
+      for (const auto& p : {p00, p10, p11, p00, p11, p01}) vertex(p, up);
+      upload(v);
+      gl.DrawArrays(GL_TRIANGLES, 0, 6);
+      v.clear();
+    }
+    if (!scene.boxes.empty()) {
+      gl.Uniform1i(u["u_is_ground"], 0);
+      for (const Box& b : scene.boxes) {
+        v.clear();
+        const Eigen::Matrix3d R = Eigen::AngleAxisd(b.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        // Six faces, each two triangles, normals outward.
+        for (int axis = 0; axis < 3; ++axis)
+          for (int sign = -1; sign <= 1; sign += 2) {
+            Eigen::Vector3d n = Eigen::Vector3d::Zero();
+            n[axis] = sign;
+            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            std::array<Eigen::Vector3d, 4> q;
+            const double s1[4] = {-1, 1, 1, -1}, s2[4] = {-1, -1, 1, 1};
+            for (int i = 0; i < 4; ++i) {
+              Eigen::Vector3d local = Eigen::Vector3d::Zero();
+              local[axis] = 0.5 * sign * b.size[axis];
+              local[a1] = 0.5 * s1[i] * b.size[a1];
+              local[a2] = 0.5 * s2[i] * b.size[a2];
+              q[i] = b.center_W + R * local;
+            }
+            const Eigen::Vector3d nW = R * n;
+            for (int i : {0, 1, 2, 0, 2, 3}) vertex(q[i], nW);
+          }
+        gl.Uniform3f(u["u_color"], static_cast<float>(b.color.x()), static_cast<float>(b.color.y()),
+                     static_cast<float>(b.color.z()));
+        upload(v);
+        gl.DrawArrays(GL_TRIANGLES, 0, 36);
+      }
+    }
+    gl.DisableVertexAttribArray(1);
+  }
+
+  /// Uniforms that are the same for every cylinder in a frame.
+  void set_frame_uniforms(Uniforms& u, const Scene& scene, const RenderTarget& rt) {
+    gl.Uniform2f(u["u_viewport"], static_cast<float>(rt.K.width), static_cast<float>(rt.K.height));
+    gl.Uniform4f(u["u_K"], static_cast<float>(rt.K.fx), static_cast<float>(rt.K.fy), static_cast<float>(rt.K.cx),
+                 static_cast<float>(rt.K.cy));
+    gl.Uniform2f(u["u_depth"], static_cast<float>(rt.depth_a()), static_cast<float>(rt.depth_b()));
+    gl.Uniform1i(u["u_antialias"], options.antialiasing == Antialiasing::none ? 0 : 1);
+    const Eigen::Matrix3f R = scene.camera.T_WC.linear().cast<float>();
+    gl.UniformMatrix3fv(u["u_R_WC"], 1, GL_FALSE, R.data());
+    set_lighting(u, scene.lighting);
+    // The cheap rim-distance estimate ignores tilt's foreshortening; widen it to match.
+    const double tilt = std::asin(std::clamp(-scene.camera.T_WC.linear()(2, 2), -1.0, 1.0));
+    gl.Uniform1f(u["u_rim_trigger"], static_cast<float>(2.0 / std::max(std::cos(tilt), 0.05)));
+  }
+
+  void set_cylinder_uniforms(Uniforms& u, const Cylinder& c, const Eigen::Vector3d& eye_rel,
+                             const Eigen::Vector3d& line_l, const Eigen::Vector3d& line_r, bool tags) {
+    set_vector(u["u_eye"], eye_rel);
+    set_vector(u["u_line_left"], line_l);
+    set_vector(u["u_line_right"], line_r);
+    gl.Uniform1f(u["u_radius"], static_cast<float>(c.radius));
+    gl.Uniform1f(u["u_height"], static_cast<float>(c.height));
+    set_vector(u["u_side_color"], c.side_color);
+    set_vector(u["u_top_color"], c.top_color);
+    const int count = static_cast<int>(c.tags.ids.size());
+    gl.Uniform1i(u["u_tag_count"], tags ? count : 0);
+    if (!tags || count == 0) return;
+    std::array<GLuint, 4 * 32> bits{};
+    for (int k = 0; k < count; ++k) {
+      const auto& b = tag_bits(c.tags.ids[static_cast<std::size_t>(k)]);
+      std::copy(b.begin(), b.end(), bits.begin() + 4 * k);
+    }
+    gl.Uniform4uiv(u["u_tag_bits"], count, bits.data());
+    gl.Uniform1f(u["u_tag_phase"], static_cast<float>(c.tags.phase));
+    gl.Uniform1f(u["u_tag_total"], static_cast<float>(c.tags.size * kTagCells / kTagBlackCells));
+    gl.Uniform1f(u["u_tag_z"], static_cast<float>(c.tags.center_height));
+  }
+
+  void draw_cylinders(const Scene& scene, const RenderTarget& rt) {
+    for (std::size_t v = 0; v < 4; ++v) {
+      gl.UseProgram(cylinder_programs[v]);
+      set_frame_uniforms(*cylinder_uniforms[v], scene, rt);
+    }
+    gl.BindVertexArray(vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+    gl.EnableVertexAttribArray(0);
+
+    const Eigen::Isometry3d T_CW = scene.camera.T_WC.inverse();
+    const Eigen::Vector3d eye = scene.camera.T_WC.translation();
+    // Far to near, so that each cylinder's anti-aliased fringe blends over what is behind it.
+    std::vector<const Cylinder*> order;
+    for (const Cylinder& c : scene.cylinders) order.push_back(&c);
+    auto gap = [&](const Cylinder* c) { return (c->center_W - eye.head<2>()).norm() - c->radius; };
+    std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return gap(a) > gap(b); });
+
+    for (const Cylinder* c : order) {
+      const std::array<double, 4> box = rt.proxy_rectangle(*c, T_CW);
+      if (box[0] >= box[2] || box[1] >= box[3]) continue;  // not in view
+      const Tangents tan = tangent_points(c->center_W, c->radius, eye.head<2>());
+      const Eigen::Vector3d mid(0.5 * (tan.left.x() + tan.right.x()), 0.5 * (tan.left.y() + tan.right.y()), eye.z());
+      const Eigen::Vector3d line_l = vertical_line_in_image(rt.K, T_CW, tan.left, mid);
+      const Eigen::Vector3d line_r = vertical_line_in_image(rt.K, T_CW, tan.right, mid);
+      const Eigen::Vector3d eye_rel = eye - Eigen::Vector3d(c->center_W.x(), c->center_W.y(), 0.0);
+      const std::vector<RowBand> bands = row_bands(rt, *c, T_CW, box);
+      std::array<bool, 4> ready{};
+      for (const RowBand& band : bands) {
+        const std::size_t v = static_cast<std::size_t>(band.rims) * 2 + static_cast<std::size_t>(band.tags);
+        gl.UseProgram(cylinder_programs[v]);
+        if (!ready[v]) set_cylinder_uniforms(*cylinder_uniforms[v], *c, eye_rel, line_l, line_r, band.tags);
+        ready[v] = true;
+        const float x0 = static_cast<float>(box[0]), x1 = static_cast<float>(box[2]);
+        const float y0 = static_cast<float>(band.y0), y1 = static_cast<float>(band.y1);
+        upload({x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
+        gl.DrawArrays(GL_TRIANGLES, 0, 6);
+      }
+    }
+  }
+
+  cv::Mat render(const Scene& scene) {
+    validate(scene);
+    context->make_current();
+    const RenderTarget rt = RenderTarget::for_camera(scene.camera);
+    ensure_framebuffers(rt.K.width, rt.K.height);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+    gl.Viewport(0, 0, rt.K.width, rt.K.height);
+    const Eigen::Vector3d& bg = scene.lighting.background;
+    gl.ClearColor(static_cast<float>(bg.x()), static_cast<float>(bg.y()), static_cast<float>(bg.z()), 1.0f);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.DepthFunc(GL_LESS);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_CULL_FACE);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl.Disable(GL_BLEND);
+    draw_surfaces(scene, rt);
+    gl.Enable(GL_BLEND);
+    gl.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    draw_cylinders(scene, rt);
+    gl.Disable(GL_BLEND);
+    if (resolve_fbo) {
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
+      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
+      gl.BlitFramebuffer(0, 0, rt.K.width, rt.K.height, 0, 0, rt.K.width, rt.K.height, GL_COLOR_BUFFER_BIT,
+                         GL_NEAREST);
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
+    } else {
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
+    }
+    cv::Mat rgba(rt.K.height, rt.K.width, CV_8UC4), ideal;
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    // GL row 0 is image row 0 (the projection maps v to window y = v + 1/2): no flip.
+    gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_BGRA, GL_UNSIGNED_BYTE, rgba.data);
+    cv::cvtColor(rgba, ideal, cv::COLOR_BGRA2BGR);
+    gl.check("render");
+    if (!rt.distorted) return ideal;
+    const DistortionWarp& warp = warp_cache.get(scene.camera.model, rt);
+    cv::Mat out;
+    // Each camera pixel averages 2 x 2 bilinear samples of the drawn image: a plain
+    // bilinear warp biases anti-aliased edges by up to 0.1 px, phase-dependent.
+    cv::Mat sum(ideal.rows, ideal.cols, CV_32FC3), sample;
+    cv::Mat accum(warp.maps[0].rows, warp.maps[0].cols, CV_32FC3, cv::Scalar::all(0));
+    for (std::size_t k = 0; k < warp.maps.size(); k += 2) {
+      cv::remap(ideal, sample, warp.maps[k], warp.maps[k + 1], cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::add(accum, sample, accum, cv::noArray(), CV_32F);
+    }
+    accum.convertTo(out, CV_8U, 2.0 / static_cast<double>(warp.maps.size()));
+    return out;
+  }
+};
+
+Renderer::Renderer(RendererOptions options) : impl_(std::make_unique<Impl>(options)) {}
+Renderer::~Renderer() = default;
+cv::Mat Renderer::render(const Scene& scene) { return impl_->render(scene); }
+const RendererOptions& Renderer::options() const { return impl_->options; }
+std::string Renderer::description() const {
+  impl_->context->make_current();
+  return std::string(reinterpret_cast<const char*>(impl_->gl.GetString(GL_RENDERER))) + ", OpenGL " +
+         reinterpret_cast<const char*>(impl_->gl.GetString(GL_VERSION)) + ", " + backend_name(impl_->options.backend);
+}
+
+}  // namespace enclose::render

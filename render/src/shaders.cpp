@@ -1,0 +1,239 @@
+#include "shaders.hpp"
+
+namespace enclose::render::shaders {
+
+const char* const kSurfaceVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position_W;
+layout(location = 1) in vec3 a_normal_W;
+uniform mat4 u_clip_from_world;
+uniform vec3 u_sun;              // unit, towards the sun
+uniform float u_sun_strength;
+uniform float u_ambient;
+out vec2 v_ground_xy;
+flat out float v_shade;
+void main() {
+  v_ground_xy = a_position_W.xy;
+  v_shade = u_ambient + u_sun_strength * max(0.0, dot(a_normal_W, u_sun));
+  gl_Position = u_clip_from_world * vec4(a_position_W, 1.0);
+}
+)";
+
+// The ground's checkerboard is procedural and box-filtered over the pixel footprint
+// (the integral of the square wave), so it is anti-aliased at every distance without
+// a mipmapped texture (trilinear sampling over half the image costs ~1 ms on llvmpipe).
+const char* const kSurfaceFragment = R"(#version 330 core
+in vec2 v_ground_xy;
+flat in float v_shade;
+uniform int u_is_ground;
+uniform float u_tile;            // [m]
+uniform vec3 u_color_a;
+uniform vec3 u_color_b;
+uniform vec3 u_color;
+out vec4 frag;
+void main() {
+  vec3 albedo = u_color;
+  if (u_is_ground == 1) {
+    vec2 p = v_ground_xy / u_tile;
+    vec2 w = fwidth(p) + 1e-4;
+    vec2 i = 2.0 * (abs(fract((p - 0.5 * w) * 0.5) - 0.5) - abs(fract((p + 0.5 * w) * 0.5) - 0.5)) / w;
+    albedo = mix(u_color_a, u_color_b, 0.5 - 0.5 * i.x * i.y);
+  }
+  frag = vec4(min(albedo * v_shade, vec3(1.0)), 1.0);
+}
+)";
+
+const char* const kCylinderVertex = R"(#version 330 core
+layout(location = 0) in vec2 a_window;   // window coordinates of the proxy rectangle
+uniform vec2 u_viewport;
+void main() {
+  gl_Position = vec4(2.0 * a_window / u_viewport - 1.0, 0.0, 1.0);
+}
+)";
+
+// Compiled in four variants (RIMS, TAGS each 0 or 1; see shaders.hpp). Coordinates are
+// relative to the cylinder's base centre so that float precision is
+// spent where the cylinder is. A pixel's ray is eye + t * R_WC (x, y, 1): t is the
+// camera-frame depth Z of the point it reaches.
+const char* const kCylinderFragment = R"(
+uniform vec3 u_eye;          // camera centre relative to the base centre [m]
+uniform mat3 u_R_WC;
+uniform vec4 u_K;            // fx, fy, cx, cy of the render target (OpenCV pixels)
+uniform vec2 u_depth;        // NDC z = A + B / Z
+uniform float u_radius;
+uniform float u_height;
+uniform vec3 u_line_left;    // a u + b v + c, unit (a, b), > 0 inside the silhouette
+uniform vec3 u_line_right;
+uniform int u_antialias;     // 0: none, 1: analytic coverage
+uniform vec3 u_side_color;
+uniform vec3 u_top_color;
+uniform vec3 u_sun;
+uniform float u_sun_strength;
+uniform float u_ambient;
+uniform int u_tag_count;
+uniform uvec4 u_tag_bits[32];  // per tag: its 10 x 10 cells, row-major, bit i of word i / 32
+uniform float u_tag_phase;
+uniform float u_tag_total;   // edge of a tag with its white border [m]
+uniform float u_tag_z;
+uniform float u_rim_trigger;  // approximate rim distance [px] below which to check exactly
+out vec4 frag;
+
+const float kPi = 3.14159265358979;
+const int kCells = 10;       // tag36h11 with its white border
+
+// kind: 0 side hit, 1 top-cap hit, 2 in the silhouette strip but above or below the
+// solid, 3 outside the strip (t, p: where the ray passes closest to the axis).
+struct Probe { float t; vec3 p; int kind; };
+
+vec3 ray_direction(vec2 px) {
+  return u_R_WC * vec3((px.x - u_K.z) / u_K.x, (px.y - u_K.w) / u_K.y, 1.0);
+}
+
+Probe probe(vec2 px) {
+  vec3 d = ray_direction(px);
+  float a = dot(d.xy, d.xy);
+  float b = dot(u_eye.xy, d.xy);
+  float c = dot(u_eye.xy, u_eye.xy) - u_radius * u_radius;
+  float disc = b * b - a * c;
+  Probe pr;
+  if (disc < 0.0 || a <= 0.0) {
+    pr.t = a > 0.0 ? -b / a : -1.0;
+    pr.p = u_eye + pr.t * d;
+    pr.kind = 3;
+    return pr;
+  }
+  pr.t = (-b - sqrt(disc)) / a;
+  pr.p = u_eye + pr.t * d;
+  pr.kind = (pr.p.z >= 0.0 && pr.p.z <= u_height) ? 0 : 2;
+  if (pr.kind == 2 && u_eye.z > u_height && d.z < 0.0) {
+    float tc = (u_height - u_eye.z) / d.z;
+    vec3 pc = u_eye + tc * d;
+    if (dot(pc.xy, pc.xy) <= u_radius * u_radius) { pr.t = tc; pr.p = pc; pr.kind = 1; }
+  }
+  return pr;
+}
+
+// Inside the solid's vertical extent: a hit, or (outside the strip) passing the axis
+// between the ground and the top. Used to supersample the rims.
+float vertically_inside(vec2 px) {
+  Probe pr = probe(px);
+  if (pr.t <= 0.0) return 0.0;
+  if (pr.kind <= 1) return 1.0;
+  return (pr.kind == 3 && pr.p.z >= 0.0 && pr.p.z <= u_height) ? 1.0 : 0.0;
+}
+
+// Area of the unit pixel square centred s pixels inside a straight edge with unit
+// normal n: the distribution function of n . (x, y) for x, y uniform on [-1/2, 1/2].
+float box_coverage(float s, vec2 n) {
+  float hi = max(abs(n.x), abs(n.y));
+  float lo = min(abs(n.x), abs(n.y));
+  float h1 = 0.5 * (hi - lo);
+  float h2 = 0.5 * (hi + lo);
+  if (s <= -h2) return 0.0;
+  if (s >= h2) return 1.0;
+  if (lo < 1e-5) return clamp(0.5 + s / hi, 0.0, 1.0);
+  if (s < -h1) { float q = s + h2; return q * q / (2.0 * hi * lo); }
+  if (s > h1) { float q = h2 - s; return 1.0 - q * q / (2.0 * hi * lo); }
+  return 0.5 + s / hi;
+}
+
+vec2 to_pixel(vec3 p_rel) {
+  vec3 q = transpose(u_R_WC) * (p_rel - u_eye);
+  return vec2(u_K.x * q.x / q.z + u_K.z, u_K.y * q.y / q.z + u_K.w);
+}
+
+// One cell of tag k's 10 x 10 bit pattern (1: white), clamped to the pattern.
+float tag_cell(int k, ivec2 c) {
+  c = clamp(c, ivec2(0), ivec2(kCells - 1));
+  int index = c.y * kCells + c.x;
+  return float((u_tag_bits[k][index >> 5] >> uint(index & 31)) & 1u);
+}
+
+// The tag reflectance seen at surface point p, or -1 outside every tag. The cells are
+// blended bilinearly with the blend squeezed to the pixel's footprint (cells_per_px), so
+// cell edges are crisp when a cell spans several pixels and average out when it spans
+// less than one. The bit patterns are uniforms: a texture fetch anywhere in this shader
+// costs llvmpipe ~0.5 ms per frame even where it is not executed.
+float tag_texel(vec3 p, vec2 cells_per_px) {
+  float step_angle = 2.0 * kPi / float(u_tag_count);
+  float rel = atan(p.y, p.x) - u_tag_phase;
+  int k = int(floor(rel / step_angle + 0.5));
+  float local = rel - float(k) * step_angle;
+  local -= 2.0 * kPi * floor((local + kPi) / (2.0 * kPi));
+  k = ((k % u_tag_count) + u_tag_count) % u_tag_count;
+  vec2 uv = vec2(local * u_radius / u_tag_total + 0.5, (u_tag_z - p.z) / u_tag_total + 0.5);
+  if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return -1.0;
+  vec2 cell = uv * float(kCells) - 0.5;
+  vec2 base = floor(cell);
+  vec2 f = clamp((cell - base - 0.5) / max(cells_per_px, vec2(1e-3)) + 0.5, 0.0, 1.0);
+  ivec2 b = ivec2(base);
+  return mix(mix(tag_cell(k, b), tag_cell(k, b + ivec2(1, 0)), f.x),
+             mix(tag_cell(k, b + ivec2(0, 1)), tag_cell(k, b + ivec2(1, 1)), f.x), f.y);
+}
+
+void main() {
+  vec2 px = gl_FragCoord.xy - 0.5;   // OpenCV pixel coordinates of this pixel's centre
+  float side = 1.0;
+  if (u_antialias == 1) {
+    side = box_coverage(dot(u_line_left.xy, px) + u_line_left.z, u_line_left.xy) *
+           box_coverage(dot(u_line_right.xy, px) + u_line_right.z, u_line_right.xy);
+    if (side <= 0.0) discard;
+  }
+  Probe centre = probe(px);
+  if (centre.t <= 0.0) discard;
+
+  float coverage;
+  if (u_antialias == 0) {
+    if (centre.kind > 1) discard;
+    coverage = 1.0;
+  } else {
+    // Pixels within 1.5 px of a rim (image distance along the generator), or where the
+    // top cap shows, are supersampled 4 x 4; elsewhere the vertical extent is a step.
+    bool inside = centre.kind <= 1 || (centre.kind == 3 && centre.p.z >= 0.0 && centre.p.z <= u_height);
+    float vertical = inside ? 1.0 : 0.0;
+#if RIMS
+    bool supersample = u_eye.z > u_height && (centre.kind == 1 || (centre.kind == 2 && centre.p.z > u_height));
+    float approx_px = min(centre.p.z, u_height - centre.p.z) * u_K.y / centre.t;
+    if (!supersample && approx_px < u_rim_trigger) {
+      vec2 generator = length(centre.p.xy) > 0.0 ? normalize(centre.p.xy) * u_radius : vec2(u_radius, 0.0);
+      float rim_px = min(length(to_pixel(vec3(generator, 0.0)) - px), length(to_pixel(vec3(generator, u_height)) - px));
+      supersample = rim_px < 1.5;
+    }
+    if (supersample) {
+      vertical = 0.0;
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+          vertical += vertically_inside(px + (vec2(i, j) + 0.5) / 4.0 - 0.5);
+      vertical /= 16.0;
+    }
+#endif
+    coverage = side * vertical;
+    if (coverage <= 0.0) discard;
+  }
+
+  // The colour: at the hit, or for fringe pixels at the silhouette generator at the
+  // height the ray passes.
+  vec3 albedo = u_top_color;
+  vec3 normal = vec3(0.0, 0.0, 1.0);
+  if (centre.kind != 1) {
+    vec2 radial = length(centre.p.xy) > 0.0 ? normalize(centre.p.xy) : vec2(1.0, 0.0);
+    vec3 p = vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height));
+    normal = vec3(radial, 0.0);
+    albedo = u_side_color;
+#if TAGS
+    if (u_tag_count > 0 && abs(p.z - u_tag_z) < 0.5 * u_tag_total) {
+      // Footprint of one pixel on the surface, in tag cells (foreshortened across).
+      vec3 ray = normalize(ray_direction(px));
+      float across = max(abs(dot(ray, normal)), 0.05);
+      float cell_m = u_tag_total / float(kCells);
+      float texel = tag_texel(p, vec2(centre.t / (u_K.x * across * cell_m), centre.t / (u_K.y * cell_m)));
+      if (texel >= 0.0) albedo = vec3(mix(0.04, 0.90, texel));
+    }
+#endif
+  }
+  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
+  frag = vec4(min(albedo * shade, vec3(1.0)), coverage);
+  gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / centre.t) + 0.5;
+}
+)";
+
+}  // namespace enclose::render::shaders

@@ -1,0 +1,17 @@
+#pragma once
+// GLSL sources of the two programs the renderer draws with.
+namespace enclose::render::shaders {
+
+/// Ground and boxes: Lambertian polygons in world coordinates.
+extern const char* const kSurfaceVertex;
+extern const char* const kSurfaceFragment;
+
+/// Cylinders (target and robots): screen-space rectangles whose fragments ray cast the
+/// solid and compute the pixel's coverage analytically. The fragment source has no
+/// #version line: prepend it with RIMS (supersample near the rims) and TAGS (draw the
+/// tag texture) defined to 0 or 1. llvmpipe runs both sides of every branch, so code a
+/// pixel does not need is compiled out and each row band gets the cheapest variant.
+extern const char* const kCylinderVertex;
+extern const char* const kCylinderFragment;
+
+}  // namespace enclose::render::shaders

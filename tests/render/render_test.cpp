@@ -1,0 +1,411 @@
+// Renderer tests: projection, exact silhouettes, distortion, determinism, backends,
+// ground truth and input validation. Every image is rendered headless (llvmpipe).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/render/degrade.hpp"
+#include "enclose/render/ground_truth.hpp"
+#include "enclose/render/renderer.hpp"
+#include "enclose/render/world.hpp"
+#include "render_target.hpp"
+
+namespace enclose::render {
+namespace {
+
+using perception::Intrinsics;
+
+struct View {
+  double distance;     // camera to target axis [m]
+  double yaw_offset;   // camera yaw minus the bearing to the target [rad]
+  double tilt;         // [rad], positive down
+  double height;       // camera height [m]
+};
+
+/// A white, untextured, evenly lit target on black: pixel value = 255 x coverage.
+Scene flat_scene(const View& v, const perception::CameraModel& model) {
+  Scene s;
+  s.camera.model = model;
+  s.camera.T_WC = perception::camera_to_world(Eigen::Vector2d(-v.distance, 0.0), v.height, v.yaw_offset, v.tilt);
+  s.ground.visible = false;
+  s.lighting.ambient = 1.0;
+  s.lighting.sun = 0.0;
+  s.lighting.background = Eigen::Vector3d::Zero();
+  Cylinder c;
+  c.object_id = -1;
+  c.radius = 1.0;
+  c.height = 1.5;
+  c.side_color = Eigen::Vector3d::Ones();
+  c.top_color = Eigen::Vector3d::Ones();
+  s.cylinders.push_back(c);
+  return s;
+}
+
+/// Tangent points computed independently of render::tangent_points: on the circle
+/// where the radius is perpendicular to the line of sight, cos(angle) = r / D.
+std::array<Eigen::Vector2d, 2> tangents_independent(const Eigen::Vector2d& c, double r, const Eigen::Vector2d& eye) {
+  const Eigen::Vector2d to_eye = eye - c;
+  const double psi = std::atan2(to_eye.y(), to_eye.x()), a = std::acos(r / to_eye.norm());
+  // Seen from the eye, the point at psi - a lies to the left (larger azimuth).
+  return {c + r * Eigen::Vector2d(std::cos(psi - a), std::sin(psi - a)),
+          c + r * Eigen::Vector2d(std::cos(psi + a), std::sin(psi + a))};
+}
+
+cv::Mat camera_matrix(const Intrinsics& K) {
+  return (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
+}
+
+cv::Mat dist_coeffs(const perception::Distortion& d) { return (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3); }
+
+/// cv::projectPoints of world points seen by the scene's camera.
+std::vector<cv::Point2d> project_cv(const Scene& s, const std::vector<Eigen::Vector3d>& pts, bool with_distortion) {
+  const Eigen::Isometry3d T_CW = s.camera.T_WC.inverse();
+  cv::Mat R(3, 3, CV_64F), rvec, tvec(3, 1, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R.at<double>(r, c) = T_CW.linear()(r, c);
+    tvec.at<double>(r) = T_CW.translation()[r];
+  }
+  cv::Rodrigues(R, rvec);
+  std::vector<cv::Point3d> obj;
+  for (const auto& p : pts) obj.emplace_back(p.x(), p.y(), p.z());
+  std::vector<cv::Point2d> out;
+  cv::Mat D = with_distortion ? dist_coeffs(s.camera.model.distortion) : cv::Mat::zeros(1, 5, CV_64F);
+  cv::projectPoints(obj, rvec, tvec, camera_matrix(s.camera.model.intrinsics), D, out);
+  return out;
+}
+
+/// Sub-pixel edge in row v from box-filter coverage: the row's coverage sums to the
+/// distance from the edge to the end of the window (exact for a straight edge).
+double measured_edge(const cv::Mat& gray, int v, double u_guess, bool inside_right) {
+  const int a = static_cast<int>(std::floor(u_guess)) - 4, b = static_cast<int>(std::floor(u_guess)) + 5;
+  double sum = 0;
+  for (int u = a; u <= b; ++u) sum += gray.at<unsigned char>(v, u) / 255.0;
+  return inside_right ? b + 0.5 - sum : a - 0.5 + sum;
+}
+
+struct EdgeError {
+  double max_abs = 0, mean = 0;
+  int rows = 0;
+};
+
+/// Compares each row's rendered edges with the lines through cv::projectPoints of the
+/// 3-D tangent generators (undistorted) or with the distorted generator curve.
+EdgeError silhouette_error(const Scene& s, const cv::Mat& image, bool distorted) {
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  const Cylinder& c = s.cylinders[0];
+  const Eigen::Vector3d eye = s.camera.T_WC.translation();
+  const auto tp = tangents_independent(c.center_W, c.radius, eye.head<2>());
+  EdgeError e;
+  double sum = 0;
+  for (int side = 0; side < 2; ++side) {
+    // The generator sampled densely; its image is a line (or, distorted, a curve).
+    std::vector<Eigen::Vector3d> gen;
+    const int n = 400;
+    for (int i = 0; i <= n; ++i) gen.emplace_back(tp[side].x(), tp[side].y(), c.height * (0.2 + 0.6 * i / n));
+    const auto px = project_cv(s, gen, distorted);
+    for (int i = 1; i <= n; ++i) {
+      // Rows whose centre this segment of the curve crosses.
+      const double v0 = px[i - 1].y, v1 = px[i].y;
+      for (int v = static_cast<int>(std::ceil(std::min(v0, v1))); v <= std::floor(std::max(v0, v1)); ++v) {
+        if (v0 == v1) continue;
+        const double t = (v - v0) / (v1 - v0);
+        if (t < 0 || t >= 1) continue;
+        const double u = px[i - 1].x + t * (px[i].x - px[i - 1].x);
+        if (u < 6 || u > gray.cols - 7 || v < 0 || v >= gray.rows) continue;
+        const double err = measured_edge(gray, v, u, side == 0) - u;
+        e.max_abs = std::max(e.max_abs, std::abs(err));
+        sum += err;
+        ++e.rows;
+      }
+    }
+  }
+  e.mean = e.rows ? sum / e.rows : 0;
+  return e;
+}
+
+const std::vector<View> kViews = {
+    {3.0, 0.0, 0.0, 0.35}, {2.2, 0.45, 0.0, 0.5}, {6.0, -0.5, 0.15, 0.8}, {12.0, 0.2, -0.1, 0.3}, {4.0, 0.6, 0.3, 1.4}};
+
+perception::CameraModel wide_camera() {
+  perception::CameraModel m;
+  m.intrinsics = Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  return m;
+}
+
+perception::CameraModel uneven_camera() {
+  perception::CameraModel m;
+  m.intrinsics.fx = 400.0;
+  m.intrinsics.fy = 380.0;
+  m.intrinsics.cx = 300.2;
+  m.intrinsics.cy = 250.7;
+  return m;
+}
+
+TEST(Projection, GlTransformMatchesProjectPoints) {
+  // The GL projection (window = clip / w, minus the half-pixel) against cv::projectPoints.
+  for (const auto& model : {wide_camera(), uneven_camera()}) {
+    const Scene s = flat_scene({3.0, 0.3, 0.2, 0.6}, model);
+    const RenderTarget rt = RenderTarget::for_camera(s.camera);
+    const Eigen::Matrix4d M = rt.clip_from_camera() * s.camera.T_WC.inverse().matrix();
+    std::vector<Eigen::Vector3d> pts;
+    for (int i = 0; i < 50; ++i) pts.emplace_back(-0.5 + 0.07 * i, std::sin(i) * 1.5, 0.1 + 0.03 * i);
+    const auto cv_px = project_cv(s, pts, false);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const Eigen::Vector4d clip = M * pts[i].homogeneous();
+      const double u = (clip.x() / clip.w() + 1) * 0.5 * rt.K.width - 0.5;
+      const double v = (clip.y() / clip.w() + 1) * 0.5 * rt.K.height - 0.5;
+      EXPECT_NEAR(u, cv_px[i].x, 1e-9);
+      EXPECT_NEAR(v, cv_px[i].y, 1e-9);
+    }
+  }
+}
+
+class Silhouette : public ::testing::TestWithParam<std::tuple<int, bool>> {};
+
+TEST_P(Silhouette, RenderedEdgesLieOnTheAnalyticTangentLines) {
+  const auto [view, uneven] = GetParam();
+  const Scene s = flat_scene(kViews[static_cast<std::size_t>(view)], uneven ? uneven_camera() : wide_camera());
+  Renderer r;
+  const EdgeError e = silhouette_error(s, r.render(s), false);
+  ASSERT_GT(e.rows, 40);
+  EXPECT_LT(e.max_abs, 0.02) << e.rows << " rows";
+  std::printf("silhouette: max %.4f px, mean %.4f px over %d rows\n", e.max_abs, e.mean, e.rows);
+  // The mean over rows is where a rendered point lands: the 0.01 px projection bound.
+  EXPECT_LT(std::abs(e.mean), 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(Views, Silhouette, ::testing::Combine(::testing::Range(0, 5), ::testing::Bool()));
+
+TEST(Silhouette, Msaa4KeepsTheAnalyticEdges) {
+  const Scene s = flat_scene(kViews[2], wide_camera());
+  Renderer r({Backend::osmesa, Antialiasing::msaa4});
+  const EdgeError e = silhouette_error(s, r.render(s), false);
+  EXPECT_LT(e.max_abs, 0.02);
+}
+
+TEST(Silhouette, WithoutAntialiasingEdgesSnapToPixels) {
+  const Scene s = flat_scene(kViews[2], wide_camera());
+  Renderer r({Backend::osmesa, Antialiasing::none});
+  const EdgeError e = silhouette_error(s, r.render(s), false);
+  // A hard step puts the edge at a pixel boundary: errors up to half a pixel.
+  EXPECT_LE(e.max_abs, 0.5 + 1e-6);
+  EXPECT_GT(e.max_abs, 0.2);
+}
+
+TEST(Distortion, WarpMapMatchesProjectPointsWithDistortion) {
+  perception::CameraModel m = wide_camera();
+  m.distortion = {-0.12, 0.02, 0.0012, -0.0008, 0.0};
+  const Scene s = flat_scene({3.0, 0.2, 0.1, 0.5}, m);
+  const RenderTarget rt = RenderTarget::for_camera(s.camera);
+  const DistortionWarp w = make_distortion_warp(m, rt, {{0.0, 0.0}});
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 200; ++i)
+    pts.emplace_back(-0.9 + 0.9 * std::sin(0.37 * i), 2.2 * std::sin(1.3 * i), 0.75 + 0.7 * std::cos(0.71 * i));
+  const auto distorted = project_cv(s, pts, true), ideal = project_cv(s, pts, false);
+  int checked = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const cv::Point2d d = distorted[i];
+    if (d.x < 0 || d.y < 0 || d.x > m.intrinsics.width - 2 || d.y > m.intrinsics.height - 2) continue;
+    // The warp samples map(u, v) with bilinear interpolation: do the same here.
+    const int u0 = static_cast<int>(d.x), v0 = static_cast<int>(d.y);
+    const double fu = d.x - u0, fv = d.y - v0;
+    auto bilinear = [&](const cv::Mat& map) {
+      return (1 - fu) * (1 - fv) * map.at<float>(v0, u0) + fu * (1 - fv) * map.at<float>(v0, u0 + 1) +
+             (1 - fu) * fv * map.at<float>(v0 + 1, u0) + fu * fv * map.at<float>(v0 + 1, u0 + 1);
+    };
+    EXPECT_NEAR(bilinear(w.maps[0]) - rt.offset_u, ideal[i].x, 0.01);
+    EXPECT_NEAR(bilinear(w.maps[1]) - rt.offset_v, ideal[i].y, 0.01);
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(Distortion, RenderedEdgesFollowTheDistortedGenerators) {
+  perception::CameraModel m = wide_camera();
+  m.distortion = {-0.12, 0.02, 0.0012, -0.0008, 0.0};
+  for (const View& v : {View{3.0, 0.5, 0.05, 0.5}, View{5.0, -0.6, 0.0, 0.4}}) {
+    const Scene s = flat_scene(v, m);
+    Renderer r;
+    const EdgeError e = silhouette_error(s, r.render(s), true);
+    ASSERT_GT(e.rows, 40);
+    // The supersampled warp keeps edges to a few hundredths of a pixel.
+    EXPECT_LT(e.max_abs, 0.05);
+    std::printf("distorted silhouette: max %.4f px, mean %.4f px over %d rows\n", e.max_abs, e.mean, e.rows);
+    EXPECT_LT(std::abs(e.mean), 0.02);
+  }
+}
+
+World five_robot_world() {
+  World w;
+  for (int i = 0; i < 5; ++i) {
+    const double a = 2 * M_PI * i / 5;
+    w.robot_poses.emplace_back(3 * std::cos(a), 3 * std::sin(a), a + M_PI / 2);
+  }
+  return w;
+}
+
+CameraMount mount() {
+  CameraMount m;
+  m.model = wide_camera();
+  return m;
+}
+
+TEST(Determinism, SameSceneSameBytes) {
+  const World w = five_robot_world();
+  const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+  Renderer a, b;
+  const cv::Mat x = a.render(s), y = b.render(s), z = a.render(s);
+  EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(x, z, cv::NORM_INF), 0.0);
+}
+
+TEST(Determinism, DegradationsRepeatForTheSameSeed) {
+  const World w = five_robot_world();
+  const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+  Renderer r;
+  const cv::Mat img = r.render(s);
+  Degradations d;
+  d.gaussian_noise = 0.02;
+  d.shot_noise_full_well = 5000;
+  d.defocus_px = 1.0;
+  d.motion_blur_px = 2.5;
+  d.motion_blur_angle = 0.3;
+  d.exposure = 1.2;
+  d.gamma = 2.2;
+  d.vignetting = 0.3;
+  d.jpeg_quality = 85;
+  const cv::Mat a = degrade(img, d, 7), b = degrade(img, d, 7), c = degrade(img, d, 8);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a, c, cv::NORM_L1), 0.0);
+  EXPECT_GT(cv::norm(a, img, cv::NORM_L1), 0.0);
+}
+
+TEST(Degradations, NoiseHasTheRequestedSigma) {
+  cv::Mat grey(200, 200, CV_8UC1, cv::Scalar(128));
+  Degradations d;
+  d.gaussian_noise = 0.02;
+  const cv::Mat out = degrade(grey, d, 3);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(out, mean, sd);
+  EXPECT_NEAR(mean[0], 128, 0.3);
+  EXPECT_NEAR(sd[0] / 255.0, 0.02, 0.001);
+}
+
+TEST(Degradations, BlurKeepsAStraightEdgeInPlace) {
+  // A symmetric kernel moves no edge: the coverage sum of a blurred edge is unchanged.
+  const Scene s = flat_scene(kViews[0], wide_camera());
+  Renderer r;
+  const cv::Mat img = r.render(s);
+  Degradations d;
+  d.defocus_px = 1.5;
+  const EdgeError e = silhouette_error(s, degrade(img, d, 1), false);
+  EXPECT_LT(e.max_abs, 0.03);
+}
+
+TEST(Degradations, BadSettingsNameTheField) {
+  Degradations d;
+  d.vignetting = 1.5;
+  try {
+    validate(d);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("degradations.vignetting = 1.5"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Backends, EglSurfacelessRendersTheSameImageAsOsmesa) {
+  if (!backend_available(Backend::egl)) GTEST_SKIP() << "no EGL surfaceless display on this machine";
+  const World w = five_robot_world();
+  const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+  Renderer osmesa({Backend::osmesa, Antialiasing::analytic}), egl({Backend::egl, Antialiasing::analytic});
+  const cv::Mat a = osmesa.render(s), b = egl.render(s);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  const EdgeError e = silhouette_error(flat_scene(kViews[1], wide_camera()), egl.render(flat_scene(kViews[1], wide_camera())), false);
+  EXPECT_LT(e.max_abs, 0.02);
+}
+
+TEST(GroundTruth, AnglesAndLines) {
+  const Scene s = flat_scene({4.0, 0.3, 0.1, 0.5}, wide_camera());
+  const GroundTruth g = compute_ground_truth(s);
+  ASSERT_TRUE(g.target_present);
+  EXPECT_NEAR(g.rho, 4.0, 1e-12);
+  EXPECT_NEAR(g.beta, std::asin(0.25), 1e-12);
+  EXPECT_NEAR(g.phi_W, 0.0, 1e-12);
+  EXPECT_NEAR(g.phi_C, -0.3, 1e-12);
+  EXPECT_NEAR(g.left.azimuth_W, g.beta, 1e-12);
+  EXPECT_NEAR(g.right.azimuth_W, -g.beta, 1e-12);
+  // Both projected tangent points lie on their lines.
+  const auto px = project_cv(s, {g.left.bottom_W, g.left.top_W, g.right.bottom_W, g.right.top_W}, false);
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d& l = i < 2 ? g.left.line_px : g.right.line_px;
+    EXPECT_NEAR(l.x() * px[i].x + l.y() * px[i].y + l.z(), 0.0, 1e-9);
+  }
+  EXPECT_LT(px[0].x, px[2].x);  // p_TL on the image's left
+  EXPECT_DOUBLE_EQ(g.left.visible_fraction, 1.0);
+  EXPECT_TRUE(g.occluding_robots.empty());
+}
+
+TEST(GroundTruth, RobotInFrontOccludesAndTagsAreListed) {
+  World w = five_robot_world();
+  // Robot 2 stands between robot 0's camera and the target's left edge.
+  const Eigen::Vector2d p0 = w.robot_poses[0].head<2>();
+  w.robot_poses[2] = Eigen::Vector3d(0.55 * p0.x(), 0.55 * p0.y() + 0.45, 0.0);
+  const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+  const GroundTruth g = compute_ground_truth(s);
+  ASSERT_TRUE(g.target_present);
+  EXPECT_NE(std::find(g.occluding_robots.begin(), g.occluding_robots.end(), 2), g.occluding_robots.end());
+  EXPECT_LT(g.visible_fraction, 1.0);
+  bool target_tag = false, robot_tag = false;
+  for (const TagTruth& t : g.tags) {
+    target_tag = target_tag || (t.object_id == -1 && t.id >= 0 && t.id <= 5);
+    robot_tag = robot_tag || (t.object_id >= 0 && t.id >= 100);
+    EXPECT_LT(t.view_angle, kTagMaxViewAngle);
+  }
+  EXPECT_TRUE(target_tag);
+  EXPECT_TRUE(robot_tag);
+}
+
+TEST(Validation, BadScenesGetOneLineErrors) {
+  struct Case {
+    std::function<void(Scene&)> edit;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {[](Scene& s) { s.camera.model.intrinsics.width = 0; }, "camera.width = 0"},
+      {[](Scene& s) { s.camera.model.intrinsics.height = 0; }, "camera.height = 0"},
+      {[](Scene& s) { s.camera.model.intrinsics.fx = -10; }, "camera.fx = -10"},
+      {[](Scene& s) { s.camera.model.intrinsics.cx = 900; }, "camera.cx = 900"},
+      {[](Scene& s) { s.camera.T_WC.translation().x() = -0.5; }, "the camera is inside"},
+      {[](Scene& s) { s.camera.T_WC.translation().z() = -1; }, "camera.height = -1"},
+      {[](Scene& s) { s.cylinders[0].tags.ids = {0, 1, 9999}; s.cylinders[0].tags.size = 0.1; }, "tag36h11 ids"},
+      {[](Scene& s) { s.cylinders[0].radius = 0; }, "target.radius = 0"},
+      {[](Scene& s) { s.camera.model.distortion.k1 = std::nan(""); }, "camera.distortion"},
+  };
+  for (const Case& c : cases) {
+    Scene s = flat_scene(kViews[0], wide_camera());
+    s.ground.visible = true;
+    c.edit(s);
+    try {
+      validate(s);
+      ADD_FAILURE() << "accepted: " << c.expect;
+    } catch (const std::invalid_argument& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(c.expect), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos);
+    }
+  }
+}
+
+TEST(Validation, FoldingDistortionIsRefused) {
+  perception::CameraModel m = wide_camera();
+  m.distortion.k1 = -2.5;  // folds the image back on itself well inside the corners
+  Scene s = flat_scene(kViews[0], m);
+  Renderer r;
+  EXPECT_THROW(r.render(s), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace enclose::render
