@@ -5,10 +5,12 @@ add_library(enclose_sim
   src/formation.cpp
   src/metrics.cpp
   src/scenario.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/vision.cpp
+  src/image_set.cpp)
 add_library(enclose::sim ALIAS enclose_sim)
 target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_sim
-  PUBLIC enclose::control Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC enclose::control enclose::render enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp enclose_options)
 target_compile_features(enclose_sim PUBLIC cxx_std_17)

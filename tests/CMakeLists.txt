@@ -19,8 +19,8 @@ enclose_add_test(perception_test
   LIBS enclose::perception opencv_core opencv_calib3d)
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp
-  LIBS enclose::sim)
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp
+  LIBS enclose::sim nlohmann_json::nlohmann_json)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
 add_dependencies(sim_test enclose)
@@ -30,6 +30,8 @@ if(ENCLOSE_BUILD_BENCHMARKS)
   add_executable(sim_bench bench/sim_bench.cpp)
   target_link_libraries(sim_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
   target_compile_definitions(sim_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_executable(render_bench bench/render_bench.cpp)
+  target_link_libraries(render_bench PRIVATE enclose::render benchmark::benchmark enclose_options)
 endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc)

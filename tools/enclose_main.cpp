@@ -7,6 +7,8 @@ int main(int argc, char** argv) {
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
+  const enclose::tools::Command render = enclose::tools::add_render_command(app);
+  const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -14,6 +16,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("run")) return run();
+    if (app.got_subcommand("render")) return render();
+    if (app.got_subcommand("dataset")) return dataset();
   } catch (const std::exception& e) {
     std::cerr << "enclose: error: " << e.what() << "\n";
     return 2;

@@ -113,6 +113,7 @@ struct Renderer::Impl {
   int fbo_width = 0, fbo_height = 0;
   std::map<int, std::array<GLuint, 4>> tag_bit_cache;
   DistortionWarpCache warp_cache;
+  cv::Mat readback;
 
   explicit Impl(RendererOptions o) : options(o) {
     context = create_context(options.backend);
@@ -247,14 +248,8 @@ struct Renderer::Impl {
       const Eigen::Vector3d p00(c.x() - R, c.y() - R, 0), p10(c.x() + R, c.y() - R, 0), p11(c.x() + R, c.y() + R, 0),
           p01(c.x() - R, c.y() + R, 0);
       for (const auto& p : {p00, p10, p11, p00, p11, p01}) vertex(p, up);
-      upload(v);
-      gl.DrawArrays(GL_TRIANGLES, 0, 6);
-      v.clear();
     }
-    if (!scene.boxes.empty()) {
-      gl.Uniform1i(u["u_is_ground"], 0);
-      for (const Box& b : scene.boxes) {
-        v.clear();
+    for (const Box& b : scene.boxes) {
         const Eigen::Matrix3d R = Eigen::AngleAxisd(b.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
         // Six faces, each two triangles, normals outward.
         for (int axis = 0; axis < 3; ++axis)
@@ -274,11 +269,20 @@ struct Renderer::Impl {
             const Eigen::Vector3d nW = R * n;
             for (int i : {0, 1, 2, 0, 2, 3}) vertex(q[i], nW);
           }
-        gl.Uniform3f(u["u_color"], static_cast<float>(b.color.x()), static_cast<float>(b.color.y()),
-                     static_cast<float>(b.color.z()));
-        upload(v);
-        gl.DrawArrays(GL_TRIANGLES, 0, 36);
-      }
+    }
+    // One upload per frame: llvmpipe is slow for hundreds of frames when every draw
+    // reallocates its buffer.
+    upload(v);
+    GLint first = 0;
+    if (scene.ground.visible) {
+      gl.DrawArrays(GL_TRIANGLES, 0, 6);
+      first = 6;
+    }
+    gl.Uniform1i(u["u_is_ground"], 0);
+    for (const Box& b : scene.boxes) {
+      set_vector(u["u_color"], b.color);
+      gl.DrawArrays(GL_TRIANGLES, first, 36);
+      first += 36;
     }
     gl.DisableVertexAttribArray(1);
   }
@@ -339,6 +343,14 @@ struct Renderer::Impl {
     auto gap = [&](const Cylinder* c) { return (c->center_W - eye.head<2>()).norm() - c->radius; };
     std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return gap(a) > gap(b); });
 
+    struct CylinderDraw {
+      const Cylinder* cylinder;
+      Eigen::Vector3d eye_rel, line_l, line_r;
+      RowBand band;
+      GLint first;
+    };
+    std::vector<CylinderDraw> draws;
+    std::vector<float> quads;
     for (const Cylinder* c : order) {
       const std::array<double, 4> box = rt.proxy_rectangle(*c, T_CW);
       if (box[0] >= box[2] || box[1] >= box[3]) continue;  // not in view
@@ -347,18 +359,24 @@ struct Renderer::Impl {
       const Eigen::Vector3d line_l = vertical_line_in_image(rt.K, T_CW, tan.left, mid);
       const Eigen::Vector3d line_r = vertical_line_in_image(rt.K, T_CW, tan.right, mid);
       const Eigen::Vector3d eye_rel = eye - Eigen::Vector3d(c->center_W.x(), c->center_W.y(), 0.0);
-      const std::vector<RowBand> bands = row_bands(rt, *c, T_CW, box);
-      std::array<bool, 4> ready{};
-      for (const RowBand& band : bands) {
-        const std::size_t v = static_cast<std::size_t>(band.rims) * 2 + static_cast<std::size_t>(band.tags);
-        gl.UseProgram(cylinder_programs[v]);
-        if (!ready[v]) set_cylinder_uniforms(*cylinder_uniforms[v], *c, eye_rel, line_l, line_r, band.tags);
-        ready[v] = true;
+      for (const RowBand& band : row_bands(rt, *c, T_CW, box)) {
         const float x0 = static_cast<float>(box[0]), x1 = static_cast<float>(box[2]);
         const float y0 = static_cast<float>(band.y0), y1 = static_cast<float>(band.y1);
-        upload({x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
-        gl.DrawArrays(GL_TRIANGLES, 0, 6);
+        draws.push_back({c, eye_rel, line_l, line_r, band, static_cast<GLint>(quads.size() / 2)});
+        for (float q : {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1}) quads.push_back(q);
       }
+    }
+    upload(quads);  // once per frame (see draw_surfaces)
+    const Cylinder* current = nullptr;
+    std::array<bool, 4> ready{};
+    for (const CylinderDraw& d : draws) {
+      if (d.cylinder != current) ready = {};
+      current = d.cylinder;
+      const std::size_t v = static_cast<std::size_t>(d.band.rims) * 2 + static_cast<std::size_t>(d.band.tags);
+      gl.UseProgram(cylinder_programs[v]);
+      if (!ready[v]) set_cylinder_uniforms(*cylinder_uniforms[v], *d.cylinder, d.eye_rel, d.line_l, d.line_r, d.band.tags);
+      ready[v] = true;
+      gl.DrawArrays(GL_TRIANGLES, d.first, 6);
     }
   }
 
@@ -391,7 +409,11 @@ struct Renderer::Impl {
     } else {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
     }
-    cv::Mat rgba(rt.K.height, rt.K.width, CV_8UC4), ideal;
+    // The readback buffer lives across frames: a fresh 1.2 MB allocation per frame costs
+    // page faults, and glibc takes hundreds of frames to stop returning it to the kernel.
+    readback.create(rt.K.height, rt.K.width, CV_8UC4);
+    cv::Mat& rgba = readback;
+    cv::Mat ideal;
     gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
     // GL row 0 is image row 0 (the projection maps v to window y = v + 1/2): no flip.
     gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_BGRA, GL_UNSIGNED_BYTE, rgba.data);

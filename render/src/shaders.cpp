@@ -156,10 +156,11 @@ float tag_cell(int k, ivec2 c) {
 float tag_texel(vec3 p, vec2 cells_per_px) {
   float step_angle = 2.0 * kPi / float(u_tag_count);
   float rel = atan(p.y, p.x) - u_tag_phase;
-  int k = int(floor(rel / step_angle + 0.5));
-  float local = rel - float(k) * step_angle;
+  float nearest = floor(rel / step_angle + 0.5);
+  float local = rel - nearest * step_angle;
   local -= 2.0 * kPi * floor((local + kPi) / (2.0 * kPi));
-  k = ((k % u_tag_count) + u_tag_count) % u_tag_count;
+  // GLSL leaves % undefined for negative operands (llvmpipe wraps as unsigned): use mod().
+  int k = int(mod(nearest, float(u_tag_count)) + 0.5) % u_tag_count;
   vec2 uv = vec2(local * u_radius / u_tag_total + 0.5, (u_tag_z - p.z) / u_tag_total + 0.5);
   if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return -1.0;
   vec2 cell = uv * float(kCells) - 0.5;

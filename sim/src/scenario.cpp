@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
+#include <filesystem>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <sstream>
 
 #include "enclose/sim/dynamics.hpp"
+#include "yaml_reader.hpp"
 
 namespace enclose::sim {
 
@@ -60,109 +62,9 @@ double parse_scalar_expression(const std::string& text) {
 
 namespace {
 
-std::string show(const YAML::Node& n) {
-  if (!n.IsDefined() || n.IsNull()) return "(empty)";
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  YAML::Emitter e;
-  e << YAML::Flow << n;
-  return e.c_str();
-}
-
-std::string num_str(double v) {
-  std::ostringstream o;
-  o << std::setprecision(6) << v;
-  return o.str();
-}
-
-/// Reads one YAML document with paths for every message, and rejects unknown keys.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& rule) const {
-    throw ConfigError(file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule);
-  }
-
-  void require_map(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsMap()) fail(path.empty() ? "(top level)" : path, show(n), "must be a mapping of keys");
-  }
-
-  void allow_only(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> keys) const {
-    require_map(n, path);
-    for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
-      bool ok = false;
-      std::string list;
-      for (const char* a : keys) {
-        ok = ok || k == a;
-        list += (list.empty() ? "" : ", ") + std::string(a);
-      }
-      if (!ok) fail(join(path, k), "", "unknown key (allowed here: " + list + ")");
-    }
-  }
-
-  static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  double number(const YAML::Node& n, const std::string& path) const {
-    if (!n.IsScalar()) fail(path, show(n), "must be a number");
-    double v;
-    try {
-      v = parse_scalar_expression(n.Scalar());
-    } catch (const std::invalid_argument&) {
-      fail(path, show(n), "must be a number or an expression like pi/9, 2*pi/3, 7 deg");
-    }
-    if (!std::isfinite(v)) fail(path, show(n), "must be finite");
-    return v;
-  }
-
-  double number(const YAML::Node& map, const std::string& path, const char* key, double fallback) const {
-    const YAML::Node n = map[key];
-    return n.IsDefined() ? number(n, join(path, key)) : fallback;
-  }
-
-  double required_number(const YAML::Node& map, const std::string& path, const char* key) const {
-    const YAML::Node n = map[key];
-    if (!n.IsDefined()) fail(join(path, key), "", "missing (required)");
-    return number(n, join(path, key));
-  }
-
-  std::string text(const YAML::Node& map, const std::string& path, const char* key,
-                   const std::string& fallback) const {
-    const YAML::Node n = map[key];
-    if (!n.IsDefined()) return fallback;
-    if (!n.IsScalar()) fail(join(path, key), show(n), "must be a string");
-    return n.Scalar();
-  }
-
-  bool boolean(const YAML::Node& map, const std::string& path, const char* key, bool fallback) const {
-    const YAML::Node n = map[key];
-    if (!n.IsDefined()) return fallback;
-    bool b;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) fail(join(path, key), show(n), "must be true or false");
-    return b;
-  }
-
-  Eigen::VectorXd vector(const YAML::Node& n, const std::string& path, int size) const {
-    if (!n.IsSequence() || static_cast<int>(n.size()) != size)
-      fail(path, show(n), "must be a list of " + std::to_string(size) + " numbers");
-    Eigen::VectorXd v(size);
-    for (int i = 0; i < size; ++i) v[i] = number(n[i], path + "[" + std::to_string(i) + "]");
-    return v;
-  }
-
-  Eigen::Vector2d vec2(const YAML::Node& map, const std::string& path, const char* key,
-                       const Eigen::Vector2d& fallback) const {
-    const YAML::Node n = map[key];
-    return n.IsDefined() ? Eigen::Vector2d(vector(n, join(path, key), 2)) : fallback;
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
+using detail::Reader;
+using detail::num_str;
+using detail::show;
 
 Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path, Bounds base) {
   if (!n.IsDefined()) return base;
@@ -285,7 +187,7 @@ int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& 
 
 Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
   r.allow_only(root, "", {"name", "description", "duration", "direction", "target", "robots", "controller",
-                          "funnels", "simulation", "measurement"});
+                          "funnels", "simulation", "measurement", "camera", "scene"});
   Model m;
   m.source_file = r.file();
   m.name = r.text(root, "", "name", "scenario");
@@ -554,6 +456,12 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     r.fail(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
            "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) + " rad is outside its implied bounds (" +
                num_str(closing.min) + ", " + num_str(closing.max) + ") (Assumption 1, eq. (10))");
+  m.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
+  if (root["scene"].IsDefined()) {
+    YAML::Emitter scene;
+    scene << root["scene"];
+    m.scene_yaml = scene.c_str();
+  }
   return m;
 }
 
@@ -696,6 +604,23 @@ std::string resolved_scenario_yaml(const Model& m) {
     << m.noise.phi_std << YAML::Key << "beta_std" << YAML::Value << m.noise.beta_std << YAML::Key << "rho_std"
     << YAML::Value << m.noise.rho_std << YAML::EndMap;
   e << YAML::Key << "seed" << YAML::Value << m.seed << YAML::EndMap;
+  // The camera as explicit intrinsics (a calibration file's path would not travel).
+  const perception::CameraModel& cam = m.vision.mount.model;
+  const perception::Distortion& d = cam.distortion;
+  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "width" << YAML::Value << cam.intrinsics.width << YAML::Key << "height" << YAML::Value
+    << cam.intrinsics.height;
+  e << YAML::Key << "fx" << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy;
+  e << YAML::Key << "cx" << YAML::Value << cam.intrinsics.cx << YAML::Key << "cy" << YAML::Value << cam.intrinsics.cy;
+  e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq << d.k1 << d.k2 << d.p1 << d.p2 << d.k3
+    << YAML::EndSeq;
+  e << YAML::Key << "mount_height" << YAML::Value << m.vision.mount.height;
+  e << YAML::Key << "tilt" << YAML::Value << m.vision.mount.tilt;
+  e << YAML::Key << "near" << YAML::Value << m.vision.mount.near_m << YAML::Key << "far" << YAML::Value
+    << m.vision.mount.far_m;
+  e << YAML::Key << "antialiasing" << YAML::Value << render::antialiasing_name(m.vision.renderer.antialiasing);
+  e << YAML::Key << "backend" << YAML::Value << render::backend_name(m.vision.renderer.backend) << YAML::EndMap;
+  if (!m.scene_yaml.empty()) e << YAML::Key << "scene" << YAML::Value << YAML::Load(m.scene_yaml);
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+
+#include "enclose/sim/vision.hpp"
 #include <vector>
 
 #include "enclose/control/enclosing_law.hpp"
@@ -112,6 +114,8 @@ struct Model {
   TargetMotion target;
   IntegratorSpec integrator;
   MeasurementNoise noise;
+  VisionSpec vision;        ///< the `camera:` and `scene:` sections (renderer, images)
+  std::string scene_yaml;   ///< the `scene:` section as written, for the resolved config
   std::uint64_t seed = 1;
 
   int n() const { return static_cast<int>(robots.size()); }

@@ -1,0 +1,322 @@
+#include "enclose/sim/image_set.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "enclose/render/geometry.hpp"
+#include "yaml_reader.hpp"
+
+namespace enclose::sim {
+
+namespace {
+
+using detail::Reader;
+using detail::num_str;
+using detail::show;
+
+template <typename T>
+std::vector<T> list(const Reader& r, const YAML::Node& map, const std::string& path, const char* key,
+                    std::vector<T> fallback) {
+  const YAML::Node n = map[key];
+  if (!n.IsDefined()) return fallback;
+  const std::string p = Reader::join(path, key);
+  YAML::Node seq = n.IsSequence() ? n : YAML::Node(YAML::NodeType::Sequence);
+  if (!n.IsSequence()) seq.push_back(n);
+  if (seq.size() == 0) r.fail(p, show(n), "must not be empty");
+  std::vector<T> out;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const std::string pi = p + "[" + std::to_string(i) + "]";
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (!seq[i].IsScalar()) r.fail(pi, show(seq[i]), "must be a name");
+      out.push_back(seq[i].Scalar());
+    } else {
+      const double v = r.number(seq[i], pi);
+      if constexpr (std::is_same_v<T, int>) {
+        if (v != std::floor(v) || v < 0 || v > 8) r.fail(pi, show(seq[i]), "must be an integer in 0..8");
+        out.push_back(static_cast<int>(v));
+      } else {
+        out.push_back(v);
+      }
+    }
+  }
+  return out;
+}
+
+void check_all(const Reader& r, const std::string& path, const std::vector<double>& v, double lo, double hi,
+               const std::string& rule) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!(v[i] >= lo && v[i] <= hi)) r.fail(path + "[" + std::to_string(i) + "]", num_str(v[i]), rule);
+}
+
+ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p, const ImageSetSpec& spec) {
+  r.allow_only(n, p, {"name", "count", "distance", "image_offset", "tilt", "camera_height", "noise", "blur",
+                      "motion_blur", "lighting", "occluders", "robots_in_view", "target", "clutter"});
+  ImageGroup g;
+  g.name = r.text(n, p, "name", "group");
+  const double count = r.number(n, p, "count", 1);
+  if (count != std::floor(count) || count < 1 || count > 10000)
+    r.fail(p + ".count", num_str(count), "must be an integer in 1..10000");
+  g.count = static_cast<int>(count);
+  g.distance = list<double>(r, n, p, "distance", g.distance);
+  const double min_distance = spec.target_radius + spec.vision.robot.radius;
+  for (std::size_t i = 0; i < g.distance.size(); ++i)
+    if (!(g.distance[i] > min_distance && g.distance[i] < 0.5 * spec.vision.mount.far_m))
+      r.fail(p + ".distance[" + std::to_string(i) + "]", num_str(g.distance[i]),
+             "the camera must stand outside the target: distance > target_radius + robot radius (" +
+                 num_str(min_distance) + " m) and within half the far plane");
+  g.image_offset = list<double>(r, n, p, "image_offset", g.image_offset);
+  check_all(r, p + ".image_offset", g.image_offset, -1.5, 1.5, "must be in [-1.5, 1.5] (fractions of half the hfov)");
+  g.tilt = list<double>(r, n, p, "tilt", g.tilt);
+  check_all(r, p + ".tilt", g.tilt, -1.2, 1.2, "must be within +-1.2 rad");
+  g.camera_height = list<double>(r, n, p, "camera_height", g.camera_height);
+  check_all(r, p + ".camera_height", g.camera_height, 0.01, 50, "must be in (0, 50] m");
+  g.noise = list<double>(r, n, p, "noise", g.noise);
+  check_all(r, p + ".noise", g.noise, 0, 1, "must be in [0, 1] (fraction of full scale)");
+  g.blur = list<double>(r, n, p, "blur", g.blur);
+  check_all(r, p + ".blur", g.blur, 0, 50, "must be in [0, 50] px");
+  g.motion_blur = list<double>(r, n, p, "motion_blur", g.motion_blur);
+  check_all(r, p + ".motion_blur", g.motion_blur, 0, 100, "must be in [0, 100] px");
+  g.lighting = list<std::string>(r, n, p, "lighting", g.lighting);
+  for (std::size_t i = 0; i < g.lighting.size(); ++i)
+    if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit")
+      r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'", "must be normal, dim or backlit");
+  g.occluders = list<int>(r, n, p, "occluders", g.occluders);
+  g.robots_in_view = list<int>(r, n, p, "robots_in_view", g.robots_in_view);
+  g.target = r.boolean(n, p, "target", true);
+  g.clutter = r.boolean(n, p, "clutter", false);
+  return g;
+}
+
+ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
+  r.allow_only(root, "", {"name", "seed", "target_radius", "sensor_offset", "color", "camera", "scene", "groups"});
+  ImageSetSpec s;
+  s.source_file = r.file();
+  s.name = r.text(root, "", "name", s.name);
+  const double seed = r.number(root, "", "seed", 1);
+  if (seed != std::floor(seed) || seed < 0) r.fail("seed", num_str(seed), "must be a non-negative integer");
+  s.seed = static_cast<std::uint64_t>(seed);
+  s.target_radius = r.number(root, "", "target_radius", s.target_radius);
+  if (!(s.target_radius > 0)) r.fail("target_radius", num_str(s.target_radius), "must be > 0 m");
+  s.sensor_offset = r.number(root, "", "sensor_offset", s.sensor_offset);
+  s.color = r.boolean(root, "", "color", true);
+  s.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
+  const YAML::Node groups = root["groups"];
+  if (!groups.IsDefined() || !groups.IsSequence() || groups.size() == 0)
+    r.fail("groups", show(groups), "must be a non-empty list of image groups");
+  for (std::size_t i = 0; i < groups.size(); ++i)
+    s.groups.push_back(read_group(r, groups[i], "groups[" + std::to_string(i) + "]", s));
+  return s;
+}
+
+render::Lighting lighting_preset(const std::string& name, const render::Lighting& base, double camera_azimuth) {
+  render::Lighting l = base;
+  if (name == "dim") {
+    l.sun *= 0.3;
+    l.ambient *= 0.45;
+  } else if (name == "backlit") {
+    // The sun low behind the target: the side the camera sees gets only ambient light.
+    const double a = camera_azimuth + M_PI;
+    l.sun_direction_W = Eigen::Vector3d(std::cos(a), std::sin(a), 0.35);
+    l.ambient *= 0.7;
+  }
+  return l;
+}
+
+}  // namespace
+
+ImageSetSpec parse_image_set_spec(const std::string& yaml_text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  const Reader r(file);
+  try {
+    return build_spec(root, r);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+ImageSetSpec load_image_set_spec(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the image-set spec (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_image_set_spec(text.str(), path);
+}
+
+std::vector<ImageItem> expand_image_set(const ImageSetSpec& spec) {
+  std::vector<ImageItem> items;
+  const double hfov = spec.vision.mount.model.intrinsics.horizontal_fov();
+  const double robot_r = spec.vision.robot.radius;
+  for (std::size_t gi = 0; gi < spec.groups.size(); ++gi) {
+    const ImageGroup& g = spec.groups[gi];
+    std::size_t index = 0;
+    for (double distance : g.distance)
+      for (double offset : g.image_offset)
+        for (double tilt : g.tilt)
+          for (double height : g.camera_height)
+            for (double noise : g.noise)
+              for (double blur : g.blur)
+                for (double motion : g.motion_blur)
+                  for (const std::string& light : g.lighting)
+                    for (int occluders : g.occluders)
+                      for (int others : g.robots_in_view)
+                        for (int rep = 0; rep < g.count; ++rep, ++index) {
+                          std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
+                          std::uniform_real_distribution<double> uni(0.0, 1.0);
+                          const double psi = 2 * M_PI * uni(rng);  // direction target -> camera
+                          const Eigen::Vector2d eye = distance * Eigen::Vector2d(std::cos(psi), std::sin(psi));
+                          const double bearing = psi + M_PI;
+                          const double yaw = bearing + offset * 0.5 * hfov;
+                          render::World w;
+                          w.target_present = g.target;
+                          w.target_radius = spec.target_radius;
+                          w.target_yaw = 2 * M_PI * uni(rng);
+                          w.target = spec.vision.target;
+                          w.sensor_offset = spec.sensor_offset;
+                          w.robot = spec.vision.robot;
+                          w.ground = spec.vision.ground;
+                          w.lighting = lighting_preset(light, spec.vision.lighting, psi);
+                          w.clutter = spec.vision.clutter;
+                          const Eigen::Vector2d heading(std::cos(yaw), std::sin(yaw));
+                          w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(),
+                                                     eye.y() - spec.sensor_offset * heading.y(), yaw);
+                          auto free_spot = [&](const Eigen::Vector2d& p) {
+                            if ((p - eye).norm() < robot_r + 0.35) return false;
+                            if (g.target && p.norm() < spec.target_radius + robot_r + 0.1) return false;
+                            for (std::size_t j = 1; j < w.robot_poses.size(); ++j)
+                              if ((p - w.robot_poses[j].head<2>()).norm() < 2 * robot_r + 0.05) return false;
+                            return true;
+                          };
+                          // Occluders: part-way to a tangent point, pushed outwards so
+                          // they cover part of that silhouette edge.
+                          const render::Tangents tan = render::tangent_points(Eigen::Vector2d::Zero(), spec.target_radius, eye);
+                          for (int k = 0; k < occluders; ++k) {
+                            const Eigen::Vector2d tp = k % 2 == 0 ? tan.left : tan.right;
+                            for (int attempt = 0; attempt < 50; ++attempt) {
+                              const double f = 0.3 + 0.4 * uni(rng);
+                              const Eigen::Vector2d dir = (tp - eye).normalized();
+                              const Eigen::Vector2d out_normal = (k % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector2d(-dir.y(), dir.x());
+                              const Eigen::Vector2d p = eye + f * (tp - eye) + (uni(rng) - 0.3) * robot_r * out_normal;
+                              if (free_spot(p)) {
+                                w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
+                                break;
+                              }
+                            }
+                          }
+                          for (int k = 0; k < others; ++k)
+                            for (int attempt = 0; attempt < 100; ++attempt) {
+                              const double a = yaw + (uni(rng) - 0.5) * 0.85 * hfov;
+                              const double dist = 1.5 + 6.5 * uni(rng);
+                              const Eigen::Vector2d p = eye + dist * Eigen::Vector2d(std::cos(a), std::sin(a));
+                              if (free_spot(p)) {
+                                w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
+                                break;
+                              }
+                            }
+                          if (g.clutter) {
+                            // A wall behind the target and two crates beside it.
+                            const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
+                            const Eigen::Vector2d side(-back.y(), back.x());
+                            const double far = spec.target_radius + 2.5 + 3 * uni(rng);
+                            w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0),
+                                                 Eigen::Vector3d(0.2, 8.0, 2.0), std::atan2(back.y(), back.x()),
+                                                 Eigen::Vector3d(0.70, 0.68, 0.62)});
+                            for (int sgn : {-1, 1}) {
+                              const Eigen::Vector2d c = (spec.target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
+                              w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6),
+                                                   uni(rng) * M_PI, Eigen::Vector3d(0.35, 0.45, 0.60)});
+                            }
+                          }
+                          render::CameraMount mount = spec.vision.mount;
+                          mount.height = height;
+                          mount.tilt = tilt;
+                          ImageItem item;
+                          item.group = g.name;
+                          item.scene = render::camera_view(w, 0, mount, 0.0);
+                          item.degradations = spec.vision.degradations;
+                          item.degradations.gaussian_noise = noise;
+                          item.degradations.defocus_px = blur;
+                          item.degradations.motion_blur_px = motion;
+                          item.degradations.motion_blur_angle = M_PI * uni(rng);
+                          item.seed = rng();
+                          item.params = {{"distance", distance}, {"image_offset", offset}, {"tilt", tilt},
+                                         {"camera_height", height}, {"noise", noise}, {"blur", blur},
+                                         {"motion_blur", motion}, {"lighting", light}, {"occluders", occluders},
+                                         {"robots_in_view", others}, {"target", g.target}, {"clutter", g.clutter}};
+                          items.push_back(std::move(item));
+                        }
+  }
+  return items;
+}
+
+nlohmann::json image_set_header(const std::string& name, const nlohmann::json& extra) {
+  nlohmann::json h = {{"format", "enclose-image-set"}, {"version", 1}, {"name", name}};
+  for (auto it = extra.begin(); it != extra.end(); ++it) h[it.key()] = it.value();
+  return h;
+}
+
+namespace {
+
+nlohmann::json vec(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+nlohmann::json edge_json(const render::EdgeTruth& e) {
+  return {{"bottom_W", vec(e.bottom_W)}, {"top_W", vec(e.top_W)}, {"azimuth_W", e.azimuth_W},
+          {"line_px", vec(e.line_px)}, {"visible_fraction", e.visible_fraction}};
+}
+
+}  // namespace
+
+nlohmann::json image_record(const render::Scene& scene, const render::GroundTruth& t) {
+  const perception::CameraModel& m = scene.camera.model;
+  const Eigen::Matrix4d T = scene.camera.T_WC.matrix();
+  nlohmann::json T_rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) T_rows.push_back(vec(T.row(r).transpose()));
+  nlohmann::json rec;
+  rec["camera"] = {{"width", m.intrinsics.width}, {"height", m.intrinsics.height}, {"fx", m.intrinsics.fx},
+                   {"fy", m.intrinsics.fy}, {"cx", m.intrinsics.cx}, {"cy", m.intrinsics.cy},
+                   {"distortion", {m.distortion.k1, m.distortion.k2, m.distortion.p1, m.distortion.p2, m.distortion.k3}},
+                   {"T_WC", T_rows}, {"position_W", vec(scene.camera.T_WC.translation())},
+                   {"yaw", t.camera_yaw}, {"tilt", t.camera_tilt}};
+  nlohmann::json objects = nlohmann::json::array();
+  for (const render::Cylinder& c : scene.cylinders)
+    objects.push_back({{"object_id", c.object_id}, {"kind", c.object_id == -1 ? "target" : "robot"},
+                       {"center_W", vec(c.center_W)}, {"radius", c.radius}, {"height", c.height},
+                       {"tag_ids", c.tags.ids}, {"tag_size", c.tags.size}, {"tag_center_height", c.tags.center_height}});
+  rec["objects"] = objects;
+  nlohmann::json truth = {{"target_present", t.target_present}};
+  if (t.target_present) {
+    truth["phi_W"] = t.phi_W;
+    truth["phi_C"] = t.phi_C;
+    truth["beta"] = t.beta;
+    truth["rho"] = t.rho;
+    truth["left"] = edge_json(t.left);
+    truth["right"] = edge_json(t.right);
+    truth["visible_fraction"] = t.visible_fraction;
+    truth["occluding_robots"] = t.occluding_robots;
+  }
+  nlohmann::json tags = nlohmann::json::array();
+  for (const render::TagTruth& g : t.tags) {
+    nlohmann::json corners = nlohmann::json::array();
+    for (const auto& c : g.corners_px) corners.push_back(vec(c));
+    tags.push_back({{"id", g.id}, {"object_id", g.object_id}, {"corners_px", corners},
+                    {"center_px", vec(g.center_px)}, {"view_angle", g.view_angle}});
+  }
+  truth["tags"] = tags;
+  rec["truth"] = truth;
+  return rec;
+}
+
+}  // namespace enclose::sim

@@ -1,0 +1,122 @@
+#pragma once
+// The strict YAML reader behind every loader in sim: each value is read with its path
+// ("robots.list[2].pose"), unknown keys are refused, and a failure throws ConfigError
+// whose message is one line naming the file, the key, the value and the rule.
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <iomanip>
+#include <initializer_list>
+#include <sstream>
+#include <string>
+
+#include "enclose/sim/scenario.hpp"
+
+namespace enclose::sim::detail {
+
+inline std::string show(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "(empty)";
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+inline std::string num_str(double v) {
+  std::ostringstream o;
+  o << std::setprecision(6) << v;
+  return o.str();
+}
+
+/// Reads one YAML document with paths for every message, and rejects unknown keys.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& rule) const {
+    throw ConfigError(file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule);
+  }
+
+  void require_map(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsMap()) fail(path.empty() ? "(top level)" : path, show(n), "must be a mapping of keys");
+  }
+
+  void allow_only(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> keys) const {
+    require_map(n, path);
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      bool ok = false;
+      std::string list;
+      for (const char* a : keys) {
+        ok = ok || k == a;
+        list += (list.empty() ? "" : ", ") + std::string(a);
+      }
+      if (!ok) fail(join(path, k), "", "unknown key (allowed here: " + list + ")");
+    }
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  double number(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsScalar()) fail(path, show(n), "must be a number");
+    double v;
+    try {
+      v = parse_scalar_expression(n.Scalar());
+    } catch (const std::invalid_argument&) {
+      fail(path, show(n), "must be a number or an expression like pi/9, 2*pi/3, 7 deg");
+    }
+    if (!std::isfinite(v)) fail(path, show(n), "must be finite");
+    return v;
+  }
+
+  double number(const YAML::Node& map, const std::string& path, const char* key, double fallback) const {
+    const YAML::Node n = map[key];
+    return n.IsDefined() ? number(n, join(path, key)) : fallback;
+  }
+
+  double required_number(const YAML::Node& map, const std::string& path, const char* key) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) fail(join(path, key), "", "missing (required)");
+    return number(n, join(path, key));
+  }
+
+  std::string text(const YAML::Node& map, const std::string& path, const char* key,
+                   const std::string& fallback) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) return fallback;
+    if (!n.IsScalar()) fail(join(path, key), show(n), "must be a string");
+    return n.Scalar();
+  }
+
+  bool boolean(const YAML::Node& map, const std::string& path, const char* key, bool fallback) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) return fallback;
+    bool b;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) fail(join(path, key), show(n), "must be true or false");
+    return b;
+  }
+
+  Eigen::VectorXd vector(const YAML::Node& n, const std::string& path, int size) const {
+    if (!n.IsSequence() || static_cast<int>(n.size()) != size)
+      fail(path, show(n), "must be a list of " + std::to_string(size) + " numbers");
+    Eigen::VectorXd v(size);
+    for (int i = 0; i < size; ++i) v[i] = number(n[i], path + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  Eigen::Vector2d vec2(const YAML::Node& map, const std::string& path, const char* key,
+                       const Eigen::Vector2d& fallback) const {
+    const YAML::Node n = map[key];
+    return n.IsDefined() ? Eigen::Vector2d(vector(n, join(path, key), 2)) : fallback;
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+}  // namespace enclose::sim::detail

@@ -1,0 +1,65 @@
+// ms per frame of the renderer at 640x480 (90 deg hfov) for a five-robot scene (the
+// target and four other robots in view, textured ground), per backend and
+// anti-aliasing setting; and the cost of the distortion warp and of degradations.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "enclose/render/degrade.hpp"
+#include "enclose/render/renderer.hpp"
+#include "enclose/render/world.hpp"
+
+namespace {
+
+using namespace enclose::render;
+
+Scene five_robot_scene(bool distorted) {
+  World w;
+  for (int i = 0; i < 5; ++i) {
+    const double a = 2 * M_PI * i / 5;
+    w.robot_poses.emplace_back(3 * std::cos(a), 3 * std::sin(a), a + M_PI / 2);
+  }
+  CameraMount m;
+  m.model.intrinsics = enclose::perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  if (distorted) m.model.distortion = {-0.12, 0.02, 0.0012, -0.0008, 0.0};
+  return camera_view(w, 0, m, pan_towards_target(w, 0));
+}
+
+void BM_Render(benchmark::State& state) {
+  const Backend backend = static_cast<Backend>(state.range(0));
+  const Antialiasing aa = static_cast<Antialiasing>(state.range(1));
+  if (!backend_available(backend)) {
+    state.SkipWithError("backend not available");
+    return;
+  }
+  Renderer r({backend, aa});
+  const Scene s = five_robot_scene(state.range(2) != 0);
+  for (int i = 0; i < 10; ++i) r.render(s);  // compiles the shader variants, builds the warp
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(s).data);
+  state.SetLabel(std::string(backend_name(backend)) + " " + antialiasing_name(aa) +
+                 (state.range(2) ? " distorted" : ""));
+}
+BENCHMARK(BM_Render)
+    ->ArgsProduct({{static_cast<int>(Backend::osmesa), static_cast<int>(Backend::egl)},
+                   {static_cast<int>(Antialiasing::none), static_cast<int>(Antialiasing::analytic),
+                    static_cast<int>(Antialiasing::msaa4)},
+                   {0}})
+    ->Args({static_cast<int>(Backend::osmesa), static_cast<int>(Antialiasing::analytic), 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->UseRealTime();
+
+void BM_Degrade(benchmark::State& state) {
+  Renderer r;
+  const cv::Mat img = r.render(five_robot_scene(false));
+  Degradations d;
+  d.gaussian_noise = 0.02;
+  d.defocus_px = 1.0;
+  std::uint64_t seed = 1;
+  for (auto _ : state) benchmark::DoNotOptimize(degrade(img, d, seed++).data);
+}
+BENCHMARK(BM_Degrade)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

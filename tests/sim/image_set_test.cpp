@@ -1,0 +1,124 @@
+// enclose dataset make / enclose render through the real CLI: bad input gets one line
+// and exit 2; a small set is written with one label line per image, the same bytes
+// for the same spec.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string err;
+};
+
+Result run(const std::string& args) {
+  const fs::path err = fs::temp_directory_path() / ("enclose_is_" + std::to_string(std::rand()) + ".err");
+  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  std::ifstream f(err);
+  std::stringstream s;
+  s << f.rdbuf();
+  fs::remove(err);
+  return {WEXITSTATUS(status), s.str()};
+}
+
+fs::path write_spec(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+TEST(DatasetMake, BadSpecsGetOneLineErrors) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"name: x\nbogus: 1\ngroups: [{distance: [3]}]\n", "bogus: unknown key"},
+      {"name: x\ncamera: {width: 0}\ngroups: [{distance: [3]}]\n", "camera.width = '0'"},
+      {"name: x\ncamera: {fx: -5, width: 640, height: 480}\ngroups: [{distance: [3]}]\n", "camera.fx = -5"},
+      {"name: x\ncamera: {cx: 900, fx: 300}\ngroups: [{distance: [3]}]\n", "camera.cx = 900"},
+      {"name: x\ngroups: [{distance: [0.5]}]\n", "groups[0].distance[0] = 0.5: the camera must stand outside the target"},
+      {"name: x\nscene: {degradations: {vignetting: 2}}\ngroups: [{distance: [3]}]\n", "scene.degradations.vignetting = 2"},
+      {"name: x\ngroups: [{lighting: [sunset]}]\n", "groups[0].lighting[0] = 'sunset'"},
+      {"name: x\ngroups: []\n", "groups"},
+  };
+  int i = 0;
+  for (const auto& [text, expect] : cases) {
+    const fs::path spec = write_spec("enclose_bad_spec_" + std::to_string(i++) + ".yaml", text);
+    const fs::path out = fs::temp_directory_path() / "enclose_bad_out";
+    fs::remove_all(out);
+    const Result r = run("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
+    EXPECT_EQ(r.code, 2) << text;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(spec.string()), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << "nothing is written for a bad spec";
+  }
+}
+
+TEST(DatasetMake, MissingOutputParentIsRefused) {
+  const Result r = run("dataset make " + std::string(ENCLOSE_SOURCE_DIR) +
+                       "/datasets/image_sets/edges_small.yaml --out /nonexistent/parent/set");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("parent folder '/nonexistent/parent' does not exist"), std::string::npos) << r.err;
+}
+
+TEST(DatasetMake, WritesImagesAndOneLabelLineEachDeterministically) {
+  const fs::path spec = write_spec("enclose_small_spec.yaml",
+                                   "name: tiny\nseed: 3\ncolor: false\n"
+                                   "groups:\n  - {name: d, distance: [3, 6], noise: [0.02]}\n"
+                                   "  - {name: negatives, target: false, robots_in_view: [2]}\n");
+  std::vector<std::string> labels;
+  for (int k = 0; k < 2; ++k) {
+    const fs::path out = fs::temp_directory_path() / ("enclose_tiny_" + std::to_string(k));
+    fs::remove_all(out);
+    const Result r = run("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream f(out / "labels.jsonl");
+    std::string line;
+    std::vector<nlohmann::json> rows;
+    while (std::getline(f, line)) rows.push_back(nlohmann::json::parse(line));
+    ASSERT_EQ(rows.size(), 4u);  // header + 3 images
+    EXPECT_EQ(rows[0]["format"], "enclose-image-set");
+    EXPECT_TRUE(rows[1]["truth"]["target_present"].get<bool>());
+    EXPECT_NEAR(rows[1]["truth"]["beta"].get<double>(), std::asin(1.0 / 3.0), 1e-9);
+    EXPECT_FALSE(rows[3]["truth"]["target_present"].get<bool>());
+    for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_TRUE(fs::exists(out / rows[i]["file"].get<std::string>()));
+    labels.push_back(read_file(out / "labels.jsonl").substr(read_file(out / "labels.jsonl").find('\n')));
+    if (k == 1) {
+      const fs::path first = fs::temp_directory_path() / "enclose_tiny_0";
+      EXPECT_EQ(read_file(first / "images/000001.png"), read_file(out / "images/000001.png"));
+    }
+  }
+  EXPECT_EQ(labels[0], labels[1]);
+}
+
+TEST(Render, ScenarioCameraImagesAtATime) {
+  const fs::path out = fs::temp_directory_path() / "enclose_render_cli";
+  fs::remove_all(out);
+  const Result r = run("render " + std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" +
+                       out.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(fs::exists(out / ("camera_" + std::to_string(i) + ".png")));
+  std::ifstream f(out / "labels.jsonl");
+  std::string header, first;
+  std::getline(f, header);
+  std::getline(f, first);
+  const auto rec = nlohmann::json::parse(first);
+  // The pan tracks the target: it sits near the image centre, within 2 beta of it.
+  EXPECT_LT(std::abs(rec["truth"]["phi_C"].get<double>()), 1e-9);
+  EXPECT_GT(rec["truth"]["beta"].get<double>(), 0.1);
+}
+
+}  // namespace

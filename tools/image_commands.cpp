@@ -1,0 +1,192 @@
+// enclose render SCENARIO: the camera images of a scenario's robots at a given time.
+// enclose dataset make SPEC: an image set with ground truth (datasets/README.md).
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "commands.hpp"
+#include "enclose/render/ground_truth.hpp"
+#include "enclose/sim/image_set.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+/// Writes the labels file one JSON object per line, flushed each time, so that an
+/// interrupted run leaves a readable file holding every image written so far.
+class LabelsWriter {
+ public:
+  LabelsWriter(const fs::path& path, const nlohmann::json& header) : path_(path), out_(path) {
+    if (!out_) throw std::runtime_error(path.string() + ": cannot write");
+    line(header);
+  }
+  void line(const nlohmann::json& j) {
+    out_ << j.dump() << "\n" << std::flush;
+    if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+  }
+
+ private:
+  fs::path path_;
+  std::ofstream out_;
+};
+
+void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
+  cv::Mat out = bgr;
+  if (!color) cv::cvtColor(bgr, out, cv::COLOR_BGR2GRAY);
+  if (!cv::imwrite(path.string(), out)) throw std::runtime_error(path.string() + ": cannot write the image");
+}
+
+/// The last simulation snapshot at or before time t.
+class SnapshotAt final : public sim::Observer {
+ public:
+  explicit SnapshotAt(double t) : t_(t) {}
+  void observe(const sim::Model&, const sim::Snapshot& s) override {
+    if (s.t <= t_ + 1e-12) last = s;
+  }
+  sim::Snapshot last;
+
+ private:
+  double t_;
+};
+
+}  // namespace
+
+Command add_render_command(CLI::App& app) {
+  struct Options {
+    std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml";
+    std::string out;
+    double time = 0.0;
+    int robot = -1;
+    std::string antialiasing, backend;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("render", "Write each robot's camera image of a scenario at a given time");
+  cmd->add_option("scenario", opt->scenario, "Scenario YAML (default: datasets/scenarios/paper_gazebo.yaml)");
+  cmd->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--robot", opt->robot, "Only this robot's camera (0-based)");
+  cmd->add_option("--antialiasing", opt->antialiasing, "none | analytic | msaa4 (default: the scenario's)");
+  cmd->add_option("--backend", opt->backend, "osmesa | egl (default: the scenario's)");
+  return [opt]() {
+    sim::ScenarioOverrides ov;
+    if (opt->time > 0) ov.duration = opt->time;
+    sim::Model model = sim::load_scenario(opt->scenario, ov);
+    if (!opt->antialiasing.empty()) model.vision.renderer.antialiasing = render::parse_antialiasing(opt->antialiasing);
+    if (!opt->backend.empty()) model.vision.renderer.backend = render::parse_backend(opt->backend);
+    if (opt->robot >= model.n())
+      throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 0.." +
+                               std::to_string(model.n() - 1));
+    make_output_dir(opt->out, "--out");
+    const fs::path out = fs::absolute(opt->out);
+    {
+      std::ofstream cfg(out / "config.yaml");
+      cfg << sim::resolved_scenario_yaml(model);
+    }
+    SnapshotAt at(opt->time);
+    sim::IdealMeasurementSource source(model);
+    sim::simulate(model, source, at);
+    const render::World world = sim::world_at(model, model.vision, at.last.pose, at.last.target, 0.0);
+    render::Renderer renderer(model.vision.renderer);
+    LabelsWriter labels(out / "labels.jsonl",
+                        sim::image_set_header(model.name, {{"scenario", model.source_file}, {"time", at.last.t},
+                                                           {"renderer", renderer.description()}}));
+    for (int i = 0; i < model.n(); ++i) {
+      if (opt->robot >= 0 && i != opt->robot) continue;
+      const render::Scene scene = render::camera_view(world, i, model.vision.mount, render::pan_towards_target(world, i));
+      const cv::Mat image = render::degrade(renderer.render(scene), model.vision.degradations, model.seed + i);
+      const std::string file = "camera_" + std::to_string(i) + ".png";
+      write_image(out / file, image, true);
+      nlohmann::json rec = sim::image_record(scene, render::compute_ground_truth(scene));
+      rec["file"] = file;
+      rec["params"] = {{"time", at.last.t}, {"robot", i}};
+      labels.line(rec);
+    }
+    std::cout << "wrote " << (opt->robot >= 0 ? 1 : model.n()) << " camera images at t = " << at.last.t << " s to "
+              << out.string() << "\n";
+    return 0;
+  };
+}
+
+Command add_dataset_command(CLI::App& app) {
+  struct Options {
+    std::string spec;
+    std::string out;
+    int limit = -1;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* dataset = app.add_subcommand("dataset", "Image sets with ground truth");
+  dataset->require_subcommand(1);
+  CLI::App* make = dataset->add_subcommand("make", "Render the image set a spec describes");
+  make->add_option("spec", opt->spec, "Image-set spec YAML (datasets/README.md)")->required();
+  make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  make->add_option("--limit", opt->limit, "Stop after this many images");
+  return [opt]() {
+    const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
+    const std::vector<sim::ImageItem> items = sim::expand_image_set(spec);
+    // Every scene is checked before the first image is written.
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      try {
+        render::validate(items[i].scene);
+      } catch (const std::invalid_argument& e) {
+        throw sim::ConfigError(spec.source_file + ": group '" + items[i].group + "', image " + std::to_string(i) +
+                               ": " + e.what());
+      }
+    }
+    make_output_dir(opt->out, "--out");
+    const fs::path out = fs::absolute(opt->out);
+    fs::create_directories(out / "images");
+    fs::copy_file(opt->spec, out / "spec.yaml", fs::copy_options::overwrite_existing);
+    render::Renderer renderer(spec.vision.renderer);
+    LabelsWriter labels(out / "labels.jsonl",
+                        sim::image_set_header(spec.name, {{"spec", "spec.yaml"}, {"renderer", renderer.description()},
+                                                          {"antialiasing",
+                                                           render::antialiasing_name(spec.vision.renderer.antialiasing)},
+                                                          {"images", items.size()}}));
+    g_interrupted = false;
+    auto previous = std::signal(SIGINT, on_interrupt);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::size_t written = 0;
+    double render_ms = 0;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (g_interrupted || (opt->limit >= 0 && static_cast<int>(i) >= opt->limit)) break;
+      const sim::ImageItem& item = items[i];
+      const auto r0 = std::chrono::steady_clock::now();
+      const cv::Mat clean = renderer.render(item.scene);
+      render_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
+      const cv::Mat image = render::degrade(clean, item.degradations, item.seed);
+      std::ostringstream name;
+      name << "images/" << std::setw(6) << std::setfill('0') << i << ".png";
+      write_image(out / name.str(), image, spec.color);
+      nlohmann::json rec = sim::image_record(item.scene, render::compute_ground_truth(item.scene));
+      rec["file"] = name.str();
+      rec["group"] = item.group;
+      rec["params"] = item.params;
+      labels.line(rec);
+      ++written;
+    }
+    std::signal(SIGINT, previous);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << "wrote " << written << " of " << items.size() << " images to " << out.string() << " in "
+              << std::fixed << std::setprecision(2) << seconds << " s (rendering "
+              << (written ? render_ms / written : 0.0) << " ms per image)" << (g_interrupted ? ", interrupted" : "")
+              << "\n";
+    return g_interrupted ? 130 : 0;
+  };
+}
+
+}  // namespace enclose::tools
