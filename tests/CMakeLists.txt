@@ -6,7 +6,7 @@ function(enclose_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main enclose_options)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR};ENCLOSE_BINARY_DIR=${PROJECT_BINARY_DIR}")
+                       PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
 enclose_add_test(control_test

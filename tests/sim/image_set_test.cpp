@@ -3,6 +3,8 @@
 // for the same spec.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -19,7 +21,10 @@ struct Result {
 };
 
 Result run(const std::string& args) {
-  const fs::path err = fs::temp_directory_path() / ("enclose_is_" + std::to_string(std::rand()) + ".err");
+  // Per process and call: ctest runs these tests in parallel processes.
+  static int calls = 0;
+  const fs::path err = fs::temp_directory_path() /
+                       ("enclose_is_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
   const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   std::ifstream f(err);
