@@ -15,6 +15,7 @@
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/sim/image_set.hpp"
 #include "enclose/sim/scenario.hpp"
+#include "enclose/sim/metrics.hpp"
 #include "enclose/sim/simulator.hpp"
 
 namespace fs = std::filesystem;
@@ -50,19 +51,6 @@ void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
   if (!cv::imwrite(path.string(), out)) throw std::runtime_error(path.string() + ": cannot write the image");
 }
 
-/// The last simulation snapshot at or before time t.
-class SnapshotAt final : public sim::Observer {
- public:
-  explicit SnapshotAt(double t) : t_(t) {}
-  void observe(const sim::Model&, const sim::Snapshot& s) override {
-    if (s.t <= t_ + 1e-12) last = s;
-  }
-  sim::Snapshot last;
-
- private:
-  double t_;
-};
-
 }  // namespace
 
 Command add_render_command(CLI::App& app) {
@@ -97,13 +85,17 @@ Command add_render_command(CLI::App& app) {
       std::ofstream cfg(out / "config.yaml");
       cfg << sim::resolved_scenario_yaml(model);
     }
-    SnapshotAt at(opt->time);
-    sim::IdealMeasurementSource source(model);
-    sim::simulate(model, source, at);
-    const render::World world = sim::world_at(model, model.vision, at.last.pose, at.last.target, 0.0);
+    // The state at --time: the initial one, or where the ideal-measurement loop ends.
+    sim::State state = sim::State::initial(model);
+    if (opt->time > 0) {
+      sim::IdealMeasurementSource source(model);
+      sim::ObserverList no_observers;
+      state = sim::simulate(model, source, no_observers);
+    }
+    const render::World world = sim::world_at(model, model.vision, state.pose, model.target.position(state.t), 0.0);
     render::Renderer renderer(model.vision.renderer);
     LabelsWriter labels(out / "labels.jsonl",
-                        sim::image_set_header(model.name, {{"scenario", model.source_file}, {"time", at.last.t},
+                        sim::image_set_header(model.name, {{"scenario", model.source_file}, {"time", state.t},
                                                            {"renderer", renderer.description()}}));
     for (int i = 0; i < model.n(); ++i) {
       if (opt->robot >= 0 && i != opt->robot) continue;
@@ -113,10 +105,10 @@ Command add_render_command(CLI::App& app) {
       write_image(out / file, image, true);
       nlohmann::json rec = sim::image_record(scene, render::compute_ground_truth(scene));
       rec["file"] = file;
-      rec["params"] = {{"time", at.last.t}, {"robot", i}};
+      rec["params"] = {{"time", state.t}, {"robot", i}};
       labels.line(rec);
     }
-    std::cout << "wrote " << (opt->robot >= 0 ? 1 : model.n()) << " camera images at t = " << at.last.t << " s to "
+    std::cout << "wrote " << (opt->robot >= 0 ? 1 : model.n()) << " camera images at t = " << state.t << " s to "
               << out.string() << "\n";
     return 0;
   };

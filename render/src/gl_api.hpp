@@ -10,7 +10,6 @@ namespace enclose::render {
 #define ENCLOSE_GL_FUNCTIONS(X)                                   \
   X(PFNGLGETSTRINGPROC, GetString)                                \
   X(PFNGLGETERRORPROC, GetError)                                  \
-  X(PFNGLGETINTEGERVPROC, GetIntegerv)                            \
   X(PFNGLVIEWPORTPROC, Viewport)                                  \
   X(PFNGLCLEARCOLORPROC, ClearColor)                              \
   X(PFNGLCLEARPROC, Clear)                                        \
@@ -19,7 +18,6 @@ namespace enclose::render {
   X(PFNGLBLENDFUNCPROC, BlendFunc)                                \
   X(PFNGLDEPTHFUNCPROC, DepthFunc)                                \
   X(PFNGLDEPTHMASKPROC, DepthMask)                                \
-  X(PFNGLFINISHPROC, Finish)                                      \
   X(PFNGLPIXELSTOREIPROC, PixelStorei)                            \
   X(PFNGLREADPIXELSPROC, ReadPixels)                              \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                    \

@@ -133,6 +133,15 @@ GroundTruth compute_ground_truth(const Scene& scene) {
   g.rho = tan.distance;
   const Eigen::Vector3d mid(0.5 * (tan.left.x() + tan.right.x()), 0.5 * (tan.left.y() + tan.right.y()), eye.z());
   std::set<int> blockers;
+  // A point of the target counts when it is in the image and nothing hides it; the
+  // robots that hide any sampled point are collected.
+  auto sample_visible = [&](const Eigen::Vector3d& p) {
+    if (!in_image(model, T_CW * p)) return false;
+    int who = -3;
+    if (!occluded(scene, p, ti, &who)) return true;
+    if (who >= 0) blockers.insert(who);
+    return false;
+  };
   auto fill_edge = [&](EdgeTruth& e, const Eigen::Vector2d& xy, double azimuth) {
     e.bottom_W = Eigen::Vector3d(xy.x(), xy.y(), 0.0);
     e.top_W = Eigen::Vector3d(xy.x(), xy.y(), target.height);
@@ -140,16 +149,8 @@ GroundTruth compute_ground_truth(const Scene& scene) {
     e.line_px = vertical_line_in_image(model.intrinsics, T_CW, xy, mid);
     constexpr int kSamples = 64;
     int visible = 0;
-    for (int i = 0; i < kSamples; ++i) {
-      const Eigen::Vector3d p(xy.x(), xy.y(), target.height * (i + 0.5) / kSamples);
-      int who = -3;
-      if (!in_image(model, T_CW * p)) continue;
-      if (occluded(scene, p, ti, &who)) {
-        if (who >= 0) blockers.insert(who);
-        continue;
-      }
-      ++visible;
-    }
+    for (int i = 0; i < kSamples; ++i)
+      visible += sample_visible(Eigen::Vector3d(xy.x(), xy.y(), target.height * (i + 0.5) / kSamples));
     e.visible_fraction = static_cast<double>(visible) / kSamples;
   };
   fill_edge(g.left, tan.left, tan.phi + tan.beta);
@@ -164,16 +165,10 @@ GroundTruth compute_ground_truth(const Scene& scene) {
   for (int i = 0; i < kAround; ++i)
     for (int j = 0; j < kUp; ++j) {
       const double a = centre_az + half_arc * (2.0 * (i + 0.5) / kAround - 1.0);
-      const Eigen::Vector3d p(target.center_W.x() + target.radius * std::cos(a),
-                              target.center_W.y() + target.radius * std::sin(a), target.height * (j + 0.5) / kUp);
       ++total;
-      int who = -3;
-      if (!in_image(model, T_CW * p)) continue;
-      if (occluded(scene, p, ti, &who)) {
-        if (who >= 0) blockers.insert(who);
-        continue;
-      }
-      ++visible;
+      visible += sample_visible(Eigen::Vector3d(target.center_W.x() + target.radius * std::cos(a),
+                                                target.center_W.y() + target.radius * std::sin(a),
+                                                target.height * (j + 0.5) / kUp));
     }
   g.visible_fraction = static_cast<double>(visible) / total;
   g.occluding_robots.assign(blockers.begin(), blockers.end());

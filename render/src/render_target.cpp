@@ -157,6 +157,19 @@ DistortionWarp make_distortion_warp(const perception::CameraModel& model, const 
   return w;
 }
 
+RenderTarget DistortionWarpCache::render_target(const Camera& camera) {
+  if (!camera.model.distortion.any()) return RenderTarget::for_camera(camera);
+  if (!have_target_ || !same_model(camera.model, target_model_)) {
+    target_ = RenderTarget::for_camera(camera);
+    target_model_ = camera.model;
+    have_target_ = true;
+  }
+  RenderTarget rt = target_;
+  rt.near_m = camera.near_m;
+  rt.far_m = camera.far_m;
+  return rt;
+}
+
 const DistortionWarp& DistortionWarpCache::get(const perception::CameraModel& model, const RenderTarget& rt) {
   if (warp_.maps.empty() || !same_model(model, model_) || rt.offset_u != offset_u_ || rt.offset_v != offset_v_) {
     warp_ = make_distortion_warp(model, rt);

@@ -51,13 +51,18 @@ struct DistortionWarp {
   std::vector<cv::Mat> maps;
 };
 
-/// Builds the warp for a camera once and reuses it while the camera model is unchanged.
+/// The render target and warp of a distorted camera, built once and reused while the
+/// camera model is unchanged (both take thousands of inverse-distortion solves).
 class DistortionWarpCache {
  public:
+  /// RenderTarget::for_camera(camera), from the cache when the model is the same.
+  RenderTarget render_target(const Camera& camera);
   const DistortionWarp& get(const perception::CameraModel& model, const RenderTarget& rt);
 
  private:
-  perception::CameraModel model_;
+  perception::CameraModel model_, target_model_;
+  bool have_target_ = false;
+  RenderTarget target_;
   int offset_u_ = -1, offset_v_ = -1;
   DistortionWarp warp_;
 };

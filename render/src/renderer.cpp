@@ -36,6 +36,12 @@ Antialiasing parse_antialiasing(const std::string& name) {
 namespace {
 
 
+/// A GL info log as one line, for the one-line error rule.
+std::string one_line(std::string log) {
+  std::replace(log.begin(), log.end(), '\n', ' ');
+  return log;
+}
+
 GLuint compile(const GlApi& gl, GLenum type, const char* source) {
   const GLuint shader = gl.CreateShader(type);
   gl.ShaderSource(shader, 1, &source, nullptr);
@@ -46,9 +52,7 @@ GLuint compile(const GlApi& gl, GLenum type, const char* source) {
     char log[2048];
     gl.GetShaderInfoLog(shader, sizeof log, nullptr, log);
     gl.DeleteShader(shader);
-    std::string one_line(log);
-    std::replace(one_line.begin(), one_line.end(), '\n', ' ');
-    throw GlError("shader compilation failed: " + one_line);
+    throw GlError("shader compilation failed: " + one_line(log));
   }
   return shader;
 }
@@ -68,7 +72,7 @@ GLuint link(const GlApi& gl, const char* vertex, const char* fragment) {
     char log[2048];
     gl.GetProgramInfoLog(program, sizeof log, nullptr, log);
     gl.DeleteProgram(program);
-    throw GlError(std::string("shader link failed: ") + log);
+    throw GlError("shader link failed: " + one_line(log));
   }
   return program;
 }
@@ -114,6 +118,7 @@ struct Renderer::Impl {
   std::map<int, std::array<GLuint, 4>> tag_bit_cache;
   DistortionWarpCache warp_cache;
   cv::Mat readback;
+  cv::Mat warp_sample, warp_sum;
 
   explicit Impl(RendererOptions o) : options(o) {
     context = create_context(options.backend);
@@ -383,7 +388,7 @@ struct Renderer::Impl {
   cv::Mat render(const Scene& scene) {
     validate(scene);
     context->make_current();
-    const RenderTarget rt = RenderTarget::for_camera(scene.camera);
+    const RenderTarget rt = warp_cache.render_target(scene.camera);
     ensure_framebuffers(rt.K.width, rt.K.height);
     gl.BindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
     gl.Viewport(0, 0, rt.K.width, rt.K.height);
@@ -424,13 +429,14 @@ struct Renderer::Impl {
     cv::Mat out;
     // Each camera pixel averages 2 x 2 bilinear samples of the drawn image: a plain
     // bilinear warp biases anti-aliased edges by up to 0.1 px, phase-dependent.
-    cv::Mat sum(ideal.rows, ideal.cols, CV_32FC3), sample;
-    cv::Mat accum(warp.maps[0].rows, warp.maps[0].cols, CV_32FC3, cv::Scalar::all(0));
+    // The sample and sum buffers live across frames (see `readback`).
+    warp_sum.create(warp.maps[0].rows, warp.maps[0].cols, CV_32FC3);
+    warp_sum.setTo(cv::Scalar::all(0));
     for (std::size_t k = 0; k < warp.maps.size(); k += 2) {
-      cv::remap(ideal, sample, warp.maps[k], warp.maps[k + 1], cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-      cv::add(accum, sample, accum, cv::noArray(), CV_32F);
+      cv::remap(ideal, warp_sample, warp.maps[k], warp.maps[k + 1], cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::add(warp_sum, warp_sample, warp_sum, cv::noArray(), CV_32F);
     }
-    accum.convertTo(out, CV_8U, 2.0 / static_cast<double>(warp.maps.size()));
+    warp_sum.convertTo(out, CV_8U, 2.0 / static_cast<double>(warp.maps.size()));
     return out;
   }
 };

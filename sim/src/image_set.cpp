@@ -1,12 +1,9 @@
 #include "enclose/sim/image_set.hpp"
 
-#include <cerrno>
+#include <array>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
 
 #include "enclose/render/geometry.hpp"
 #include "yaml_reader.hpp"
@@ -130,130 +127,133 @@ render::Lighting lighting_preset(const std::string& name, const render::Lighting
 }  // namespace
 
 ImageSetSpec parse_image_set_spec(const std::string& yaml_text, const std::string& file) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
-  }
-  const Reader r(file);
-  try {
-    return build_spec(root, r);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  return detail::parse_document(yaml_text, file, build_spec);
 }
 
 ImageSetSpec load_image_set_spec(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the image-set spec (" + std::strerror(errno) + ")");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_image_set_spec(text.str(), path);
+  return parse_image_set_spec(detail::read_config_file(path, "image-set spec"), path);
 }
+
+namespace {
+
+/// One combination of a group's lists.
+struct ImageParams {
+  double distance, offset, tilt, height, noise, blur, motion;
+  std::string lighting;
+  int occluders, others;
+};
+
+/// The world, camera and degradations of one image (random choices from rng).
+ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImageParams& params, std::mt19937_64& rng) {
+  const double hfov = spec.vision.mount.model.intrinsics.horizontal_fov();
+  const double robot_r = spec.vision.robot.radius;
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const double psi = 2 * M_PI * uni(rng);  // direction target -> camera
+  const Eigen::Vector2d eye = params.distance * Eigen::Vector2d(std::cos(psi), std::sin(psi));
+  const double bearing = psi + M_PI;
+  const double yaw = bearing + params.offset * 0.5 * hfov;
+  render::World w;
+  w.target_present = g.target;
+  w.target_radius = spec.target_radius;
+  w.target_yaw = 2 * M_PI * uni(rng);
+  w.target = spec.vision.target;
+  w.sensor_offset = spec.sensor_offset;
+  w.robot = spec.vision.robot;
+  w.ground = spec.vision.ground;
+  w.lighting = lighting_preset(params.lighting, spec.vision.lighting, psi);
+  w.clutter = spec.vision.clutter;
+  const Eigen::Vector2d heading(std::cos(yaw), std::sin(yaw));
+  w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(),
+                             eye.y() - spec.sensor_offset * heading.y(), yaw);
+  auto free_spot = [&](const Eigen::Vector2d& p) {
+    if ((p - eye).norm() < robot_r + 0.35) return false;
+    if (g.target && p.norm() < spec.target_radius + robot_r + 0.1) return false;
+    for (std::size_t j = 1; j < w.robot_poses.size(); ++j)
+      if ((p - w.robot_poses[j].head<2>()).norm() < 2 * robot_r + 0.05) return false;
+    return true;
+  };
+  // Occluders: part-way to a tangent point, pushed outwards so
+  // they cover part of that silhouette edge.
+  const render::Tangents tan = render::tangent_points(Eigen::Vector2d::Zero(), spec.target_radius, eye);
+  for (int k = 0; k < params.occluders; ++k) {
+    const Eigen::Vector2d tp = k % 2 == 0 ? tan.left : tan.right;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      const double f = 0.3 + 0.4 * uni(rng);
+      const Eigen::Vector2d dir = (tp - eye).normalized();
+      const Eigen::Vector2d out_normal = (k % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector2d(-dir.y(), dir.x());
+      const Eigen::Vector2d p = eye + f * (tp - eye) + (uni(rng) - 0.3) * robot_r * out_normal;
+      if (free_spot(p)) {
+        w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
+        break;
+      }
+    }
+  }
+  for (int k = 0; k < params.others; ++k)
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      const double a = yaw + (uni(rng) - 0.5) * 0.85 * hfov;
+      const double dist = 1.5 + 6.5 * uni(rng);
+      const Eigen::Vector2d p = eye + dist * Eigen::Vector2d(std::cos(a), std::sin(a));
+      if (free_spot(p)) {
+        w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
+        break;
+      }
+    }
+  if (g.clutter) {
+    // A wall behind the target and two crates beside it.
+    const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
+    const Eigen::Vector2d side(-back.y(), back.x());
+    const double far = spec.target_radius + 2.5 + 3 * uni(rng);
+    w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0),
+                         Eigen::Vector3d(0.2, 8.0, 2.0), std::atan2(back.y(), back.x()),
+                         Eigen::Vector3d(0.70, 0.68, 0.62)});
+    for (int sgn : {-1, 1}) {
+      const Eigen::Vector2d c = (spec.target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
+      w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6),
+                           uni(rng) * M_PI, Eigen::Vector3d(0.35, 0.45, 0.60)});
+    }
+  }
+  render::CameraMount mount = spec.vision.mount;
+  mount.height = params.height;
+  mount.tilt = params.tilt;
+  ImageItem item;
+  item.group = g.name;
+  item.scene = render::camera_view(w, 0, mount, 0.0);
+  item.degradations = spec.vision.degradations;
+  item.degradations.gaussian_noise = params.noise;
+  item.degradations.defocus_px = params.blur;
+  item.degradations.motion_blur_px = params.motion;
+  item.degradations.motion_blur_angle = M_PI * uni(rng);
+  item.seed = rng();
+  item.params = {{"distance", params.distance}, {"image_offset", params.offset}, {"tilt", params.tilt},
+                 {"camera_height", params.height}, {"noise", params.noise}, {"blur", params.blur},
+                 {"motion_blur", params.motion}, {"lighting", params.lighting}, {"occluders", params.occluders},
+                 {"robots_in_view", params.others}, {"target", g.target}, {"clutter", g.clutter}};
+  return item;
+}
+
+}  // namespace
 
 std::vector<ImageItem> expand_image_set(const ImageSetSpec& spec) {
   std::vector<ImageItem> items;
-  const double hfov = spec.vision.mount.model.intrinsics.horizontal_fov();
-  const double robot_r = spec.vision.robot.radius;
   for (std::size_t gi = 0; gi < spec.groups.size(); ++gi) {
     const ImageGroup& g = spec.groups[gi];
-    std::size_t index = 0;
-    for (double distance : g.distance)
-      for (double offset : g.image_offset)
-        for (double tilt : g.tilt)
-          for (double height : g.camera_height)
-            for (double noise : g.noise)
-              for (double blur : g.blur)
-                for (double motion : g.motion_blur)
-                  for (const std::string& light : g.lighting)
-                    for (int occluders : g.occluders)
-                      for (int others : g.robots_in_view)
-                        for (int rep = 0; rep < g.count; ++rep, ++index) {
-                          std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
-                          std::uniform_real_distribution<double> uni(0.0, 1.0);
-                          const double psi = 2 * M_PI * uni(rng);  // direction target -> camera
-                          const Eigen::Vector2d eye = distance * Eigen::Vector2d(std::cos(psi), std::sin(psi));
-                          const double bearing = psi + M_PI;
-                          const double yaw = bearing + offset * 0.5 * hfov;
-                          render::World w;
-                          w.target_present = g.target;
-                          w.target_radius = spec.target_radius;
-                          w.target_yaw = 2 * M_PI * uni(rng);
-                          w.target = spec.vision.target;
-                          w.sensor_offset = spec.sensor_offset;
-                          w.robot = spec.vision.robot;
-                          w.ground = spec.vision.ground;
-                          w.lighting = lighting_preset(light, spec.vision.lighting, psi);
-                          w.clutter = spec.vision.clutter;
-                          const Eigen::Vector2d heading(std::cos(yaw), std::sin(yaw));
-                          w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(),
-                                                     eye.y() - spec.sensor_offset * heading.y(), yaw);
-                          auto free_spot = [&](const Eigen::Vector2d& p) {
-                            if ((p - eye).norm() < robot_r + 0.35) return false;
-                            if (g.target && p.norm() < spec.target_radius + robot_r + 0.1) return false;
-                            for (std::size_t j = 1; j < w.robot_poses.size(); ++j)
-                              if ((p - w.robot_poses[j].head<2>()).norm() < 2 * robot_r + 0.05) return false;
-                            return true;
-                          };
-                          // Occluders: part-way to a tangent point, pushed outwards so
-                          // they cover part of that silhouette edge.
-                          const render::Tangents tan = render::tangent_points(Eigen::Vector2d::Zero(), spec.target_radius, eye);
-                          for (int k = 0; k < occluders; ++k) {
-                            const Eigen::Vector2d tp = k % 2 == 0 ? tan.left : tan.right;
-                            for (int attempt = 0; attempt < 50; ++attempt) {
-                              const double f = 0.3 + 0.4 * uni(rng);
-                              const Eigen::Vector2d dir = (tp - eye).normalized();
-                              const Eigen::Vector2d out_normal = (k % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector2d(-dir.y(), dir.x());
-                              const Eigen::Vector2d p = eye + f * (tp - eye) + (uni(rng) - 0.3) * robot_r * out_normal;
-                              if (free_spot(p)) {
-                                w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
-                                break;
-                              }
-                            }
-                          }
-                          for (int k = 0; k < others; ++k)
-                            for (int attempt = 0; attempt < 100; ++attempt) {
-                              const double a = yaw + (uni(rng) - 0.5) * 0.85 * hfov;
-                              const double dist = 1.5 + 6.5 * uni(rng);
-                              const Eigen::Vector2d p = eye + dist * Eigen::Vector2d(std::cos(a), std::sin(a));
-                              if (free_spot(p)) {
-                                w.robot_poses.emplace_back(p.x(), p.y(), 2 * M_PI * uni(rng));
-                                break;
-                              }
-                            }
-                          if (g.clutter) {
-                            // A wall behind the target and two crates beside it.
-                            const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
-                            const Eigen::Vector2d side(-back.y(), back.x());
-                            const double far = spec.target_radius + 2.5 + 3 * uni(rng);
-                            w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0),
-                                                 Eigen::Vector3d(0.2, 8.0, 2.0), std::atan2(back.y(), back.x()),
-                                                 Eigen::Vector3d(0.70, 0.68, 0.62)});
-                            for (int sgn : {-1, 1}) {
-                              const Eigen::Vector2d c = (spec.target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
-                              w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6),
-                                                   uni(rng) * M_PI, Eigen::Vector3d(0.35, 0.45, 0.60)});
-                            }
-                          }
-                          render::CameraMount mount = spec.vision.mount;
-                          mount.height = height;
-                          mount.tilt = tilt;
-                          ImageItem item;
-                          item.group = g.name;
-                          item.scene = render::camera_view(w, 0, mount, 0.0);
-                          item.degradations = spec.vision.degradations;
-                          item.degradations.gaussian_noise = noise;
-                          item.degradations.defocus_px = blur;
-                          item.degradations.motion_blur_px = motion;
-                          item.degradations.motion_blur_angle = M_PI * uni(rng);
-                          item.seed = rng();
-                          item.params = {{"distance", distance}, {"image_offset", offset}, {"tilt", tilt},
-                                         {"camera_height", height}, {"noise", noise}, {"blur", blur},
-                                         {"motion_blur", motion}, {"lighting", light}, {"occluders", occluders},
-                                         {"robots_in_view", others}, {"target", g.target}, {"clutter", g.clutter}};
-                          items.push_back(std::move(item));
-                        }
+    // The Cartesian product in the order the lists are declared, the last varying fastest.
+    const std::array<std::size_t, 11> sizes = {g.distance.size(), g.image_offset.size(), g.tilt.size(),
+                                               g.camera_height.size(), g.noise.size(), g.blur.size(),
+                                               g.motion_blur.size(), g.lighting.size(), g.occluders.size(),
+                                               g.robots_in_view.size(), static_cast<std::size_t>(g.count)};
+    std::array<std::size_t, 11> at{};
+    for (std::size_t index = 0;; ++index) {
+      const ImageParams params{g.distance[at[0]], g.image_offset[at[1]], g.tilt[at[2]], g.camera_height[at[3]],
+                               g.noise[at[4]],    g.blur[at[5]],         g.motion_blur[at[6]], g.lighting[at[7]],
+                               g.occluders[at[8]], g.robots_in_view[at[9]]};
+      std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
+      items.push_back(make_item(spec, g, params, rng));
+      int k = static_cast<int>(sizes.size()) - 1;
+      while (k >= 0 && ++at[static_cast<std::size_t>(k)] == sizes[static_cast<std::size_t>(k)])
+        at[static_cast<std::size_t>(k--)] = 0;
+      if (k < 0) break;
+    }
   }
   return items;
 }

@@ -469,26 +469,12 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
 
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
                      const ScenarioOverrides& overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(name_for_messages + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
-  }
-  const Reader r(name_for_messages);
-  try {
-    return build(root, r, overrides);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(name_for_messages + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  return detail::parse_document(yaml_text, name_for_messages,
+                                [&](const YAML::Node& root, const Reader& r) { return build(root, r, overrides); });
 }
 
 Model load_scenario(const std::string& path, const ScenarioOverrides& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the scenario file (" + std::strerror(errno) + ")");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), path, overrides);
+  return parse_scenario(detail::read_config_file(path, "scenario file"), path, overrides);
 }
 
 namespace {

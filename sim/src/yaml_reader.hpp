@@ -5,7 +5,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <initializer_list>
 #include <sstream>
@@ -118,5 +121,32 @@ class Reader {
  private:
   std::string file_;
 };
+
+/// Loads one YAML document and hands it to build(root, reader); yaml-cpp's exceptions
+/// become ConfigError naming the file and the line.
+template <typename Build>
+auto parse_document(const std::string& text, const std::string& file, Build&& build) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  const Reader r(file);
+  try {
+    return build(root, r);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+/// The whole file; ConfigError "<path>: cannot open the <what> (<reason>)" if unreadable.
+inline std::string read_config_file(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 }  // namespace enclose::sim::detail

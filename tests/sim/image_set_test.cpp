@@ -121,7 +121,7 @@ TEST(Render, ScenarioCameraImagesAtATime) {
   std::getline(f, header);
   std::getline(f, first);
   const auto rec = nlohmann::json::parse(first);
-  // The pan tracks the target: it sits near the image centre, within 2 beta of it.
+  // The pan tracks the target: its centre lies on the optical axis.
   EXPECT_LT(std::abs(rec["truth"]["phi_C"].get<double>()), 1e-9);
   EXPECT_GT(rec["truth"]["beta"].get<double>(), 0.1);
 }

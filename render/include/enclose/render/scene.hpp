@@ -78,8 +78,8 @@ struct Scene {
 /// camera inside an object or under the ground, tag ids, ...).
 void validate(const Scene& scene);
 
-/// Pixel columns the tag texture takes per AprilTag bit cell (tag36h11 is 10 cells wide
-/// with its white border). Also used by ground truth to place the corners.
+/// tag36h11 spans 10 x 10 cells with its white border, 8 x 8 inside it: a tag's total
+/// width is size * kTagCells / kTagBlackCells.
 constexpr int kTagCells = 10;
 constexpr int kTagBlackCells = 8;
 
