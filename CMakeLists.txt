@@ -23,6 +23,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Found once here: its exported targets may not be defined twice.
+find_package(apriltag REQUIRED)
 
 add_subdirectory(control)
 add_subdirectory(perception)

@@ -1,5 +1,4 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
-find_package(apriltag REQUIRED)
 find_package(PkgConfig REQUIRED)
 # OSMesa and EGL are linked only for their context entry points; GL itself is reached
 # through each context's GetProcAddress (see gl_context.hpp).

@@ -7,7 +7,9 @@ add_library(enclose_sim
   src/scenario.cpp
   src/report.cpp
   src/vision.cpp
-  src/image_set.cpp)
+  src/image_set.cpp
+  src/image_set_reader.cpp
+  src/edge_bench.cpp)
 add_library(enclose::sim ALIAS enclose_sim)
 target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_sim

@@ -2,7 +2,10 @@
 // The enclose CLI's subcommands: each registers its options on the app and
 // returns the function that runs it (exit code).
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <functional>
+#include <set>
+#include <string>
 
 namespace enclose::tools {
 
@@ -11,6 +14,15 @@ using Command = std::function<int()>;
 Command add_run_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
 Command add_dataset_command(CLI::App& app);
+Command add_edge_bench_command(CLI::App& app);
+
+/// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
+std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
+
+/// Runs tools/SCRIPT_NAME (or $OVERRIDE_ENV) on `dir` with Debian's python3 (matplotlib):
+/// a missing plotter is a warning naming `complete_files`, never fatal.
+void run_plot_script(const std::string& script_name, const char* override_env, const std::filesystem::path& dir,
+                     bool quiet, const std::string& complete_files);
 
 /// Creates `dir` (its parent must exist); throws std::runtime_error with a one-line message.
 void make_output_dir(const std::string& dir, const std::string& option);

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
   const enclose::tools::Command render = enclose::tools::add_render_command(app);
   const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);
+  const enclose::tools::Command edge_bench = enclose::tools::add_edge_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("dataset")) return dataset();
+    if (app.got_subcommand("edge-bench")) return edge_bench();
   } catch (const std::exception& e) {
     std::cerr << "enclose: error: " << e.what() << "\n";
     return 2;

@@ -56,18 +56,17 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!f) throw std::runtime_error(p.string() + ": cannot write");
 }
 
-// Runs tools/plot_run.py on the run folder with Debian's python3 (matplotlib);
-// a missing plotter is reported, never fatal: the data files are the result.
-void make_plots(const fs::path& out, bool quiet) {
-  const char* env = std::getenv("ENCLOSE_PLOT_SCRIPT");
-  const std::string script = env ? env : std::string(ENCLOSE_SOURCE_DIR) + "/tools/plot_run.py";
-  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " '" + script + "' '" + out.string() + "'" + (quiet ? " >/dev/null" : "");
-  if (std::system(cmd.c_str()) != 0)
-    std::cerr << "enclose: warning: plotting failed (" << cmd << "); trajectory.csv and summary.json are complete\n";
-}
-
 }  // namespace
+
+void run_plot_script(const std::string& script_name, const char* override_env, const fs::path& dir, bool quiet,
+                     const std::string& complete_files) {
+  const char* env = std::getenv(override_env);
+  const std::string script = env ? env : std::string(ENCLOSE_SOURCE_DIR) + "/tools/" + script_name;
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string cmd = python + " '" + script + "' '" + dir.string() + "'" + (quiet ? " >/dev/null 2>&1" : "");
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "enclose: warning: plotting failed (" << cmd << "); " << complete_files << " are complete\n";
+}
 
 void make_output_dir(const std::string& dir, const std::string& option) {
   const fs::path p = fs::absolute(dir);
@@ -169,7 +168,7 @@ Command add_run_command(CLI::App& app) {
     events_file.flush();
     const nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
     write_text(out / "summary.json", summary.dump(2) + "\n");
-    if (!opt->no_plots && !info.interrupted) make_plots(out, opt->quiet);
+    if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {
       std::cout << "scenario   " << model.name << " (" << opt->scenario << ")\n"
                 << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, "

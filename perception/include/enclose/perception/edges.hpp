@@ -1,0 +1,106 @@
+#pragma once
+/// @file
+/// Sub-pixel tangent edges of the disk target: the left and right silhouette
+/// lines of a vertical cylinder, located row by row in the (distorted) image,
+/// undistorted, and fitted robustly as straight lines in undistorted pixels.
+///
+/// Three edge locators, selectable:
+///  - `canny`: pixel-level baseline. cv::Canny on the search region, the edge pixel
+///    nearest the prediction in each row. Integer positions (plus the line fit).
+///  - `gradient`: gradient-maximum interpolation in the manner of Devernay (1995):
+///    the maximum of the smoothed gradient magnitude along the row, refined by a
+///    parabola through its three samples.
+///  - `area` (default): the partial-area effect (Trujillo-Pino et al. 2013) in
+///    one dimension. A pixel crossed by a straight edge holds the mix of the two
+///    intensities in proportion to the area on each side, so over a window that
+///    spans the transition the sum of (I - R) / (L - R) is the distance from the
+///    window's start to the edge. This is exact for any symmetric blur and any
+///    edge slope, where the parabola peak is biased by up to 0.1 px depending on
+///    the sub-pixel phase; the flank intensities L and R are fitted per row.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "enclose/perception/camera.hpp"
+
+namespace enclose::perception {
+
+enum class EdgeMethod { canny, gradient, area };
+const char* to_string(EdgeMethod method);
+/// Throws std::invalid_argument naming the value and the choices.
+EdgeMethod parse_edge_method(const std::string& name);
+
+/// Which silhouette: the image's left edge (p_TL) has background on its left.
+enum class EdgeSide { left, right };
+
+struct EdgeOptions {
+  EdgeMethod method = EdgeMethod::area;
+  int search_half_width_px = 8;   ///< around the predicted line, per row
+  int transition_half_width_px = 3;  ///< area method: the largest half window summed over the edge
+  /// Area method: the window stops growing where neighbouring pixels outside it
+  /// differ by at most this fraction of the contrast.
+  double settle_fraction = 0.03;
+  int flank_px = 3;               ///< pixels each side used to estimate the two intensities
+  double min_contrast = 12.0;     ///< grey levels between the flanks (0..255)
+  /// Flank deviation allowed, as a fraction of the contrast or, with noise, in units
+  /// of the noise sigma (whichever is larger): rejects rows crossing tags or texture.
+  double max_flank_roughness = 0.03;
+  double max_flank_roughness_sigmas = 4.0;
+  /// Image noise sigma [grey levels]; <= 0: estimated from the search band.
+  double noise_sigma = 0.0;
+  double inlier_threshold_px = 0.35;  ///< residual bound for the robust line fit
+  int row_step = 1;               ///< every n-th row is measured
+  int max_rows = 120;             ///< a longer edge is sampled on this many rows, evenly
+  int min_points = 12;            ///< fewer inliers: no line
+};
+
+/// Where to look for one edge: a predicted line in undistorted pixels, between
+/// two undistorted rows (the ends of the visible generator, rims excluded).
+struct EdgeSearch {
+  EdgeSide side = EdgeSide::left;
+  /// Predicted line u = u0 + slope * (v - v_ref) in undistorted pixels.
+  double u0 = 0, slope = 0, v_ref = 0;
+  double v_begin = 0, v_end = 0;
+  /// Rows (undistorted) to skip, e.g. the rows of a tag that reaches the edge.
+  std::vector<std::pair<double, double>> excluded_rows;
+};
+
+/// A fitted silhouette line, in undistorted pixel coordinates.
+struct EdgeLine {
+  bool found = false;
+  /// u = u0 + slope * (v - v_ref): near-vertical parametrisation.
+  double u0 = 0, slope = 0, v_ref = 0;
+  double v_min = 0, v_max = 0;     ///< span of the inlier rows
+  int rows_searched = 0;           ///< rows in the search range
+  int points = 0;                  ///< rows where an edge point was found
+  int inliers = 0;
+  double rms_residual_px = 0;      ///< of the inliers
+  double sigma_u_px = 0;           ///< standard error of the line's position at v_ref
+  double contrast = 0;             ///< mean |L - R| of the inliers (grey levels)
+  bool touches_border = false;     ///< some search window hit the image border
+  std::vector<Eigen::Vector2d> inlier_points_px;  ///< undistorted, for drawing and diagnostics
+
+  double u_at(double v) const { return u0 + slope * (v - v_ref); }
+  /// The line as a u + b v + c = 0, a^2 + b^2 = 1, with a > 0.
+  Eigen::Vector3d homogeneous() const;
+};
+
+/// Locates one silhouette edge. `gray` is CV_8UC1.
+EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search,
+                   const EdgeOptions& options);
+
+/// One row's sub-pixel edge position in a grey profile: exposed for tests and the
+/// benchmark. `profile` holds the row's pixels, `guess` the predicted position
+/// (index into profile). Returns false when no edge passes the checks.
+struct ProfileEdge {
+  double position = 0;   ///< index units, pixel centres at integers
+  double contrast = 0;   ///< |L - R|
+};
+/// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
+bool locate_profile_edge(const float* profile, int size, double guess, const EdgeOptions& options,
+                         int target_side, ProfileEdge* out);
+
+}  // namespace enclose::perception

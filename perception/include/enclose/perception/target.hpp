@@ -1,0 +1,146 @@
+#pragma once
+/// @file
+/// From one camera frame to the target's bearing phi and half subtended angle
+/// beta (the controllers' inputs): AprilTag identification of the target, the
+/// predicted silhouette, the two tangent edges, and the bearing geometry.
+///
+/// Bearing geometry: a fitted edge line l (undistorted pixels) back-projects to
+/// the plane through the camera centre with normal K^T l. Rotated into the world
+/// by the pan-tilt pose, the plane of a vertical tangent generator is vertical;
+/// its horizontal direction has azimuth g_TL (left edge) or g_TR (right edge).
+/// Then phi = (g_TL + g_TR) / 2 and beta = (g_TL - g_TR) / 2 (paper, Sec. II).
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "enclose/perception/camera.hpp"
+#include "enclose/perception/edges.hpp"
+#include "enclose/perception/tags.hpp"
+
+namespace enclose::perception {
+
+/// What perception knows of the target: its shape and which tags it carries.
+struct TargetSpec {
+  double radius = 1.0;             ///< r0 [m]
+  double height = 1.2;             ///< [m], standing on the ground
+  std::set<int> tag_ids{0, 1, 2, 3, 4, 5};
+  double tag_size = 0.3;           ///< black-square edge, as arc length on the side [m]
+  double tag_center_height = 0.6;  ///< [m] above the ground
+};
+/// Throws std::invalid_argument "field = value: rule".
+void validate(const TargetSpec& spec);
+
+/// The camera's orientation when a frame was taken: optical axis azimuth in the
+/// world (robot heading + pan, CCW from +x) and tilt (positive down). When it is
+/// not known, bearings come out in the camera's own level frame (yaw 0).
+struct CameraPose {
+  double yaw = 0.0;
+  double tilt = 0.0;
+  bool known = false;
+};
+
+/// One image with its time and camera orientation (rendered, or recorded footage).
+struct Frame {
+  cv::Mat image;  ///< 8-bit grey or BGR
+  double time = 0.0;
+  CameraPose pose;
+};
+
+enum class MeasurementStatus : std::uint8_t {
+  ok,
+  no_target_tag,   ///< never acquired: no target tag readable and no track to follow
+  target_lost,     ///< the track was followed but its edges were not found
+  cut_by_border,   ///< a silhouette edge lies at or beyond the image border
+  too_occluded,    ///< too few rows of an edge agree with a line
+  too_small,       ///< the target covers too few pixels
+  wrong_identity,  ///< tags of another object sit where the target was tracked
+};
+const char* to_string(MeasurementStatus status);
+
+struct Measurement {
+  double time = 0.0;
+  bool valid = false;
+  MeasurementStatus status = MeasurementStatus::no_target_tag;
+  bool tracked = false;  ///< no target tag this frame: edges followed from the last frame
+  double phi = 0.0;      ///< bearing of the target centre [rad], world frame (or camera level frame)
+  double beta = 0.0;     ///< half the subtended angle [rad]
+  double sigma_phi = 0.0, sigma_beta = 0.0;  ///< 1-sigma, from the line fits
+  double g_left = 0.0, g_right = 0.0;        ///< g_TL, g_TR azimuths [rad]
+  double quality = 0.0;  ///< in [0, 1]: inlier fraction x residual and contrast terms
+  EdgeLine left, right;
+  std::vector<TagDetection> tags;  ///< every tag detected this frame (target's and others)
+  bool tags_searched = false;      ///< the tag detector ran on this frame
+};
+
+struct PerceptionOptions {
+  EdgeOptions edges;
+  TagDetectorOptions tags;
+  /// While the track holds, the detector runs on the target's region every this
+  /// many frames (1: every frame); without a track it runs on the full frame.
+  int tag_interval = 10;
+  double rim_margin_px = 3.0;      ///< rows dropped at each end of a generator (the rims' ellipses)
+  double min_edge_rows = 10.0;     ///< a shorter visible edge: too small
+  double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
+  double border_margin_px = 2.0;   ///< an edge this close to the border is cut
+};
+/// Throws std::invalid_argument "field = value: rule".
+void validate(const PerceptionOptions& options);
+
+/// The target's place relative to the camera, in the level frame (world axes,
+/// origin at the optical centre): enough to predict its silhouette in any frame.
+struct TargetGeometry {
+  Eigen::Vector2d axis_xy = Eigen::Vector2d::Zero();  ///< axis position [m]
+  double z_bottom = -0.35, z_top = 0.85;               ///< the side's ends [m]
+};
+
+/// The silhouette of a vertical cylinder seen from the origin, as two edge searches.
+/// Returns false when the camera is inside it or it is behind the camera.
+bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
+                        double radius, double rim_margin_px, EdgeSearch* left, EdgeSearch* right);
+
+/// The azimuth of the vertical plane through the camera centre and an edge line.
+double edge_azimuth(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const EdgeLine& line);
+
+/// The camera's rotation (optical frame to world) for a pose.
+Eigen::Matrix3d camera_rotation(const CameraPose& pose);
+
+/// Stateful: holds the track between frames. One instance per camera.
+class TargetPerception {
+ public:
+  TargetPerception(CameraModel camera, TargetSpec target, PerceptionOptions options = {});
+
+  /// Measures one frame. Throws ImageError for an image that is not 8-bit grey
+  /// or colour of the camera's size.
+  Measurement process(const Frame& frame);
+  /// As process(), but the silhouette is predicted from `geometry` instead of tags
+  /// or the track (the edge benchmark's `--seed truth`).
+  Measurement process_with_prior(const Frame& frame, const TargetGeometry& geometry);
+
+  void reset();
+  bool tracking() const { return track_.has_value(); }
+  const CameraModel& camera() const { return camera_; }
+  const TargetSpec& target() const { return target_; }
+
+ private:
+  Measurement measure(const cv::Mat& gray, const Frame& frame, const TargetGeometry& geometry,
+                      Measurement m);
+  std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
+                                                   const Eigen::Matrix3d& R_WC) const;
+  cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
+
+  CameraModel camera_;
+  TargetSpec target_;
+  PerceptionOptions options_;
+  TagDetector detector_;
+  std::optional<TargetGeometry> track_;
+  std::int64_t frames_since_tags_ = 0;
+  int lost_frames_ = 0;
+};
+
+}  // namespace enclose::perception

@@ -1,0 +1,407 @@
+#include "enclose/perception/edges.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace enclose::perception {
+
+const char* to_string(EdgeMethod method) {
+  switch (method) {
+    case EdgeMethod::canny: return "canny";
+    case EdgeMethod::gradient: return "gradient";
+    case EdgeMethod::area: return "area";
+  }
+  return "?";
+}
+
+EdgeMethod parse_edge_method(const std::string& name) {
+  if (name == "canny") return EdgeMethod::canny;
+  if (name == "gradient") return EdgeMethod::gradient;
+  if (name == "area") return EdgeMethod::area;
+  throw std::invalid_argument("edge method = '" + name + "': must be canny, gradient or area");
+}
+
+Eigen::Vector3d EdgeLine::homogeneous() const {
+  // u - slope v - (u0 - slope v_ref) = 0, normalised.
+  Eigen::Vector3d l(1.0, -slope, -(u0 - slope * v_ref));
+  return l / std::hypot(1.0, slope);
+}
+
+namespace {
+
+/// Window pixels may leave the two sides' range by this fraction of the contrast.
+constexpr double kWindowTolerance = 0.15;
+
+/// Least-squares fit of the flank: value and slope at the pixel nearest the edge.
+struct Flank {
+  double value_at_inner = 0;  ///< fitted intensity at the flank pixel next to the window
+  double slope = 0;           ///< per pixel, pointing away from the edge
+  double roughness = 0;       ///< max |residual|
+};
+
+Flank fit_flank(const float* p, int first, int count, int direction, bool linear) {
+  // Pixels first, first + direction, ...: index k = distance from the window.
+  double sk = 0, sv = 0, skk = 0, skv = 0;
+  for (int k = 0; k < count; ++k) {
+    const double v = p[first + direction * k];
+    sk += k; sv += v; skk += k * k; skv += k * v;
+  }
+  Flank f;
+  const double n = count;
+  const double den = n * skk - sk * sk;
+  f.slope = linear && den > 0 ? (n * skv - sk * sv) / den : 0.0;
+  f.value_at_inner = (sv - f.slope * sk) / n;
+  for (int k = 0; k < count; ++k)
+    f.roughness = std::max(f.roughness, std::abs(p[first + direction * k] - (f.value_at_inner + f.slope * k)));
+  return f;
+}
+
+/// Index of the largest |central difference| in [lo, hi], or -1.
+int gradient_peak(const float* p, int size, int lo, int hi) {
+  lo = std::max(lo, 1);
+  hi = std::min(hi, size - 2);
+  int best = -1;
+  float best_g = 0;
+  for (int i = lo; i <= hi; ++i) {
+    const float g = std::abs(p[i + 1] - p[i - 1]);
+    if (g > best_g) { best_g = g; best = i; }
+  }
+  return best;
+}
+
+/// A sharp edge of a lit cylinder: the side's shading near the limb rises or falls
+/// as the square root of the distance x from the silhouette (the surface normal
+/// turns as sqrt(2 x / R)), too steep for the flat or linear flank of the area
+/// sum. Fits I(x) = a + b sqrt(x) to the target's pixels beside the edge and
+/// solves the one mixed pixel for its covered fraction under that model.
+double limb_corrected(const float* p, int size, double position, int target_side, const Flank& background) {
+  double e = position;
+  for (int iteration = 0; iteration < 2; ++iteration) {
+    const int m = static_cast<int>(std::lround(e));
+    // The target's pixels next to the mixed one: x = distance of their centres from the edge.
+    double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int k = 1; k <= 4; ++k) {
+      const int i = m + target_side * k;
+      if (i < 0 || i >= size) return position;
+      const double x = std::sqrt(std::max(0.25, std::abs(i - e)));
+      s1 += 1; sx += x; sy += p[i]; sxx += x * x; sxy += x * p[i];
+    }
+    const double den = s1 * sxx - sx * sx;
+    if (den <= 0) return position;
+    const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
+    const double bg = background.value_at_inner;
+    // Mixed pixel value for a covered fraction c: (1 - c) bg + a c + (2/3) b c^1.5.
+    auto value = [&](double c) { return (1 - c) * bg + a * c + (2.0 / 3.0) * b * std::pow(c, 1.5); };
+    const double v0 = value(0.0), v1 = value(1.0), target_value = p[m];
+    if ((target_value - v0) * (target_value - v1) > 0) return position;  // not bracketed: keep the area estimate
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 30; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      ((value(mid) - v0) * (v1 - v0) < (target_value - v0) * (v1 - v0) ? lo : hi) = mid;
+    }
+    const double covered = 0.5 * (lo + hi);
+    const double next = target_side > 0 ? m + 0.5 - covered : m - 0.5 + covered;
+    if (std::abs(next - position) > 0.75) return position;
+    e = next;
+  }
+  return e;
+}
+
+}  // namespace
+
+bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptions& o, int target_side,
+                         ProfileEdge* out) {
+  const int T = o.transition_half_width_px, F = o.flank_px;
+  const int g0 = static_cast<int>(std::lround(guess));
+  const int peak = gradient_peak(p, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
+  if (peak < 0) return false;
+  // The window [l, r] spans the transition; the flanks lie just outside it.
+  auto measure = [&](int centre, ProfileEdge* e) {
+    // The window grows until the pixels just outside it have settled: as narrow as
+    // the blur allows, because the shading of the target's side near its limb is
+    // steep and a wide window mixes it into the edge's area.
+    const int outer_l = centre - T - F - 1, outer_r = centre + T + F + 1;
+    if (outer_l < 0 || outer_r >= size) return false;
+    const double rough_contrast = std::abs(p[outer_l] - p[outer_r]);
+    int t = 1;
+    for (; t < T; ++t) {
+      // Only the background side decides: the target's side carries the limb's
+      // shading, which never settles near the edge.
+      const double settle = o.settle_fraction * rough_contrast;
+      const bool left_settled = std::abs(p[centre - t - 1] - p[centre - t - 2]) <= settle;
+      const bool right_settled = std::abs(p[centre + t + 1] - p[centre + t + 2]) <= settle;
+      if (target_side > 0 ? left_settled : target_side < 0 ? right_settled : (left_settled && right_settled)) break;
+    }
+    const int l = centre - t, r = centre + t;
+    if (l - F < 0 || r + F >= size) return false;
+    // The background is flat; only the target's side has a shading trend to follow.
+    const Flank left = fit_flank(p, l - 1, F, -1, target_side < 0);
+    const Flank right = fit_flank(p, r + 1, F, +1, target_side > 0);
+    const double contrast = std::abs(left.value_at_inner - right.value_at_inner);
+    if (contrast < o.min_contrast) return false;
+    const double tolerance = std::max(o.max_flank_roughness * contrast, o.max_flank_roughness_sigmas * o.noise_sigma);
+    if (std::max(left.roughness, right.roughness) > tolerance) return false;
+    e->contrast = contrast;
+    if (o.method == EdgeMethod::gradient) {
+      const double a = std::abs(p[centre] - p[centre - 2]), b = std::abs(p[centre + 1] - p[centre - 1]),
+                   c = std::abs(p[centre + 2] - p[centre]);
+      const double den = a - 2 * b + c;
+      const double delta = den < 0 ? 0.5 * (a - c) / den : 0.0;
+      if (std::abs(delta) > 1.0) return false;
+      e->position = centre + delta;
+      return true;
+    }
+    // Partial-area effect: each pixel holds L on its left part and R on its right
+    // part, L and R extrapolated linearly from the flanks (shading near the limb).
+    // A step's window lies between its two sides: a tag cell or a texture edge
+    // inside it would not. (Loosely: the limb's shading keeps changing inside it.)
+    const double window_tolerance = std::max(kWindowTolerance * contrast, tolerance);
+    const double lo = std::min(left.value_at_inner, right.value_at_inner) - window_tolerance;
+    const double hi = std::max(left.value_at_inner, right.value_at_inner) + window_tolerance;
+    for (int i = l; i <= r; ++i)
+      if (p[i] < lo || p[i] > hi) return false;
+    double left_area = 0;
+    for (int i = l; i <= r; ++i) {
+      const double L = left.value_at_inner - left.slope * (i - (l - 1));
+      const double R = right.value_at_inner - right.slope * ((r + 1) - i);
+      const double d = L - R;
+      if (std::abs(d) < 0.5 * o.min_contrast) return false;
+      left_area += std::clamp((p[i] - R) / d, -0.5, 1.5);
+    }
+    e->position = l - 0.5 + left_area;
+    if (t == 1 && target_side != 0) e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right);
+    return true;
+  };
+  ProfileEdge e;
+  if (!measure(peak, &e)) return false;
+  // Centre the window on the estimate once, so the transition sits mid-window.
+  const int centred = static_cast<int>(std::lround(e.position));
+  if (o.method == EdgeMethod::area && centred != peak) {
+    ProfileEdge again;
+    if (measure(centred, &again)) e = again;
+  }
+  if (std::abs(e.position - guess) > o.search_half_width_px + 0.5) return false;
+  *out = e;
+  return true;
+}
+
+namespace {
+
+struct Point {
+  double v, u;
+};
+
+struct LineFit {
+  double u0 = 0, slope = 0, v_ref = 0;
+  double rms = 0, sigma_u = 0;
+  std::vector<int> inliers;
+};
+
+bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, LineFit* fit) {
+  if (idx.size() < 2) return false;
+  double sv = 0, su = 0;
+  for (int i : idx) { sv += pts[i].v; su += pts[i].u; }
+  const double n = static_cast<double>(idx.size());
+  const double mv = sv / n, mu = su / n;
+  double svv = 0, svu = 0;
+  for (int i : idx) {
+    const double dv = pts[i].v - mv;
+    svv += dv * dv;
+    svu += dv * (pts[i].u - mu);
+  }
+  if (svv <= 0) return false;
+  fit->slope = svu / svv;
+  fit->u0 = mu;
+  fit->v_ref = mv;
+  double ss = 0;
+  for (int i : idx) {
+    const double r = pts[i].u - (mu + fit->slope * (pts[i].v - mv));
+    ss += r * r;
+  }
+  fit->rms = std::sqrt(ss / n);
+  fit->sigma_u = n > 2 ? std::sqrt(ss / (n - 2)) / std::sqrt(n) : fit->rms;
+  return true;
+}
+
+/// RANSAC on two-point lines (fixed seed: reproducible), then least squares on the
+/// consensus, re-selected until it settles. Rows hidden by a robot or crossing
+/// texture give points off the line; the largest consistent set wins.
+bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out) {
+  const int n = static_cast<int>(pts.size());
+  if (n < min_points) return false;
+  std::uint32_t state = 0x9E3779B9u;
+  auto next = [&state]() {
+    state ^= state << 13; state ^= state >> 17; state ^= state << 5;
+    return state;
+  };
+  std::vector<int> best;
+  const int iterations = std::min(100, n * (n - 1) / 2);
+  for (int it = 0; it < iterations; ++it) {
+    const int a = static_cast<int>(next() % n), b = static_cast<int>(next() % n);
+    if (std::abs(pts[a].v - pts[b].v) < 2.0) continue;
+    const double slope = (pts[b].u - pts[a].u) / (pts[b].v - pts[a].v);
+    std::vector<int> cons;
+    for (int i = 0; i < n; ++i)
+      if (std::abs(pts[i].u - (pts[a].u + slope * (pts[i].v - pts[a].v))) < 2 * threshold) cons.push_back(i);
+    if (cons.size() > best.size()) best.swap(cons);
+  }
+  if (static_cast<int>(best.size()) < min_points) return false;
+  LineFit fit;
+  for (int round = 0; round < 5; ++round) {
+    if (!least_squares(pts, best, &fit)) return false;
+    // The bound adapts to the noise actually present, never below `threshold`; the
+    // scale is the residuals' median absolute deviation, which outliers cannot inflate.
+    std::vector<double> residuals;
+    for (int i : best) residuals.push_back(std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))));
+    std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
+    const double bound = std::max(threshold, 3.0 * 1.4826 * residuals[residuals.size() / 2]);
+    std::vector<int> next_set;
+    for (int i = 0; i < n; ++i)
+      if (std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))) < bound) next_set.push_back(i);
+    if (static_cast<int>(next_set.size()) < min_points) return false;
+    if (next_set == best) break;
+    best.swap(next_set);
+  }
+  if (!least_squares(pts, best, &fit)) return false;
+  fit.inliers = best;
+  *out = fit;
+  return true;
+}
+
+/// Noise sigma [grey levels] from the second differences along rows of the search
+/// band: sigma = 1.4826 median|d2| / sqrt(6), robust to the edge and texture.
+template <class ToDistorted>
+double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDistorted& to_distorted, int half) {
+  std::vector<float> d2;
+  const double span = search.v_end - search.v_begin;
+  for (int k = 0; k < 16; ++k) {
+    const double v = search.v_begin + span * (k + 0.5) / 16;
+    const Eigen::Vector2d pd = to_distorted(search.u0 + search.slope * (v - search.v_ref), v);
+    const int row = static_cast<int>(std::lround(pd.y())), c = static_cast<int>(std::lround(pd.x()));
+    if (row < 0 || row >= gray.rows) continue;
+    const uint8_t* src = gray.ptr<uint8_t>(row);
+    for (int col = std::max(1, c - half); col <= std::min(gray.cols - 2, c + half); ++col)
+      d2.push_back(std::abs(src[col - 1] - 2.0f * src[col] + src[col + 1]));
+  }
+  if (d2.empty()) return 0.0;
+  std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
+  return 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0);
+}
+
+}  // namespace
+
+EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
+  CV_Assert(gray.type() == CV_8UC1);
+  EdgeLine line;
+  const Intrinsics& K = camera.intrinsics;
+  const bool distorted = camera.distortion.any();
+  const int W = o.search_half_width_px, margin = o.transition_half_width_px + o.flank_px + 2;
+  const int half = W + margin;
+  std::vector<float> profile(2 * half + 1);
+
+  // Canny's edge map over the search band, for the pixel-level baseline.
+  cv::Mat canny_map;
+  cv::Rect canny_roi;
+  auto to_distorted = [&](double u, double v) {
+    if (!distorted) return Eigen::Vector2d(u, v);
+    const Eigen::Vector2d xd = camera.distort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});
+    return Eigen::Vector2d(K.fx * xd.x() + K.cx, K.fy * xd.y() + K.cy);
+  };
+  auto to_undistorted = [&](double u, double v) {
+    if (!distorted) return Eigen::Vector2d(u, v);
+    const Eigen::Vector2d xy = camera.undistort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});
+    return Eigen::Vector2d(K.fx * xy.x() + K.cx, K.fy * xy.y() + K.cy);
+  };
+  auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
+  if (o.method == EdgeMethod::canny) {
+    const Eigen::Vector2d a = to_distorted(predicted_u(search.v_begin), search.v_begin);
+    const Eigen::Vector2d b = to_distorted(predicted_u(search.v_end), search.v_end);
+    const int x0 = static_cast<int>(std::floor(std::min(a.x(), b.x()))) - half;
+    const int x1 = static_cast<int>(std::ceil(std::max(a.x(), b.x()))) + half;
+    const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()))) - 2;
+    const int y1 = static_cast<int>(std::ceil(std::max(a.y(), b.y()))) + 2;
+    canny_roi = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) & cv::Rect(0, 0, gray.cols, gray.rows);
+    if (canny_roi.area() > 0)
+      cv::Canny(gray(canny_roi), canny_map, 2.0 * o.min_contrast, 4.0 * o.min_contrast, 3, true);
+  }
+
+  EdgeOptions row_options = o;
+  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(gray, search, to_distorted, half);
+  std::vector<Point> pts;
+  std::vector<double> contrasts;
+  int last_row = INT32_MIN;
+  const double step = std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
+  for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step) {
+    bool skip = false;
+    for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
+    if (skip) continue;
+    const Eigen::Vector2d pd = to_distorted(predicted_u(v), v);
+    const int row = static_cast<int>(std::lround(pd.y()));
+    if (row < 0 || row >= gray.rows || row == last_row) continue;
+    last_row = row;
+    ++line.rows_searched;
+    const int c = static_cast<int>(std::lround(pd.x()));
+    if (c - W - margin < 0 || c + W + margin >= gray.cols) line.touches_border = true;
+    double u_found = 0, contrast = 0;
+    if (o.method == EdgeMethod::canny) {
+      if (canny_map.empty()) continue;
+      const int r = row - canny_roi.y;
+      if (r < 0 || r >= canny_map.rows) continue;
+      int best = -1;
+      for (int du = 0; du <= W && best < 0; ++du)
+        for (int s : {-1, 1}) {
+          const int col = c + s * du - canny_roi.x;
+          if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) { best = col; break; }
+        }
+      if (best < 0) continue;
+      u_found = best + canny_roi.x;
+      contrast = o.min_contrast;
+    } else {
+      const uint8_t* src = gray.ptr<uint8_t>(row);
+      const int start = c - half;
+      int lo = 0, hi = static_cast<int>(profile.size()) - 1;
+      for (int k = 0; k < static_cast<int>(profile.size()); ++k) {
+        const int col = start + k;
+        profile[k] = src[std::clamp(col, 0, gray.cols - 1)];
+        if (col < 0) lo = k + 1;
+        if (col >= gray.cols && hi == static_cast<int>(profile.size()) - 1) hi = k - 1;
+      }
+      ProfileEdge e;
+      const int target_side = search.side == EdgeSide::left ? +1 : -1;
+      if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, row_options, target_side, &e))
+        continue;
+      u_found = start + lo + e.position;
+      contrast = e.contrast;
+    }
+    const Eigen::Vector2d pu = to_undistorted(u_found, row);
+    pts.push_back({pu.y(), pu.x()});
+    contrasts.push_back(contrast);
+  }
+  line.points = static_cast<int>(pts.size());
+  LineFit fit;
+  if (!robust_line(pts, o.inlier_threshold_px, o.min_points, &fit)) return line;
+  line.found = true;
+  line.u0 = fit.u0;
+  line.slope = fit.slope;
+  line.v_ref = fit.v_ref;
+  line.inliers = static_cast<int>(fit.inliers.size());
+  line.rms_residual_px = fit.rms;
+  line.sigma_u_px = fit.sigma_u;
+  line.v_min = 1e300;
+  line.v_max = -1e300;
+  double csum = 0;
+  for (int i : fit.inliers) {
+    line.v_min = std::min(line.v_min, pts[i].v);
+    line.v_max = std::max(line.v_max, pts[i].v);
+    csum += contrasts[i];
+    line.inlier_points_px.emplace_back(pts[i].u, pts[i].v);
+  }
+  line.contrast = csum / line.inliers;
+  return line;
+}
+
+}  // namespace enclose::perception

@@ -1,0 +1,63 @@
+#include "enclose/perception/tags.hpp"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+
+#include <stdexcept>
+
+namespace enclose::perception {
+
+struct TagDetector::Impl {
+  apriltag_family_t* family = nullptr;
+  apriltag_detector_t* detector = nullptr;
+  ~Impl() {
+    if (detector) apriltag_detector_destroy(detector);
+    if (family) tag36h11_destroy(family);
+  }
+};
+
+TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_unique<Impl>()), options_(options) {
+  if (!(options.quad_decimate >= 1.0f)) throw std::invalid_argument("tags.quad_decimate must be >= 1");
+  if (options.threads < 1) throw std::invalid_argument("tags.threads must be >= 1");
+  if (options.max_hamming < 0 || options.max_hamming > 2) throw std::invalid_argument("tags.max_hamming must be 0, 1 or 2");
+  impl_->family = tag36h11_create();
+  impl_->detector = apriltag_detector_create();
+  if (!impl_->family || !impl_->detector) throw std::runtime_error("libapriltag: cannot create the tag36h11 detector");
+  // The decoder's table size grows steeply with the corrected bits; 2 is libapriltag's default.
+  apriltag_detector_add_family_bits(impl_->detector, impl_->family, 2);
+  impl_->detector->quad_decimate = options.quad_decimate;
+  impl_->detector->quad_sigma = options.quad_sigma;
+  impl_->detector->nthreads = options.threads;
+  impl_->detector->refine_edges = options.refine_edges;
+}
+
+TagDetector::~TagDetector() = default;
+
+std::vector<TagDetection> TagDetector::detect(const cv::Mat& gray, cv::Rect roi) const {
+  if (gray.empty() || gray.type() != CV_8UC1) throw std::invalid_argument("TagDetector::detect: image must be CV_8UC1");
+  if (roi.area() <= 0) roi = cv::Rect(0, 0, gray.cols, gray.rows);
+  roi &= cv::Rect(0, 0, gray.cols, gray.rows);
+  std::vector<TagDetection> out;
+  if (roi.width < 16 || roi.height < 16) return out;
+  // A view into the caller's pixels: libapriltag only reads the image.
+  image_u8_t image{roi.width, roi.height, static_cast<int32_t>(gray.step[0]),
+                   const_cast<uint8_t*>(gray.ptr<uint8_t>(roi.y, roi.x))};
+  zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* det = nullptr;
+    zarray_get(detections, i, &det);
+    if (det->hamming > options_.max_hamming || det->decision_margin < options_.min_decision_margin) continue;
+    TagDetection d;
+    d.id = det->id;
+    d.hamming = det->hamming;
+    d.decision_margin = det->decision_margin;
+    // libapriltag puts pixel centres at +0.5 (a pixel spans [i, i+1)); OpenCV at integers.
+    for (int k = 0; k < 4; ++k) d.corners_px[k] = {det->p[k][0] + roi.x - 0.5, det->p[k][1] + roi.y - 0.5};
+    d.center_px = {det->c[0] + roi.x - 0.5, det->c[1] + roi.y - 0.5};
+    out.push_back(d);
+  }
+  apriltag_detections_destroy(detections);
+  return out;
+}
+
+}  // namespace enclose::perception

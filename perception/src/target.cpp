@@ -1,0 +1,377 @@
+#include "enclose/perception/target.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/calib3d.hpp>
+
+#include "enclose/perception/image_io.hpp"
+
+namespace enclose::perception {
+namespace {
+
+std::string str(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void require(bool ok, const std::string& field, double value, const std::string& rule) {
+  if (!ok) throw std::invalid_argument(field + " = " + str(value) + ": " + rule);
+}
+
+double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+/// The first pass searches this wide around a tag-based prediction, whose range
+/// error is a few percent; the second pass re-searches around the first line.
+constexpr int kRefineHalfWidthPx = 3;
+/// Frames a track survives without a valid measurement before tags are needed again.
+constexpr int kMaxLostFrames = 15;
+
+}  // namespace
+
+const char* to_string(MeasurementStatus s) {
+  switch (s) {
+    case MeasurementStatus::ok: return "ok";
+    case MeasurementStatus::no_target_tag: return "no_target_tag";
+    case MeasurementStatus::target_lost: return "target_lost";
+    case MeasurementStatus::cut_by_border: return "cut_by_border";
+    case MeasurementStatus::too_occluded: return "too_occluded";
+    case MeasurementStatus::too_small: return "too_small";
+    case MeasurementStatus::wrong_identity: return "wrong_identity";
+  }
+  return "?";
+}
+
+void validate(const TargetSpec& s) {
+  require(s.radius > 0 && std::isfinite(s.radius), "target.radius", s.radius, "must be > 0");
+  require(s.height > 0 && std::isfinite(s.height), "target.height", s.height, "must be > 0");
+  require(s.tag_size > 0 && s.tag_size < 2 * M_PI * s.radius, "target.tag_size", s.tag_size,
+          "must be > 0 and shorter than the target's circumference");
+  require(s.tag_center_height - 0.5 * s.tag_size >= 0 && s.tag_center_height + 0.5 * s.tag_size <= s.height,
+          "target.tag_center_height", s.tag_center_height, "the tags must lie on the target's side");
+  if (s.tag_ids.empty()) throw std::invalid_argument("target.tag_ids = []: the target needs at least one tag id");
+  for (int id : s.tag_ids) require(id >= 0 && id < 587, "target.tag_ids", id, "tag36h11 ids are 0..586");
+}
+
+void validate(const PerceptionOptions& o) {
+  const EdgeOptions& e = o.edges;
+  require(e.search_half_width_px >= 2 && e.search_half_width_px <= 200, "edges.search_half_width_px",
+          e.search_half_width_px, "must be in 2..200");
+  require(e.transition_half_width_px >= 1 && e.transition_half_width_px <= 20, "edges.transition_half_width_px",
+          e.transition_half_width_px, "must be in 1..20");
+  require(e.flank_px >= 1 && e.flank_px <= 20, "edges.flank_px", e.flank_px, "must be in 1..20");
+  require(e.min_contrast > 0, "edges.min_contrast", e.min_contrast, "must be > 0");
+  require(e.max_flank_roughness > 0, "edges.max_flank_roughness", e.max_flank_roughness, "must be > 0");
+  require(e.inlier_threshold_px > 0, "edges.inlier_threshold_px", e.inlier_threshold_px, "must be > 0");
+  require(e.row_step >= 1, "edges.row_step", e.row_step, "must be >= 1");
+  require(e.min_points >= 3, "edges.min_points", e.min_points, "must be >= 3");
+  require(o.tag_interval >= 1, "tag_interval", o.tag_interval, "must be >= 1");
+  require(o.rim_margin_px >= 0, "rim_margin_px", o.rim_margin_px, "must be >= 0");
+  require(o.min_edge_rows >= 3, "min_edge_rows", o.min_edge_rows, "must be >= 3");
+  require(o.min_inlier_fraction > 0 && o.min_inlier_fraction <= 1, "min_inlier_fraction", o.min_inlier_fraction,
+          "must be in (0, 1]");
+  require(o.border_margin_px >= 0, "border_margin_px", o.border_margin_px, "must be >= 0");
+}
+
+Eigen::Matrix3d camera_rotation(const CameraPose& pose) {
+  return camera_to_world(Eigen::Vector2d::Zero(), 0.0, pose.yaw, pose.tilt).linear();
+}
+
+bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const TargetGeometry& g,
+                        double radius, double rim_margin_px, EdgeSearch* left, EdgeSearch* right) {
+  const double rho = g.axis_xy.norm();
+  if (rho <= radius * 1.0001) return false;
+  const double beta = std::asin(radius / rho), phi = std::atan2(g.axis_xy.y(), g.axis_xy.x());
+  const double reach = std::sqrt(rho * rho - radius * radius);
+  const Intrinsics& K = camera.intrinsics;
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  auto make = [&](double azimuth, EdgeSide side, EdgeSearch* out) {
+    const Eigen::Vector2d t = reach * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
+    Eigen::Vector3d a = R_CW * Eigen::Vector3d(t.x(), t.y(), g.z_bottom);
+    Eigen::Vector3d b = R_CW * Eigen::Vector3d(t.x(), t.y(), g.z_top);
+    // Clip the generator to the half-space in front of the camera.
+    const double near = 0.05;
+    if (a.z() < near && b.z() < near) return false;
+    if (a.z() < near) a = b + (a - b) * ((b.z() - near) / (b.z() - a.z()));
+    if (b.z() < near) b = a + (b - a) * ((a.z() - near) / (a.z() - b.z()));
+    const Eigen::Vector2d pa(K.fx * a.x() / a.z() + K.cx, K.fy * a.y() / a.z() + K.cy);
+    const Eigen::Vector2d pb(K.fx * b.x() / b.z() + K.cx, K.fy * b.y() / b.z() + K.cy);
+    if (std::abs(pa.y() - pb.y()) < 1e-9) return false;
+    out->side = side;
+    out->v_ref = 0.5 * (pa.y() + pb.y());
+    out->u0 = 0.5 * (pa.x() + pb.x());
+    out->slope = (pb.x() - pa.x()) / (pb.y() - pa.y());
+    const double length = std::abs(pa.y() - pb.y());
+    const double margin = std::max(rim_margin_px, 0.02 * length);
+    out->v_begin = std::min(pa.y(), pb.y()) + margin;
+    out->v_end = std::max(pa.y(), pb.y()) - margin;
+    // Rows far outside the image only cost time: keep a generous band around it.
+    out->v_begin = std::max(out->v_begin, -0.5 * K.height);
+    out->v_end = std::min(out->v_end, 1.5 * K.height);
+    out->excluded_rows.clear();
+    return true;  // an empty row span is the caller's "too small"
+  };
+  return make(phi + beta, EdgeSide::left, left) && make(phi - beta, EdgeSide::right, right);
+}
+
+double edge_azimuth(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const EdgeLine& line) {
+  const Intrinsics& K = camera.intrinsics;
+  Eigen::Matrix3d Km;
+  Km << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+  // The plane through the camera centre and the image line has normal K^T l.
+  const Eigen::Vector3d n_W = R_WC * (Km.transpose() * line.homogeneous());
+  Eigen::Vector3d d = Eigen::Vector3d::UnitZ().cross(n_W);
+  if (d.dot(R_WC.col(2)) < 0) d = -d;
+  return std::atan2(d.y(), d.x());
+}
+
+TargetPerception::TargetPerception(CameraModel camera, TargetSpec target, PerceptionOptions options)
+    : camera_(std::move(camera)), target_(std::move(target)), options_(options), detector_(options.tags) {
+  validate(target_);
+  validate(options_);
+}
+
+void TargetPerception::reset() {
+  track_.reset();
+  frames_since_tags_ = 0;
+}
+
+std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::vector<TagDetection>& tags,
+                                                                   const Eigen::Matrix3d& R_WC) const {
+  const Intrinsics& K = camera_.intrinsics;
+  const cv::Matx33d Kcv(K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
+  const Distortion& D = camera_.distortion;
+  const std::vector<double> dist{D.k1, D.k2, D.p1, D.p2, D.k3};
+  // The tag's corners on the cylinder, in a frame with the axis at the origin at
+  // ground level and the tag facing +x (libapriltag's corner order: BL, BR, TR, TL).
+  const double r = target_.radius, half_arc = 0.5 * target_.tag_size / r;
+  const double z0 = target_.tag_center_height - 0.5 * target_.tag_size, z1 = z0 + target_.tag_size;
+  const std::vector<cv::Point3d> model{{r * std::cos(half_arc), -r * std::sin(half_arc), z0},
+                                       {r * std::cos(half_arc), r * std::sin(half_arc), z0},
+                                       {r * std::cos(half_arc), r * std::sin(half_arc), z1},
+                                       {r * std::cos(half_arc), -r * std::sin(half_arc), z1}};
+  Eigen::Vector2d sum_xy = Eigen::Vector2d::Zero();
+  double sum_z = 0, sum_w = 0;
+  for (const TagDetection& t : tags) {
+    if (!target_.tag_ids.count(t.id)) continue;
+    std::vector<cv::Point2d> image;
+    for (const auto& c : t.corners_px) image.emplace_back(c.x(), c.y());
+    cv::Vec3d rvec, tvec;
+    if (!cv::solvePnP(model, image, Kcv, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) continue;
+    if (tvec[2] <= 0) continue;
+    const Eigen::Vector3d origin_W = R_WC * Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+    // Weight by the tag's area in the image: big tags give the better pose.
+    const double area = std::abs((t.corners_px[2] - t.corners_px[0]).x() * (t.corners_px[2] - t.corners_px[0]).y());
+    sum_xy += area * origin_W.head<2>();
+    sum_z += area * origin_W.z();
+    sum_w += area;
+  }
+  if (sum_w <= 0) return std::nullopt;
+  TargetGeometry g;
+  g.axis_xy = sum_xy / sum_w;
+  g.z_bottom = sum_z / sum_w;
+  g.z_top = g.z_bottom + target_.height;
+  return g;
+}
+
+cv::Rect TargetPerception::predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& g) const {
+  EdgeSearch l, r;
+  if (!predict_silhouette(camera_, R_WC, g, target_.radius, 0.0, &l, &r)) return {};
+  double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+  for (const EdgeSearch* s : {&l, &r})
+    for (double v : {s->v_begin, s->v_end}) {
+      u0 = std::min(u0, s->u0 + s->slope * (v - s->v_ref));
+      u1 = std::max(u1, s->u0 + s->slope * (v - s->v_ref));
+      v0 = std::min(v0, v);
+      v1 = std::max(v1, v);
+    }
+  const double pad_u = 0.15 * (u1 - u0) + 10, pad_v = 0.1 * (v1 - v0) + 10;
+  const cv::Rect box(cv::Point(static_cast<int>(u0 - pad_u), static_cast<int>(v0 - pad_v)),
+                     cv::Point(static_cast<int>(u1 + pad_u), static_cast<int>(v1 + pad_v)));
+  return box & cv::Rect(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
+}
+
+Measurement TargetPerception::process(const Frame& frame) {
+  std::ostringstream what;
+  what << "frame at t = " << frame.time;
+  const cv::Mat gray = as_gray8(frame.image, what.str());
+  const Intrinsics& K = camera_.intrinsics;
+  if (gray.cols != K.width || gray.rows != K.height)
+    throw ImageError(what.str() + ": size = " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
+                     ": must match the calibration's " + std::to_string(K.width) + "x" + std::to_string(K.height));
+  const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
+  Measurement m;
+  m.time = frame.time;
+
+  // Tags: on the full frame to acquire, on the target's region now and then to confirm.
+  std::optional<TargetGeometry> geometry;
+  const bool run_tags = !track_ || ++frames_since_tags_ >= options_.tag_interval;
+  if (run_tags) {
+    frames_since_tags_ = 0;
+    const cv::Rect roi = track_ ? predicted_region(R_WC, *track_) : cv::Rect();
+    m.tags = detector_.detect(gray, roi);
+    m.tags_searched = true;
+    geometry = geometry_from_tags(m.tags, R_WC);
+    if (!geometry && track_) {
+      // Another object's tag in the middle of the tracked silhouette at the
+      // target's range: the track has slid onto a look-alike robot.
+      EdgeSearch l, r;
+      if (predict_silhouette(camera_, R_WC, *track_, target_.radius, 0.0, &l, &r)) {
+        const double rho = track_->axis_xy.norm();
+        const double expected_tag_px = K.fy * target_.tag_size / rho;
+        for (const TagDetection& t : m.tags) {
+          const double u = t.center_px.x(), v = t.center_px.y();
+          const double ul = l.u0 + l.slope * (v - l.v_ref), ur = r.u0 + r.slope * (v - r.v_ref);
+          const double tag_px = (t.corners_px[3] - t.corners_px[0]).norm();
+          if (u > ul + 0.2 * (ur - ul) && u < ur - 0.2 * (ur - ul) && tag_px > 0.7 * expected_tag_px) {
+            track_.reset();
+            m.status = MeasurementStatus::wrong_identity;
+            return m;
+          }
+        }
+      }
+    }
+  }
+  if (!geometry) {
+    if (!track_) {
+      m.status = MeasurementStatus::no_target_tag;
+      return m;
+    }
+    geometry = *track_;
+    m.tracked = true;
+  }
+  m = measure(gray, frame, *geometry, m);
+  if (m.valid) {
+    TargetGeometry next = *geometry;
+    const double rho = target_.radius / std::sin(m.beta);
+    next.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
+    track_ = next;
+    lost_frames_ = 0;
+  } else if (track_ && ++lost_frames_ > kMaxLostFrames) {
+    track_.reset();
+  } else if (!track_ && !m.tracked) {
+    // Acquired from tags but not measured: follow the tag-based geometry next time.
+    track_ = *geometry;
+    lost_frames_ = 0;
+  }
+  return m;
+}
+
+Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {
+  const cv::Mat gray = as_gray8(frame.image, "frame");
+  Measurement m;
+  m.time = frame.time;
+  return measure(gray, frame, geometry, m);
+}
+
+Measurement TargetPerception::measure(const cv::Mat& gray, const Frame& frame, const TargetGeometry& geometry,
+                                      Measurement m) {
+  const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
+  const Intrinsics& K = camera_.intrinsics;
+  EdgeSearch search[2];
+  if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
+    m.status = MeasurementStatus::target_lost;
+    return m;
+  }
+  // Too small: the silhouette is narrower than the edge windows or too short.
+  const double width_px = std::abs(search[1].u0 - search[0].u0);
+  const double rows = std::min(search[0].v_end - search[0].v_begin, search[1].v_end - search[1].v_begin);
+  if (width_px < 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) ||
+      rows < options_.min_edge_rows) {
+    m.status = MeasurementStatus::too_small;
+    return m;
+  }
+  // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
+  const int reach = options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
+  for (EdgeSearch& s : search)
+    for (const TagDetection& t : m.tags) {
+      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+      for (const auto& c : t.corners_px) {
+        u0 = std::min(u0, c.x()); u1 = std::max(u1, c.x());
+        v0 = std::min(v0, c.y()); v1 = std::max(v1, c.y());
+      }
+      const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
+      // The white quiet zone around the black square: one cell of eight.
+      const double pad = 0.125 * (u1 - u0) + 2;
+      if (ue > u0 - pad - reach && ue < u1 + pad + reach) s.excluded_rows.emplace_back(v0 - pad, v1 + pad);
+    }
+
+  EdgeLine lines[2];
+  bool cut = false;
+  for (int k = 0; k < 2; ++k) {
+    const EdgeSearch& s = search[k];
+    // A predicted edge outside the image over all its rows: cut by the border.
+    const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
+    const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
+    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) { cut = true; continue; }
+    EdgeOptions wide = options_.edges;
+    if (!m.tracked) {
+      // From tags: the range is known to a few percent; widen the first search.
+      const double half_width_px = 0.5 * width_px;
+      wide.search_half_width_px = std::clamp(static_cast<int>(0.12 * half_width_px), options_.edges.search_half_width_px, 40);
+    }
+    EdgeLine first = find_edge(gray, camera_, s, wide);
+    // A track predicts to a few pixels: one pass is enough.
+    if (!first.found || m.tracked) { lines[k] = first; continue; }
+    EdgeSearch refined = s;
+    refined.u0 = first.u0;
+    refined.slope = first.slope;
+    refined.v_ref = first.v_ref;
+    EdgeOptions narrow = options_.edges;
+    narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+    lines[k] = find_edge(gray, camera_, refined, narrow);
+    lines[k].touches_border = lines[k].touches_border || first.touches_border;
+  }
+  m.left = lines[0];
+  m.right = lines[1];
+  if (cut) {
+    m.status = MeasurementStatus::cut_by_border;
+    return m;
+  }
+  for (const EdgeLine& l : lines) {
+    const bool enough = l.found && l.inliers >= options_.min_inlier_fraction * std::max(1, l.rows_searched);
+    if (!enough) {
+      if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
+      else if (m.tracked && l.points == 0) m.status = MeasurementStatus::target_lost;
+      else m.status = MeasurementStatus::too_occluded;
+      return m;
+    }
+    const double u = l.u_at(0.5 * (l.v_min + l.v_max));
+    if (u < options_.border_margin_px || u > K.width - 1 - options_.border_margin_px) {
+      m.status = MeasurementStatus::cut_by_border;
+      return m;
+    }
+  }
+
+  m.g_left = edge_azimuth(camera_, R_WC, m.left);
+  m.g_right = edge_azimuth(camera_, R_WC, m.right);
+  const double half_diff = 0.5 * wrap(m.g_left - m.g_right);
+  m.beta = half_diff;
+  m.phi = wrap(m.g_right + half_diff);
+  if (!(m.beta > 0)) {
+    m.status = MeasurementStatus::target_lost;
+    return m;
+  }
+  // Uncertainty: each line's position error at its centre, through the azimuth.
+  auto sigma_g = [&](const EdgeLine& l) {
+    EdgeLine shifted = l;
+    shifted.u0 += 1.0;
+    return std::abs(wrap(edge_azimuth(camera_, R_WC, shifted) - edge_azimuth(camera_, R_WC, l))) * l.sigma_u_px;
+  };
+  const double sl = sigma_g(m.left), sr = sigma_g(m.right);
+  m.sigma_phi = m.sigma_beta = 0.5 * std::hypot(sl, sr);
+  auto line_quality = [&](const EdgeLine& l) {
+    const double fraction = static_cast<double>(l.inliers) / std::max(1, l.rows_searched);
+    return std::min(1.0, fraction) * std::exp(-l.rms_residual_px / 0.5) *
+           std::min(1.0, l.contrast / (4.0 * options_.edges.min_contrast));
+  };
+  m.quality = std::min(line_quality(m.left), line_quality(m.right));
+  m.valid = true;
+  m.status = MeasurementStatus::ok;
+  return m;
+}
+
+}  // namespace enclose::perception

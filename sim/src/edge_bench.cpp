@@ -1,0 +1,255 @@
+#include "enclose/sim/edge_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "enclose/perception/image_io.hpp"
+
+namespace enclose::sim {
+namespace {
+
+using perception::EdgeLine;
+using perception::EdgeMethod;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Signed offset of a detected line from the true one at the middle of its
+/// inlier span (the mean offset over the span, both being straight), positive
+/// outward (away from the target).
+double line_error(const EdgeLine& detected, const Eigen::Vector3d& truth) {
+  const double v = 0.5 * (detected.v_min + detected.v_max);
+  const double u = detected.u_at(v);
+  // truth is positive inside the target: outward is -(a u + b v + c).
+  return -(truth.x() * u + truth.y() * v + truth.z()) / std::hypot(truth.x(), truth.y());
+}
+
+std::string number_key(const nlohmann::json& params, const char* key) {
+  if (!params.contains(key) || !params[key].is_number()) return "";
+  std::ostringstream os;
+  os << params[key].get<double>();
+  return os.str();
+}
+
+}  // namespace
+
+ErrorStats error_stats(const std::vector<double>& errors) {
+  ErrorStats s;
+  std::vector<double> a;
+  double sum = 0, sum2 = 0;
+  for (double e : errors) {
+    if (!std::isfinite(e)) continue;
+    sum += e;
+    sum2 += e * e;
+    a.push_back(std::abs(e));
+  }
+  s.n = static_cast<int>(a.size());
+  if (s.n == 0) return s;
+  s.bias = sum / s.n;
+  s.rms = std::sqrt(sum2 / s.n);
+  std::sort(a.begin(), a.end());
+  s.max = a.back();
+  // Nearest-rank percentile.
+  s.p95 = a[std::min<std::size_t>(a.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * a.size())) - 1)];
+  return s;
+}
+
+std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOptions& options,
+                                        const std::function<void(std::size_t, std::size_t)>& progress) {
+  std::vector<ImageResult> results;
+  const std::size_t total = set.images.size() * options.methods.size();
+  std::size_t done = 0;
+  // The target as the labels describe it (robots-only images carry none).
+  std::optional<perception::TargetSpec> set_target = options.target;
+  for (const LabeledImage& im : set.images)
+    if (!set_target && im.target) set_target = im.target;
+  const perception::TargetSpec target = set_target.value_or(perception::TargetSpec{});
+
+  for (std::size_t i = 0; i < set.images.size(); ++i) {
+    const LabeledImage& im = set.images[i];
+    const cv::Mat image = perception::read_image(im.file);
+    if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
+      throw perception::ImageError(im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                   ": must match camera.width x camera.height of labels line " + std::to_string(im.line));
+    perception::Frame frame;
+    frame.image = image;
+    frame.pose = im.pose;
+    for (EdgeMethod method : options.methods) {
+      perception::PerceptionOptions po = options.perception;
+      po.edges.method = method;
+      perception::TargetPerception perceive(im.camera, im.target.value_or(target), po);
+      ImageResult r;
+      r.image = i;
+      r.method = method;
+      r.target_present = im.target_present;
+      r.detectable = im.target_present && im.left.visible_fraction >= options.min_visible_fraction &&
+                     im.right.visible_fraction >= options.min_visible_fraction;
+      const auto t0 = std::chrono::steady_clock::now();
+      perception::Measurement m;
+      if (options.seed == EdgeBenchSeed::truth && im.target_present) {
+        perception::TargetGeometry g;
+        g.axis_xy = im.target_center_W - im.position_W.head<2>();
+        g.z_bottom = -im.position_W.z();
+        g.z_top = im.target->height - im.position_W.z();
+        m = perceive.process_with_prior(frame, g);
+      } else {
+        m = perceive.process(frame);
+      }
+      r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      r.valid = m.valid;
+      r.status = m.status;
+      r.error_left_px = r.error_right_px = r.error_phi = r.error_beta = kNaN;
+      if (m.valid) {
+        if (!im.target_present) {
+          r.false_detection = true;
+        } else {
+          r.error_phi = std::remainder(m.phi - im.phi_W, 2 * M_PI);
+          r.error_beta = m.beta - im.beta;
+          r.sigma_beta = m.sigma_beta;
+          // Locked onto something else: off by more than half the target's width.
+          if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
+          if (im.left.visible_fraction >= options.min_visible_fraction) r.error_left_px = line_error(m.left, im.left.line_px);
+          if (im.right.visible_fraction >= options.min_visible_fraction)
+            r.error_right_px = line_error(m.right, im.right.line_px);
+          if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
+          if (r.false_detection) r.error_left_px = r.error_right_px = kNaN;
+        }
+      }
+      results.push_back(r);
+      if (progress) progress(++done, total);
+    }
+  }
+  return results;
+}
+
+namespace {
+
+BenchRow make_row(const std::vector<const ImageResult*>& rs) {
+  BenchRow row;
+  std::vector<double> line, phi, beta;
+  double ms = 0;
+  for (const ImageResult* r : rs) {
+    ++row.images;
+    row.detectable += r->detectable;
+    row.detected += r->detectable && r->valid && !r->false_detection;
+    row.false_detections += r->false_detection;
+    line.push_back(r->error_left_px);
+    line.push_back(r->error_right_px);
+    phi.push_back(r->error_phi);
+    beta.push_back(r->error_beta);
+    ms += r->ms;
+  }
+  row.line_px = error_stats(line);
+  row.phi = error_stats(phi);
+  row.beta = error_stats(beta);
+  row.ms_mean = rs.empty() ? 0 : ms / rs.size();
+  return row;
+}
+
+nlohmann::json stats_json(const ErrorStats& s) {
+  return {{"n", s.n}, {"bias", s.bias}, {"rms", s.rms}, {"p95", s.p95}, {"max", s.max}};
+}
+
+nlohmann::json row_json(const BenchRow& r) {
+  return {{"images", r.images},
+          {"detectable", r.detectable},
+          {"detected", r.detected},
+          {"detection_rate", r.detectable ? static_cast<double>(r.detected) / r.detectable : 0.0},
+          {"false_detections", r.false_detections},
+          {"line_error_px", stats_json(r.line_px)},
+          {"phi_error_rad", stats_json(r.phi)},
+          {"beta_error_rad", stats_json(r.beta)},
+          {"ms_per_frame", r.ms_mean}};
+}
+
+}  // namespace
+
+MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& results, EdgeMethod method) {
+  MethodSummary s;
+  s.method = method;
+  std::vector<const ImageResult*> all;
+  std::map<std::string, std::map<std::string, std::vector<const ImageResult*>>> groups;
+  for (const ImageResult& r : results) {
+    if (r.method != method) continue;
+    all.push_back(&r);
+    const LabeledImage& im = set.images[r.image];
+    s.negatives += !im.target_present;
+    if (!im.target_present) continue;  // negatives count in the totals, not in the breakdowns
+    for (const char* key : {"distance", "noise", "blur"}) {
+      const std::string k = number_key(im.params, key);
+      if (!k.empty()) groups[key][k].push_back(&r);
+    }
+    const bool occluded = !im.occluding_robots.empty() || (im.params.contains("occluders") && im.params["occluders"].is_number() &&
+                                                           im.params["occluders"].get<double>() > 0);
+    groups["occlusion"][occluded ? "occluded" : "clear"].push_back(&r);
+    if (!im.group.empty()) groups["group"][im.group].push_back(&r);
+  }
+  s.all = make_row(all);
+  for (const auto& [name, values] : groups)
+    for (const auto& [value, rs] : values) s.breakdowns[name][value] = make_row(rs);
+  return s;
+}
+
+nlohmann::json to_json(const MethodSummary& s) {
+  nlohmann::json j{{"method", perception::to_string(s.method)}, {"negatives", s.negatives}, {"all", row_json(s.all)}};
+  for (const auto& [name, values] : s.breakdowns)
+    for (const auto& [value, row] : values) j["by_" + name][value] = row_json(row);
+  return j;
+}
+
+std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary>& summaries,
+                            const EdgeBenchOptions& options) {
+  std::ostringstream md;
+  md << std::setprecision(3);
+  md << "# Edge benchmark: " << (set.name.empty() ? set.dir : set.name) << "\n\n"
+     << set.images.size() << " images; prediction seeded from "
+     << (options.seed == EdgeBenchSeed::tags ? "AprilTags" : "the ground truth")
+     << ". Line error: signed distance of the fitted tangent line from the true one "
+        "(undistorted px, + outward), edges at least "
+     << options.min_visible_fraction * 100 << "% visible.\n\n";
+  auto table_header = [&md](const std::string& first) {
+    md << "| " << first
+       << " | images | detected | false | line bias px | line RMS px | line p95 px | line max px | beta RMS rad | "
+          "beta max rad | phi RMS rad | ms/frame |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  };
+  auto row = [&md](const std::string& first, const BenchRow& r) {
+    md << "| " << first << " | " << r.images << " | " << r.detected << "/" << r.detectable << " | "
+       << r.false_detections << " | " << r.line_px.bias << " | " << r.line_px.rms << " | " << r.line_px.p95 << " | "
+       << r.line_px.max << " | " << r.beta.rms << " | " << r.beta.max << " | " << r.phi.rms << " | " << r.ms_mean
+       << " |\n";
+  };
+  table_header("method");
+  for (const MethodSummary& s : summaries) row(perception::to_string(s.method), s.all);
+  for (const char* name : {"distance", "noise", "blur", "occlusion", "group"}) {
+    if (summaries.empty() || !summaries.front().breakdowns.count(name)) continue;
+    md << "\n## By " << name << "\n\n";
+    table_header(std::string("method, ") + name);
+    for (const MethodSummary& s : summaries) {
+      if (!s.breakdowns.count(name)) continue;
+      for (const auto& [value, r] : s.breakdowns.at(name)) row(std::string(perception::to_string(s.method)) + ", " + value, r);
+    }
+  }
+  return md.str();
+}
+
+std::string results_csv(const ImageSet& set, const std::vector<ImageResult>& results) {
+  std::ostringstream csv;
+  csv << std::setprecision(9);
+  csv << "file,group,method,distance,noise,blur,occluders,target_present,detectable,valid,status,false_detection,"
+         "error_left_px,error_right_px,error_phi_rad,error_beta_rad,sigma_beta_rad,ms\n";
+  for (const ImageResult& r : results) {
+    const LabeledImage& im = set.images[r.image];
+    auto param = [&im](const char* key) { return number_key(im.params, key); };
+    csv << im.file << "," << im.group << "," << perception::to_string(r.method) << "," << param("distance") << ","
+        << param("noise") << "," << param("blur") << "," << param("occluders") << "," << r.target_present << ","
+        << r.detectable << "," << r.valid << "," << perception::to_string(r.status) << "," << r.false_detection << ","
+        << r.error_left_px << "," << r.error_right_px << "," << r.error_phi << "," << r.error_beta << ","
+        << r.sigma_beta << "," << r.ms << "\n";
+  }
+  return csv.str();
+}
+
+}  // namespace enclose::sim

@@ -1,0 +1,98 @@
+// Perception cost at 640x480 (90 deg hfov): a tracked sequence (the camera circles
+// the target at 3-5 m with its pan on the target, other robots in view; tags run on
+// the target's region every 10 frames), per edge method, target identification
+// included; and one full-frame tag detection. The frames are rendered once, before
+// timing.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "enclose/perception/target.hpp"
+#include "enclose/render/renderer.hpp"
+#include "enclose/render/world.hpp"
+#include <opencv2/imgproc.hpp>
+
+namespace {
+
+using namespace enclose;
+
+struct Sequence {
+  perception::CameraModel camera;
+  std::vector<perception::Frame> frames;
+};
+
+const Sequence& sequence() {
+  static const Sequence seq = [] {
+    Sequence s;
+    render::CameraMount mount;
+    mount.model.intrinsics = perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+    s.camera = mount.model;
+    render::Renderer renderer;
+    const int n = 90;  // 3 s at 30 Hz
+    for (int k = 0; k < n; ++k) {
+      render::World w;
+      const double t = k / 30.0;
+      for (int i = 0; i < 5; ++i) {
+        const double a = 2 * M_PI * i / 5 + 0.15 * t, r = 4.0 + 0.8 * std::sin(0.7 * t + i);
+        w.robot_poses.emplace_back(r * std::cos(a), r * std::sin(a), a + M_PI / 2);
+      }
+      const double pan = render::pan_towards_target(w, 0) + 0.1 * std::sin(2 * t);
+      cv::Mat gray;
+      cv::cvtColor(renderer.render(render::camera_view(w, 0, mount, pan)), gray, cv::COLOR_BGR2GRAY);
+      perception::Frame f;
+      f.image = gray;
+      f.time = t;
+      f.pose.yaw = w.robot_poses[0].z() + pan;
+      f.pose.tilt = 0.0;
+      f.pose.known = true;
+      s.frames.push_back(f);
+    }
+    return s;
+  }();
+  return seq;
+}
+
+void BM_TrackedSequence(benchmark::State& state) {
+  const Sequence& seq = sequence();
+  perception::PerceptionOptions options;
+  options.edges.method = static_cast<perception::EdgeMethod>(state.range(0));
+  perception::TargetPerception perceive(seq.camera, perception::TargetSpec{}, options);
+  std::size_t k = 0, valid = 0, total = 0;
+  for (auto _ : state) {
+    const perception::Measurement m = perceive.process(seq.frames[k]);
+    valid += m.valid;
+    ++total;
+    if (++k == seq.frames.size()) {
+      k = 0;
+      perceive.reset();  // each pass starts by acquiring from tags
+    }
+  }
+  state.counters["valid_fraction"] = static_cast<double>(valid) / total;
+  state.SetLabel(perception::to_string(options.edges.method));
+}
+BENCHMARK(BM_TrackedSequence)
+    ->Arg(static_cast<int>(perception::EdgeMethod::canny))
+    ->Arg(static_cast<int>(perception::EdgeMethod::gradient))
+    ->Arg(static_cast<int>(perception::EdgeMethod::area))
+    ->Unit(benchmark::kMicrosecond)
+    ->MinTime(1.0);
+
+void BM_FullFrameTagDetection(benchmark::State& state) {
+  const Sequence& seq = sequence();
+  perception::TagDetectorOptions options;
+  options.quad_decimate = static_cast<float>(state.range(0));
+  const perception::TagDetector detector(options);
+  std::size_t k = 0, tags = 0, total = 0;
+  for (auto _ : state) {
+    tags += detector.detect(seq.frames[k].image).size();
+    ++total;
+    k = (k + 1) % seq.frames.size();
+  }
+  state.counters["tags_per_frame"] = static_cast<double>(tags) / total;
+  state.SetLabel("quad_decimate " + std::to_string(state.range(0)));
+}
+BENCHMARK(BM_FullFrameTagDetection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();

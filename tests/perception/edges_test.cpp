@@ -1,0 +1,236 @@
+// Sub-pixel edge location on synthetic profiles and images with exactly known
+// edges, the bearing geometry, and the checks on bad images.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <unistd.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/perception/edges.hpp"
+#include "enclose/perception/image_io.hpp"
+#include "enclose/perception/target.hpp"
+
+namespace fs = std::filesystem;
+using namespace enclose::perception;
+
+namespace {
+
+/// A box-filtered step: pixel i covers [i - 0.5, i + 0.5]; left of `edge` is `a`.
+std::vector<float> step_profile(int n, double edge, double a, double b) {
+  std::vector<float> p(n);
+  for (int i = 0; i < n; ++i) {
+    const double left = std::clamp(edge - (i - 0.5), 0.0, 1.0);
+    p[i] = static_cast<float>(a * left + b * (1 - left));
+  }
+  return p;
+}
+
+/// An image whose left part (u < u0 + slope (v - v_ref)) is `a`, the rest `b`,
+/// each pixel holding its exact area coverage (16x16 supersampled).
+cv::Mat slanted_edge_image(int w, int h, double u0, double slope, double v_ref, double a, double b) {
+  cv::Mat img(h, w, CV_8UC1);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      double left = 0;
+      for (int sy = 0; sy < 16; ++sy) {
+        const double y = v - 0.5 + (sy + 0.5) / 16;
+        left += std::clamp(u0 + slope * (y - v_ref) - (u - 0.5), 0.0, 1.0);
+      }
+      img.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(a * left / 16 + b * (1 - left / 16));
+    }
+  return img;
+}
+
+}  // namespace
+
+TEST(ProfileEdge, AreaMethodRecoversSubPixelStepsExactly) {
+  EdgeOptions o;
+  o.method = EdgeMethod::area;
+  double worst = 0;
+  for (int k = 0; k < 50; ++k) {
+    const double edge = 20.0 + k / 50.0;
+    const std::vector<float> p = step_profile(41, edge, 180, 60);
+    ProfileEdge e;
+    ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, o, 0, &e));
+    worst = std::max(worst, std::abs(e.position - edge));
+    EXPECT_NEAR(e.contrast, 120, 1e-3);
+  }
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(ProfileEdge, GradientParabolaIsExactOnAnUnblurredStep) {
+  EdgeOptions o;
+  o.method = EdgeMethod::gradient;
+  for (int k = 0; k < 50; ++k) {
+    const double edge = 20.0 + k / 50.0;
+    const std::vector<float> p = step_profile(41, edge, 180, 60);
+    ProfileEdge e;
+    ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, o, 0, &e));
+    EXPECT_NEAR(e.position, edge, 1e-4);
+  }
+}
+
+TEST(ProfileEdge, AreaMethodHoldsUnderSymmetricBlur) {
+  EdgeOptions o;
+  double worst_gradient = 0, worst_area = 0;
+  for (double sigma : {0.7, 1.0}) {
+    for (int k = 0; k < 10; ++k) {
+      const double edge = 20.0 + k / 10.0;
+      // Supersampled step blurred by a Gaussian, then box-filtered per pixel.
+      std::vector<float> p(41);
+      for (int i = 0; i < 41; ++i) {
+        double acc = 0;
+        for (int s = 0; s < 64; ++s) {
+          const double x = i - 0.5 + (s + 0.5) / 64;
+          acc += 0.5 * std::erfc((x - edge) / (sigma * std::sqrt(2.0)));
+        }
+        p[i] = static_cast<float>(60 + 120 * acc / 64);
+      }
+      ProfileEdge e;
+      ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, o, 0, &e)) << sigma;
+      // The window stops at 3 px each side: the Gaussian's tails beyond it are lost.
+      EXPECT_NEAR(e.position, edge, 0.04) << "sigma " << sigma;
+      EdgeOptions g = o;
+      g.method = EdgeMethod::gradient;
+      ProfileEdge eg;
+      ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, g, 0, &eg));
+      worst_gradient = std::max(worst_gradient, std::abs(eg.position - edge));
+      worst_area = std::max(worst_area, std::abs(e.position - edge));
+    }
+  }
+  RecordProperty("worst_area_px", std::to_string(worst_area));
+  RecordProperty("worst_gradient_px", std::to_string(worst_gradient));
+  std::printf("blurred steps: worst area %.4f px, worst gradient parabola %.4f px\n", worst_area, worst_gradient);
+}
+
+TEST(ProfileEdge, RefusesTexturedFlanksAndLowContrast) {
+  EdgeOptions o;
+  std::vector<float> flat(41, 100.0f);
+  ProfileEdge e;
+  EXPECT_FALSE(locate_profile_edge(flat.data(), 41, 20.0, o, 0, &e));
+  std::vector<float> p = step_profile(41, 20.3, 180, 60);
+  p[23] = 200;  // a tag cell beside the edge
+  EXPECT_FALSE(locate_profile_edge(p.data(), 41, 20.0, o, 0, &e));
+}
+
+TEST(FindEdge, SlantedEdgeLineWithinAHundredthOfAPixel) {
+  const cv::Mat img = slanted_edge_image(200, 160, 97.3, 0.11, 80, 40, 200);
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
+  for (EdgeMethod method : {EdgeMethod::area, EdgeMethod::gradient, EdgeMethod::canny}) {
+    EdgeOptions o;
+    o.method = method;
+    EdgeSearch s;
+    s.side = EdgeSide::right;  // the target (a = 40) on the left
+    s.u0 = 99.0;
+    s.slope = 0.1;
+    s.v_ref = 80;
+    s.v_begin = 10;
+    s.v_end = 150;
+    const EdgeLine line = find_edge(img, cam, s, o);
+    ASSERT_TRUE(line.found) << to_string(method);
+    const double tolerance = method == EdgeMethod::area ? 0.01 : method == EdgeMethod::gradient ? 0.1 : 0.7;
+    EXPECT_NEAR(line.u_at(80), 97.3, tolerance) << to_string(method);
+    EXPECT_NEAR(line.slope, 0.11, method == EdgeMethod::canny ? 0.01 : 0.002) << to_string(method);
+    EXPECT_GT(line.inliers, 60) << to_string(method);  // 120 rows at most, evenly
+  }
+}
+
+TEST(FindEdge, RowsHiddenByAnOccluderAreRejectedByTheRobustFit) {
+  cv::Mat img = slanted_edge_image(200, 160, 97.3, 0.0, 80, 40, 200);
+  // An occluder of the target's colour over the lower third, its own edge 6 px further out.
+  img(cv::Rect(0, 110, 103, 50)).setTo(40);
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
+  EdgeSearch s;
+  s.side = EdgeSide::right;
+  s.u0 = 98.0;
+  s.v_ref = 80;
+  s.v_begin = 5;
+  s.v_end = 155;
+  const EdgeLine line = find_edge(img, cam, s, EdgeOptions{});
+  ASSERT_TRUE(line.found);
+  EXPECT_NEAR(line.u_at(80), 97.3, 0.01);
+  EXPECT_LT(line.v_max, 111);
+}
+
+TEST(Bearing, EdgeAzimuthsOfAPredictedSilhouetteAreTheTangentDirections) {
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  for (double tilt : {0.0, 0.12}) {
+    CameraPose pose{0.7, tilt, true};
+    const Eigen::Matrix3d R = camera_rotation(pose);
+    TargetGeometry g;
+    const double phi = 0.7 + 0.2, rho = 3.5;
+    g.axis_xy = rho * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+    EdgeSearch l, r;
+    ASSERT_TRUE(predict_silhouette(cam, R, g, 1.0, 3.0, &l, &r));
+    EdgeLine ll, rl;
+    ll.u0 = l.u0; ll.slope = l.slope; ll.v_ref = l.v_ref;
+    rl.u0 = r.u0; rl.slope = r.slope; rl.v_ref = r.v_ref;
+    const double beta = std::asin(1.0 / rho);
+    EXPECT_NEAR(edge_azimuth(cam, R, ll), phi + beta, 1e-9);
+    EXPECT_NEAR(edge_azimuth(cam, R, rl), phi - beta, 1e-9);
+    EXPECT_LT(l.u0, r.u0);  // p_TL on the image's left
+  }
+}
+
+TEST(Images, BadImagesGetOneLineErrors) {
+  auto message = [](const cv::Mat& m) {
+    try {
+      as_gray8(m, "img.png");
+    } catch (const ImageError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message(cv::Mat()), "img.png: image is empty: must have at least one pixel");
+  EXPECT_EQ(message(cv::Mat(4, 4, CV_16UC1)), "img.png: depth = 16-bit unsigned: must be 8-bit unsigned");
+  EXPECT_EQ(message(cv::Mat(4, 4, CV_8UC2)), "img.png: channels = 2: must be 1 (grey), 3 (BGR) or 4 (BGRA)");
+  EXPECT_EQ(as_gray8(cv::Mat(4, 4, CV_8UC3, cv::Scalar(10, 20, 30)), "x").type(), CV_8UC1);
+
+  const fs::path dir = fs::temp_directory_path() / ("enclose_images_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto read_message = [](const fs::path& p) {
+    try {
+      read_image(p.string());
+    } catch (const ImageError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(read_message(dir / "missing.png"), (dir / "missing.png").string() + ": cannot open image file");
+  std::ofstream(dir / "empty.png").close();
+  EXPECT_EQ(read_message(dir / "empty.png"), (dir / "empty.png").string() + ": image file is empty (0 bytes)");
+  // A PNG cut in half.
+  std::vector<uint8_t> png;
+  cv::Mat noise(64, 64, CV_8UC1);
+  cv::randu(noise, 0, 255);
+  cv::imencode(".png", noise, png);
+  std::ofstream(dir / "cut.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size() / 2);
+  EXPECT_NE(read_message(dir / "cut.png").find("cannot decode image"), std::string::npos);
+  cv::imwrite((dir / "deep.png").string(), cv::Mat(8, 8, CV_16UC1, cv::Scalar(1000)));
+  EXPECT_EQ(read_message(dir / "deep.png"), (dir / "deep.png").string() + ": depth = 16-bit unsigned: must be 8-bit unsigned");
+  fs::remove_all(dir);
+}
+
+TEST(Options, InvalidSettingsNameTheField) {
+  PerceptionOptions o;
+  o.edges.search_half_width_px = 0;
+  try {
+    validate(o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "edges.search_half_width_px = 0: must be in 2..200");
+  }
+  TargetSpec t;
+  t.tag_ids = {};
+  EXPECT_THROW(validate(t), std::invalid_argument);
+  EXPECT_THROW(parse_edge_method("sobel"), std::invalid_argument);
+}

@@ -1,0 +1,283 @@
+// Perception against ground truth: accuracy on the shipped image set, tag-based
+// identification with look-alike robots in view, the reasons for invalid
+// measurements and tracking without tags on rendered views, and the edge-bench CLI.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/perception/target.hpp"
+#include "enclose/render/ground_truth.hpp"
+#include "enclose/render/renderer.hpp"
+#include "enclose/render/world.hpp"
+#include "enclose/sim/edge_bench.hpp"
+
+namespace fs = std::filesystem;
+using namespace enclose;
+
+namespace {
+
+const std::string kShippedSet = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/edges_small";
+
+std::vector<double> line_errors(const sim::ImageSet& set, const std::vector<sim::ImageResult>& rs,
+                                const std::function<bool(const sim::LabeledImage&)>& keep, bool beta = false) {
+  std::vector<double> e;
+  for (const sim::ImageResult& r : rs) {
+    if (!keep(set.images[r.image])) continue;
+    if (beta) {
+      e.push_back(r.error_beta);
+    } else {
+      e.push_back(r.error_left_px);
+      e.push_back(r.error_right_px);
+    }
+  }
+  return e;
+}
+
+double param(const sim::LabeledImage& im, const char* key) { return im.params.value(key, -1.0); }
+
+class ShippedSet : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    set_ = new sim::ImageSet(sim::read_image_set(kShippedSet));
+    sim::EdgeBenchOptions truth;
+    truth.seed = sim::EdgeBenchSeed::truth;
+    truth.methods = {perception::EdgeMethod::area};
+    truth_seeded_ = new std::vector<sim::ImageResult>(sim::run_edge_bench(*set_, truth));
+    sim::EdgeBenchOptions tags;
+    tags_seeded_ = new std::vector<sim::ImageResult>(sim::run_edge_bench(*set_, tags));
+  }
+  static void TearDownTestSuite() {
+    delete set_;
+    delete truth_seeded_;
+    delete tags_seeded_;
+  }
+  static sim::ImageSet* set_;
+  static std::vector<sim::ImageResult>* truth_seeded_;
+  static std::vector<sim::ImageResult>* tags_seeded_;
+};
+sim::ImageSet* ShippedSet::set_ = nullptr;
+std::vector<sim::ImageResult>* ShippedSet::truth_seeded_ = nullptr;
+std::vector<sim::ImageResult>* ShippedSet::tags_seeded_ = nullptr;
+
+}  // namespace
+
+TEST_F(ShippedSet, NoiseFreeTangentLinesWithinTheTargets) {
+  // The `distance` group: noise-free, 2.2 to 11 m, the target anywhere across the image.
+  auto clean = [](const sim::LabeledImage& im) { return im.group == "distance"; };
+  const sim::ErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, clean));
+  EXPECT_GE(line.n, 20);
+  EXPECT_LE(line.rms, 0.05);
+  EXPECT_LE(std::abs(line.bias), 0.02);
+  const sim::ErrorStats beta = sim::error_stats(line_errors(*set_, *truth_seeded_, clean, true));
+  EXPECT_GE(beta.n, 10);
+  EXPECT_LE(beta.rms, 2e-4);
+}
+
+TEST_F(ShippedSet, NoisyBlurredTangentLinesWithinTheTarget) {
+  auto noisy = [](const sim::LabeledImage& im) { return param(im, "noise") == 0.02 && param(im, "blur") == 1.0; };
+  const sim::ErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, noisy));
+  EXPECT_EQ(line.n, 4);  // two images, two edges
+  EXPECT_LE(line.rms, 0.15);
+}
+
+TEST_F(ShippedSet, RobotsAreNeverTakenForTheTarget) {
+  int negatives = 0, distractor_hits = 0;
+  for (const sim::ImageResult& r : *tags_seeded_) {
+    const sim::LabeledImage& im = set_->images[r.image];
+    EXPECT_FALSE(r.false_detection) << im.file << " " << perception::to_string(r.method);
+    if (!im.target_present) {
+      ++negatives;
+      EXPECT_FALSE(r.valid) << im.file;
+      EXPECT_EQ(r.status, perception::MeasurementStatus::no_target_tag) << im.file;
+    }
+    if (im.group == "distractors" && r.valid) ++distractor_hits;
+  }
+  EXPECT_EQ(negatives, 9);        // 3 robots-only images x 3 methods
+  EXPECT_EQ(distractor_hits, 6);  // the target among 3 look-alike robots, found every time
+}
+
+TEST_F(ShippedSet, TagsIdentifyTheTargetWhereTheyAreReadable) {
+  int readable = 0, found = 0;
+  for (const sim::ImageResult& r : *tags_seeded_) {
+    const sim::LabeledImage& im = set_->images[r.image];
+    if (r.method != perception::EdgeMethod::area || !r.detectable || im.target_tags_visible.empty()) continue;
+    if (param(im, "distance") > 7) continue;  // 11 m: a 0.3 m tag is under 9 px wide
+    ++readable;
+    found += r.status != perception::MeasurementStatus::no_target_tag;  // identified (edges aside)
+  }
+  EXPECT_GE(readable, 20);
+  EXPECT_EQ(found, readable);
+}
+
+namespace {
+
+struct View {
+  render::World world;
+  render::CameraMount mount;
+  double pan = 0;
+  render::Scene scene() const { return render::camera_view(world, 0, mount, pan); }
+};
+
+View basic_view(double distance) {
+  View v;
+  v.world.robot_poses = {{distance, 0.0, M_PI}};
+  v.world.sensor_offset = 0.0;
+  v.mount.model.intrinsics = perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  v.pan = render::pan_towards_target(v.world, 0);
+  return v;
+}
+
+perception::Frame frame_of(render::Renderer& r, const View& v, double t = 0) {
+  const render::Scene s = v.scene();
+  cv::Mat gray;
+  cv::cvtColor(r.render(s), gray, cv::COLOR_BGR2GRAY);
+  perception::Frame f;
+  f.image = gray;
+  f.time = t;
+  f.pose = {v.world.robot_poses[0].z() + v.pan, v.mount.tilt, true};
+  return f;
+}
+
+}  // namespace
+
+TEST(Perception, MeasuresPhiAndBetaOfARenderedView) {
+  render::Renderer r;
+  View v = basic_view(3.5);
+  v.pan += 0.2;  // the target off centre
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+  const perception::Measurement m = p.process(frame_of(r, v));
+  ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+  const render::GroundTruth truth = render::compute_ground_truth(v.scene());
+  EXPECT_NEAR(std::remainder(m.phi - truth.phi_W, 2 * M_PI), 0.0, 2e-4);
+  EXPECT_NEAR(m.beta, truth.beta, 2e-4);
+  EXPECT_FALSE(m.tracked);
+  EXPECT_GT(m.quality, 0.3);
+  EXPECT_GT(m.sigma_beta, 0);
+  EXPECT_LT(m.sigma_beta, 1e-3);
+}
+
+TEST(Perception, ReasonsForInvalidMeasurements) {
+  render::Renderer r;
+  const perception::TargetSpec target;
+  {  // nothing tagged as the target in view
+    View v = basic_view(4);
+    v.world.target_present = false;
+    v.world.robot_poses.push_back({0.0, 0.4, 0.0});
+    perception::TargetPerception p(v.mount.model, target);
+    EXPECT_EQ(p.process(frame_of(r, v)).status, perception::MeasurementStatus::no_target_tag);
+  }
+  {  // the target's left edge beyond the image's left border
+    View v = basic_view(2.5);
+    v.pan -= 0.55;
+    perception::TargetPerception p(v.mount.model, target);
+    EXPECT_EQ(p.process(frame_of(r, v)).status, perception::MeasurementStatus::cut_by_border);
+  }
+  {  // a robot right in front of one edge
+    View v = basic_view(4);
+    const double beta = std::asin(1.0 / 4.0);
+    const double a = M_PI + beta;  // direction of p_TL seen from the camera
+    const double reach = 1.2;
+    v.world.robot_poses.push_back({4 + reach * std::cos(a), reach * std::sin(a), 0.0});
+    v.world.robot.height = 1.3;  // as tall as the target: hides the whole edge
+    perception::TargetPerception p(v.mount.model, target);
+    const perception::Measurement m = p.process(frame_of(r, v));
+    EXPECT_FALSE(m.valid);
+    EXPECT_EQ(m.status, perception::MeasurementStatus::too_occluded);
+  }
+  {  // far away: predicted from a prior, too few rows
+    View v = basic_view(4);
+    perception::TargetPerception p(v.mount.model, target);
+    perception::TargetGeometry g;
+    g.axis_xy = {-150.0, 0.0};
+    EXPECT_EQ(p.process_with_prior(frame_of(r, v), g).status, perception::MeasurementStatus::too_small);
+  }
+}
+
+TEST(Perception, FollowsTheTargetWhenNoTagIsReadable) {
+  render::Renderer r;
+  View v = basic_view(3.5);
+  perception::PerceptionOptions options;
+  options.tag_interval = 1;  // tags every frame, so their absence is seen
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, options);
+  ASSERT_TRUE(p.process(frame_of(r, v, 0.0)).valid);
+  // The tags turned away: the ring is rotated so that the camera looks between two tags,
+  // then every tag removed from the view.
+  v.world.target.tags.ids.clear();
+  v.world.robot_poses[0].y() += 0.02;
+  const perception::Measurement m = p.process(frame_of(r, v, 1 / 30.0));
+  ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+  EXPECT_TRUE(m.tracked);
+  const render::GroundTruth truth = render::compute_ground_truth(v.scene());
+  EXPECT_NEAR(std::remainder(m.phi - truth.phi_W, 2 * M_PI), 0.0, 3e-4);
+  EXPECT_NEAR(m.beta, truth.beta, 3e-4);
+}
+
+TEST(Perception, WrongSizedFrameIsRefused) {
+  perception::CameraModel cam;
+  perception::TargetPerception p(cam, perception::TargetSpec{});
+  perception::Frame f;
+  f.image = cv::Mat(100, 100, CV_8UC1, cv::Scalar(0));
+  try {
+    p.process(f);
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_STREQ(e.what(), "frame at t = 0: size = 100x100: must match the calibration's 640x480");
+  }
+}
+
+namespace {
+
+struct Cli {
+  int code;
+  std::string err;
+};
+
+Cli run_cli(const std::string& args) {
+  static int calls = 0;
+  const fs::path err = fs::temp_directory_path() /
+                       ("enclose_pb_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
+  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  std::ifstream f(err);
+  std::stringstream s;
+  s << f.rdbuf();
+  fs::remove(err);
+  return {WEXITSTATUS(status), s.str()};
+}
+
+}  // namespace
+
+TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
+  const fs::path out = fs::temp_directory_path() / ("enclose_eb_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const Cli ok = run_cli("edge-bench " + kShippedSet + " --methods area,canny --no-plots --out '" + out.string() + "'");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  for (const char* f : {"results.csv", "summary.json", "report.md"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream js(out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(js);
+  ASSERT_EQ(summary["methods"].size(), 2u);
+  EXPECT_EQ(summary["methods"][0]["method"], "area");
+  EXPECT_EQ(summary["methods"][0]["all"]["false_detections"], 0);
+  EXPECT_TRUE(summary["methods"][0].contains("by_distance"));
+  fs::remove_all(out);
+
+  const Cli bad_method = run_cli("edge-bench " + kShippedSet + " --methods sobel --out '" + out.string() + "'");
+  EXPECT_EQ(bad_method.code, 2);
+  EXPECT_EQ(bad_method.err, "enclose: error: --methods: edge method = 'sobel': must be canny, gradient or area\n");
+
+  const fs::path set = fs::temp_directory_path() / ("enclose_badset_" + std::to_string(getpid()));
+  fs::create_directories(set);
+  std::ofstream(set / "labels.jsonl") << R"({"format":"enclose-image-set","version":1,"name":"x"})" << "\n"
+                                      << R"({"file":"a.png","camera":{"width":640}})" << "\n";
+  const Cli missing = run_cli("edge-bench '" + set.string() + "' --out '" + out.string() + "'");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_EQ(missing.err, "enclose: error: " + (set / "labels.jsonl").string() + ":2: camera.height: missing\n");
+  fs::remove_all(set);
+  EXPECT_FALSE(fs::exists(out));
+}

@@ -1,0 +1,116 @@
+// enclose edge-bench DATASET: tangent-edge accuracy of each edge method on a
+// labelled image set (datasets/README.md), as CSV, JSON, Markdown and PNG plots.
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "enclose/sim/edge_bench.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+namespace {
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+std::vector<int> parse_ids(const std::string& text, const std::string& option) {
+  std::vector<int> ids;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      const int id = std::stoi(item, &used);
+      if (used != item.size() || id < 0) throw std::invalid_argument(item);
+      ids.push_back(id);
+    } catch (const std::exception&) {
+      throw std::runtime_error(option + " = '" + text + "': must be a comma-separated list of tag ids >= 0");
+    }
+  }
+  if (ids.empty()) throw std::runtime_error(option + " = '" + text + "': must name at least one tag id");
+  return ids;
+}
+
+}  // namespace
+
+std::set<int> parse_tag_ids(const std::string& text, const std::string& option) {
+  const std::vector<int> ids = parse_ids(text, option);
+  return {ids.begin(), ids.end()};
+}
+
+Command add_edge_bench_command(CLI::App& app) {
+  struct Options {
+    std::string dataset;
+    std::vector<std::string> methods{"canny", "gradient", "area"};
+    std::string out;
+    std::string seed = "tags";
+    std::string target_tags;
+    double target_radius = 0;
+    bool no_plots = false;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("edge-bench", "Tangent-edge accuracy of each edge method on an image set");
+  cmd->add_option("dataset", opt->dataset, "Image-set folder (labels.jsonl + images)")->required();
+  cmd->add_option("--methods", opt->methods, "Edge methods: canny, gradient, area")->delimiter(',');
+  cmd->add_option("--out", opt->out, "Output folder (default: edge_bench/ beside the current folder's runs)");
+  cmd->add_option("--seed", opt->seed, "Silhouette prediction from: tags (as the loop acquires) or truth");
+  cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
+  cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels");
+  cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  return [opt]() {
+    sim::EdgeBenchOptions options;
+    options.methods.clear();
+    for (const std::string& m : opt->methods) {
+      try {
+        options.methods.push_back(perception::parse_edge_method(m));
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(std::string("--methods: ") + e.what());
+      }
+    }
+    if (opt->seed == "tags") options.seed = sim::EdgeBenchSeed::tags;
+    else if (opt->seed == "truth") options.seed = sim::EdgeBenchSeed::truth;
+    else throw std::runtime_error("--seed = '" + opt->seed + "': must be tags or truth");
+    const sim::ImageSet set = sim::read_image_set(opt->dataset);
+    if (!opt->target_tags.empty() || opt->target_radius > 0) {
+      perception::TargetSpec t;
+      for (const sim::LabeledImage& im : set.images)
+        if (im.target) { t = *im.target; break; }
+      if (!opt->target_tags.empty()) t.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
+      if (opt->target_radius > 0) t.radius = opt->target_radius;
+      options.target = t;
+    }
+    const std::string out_dir = opt->out.empty() ? "edge_bench" : opt->out;
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
+
+    const std::vector<sim::ImageResult> results = sim::run_edge_bench(set, options);
+    std::vector<sim::MethodSummary> summaries;
+    nlohmann::json summary{{"dataset", fs::absolute(opt->dataset).string()},
+                           {"name", set.name},
+                           {"images", set.images.size()},
+                           {"seed", opt->seed},
+                           {"methods", nlohmann::json::array()}};
+    for (perception::EdgeMethod m : options.methods) {
+      summaries.push_back(sim::summarize(set, results, m));
+      summary["methods"].push_back(sim::to_json(summaries.back()));
+    }
+    write_text(out / "results.csv", sim::results_csv(set, results));
+    write_text(out / "summary.json", summary.dump(2) + "\n");
+    const std::string md = sim::markdown_report(set, summaries, options);
+    write_text(out / "report.md", md);
+    if (!opt->no_plots)
+      run_plot_script("plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", out, true, "results.csv and summary.json");
+    std::cout << md.substr(0, md.find("\n## ")) << "\nwrote " << out.string()
+              << "/{results.csv, summary.json, report.md" << (opt->no_plots ? "" : ", *.png") << "}\n";
+    return 0;
+  };
+}
+
+}  // namespace enclose::tools
