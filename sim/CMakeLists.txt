@@ -9,10 +9,12 @@ add_library(enclose_sim
   src/vision.cpp
   src/image_set.cpp
   src/image_set_reader.cpp
-  src/edge_bench.cpp)
+  src/edge_bench.cpp
+  src/vision_source.cpp
+  src/rendered_footage.cpp)
 add_library(enclose::sim ALIAS enclose_sim)
 target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_sim
   PUBLIC enclose::control enclose::render enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp enclose_options)
+  PRIVATE yaml-cpp opencv_imgproc enclose_options)
 target_compile_features(enclose_sim PUBLIC cxx_std_17)

@@ -16,12 +16,12 @@ enclose_add_test(control_test
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/edges_test.cpp
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/edges_test.cpp perception/footage_test.cpp
   LIBS enclose::perception opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp
-  LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc)
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp
+  LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
 add_dependencies(sim_test enclose)
@@ -33,6 +33,12 @@ if(ENCLOSE_BUILD_BENCHMARKS)
   target_compile_definitions(sim_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(render_bench bench/render_bench.cpp)
   target_link_libraries(render_bench PRIVATE enclose::render benchmark::benchmark enclose_options)
+  add_executable(vision_bench bench/vision_bench.cpp)
+  target_link_libraries(vision_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
+  target_compile_definitions(vision_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_executable(replay_bench bench/replay_bench.cpp)
+  target_link_libraries(replay_bench PRIVATE enclose::perception benchmark::benchmark enclose_options)
+  target_compile_definitions(replay_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(perception_bench bench/perception_bench.cpp)
   target_link_libraries(perception_bench PRIVATE enclose::perception enclose::render opencv_imgproc
                                                  benchmark::benchmark enclose_options)

@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
   const enclose::tools::Command render = enclose::tools::add_render_command(app);
   const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);
   const enclose::tools::Command edge_bench = enclose::tools::add_edge_bench_command(app);
+  const enclose::tools::Command footage = enclose::tools::add_footage_command(app);
+  const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -20,6 +22,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("dataset")) return dataset();
     if (app.got_subcommand("edge-bench")) return edge_bench();
+    if (app.got_subcommand("footage")) return footage();
+    if (app.got_subcommand("replay")) return replay();
   } catch (const std::exception& e) {
     std::cerr << "enclose: error: " << e.what() << "\n";
     return 2;

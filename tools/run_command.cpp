@@ -11,6 +11,8 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "enclose/sim/vision_source.hpp"
+#include "vision_video.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -47,7 +49,7 @@ class Progress final : public sim::Observer {
 };
 
 std::string default_scenario() {
-  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml";
+  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab_vision.yaml";
 }
 
 void write_text(const fs::path& p, const std::string& text) {
@@ -88,11 +90,13 @@ Command add_run_command(CLI::App& app) {
     double rtol = -1;
     int bench = 0;
     bool no_plots = false;
+    bool video = false;
+    bool no_video = false;
     bool quiet = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
-  cmd->add_option("scenario", opt->scenario, "scenario YAML (default: the paper's MATLAB scenario)");
+  cmd->add_option("scenario", opt->scenario, "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
   cmd->add_option("--out", opt->out, "run folder (default: runs/<scenario name>); its parent must exist");
   cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]");
   cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
@@ -100,6 +104,8 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--bench", opt->bench, "time N repetitions without writing files; print a JSON report")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  cmd->add_flag("--video", opt->video, "write video.mp4 (vision runs do by default): top-down view beside every camera");
+  cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
   cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
 
   return [opt]() -> int {
@@ -114,9 +120,11 @@ Command add_run_command(CLI::App& app) {
       sim::State st;
       for (int k = 0; k < opt->bench; ++k) {
         sim::MetricsRecorder metrics(model);
-        sim::IdealMeasurementSource source(model);
+        std::unique_ptr<sim::MeasurementSource> source;
+        if (model.measurement == sim::MeasurementKind::vision) source = std::make_unique<sim::VisionMeasurementSource>(model);
+        else source = std::make_unique<sim::IdealMeasurementSource>(model);
         const auto t0 = std::chrono::steady_clock::now();
-        st = sim::simulate(model, source, metrics);
+        st = sim::simulate(model, *source, metrics);
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
       std::sort(wall.begin(), wall.end());
@@ -157,16 +165,38 @@ Command add_run_command(CLI::App& app) {
     g_stop.store(false);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    sim::IdealMeasurementSource source(model);
+    std::unique_ptr<sim::MeasurementSource> source;
+    std::ofstream vision_log;
+    sim::VisionMeasurementSource* vision = nullptr;
+    if (model.measurement == sim::MeasurementKind::vision) {
+      vision_log.open(out / "vision.csv");
+      if (!vision_log) throw std::runtime_error((out / "vision.csv").string() + ": cannot write");
+      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log);
+      vision = v.get();
+      source = std::move(v);
+    } else {
+      if (opt->video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
+      source = std::make_unique<sim::IdealMeasurementSource>(model);
+    }
+    std::unique_ptr<VisionVideo> video;
+    if (vision && !opt->no_video) {
+      video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision);
+      observers.add(*video);
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    const sim::State final_state = sim::simulate(model, source, observers, &g_stop);
+    const sim::State final_state = sim::simulate(model, *source, observers, &g_stop);
     sim::RunInfo info;
     info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     info.interrupted = g_stop.load();
+    if (video) video->close();
     progress.reset();
     csv.flush();
     events_file.flush();
-    const nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
+    nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
+    if (vision) {
+      vision_log.flush();
+      summary["vision"] = sim::vision_summary_json(*vision, info.wall_time_s);
+    }
     write_text(out / "summary.json", summary.dump(2) + "\n");
     if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {
@@ -178,7 +208,11 @@ Command add_run_command(CLI::App& app) {
                 << "tail |e|   " << summary.value("max_abs_e_beta_tail", summary.value("max_abs_e_rho_tail", 0.0))
                 << " (radial), " << summary["max_abs_e_alpha_tail"].get<double>() << " rad (alpha), last "
                 << summary["tail_window_s"].get<double>() << " s\n"
+                << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
+                                 summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
+                           : std::string())
                 << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
+                << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "")
                 << (opt->no_plots ? "" : ", *.png") << ")\n";
     }
     if (info.interrupted) {

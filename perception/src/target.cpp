@@ -29,6 +29,8 @@ double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 constexpr int kRefineHalfWidthPx = 3;
 /// Frames a track survives without a valid measurement before tags are needed again.
 constexpr int kMaxLostFrames = 15;
+/// The track's velocity extrapolates at most this far [s].
+constexpr double kMaxPredictionS = 0.3;
 
 }  // namespace
 
@@ -137,6 +139,9 @@ TargetPerception::TargetPerception(CameraModel camera, TargetSpec target, Percep
 void TargetPerception::reset() {
   track_.reset();
   frames_since_tags_ = 0;
+  lost_frames_ = 0;
+  has_velocity_ = false;
+  retry_full_frame_ = false;
 }
 
 std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::vector<TagDetection>& tags,
@@ -206,12 +211,20 @@ Measurement TargetPerception::process(const Frame& frame) {
   Measurement m;
   m.time = frame.time;
 
-  // Tags: on the full frame to acquire, on the target's region now and then to confirm.
+  // The track, moved on by its relative velocity: a robot driving at 2 m/s past a
+  // target 2.5 m away shifts its edges by several pixels a frame.
+  std::optional<TargetGeometry> predicted = track_;
+  if (predicted && has_velocity_ && frame.time > track_time_ && frame.time - track_time_ <= kMaxPredictionS)
+    predicted->axis_xy += track_velocity_ * (frame.time - track_time_);
+
+  // Tags: on the full frame to acquire (or after a failed tracked frame), on the
+  // target's region now and then to confirm.
   std::optional<TargetGeometry> geometry;
-  const bool run_tags = !track_ || ++frames_since_tags_ >= options_.tag_interval;
+  const bool run_tags = !track_ || retry_full_frame_ || ++frames_since_tags_ >= options_.tag_interval;
   if (run_tags) {
     frames_since_tags_ = 0;
-    const cv::Rect roi = track_ ? predicted_region(R_WC, *track_) : cv::Rect();
+    const cv::Rect roi = track_ && !retry_full_frame_ ? predicted_region(R_WC, *predicted) : cv::Rect();
+    retry_full_frame_ = false;
     m.tags = detector_.detect(gray, roi);
     m.tags_searched = true;
     geometry = geometry_from_tags(m.tags, R_WC);
@@ -219,8 +232,8 @@ Measurement TargetPerception::process(const Frame& frame) {
       // Another object's tag in the middle of the tracked silhouette at the
       // target's range: the track has slid onto a look-alike robot.
       EdgeSearch l, r;
-      if (predict_silhouette(camera_, R_WC, *track_, target_.radius, 0.0, &l, &r)) {
-        const double rho = track_->axis_xy.norm();
+      if (predict_silhouette(camera_, R_WC, *predicted, target_.radius, 0.0, &l, &r)) {
+        const double rho = predicted->axis_xy.norm();
         const double expected_tag_px = K.fy * target_.tag_size / rho;
         for (const TagDetection& t : m.tags) {
           const double u = t.center_px.x(), v = t.center_px.y();
@@ -240,7 +253,7 @@ Measurement TargetPerception::process(const Frame& frame) {
       m.status = MeasurementStatus::no_target_tag;
       return m;
     }
-    geometry = *track_;
+    geometry = *predicted;
     m.tracked = true;
   }
   m = measure(gray, frame, *geometry, m);
@@ -248,15 +261,30 @@ Measurement TargetPerception::process(const Frame& frame) {
     TargetGeometry next = *geometry;
     const double rho = target_.radius / std::sin(m.beta);
     next.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
+    // Relative velocity from consecutive measurements, lightly smoothed.
+    const double dt = frame.time - track_time_;
+    if (track_ && lost_frames_ == 0 && dt > 0 && dt <= kMaxPredictionS) {
+      const Eigen::Vector2d velocity = (next.axis_xy - track_->axis_xy) / dt;
+      track_velocity_ = has_velocity_ ? 0.5 * (track_velocity_ + velocity) : velocity;
+      has_velocity_ = true;
+    } else {
+      has_velocity_ = false;
+    }
     track_ = next;
+    track_time_ = frame.time;
     lost_frames_ = 0;
   } else if (track_ && ++lost_frames_ > kMaxLostFrames) {
     track_.reset();
+    has_velocity_ = false;
   } else if (!track_ && !m.tracked) {
     // Acquired from tags but not measured: follow the tag-based geometry next time.
     track_ = *geometry;
+    track_time_ = frame.time;
+    has_velocity_ = false;
     lost_frames_ = 0;
   }
+  // A tracked frame that failed: look for the tags on the whole next frame.
+  if (!m.valid && m.tracked) retry_full_frame_ = true;
   return m;
 }
 

@@ -117,6 +117,7 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
     r["guard_events_" + rad] = st.events[i].guard_radial;
     r["guard_events_alpha"] = st.events[i].guard_alpha;
     r["invalid_measurements"] = st.events[i].invalid_measurement;
+    r["saturated_commands"] = st.events[i].saturated;
     guard_total += st.events[i].guard_radial + st.events[i].guard_alpha;
     invalid_total += st.events[i].invalid_measurement;
     robots.push_back(r);

@@ -1,4 +1,5 @@
 #include "enclose/sim/scenario.hpp"
+#include "enclose/sim/vision_source.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -59,6 +60,86 @@ double parse_scalar_expression(const std::string& text) {
   if (!any) throw std::invalid_argument("empty");
   return sign * value * scale;
 }
+
+namespace {
+
+void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoopSpec& v, int robots) {
+  const std::string p = "measurement";
+  if (meas["edge_method"].IsDefined()) {
+    const std::string name = r.text(meas, p, "edge_method", "area");
+    try {
+      v.edge_method = perception::parse_edge_method(name);
+    } catch (const std::invalid_argument&) {
+      r.fail("measurement.edge_method", "'" + name + "'", "must be canny, gradient or area");
+    }
+  }
+  auto whole = [&](const char* key, int fallback, int lo, int hi) {
+    const double x = r.number(meas, p, key, fallback);
+    if (x != std::floor(x) || x < lo || x > hi)
+      r.fail(p + "." + key, detail::num_str(x), "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
+    return static_cast<int>(x);
+  };
+  v.tag_interval = whole("tag_interval", v.tag_interval, 1, 10000);
+  v.hold_frames = whole("hold_frames", v.hold_frames, 0, 100000);
+  v.outlier_rad = r.number(meas, p, "outlier", v.outlier_rad);
+  if (!(v.outlier_rad > 0)) r.fail("measurement.outlier", detail::num_str(v.outlier_rad), "must be > 0 rad");
+  if (const YAML::Node pan = meas["pan"]; pan.IsDefined()) {
+    r.allow_only(pan, "measurement.pan", {"gain", "max_rate", "max_angle"});
+    v.pan_gain = r.number(pan, "measurement.pan", "gain", v.pan_gain);
+    v.pan_max_rate = r.number(pan, "measurement.pan", "max_rate", v.pan_max_rate);
+    v.pan_max_angle = r.number(pan, "measurement.pan", "max_angle", v.pan_max_angle);
+    if (!(v.pan_gain > 0)) r.fail("measurement.pan.gain", detail::num_str(v.pan_gain), "must be > 0 1/s");
+    if (!(v.pan_max_rate > 0)) r.fail("measurement.pan.max_rate", detail::num_str(v.pan_max_rate), "must be > 0 rad/s");
+    if (!(v.pan_max_angle > 0)) r.fail("measurement.pan.max_angle", detail::num_str(v.pan_max_angle), "must be > 0 rad");
+  }
+  if (const YAML::Node n = meas["encoder_noise"]; n.IsDefined()) {
+    r.allow_only(n, "measurement.encoder_noise", {"pan", "heading"});
+    v.pan_noise = r.number(n, "measurement.encoder_noise", "pan", 0.0);
+    v.heading_noise = r.number(n, "measurement.encoder_noise", "heading", 0.0);
+    if (!(v.pan_noise >= 0)) r.fail("measurement.encoder_noise.pan", detail::num_str(v.pan_noise), "must be >= 0 rad");
+    if (!(v.heading_noise >= 0)) r.fail("measurement.encoder_noise.heading", detail::num_str(v.heading_noise), "must be >= 0 rad");
+  }
+  if (const YAML::Node n = meas["link"]; n.IsDefined()) {
+    r.allow_only(n, "measurement.link", {"latency", "loss", "timeout", "compensate"});
+    v.link_latency = r.number(n, "measurement.link", "latency", 0.0);
+    v.link_loss = r.number(n, "measurement.link", "loss", 0.0);
+    if (!(v.link_latency >= 0)) r.fail("measurement.link.latency", detail::num_str(v.link_latency), "must be >= 0 s");
+    if (!(v.link_loss >= 0 && v.link_loss < 1)) r.fail("measurement.link.loss", detail::num_str(v.link_loss), "must be in [0, 1)");
+    v.link_timeout = r.number(n, "measurement.link", "timeout", v.link_timeout);
+    if (n["compensate"].IsDefined()) {
+      const std::string c = r.text(n, "measurement.link", "compensate", "true");
+      if (c != "true" && c != "false") r.fail("measurement.link.compensate", c, "must be true or false");
+      v.link_compensate = c == "true";
+    }
+    if (!(v.link_timeout > v.link_latency))
+      r.fail("measurement.link.timeout", detail::num_str(v.link_timeout), "must be > measurement.link.latency");
+  }
+  if (const YAML::Node faults = meas["faults"]; faults.IsDefined()) {
+    if (!faults.IsSequence()) r.fail("measurement.faults", detail::show(faults), "must be a list");
+    for (std::size_t k = 0; k < faults.size(); ++k) {
+      const std::string fp = "measurement.faults[" + std::to_string(k) + "]";
+      const YAML::Node f = faults[k];
+      r.allow_only(f, fp, {"kind", "robot", "from", "to", "phi_offset"});
+      VisionFault fault;
+      const std::string kind = r.text(f, fp, "kind", "blind");
+      if (kind == "blind") fault.kind = VisionFault::Kind::blind;
+      else if (kind == "wrong_detection") fault.kind = VisionFault::Kind::wrong_detection;
+      else if (kind == "link_down") fault.kind = VisionFault::Kind::link_down;
+      else r.fail(fp + ".kind", "'" + kind + "'", "must be blind, wrong_detection or link_down");
+      const double robot = r.number(f, fp, "robot", 1);
+      if (robot != std::floor(robot) || robot < 1 || robot > robots)
+        r.fail(fp + ".robot", detail::num_str(robot), "must be a robot number from 1 to " + std::to_string(robots));
+      fault.robot = static_cast<int>(robot) - 1;
+      fault.from = r.number(f, fp, "from", 0.0);
+      fault.to = r.number(f, fp, "to", fault.from);
+      if (!(fault.to >= fault.from)) r.fail(fp + ".to", detail::num_str(fault.to), "must be >= from");
+      fault.phi_offset = r.number(f, fp, "phi_offset", fault.phi_offset);
+      v.faults.push_back(fault);
+    }
+  }
+}
+
+}  // namespace
 
 namespace {
 
@@ -243,12 +324,20 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   // robots
   const YAML::Node robots = root["robots"];
   if (!robots.IsDefined()) r.fail("robots", "", "missing (required)");
-  r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "defaults", "list"});
+  r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "max_speed", "max_turn_rate", "defaults", "list"});
   m.sensor_offset = r.number(robots, "robots", "sensor_offset", 0.2);
   if (m.sensor_offset == 0.0)
     r.fail("robots.sensor_offset", "0", "must be nonzero (G of (3) is singular at d = 0)");
   m.robot_radius = r.number(robots, "robots", "safety_radius", 0.5);
   if (!(m.robot_radius >= 0)) r.fail("robots.safety_radius", num_str(m.robot_radius), "must be >= 0 m");
+  if (robots["max_speed"].IsDefined()) {
+    m.max_speed = r.number(robots, "robots", "max_speed", 0.0);
+    if (!(m.max_speed > 0)) r.fail("robots.max_speed", num_str(m.max_speed), "must be > 0 m/s");
+  }
+  if (robots["max_turn_rate"].IsDefined()) {
+    m.max_turn_rate = r.number(robots, "robots", "max_turn_rate", 0.0);
+    if (!(m.max_turn_rate > 0)) r.fail("robots.max_turn_rate", num_str(m.max_turn_rate), "must be > 0 rad/s");
+  }
 
   Bounds radial_default = bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
   Bounds alpha_default{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
@@ -375,9 +464,15 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   // measurement
   const YAML::Node meas = root["measurement"];
   if (meas.IsDefined()) {
-    r.allow_only(meas, "measurement", {"source", "noise", "seed"});
+    r.allow_only(meas, "measurement", {"source", "noise", "seed", "edge_method", "tag_interval", "hold_frames",
+                                       "outlier", "pan", "encoder_noise", "link", "faults"});
     const std::string src = r.text(meas, "measurement", "source", "ideal");
-    if (src != "ideal") r.fail("measurement.source", "'" + src + "'", "must be ideal");
+    if (src == "vision") m.measurement = MeasurementKind::vision;
+    else if (src != "ideal") r.fail("measurement.source", "'" + src + "'", "must be ideal or vision");
+    if (m.measurement == MeasurementKind::vision) read_vision_loop(r, meas, m.vision.loop, m.n());
+    else
+      for (const char* k : {"edge_method", "tag_interval", "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"})
+        if (meas[k].IsDefined()) r.fail(std::string("measurement.") + k, "", "only with measurement.source: vision");
     const YAML::Node noise = meas["noise"];
     if (noise.IsDefined()) {
       r.allow_only(noise, "measurement.noise", {"phi_std", "beta_std", "rho_std"});
@@ -395,6 +490,13 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
         r.fail("measurement.seed", show(seed), "must be a non-negative integer");
       m.seed = static_cast<std::uint64_t>(sv);
     }
+  }
+  if (m.measurement == MeasurementKind::vision) {
+    if (it.mode != TimeMode::sampled)
+      r.fail("simulation.mode", mode, "measurement.source: vision needs simulation.mode: sampled (one camera frame per control tick)");
+    if (m.noise.any()) r.fail("measurement.noise", "", "is for the ideal source; vision has encoder_noise and its own images");
+    if (m.variant != control::Variant::bearing)
+      r.fail("controller.law", "position", "measurement.source: vision measures bearings: needs law: bearing");
   }
   if (m.noise.any() && it.mode == TimeMode::continuous)
     r.fail("measurement.noise", "", "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
@@ -456,7 +558,16 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     r.fail(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
            "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) + " rad is outside its implied bounds (" +
                num_str(closing.min) + ", " + num_str(closing.max) + ") (Assumption 1, eq. (10))");
+  const VisionLoopSpec loop = m.vision.loop;
   m.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
+  m.vision.loop = loop;
+  if (m.measurement == MeasurementKind::vision) {
+    try {
+      check_field_of_view(m);
+    } catch (const std::invalid_argument& e) {
+      r.fail("camera", "", e.what());
+    }
+  }
   if (root["scene"].IsDefined()) {
     YAML::Emitter scene;
     scene << root["scene"];
@@ -561,6 +672,8 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "sensor_offset" << YAML::Value << m.sensor_offset;
   e << YAML::Key << "safety_radius" << YAML::Value << m.robot_radius;
+  if (std::isfinite(m.max_speed)) e << YAML::Key << "max_speed" << YAML::Value << m.max_speed;
+  if (std::isfinite(m.max_turn_rate)) e << YAML::Key << "max_turn_rate" << YAML::Value << m.max_turn_rate;
   e << YAML::Key << "list" << YAML::Value << YAML::BeginSeq;
   for (int i = 0; i < m.n(); ++i) {
     const RobotSpec& r = m.robots[i];

@@ -33,6 +33,7 @@ void count_events(const std::vector<control::LawOutput>& law, State& s) {
     s.events[i].guard_radial += law[i].radial_guarded;
     s.events[i].guard_alpha += law[i].alpha_guarded;
     s.events[i].invalid_measurement += law[i].invalid_input;
+    s.events[i].saturated += law[i].saturated;
   }
 }
 
@@ -221,7 +222,8 @@ State Loop::run_sampled(const std::atomic<bool>* stop) {
           used[i].valid = p.valid;
         }
       }
-      evaluate_laws(model_, t_tick, state.vhat, state.pose, used, law, &meas);
+      const std::vector<Measurement>* sent = source_.communicated(t_tick);
+      evaluate_laws(model_, t_tick, state.vhat, state.pose, used, law, sent ? sent : &meas);
       ++rhs_evaluations_;
       ++state.steps;
       count_events(law, state);

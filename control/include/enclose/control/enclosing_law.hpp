@@ -88,6 +88,7 @@ struct LawOutput {
   double u1 = 0.0, u2 = 0.0, u1_hat = 0.0, u2_hat = 0.0, H1 = 0.0, H2 = 0.0;
   bool radial_guarded = false;  ///< the barrier guard altered e_radial
   bool alpha_guarded = false;   ///< the barrier guard altered e_alpha
+  bool saturated = false;       ///< set by the caller: (v, w) scaled down to the robot's limits
   bool invalid_input = false;   ///< phi, phi_next, heading or vhat not finite: zero command
 };
 

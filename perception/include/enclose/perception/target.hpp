@@ -141,6 +141,10 @@ class TargetPerception {
   std::optional<TargetGeometry> track_;
   std::int64_t frames_since_tags_ = 0;
   int lost_frames_ = 0;
+  Eigen::Vector2d track_velocity_ = Eigen::Vector2d::Zero();  ///< of the axis, level frame [m/s]
+  double track_time_ = 0.0;       ///< when track_ was measured
+  bool has_velocity_ = false;
+  bool retry_full_frame_ = false;
 };
 
 }  // namespace enclose::perception

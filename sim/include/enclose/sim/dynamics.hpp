@@ -38,6 +38,10 @@ class MeasurementSource {
   virtual ~MeasurementSource() = default;
   /// Fills one measurement per robot for the state at time state.t.
   virtual void measure(const Model& model, const State& state, std::vector<Measurement>& out) = 0;
+  /// What the neighbours hold of each robot's measurement at time t (a link with
+  /// latency and loss, possibly extrapolated between messages); null: the
+  /// measurements themselves.
+  virtual const std::vector<Measurement>* communicated(double /*t*/) { return nullptr; }
 };
 
 /// Exact geometry plus optional zero-mean Gaussian noise from a seeded generator.

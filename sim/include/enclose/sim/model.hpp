@@ -86,6 +86,11 @@ struct IntegratorSpec {
   double output_rate = 20;    ///< [Hz], rows of trajectory.csv
 };
 
+enum class MeasurementKind {
+  ideal,   ///< exact geometry (+ optional noise)
+  vision,  ///< render -> perception, every robot's camera at control_rate
+};
+
 struct MeasurementNoise {
   double phi_std = 0.0;   ///< [rad]
   double beta_std = 0.0;  ///< [rad]
@@ -102,6 +107,10 @@ struct Model {
   double sensor_offset = 0.2; ///< d [m]
   double target_radius = 1.0; ///< r0 [m]
   double robot_radius = 0.5;  ///< safety radius r_i [m]
+  /// The robots' actuator limits: a command beyond either is scaled down, (v, w)
+  /// together, which keeps the direction of p_s' (infinite: the paper's unbounded law).
+  double max_speed = std::numeric_limits<double>::infinity();      ///< |v| [m/s]
+  double max_turn_rate = std::numeric_limits<double>::infinity();  ///< |w| [rad/s]
   control::Variant variant = control::Variant::bearing;
   bool precision = true;      ///< false: Remark 8 (constant funnels)
   double eps = 0.01;          ///< shared by every robot's law
@@ -113,6 +122,7 @@ struct Model {
   std::vector<RobotSpec> robots;
   TargetMotion target;
   IntegratorSpec integrator;
+  MeasurementKind measurement = MeasurementKind::ideal;
   MeasurementNoise noise;
   VisionSpec vision;        ///< the `camera:` and `scene:` sections (renderer, images)
   std::string scene_yaml;   ///< the `scene:` section as written, for the resolved config

@@ -16,6 +16,7 @@ struct EventCounts {
   std::int64_t guard_radial = 0;      ///< the barrier guard held e_beta (e_rho) inside its funnel
   std::int64_t guard_alpha = 0;       ///< ... held e_alpha inside its funnel
   std::int64_t invalid_measurement = 0;  ///< a measurement the law could not use
+  std::int64_t saturated = 0;  ///< commands scaled down to max_speed / max_turn_rate
 };
 
 struct State {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "enclose/perception/edges.hpp"
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/render/world.hpp"
@@ -21,7 +22,37 @@ namespace enclose::sim {
 struct Model;
 struct State;
 
+/// An injected fault of the vision loop (fault-injection tests, robustness runs).
+struct VisionFault {
+  enum class Kind { blind, wrong_detection, link_down } kind = Kind::blind;
+  int robot = 0;         ///< 0-based
+  double from = 0, to = 0;  ///< [s], frames with from <= t < to
+  double phi_offset = 0.3;  ///< wrong_detection: added to the measured phi [rad]
+};
+
+/// `measurement: {source: vision, ...}`: the camera loop around perception.
+struct VisionLoopSpec {
+  perception::EdgeMethod edge_method = perception::EdgeMethod::area;
+  int tag_interval = 10;        ///< tag detection every n frames while tracking
+  int hold_frames = 30;         ///< frames bridged by prediction before the law gets nothing
+  double outlier_rad = 0.06;    ///< |measured - predicted| of phi or beta beyond this: rejected
+  double pan_gain = 10.0;       ///< [1/s] pan rate per rad of target offset from the optical axis
+  double pan_max_rate = 3.0;    ///< [rad/s]
+  double pan_max_angle = 3.2;   ///< [rad] |pan| limit
+  double pan_noise = 0.0;       ///< pan-encoder noise sigma [rad]
+  double heading_noise = 0.0;   ///< compass noise sigma [rad]
+  double link_latency = 0.0;    ///< [s] neighbour bearing delivery delay
+  double link_loss = 0.0;       ///< probability a neighbour message is lost
+  /// A neighbour bearing older than this is counted as stale (it stays in use) [s].
+  double link_timeout = 0.25;
+  /// Each message carries the sender's bearing rate; the receiver extrapolates the
+  /// bearing over the message's age (at most link_timeout).
+  bool link_compensate = true;
+  std::vector<VisionFault> faults;
+};
+
 struct VisionSpec {
+  VisionLoopSpec loop;
   render::CameraMount mount;          ///< intrinsics, distortion, height, tilt
   render::RendererOptions renderer;   ///< backend, anti-aliasing
   render::Degradations degradations;  ///< applied to every image

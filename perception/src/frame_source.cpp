@@ -1,0 +1,132 @@
+#include "enclose/perception/frame_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/videoio.hpp>
+
+#include "enclose/perception/image_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::perception {
+namespace {
+
+std::string size_text(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+
+bool is_image_file(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+}
+
+}  // namespace
+
+ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const std::string& times_file) : dir_(dir) {
+  if (!fs::is_directory(dir)) throw ImageError(dir + ": not a folder of images");
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.is_regular_file() && is_image_file(entry.path())) files_.push_back(entry.path().string());
+  std::sort(files_.begin(), files_.end());
+  if (files_.empty()) throw ImageError(dir + ": no PNG or JPEG images in the folder");
+  if (!times_file.empty()) {
+    std::ifstream in(times_file);
+    if (!in) throw ImageError(times_file + ": cannot open the times file");
+    std::string line;
+    int line_no = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      double t = 0;
+      std::istringstream ls(line);
+      if (!(ls >> t) || !std::isfinite(t))
+        throw ImageError(times_file + ":" + std::to_string(line_no) + ": '" + line + "' is not a time in seconds");
+      if (!times_.empty() && !(t > times_.back()))
+        throw ImageError(times_file + ":" + std::to_string(line_no) + ": time must increase");
+      times_.push_back(t);
+    }
+    if (times_.size() != files_.size())
+      throw ImageError(times_file + ": " + std::to_string(times_.size()) + " times for " + std::to_string(files_.size()) +
+                       " images in " + dir + ": must be one per image");
+  } else if (!(fps > 0)) {
+    throw ImageError(dir + ": a folder of images needs a frame rate > 0 or a times file");
+  } else {
+    for (std::size_t k = 0; k < files_.size(); ++k) times_.push_back(k / fps);
+  }
+  // The size is the first image's; every other must match (checked as they are read).
+  const cv::Mat first = read_image(files_.front());
+  size_ = first.size();
+  first_file_ = files_.front();
+}
+
+bool ImageFolderSource::next(Frame& frame) {
+  if (index_ >= files_.size()) return false;
+  const std::string& file = files_[index_];
+  cv::Mat image = read_image(file);
+  if (image.size() != size_)
+    throw ImageError(file + ": size = " + size_text(image.size()) + ": differs from the first image's " + size_text(size_) +
+                     " (" + first_file_ + "); a folder of footage must hold one size");
+  frame = Frame{};
+  frame.image = image;
+  frame.time = times_[index_];
+  ++index_;
+  return true;
+}
+
+struct VideoFileSource::Impl {
+  cv::VideoCapture capture;
+};
+
+VideoFileSource::VideoFileSource(const std::string& path, double fps) : impl_(std::make_unique<Impl>()), path_(path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw ImageError(path + ": no such video file");
+  if (fs::file_size(path, ec) == 0) throw ImageError(path + ": video file is empty (0 bytes)");
+  if (!impl_->capture.open(path, cv::CAP_FFMPEG) || !impl_->capture.isOpened())
+    throw ImageError(path + ": cannot open as a video (not a video, or a codec FFmpeg lacks)");
+  size_ = cv::Size(static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_WIDTH)),
+                   static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_HEIGHT)));
+  fps_ = fps > 0 ? fps : impl_->capture.get(cv::CAP_PROP_FPS);
+  if (!(fps_ > 0 && std::isfinite(fps_)))
+    throw ImageError(path + ": the video has no frame rate: give one (--fps)");
+  if (size_.width <= 0 || size_.height <= 0) throw ImageError(path + ": the video has no frames");
+}
+
+VideoFileSource::~VideoFileSource() = default;
+
+std::optional<std::size_t> VideoFileSource::frame_count() const {
+  const double n = impl_->capture.get(cv::CAP_PROP_FRAME_COUNT);
+  if (n > 0) return static_cast<std::size_t>(n);
+  return std::nullopt;
+}
+
+bool VideoFileSource::next(Frame& frame) {
+  cv::Mat image;
+  if (!impl_->capture.read(image) || image.empty()) {
+    if (index_ == 0) throw ImageError(path_ + ": the video has no decodable frames");
+    return false;
+  }
+  frame = Frame{};
+  frame.image = image;
+  frame.time = index_ / fps_;
+  ++index_;
+  return true;
+}
+
+std::unique_ptr<FrameSource> open_footage(const std::string& path, double fps, const std::string& times_file) {
+  if (fs::is_directory(path)) return std::make_unique<ImageFolderSource>(path, fps, times_file);
+  if (!times_file.empty()) throw ImageError(times_file + ": a times file goes with a folder of images, not a video");
+  return std::make_unique<VideoFileSource>(path, fps);
+}
+
+bool WithTelemetry::next(Frame& frame) {
+  if (!source_->next(frame)) return false;
+  const TelemetrySample s = telemetry_.at(frame.time);
+  frame.pose.yaw = s.heading + s.pan;
+  frame.pose.tilt = s.tilt;
+  frame.pose.known = true;
+  return true;
+}
+
+}  // namespace enclose::perception

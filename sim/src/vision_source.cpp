@@ -1,0 +1,297 @@
+#include "enclose/sim/vision_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/render/degrade.hpp"
+#include "enclose/render/world.hpp"
+#include "enclose/sim/vision.hpp"
+
+namespace enclose::sim {
+namespace {
+
+double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+/// After this many frames without a used measurement the last target estimate is
+/// stale enough that the outlier test would lock perception out: accept again.
+constexpr int kReacquireAfterFrames = 5;
+/// Bearings (frames) in the least-squares rate sent with each message.
+constexpr std::size_t kRateWindow = 6;
+
+perception::TargetSpec target_spec(const Model& model) {
+  const render::TargetAppearance& look = model.vision.target;
+  perception::TargetSpec t;
+  t.radius = model.target_radius;
+  t.height = look.height;
+  t.tag_ids = {look.tags.ids.begin(), look.tags.ids.end()};
+  t.tag_size = look.tags.size;
+  t.tag_center_height = look.tags.center_height;
+  return t;
+}
+
+bool active(const VisionFault& f, VisionFault::Kind kind, int robot, double t) {
+  return f.kind == kind && f.robot == robot && t >= f.from && t < f.to;
+}
+
+}  // namespace
+
+nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double wall_time_s) {
+  nlohmann::json robots = nlohmann::json::array();
+  for (const VisionRobotStats& s : source.stats()) {
+    const double n = std::max<std::int64_t>(1, s.error_samples);
+    nlohmann::json status;
+    for (std::size_t k = 0; k < s.status.size(); ++k)
+      status[perception::to_string(static_cast<perception::MeasurementStatus>(k))] = s.status[k];
+    robots.push_back({{"frames", s.frames},
+                      {"used", s.valid},
+                      {"tracked_without_tags", s.tracked},
+                      {"held", s.held},
+                      {"outliers_rejected", s.outliers},
+                      {"unavailable", s.unavailable},
+                      {"blind_frames", s.blind_frames},
+                      {"wrong_detections_injected", s.wrong_detections},
+                      {"messages_lost", s.messages_lost},
+                      {"messages_stale", s.messages_stale},
+                      {"camera_inside_a_body", s.inside_target},
+                      {"perception_status", status},
+                      {"phi_error", {{"bias", s.sum_phi / n}, {"rms", std::sqrt(s.sum2_phi / n)}, {"max", s.max_phi}}},
+                      {"beta_error", {{"bias", s.sum_beta / n}, {"rms", std::sqrt(s.sum2_beta / n)}, {"max", s.max_beta}}}});
+  }
+  const VisionTimings& t = source.timings();
+  const double other = std::max(0.0, wall_time_s - t.render_s - t.perception_s);
+  std::ostringstream share;
+  share.precision(3);
+  share << "render " << t.render_s << " s, perception " << t.perception_s << " s, control and the rest " << other
+        << " s";
+  return {{"robots", robots},
+          {"time_split",
+           {{"images", t.images},
+            {"render_s", t.render_s},
+            {"perception_s", t.perception_s},
+            {"control_and_other_s", other},
+            {"render_ms_per_image", t.images ? 1e3 * t.render_s / t.images : 0.0},
+            {"perception_ms_per_image", t.images ? 1e3 * t.perception_s / t.images : 0.0},
+            {"share_text", share.str()}}}};
+}
+
+void check_field_of_view(const Model& model) {
+  const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
+  double beta_max = 0;
+  for (const RobotSpec& r : model.robots) beta_max = std::max(beta_max, r.radial.max);
+  // The whole target at beta_max plus 0.1 rad for the pan servo's lag.
+  const double need = 2 * beta_max + 0.1;
+  if (!(hfov >= need)) {
+    std::ostringstream os;
+    os << "horizontal field of view = " << hfov << " rad: must be >= 2 beta_max + 0.1 = " << need
+       << " rad (Remark 1: the whole target in view at beta_max, with room for the pan servo)";
+    throw std::invalid_argument(os.str());
+  }
+}
+
+VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log)
+    : model_(model), renderer_(model.vision.renderer), rng_(model.seed * 0x9E3779B97F4A7C15ull + 7), log_(log) {
+  const int n = model.n();
+  perception::PerceptionOptions options;
+  options.edges.method = model.vision.loop.edge_method;
+  options.tag_interval = model.vision.loop.tag_interval;
+  for (int i = 0; i < n; ++i)
+    perception_.push_back(std::make_unique<perception::TargetPerception>(model.vision.mount.model, target_spec(model), options));
+  // The pan starts on the target (each robot is placed knowing where it is).
+  const Eigen::Vector2d target0 = model.target.position(0.0);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& pose = model.robots[i].initial_pose;
+    const Eigen::Vector2d to = target0 - sensor_point(pose, model.sensor_offset);
+    pan_.push_back(wrap(std::atan2(to.y(), to.x()) - pose.z()));
+  }
+  has_anchor_.assign(n, false);
+  anchor_.assign(n, Eigen::Vector2d::Zero());
+  held_frames_.assign(n, 0);
+  received_.assign(n, Measurement{});
+  sent_at_.assign(n, 0.0);
+  delivered_.assign(n, Measurement{});
+  delivered_rate_.assign(n, 0.0);
+  phi_rate_.assign(n, 0.0);
+  rate_history_.resize(n);
+  in_flight_.resize(n);
+  stats_.resize(n);
+  images_.resize(n);
+  perceived_.resize(n);
+  if (log_) *log_ << "t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,phi_true,beta_true,pan,quality\n";
+}
+
+VisionMeasurementSource::~VisionMeasurementSource() = default;
+
+void VisionMeasurementSource::measure(const Model& model, const State& state, std::vector<Measurement>& out) {
+  const VisionLoopSpec& loop = model.vision.loop;
+  const int n = model.n();
+  const double t = state.t;
+  const double dt = last_t_ < 0 ? 1.0 / model.integrator.control_rate : t - last_t_;
+  const bool first = last_t_ < 0;
+  last_t_ = t;
+  out.assign(n, Measurement{});
+  const Eigen::Vector2d target_W = model.target.position(t);
+  const render::World world = world_at(model, model.vision, state.pose, target_W, 0.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+
+  for (int i = 0; i < n; ++i) {
+    VisionRobotStats& st = stats_[i];
+    ++st.frames;
+    bool blind = false;
+    for (const VisionFault& f : loop.faults) blind |= active(f, VisionFault::Kind::blind, i, t);
+    cv::Mat gray;
+    const auto r0 = std::chrono::steady_clock::now();
+    // A camera inside the target or another robot's body sees nothing (and the
+    // renderer refuses such a scene): a blank frame, counted.
+    const Eigen::Vector2d p_s = sensor_point(state.pose[i], model.sensor_offset);
+    bool inside = (p_s - target_W).norm() - model.target_radius <= model.vision.mount.near_m;
+    for (int j = 0; j < n; ++j)
+      inside |= j != i && (p_s - state.pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
+    if (inside) ++st.inside_target;
+    if (blind || inside) {
+      // The lens covered (or the target hidden): a frame with nothing in it.
+      gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width, CV_8UC1,
+                     cv::Scalar(0));
+      st.blind_frames += blind;
+    } else {
+      cv::Mat bgr = renderer_.render(render::camera_view(world, i, model.vision.mount, pan_[i]));
+      if (model.vision.degradations.any())
+        bgr = render::degrade(bgr, model.vision.degradations, model.seed + 1000003ull * st.frames + i);
+      cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+    }
+    const auto r1 = std::chrono::steady_clock::now();
+    perception::Frame frame;
+    frame.image = gray;
+    frame.time = t;
+    frame.pose.yaw = state.pose[i].z() + pan_[i] + loop.heading_noise * gauss(rng_) + loop.pan_noise * gauss(rng_);
+    frame.pose.tilt = model.vision.mount.tilt;
+    frame.pose.known = true;
+    perception::Measurement pm = perception_[i]->process(frame);
+    const auto r2 = std::chrono::steady_clock::now();
+    timings_.render_s += std::chrono::duration<double>(r1 - r0).count();
+    timings_.perception_s += std::chrono::duration<double>(r2 - r1).count();
+    ++timings_.images;
+    ++st.status[static_cast<std::size_t>(pm.status)];
+    for (const VisionFault& f : loop.faults)
+      if (pm.valid && active(f, VisionFault::Kind::wrong_detection, i, t)) {
+        pm.phi = wrap(pm.phi + f.phi_offset);
+        ++st.wrong_detections;
+      }
+
+    const Measurement truth = true_measurement(model, state.pose[i], target_W);
+    Measurement predicted;
+    if (has_anchor_[i]) predicted = true_measurement(model, state.pose[i], anchor_[i]);
+    bool outlier = false;
+    Measurement m;
+    if (pm.valid) {
+      outlier = has_anchor_[i] && held_frames_[i] < kReacquireAfterFrames && predicted.valid &&
+                (std::abs(wrap(pm.phi - predicted.phi)) > loop.outlier_rad ||
+                 std::abs(pm.beta - predicted.beta) > loop.outlier_rad);
+      st.outliers += outlier;
+    }
+    if (pm.valid && !outlier) {
+      m.phi = pm.phi;
+      m.beta = pm.beta;
+      m.rho = model.target_radius / std::sin(pm.beta);
+      m.valid = true;
+      anchor_[i] = sensor_point(state.pose[i], model.sensor_offset) + m.rho * control::bearing_vector(m.phi);
+      has_anchor_[i] = true;
+      held_frames_[i] = 0;
+      ++st.valid;
+      st.tracked += pm.tracked;
+      const double ep = wrap(m.phi - truth.phi), eb = m.beta - truth.beta;
+      st.sum_phi += ep;
+      st.sum2_phi += ep * ep;
+      st.max_phi = std::max(st.max_phi, std::abs(ep));
+      st.sum_beta += eb;
+      st.sum2_beta += eb * eb;
+      st.max_beta = std::max(st.max_beta, std::abs(eb));
+      ++st.error_samples;
+    } else if (has_anchor_[i] && held_frames_[i] < loop.hold_frames && predicted.valid) {
+      // Hold: the last target estimate, seen from where odometry says the robot is now.
+      m = predicted;
+      ++held_frames_[i];
+      ++st.held;
+    } else {
+      ++held_frames_[i];
+      ++st.unavailable;
+    }
+    out[i] = m;
+
+    // The pan servo: proportional on the target's offset from the optical axis, rate
+    // and angle limited; it follows the prediction while the measurement is held.
+    if (m.valid) {
+      const double error = wrap(m.phi - (state.pose[i].z() + pan_[i]));
+      const double step = std::clamp(loop.pan_gain * error * dt, -loop.pan_max_rate * dt, loop.pan_max_rate * dt);
+      pan_[i] = std::clamp(wrap(pan_[i] + step), -loop.pan_max_angle, loop.pan_max_angle);
+    }
+    if (log_)
+      *log_ << t << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
+            << perception::to_string(pm.status) << "," << pm.tracked << "," << (held_frames_[i] > 0) << "," << outlier
+            << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi << ","
+            << truth.beta << "," << pan_[i] << "," << pm.quality << "\n";
+    images_[i] = gray;
+    perceived_[i] = pm;
+  }
+
+  // The neighbour link: each robot's bearing (with its rate) is delivered after the
+  // latency, unless lost; the receiver extrapolates it over its age.
+  for (int i = 0; i < n; ++i) {
+    if (out[i].valid) {
+      // The rate is the least-squares slope of the last few bearings (unwrapped):
+      // a frame-to-frame difference would pass the measurement noise straight on.
+      std::deque<std::pair<double, double>>& h = rate_history_[i];
+      const double unwrapped = h.empty() ? out[i].phi : h.back().second + wrap(out[i].phi - h.back().second);
+      h.emplace_back(t, unwrapped);
+      while (h.size() > kRateWindow) h.pop_front();
+      while (!h.empty() && t - h.front().first > kRateWindow * dt + 1e-9) h.pop_front();
+      phi_rate_[i] = 0.0;
+      if (h.size() >= 3) {
+        double mt = 0, mp = 0;
+        for (const auto& [ht, hp] : h) { mt += ht; mp += hp; }
+        mt /= h.size();
+        mp /= h.size();
+        double stt = 0, stp = 0;
+        for (const auto& [ht, hp] : h) { stt += (ht - mt) * (ht - mt); stp += (ht - mt) * (hp - mp); }
+        if (stt > 0) phi_rate_[i] = stp / stt;
+      }
+    } else {
+      rate_history_[i].clear();
+    }
+    bool down = false;
+    for (const VisionFault& f : loop.faults) down |= active(f, VisionFault::Kind::link_down, i, t);
+    const bool lost = !first && (down || (loop.link_loss > 0 && uniform(rng_) < loop.link_loss));
+    if (lost) ++stats_[i].messages_lost;
+    else in_flight_[i].push_back({t + loop.link_latency, t, phi_rate_[i], out[i]});
+    if (first) {  // the robots start knowing each other's bearings
+      delivered_[i] = out[i];
+      sent_at_[i] = t;
+    }
+    while (!in_flight_[i].empty() && in_flight_[i].front().deliver_at <= t + 1e-9) {
+      delivered_[i] = in_flight_[i].front().m;
+      delivered_rate_[i] = in_flight_[i].front().phi_rate;
+      sent_at_[i] = in_flight_[i].front().measured_at;
+      in_flight_[i].pop_front();
+    }
+    const double age = t - sent_at_[i];
+    // Counted, not acted on: stopping the follower on a stale bearing (tried) did worse
+    // than steering on the last received one.
+    if (delivered_[i].valid && age > loop.link_timeout + 1e-9) ++stats_[i].messages_stale;
+  }
+}
+
+const std::vector<Measurement>* VisionMeasurementSource::communicated(double t) {
+  const VisionLoopSpec& loop = model_.vision.loop;
+  for (std::size_t i = 0; i < received_.size(); ++i) {
+    received_[i] = delivered_[i];
+    const double age = std::clamp(t - sent_at_[i], 0.0, loop.link_timeout);
+    if (loop.link_compensate && received_[i].valid) received_[i].phi = wrap(received_[i].phi + delivered_rate_[i] * age);
+  }
+  return &received_;
+}
+
+}  // namespace enclose::sim

@@ -1,0 +1,111 @@
+// Frame sources and telemetry for recorded footage: image folders in name order with
+// their times, telemetry interpolation across the angle wrap, and the one-line errors
+// for bad footage and telemetry.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "enclose/perception/frame_source.hpp"
+#include "enclose/perception/image_io.hpp"
+
+namespace fs = std::filesystem;
+using namespace enclose::perception;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(ImageFolder, FramesInNameOrderWithRateOrTimes) {
+  const fs::path d = temp_dir("folder");
+  for (int k : {2, 0, 1}) cv::imwrite((d / ("f" + std::to_string(k) + ".png")).string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(k * 10)));
+  ImageFolderSource by_rate(d.string(), 10.0);
+  EXPECT_EQ(by_rate.size(), cv::Size(6, 4));
+  Frame f;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(by_rate.next(f));
+    EXPECT_EQ(f.image.at<uint8_t>(0, 0), k * 10);
+    EXPECT_DOUBLE_EQ(f.time, k / 10.0);
+  }
+  EXPECT_FALSE(by_rate.next(f));
+  std::ofstream(d / "times.txt") << "0.5\n0.75\n1.25\n";
+  ImageFolderSource by_times(d.string(), 0.0, (d / "times.txt").string());
+  ASSERT_TRUE(by_times.next(f));
+  ASSERT_TRUE(by_times.next(f));
+  EXPECT_DOUBLE_EQ(f.time, 0.75);
+  std::ofstream(d / "short.txt") << "0.5\n0.75\n";
+  EXPECT_EQ(error_of([&] { ImageFolderSource(d.string(), 0.0, (d / "short.txt").string()); }),
+            (d / "short.txt").string() + ": 2 times for 3 images in " + d.string() + ": must be one per image");
+  fs::remove_all(d);
+}
+
+TEST(ImageFolder, MixedSizesAreRefused) {
+  const fs::path d = temp_dir("mixed");
+  cv::imwrite((d / "a.png").string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(0)));
+  cv::imwrite((d / "b.png").string(), cv::Mat(5, 6, CV_8UC1, cv::Scalar(0)));
+  ImageFolderSource s(d.string(), 30.0);
+  Frame f;
+  ASSERT_TRUE(s.next(f));
+  EXPECT_EQ(error_of([&] { s.next(f); }), (d / "b.png").string() + ": size = 6x5: differs from the first image's 6x4 (" +
+                                               (d / "a.png").string() + "); a folder of footage must hold one size");
+  fs::remove_all(d);
+}
+
+TEST(VideoFile, UnreadableAndEmptyVideosAreRefused) {
+  const fs::path d = temp_dir("video");
+  std::ofstream(d / "empty.mp4").close();
+  EXPECT_EQ(error_of([&] { VideoFileSource((d / "empty.mp4").string()); }),
+            (d / "empty.mp4").string() + ": video file is empty (0 bytes)");
+  std::ofstream(d / "text.mp4") << "this is not a video\n";
+  EXPECT_EQ(error_of([&] { VideoFileSource((d / "text.mp4").string()); }),
+            (d / "text.mp4").string() + ": cannot open as a video (not a video, or a codec FFmpeg lacks)");
+  EXPECT_EQ(error_of([&] { VideoFileSource((d / "missing.mp4").string()); }), (d / "missing.mp4").string() + ": no such video file");
+  fs::remove_all(d);
+}
+
+TEST(Telemetry, InterpolatesAnglesAcrossTheWrap) {
+  const Telemetry t = parse_telemetry("time,pan,tilt,heading,x,y\n0,0.1,0,3.1,0,0\n1,0.3,0.2,-3.1,2,4\n", "tel.csv");
+  ASSERT_TRUE(t.has_position);
+  const TelemetrySample s = t.at(0.5);
+  EXPECT_NEAR(s.pan, 0.2, 1e-12);
+  EXPECT_NEAR(s.tilt, 0.1, 1e-12);
+  EXPECT_NEAR(std::remainder(s.heading - M_PI, 2 * M_PI), 0.0, 1e-9);  // through pi, not through 0
+  EXPECT_NEAR(s.x, 1.0, 1e-12);
+  bool inside = true;
+  EXPECT_DOUBLE_EQ(t.at(5.0, &inside).pan, 0.3);
+  EXPECT_FALSE(inside);
+}
+
+TEST(Telemetry, BadFilesNameLineColumnAndRule) {
+  EXPECT_EQ(error_of([] { parse_telemetry("time,pan,tilt\n0,0,0\n", "tel.csv"); }),
+            "tel.csv:1: heading: missing column (the header needs time, pan, heading; optional tilt, x, y)");
+  EXPECT_EQ(error_of([] { parse_telemetry("time,pan,heading\n0,0,0\n1,0,0\n0.5,0,0\n", "tel.csv"); }),
+            "tel.csv:4: time: time = 0.5 after 1: must increase");
+  EXPECT_EQ(error_of([] { parse_telemetry("time,pan,heading\n0,abc,0\n", "tel.csv"); }),
+            "tel.csv:2: pan: 'abc' is not a finite number");
+  EXPECT_EQ(error_of([] { parse_telemetry("time,pan,heading,x\n0,0,0,1\n", "tel.csv"); }),
+            "tel.csv:1: y: missing column (x and y come together)");
+  EXPECT_EQ(error_of([] { parse_telemetry("", "tel.csv"); }), "tel.csv: the file is empty (no header)");
+  EXPECT_EQ(error_of([] { load_telemetry("/nonexistent/tel.csv"); }), "/nonexistent/tel.csv: cannot open the telemetry file");
+}

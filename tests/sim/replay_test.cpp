@@ -1,0 +1,160 @@
+// enclose replay on the shipped sample clip (lens distortion, noise, motion blur,
+// MPEG-4 compression), end to end through the CLI: phi and beta against the clip's
+// ground truth, the open-loop controller, and bad footage, calibration and telemetry.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
+
+struct Cli {
+  int code;
+  std::string err;
+};
+
+Cli cli(const std::string& args) {
+  static int calls = 0;
+  const fs::path err = fs::temp_directory_path() /
+                       ("enclose_rp_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
+  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  std::ifstream f(err);
+  std::stringstream s;
+  s << f.rdbuf();
+  fs::remove(err);
+  return {WEXITSTATUS(status), s.str()};
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+std::string base_args() {
+  return (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
+         (kSample / "telemetry.csv").string();
+}
+
+}  // namespace
+
+TEST(Replay, SampleClipMeasuresTheTruth) {
+  const fs::path out = temp_dir("replay");
+  const Cli r = cli("replay " + base_args() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto m = read_csv(out / "measurements.csv");
+  const auto truth = read_csv(kSample / "truth.csv");
+  ASSERT_EQ(m.size(), truth.size());
+  ASSERT_EQ(m[0][0], "time");
+  ASSERT_EQ(m[0][3], "valid");
+  double sum_phi = 0, sum_beta = 0;
+  int valid = 0;
+  for (std::size_t k = 1; k < m.size(); ++k) {
+    ASSERT_NEAR(std::stod(m[k][0]), std::stod(truth[k][0]), 1e-6);
+    if (m[k][3] != "1") continue;
+    ++valid;
+    const double ep = std::remainder(std::stod(m[k][1]) - std::stod(truth[k][1]), 2 * M_PI);
+    const double eb = std::stod(m[k][2]) - std::stod(truth[k][2]);
+    sum_phi += ep * ep;
+    sum_beta += eb * eb;
+  }
+  EXPECT_GE(valid, static_cast<int>(0.95 * (m.size() - 1)));
+  EXPECT_LT(std::sqrt(sum_phi / valid), 1.5e-3);
+  EXPECT_LT(std::sqrt(sum_beta / valid), 1.5e-3);
+  std::ifstream js(out / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(js);
+  EXPECT_EQ(s["frames"], 301);
+  EXPECT_GT(s["jitter_phi_rad"].get<double>(), 0.0);
+  EXPECT_TRUE(fs::file_size(out / "annotated.mp4") > 10000);
+  fs::remove_all(out);
+}
+
+TEST(Replay, OpenLoopControllerCommandsFromTheMeasurements) {
+  const fs::path out = temp_dir("replay_ctl");
+  const Cli r = cli("replay " + base_args() + " --no-video --out " + out.string() + " --controller " +
+                    (fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample_clip.yaml").string() + " --robot 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto c = read_csv(out / "commands.csv");
+  ASSERT_EQ(c.size(), 302u);
+  ASSERT_EQ(c[0][2], "v");
+  int ok = 0;
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    if (c[k][1] != "1") continue;
+    ++ok;
+    EXPECT_TRUE(std::isfinite(std::stod(c[k][2])) && std::isfinite(std::stod(c[k][3])));
+  }
+  EXPECT_GE(ok, 290);
+  fs::remove_all(out);
+}
+
+TEST(Replay, BadInputsGetOneLineErrors) {
+  const fs::path d = temp_dir("replay_bad");
+  fs::create_directories(d);
+  const fs::path out = d / "out";
+  // A calibration for another image size.
+  std::ifstream cam_in(kSample / "camera.yaml");
+  std::stringstream cam;
+  cam << cam_in.rdbuf();
+  std::string small = cam.str();
+  small.replace(small.find("image_width: 640"), 16, "image_width: 800");
+  std::ofstream(d / "small.yaml") << small;
+  Cli r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (d / "small.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "enclose: error: " + (d / "small.yaml").string() +
+                       ": image size 800x480 differs from the footage's 640x480 (" + (kSample / "clip.mp4").string() + ")\n");
+  // Telemetry without a heading column, and with time running backwards.
+  std::ofstream(d / "tel1.csv") << "time,pan\n0,0\n";
+  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
+          (d / "tel1.csv").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("tel1.csv:1: heading: missing column"), std::string::npos) << r.err;
+  std::ofstream(d / "tel2.csv") << "time,pan,heading\n0,0,0\n0.2,0,0\n0.1,0,0\n";
+  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
+          (d / "tel2.csv").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("tel2.csv:4: time: time = 0.1 after 0.2: must increase"), std::string::npos) << r.err;
+  // Unreadable and empty videos.
+  std::ofstream(d / "text.mp4") << "not a video";
+  r = cli("replay " + (d / "text.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("text.mp4: cannot open as a video"), std::string::npos) << r.err;
+  std::ofstream(d / "empty.mp4").close();
+  r = cli("replay " + (d / "empty.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("empty.mp4: video file is empty"), std::string::npos) << r.err;
+  // An image folder with mixed sizes.
+  fs::create_directories(d / "imgs");
+  cv::imwrite((d / "imgs/a.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+  cv::imwrite((d / "imgs/b.png").string(), cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)));
+  r = cli("replay " + (d / "imgs").string() + " --fps 30 --calib " + (kSample / "camera.yaml").string() + " --no-video --out " +
+          out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("b.png: size = 320x240: differs from the first image's 640x480"), std::string::npos) << r.err;
+  // What was measured before the bad image is on disk, readable.
+  EXPECT_EQ(read_csv(out / "measurements.csv").size(), 2u);
+  fs::remove_all(d);
+}

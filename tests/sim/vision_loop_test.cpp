@@ -1,0 +1,138 @@
+// The vision-in-the-loop simulation (render -> perception -> control), headless: a
+// short run of the shipped Gazebo vision scenario keeps every true safety constraint
+// and converges; injected faults (frames without the target, lost neighbour
+// messages, a wrong detection) are survived, counted exactly, and never put a NaN
+// into a command.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "enclose/sim/metrics.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+#include "enclose/sim/vision_source.hpp"
+
+using namespace enclose;
+
+namespace {
+
+std::string scenario_text(const std::string& extra_measurement_lines) {
+  std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo_vision.yaml");
+  std::stringstream s;
+  s << f.rdbuf();
+  std::string text = s.str();
+  const std::string anchor = "  link: {latency: 0.033, loss: 0.02}\n";
+  const std::size_t at = text.find(anchor);
+  EXPECT_NE(at, std::string::npos);
+  text.insert(at + anchor.size(), extra_measurement_lines);
+  return text;
+}
+
+/// Records whether any command was not finite, and the true separation errors.
+struct CommandCheck : sim::Observer {
+  bool non_finite = false;
+  std::vector<double> initial_abs_e_alpha;
+  void observe(const sim::Model&, const sim::Snapshot& snap) override {
+    if (initial_abs_e_alpha.empty())
+      for (const sim::ConstrainedError& a : snap.errors.alpha) initial_abs_e_alpha.push_back(std::abs(a.e));
+    for (const control::LawOutput& l : snap.law)
+      non_finite |= !std::isfinite(l.v) || !std::isfinite(l.w) || !std::isfinite(l.vhat_dot);
+  }
+};
+
+struct Run {
+  sim::Model model;
+  std::unique_ptr<sim::MetricsRecorder> metrics;
+  std::unique_ptr<sim::VisionMeasurementSource> source;
+  CommandCheck commands;
+};
+
+std::unique_ptr<Run> run(const std::string& extra, double duration, double tail) {
+  auto r = std::make_unique<Run>();
+  sim::ScenarioOverrides ov;
+  ov.duration = duration;
+  r->model = sim::parse_scenario(scenario_text(extra), "paper_gazebo_vision.yaml", ov);
+  r->metrics = std::make_unique<sim::MetricsRecorder>(r->model, tail);
+  r->source = std::make_unique<sim::VisionMeasurementSource>(r->model);
+  sim::ObserverList observers;
+  observers.add(*r->metrics);
+  observers.add(r->commands);
+  sim::simulate(r->model, *r->source, observers);
+  return r;
+}
+
+}  // namespace
+
+TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
+  const auto r = run("", 8.0, 2.0);
+  EXPECT_FALSE(r->metrics->violated_safety());
+  EXPECT_FALSE(r->metrics->violated_precision());
+  EXPECT_FALSE(r->commands.non_finite);
+  // Converging: every separation error in the last 2 s is below its initial value.
+  // Converging as the ideal sampled loop does: the same tail errors to within 0.02 rad.
+  sim::Model ideal = r->model;
+  ideal.measurement = sim::MeasurementKind::ideal;
+  sim::MetricsRecorder ideal_metrics(ideal, 2.0);
+  sim::IdealMeasurementSource ideal_source(ideal);
+  sim::simulate(ideal, ideal_source, ideal_metrics);
+  for (std::size_t i = 0; i < r->metrics->alpha.size(); ++i) {
+    const double ideal_tail = ideal_metrics.alpha[i].max_abs_e_tail;
+    EXPECT_NEAR(r->metrics->alpha[i].max_abs_e_tail, ideal_tail, 0.02 + 0.15 * ideal_tail) << "pair " << i + 1;
+    EXPECT_LT(r->metrics->alpha[i].max_abs_e_tail, r->commands.initial_abs_e_alpha[i]) << "pair " << i + 1;
+  }
+  for (std::size_t i = 0; i < r->metrics->radial.size(); ++i)
+    EXPECT_NEAR(r->metrics->radial[i].max_abs_e_tail, ideal_metrics.radial[i].max_abs_e_tail,
+                0.02 + 0.15 * ideal_metrics.radial[i].max_abs_e_tail) << "robot " << i + 1;
+  // The cameras measured what is there: errors against the truth.
+  for (const sim::VisionRobotStats& s : r->source->stats()) {
+    EXPECT_EQ(s.frames, 240);
+    EXPECT_GE(s.valid, 200);
+    EXPECT_LT(std::sqrt(s.sum2_beta / s.error_samples), 1e-3);
+    EXPECT_LT(std::sqrt(s.sum2_phi / s.error_samples), 3e-3);
+  }
+}
+
+TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
+  const auto r = run(
+      "  faults:\n"
+      "    - {kind: blind, robot: 2, from: 1.0, to: 1.5}\n"
+      "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
+      "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
+      3.0, 1.0);
+  const std::vector<sim::VisionRobotStats>& s = r->source->stats();
+  EXPECT_EQ(s[1].blind_frames, 15);  // 1.0 <= t < 1.5 at 30 Hz
+  EXPECT_GE(s[1].held, 15);          // bridged by prediction, not passed on as nothing
+  EXPECT_EQ(s[1].unavailable, 0);
+  EXPECT_GE(s[2].messages_lost, 30);  // the link down for 30 frames, plus random 2% losses
+  EXPECT_GE(s[2].messages_stale, 20);  // older than the 0.25 s timeout from t = 1.25 s on
+  EXPECT_EQ(s[0].wrong_detections, 3);
+  EXPECT_GE(s[0].outliers, 3);        // each rejected against the prediction
+  EXPECT_FALSE(r->commands.non_finite);
+  // When the link returns after 1 s, robot 2's separation error jumps; its command,
+  // scaled to the actuator limits, keeps the true constraints.
+  EXPECT_FALSE(r->metrics->violated_safety());
+}
+
+TEST(VisionLoop, FieldOfViewMustHoldTheTargetAtBetaMax) {
+  std::string text = scenario_text("");
+  text.replace(text.find("hfov: 90 deg"), 12, "hfov: 60 deg");
+  try {
+    sim::parse_scenario(text, "v.yaml");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("v.yaml: camera: horizontal field of view = 1.04"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("must be >= 2 beta_max + 0.1 = 1.147"), std::string::npos) << e.what();
+  }
+}
+
+TEST(VisionLoop, BadVisionKeysNameTheKey) {
+  std::string text = scenario_text("  faults: [{kind: fog, robot: 1}]\n");
+  try {
+    sim::parse_scenario(text, "v.yaml");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_STREQ(e.what(), "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection or link_down");
+  }
+}

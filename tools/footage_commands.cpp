@@ -1,0 +1,376 @@
+// enclose footage make: rendered footage (video, calibration, telemetry, truth) of one
+// robot's camera, for enclose replay.
+// enclose replay FOOTAGE --calib CAMERA.yaml: perception on recorded footage, and
+// optionally the commands one robot's law would issue from it (open loop).
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <sstream>
+
+#include "commands.hpp"
+#include "enclose/perception/calibration.hpp"
+#include "enclose/perception/frame_source.hpp"
+#include "enclose/perception/image_io.hpp"
+#include "enclose/sim/rendered_footage.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_footage_interrupt(int) { g_interrupted.store(true); }
+
+std::ofstream open_out(const fs::path& p) {
+  std::ofstream f(p);
+  if (!f) throw std::runtime_error(p.string() + ": cannot write");
+  f << std::setprecision(10);
+  return f;
+}
+
+cv::VideoWriter open_video(const fs::path& p, double fps, cv::Size size) {
+  cv::VideoWriter w(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+  if (!w.isOpened()) throw std::runtime_error(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
+  return w;
+}
+
+/// Draws a frame's perception: edges (green if valid), tags, the bearings.
+cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
+  cv::Mat out;
+  if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  else out = image.clone();
+  for (const perception::TagDetection& t : m.tags)
+    for (int k = 0; k < 4; ++k)
+      cv::line(out, cv::Point2d(t.corners_px[k].x(), t.corners_px[k].y()),
+               cv::Point2d(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), 2,
+               cv::LINE_AA);
+  for (const perception::EdgeLine* l : {&m.left, &m.right})
+    if (l->found)
+      cv::line(out, cv::Point2d(l->u_at(l->v_min), l->v_min), cv::Point2d(l->u_at(l->v_max), l->v_max),
+               m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+  char text[160];
+  std::snprintf(text, sizeof text, "t %.3f  %s%s  phi %.4f  beta %.4f  q %.2f", m.time, perception::to_string(m.status),
+                m.tracked ? " (tracked)" : "", m.phi, m.beta, m.quality);
+  cv::rectangle(out, {0, 0}, {out.cols, 22}, cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::putText(out, text, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  return out;
+}
+
+/// A measurements.csv of another robot (its phi by time), for the neighbour's bearing.
+struct BearingTrack {
+  std::vector<double> t, phi;
+  bool at(double time, double* out) const {
+    if (t.empty() || time < t.front() - 0.1 || time > t.back() + 0.1) return false;
+    const auto hi = std::lower_bound(t.begin(), t.end(), time);
+    if (hi == t.begin()) { *out = phi.front(); return true; }
+    if (hi == t.end()) { *out = phi.back(); return true; }
+    const std::size_t k = hi - t.begin();
+    const double f = (time - t[k - 1]) / (t[k] - t[k - 1]);
+    *out = phi[k - 1] + f * std::remainder(phi[k] - phi[k - 1], 2 * M_PI);
+    return true;
+  }
+};
+
+BearingTrack read_bearing_track(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the neighbour's measurements");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  const auto col = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw std::runtime_error(path + ":1: " + name + ": missing column (a measurements.csv of enclose replay)");
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t ct = col("time"), cp = col("phi"), cv = col("valid");
+  BearingTrack track;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    if (cells.size() <= std::max({ct, cp, cv})) throw std::runtime_error(path + ":" + std::to_string(line_no) + ": too few columns");
+    if (cells[cv] != "1") continue;
+    const double t = std::stod(cells[ct]);
+    if (!track.t.empty() && !(t > track.t.back()))
+      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": time: must increase");
+    track.t.push_back(t);
+    track.phi.push_back(std::stod(cells[cp]));
+  }
+  return track;
+}
+
+/// The true bearings of every robot over a scenario run with ideal measurements.
+struct ScenarioBearings : sim::Observer {
+  std::vector<double> t;
+  std::vector<std::vector<double>> phi;
+  void observe(const sim::Model&, const sim::Snapshot& snap) override {
+    if (!snap.is_output) return;
+    t.push_back(snap.t);
+    std::vector<double> p;
+    for (const sim::Measurement& m : snap.truth) p.push_back(m.phi);
+    phi.push_back(p);
+  }
+};
+
+}  // namespace
+
+Command add_footage_command(CLI::App& app) {
+  struct Options {
+    std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/footage/sample_clip.yaml";
+    std::string out;
+    int robot = 1;
+    double duration = 10;
+    double fps = 30;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* footage = app.add_subcommand("footage", "Rendered footage for enclose replay");
+  footage->require_subcommand(1);
+  CLI::App* make = footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
+  make->add_option("scenario", opt->scenario, "Scenario YAML (camera, scene and degradations from it)");
+  make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  make->add_option("--robot", opt->robot, "Robot number (1-based)");
+  make->add_option("--duration", opt->duration, "Seconds of footage");
+  make->add_option("--fps", opt->fps, "Frame rate");
+  return [opt]() {
+    const sim::Model model = sim::load_scenario(opt->scenario);
+    sim::FootageOptions fo;
+    fo.robot = opt->robot - 1;
+    fo.fps = opt->fps;
+    fo.duration = opt->duration;
+    sim::RenderedFrameSource source(model, fo);
+    make_output_dir(opt->out, "--out");
+    const fs::path out = fs::absolute(opt->out);
+    {
+      std::ofstream calib = open_out(out / "camera.yaml");
+      calib << perception::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot));
+    }
+    std::ofstream telemetry = open_out(out / "telemetry.csv");
+    telemetry << "time,pan,tilt,heading,x,y\n";
+    std::ofstream truth = open_out(out / "truth.csv");
+    truth << "time,phi,beta,phi_C,rho,visible_fraction\n";
+    cv::VideoWriter video = open_video(out / "clip.mp4", opt->fps, source.size());
+    perception::Frame frame;
+    std::size_t frames = 0;
+    while (source.next(frame)) {
+      video.write(frame.image);
+      const perception::TelemetrySample s = source.telemetry();
+      telemetry << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y << "\n";
+      const render::GroundTruth& g = source.truth();
+      truth << frame.time << "," << g.phi_W << "," << g.beta << "," << g.phi_C << "," << g.rho << "," << g.visible_fraction
+            << "\n";
+      ++frames;
+    }
+    video.release();
+    std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
+              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}\n";
+    return 0;
+  };
+}
+
+Command add_replay_command(CLI::App& app) {
+  struct Options {
+    std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
+    double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
+    int robot = 0;
+    bool no_video = false;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("replay", "Perception on recorded footage (and the commands a law would issue)");
+  cmd->add_option("footage", opt->footage, "A video file or a folder of PNG/JPEG images")->required();
+  cmd->add_option("--calib", opt->calib, "Camera calibration (ROS camera_info or OpenCV FileStorage YAML)")->required();
+  cmd->add_option("--telemetry", opt->telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
+  cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)");
+  cmd->add_option("--times", opt->times, "Image folder: one time [s] per image, per line");
+  cmd->add_option("--target-tags", opt->target_tags, "Target tag ids, comma-separated (default 0-5)");
+  cmd->add_option("--target-radius", opt->target_radius, "r0 [m]");
+  cmd->add_option("--target-height", opt->target_height, "[m]");
+  cmd->add_option("--tag-size", opt->tag_size, "Black-square edge of the target's tags [m]");
+  cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]");
+  cmd->add_option("--method", opt->method, "Edge method: canny, gradient, area");
+  cmd->add_option("--out", opt->out, "Output folder (default replay/)");
+  cmd->add_flag("--no-video", opt->no_video, "skip annotated.mp4");
+  cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
+  cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)");
+  cmd->add_option("--neighbour", opt->neighbour, "With --controller: measurements.csv of robot I+1 (else from the scenario)");
+  return [opt]() {
+    perception::CameraModel camera = perception::load_calibration(opt->calib);
+    perception::TargetSpec target;
+    target.radius = opt->target_radius;
+    target.height = opt->target_height;
+    target.tag_size = opt->tag_size;
+    target.tag_center_height = opt->tag_height;
+    if (!opt->target_tags.empty()) target.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
+    try {
+      perception::validate(target);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("target: ") + e.what());
+    }
+    perception::PerceptionOptions po;
+    try {
+      po.edges.method = perception::parse_edge_method(opt->method);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("--method: ") + e.what());
+    }
+    std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
+    const perception::Intrinsics& K = camera.intrinsics;
+    if (source->size() != cv::Size(K.width, K.height))
+      throw std::runtime_error(opt->calib + ": image size " + std::to_string(K.width) + "x" + std::to_string(K.height) +
+                               " differs from the footage's " + std::to_string(source->size().width) + "x" +
+                               std::to_string(source->size().height) + " (" + opt->footage + ")");
+    perception::Telemetry telemetry;
+    if (!opt->telemetry.empty()) {
+      telemetry = perception::load_telemetry(opt->telemetry);
+      source = std::make_unique<perception::WithTelemetry>(std::move(source), telemetry);
+    }
+    // The controller, open loop: robot I's law on these measurements.
+    std::optional<sim::Model> model;
+    BearingTrack neighbour;
+    ScenarioBearings scenario_bearings;
+    if (!opt->controller.empty()) {
+      model = sim::load_scenario(opt->controller);
+      if (opt->robot < 1 || opt->robot > model->n())
+        throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +
+                                 std::to_string(model->n()));
+      if (!opt->neighbour.empty()) {
+        neighbour = read_bearing_track(opt->neighbour);
+      } else {
+        sim::Model ideal = *model;
+        ideal.measurement = sim::MeasurementKind::ideal;
+        ideal.integrator.output_rate = 100;
+        sim::IdealMeasurementSource src(ideal);
+        sim::simulate(ideal, src, scenario_bearings);
+      }
+    } else if (opt->robot != 0 || !opt->neighbour.empty()) {
+      throw std::runtime_error("--robot and --neighbour go with --controller");
+    }
+
+    make_output_dir(opt->out, "--out");
+    const fs::path out = fs::absolute(opt->out);
+    std::ofstream csv = open_out(out / "measurements.csv");
+    csv << "time,phi,beta,valid,status,tracked,quality,sigma_phi,sigma_beta,left_u0,left_slope,left_v_ref,right_u0,"
+           "right_slope,right_v_ref,tags\n";
+    std::ofstream commands;
+    if (model) {
+      commands = open_out(out / "commands.csv");
+      commands << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
+    }
+    cv::VideoWriter video;
+    const double video_fps = opt->fps > 0 ? opt->fps : 30.0;
+    if (!opt->no_video) video = open_video(out / "annotated.mp4", video_fps, source->size());
+
+    perception::TargetPerception perceive(camera, target, po);
+    g_interrupted = false;
+    auto previous = std::signal(SIGINT, on_footage_interrupt);
+    std::size_t frames = 0, valid = 0, tracked = 0;
+    double perceive_s = 0, decode_s = 0, vhat = model ? model->robots[opt->robot - 1].vhat0 : 0.0, last_t = 0;
+    std::vector<double> dphi, dbeta;
+    std::optional<perception::Measurement> last_valid;
+    perception::Frame frame;
+    for (;;) {
+      if (g_interrupted) break;
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!source->next(frame)) break;
+      const auto t1 = std::chrono::steady_clock::now();
+      const perception::Measurement m = perceive.process(frame);
+      const auto t2 = std::chrono::steady_clock::now();
+      decode_s += std::chrono::duration<double>(t1 - t0).count();
+      perceive_s += std::chrono::duration<double>(t2 - t1).count();
+      ++frames;
+      valid += m.valid;
+      tracked += m.valid && m.tracked;
+      if (m.valid) {
+        if (last_valid) {
+          dphi.push_back(std::remainder(m.phi - last_valid->phi, 2 * M_PI));
+          dbeta.push_back(m.beta - last_valid->beta);
+        }
+        last_valid = m;
+      } else {
+        last_valid.reset();
+      }
+      std::string tags;
+      for (const perception::TagDetection& t : m.tags) tags += (tags.empty() ? "" : " ") + std::to_string(t.id);
+      csv << m.time << "," << m.phi << "," << m.beta << "," << m.valid << "," << perception::to_string(m.status) << ","
+          << m.tracked << "," << m.quality << "," << m.sigma_phi << "," << m.sigma_beta << "," << m.left.u0 << ","
+          << m.left.slope << "," << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref
+          << "," << tags << "\n";
+      if (model) {
+        const sim::RobotSpec& r = model->robots[opt->robot - 1];
+        control::LawInput in;
+        in.t = m.time;
+        in.phi = m.phi;
+        in.beta = m.beta;
+        in.heading = telemetry.samples.empty() ? 0.0 : telemetry.at(m.time).heading;
+        in.vhat = vhat;
+        bool have_next = true;
+        if (r.law.role == control::Role::follower) {
+          if (!opt->neighbour.empty()) {
+            have_next = neighbour.at(m.time, &in.phi_next);
+          } else {
+            const auto& bt = scenario_bearings.t;
+            const std::size_t k = std::min<std::size_t>(
+                bt.size() - 1, static_cast<std::size_t>(std::lower_bound(bt.begin(), bt.end(), m.time) - bt.begin()));
+            in.phi_next = scenario_bearings.phi[k][opt->robot];
+          }
+        }
+        const bool ok = m.valid && have_next;
+        control::LawOutput law;
+        if (ok) {
+          law = control::enclosing_law(r.law, in);
+          vhat += law.vhat_dot * std::max(0.0, m.time - last_t);
+        }
+        commands << m.time << "," << ok << "," << (ok ? law.v : 0.0) << "," << (ok ? law.w : 0.0) << "," << vhat << ","
+                 << (ok ? law.e_radial : NAN) << "," << (ok ? law.e_alpha : NAN) << "," << in.phi_next << "\n";
+        last_t = m.time;
+      }
+      if (video.isOpened()) video.write(annotate(frame.image, m));
+    }
+    std::signal(SIGINT, previous);
+    if (video.isOpened()) video.release();
+    csv.flush();
+    auto jitter = [](const std::vector<double>& d) {
+      if (d.size() < 2) return 0.0;
+      double mean = 0, var = 0;
+      for (double x : d) mean += x;
+      mean /= d.size();
+      for (double x : d) var += (x - mean) * (x - mean);
+      return std::sqrt(var / (d.size() - 1));
+    };
+    const nlohmann::json summary{
+        {"footage", opt->footage},
+        {"calibration", opt->calib},
+        {"frames", frames},
+        {"valid", valid},
+        {"detection_rate", frames ? static_cast<double>(valid) / frames : 0.0},
+        {"tracked_without_tags", tracked},
+        {"jitter_phi_rad", jitter(dphi)},
+        {"jitter_beta_rad", jitter(dbeta)},
+        {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
+        {"ms_per_frame_decode", frames ? 1e3 * decode_s / frames : 0.0},
+        {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
+        {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
+        {"interrupted", g_interrupted.load()}};
+    std::ofstream(out / "summary.json") << summary.dump(2) << "\n";
+    std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
+              << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
+              << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"
+              << "wrote " << out.string() << "/{measurements.csv, summary.json" << (model ? ", commands.csv" : "")
+              << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
+    return g_interrupted ? 130 : 0;
+  };
+}
+
+}  // namespace enclose::tools
