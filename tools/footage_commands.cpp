@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "draw_measurement.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
 #include "enclose/perception/image_io.hpp"
@@ -49,15 +50,7 @@ cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
   cv::Mat out;
   if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
   else out = image.clone();
-  for (const perception::TagDetection& t : m.tags)
-    for (int k = 0; k < 4; ++k)
-      cv::line(out, cv::Point2d(t.corners_px[k].x(), t.corners_px[k].y()),
-               cv::Point2d(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), 2,
-               cv::LINE_AA);
-  for (const perception::EdgeLine* l : {&m.left, &m.right})
-    if (l->found)
-      cv::line(out, cv::Point2d(l->u_at(l->v_min), l->v_min), cv::Point2d(l->u_at(l->v_max), l->v_max),
-               m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+  draw_measurement(out, m);
   char text[160];
   std::snprintf(text, sizeof text, "t %.3f  %s%s  phi %.4f  beta %.4f  q %.2f", m.time, perception::to_string(m.status),
                 m.tracked ? " (tracked)" : "", m.phi, m.beta, m.quality);

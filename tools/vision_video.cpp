@@ -1,5 +1,7 @@
 #include "vision_video.hpp"
 
+#include "draw_measurement.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -94,18 +96,7 @@ cv::Mat VisionVideo::camera_panel(int robot) const {
   if (gray.empty()) return cv::Mat(kPanelH, kPanelW, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
   const perception::Measurement& m = source_.last_perception()[robot];
-  for (const perception::TagDetection& t : m.tags)
-    for (int k = 0; k < 4; ++k)
-      cv::line(bgr, cv::Point2d(t.corners_px[k].x(), t.corners_px[k].y()),
-               cv::Point2d(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), 2,
-               cv::LINE_AA);
-  const cv::Scalar edge_color = m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255);
-  for (const perception::EdgeLine* l : {&m.left, &m.right}) {
-    if (!l->found) continue;
-    // Undistorted pixels: close enough to draw on the image at this scale.
-    cv::line(bgr, cv::Point2d(l->u_at(l->v_min), l->v_min), cv::Point2d(l->u_at(l->v_max), l->v_max), edge_color, 2,
-             cv::LINE_AA);
-  }
+  draw_measurement(bgr, m);
   cv::Mat panel;
   cv::resize(bgr, panel, cv::Size(kPanelW, kPanelH), 0, 0, cv::INTER_AREA);
   char text[96];

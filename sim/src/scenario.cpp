@@ -698,10 +698,40 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "output_rate" << YAML::Value << it.output_rate;
   e << YAML::Key << "prediction_substeps" << YAML::Value << it.prediction_substeps << YAML::EndMap;
   e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "source" << YAML::Value << "ideal";
-  e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "phi_std" << YAML::Value
-    << m.noise.phi_std << YAML::Key << "beta_std" << YAML::Value << m.noise.beta_std << YAML::Key << "rho_std"
-    << YAML::Value << m.noise.rho_std << YAML::EndMap;
+  if (m.measurement == MeasurementKind::vision) {
+    const VisionLoopSpec& v = m.vision.loop;
+    e << YAML::Key << "source" << YAML::Value << "vision";
+    e << YAML::Key << "edge_method" << YAML::Value << perception::to_string(v.edge_method);
+    e << YAML::Key << "tag_interval" << YAML::Value << v.tag_interval;
+    e << YAML::Key << "hold_frames" << YAML::Value << v.hold_frames;
+    e << YAML::Key << "outlier" << YAML::Value << v.outlier_rad;
+    e << YAML::Key << "pan" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "gain" << YAML::Value
+      << v.pan_gain << YAML::Key << "max_rate" << YAML::Value << v.pan_max_rate << YAML::Key << "max_angle"
+      << YAML::Value << v.pan_max_angle << YAML::EndMap;
+    e << YAML::Key << "encoder_noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "pan"
+      << YAML::Value << v.pan_noise << YAML::Key << "heading" << YAML::Value << v.heading_noise << YAML::EndMap;
+    e << YAML::Key << "link" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "latency" << YAML::Value
+      << v.link_latency << YAML::Key << "loss" << YAML::Value << v.link_loss << YAML::Key << "timeout" << YAML::Value
+      << v.link_timeout << YAML::Key << "compensate" << YAML::Value << (v.link_compensate ? "true" : "false")
+      << YAML::EndMap;
+    if (!v.faults.empty()) {
+      e << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
+      for (const VisionFault& f : v.faults) {
+        const char* kind = f.kind == VisionFault::Kind::blind             ? "blind"
+                           : f.kind == VisionFault::Kind::wrong_detection ? "wrong_detection"
+                                                                          : "link_down";
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << kind << YAML::Key << "robot"
+          << YAML::Value << f.robot + 1 << YAML::Key << "from" << YAML::Value << f.from << YAML::Key << "to"
+          << YAML::Value << f.to << YAML::Key << "phi_offset" << YAML::Value << f.phi_offset << YAML::EndMap;
+      }
+      e << YAML::EndSeq;
+    }
+  } else {
+    e << YAML::Key << "source" << YAML::Value << "ideal";
+    e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "phi_std" << YAML::Value
+      << m.noise.phi_std << YAML::Key << "beta_std" << YAML::Value << m.noise.beta_std << YAML::Key << "rho_std"
+      << YAML::Value << m.noise.rho_std << YAML::EndMap;
+  }
   e << YAML::Key << "seed" << YAML::Value << m.seed << YAML::EndMap;
   // The camera as explicit intrinsics (a calibration file's path would not travel).
   const perception::CameraModel& cam = m.vision.mount.model;

@@ -1,5 +1,7 @@
 // Real-time factor of the five-robot vision-in-the-loop scenario (render + perceive +
-// control, 5 cameras x 30 Hz x 640x480) and where the time goes. Each iteration
+// control, 5 cameras x 30 Hz x 640x480) and where the time goes. (Perception on a
+// worker thread overlapping the next render was tried: on 2 cores it competes with
+// llvmpipe's own rasterizer threads and the factor fell from 2.27 to 2.14.) Each iteration
 // simulates `seconds` of paper_gazebo_vision.yaml from the start.
 #include <benchmark/benchmark.h>
 

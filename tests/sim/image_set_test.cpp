@@ -9,30 +9,17 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+
+#include "cli_runner.hpp"
 #include <sstream>
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string err;
-};
-
-Result run(const std::string& args) {
-  // Per process and call: ctest runs these tests in parallel processes.
-  static int calls = 0;
-  const fs::path err = fs::temp_directory_path() /
-                       ("enclose_is_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
-  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  std::ifstream f(err);
-  std::stringstream s;
-  s << f.rdbuf();
-  fs::remove(err);
-  return {WEXITSTATUS(status), s.str()};
-}
+using Result = enclose::testing::CliResult;
+using enclose::testing::run_cli;
+Result run(const std::string& args) { return run_cli(args); }
 
 fs::path write_spec(const std::string& name, const std::string& text) {
   const fs::path p = fs::temp_directory_path() / name;

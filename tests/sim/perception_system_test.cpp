@@ -16,6 +16,7 @@
 #include "enclose/render/renderer.hpp"
 #include "enclose/render/world.hpp"
 #include "enclose/sim/edge_bench.hpp"
+#include "cli_runner.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose;
@@ -231,27 +232,8 @@ TEST(Perception, WrongSizedFrameIsRefused) {
   }
 }
 
-namespace {
-
-struct Cli {
-  int code;
-  std::string err;
-};
-
-Cli run_cli(const std::string& args) {
-  static int calls = 0;
-  const fs::path err = fs::temp_directory_path() /
-                       ("enclose_pb_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
-  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  std::ifstream f(err);
-  std::stringstream s;
-  s << f.rdbuf();
-  fs::remove(err);
-  return {WEXITSTATUS(status), s.str()};
-}
-
-}  // namespace
+using Cli = enclose::testing::CliResult;
+using enclose::testing::run_cli;
 
 TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
   const fs::path out = fs::temp_directory_path() / ("enclose_eb_" + std::to_string(getpid()));

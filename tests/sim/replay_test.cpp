@@ -13,29 +13,16 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "cli_runner.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
 const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
 
-struct Cli {
-  int code;
-  std::string err;
-};
-
-Cli cli(const std::string& args) {
-  static int calls = 0;
-  const fs::path err = fs::temp_directory_path() /
-                       ("enclose_rp_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
-  const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  std::ifstream f(err);
-  std::stringstream s;
-  s << f.rdbuf();
-  fs::remove(err);
-  return {WEXITSTATUS(status), s.str()};
-}
+using Cli = enclose::testing::CliResult;
+Cli cli(const std::string& args) { return enclose::testing::run_cli(args); }
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
   std::ifstream in(p);

@@ -1,0 +1,24 @@
+#pragma once
+// Draws what perception found on a camera image: the tags' quads and the two fitted
+// edge lines (green when the measurement is valid, red when not). Shared by the vision
+// run's video and the replay's annotated video.
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/perception/target.hpp"
+
+namespace enclose::tools {
+
+inline void draw_measurement(cv::Mat& bgr, const perception::Measurement& m) {
+  for (const perception::TagDetection& t : m.tags)
+    for (int k = 0; k < 4; ++k)
+      cv::line(bgr, cv::Point2d(t.corners_px[k].x(), t.corners_px[k].y()),
+               cv::Point2d(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), 2,
+               cv::LINE_AA);
+  // The lines are in undistorted pixels: close enough to draw on the image itself.
+  for (const perception::EdgeLine* l : {&m.left, &m.right})
+    if (l->found)
+      cv::line(bgr, cv::Point2d(l->u_at(l->v_min), l->v_min), cv::Point2d(l->u_at(l->v_max), l->v_max),
+               m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+}
+
+}  // namespace enclose::tools
