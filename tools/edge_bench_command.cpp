@@ -59,7 +59,7 @@ Command add_edge_bench_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("edge-bench", "Tangent-edge accuracy of each edge method on an image set");
   cmd->add_option("dataset", opt->dataset, "Image-set folder (labels.jsonl + images)")->required();
   cmd->add_option("--methods", opt->methods, "Edge methods: canny, gradient, area")->delimiter(',');
-  cmd->add_option("--out", opt->out, "Output folder (default: edge_bench/ beside the current folder's runs)");
+  cmd->add_option("--out", opt->out, "Output folder (default: edge_bench/ in the current folder; its parent must exist)");
   cmd->add_option("--seed", opt->seed, "Silhouette prediction from: tags (as the loop acquires) or truth");
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
   cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels");

@@ -363,7 +363,8 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Frame& frame, c
     const bool enough = l.found && l.inliers >= options_.min_inlier_fraction * std::max(1, l.rows_searched);
     if (!enough) {
       if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
-      else if (m.tracked && l.points == 0) m.status = MeasurementStatus::target_lost;
+      // Followed without tags and no line at all where the edge should be: gone.
+      else if (m.tracked && !l.found) m.status = MeasurementStatus::target_lost;
       else m.status = MeasurementStatus::too_occluded;
       return m;
     }

@@ -200,6 +200,35 @@ TEST(Perception, ReasonsForInvalidMeasurements) {
   }
 }
 
+TEST(Perception, TrackedTargetGoneIsLostAndALookAlikeIsAWrongIdentity) {
+  render::Renderer r;
+  View v = basic_view(3.5);
+  perception::PerceptionOptions options;
+  options.tag_interval = 1000;  // no tag check while tracking
+  perception::TargetPerception lost(v.mount.model, perception::TargetSpec{}, options);
+  ASSERT_TRUE(lost.process(frame_of(r, v, 0.0)).valid);
+  View empty = v;
+  empty.world.target_present = false;
+  const perception::Measurement m = lost.process(frame_of(r, empty, 1 / 30.0));
+  EXPECT_TRUE(m.tracked);
+  EXPECT_EQ(m.status, perception::MeasurementStatus::target_lost);
+
+  // A robot that looks exactly like the target (same size, tags where the target's
+  // are) but carries robot tag ids, standing where the tracked target was.
+  options.tag_interval = 1;
+  perception::TargetPerception fooled(v.mount.model, perception::TargetSpec{}, options);
+  ASSERT_TRUE(fooled.process(frame_of(r, v, 0.0)).valid);
+  View look_alike = v;
+  look_alike.world.target_present = false;
+  look_alike.world.robot.radius = 1.0;
+  look_alike.world.robot.height = 1.2;
+  look_alike.world.robot.tag_size = 0.3;
+  look_alike.world.robot.tag_center_height = 0.6;
+  look_alike.world.robot_poses.push_back({0.0, 0.0, 0.0});
+  EXPECT_EQ(fooled.process(frame_of(r, look_alike, 1 / 30.0)).status, perception::MeasurementStatus::wrong_identity);
+  EXPECT_FALSE(fooled.tracking());
+}
+
 TEST(Perception, FollowsTheTargetWhenNoTagIsReadable) {
   render::Renderer r;
   View v = basic_view(3.5);
