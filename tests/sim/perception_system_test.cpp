@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "enclose/perception/image_io.hpp"
 #include "enclose/perception/target.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
@@ -114,6 +115,41 @@ TEST_F(ShippedSet, TagsIdentifyTheTargetWhereTheyAreReadable) {
   }
   EXPECT_GE(readable, 20);
   EXPECT_EQ(found, readable);
+}
+
+TEST(Tags, DetectedCornersMatchTheShippedTruth) {
+  // Golden data: libapriltag on the noise-free shipped images against the renderer's
+  // analytic corners (labels order TL, TR, BR, BL; libapriltag's p[0..3] BL, BR, TR, TL).
+  std::ifstream in(kShippedSet + "/labels.jsonl");
+  std::string line;
+  std::getline(in, line);
+  perception::TagDetector detector;
+  double sum_x = 0, sum_y = 0, sum2 = 0;
+  int corners = 0;
+  while (std::getline(in, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j["params"]["noise"].get<double>() > 0 || j["params"]["blur"].get<double>() > 0) continue;
+    const cv::Mat gray = perception::as_gray8(perception::read_image(kShippedSet + "/" + j["file"].get<std::string>()), "img");
+    const std::vector<perception::TagDetection> found = detector.detect(gray);
+    for (const nlohmann::json& t : j["truth"]["tags"])
+      for (const perception::TagDetection& d : found) {
+        if (d.id != t["id"].get<int>()) continue;
+        for (int k = 0; k < 4; ++k) {
+          const double ex = d.corners_px[3 - k].x() - t["corners_px"][k][0].get<double>();
+          const double ey = d.corners_px[3 - k].y() - t["corners_px"][k][1].get<double>();
+          sum_x += ex;
+          sum_y += ey;
+          sum2 += ex * ex + ey * ey;
+          ++corners;
+        }
+      }
+  }
+  ASSERT_GE(corners, 150);
+  // Measured: mean (-0.05, -0.08) px, RMS 0.26 px; without the half-pixel shift to
+  // OpenCV's convention the mean would be about +0.45 px.
+  EXPECT_LT(std::abs(sum_x / corners), 0.15);
+  EXPECT_LT(std::abs(sum_y / corners), 0.15);
+  EXPECT_LT(std::sqrt(sum2 / corners), 0.4);
 }
 
 namespace {
