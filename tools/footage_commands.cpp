@@ -306,7 +306,7 @@ Command add_replay_command(CLI::App& app) {
         in.t = m.time;
         in.phi = m.phi;
         in.beta = m.beta;
-        in.heading = telemetry.samples.empty() ? 0.0 : telemetry.at(m.time).heading;
+        in.heading = frame.pose.heading;  // from the telemetry (0 without it)
         in.vhat = vhat;
         bool have_next = true;
         if (r.law.role == control::Role::follower) {

@@ -123,9 +123,7 @@ std::unique_ptr<FrameSource> open_footage(const std::string& path, double fps, c
 bool WithTelemetry::next(Frame& frame) {
   if (!source_->next(frame)) return false;
   const TelemetrySample s = telemetry_.at(frame.time);
-  frame.pose.yaw = s.heading + s.pan;
-  frame.pose.tilt = s.tilt;
-  frame.pose.known = true;
+  frame.pose = CameraPose::of(s.heading, s.pan, s.tilt);
   return true;
 }
 

@@ -78,9 +78,7 @@ bool RenderedFrameSource::next(perception::Frame& frame) {
   frame = perception::Frame{};
   frame.image = image;
   frame.time = times_[k];
-  frame.pose.yaw = poses_[k][options_.robot].z() + pan_;
-  frame.pose.tilt = model_.vision.mount.tilt;
-  frame.pose.known = true;
+  frame.pose = perception::CameraPose::of(poses_[k][options_.robot].z(), pan_, model_.vision.mount.tilt);
   return true;
 }
 

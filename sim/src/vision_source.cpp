@@ -167,9 +167,10 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     perception::Frame frame;
     frame.image = gray;
     frame.time = t;
-    frame.pose.yaw = state.pose[i].z() + pan_[i] + loop.heading_noise * gauss(rng_) + loop.pan_noise * gauss(rng_);
-    frame.pose.tilt = model.vision.mount.tilt;
-    frame.pose.known = true;
+    // What the robot's compass and pan encoder report: the truth plus their noise.
+    const double heading = state.pose[i].z() + loop.heading_noise * gauss(rng_);
+    const double pan = pan_[i] + loop.pan_noise * gauss(rng_);
+    frame.pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
     perception::Measurement pm = perception_[i]->process(frame);
     const auto r2 = std::chrono::steady_clock::now();
     timings_.render_s += std::chrono::duration<double>(r1 - r0).count();

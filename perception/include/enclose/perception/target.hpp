@@ -40,9 +40,12 @@ void validate(const TargetSpec& spec);
 /// world (robot heading + pan, CCW from +x) and tilt (positive down). When it is
 /// not known, bearings come out in the camera's own level frame (yaw 0).
 struct CameraPose {
-  double yaw = 0.0;
+  double yaw = 0.0;   ///< heading + pan: what the bearings use
   double tilt = 0.0;
   bool known = false;
+  /// The parts of yaw where the source knows them (telemetry, simulation).
+  double pan = 0.0, heading = 0.0;
+  static CameraPose of(double heading, double pan, double tilt) { return {heading + pan, tilt, true, pan, heading}; }
 };
 
 /// One image with its time and camera orientation (rendered, or recorded footage).
