@@ -111,6 +111,8 @@ void validate(const Scene& s) {
     const std::string name = "boxes[" + std::to_string(i) + "]";
     for (int k = 0; k < 3; ++k) check_positive(b.size[k], name + ".size");
     if (!b.center_W.allFinite() || !std::isfinite(b.yaw)) fail(name + ".pose", "(non-finite)", "must be finite");
+    if (s.ground.visible && b.center_W.z() - 0.5 * b.size.z() < -1e-9)
+      fail(name + ".center.z", str(b.center_W.z()), "the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand on or above the ground");
     check_color(b.color, name + ".color");
   }
 }

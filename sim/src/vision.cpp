@@ -169,6 +169,8 @@ void read_scene(const Reader& r, const YAML::Node& sc, VisionSpec& v) {
       if (c[i]["size"].IsDefined()) b.size = r.vector(c[i]["size"], q + ".size", 3);
       for (int k = 0; k < 3; ++k)
         if (!(b.size[k] > 0)) r.fail(q + ".size", show(c[i]["size"]), "every extent must be > 0 m");
+      if (b.center_W.z() - 0.5 * b.size.z() < -1e-9)
+        r.fail(q + ".center", show(c[i]["center"]), "the box's bottom (z - size.z / 2) must be >= 0: boxes stand on or above the ground");
       b.yaw = r.number(c[i], q, "yaw", 0.0);
       b.color = color(r, c[i], q, "color", b.color);
       v.clutter.push_back(b);

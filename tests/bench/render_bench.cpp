@@ -3,6 +3,8 @@
 // anti-aliasing setting; and the cost of the distortion warp and of degradations.
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
 #include <cmath>
 
 #include "enclose/render/degrade.hpp"
@@ -12,6 +14,12 @@
 namespace {
 
 using namespace enclose::render;
+
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return 1e3 * (u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 Scene five_robot_scene(bool distorted) {
   World w;
@@ -35,7 +43,11 @@ void BM_Render(benchmark::State& state) {
   Renderer r({backend, aa});
   const Scene s = five_robot_scene(state.range(2) != 0);
   for (int i = 0; i < 10; ++i) r.render(s);  // compiles the shader variants, builds the warp
+  const double cpu0 = process_cpu_ms();
   for (auto _ : state) benchmark::DoNotOptimize(r.render(s).data);
+  // CPU time of the whole process (llvmpipe's rasterizer threads included): steadier
+  // than wall time on a shared machine, and what two cores have to spend per frame.
+  state.counters["cpu_ms_per_frame"] = (process_cpu_ms() - cpu0) / static_cast<double>(state.iterations());
   state.SetLabel(std::string(backend_name(backend)) + " " + antialiasing_name(aa) +
                  (state.range(2) ? " distorted" : ""));
 }

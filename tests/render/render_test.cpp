@@ -262,6 +262,35 @@ TEST(Determinism, SameSceneSameBytes) {
   EXPECT_EQ(cv::norm(x, z, cv::NORM_INF), 0.0);
 }
 
+TEST(Ground, BoxesMustNotDipBelowIt) {
+  // The ground is drawn without depth (nothing may be below it): a box that dips under
+  // is refused, one standing on it is drawn.
+  const World w = five_robot_world();
+  CameraMount m = mount();
+  m.tilt = 0.3;
+  Scene s = camera_view(w, 0, m, pan_towards_target(w, 0));
+  const Eigen::Vector3d ahead = s.camera.T_WC * Eigen::Vector3d(0, 0, 1.5);
+  s.boxes.push_back({Eigen::Vector3d(ahead.x(), ahead.y(), 0.0), Eigen::Vector3d(0.3, 0.3, 0.5), 0.0,
+                     Eigen::Vector3d(1.0, 0.0, 0.0)});
+  try {
+    validate(s);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "boxes[0].center.z = 0: the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand "
+                           "on or above the ground");
+  }
+  s.boxes[0].center_W.z() = 0.25;
+  Renderer r;
+  const cv::Mat img = r.render(s);
+  int red = 0;
+  for (int v = 0; v < img.rows; ++v)
+    for (int u = 0; u < img.cols; ++u) {
+      const cv::Vec3b p = img.at<cv::Vec3b>(v, u);
+      red += p[2] > 2 * p[1] + 20;
+    }
+  EXPECT_GT(red, 300);
+}
+
 TEST(Determinism, DegradationsRepeatForTheSameSeed) {
   const World w = five_robot_world();
   const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
