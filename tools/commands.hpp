@@ -26,6 +26,9 @@ std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
 void run_plot_script(const std::string& script_name, const char* override_env, const std::filesystem::path& dir,
                      bool quiet, const std::string& complete_files);
 
+/// Writes `text` to `path`; throws std::runtime_error naming the file when it cannot.
+void write_text(const std::filesystem::path& path, const std::string& text);
+
 /// Creates `dir` (its parent must exist); throws std::runtime_error with a one-line message.
 void make_output_dir(const std::string& dir, const std::string& option);
 

@@ -1,7 +1,6 @@
 // enclose edge-bench DATASET: tangent-edge accuracy of each edge method on a
 // labelled image set (datasets/README.md), as CSV, JSON, Markdown and PNG plots.
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -12,16 +11,8 @@
 namespace fs = std::filesystem;
 
 namespace enclose::tools {
-namespace {
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
-}
-
-std::vector<int> parse_ids(const std::string& text, const std::string& option) {
-  std::vector<int> ids;
+std::set<int> parse_tag_ids(const std::string& text, const std::string& option) {
+  std::set<int> ids;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -29,20 +20,13 @@ std::vector<int> parse_ids(const std::string& text, const std::string& option) {
       std::size_t used = 0;
       const int id = std::stoi(item, &used);
       if (used != item.size() || id < 0) throw std::invalid_argument(item);
-      ids.push_back(id);
+      ids.insert(id);
     } catch (const std::exception&) {
       throw std::runtime_error(option + " = '" + text + "': must be a comma-separated list of tag ids >= 0");
     }
   }
   if (ids.empty()) throw std::runtime_error(option + " = '" + text + "': must name at least one tag id");
   return ids;
-}
-
-}  // namespace
-
-std::set<int> parse_tag_ids(const std::string& text, const std::string& option) {
-  const std::vector<int> ids = parse_ids(text, option);
-  return {ids.begin(), ids.end()};
 }
 
 Command add_edge_bench_command(CLI::App& app) {

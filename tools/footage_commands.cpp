@@ -69,7 +69,7 @@ struct BearingTrack {
     if (hi == t.end()) { *out = phi.back(); return true; }
     const std::size_t k = hi - t.begin();
     const double f = (time - t[k - 1]) / (t[k] - t[k - 1]);
-    *out = phi[k - 1] + f * std::remainder(phi[k] - phi[k - 1], 2 * M_PI);
+    *out = perception::interpolate_angle(phi[k - 1], phi[k], f);
     return true;
   }
 };
@@ -356,7 +356,7 @@ Command add_replay_command(CLI::App& app) {
         {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
         {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
         {"interrupted", g_interrupted.load()}};
-    std::ofstream(out / "summary.json") << summary.dump(2) << "\n";
+    write_text(out / "summary.json", summary.dump(2) + "\n");
     std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
               << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
               << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"

@@ -52,13 +52,13 @@ std::string default_scenario() {
   return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab_vision.yaml";
 }
 
+}  // namespace
+
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p);
   f << text;
   if (!f) throw std::runtime_error(p.string() + ": cannot write");
 }
-
-}  // namespace
 
 void run_plot_script(const std::string& script_name, const char* override_env, const fs::path& dir, bool quiet,
                      const std::string& complete_files) {

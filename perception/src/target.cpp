@@ -199,7 +199,7 @@ cv::Rect TargetPerception::predicted_region(const Eigen::Matrix3d& R_WC, const T
   return box & cv::Rect(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
 }
 
-Measurement TargetPerception::process(const Frame& frame) {
+cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
   std::ostringstream what;
   what << "frame at t = " << frame.time;
   const cv::Mat gray = as_gray8(frame.image, what.str());
@@ -207,6 +207,12 @@ Measurement TargetPerception::process(const Frame& frame) {
   if (gray.cols != K.width || gray.rows != K.height)
     throw ImageError(what.str() + ": size = " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
                      ": must match the calibration's " + std::to_string(K.width) + "x" + std::to_string(K.height));
+  return gray;
+}
+
+Measurement TargetPerception::process(const Frame& frame) {
+  const cv::Mat gray = checked_gray(frame);
+  const Intrinsics& K = camera_.intrinsics;
   const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
   Measurement m;
   m.time = frame.time;
@@ -256,7 +262,7 @@ Measurement TargetPerception::process(const Frame& frame) {
     geometry = *predicted;
     m.tracked = true;
   }
-  m = measure(gray, frame, *geometry, m);
+  m = measure(gray, R_WC, *geometry, m);
   if (m.valid) {
     TargetGeometry next = *geometry;
     const double rho = target_.radius / std::sin(m.beta);
@@ -289,15 +295,14 @@ Measurement TargetPerception::process(const Frame& frame) {
 }
 
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {
-  const cv::Mat gray = as_gray8(frame.image, "frame");
+  const cv::Mat gray = checked_gray(frame);
   Measurement m;
   m.time = frame.time;
-  return measure(gray, frame, geometry, m);
+  return measure(gray, camera_rotation(frame.pose), geometry, m);
 }
 
-Measurement TargetPerception::measure(const cv::Mat& gray, const Frame& frame, const TargetGeometry& geometry,
+Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
                                       Measurement m) {
-  const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
   const Intrinsics& K = camera_.intrinsics;
   EdgeSearch search[2];
   if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {

@@ -22,13 +22,13 @@ std::vector<std::string> split_csv(const std::string& line) {
   return out;
 }
 
-double lerp_angle(double a, double b, double f) { return a + f * std::remainder(b - a, 2 * M_PI); }
-
 [[noreturn]] void throw_at(const std::string& name, int line, const std::string& column, const std::string& rule) {
   throw std::runtime_error(name + ":" + std::to_string(line) + ": " + column + ": " + rule);
 }
 
 }  // namespace
+
+double interpolate_angle(double a, double b, double f) { return a + f * std::remainder(b - a, 2 * M_PI); }
 
 TelemetrySample Telemetry::at(double time, bool* inside) const {
   if (samples.empty()) {
@@ -45,9 +45,9 @@ TelemetrySample Telemetry::at(double time, bool* inside) const {
   const double f = (time - a.time) / (b.time - a.time);
   TelemetrySample s;
   s.time = time;
-  s.pan = lerp_angle(a.pan, b.pan, f);
+  s.pan = interpolate_angle(a.pan, b.pan, f);
   s.tilt = a.tilt + f * (b.tilt - a.tilt);
-  s.heading = lerp_angle(a.heading, b.heading, f);
+  s.heading = interpolate_angle(a.heading, b.heading, f);
   s.x = a.x + f * (b.x - a.x);
   s.y = a.y + f * (b.y - a.y);
   return s;

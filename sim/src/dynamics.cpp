@@ -35,6 +35,11 @@ Measurement true_measurement(const Model& model, const Eigen::Vector3d& pose,
   return m;
 }
 
+Eigen::Vector2d measured_target_position(const Model& model, const Eigen::Vector3d& pose, const Measurement& m) {
+  const double rho = model.variant == control::Variant::bearing ? model.target_radius / std::sin(m.beta) : m.rho;
+  return sensor_point(pose, model.sensor_offset) + rho * control::bearing_vector(m.phi);
+}
+
 IdealMeasurementSource::IdealMeasurementSource(const Model& model)
     : noise_(model.noise), rng_(model.seed) {}
 

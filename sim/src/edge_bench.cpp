@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "enclose/perception/image_io.hpp"
@@ -31,6 +32,18 @@ std::string number_key(const nlohmann::json& params, const char* key) {
   std::ostringstream os;
   os << params[key].get<double>();
   return os.str();
+}
+
+bool same_camera(const perception::CameraModel& a, const perception::CameraModel& b) {
+  const perception::Intrinsics &p = a.intrinsics, &q = b.intrinsics;
+  const perception::Distortion &d = a.distortion, &e = b.distortion;
+  return p.width == q.width && p.height == q.height && p.fx == q.fx && p.fy == q.fy && p.cx == q.cx && p.cy == q.cy &&
+         d.k1 == e.k1 && d.k2 == e.k2 && d.p1 == e.p1 && d.p2 == e.p2 && d.k3 == e.k3;
+}
+
+bool same_target(const perception::TargetSpec& a, const perception::TargetSpec& b) {
+  return a.radius == b.radius && a.height == b.height && a.tag_ids == b.tag_ids && a.tag_size == b.tag_size &&
+         a.tag_center_height == b.tag_center_height;
 }
 
 }  // namespace
@@ -66,6 +79,12 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
   for (const LabeledImage& im : set.images)
     if (!set_target && im.target) set_target = im.target;
   const perception::TargetSpec target = set_target.value_or(perception::TargetSpec{});
+  struct Perceiver {
+    std::unique_ptr<perception::TargetPerception> perceive;
+    perception::CameraModel camera;
+    perception::TargetSpec target;
+  };
+  std::vector<Perceiver> perceivers(options.methods.size());
 
   for (std::size_t i = 0; i < set.images.size(); ++i) {
     const LabeledImage& im = set.images[i];
@@ -76,10 +95,21 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     perception::Frame frame;
     frame.image = image;
     frame.pose = im.pose;
-    for (EdgeMethod method : options.methods) {
-      perception::PerceptionOptions po = options.perception;
-      po.edges.method = method;
-      perception::TargetPerception perceive(im.camera, im.target.value_or(target), po);
+    const perception::TargetSpec image_target = im.target.value_or(target);
+    for (std::size_t k = 0; k < options.methods.size(); ++k) {
+      const EdgeMethod method = options.methods[k];
+      // One perceiver per method, rebuilt only when the camera or target changes:
+      // building one builds libapriltag's tag36h11 decoder, megabytes of tables.
+      Perceiver& p = perceivers[k];
+      if (!p.perceive || !same_camera(p.camera, im.camera) || !same_target(p.target, image_target)) {
+        perception::PerceptionOptions po = options.perception;
+        po.edges.method = method;
+        p.perceive = std::make_unique<perception::TargetPerception>(im.camera, image_target, po);
+        p.camera = im.camera;
+        p.target = image_target;
+      }
+      perception::TargetPerception& perceive = *p.perceive;
+      perceive.reset();  // every image stands alone: no track from the previous one
       ImageResult r;
       r.image = i;
       r.method = method;

@@ -204,13 +204,7 @@ State Loop::run_sampled(const std::atomic<bool>* stop) {
         // A measurement tick: a new frame from the source.
         source_.measure(model_, state, meas);
         used = meas;
-        for (int i = 0; i < model_.n(); ++i) {
-          const double rho = model_.variant == control::Variant::bearing
-                                 ? model_.target_radius / std::sin(meas[i].beta)
-                                 : meas[i].rho;
-          anchor[i] = sensor_point(state.pose[i], model_.sensor_offset) +
-                      rho * control::bearing_vector(meas[i].phi);
-        }
+        for (int i = 0; i < model_.n(); ++i) anchor[i] = measured_target_position(model_, state.pose[i], meas[i]);
       } else {
         // A prediction tick: own motion only; the neighbour's bearing stays as last received.
         for (int i = 0; i < model_.n(); ++i) {

@@ -199,7 +199,7 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
       m.beta = pm.beta;
       m.rho = model.target_radius / std::sin(pm.beta);
       m.valid = true;
-      anchor_[i] = sensor_point(state.pose[i], model.sensor_offset) + m.rho * control::bearing_vector(m.phi);
+      anchor_[i] = measured_target_position(model, state.pose[i], m);
       has_anchor_[i] = true;
       held_frames_[i] = 0;
       ++st.valid;

@@ -131,7 +131,9 @@ class TargetPerception {
   const TargetSpec& target() const { return target_; }
 
  private:
-  Measurement measure(const cv::Mat& gray, const Frame& frame, const TargetGeometry& geometry,
+  /// The frame as 8-bit grey, checked against the calibration's image size.
+  cv::Mat checked_gray(const Frame& frame) const;
+  Measurement measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
                       Measurement m);
   std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
                                                    const Eigen::Matrix3d& R_WC) const;

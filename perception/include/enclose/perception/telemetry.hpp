@@ -25,6 +25,9 @@ struct Telemetry {
   TelemetrySample at(double time, bool* inside = nullptr) const;
 };
 
+/// a + f (b - a) for angles, along the shorter arc [rad].
+double interpolate_angle(double a, double b, double f);
+
 /// Throws std::runtime_error "NAME:LINE: column: rule" (missing columns, non-numbers,
 /// time not increasing, an empty file).
 Telemetry parse_telemetry(const std::string& text, const std::string& name);

@@ -31,6 +31,10 @@ struct Measurement {
 Measurement true_measurement(const Model& model, const Eigen::Vector3d& pose,
                              const Eigen::Vector2d& target);
 
+/// Where a measurement puts the target centre: the sensor point plus rho along phi,
+/// rho = r0 / sin(beta) for the bearing law (the inverse of true_measurement).
+Eigen::Vector2d measured_target_position(const Model& model, const Eigen::Vector3d& pose, const Measurement& m);
+
 /// Where the controllers' measurements come from. The ideal source reads the
 /// geometry; the vision source (render -> perception) plugs in here.
 class MeasurementSource {
