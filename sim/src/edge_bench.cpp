@@ -95,7 +95,8 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     perception::Frame frame;
     frame.image = image;
     frame.pose = im.pose;
-    const perception::TargetSpec image_target = im.target.value_or(target);
+    // --target-tags / --target-radius override what the labels say.
+    const perception::TargetSpec image_target = options.target ? *options.target : im.target.value_or(target);
     for (std::size_t k = 0; k < options.methods.size(); ++k) {
       const EdgeMethod method = options.methods[k];
       // One perceiver per method, rebuilt only when the camera or target changes:

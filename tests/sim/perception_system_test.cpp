@@ -314,6 +314,15 @@ TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
   EXPECT_TRUE(summary["methods"][0].contains("by_distance"));
   fs::remove_all(out);
 
+  // --target-tags overrides the labels: with ids no object carries, nothing is the target.
+  const Cli other_ids = run_cli("edge-bench " + kShippedSet + " --methods area --target-tags 500 --no-plots --out '" +
+                                out.string() + "'");
+  ASSERT_EQ(other_ids.code, 0) << other_ids.err;
+  std::ifstream js2(out / "summary.json");
+  const nlohmann::json overridden = nlohmann::json::parse(js2);
+  EXPECT_EQ(overridden["methods"][0]["all"]["detected"], 0);
+  fs::remove_all(out);
+
   const Cli bad_method = run_cli("edge-bench " + kShippedSet + " --methods sobel --out '" + out.string() + "'");
   EXPECT_EQ(bad_method.code, 2);
   EXPECT_EQ(bad_method.err, "enclose: error: --methods: edge method = 'sobel': must be canny, gradient or area\n");
