@@ -32,18 +32,30 @@ struct RenderTarget {
                      std::array<double, 4>& bounds) const;
 };
 
-/// A horizontal band of window rows [y0, y1) of a cylinder's proxy rectangle and the
-/// shader work it needs.
-struct RowBand {
-  int y0 = 0, y1 = 0;
-  bool rims = false;  ///< a rim (top or bottom ellipse) passes through it
-  bool tags = false;  ///< the tag ring passes through it
+/// A rectangle of window pixels [x0, x1) x [y0, y1) of a cylinder's proxy rectangle and
+/// the shader work its pixels need (see shaders.hpp for the variants).
+struct ShaderRegion {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool rims = false;  ///< a visible rim (or the top cap's outline) passes near: supersampled
+  bool tags = false;  ///< a tag's image (or its fringe) reaches into it
+  /// No rim near, and every pixel a side hit fully inside both silhouette lines: drawn
+  /// opaque by the cheap variants (no coverage, no rim or cap logic).
+  bool interior = false;
+  /// Index of the shader variant: (interior ? 4 : rims * 2) + tags.
+  std::size_t variant() const {
+    return (interior ? 4 : static_cast<std::size_t>(rims) * 2) + static_cast<std::size_t>(tags);
+  }
 };
 
-/// Splits the proxy rectangle's rows into bands so that the expensive shader variants
-/// run only where rims or tags are.
-std::vector<RowBand> row_bands(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,
-                               const std::array<double, 4>& proxy);
+/// Splits a cylinder's proxy rectangle into 8 x 8 pixel tiles so that the expensive
+/// shader variants run only where rims or tags are. Tiles that no pixel of the cylinder
+/// reaches (beyond a silhouette line, or above or below the solid with no rim near) are
+/// dropped; runs of equal tiles along a tile row are merged. `line_left` / `line_right`:
+/// the silhouette lines in pixels, positive inside (as the shader gets them). When a rim
+/// or tag crosses the near plane the whole rectangle is one region with every variant.
+std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,
+                                         const std::array<double, 4>& proxy, const Eigen::Vector3d& line_left,
+                                         const Eigen::Vector3d& line_right);
 
 /// For each camera pixel, where to sample the drawn image: x and y maps (CV_32FC1) for
 /// each of 2 x 2 sub-pixel positions (+-1/4 px), in the order x0, y0, x1, y1, ...

@@ -108,9 +108,10 @@ struct Renderer::Impl {
   GlApi gl;
   GLuint surface_program = 0;
   std::unique_ptr<Uniforms> surface_uniforms;
-  /// Cylinder shader variants, index rims * 2 + tags.
-  std::array<GLuint, 4> cylinder_programs{};
-  std::array<std::unique_ptr<Uniforms>, 4> cylinder_uniforms;
+  /// Cylinder shader variants, indexed by ShaderRegion::variant().
+  static constexpr std::size_t kVariants = 6;
+  std::array<GLuint, kVariants> cylinder_programs{};
+  std::array<std::unique_ptr<Uniforms>, kVariants> cylinder_uniforms;
   GLuint vao = 0, vbo = 0;
   // Framebuffers: `draw` (multisampled for msaa4) and, for msaa4, `resolve`.
   GLuint draw_fbo = 0, draw_color = 0, draw_depth = 0, resolve_fbo = 0, resolve_color = 0;
@@ -124,12 +125,13 @@ struct Renderer::Impl {
     context = create_context(options.backend);
     gl.load(*context);
     surface_program = link(gl, shaders::kSurfaceVertex, shaders::kSurfaceFragment);
-    for (int v = 0; v < 4; ++v) {
-      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(v / 2) + "\n#define TAGS " +
-                                 std::to_string(v % 2) + "\n" + shaders::kCylinderFragment;
-      cylinder_programs[static_cast<std::size_t>(v)] = link(gl, shaders::kCylinderVertex, source.c_str());
-      cylinder_uniforms[static_cast<std::size_t>(v)] =
-          std::make_unique<Uniforms>(gl, cylinder_programs[static_cast<std::size_t>(v)]);
+    for (std::size_t v = 0; v < kVariants; ++v) {
+      const bool interior = v >= 4;
+      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(interior ? 0 : v / 2) +
+                                 "\n#define TAGS " + std::to_string(v % 2) + "\n#define INTERIOR " +
+                                 std::to_string(interior ? 1 : 0) + "\n" + shaders::kCylinderFragment;
+      cylinder_programs[v] = link(gl, shaders::kCylinderVertex, source.c_str());
+      cylinder_uniforms[v] = std::make_unique<Uniforms>(gl, cylinder_programs[v]);
     }
     surface_uniforms = std::make_unique<Uniforms>(gl, surface_program);
     gl.GenVertexArrays(1, &vao);
@@ -336,7 +338,7 @@ struct Renderer::Impl {
   }
 
   void draw_cylinders(const Scene& scene, const RenderTarget& rt) {
-    for (std::size_t v = 0; v < 4; ++v) {
+    for (std::size_t v = 0; v < kVariants; ++v) {
       gl.UseProgram(cylinder_programs[v]);
       set_frame_uniforms(*cylinder_uniforms[v], scene, rt);
     }
@@ -353,11 +355,12 @@ struct Renderer::Impl {
     auto gap = [&](const Cylinder* c) { return (c->center_W - eye.head<2>()).norm() - c->radius; };
     std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return gap(a) > gap(b); });
 
+    // One draw per cylinder and shader variant, over all the regions that need it.
     struct CylinderDraw {
       const Cylinder* cylinder;
       Eigen::Vector3d eye_rel, line_l, line_r;
-      RowBand band;
-      GLint first;
+      std::size_t variant;
+      GLint first, count;
     };
     std::vector<CylinderDraw> draws;
     std::vector<float> quads;
@@ -369,24 +372,32 @@ struct Renderer::Impl {
       const Eigen::Vector3d line_l = vertical_line_in_image(rt.K, T_CW, tan.left, mid);
       const Eigen::Vector3d line_r = vertical_line_in_image(rt.K, T_CW, tan.right, mid);
       const Eigen::Vector3d eye_rel = eye - Eigen::Vector3d(c->center_W.x(), c->center_W.y(), 0.0);
-      for (const RowBand& band : row_bands(rt, *c, T_CW, box)) {
-        const float x0 = static_cast<float>(box[0]), x1 = static_cast<float>(box[2]);
-        const float y0 = static_cast<float>(band.y0), y1 = static_cast<float>(band.y1);
-        draws.push_back({c, eye_rel, line_l, line_r, band, static_cast<GLint>(quads.size() / 2)});
-        for (float q : {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1}) quads.push_back(q);
+      const std::vector<ShaderRegion> regions =
+          options.shader_regions
+              ? shader_regions(rt, *c, T_CW, box, line_l, line_r)
+              : std::vector<ShaderRegion>{{static_cast<int>(box[0]), static_cast<int>(box[1]), static_cast<int>(box[2]),
+                                           static_cast<int>(box[3]), true, !c->tags.ids.empty(), false}};
+      for (std::size_t v = 0; v < kVariants; ++v) {
+        const GLint first = static_cast<GLint>(quads.size() / 2);
+        for (const ShaderRegion& r : regions) {
+          if (r.variant() != v) continue;
+          const float x0 = static_cast<float>(r.x0), x1 = static_cast<float>(r.x1);
+          const float y0 = static_cast<float>(r.y0), y1 = static_cast<float>(r.y1);
+          for (float q : {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1}) quads.push_back(q);
+        }
+        const GLint count = static_cast<GLint>(quads.size() / 2) - first;
+        if (count > 0) draws.push_back({c, eye_rel, line_l, line_r, v, first, count});
       }
     }
     upload(quads);  // once per frame (see draw_surfaces)
-    const Cylinder* current = nullptr;
-    std::array<bool, 4> ready{};
     for (const CylinderDraw& d : draws) {
-      if (d.cylinder != current) ready = {};
-      current = d.cylinder;
-      const std::size_t v = static_cast<std::size_t>(d.band.rims) * 2 + static_cast<std::size_t>(d.band.tags);
-      gl.UseProgram(cylinder_programs[v]);
-      if (!ready[v]) set_cylinder_uniforms(*cylinder_uniforms[v], *d.cylinder, d.eye_rel, d.line_l, d.line_r, d.band.tags);
-      ready[v] = true;
-      gl.DrawArrays(GL_TRIANGLES, d.first, 6);
+      gl.UseProgram(cylinder_programs[d.variant]);
+      const bool interior = d.variant >= 4, tags = d.variant % 2 == 1;
+      set_cylinder_uniforms(*cylinder_uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r, tags);
+      // Interior pixels are opaque: blending them would only cost the read of what is behind.
+      if (interior) gl.Disable(GL_BLEND);
+      gl.DrawArrays(GL_TRIANGLES, d.first, d.count);
+      if (interior) gl.Enable(GL_BLEND);
     }
   }
 
@@ -426,8 +437,10 @@ struct Renderer::Impl {
     cv::Mat ideal;
     gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
     // GL row 0 is image row 0 (the projection maps v to window y = v + 1/2): no flip.
-    gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_BGRA, GL_UNSIGNED_BYTE, rgba.data);
-    cv::cvtColor(rgba, ideal, cv::COLOR_BGRA2BGR);
+    // RGBA is llvmpipe's own layout (a copy); BGRA costs it a per-pixel swizzle that is
+    // slower than OpenCV's.
+    gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+    cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2BGR);
     gl.check("render");
     if (!rt.distorted) return ideal;
     const DistortionWarp& warp = warp_cache.get(scene.camera.model, rt);

@@ -9,10 +9,11 @@ uniform mat4 u_clip_from_world;
 uniform vec3 u_sun;              // unit, towards the sun
 uniform float u_sun_strength;
 uniform float u_ambient;
-out vec2 v_ground_xy;
+uniform float u_tile;            // [m]
+out vec2 v_ground_xy;            // in units of two tiles (one period of the checkerboard)
 flat out float v_shade;
 void main() {
-  v_ground_xy = a_position_W.xy;
+  v_ground_xy = a_position_W.xy * (0.5 / u_tile);
   v_shade = u_ambient + u_sun_strength * max(0.0, dot(a_normal_W, u_sun));
   gl_Position = u_clip_from_world * vec4(a_position_W, 1.0);
 }
@@ -21,11 +22,12 @@ void main() {
 // The ground's checkerboard is procedural and box-filtered over the pixel footprint
 // (the integral of the square wave), so it is anti-aliased at every distance without
 // a mipmapped texture (trilinear sampling over half the image costs ~1 ms on llvmpipe).
+// It is half the cost of the ground: the scale is folded into the vertex stage and the
+// two axes share one division.
 const char* const kSurfaceFragment = R"(#version 330 core
 in vec2 v_ground_xy;
 flat in float v_shade;
 uniform int u_is_ground;
-uniform float u_tile;            // [m]
 uniform vec3 u_color_a;
 uniform vec3 u_color_b;
 uniform vec3 u_color;
@@ -33,10 +35,12 @@ out vec4 frag;
 void main() {
   vec3 albedo = u_color;
   if (u_is_ground == 1) {
-    vec2 p = v_ground_xy / u_tile;
-    vec2 w = fwidth(p) + 1e-4;
-    vec2 i = 2.0 * (abs(fract((p - 0.5 * w) * 0.5) - 0.5) - abs(fract((p + 0.5 * w) * 0.5) - 0.5)) / w;
-    albedo = mix(u_color_a, u_color_b, 0.5 - 0.5 * i.x * i.y);
+    // Per axis, the mean of the square wave over the footprint [q - w/2, q + w/2] is
+    // the difference of its integral (a triangle wave) at the ends, over w.
+    vec2 q = v_ground_xy;
+    vec2 w = fwidth(q) + 5e-5;
+    vec2 d = abs(fract(q - 0.5 * w) - 0.5) - abs(fract(q + 0.5 * w) - 0.5);
+    albedo = mix(u_color_a, u_color_b, 0.5 - 0.5 * (d.x * d.y) / (w.x * w.y));
   }
   frag = vec4(min(albedo * v_shade, vec3(1.0)), 1.0);
 }
@@ -50,7 +54,7 @@ void main() {
 }
 )";
 
-// Compiled in four variants (RIMS, TAGS each 0 or 1; see shaders.hpp). Coordinates are
+// Compiled in six variants (RIMS x TAGS, and INTERIOR x TAGS; see shaders.hpp). Coordinates are
 // relative to the cylinder's base centre so that float precision is
 // spent where the cylinder is. A pixel's ray is eye + t * R_WC (x, y, 1): t is the
 // camera-frame depth Z of the point it reaches.
@@ -88,27 +92,28 @@ vec3 ray_direction(vec2 px) {
   return u_R_WC * vec3((px.x - u_K.z) / u_K.x, (px.y - u_K.w) / u_K.y, 1.0);
 }
 
+// Written with selects, not branches: llvmpipe runs both sides of every branch anyway,
+// and the masks it keeps for them cost more than the arithmetic.
 Probe probe(vec2 px) {
   vec3 d = ray_direction(px);
   float a = dot(d.xy, d.xy);
   float b = dot(u_eye.xy, d.xy);
   float c = dot(u_eye.xy, u_eye.xy) - u_radius * u_radius;
   float disc = b * b - a * c;
+  bool miss = disc < 0.0 || a <= 0.0;
+  float inv_a = 1.0 / max(a, 1e-30);
+  float t_side = (-b - sqrt(max(disc, 0.0))) * inv_a;
+  float t_axis = a > 0.0 ? -b * inv_a : -1.0;
   Probe pr;
-  if (disc < 0.0 || a <= 0.0) {
-    pr.t = a > 0.0 ? -b / a : -1.0;
-    pr.p = u_eye + pr.t * d;
-    pr.kind = 3;
-    return pr;
-  }
-  pr.t = (-b - sqrt(disc)) / a;
+  pr.t = miss ? t_axis : t_side;
   pr.p = u_eye + pr.t * d;
-  pr.kind = (pr.p.z >= 0.0 && pr.p.z <= u_height) ? 0 : 2;
-  if (pr.kind == 2 && u_eye.z > u_height && d.z < 0.0) {
-    float tc = (u_height - u_eye.z) / d.z;
-    vec3 pc = u_eye + tc * d;
-    if (dot(pc.xy, pc.xy) <= u_radius * u_radius) { pr.t = tc; pr.p = pc; pr.kind = 1; }
-  }
+  pr.kind = miss ? 3 : ((pr.p.z >= 0.0 && pr.p.z <= u_height) ? 0 : 2);
+  float t_cap = (u_height - u_eye.z) / min(d.z, -1e-30);
+  vec3 p_cap = u_eye + t_cap * d;
+  bool cap = pr.kind == 2 && u_eye.z > u_height && d.z < 0.0 && dot(p_cap.xy, p_cap.xy) <= u_radius * u_radius;
+  pr.t = cap ? t_cap : pr.t;
+  pr.p = cap ? p_cap : pr.p;
+  pr.kind = cap ? 1 : pr.kind;
   return pr;
 }
 
@@ -123,17 +128,21 @@ float vertically_inside(vec2 px) {
 
 // Area of the unit pixel square centred s pixels inside a straight edge with unit
 // normal n: the distribution function of n . (x, y) for x, y uniform on [-1/2, 1/2].
+// Branch-free: the distribution function of the sum of two uniforms (half-widths
+// hi / 2 and lo / 2) is a difference of four clamped parabolas. s is clamped to the
+// edge's reach first (outside it the answer is 0 or 1), or the parabolas of a pixel
+// far inside would cancel to noise in float; below lo = 4e-3 they cancel badly even
+// there, and the linear ramp is within lo / 8 of the truth.
 float box_coverage(float s, vec2 n) {
   float hi = max(abs(n.x), abs(n.y));
   float lo = min(abs(n.x), abs(n.y));
   float h1 = 0.5 * (hi - lo);
   float h2 = 0.5 * (hi + lo);
-  if (s <= -h2) return 0.0;
-  if (s >= h2) return 1.0;
-  if (lo < 1e-5) return clamp(0.5 + s / hi, 0.0, 1.0);
-  if (s < -h1) { float q = s + h2; return q * q / (2.0 * hi * lo); }
-  if (s > h1) { float q = h2 - s; return 1.0 - q * q / (2.0 * hi * lo); }
-  return 0.5 + s / hi;
+  float sc = clamp(s, -h2, h2);
+  vec4 r = max(vec4(sc + h2, sc + h1, sc - h1, sc - h2), 0.0);
+  float smooth_edge = 0.5 * (r.x * r.x - r.y * r.y - r.z * r.z + r.w * r.w) / max(hi * lo, 1e-30);
+  float ramp = 0.5 + sc / hi;
+  return clamp(lo < 4e-3 ? ramp : smooth_edge, 0.0, 1.0);
 }
 
 vec2 to_pixel(vec3 p_rel) {
@@ -171,6 +180,43 @@ float tag_texel(vec3 p, vec2 cells_per_px) {
              mix(tag_cell(k, b + ivec2(0, 1)), tag_cell(k, b + ivec2(1, 1)), f.x), f.y);
 }
 
+// The side's reflectance at surface point p (normal `normal`) for the pixel px whose
+// ray reaches depth t: its colour, or within a tag the tag's cells.
+vec3 side_albedo(vec3 p, vec3 normal, vec2 px, float t) {
+  vec3 albedo = u_side_color;
+#if TAGS
+  if (u_tag_count > 0 && abs(p.z - u_tag_z) < 0.5 * u_tag_total) {
+    // Footprint of one pixel on the surface, in tag cells (foreshortened across).
+    vec3 ray = normalize(ray_direction(px));
+    float across = max(abs(dot(ray, normal)), 0.05);
+    float cell_m = u_tag_total / float(kCells);
+    float texel = tag_texel(p, vec2(t / (u_K.x * across * cell_m), t / (u_K.y * cell_m)));
+    if (texel >= 0.0) albedo = vec3(mix(0.04, 0.90, texel));
+  }
+#endif
+  return albedo;
+}
+
+#if INTERIOR
+// Every pixel of the region hits the side, fully inside both silhouette lines, with no
+// rim near (shader_regions checked it): the hit, its colour, shade and depth, opaque.
+// The same arithmetic as the general path below, so the pixels come out the same.
+void main() {
+  vec2 px = gl_FragCoord.xy - 0.5;
+  vec3 d = ray_direction(px);
+  float a = dot(d.xy, d.xy);
+  float b = dot(u_eye.xy, d.xy);
+  float c = dot(u_eye.xy, u_eye.xy) - u_radius * u_radius;
+  float t = (-b - sqrt(max(b * b - a * c, 0.0))) * (1.0 / max(a, 1e-30));
+  vec3 hit = u_eye + t * d;
+  vec2 radial = normalize(hit.xy);
+  vec3 normal = vec3(radial, 0.0);
+  vec3 albedo = side_albedo(vec3(radial * u_radius, clamp(hit.z, 0.0, u_height)), normal, px, t);
+  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
+  frag = vec4(min(albedo * shade, vec3(1.0)), 1.0);
+  gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / t) + 0.5;
+}
+#else
 void main() {
   vec2 px = gl_FragCoord.xy - 0.5;   // OpenCV pixel coordinates of this pixel's centre
   float side = 1.0;
@@ -217,24 +263,14 @@ void main() {
   vec3 normal = vec3(0.0, 0.0, 1.0);
   if (centre.kind != 1) {
     vec2 radial = length(centre.p.xy) > 0.0 ? normalize(centre.p.xy) : vec2(1.0, 0.0);
-    vec3 p = vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height));
     normal = vec3(radial, 0.0);
-    albedo = u_side_color;
-#if TAGS
-    if (u_tag_count > 0 && abs(p.z - u_tag_z) < 0.5 * u_tag_total) {
-      // Footprint of one pixel on the surface, in tag cells (foreshortened across).
-      vec3 ray = normalize(ray_direction(px));
-      float across = max(abs(dot(ray, normal)), 0.05);
-      float cell_m = u_tag_total / float(kCells);
-      float texel = tag_texel(p, vec2(centre.t / (u_K.x * across * cell_m), centre.t / (u_K.y * cell_m)));
-      if (texel >= 0.0) albedo = vec3(mix(0.04, 0.90, texel));
-    }
-#endif
+    albedo = side_albedo(vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height)), normal, px, centre.t);
   }
   float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
   frag = vec4(min(albedo * shade, vec3(1.0)), coverage);
   gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / centre.t) + 0.5;
 }
+#endif
 )";
 
 }  // namespace enclose::render::shaders

@@ -262,6 +262,61 @@ TEST(Determinism, SameSceneSameBytes) {
   EXPECT_EQ(cv::norm(x, z, cv::NORM_INF), 0.0);
 }
 
+/// Views that exercise every shader region: the five-robot scene from several robots,
+/// a high camera that sees the caps, a close tilted one, a far one, odd intrinsics and
+/// a distorted camera.
+std::vector<Scene> region_scenes() {
+  std::vector<Scene> scenes;
+  World w = five_robot_world();
+  for (int robot : {0, 2}) scenes.push_back(camera_view(w, robot, mount(), pan_towards_target(w, robot)));
+  CameraMount high = mount();
+  high.height = 2.2;
+  high.tilt = 0.45;
+  scenes.push_back(camera_view(w, 1, high, pan_towards_target(w, 1) + 0.2));
+  CameraMount uneven = mount();
+  uneven.model = uneven_camera();
+  uneven.tilt = -0.2;
+  scenes.push_back(camera_view(w, 3, uneven, pan_towards_target(w, 3) - 0.3));
+  CameraMount distorted = mount();
+  distorted.model.distortion = {-0.12, 0.02, 0.0012, -0.0008, 0.0};
+  scenes.push_back(camera_view(w, 4, distorted, pan_towards_target(w, 4)));
+  World close = w;
+  close.robot_poses[0] = Eigen::Vector3d(1.5, 0.4, 2.6);  // 0.55 m from the target's side
+  CameraMount tilted = mount();
+  tilted.tilt = 0.35;
+  scenes.push_back(camera_view(close, 0, tilted, pan_towards_target(close, 0) + 0.25));
+  World far = w;
+  far.robot_poses[0] = Eigen::Vector3d(14.0, -3.0, 0.0);
+  scenes.push_back(camera_view(far, 0, mount(), pan_towards_target(far, 0)));
+  // A robot right beside the camera, part of it behind the near plane: the fallback.
+  World beside = w;
+  const Eigen::Vector3d p0 = w.robot_poses[0];
+  beside.robot_poses[1] = p0 + Eigen::Vector3d(-0.45 * std::sin(p0.z()), 0.45 * std::cos(p0.z()), 0.0);
+  scenes.push_back(camera_view(beside, 0, mount(), pan_towards_target(beside, 0) + 1.15));
+  return scenes;
+}
+
+TEST(ShaderRegions, TheTiledShaderDrawsTheSameImageAsTheFullShader) {
+  // The tiling runs the supersampling and tag code only where rims and tags are, and
+  // a cheaper opaque path inside the silhouette; the reference runs the full shader
+  // over each cylinder's whole bounding rectangle.
+  Renderer tiled({Backend::osmesa, Antialiasing::analytic, true});
+  Renderer reference({Backend::osmesa, Antialiasing::analytic, false});
+  const std::vector<Scene> scenes = region_scenes();
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    const cv::Mat a = tiled.render(scenes[i]), b = reference.render(scenes[i]);
+    cv::Mat diff;
+    cv::absdiff(a, b, diff);
+    diff = diff.reshape(1);
+    const int differing = cv::countNonZero(diff);
+    double most = 0;
+    cv::minMaxLoc(diff, nullptr, &most);
+    std::printf("view %zu: %d of %d channel values differ, by at most %.0f\n", i, differing, diff.rows * diff.cols, most);
+    EXPECT_LE(most, 1.0) << "view " << i;
+    EXPECT_LT(differing, diff.rows * diff.cols / 10000) << "view " << i;
+  }
+}
+
 TEST(Ground, BoxesMustNotDipBelowIt) {
   // The ground is drawn without depth (nothing may be below it): a box that dips under
   // is refused, one standing on it is drawn.

@@ -34,6 +34,11 @@ Antialiasing parse_antialiasing(const std::string& name);
 struct RendererOptions {
   Backend backend = Backend::osmesa;
   Antialiasing antialiasing = Antialiasing::analytic;
+  /// Run the cylinder shader's supersampling and tag parts only in the 8 x 8 tiles that
+  /// need them (the same image, about 2x faster per cylinder pixel). false: the full
+  /// shader on every pixel of each cylinder's bounding rectangle, the reference the
+  /// tiling is tested against.
+  bool shader_regions = true;
 };
 
 /// Owns one GL context and its resources; renders cameras one after another (one
