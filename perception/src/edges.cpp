@@ -95,7 +95,8 @@ double limb_corrected(const float* p, int size, double position, int target_side
     const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
     const double bg = background.value_at_inner;
     // Mixed pixel value for a covered fraction c: (1 - c) bg + a c + (2/3) b c^1.5.
-    auto value = [&](double c) { return (1 - c) * bg + a * c + (2.0 / 3.0) * b * std::pow(c, 1.5); };
+    // c^1.5 as c sqrt(c): std::pow was a fifth of perception's time in the loop.
+    auto value = [&](double c) { return (1 - c) * bg + a * c + (2.0 / 3.0) * b * c * std::sqrt(c); };
     const double v0 = value(0.0), v1 = value(1.0), target_value = p[m];
     if ((target_value - v0) * (target_value - v1) > 0) return position;  // not bracketed: keep the area estimate
     double lo = 0, hi = 1;
