@@ -1,3 +1,4 @@
+find_package(Threads REQUIRED)  # the vision loop's perception worker
 add_library(enclose_sim
   src/model.cpp
   src/dynamics.cpp
@@ -16,5 +17,5 @@ add_library(enclose::sim ALIAS enclose_sim)
 target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_sim
   PUBLIC enclose::control enclose::render enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp opencv_imgproc enclose_options)
+  PRIVATE yaml-cpp opencv_imgproc Threads::Threads enclose_options)
 target_compile_features(enclose_sim PUBLIC cxx_std_17)

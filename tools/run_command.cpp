@@ -180,6 +180,7 @@ Command add_run_command(CLI::App& app) {
     }
     std::unique_ptr<VisionVideo> video;
     if (vision && !opt->no_video) {
+      vision->render_full_frames();  // the video shows what the cameras see, not what perception read
       video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision);
       observers.add(*video);
     }

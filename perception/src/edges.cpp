@@ -295,13 +295,43 @@ double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDis
 
 }  // namespace
 
+namespace {
+
+/// Half the width of the window find_edge reads around the predicted column of a row.
+int profile_half_width(const EdgeOptions& o) {
+  return o.search_half_width_px + o.transition_half_width_px + o.flank_px + 2;
+}
+
+}  // namespace
+
+cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
+  const Intrinsics& K = camera.intrinsics;
+  // The predicted line (a curve once distorted) sampled densely over its rows; each read
+  // row spans the profile's half width around it, and Canny's Sobel one pixel more.
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  constexpr int kSamples = 32;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double v = search.v_begin + (search.v_end - search.v_begin) * k / kSamples;
+    Eigen::Vector2d p(search.u0 + search.slope * (v - search.v_ref), v);
+    if (camera.distortion.any()) {
+      const Eigen::Vector2d xd = camera.distort({(p.x() - K.cx) / K.fx, (p.y() - K.cy) / K.fy});
+      p = {K.fx * xd.x() + K.cx, K.fy * xd.y() + K.cy};
+    }
+    u0 = std::min(u0, p.x()), u1 = std::max(u1, p.x()), v0 = std::min(v0, p.y()), v1 = std::max(v1, p.y());
+  }
+  const int pad_u = profile_half_width(o) + 3, pad_v = 4;
+  const int x0 = static_cast<int>(std::floor(u0)) - pad_u, x1 = static_cast<int>(std::ceil(u1)) + pad_u;
+  const int y0 = static_cast<int>(std::floor(v0)) - pad_v, y1 = static_cast<int>(std::ceil(v1)) + pad_v;
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   CV_Assert(gray.type() == CV_8UC1);
   EdgeLine line;
   const Intrinsics& K = camera.intrinsics;
   const bool distorted = camera.distortion.any();
   const int W = o.search_half_width_px, margin = o.transition_half_width_px + o.flank_px + 2;
-  const int half = W + margin;
+  const int half = profile_half_width(o);
   std::vector<float> profile(2 * half + 1);
 
   // Canny's edge map over the search band, for the pixel-level baseline.

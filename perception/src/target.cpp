@@ -217,11 +217,7 @@ Measurement TargetPerception::process(const Frame& frame) {
   Measurement m;
   m.time = frame.time;
 
-  // The track, moved on by its relative velocity: a robot driving at 2 m/s past a
-  // target 2.5 m away shifts its edges by several pixels a frame.
-  std::optional<TargetGeometry> predicted = track_;
-  if (predicted && has_velocity_ && frame.time > track_time_ && frame.time - track_time_ <= kMaxPredictionS)
-    predicted->axis_xy += track_velocity_ * (frame.time - track_time_);
+  const std::optional<TargetGeometry> predicted = predicted_track(frame.time);
 
   // Tags: on the full frame to acquire (or after a failed tracked frame), on the
   // target's region now and then to confirm.
@@ -292,6 +288,35 @@ Measurement TargetPerception::process(const Frame& frame) {
   // A tracked frame that failed: look for the tags on the whole next frame.
   if (!m.valid && m.tracked) retry_full_frame_ = true;
   return m;
+}
+
+std::optional<TargetGeometry> TargetPerception::predicted_track(double time) const {
+  // A robot driving at 2 m/s past a target 2.5 m away shifts its edges by several
+  // pixels a frame.
+  std::optional<TargetGeometry> predicted = track_;
+  if (predicted && has_velocity_ && time > track_time_ && time - track_time_ <= kMaxPredictionS)
+    predicted->axis_xy += track_velocity_ * (time - track_time_);
+  return predicted;
+}
+
+std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, double time) const {
+  // The same decisions as process(): tags (full frame or region) read where they like.
+  if (!track_ || retry_full_frame_ || frames_since_tags_ + 1 >= options_.tag_interval) return {};
+  // A tracked frame reads only its two edge searches (measure() with m.tracked).
+  EdgeSearch search[2];
+  if (!predict_silhouette(camera_, camera_rotation(pose), *predicted_track(time), target_.radius,
+                          options_.rim_margin_px, &search[0], &search[1]))
+    return {};
+  const cv::Rect image(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
+  std::vector<cv::Rect> reads;
+  for (const EdgeSearch& s : search) {
+    const cv::Rect r = find_edge_footprint(camera_, s, options_.edges) & image;
+    if (r.area() > 0) reads.push_back(r);
+  }
+  // Nothing to read (both edges off the image): the frame is measured as cut; any
+  // small rectangle serves, but an empty list would mean the whole frame.
+  if (reads.empty()) reads.push_back({0, 0, 1, 1});
+  return reads;
 }
 
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {

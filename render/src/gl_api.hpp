@@ -11,6 +11,7 @@ namespace enclose::render {
   X(PFNGLGETSTRINGPROC, GetString)                                \
   X(PFNGLGETERRORPROC, GetError)                                  \
   X(PFNGLVIEWPORTPROC, Viewport)                                  \
+  X(PFNGLSCISSORPROC, Scissor)                                    \
   X(PFNGLCLEARCOLORPROC, ClearColor)                              \
   X(PFNGLCLEARPROC, Clear)                                        \
   X(PFNGLENABLEPROC, Enable)                                      \

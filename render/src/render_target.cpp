@@ -140,6 +140,10 @@ class TileGrid {
   }
   int cols() const { return cols_; }
   int rows() const { return rows_; }
+  /// Window x of the left edge of tile column `col` (col == cols(): the right end), and
+  /// y of the top edge of tile row `row`, clipped to the proxy rectangle.
+  int edge_x(int col) const { return col < cols_ ? std::max(clip_x0_, x0_ + col * kTile) : x1_; }
+  int edge_y(int row) const { return row < rows_ ? std::max(clip_y0_, y0_ + row * kTile) : y1_; }
   /// Window-coordinate bounds of a tile, clipped to the proxy rectangle.
   std::array<int, 4> tile(int col, int row) const {
     return {std::max(clip_x0_, x0_ + col * kTile), std::max(clip_y0_, y0_ + row * kTile),
@@ -249,8 +253,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
     }
   }
   // A tile is empty when every pixel lies beyond one silhouette line (zero coverage), or
-  // when no rim passes through it and it lies above or below the solid. Far from every
-  // rim the probe's answer is the same over a tile: its corners and centre agree.
+  // when no rim passes through it and it lies above or below the solid.
   const Eigen::Matrix3d R_WC = T_WC.linear();
   const Eigen::Vector3d eye_rel = eye - Eigen::Vector3d(c.center_W.x(), c.center_W.y(), 0.0);
   // The least and most of a line's value over the tile's pixel centres, against
@@ -264,7 +267,20 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
       }
     return range;
   };
-  auto classify = [&](const std::array<int, 4>& t, bool rims, bool tags) {
+  // The probe at the tiles' corners (window coordinates, OpenCV u = x - 1/2), each
+  // computed once for the up to four tiles that share it: bit 0 vertically inside,
+  // bit 1 a side hit.
+  std::vector<signed char> corner_probe(static_cast<std::size_t>((grid.cols() + 1) * (grid.rows() + 1)), -1);
+  auto corner = [&](int col, int row) {
+    signed char& cached = corner_probe[static_cast<std::size_t>(row * (grid.cols() + 1) + col)];
+    if (cached < 0) {
+      const ProbeResult p = probe(rt.K, R_WC, eye_rel, c, grid.edge_x(col) - 0.5, grid.edge_y(row) - 0.5);
+      cached = static_cast<signed char>((vertically_inside(p, c) ? 1 : 0) | (p.kind == Probe::side ? 2 : 0));
+    }
+    return cached;
+  };
+  auto classify = [&](int col, int row, bool rims, bool tags) {
+    const std::array<int, 4> t = grid.tile(col, row);
     ShaderRegion r{t[0], t[1], t[2], t[3], rims, tags, false};
     bool full = true;
     for (const Eigen::Vector3d* line : {&line_left, &line_right}) {
@@ -274,13 +290,13 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
       full = full && range[0] > h2;
     }
     if (rims) return std::optional<ShaderRegion>{r};
-    const double uc = 0.5 * (t[0] + t[2]) - 0.5, vc = 0.5 * (t[1] + t[3]) - 0.5;
+    // No rim within reach of the tile: the probe's answer is the same over it, corners
+    // included (they are half a pixel outside its pixel centres).
     bool any_inside = false, all_side = true;
-    for (const auto& [u, v] : {std::pair<double, double>{uc, vc}, {t[0], t[1]}, {t[2] - 1, t[1]}, {t[0], t[3] - 1},
-                               {t[2] - 1, t[3] - 1}}) {
-      const ProbeResult p = probe(rt.K, R_WC, eye_rel, c, u, v);
-      any_inside = any_inside || vertically_inside(p, c);
-      all_side = all_side && p.kind == Probe::side;
+    for (const auto& [i, j] : {std::pair<int, int>{col, row}, {col + 1, row}, {col, row + 1}, {col + 1, row + 1}}) {
+      const signed char p = corner(i, j);
+      any_inside = any_inside || (p & 1);
+      all_side = all_side && (p & 2);
     }
     if (!any_inside) return std::optional<ShaderRegion>{};
     r.interior = full && all_side;
@@ -293,7 +309,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
     std::vector<ShaderRegion> runs;
     bool open = false;  // whether runs.back() ends at this tile's left edge
     for (int col = 0; col < grid.cols(); ++col) {
-      const auto r = classify(grid.tile(col, row), grid.has(TileGrid::rims, col, row), grid.has(TileGrid::tags, col, row));
+      const auto r = classify(col, row, grid.has(TileGrid::rims, col, row), grid.has(TileGrid::tags, col, row));
       if (!r) {
         open = false;
       } else if (open && runs.back().variant() == r->variant()) {

@@ -47,7 +47,8 @@ struct ShaderRegion {
   }
 };
 
-/// Splits a cylinder's proxy rectangle into 8 x 8 pixel tiles so that the expensive
+/// Splits a cylinder's proxy rectangle (or any window inside it) into 8 x 8 pixel tiles
+/// (on the window's 8-pixel grid) so that the expensive
 /// shader variants run only where rims or tags are. Tiles that no pixel of the cylinder
 /// reaches (beyond a silhouette line, or above or below the solid with no rim near) are
 /// dropped; runs of equal tiles along a tile row are merged. `line_left` / `line_right`:

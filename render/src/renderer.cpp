@@ -112,7 +112,7 @@ struct Renderer::Impl {
   static constexpr std::size_t kVariants = 6;
   std::array<GLuint, kVariants> cylinder_programs{};
   std::array<std::unique_ptr<Uniforms>, kVariants> cylinder_uniforms;
-  GLuint vao = 0, vbo = 0;
+  GLuint vao = 0, surface_vbo = 0, cylinder_vbo = 0;
   // Framebuffers: `draw` (multisampled for msaa4) and, for msaa4, `resolve`.
   GLuint draw_fbo = 0, draw_color = 0, draw_depth = 0, resolve_fbo = 0, resolve_color = 0;
   int fbo_width = 0, fbo_height = 0;
@@ -135,14 +135,16 @@ struct Renderer::Impl {
     }
     surface_uniforms = std::make_unique<Uniforms>(gl, surface_program);
     gl.GenVertexArrays(1, &vao);
-    gl.GenBuffers(1, &vbo);
+    gl.GenBuffers(1, &surface_vbo);
+    gl.GenBuffers(1, &cylinder_vbo);
     gl.check("renderer set-up");
   }
 
   ~Impl() {
     context->make_current();
     release_framebuffers();
-    gl.DeleteBuffers(1, &vbo);
+    gl.DeleteBuffers(1, &surface_vbo);
+    gl.DeleteBuffers(1, &cylinder_vbo);
     gl.DeleteVertexArrays(1, &vao);
     gl.DeleteProgram(surface_program);
     for (GLuint p : cylinder_programs) gl.DeleteProgram(p);
@@ -209,8 +211,8 @@ struct Renderer::Impl {
     return tag_bit_cache[id] = bits;
   }
 
-  void upload(const std::vector<float>& data) {
-    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+  void upload(GLuint buffer, const std::vector<float>& data) {
+    gl.BindBuffer(GL_ARRAY_BUFFER, buffer);
     gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STREAM_DRAW);
   }
 
@@ -225,7 +227,22 @@ struct Renderer::Impl {
     gl.Uniform1f(u["u_ambient"], static_cast<float>(L.ambient));
   }
 
-  void draw_surfaces(const Scene& scene, const RenderTarget& rt) {
+  /// Everything a frame draws, built once on the CPU and uploaded once: a
+  /// region-of-interest frame issues it once per region.
+  struct CylinderDraw {
+    const Cylinder* cylinder;
+    Eigen::Vector3d eye_rel, line_l, line_r;
+    std::size_t variant;
+    GLint first, count;
+  };
+  struct FrameDraws {
+    bool ground = false;
+    std::vector<Eigen::Vector3d> box_colors;  ///< 36 vertices each, after the ground's 6
+    std::vector<CylinderDraw> cylinders;      ///< far to near
+  };
+
+  /// Ground and boxes: uniforms and one vertex upload for the frame.
+  void prepare_surfaces(const Scene& scene, const RenderTarget& rt, FrameDraws& draws) {
     Uniforms& u = *surface_uniforms;
     gl.UseProgram(surface_program);
     const Eigen::Matrix4d clip_from_world = rt.clip_from_camera() * scene.camera.T_WC.inverse().matrix();
@@ -237,14 +254,8 @@ struct Renderer::Impl {
       for (int k = 0; k < 3; ++k) v.push_back(static_cast<float>(p[k]));
       for (int k = 0; k < 3; ++k) v.push_back(static_cast<float>(n[k]));
     };
-    gl.BindVertexArray(vao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
-    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
-    gl.EnableVertexAttribArray(0);
-    gl.EnableVertexAttribArray(1);
+    draws.ground = scene.ground.visible;
     if (scene.ground.visible) {
-      gl.Uniform1i(u["u_is_ground"], 1);
       gl.Uniform1f(u["u_tile"], static_cast<float>(scene.ground.tile_size));
       set_vector(u["u_color_a"], scene.ground.color_a);
       set_vector(u["u_color_b"], scene.ground.color_b);
@@ -257,42 +268,55 @@ struct Renderer::Impl {
       for (const auto& p : {p00, p10, p11, p00, p11, p01}) vertex(p, up);
     }
     for (const Box& b : scene.boxes) {
-        const Eigen::Matrix3d R = Eigen::AngleAxisd(b.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-        // Six faces, each two triangles, normals outward.
-        for (int axis = 0; axis < 3; ++axis)
-          for (int sign = -1; sign <= 1; sign += 2) {
-            Eigen::Vector3d n = Eigen::Vector3d::Zero();
-            n[axis] = sign;
-            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-            std::array<Eigen::Vector3d, 4> q;
-            const double s1[4] = {-1, 1, 1, -1}, s2[4] = {-1, -1, 1, 1};
-            for (int i = 0; i < 4; ++i) {
-              Eigen::Vector3d local = Eigen::Vector3d::Zero();
-              local[axis] = 0.5 * sign * b.size[axis];
-              local[a1] = 0.5 * s1[i] * b.size[a1];
-              local[a2] = 0.5 * s2[i] * b.size[a2];
-              q[i] = b.center_W + R * local;
-            }
-            const Eigen::Vector3d nW = R * n;
-            for (int i : {0, 1, 2, 0, 2, 3}) vertex(q[i], nW);
+      draws.box_colors.push_back(b.color);
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(b.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      // Six faces, each two triangles, normals outward.
+      for (int axis = 0; axis < 3; ++axis)
+        for (int sign = -1; sign <= 1; sign += 2) {
+          Eigen::Vector3d n = Eigen::Vector3d::Zero();
+          n[axis] = sign;
+          const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+          std::array<Eigen::Vector3d, 4> q;
+          const double s1[4] = {-1, 1, 1, -1}, s2[4] = {-1, -1, 1, 1};
+          for (int i = 0; i < 4; ++i) {
+            Eigen::Vector3d local = Eigen::Vector3d::Zero();
+            local[axis] = 0.5 * sign * b.size[axis];
+            local[a1] = 0.5 * s1[i] * b.size[a1];
+            local[a2] = 0.5 * s2[i] * b.size[a2];
+            q[i] = b.center_W + R * local;
           }
+          const Eigen::Vector3d nW = R * n;
+          for (int i : {0, 1, 2, 0, 2, 3}) vertex(q[i], nW);
+        }
     }
     // One upload per frame: llvmpipe is slow for hundreds of frames when every draw
     // reallocates its buffer.
-    upload(v);
+    upload(surface_vbo, v);
+  }
+
+  void issue_surfaces(const FrameDraws& draws) {
+    Uniforms& u = *surface_uniforms;
+    gl.UseProgram(surface_program);
+    gl.BindVertexArray(vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, surface_vbo);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    gl.EnableVertexAttribArray(0);
+    gl.EnableVertexAttribArray(1);
     GLint first = 0;
-    if (scene.ground.visible) {
+    if (draws.ground) {
       // Drawn first with nothing below it (cylinders stand on it, validate() keeps boxes
       // on or above it): no depth test or write, which saves the depth traffic of half
       // the image (about 8% of a frame), and the cylinders' bottom rims blend into it.
+      gl.Uniform1i(u["u_is_ground"], 1);
       gl.Disable(GL_DEPTH_TEST);
       gl.DrawArrays(GL_TRIANGLES, 0, 6);
       gl.Enable(GL_DEPTH_TEST);
       first = 6;
     }
     gl.Uniform1i(u["u_is_ground"], 0);
-    for (const Box& b : scene.boxes) {
-      set_vector(u["u_color"], b.color);
+    for (const Eigen::Vector3d& color : draws.box_colors) {
+      set_vector(u["u_color"], color);
       gl.DrawArrays(GL_TRIANGLES, first, 36);
       first += 36;
     }
@@ -337,16 +361,14 @@ struct Renderer::Impl {
     gl.Uniform1f(u["u_tag_z"], static_cast<float>(c.tags.center_height));
   }
 
-  void draw_cylinders(const Scene& scene, const RenderTarget& rt) {
+  /// Cylinders: per-frame uniforms, the shader regions of each and one vertex upload.
+  /// `clip` (disjoint rectangles, or null): only the parts of the regions inside them.
+  void prepare_cylinders(const Scene& scene, const RenderTarget& rt, const std::vector<cv::Rect>* clip,
+                         FrameDraws& draws) {
     for (std::size_t v = 0; v < kVariants; ++v) {
       gl.UseProgram(cylinder_programs[v]);
       set_frame_uniforms(*cylinder_uniforms[v], scene, rt);
     }
-    gl.BindVertexArray(vao);
-    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
-    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
-    gl.EnableVertexAttribArray(0);
-
     const Eigen::Isometry3d T_CW = scene.camera.T_WC.inverse();
     const Eigen::Vector3d eye = scene.camera.T_WC.translation();
     // Far to near, so that each cylinder's anti-aliased fringe blends over what is behind it.
@@ -356,13 +378,6 @@ struct Renderer::Impl {
     std::stable_sort(order.begin(), order.end(), [&](auto* a, auto* b) { return gap(a) > gap(b); });
 
     // One draw per cylinder and shader variant, over all the regions that need it.
-    struct CylinderDraw {
-      const Cylinder* cylinder;
-      Eigen::Vector3d eye_rel, line_l, line_r;
-      std::size_t variant;
-      GLint first, count;
-    };
-    std::vector<CylinderDraw> draws;
     std::vector<float> quads;
     for (const Cylinder* c : order) {
       const std::array<double, 4> box = rt.proxy_rectangle(*c, T_CW);
@@ -372,25 +387,47 @@ struct Renderer::Impl {
       const Eigen::Vector3d line_l = vertical_line_in_image(rt.K, T_CW, tan.left, mid);
       const Eigen::Vector3d line_r = vertical_line_in_image(rt.K, T_CW, tan.right, mid);
       const Eigen::Vector3d eye_rel = eye - Eigen::Vector3d(c->center_W.x(), c->center_W.y(), 0.0);
-      const std::vector<ShaderRegion> regions =
-          options.shader_regions
-              ? shader_regions(rt, *c, T_CW, box, line_l, line_r)
-              : std::vector<ShaderRegion>{{static_cast<int>(box[0]), static_cast<int>(box[1]), static_cast<int>(box[2]),
-                                           static_cast<int>(box[3]), true, !c->tags.ids.empty(), false}};
+      // The proxy rectangle, or its parts inside the clip rectangles: tiles are
+      // classified only where they will be drawn.
+      const cv::Rect proxy(cv::Point(static_cast<int>(box[0]), static_cast<int>(box[1])),
+                           cv::Point(static_cast<int>(box[2]), static_cast<int>(box[3])));
+      std::vector<cv::Rect> windows;
+      if (!clip) windows.push_back(proxy);
+      else
+        for (const cv::Rect& keep : *clip)
+          if ((proxy & keep).area() > 0) windows.push_back(proxy & keep);
+      std::vector<ShaderRegion> regions;
+      for (const cv::Rect& w : windows) {
+        if (!options.shader_regions) {
+          regions.push_back({w.x, w.y, w.x + w.width, w.y + w.height, true, !c->tags.ids.empty(), false});
+          continue;
+        }
+        const std::array<double, 4> window{static_cast<double>(w.x), static_cast<double>(w.y),
+                                           static_cast<double>(w.x + w.width), static_cast<double>(w.y + w.height)};
+        const std::vector<ShaderRegion> parts = shader_regions(rt, *c, T_CW, window, line_l, line_r);
+        regions.insert(regions.end(), parts.begin(), parts.end());
+      }
       for (std::size_t v = 0; v < kVariants; ++v) {
         const GLint first = static_cast<GLint>(quads.size() / 2);
         for (const ShaderRegion& r : regions) {
           if (r.variant() != v) continue;
           const float x0 = static_cast<float>(r.x0), x1 = static_cast<float>(r.x1);
           const float y0 = static_cast<float>(r.y0), y1 = static_cast<float>(r.y1);
-          for (float q : {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1}) quads.push_back(q);
+          for (float f : {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1}) quads.push_back(f);
         }
         const GLint count = static_cast<GLint>(quads.size() / 2) - first;
-        if (count > 0) draws.push_back({c, eye_rel, line_l, line_r, v, first, count});
+        if (count > 0) draws.cylinders.push_back({c, eye_rel, line_l, line_r, v, first, count});
       }
     }
-    upload(quads);  // once per frame (see draw_surfaces)
-    for (const CylinderDraw& d : draws) {
+    upload(cylinder_vbo, quads);  // once per frame (see prepare_surfaces)
+  }
+
+  void issue_cylinders(const FrameDraws& draws) {
+    gl.BindVertexArray(vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, cylinder_vbo);
+    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+    gl.EnableVertexAttribArray(0);
+    for (const CylinderDraw& d : draws.cylinders) {
       gl.UseProgram(cylinder_programs[d.variant]);
       const bool interior = d.variant >= 4, tags = d.variant % 2 == 1;
       set_cylinder_uniforms(*cylinder_uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r, tags);
@@ -401,7 +438,60 @@ struct Renderer::Impl {
     }
   }
 
-  cv::Mat render(const Scene& scene) {
+  FrameDraws prepare(const Scene& scene, const RenderTarget& rt, const std::vector<cv::Rect>* clip) {
+    FrameDraws draws;
+    prepare_surfaces(scene, rt, draws);
+    prepare_cylinders(scene, rt, clip, draws);
+    return draws;
+  }
+
+  /// Clears and draws the frame. `regions` (disjoint, or null for the whole image):
+  /// the ground and boxes are drawn once per region within its scissor rectangle; the
+  /// cylinders' quads were clipped to the regions by prepare(). (Scissoring the
+  /// cylinders instead cost llvmpipe four times as much per pixel.)
+  void issue(const FrameDraws& draws, const std::vector<cv::Rect>* regions) {
+    gl.Enable(GL_DEPTH_TEST);
+    gl.DepthFunc(GL_LESS);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_CULL_FACE);
+    gl.Disable(GL_BLEND);
+    if (!regions) {
+      gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+      issue_surfaces(draws);
+    } else {
+      // Cleared only inside the regions too: a full clear costs llvmpipe as much as
+      // drawing two thin regions.
+      gl.Enable(GL_SCISSOR_TEST);
+      for (const cv::Rect& r : *regions) {
+        gl.Scissor(r.x, r.y, r.width, r.height);  // GL row y is image row y
+        gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        issue_surfaces(draws);
+      }
+      gl.Disable(GL_SCISSOR_TEST);
+    }
+    gl.Enable(GL_BLEND);
+    gl.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    issue_cylinders(draws);
+    gl.Disable(GL_BLEND);
+  }
+
+  /// Overlapping rectangles merged (into their bounding box) until none overlap, so
+  /// that clipped quads never draw a pixel twice.
+  static std::vector<cv::Rect> disjoint(std::vector<cv::Rect> rects) {
+    for (bool merged = true; merged;) {
+      merged = false;
+      for (std::size_t i = 0; i < rects.size() && !merged; ++i)
+        for (std::size_t j = i + 1; j < rects.size() && !merged; ++j)
+          if ((rects[i] & rects[j]).area() > 0) {
+            rects[i] |= rects[j];
+            rects.erase(rects.begin() + static_cast<std::ptrdiff_t>(j));
+            merged = true;
+          }
+    }
+    return rects;
+  }
+
+  cv::Mat render(const Scene& scene, const std::vector<cv::Rect>& regions) {
     validate(scene);
     context->make_current();
     const RenderTarget rt = warp_cache.render_target(scene.camera);
@@ -410,17 +500,38 @@ struct Renderer::Impl {
     gl.Viewport(0, 0, rt.K.width, rt.K.height);
     const Eigen::Vector3d& bg = scene.lighting.background;
     gl.ClearColor(static_cast<float>(bg.x()), static_cast<float>(bg.y()), static_cast<float>(bg.z()), 1.0f);
-    gl.Enable(GL_DEPTH_TEST);
-    gl.DepthFunc(GL_LESS);
-    gl.DepthMask(GL_TRUE);
-    gl.Disable(GL_CULL_FACE);
-    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    gl.Disable(GL_BLEND);
-    draw_surfaces(scene, rt);
-    gl.Enable(GL_BLEND);
-    gl.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    draw_cylinders(scene, rt);
-    gl.Disable(GL_BLEND);
+    // llvmpipe's scissored MSAA passes change pixels next to a region's border (seen in
+    // the Regions test), and the distortion warp mixes pixels across the borders: both
+    // render whole images.
+    const bool partial = !regions.empty() && !rt.distorted && !resolve_fbo;
+    if (!partial) {
+      issue(prepare(scene, rt, nullptr), nullptr);
+      return read_image(scene, rt);
+    }
+    // Only the regions are drawn; the view (and so every pixel's value) is the full one.
+    const cv::Rect image(0, 0, rt.K.width, rt.K.height);
+    std::vector<cv::Rect> clipped;
+    for (const cv::Rect& region : regions)
+      if ((region & image).area() > 0) clipped.push_back(region & image);
+    const std::vector<cv::Rect> drawn = disjoint(clipped);  // at least the regions, no pixel twice
+    issue(prepare(scene, rt, &drawn), &drawn);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
+    readback.create(rt.K.height, rt.K.width, CV_8UC4);
+    cv::Mat out(rt.K.height, rt.K.width, CV_8UC3, cv::Scalar::all(0));
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    gl.PixelStorei(GL_PACK_ROW_LENGTH, rt.K.width);
+    for (const cv::Rect& r : clipped) {
+      gl.ReadPixels(r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, readback.ptr(r.y, r.x));
+      cv::Mat dst = out(r);
+      cv::cvtColor(readback(r), dst, cv::COLOR_RGBA2BGR);
+    }
+    gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
+    gl.check("render regions");
+    return out;
+  }
+
+  /// Reads the drawn image back (resolving MSAA) and warps it through the distortion.
+  cv::Mat read_image(const Scene& scene, const RenderTarget& rt) {
     if (resolve_fbo) {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
       gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
@@ -461,7 +572,10 @@ struct Renderer::Impl {
 
 Renderer::Renderer(RendererOptions options) : impl_(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
-cv::Mat Renderer::render(const Scene& scene) { return impl_->render(scene); }
+cv::Mat Renderer::render(const Scene& scene) { return impl_->render(scene, {}); }
+cv::Mat Renderer::render(const Scene& scene, const std::vector<cv::Rect>& regions) {
+  return impl_->render(scene, regions);
+}
 const RendererOptions& Renderer::options() const { return impl_->options; }
 std::string Renderer::description() const {
   impl_->context->make_current();

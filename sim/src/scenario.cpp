@@ -79,6 +79,11 @@ void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoo
       r.fail(p + "." + key, detail::num_str(x), "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
     return static_cast<int>(x);
   };
+  if (meas["render"].IsDefined()) {
+    const std::string how = r.text(meas, p, "render", "regions");
+    if (how != "regions" && how != "full") r.fail("measurement.render", "'" + how + "'", "must be regions or full");
+    v.render_regions = how == "regions";
+  }
   v.tag_interval = whole("tag_interval", v.tag_interval, 1, 10000);
   v.hold_frames = whole("hold_frames", v.hold_frames, 0, 100000);
   v.outlier_rad = r.number(meas, p, "outlier", v.outlier_rad);
@@ -464,14 +469,15 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   // measurement
   const YAML::Node meas = root["measurement"];
   if (meas.IsDefined()) {
-    r.allow_only(meas, "measurement", {"source", "noise", "seed", "edge_method", "tag_interval", "hold_frames",
-                                       "outlier", "pan", "encoder_noise", "link", "faults"});
+    r.allow_only(meas, "measurement", {"source", "noise", "seed", "edge_method", "render", "tag_interval",
+                                       "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"});
     const std::string src = r.text(meas, "measurement", "source", "ideal");
     if (src == "vision") m.measurement = MeasurementKind::vision;
     else if (src != "ideal") r.fail("measurement.source", "'" + src + "'", "must be ideal or vision");
     if (m.measurement == MeasurementKind::vision) read_vision_loop(r, meas, m.vision.loop, m.n());
     else
-      for (const char* k : {"edge_method", "tag_interval", "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"})
+      for (const char* k :
+           {"edge_method", "render", "tag_interval", "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"})
         if (meas[k].IsDefined()) r.fail(std::string("measurement.") + k, "", "only with measurement.source: vision");
     const YAML::Node noise = meas["noise"];
     if (noise.IsDefined()) {
@@ -702,6 +708,7 @@ std::string resolved_scenario_yaml(const Model& m) {
     const VisionLoopSpec& v = m.vision.loop;
     e << YAML::Key << "source" << YAML::Value << "vision";
     e << YAML::Key << "edge_method" << YAML::Value << perception::to_string(v.edge_method);
+    e << YAML::Key << "render" << YAML::Value << (v.render_regions ? "regions" : "full");
     e << YAML::Key << "tag_interval" << YAML::Value << v.tag_interval;
     e << YAML::Key << "hold_frames" << YAML::Value << v.hold_frames;
     e << YAML::Key << "outlier" << YAML::Value << v.outlier_rad;

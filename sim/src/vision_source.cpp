@@ -1,5 +1,7 @@
 #include "enclose/sim/vision_source.hpp"
 
+#include "background_worker.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -73,6 +75,7 @@ nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double
             {"render_s", t.render_s},
             {"perception_s", t.perception_s},
             {"control_and_other_s", other},
+            {"images_rendered_in_regions", t.region_images},
             {"render_ms_per_image", t.images ? 1e3 * t.render_s / t.images : 0.0},
             {"perception_ms_per_image", t.images ? 1e3 * t.perception_s / t.images : 0.0},
             {"share_text", share.str()}}}};
@@ -93,7 +96,11 @@ void check_field_of_view(const Model& model) {
 }
 
 VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log)
-    : model_(model), renderer_(model.vision.renderer), rng_(model.seed * 0x9E3779B97F4A7C15ull + 7), log_(log) {
+    : model_(model),
+      renderer_(model.vision.renderer),
+      rng_(model.seed * 0x9E3779B97F4A7C15ull + 7),
+      log_(log),
+      worker_(std::make_unique<BackgroundWorker>()) {
   const int n = model.n();
   perception::PerceptionOptions options;
   options.edges.method = model.vision.loop.edge_method;
@@ -138,12 +145,22 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
 
+  // Phase 1, per robot: the frame is rendered here, and perceived on the worker thread
+  // while the next robot's frame renders (each robot has its own perceiver, and robot
+  // i + 1's view does not depend on robot i's measurement: the pans move after all).
+  std::vector<cv::Mat> grays(n);
+  std::vector<perception::Measurement> perceived(n);
+  std::vector<double> perception_s(n, 0.0);
   for (int i = 0; i < n; ++i) {
     VisionRobotStats& st = stats_[i];
     ++st.frames;
     bool blind = false;
     for (const VisionFault& f : loop.faults) blind |= active(f, VisionFault::Kind::blind, i, t);
-    cv::Mat gray;
+    // What the robot's compass and pan encoder report: the truth plus their noise.
+    const double heading = state.pose[i].z() + loop.heading_noise * gauss(rng_);
+    const double pan = pan_[i] + loop.pan_noise * gauss(rng_);
+    const perception::CameraPose pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
+    cv::Mat& gray = grays[i];
     const auto r0 = std::chrono::steady_clock::now();
     // A camera inside the target or another robot's body sees nothing (and the
     // renderer refuses such a scene): a blank frame, counted.
@@ -158,24 +175,45 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
                      cv::Scalar(0));
       st.blind_frames += blind;
     } else {
-      cv::Mat bgr = renderer_.render(render::camera_view(world, i, model.vision.mount, pan_[i]));
+      // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
+      std::vector<cv::Rect> regions;
+      if (loop.render_regions && !full_frames_ && !model.vision.degradations.any())
+        regions = perception_[i]->planned_reads(pose, t);
+      timings_.region_images += !regions.empty();
+      cv::Mat bgr = renderer_.render(render::camera_view(world, i, model.vision.mount, pan_[i]), regions);
       if (model.vision.degradations.any())
         bgr = render::degrade(bgr, model.vision.degradations, model.seed + 1000003ull * st.frames + i);
-      cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+      if (regions.empty()) {
+        cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+      } else {  // the rest is black: convert only what was drawn
+        gray = cv::Mat(bgr.size(), CV_8UC1, cv::Scalar(0));
+        for (const cv::Rect& r : regions) {
+          cv::Mat dst = gray(r);
+          cv::cvtColor(bgr(r), dst, cv::COLOR_BGR2GRAY);
+        }
+      }
     }
-    const auto r1 = std::chrono::steady_clock::now();
-    perception::Frame frame;
-    frame.image = gray;
-    frame.time = t;
-    // What the robot's compass and pan encoder report: the truth plus their noise.
-    const double heading = state.pose[i].z() + loop.heading_noise * gauss(rng_);
-    const double pan = pan_[i] + loop.pan_noise * gauss(rng_);
-    frame.pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
-    perception::Measurement pm = perception_[i]->process(frame);
-    const auto r2 = std::chrono::steady_clock::now();
-    timings_.render_s += std::chrono::duration<double>(r1 - r0).count();
-    timings_.perception_s += std::chrono::duration<double>(r2 - r1).count();
+    timings_.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     ++timings_.images;
+    auto job = [this, i, t, pose, &grays, &perceived, &perception_s] {
+      const auto p0 = std::chrono::steady_clock::now();
+      perception::Frame frame;
+      frame.image = grays[i];
+      frame.time = t;
+      frame.pose = pose;
+      perceived[i] = perception_[i]->process(frame);
+      perception_s[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
+    };
+    worker_->submit(job);
+  }
+  worker_->wait();
+
+  // Phase 2, per robot in order: what the measurements do (deterministic whatever ran where).
+  for (int i = 0; i < n; ++i) {
+    VisionRobotStats& st = stats_[i];
+    perception::Measurement& pm = perceived[i];
+    const cv::Mat& gray = grays[i];
+    timings_.perception_s += perception_s[i];
     ++st.status[static_cast<std::size_t>(pm.status)];
     for (const VisionFault& f : loop.faults)
       if (pm.valid && active(f, VisionFault::Kind::wrong_detection, i, t)) {

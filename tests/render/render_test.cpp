@@ -317,6 +317,40 @@ TEST(ShaderRegions, TheTiledShaderDrawsTheSameImageAsTheFullShader) {
   }
 }
 
+TEST(Regions, InsideTheRegionsThePixelsAreTheFullImagesAndOutsideBlack) {
+  // Region-of-interest readout: three rectangles (two overlapping, one reaching past the
+  // border); msaa4 and a distorted camera render the whole image.
+  const std::vector<Scene> scenes = region_scenes();
+  const std::vector<cv::Rect> regions{{150, 60, 90, 300}, {220, 100, 60, 200}, {600, 400, 100, 100}};
+  for (Antialiasing aa : {Antialiasing::analytic, Antialiasing::msaa4, Antialiasing::none}) {
+    Renderer r({Backend::osmesa, aa});
+    for (std::size_t i = 0; i < scenes.size(); ++i) {
+      const cv::Mat full = r.render(scenes[i]), part = r.render(scenes[i], regions);
+      ASSERT_EQ(part.size(), full.size());
+      cv::Mat inside(full.size(), CV_8UC1, cv::Scalar(0));
+      for (const cv::Rect& q : regions) inside(q & cv::Rect(0, 0, full.cols, full.rows)).setTo(255);
+      const bool distorted = scenes[i].camera.model.distortion.any() || aa == Antialiasing::msaa4;
+      cv::Mat diff;
+      cv::absdiff(full, part, diff);
+      cv::Mat differs;
+      cv::cvtColor(diff, differs, cv::COLOR_BGR2GRAY);
+      cv::threshold(differs, differs, 0, 255, cv::THRESH_BINARY);
+      if (distorted) {
+        EXPECT_EQ(cv::countNonZero(differs), 0) << "view " << i << " " << antialiasing_name(aa);
+        continue;
+      }
+      cv::Mat wrong_inside, lit_outside, outside;
+      cv::bitwise_and(differs, inside, wrong_inside);
+      EXPECT_EQ(cv::countNonZero(wrong_inside), 0) << "view " << i << " " << antialiasing_name(aa);
+      cv::bitwise_not(inside, outside);
+      cv::Mat part_gray;
+      cv::cvtColor(part, part_gray, cv::COLOR_BGR2GRAY);
+      cv::bitwise_and(part_gray, outside, lit_outside);
+      EXPECT_EQ(cv::countNonZero(lit_outside), 0) << "view " << i << " " << antialiasing_name(aa);
+    }
+  }
+}
+
 TEST(Ground, BoxesMustNotDipBelowIt) {
   // The ground is drawn without depth (nothing may be below it): a box that dips under
   // is refused, one standing on it is drawn.

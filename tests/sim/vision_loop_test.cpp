@@ -136,3 +136,37 @@ TEST(VisionLoop, BadVisionKeysNameTheKey) {
     EXPECT_STREQ(e.what(), "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection or link_down");
   }
 }
+
+TEST(VisionLoop, RenderingOnlyWhatPerceptionReadsGivesTheSameRun) {
+  // measurement.render: regions draws only the windows each tracking perceiver will
+  // read; the pixels there are the full image's, so every measurement, command and
+  // state is the same as with full frames, bit for bit.
+  const auto regions = run("", 2.0, 1.0);
+  const auto full = run("  render: full\n", 2.0, 1.0);
+  EXPECT_TRUE(regions->model.vision.loop.render_regions);
+  EXPECT_FALSE(full->model.vision.loop.render_regions);
+  const sim::VisionTimings& t = regions->source->timings();
+  EXPECT_EQ(full->source->timings().region_images, 0);
+  // Tags every 10th frame and the first frames read the whole image; the rest not.
+  EXPECT_GT(t.region_images, t.images * 8 / 10) << t.region_images << " of " << t.images;
+  for (std::size_t i = 0; i < regions->source->stats().size(); ++i) {
+    const sim::VisionRobotStats& a = regions->source->stats()[i];
+    const sim::VisionRobotStats& b = full->source->stats()[i];
+    EXPECT_EQ(a.valid, b.valid) << "robot " << i;
+    EXPECT_EQ(a.status, b.status) << "robot " << i;
+    EXPECT_EQ(a.sum_phi, b.sum_phi) << "robot " << i;
+    EXPECT_EQ(a.sum2_beta, b.sum2_beta) << "robot " << i;
+    EXPECT_EQ(a.max_beta, b.max_beta) << "robot " << i;
+  }
+  for (std::size_t i = 0; i < regions->metrics->alpha.size(); ++i)
+    EXPECT_EQ(regions->metrics->alpha[i].max_abs_e_tail, full->metrics->alpha[i].max_abs_e_tail) << "pair " << i + 1;
+}
+
+TEST(VisionLoop, RenderModeMustBeRegionsOrFull) {
+  try {
+    sim::parse_scenario(scenario_text("  render: partial\n"), "v.yaml");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_STREQ(e.what(), "v.yaml: measurement.render = 'partial': must be regions or full");
+  }
+}

@@ -92,6 +92,11 @@ struct EdgeLine {
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search,
                    const EdgeOptions& options);
 
+/// The image rectangle (distorted pixels, not clipped to the image) holding every
+/// pixel find_edge may read for this search: an image that is right inside it gives
+/// the same line as the whole image.
+cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& options);
+
 /// One row's sub-pixel edge position in a grey profile: exposed for tests and the
 /// benchmark. `profile` holds the row's pixels, `guess` the predicted position
 /// (index into profile). Returns false when no edge passes the checks.

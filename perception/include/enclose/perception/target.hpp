@@ -125,6 +125,13 @@ class TargetPerception {
   /// or the track (the edge benchmark's `--seed truth`).
   Measurement process_with_prior(const Frame& frame, const TargetGeometry& geometry);
 
+  /// The image rectangles the next process() of a frame taken at `time` with `pose`
+  /// will read (clipped to the image), or an empty list when it may read anywhere:
+  /// acquiring, after a failed frame, or when the tags are due. An image right inside
+  /// the rectangles gives the same measurement as the whole image, so a renderer may
+  /// draw only them (region-of-interest readout).
+  std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const;
+
   void reset();
   bool tracking() const { return track_.has_value(); }
   const CameraModel& camera() const { return camera_; }
@@ -138,6 +145,8 @@ class TargetPerception {
   std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
                                                    const Eigen::Matrix3d& R_WC) const;
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
+  /// The track moved on by its relative velocity to `time`.
+  std::optional<TargetGeometry> predicted_track(double time) const;
 
   CameraModel camera_;
   TargetSpec target_;

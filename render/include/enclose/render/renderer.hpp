@@ -19,6 +19,7 @@
 /// and warped with bilinear interpolation through the exact inverse of plumb_bob.
 
 #include <memory>
+#include <vector>
 #include <opencv2/core.hpp>
 
 #include "enclose/render/gl_context.hpp"
@@ -53,6 +54,12 @@ class Renderer {
 
   /// Validates the scene (validate()), draws it and returns the camera image (CV_8UC3).
   cv::Mat render(const Scene& scene);
+  /// Region-of-interest readout: draws only the pixels inside `regions` (image
+  /// rectangles, clipped to it; they may overlap) and leaves the rest black. Inside
+  /// them the pixels are those of render(scene), byte for byte. An empty list, a
+  /// camera with distortion (whose warp mixes pixels across the regions' borders) or
+  /// msaa4 renders the whole image.
+  cv::Mat render(const Scene& scene, const std::vector<cv::Rect>& regions);
 
   const RendererOptions& options() const;
   /// GL_RENDERER and GL_VERSION of the context, for reports.

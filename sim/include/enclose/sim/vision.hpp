@@ -35,6 +35,11 @@ struct VisionLoopSpec {
   perception::EdgeMethod edge_method = perception::EdgeMethod::area;
   int tag_interval = 10;        ///< tag detection every n frames while tracking
   int hold_frames = 30;         ///< frames bridged by prediction before the law gets nothing
+  /// `render: regions`: a camera whose perception is tracking renders only the windows
+  /// it will read (perception::TargetPerception::planned_reads), byte for byte the
+  /// pixels of the whole image there, so the measurements are the same. `full`: every
+  /// pixel of every frame (a video always gets full frames).
+  bool render_regions = true;
   double outlier_rad = 0.06;    ///< |measured - predicted| of phi or beta beyond this: rejected
   double pan_gain = 10.0;       ///< [1/s] pan rate per rad of target offset from the optical axis
   double pan_max_rate = 3.0;    ///< [rad/s]

@@ -25,6 +25,8 @@
 
 namespace enclose::sim {
 
+class BackgroundWorker;
+
 /// Per robot: what the camera loop saw and did.
 struct VisionRobotStats {
   std::int64_t frames = 0;
@@ -48,6 +50,7 @@ struct VisionRobotStats {
 struct VisionTimings {
   double render_s = 0, perception_s = 0;
   std::int64_t images = 0;
+  std::int64_t region_images = 0;  ///< of those, rendered only where perception reads
 };
 
 class VisionMeasurementSource final : public MeasurementSource {
@@ -60,6 +63,10 @@ class VisionMeasurementSource final : public MeasurementSource {
   /// The neighbours' bearings as received, extrapolated to t with the rate each
   /// message carries (link.compensate), at most link.timeout past the measurement.
   const std::vector<Measurement>* communicated(double t) override;
+
+  /// From now on every camera renders whole images, whatever measurement.render says
+  /// (for a video of what the cameras see).
+  void render_full_frames() { full_frames_ = true; }
 
   const std::vector<VisionRobotStats>& stats() const { return stats_; }
   const VisionTimings& timings() const { return timings_; }
@@ -96,6 +103,8 @@ class VisionMeasurementSource final : public MeasurementSource {
   std::mt19937_64 rng_;
   std::ostream* log_;
   double last_t_ = -1;
+  bool full_frames_ = false;
+  std::unique_ptr<BackgroundWorker> worker_;  ///< perceives while the next frame renders
 };
 
 /// summary.json's "vision" block: per robot measurement errors (bias, RMS, max of phi
