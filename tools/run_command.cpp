@@ -171,7 +171,8 @@ Command add_run_command(CLI::App& app) {
     if (model.measurement == sim::MeasurementKind::vision) {
       vision_log.open(out / "vision.csv");
       if (!vision_log) throw std::runtime_error((out / "vision.csv").string() + ": cannot write");
-      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log);
+      // The video shows what the cameras see, not only what perception read.
+      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log, /*full_frames=*/!opt->no_video);
       vision = v.get();
       source = std::move(v);
     } else {
@@ -180,7 +181,6 @@ Command add_run_command(CLI::App& app) {
     }
     std::unique_ptr<VisionVideo> video;
     if (vision && !opt->no_video) {
-      vision->render_full_frames();  // the video shows what the cameras see, not what perception read
       video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision);
       observers.add(*video);
     }

@@ -210,12 +210,38 @@ cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
   return gray;
 }
 
+namespace {
+
+/// Whether `r` (clipped to the image) lies inside one of the drawn rectangles (none: the
+/// whole image is drawn).
+bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size& image) {
+  if (drawn.empty()) return true;
+  r &= cv::Rect(cv::Point(0, 0), image);
+  if (r.area() <= 0) return true;
+  for (const cv::Rect& d : drawn)
+    if ((r & d) == r) return true;
+  return false;
+}
+
+}  // namespace
+
 Measurement TargetPerception::process(const Frame& frame) {
   const cv::Mat gray = checked_gray(frame);
   const Intrinsics& K = camera_.intrinsics;
   const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
   Measurement m;
   m.time = frame.time;
+  // What a frame that turns out to need the whole image must leave as it found it.
+  const std::int64_t frames_since_tags_before = frames_since_tags_;
+  const bool retry_full_frame_before = retry_full_frame_;
+  auto needs_full_frame = [&] {
+    frames_since_tags_ = frames_since_tags_before;
+    retry_full_frame_ = retry_full_frame_before;
+    Measurement none;
+    none.time = frame.time;
+    none.needs_full_frame = true;
+    return none;
+  };
 
   const std::optional<TargetGeometry> predicted = predicted_track(frame.time);
 
@@ -226,6 +252,8 @@ Measurement TargetPerception::process(const Frame& frame) {
   if (run_tags) {
     frames_since_tags_ = 0;
     const cv::Rect roi = track_ && !retry_full_frame_ ? predicted_region(R_WC, *predicted) : cv::Rect();
+    if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
+      return needs_full_frame();
     retry_full_frame_ = false;
     m.tags = detector_.detect(gray, roi);
     m.tags_searched = true;
@@ -258,7 +286,8 @@ Measurement TargetPerception::process(const Frame& frame) {
     geometry = *predicted;
     m.tracked = true;
   }
-  m = measure(gray, R_WC, *geometry, m);
+  m = measure(gray, R_WC, *geometry, m, frame.drawn);
+  if (m.needs_full_frame) return needs_full_frame();
   if (m.valid) {
     TargetGeometry next = *geometry;
     const double rho = target_.radius / std::sin(m.beta);
@@ -300,17 +329,27 @@ std::optional<TargetGeometry> TargetPerception::predicted_track(double time) con
 }
 
 std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, double time) const {
-  // The same decisions as process(): tags (full frame or region) read where they like.
-  if (!track_ || retry_full_frame_ || frames_since_tags_ + 1 >= options_.tag_interval) return {};
-  // A tracked frame reads only its two edge searches (measure() with m.tracked).
+  // The same decisions as process(): without a track, or after a failed frame, the tags
+  // are searched on the whole image.
+  if (!track_ || retry_full_frame_) return {};
+  const Eigen::Matrix3d R_WC = camera_rotation(pose);
+  const TargetGeometry predicted = *predicted_track(time);
   EdgeSearch search[2];
-  if (!predict_silhouette(camera_, camera_rotation(pose), *predicted_track(time), target_.radius,
-                          options_.rim_margin_px, &search[0], &search[1]))
+  if (!predict_silhouette(camera_, R_WC, predicted, target_.radius, options_.rim_margin_px, &search[0], &search[1]))
     return {};
   const cv::Rect image(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
   std::vector<cv::Rect> reads;
+  const bool tags_due = frames_since_tags_ + 1 >= options_.tag_interval;
+  if (tags_due) {
+    // The tags on the target's region; then the edges where the tags put them (near the
+    // prediction, searched wide), or where the track does if no tag is read.
+    const cv::Rect region = predicted_region(R_WC, predicted);
+    if (region.area() <= 0) return {};  // the detector would take the whole image
+    reads.push_back(region);
+  }
+  const double width_px = std::abs(search[1].u0 - search[0].u0);
   for (const EdgeSearch& s : search) {
-    const cv::Rect r = find_edge_footprint(camera_, s, options_.edges) & image;
+    const cv::Rect r = find_edge_footprint(camera_, s, planned_edge_reach(!tags_due, width_px)) & image;
     if (r.area() > 0) reads.push_back(r);
   }
   // Nothing to read (both edges off the image): the frame is measured as cut; any
@@ -326,8 +365,23 @@ Measurement TargetPerception::process_with_prior(const Frame& frame, const Targe
   return measure(gray, camera_rotation(frame.pose), geometry, m);
 }
 
+EdgeOptions TargetPerception::first_pass_options(bool tracked, double width_px) const {
+  EdgeOptions o = options_.edges;
+  // From tags the range is known to a few percent: the first search is wider. A track
+  // predicts to a few pixels.
+  if (!tracked) o.search_half_width_px = std::clamp(static_cast<int>(0.12 * 0.5 * width_px), o.search_half_width_px, 40);
+  return o;
+}
+
+EdgeOptions TargetPerception::planned_edge_reach(bool tracked, double width_px) const {
+  EdgeOptions o = first_pass_options(tracked, width_px);
+  // The refined pass (after a wide first one) is centred on the line found inside it.
+  if (!tracked) o.search_half_width_px += std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+  return o;
+}
+
 Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
-                                      Measurement m) {
+                                      Measurement m, const std::vector<cv::Rect>& drawn) {
   const Intrinsics& K = camera_.intrinsics;
   EdgeSearch search[2];
   if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
@@ -365,11 +419,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
     const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
     if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) { cut = true; continue; }
-    EdgeOptions wide = options_.edges;
-    if (!m.tracked) {
-      // From tags: the range is known to a few percent; widen the first search.
-      const double half_width_px = 0.5 * width_px;
-      wide.search_half_width_px = std::clamp(static_cast<int>(0.12 * half_width_px), options_.edges.search_half_width_px, 40);
+    const EdgeOptions wide = first_pass_options(m.tracked, width_px);
+    if (!drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size())) {
+      m.needs_full_frame = true;
+      return m;
     }
     EdgeLine first = find_edge(gray, camera_, s, wide);
     // A track predicts to a few pixels: one pass is enough.
@@ -380,6 +433,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     refined.v_ref = first.v_ref;
     EdgeOptions narrow = options_.edges;
     narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+    if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
+      m.needs_full_frame = true;
+      return m;
+    }
     lines[k] = find_edge(gray, camera_, refined, narrow);
     lines[k].touches_border = lines[k].touches_border || first.touches_border;
   }

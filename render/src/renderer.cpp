@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -122,6 +123,8 @@ struct Renderer::Impl {
   cv::Mat warp_sample, warp_sum;
 
   explicit Impl(RendererOptions o) : options(o) {
+    if (options.rasterizer_threads >= 0)
+      setenv("LP_NUM_THREADS", std::to_string(options.rasterizer_threads).c_str(), /*overwrite=*/0);
     context = create_context(options.backend);
     gl.load(*context);
     surface_program = link(gl, shaders::kSurfaceVertex, shaders::kSurfaceFragment);
@@ -491,7 +494,7 @@ struct Renderer::Impl {
     return rects;
   }
 
-  cv::Mat render(const Scene& scene, const std::vector<cv::Rect>& regions) {
+  cv::Mat render(const Scene& scene, const std::vector<cv::Rect>& regions, bool gray) {
     validate(scene);
     context->make_current();
     const RenderTarget rt = warp_cache.render_target(scene.camera);
@@ -506,7 +509,7 @@ struct Renderer::Impl {
     const bool partial = !regions.empty() && !rt.distorted && !resolve_fbo;
     if (!partial) {
       issue(prepare(scene, rt, nullptr), nullptr);
-      return read_image(scene, rt);
+      return read_image(scene, rt, gray);
     }
     // Only the regions are drawn; the view (and so every pixel's value) is the full one.
     const cv::Rect image(0, 0, rt.K.width, rt.K.height);
@@ -517,13 +520,13 @@ struct Renderer::Impl {
     issue(prepare(scene, rt, &drawn), &drawn);
     gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
     readback.create(rt.K.height, rt.K.width, CV_8UC4);
-    cv::Mat out(rt.K.height, rt.K.width, CV_8UC3, cv::Scalar::all(0));
+    cv::Mat out(rt.K.height, rt.K.width, gray ? CV_8UC1 : CV_8UC3, cv::Scalar::all(0));
     gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
     gl.PixelStorei(GL_PACK_ROW_LENGTH, rt.K.width);
     for (const cv::Rect& r : clipped) {
       gl.ReadPixels(r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, readback.ptr(r.y, r.x));
       cv::Mat dst = out(r);
-      cv::cvtColor(readback(r), dst, cv::COLOR_RGBA2BGR);
+      cv::cvtColor(readback(r), dst, gray ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGBA2BGR);
     }
     gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
     gl.check("render regions");
@@ -531,7 +534,7 @@ struct Renderer::Impl {
   }
 
   /// Reads the drawn image back (resolving MSAA) and warps it through the distortion.
-  cv::Mat read_image(const Scene& scene, const RenderTarget& rt) {
+  cv::Mat read_image(const Scene& scene, const RenderTarget& rt, bool gray) {
     if (resolve_fbo) {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
       gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
@@ -551,8 +554,13 @@ struct Renderer::Impl {
     // RGBA is llvmpipe's own layout (a copy); BGRA costs it a per-pixel swizzle that is
     // slower than OpenCV's.
     gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
-    cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2BGR);
     gl.check("render");
+    // Grey straight from RGBA: the same weights and rounding as BGR2GRAY of the colour image.
+    if (gray && !rt.distorted) {
+      cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2GRAY);
+      return ideal;
+    }
+    cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2BGR);
     if (!rt.distorted) return ideal;
     const DistortionWarp& warp = warp_cache.get(scene.camera.model, rt);
     cv::Mat out;
@@ -566,15 +574,19 @@ struct Renderer::Impl {
       cv::add(warp_sum, warp_sample, warp_sum, cv::noArray(), CV_32F);
     }
     warp_sum.convertTo(out, CV_8U, 2.0 / static_cast<double>(warp.maps.size()));
+    if (gray) cv::cvtColor(out, out, cv::COLOR_BGR2GRAY);
     return out;
   }
 };
 
 Renderer::Renderer(RendererOptions options) : impl_(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
-cv::Mat Renderer::render(const Scene& scene) { return impl_->render(scene, {}); }
+cv::Mat Renderer::render(const Scene& scene) { return impl_->render(scene, {}, false); }
 cv::Mat Renderer::render(const Scene& scene, const std::vector<cv::Rect>& regions) {
-  return impl_->render(scene, regions);
+  return impl_->render(scene, regions, false);
+}
+cv::Mat Renderer::render_gray(const Scene& scene, const std::vector<cv::Rect>& regions) {
+  return impl_->render(scene, regions, true);
 }
 const RendererOptions& Renderer::options() const { return impl_->options; }
 std::string Renderer::description() const {

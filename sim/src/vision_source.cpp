@@ -63,19 +63,22 @@ nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double
                       {"phi_error", {{"bias", s.sum_phi / n}, {"rms", std::sqrt(s.sum2_phi / n)}, {"max", s.max_phi}}},
                       {"beta_error", {{"bias", s.sum_beta / n}, {"rms", std::sqrt(s.sum2_beta / n)}, {"max", s.max_beta}}}});
   }
+  // Rendering runs on the main thread; perception on the worker, overlapping it. The rest
+  // of the main thread's time: waiting for the last robot's perception, control, logs.
   const VisionTimings& t = source.timings();
-  const double other = std::max(0.0, wall_time_s - t.render_s - t.perception_s);
+  const double other = std::max(0.0, wall_time_s - t.render_s);
   std::ostringstream share;
   share.precision(3);
-  share << "render " << t.render_s << " s, perception " << t.perception_s << " s, control and the rest " << other
-        << " s";
+  share << "render " << t.render_s << " s (main thread), perception " << t.perception_s
+        << " s (worker thread, overlapping), the rest of the main thread " << other << " s";
   return {{"robots", robots},
           {"time_split",
            {{"images", t.images},
             {"render_s", t.render_s},
             {"perception_s", t.perception_s},
-            {"control_and_other_s", other},
+            {"main_thread_other_s", other},
             {"images_rendered_in_regions", t.region_images},
+            {"images_rerendered_whole", t.full_rerenders},
             {"render_ms_per_image", t.images ? 1e3 * t.render_s / t.images : 0.0},
             {"perception_ms_per_image", t.images ? 1e3 * t.perception_s / t.images : 0.0},
             {"share_text", share.str()}}}};
@@ -95,9 +98,22 @@ void check_field_of_view(const Model& model) {
   }
 }
 
-VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log)
+namespace {
+
+/// Region frames are small: llvmpipe draws them fastest on the calling thread, while the
+/// perception worker has the other core (9.3x against 8.5x real time with its threads).
+render::RendererOptions loop_renderer_options(const Model& model, bool full_frames) {
+  render::RendererOptions o = model.vision.renderer;
+  if (model.vision.loop.render_regions && !full_frames) o.rasterizer_threads = 0;
+  return o;
+}
+
+}  // namespace
+
+VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log, bool full_frames)
     : model_(model),
-      renderer_(model.vision.renderer),
+      full_frames_(full_frames),
+      renderer_(loop_renderer_options(model, full_frames)),
       rng_(model.seed * 0x9E3779B97F4A7C15ull + 7),
       log_(log),
       worker_(std::make_unique<BackgroundWorker>()) {
@@ -132,6 +148,8 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
 
 VisionMeasurementSource::~VisionMeasurementSource() = default;
 
+
+
 void VisionMeasurementSource::measure(const Model& model, const State& state, std::vector<Measurement>& out) {
   const VisionLoopSpec& loop = model.vision.loop;
   const int n = model.n();
@@ -146,11 +164,51 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
 
   // Phase 1, per robot: the frame is rendered here, and perceived on the worker thread
-  // while the next robot's frame renders (each robot has its own perceiver, and robot
-  // i + 1's view does not depend on robot i's measurement: the pans move after all).
-  std::vector<cv::Mat> grays(n);
-  std::vector<perception::Measurement> perceived(n);
-  std::vector<double> perception_s(n, 0.0);
+  // while the next robot's frame renders. Robots are independent within a frame: each has
+  // its own perceiver, and robot i + 1's view does not depend on robot i's measurement
+  // (the pans move after all are measured). The random draws stay in robot order.
+  // (Two workers each rendering and perceiving whole robots, with a renderer each, was
+  // tried: slower, 8.0-8.5x against 9.3x, the two llvmpipe contexts contending.)
+  struct Job {
+    perception::CameraPose pose;
+    cv::Mat gray;
+    std::vector<cv::Rect> drawn;
+    perception::Measurement measured;
+    double render_s = 0, perception_s = 0;
+    bool rerendered = false;
+  };
+  std::vector<Job> jobs(n);
+  auto render_frame = [&](int i, const std::vector<cv::Rect>& regions, bool blank) {
+    Job& job = jobs[i];
+    const auto r0 = std::chrono::steady_clock::now();
+    if (blank) {
+      // The lens covered (or the target hidden): a frame with nothing in it.
+      job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width,
+                         CV_8UC1, cv::Scalar(0));
+    } else {
+      const render::Scene scene = render::camera_view(world, i, model.vision.mount, pan_[i]);
+      if (model.vision.degradations.any()) {
+        const cv::Mat bgr = render::degrade(renderer_.render(scene), model.vision.degradations,
+                                            model.seed + 1000003ull * stats_[i].frames + i);
+        cv::cvtColor(bgr, job.gray, cv::COLOR_BGR2GRAY);
+      } else {
+        job.gray = renderer_.render_gray(scene, regions);
+      }
+    }
+    job.drawn = regions;
+    job.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+  };
+  auto perceive = [&jobs, t, this](int i) {
+    Job& job = jobs[i];
+    const auto p0 = std::chrono::steady_clock::now();
+    perception::Frame frame;
+    frame.image = job.gray;
+    frame.time = t;
+    frame.pose = job.pose;
+    frame.drawn = job.drawn;
+    job.measured = perception_[i]->process(frame);
+    job.perception_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
+  };
   for (int i = 0; i < n; ++i) {
     VisionRobotStats& st = stats_[i];
     ++st.frames;
@@ -159,9 +217,7 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     // What the robot's compass and pan encoder report: the truth plus their noise.
     const double heading = state.pose[i].z() + loop.heading_noise * gauss(rng_);
     const double pan = pan_[i] + loop.pan_noise * gauss(rng_);
-    const perception::CameraPose pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
-    cv::Mat& gray = grays[i];
-    const auto r0 = std::chrono::steady_clock::now();
+    jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
     // A camera inside the target or another robot's body sees nothing (and the
     // renderer refuses such a scene): a blank frame, counted.
     const Eigen::Vector2d p_s = sensor_point(state.pose[i], model.sensor_offset);
@@ -169,51 +225,33 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     for (int j = 0; j < n; ++j)
       inside |= j != i && (p_s - state.pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
     if (inside) ++st.inside_target;
-    if (blind || inside) {
-      // The lens covered (or the target hidden): a frame with nothing in it.
-      gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width, CV_8UC1,
-                     cv::Scalar(0));
-      st.blind_frames += blind;
-    } else {
-      // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
-      std::vector<cv::Rect> regions;
-      if (loop.render_regions && !full_frames_ && !model.vision.degradations.any())
-        regions = perception_[i]->planned_reads(pose, t);
-      timings_.region_images += !regions.empty();
-      cv::Mat bgr = renderer_.render(render::camera_view(world, i, model.vision.mount, pan_[i]), regions);
-      if (model.vision.degradations.any())
-        bgr = render::degrade(bgr, model.vision.degradations, model.seed + 1000003ull * st.frames + i);
-      if (regions.empty()) {
-        cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-      } else {  // the rest is black: convert only what was drawn
-        gray = cv::Mat(bgr.size(), CV_8UC1, cv::Scalar(0));
-        for (const cv::Rect& r : regions) {
-          cv::Mat dst = gray(r);
-          cv::cvtColor(bgr(r), dst, cv::COLOR_BGR2GRAY);
-        }
-      }
-    }
-    timings_.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-    ++timings_.images;
-    auto job = [this, i, t, pose, &grays, &perceived, &perception_s] {
-      const auto p0 = std::chrono::steady_clock::now();
-      perception::Frame frame;
-      frame.image = grays[i];
-      frame.time = t;
-      frame.pose = pose;
-      perceived[i] = perception_[i]->process(frame);
-      perception_s[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
-    };
-    worker_->submit(job);
+    st.blind_frames += blind;
+    // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
+    std::vector<cv::Rect> regions;
+    if (!blind && !inside && loop.render_regions && !full_frames_ && !model.vision.degradations.any())
+      regions = perception_[i]->planned_reads(jobs[i].pose, t);
+    timings_.region_images += !regions.empty();
+    render_frame(i, regions, blind || inside);
+    worker_->submit([&perceive, i] { perceive(i); });
   }
   worker_->wait();
+  // The tags put an edge outside the drawn regions: the whole image after all.
+  for (int i = 0; i < n; ++i)
+    if (jobs[i].measured.needs_full_frame) {
+      jobs[i].rerendered = true;
+      render_frame(i, {}, false);
+      perceive(i);
+    }
 
   // Phase 2, per robot in order: what the measurements do (deterministic whatever ran where).
   for (int i = 0; i < n; ++i) {
     VisionRobotStats& st = stats_[i];
-    perception::Measurement& pm = perceived[i];
-    const cv::Mat& gray = grays[i];
-    timings_.perception_s += perception_s[i];
+    perception::Measurement& pm = jobs[i].measured;
+    const cv::Mat& gray = jobs[i].gray;
+    timings_.render_s += jobs[i].render_s;
+    timings_.perception_s += jobs[i].perception_s;
+    ++timings_.images;
+    timings_.full_rerenders += jobs[i].rerendered;
     ++st.status[static_cast<std::size_t>(pm.status)];
     for (const VisionFault& f : loop.faults)
       if (pm.valid && active(f, VisionFault::Kind::wrong_detection, i, t)) {

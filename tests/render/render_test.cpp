@@ -351,6 +351,22 @@ TEST(Regions, InsideTheRegionsThePixelsAreTheFullImagesAndOutsideBlack) {
   }
 }
 
+TEST(Regions, GreyRenderingIsTheColourImageConverted) {
+  const std::vector<Scene> scenes = region_scenes();
+  const std::vector<cv::Rect> regions{{150, 60, 90, 300}, {400, 100, 60, 200}};
+  for (Antialiasing aa : {Antialiasing::analytic, Antialiasing::msaa4}) {
+    Renderer r({Backend::osmesa, aa});
+    for (std::size_t i = 0; i < scenes.size(); ++i)
+      for (const auto& set : {std::vector<cv::Rect>{}, regions}) {
+        cv::Mat expected;
+        cv::cvtColor(r.render(scenes[i], set), expected, cv::COLOR_BGR2GRAY);
+        const cv::Mat gray = r.render_gray(scenes[i], set);
+        ASSERT_EQ(gray.type(), CV_8UC1);
+        EXPECT_EQ(cv::norm(gray, expected, cv::NORM_INF), 0.0) << "view " << i << " " << antialiasing_name(aa);
+      }
+  }
+}
+
 TEST(Ground, BoxesMustNotDipBelowIt) {
   // The ground is drawn without depth (nothing may be below it): a box that dips under
   // is refused, one standing on it is drawn.

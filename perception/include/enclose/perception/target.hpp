@@ -53,6 +53,8 @@ struct Frame {
   cv::Mat image;  ///< 8-bit grey or BGR
   double time = 0.0;
   CameraPose pose;
+  /// Where the image holds pixels (region-of-interest readout); empty: everywhere.
+  std::vector<cv::Rect> drawn;
 };
 
 enum class MeasurementStatus : std::uint8_t {
@@ -79,6 +81,9 @@ struct Measurement {
   EdgeLine left, right;
   std::vector<TagDetection> tags;  ///< every tag detected this frame (target's and others)
   bool tags_searched = false;      ///< the tag detector ran on this frame
+  /// The frame's drawn regions miss pixels this measurement needs: nothing was
+  /// measured, the perceiver is as it was before the call; process the whole image.
+  bool needs_full_frame = false;
 };
 
 struct PerceptionOptions {
@@ -126,10 +131,12 @@ class TargetPerception {
   Measurement process_with_prior(const Frame& frame, const TargetGeometry& geometry);
 
   /// The image rectangles the next process() of a frame taken at `time` with `pose`
-  /// will read (clipped to the image), or an empty list when it may read anywhere:
-  /// acquiring, after a failed frame, or when the tags are due. An image right inside
-  /// the rectangles gives the same measurement as the whole image, so a renderer may
-  /// draw only them (region-of-interest readout).
+  /// will read (clipped to the image), or an empty list when it may read anywhere
+  /// (acquiring, or after a failed frame). An image right inside the rectangles gives
+  /// the same measurement as the whole image, so a renderer may draw only them
+  /// (region-of-interest readout; pass them as Frame::drawn). When the tags are due,
+  /// where the edges will be is known only from the tags: if they land outside,
+  /// process() says so (Measurement::needs_full_frame) instead of measuring.
   std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const;
 
   void reset();
@@ -140,8 +147,13 @@ class TargetPerception {
  private:
   /// The frame as 8-bit grey, checked against the calibration's image size.
   cv::Mat checked_gray(const Frame& frame) const;
+  /// `drawn`: Frame::drawn; an edge search reaching outside it sets needs_full_frame.
   Measurement measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
-                      Measurement m);
+                      Measurement m, const std::vector<cv::Rect>& drawn = {});
+  /// The edge options measure() uses for the first pass of an edge.
+  EdgeOptions first_pass_options(bool tracked, double width_px) const;
+  /// Options whose footprint holds both passes when the edge lies where predicted.
+  EdgeOptions planned_edge_reach(bool tracked, double width_px) const;
   std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
                                                    const Eigen::Matrix3d& R_WC) const;
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;

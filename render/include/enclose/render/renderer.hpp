@@ -40,6 +40,12 @@ struct RendererOptions {
   /// shader on every pixel of each cylinder's bounding rectangle, the reference the
   /// tiling is tested against.
   bool shader_regions = true;
+  /// llvmpipe's rasterizer threads (LP_NUM_THREADS), set for the process unless the
+  /// environment already sets it. Mesa reads it once, when the process's first context
+  /// is created, so it only takes effect there. -1: Mesa's default (one per core); 0:
+  /// draw on the calling thread (no hand-over to worker threads: faster for small
+  /// regions while another thread uses the other core). The pixels are the same.
+  int rasterizer_threads = -1;
 };
 
 /// Owns one GL context and its resources; renders cameras one after another (one
@@ -60,6 +66,9 @@ class Renderer {
   /// camera with distortion (whose warp mixes pixels across the regions' borders) or
   /// msaa4 renders the whole image.
   cv::Mat render(const Scene& scene, const std::vector<cv::Rect>& regions);
+  /// As render(scene, regions), as 8-bit grey (CV_8UC1): the same pixels as
+  /// cv::cvtColor(render(...), COLOR_BGR2GRAY), one conversion cheaper.
+  cv::Mat render_gray(const Scene& scene, const std::vector<cv::Rect>& regions = {});
 
   const RendererOptions& options() const;
   /// GL_RENDERER and GL_VERSION of the context, for reports.

@@ -51,22 +51,21 @@ struct VisionTimings {
   double render_s = 0, perception_s = 0;
   std::int64_t images = 0;
   std::int64_t region_images = 0;  ///< of those, rendered only where perception reads
+  std::int64_t full_rerenders = 0; ///< ... whose tags put an edge outside: rendered again whole
 };
 
 class VisionMeasurementSource final : public MeasurementSource {
  public:
   /// `log` (optional) receives vision.csv: one row per robot and frame, measured and true.
-  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr);
+  /// `full_frames`: every camera renders whole images, whatever measurement.render says
+  /// (for a video of what the cameras see).
+  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr, bool full_frames = false);
   ~VisionMeasurementSource() override;
 
   void measure(const Model& model, const State& state, std::vector<Measurement>& out) override;
   /// The neighbours' bearings as received, extrapolated to t with the rate each
   /// message carries (link.compensate), at most link.timeout past the measurement.
   const std::vector<Measurement>* communicated(double t) override;
-
-  /// From now on every camera renders whole images, whatever measurement.render says
-  /// (for a video of what the cameras see).
-  void render_full_frames() { full_frames_ = true; }
 
   const std::vector<VisionRobotStats>& stats() const { return stats_; }
   const VisionTimings& timings() const { return timings_; }
@@ -83,6 +82,7 @@ class VisionMeasurementSource final : public MeasurementSource {
     Measurement m;
   };
   const Model& model_;
+  bool full_frames_;
   render::Renderer renderer_;
   std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one tracker per camera
   std::vector<double> pan_;
@@ -103,8 +103,9 @@ class VisionMeasurementSource final : public MeasurementSource {
   std::mt19937_64 rng_;
   std::ostream* log_;
   double last_t_ = -1;
-  bool full_frames_ = false;
-  std::unique_ptr<BackgroundWorker> worker_;  ///< perceives while the next frame renders
+  /// Perceives robot i's frame while robot i + 1's renders; declared last, so that its
+  /// thread is gone before anything a job uses.
+  std::unique_ptr<BackgroundWorker> worker_;
 };
 
 /// summary.json's "vision" block: per robot measurement errors (bias, RMS, max of phi
