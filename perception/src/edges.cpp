@@ -307,7 +307,8 @@ int profile_half_width(const EdgeOptions& o) {
 cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   const Intrinsics& K = camera.intrinsics;
   // The predicted line (a curve once distorted) sampled densely over its rows; each read
-  // row spans the profile's half width around it, and Canny's Sobel one pixel more.
+  // row spans the profile's half width around the rounded column, Canny's Sobel one
+  // pixel more.
   double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
   constexpr int kSamples = 32;
   for (int k = 0; k <= kSamples; ++k) {
@@ -319,7 +320,7 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
     }
     u0 = std::min(u0, p.x()), u1 = std::max(u1, p.x()), v0 = std::min(v0, p.y()), v1 = std::max(v1, p.y());
   }
-  const int pad_u = profile_half_width(o) + 3, pad_v = 4;
+  const int pad_u = profile_half_width(o) + 2, pad_v = 4;
   const int x0 = static_cast<int>(std::floor(u0)) - pad_u, x1 = static_cast<int>(std::ceil(u1)) + pad_u;
   const int y0 = static_cast<int>(std::floor(v0)) - pad_v, y1 = static_cast<int>(std::ceil(v1)) + pad_v;
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
