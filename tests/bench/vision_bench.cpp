@@ -94,7 +94,7 @@ void BM_VisionLoop(benchmark::State& state) {
   state.counters["rerendered_whole"] = static_cast<double>(sum.rerenders) / runs;
   state.SetLabel(model.vision.loop.render_regions ? "render: regions" : "render: full");
 }
-BENCHMARK(BM_VisionLoop)->Args({5, 1})->Args({5, 0})->Unit(benchmark::kSecond)->Iterations(2)->UseManualTime();
+BENCHMARK(BM_VisionLoop)->Args({20, 1})->Args({20, 0})->Unit(benchmark::kSecond)->Iterations(2)->UseManualTime();
 
 }  // namespace
 

@@ -284,6 +284,52 @@ TEST(Perception, FollowsTheTargetWhenNoTagIsReadable) {
   EXPECT_NEAR(m.beta, truth.beta, 3e-4);
 }
 
+TEST(Perception, PlannedReadsGiveTheWholeImagesMeasurement) {
+  // Region-of-interest readout: a perceiver fed only the rectangles it planned to read
+  // measures exactly what one fed whole images does, tag frames included.
+  render::Renderer r;
+  View v = basic_view(3.5);
+  perception::PerceptionOptions options;
+  options.tag_interval = 3;
+  perception::TargetPerception whole(v.mount.model, perception::TargetSpec{}, options);
+  perception::TargetPerception partial(v.mount.model, perception::TargetSpec{}, options);
+  int partial_frames = 0;
+  for (int k = 0; k < 12; ++k) {
+    const double t = k / 30.0;
+    v.world.robot_poses[0].y() = 0.03 * k;  // the view drifts
+    const perception::Frame full = frame_of(r, v, t);
+    const perception::Measurement a = whole.process(full);
+    perception::Frame part = full;
+    part.drawn = partial.planned_reads(full.pose, t);
+    partial_frames += !part.drawn.empty();
+    part.image = r.render_gray(v.scene(), part.drawn);
+    perception::Measurement b = partial.process(part);
+    if (b.needs_full_frame) b = partial.process(full);
+    ASSERT_TRUE(a.valid) << k;
+    EXPECT_EQ(a.status, b.status) << k;
+    EXPECT_EQ(a.phi, b.phi) << k;
+    EXPECT_EQ(a.beta, b.beta) << k;
+    EXPECT_EQ(a.tracked, b.tracked) << k;
+  }
+  EXPECT_EQ(partial_frames, 11);  // all but the first (acquisition on the whole image)
+
+  // Regions that miss what the frame needs: nothing measured, the perceiver untouched.
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, options);
+  perception::TargetPerception q(v.mount.model, perception::TargetSpec{}, options);
+  ASSERT_TRUE(p.process(frame_of(r, v, 0.0)).valid);
+  ASSERT_TRUE(q.process(frame_of(r, v, 0.0)).valid);
+  perception::Frame next = frame_of(r, v, 1 / 30.0);
+  next.drawn = {{0, 0, 1, 1}};
+  const perception::Measurement refused = p.process(next);
+  EXPECT_TRUE(refused.needs_full_frame);
+  EXPECT_FALSE(refused.valid);
+  next.drawn.clear();
+  const perception::Measurement after = p.process(next), reference = q.process(next);
+  EXPECT_EQ(after.phi, reference.phi);
+  EXPECT_EQ(after.beta, reference.beta);
+  EXPECT_EQ(after.status, reference.status);
+}
+
 TEST(Perception, WrongSizedFrameIsRefused) {
   perception::CameraModel cam;
   perception::TargetPerception p(cam, perception::TargetSpec{});
