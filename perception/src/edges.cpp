@@ -302,10 +302,16 @@ int profile_half_width(const EdgeOptions& o) {
   return o.search_half_width_px + o.transition_half_width_px + o.flank_px + 2;
 }
 
+/// An undistorted pixel position (u, v) in the distorted image.
+Eigen::Vector2d distorted_pixel(const CameraModel& camera, double u, double v) {
+  if (!camera.distortion.any()) return {u, v};
+  const Intrinsics& K = camera.intrinsics;
+  return camera.project({(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0});
+}
+
 }  // namespace
 
 cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
-  const Intrinsics& K = camera.intrinsics;
   // The predicted line (a curve once distorted) sampled densely over its rows; each read
   // row spans the profile's half width around the rounded column, Canny's Sobel one
   // pixel more.
@@ -313,11 +319,7 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
   constexpr int kSamples = 32;
   for (int k = 0; k <= kSamples; ++k) {
     const double v = search.v_begin + (search.v_end - search.v_begin) * k / kSamples;
-    Eigen::Vector2d p(search.u0 + search.slope * (v - search.v_ref), v);
-    if (camera.distortion.any()) {
-      const Eigen::Vector2d xd = camera.distort({(p.x() - K.cx) / K.fx, (p.y() - K.cy) / K.fy});
-      p = {K.fx * xd.x() + K.cx, K.fy * xd.y() + K.cy};
-    }
+    const Eigen::Vector2d p = distorted_pixel(camera, search.u0 + search.slope * (v - search.v_ref), v);
     u0 = std::min(u0, p.x()), u1 = std::max(u1, p.x()), v0 = std::min(v0, p.y()), v1 = std::max(v1, p.y());
   }
   const int pad_u = profile_half_width(o) + 2, pad_v = 4;
@@ -331,18 +333,14 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   EdgeLine line;
   const Intrinsics& K = camera.intrinsics;
   const bool distorted = camera.distortion.any();
-  const int W = o.search_half_width_px, margin = o.transition_half_width_px + o.flank_px + 2;
+  const int W = o.search_half_width_px;
   const int half = profile_half_width(o);
   std::vector<float> profile(2 * half + 1);
 
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Mat canny_map;
   cv::Rect canny_roi;
-  auto to_distorted = [&](double u, double v) {
-    if (!distorted) return Eigen::Vector2d(u, v);
-    const Eigen::Vector2d xd = camera.distort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});
-    return Eigen::Vector2d(K.fx * xd.x() + K.cx, K.fy * xd.y() + K.cy);
-  };
+  auto to_distorted = [&](double u, double v) { return distorted_pixel(camera, u, v); };
   auto to_undistorted = [&](double u, double v) {
     if (!distorted) return Eigen::Vector2d(u, v);
     const Eigen::Vector2d xy = camera.undistort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});
@@ -377,7 +375,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
     last_row = row;
     ++line.rows_searched;
     const int c = static_cast<int>(std::lround(pd.x()));
-    if (c - W - margin < 0 || c + W + margin >= gray.cols) line.touches_border = true;
+    if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
     double u_found = 0, contrast = 0;
     if (o.method == EdgeMethod::canny) {
       if (canny_map.empty()) continue;

@@ -248,10 +248,10 @@ Measurement TargetPerception::process(const Frame& frame) {
   // Tags: on the full frame to acquire (or after a failed tracked frame), on the
   // target's region now and then to confirm.
   std::optional<TargetGeometry> geometry;
-  const bool run_tags = !track_ || retry_full_frame_ || ++frames_since_tags_ >= options_.tag_interval;
+  const bool run_tags = tags_due_next();
+  frames_since_tags_ = run_tags ? 0 : frames_since_tags_ + 1;
   if (run_tags) {
-    frames_since_tags_ = 0;
-    const cv::Rect roi = track_ && !retry_full_frame_ ? predicted_region(R_WC, *predicted) : cv::Rect();
+    const cv::Rect roi = tags_on_whole_frame() ? cv::Rect() : predicted_region(R_WC, *predicted);
     if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
       return needs_full_frame();
     retry_full_frame_ = false;
@@ -331,7 +331,7 @@ std::optional<TargetGeometry> TargetPerception::predicted_track(double time) con
 std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, double time) const {
   // The same decisions as process(): without a track, or after a failed frame, the tags
   // are searched on the whole image.
-  if (!track_ || retry_full_frame_) return {};
+  if (tags_on_whole_frame()) return {};
   const Eigen::Matrix3d R_WC = camera_rotation(pose);
   const TargetGeometry predicted = *predicted_track(time);
   EdgeSearch search[2];
@@ -339,7 +339,7 @@ std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, do
     return {};
   const cv::Rect image(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
   std::vector<cv::Rect> reads;
-  const bool tags_due = frames_since_tags_ + 1 >= options_.tag_interval;
+  const bool tags_due = tags_due_next();
   if (tags_due) {
     // The tags on the target's region; then the edges where the tags put them (near the
     // prediction, searched wide), or where the track does if no tag is read.

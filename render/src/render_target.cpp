@@ -145,10 +145,7 @@ class TileGrid {
   int edge_x(int col) const { return col < cols_ ? std::max(clip_x0_, x0_ + col * kTile) : x1_; }
   int edge_y(int row) const { return row < rows_ ? std::max(clip_y0_, y0_ + row * kTile) : y1_; }
   /// Window-coordinate bounds of a tile, clipped to the proxy rectangle.
-  std::array<int, 4> tile(int col, int row) const {
-    return {std::max(clip_x0_, x0_ + col * kTile), std::max(clip_y0_, y0_ + row * kTile),
-            std::min(x1_, x0_ + (col + 1) * kTile), std::min(y1_, y0_ + (row + 1) * kTile)};
-  }
+  std::array<int, 4> tile(int col, int row) const { return {edge_x(col), edge_y(row), edge_x(col + 1), edge_y(row + 1)}; }
 
  private:
   int x0_, y0_, x1_, y1_, clip_x0_, clip_y0_, cols_, rows_;
@@ -195,7 +192,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
                                          const Eigen::Vector3d& line_right) {
   const int px0 = static_cast<int>(proxy[0]), py0 = static_cast<int>(proxy[1]);
   const int px1 = static_cast<int>(proxy[2]), py1 = static_cast<int>(proxy[3]);
-  const std::vector<ShaderRegion> whole{{px0, py0, px1, py1, true, !c.tags.ids.empty(), false}};
+  const std::vector<ShaderRegion> whole{ShaderRegion::full_shader(px0, py0, px1, py1, c)};
   const Eigen::Isometry3d T_WC = T_CW.inverse();
   const Eigen::Vector3d eye = T_WC.translation();
   const Eigen::Vector2d to_eye = eye.head<2>() - c.center_W;

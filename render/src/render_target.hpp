@@ -45,13 +45,27 @@ struct ShaderRegion {
   std::size_t variant() const {
     return (interior ? 4 : static_cast<std::size_t>(rims) * 2) + static_cast<std::size_t>(tags);
   }
+  static constexpr std::size_t kVariants = 6;
+  /// The flags of variant `v` (the inverse of variant()), on an empty rectangle.
+  static ShaderRegion of_variant(std::size_t v) {
+    ShaderRegion r;
+    r.interior = v >= 4;
+    r.rims = !r.interior && v >= 2;
+    r.tags = v % 2 == 1;
+    return r;
+  }
+  /// Every variant's work: the full shader (the reference, and the fallback).
+  static ShaderRegion full_shader(int x0, int y0, int x1, int y1, const Cylinder& c) {
+    return {x0, y0, x1, y1, true, !c.tags.ids.empty(), false};
+  }
 };
 
 /// Splits a cylinder's proxy rectangle (or any window inside it) into 8 x 8 pixel tiles
 /// (on the window's 8-pixel grid) so that the expensive
 /// shader variants run only where rims or tags are. Tiles that no pixel of the cylinder
 /// reaches (beyond a silhouette line, or above or below the solid with no rim near) are
-/// dropped; runs of equal tiles along a tile row are merged. `line_left` / `line_right`:
+/// dropped; runs of equal tiles along a tile row are merged, then equal runs in
+/// consecutive rows. `line_left` / `line_right`:
 /// the silhouette lines in pixels, positive inside (as the shader gets them). When a rim
 /// or tag crosses the near plane the whole rectangle is one region with every variant.
 std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,

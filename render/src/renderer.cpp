@@ -110,7 +110,7 @@ struct Renderer::Impl {
   GLuint surface_program = 0;
   std::unique_ptr<Uniforms> surface_uniforms;
   /// Cylinder shader variants, indexed by ShaderRegion::variant().
-  static constexpr std::size_t kVariants = 6;
+  static constexpr std::size_t kVariants = ShaderRegion::kVariants;
   std::array<GLuint, kVariants> cylinder_programs{};
   std::array<std::unique_ptr<Uniforms>, kVariants> cylinder_uniforms;
   GLuint vao = 0, surface_vbo = 0, cylinder_vbo = 0;
@@ -129,10 +129,10 @@ struct Renderer::Impl {
     gl.load(*context);
     surface_program = link(gl, shaders::kSurfaceVertex, shaders::kSurfaceFragment);
     for (std::size_t v = 0; v < kVariants; ++v) {
-      const bool interior = v >= 4;
-      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(interior ? 0 : v / 2) +
-                                 "\n#define TAGS " + std::to_string(v % 2) + "\n#define INTERIOR " +
-                                 std::to_string(interior ? 1 : 0) + "\n" + shaders::kCylinderFragment;
+      const ShaderRegion needs = ShaderRegion::of_variant(v);
+      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(needs.rims) + "\n#define TAGS " +
+                                 std::to_string(needs.tags) + "\n#define INTERIOR " + std::to_string(needs.interior) +
+                                 "\n" + shaders::kCylinderFragment;
       cylinder_programs[v] = link(gl, shaders::kCylinderVertex, source.c_str());
       cylinder_uniforms[v] = std::make_unique<Uniforms>(gl, cylinder_programs[v]);
     }
@@ -230,8 +230,8 @@ struct Renderer::Impl {
     gl.Uniform1f(u["u_ambient"], static_cast<float>(L.ambient));
   }
 
-  /// Everything a frame draws, built once on the CPU and uploaded once: a
-  /// region-of-interest frame issues it once per region.
+  /// Everything a frame draws, built and uploaded once (prepare), then issued (issue):
+  /// a region-of-interest frame issues the ground and boxes once per region.
   struct CylinderDraw {
     const Cylinder* cylinder;
     Eigen::Vector3d eye_rel, line_l, line_r;
@@ -402,7 +402,7 @@ struct Renderer::Impl {
       std::vector<ShaderRegion> regions;
       for (const cv::Rect& w : windows) {
         if (!options.shader_regions) {
-          regions.push_back({w.x, w.y, w.x + w.width, w.y + w.height, true, !c->tags.ids.empty(), false});
+          regions.push_back(ShaderRegion::full_shader(w.x, w.y, w.x + w.width, w.y + w.height, *c));
           continue;
         }
         const std::array<double, 4> window{static_cast<double>(w.x), static_cast<double>(w.y),
@@ -432,12 +432,12 @@ struct Renderer::Impl {
     gl.EnableVertexAttribArray(0);
     for (const CylinderDraw& d : draws.cylinders) {
       gl.UseProgram(cylinder_programs[d.variant]);
-      const bool interior = d.variant >= 4, tags = d.variant % 2 == 1;
-      set_cylinder_uniforms(*cylinder_uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r, tags);
+      const ShaderRegion needs = ShaderRegion::of_variant(d.variant);
+      set_cylinder_uniforms(*cylinder_uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r, needs.tags);
       // Interior pixels are opaque: blending them would only cost the read of what is behind.
-      if (interior) gl.Disable(GL_BLEND);
+      if (needs.interior) gl.Disable(GL_BLEND);
       gl.DrawArrays(GL_TRIANGLES, d.first, d.count);
-      if (interior) gl.Enable(GL_BLEND);
+      if (needs.interior) gl.Enable(GL_BLEND);
     }
   }
 
@@ -451,7 +451,7 @@ struct Renderer::Impl {
   /// Clears and draws the frame. `regions` (disjoint, or null for the whole image):
   /// the ground and boxes are drawn once per region within its scissor rectangle; the
   /// cylinders' quads were clipped to the regions by prepare(). (Scissoring the
-  /// cylinders instead cost llvmpipe four times as much per pixel.)
+  /// cylinders instead cost 0.34 ms against 0.19 ms for a 40 x 200 strip of the target.)
   void issue(const FrameDraws& draws, const std::vector<cv::Rect>* regions) {
     gl.Enable(GL_DEPTH_TEST);
     gl.DepthFunc(GL_LESS);
@@ -519,18 +519,30 @@ struct Renderer::Impl {
     const std::vector<cv::Rect> drawn = disjoint(clipped);  // at least the regions, no pixel twice
     issue(prepare(scene, rt, &drawn), &drawn);
     gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
-    readback.create(rt.K.height, rt.K.width, CV_8UC4);
     cv::Mat out(rt.K.height, rt.K.width, gray ? CV_8UC1 : CV_8UC3, cv::Scalar::all(0));
+    read_rects(rt, clipped, gray, out);
+    return out;
+  }
+
+  /// Reads the rectangles of the bound read framebuffer into the same places of `out`
+  /// (CV_8UC1 when `gray`, else CV_8UC3, the drawn image's size).
+  void read_rects(const RenderTarget& rt, const std::vector<cv::Rect>& rects, bool gray, cv::Mat& out) {
+    // The readback buffer lives across frames: a fresh 1.2 MB allocation per frame costs
+    // page faults, and glibc takes hundreds of frames to stop returning it to the kernel.
+    readback.create(rt.K.height, rt.K.width, CV_8UC4);
     gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
     gl.PixelStorei(GL_PACK_ROW_LENGTH, rt.K.width);
-    for (const cv::Rect& r : clipped) {
+    for (const cv::Rect& r : rects) {
+      // GL row 0 is image row 0 (the projection maps v to window y = v + 1/2): no flip.
+      // RGBA is llvmpipe's own layout (a copy); BGRA costs it a per-pixel swizzle that is
+      // slower than OpenCV's. Grey straight from RGBA has the same weights and rounding
+      // as BGR2GRAY of the colour image.
       gl.ReadPixels(r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, readback.ptr(r.y, r.x));
       cv::Mat dst = out(r);
       cv::cvtColor(readback(r), dst, gray ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGBA2BGR);
     }
     gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
-    gl.check("render regions");
-    return out;
+    gl.check("render");
   }
 
   /// Reads the drawn image back (resolving MSAA) and warps it through the distortion.
@@ -544,23 +556,10 @@ struct Renderer::Impl {
     } else {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
     }
-    // The readback buffer lives across frames: a fresh 1.2 MB allocation per frame costs
-    // page faults, and glibc takes hundreds of frames to stop returning it to the kernel.
-    readback.create(rt.K.height, rt.K.width, CV_8UC4);
-    cv::Mat& rgba = readback;
-    cv::Mat ideal;
-    gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
-    // GL row 0 is image row 0 (the projection maps v to window y = v + 1/2): no flip.
-    // RGBA is llvmpipe's own layout (a copy); BGRA costs it a per-pixel swizzle that is
-    // slower than OpenCV's.
-    gl.ReadPixels(0, 0, rt.K.width, rt.K.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
-    gl.check("render");
-    // Grey straight from RGBA: the same weights and rounding as BGR2GRAY of the colour image.
-    if (gray && !rt.distorted) {
-      cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2GRAY);
-      return ideal;
-    }
-    cv::cvtColor(rgba, ideal, cv::COLOR_RGBA2BGR);
+    // Grey is converted after the warp when there is one (the warp works in colour).
+    const bool gray_now = gray && !rt.distorted;
+    cv::Mat ideal(rt.K.height, rt.K.width, gray_now ? CV_8UC1 : CV_8UC3);
+    read_rects(rt, {cv::Rect(0, 0, rt.K.width, rt.K.height)}, gray_now, ideal);
     if (!rt.distorted) return ideal;
     const DistortionWarp& warp = warp_cache.get(scene.camera.model, rt);
     cv::Mat out;

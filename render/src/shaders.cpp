@@ -197,6 +197,14 @@ vec3 side_albedo(vec3 p, vec3 normal, vec2 px, float t) {
   return albedo;
 }
 
+// The pixel: its albedo shaded (Lambert), the coverage as alpha, and the depth of the
+// point its ray reaches (camera-frame depth t).
+void write_pixel(vec3 albedo, vec3 normal, float coverage, float t) {
+  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
+  frag = vec4(min(albedo * shade, vec3(1.0)), coverage);
+  gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / t) + 0.5;
+}
+
 #if INTERIOR
 // Every pixel of the region hits the side, fully inside both silhouette lines, with no
 // rim near (shader_regions checked it): the hit, its colour, shade and depth, opaque.
@@ -211,10 +219,7 @@ void main() {
   vec3 hit = u_eye + t * d;
   vec2 radial = normalize(hit.xy);
   vec3 normal = vec3(radial, 0.0);
-  vec3 albedo = side_albedo(vec3(radial * u_radius, clamp(hit.z, 0.0, u_height)), normal, px, t);
-  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
-  frag = vec4(min(albedo * shade, vec3(1.0)), 1.0);
-  gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / t) + 0.5;
+  write_pixel(side_albedo(vec3(radial * u_radius, clamp(hit.z, 0.0, u_height)), normal, px, t), normal, 1.0, t);
 }
 #else
 void main() {
@@ -266,9 +271,7 @@ void main() {
     normal = vec3(radial, 0.0);
     albedo = side_albedo(vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height)), normal, px, centre.t);
   }
-  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
-  frag = vec4(min(albedo * shade, vec3(1.0)), coverage);
-  gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / centre.t) + 0.5;
+  write_pixel(albedo, normal, coverage, centre.t);
 }
 #endif
 )";

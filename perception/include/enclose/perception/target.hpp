@@ -159,6 +159,12 @@ class TargetPerception {
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
   /// The track moved on by its relative velocity to `time`.
   std::optional<TargetGeometry> predicted_track(double time) const;
+  /// Whether the next frame searches tags on the whole image (no track, or the last
+  /// tracked frame failed), and whether it searches them at all.
+  bool tags_on_whole_frame() const { return !track_ || retry_full_frame_; }
+  bool tags_due_next() const {
+    return tags_on_whole_frame() || frames_since_tags_ + 1 >= options_.tag_interval;
+  }
 
   CameraModel camera_;
   TargetSpec target_;

@@ -36,7 +36,8 @@ struct RendererOptions {
   Backend backend = Backend::osmesa;
   Antialiasing antialiasing = Antialiasing::analytic;
   /// Run the cylinder shader's supersampling and tag parts only in the 8 x 8 tiles that
-  /// need them (the same image, about 2x faster per cylinder pixel). false: the full
+  /// need them, and its cheap interior path inside the silhouette (the same image, byte
+  /// for byte; render/README.md gives the cost). false: the full
   /// shader on every pixel of each cylinder's bounding rectangle, the reference the
   /// tiling is tested against.
   bool shader_regions = true;
