@@ -10,7 +10,7 @@ function(enclose_add_test name)
 endfunction()
 
 enclose_add_test(control_test
-  SOURCES control/barrier_test.cpp control/lyapunov_test.cpp
+  SOURCES control/barrier_test.cpp control/lyapunov_test.cpp control/heading_law_test.cpp
   LIBS enclose::control)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)

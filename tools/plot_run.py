@@ -75,7 +75,8 @@ def plot_inputs(cols, n, out):
 
 def plot_errors(cols, n, summary, bounds, out):
     radial = "beta" if f"e_beta_1" in cols else "rho"
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    heading = "e_theta_1" in cols  # Remark 6: the heading loop's error and funnel
+    fig, axes = plt.subplots(3 if heading else 2, 1, figsize=(9, 9.5 if heading else 7), sharex=True)
     t = cols["t"]
     colors = plt.cm.tab10.colors
     for i in range(1, n + 1):
@@ -87,13 +88,23 @@ def plot_errors(cols, n, summary, bounds, out):
             axes[1].plot(t, cols[f"e_alpha_{i}"], color=c, lw=1, label=f"e_alpha,{i}")
             axes[1].plot(t, cols[f"lo_alpha_{i}"], color=c, lw=0.6, ls=":")
             axes[1].plot(t, cols[f"hi_alpha_{i}"], color=c, lw=0.6, ls=":")
+        if heading:
+            axes[2].plot(t, cols[f"e_theta_{i}"], color=c, lw=1, label=f"e_theta,{i}")
+            axes[2].plot(t, cols[f"lo_theta_{i}"], color=c, lw=0.6, ls=":")
+            axes[2].plot(t, cols[f"hi_theta_{i}"], color=c, lw=0.6, ls=":")
     for ax, key in ((axes[0], radial), (axes[1], "alpha")):
         for lo, hi in bounds.get(key, []):
             ax.axhline(-lo, color="r", lw=0.8, ls="--")
             ax.axhline(hi, color="r", lw=0.8, ls="--")
     axes[0].set_ylabel(f"e_{radial}")
     axes[1].set_ylabel("e_alpha [rad]")
-    axes[1].set_xlabel("t [s]")
+    if heading:
+        # Remark 6's feasibility bound: cos(e_theta) > 0.
+        for y in (-math.pi / 2, math.pi / 2):
+            axes[2].axhline(y, color="r", lw=0.8, ls="--")
+        axes[2].set_ylabel("e_theta [rad]")
+        axes[2].legend(fontsize=7, ncol=n)
+    axes[-1].set_xlabel("t [s]")
     axes[0].set_title(
         f"{summary.get('scenario', '')}: errors (solid), funnels (dotted), safety bounds (red dashed)")
     axes[0].legend(fontsize=7, ncol=n)

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "commands.hpp"
 #include "enclose/sim/vision_source.hpp"
@@ -209,6 +210,15 @@ Command add_run_command(CLI::App& app) {
                 << "tail |e|   " << summary.value("max_abs_e_beta_tail", summary.value("max_abs_e_rho_tail", 0.0))
                 << " (radial), " << summary["max_abs_e_alpha_tail"].get<double>() << " rad (alpha), last "
                 << summary["tail_window_s"].get<double>() << " s\n"
+                << (model.heading_loop
+                        ? "heading    funnel " + std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
+                              ", tail |e_theta| " + [&] {
+                                std::ostringstream v;
+                                v << summary["max_abs_e_theta_tail"].get<double>();
+                                return v.str();
+                              }() +
+                              " rad (Remark 6 heading loop)\n"
+                        : std::string())
                 << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
                                  summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
                            : std::string())

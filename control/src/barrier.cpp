@@ -3,6 +3,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "law_terms.hpp"
+
 namespace enclose::control {
 
 double ExponentialBound::value(double t) const {
@@ -14,13 +16,8 @@ double ExponentialBound::derivative(double t) const {
 }
 
 FunnelValue Funnel::evaluate(double t) const {
-  // One exponential serves both sides when they decay at the same rate (the usual case):
-  // this runs at every integrator stage for every robot.
-  const double xu = std::exp(-upper.rate * t);
-  const double xl = lower.rate == upper.rate ? xu : std::exp(-lower.rate * t);
-  const double du = upper.initial - upper.final, dl = lower.initial - lower.final;
-  return FunnelValue{du * xu + upper.final, dl * xl + lower.final, -upper.rate * du * xu,
-                     -lower.rate * dl * xl};
+  const detail::FunnelTerms<double> f = detail::funnel_terms(*this, t);
+  return FunnelValue{f.upper, f.lower, f.d_upper, f.d_lower};
 }
 
 Funnel Funnel::constant(double eU, double eL) {
@@ -30,16 +27,8 @@ Funnel Funnel::constant(double eU, double eL) {
 BarrierValue universal_barrier(double e, double OU, double OL) {
   assert(OU > 0.0 && OL > 0.0);
   assert(e > -OL && e < OU);
-  const double a = OU - e;  // distance to the upper edge
-  const double b = e + OL;  // distance to the lower edge
-  BarrierValue r;
-  // (16)
-  r.eta = OU * OL * e / (a * b);
-  // (17)
-  r.deta_de = OU * OL * (OU * OL + e * e) / (a * a * b * b);
-  r.deta_dOU = -OL * e * e / (a * a * b);
-  r.deta_dOL = OU * e * e / (a * b * b);
-  return r;
+  const detail::BarrierTerms<double> t = detail::barrier_terms(e, OU, OL);
+  return BarrierValue{t.eta, t.deta_de, t.deta_dOU, t.deta_dOL};
 }
 
 GuardedError guard_error(double e, double OU, double OL, double margin) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "law_terms.hpp"
+
 namespace enclose::control {
 
 double wrap_angle(double a) {
@@ -48,18 +50,15 @@ Channel evaluate_channel(double e, const Funnel& funnel, double t, double k, dou
   c.e = g.e;
   c.barrier = universal_barrier(g.e, c.funnel.upper, c.funnel.lower);
   const BarrierValue& b = c.barrier;
-  const double a_u = b.deta_dOU * c.funnel.d_upper;
-  const double a_l = b.deta_dOL * c.funnel.d_lower;
-  c.core = -k * c.funnel.upper * c.funnel.lower * b.eta - b.eta / b.deta_de * (a_u * a_u + a_l * a_l);
+  c.core = detail::barrier_core(detail::BarrierTerms<double>{b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}, c.funnel.upper,
+                                c.funnel.lower, c.funnel.d_upper, c.funnel.d_lower, k);
   return c;
 }
-
-// Lemma 1's smooth |H|: the u_hat terms and the adaptive law use H / sqrt(H^2+eps^2).
-double smooth_sign(double H, double eps) { return H / std::sqrt(H * H + eps * eps); }
 
 }  // namespace
 
 LawOutput enclosing_law(const RobotLawConfig& cfg, const LawInput& in) {
+  if (cfg.heading_loop) return heading_law(cfg, in);
   LawOutput out;
   const bool bearing = cfg.variant == Variant::bearing;
   const bool follower = cfg.role == Role::follower;
@@ -93,7 +92,7 @@ LawOutput enclosing_law(const RobotLawConfig& cfg, const LawInput& in) {
     out.u1 = radial.core;
     out.H1 = eta_r;
   }
-  out.u1_hat = in.vhat * smooth_sign(out.H1, cfg.eps);
+  out.u1_hat = in.vhat * detail::smooth_sign(out.H1, cfg.eps);
   const double r1 = out.H1 * out.H1 / std::sqrt(out.H1 * out.H1 + cfg.eps * cfg.eps);
   // Remark 7 steers along the target-to-sensor direction, i.e. -phi.
   const Eigen::Vector2d radial_dir = bearing ? phi_v : Eigen::Vector2d(-phi_v);
@@ -121,7 +120,7 @@ LawOutput enclosing_law(const RobotLawConfig& cfg, const LawInput& in) {
       out.u2 = core2;
       out.H2 = eta_a / range;
     }
-    out.u2_hat = in.vhat * smooth_sign(out.H2, cfg.eps);
+    out.u2_hat = in.vhat * detail::smooth_sign(out.H2, cfg.eps);
     const double tangential = bearing ? out.u2 - out.u2_hat : range * out.u2 - out.u2_hat;
     // (18)
     out.ps_dot = radial_dir * (out.u1 - out.u1_hat) + phibar_v * tangential;

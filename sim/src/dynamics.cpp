@@ -77,14 +77,17 @@ void evaluate_laws(const Model& model, double t, const std::vector<double>& vhat
     in.vhat = vhat[i];
     if (r.law.role == control::Role::follower) in.phi_next = sent[i + 1].valid ? sent[i + 1].phi : kNaN;
     out[i] = control::enclosing_law(r.law, in);
-    control::LawOutput& o = out[i];
-    const double scale = std::min({1.0, model.max_speed / std::abs(o.v), model.max_turn_rate / std::abs(o.w)});
-    if (scale < 1.0) {
-      o.v *= scale;
-      o.w *= scale;
-      o.ps_dot *= scale;
-      o.saturated = true;
-    }
+    limit_command(model, out[i]);
+  }
+}
+
+void limit_command(const Model& model, control::LawOutput& o) {
+  const double scale = std::min({1.0, model.max_speed / std::abs(o.v), model.max_turn_rate / std::abs(o.w)});
+  if (scale < 1.0) {
+    o.v *= scale;
+    o.w *= scale;
+    o.ps_dot *= scale;
+    o.saturated = true;
   }
 }
 

@@ -24,7 +24,8 @@ void ErrorStats::add(const ConstrainedError& c, bool in_tail) {
 }
 
 MetricsRecorder::MetricsRecorder(const Model& model, double tail_seconds)
-    : radial(model.n()), alpha(model.n()), tail_start(model.duration - tail_seconds) {}
+    : radial(model.n()), alpha(model.n()), heading(model.heading_loop ? model.n() : 0),
+      tail_start(model.duration - tail_seconds) {}
 
 void MetricsRecorder::observe(const Model& model, const Snapshot& snap) {
   const FormationErrors& f = snap.errors;
@@ -33,6 +34,16 @@ void MetricsRecorder::observe(const Model& model, const Snapshot& snap) {
   for (int i = 0; i < n; ++i) {
     radial[i].add(f.radial[i], in_tail);
     alpha[i].add(f.alpha[i], in_tail);
+    if (model.heading_loop && !snap.law[i].invalid_input) {
+      const control::LawOutput& l = snap.law[i];
+      ConstrainedError c;
+      c.e = c.value = l.heading_terms.e_theta;
+      c.funnel_lo = -l.heading_funnel.lower;
+      c.funnel_hi = l.heading_funnel.upper;
+      c.safe_lo = -M_PI / 2;
+      c.safe_hi = M_PI / 2;
+      heading[i].add(c, in_tail);
+    }
     min_robot_target_distance =
         std::min(min_robot_target_distance, (snap.pose[i].head<2>() - snap.target).norm());
     for (int j = i + 1; j < n; ++j)

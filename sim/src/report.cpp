@@ -19,6 +19,8 @@ std::string TrajectoryCsvWriter::header(const Model& model) {
     h += ",beta_" + k;
     if (!bearing) h += ",rho_" + k;
     h += ",e_" + rad + "_" + k + ",lo_" + rad + "_" + k + ",hi_" + rad + "_" + k;
+    // Remark 6: the law's desired heading and its heading error with the funnel.
+    if (model.heading_loop) h += ",theta_des_" + k + ",e_theta_" + k + ",lo_theta_" + k + ",hi_theta_" + k;
   }
   for (int i = 1; i <= model.n(); ++i) {
     const std::string k = std::to_string(i);
@@ -54,6 +56,13 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
     put(f.radial[i].e);
     put(f.radial[i].funnel_lo);
     put(f.radial[i].funnel_hi);
+    if (model.heading_loop) {
+      const control::LawOutput& l = snap.law[i];
+      put(l.heading_terms.theta_des);
+      put(l.heading_terms.e_theta);
+      put(-l.heading_funnel.lower);
+      put(l.heading_funnel.upper);
+    }
   }
   for (int i = 0; i < model.n(); ++i) {
     put(f.alpha[i].value);
@@ -86,6 +95,7 @@ void EventLogWriter::observe(const Model& model, const Snapshot& snap) {
     if (l.invalid_input) row("invalid_measurement", 0.0, l.radial_funnel);
     if (l.radial_guarded) row(radial, l.e_radial, l.radial_funnel);
     if (l.alpha_guarded) row("guard_alpha", l.e_alpha, l.alpha_funnel);
+    if (l.heading_guarded) row("guard_theta", l.heading_terms.e_theta, l.heading_funnel);
   }
 }
 
@@ -116,9 +126,13 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
     r["vhat_final"] = st.vhat[i];
     r["guard_events_" + rad] = st.events[i].guard_radial;
     r["guard_events_alpha"] = st.events[i].guard_alpha;
+    if (model.heading_loop) {
+      r["heading"] = stats_json(m.heading[i]);
+      r["guard_events_theta"] = st.events[i].guard_heading;
+    }
     r["invalid_measurements"] = st.events[i].invalid_measurement;
     r["saturated_commands"] = st.events[i].saturated;
-    guard_total += st.events[i].guard_radial + st.events[i].guard_alpha;
+    guard_total += st.events[i].guard_radial + st.events[i].guard_alpha + st.events[i].guard_heading;
     invalid_total += st.events[i].invalid_measurement;
     robots.push_back(r);
     nlohmann::json p = stats_json(m.alpha[i]);
@@ -130,9 +144,10 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
   // The funnel bands bound the controlled pairs; the closing pair's error is their negated sum.
   const std::vector<ErrorStats> controlled(m.alpha.begin(), m.alpha.end() - 1);
   const double tail_a = m.max_abs_tail(controlled);
-  return {
+  nlohmann::json out = {
       {"scenario", model.name},
       {"law", bearing ? "bearing" : "position"},
+      {"heading_loop", model.heading_loop},
       {"precision_constraints", model.precision},
       {"direction_s", model.s},
       {"time_mode", model.integrator.mode == TimeMode::continuous ? "continuous" : "sampled"},
@@ -157,6 +172,15 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
       {"rhs_evaluations", st.rhs_evaluations},
       {"wall_time_s", info.wall_time_s},
   };
+  if (model.heading_loop) {
+    // The heading funnel is the controller's own constraint (Remark 6), reported beside
+    // the formation's safety and precision rather than folded into them.
+    bool violated = false;
+    for (const ErrorStats& h : m.heading) violated = violated || h.violated_precision;
+    out["violated_heading_funnel"] = violated;
+    out["max_abs_e_theta_tail"] = m.max_abs_tail(m.heading);
+  }
+  return out;
 }
 
 }  // namespace enclose::sim

@@ -163,8 +163,9 @@ Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path
 
 control::Gains read_gains(const Reader& r, const YAML::Node& n, const std::string& path, control::Gains g) {
   if (!n.IsDefined()) return g;
-  r.allow_only(n, path, {"k1", "k2", "gamma", "sigma"});
+  r.allow_only(n, path, {"k1", "k2", "k3", "gamma", "sigma"});
   g.k1 = r.number(n, path, "k1", g.k1);
+  g.k3 = r.number(n, path, "k3", g.k3);
   g.k2 = r.number(n, path, "k2", g.k2);
   g.gamma = r.number(n, path, "gamma", g.gamma);
   g.sigma = r.number(n, path, "sigma", g.sigma);
@@ -271,6 +272,60 @@ int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& 
   return -1;
 }
 
+// Remark 6 needs e_theta(0) = theta(0) - theta_des(0) inside the heading funnel, as
+// Assumption 1 does for the angles: the law at t = 0 on the true geometry says where
+// each robot should be heading.
+void check_initial_heading(const Reader& r, const Model& m, const std::vector<Measurement>& meas0,
+                           const YAML::Node& list) {
+  for (int i = 0; i < m.n(); ++i) {
+    const RobotSpec& rs = m.robots[i];
+    control::LawInput in;
+    in.phi = meas0[i].phi;
+    in.beta = meas0[i].beta;
+    in.heading = rs.initial_pose.z();
+    in.vhat = rs.vhat0;
+    if (i + 1 < m.n()) in.phi_next = meas0[i + 1].phi;
+    const control::LawOutput out = control::enclosing_law(rs.law, in);
+    const double e = out.heading_terms.e_theta, bound = out.heading_funnel.upper;
+    if (!(std::abs(e) < bound))
+      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+             "robot " + std::to_string(i + 1) + ": e_theta(0) = " + num_str(e) + " rad is outside (-" + num_str(bound) +
+                 ", " + num_str(bound) + "); theta_des(0) = " + num_str(out.heading_terms.theta_des) +
+                 " rad (Remark 6: the heading starts inside its funnel)");
+  }
+}
+
+// Remark 6: the heading loop and its funnel. At d = 0 it is the only law there is (G of
+// (3) is singular); for any other d it is asked for with controller.heading_loop.
+void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
+  const YAML::Node ctl = root["controller"];
+  const bool axle = m.sensor_offset == 0.0;
+  const bool asked = ctl.IsDefined() && ctl["heading_loop"].IsDefined();
+  m.heading_loop = asked ? r.boolean(ctl, "controller", "heading_loop", false) : axle;
+  if (axle && !m.heading_loop)
+    r.fail("controller.heading_loop", "false",
+           "robots.sensor_offset: 0 needs the heading loop of Remark 6 (G of (3) is singular at d = 0)");
+  if (m.heading_loop && m.variant != control::Variant::bearing)
+    r.fail("controller.heading_loop", "true", "Remark 6 is built on the bearing law: needs controller.law: bearing, not " + law);
+  const YAML::Node fun = root["funnels"];
+  if (!fun.IsDefined() || !fun["theta"].IsDefined()) return;
+  const YAML::Node th = fun["theta"];
+  if (!m.heading_loop) r.fail("funnels.theta", "", "only with the heading loop (robots.sensor_offset: 0 or controller.heading_loop: true)");
+  r.allow_only(th, "funnels.theta", {"initial", "final", "rate"});
+  FunnelSpec& f = m.heading_funnel;
+  f.initial_upper = r.number(th, "funnels.theta", "initial", f.initial_upper);
+  f.initial_lower = f.initial_upper;
+  f.final = r.number(th, "funnels.theta", "final", f.final);
+  f.rate = r.number(th, "funnels.theta", "rate", f.rate);
+  // The bound keeps cos(e_theta) > 0 in v = |u_id| / cos(e_theta) (Remark 6: <= pi/2).
+  if (!(f.initial_upper > 0 && f.initial_upper <= M_PI / 2))
+    r.fail("funnels.theta.initial", num_str(f.initial_upper), "must be in (0, pi/2] rad (Remark 6: cos(e_theta) > 0)");
+  if (!(f.final > 0 && f.final <= f.initial_upper))
+    r.fail("funnels.theta.final", num_str(f.final),
+           "must be in (0, initial = " + num_str(f.initial_upper) + "] rad (funnels are non-increasing)");
+  if (!(f.rate >= 0 && std::isfinite(f.rate))) r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
+}
+
 Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
   r.allow_only(root, "", {"name", "description", "duration", "direction", "target", "robots", "controller",
                           "funnels", "simulation", "measurement", "camera", "scene"});
@@ -292,7 +347,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   const YAML::Node ctl = root["controller"];
   std::string law = "bearing";
   if (ctl.IsDefined()) {
-    r.allow_only(ctl, "controller", {"law", "precision", "eps", "wbar", "guard_margin"});
+    r.allow_only(ctl, "controller", {"law", "precision", "eps", "wbar", "guard_margin", "heading_loop"});
     law = r.text(ctl, "controller", "law", law);
     m.precision = r.boolean(ctl, "controller", "precision", true);
     m.eps = r.number(ctl, "controller", "eps", m.eps);
@@ -318,7 +373,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   m.radial_funnel.final = bearing ? 0.005 : 0.05;
   m.alpha_funnel.final = 0.012;
   if (fun.IsDefined()) {
-    r.allow_only(fun, "funnels", {"beta", "alpha", "rho"});
+    r.allow_only(fun, "funnels", {"beta", "alpha", "rho", "theta"});
     if (fun[bearing ? "rho" : "beta"].IsDefined())
       r.fail(std::string("funnels.") + (bearing ? "rho" : "beta"), "",
              std::string("does not apply to the ") + law + " law");
@@ -331,8 +386,9 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   if (!robots.IsDefined()) r.fail("robots", "", "missing (required)");
   r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "max_speed", "max_turn_rate", "defaults", "list"});
   m.sensor_offset = r.number(robots, "robots", "sensor_offset", 0.2);
-  if (m.sensor_offset == 0.0)
-    r.fail("robots.sensor_offset", "0", "must be nonzero (G of (3) is singular at d = 0)");
+  if (!std::isfinite(m.sensor_offset))
+    r.fail("robots.sensor_offset", num_str(m.sensor_offset), "must be a finite distance [m]");
+  read_heading_loop(r, root, m, law);
   m.robot_radius = r.number(robots, "robots", "safety_radius", 0.5);
   if (!(m.robot_radius >= 0)) r.fail("robots.safety_radius", num_str(m.robot_radius), "must be >= 0 m");
   if (robots["max_speed"].IsDefined()) {
@@ -390,6 +446,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
     if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
     if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
+    if (!(g.k3 > 0)) r.fail(gain_path("k3"), num_str(g.k3), who_g);
 
     // Safety bounds: (7) and (11)
     const Bounds& b = spec.radial;
@@ -423,6 +480,14 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     spec.law.alpha_des = spec.alpha.desired;
     spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
     spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
+    spec.law.heading_loop = m.heading_loop;
+    if (m.heading_loop) {
+      // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
+      const double h0 = m.heading_funnel.initial_upper;
+      spec.law.heading_funnel = m.precision ? control::Funnel{{h0, m.heading_funnel.final, m.heading_funnel.rate},
+                                                              {h0, m.heading_funnel.final, m.heading_funnel.rate}}
+                                            : control::Funnel::constant(h0, h0);
+    }
     const std::string who = "robot " + std::to_string(i + 1);
     check_funnel(r, spec.law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
     if (i < n - 1) check_funnel(r, spec.law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
@@ -439,7 +504,8 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   std::string mode = "continuous";
   IntegratorSpec& it = m.integrator;
   if (sim.IsDefined()) {
-    r.allow_only(sim, "simulation", {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate", "prediction_substeps"});
+    r.allow_only(sim, "simulation",
+                 {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate", "prediction_substeps", "heading_substeps"});
     mode = r.text(sim, "simulation", "mode", mode);
     it.rtol = r.number(sim, "simulation", "rtol", it.rtol);
     it.atol = r.number(sim, "simulation", "atol", it.atol);
@@ -450,6 +516,12 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     if (!(sub >= 1 && sub <= 1000 && sub == std::floor(sub)))
       r.fail("simulation.prediction_substeps", num_str(sub), "must be a whole number from 1 to 1000");
     it.prediction_substeps = static_cast<int>(sub);
+    const double hsub = r.number(sim, "simulation", "heading_substeps", it.heading_substeps);
+    if (!(hsub >= 1 && hsub <= 1000 && hsub == std::floor(hsub)))
+      r.fail("simulation.heading_substeps", num_str(hsub), "must be a whole number from 1 to 1000");
+    if (hsub > 1 && !m.heading_loop)
+      r.fail("simulation.heading_substeps", num_str(hsub), "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
+    it.heading_substeps = static_cast<int>(hsub);
   }
   if (!ov.mode.empty()) mode = ov.mode;
   if (ov.rtol > 0) it.rtol = ov.rtol;
@@ -559,6 +631,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
                  std::to_string(m.s) + ")");
     }
   }
+  if (m.heading_loop) check_initial_heading(r, m, meas0, list);
   const double a_closing = 2 * M_PI - sum_alpha;
   if (!(a_closing > closing.min && a_closing < closing.max))
     r.fail(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
@@ -670,10 +743,17 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "law" << YAML::Value << (bearing ? "bearing" : "position");
   e << YAML::Key << "precision" << YAML::Value << m.precision;
   e << YAML::Key << "eps" << YAML::Value << m.eps << YAML::Key << "wbar" << YAML::Value << m.wbar;
-  e << YAML::Key << "guard_margin" << YAML::Value << m.guard_margin << YAML::EndMap;
+  e << YAML::Key << "guard_margin" << YAML::Value << m.guard_margin;
+  e << YAML::Key << "heading_loop" << YAML::Value << m.heading_loop << YAML::EndMap;
   e << YAML::Key << "funnels" << YAML::Value << YAML::BeginMap;
   emit_funnel(e, bearing ? "beta" : "rho", m.radial_funnel);
   emit_funnel(e, "alpha", m.alpha_funnel);
+  if (m.heading_loop) {
+    const FunnelSpec& h = m.heading_funnel;
+    e << YAML::Key << "theta" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "initial" << YAML::Value
+      << h.initial_upper << YAML::Key << "final" << YAML::Value << h.final << YAML::Key << "rate" << YAML::Value
+      << h.rate << YAML::EndMap;
+  }
   e << YAML::EndMap;
   e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "sensor_offset" << YAML::Value << m.sensor_offset;
@@ -691,7 +771,9 @@ std::string resolved_scenario_yaml(const Model& m) {
     const control::Gains& g = r.law.gains;
     e << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "k1" << YAML::Value
       << g.k1 << YAML::Key << "k2" << YAML::Value << g.k2 << YAML::Key << "gamma" << YAML::Value << g.gamma
-      << YAML::Key << "sigma" << YAML::Value << g.sigma << YAML::EndMap;
+      << YAML::Key << "sigma" << YAML::Value << g.sigma;
+    if (m.heading_loop) e << YAML::Key << "k3" << YAML::Value << g.k3;
+    e << YAML::EndMap;
     e << YAML::EndMap;
   }
   e << YAML::EndSeq << YAML::EndMap;
@@ -702,7 +784,9 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "max_step" << YAML::Value << it.max_step;
   e << YAML::Key << "control_rate" << YAML::Value << it.control_rate;
   e << YAML::Key << "output_rate" << YAML::Value << it.output_rate;
-  e << YAML::Key << "prediction_substeps" << YAML::Value << it.prediction_substeps << YAML::EndMap;
+  e << YAML::Key << "prediction_substeps" << YAML::Value << it.prediction_substeps;
+  if (m.heading_loop) e << YAML::Key << "heading_substeps" << YAML::Value << it.heading_substeps;
+  e << YAML::EndMap;
   e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
   if (m.measurement == MeasurementKind::vision) {
     const VisionLoopSpec& v = m.vision.loop;

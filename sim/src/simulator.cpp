@@ -32,6 +32,7 @@ void count_events(const std::vector<control::LawOutput>& law, State& s) {
   for (std::size_t i = 0; i < law.size(); ++i) {
     s.events[i].guard_radial += law[i].radial_guarded;
     s.events[i].guard_alpha += law[i].alpha_guarded;
+    s.events[i].guard_heading += law[i].heading_guarded;
     s.events[i].invalid_measurement += law[i].invalid_input;
     s.events[i].saturated += law[i].saturated;
   }
@@ -71,6 +72,26 @@ class Loop {
     snap_.errors = formation_errors(model_, t, snap_.truth);
     snap_.is_output = is_output;
     observer_.observe(model_, snap_);
+  }
+
+  // The inner loop's commands for one tick: the tick's own command first, then the
+  // heading loop closed again on the heading each sub-interval ends at (the robot's
+  // odometry), the outer terms held. Deterministic, so planned ahead of the advance.
+  void plan_inner_heading_loop(double t_tick, double dt_inner, const State& state,
+                               const std::vector<control::LawOutput>& law,
+                               std::vector<std::vector<Eigen::Vector2d>>& inner) const {
+    for (int i = 0; i < model_.n(); ++i) {
+      Eigen::Vector3d pose = state.pose[i];
+      for (std::size_t k = 0; k < inner[i].size(); ++k) {
+        control::LawOutput cmd = law[i];
+        if (k > 0) {
+          cmd = control::heading_command(model_.robots[i].law, law[i], t_tick + k * dt_inner, pose.z());
+          limit_command(model_, cmd);
+        }
+        inner[i][k] = {cmd.v, cmd.w};
+        pose = advance_unicycle(pose, cmd.v, cmd.w, dt_inner);
+      }
+    }
   }
 
   State run_continuous(const std::atomic<bool>* stop);
@@ -193,6 +214,11 @@ State Loop::run_sampled(const std::atomic<bool>* stop) {
   // Per robot, the target centre as last measured (sensor point + rho phi); between
   // frames the robot predicts its own phi and beta from odometry against it.
   std::vector<Eigen::Vector2d> anchor(model_.n());
+  // Remark 6's inner heading loop: per robot, the (v, w) of each of the tick's
+  // heading_substeps sub-intervals, closed on the robot's own heading.
+  const int inner_steps = model_.heading_loop ? spec.heading_substeps : 1;
+  const double dt_inner = dt_law / inner_steps;
+  std::vector<std::vector<Eigen::Vector2d>> inner(model_.n(), std::vector<Eigen::Vector2d>(inner_steps));
   long tick = 0, next_out = 0;
   const long last_out = static_cast<long>(std::floor(T * spec.output_rate + 1e-9));
   const long last_tick = static_cast<long>(std::ceil(T / dt_law - 1e-9));
@@ -222,13 +248,25 @@ State Loop::run_sampled(const std::atomic<bool>* stop) {
       ++state.steps;
       count_events(law, state);
       emit(t_tick, state.pose, state.vhat, law, false);
+      if (inner_steps > 1) plan_inner_heading_loop(t_tick, dt_inner, state, law, inner);
     }
     const double t_next = std::min(T, (tick + 1) * dt_law);
     // Output samples inside [t_tick, t_next), then the advance to t_next, all exact arcs.
     double t = t_tick;
     auto advance_to = [&](double t_to) {
       for (int i = 0; i < model_.n(); ++i) {
-        state.pose[i] = advance_unicycle(state.pose[i], law[i].v, law[i].w, t_to - t);
+        if (inner_steps > 1) {
+          // Piecewise along the inner loop's sub-intervals [t_tick + k dt_inner, ...).
+          for (double a = t; a < t_to;) {
+            const int k = std::min(inner_steps - 1, static_cast<int>((a - t_tick) / dt_inner + 1e-9));
+            const double b = std::min(t_to, t_tick + (k + 1) * dt_inner);
+            state.pose[i] = advance_unicycle(state.pose[i], inner[i][k].x(), inner[i][k].y(), b - a);
+            if (b <= a) break;
+            a = b;
+          }
+        } else {
+          state.pose[i] = advance_unicycle(state.pose[i], law[i].v, law[i].w, t_to - t);
+        }
         state.vhat[i] += law[i].vhat_dot * (t_to - t);
       }
       t = t_to;

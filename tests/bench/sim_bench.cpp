@@ -12,8 +12,9 @@ namespace {
 
 using namespace enclose;
 
-sim::Model matlab(double rtol_divisor) {
-  sim::Model m = sim::load_scenario(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
+sim::Model matlab(double rtol_divisor, const char* name = "paper_matlab") {
+  sim::Model m =
+      sim::load_scenario(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
   m.integrator.rtol /= rtol_divisor;
   return m;
 }
@@ -50,6 +51,42 @@ void BM_FollowerLaw(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_FollowerLaw);
+
+// Remark 6's heading law (paper_matlab_d0.yaml): the same law plus u_id's exact partials by
+// forward-mode AD and the heading terms. Target: within 3x of BM_FollowerLaw, no allocation.
+void BM_HeadingLaw(benchmark::State& st) {
+  const sim::Model m = matlab(1.0, "paper_matlab_d0");
+  const bool driver = st.range(0) == 1;
+  const control::RobotLawConfig& law = m.robots[driver ? m.n() - 1 : 0].law;
+  control::LawInput in;
+  in.t = 3.0;
+  in.beta = 0.35;
+  in.phi = 0.2;
+  in.phi_next = 0.2 + 2 * M_PI / 5;
+  in.vhat = 0.3;
+  in.heading = 0.3;
+  for (auto _ : st) {
+    in.phi += 1e-9;
+    benchmark::DoNotOptimize(control::enclosing_law(law, in));
+  }
+  st.SetLabel(driver ? "driver" : "follower");
+}
+BENCHMARK(BM_HeadingLaw)->ArgName("driver")->Arg(0)->Arg(1);
+
+// The 60 s MATLAB scenario with the camera on the axle (Remark 6), continuous mode.
+void BM_MatlabD0Continuous(benchmark::State& st) {
+  const sim::Model m = matlab(1.0, "paper_matlab_d0");
+  sim::State last;
+  for (auto _ : st) {
+    sim::MetricsRecorder metrics(m);
+    sim::IdealMeasurementSource source(m);
+    last = sim::simulate(m, source, metrics);
+    benchmark::DoNotOptimize(last.pose.data());
+  }
+  st.counters["law_evaluations"] = static_cast<double>(last.rhs_evaluations);
+  st.counters["steps"] = static_cast<double>(last.steps);
+}
+BENCHMARK(BM_MatlabD0Continuous)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

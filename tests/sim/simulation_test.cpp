@@ -63,6 +63,28 @@ TEST(PaperScenarios, GazeboKeepsEveryConstraintAndEndsInsideTheFinalBands) {
   EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.05);
 }
 
+// Remark 6: the MATLAB scenario with the camera on the axle (d = 0), continuous time.
+// The same final bands as with d = 0.2, and every heading error inside its funnel.
+TEST(PaperScenarios, MatlabWithTheCameraOnTheAxleKeepsEveryConstraint) {
+  const RunResult r = run(load_scenario(scenario_path("paper_matlab_d0")));
+  const int n = r.model.n();
+  ASSERT_TRUE(r.model.heading_loop);
+  EXPECT_EQ(r.model.sensor_offset, 0.0);
+  EXPECT_NEAR(r.metrics->last_time, 60.0, 1e-9);
+  EXPECT_FALSE(r.metrics->violated_safety());
+  EXPECT_FALSE(r.metrics->violated_precision());
+  EXPECT_FALSE(r.metrics->non_finite_command);
+  EXPECT_LT(max_tail(r.metrics->radial, n), 0.005);
+  EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.012);
+  ASSERT_EQ(r.metrics->heading.size(), static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    EXPECT_FALSE(r.metrics->heading[i].violated_precision) << "robot " << i + 1;
+    EXPECT_GT(r.metrics->heading[i].min_precision_margin, 0.0);
+    EXPECT_EQ(r.state.events[i].guard_heading, 0);
+  }
+  EXPECT_GT(r.metrics->min_robot_robot_distance, 1.0);
+}
+
 TEST(PaperScenarios, Remark8SettlesFartherFromZero) {
   const RunResult with = run(load_scenario(scenario_path("paper_matlab")));
   const RunResult without = run(load_scenario(scenario_path("paper_matlab_noprec")));
@@ -215,7 +237,7 @@ TEST(TargetMotion, VelocityIsTheDerivativeOfPositionAndBoundHolds) {
 }
 
 TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
-  for (const char* name : {"paper_matlab", "paper_matlab_noprec", "paper_gazebo"}) {
+  for (const char* name : {"paper_matlab", "paper_matlab_noprec", "paper_gazebo", "paper_matlab_d0"}) {
     const Model a = load_scenario(scenario_path(name));
     const Model b = parse_scenario(resolved_scenario_yaml(a), "resolved.yaml");
     ASSERT_EQ(a.n(), b.n());
@@ -224,6 +246,10 @@ TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
       EXPECT_EQ(a.robots[i].initial_pose, b.robots[i].initial_pose);
       EXPECT_EQ(a.robots[i].law.radial_funnel.upper.initial, b.robots[i].law.radial_funnel.upper.initial);
       EXPECT_EQ(a.robots[i].alpha.max, b.robots[i].alpha.max);
+      EXPECT_EQ(a.robots[i].law.heading_loop, b.robots[i].law.heading_loop);
+      EXPECT_EQ(a.robots[i].law.heading_funnel.upper.initial, b.robots[i].law.heading_funnel.upper.initial);
+      EXPECT_EQ(a.robots[i].law.heading_funnel.lower.final, b.robots[i].law.heading_funnel.lower.final);
+      EXPECT_EQ(a.robots[i].law.gains.k3, b.robots[i].law.gains.k3);
     }
   }
 }
@@ -275,6 +301,22 @@ TEST(Report, CsvHeaderNamesEveryColumn) {
     ++rows;
   }
   EXPECT_EQ(rows, 21);  // 0, 0.05, ..., 1.0 at 20 Hz
+}
+
+TEST(Report, HeadingLoopAddsItsColumnsAndEvents) {
+  Model m = load_scenario(scenario_path("paper_matlab_d0"));
+  m.duration = 1.0;
+  std::ostringstream out;
+  TrajectoryCsvWriter w(out);
+  IdealMeasurementSource src(m);
+  simulate(m, src, w);
+  std::istringstream in(out.str());
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  EXPECT_NE(header.find(",hi_beta_1,theta_des_1,e_theta_1,lo_theta_1,hi_theta_1,x_2"), std::string::npos) << header;
+  EXPECT_EQ(std::count(header.begin(), header.end(), ',') + 1, 3 + 5 * 15 + 5 * 4);
+  EXPECT_EQ(std::count(row.begin(), row.end(), ','), std::count(header.begin(), header.end(), ','));
 }
 
 }  // namespace

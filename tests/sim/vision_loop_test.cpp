@@ -18,8 +18,9 @@ using namespace enclose;
 
 namespace {
 
-std::string scenario_text(const std::string& extra_measurement_lines) {
-  std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo_vision.yaml");
+std::string scenario_text(const std::string& extra_measurement_lines,
+                          const std::string& name = "paper_gazebo_vision") {
+  std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
   std::stringstream s;
   s << f.rdbuf();
   std::string text = s.str();
@@ -49,11 +50,12 @@ struct Run {
   CommandCheck commands;
 };
 
-std::unique_ptr<Run> run(const std::string& extra, double duration, double tail) {
+std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
+                         const std::string& name = "paper_gazebo_vision") {
   auto r = std::make_unique<Run>();
   sim::ScenarioOverrides ov;
   ov.duration = duration;
-  r->model = sim::parse_scenario(scenario_text(extra), "paper_gazebo_vision.yaml", ov);
+  r->model = sim::parse_scenario(scenario_text(extra, name), name + ".yaml", ov);
   r->metrics = std::make_unique<sim::MetricsRecorder>(r->model, tail);
   r->source = std::make_unique<sim::VisionMeasurementSource>(r->model);
   sim::ObserverList observers;
@@ -92,6 +94,19 @@ TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
     EXPECT_LT(std::sqrt(s.sum2_beta / s.error_samples), 1e-3);
     EXPECT_LT(std::sqrt(s.sum2_phi / s.error_samples), 3e-3);
   }
+}
+
+// Remark 6 through the cameras (camera on the axle, heading loop closed between frames on
+// the robot's heading): the first 8 s keep every true constraint and the heading funnel.
+TEST(VisionLoop, CameraOnTheAxleKeepsSafetyThroughItsHeadingLoop) {
+  const auto r = run("", 8.0, 2.0, "paper_gazebo_d0_vision");
+  ASSERT_TRUE(r->model.heading_loop);
+  EXPECT_FALSE(r->metrics->violated_safety());
+  EXPECT_FALSE(r->metrics->violated_precision());
+  EXPECT_FALSE(r->commands.non_finite);
+  for (const sim::ErrorStats& h : r->metrics->heading) EXPECT_FALSE(h.violated_precision);
+  for (std::size_t i = 0; i + 1 < r->metrics->alpha.size(); ++i)
+    EXPECT_LT(r->metrics->alpha[i].max_abs_e_tail, r->commands.initial_abs_e_alpha[i]) << "pair " << i + 1;
 }
 
 TEST(VisionLoop, FaultsAreSurvivedAndCounted) {

@@ -59,6 +59,10 @@ class IdealMeasurementSource final : public MeasurementSource {
   std::mt19937_64 rng_;
 };
 
+/// Applies the robots' actuator limits: a command beyond max_speed or max_turn_rate is
+/// scaled down, (v, w) together, and flagged `saturated`.
+void limit_command(const Model& model, control::LawOutput& command);
+
 /// Evaluates every robot's law from the measurements; robot i uses phi of robot
 /// i+1 as its neighbour's bearing (communicated). An invalid measurement gives a
 /// zero command for that robot (and for the follower that needs its bearing as

@@ -31,6 +31,9 @@ class MetricsRecorder final : public Observer {
   void observe(const Model& model, const Snapshot& snap) override;
 
   std::vector<ErrorStats> radial, alpha;
+  /// Remark 6 only: the law's heading error e_theta (before its guard) against its
+  /// funnel (precision) and the feasibility bound pi/2 (safety).
+  std::vector<ErrorStats> heading;
   double min_robot_target_distance = std::numeric_limits<double>::infinity();  ///< centres [m]
   double min_robot_robot_distance = std::numeric_limits<double>::infinity();   ///< centres [m]
   double last_time = 0.0;

@@ -83,6 +83,10 @@ struct IntegratorSpec {
   /// N > 1 re-evaluates the law N times per frame on the robot's own bearing and
   /// subtended angle predicted from odometry against the last measured target position.
   int prediction_substeps = 1;
+  /// Sampled mode, Remark 6 only: the heading loop closed this many times per law
+  /// evaluation on the robot's own heading (heading_command: the outer terms held), as a
+  /// wheel controller does between frames. 1: (v, w) held like any other law.
+  int heading_substeps = 1;
   double output_rate = 20;    ///< [Hz], rows of trajectory.csv
 };
 
@@ -118,6 +122,12 @@ struct Model {
   double guard_margin = 1e-3;
   FunnelSpec radial_funnel;   ///< beta (or rho) funnels
   FunnelSpec alpha_funnel;
+  /// Remark 6: each robot steers its heading towards the desired velocity u_id
+  /// instead of inverting G of (3): required at d = 0, `controller.heading_loop` for any d.
+  bool heading_loop = false;
+  /// The heading funnel |e_theta| < O_theta(t) <= pi/2 (symmetric: initial_upper is
+  /// `initial`, initial_lower equals it).
+  FunnelSpec heading_funnel{0.1, 0.3, 1.4, 1.4};
   std::string description;
   std::vector<RobotSpec> robots;
   TargetMotion target;

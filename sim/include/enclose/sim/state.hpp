@@ -15,6 +15,7 @@ namespace enclose::sim {
 struct EventCounts {
   std::int64_t guard_radial = 0;      ///< the barrier guard held e_beta (e_rho) inside its funnel
   std::int64_t guard_alpha = 0;       ///< ... held e_alpha inside its funnel
+  std::int64_t guard_heading = 0;     ///< ... held e_theta inside its funnel (Remark 6)
   std::int64_t invalid_measurement = 0;  ///< a measurement the law could not use
   std::int64_t saturated = 0;  ///< commands scaled down to max_speed / max_turn_rate
 };
