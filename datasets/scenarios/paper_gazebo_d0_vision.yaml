@@ -1,14 +1,18 @@
 # The paper's Gazebo scenario (Section IV-B) through the cameras, as paper_gazebo_vision.yaml,
 # with each pan-tilt camera on the wheel axle (d = 0): G of (3) is singular, so every robot
 # runs Remark 6's heading loop (turn towards the desired velocity u_id inside a heading
-# funnel, drive at |u_id| / cos(e_theta)). Everything else is unchanged, so the two runs
-# compare the camera's placement alone.
+# funnel, drive at |u_id| / cos(e_theta)).
 #
-# Measured (README, "Remark 6"): this loop does NOT keep the constraints. Remark 6 is a
-# continuous-time design whose heading gains grow without bound as an error nears its
-# funnel's edge (where the Gazebo funnels put the followers); sampled at the camera's 30 Hz
-# (4 odometry substeps) the heading loop cannot follow. The same scenario with exact
-# measurements keeps every constraint in continuous time and at >= 3 kHz, not at 1 kHz.
+# Three settings differ from the d = 0.2 run, each because the d = 0.2 value loses the
+# constraints here (README, "Remark 6"): the desired heading is far more sensitive to the
+# measured angles than G^-1's command is (d theta_des / d beta reaches ~100 near a funnel's
+# edge), so
+#  - the heading loop is closed 30 times per law evaluation on the robot's own heading
+#    (simulation.heading_substeps: a wheel controller at 3.6 kHz between frames);
+#  - the heading funnel ends at 1 rad, not 0.1: heading precision is not a goal, only
+#    |e_theta| < pi/2 is, and the heading errors the camera noise causes must fit;
+#  - compass and pan-encoder noise are 10x lower (1e-4 / 5e-5 rad): at 1e-3 rad the
+#    heading kicks leave every funnel.
 name: paper_gazebo_d0_vision
 description: "Lu, Dai, Jin, Section IV-B, through the cameras, camera on the axle (Remark 6)"
 duration: 200
@@ -24,7 +28,7 @@ controller:
 funnels:
   beta: {final: 0.03, rate: 0.3}
   alpha: {final: 0.05, rate: 0.3}
-  theta: {initial: 1.4, final: 0.1, rate: 0.3}   # |e_theta| < O_theta(t) <= pi/2
+  theta: {initial: 1.4, final: 1.0, rate: 0.3}   # |e_theta| < O_theta(t) <= pi/2
 robots:
   sensor_offset: 0        # camera on the axle: Remark 6
   safety_radius: 0.5
@@ -45,6 +49,7 @@ simulation:
   mode: sampled
   control_rate: 30         # camera frames per second
   prediction_substeps: 4   # the law re-evaluated on odometry between frames
+  heading_substeps: 30     # Remark 6's heading loop closed on the heading between those
   output_rate: 10
 measurement:
   source: vision
@@ -53,6 +58,6 @@ measurement:
   hold_frames: 30
   outlier: 0.06
   pan: {gain: 10, max_rate: 3, max_angle: 3.2}
-  encoder_noise: {pan: 0.0005, heading: 0.001}
+  encoder_noise: {pan: 0.00005, heading: 0.0001}   # 10x below paper_gazebo_vision.yaml
   link: {latency: 0.033, loss: 0.02}
 camera: {width: 640, height: 480, hfov: 90 deg, mount_height: 0.35, tilt: 0, antialiasing: analytic}

@@ -301,17 +301,8 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
     // Move the true world forward and back; Euler steps are second-order accurate
     // in a central difference (V is quadratic in vhat, so its rate needs no small step).
     const double h = 1e-7 / (1.0 + std::abs(out.v) + std::abs(out.w));
-    auto moved = [&](double sgn) {
-      World m = w;
-      const double dt = sgn * h;
-      m.t += dt;
-      m.p0 += v0 * dt;
-      m.pose += dt * Eigen::Vector3d(out.v * std::cos(w.pose.z()), out.v * std::sin(w.pose.z()), out.w);
-      m.phi_next += dt * c.s * next_rate;
-      m.vhat += dt * out.vhat_dot;
-      return m;
-    };
-    const double Vdot_measured = (lyapunov(moved(+1), cfg) - lyapunov(moved(-1), cfg)) / (2 * h);
+    const double Vdot_measured = (lyapunov(moved(w, c, out, v0, next_rate, h), cfg) -
+                                  lyapunov(moved(w, c, out, v0, next_rate, -h), cfg)) / (2 * h);
 
     if (c.heading) {
       heading_checked += check_heading_loop(c, cfg, w, out, phi, v0, next_rate);

@@ -38,8 +38,8 @@ double max_tail(const std::vector<ErrorStats>& s, std::size_t count) {
   return m;
 }
 
-TEST(PaperScenarios, MatlabKeepsEveryConstraintAndEndsInsideTheFinalBands) {
-  const RunResult r = run(load_scenario(scenario_path("paper_matlab")));
+// The MATLAB scenario's 60 s: every constraint kept, the final bands reached.
+void expect_matlab_bands(const RunResult& r) {
   const int n = r.model.n();
   EXPECT_NEAR(r.metrics->last_time, 60.0, 1e-9);
   EXPECT_FALSE(r.metrics->violated_safety());
@@ -47,6 +47,12 @@ TEST(PaperScenarios, MatlabKeepsEveryConstraintAndEndsInsideTheFinalBands) {
   EXPECT_FALSE(r.metrics->non_finite_command);
   EXPECT_LT(max_tail(r.metrics->radial, n), 0.005);
   EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.012);
+}
+
+TEST(PaperScenarios, MatlabKeepsEveryConstraintAndEndsInsideTheFinalBands) {
+  const RunResult r = run(load_scenario(scenario_path("paper_matlab")));
+  const int n = r.model.n();
+  expect_matlab_bands(r);
   for (int i = 0; i < n; ++i) EXPECT_EQ(r.state.events[i].guard_radial + r.state.events[i].guard_alpha, 0);
   // Safety radius 0.5 m for robots and target (r0 = 1): no contact.
   EXPECT_GT(r.metrics->min_robot_target_distance, 1.5);
@@ -70,12 +76,7 @@ TEST(PaperScenarios, MatlabWithTheCameraOnTheAxleKeepsEveryConstraint) {
   const int n = r.model.n();
   ASSERT_TRUE(r.model.heading_loop);
   EXPECT_EQ(r.model.sensor_offset, 0.0);
-  EXPECT_NEAR(r.metrics->last_time, 60.0, 1e-9);
-  EXPECT_FALSE(r.metrics->violated_safety());
-  EXPECT_FALSE(r.metrics->violated_precision());
-  EXPECT_FALSE(r.metrics->non_finite_command);
-  EXPECT_LT(max_tail(r.metrics->radial, n), 0.005);
-  EXPECT_LT(max_tail(r.metrics->alpha, n - 1), 0.012);
+  expect_matlab_bands(r);
   ASSERT_EQ(r.metrics->heading.size(), static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     EXPECT_FALSE(r.metrics->heading[i].violated_precision) << "robot " << i + 1;
