@@ -12,7 +12,8 @@ add_library(enclose_sim
   src/image_set_reader.cpp
   src/edge_bench.cpp
   src/vision_source.cpp
-  src/rendered_footage.cpp)
+  src/rendered_footage.cpp
+  src/sweep.cpp)
 add_library(enclose::sim ALIAS enclose_sim)
 target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_sim

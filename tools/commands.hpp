@@ -17,6 +17,7 @@ Command add_dataset_command(CLI::App& app);
 Command add_edge_bench_command(CLI::App& app);
 Command add_footage_command(CLI::App& app);
 Command add_replay_command(CLI::App& app);
+Command add_sweep_command(CLI::App& app);
 
 /// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
 std::set<int> parse_tag_ids(const std::string& text, const std::string& option);

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   const enclose::tools::Command edge_bench = enclose::tools::add_edge_bench_command(app);
   const enclose::tools::Command footage = enclose::tools::add_footage_command(app);
   const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
+  const enclose::tools::Command sweep = enclose::tools::add_sweep_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("edge-bench")) return edge_bench();
     if (app.got_subcommand("footage")) return footage();
     if (app.got_subcommand("replay")) return replay();
+    if (app.got_subcommand("sweep")) return sweep();
   } catch (const std::exception& e) {
     std::cerr << "enclose: error: " << e.what() << "\n";
     return 2;

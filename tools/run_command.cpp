@@ -94,6 +94,8 @@ Command add_run_command(CLI::App& app) {
     bool video = false;
     bool no_video = false;
     bool quiet = false;
+    std::vector<std::string> set;
+    long long seed = -1;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
@@ -102,6 +104,12 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]");
   cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
   cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)");
+  cmd->add_option("--set", opt->set,
+                  "KEY.PATH=VALUE: override any scenario key before validation (repeatable; list indices from 0, "
+                  "e.g. --set measurement.link.latency=0.066 --set robots.list.2.pose=[1,2,pi/3])")
+      ->take_all();
+  cmd->add_option("--seed", opt->seed, "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--bench", opt->bench, "time N repetitions without writing files; print a JSON report")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
@@ -114,6 +122,8 @@ Command add_run_command(CLI::App& app) {
     ov.duration = opt->duration;
     ov.mode = opt->mode;
     ov.rtol = opt->rtol;
+    ov.set = opt->set;
+    ov.seed = opt->seed;
     const sim::Model model = sim::load_scenario(opt->scenario, ov);
 
     if (opt->bench > 0) {

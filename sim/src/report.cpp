@@ -172,6 +172,9 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
       {"rhs_evaluations", st.rhs_evaluations},
       {"wall_time_s", info.wall_time_s},
   };
+  if (!model.generated_from.empty())
+    out["initial_conditions"] = {{"generated_by", model.generated_from}, {"draws_rejected", model.generated_rejections}};
+  if (!model.overrides.empty()) out["overrides"] = model.overrides;
   if (model.heading_loop) {
     // The heading funnel is the controller's own constraint (Remark 6), reported beside
     // the formation's safety and precision rather than folded into them.

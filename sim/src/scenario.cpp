@@ -10,6 +10,8 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <random>
+#include <algorithm>
 
 #include "enclose/sim/dynamics.hpp"
 #include "yaml_reader.hpp"
@@ -257,6 +259,16 @@ void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, co
   side(f.lower, b.e_lower(), "initial_lower");
 }
 
+// Shortest text that reads back to the same double (a generated pose must load back exactly).
+std::string num_str_exact(double v) {
+  for (int prec = 15; prec <= 17; ++prec) {
+    std::ostringstream o;
+    o << std::setprecision(prec) << v;
+    if (std::stod(o.str()) == v) return o.str();
+  }
+  return std::to_string(v);
+}
+
 std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
 
 int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& ok) {
@@ -288,7 +300,7 @@ void check_initial_heading(const Reader& r, const Model& m, const std::vector<Me
     const control::LawOutput out = control::enclosing_law(rs.law, in);
     const double e = out.heading_terms.e_theta, bound = out.heading_funnel.upper;
     if (!(std::abs(e) < bound))
-      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
              "robot " + std::to_string(i + 1) + ": e_theta(0) = " + num_str(e) + " rad is outside (-" + num_str(bound) +
                  ", " + num_str(bound) + "); theta_des(0) = " + num_str(out.heading_terms.theta_des) +
                  " rad (Remark 6: the heading starts inside its funnel)");
@@ -326,7 +338,7 @@ void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const 
   if (!(f.rate >= 0 && std::isfinite(f.rate))) r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
 }
 
-Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
+Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
   r.allow_only(root, "", {"name", "description", "duration", "direction", "target", "robots", "controller",
                           "funnels", "simulation", "measurement", "camera", "scene"});
   Model m;
@@ -605,13 +617,13 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     const Measurement& me = meas0[i];
     const std::string who = "robot " + std::to_string(i + 1);
     if (!me.valid)
-      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]), who + ": its sensor is inside the target disk at t = 0");
+      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]), who + ": its sensor is inside the target disk at t = 0");
     const double value = bearing ? me.beta : me.rho;
     const control::FunnelValue f = rs.law.radial_funnel.evaluate(0.0);
     const double lo = rs.radial.desired - f.lower, hi = rs.radial.desired + f.upper;
     if (!(value > lo && value < hi)) {
       const double by = value <= lo ? lo - value : value - hi;
-      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
              who + ": " + radial_key + "(0) = " + num_str(value) + " is outside (" + num_str(lo) + ", " + num_str(hi) +
                  ") by " + num_str(by) + " (Assumption 1)");
     }
@@ -625,7 +637,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
     const double lo = rs.alpha.desired - f.lower, hi = rs.alpha.desired + f.upper;
     if (!(a > lo && a < hi)) {
       const double by = a <= lo ? lo - a : a - hi;
-      r.fail(robot_path(i) + ".pose", show(list[i]["pose"]),
+      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
              "pair (" + std::to_string(i + 1) + "," + std::to_string(i + 2) + "): alpha(0) = " + num_str(a) +
                  " rad is outside (" + num_str(lo) + ", " + num_str(hi) + ") by " + num_str(by) + " rad (Assumption 1, s = " +
                  std::to_string(m.s) + ")");
@@ -634,7 +646,7 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   if (m.heading_loop) check_initial_heading(r, m, meas0, list);
   const double a_closing = 2 * M_PI - sum_alpha;
   if (!(a_closing > closing.min && a_closing < closing.max))
-    r.fail(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
+    r.fail_initial(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
            "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) + " rad is outside its implied bounds (" +
                num_str(closing.min) + ", " + num_str(closing.max) + ") (Assumption 1, eq. (10))");
   const VisionLoopSpec loop = m.vision.loop;
@@ -655,11 +667,184 @@ Model build(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov
   return m;
 }
 
+// robots.generate: {count, layout: ring | box | random, radius: [a, b], heading: random |
+// tangent, seed}: draws robot poses around the target's start until one layout meets
+// Assumption 1 (and Remark 6's heading condition) at t = 0, by rejection, each draw read
+// and validated exactly as a written robots.list is.
+Model generate_initial_conditions(YAML::Node root, const Reader& r, const ScenarioOverrides& ov) {
+  const std::string gp = "robots.generate";
+  YAML::Node robots = root["robots"];
+  const YAML::Node gen = robots["generate"];
+  r.allow_only(gen, gp, {"count", "layout", "radius", "heading", "seed"});
+  if (robots["list"].IsDefined() && !robots["list"].IsNull())
+    r.fail("robots.list", "", "give either robots.list or robots.generate, not both (--set robots.list=null drops a written list)");
+  const double count = r.required_number(gen, gp, "count");
+  if (!(count >= 2 && count <= 1000 && count == std::floor(count)))
+    r.fail(gp + ".count", num_str(count), "must be a whole number from 2 to 1000");
+  const int n = static_cast<int>(count);
+  const std::string layout = r.text(gen, gp, "layout", "ring");
+  if (layout != "ring" && layout != "box" && layout != "random")
+    r.fail(gp + ".layout", "'" + layout + "'", "must be ring, box or random");
+  if (!gen["radius"].IsDefined()) r.fail(gp + ".radius", "", "missing (required): [min, max] distance from the target [m]");
+  const Eigen::Vector2d radius = r.vector(gen["radius"], gp + ".radius", 2);
+  if (!(radius.x() > 0 && radius.x() <= radius.y()))
+    r.fail(gp + ".radius", show(gen["radius"]), "must be [a, b] with 0 < a <= b [m]");
+  const std::string heading = r.text(gen, gp, "heading", "random");
+  if (heading != "random" && heading != "tangent") r.fail(gp + ".heading", "'" + heading + "'", "must be random or tangent");
+  long long seed = 1;
+  const YAML::Node meas = root["measurement"];
+  const YAML::Node seed_node = gen["seed"].IsDefined() ? gen["seed"] : (meas.IsDefined() ? meas["seed"] : YAML::Node());
+  if (seed_node.IsDefined() && !seed_node.IsNull()) {
+    if (!seed_node.IsScalar() || !YAML::convert<long long>::decode(seed_node, seed) || seed < 0)
+      r.fail(gp + ".seed", show(seed_node), "must be a non-negative integer");
+  }
+  // Robots are listed in order around the target: counter-clockwise for s = -1 (auto
+  // picks that), clockwise for s = +1 (NOTES.md).
+  const YAML::Node dir = root["direction"];
+  const int s = dir.IsDefined() && dir.IsScalar() && (dir.Scalar() == "1" || dir.Scalar() == "+1") ? 1 : -1;
+  const Eigen::Vector2d p0 = read_motion(r, root["target"].IsDefined() ? root["target"]["motion"] : YAML::Node(),
+                                         "target.motion").position(0.0);
+  YAML::Emitter spec;
+  spec << YAML::Flow << gen;
+  const std::string generated_from = spec.c_str();
+  robots.remove("generate");
+
+  constexpr int kMaxDraws = 20000;
+  std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 0x2545F4914F6CDD1Dull + 17);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::string last;
+  std::vector<double> angle(n), range(n);
+  for (int draw = 0; draw < kMaxDraws; ++draw) {
+    const double start = 2 * M_PI * uni(rng);
+    for (int i = 0; i < n; ++i) {
+      if (layout == "ring") {
+        // Evenly spaced, each jittered by up to a quarter of the spacing.
+        angle[i] = start + 2 * M_PI * (i + 0.5 * (uni(rng) - 0.5)) / n;
+        range[i] = radius.x() + (radius.y() - radius.x()) * uni(rng);
+      } else if (layout == "random") {
+        angle[i] = 2 * M_PI * uni(rng);
+        range[i] = radius.x() + (radius.y() - radius.x()) * uni(rng);
+      } else {  // box: uniform in the square of half-side b, outside the disk of radius a
+        Eigen::Vector2d q;
+        do q = radius.y() * Eigen::Vector2d(2 * uni(rng) - 1, 2 * uni(rng) - 1);
+        while (q.norm() < radius.x());
+        angle[i] = std::atan2(q.y(), q.x());
+        range[i] = q.norm();
+      }
+    }
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      const double wa = std::remainder(angle[a] - start, 2 * M_PI), wb = std::remainder(angle[b] - start, 2 * M_PI);
+      return s < 0 ? wa < wb : wa > wb;
+    });
+    YAML::Node list(YAML::NodeType::Sequence);
+    for (int k = 0; k < n; ++k) {
+      const int i = order[k];
+      const Eigen::Vector2d p = p0 + range[i] * Eigen::Vector2d(std::cos(angle[i]), std::sin(angle[i]));
+      // tangent: along the formation's rotation, the driver's encircling direction (-s).
+      const double th = heading == "tangent" ? angle[i] - s * M_PI / 2 : 2 * M_PI * uni(rng) - M_PI;
+      YAML::Node entry(YAML::NodeType::Map);
+      YAML::Node pose(YAML::NodeType::Sequence);
+      pose.SetStyle(YAML::EmitterStyle::Flow);
+      for (double v : {p.x(), p.y(), control::wrap_angle(th)}) pose.push_back(num_str_exact(v));
+      entry["pose"] = pose;
+      list.push_back(entry);
+    }
+    robots["list"] = list;
+    try {
+      Model m = build_model(root, r, ov);
+      m.generated_from = generated_from;
+      m.generated_rejections = draw;
+      return m;
+    } catch (const InitialConditionError& e) {
+      last = e.what();
+    }
+  }
+  r.fail(gp, generated_from,
+         "no layout of " + std::to_string(kMaxDraws) + " draws met Assumption 1 at t = 0 (the last: " +
+             last.substr(last.find(": ") + 2) + ")");
+}
+
+Model build(const YAML::Node& written, const Reader& r, const ScenarioOverrides& ov) {
+  // Overrides edit a copy of the document: they are read and validated as the file is.
+  YAML::Node root = YAML::Clone(written);
+  r.require_map(root, "");
+  apply_set_overrides(root, ov.set);
+  if (ov.seed >= 0) {
+    root["measurement"]["seed"] = ov.seed;
+    if (root["robots"].IsMap() && root["robots"]["generate"].IsDefined()) root["robots"]["generate"]["seed"] = ov.seed;
+  }
+  Model m = root["robots"].IsMap() && root["robots"]["generate"].IsDefined() ? generate_initial_conditions(root, r, ov)
+                                                                            : build_model(root, r, ov);
+  for (const std::string& o : ov.set) m.overrides.push_back("--set " + o);
+  if (ov.seed >= 0) m.overrides.push_back("--seed " + std::to_string(ov.seed));
+  return m;
+}
+
 }  // namespace
+
+void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) {
+  for (const std::string& item : set) {
+    const auto fail = [&](const std::string& why) { throw ConfigError("--set " + item + ": " + why); };
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) fail("must be KEY.PATH=VALUE");
+    std::vector<std::string> path;
+    std::string part;
+    for (char c : item.substr(0, eq)) {
+      if (c == '.' || c == '[' || c == ']') {
+        if (!part.empty()) path.push_back(part);
+        part.clear();
+      } else if (!std::isspace(static_cast<unsigned char>(c))) {
+        part += c;
+      }
+    }
+    if (!part.empty()) path.push_back(part);
+    if (path.empty()) fail("names no key");
+    YAML::Node value;
+    try {
+      value = YAML::Load(item.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      fail("the value is not valid YAML (" + e.msg + ")");
+    }
+    YAML::Node cur = root;
+    std::string walked;
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      const std::string& key = path[k];
+      const bool last = k + 1 == path.size();
+      walked += (walked.empty() ? "" : ".") + key;
+      if (cur.IsSequence()) {
+        char* end = nullptr;
+        const long idx = std::strtol(key.c_str(), &end, 10);
+        if (*end != '\0' || idx < 0 || idx >= static_cast<long>(cur.size()))
+          fail(walked + ": not an index of this list (0 to " + std::to_string(static_cast<long>(cur.size()) - 1) + ")");
+        if (last) {
+          cur[idx] = value;
+        } else {
+          YAML::Node next = cur[idx];
+          cur.reset(next);
+        }
+      } else if (cur.IsMap() || cur.IsNull()) {
+        if (last) {
+          cur[key] = value;
+        } else {
+          if (!cur[key].IsDefined() || cur[key].IsNull()) cur[key] = YAML::Node(YAML::NodeType::Map);
+          YAML::Node next = cur[key];
+          cur.reset(next);
+        }
+      } else {
+        fail(walked.substr(0, walked.size() - key.size() - 1) + " is a value, not a mapping or a list");
+      }
+    }
+  }
+}
 
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
                      const ScenarioOverrides& overrides) {
-  return detail::parse_document(yaml_text, name_for_messages,
+  // A message about an overridden key must not blame the file alone.
+  const std::string name = overrides.set.empty() && overrides.seed < 0 ? name_for_messages
+                                                                       : name_for_messages + " (with --set/--seed)";
+  return detail::parse_document(yaml_text, name,
                                 [&](const YAML::Node& root, const Reader& r) { return build(root, r, overrides); });
 }
 
@@ -701,6 +886,7 @@ std::string resolved_scenario_yaml(const Model& m) {
   const bool bearing = m.variant == control::Variant::bearing;
   YAML::Emitter e;
   e.SetDoublePrecision(17);
+  for (const std::string& o : m.overrides) e << YAML::Comment("enclose run ... " + o) << YAML::Newline;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << m.name;
   if (!m.description.empty()) e << YAML::Key << "description" << YAML::Value << m.description;
@@ -760,6 +946,9 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "safety_radius" << YAML::Value << m.robot_radius;
   if (std::isfinite(m.max_speed)) e << YAML::Key << "max_speed" << YAML::Value << m.max_speed;
   if (std::isfinite(m.max_turn_rate)) e << YAML::Key << "max_turn_rate" << YAML::Value << m.max_turn_rate;
+  if (!m.generated_from.empty())
+    e << YAML::Comment("generated by robots.generate: " + m.generated_from + ", " +
+                       std::to_string(m.generated_rejections) + " draws rejected");
   e << YAML::Key << "list" << YAML::Value << YAML::BeginSeq;
   for (int i = 0; i < m.n(); ++i) {
     const RobotSpec& r = m.robots[i];

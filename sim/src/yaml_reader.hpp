@@ -38,7 +38,14 @@ class Reader {
   explicit Reader(std::string file) : file_(std::move(file)) {}
 
   [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& rule) const {
-    throw ConfigError(file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule);
+    throw ConfigError(message(key, value, rule));
+  }
+  /// The same message, as a failure of the initial layout (Assumption 1).
+  [[noreturn]] void fail_initial(const std::string& key, const std::string& value, const std::string& rule) const {
+    throw InitialConditionError(message(key, value, rule));
+  }
+  std::string message(const std::string& key, const std::string& value, const std::string& rule) const {
+    return file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule;
   }
 
   void require_map(const YAML::Node& n, const std::string& path) const {

@@ -137,6 +137,13 @@ struct Model {
   VisionSpec vision;        ///< the `camera:` and `scene:` sections (renderer, images)
   std::string scene_yaml;   ///< the `scene:` section as written, for the resolved config
   std::uint64_t seed = 1;
+  /// The command-line overrides this model was loaded with ("--set KEY=VALUE", "--seed N"),
+  /// recorded as comments of the resolved config.
+  std::vector<std::string> overrides;
+  /// robots.generate: the generator as written (flow YAML; empty: robots.list was
+  /// written) and how many draws it rejected before one met Assumption 1.
+  std::string generated_from;
+  long long generated_rejections = 0;
 
   int n() const { return static_cast<int>(robots.size()); }
   /// Bounds of the closing pair alpha_{n,1} = 2 pi - sum alpha_{i,i+} (10), implied by the others.

@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "enclose/sim/model.hpp"
 
@@ -23,12 +24,31 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A failure of Assumption 1 (or of Remark 6's heading condition) at t = 0: the initial
+/// layout, not the rest of the file, is what is wrong. The generator of initial conditions
+/// (robots.generate) rejects such draws and tries again.
+class InitialConditionError : public ConfigError {
+ public:
+  using ConfigError::ConfigError;
+};
+
 /// Command-line overrides applied before validation, so they are validated too.
 struct ScenarioOverrides {
   double duration = -1.0;  ///< < 0: keep the file's
   std::string mode;        ///< "": keep; else "continuous" or "sampled"
   double rtol = -1.0;      ///< < 0: keep
+  /// "KEY.PATH=VALUE" (--set): VALUE is YAML (a number, an expression such as pi/3, a list
+  /// [1, 2, pi/3], a mapping) written at KEY.PATH of the document before it is read, so
+  /// it meets the file's own validation. Path components are map keys or list indices
+  /// from 0 (robots.list.2.pose or robots.list[2].pose).
+  std::vector<std::string> set;
+  /// >= 0 (--seed): measurement.seed and robots.generate.seed, from which every random
+  /// stream of the run is derived.
+  long long seed = -1;
 };
+
+/// Applies ScenarioOverrides::set to a parsed document; ConfigError naming the option.
+void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set);
 
 /// Loads and validates a scenario file.
 Model load_scenario(const std::string& path, const ScenarioOverrides& overrides = {});

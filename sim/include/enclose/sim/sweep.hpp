@@ -1,0 +1,97 @@
+#pragma once
+/// @file
+/// Parameter studies: a sweep file (a base scenario, grid and random axes, seeds or
+/// samples) expanded into independent runs, one run executed into its own folder, and
+/// the runs' summaries aggregated into sweep.csv and sweep_summary.json. How the runs are
+/// scheduled (a local process pool, a Slurm job array) is the CLI's business
+/// (tools/sweep_command.cpp); everything here is deterministic in the sweep file alone,
+/// so any process can execute run i of a sweep and get the same run. The format is
+/// documented in datasets/sweeps/README.md.
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace enclose::sim {
+
+/// One random axis: uniform [a, b], normal (mean a, std b), or a choice among values.
+struct RandomAxis {
+  enum class Kind { uniform, normal, choice };
+  std::string key;
+  Kind kind = Kind::uniform;
+  double a = 0.0, b = 0.0;
+  std::vector<std::string> choices;  ///< YAML text of each value
+};
+
+struct SweepSpec {
+  std::string file;  ///< the sweep file, for messages
+  std::string name;
+  std::string base;  ///< the base scenario's path (relative paths are relative to the sweep file)
+  std::vector<std::string> fixed;  ///< "KEY=VALUE" applied to every run (`set:`)
+  std::vector<std::pair<std::string, std::vector<std::string>>> grid;  ///< key -> values (YAML text)
+  std::vector<RandomAxis> random;
+  int seeds = 0;    ///< > 0: every grid point run with --seed 1..seeds
+  int samples = 0;  ///< > 0: this many runs per grid point, each with its own draws and seed
+  std::uint64_t seed = 1;  ///< of the random axes' draws and of the samples' seeds
+  bool all_outputs = false;  ///< outputs: all (trajectory.csv and events.csv per run too)
+
+  /// Runs per grid point.
+  int repeats() const { return seeds > 0 ? seeds : (samples > 0 ? samples : 1); }
+};
+
+/// One run of a sweep: what it overrides in the base scenario.
+struct SweepRun {
+  int index = 0;
+  std::vector<std::pair<std::string, std::string>> params;  ///< every axis: key -> value (YAML text)
+  long long seed = 1;
+  int grid_point = 0;  ///< index into the grid's cartesian product
+
+  /// The --set list of this run: the sweep's fixed overrides, then its axes.
+  std::vector<std::string> set(const SweepSpec& spec) const;
+};
+
+/// Reads and validates a sweep file; ConfigError with the usual one-line messages. The
+/// base scenario is loaded once with its first run's overrides, so a bad key or value
+/// fails here, before any run starts.
+SweepSpec load_sweep_spec(const std::string& path);
+
+/// The runs, in index order: grid points in row-major order (first axis slowest), each
+/// repeated SweepSpec::repeats() times.
+std::vector<SweepRun> expand_sweep(const SweepSpec& spec);
+
+/// What a finished (or failed) run left in its folder's status.json.
+struct RunStatus {
+  std::string state;  ///< "ok", "failed", "interrupted", or "missing" (no status.json)
+  std::string error;  ///< the one-line message of a failed run
+  std::string config_hash;
+  std::string version;
+  double wall_time_s = 0.0;
+};
+
+/// The folder of run i under a sweep folder: DIR/runs/000042.
+std::string run_folder(const std::string& sweep_dir, int index);
+
+/// Executes one run into its folder (config.yaml, summary.json, with all_outputs also
+/// trajectory.csv and events.csv), status.json last. A failure of the run is recorded
+/// in status.json, not thrown. `stop` (optional) interrupts the simulation.
+RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const std::string& sweep_dir,
+                            const std::string& version, const std::atomic<bool>* stop = nullptr);
+
+/// The resolved scenario of a run and its hash, as --resume compares them.
+std::string run_config_hash(const SweepSpec& spec, const SweepRun& run);
+
+RunStatus read_run_status(const std::string& sweep_dir, int index);
+
+/// 95% Wilson score interval of k successes in n trials.
+std::pair<double, double> wilson_interval(long long k, long long n, double z = 1.959963984540054);
+
+/// sweep.csv (one row per run: index, seed, axes, state, summary fields, error) and
+/// sweep_summary.json (rates with Wilson intervals, quantiles, per grid-axis value,
+/// failed and missing runs) from the runs' folders.
+nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>& runs, const std::string& sweep_dir);
+
+}  // namespace enclose::sim

@@ -1,0 +1,388 @@
+// enclose sweep SWEEP.yaml --out DIR: a parameter study, run by a local pool of worker
+// processes or submitted to Slurm as one job array; `sweep task DIR I` runs one of its
+// runs (what each array task calls), `sweep collect DIR` aggregates what has finished.
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include <yaml-cpp/yaml.h>
+
+#include "commands.hpp"
+#include "enclose/sim/sweep.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = SIGINT;
+extern "C" void on_sweep_signal(int sig) {
+  g_stop.store(true);
+  g_signal = sig;
+}
+
+// SIGINT and SIGTERM stop the sweep; without SA_RESTART, so a waiting parent wakes up
+// and passes the signal on to its workers.
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_sweep_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+std::string version() { return ENCLOSE_VERSION; }
+
+// The sweep file as the folder keeps it: its base scenario made absolute, so every task
+// (on any node) reads the same study whatever its working directory.
+const char* kSpecName = "sweep.yaml";
+
+sim::SweepSpec load_folder_spec(const fs::path& dir) {
+  const fs::path p = dir / kSpecName;
+  if (!fs::is_regular_file(p))
+    throw std::runtime_error(dir.string() + ": not a sweep folder (no " + kSpecName + "; start it with enclose sweep SWEEP.yaml --out DIR)");
+  return sim::load_sweep_spec(p.string());
+}
+
+void copy_spec_into(const std::string& sweep_file, const sim::SweepSpec& spec, const fs::path& dir) {
+  YAML::Node root = YAML::LoadFile(sweep_file);
+  root["base"] = spec.base;
+  YAML::Emitter e;
+  e << root;
+  write_text(dir / kSpecName, std::string("# copied by enclose sweep from ") + fs::absolute(sweep_file).string() + "\n" +
+                                  e.c_str() + "\n");
+}
+
+/// The folder's owner: a lock file holding pid and host, taken with O_EXCL. A lock whose
+/// process is gone (same host) is stale and taken over.
+class FolderLock {
+ public:
+  FolderLock(const fs::path& dir) : path_(dir / ".lock") {
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      const int fd = ::open(path_.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+      if (fd >= 0) {
+        const std::string text = std::to_string(::getpid()) + " " + host + "\n";
+        if (::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
+          ::close(fd);
+          throw std::runtime_error(path_.string() + ": cannot write the lock (" + std::strerror(errno) + ")");
+        }
+        ::close(fd);
+        held_ = true;
+        return;
+      }
+      std::ifstream in(path_);
+      long pid = 0;
+      std::string owner_host;
+      in >> pid >> owner_host;
+      const bool alive = pid > 0 && (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+      if (alive)
+        throw std::runtime_error(dir.string() + ": in use by another sweep (pid " + std::to_string(pid) + " on " +
+                                 owner_host + ", lock " + path_.string() + ")");
+      fs::remove(path_);  // stale: its owner died without releasing it
+    }
+    throw std::runtime_error(path_.string() + ": cannot take the lock");
+  }
+  ~FolderLock() {
+    if (held_) fs::remove(path_);
+  }
+
+ private:
+  fs::path path_;
+  bool held_ = false;
+};
+
+void progress(int done, int failed, int total, double elapsed) {
+  const double eta = done > 0 ? elapsed / done * (total - done) : 0.0;
+  std::fprintf(stderr, "\r  runs %d/%d done, %d failed, elapsed %.0f s, ETA %.0f s   ", done, total, failed, elapsed, eta);
+  std::fflush(stderr);
+}
+
+/// Runs `todo` in a pool of `jobs` forked workers, one process per run (a crash is that
+/// run's failure, not the sweep's). Returns the number of runs that did not finish ok.
+int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const std::vector<int>& todo,
+              const fs::path& dir, int jobs, bool show_progress) {
+  std::map<pid_t, int> running;
+  std::size_t next = 0;
+  int done = 0, failed = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  while ((next < todo.size() && !g_stop.load()) || !running.empty()) {
+    while (running.size() < static_cast<std::size_t>(jobs) && next < todo.size() && !g_stop.load()) {
+      const int index = todo[next++];
+      std::cout.flush();
+      std::cerr.flush();
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error(std::string("cannot start a worker process (") + std::strerror(errno) + ")");
+      if (pid == 0) {
+        // The worker: one run, then _exit (no parent state is flushed twice).
+        install_stop_handlers();
+        const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), &g_stop);
+        std::_Exit(st.state == "ok" ? 0 : 1);
+      }
+      running[pid] = index;
+    }
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) {
+        // Ctrl-C or SIGTERM: pass it on so every running simulation stops at its next step.
+        for (const auto& r : running) ::kill(r.first, SIGTERM);
+        continue;
+      }
+      break;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const int index = it->second;
+    running.erase(it);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (!ok && sim::read_run_status(dir.string(), index).state == "missing") {
+      // The worker died before it could say why (a signal, a crash): say it for it.
+      std::ofstream(fs::path(sim::run_folder(dir.string(), index)) / "status.json")
+          << nlohmann::json{{"index", index},
+                            {"status", "failed"},
+                            {"version", version()},
+                            {"error", WIFSIGNALED(status) ? std::string("worker killed by signal ") +
+                                                                std::to_string(WTERMSIG(status))
+                                                          : "worker exited with " + std::to_string(WEXITSTATUS(status))}}
+                 .dump(2)
+          << "\n";
+    }
+    ++done;
+    failed += !ok;
+    if (show_progress) progress(done, failed, static_cast<int>(todo.size()), elapsed());
+  }
+  if (show_progress) std::fprintf(stderr, "\n");
+  return static_cast<int>(todo.size()) - (done - failed);
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string self_path() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? "enclose" : p.string();
+}
+
+/// Writes DIR/slurm/array.sbatch for the runs `todo` and submits it; returns the job id.
+std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int count, int max_parallel,
+                         const std::vector<std::string>& options) {
+  std::string array;
+  if (static_cast<int>(todo.size()) == count) {
+    array = "0-" + std::to_string(count - 1);
+  } else {
+    for (int i : todo) array += (array.empty() ? "" : ",") + std::to_string(i);
+  }
+  const fs::path sdir = dir / "slurm";
+  fs::create_directories(sdir);
+  std::ostringstream script;
+  script << "#!/bin/bash\n"
+         << "#SBATCH --job-name=enclose-sweep\n"
+         << "#SBATCH --array=" << array << (max_parallel > 0 ? "%" + std::to_string(max_parallel) : "") << "\n"
+         << "#SBATCH --output=" << (sdir / "task_%a.out").string() << "\n";
+  for (const std::string& o : options) script << "#SBATCH " << o << "\n";
+  script << "exec " << shell_quote(self_path()) << " sweep task " << shell_quote(dir.string())
+         << " \"$SLURM_ARRAY_TASK_ID\"\n";
+  write_text(sdir / "array.sbatch", script.str());
+  const std::string cmd = "sbatch --parsable " + shell_quote((sdir / "array.sbatch").string()) + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) throw std::runtime_error("cannot run sbatch (" + std::string(std::strerror(errno)) + ")");
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int rc = ::pclose(p);
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  if (rc != 0) throw std::runtime_error("sbatch failed: " + out);
+  const std::string job = out.substr(0, out.find(';'));
+  write_text(sdir / "job_id", job + "\n");
+  return job;
+}
+
+/// Waits until every run has a status.json (finished or failed), or the job has left
+/// Slurm's queue; `timeout` in s.
+void wait_for_runs(const fs::path& dir, const std::string& job, const std::vector<int>& todo, double timeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!g_stop.load()) {
+    std::size_t present = 0;
+    for (int i : todo) present += sim::read_run_status(dir.string(), i).state != "missing";
+    if (present == todo.size()) return;
+    const std::string q = "squeue -h -j " + job + " 2>/dev/null | wc -l";
+    FILE* p = ::popen(q.c_str(), "r");
+    int queued = -1;
+    if (p) {
+      if (std::fscanf(p, "%d", &queued) != 1) queued = -1;
+      ::pclose(p);
+    }
+    if (queued == 0) return;  // the array is gone; collect reports what is missing
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout)
+      throw std::runtime_error("--wait: job " + job + " not finished after " + std::to_string(static_cast<int>(timeout)) + " s");
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+}
+
+void print_summary(const nlohmann::json& s, const fs::path& dir) {
+  const nlohmann::json& a = s["all"];
+  auto rate = [](const nlohmann::json& r) {
+    std::ostringstream o;
+    o << r["kept"].get<long long>() << "/" << r["runs"].get<long long>();
+    if (!r["rate"].is_null())
+      o << " (" << std::fixed << std::setprecision(1) << 100 * r["rate"].get<double>() << "%, 95% CI "
+        << 100 * r["wilson95"][0].get<double>() << "-" << 100 * r["wilson95"][1].get<double>() << "%)";
+    return o.str();
+  };
+  std::cout << "sweep      " << s["sweep"].get<std::string>() << ": " << s["finished"].get<std::size_t>() << " of "
+            << s["runs"].get<std::size_t>() << " runs finished, " << s["failed_runs"].size() << " failed, "
+            << s["missing_runs"].size() << " missing\n"
+            << "safety     kept in " << rate(a["safety"]) << "\n"
+            << "precision  kept in " << rate(a["precision"]) << "\n";
+  if (!a["tail_alpha"]["median"].is_null())
+    std::cout << "tail |e|   alpha median " << a["tail_alpha"]["median"].get<double>() << " rad, max "
+              << a["tail_alpha"]["max"].get<double>() << " rad\n";
+  std::cout << "results    " << dir.string() << "/ (sweep.csv, sweep_summary.json, runs/)\n";
+}
+
+int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
+                       bool quiet, bool plots) {
+  const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
+  if (plots) run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, quiet, "sweep.csv and sweep_summary.json");
+  if (!quiet) print_summary(s, dir);
+  return s["failed_runs"].empty() && s["missing_runs"].empty() ? 0 : 1;
+}
+
+}  // namespace
+
+Command add_sweep_command(CLI::App& app) {
+  struct Options {
+    std::string file, out, backend = "local", dir;
+    int jobs = 0, index = -1, max_parallel = 0;
+    bool resume = false, quiet = false, no_plots = false, wait = false;
+    double wait_timeout = 3600;
+    std::vector<std::string> slurm_options;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("sweep", "run a parameter study (datasets/sweeps/README.md)");
+  cmd->add_option("sweep", opt->file, "sweep YAML: a base scenario, grid and random axes, seeds or samples");
+  cmd->add_option("--out", opt->out, "sweep folder (default: runs/<sweep name>); one run folder per run under runs/");
+  cmd->add_option("--jobs,-j", opt->jobs, "local backend: worker processes (default: the core count)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--backend", opt->backend, "local (a process pool) or slurm (one job array)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_flag("--resume", opt->resume,
+                "skip runs whose resolved scenario and binary version match a finished run in the folder");
+  cmd->add_option("--slurm-option", opt->slurm_options,
+                  "slurm backend: an sbatch option for every task, e.g. --slurm-option=--partition=debug (repeatable)");
+  cmd->add_option("--max-parallel", opt->max_parallel, "slurm backend: at most this many tasks at once (%M of --array)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--wait", opt->wait, "slurm backend: wait for the array, then collect");
+  cmd->add_option("--wait-timeout", opt->wait_timeout, "slurm backend with --wait: give up after this many s")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
+  CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
+  task->add_option("dir", opt->dir, "sweep folder")->required();
+  task->add_option("index", opt->index, "run index, from 0")->required()->check(CLI::NonNegativeNumber);
+  CLI::App* collect = cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
+  collect->add_option("dir", opt->dir, "sweep folder")->required();
+  cmd->require_subcommand(0, 1);
+
+  return [opt, cmd, task, collect]() -> int {
+    g_stop.store(false);
+    install_stop_handlers();
+    if (cmd->got_subcommand(task)) {
+      const fs::path dir = fs::absolute(opt->dir);
+      const sim::SweepSpec spec = load_folder_spec(dir);
+      const std::vector<sim::SweepRun> runs = sim::expand_sweep(spec);
+      if (opt->index >= static_cast<int>(runs.size()))
+        throw std::runtime_error("index = " + std::to_string(opt->index) + ": the sweep has runs 0 to " +
+                                 std::to_string(runs.size() - 1));
+      const sim::RunStatus st = sim::execute_sweep_run(spec, runs[opt->index], dir.string(), version(), &g_stop);
+      if (st.state != "ok") std::cerr << "enclose: run " << opt->index << " failed: " << st.error << "\n";
+      return st.state == "ok" ? 0 : 1;
+    }
+    if (cmd->got_subcommand(collect)) {
+      const fs::path dir = fs::absolute(opt->dir);
+      const sim::SweepSpec spec = load_folder_spec(dir);
+      return collect_and_report(spec, sim::expand_sweep(spec), dir, opt->quiet, !opt->no_plots);
+    }
+    if (opt->file.empty()) throw std::runtime_error("sweep: give a sweep file (enclose sweep SWEEP.yaml --out DIR)");
+    const sim::SweepSpec given = sim::load_sweep_spec(opt->file);
+    const std::string out_dir = opt->out.empty() ? "runs/" + given.name : opt->out;
+    if (opt->out.empty()) fs::create_directories("runs");
+    make_output_dir(out_dir, "--out");
+    const fs::path dir = fs::absolute(out_dir);
+    const FolderLock lock(dir);
+    if (fs::exists(dir / kSpecName) && !opt->resume)
+      throw std::runtime_error("--out = '" + out_dir + "': holds a sweep already; --resume continues it, or choose another folder");
+    copy_spec_into(opt->file, given, dir);
+    const sim::SweepSpec spec = load_folder_spec(dir);
+    const std::vector<sim::SweepRun> runs = sim::expand_sweep(spec);
+    std::vector<int> todo;
+    int skipped = 0;
+    for (const sim::SweepRun& r : runs) {
+      if (opt->resume) {
+        const sim::RunStatus st = sim::read_run_status(dir.string(), r.index);
+        if (st.state == "ok" && st.version == version()) {
+          std::string hash;
+          try {
+            hash = sim::run_config_hash(spec, r);
+          } catch (const std::exception&) {
+          }
+          if (hash == st.config_hash) {
+            ++skipped;
+            continue;
+          }
+        }
+      }
+      todo.push_back(r.index);
+    }
+    if (!opt->quiet && opt->resume) std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
+    if (opt->backend == "slurm") {
+      if (todo.empty()) return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
+      // Runs that will be submitted again must not look finished meanwhile.
+      for (int i : todo) fs::remove(fs::path(sim::run_folder(dir.string(), i)) / "status.json");
+      const std::string job =
+          submit_slurm(dir, todo, static_cast<int>(runs.size()), opt->max_parallel, opt->slurm_options);
+      if (!opt->quiet)
+        std::cout << "submitted  job array " << job << " (" << todo.size() << " tasks); collect with: enclose sweep collect "
+                  << dir.string() << "\n";
+      if (!opt->wait) return 0;
+      wait_for_runs(dir, job, todo, opt->wait_timeout);
+      if (g_stop.load()) return 128 + g_signal;
+      return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
+    }
+    const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
+    run_local(spec, runs, todo, dir, jobs, !opt->quiet && isatty(STDERR_FILENO));
+    const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !g_stop.load());
+    if (g_stop.load()) {
+      std::cerr << "enclose: sweep interrupted; the finished runs are kept (enclose sweep " << opt->file << " --out "
+                << out_dir << " --resume continues)\n";
+      return 128 + g_signal;
+    }
+    return rc;
+  };
+}
+
+}  // namespace enclose::tools
