@@ -20,11 +20,17 @@ enclose_add_test(perception_test
   LIBS enclose::perception opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
 add_dependencies(sim_test enclose)
+
+# The sweep's Slurm backend on a real single-node cluster it starts and stops itself
+# (skipped, exit 77, without root or without slurm-wlm and munge).
+add_test(NAME SweepSlurm.SingleNodeClusterRunsAJobArray
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_cluster_test.sh $<TARGET_FILE:enclose> ${PROJECT_SOURCE_DIR})
+set_tests_properties(SweepSlurm.SingleNodeClusterRunsAJobArray PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
 
 if(ENCLOSE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -8,7 +8,8 @@ packages=(cmake g++ make pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopencv-dev
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-matplotlib python3-yaml)
+  python3 python3-matplotlib python3-yaml
+  slurm-wlm munge)  # the sweep's Slurm backend test starts a single-node cluster
 
 missing=()
 for p in "${packages[@]}"; do

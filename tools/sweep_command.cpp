@@ -2,6 +2,7 @@
 // processes or submitted to Slurm as one job array; `sweep task DIR I` runs one of its
 // runs (what each array task calls), `sweep collect DIR` aggregates what has finished.
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <cstdint>
 #include <map>
 #include <sstream>
 #include <thread>
@@ -116,60 +118,124 @@ void progress(int done, int failed, int total, double elapsed) {
   std::fflush(stderr);
 }
 
-/// Runs `todo` in a pool of `jobs` forked workers, one process per run (a crash is that
-/// run's failure, not the sweep's). Returns the number of runs that did not finish ok.
+/// A worker process of the local pool: it runs the indices the parent writes to its
+/// command pipe, one after another, and answers each with (index, ok) on its result pipe.
+/// Long-lived workers keep the per-run cost of the pool to a pipe message; a worker that
+/// dies (a crash in a run) fails only that run and is replaced.
+struct Worker {
+  pid_t pid = -1;
+  int command = -1;  ///< parent -> worker: run indices (int32)
+  int result = -1;   ///< worker -> parent: (index, ok) pairs (int32, int32)
+  int current = -1;  ///< the run it holds, -1 when idle
+};
+
+[[noreturn]] void worker_main(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
+                              int command, int result) {
+  install_stop_handlers();
+  std::int32_t index;
+  while (::read(command, &index, sizeof index) == static_cast<ssize_t>(sizeof index)) {
+    const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), &g_stop);
+    const std::int32_t reply[2] = {index, st.state == "ok"};
+    if (::write(result, reply, sizeof reply) != static_cast<ssize_t>(sizeof reply)) break;
+  }
+  std::_Exit(0);  // no parent state is flushed twice
+}
+
+Worker spawn_worker(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
+                    const std::vector<Worker>& others) {
+  int cmd[2], res[2];
+  if (::pipe(cmd) != 0 || ::pipe(res) != 0)
+    throw std::runtime_error(std::string("cannot create a worker's pipes (") + std::strerror(errno) + ")");
+  std::cout.flush();
+  std::cerr.flush();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("cannot start a worker process (") + std::strerror(errno) + ")");
+  if (pid == 0) {
+    for (const Worker& o : others) {
+      if (o.command >= 0) ::close(o.command);
+      if (o.result >= 0) ::close(o.result);
+    }
+    ::close(cmd[1]);
+    ::close(res[0]);
+    worker_main(spec, runs, dir, cmd[0], res[1]);
+  }
+  ::close(cmd[0]);
+  ::close(res[1]);
+  return Worker{pid, cmd[1], res[0], -1};
+}
+
+// What a worker that died mid-run could not write itself.
+void record_dead_worker(const fs::path& dir, int index, int status) {
+  if (sim::read_run_status(dir.string(), index).state != "missing") return;
+  const std::string why = WIFSIGNALED(status) ? "worker killed by signal " + std::to_string(WTERMSIG(status))
+                                              : "worker exited with " + std::to_string(WEXITSTATUS(status));
+  fs::create_directories(sim::run_folder(dir.string(), index));
+  std::ofstream(fs::path(sim::run_folder(dir.string(), index)) / "status.json")
+      << nlohmann::json{{"index", index}, {"status", "failed"}, {"version", version()}, {"error", why}}.dump(2) << "\n";
+}
+
+/// Runs `todo` on a pool of `jobs` worker processes. Returns the number of runs that did
+/// not finish ok.
 int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const std::vector<int>& todo,
               const fs::path& dir, int jobs, bool show_progress) {
-  std::map<pid_t, int> running;
+  std::vector<Worker> pool;
   std::size_t next = 0;
   int done = 0, failed = 0;
+  bool stopping = false;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-  while ((next < todo.size() && !g_stop.load()) || !running.empty()) {
-    while (running.size() < static_cast<std::size_t>(jobs) && next < todo.size() && !g_stop.load()) {
-      const int index = todo[next++];
-      std::cout.flush();
-      std::cerr.flush();
-      const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error(std::string("cannot start a worker process (") + std::strerror(errno) + ")");
-      if (pid == 0) {
-        // The worker: one run, then _exit (no parent state is flushed twice).
-        install_stop_handlers();
-        const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), &g_stop);
-        std::_Exit(st.state == "ok" ? 0 : 1);
-      }
-      running[pid] = index;
+  auto dispatch = [&](Worker& w) {
+    if (next < todo.size() && !g_stop.load()) {
+      const std::int32_t index = todo[next++];
+      w.current = index;
+      if (::write(w.command, &index, sizeof index) == static_cast<ssize_t>(sizeof index)) return;
     }
-    int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) {
-        // Ctrl-C or SIGTERM: pass it on so every running simulation stops at its next step.
-        for (const auto& r : running) ::kill(r.first, SIGTERM);
+    ::close(w.command);  // nothing more: the worker exits
+    w.command = -1;
+  };
+  const int n = std::min<int>(jobs, static_cast<int>(todo.size()));
+  for (int k = 0; k < n; ++k) {
+    pool.push_back(spawn_worker(spec, runs, dir, pool));
+    dispatch(pool.back());
+  }
+  while (!pool.empty()) {
+    if (g_stop.load() && !stopping) {
+      // Ctrl-C or SIGTERM: every running simulation stops at its next step.
+      stopping = true;
+      for (const Worker& w : pool) ::kill(w.pid, SIGTERM);
+    }
+    std::vector<pollfd> fds;
+    for (const Worker& w : pool) fds.push_back({w.result, POLLIN, 0});
+    if (::poll(fds.data(), fds.size(), 200) < 0 && errno != EINTR) break;
+    for (std::size_t k = pool.size(); k-- > 0;) {
+      if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      Worker& w = pool[k];
+      std::int32_t reply[2];
+      if (::read(w.result, reply, sizeof reply) == static_cast<ssize_t>(sizeof reply)) {
+        ++done;
+        failed += reply[1] == 0;
+        w.current = -1;
+        if (show_progress) progress(done, failed, static_cast<int>(todo.size()), elapsed());
+        dispatch(w);
         continue;
       }
-      break;
+      // End of file: the worker is gone, idle (exited) or mid-run (crashed).
+      int status = 0;
+      ::waitpid(w.pid, &status, 0);
+      ::close(w.result);
+      if (w.command >= 0) ::close(w.command);
+      const int lost = w.current;
+      pool.erase(pool.begin() + static_cast<long>(k));
+      if (lost >= 0) {
+        record_dead_worker(dir, lost, status);
+        ++done;
+        ++failed;
+        if (next < todo.size() && !g_stop.load()) {
+          pool.push_back(spawn_worker(spec, runs, dir, pool));
+          dispatch(pool.back());
+        }
+      }
     }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const int index = it->second;
-    running.erase(it);
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    if (!ok && sim::read_run_status(dir.string(), index).state == "missing") {
-      // The worker died before it could say why (a signal, a crash): say it for it.
-      std::ofstream(fs::path(sim::run_folder(dir.string(), index)) / "status.json")
-          << nlohmann::json{{"index", index},
-                            {"status", "failed"},
-                            {"version", version()},
-                            {"error", WIFSIGNALED(status) ? std::string("worker killed by signal ") +
-                                                                std::to_string(WTERMSIG(status))
-                                                          : "worker exited with " + std::to_string(WEXITSTATUS(status))}}
-                 .dump(2)
-          << "\n";
-    }
-    ++done;
-    failed += !ok;
-    if (show_progress) progress(done, failed, static_cast<int>(todo.size()), elapsed());
   }
   if (show_progress) std::fprintf(stderr, "\n");
   return static_cast<int>(todo.size()) - (done - failed);
@@ -306,6 +372,8 @@ Command add_sweep_command(CLI::App& app) {
   task->add_option("index", opt->index, "run index, from 0")->required()->check(CLI::NonNegativeNumber);
   CLI::App* collect = cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
   collect->add_option("dir", opt->dir, "sweep folder")->required();
+  collect->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  collect->add_flag("--quiet,-q", opt->quiet, "print only errors");
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
@@ -374,8 +442,24 @@ Command add_sweep_command(CLI::App& app) {
       return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
     }
     const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
+    const auto t0 = std::chrono::steady_clock::now();
     run_local(spec, runs, todo, dir, jobs, !opt->quiet && isatty(STDERR_FILENO));
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The sweep's own cost: worker-seconds spent beyond what the runs report for themselves.
+    double run_seconds = 0.0;
+    for (int i : todo) run_seconds += sim::read_run_status(dir.string(), i).wall_time_s;
+    const nlohmann::json timing = {
+        {"runs_executed", todo.size()},
+        {"workers", jobs},
+        {"wall_time_s", wall},
+        {"run_wall_time_s_total", run_seconds},
+        {"overhead_per_run_s", todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
+    write_text(dir / "timing.json", timing.dump(2) + "\n");
     const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !g_stop.load());
+    if (!opt->quiet)
+      std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs
+                << " workers; " << 1000 * timing["overhead_per_run_s"].get<double>()
+                << " ms of worker time per run beyond the runs themselves (timing.json)\n";
     if (g_stop.load()) {
       std::cerr << "enclose: sweep interrupted; the finished runs are kept (enclose sweep " << opt->file << " --out "
                 << out_dir << " --resume continues)\n";

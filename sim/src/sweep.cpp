@@ -77,7 +77,7 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
   s.name = r.text(root, "", "name", fs::path(r.file()).stem().string());
   if (!root["base"].IsDefined()) r.fail("base", "", "missing (required): the base scenario file");
   const fs::path base = r.text(root, "", "base", "");
-  s.base = (base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
+  s.base = fs::absolute(base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
   if (const YAML::Node set = root["set"]; set.IsDefined()) {
     r.require_map(set, "set");
     for (const auto& kv : set) s.fixed.push_back(kv.first.as<std::string>() + "=" + yaml_text(kv.second));
