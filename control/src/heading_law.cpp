@@ -103,7 +103,6 @@ bool inputs_finite(const RobotLawConfig& cfg, const LawInput& in) {
          (cfg.role == Role::driver || std::isfinite(in.phi_next));
 }
 
-
 // (R6.4)-(R6.7) at heading `heading` and time t, on the outer terms in out.heading_terms:
 // everything of the heading loop that depends on the heading itself.
 void close_heading_loop(const RobotLawConfig& cfg, double t, double heading, LawOutput& out) {

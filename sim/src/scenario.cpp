@@ -259,16 +259,6 @@ void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, co
   side(f.lower, b.e_lower(), "initial_lower");
 }
 
-// Shortest text that reads back to the same double (a generated pose must load back exactly).
-std::string num_str_exact(double v) {
-  for (int prec = 15; prec <= 17; ++prec) {
-    std::ostringstream o;
-    o << std::setprecision(prec) << v;
-    if (std::stod(o.str()) == v) return o.str();
-  }
-  return std::to_string(v);
-}
-
 std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
 
 int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& ok) {
@@ -747,7 +737,7 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
       YAML::Node entry(YAML::NodeType::Map);
       YAML::Node pose(YAML::NodeType::Sequence);
       pose.SetStyle(YAML::EmitterStyle::Flow);
-      for (double v : {p.x(), p.y(), control::wrap_angle(th)}) pose.push_back(num_str_exact(v));
+      for (double v : {p.x(), p.y(), control::wrap_angle(th)}) pose.push_back(detail::exact_str(v));
       entry["pose"] = pose;
       list.push_back(entry);
     }

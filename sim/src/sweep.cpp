@@ -33,16 +33,6 @@ std::string yaml_text(const YAML::Node& n) {
   return e.c_str();
 }
 
-// Shortest text that reads back to the same double.
-std::string exact(double v) {
-  for (int prec = 15; prec <= 17; ++prec) {
-    std::ostringstream o;
-    o << std::setprecision(prec) << v;
-    if (std::stod(o.str()) == v) return o.str();
-  }
-  return std::to_string(v);
-}
-
 // FNV-1a: a hash that is the same in every build, for --resume.
 std::string fnv1a(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
@@ -165,8 +155,8 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
       std::mt19937_64 rng(spec.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(run.index) * 0xBF58476D1CE4E5B9ull + 1);
       for (const RandomAxis& a : spec.random) {
         std::string v;
-        if (a.kind == RandomAxis::Kind::uniform) v = exact(std::uniform_real_distribution<double>(a.a, a.b)(rng));
-        else if (a.kind == RandomAxis::Kind::normal) v = exact(std::normal_distribution<double>(a.a, a.b)(rng));
+        if (a.kind == RandomAxis::Kind::uniform) v = detail::exact_str(std::uniform_real_distribution<double>(a.a, a.b)(rng));
+        else if (a.kind == RandomAxis::Kind::normal) v = detail::exact_str(std::normal_distribution<double>(a.a, a.b)(rng));
         else v = a.choices[std::uniform_int_distribution<std::size_t>(0, a.choices.size() - 1)(rng)];
         run.params.emplace_back(a.key, v);
       }

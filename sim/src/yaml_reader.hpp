@@ -32,6 +32,17 @@ inline std::string num_str(double v) {
   return o.str();
 }
 
+/// The shortest text that reads back to the same double (a generated pose or a drawn
+/// value must load back exactly).
+inline std::string exact_str(double v) {
+  for (int prec = 15; prec <= 17; ++prec) {
+    std::ostringstream o;
+    o << std::setprecision(prec) << v;
+    if (std::stod(o.str()) == v) return o.str();
+  }
+  return std::to_string(v);
+}
+
 /// Reads one YAML document with paths for every message, and rejects unknown keys.
 class Reader {
  public:

@@ -124,6 +124,33 @@ TEST(HeadingLaw, DesiredHeadingAndSpeedFollowUDes) {
   EXPECT_NEAR(ref.vhat_dot, out.vhat_dot, 1e-12 * (1.0 + std::abs(ref.vhat_dot)));
 }
 
+// The inner loop: closing the heading part again at the evaluation's own time and heading
+// gives the law's command exactly; later, theta_des has moved on at its known rate u_F.
+TEST(HeadingLaw, InnerLoopReproducesTheLawAndTracksTheMovingDesiredHeading) {
+  for (Role role : {Role::follower, Role::driver}) {
+    const RobotLawConfig cfg = heading_config(role, +1);
+    LawInput in;
+    in.t = 1.5;
+    in.beta = 0.31;
+    in.phi = -0.8;
+    in.phi_next = -0.8 - 2 * M_PI / 5 + 0.1;
+    in.vhat = 0.4;
+    in.heading = enclosing_law(cfg, in).heading_terms.theta_des + 0.2;
+    const LawOutput out = enclosing_law(cfg, in);
+    const LawOutput same = heading_command(cfg, out, in.t, in.heading);
+    EXPECT_EQ(same.v, out.v);
+    EXPECT_EQ(same.w, out.w);
+    const double dt = 0.01;
+    const double moved = out.heading_terms.theta_des + out.heading_terms.u_F * dt;
+    const LawOutput later = heading_command(cfg, out, in.t + dt, moved);
+    EXPECT_NEAR(later.heading_terms.e_theta, 0.0, 1e-12);
+    EXPECT_NEAR(later.v, out.heading_terms.speed, 1e-12);  // aligned: v = |u_id|
+    EXPECT_TRUE(std::isfinite(later.w));
+    // Past the edge of the funnel the inner loop guards like the law.
+    EXPECT_TRUE(heading_command(cfg, out, in.t + dt, moved + 1.5).heading_guarded);
+  }
+}
+
 // At e_beta = e_alpha = 0 and vhat = 0 a follower's u_id vanishes: no desired heading.
 // The robot stops and holds its heading; nothing is NaN.
 TEST(HeadingLaw, ZeroDesiredVelocityHoldsHeadingWithoutNaN) {
