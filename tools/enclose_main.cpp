@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
@@ -26,6 +27,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("footage")) return footage();
     if (app.got_subcommand("replay")) return replay();
     if (app.got_subcommand("sweep")) return sweep();
+  } catch (const enclose::tools::OutputError& e) {
+    std::cerr << "enclose: error: " << e.what() << "\n";
+    return 1;  // a runtime failure: what was written before it is whole
   } catch (const std::exception& e) {
     std::cerr << "enclose: error: " << e.what() << "\n";
     return 2;

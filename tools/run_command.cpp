@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "vision_video.hpp"
 #include "enclose/sim/report.hpp"
@@ -25,7 +26,40 @@ namespace enclose::tools {
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+volatile std::sig_atomic_t g_signal = SIGINT;
+extern "C" void on_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+
+// The files `enclose run` writes: cleared from --out before a run, so none of an earlier
+// run survives beside this one's.
+const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "events.csv", "vision.csv",
+                                            "summary.json", "trajectories.png", "inputs.png", "errors.png",
+                                            "video.mp4"};
+
+/// Flushes the run's row files between rows, every `every` output samples, so a kill
+/// leaves each ending on a whole row; a failed write stops the run at once (OutputError).
+class RowFlusher final : public sim::Observer {
+ public:
+  RowFlusher(std::vector<RowFile*> files, int every) : files_(std::move(files)), every_(every) {}
+  void observe(const sim::Model&, const sim::Snapshot& snap) override {
+    if (!snap.is_output || ++outputs_ % every_ != 0) return;
+    for (RowFile* f : files_) f->flush();
+  }
+
+ private:
+  std::vector<RowFile*> files_;
+  int every_;
+  long outputs_ = 0;
+};
+
+std::string figure(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || !j[key].is_number()) return "n/a";
+  std::ostringstream o;
+  o << j[key].get<double>();
+  return o.str();
+}
 
 /// A one-line progress report on a terminal, at most a few times a second.
 class Progress final : public sim::Observer {
@@ -54,12 +88,6 @@ std::string default_scenario() {
 }
 
 }  // namespace
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream f(p);
-  f << text;
-  if (!f) throw std::runtime_error(p.string() + ": cannot write");
-}
 
 void run_plot_script(const std::string& script_name, const char* override_env, const fs::path& dir, bool quiet,
                      const std::string& complete_files) {
@@ -100,7 +128,9 @@ Command add_run_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
   cmd->add_option("scenario", opt->scenario, "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
-  cmd->add_option("--out", opt->out, "run folder (default: runs/<scenario name>); its parent must exist");
+  cmd->add_option("--out", opt->out,
+                  "run folder (default: runs/<scenario name>); its parent must exist. The files this command writes "
+                  "are removed from it first; a folder another run is writing (its .lock) is refused");
   cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]");
   cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
   cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)");
@@ -155,14 +185,15 @@ Command add_run_command(CLI::App& app) {
     if (opt->out.empty()) fs::create_directories("runs");
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
+    const FolderLock lock(out, "enclose run");
+    clear_outputs(out, kRunFiles);
     write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
 
-    std::ofstream csv(out / "trajectory.csv");
-    if (!csv) throw std::runtime_error((out / "trajectory.csv").string() + ": cannot write");
-    sim::TrajectoryCsvWriter writer(csv);
-    std::ofstream events_file(out / "events.csv");
-    if (!events_file) throw std::runtime_error((out / "events.csv").string() + ": cannot write");
-    sim::EventLogWriter events(events_file);
+    RowFile csv(out / "trajectory.csv");
+    sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30);  // RowFlusher flushes
+    RowFile events_file(out / "events.csv");
+    sim::EventLogWriter events(events_file.stream());
+    events_file.flush();  // the header is on disk from the start
     sim::MetricsRecorder metrics(model);
     sim::ObserverList observers;
     observers.add(writer);
@@ -177,13 +208,12 @@ Command add_run_command(CLI::App& app) {
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     std::unique_ptr<sim::MeasurementSource> source;
-    std::ofstream vision_log;
+    std::unique_ptr<RowFile> vision_log;
     sim::VisionMeasurementSource* vision = nullptr;
     if (model.measurement == sim::MeasurementKind::vision) {
-      vision_log.open(out / "vision.csv");
-      if (!vision_log) throw std::runtime_error((out / "vision.csv").string() + ": cannot write");
+      vision_log = std::make_unique<RowFile>(out / "vision.csv");
       // The video shows what the cameras see, not only what perception read.
-      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log, /*full_frames=*/!opt->no_video);
+      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), /*full_frames=*/!opt->no_video);
       vision = v.get();
       source = std::move(v);
     } else {
@@ -195,6 +225,10 @@ Command add_run_command(CLI::App& app) {
       video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision);
       observers.add(*video);
     }
+    std::vector<RowFile*> row_files = {&csv, &events_file};
+    if (vision_log) row_files.push_back(vision_log.get());
+    RowFlusher flusher(row_files, 20);
+    observers.add(flusher);
     const auto t0 = std::chrono::steady_clock::now();
     const sim::State final_state = sim::simulate(model, *source, observers, &g_stop);
     sim::RunInfo info;
@@ -202,13 +236,9 @@ Command add_run_command(CLI::App& app) {
     info.interrupted = g_stop.load();
     if (video) video->close();
     progress.reset();
-    csv.flush();
-    events_file.flush();
+    for (RowFile* f : row_files) f->flush();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-    if (vision) {
-      vision_log.flush();
-      summary["vision"] = sim::vision_summary_json(*vision, info.wall_time_s);
-    }
+    if (vision) summary["vision"] = sim::vision_summary_json(*vision, info.wall_time_s);
     write_text(out / "summary.json", summary.dump(2) + "\n");
     if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {
@@ -217,16 +247,14 @@ Command add_run_command(CLI::App& app) {
                 << final_state.steps << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
                 << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
                 << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
-                << "tail |e|   " << summary.value("max_abs_e_beta_tail", summary.value("max_abs_e_rho_tail", 0.0))
-                << " (radial), " << summary["max_abs_e_alpha_tail"].get<double>() << " rad (alpha), last "
-                << summary["tail_window_s"].get<double>() << " s\n"
+                << "tail |e|   " << figure(summary, model.variant == control::Variant::bearing ? "max_abs_e_beta_tail"
+                                                                                             : "max_abs_e_rho_tail")
+                << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
+                << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "")
+                << "\n"
                 << (model.heading_loop
                         ? "heading    funnel " + std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
-                              ", tail |e_theta| " + [&] {
-                                std::ostringstream v;
-                                v << summary["max_abs_e_theta_tail"].get<double>();
-                                return v.str();
-                              }() +
+                              ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") +
                               " rad (Remark 6 heading loop)\n"
                         : std::string())
                 << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
@@ -238,7 +266,7 @@ Command add_run_command(CLI::App& app) {
     }
     if (info.interrupted) {
       std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
-      return 130;
+      return 128 + g_signal;  // 130 for SIGINT, 143 for SIGTERM
     }
     return 0;
   };

@@ -24,6 +24,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 #include "enclose/sim/sweep.hpp"
 
 namespace fs = std::filesystem;
@@ -71,46 +72,6 @@ void copy_spec_into(const std::string& sweep_file, const sim::SweepSpec& spec, c
   write_text(dir / kSpecName, std::string("# copied by enclose sweep from ") + fs::absolute(sweep_file).string() + "\n" +
                                   e.c_str() + "\n");
 }
-
-/// The folder's owner: a lock file holding pid and host, taken with O_EXCL. A lock whose
-/// process is gone (same host) is stale and taken over.
-class FolderLock {
- public:
-  FolderLock(const fs::path& dir) : path_(dir / ".lock") {
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    for (int attempt = 0; attempt < 2; ++attempt) {
-      const int fd = ::open(path_.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
-      if (fd >= 0) {
-        const std::string text = std::to_string(::getpid()) + " " + host + "\n";
-        if (::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
-          ::close(fd);
-          throw std::runtime_error(path_.string() + ": cannot write the lock (" + std::strerror(errno) + ")");
-        }
-        ::close(fd);
-        held_ = true;
-        return;
-      }
-      std::ifstream in(path_);
-      long pid = 0;
-      std::string owner_host;
-      in >> pid >> owner_host;
-      const bool alive = pid > 0 && (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
-      if (alive)
-        throw std::runtime_error(dir.string() + ": in use by another sweep (pid " + std::to_string(pid) + " on " +
-                                 owner_host + ", lock " + path_.string() + ")");
-      fs::remove(path_);  // stale: its owner died without releasing it
-    }
-    throw std::runtime_error(path_.string() + ": cannot take the lock");
-  }
-  ~FolderLock() {
-    if (held_) fs::remove(path_);
-  }
-
- private:
-  fs::path path_;
-  bool held_ = false;
-};
 
 void progress(int done, int failed, int total, double elapsed) {
   const double eta = done > 0 ? elapsed / done * (total - done) : 0.0;
@@ -401,7 +362,7 @@ Command add_sweep_command(CLI::App& app) {
     if (opt->out.empty()) fs::create_directories("runs");
     make_output_dir(out_dir, "--out");
     const fs::path dir = fs::absolute(out_dir);
-    const FolderLock lock(dir);
+    const FolderLock lock(dir, "sweep");
     if (fs::exists(dir / kSpecName) && !opt->resume)
       throw std::runtime_error("--out = '" + out_dir + "': holds a sweep already; --resume continues it, or choose another folder");
     copy_spec_into(opt->file, given, dir);

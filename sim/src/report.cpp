@@ -172,6 +172,14 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
       {"rhs_evaluations", st.rhs_evaluations},
       {"wall_time_s", info.wall_time_s},
   };
+  if (info.interrupted) {
+    // A tail that was never reached is not a tail of 0.
+    for (const std::string& k : {"max_abs_e_" + rad + "_tail", std::string("max_abs_e_alpha_tail"),
+                                 std::string("max_abs_e_alpha_closing_tail")})
+      out[k] = nullptr;
+    for (const char* group : {"robots", "pairs"})
+      for (nlohmann::json& e : out[group]) e["max_abs_e_tail"] = nullptr;
+  }
   if (!model.generated_from.empty())
     out["initial_conditions"] = {{"generated_by", model.generated_from}, {"draws_rejected", model.generated_rejections}};
   if (!model.overrides.empty()) out["overrides"] = model.overrides;
@@ -181,7 +189,7 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
     bool violated = false;
     for (const ErrorStats& h : m.heading) violated = violated || h.violated_precision;
     out["violated_heading_funnel"] = violated;
-    out["max_abs_e_theta_tail"] = m.max_abs_tail(m.heading);
+    out["max_abs_e_theta_tail"] = info.interrupted ? nlohmann::json() : nlohmann::json(m.max_abs_tail(m.heading));
   }
   return out;
 }

@@ -1,0 +1,137 @@
+// Outputs of `enclose run` that are never lost or silently wrong: a write error fails the
+// run at once naming the file (and leaves whole rows); SIGTERM and SIGKILL leave every row
+// file ending on a whole row with its header; a folder is owned by one run; nothing of an
+// earlier run survives beside a later one. Each case drives the real CLI in a child process.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& tag) {
+  const fs::path d = fs::temp_directory_path() / ("enclose_output_" + tag + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string scenario(const std::string& name) {
+  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
+// Every line complete, the header first.
+void expect_whole_rows(const fs::path& p, const std::string& header_start) {
+  const std::string text = read(p);
+  ASSERT_FALSE(text.empty()) << p;
+  EXPECT_EQ(text.rfind(header_start, 0), 0u) << p;
+  EXPECT_EQ(text.back(), '\n') << p << " ends mid-row";
+  std::istringstream in(text);
+  std::string header, line;
+  std::getline(in, header);
+  const auto columns = std::count(header.begin(), header.end(), ',');
+  while (std::getline(in, line)) ASSERT_EQ(std::count(line.begin(), line.end(), ','), columns) << p << ": " << line;
+}
+
+// Starts a vision run (long enough to be interrupted) and sends `sig` once rows exist.
+int run_and_signal(const fs::path& out, int sig) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string o = out.string(), s = scenario("paper_gazebo_vision");
+    execl(ENCLOSE_CLI, ENCLOSE_CLI, "run", s.c_str(), "--out", o.c_str(), "--no-video", "--no-plots", "-q",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int k = 0; k < 300; ++k) {
+    std::error_code ec;
+    if (fs::file_size(out / "trajectory.csv", ec) > 20000 && !ec) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(pid, sig);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+TEST(RunOutputs, SigtermStopsAtTheNextStepWith143AndAnInterruptedSummary) {
+  const fs::path out = fresh_dir("term");
+  EXPECT_EQ(run_and_signal(out, SIGTERM), 143);
+  const nlohmann::json s = nlohmann::json::parse(read(out / "summary.json"));
+  EXPECT_TRUE(s["interrupted"].get<bool>());
+  EXPECT_LT(s["simulated_until_s"].get<double>(), 200.0);
+  // A tail never reached is null, not 0.
+  EXPECT_TRUE(s["max_abs_e_beta_tail"].is_null());
+  EXPECT_TRUE(s["max_abs_e_alpha_tail"].is_null());
+  EXPECT_TRUE(s["robots"][0]["max_abs_e_tail"].is_null());
+  expect_whole_rows(out / "trajectory.csv", "t,x0,y0,");
+  expect_whole_rows(out / "events.csv", "t,robot,event,");
+  expect_whole_rows(out / "vision.csv", "t,robot,valid,");
+  EXPECT_FALSE(fs::exists(out / ".lock"));
+}
+
+TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
+  const fs::path out = fresh_dir("kill");
+  EXPECT_EQ(run_and_signal(out, SIGKILL), 128 + SIGKILL);
+  expect_whole_rows(out / "trajectory.csv", "t,x0,y0,");
+  expect_whole_rows(out / "events.csv", "t,robot,event,");
+  expect_whole_rows(out / "vision.csv", "t,robot,valid,");
+  EXPECT_TRUE(fs::exists(out / ".lock"));  // its owner died holding it
+  // The next run into the folder takes the stale lock, and clears the killed run's files:
+  // an ideal run leaves no vision.csv behind.
+  const enclose::testing::CliResult r =
+      enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(out / "vision.csv"));
+  EXPECT_FALSE(fs::exists(out / ".lock"));
+  EXPECT_FALSE(nlohmann::json::parse(read(out / "summary.json"))["interrupted"].get<bool>());
+}
+
+TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
+  const fs::path out = fresh_dir("lock");
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  std::ofstream(out / ".lock") << ::getpid() << " " << host << "\n";
+  const enclose::testing::CliResult r =
+      enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("in use by another enclose run (pid " + std::to_string(::getpid())), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+  EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // refused before any write
+}
+
+TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {
+  const fs::path out = fresh_dir("full");
+  // A file-size limit makes the disk "full" at 200 KiB; SIGXFSZ ignored, so writes fail
+  // with EFBIG as they would with ENOSPC.
+  const std::string err = (out / "stderr.txt").string();
+  const std::string cmd = "bash -c \"ulimit -f 200; trap '' XFSZ; '" + std::string(ENCLOSE_CLI) + "' run " +
+                          scenario("paper_matlab") + " --no-plots -q --out '" + out.string() + "' 2>'" + err + "'\"";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string message = read(err);
+  EXPECT_NE(message.find("trajectory.csv: cannot write (File too large)"), std::string::npos) << message;
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
+  expect_whole_rows(out / "trajectory.csv", "t,x0,y0,");
+  EXPECT_FALSE(fs::exists(out / "summary.json"));  // no summary of a run that did not finish
+  EXPECT_FALSE(fs::exists(out / ".lock"));
+}
+
+}  // namespace

@@ -1,0 +1,103 @@
+#include "output_files.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "commands.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::tools {
+
+std::string write_error(const fs::path& path) {
+  return path.string() + ": cannot write (" + (errno ? std::strerror(errno) : "the stream failed") + ")";
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  // A temporary name beside the result, renamed over it: a reader never sees half a file.
+  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
+  errno = 0;
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f << text;
+    f.flush();
+    if (!f) {
+      const std::string why = write_error(p);
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw OutputError(why);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, p, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw OutputError(p.string() + ": cannot write (" + ec.message() + ")");
+  }
+}
+
+RowFile::RowFile(const fs::path& path) : path_(path), buffer_(1 << 20) {
+  out_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  errno = 0;
+  out_.open(path, std::ios::binary | std::ios::trunc);
+  if (!out_) throw OutputError(write_error(path));
+}
+
+void RowFile::flush() {
+  errno = 0;
+  out_.flush();
+  if (!out_) {
+    const std::string why = write_error(path_);
+    // A failed write may have put part of a row on disk: cut back to the last whole one.
+    std::error_code ec;
+    fs::resize_file(path_, committed_, ec);
+    throw OutputError(why);
+  }
+  committed_ = static_cast<std::uintmax_t>(out_.tellp());
+}
+
+FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir / ".lock") {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const int fd = ::open(path_.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd >= 0) {
+      const std::string text = std::to_string(::getpid()) + " " + host + "\n";
+      const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+      ::close(fd);
+      if (!ok) throw OutputError(write_error(path_));
+      held_ = true;
+      return;
+    }
+    std::ifstream in(path_);
+    long pid = 0;
+    std::string owner_host;
+    in >> pid >> owner_host;
+    const bool alive = pid > 0 && (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+    if (alive)
+      throw std::runtime_error(dir.string() + ": in use by another " + what + " (pid " + std::to_string(pid) + " on " +
+                               owner_host + ", lock " + path_.string() + ")");
+    std::error_code ec;
+    fs::remove(path_, ec);  // stale: its owner died without releasing it
+  }
+  throw OutputError(path_.string() + ": cannot take the lock");
+}
+
+FolderLock::~FolderLock() {
+  std::error_code ec;
+  if (held_) fs::remove(path_, ec);
+}
+
+void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
+  for (const std::string& n : names) {
+    std::error_code ec;
+    fs::remove(dir / n, ec);
+    if (ec) throw OutputError((dir / n).string() + ": cannot remove the earlier run's file (" + ec.message() + ")");
+  }
+}
+
+}  // namespace enclose::tools

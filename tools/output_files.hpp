@@ -1,0 +1,62 @@
+#pragma once
+// Outputs that are never lost or silently wrong: whole-file results written to a temporary
+// name and renamed, row files that reach the disk only in whole rows and fail the command
+// at the first write error, and an output folder owned by one process at a time.
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace enclose::tools {
+
+/// A file could not be written: the message names it and the OS error. Exit code 1.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The message for a failed write of `path`, with errno's text.
+std::string write_error(const std::filesystem::path& path);
+
+/// A row file (CSV): its buffer is large enough that the stream never writes on its own,
+/// so the file grows only at flush(), which callers issue between rows; a failed write or
+/// flush throws OutputError naming the file and cuts the file back to its last whole row.
+/// After any kill the file ends on a whole row.
+class RowFile {
+ public:
+  explicit RowFile(const std::filesystem::path& path);
+  std::ostream& stream() { return out_; }
+  /// Writes what is buffered (whole rows); throws OutputError on failure.
+  void flush();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  std::vector<char> buffer_;
+  std::ofstream out_;
+  std::uintmax_t committed_ = 0;  ///< bytes on disk after the last successful flush
+};
+
+/// The output folder's owner: a lock file (.lock: pid and host) taken with O_EXCL before the
+/// first write and removed at exit. A second writer is refused with a message naming the
+/// owner; a lock whose process is gone (same host) is stale and taken over.
+class FolderLock {
+ public:
+  FolderLock(const std::filesystem::path& dir, const std::string& what);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  std::filesystem::path path_;
+  bool held_ = false;
+};
+
+/// Removes `names` from `dir` where present, so no file of an earlier run survives beside
+/// this run's; throws OutputError when one cannot be removed.
+void clear_outputs(const std::filesystem::path& dir, const std::vector<std::string>& names);
+
+}  // namespace enclose::tools
