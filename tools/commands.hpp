@@ -19,6 +19,11 @@ Command add_footage_command(CLI::App& app);
 Command add_replay_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 
+/// A number option's rule, checked where it enters: the whole text must be a finite number
+/// in [lo, hi] (open ends where `open`), so "nan", "inf", "-1" and "0.1junk" are refused
+/// with CLI11's one-line message naming the option.
+CLI::Validator finite_in(double lo, double hi, bool open_lo = false, const std::string& what = "");
+
 /// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
 std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
 

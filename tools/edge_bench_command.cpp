@@ -46,7 +46,8 @@ Command add_edge_bench_command(CLI::App& app) {
   cmd->add_option("--out", opt->out, "Output folder (default: edge_bench/ in the current folder; its parent must exist)");
   cmd->add_option("--seed", opt->seed, "Silhouette prediction from: tags (as the loop acquires) or truth");
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
-  cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels");
+  cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels")
+      ->check(finite_in(0, 1000, true, "m"));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   return [opt]() {
     sim::EdgeBenchOptions options;

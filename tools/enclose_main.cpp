@@ -17,7 +17,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // A usage error: one line naming the option and the rule, exit 2 like any bad input.
+    std::cerr << "enclose: error: " << e.what() << " (see --help)\n";
+    return 2;
   }
   try {
     if (app.got_subcommand("run")) return run();

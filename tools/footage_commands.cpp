@@ -135,9 +135,9 @@ Command add_footage_command(CLI::App& app) {
   CLI::App* make = footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
   make->add_option("scenario", opt->scenario, "Scenario YAML (camera, scene and degradations from it)");
   make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
-  make->add_option("--robot", opt->robot, "Robot number (1-based)");
-  make->add_option("--duration", opt->duration, "Seconds of footage");
-  make->add_option("--fps", opt->fps, "Frame rate");
+  make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(CLI::Range(1, 1000));
+  make->add_option("--duration", opt->duration, "Seconds of footage")->check(finite_in(0, 86400, true, "seconds"));
+  make->add_option("--fps", opt->fps, "Frame rate")->check(finite_in(0, 1000, true, "Hz"));
   return [opt]() {
     const sim::Model model = sim::load_scenario(opt->scenario);
     sim::FootageOptions fo;
@@ -186,18 +186,20 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("footage", opt->footage, "A video file or a folder of PNG/JPEG images")->required();
   cmd->add_option("--calib", opt->calib, "Camera calibration (ROS camera_info or OpenCV FileStorage YAML)")->required();
   cmd->add_option("--telemetry", opt->telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
-  cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)");
+  cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)")
+      ->check(finite_in(0, 1000, true, "Hz"));
   cmd->add_option("--times", opt->times, "Image folder: one time [s] per image, per line");
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids, comma-separated (default 0-5)");
-  cmd->add_option("--target-radius", opt->target_radius, "r0 [m]");
-  cmd->add_option("--target-height", opt->target_height, "[m]");
-  cmd->add_option("--tag-size", opt->tag_size, "Black-square edge of the target's tags [m]");
-  cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]");
+  cmd->add_option("--target-radius", opt->target_radius, "r0 [m]")->check(finite_in(0, 1000, true, "m"));
+  cmd->add_option("--target-height", opt->target_height, "[m]")->check(finite_in(0, 1000, true, "m"));
+  cmd->add_option("--tag-size", opt->tag_size, "Black-square edge of the target's tags [m]")
+      ->check(finite_in(0, 100, true, "m"));
+  cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")->check(finite_in(0, 1000, false, "m"));
   cmd->add_option("--method", opt->method, "Edge method: canny, gradient, area");
   cmd->add_option("--out", opt->out, "Output folder (default replay/)");
   cmd->add_flag("--no-video", opt->no_video, "skip annotated.mp4");
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
-  cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)");
+  cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
   cmd->add_option("--neighbour", opt->neighbour, "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
     perception::CameraModel camera = perception::load_calibration(opt->calib);

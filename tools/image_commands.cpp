@@ -66,8 +66,8 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("scenario", opt->scenario, "Scenario YAML (default: datasets/scenarios/paper_gazebo.yaml)");
   cmd->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
   cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--robot", opt->robot, "Only this robot's camera (0-based)");
+      ->check(finite_in(0, 1e7, false, "seconds"));
+  cmd->add_option("--robot", opt->robot, "Only this robot's camera (0-based)")->check(CLI::Range(0, 1000));
   cmd->add_option("--antialiasing", opt->antialiasing, "none | analytic | msaa4 (default: the scenario's)");
   cmd->add_option("--backend", opt->backend, "osmesa | egl (default: the scenario's)");
   return [opt]() {
@@ -126,7 +126,7 @@ Command add_dataset_command(CLI::App& app) {
   CLI::App* make = dataset->add_subcommand("make", "Render the image set a spec describes");
   make->add_option("spec", opt->spec, "Image-set spec YAML (datasets/README.md)")->required();
   make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
-  make->add_option("--limit", opt->limit, "Stop after this many images");
+  make->add_option("--limit", opt->limit, "Stop after this many images")->check(CLI::Range(1, 100000000));
   return [opt]() {
     const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
     const std::vector<sim::ImageItem> items = sim::expand_image_set(spec);

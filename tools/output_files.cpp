@@ -5,6 +5,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
 #include <cstring>
 
 #include "commands.hpp"
@@ -90,6 +93,22 @@ FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir
 FolderLock::~FolderLock() {
   std::error_code ec;
   if (held_) fs::remove(path_, ec);
+}
+
+CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& what) {
+  std::ostringstream name;
+  name << (what.empty() ? "NUMBER" : what) << " in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
+  return CLI::Validator(
+      [lo, hi, open_lo, label = name.str()](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+          return "'" + text + "' is not a finite number (" + label + ")";
+        if (v < lo || v > hi || (open_lo && v == lo)) return "'" + text + "' is outside " + label;
+        return "";
+      },
+      name.str());
 }
 
 void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {

@@ -131,9 +131,10 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--out", opt->out,
                   "run folder (default: runs/<scenario name>); its parent must exist. The files this command writes "
                   "are removed from it first; a folder another run is writing (its .lock) is refused");
-  cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]");
+  cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]")
+      ->check(finite_in(0, 1e7, true, "seconds"));
   cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
-  cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)");
+  cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)")->check(finite_in(0, 1, true));
   cmd->add_option("--set", opt->set,
                   "KEY.PATH=VALUE: override any scenario key before validation (repeatable; list indices from 0, "
                   "e.g. --set measurement.link.latency=0.066 --set robots.list.2.pose=[1,2,pi/3])")

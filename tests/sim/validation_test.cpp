@@ -144,6 +144,54 @@ TEST_P(ValidationTest, OneLineErrorAndExitCode2) {
 INSTANTIATE_TEST_SUITE_P(EveryRule, ValidationTest, ::testing::ValuesIn(rules()),
                          [](const ::testing::TestParamInfo<Rule>& param_info) { return std::string(param_info.param.name); });
 
+// Every number option is checked where it enters: whole, finite and in range, or a
+// one-line error naming the option, exit 2, before any work.
+struct OptionCase {
+  const char* name;
+  std::string args;
+  std::string option;
+};
+
+class OptionValidation : public ::testing::TestWithParam<OptionCase> {};
+
+TEST_P(OptionValidation, OneLineErrorNamingTheOptionAndExitCode2) {
+  const OptionCase& c = GetParam();
+  const fs::path dir = fs::temp_directory_path() / ("enclose_options_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path err = dir / "stderr.txt";
+  const std::string cmd = std::string(ENCLOSE_CLI) + " " + c.args + " 2>'" + err.string() + "' >/dev/null";
+  const int status = std::system(cmd.c_str());
+  const std::string message = read_file(err.string());
+  EXPECT_EQ(WEXITSTATUS(status), 2) << message;
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
+  EXPECT_NE(message.find(c.option), std::string::npos) << message;
+}
+
+std::string in_source(const std::string& p) { return std::string(ENCLOSE_SOURCE_DIR) + "/" + p; }
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryNumberOption, OptionValidation,
+    ::testing::Values(
+        OptionCase{"RunDurationNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration -1", "--duration"},
+        OptionCase{"RunDurationZero", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0", "--duration"},
+        OptionCase{"RunDurationNaN", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration nan", "--duration"},
+        OptionCase{"RunDurationInf", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration inf", "--duration"},
+        OptionCase{"RunDurationJunk", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0.1junk", "--duration"},
+        OptionCase{"RunRtolNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --rtol -1", "--rtol"},
+        OptionCase{"RunRtolNaN", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --rtol nan", "--rtol"},
+        OptionCase{"RunSeedNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --seed -3", "--seed"},
+        OptionCase{"RenderTimeNaN", "render --time nan --out /tmp/x", "--time"},
+        OptionCase{"RenderRobotNegative", "render --robot -2 --out /tmp/x", "--robot"},
+        OptionCase{"FootageFpsHuge", "footage make --fps 1e9 --out /tmp/x", "--fps"},
+        OptionCase{"FootageDurationInf", "footage make --duration inf --out /tmp/x", "--duration"},
+        OptionCase{"FootageRobotZero", "footage make --robot 0 --out /tmp/x", "--robot"},
+        OptionCase{"ReplayTargetRadiusNaN", "replay x.mp4 --calib c.yaml --target-radius nan", "--target-radius"},
+        OptionCase{"ReplayFpsNegative", "replay x.mp4 --calib c.yaml --fps -30", "--fps"},
+        OptionCase{"EdgeBenchTargetRadiusNegative", "edge-bench some_set --target-radius -1", "--target-radius"},
+        OptionCase{"DatasetLimitZero", "dataset make spec.yaml --out /tmp/x --limit 0", "--limit"},
+        OptionCase{"SweepJobsZero", "sweep s.yaml --jobs 0", "--jobs"}),
+    [](const ::testing::TestParamInfo<OptionCase>& p) { return std::string(p.param.name); });
+
 TEST(Cli, MissingScenarioFileAndMissingOutputParent) {
   const std::string cmd = std::string(ENCLOSE_CLI) + " run /nonexistent/x.yaml -q --no-plots 2>/dev/null";
   const int s1 = std::system(cmd.c_str());
