@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 #include "draw_measurement.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
@@ -29,8 +30,6 @@ namespace fs = std::filesystem;
 namespace enclose::tools {
 namespace {
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_footage_interrupt(int) { g_interrupted.store(true); }
 
 std::ofstream open_out(const fs::path& p) {
   std::ofstream f(p);
@@ -151,26 +150,36 @@ Command add_footage_command(CLI::App& app) {
       std::ofstream calib = open_out(out / "camera.yaml");
       calib << perception::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot));
     }
-    std::ofstream telemetry = open_out(out / "telemetry.csv");
-    telemetry << "time,pan,tilt,heading,x,y\n";
-    std::ofstream truth = open_out(out / "truth.csv");
-    truth << "time,phi,beta,phi_C,rho,visible_fraction\n";
+    RowFile telemetry(out / "telemetry.csv");
+    telemetry.stream() << "time,pan,tilt,heading,x,y\n";
+    telemetry.flush();
+    RowFile truth(out / "truth.csv");
+    truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
+    truth.flush();
     cv::VideoWriter video = open_video(out / "clip.mp4", opt->fps, source.size());
     perception::Frame frame;
     std::size_t frames = 0;
-    while (source.next(frame)) {
+    // Ctrl-C or SIGTERM stops at the next frame; the container is closed, so the clip
+    // stays playable, and both CSVs end on whole rows.
+    const StopSignals stop;
+    while (!stop.requested() && source.next(frame)) {
       video.write(frame.image);
       const perception::TelemetrySample s = source.telemetry();
-      telemetry << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y << "\n";
+      telemetry.stream() << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y << "\n";
       const render::GroundTruth& g = source.truth();
-      truth << frame.time << "," << g.phi_W << "," << g.beta << "," << g.phi_C << "," << g.rho << "," << g.visible_fraction
-            << "\n";
-      ++frames;
+      truth.stream() << frame.time << "," << g.phi_W << "," << g.beta << "," << g.phi_C << "," << g.rho << ","
+                     << g.visible_fraction << "\n";
+      if (++frames % 30 == 0) {
+        telemetry.flush();
+        truth.flush();
+      }
     }
     video.release();
+    telemetry.flush();
+    truth.flush();
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
-              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}\n";
-    return 0;
+              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}" << (stop.requested() ? ", interrupted" : "") << "\n";
+    return stop.requested() ? stop.exit_code() : 0;
   };
 }
 
@@ -268,15 +277,14 @@ Command add_replay_command(CLI::App& app) {
     if (!opt->no_video) video = open_video(out / "annotated.mp4", video_fps, source->size());
 
     perception::TargetPerception perceive(camera, target, po);
-    g_interrupted = false;
-    auto previous = std::signal(SIGINT, on_footage_interrupt);
+    const StopSignals stop;
     std::size_t frames = 0, valid = 0, tracked = 0;
     double perceive_s = 0, decode_s = 0, vhat = model ? model->robots[opt->robot - 1].vhat0 : 0.0, last_t = 0;
     std::vector<double> dphi, dbeta;
     std::optional<perception::Measurement> last_valid;
     perception::Frame frame;
     for (;;) {
-      if (g_interrupted) break;
+      if (stop.requested()) break;
       const auto t0 = std::chrono::steady_clock::now();
       if (!source->next(frame)) break;
       const auto t1 = std::chrono::steady_clock::now();
@@ -333,7 +341,6 @@ Command add_replay_command(CLI::App& app) {
       }
       if (video.isOpened()) video.write(annotate(frame.image, m));
     }
-    std::signal(SIGINT, previous);
     if (video.isOpened()) video.release();
     csv.flush();
     auto jitter = [](const std::vector<double>& d) {
@@ -357,14 +364,14 @@ Command add_replay_command(CLI::App& app) {
         {"ms_per_frame_decode", frames ? 1e3 * decode_s / frames : 0.0},
         {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
         {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
-        {"interrupted", g_interrupted.load()}};
+        {"interrupted", stop.requested()}};
     write_text(out / "summary.json", summary.dump(2) + "\n");
     std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
               << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
               << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"
               << "wrote " << out.string() << "/{measurements.csv, summary.json" << (model ? ", commands.csv" : "")
               << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
-    return g_interrupted ? 130 : 0;
+    return stop.requested() ? stop.exit_code() : 0;
   };
 }
 

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/sim/image_set.hpp"
 #include "enclose/sim/scenario.hpp"
@@ -24,8 +25,6 @@ namespace enclose::tools {
 
 namespace {
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
 /// Writes the labels file one JSON object per line, flushed each time, so that an
 /// interrupted run leaves a readable file holding every image written so far.
@@ -149,13 +148,12 @@ Command add_dataset_command(CLI::App& app) {
                                                           {"antialiasing",
                                                            render::antialiasing_name(spec.vision.renderer.antialiasing)},
                                                           {"images", items.size()}}));
-    g_interrupted = false;
-    auto previous = std::signal(SIGINT, on_interrupt);
+    const StopSignals stop;
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t written = 0;
     double render_ms = 0;
     for (std::size_t i = 0; i < items.size(); ++i) {
-      if (g_interrupted || (opt->limit >= 0 && static_cast<int>(i) >= opt->limit)) break;
+      if (stop.requested() || (opt->limit >= 0 && static_cast<int>(i) >= opt->limit)) break;
       const sim::ImageItem& item = items[i];
       const auto r0 = std::chrono::steady_clock::now();
       const cv::Mat clean = renderer.render(item.scene);
@@ -171,13 +169,12 @@ Command add_dataset_command(CLI::App& app) {
       labels.line(rec);
       ++written;
     }
-    std::signal(SIGINT, previous);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "wrote " << written << " of " << items.size() << " images to " << out.string() << " in "
               << std::fixed << std::setprecision(2) << seconds << " s (rendering "
-              << (written ? render_ms / written : 0.0) << " ms per image)" << (g_interrupted ? ", interrupted" : "")
+              << (written ? render_ms / written : 0.0) << " ms per image)" << (stop.requested() ? ", interrupted" : "")
               << "\n";
-    return g_interrupted ? 130 : 0;
+    return stop.requested() ? stop.exit_code() : 0;
   };
 }
 

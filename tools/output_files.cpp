@@ -111,6 +111,46 @@ CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& 
       name.str());
 }
 
+namespace {
+std::atomic<bool> g_stop_requested{false};
+volatile std::sig_atomic_t g_stop_signal = SIGINT;
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  g_stop_requested.store(true);
+}
+struct sigaction g_previous_int {}, g_previous_term {};
+}  // namespace
+
+void StopSignals::install() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+StopSignals::StopSignals() {
+  g_stop_requested.store(false);
+  g_stop_signal = SIGINT;
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, &g_previous_int);
+  sigaction(SIGTERM, &sa, &g_previous_term);
+}
+
+StopSignals::~StopSignals() {
+  sigaction(SIGINT, &g_previous_int, nullptr);
+  sigaction(SIGTERM, &g_previous_term, nullptr);
+}
+
+const std::atomic<bool>* stop_flag() { return &g_stop_requested; }
+bool StopSignals::requested() const { return g_stop_requested.load(); }
+const std::atomic<bool>* StopSignals::flag() const { return &g_stop_requested; }
+int StopSignals::exit_code() const { return 128 + g_stop_signal; }
+
 void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
   for (const std::string& n : names) {
     std::error_code ec;

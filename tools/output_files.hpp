@@ -2,6 +2,8 @@
 // Outputs that are never lost or silently wrong: whole-file results written to a temporary
 // name and renamed, row files that reach the disk only in whole rows and fail the command
 // at the first write error, and an output folder owned by one process at a time.
+#include <atomic>
+#include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -54,6 +56,27 @@ class FolderLock {
   std::filesystem::path path_;
   bool held_ = false;
 };
+
+/// One signal policy for every long-running subcommand: while alive, SIGINT and SIGTERM
+/// ask the command to stop at its next frame or step (installed without SA_RESTART, so a
+/// blocking wait wakes up); the command then closes what it writes, marks its summary
+/// interrupted and exits exit_code(): 130 for SIGINT, 143 for SIGTERM. The previous
+/// handlers come back at destruction.
+class StopSignals {
+ public:
+  StopSignals();
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  bool requested() const;
+  const std::atomic<bool>* flag() const;
+  int exit_code() const;
+  /// For a forked worker: the same handlers, nothing to restore.
+  static void install();
+};
+
+/// The flag the handlers set (one per process), for code that has no StopSignals at hand.
+const std::atomic<bool>* stop_flag();
 
 /// Removes `names` from `dir` where present, so no file of an earlier run survives beside
 /// this run's; throws OutputError when one cannot be removed.

@@ -25,13 +25,6 @@ namespace enclose::tools {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = SIGINT;
-extern "C" void on_signal(int sig) {
-  g_signal = sig;
-  g_stop.store(true);
-}
-
 // The files `enclose run` writes: cleared from --out before a run, so none of an earlier
 // run survives beside this one's.
 const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "events.csv", "vision.csv",
@@ -205,9 +198,7 @@ Command add_run_command(CLI::App& app) {
       progress = std::make_unique<Progress>(model.duration);
       observers.add(*progress);
     }
-    g_stop.store(false);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    const StopSignals stop;
     std::unique_ptr<sim::MeasurementSource> source;
     std::unique_ptr<RowFile> vision_log;
     sim::VisionMeasurementSource* vision = nullptr;
@@ -231,10 +222,10 @@ Command add_run_command(CLI::App& app) {
     RowFlusher flusher(row_files, 20);
     observers.add(flusher);
     const auto t0 = std::chrono::steady_clock::now();
-    const sim::State final_state = sim::simulate(model, *source, observers, &g_stop);
+    const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());
     sim::RunInfo info;
     info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    info.interrupted = g_stop.load();
+    info.interrupted = stop.requested();
     if (video) video->close();
     progress.reset();
     for (RowFile* f : row_files) f->flush();
@@ -267,7 +258,7 @@ Command add_run_command(CLI::App& app) {
     }
     if (info.interrupted) {
       std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
-      return 128 + g_signal;  // 130 for SIGINT, 143 for SIGTERM
+      return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
     }
     return 0;
   };

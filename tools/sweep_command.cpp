@@ -33,24 +33,6 @@ namespace enclose::tools {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = SIGINT;
-extern "C" void on_sweep_signal(int sig) {
-  g_stop.store(true);
-  g_signal = sig;
-}
-
-// SIGINT and SIGTERM stop the sweep; without SA_RESTART, so a waiting parent wakes up
-// and passes the signal on to its workers.
-void install_stop_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_sweep_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
 std::string version() { return ENCLOSE_VERSION; }
 
 // The sweep file as the folder keeps it: its base scenario made absolute, so every task
@@ -92,10 +74,10 @@ struct Worker {
 
 [[noreturn]] void worker_main(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
                               int command, int result) {
-  install_stop_handlers();
+  StopSignals::install();
   std::int32_t index;
   while (::read(command, &index, sizeof index) == static_cast<ssize_t>(sizeof index)) {
-    const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), &g_stop);
+    const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), stop_flag());
     const std::int32_t reply[2] = {index, st.state == "ok"};
     if (::write(result, reply, sizeof reply) != static_cast<ssize_t>(sizeof reply)) break;
   }
@@ -146,7 +128,7 @@ int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   auto dispatch = [&](Worker& w) {
-    if (next < todo.size() && !g_stop.load()) {
+    if (next < todo.size() && !stop_flag()->load()) {
       const std::int32_t index = todo[next++];
       w.current = index;
       if (::write(w.command, &index, sizeof index) == static_cast<ssize_t>(sizeof index)) return;
@@ -160,7 +142,7 @@ int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs
     dispatch(pool.back());
   }
   while (!pool.empty()) {
-    if (g_stop.load() && !stopping) {
+    if (stop_flag()->load() && !stopping) {
       // Ctrl-C or SIGTERM: every running simulation stops at its next step.
       stopping = true;
       for (const Worker& w : pool) ::kill(w.pid, SIGTERM);
@@ -191,7 +173,7 @@ int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs
         record_dead_worker(dir, lost, status);
         ++done;
         ++failed;
-        if (next < todo.size() && !g_stop.load()) {
+        if (next < todo.size() && !stop_flag()->load()) {
           pool.push_back(spawn_worker(spec, runs, dir, pool));
           dispatch(pool.back());
         }
@@ -252,7 +234,7 @@ std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int 
 /// Slurm's queue; `timeout` in s.
 void wait_for_runs(const fs::path& dir, const std::string& job, const std::vector<int>& todo, double timeout) {
   const auto t0 = std::chrono::steady_clock::now();
-  while (!g_stop.load()) {
+  while (!stop_flag()->load()) {
     std::size_t present = 0;
     for (int i : todo) present += sim::read_run_status(dir.string(), i).state != "missing";
     if (present == todo.size()) return;
@@ -338,8 +320,7 @@ Command add_sweep_command(CLI::App& app) {
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
-    g_stop.store(false);
-    install_stop_handlers();
+    const StopSignals stop;
     if (cmd->got_subcommand(task)) {
       const fs::path dir = fs::absolute(opt->dir);
       const sim::SweepSpec spec = load_folder_spec(dir);
@@ -347,7 +328,7 @@ Command add_sweep_command(CLI::App& app) {
       if (opt->index >= static_cast<int>(runs.size()))
         throw std::runtime_error("index = " + std::to_string(opt->index) + ": the sweep has runs 0 to " +
                                  std::to_string(runs.size() - 1));
-      const sim::RunStatus st = sim::execute_sweep_run(spec, runs[opt->index], dir.string(), version(), &g_stop);
+      const sim::RunStatus st = sim::execute_sweep_run(spec, runs[opt->index], dir.string(), version(), stop_flag());
       if (st.state != "ok") std::cerr << "enclose: run " << opt->index << " failed: " << st.error << "\n";
       return st.state == "ok" ? 0 : 1;
     }
@@ -399,7 +380,7 @@ Command add_sweep_command(CLI::App& app) {
                   << dir.string() << "\n";
       if (!opt->wait) return 0;
       wait_for_runs(dir, job, todo, opt->wait_timeout);
-      if (g_stop.load()) return 128 + g_signal;
+      if (stop_flag()->load()) return stop.exit_code();
       return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
     }
     const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
@@ -416,15 +397,15 @@ Command add_sweep_command(CLI::App& app) {
         {"run_wall_time_s_total", run_seconds},
         {"overhead_per_run_s", todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
     write_text(dir / "timing.json", timing.dump(2) + "\n");
-    const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !g_stop.load());
+    const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !stop_flag()->load());
     if (!opt->quiet)
       std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs
                 << " workers; " << 1000 * timing["overhead_per_run_s"].get<double>()
                 << " ms of worker time per run beyond the runs themselves (timing.json)\n";
-    if (g_stop.load()) {
+    if (stop_flag()->load()) {
       std::cerr << "enclose: sweep interrupted; the finished runs are kept (enclose sweep " << opt->file << " --out "
                 << out_dir << " --resume continues)\n";
-      return 128 + g_signal;
+      return stop.exit_code();
     }
     return rc;
   };

@@ -104,6 +104,37 @@ TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
   EXPECT_FALSE(nlohmann::json::parse(read(out / "summary.json"))["interrupted"].get<bool>());
 }
 
+TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
+  const fs::path out = fresh_dir("footage");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string o = out.string(), s = scenario("paper_gazebo_vision");
+    execl(ENCLOSE_CLI, ENCLOSE_CLI, "footage", "make", s.c_str(), "--out", o.c_str(), "--duration", "600",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int k = 0; k < 500; ++k) {
+    const std::string t = read(out / "telemetry.csv");
+    if (std::count(t.begin(), t.end(), '\n') > 40) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of stopping";
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  expect_whole_rows(out / "telemetry.csv", "time,pan,tilt,heading,x,y");
+  expect_whole_rows(out / "truth.csv", "time,phi,beta,");
+  // The clip's container was closed: the project's own reader (OpenCV) replays it whole.
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "replay '" + (out / "clip.mp4").string() + "' --calib '" + (out / "camera.yaml").string() + "' --telemetry '" +
+      (out / "telemetry.csv").string() + "' --no-video --out '" + (out / "replay").string() + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(read(out / "replay" / "summary.json"));
+  const std::string t = read(out / "telemetry.csv");
+  EXPECT_EQ(s["frames"].get<long>(), std::count(t.begin(), t.end(), '\n') - 1);
+}
+
 TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   const fs::path out = fresh_dir("lock");
   char host[256] = {};
