@@ -16,6 +16,23 @@ struct CliResult {
   std::string err;  ///< everything the command wrote to stderr
 };
 
+/// The whole file as text ("" when it cannot be read).
+inline std::string read_text(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+/// An empty folder of this test process under the temporary directory.
+inline std::filesystem::path fresh_temp_dir(const std::string& tag) {
+  const std::filesystem::path d =
+      std::filesystem::temp_directory_path() / ("enclose_" + tag + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
 inline CliResult run_cli(const std::string& args) {
   // A file per process and call: ctest runs the test cases in parallel processes.
   static int calls = 0;

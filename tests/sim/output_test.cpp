@@ -20,27 +20,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path fresh_dir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("enclose_output_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 std::string scenario(const std::string& name) {
   return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
 }
 
 // Every line complete, the header first.
 void expect_whole_rows(const fs::path& p, const std::string& header_start) {
-  const std::string text = read(p);
+  const std::string text = enclose::testing::read_text(p);
   ASSERT_FALSE(text.empty()) << p;
   EXPECT_EQ(text.rfind(header_start, 0), 0u) << p;
   EXPECT_EQ(text.back(), '\n') << p << " ends mid-row";
@@ -72,9 +58,9 @@ int run_and_signal(const fs::path& out, int sig) {
 }
 
 TEST(RunOutputs, SigtermStopsAtTheNextStepWith143AndAnInterruptedSummary) {
-  const fs::path out = fresh_dir("term");
+  const fs::path out = enclose::testing::fresh_temp_dir("term");
   EXPECT_EQ(run_and_signal(out, SIGTERM), 143);
-  const nlohmann::json s = nlohmann::json::parse(read(out / "summary.json"));
+  const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(out / "summary.json"));
   EXPECT_TRUE(s["interrupted"].get<bool>());
   EXPECT_LT(s["simulated_until_s"].get<double>(), 200.0);
   // A tail never reached is null, not 0.
@@ -88,7 +74,7 @@ TEST(RunOutputs, SigtermStopsAtTheNextStepWith143AndAnInterruptedSummary) {
 }
 
 TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
-  const fs::path out = fresh_dir("kill");
+  const fs::path out = enclose::testing::fresh_temp_dir("kill");
   EXPECT_EQ(run_and_signal(out, SIGKILL), 128 + SIGKILL);
   expect_whole_rows(out / "trajectory.csv", "t,x0,y0,");
   expect_whole_rows(out / "events.csv", "t,robot,event,");
@@ -101,11 +87,11 @@ TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(fs::exists(out / "vision.csv"));
   EXPECT_FALSE(fs::exists(out / ".lock"));
-  EXPECT_FALSE(nlohmann::json::parse(read(out / "summary.json"))["interrupted"].get<bool>());
+  EXPECT_FALSE(nlohmann::json::parse(enclose::testing::read_text(out / "summary.json"))["interrupted"].get<bool>());
 }
 
 TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
-  const fs::path out = fresh_dir("footage");
+  const fs::path out = enclose::testing::fresh_temp_dir("footage");
   const pid_t pid = fork();
   if (pid == 0) {
     const std::string o = out.string(), s = scenario("paper_gazebo_vision");
@@ -114,7 +100,7 @@ TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
     _exit(127);
   }
   for (int k = 0; k < 500; ++k) {
-    const std::string t = read(out / "telemetry.csv");
+    const std::string t = enclose::testing::read_text(out / "telemetry.csv");
     if (std::count(t.begin(), t.end(), '\n') > 40) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -130,13 +116,13 @@ TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
       "replay '" + (out / "clip.mp4").string() + "' --calib '" + (out / "camera.yaml").string() + "' --telemetry '" +
       (out / "telemetry.csv").string() + "' --no-video --out '" + (out / "replay").string() + "'");
   EXPECT_EQ(r.code, 0) << r.err;
-  const nlohmann::json s = nlohmann::json::parse(read(out / "replay" / "summary.json"));
-  const std::string t = read(out / "telemetry.csv");
+  const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(out / "replay" / "summary.json"));
+  const std::string t = enclose::testing::read_text(out / "telemetry.csv");
   EXPECT_EQ(s["frames"].get<long>(), std::count(t.begin(), t.end(), '\n') - 1);
 }
 
 TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
-  const fs::path out = fresh_dir("lock");
+  const fs::path out = enclose::testing::fresh_temp_dir("lock");
   char host[256] = {};
   gethostname(host, sizeof host - 1);
   std::ofstream(out / ".lock") << ::getpid() << " " << host << "\n";
@@ -149,7 +135,7 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
 }
 
 TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {
-  const fs::path out = fresh_dir("full");
+  const fs::path out = enclose::testing::fresh_temp_dir("full");
   // A file-size limit makes the disk "full" at 200 KiB; SIGXFSZ ignored, so writes fail
   // with EFBIG as they would with ENOSPC.
   const std::string err = (out / "stderr.txt").string();
@@ -157,7 +143,7 @@ TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {
                           scenario("paper_matlab") + " --no-plots -q --out '" + out.string() + "' 2>'" + err + "'\"";
   const int status = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 1);
-  const std::string message = read(err);
+  const std::string message = enclose::testing::read_text(err);
   EXPECT_NE(message.find("trajectory.csv: cannot write (File too large)"), std::string::npos) << message;
   EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
   expect_whole_rows(out / "trajectory.csv", "t,x0,y0,");

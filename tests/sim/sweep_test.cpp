@@ -27,20 +27,6 @@ std::string scenario_path(const std::string& name) {
   return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-fs::path temp_dir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("enclose_sweep_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 TEST(Overrides, SetReachesKeysAndListIndicesAndIsValidatedLikeTheFile) {
   ScenarioOverrides ov;
   ov.set = {"measurement.noise.phi_std=0.001", "simulation.mode=sampled", "robots.list[2].pose=[-1.2, 4.8, pi/6]",
@@ -80,7 +66,7 @@ TEST(Overrides, SetReachesKeysAndListIndicesAndIsValidatedLikeTheFile) {
 }
 
 std::string generated_scenario(const std::string& generate) {
-  std::string text = read(scenario_path("paper_matlab"));
+  std::string text = enclose::testing::read_text(scenario_path("paper_matlab"));
   const auto a = text.find("  list:\n");
   const auto b = text.find("simulation:");
   text.replace(a, b - a, "  generate: " + generate + "\n");
@@ -145,7 +131,7 @@ fs::path write_sweep(const fs::path& dir, const std::string& body) {
 }
 
 TEST(SweepExpansion, GridOrderRepeatsAndDrawsAreDeterministic) {
-  const fs::path dir = temp_dir("expand");
+  const fs::path dir = enclose::testing::fresh_temp_dir("expand");
   const SweepSpec spec = load_sweep_spec(write_sweep(dir,
                                                      "grid:\n  controller.wbar: [0.4, 0.5, 0.6]\n  controller.eps: [0.01, 0.02]\n"
                                                      "random:\n  robots.defaults.gains.k2: {uniform: [4, 6]}\n"
@@ -187,14 +173,14 @@ int run_quiet(const std::string& args) {
 }
 
 TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
-  const fs::path dir = temp_dir("local");
+  const fs::path dir = enclose::testing::fresh_temp_dir("local");
   const fs::path file = write_sweep(dir, "set: {duration: 3}\ngrid:\n  controller.wbar: [0.4, 0.6]\nseeds: 2\n");
   const fs::path out = dir / "out";
   ASSERT_EQ(run_quiet("sweep '" + file.string() + "' --out '" + out.string() + "' --jobs 2 --no-plots"), 0);
-  const std::string csv = read(out / "sweep.csv");
+  const std::string csv = enclose::testing::read_text(out / "sweep.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 4 runs
   EXPECT_EQ(csv.rfind("index,seed,controller.wbar,state,", 0), 0u) << csv;
-  const nlohmann::json s = nlohmann::json::parse(read(out / "sweep_summary.json"));
+  const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(out / "sweep_summary.json"));
   EXPECT_EQ(s["finished"], 4);
   EXPECT_EQ(s["all"]["safety"]["kept"], 4);
   EXPECT_EQ(s["per_axis_value"]["controller.wbar"].size(), 2u);
@@ -233,7 +219,7 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
   const fs::path bad = write_sweep(dir, "set: {duration: 2}\ngrid:\n  robots.list.1.pose: [[2, 3, 0], [9, 9, 0]]\n");
   const fs::path out2 = dir / "out2";
   EXPECT_EQ(run_quiet("sweep '" + bad.string() + "' --out '" + out2.string() + "' --no-plots"), 1);
-  const nlohmann::json s2 = nlohmann::json::parse(read(out2 / "sweep_summary.json"));
+  const nlohmann::json s2 = nlohmann::json::parse(enclose::testing::read_text(out2 / "sweep_summary.json"));
   ASSERT_EQ(s2["failed_runs"].size(), 1u);
   EXPECT_EQ(s2["failed_runs"][0]["index"], 1);
   EXPECT_NE(s2["failed_runs"][0]["error"].get<std::string>().find("Assumption 1"), std::string::npos);
@@ -241,7 +227,7 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
 }
 
 TEST(SweepCli, InterruptStopsCleanlyAndResumeFinishes) {
-  const fs::path dir = temp_dir("interrupt");
+  const fs::path dir = enclose::testing::fresh_temp_dir("interrupt");
   const fs::path file = write_sweep(dir, "set: {duration: 60}\nseeds: 40\n");
   const fs::path out = dir / "out";
   const pid_t pid = fork();
@@ -261,11 +247,11 @@ TEST(SweepCli, InterruptStopsCleanlyAndResumeFinishes) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
   EXPECT_FALSE(fs::exists(out / ".lock"));
-  const nlohmann::json s = nlohmann::json::parse(read(out / "sweep_summary.json"));
+  const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(out / "sweep_summary.json"));
   EXPECT_GT(s["missing_runs"].size(), 0u);  // not run, or interrupted: to be resumed, not failed
   EXPECT_EQ(s["failed_runs"].size(), 0u);
   ASSERT_EQ(run_quiet("sweep '" + file.string() + "' --out '" + out.string() + "' --resume --no-plots"), 0);
-  const nlohmann::json done = nlohmann::json::parse(read(out / "sweep_summary.json"));
+  const nlohmann::json done = nlohmann::json::parse(enclose::testing::read_text(out / "sweep_summary.json"));
   EXPECT_EQ(done["finished"], 40);
 }
 
