@@ -7,6 +7,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("enclose ") + ENCLOSE_VERSION);
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
   const enclose::tools::Command render = enclose::tools::add_render_command(app);
   const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);

@@ -192,6 +192,13 @@ INSTANTIATE_TEST_SUITE_P(
         OptionCase{"SweepJobsZero", "sweep s.yaml --jobs 0", "--jobs"}),
     [](const ::testing::TestParamInfo<OptionCase>& p) { return std::string(p.param.name); });
 
+TEST(Cli, VersionNamesTheBuild) {
+  const fs::path out = fs::temp_directory_path() / ("enclose_version_" + std::to_string(::getpid()) + ".txt");
+  const int status = std::system((std::string(ENCLOSE_CLI) + " --version >'" + out.string() + "'").c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(read_file(out.string()).rfind("enclose 0.", 0), 0u) << read_file(out.string());
+}
+
 TEST(Cli, MissingScenarioFileAndMissingOutputParent) {
   const std::string cmd = std::string(ENCLOSE_CLI) + " run /nonexistent/x.yaml -q --no-plots 2>/dev/null";
   const int s1 = std::system(cmd.c_str());
