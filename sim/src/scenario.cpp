@@ -534,6 +534,9 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   } else {
     r.fail("simulation.mode", "'" + mode + "'", "must be continuous or sampled");
   }
+  if (it.heading_substeps > 1 && it.mode != TimeMode::sampled)
+    r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
+           "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
   if (!(it.rtol > 0 && it.rtol < 1)) r.fail("simulation.rtol", num_str(it.rtol), "must be in (0, 1)");
   if (!(it.atol > 0)) r.fail("simulation.atol", num_str(it.atol), "must be > 0");
   if (!(it.max_step > 0)) r.fail("simulation.max_step", num_str(it.max_step), "must be > 0 s");

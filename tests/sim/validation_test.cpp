@@ -85,6 +85,8 @@ std::vector<Rule> rules() {
        replaced(replaced(b, "law: bearing", "law: position\n  heading_loop: true"), "beta: {final: 0.005, rate: 0.3}\n", ""),
        {"controller.heading_loop", "bearing"}},
       {"ZeroHeadingGain", replaced(b, "gains: {sigma: 0.1}", "gains: {k3: 0}"), {"robots.list[0].gains.k3", "> 0"}},
+      {"HeadingSubstepsWithoutHeadingLoop", replaced(b, "  output_rate: 20", "  output_rate: 20\n  heading_substeps: 10"),
+       {"simulation.heading_substeps", "only with the heading loop"}},
       {"BetaMaxAbovePiOver2", replaced(b, "max: pi/6}", "max: 1.6}"), {"robots.list[0].beta.max", "1.6", "pi/2"}},
       {"BetaDesOutsideBounds", replaced(b, "desired: pi/9", "desired: pi/5"),
        {"robots.list[0].beta", "beta_min < beta_des < beta_max"}},
