@@ -150,10 +150,10 @@ Command add_footage_command(CLI::App& app) {
       std::ofstream calib = open_out(out / "camera.yaml");
       calib << perception::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot));
     }
-    RowFile telemetry(out / "telemetry.csv");
+    RowFile telemetry(out / "telemetry.csv", 10);
     telemetry.stream() << "time,pan,tilt,heading,x,y\n";
     telemetry.flush();
-    RowFile truth(out / "truth.csv");
+    RowFile truth(out / "truth.csv", 10);
     truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
     truth.flush();
     cv::VideoWriter video = open_video(out / "clip.mp4", opt->fps, source.size());
@@ -264,13 +264,19 @@ Command add_replay_command(CLI::App& app) {
 
     make_output_dir(opt->out, "--out");
     const fs::path out = fs::absolute(opt->out);
-    std::ofstream csv = open_out(out / "measurements.csv");
+    // Row files: whole rows on disk after any stop, a write error fails the replay at once.
+    // commands.csv of an earlier replay with --controller must not survive one without.
+    clear_outputs(out, {"commands.csv"});
+    RowFile measurements(out / "measurements.csv", 10);
+    std::ostream& csv = measurements.stream();
     csv << "time,phi,beta,valid,status,tracked,quality,sigma_phi,sigma_beta,left_u0,left_slope,left_v_ref,right_u0,"
            "right_slope,right_v_ref,tags\n";
-    std::ofstream commands;
+    measurements.flush();
+    std::unique_ptr<RowFile> command_file;
     if (model) {
-      commands = open_out(out / "commands.csv");
-      commands << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
+      command_file = std::make_unique<RowFile>(out / "commands.csv", 10);
+      command_file->stream() << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
+      command_file->flush();
     }
     cv::VideoWriter video;
     const double video_fps = opt->fps > 0 ? opt->fps : 30.0;
@@ -335,14 +341,20 @@ Command add_replay_command(CLI::App& app) {
           law = control::enclosing_law(r.law, in);
           vhat += law.vhat_dot * std::max(0.0, m.time - last_t);
         }
-        commands << m.time << "," << ok << "," << (ok ? law.v : 0.0) << "," << (ok ? law.w : 0.0) << "," << vhat << ","
-                 << (ok ? law.e_radial : NAN) << "," << (ok ? law.e_alpha : NAN) << "," << in.phi_next << "\n";
+        command_file->stream() << m.time << "," << ok << "," << (ok ? law.v : 0.0) << "," << (ok ? law.w : 0.0) << ","
+                               << vhat << "," << (ok ? law.e_radial : NAN) << "," << (ok ? law.e_alpha : NAN) << ","
+                               << in.phi_next << "\n";
         last_t = m.time;
       }
       if (video.isOpened()) video.write(annotate(frame.image, m));
+      if (frames % 30 == 0) {
+        measurements.flush();
+        if (command_file) command_file->flush();
+      }
     }
     if (video.isOpened()) video.release();
-    csv.flush();
+    measurements.flush();
+    if (command_file) command_file->flush();
     auto jitter = [](const std::vector<double>& d) {
       if (d.size() < 2) return 0.0;
       double mean = 0, var = 0;

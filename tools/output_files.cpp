@@ -43,11 +43,12 @@ void write_text(const fs::path& p, const std::string& text) {
   }
 }
 
-RowFile::RowFile(const fs::path& path) : path_(path), buffer_(1 << 20) {
+RowFile::RowFile(const fs::path& path, int precision) : path_(path), buffer_(1 << 20) {
   out_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   errno = 0;
   out_.open(path, std::ios::binary | std::ios::trunc);
   if (!out_) throw OutputError(write_error(path));
+  out_.precision(precision);
 }
 
 void RowFile::flush() {

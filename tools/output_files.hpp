@@ -29,7 +29,8 @@ std::string write_error(const std::filesystem::path& path);
 /// After any kill the file ends on a whole row.
 class RowFile {
  public:
-  explicit RowFile(const std::filesystem::path& path);
+  /// `precision`: significant digits of numbers written through stream().
+  explicit RowFile(const std::filesystem::path& path, int precision = 6);
   std::ostream& stream() { return out_; }
   /// Writes what is buffered (whole rows); throws OutputError on failure.
   void flush();
