@@ -37,7 +37,9 @@ class RowFlusher final : public sim::Observer {
  public:
   RowFlusher(std::vector<RowFile*> files, int every) : files_(std::move(files)), every_(every) {}
   void observe(const sim::Model&, const sim::Snapshot& snap) override {
-    if (!snap.is_output || ++outputs_ % every_ != 0) return;
+    if (!snap.is_output) return;
+    // The first output row carries trajectory.csv's header: on disk from the start.
+    if (++outputs_ != 1 && outputs_ % every_ != 0) return;
     for (RowFile* f : files_) f->flush();
   }
 
@@ -208,6 +210,7 @@ Command add_run_command(CLI::App& app) {
       auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), /*full_frames=*/!opt->no_video);
       vision = v.get();
       source = std::move(v);
+      vision_log->flush();  // its header is on disk from the start
     } else {
       if (opt->video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
       source = std::make_unique<sim::IdealMeasurementSource>(model);

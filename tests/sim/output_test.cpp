@@ -46,7 +46,8 @@ int run_and_signal(const fs::path& out, int sig) {
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  for (int k = 0; k < 300; ++k) {
+  // Waits for rows on disk (seconds under the sanitizers), at most 60 s.
+  for (int k = 0; k < 3000; ++k) {
     std::error_code ec;
     if (fs::file_size(out / "trajectory.csv", ec) > 20000 && !ec) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -99,7 +100,7 @@ TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  for (int k = 0; k < 500; ++k) {
+  for (int k = 0; k < 3000; ++k) {
     const std::string t = enclose::testing::read_text(out / "telemetry.csv");
     if (std::count(t.begin(), t.end(), '\n') > 40) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
