@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "commands.hpp"
+#include "enclose/sim/report.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,25 +22,10 @@ std::string write_error(const fs::path& path) {
 }
 
 void write_text(const fs::path& p, const std::string& text) {
-  // A temporary name beside the result, renamed over it: a reader never sees half a file.
-  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
-  errno = 0;
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      const std::string why = write_error(p);
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw OutputError(why);
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw OutputError(p.string() + ": cannot write (" + ec.message() + ")");
+  try {
+    sim::write_file_atomically(p.string(), text);
+  } catch (const std::runtime_error& e) {
+    throw OutputError(e.what());  // a runtime failure: exit 1
   }
 }
 

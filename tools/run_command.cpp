@@ -157,9 +157,7 @@ Command add_run_command(CLI::App& app) {
       sim::State st;
       for (int k = 0; k < opt->bench; ++k) {
         sim::MetricsRecorder metrics(model);
-        std::unique_ptr<sim::MeasurementSource> source;
-        if (model.measurement == sim::MeasurementKind::vision) source = std::make_unique<sim::VisionMeasurementSource>(model);
-        else source = std::make_unique<sim::IdealMeasurementSource>(model);
+        const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
         const auto t0 = std::chrono::steady_clock::now();
         st = sim::simulate(model, *source, metrics);
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -113,8 +113,8 @@ void record_dead_worker(const fs::path& dir, int index, int status) {
   const std::string why = WIFSIGNALED(status) ? "worker killed by signal " + std::to_string(WTERMSIG(status))
                                               : "worker exited with " + std::to_string(WEXITSTATUS(status));
   fs::create_directories(sim::run_folder(dir.string(), index));
-  std::ofstream(fs::path(sim::run_folder(dir.string(), index)) / "status.json")
-      << nlohmann::json{{"index", index}, {"status", "failed"}, {"version", version()}, {"error", why}}.dump(2) << "\n";
+  write_text(fs::path(sim::run_folder(dir.string(), index)) / "status.json",
+             nlohmann::json{{"index", index}, {"status", "failed"}, {"version", version()}, {"error", why}}.dump(2) + "\n");
 }
 
 /// Runs `todo` on a pool of `jobs` worker processes. Returns the number of runs that did

@@ -27,8 +27,7 @@ Funnel Funnel::constant(double eU, double eL) {
 BarrierValue universal_barrier(double e, double OU, double OL) {
   assert(OU > 0.0 && OL > 0.0);
   assert(e > -OL && e < OU);
-  const detail::BarrierTerms<double> t = detail::barrier_terms(e, OU, OL);
-  return BarrierValue{t.eta, t.deta_de, t.deta_dOU, t.deta_dOL};
+  return detail::to_value(detail::barrier_terms(e, OU, OL));
 }
 
 GuardedError guard_error(double e, double OU, double OL, double margin) {

@@ -24,14 +24,40 @@ struct DesiredParts {
   Jet a, b;
   double H1 = 0.0, H2 = 0.0;
   double u1 = 0.0, u2 = 0.0, u1_hat = 0.0, u2_hat = 0.0;
-  detail::BarrierTerms<double> radial{}, alpha{};
+  BarrierValue radial, alpha;
   double vhat_dot = 0.0;
   double sin_beta = 0.0, cos_beta = 0.0;  ///< at the guarded beta
   double sign_H1 = 0.0, sign_H2 = 0.0;    ///< H / sqrt(H^2 + eps^2): -d a/d vhat, -d b/d vhat
 };
 
+// The values of jets, for LawOutput.
 FunnelValue values(const detail::FunnelTerms<Jet>& f) {
   return {f.upper.value(), f.lower.value(), f.d_upper.value(), f.d_lower.value()};
+}
+BarrierValue values(const detail::BarrierTerms<Jet>& b) {
+  return {b.eta.value(), b.deta_de.value(), b.deta_dOU.value(), b.deta_dOL.value()};
+}
+
+// One constrained error as jets: its funnel at t, the error held inside it by the guard
+// (as the G^-1 law does), the barrier there, and the core bracket of (18)-(19) with gain k.
+// Fills the error's funnel and guard flag of LawOutput.
+struct JetChannel {
+  Jet e;
+  detail::BarrierTerms<Jet> barrier;
+  Jet core;
+};
+
+JetChannel jet_channel(const Funnel& funnel, const Jet& t, double e_measured, int direction, double k, double margin,
+                       FunnelValue& funnel_out, bool& guarded) {
+  const detail::FunnelTerms<Jet> f = detail::funnel_terms(funnel, t);
+  funnel_out = values(f);
+  const GuardedError g = guard_error(e_measured, funnel_out.upper, funnel_out.lower, margin);
+  guarded = g.clamped;
+  JetChannel c;
+  c.e = Jet::variable(g.e, direction);
+  c.barrier = detail::barrier_terms(c.e, f.upper, f.lower);
+  c.core = detail::barrier_core(c.barrier, f.upper, f.lower, f.d_upper, f.d_lower, k);
+  return c;
 }
 
 // Guards e_beta and e_alpha as the G^-1 law does (filling their part of `out`) and
@@ -39,26 +65,23 @@ FunnelValue values(const detail::FunnelTerms<Jet>& f) {
 DesiredParts desired_parts(const RobotLawConfig& cfg, const LawInput& in, LawOutput& out) {
   DesiredParts p;
   const Jet t = Jet::variable(in.t, kTime);
-  const detail::FunnelTerms<Jet> fr = detail::funnel_terms(cfg.radial_funnel, t);
   out.e_radial = in.beta - cfg.radial_des;
-  out.radial_funnel = values(fr);
-  const GuardedError gb = guard_error(out.e_radial, out.radial_funnel.upper, out.radial_funnel.lower, cfg.guard_margin);
-  out.radial_guarded = gb.clamped;
-  const Jet eb = Jet::variable(gb.e, kBeta);
-  const Jet beta = eb + cfg.radial_des;
-  const detail::BarrierTerms<Jet> br = detail::barrier_terms(eb, fr.upper, fr.lower);
+  const JetChannel r = jet_channel(cfg.radial_funnel, t, out.e_radial, kBeta, cfg.gains.k1, cfg.guard_margin,
+                                   out.radial_funnel, out.radial_guarded);
+  const detail::BarrierTerms<Jet>& br = r.barrier;
+  const Jet beta = r.e + cfg.radial_des;
   const double sin_b = std::sin(beta.v), cos_b = std::cos(beta.v);
   const Jet sb = detail::chain(beta, sin_b, cos_b), cb = detail::chain(beta, cos_b, -sin_b);
   p.sin_beta = sin_b;
   p.cos_beta = cos_b;
   // u1, H1 of (18)-(19)
-  const Jet u1 = cb / (sb * sb) * detail::barrier_core(br, fr.upper, fr.lower, fr.d_upper, fr.d_lower, cfg.gains.k1);
+  const Jet u1 = cb / (sb * sb) * r.core;
   const Jet H1 = br.eta * br.deta_de * sb * sb / cb;
   const Jet sH1 = detail::smooth_sign(H1, cfg.eps);
   const Jet u1_hat = in.vhat * sH1;
   p.a = u1 - u1_hat;
   p.sign_H1 = sH1.value();
-  p.radial = {br.eta.value(), br.deta_de.value(), br.deta_dOU.value(), br.deta_dOL.value()};
+  p.radial = values(br);
   p.u1 = u1.value();
   p.u1_hat = u1_hat.value();
   p.H1 = H1.value();
@@ -69,22 +92,19 @@ DesiredParts desired_parts(const RobotLawConfig& cfg, const LawInput& in, LawOut
     p.vhat_dot = cfg.gains.gamma * (-cfg.gains.sigma * in.vhat + r1);
     return p;
   }
-  const detail::FunnelTerms<Jet> fa = detail::funnel_terms(cfg.alpha_funnel, t);
   out.e_alpha = separation_angle(in.phi, in.phi_next, cfg.s) - cfg.alpha_des;
-  out.alpha_funnel = values(fa);
-  const GuardedError ga = guard_error(out.e_alpha, out.alpha_funnel.upper, out.alpha_funnel.lower, cfg.guard_margin);
-  out.alpha_guarded = ga.clamped;
-  const Jet ea = Jet::variable(ga.e, kAlpha);
-  const detail::BarrierTerms<Jet> ba = detail::barrier_terms(ea, fa.upper, fa.lower);
+  const JetChannel a = jet_channel(cfg.alpha_funnel, t, out.e_alpha, kAlpha, cfg.gains.k2, cfg.guard_margin,
+                                   out.alpha_funnel, out.alpha_guarded);
+  const detail::BarrierTerms<Jet>& ba = a.barrier;
   const Jet eta_a = ba.eta * ba.deta_de;
   // u2, H2 of (18)
-  const Jet u2 = (detail::barrier_core(ba, fa.upper, fa.lower, fa.d_upper, fa.d_lower, cfg.gains.k2) - eta_a) / sb;
+  const Jet u2 = (a.core - eta_a) / sb;
   const Jet H2 = eta_a * sb;
   const Jet sH2 = detail::smooth_sign(H2, cfg.eps);
   const Jet u2_hat = in.vhat * sH2;
   p.b = u2 - u2_hat;
   p.sign_H2 = sH2.value();
-  p.alpha = {ba.eta.value(), ba.deta_de.value(), ba.deta_dOU.value(), ba.deta_dOL.value()};
+  p.alpha = values(ba);
   p.u2 = u2.value();
   p.u2_hat = u2_hat.value();
   p.H2 = H2.value();
@@ -92,8 +112,6 @@ DesiredParts desired_parts(const RobotLawConfig& cfg, const LawInput& in, LawOut
   p.vhat_dot = cfg.gains.gamma * (-cfg.gains.sigma * in.vhat + r1 + p.H2 * p.sign_H2);
   return p;
 }
-
-BarrierValue to_value(const detail::BarrierTerms<double>& b) { return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}; }
 
 // tan(e) / e, continuous through e = 0 (the Remark's "sin x / x" note).
 double tan_over(double e) { return std::abs(e) < 1e-4 ? 1.0 + e * e / 3.0 : std::tan(e) / e; }
@@ -175,8 +193,8 @@ LawOutput heading_law(const RobotLawConfig& cfg, const LawInput& in) {
   }
   const bool follower = cfg.role == Role::follower;
   const DesiredParts p = desired_parts(cfg, in, out);
-  out.radial = to_value(p.radial);
-  out.alpha = to_value(p.alpha);
+  out.radial = p.radial;
+  out.alpha = p.alpha;
   out.u1 = p.u1;
   out.u2 = p.u2;
   out.u1_hat = p.u1_hat;

@@ -1,7 +1,7 @@
 #pragma once
 // The scalar pieces of the laws (16)-(19), written once for any scalar type: double for
-// the laws themselves, a forward-mode jet (Eigen's AutoDiffScalar) where Remark 6 needs
-// their exact partial derivatives. Private to enclose::control.
+// the laws themselves, a forward-mode jet (jet.hpp) where Remark 6 needs their exact
+// partial derivatives. Private to enclose::control.
 
 #include <cmath>
 
@@ -40,6 +40,10 @@ BarrierTerms<T> barrier_terms(const T& e, const T& OU, const T& OL) {
   return {OU * OL * e / (a * b), OU * OL * (OU * OL + e * e) / (a * a * b * b), -OL * e * e / (a * a * b),
           OU * e * e / (a * b * b)};
 }
+
+/// The public value of the barrier terms, and back (the G^-1 law keeps BarrierValue).
+inline BarrierValue to_value(const BarrierTerms<double>& b) { return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}; }
+inline BarrierTerms<double> to_terms(const BarrierValue& b) { return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}; }
 
 /// -k OU OL eta - eta/(deta/de) [ (deta/dOU OU')^2 + (deta/dOL OL')^2 ]: the bracket
 /// shared by u1 and u2 of (18)-(19).

@@ -167,8 +167,8 @@ control::Gains read_gains(const Reader& r, const YAML::Node& n, const std::strin
   if (!n.IsDefined()) return g;
   r.allow_only(n, path, {"k1", "k2", "k3", "gamma", "sigma"});
   g.k1 = r.number(n, path, "k1", g.k1);
-  g.k3 = r.number(n, path, "k3", g.k3);
   g.k2 = r.number(n, path, "k2", g.k2);
+  g.k3 = r.number(n, path, "k3", g.k3);
   g.gamma = r.number(n, path, "gamma", g.gamma);
   g.sigma = r.number(n, path, "sigma", g.sigma);
   return g;

@@ -42,16 +42,7 @@ std::string fnv1a(const std::string& s) {
   return buf;
 }
 
-void write_atomically(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.flush();
-    if (!f) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, p);
-}
+void write_atomically(const fs::path& p, const std::string& text) { write_file_atomically(p.string(), text); }
 
 int whole(const Reader& r, const YAML::Node& map, const std::string& path, const char* key, int lo, int hi) {
   const double v = r.number(map, path, key, 0);
@@ -249,15 +240,8 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
       observers.add(*writer);
       observers.add(*events);
     }
-    std::unique_ptr<MeasurementSource> source;
-    VisionMeasurementSource* vision = nullptr;
-    if (model.measurement == MeasurementKind::vision) {
-      auto v = std::make_unique<VisionMeasurementSource>(model);
-      vision = v.get();
-      source = std::move(v);
-    } else {
-      source = std::make_unique<IdealMeasurementSource>(model);
-    }
+    const std::unique_ptr<MeasurementSource> source = make_measurement_source(model);
+    const auto* vision = dynamic_cast<const VisionMeasurementSource*>(source.get());
     const State final_state = simulate(model, *source, observers, stop);
     RunInfo info;
     info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -371,4 +371,9 @@ const std::vector<Measurement>* VisionMeasurementSource::communicated(double t) 
   return &received_;
 }
 
+std::unique_ptr<MeasurementSource> make_measurement_source(const Model& model) {
+  if (model.measurement == MeasurementKind::vision) return std::make_unique<VisionMeasurementSource>(model);
+  return std::make_unique<IdealMeasurementSource>(model);
+}
+
 }  // namespace enclose::sim

@@ -48,6 +48,11 @@ struct RunInfo {
   bool interrupted = false;
 };
 
+/// Writes a whole-file result (config.yaml, summary.json, ...) to a temporary name beside
+/// `path` and renames it over `path`, so a reader never sees half a file; throws
+/// std::runtime_error "<path>: cannot write (<OS error>)".
+void write_file_atomically(const std::string& path, const std::string& text);
+
 nlohmann::json summary_json(const Model& model, const MetricsRecorder& metrics, const State& final_state,
                             const RunInfo& info);
 
