@@ -8,10 +8,11 @@ add_library(enclose_perception
   src/edges.cpp
   src/target.cpp
   src/telemetry.cpp
-  src/frame_source.cpp)
+  src/frame_source.cpp
+  src/input_checks.cpp)
 add_library(enclose::perception ALIAS enclose_perception)
 target_include_directories(enclose_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(enclose_perception
-  PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio apriltag::apriltag yaml-cpp enclose_options)
+  PUBLIC Eigen3::Eigen opencv_core yaml-cpp
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio apriltag::apriltag enclose_options)
 target_compile_features(enclose_perception PUBLIC cxx_std_17)

@@ -1,11 +1,13 @@
 // enclose edge-bench DATASET: tangent-edge accuracy of each edge method on a
 // labelled image set (datasets/README.md), as CSV, JSON, Markdown and PNG plots.
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
 #include "commands.hpp"
+#include "output_files.hpp"
 #include "enclose/sim/edge_bench.hpp"
 
 namespace fs = std::filesystem;
@@ -43,7 +45,9 @@ Command add_edge_bench_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("edge-bench", "Tangent-edge accuracy of each edge method on an image set");
   cmd->add_option("dataset", opt->dataset, "Image-set folder (labels.jsonl + images)")->required();
   cmd->add_option("--methods", opt->methods, "Edge methods: canny, gradient, area")->delimiter(',');
-  cmd->add_option("--out", opt->out, "Output folder (default: edge_bench/ in the current folder; its parent must exist)");
+  cmd->add_option("--out", opt->out,
+                  "Output folder (default: edge_bench/ in the current folder; its parent must exist). The files an "
+                  "earlier bench wrote there are removed first; a folder in use by another command is refused");
   cmd->add_option("--seed", opt->seed, "Silhouette prediction from: tags (as the loop acquires) or truth");
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
   cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels")
@@ -63,6 +67,10 @@ Command add_edge_bench_command(CLI::App& app) {
     else if (opt->seed == "truth") options.seed = sim::EdgeBenchSeed::truth;
     else throw std::runtime_error("--seed = '" + opt->seed + "': must be tags or truth");
     const sim::ImageSet set = sim::read_image_set(opt->dataset);
+    if (set.images.empty())
+      throw std::runtime_error((fs::path(opt->dataset) / "labels.jsonl").string() +
+                               ": holds no image records (a header only): nothing to measure");
+    for (const std::string& w : set.warnings) std::cerr << "enclose: warning: " << w << "\n";
     if (!opt->target_tags.empty() || opt->target_radius > 0) {
       perception::TargetSpec t;
       for (const sim::LabeledImage& im : set.images)
@@ -74,14 +82,21 @@ Command add_edge_bench_command(CLI::App& app) {
     const std::string out_dir = opt->out.empty() ? "edge_bench" : opt->out;
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
+    const FolderLock lock(out, "enclose edge-bench");
+    clear_outputs(out, {"results.csv", "summary.json", "report.md", "error_vs_distance.png", "error_vs_noise.png"});
 
+    const StopSignals stop;
+    options.stop = stop.flag();
     const std::vector<sim::ImageResult> results = sim::run_edge_bench(set, options);
     std::vector<sim::MethodSummary> summaries;
     nlohmann::json summary{{"dataset", fs::absolute(opt->dataset).string()},
                            {"name", set.name},
                            {"images", set.images.size()},
                            {"seed", opt->seed},
-                           {"methods", nlohmann::json::array()}};
+                           {"methods", nlohmann::json::array()},
+                           {"warnings", set.warnings},
+                           {"interrupted", stop.requested()},
+                           {"images_measured", results.size() / std::max<std::size_t>(1, options.methods.size())}};
     for (perception::EdgeMethod m : options.methods) {
       summaries.push_back(sim::summarize(set, results, m));
       summary["methods"].push_back(sim::to_json(summaries.back()));
@@ -90,11 +105,12 @@ Command add_edge_bench_command(CLI::App& app) {
     write_text(out / "summary.json", summary.dump(2) + "\n");
     const std::string md = sim::markdown_report(set, summaries, options);
     write_text(out / "report.md", md);
-    if (!opt->no_plots)
+    if (!opt->no_plots && !stop.requested())
       run_plot_script("plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", out, true, "results.csv and summary.json");
     std::cout << md.substr(0, md.find("\n## ")) << "\nwrote " << out.string()
-              << "/{results.csv, summary.json, report.md" << (opt->no_plots ? "" : ", *.png") << "}\n";
-    return 0;
+              << "/{results.csv, summary.json, report.md" << (opt->no_plots || stop.requested() ? "" : ", *.png") << "}"
+              << (stop.requested() ? ", interrupted" : "") << "\n";
+    return stop.requested() ? stop.exit_code() : 0;
   };
 }
 

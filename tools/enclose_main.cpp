@@ -1,10 +1,28 @@
 // enclose: vision-in-the-loop multirobot target enclosing.
+#include <opencv2/core.hpp>
+#include <cstdlib>
 #include <iostream>
 
 #include "commands.hpp"
 #include "output_files.hpp"
 
+namespace {
+
+/// One line, whatever a library put in its message.
+std::string one_line(std::string text) {
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  return text;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  // FFmpeg and OpenCV print their own diagnostics to stderr when a video does not open;
+  // enclose reports the failure in its own one line. A user's own setting wins.
+  setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);  // AV_LOG_QUIET
+  setenv("OPENCV_LOG_LEVEL", "ERROR", 0);
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("enclose ") + ENCLOSE_VERSION);
@@ -32,10 +50,17 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("replay")) return replay();
     if (app.got_subcommand("sweep")) return sweep();
   } catch (const enclose::tools::OutputError& e) {
-    std::cerr << "enclose: error: " << e.what() << "\n";
+    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 1;  // a runtime failure: what was written before it is whole
+  } catch (const cv::Exception& e) {
+    // OpenCV's own text spans lines and names its source files: keep the rule it states.
+    std::cerr << "enclose: error: OpenCV failed in " << e.func << ": " << one_line(e.err) << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "enclose: error: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "enclose: error: " << e.what() << "\n";
+    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 2;
   }
   return 1;

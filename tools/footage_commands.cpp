@@ -21,6 +21,7 @@
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
 #include "enclose/perception/image_io.hpp"
+#include "enclose/perception/input_checks.hpp"
 #include "enclose/sim/rendered_footage.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -31,17 +32,19 @@ namespace enclose::tools {
 namespace {
 
 
-std::ofstream open_out(const fs::path& p) {
-  std::ofstream f(p);
-  if (!f) throw std::runtime_error(p.string() + ": cannot write");
-  f << std::setprecision(10);
-  return f;
+cv::VideoWriter open_video(const fs::path& p, double fps, cv::Size size) {
+  cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+  if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
+  return w;
 }
 
-cv::VideoWriter open_video(const fs::path& p, double fps, cv::Size size) {
-  cv::VideoWriter w(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-  if (!w.isOpened()) throw std::runtime_error(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
-  return w;
+/// A video's frames go through FFmpeg, which reports no write errors: the file is
+/// checked after it is closed, so a full disk still fails the command.
+void check_video_written(const fs::path& p, std::size_t frames) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(p, ec);
+  if (ec || (frames > 0 && size == 0))
+    throw OutputError(p.string() + ": the video was not written (" + (ec ? ec.message() : "0 bytes") + ")");
 }
 
 /// Draws a frame's perception: edges (green if valid), tags, the bearings.
@@ -96,11 +99,18 @@ BearingTrack read_bearing_track(const std::string& path) {
     for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
     if (cells.size() <= std::max({ct, cp, cv})) throw std::runtime_error(path + ":" + std::to_string(line_no) + ": too few columns");
     if (cells[cv] != "1") continue;
-    const double t = std::stod(cells[ct]);
+    auto number = [&](std::size_t column, const char* name) {
+      const std::optional<double> v = perception::parse_finite_number(cells[column]);
+      if (!v)
+        throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + name + " = '" + cells[column] +
+                                 "': not a finite number");
+      return *v;
+    };
+    const double t = number(ct, "time");
     if (!track.t.empty() && !(t > track.t.back()))
       throw std::runtime_error(path + ":" + std::to_string(line_no) + ": time: must increase");
     track.t.push_back(t);
-    track.phi.push_back(std::stod(cells[cp]));
+    track.phi.push_back(number(cp, "phi"));
   }
   return track;
 }
@@ -133,11 +143,21 @@ Command add_footage_command(CLI::App& app) {
   footage->require_subcommand(1);
   CLI::App* make = footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
   make->add_option("scenario", opt->scenario, "Scenario YAML (camera, scene and degradations from it)");
-  make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  make->add_option("--out", opt->out,
+                   "Output folder (created; its parent must exist; an earlier clip's files there are removed)")
+      ->required();
   make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(CLI::Range(1, 1000));
   make->add_option("--duration", opt->duration, "Seconds of footage")->check(finite_in(0, 86400, true, "seconds"));
   make->add_option("--fps", opt->fps, "Frame rate")->check(finite_in(0, 1000, true, "Hz"));
   return [opt]() {
+    // The frames' poses are simulated before the first is rendered: bound how many.
+    constexpr double kMaxFrames = 1e6;
+    if (opt->duration * opt->fps > kMaxFrames) {
+      std::ostringstream msg;
+      msg << "--duration " << opt->duration << " s at --fps " << opt->fps << " is " << opt->duration * opt->fps
+          << " frames: at most " << kMaxFrames << " in one clip";
+      throw std::runtime_error(msg.str());
+    }
     const sim::Model model = sim::load_scenario(opt->scenario);
     sim::FootageOptions fo;
     fo.robot = opt->robot - 1;
@@ -146,10 +166,10 @@ Command add_footage_command(CLI::App& app) {
     sim::RenderedFrameSource source(model, fo);
     make_output_dir(opt->out, "--out");
     const fs::path out = fs::absolute(opt->out);
-    {
-      std::ofstream calib = open_out(out / "camera.yaml");
-      calib << perception::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot));
-    }
+    const FolderLock lock(out, "enclose footage make");
+    clear_outputs(out, {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv"});
+    write_text(out / "camera.yaml", perception::ros_camera_info_yaml(model.vision.mount.model,
+                                                                     model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
     telemetry.stream() << "time,pan,tilt,heading,x,y\n";
     telemetry.flush();
@@ -175,6 +195,7 @@ Command add_footage_command(CLI::App& app) {
       }
     }
     video.release();
+    check_video_written(out / "clip.mp4", frames);
     telemetry.flush();
     truth.flush();
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
@@ -188,7 +209,7 @@ Command add_replay_command(CLI::App& app) {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
     int robot = 0;
-    bool no_video = false;
+    bool no_video = false, strict = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("replay", "Perception on recorded footage (and the commands a law would issue)");
@@ -205,8 +226,11 @@ Command add_replay_command(CLI::App& app) {
       ->check(finite_in(0, 100, true, "m"));
   cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")->check(finite_in(0, 1000, false, "m"));
   cmd->add_option("--method", opt->method, "Edge method: canny, gradient, area");
-  cmd->add_option("--out", opt->out, "Output folder (default replay/)");
+  cmd->add_option("--out", opt->out,
+                  "Output folder (default replay/; an earlier replay's files there are removed first)");
   cmd->add_flag("--no-video", opt->no_video, "skip annotated.mp4");
+  cmd->add_flag("--strict", opt->strict,
+                "exit 3 when the footage ends before the frames its container announces (a truncated video)");
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
   cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
   cmd->add_option("--neighbour", opt->neighbour, "With --controller: measurements.csv of robot I+1 (else from the scenario)");
@@ -230,6 +254,7 @@ Command add_replay_command(CLI::App& app) {
       throw std::runtime_error(std::string("--method: ") + e.what());
     }
     std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
+    const std::optional<std::size_t> announced = source->frame_count();
     const perception::Intrinsics& K = camera.intrinsics;
     if (source->size() != cv::Size(K.width, K.height))
       throw std::runtime_error(opt->calib + ": image size " + std::to_string(K.width) + "x" + std::to_string(K.height) +
@@ -266,7 +291,8 @@ Command add_replay_command(CLI::App& app) {
     const fs::path out = fs::absolute(opt->out);
     // Row files: whole rows on disk after any stop, a write error fails the replay at once.
     // commands.csv of an earlier replay with --controller must not survive one without.
-    clear_outputs(out, {"commands.csv"});
+    const FolderLock lock(out, "enclose replay");
+    clear_outputs(out, {"measurements.csv", "commands.csv", "summary.json", "annotated.mp4"});
     RowFile measurements(out / "measurements.csv", 10);
     std::ostream& csv = measurements.stream();
     csv << "time,phi,beta,valid,status,tracked,quality,sigma_phi,sigma_beta,left_u0,left_slope,left_v_ref,right_u0,"
@@ -352,7 +378,10 @@ Command add_replay_command(CLI::App& app) {
         if (command_file) command_file->flush();
       }
     }
-    if (video.isOpened()) video.release();
+    if (video.isOpened()) {
+      video.release();
+      check_video_written(out / "annotated.mp4", frames);
+    }
     measurements.flush();
     if (command_file) command_file->flush();
     auto jitter = [](const std::vector<double>& d) {
@@ -377,13 +406,26 @@ Command add_replay_command(CLI::App& app) {
         {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
         {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
         {"interrupted", stop.requested()}};
-    write_text(out / "summary.json", summary.dump(2) + "\n");
+    nlohmann::json summary_out = summary;
+    // A container that announces more frames than it yields was cut short (a copy
+    // interrupted, a recorder that died): said in the summary and on stderr.
+    const bool truncated = !stop.requested() && announced && frames < *announced;
+    summary_out["frames_announced"] = announced ? nlohmann::json(*announced) : nlohmann::json();
+    summary_out["warnings"] = nlohmann::json::array();
+    if (truncated) {
+      const std::string w = opt->footage + ": read " + std::to_string(frames) + " of the " + std::to_string(*announced) +
+                            " frames the file announces: truncated?";
+      summary_out["warnings"].push_back(w);
+      std::cerr << "enclose: warning: " << w << "\n";
+    }
+    write_text(out / "summary.json", summary_out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
               << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
               << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"
               << "wrote " << out.string() << "/{measurements.csv, summary.json" << (model ? ", commands.csv" : "")
               << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
-    return stop.requested() ? stop.exit_code() : 0;
+    if (stop.requested()) return stop.exit_code();
+    return truncated && opt->strict ? 3 : 0;
   };
 }
 

@@ -26,28 +26,41 @@ namespace enclose::tools {
 namespace {
 
 
-/// Writes the labels file one JSON object per line, flushed each time, so that an
-/// interrupted run leaves a readable file holding every image written so far.
+/// The labels file, one JSON object per line, each on disk as soon as it is written:
+/// an interrupted run leaves a readable file that lists every image written so far,
+/// and a write error fails the command at once (RowFile).
 class LabelsWriter {
  public:
-  LabelsWriter(const fs::path& path, const nlohmann::json& header) : path_(path), out_(path) {
-    if (!out_) throw std::runtime_error(path.string() + ": cannot write");
-    line(header);
-  }
+  LabelsWriter(const fs::path& path, const nlohmann::json& header) : file_(path) { line(header); }
   void line(const nlohmann::json& j) {
-    out_ << j.dump() << "\n" << std::flush;
-    if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+    // Text in labels comes from scenario and spec files, which are checked to be UTF-8;
+    // replacing is the guard for anything that is not, rather than a throw mid-set.
+    file_.stream() << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    file_.flush();
   }
 
  private:
-  fs::path path_;
-  std::ofstream out_;
+  RowFile file_;
 };
 
 void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
   cv::Mat out = bgr;
   if (!color) cv::cvtColor(bgr, out, cv::COLOR_BGR2GRAY);
-  if (!cv::imwrite(path.string(), out)) throw std::runtime_error(path.string() + ": cannot write the image");
+  // An image is written under a temporary name and renamed, so a kill never leaves a
+  // torn PNG under a name the labels could list.
+  const fs::path partial = path.string() + ".partial.png";
+  bool ok = false;
+  try {
+    ok = cv::imwrite(partial.string(), out);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  std::error_code ec;
+  if (ok) fs::rename(partial, path, ec);
+  if (!ok || ec) {
+    fs::remove(partial, ec);
+    throw OutputError(path.string() + ": cannot write the image (disk full or not writable?)");
+  }
 }
 
 }  // namespace
@@ -63,7 +76,9 @@ Command add_render_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("render", "Write each robot's camera image of a scenario at a given time");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML (default: datasets/scenarios/paper_gazebo.yaml)");
-  cmd->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  cmd->add_option("--out", opt->out,
+                  "Output folder (created; its parent must exist; an earlier render's files there are removed)")
+      ->required();
   cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
       ->check(finite_in(0, 1e7, false, "seconds"));
   cmd->add_option("--robot", opt->robot, "Only this robot's camera (0-based)")->check(CLI::Range(0, 1000));
@@ -80,10 +95,11 @@ Command add_render_command(CLI::App& app) {
                                std::to_string(model.n() - 1));
     make_output_dir(opt->out, "--out");
     const fs::path out = fs::absolute(opt->out);
-    {
-      std::ofstream cfg(out / "config.yaml");
-      cfg << sim::resolved_scenario_yaml(model);
-    }
+    const FolderLock lock(out, "enclose render");
+    std::vector<std::string> stale{"config.yaml", "labels.jsonl"};
+    for (int i = 0; i < std::max(model.n(), 64); ++i) stale.push_back("camera_" + std::to_string(i) + ".png");
+    clear_outputs(out, stale);
+    write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
     // The state at --time: the initial one, or where the ideal-measurement loop ends.
     sim::State state = sim::State::initial(model);
     if (opt->time > 0) {
@@ -124,37 +140,50 @@ Command add_dataset_command(CLI::App& app) {
   dataset->require_subcommand(1);
   CLI::App* make = dataset->add_subcommand("make", "Render the image set a spec describes");
   make->add_option("spec", opt->spec, "Image-set spec YAML (datasets/README.md)")->required();
-  make->add_option("--out", opt->out, "Output folder (created; its parent must exist)")->required();
+  make->add_option("--out", opt->out,
+                   "Output folder (created; its parent must exist; an earlier set's labels, spec and images/ there "
+                   "are removed first)")
+      ->required();
   make->add_option("--limit", opt->limit, "Stop after this many images")->check(CLI::Range(1, 100000000));
   return [opt]() {
     const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
-    const std::vector<sim::ImageItem> items = sim::expand_image_set(spec);
-    // Every scene is checked before the first image is written.
-    for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::size_t described = sim::image_set_size(spec);
+    const std::size_t total = opt->limit >= 0 ? std::min<std::size_t>(described, opt->limit) : described;
+    // A set is made one image at a time and never held: the only bound is the disk's.
+    // Even so a spec this large is a typo rather than a plan; --limit makes it explicit.
+    constexpr std::size_t kMaxImages = 10'000'000;
+    if (total > kMaxImages)
+      throw sim::ConfigError(spec.source_file + ": groups describe " + std::to_string(described) +
+                             " images: more than " + std::to_string(kMaxImages) + " (pass --limit to make a part)");
+    // Every scene is checked before the first image is written (made and dropped again).
+    sim::for_each_image_item(spec, total, [&spec](std::size_t i, const sim::ImageItem& item) {
       try {
-        render::validate(items[i].scene);
+        render::validate(item.scene);
       } catch (const std::invalid_argument& e) {
-        throw sim::ConfigError(spec.source_file + ": group '" + items[i].group + "', image " + std::to_string(i) +
-                               ": " + e.what());
+        throw sim::ConfigError(spec.source_file + ": group '" + item.group + "', image " + std::to_string(i) + ": " +
+                               e.what());
       }
-    }
+      return true;
+    });
     make_output_dir(opt->out, "--out");
     const fs::path out = fs::absolute(opt->out);
+    const FolderLock lock(out, "enclose dataset make");
+    // Images of an earlier set must not survive beside labels that no longer list them.
+    clear_outputs(out, {"labels.jsonl", "spec.yaml", "images"});
     fs::create_directories(out / "images");
-    fs::copy_file(opt->spec, out / "spec.yaml", fs::copy_options::overwrite_existing);
+    write_text(out / "spec.yaml", read_text_file(opt->spec));
     render::Renderer renderer(spec.vision.renderer);
     LabelsWriter labels(out / "labels.jsonl",
                         sim::image_set_header(spec.name, {{"spec", "spec.yaml"}, {"renderer", renderer.description()},
                                                           {"antialiasing",
                                                            render::antialiasing_name(spec.vision.renderer.antialiasing)},
-                                                          {"images", items.size()}}));
+                                                          {"images", total}}));
     const StopSignals stop;
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t written = 0;
     double render_ms = 0;
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      if (stop.requested() || (opt->limit >= 0 && static_cast<int>(i) >= opt->limit)) break;
-      const sim::ImageItem& item = items[i];
+    sim::for_each_image_item(spec, total, [&](std::size_t i, const sim::ImageItem& item) {
+      if (stop.requested()) return false;
       const auto r0 = std::chrono::steady_clock::now();
       const cv::Mat clean = renderer.render(item.scene);
       render_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
@@ -168,9 +197,10 @@ Command add_dataset_command(CLI::App& app) {
       rec["params"] = item.params;
       labels.line(rec);
       ++written;
-    }
+      return true;
+    });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cout << "wrote " << written << " of " << items.size() << " images to " << out.string() << " in "
+    std::cout << "wrote " << written << " of " << total << " images to " << out.string() << " in "
               << std::fixed << std::setprecision(2) << seconds << " s (rendering "
               << (written ? render_ms / written : 0.0) << " ms per image)" << (stop.requested() ? ", interrupted" : "")
               << "\n";

@@ -141,9 +141,17 @@ int StopSignals::exit_code() const { return 128 + g_stop_signal; }
 void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
   for (const std::string& n : names) {
     std::error_code ec;
-    fs::remove(dir / n, ec);
+    fs::remove_all(dir / n, ec);  // a folder (dataset make's images/) goes with what it holds
     if (ec) throw OutputError((dir / n).string() + ": cannot remove the earlier run's file (" + ec.message() + ")");
   }
+}
+
+std::string read_text_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace enclose::tools

@@ -79,7 +79,10 @@ class StopSignals {
 /// The flag the handlers set (one per process), for code that has no StopSignals at hand.
 const std::atomic<bool>* stop_flag();
 
-/// Removes `names` from `dir` where present, so no file of an earlier run survives beside
+/// The whole of a file (to copy an input into an output folder atomically).
+std::string read_text_file(const std::filesystem::path& path);
+
+/// Removes `names` (files, or folders with what they hold) from `dir` where present, so no file of an earlier run survives beside
 /// this run's; throws OutputError when one cannot be removed.
 void clear_outputs(const std::filesystem::path& dir, const std::vector<std::string>& names);
 

@@ -1,5 +1,7 @@
 #include "enclose/perception/calibration.hpp"
 
+#include "enclose/perception/input_checks.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -31,8 +33,9 @@ std::string list_str(const std::vector<double>& v) {
 CameraModel assemble(const std::string& file, int width, int height, const std::vector<double>& K,
                      const std::vector<double>& D, const std::string& model_name, const char* k_field,
                      const char* d_field) {
-  if (width <= 0) fail(file, "image_width", std::to_string(width), "must be > 0");
-  if (height <= 0) fail(file, "image_height", std::to_string(height), "must be > 0");
+  const std::string side = "must be 1.." + std::to_string(kMaxImageSide);
+  if (width <= 0 || width > kMaxImageSide) fail(file, "image_width", std::to_string(width), side);
+  if (height <= 0 || height > kMaxImageSide) fail(file, "image_height", std::to_string(height), side);
   if (K.size() != 9) fail(file, k_field, list_str(K), "must hold 9 numbers (3x3)");
   for (double v : K)
     if (!std::isfinite(v)) fail(file, k_field, list_str(K), "must be finite");
@@ -40,16 +43,16 @@ CameraModel assemble(const std::string& file, int width, int height, const std::
   if (K[1] != 0 || K[3] != 0 || K[6] != 0 || K[7] != 0 || K[8] != 1)
     fail(file, k_field, list_str(K), "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)");
   if (!model_name.empty() && model_name != "plumb_bob")
-    fail(file, "distortion_model", "'" + model_name + "'", "only plumb_bob is supported");
+    fail(file, "distortion_model", "'" + model_name + "'", "only plumb_bob is supported (not rational_polynomial, equidistant or fisheye)");
   if (!D.empty() && D.size() != 5 && D.size() != 4)
     fail(file, d_field, list_str(D), "plumb_bob takes 5 coefficients k1, k2, p1, p2, k3 (or 4 without k3)");
   for (double v : D)
     if (!std::isfinite(v)) fail(file, d_field, list_str(D), "must be finite");
   CameraModel cam;
   cam.intrinsics = Intrinsics{width, height, K[0], K[4], K[2], K[5]};
-  if (!(K[2] > -0.5 && K[2] < width - 0.5 && K[5] > -0.5 && K[5] < height - 0.5))
-    fail(file, k_field, list_str(K), "the principal point (cx, cy) must lie inside the image");
   if (D.size() >= 4) cam.distortion = Distortion{D[0], D[1], D[2], D[3], D.size() == 5 ? D[4] : 0.0};
+  const std::string problem = camera_model_problem(cam);
+  if (!problem.empty()) throw CalibrationError(file + ": " + problem);
   return cam;
 }
 
@@ -67,9 +70,17 @@ std::vector<double> ros_matrix(const std::string& file, const YAML::Node& root, 
   } catch (const YAML::Exception&) {
     fail(file, std::string(key) + ".data", "", "must be a list of numbers");
   }
-  const int r = n["rows"].IsDefined() ? n["rows"].as<int>() : rows;
-  const int c = n["cols"].IsDefined() ? n["cols"].as<int>() : cols;
-  if (static_cast<int>(data.size()) != r * c)
+  // Calibration matrices are at most 3x4: larger sizes are refused before any arithmetic.
+  auto dimension = [&](const char* which, int fallback) {
+    const YAML::Node d = n[which];
+    if (!d.IsDefined()) return fallback;
+    const std::optional<double> v = d.IsScalar() ? parse_finite_number(d.Scalar()) : std::nullopt;
+    if (!v || *v != std::floor(*v) || *v < 1 || *v > 16)
+      fail(file, std::string(key) + "." + which, yaml_excerpt(d), "must be an integer 1..16");
+    return static_cast<int>(*v);
+  };
+  const int r = dimension("rows", rows), c = dimension("cols", cols);
+  if (data.size() != static_cast<std::size_t>(r) * static_cast<std::size_t>(c))
     fail(file, std::string(key) + ".data", list_str(data),
          "holds " + std::to_string(data.size()) + " numbers but rows x cols = " + std::to_string(r * c));
   if (rows > 0 && (r != rows || c != cols))
@@ -86,10 +97,19 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
     fail(file, "line " + std::to_string(e.mark.line + 1), "", "not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) fail(file, "(top level)", "", "must be a ROS camera_info mapping");
+  if (const auto dup = find_duplicate_key(root))
+    fail(file, dup->path, "", "line " + std::to_string(dup->line) + ": key given twice (YAML keys must be unique)");
   try {
     if (!root["image_width"].IsDefined()) fail(file, "image_width", "", "missing (required)");
     if (!root["image_height"].IsDefined()) fail(file, "image_height", "", "missing (required)");
-    const int w = root["image_width"].as<int>(), h = root["image_height"].as<int>();
+    auto side = [&](const char* key) {
+      const YAML::Node d = root[key];
+      const std::optional<double> v = d.IsScalar() ? parse_finite_number(d.Scalar()) : std::nullopt;
+      if (!v || *v != std::floor(*v) || *v < 1 || *v > kMaxImageSide)
+        fail(file, key, yaml_excerpt(d), "must be an integer 1.." + std::to_string(kMaxImageSide));
+      return static_cast<int>(*v);
+    };
+    const int w = side("image_width"), h = side("image_height");
     const std::vector<double> K = ros_matrix(file, root, "camera_matrix", 3, 3, true);
     const std::vector<double> D = ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
     const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
@@ -99,10 +119,10 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
   }
 }
 
-CameraModel parse_opencv(const std::string& text, const std::string& file) {
+CameraModel parse_opencv(const std::string& text, const std::string& file, int format) {
   cv::FileStorage fs;
   try {
-    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | format);
   } catch (const cv::Exception& e) {
     fail(file, "(file)", "", std::string("not a readable OpenCV FileStorage YAML: ") + e.err);
   }
@@ -120,6 +140,14 @@ CameraModel parse_opencv(const std::string& text, const std::string& file) {
       if (required) fail(file, key, "", "missing (required)");
       return std::vector<double>{};
     }
+    // OpenCV allocates rows x cols before it reads the data: bound them first.
+    const cv::FileNode rows = n["rows"], cols = n["cols"];
+    if (!n.isMap() || !rows.isInt() || !cols.isInt())
+      fail(file, key, "", "must be an opencv-matrix with integer rows and cols");
+    if (static_cast<int>(rows) < 1 || static_cast<int>(rows) > 16 || static_cast<int>(cols) < 1 ||
+        static_cast<int>(cols) > 16)
+      fail(file, key, std::to_string(static_cast<int>(rows)) + "x" + std::to_string(static_cast<int>(cols)),
+           "rows and cols must be 1..16");
     try {
       n >> m;
     } catch (const cv::Exception& e) {
@@ -132,16 +160,28 @@ CameraModel parse_opencv(const std::string& text, const std::string& file) {
   const int w = read_int("image_width"), h = read_int("image_height");
   const std::vector<double> K = read_mat("camera_matrix", true);
   const std::vector<double> D = read_mat("distortion_coefficients", false);
-  return assemble(file, w, h, K, D, "", "camera_matrix", "distortion_coefficients");
+  std::string model;
+  const cv::FileNode model_node = fs["distortion_model"];
+  if (!model_node.empty()) {
+    if (!model_node.isString()) fail(file, "distortion_model", "", "must be a string");
+    model = static_cast<std::string>(model_node);
+  }
+  return assemble(file, w, h, K, D, model, "camera_matrix", "distortion_coefficients");
 }
 
 }  // namespace
 
 CameraModel parse_calibration(const std::string& text, const std::string& name) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) fail(name, "(file)", "", "is empty");
-  // OpenCV's writer starts with the %YAML:1.0 directive and tags matrices opencv-matrix.
+  if (const auto bad = invalid_utf8_offset(text))
+    fail(name, "line " + std::to_string(line_at(text, *bad)), "", "not UTF-8 text (byte " + std::to_string(*bad) + ")");
+  // OpenCV's writer starts YAML with the %YAML:1.0 directive and tags matrices
+  // opencv-matrix; its XML starts with the XML declaration and an <opencv_storage> root.
+  const std::size_t start = text.find_first_not_of(" \t\r\n");
+  if (text.compare(start, 5, "<?xml") == 0 || text.compare(start, 16, "<opencv_storage>") == 0)
+    return parse_opencv(text, name, cv::FileStorage::FORMAT_XML);
   const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
-  return opencv ? parse_opencv(text, name) : parse_ros(text, name);
+  return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name);
 }
 
 CameraModel load_calibration(const std::string& path) {

@@ -1,6 +1,8 @@
 #include "enclose/perception/camera.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace enclose::perception {
 
@@ -53,6 +55,29 @@ Eigen::Vector3d CameraModel::back_project(const Eigen::Vector2d& px) const {
   const Eigen::Vector2d xd((px.x() - intrinsics.cx) / intrinsics.fx, (px.y() - intrinsics.cy) / intrinsics.fy);
   const Eigen::Vector2d xy = undistort(xd);
   return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+}
+
+std::string camera_model_problem(const CameraModel& camera) {
+  const Intrinsics& k = camera.intrinsics;
+  const Distortion& d = camera.distortion;
+  auto problem = [](const char* field, double value, const std::string& rule) {
+    std::ostringstream o;
+    o << field << " = " << value << ": " << rule;
+    return o.str();
+  };
+  const std::string side = "must be 1.." + std::to_string(kMaxImageSide) + " pixels";
+  if (k.width < 1 || k.width > kMaxImageSide) return problem("width", k.width, side);
+  if (k.height < 1 || k.height > kMaxImageSide) return problem("height", k.height, side);
+  if (!(std::isfinite(k.fx) && k.fx > 0 && k.fx < 1e7)) return problem("fx", k.fx, "must be finite, > 0 and < 1e7");
+  if (!(std::isfinite(k.fy) && k.fy > 0 && k.fy < 1e7)) return problem("fy", k.fy, "must be finite, > 0 and < 1e7");
+  if (!(k.cx >= -0.5 && k.cx <= k.width - 0.5))
+    return problem("cx", k.cx, "the principal point must lie in the image (-0.5 .. width - 0.5)");
+  if (!(k.cy >= -0.5 && k.cy <= k.height - 0.5))
+    return problem("cy", k.cy, "the principal point must lie in the image (-0.5 .. height - 0.5)");
+  const double coefficients[] = {d.k1, d.k2, d.p1, d.p2, d.k3};
+  for (double c : coefficients)
+    if (!(std::isfinite(c) && std::abs(c) < 1e6)) return problem("distortion", c, "coefficients must be finite (|c| < 1e6)");
+  return "";
 }
 
 Eigen::Isometry3d camera_to_world(const Eigen::Vector2d& p_WS, double height, double yaw, double tilt) {

@@ -322,9 +322,12 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
     const Eigen::Vector2d p = distorted_pixel(camera, search.u0 + search.slope * (v - search.v_ref), v);
     u0 = std::min(u0, p.x()), u1 = std::max(u1, p.x()), v0 = std::min(v0, p.y()), v1 = std::max(v1, p.y());
   }
+  // Pixel coordinates become ints only within a bound far outside any image, so a line
+  // predicted to infinity (a degenerate prior) gives an empty footprint, not an overflow.
+  const auto to_int = [](double x) { return static_cast<int>(std::clamp(x, -1e7, 1e7)); };
   const int pad_u = profile_half_width(o) + 2, pad_v = 4;
-  const int x0 = static_cast<int>(std::floor(u0)) - pad_u, x1 = static_cast<int>(std::ceil(u1)) + pad_u;
-  const int y0 = static_cast<int>(std::floor(v0)) - pad_v, y1 = static_cast<int>(std::ceil(v1)) + pad_v;
+  const int x0 = to_int(std::floor(u0)) - pad_u, x1 = to_int(std::ceil(u1)) + pad_u;
+  const int y0 = to_int(std::floor(v0)) - pad_v, y1 = to_int(std::ceil(v1)) + pad_v;
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 

@@ -1,6 +1,7 @@
 #include "enclose/perception/frame_source.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "enclose/perception/image_io.hpp"
+#include "enclose/perception/input_checks.hpp"
 
 namespace fs = std::filesystem;
 
@@ -23,13 +25,42 @@ bool is_image_file(const fs::path& p) {
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
 }
 
+/// Natural order: runs of digits compare by value, everything else byte by byte.
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      // Compare the numbers without converting them (any length): skip leading zeros,
+      // then the longer run is the larger, then digit by digit.
+      std::size_t is = i, js = j;
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      if (ie - is != je - js) return ie - is < je - js;
+      const int c = a.compare(is, ie - is, b, js, je - js);
+      if (c != 0) return c < 0;
+      if (ie - i != je - j) return ie - i < je - j;  // 01 before 001 only to keep the order total
+      i = ie;
+      j = je;
+      continue;
+    }
+    if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]);
+    ++i;
+    ++j;
+  }
+  return a.size() - i < b.size() - j;
+}
+
 }  // namespace
 
 ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const std::string& times_file) : dir_(dir) {
   if (!fs::is_directory(dir)) throw ImageError(dir + ": not a folder of images");
   for (const auto& entry : fs::directory_iterator(dir))
     if (entry.is_regular_file() && is_image_file(entry.path())) files_.push_back(entry.path().string());
-  std::sort(files_.begin(), files_.end());
+  // Numbered frames sort by their numbers (1.png, 2.png, ..., 10.png), as a recorder meant.
+  std::sort(files_.begin(), files_.end(), natural_less);
   if (files_.empty()) throw ImageError(dir + ": no PNG or JPEG images in the folder");
   if (!times_file.empty()) {
     std::ifstream in(times_file);
@@ -39,10 +70,10 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const s
     while (std::getline(in, line)) {
       ++line_no;
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      double t = 0;
-      std::istringstream ls(line);
-      if (!(ls >> t) || !std::isfinite(t))
+      const std::optional<double> parsed = parse_finite_number(line);
+      if (!parsed)
         throw ImageError(times_file + ":" + std::to_string(line_no) + ": '" + line + "' is not a time in seconds");
+      const double t = *parsed;
       if (!times_.empty() && !(t > times_.back()))
         throw ImageError(times_file + ":" + std::to_string(line_no) + ": time must increase");
       times_.push_back(t);

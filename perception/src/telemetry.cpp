@@ -1,5 +1,7 @@
 #include "enclose/perception/telemetry.hpp"
 
+#include "enclose/perception/input_checks.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -79,14 +81,9 @@ Telemetry parse_telemetry(const std::string& text, const std::string& name) {
     auto value = [&](const char* column) {
       const int k = col.at(column);
       if (k >= static_cast<int>(cells.size())) throw_at(name, line_no, column, "missing value");
-      try {
-        std::size_t used = 0;
-        const double v = std::stod(cells[k], &used);
-        if (used != cells[k].size() || !std::isfinite(v)) throw std::invalid_argument(cells[k]);
-        return v;
-      } catch (const std::exception&) {
-        throw_at(name, line_no, column, "'" + cells[k] + "' is not a finite number");
-      }
+      const std::optional<double> v = parse_finite_number(cells[k]);
+      if (!v) throw_at(name, line_no, column, "'" + cells[k] + "' is not a finite number");
+      return *v;
     };
     TelemetrySample s;
     s.time = value("time");

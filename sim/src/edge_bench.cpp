@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -86,70 +87,78 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
   };
   std::vector<Perceiver> perceivers(options.methods.size());
 
+  const std::string labels = (std::filesystem::path(set.dir) / "labels.jsonl").string();
   for (std::size_t i = 0; i < set.images.size(); ++i) {
+    if (options.stop && options.stop->load()) break;
     const LabeledImage& im = set.images[i];
-    const cv::Mat image = perception::read_image(im.file);
-    if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
-      throw perception::ImageError(im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                                   ": must match camera.width x camera.height of labels line " + std::to_string(im.line));
-    perception::Frame frame;
-    frame.image = image;
-    frame.pose = im.pose;
-    // --target-tags / --target-radius override what the labels say.
-    const perception::TargetSpec image_target = options.target ? *options.target : im.target.value_or(target);
-    for (std::size_t k = 0; k < options.methods.size(); ++k) {
-      const EdgeMethod method = options.methods[k];
-      // One perceiver per method, rebuilt only when the camera or target changes:
-      // building one builds libapriltag's tag36h11 decoder, megabytes of tables.
-      Perceiver& p = perceivers[k];
-      if (!p.perceive || !same_camera(p.camera, im.camera) || !same_target(p.target, image_target)) {
-        perception::PerceptionOptions po = options.perception;
-        po.edges.method = method;
-        p.perceive = std::make_unique<perception::TargetPerception>(im.camera, image_target, po);
-        p.camera = im.camera;
-        p.target = image_target;
-      }
-      perception::TargetPerception& perceive = *p.perceive;
-      perceive.reset();  // every image stands alone: no track from the previous one
-      ImageResult r;
-      r.image = i;
-      r.method = method;
-      r.target_present = im.target_present;
-      r.detectable = im.target_present && im.left.visible_fraction >= options.min_visible_fraction &&
-                     im.right.visible_fraction >= options.min_visible_fraction;
-      const auto t0 = std::chrono::steady_clock::now();
-      perception::Measurement m;
-      if (options.seed == EdgeBenchSeed::truth && im.target_present) {
-        perception::TargetGeometry g;
-        g.axis_xy = im.target_center_W - im.position_W.head<2>();
-        g.z_bottom = -im.position_W.z();
-        g.z_top = im.target->height - im.position_W.z();
-        m = perceive.process_with_prior(frame, g);
-      } else {
-        m = perceive.process(frame);
-      }
-      r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      r.valid = m.valid;
-      r.status = m.status;
-      r.error_left_px = r.error_right_px = r.error_phi = r.error_beta = kNaN;
-      if (m.valid) {
-        if (!im.target_present) {
-          r.false_detection = true;
-        } else {
-          r.error_phi = std::remainder(m.phi - im.phi_W, 2 * M_PI);
-          r.error_beta = m.beta - im.beta;
-          r.sigma_beta = m.sigma_beta;
-          // Locked onto something else: off by more than half the target's width.
-          if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
-          if (im.left.visible_fraction >= options.min_visible_fraction) r.error_left_px = line_error(m.left, im.left.line_px);
-          if (im.right.visible_fraction >= options.min_visible_fraction)
-            r.error_right_px = line_error(m.right, im.right.line_px);
-          if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
-          if (r.false_detection) r.error_left_px = r.error_right_px = kNaN;
+    // Whatever one image's camera or target makes perception refuse is reported at its
+    // labels line, so the message says which record to fix.
+    try {
+      const cv::Mat image = perception::read_image(im.file);
+      if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
+        throw perception::ImageError(im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                     ": must match camera.width x camera.height of labels line " + std::to_string(im.line));
+      perception::Frame frame;
+      frame.image = image;
+      frame.pose = im.pose;
+      // --target-tags / --target-radius override what the labels say.
+      const perception::TargetSpec image_target = options.target ? *options.target : im.target.value_or(target);
+      for (std::size_t k = 0; k < options.methods.size(); ++k) {
+        const EdgeMethod method = options.methods[k];
+        // One perceiver per method, rebuilt only when the camera or target changes:
+        // building one builds libapriltag's tag36h11 decoder, megabytes of tables.
+        Perceiver& p = perceivers[k];
+        if (!p.perceive || !same_camera(p.camera, im.camera) || !same_target(p.target, image_target)) {
+          perception::PerceptionOptions po = options.perception;
+          po.edges.method = method;
+          p.perceive = std::make_unique<perception::TargetPerception>(im.camera, image_target, po);
+          p.camera = im.camera;
+          p.target = image_target;
         }
+        perception::TargetPerception& perceive = *p.perceive;
+        perceive.reset();  // every image stands alone: no track from the previous one
+        ImageResult r;
+        r.image = i;
+        r.method = method;
+        r.target_present = im.target_present;
+        r.detectable = im.target_present && im.left.visible_fraction >= options.min_visible_fraction &&
+                       im.right.visible_fraction >= options.min_visible_fraction;
+        const auto t0 = std::chrono::steady_clock::now();
+        perception::Measurement m;
+        if (options.seed == EdgeBenchSeed::truth && im.target_present) {
+          perception::TargetGeometry g;
+          g.axis_xy = im.target_center_W - im.position_W.head<2>();
+          g.z_bottom = -im.position_W.z();
+          g.z_top = im.target->height - im.position_W.z();
+          m = perceive.process_with_prior(frame, g);
+        } else {
+          m = perceive.process(frame);
+        }
+        r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        r.valid = m.valid;
+        r.status = m.status;
+        r.error_left_px = r.error_right_px = r.error_phi = r.error_beta = kNaN;
+        if (m.valid) {
+          if (!im.target_present) {
+            r.false_detection = true;
+          } else {
+            r.error_phi = std::remainder(m.phi - im.phi_W, 2 * M_PI);
+            r.error_beta = m.beta - im.beta;
+            r.sigma_beta = m.sigma_beta;
+            // Locked onto something else: off by more than half the target's width.
+            if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
+            if (im.left.visible_fraction >= options.min_visible_fraction) r.error_left_px = line_error(m.left, im.left.line_px);
+            if (im.right.visible_fraction >= options.min_visible_fraction)
+              r.error_right_px = line_error(m.right, im.right.line_px);
+            if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
+            if (r.false_detection) r.error_left_px = r.error_right_px = kNaN;
+          }
+        }
+        results.push_back(r);
+        if (progress) progress(++done, total);
       }
-      results.push_back(r);
-      if (progress) progress(++done, total);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(labels + ":" + std::to_string(im.line) + ": " + e.what());
     }
   }
   return results;

@@ -1,5 +1,7 @@
 #include "enclose/sim/image_set.hpp"
 
+#include <functional>
+#include <limits>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -233,28 +235,58 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
 
 }  // namespace
 
-std::vector<ImageItem> expand_image_set(const ImageSetSpec& spec) {
-  std::vector<ImageItem> items;
+namespace {
+
+/// The sizes of a group's Cartesian product, in the order the lists are declared.
+std::array<std::size_t, 11> product_sizes(const ImageGroup& g) {
+  return {g.distance.size(),  g.image_offset.size(), g.tilt.size(),      g.camera_height.size(),
+          g.noise.size(),     g.blur.size(),         g.motion_blur.size(), g.lighting.size(),
+          g.occluders.size(), g.robots_in_view.size(), static_cast<std::size_t>(g.count)};
+}
+
+}  // namespace
+
+std::size_t image_set_size(const ImageSetSpec& spec) {
+  constexpr std::size_t kMax = std::numeric_limits<std::size_t>::max();
+  std::size_t total = 0;
+  for (const ImageGroup& g : spec.groups) {
+    std::size_t n = 1;
+    for (std::size_t s : product_sizes(g)) n = (s != 0 && n > kMax / s) ? kMax : n * s;
+    total = total > kMax - n ? kMax : total + n;
+  }
+  return total;
+}
+
+void for_each_image_item(const ImageSetSpec& spec, std::size_t limit,
+                         const std::function<bool(std::size_t, const ImageItem&)>& visit) {
+  std::size_t produced = 0;
   for (std::size_t gi = 0; gi < spec.groups.size(); ++gi) {
     const ImageGroup& g = spec.groups[gi];
-    // The Cartesian product in the order the lists are declared, the last varying fastest.
-    const std::array<std::size_t, 11> sizes = {g.distance.size(), g.image_offset.size(), g.tilt.size(),
-                                               g.camera_height.size(), g.noise.size(), g.blur.size(),
-                                               g.motion_blur.size(), g.lighting.size(), g.occluders.size(),
-                                               g.robots_in_view.size(), static_cast<std::size_t>(g.count)};
+    // The Cartesian product, the last list varying fastest. Each image's random choices
+    // come from its own seed, so an image is the same however many are made before it.
+    const std::array<std::size_t, 11> sizes = product_sizes(g);
     std::array<std::size_t, 11> at{};
     for (std::size_t index = 0;; ++index) {
+      if (produced >= limit) return;
       const ImageParams params{g.distance[at[0]], g.image_offset[at[1]], g.tilt[at[2]], g.camera_height[at[3]],
                                g.noise[at[4]],    g.blur[at[5]],         g.motion_blur[at[6]], g.lighting[at[7]],
                                g.occluders[at[8]], g.robots_in_view[at[9]]};
       std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
-      items.push_back(make_item(spec, g, params, rng));
+      if (!visit(produced++, make_item(spec, g, params, rng))) return;
       int k = static_cast<int>(sizes.size()) - 1;
       while (k >= 0 && ++at[static_cast<std::size_t>(k)] == sizes[static_cast<std::size_t>(k)])
         at[static_cast<std::size_t>(k--)] = 0;
       if (k < 0) break;
     }
   }
+}
+
+std::vector<ImageItem> expand_image_set(const ImageSetSpec& spec) {
+  std::vector<ImageItem> items;
+  for_each_image_item(spec, std::numeric_limits<std::size_t>::max(), [&items](std::size_t, const ImageItem& item) {
+    items.push_back(item);
+    return true;
+  });
   return items;
 }
 

@@ -1,7 +1,9 @@
 #include "enclose/sim/image_set_reader.hpp"
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace enclose::sim {
@@ -22,8 +24,32 @@ struct LineContext {
   }
   double number(const json& j, const std::string& key, const std::string& path) const {
     const json& v = at(j, key, path);
-    if (!v.is_number()) fail(path + key, "must be a number, got " + v.dump());
+    if (!v.is_number()) fail(path + key, "must be a number, got " + excerpt(v));
     return v.get<double>();
+  }
+  /// An integer in [lo, hi], range-checked before it is converted.
+  int integer(const json& j, const std::string& key, const std::string& path, double lo, double hi) const {
+    const json& v = at(j, key, path);
+    return integer_value(v, path + key, lo, hi);
+  }
+  int integer_value(const json& v, const std::string& field, double lo, double hi) const {
+    if (!v.is_number() || v.get<double>() != std::floor(v.get<double>()) || v.get<double>() < lo || v.get<double>() > hi) {
+      std::ostringstream rule;
+      rule << "must be an integer " << lo << ".." << hi << ", got " << excerpt(v);
+      fail(field, rule.str());
+    }
+    return static_cast<int>(v.get<double>());
+  }
+  std::string string(const json& j, const std::string& key, const std::string& path) const {
+    const json& v = at(j, key, path);
+    if (!v.is_string()) fail(path + key, "must be a string, got " + excerpt(v));
+    return v.get<std::string>();
+  }
+  /// A value as messages show it: one short line.
+  static std::string excerpt(const json& v) {
+    std::string s = v.dump();
+    if (s.size() > 60) s = s.substr(0, 60) + "...";
+    return s;
   }
   Eigen::VectorXd vector(const json& j, const std::string& key, const std::string& path, int size) const {
     const json& v = at(j, key, path);
@@ -31,7 +57,7 @@ struct LineContext {
       fail(path + key, "must be an array of " + std::to_string(size) + " numbers");
     Eigen::VectorXd out(size);
     for (int i = 0; i < size; ++i) {
-      if (!v[i].is_number()) fail(path + key, "must hold numbers, got " + v[i].dump());
+      if (!v[i].is_number()) fail(path + key, "must hold numbers, got " + excerpt(v[i]));
       out[i] = v[i].get<double>();
     }
     return out;
@@ -53,23 +79,26 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
   const json& file = c.at(j, "file", "");
   if (!file.is_string() || file.get<std::string>().empty()) c.fail("file", "must be a non-empty string");
   im.file = (dir / file.get<std::string>()).string();
-  if (j.contains("group") && j["group"].is_string()) im.group = j["group"].get<std::string>();
-  if (j.contains("params")) im.params = j["params"];
+  if (j.contains("group")) im.group = c.string(j, "group", "");
+  if (j.contains("params")) {
+    im.params = j["params"];
+    if (!im.params.is_object()) c.fail("params", "must be an object, got " + LineContext::excerpt(im.params));
+  }
 
   const json& cam = c.at(j, "camera", "");
   perception::Intrinsics& K = im.camera.intrinsics;
-  K.width = static_cast<int>(c.number(cam, "width", "camera."));
-  K.height = static_cast<int>(c.number(cam, "height", "camera."));
+  K.width = c.integer(cam, "width", "camera.", 1, perception::kMaxImageSide);
+  K.height = c.integer(cam, "height", "camera.", 1, perception::kMaxImageSide);
   K.fx = c.number(cam, "fx", "camera.");
   K.fy = c.number(cam, "fy", "camera.");
   K.cx = c.number(cam, "cx", "camera.");
   K.cy = c.number(cam, "cy", "camera.");
-  if (K.width < 1 || K.height < 1) c.fail("camera.width/height", "must be >= 1");
-  if (!(K.fx > 0 && K.fy > 0)) c.fail("camera.fx/fy", "must be > 0");
   if (cam.contains("distortion")) {
     const Eigen::VectorXd d = c.vector(cam, "distortion", "camera.", 5);
     im.camera.distortion = {d[0], d[1], d[2], d[3], d[4]};
   }
+  const std::string problem = perception::camera_model_problem(im.camera);
+  if (!problem.empty()) c.fail("camera", problem);
   im.pose.yaw = c.number(cam, "yaw", "camera.");
   im.pose.tilt = c.number(cam, "tilt", "camera.");
   im.pose.known = true;
@@ -79,16 +108,20 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
     const json& objects = j["objects"];
     if (!objects.is_array()) c.fail("objects", "must be an array");
     for (const json& o : objects) {
-      if (!o.contains("kind") || o["kind"] != "target") continue;
+      if (!o.is_object() || c.string(o, "kind", "objects[].") != "target") continue;
       perception::TargetSpec t;
       t.radius = c.number(o, "radius", "objects[target].");
       t.height = c.number(o, "height", "objects[target].");
       t.tag_size = c.number(o, "tag_size", "objects[target].");
       t.tag_center_height = c.number(o, "tag_center_height", "objects[target].");
       t.tag_ids.clear();
-      for (const json& id : c.at(o, "tag_ids", "objects[target].")) {
-        if (!id.is_number_integer()) c.fail("objects[target].tag_ids", "must hold integers");
-        t.tag_ids.insert(id.get<int>());
+      const json& ids = c.at(o, "tag_ids", "objects[target].");
+      if (!ids.is_array()) c.fail("objects[target].tag_ids", "must be an array of tag ids");
+      for (const json& id : ids) t.tag_ids.insert(c.integer_value(id, "objects[target].tag_ids", 0, 1 << 20));
+      try {
+        perception::validate(t);
+      } catch (const std::invalid_argument& e) {
+        c.fail("objects[target]", e.what());
       }
       const Eigen::VectorXd centre = c.vector(o, "center_W", "objects[target].", 2);
       im.target_center_W = centre;
@@ -107,49 +140,84 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
     im.left = read_edge(c, c.at(truth, "left", "truth."), "truth.left.");
     im.right = read_edge(c, c.at(truth, "right", "truth."), "truth.right.");
     im.visible_fraction = c.number(truth, "visible_fraction", "truth.");
-    if (truth.contains("occluding_robots"))
-      for (const json& r : truth["occluding_robots"]) im.occluding_robots.push_back(r.get<int>());
-    if (truth.contains("tags"))
-      for (const json& t : truth["tags"])
-        if (t.contains("object_id") && t["object_id"] == -1) im.target_tags_visible.push_back(t["id"].get<int>());
+    if (truth.contains("occluding_robots")) {
+      const json& robots = truth["occluding_robots"];
+      if (!robots.is_array()) c.fail("truth.occluding_robots", "must be an array of robot indices");
+      for (const json& r : robots) im.occluding_robots.push_back(c.integer_value(r, "truth.occluding_robots", 0, 1 << 20));
+    }
+    if (truth.contains("tags")) {
+      const json& tags = truth["tags"];
+      if (!tags.is_array()) c.fail("truth.tags", "must be an array of tag records");
+      for (const json& t : tags) {
+        if (!t.is_object()) c.fail("truth.tags[]", "must be an object with id and object_id");
+        const int object = c.integer(t, "object_id", "truth.tags[].", -1, 1 << 20);
+        const int id = c.integer(t, "id", "truth.tags[].", 0, 1 << 20);
+        if (object == -1) im.target_tags_visible.push_back(id);
+      }
+    }
   }
   return im;
 }
 
 }  // namespace
 
-ImageSet read_image_set(const std::string& dir) {
-  const fs::path labels = fs::path(dir) / "labels.jsonl";
-  std::ifstream in(labels);
-  if (!fs::is_directory(dir)) throw std::runtime_error(dir + ": not a folder (an image set is a folder with labels.jsonl)");
-  if (!in) throw std::runtime_error(labels.string() + ": cannot open (an image set needs labels.jsonl)");
+ImageSet parse_image_set_labels(const std::string& text, const std::string& name, const std::string& dir) {
   ImageSet set;
   set.dir = dir;
-  std::string text;
-  LineContext c{labels.string(), 0};
-  while (std::getline(in, text)) {
+  LineContext c{name, 0};
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    const bool complete = end != std::string::npos;
+    if (!complete) end = text.size();
+    const std::string line = text.substr(begin, end - begin);
+    begin = end + 1;
     ++c.line;
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     json j;
     try {
-      j = json::parse(text);
+      j = json::parse(line);
     } catch (const json::parse_error&) {
-      // An interrupted writer leaves at most a partial last line; anything else is corrupt.
-      if (in.peek() == std::char_traits<char>::eof()) break;
+      // A writer stopped mid-line leaves a last line without its newline: that one line
+      // is left out with a warning. A complete line that is not JSON is corruption.
+      if (!complete && c.line > 1) {
+        set.warnings.push_back(name + ":" + std::to_string(c.line) +
+                               ": partial last line (no newline, not valid JSON) left out: an interrupted writer?");
+        break;
+      }
       c.fail("line", "not valid JSON");
     }
-    if (c.line == 1) {
-      if (!j.is_object() || j.value("format", "") != "enclose-image-set")
-        c.fail("format", "the first line must be the header with format \"enclose-image-set\"");
-      if (j.value("version", 0) != 1) c.fail("version", "must be 1, got " + j.value("version", json()).dump());
-      set.header = j;
-      set.name = j.value("name", "");
-      continue;
+    try {
+      if (c.line == 1) {
+        if (!j.is_object() || !j.contains("format") || j["format"] != "enclose-image-set")
+          c.fail("format", "the first line must be the header with format \"enclose-image-set\"");
+        if (!j.contains("version") || j["version"] != 1)
+          c.fail("version", "must be 1, got " + (j.contains("version") ? LineContext::excerpt(j["version"]) : "nothing"));
+        set.header = j;
+        if (j.contains("name")) set.name = c.string(j, "name", "");
+        continue;
+      }
+      if (!j.is_object()) c.fail("line", "must be a JSON object (one image record)");
+      set.images.push_back(read_record(c, j, dir));
+    } catch (const json::exception& e) {
+      // A type the checks above did not foresee: still one line that says where.
+      std::string what = e.what();
+      const std::size_t cut = what.find("] ");
+      c.fail("record", cut == std::string::npos ? what : what.substr(cut + 2));
     }
-    set.images.push_back(read_record(c, j, dir));
   }
-  if (c.line == 0) c.fail("header", "labels.jsonl is empty");
+  if (c.line == 0) c.fail("header", "the labels file is empty");
   return set;
+}
+
+ImageSet read_image_set(const std::string& dir) {
+  const fs::path labels = fs::path(dir) / "labels.jsonl";
+  if (!fs::is_directory(dir)) throw std::runtime_error(dir + ": not a folder (an image set is a folder with labels.jsonl)");
+  std::ifstream in(labels, std::ios::binary);
+  if (!in) throw std::runtime_error(labels.string() + ": cannot open (an image set needs labels.jsonl)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_image_set_labels(text.str(), labels.string(), dir);
 }
 
 }  // namespace enclose::sim

@@ -71,14 +71,12 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
       if (!(hfov > 0 && hfov < M_PI * 170 / 180)) r.fail(p + ".hfov", num_str(hfov), "must be in (0, 170 deg)");
       m.intrinsics = perception::Intrinsics::from_horizontal_fov(width, height, hfov);
     }
-    if (!(m.intrinsics.cx >= -0.5 && m.intrinsics.cx <= width - 0.5))
-      r.fail(p + ".cx", num_str(m.intrinsics.cx), "the principal point must lie in the image (-0.5 .. width - 0.5)");
-    if (!(m.intrinsics.cy >= -0.5 && m.intrinsics.cy <= height - 0.5))
-      r.fail(p + ".cy", num_str(m.intrinsics.cy), "the principal point must lie in the image (-0.5 .. height - 0.5)");
     if (cam["distortion"].IsDefined()) {
       const Eigen::VectorXd d = r.vector(cam["distortion"], p + ".distortion", 5);
       m.distortion = {d[0], d[1], d[2], d[3], d[4]};
     }
+    const std::string problem = perception::camera_model_problem(m);
+    if (!problem.empty()) throw ConfigError(r.file() + ": " + p + "." + problem);
   }
   v.mount.height = positive(r, cam, p, "mount_height", v.mount.height);
   v.mount.tilt = r.number(cam, p, "tilt", 0.0);

@@ -8,23 +8,20 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <initializer_list>
 #include <sstream>
 #include <string>
 
+#include "enclose/perception/input_checks.hpp"
 #include "enclose/sim/scenario.hpp"
 
 namespace enclose::sim::detail {
 
-inline std::string show(const YAML::Node& n) {
-  if (!n.IsDefined() || n.IsNull()) return "(empty)";
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  YAML::Emitter e;
-  e << YAML::Flow << n;
-  return e.c_str();
-}
+/// A value as messages show it: short and on one line, whatever the document holds.
+inline std::string show(const YAML::Node& n) { return perception::yaml_excerpt(n); }
 
 inline std::string num_str(double v) {
   std::ostringstream o;
@@ -144,12 +141,20 @@ class Reader {
 /// become ConfigError naming the file and the line.
 template <typename Build>
 auto parse_document(const std::string& text, const std::string& file, Build&& build) {
+  // Text that is not UTF-8 is refused here, before it can reach a JSON summary at the
+  // end of a run.
+  if (const auto bad = perception::invalid_utf8_offset(text))
+    throw ConfigError(file + ": line " + std::to_string(perception::line_at(text, *bad)) + ": not UTF-8 text (byte " +
+                      std::to_string(*bad) + ")");
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
+  if (const auto dup = perception::find_duplicate_key(root))
+    throw ConfigError(file + ": " + dup->path + ": line " + std::to_string(dup->line) +
+                      ": key given twice (YAML keys must be unique)");
   const Reader r(file);
   try {
     return build(root, r);
@@ -160,6 +165,9 @@ auto parse_document(const std::string& text, const std::string& file, Build&& bu
 
 /// The whole file; ConfigError "<path>: cannot open the <what> (<reason>)" if unreadable.
 inline std::string read_config_file(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a " + what);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
   std::ostringstream text;

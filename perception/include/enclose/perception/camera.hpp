@@ -5,6 +5,7 @@
 /// coordinates), plumb_bob distortion, and the pan-tilt mount at the sensor point.
 
 #include <Eigen/Geometry>
+#include <string>
 
 namespace enclose::perception {
 
@@ -41,6 +42,17 @@ struct CameraModel {
   /// A pixel to the unit ray through it in the optical frame.
   Eigen::Vector3d back_project(const Eigen::Vector2d& px) const;
 };
+
+/// The largest image side any reader accepts, checked before an image or a buffer of
+/// that size is allocated (8K sensors included).
+constexpr int kMaxImageSide = 8192;
+
+/// The first rule `camera` breaks, as "field = value: rule" (fields named as in the
+/// labels and calibration files: width, fx, cx, distortion ...), or "" when it is
+/// usable: sides in 1..kMaxImageSide, focal lengths finite and > 0, the principal
+/// point inside the image, distortion coefficients finite. (Whether a distortion can be
+/// inverted is the renderer's check: fitted lenses often fold past the calibrated field.)
+std::string camera_model_problem(const CameraModel& camera);
 
 /// The pan-tilt camera pose: yaw (heading + pan) about the world's vertical, then
 /// tilt (positive looks down), at the sensor point raised to `height`.

@@ -4,6 +4,7 @@
 /// every image of a labelled set with each edge method and compares the result
 /// with the ground truth (tangent-line position, phi, beta, detections).
 
+#include <atomic>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -29,6 +30,8 @@ struct EdgeBenchOptions {
   std::optional<perception::TargetSpec> target;  ///< overrides the labels' target (sets from elsewhere)
   /// An edge counts for the error statistics when this much of it is visible.
   double min_visible_fraction = 0.5;
+  /// When set and true, the bench stops before its next image and returns what it has.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct ImageResult {

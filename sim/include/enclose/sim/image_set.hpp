@@ -4,6 +4,7 @@
 /// distance, image position, tilt, noise, blur, lighting and occluders, its expansion
 /// into scenes, and the JSON records of the labels file.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -57,6 +58,15 @@ struct ImageItem {
 
 /// Expands the groups in order; deterministic for a spec (its seed).
 std::vector<ImageItem> expand_image_set(const ImageSetSpec& spec);
+
+/// How many images the spec describes (saturating at SIZE_MAX), without making them.
+std::size_t image_set_size(const ImageSetSpec& spec);
+
+/// The first `limit` images one at a time, in expand_image_set's order, without keeping
+/// them: a spec of millions of images costs one image of memory. `visit(index, item)`
+/// returns false to stop.
+void for_each_image_item(const ImageSetSpec& spec, std::size_t limit,
+                         const std::function<bool(std::size_t, const ImageItem&)>& visit);
 
 /// The labels file's first line (what the set is; format version).
 nlohmann::json image_set_header(const std::string& name, const nlohmann::json& extra);

@@ -45,9 +45,16 @@ struct ImageSet {
   std::string name;
   nlohmann::json header;
   std::vector<LabeledImage> images;
+  /// What was read but is worth a word: a partial last line (an interrupted writer) that
+  /// was left out.
+  std::vector<std::string> warnings;
 };
 
 /// Throws std::runtime_error with one line naming the file, line, field and rule.
 ImageSet read_image_set(const std::string& dir);
+
+/// The same from the text of a labels file; `name` stands in for its path in messages
+/// and `dir` is where image files are resolved from.
+ImageSet parse_image_set_labels(const std::string& text, const std::string& name, const std::string& dir);
 
 }  // namespace enclose::sim
