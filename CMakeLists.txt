@@ -8,6 +8,7 @@ endif()
 option(ENCLOSE_BUILD_TESTS "Build the tests" ON)
 option(ENCLOSE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ENCLOSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ENCLOSE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; tools/setup.sh --fuzz)" OFF)
 
 # Warnings and sanitizers travel with the project's own targets only.
 add_library(enclose_options INTERFACE)
@@ -16,6 +17,12 @@ target_compile_options(enclose_options INTERFACE -Wall -Wextra -Wpedantic -Wshad
 if(ENCLOSE_SANITIZE)
   target_compile_options(enclose_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
+  target_link_options(enclose_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(ENCLOSE_FUZZ)
+  # Coverage for libFuzzer in every enclose library, the sanitizers as in ENCLOSE_SANITIZE.
+  target_compile_options(enclose_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                   -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(enclose_options INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -36,4 +43,6 @@ if(ENCLOSE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+elseif(ENCLOSE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

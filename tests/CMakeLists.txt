@@ -16,7 +16,7 @@ enclose_add_test(control_test
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/edges_test.cpp perception/footage_test.cpp
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/footage_test.cpp
   LIBS enclose::perception opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
 
 enclose_add_test(sim_test
@@ -56,3 +56,17 @@ enclose_add_test(render_test
   LIBS enclose::render opencv_core opencv_calib3d opencv_imgproc)
 # The projection and warp tests read the renderer's internal render-target maths.
 target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
+
+# The fuzz targets' seeds and saved findings, replayed (tests/fuzz/README.md).
+add_subdirectory(fuzz)
+
+# The fault corpus (tests/faults/fault_corpus.py): bad inputs and faults through the real
+# CLI, one test per input kind so that they run in parallel.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+foreach(kind options scenario dataset-spec labels calibration telemetry times footage neighbour sweep-spec output
+             signals)
+  add_test(NAME FaultCorpus.${kind}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/fault_corpus.py $<TARGET_FILE:enclose>
+                   ${PROJECT_SOURCE_DIR} --kind ${kind})
+  set_tests_properties(FaultCorpus.${kind} PROPERTIES TIMEOUT 1200)
+endforeach()

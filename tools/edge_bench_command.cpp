@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "output_files.hpp"
 #include "enclose/sim/edge_bench.hpp"
+#include "enclose/sim/report.hpp"
 
 namespace fs = std::filesystem;
 
@@ -102,7 +103,7 @@ Command add_edge_bench_command(CLI::App& app) {
       summary["methods"].push_back(sim::to_json(summaries.back()));
     }
     write_text(out / "results.csv", sim::results_csv(set, results));
-    write_text(out / "summary.json", summary.dump(2) + "\n");
+    write_text(out / "summary.json", sim::json_text(summary));
     const std::string md = sim::markdown_report(set, summaries, options);
     write_text(out / "report.md", md);
     if (!opt->no_plots && !stop.requested())

@@ -33,6 +33,20 @@ int main(int argc, char** argv) {
   const enclose::tools::Command footage = enclose::tools::add_footage_command(app);
   const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
   const enclose::tools::Command sweep = enclose::tools::add_sweep_command(app);
+  // A first word that is neither an option nor a subcommand: CLI11 would report only
+  // that a subcommand is required.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      std::cerr << "enclose: error: '" << argv[1] << "' is not a subcommand (one of: " << known << "; see --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

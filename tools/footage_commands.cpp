@@ -23,6 +23,7 @@
 #include "enclose/perception/image_io.hpp"
 #include "enclose/perception/input_checks.hpp"
 #include "enclose/sim/rendered_footage.hpp"
+#include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
 
@@ -31,21 +32,6 @@ namespace fs = std::filesystem;
 namespace enclose::tools {
 namespace {
 
-
-cv::VideoWriter open_video(const fs::path& p, double fps, cv::Size size) {
-  cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-  if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
-  return w;
-}
-
-/// A video's frames go through FFmpeg, which reports no write errors: the file is
-/// checked after it is closed, so a full disk still fails the command.
-void check_video_written(const fs::path& p, std::size_t frames) {
-  std::error_code ec;
-  const std::uintmax_t size = fs::file_size(p, ec);
-  if (ec || (frames > 0 && size == 0))
-    throw OutputError(p.string() + ": the video was not written (" + (ec ? ec.message() : "0 bytes") + ")");
-}
 
 /// Draws a frame's perception: edges (green if valid), tags, the bearings.
 cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
@@ -176,7 +162,7 @@ Command add_footage_command(CLI::App& app) {
     RowFile truth(out / "truth.csv", 10);
     truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
     truth.flush();
-    cv::VideoWriter video = open_video(out / "clip.mp4", opt->fps, source.size());
+    cv::VideoWriter video = open_mp4_writer(out / "clip.mp4", opt->fps, source.size());
     perception::Frame frame;
     std::size_t frames = 0;
     // Ctrl-C or SIGTERM stops at the next frame; the container is closed, so the clip
@@ -306,7 +292,7 @@ Command add_replay_command(CLI::App& app) {
     }
     cv::VideoWriter video;
     const double video_fps = opt->fps > 0 ? opt->fps : 30.0;
-    if (!opt->no_video) video = open_video(out / "annotated.mp4", video_fps, source->size());
+    if (!opt->no_video) video = open_mp4_writer(out / "annotated.mp4", video_fps, source->size());
 
     perception::TargetPerception perceive(camera, target, po);
     const StopSignals stop;
@@ -418,7 +404,7 @@ Command add_replay_command(CLI::App& app) {
       summary_out["warnings"].push_back(w);
       std::cerr << "enclose: warning: " << w << "\n";
     }
-    write_text(out / "summary.json", summary_out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    write_text(out / "summary.json", sim::json_text(summary_out));
     std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
               << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
               << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"

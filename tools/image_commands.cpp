@@ -46,21 +46,12 @@ class LabelsWriter {
 void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
   cv::Mat out = bgr;
   if (!color) cv::cvtColor(bgr, out, cv::COLOR_BGR2GRAY);
-  // An image is written under a temporary name and renamed, so a kill never leaves a
-  // torn PNG under a name the labels could list.
-  const fs::path partial = path.string() + ".partial.png";
-  bool ok = false;
-  try {
-    ok = cv::imwrite(partial.string(), out);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  std::error_code ec;
-  if (ok) fs::rename(partial, path, ec);
-  if (!ok || ec) {
-    fs::remove(partial, ec);
-    throw OutputError(path.string() + ": cannot write the image (disk full or not writable?)");
-  }
+  // Encoded in memory and written by the checked atomic writer: a full disk is one
+  // error naming the file (not libpng's own message), and a kill never leaves a torn
+  // PNG under a name the labels could list.
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", out, png)) throw OutputError(path.string() + ": cannot encode the image as PNG");
+  write_text(path, std::string(png.begin(), png.end()));
 }
 
 }  // namespace
@@ -88,8 +79,16 @@ Command add_render_command(CLI::App& app) {
     sim::ScenarioOverrides ov;
     if (opt->time > 0) ov.duration = opt->time;
     sim::Model model = sim::load_scenario(opt->scenario, ov);
-    if (!opt->antialiasing.empty()) model.vision.renderer.antialiasing = render::parse_antialiasing(opt->antialiasing);
-    if (!opt->backend.empty()) model.vision.renderer.backend = render::parse_backend(opt->backend);
+    try {
+      if (!opt->antialiasing.empty()) model.vision.renderer.antialiasing = render::parse_antialiasing(opt->antialiasing);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--antialiasing: ") + e.what());
+    }
+    try {
+      if (!opt->backend.empty()) model.vision.renderer.backend = render::parse_backend(opt->backend);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--backend: ") + e.what());
+    }
     if (opt->robot >= model.n())
       throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 0.." +
                                std::to_string(model.n() - 1));

@@ -50,6 +50,23 @@ void RowFile::flush() {
   committed_ = static_cast<std::uintmax_t>(out_.tellp());
 }
 
+RowFile::~RowFile() {
+  out_.flush();
+  const bool failed = !out_;
+  out_.close();
+  // Rows end with a newline: a file that does not was cut by the failed write.
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path_, ec);
+  if (ec || size == committed_) return;
+  bool whole = !failed;
+  if (whole) {
+    std::ifstream in(path_, std::ios::binary);
+    in.seekg(-1, std::ios::end);
+    whole = in.get() == '\n';
+  }
+  if (!whole) fs::resize_file(path_, committed_, ec);
+}
+
 FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir / ".lock") {
   char host[256] = {};
   gethostname(host, sizeof host - 1);
@@ -143,6 +160,26 @@ void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
     std::error_code ec;
     fs::remove_all(dir / n, ec);  // a folder (dataset make's images/) goes with what it holds
     if (ec) throw OutputError((dir / n).string() + ": cannot remove the earlier run's file (" + ec.message() + ")");
+  }
+}
+
+cv::VideoWriter open_mp4_writer(const fs::path& p, double fps, cv::Size size) {
+  cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+  if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
+  return w;
+}
+
+void check_video_written(const fs::path& p, std::size_t frames) {
+  cv::VideoCapture back(p.string(), cv::CAP_FFMPEG);
+  const double n = back.isOpened() ? back.get(cv::CAP_PROP_FRAME_COUNT) : -1;
+  back.release();
+  if (!(n >= static_cast<double>(frames))) {
+    // A container cut short has no index and plays nowhere: it goes, and the error says so.
+    std::error_code ec;
+    fs::remove(p, ec);
+    throw OutputError(p.string() + ": the video was not written whole (" + std::to_string(frames) + " frames written, " +
+                      (n < 0 ? std::string("the file does not open") : std::to_string(static_cast<long>(n)) + " readable") +
+                      "; disk full?), removed");
   }
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <opencv2/videoio.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,6 +32,11 @@ class RowFile {
  public:
   /// `precision`: significant digits of numbers written through stream().
   explicit RowFile(const std::filesystem::path& path, int precision = 6);
+  /// Writes what is left (a command that ends early still keeps its whole rows); if that
+  /// fails part-way, the file is cut back to its last whole row.
+  ~RowFile();
+  RowFile(const RowFile&) = delete;
+  RowFile& operator=(const RowFile&) = delete;
   std::ostream& stream() { return out_; }
   /// Writes what is buffered (whole rows); throws OutputError on failure.
   void flush();
@@ -78,6 +84,13 @@ class StopSignals {
 
 /// The flag the handlers set (one per process), for code that has no StopSignals at hand.
 const std::atomic<bool>* stop_flag();
+
+/// An MP4 (mp4v through OpenCV's FFmpeg backend) for writing; OutputError if it cannot.
+cv::VideoWriter open_mp4_writer(const std::filesystem::path& path, double fps, cv::Size size);
+
+/// FFmpeg reports no write errors to OpenCV: the closed file is opened again and must
+/// hold `frames` frames, else OutputError (a full disk fails the command, not silently).
+void check_video_written(const std::filesystem::path& path, std::size_t frames);
 
 /// The whole of a file (to copy an input into an output folder atomically).
 std::string read_text_file(const std::filesystem::path& path);

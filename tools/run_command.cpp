@@ -171,7 +171,7 @@ Command add_run_command(CLI::App& app) {
                                      {"rejected_steps", st.rejected_steps},
                                      {"rhs_evaluations", st.rhs_evaluations},
                                      {"realtime_factor", model.duration / wall[wall.size() / 2]}};
-      std::cout << report.dump(2) << "\n";
+      std::cout << sim::json_text(report);
       return 0;
     }
 
@@ -232,7 +232,7 @@ Command add_run_command(CLI::App& app) {
     for (RowFile* f : row_files) f->flush();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
     if (vision) summary["vision"] = sim::vision_summary_json(*vision, info.wall_time_s);
-    write_text(out / "summary.json", summary.dump(2) + "\n");
+    write_text(out / "summary.json", sim::json_text(summary));
     if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {
       std::cout << "scenario   " << model.name << " (" << opt->scenario << ")\n"

@@ -25,6 +25,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "enclose/sim/report.hpp"
 #include "enclose/sim/sweep.hpp"
 
 namespace fs = std::filesystem;
@@ -114,7 +115,7 @@ void record_dead_worker(const fs::path& dir, int index, int status) {
                                               : "worker exited with " + std::to_string(WEXITSTATUS(status));
   fs::create_directories(sim::run_folder(dir.string(), index));
   write_text(fs::path(sim::run_folder(dir.string(), index)) / "status.json",
-             nlohmann::json{{"index", index}, {"status", "failed"}, {"version", version()}, {"error", why}}.dump(2) + "\n");
+             sim::json_text({{"index", index}, {"status", "failed"}, {"version", version()}, {"error", why}}));
 }
 
 /// Runs `todo` on a pool of `jobs` worker processes. Returns the number of runs that did
@@ -307,7 +308,7 @@ Command add_sweep_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--wait", opt->wait, "slurm backend: wait for the array, then collect");
   cmd->add_option("--wait-timeout", opt->wait_timeout, "slurm backend with --wait: give up after this many s")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_in(0, 1e7, true, "seconds"));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
   CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
@@ -396,7 +397,7 @@ Command add_sweep_command(CLI::App& app) {
         {"wall_time_s", wall},
         {"run_wall_time_s_total", run_seconds},
         {"overhead_per_run_s", todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
-    write_text(dir / "timing.json", timing.dump(2) + "\n");
+    write_text(dir / "timing.json", sim::json_text(timing));
     const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !stop_flag()->load());
     if (!opt->quiet)
       std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs

@@ -1,6 +1,7 @@
 #include "vision_video.hpp"
 
 #include "draw_measurement.hpp"
+#include "output_files.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -28,12 +29,13 @@ VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& mo
     : source_(source), path_(path) {
   const int rows = (model.n() + kColumns - 1) / kColumns;
   size_ = cv::Size(kMapPx + kColumns * kPanelW, std::max(kMapPx, rows * kPanelH));
-  writer_.open(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), model.integrator.control_rate, size_);
-  if (!writer_.isOpened()) throw std::runtime_error(path.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
+  writer_ = open_mp4_writer(path, model.integrator.control_rate, size_);
 }
 
 void VisionVideo::close() {
-  if (writer_.isOpened()) writer_.release();
+  if (!writer_.isOpened()) return;
+  writer_.release();
+  check_video_written(path_, static_cast<std::size_t>(frames_));
 }
 
 void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {

@@ -94,7 +94,7 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    fail(file, "line " + std::to_string(e.mark.line + 1), "", "not valid YAML: " + e.msg);
+    fail(file, "line " + std::to_string(e.mark.line + 1), "", "not valid YAML: " + printable(e.msg));
   }
   if (!root.IsMap()) fail(file, "(top level)", "", "must be a ROS camera_info mapping");
   if (const auto dup = find_duplicate_key(root))
@@ -115,7 +115,7 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
     const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
     return assemble(file, w, h, K, D, model, "camera_matrix.data", "distortion_coefficients.data");
   } catch (const YAML::Exception& e) {
-    fail(file, "line " + std::to_string(e.mark.line + 1), "", e.msg);
+    fail(file, "line " + std::to_string(e.mark.line + 1), "", printable(e.msg));
   }
 }
 
@@ -124,7 +124,7 @@ CameraModel parse_opencv(const std::string& text, const std::string& file, int f
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | format);
   } catch (const cv::Exception& e) {
-    fail(file, "(file)", "", std::string("not a readable OpenCV FileStorage YAML: ") + e.err);
+    fail(file, "(file)", "", "not a readable OpenCV FileStorage file: " + printable(e.err));
   }
   if (!fs.isOpened()) fail(file, "(file)", "", "not a readable OpenCV FileStorage YAML");
   auto read_int = [&](const char* key) {
@@ -151,7 +151,7 @@ CameraModel parse_opencv(const std::string& text, const std::string& file, int f
     try {
       n >> m;
     } catch (const cv::Exception& e) {
-      fail(file, key, "", std::string("must be an opencv-matrix: ") + e.err);
+      fail(file, key, "", "must be an opencv-matrix: " + printable(e.err));
     }
     if (m.empty()) fail(file, key, "", "must be an opencv-matrix");
     m.convertTo(m, CV_64F);

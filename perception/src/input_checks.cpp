@@ -58,6 +58,21 @@ int line_at(std::string_view text, std::size_t offset) {
   return line;
 }
 
+std::string printable(std::string_view text) {
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned char c : text) {
+    if (c < 0x20 || c == 0x7f) {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
 namespace {
 
 /// Appends `node` to `out` until `out` holds `budget` characters; false once cut.
@@ -66,7 +81,7 @@ bool excerpt_into(const YAML::Node& node, std::string& out, std::size_t budget) 
   if (!node.IsDefined() || node.IsNull()) {
     out += "(empty)";
   } else if (node.IsScalar()) {
-    out += "'" + node.Scalar() + "'";
+    out += "'" + printable(node.Scalar()) + "'";
   } else if (node.IsSequence()) {
     out += "[";
     bool first = true;
@@ -99,10 +114,7 @@ std::string yaml_excerpt(const YAML::Node& node, std::size_t max_chars) {
     out.resize(std::min(out.size(), max_chars));
     out += "...";
   }
-  // One line: a block scalar's newlines are shown as \n.
-  std::string line;
-  for (char c : out) line += c == '\n' ? std::string("\\n") : std::string(1, c);
-  return line;
+  return out;
 }
 
 std::optional<DuplicateKey> find_duplicate_key(const YAML::Node& root) {

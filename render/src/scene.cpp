@@ -1,5 +1,7 @@
 #include "enclose/render/scene.hpp"
 
+#include "render_target.hpp"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -56,6 +58,7 @@ void validate(const Scene& s) {
   const perception::Distortion& D = s.camera.model.distortion;
   for (double c : {D.k1, D.k2, D.p1, D.p2, D.k3})
     if (!std::isfinite(c)) fail("camera.distortion", str(c), "coefficients must be finite");
+  validate_camera_model(s.camera.model);
   const Eigen::Matrix3d R = s.camera.T_WC.linear();
   if (!R.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
     fail("camera.T_WC", "(matrix)", "the rotation must be orthonormal and right-handed");
@@ -115,6 +118,12 @@ void validate(const Scene& s) {
       fail(name + ".center.z", str(b.center_W.z()), "the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand on or above the ground");
     check_color(b.color, name + ".color");
   }
+}
+
+void validate_camera_model(const perception::CameraModel& model) {
+  Camera camera;
+  camera.model = model;
+  RenderTarget::for_camera(camera);  // throws where the distortion folds the image
 }
 
 }  // namespace enclose::render

@@ -49,8 +49,8 @@ bool same_target(const perception::TargetSpec& a, const perception::TargetSpec& 
 
 }  // namespace
 
-ErrorStats error_stats(const std::vector<double>& errors) {
-  ErrorStats s;
+BenchErrorStats error_stats(const std::vector<double>& errors) {
+  BenchErrorStats s;
   std::vector<double> a;
   double sum = 0, sum2 = 0;
   for (double e : errors) {
@@ -97,7 +97,9 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
       const cv::Mat image = perception::read_image(im.file);
       if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
         throw perception::ImageError(im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                                     ": must match camera.width x camera.height of labels line " + std::to_string(im.line));
+                                     ": must match the record's camera.width x camera.height (" +
+                                     std::to_string(im.camera.intrinsics.width) + "x" +
+                                     std::to_string(im.camera.intrinsics.height) + ")");
       perception::Frame frame;
       frame.image = image;
       frame.pose = im.pose;
@@ -157,7 +159,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
         results.push_back(r);
         if (progress) progress(++done, total);
       }
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::exception& e) {
       throw std::runtime_error(labels + ":" + std::to_string(im.line) + ": " + e.what());
     }
   }
@@ -188,7 +190,7 @@ BenchRow make_row(const std::vector<const ImageResult*>& rs) {
   return row;
 }
 
-nlohmann::json stats_json(const ErrorStats& s) {
+nlohmann::json stats_json(const BenchErrorStats& s) {
   return {{"n", s.n}, {"bias", s.bias}, {"rms", s.rms}, {"p95", s.p95}, {"max", s.max}};
 }
 

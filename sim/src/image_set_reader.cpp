@@ -177,7 +177,7 @@ ImageSet parse_image_set_labels(const std::string& text, const std::string& name
     json j;
     try {
       j = json::parse(line);
-    } catch (const json::parse_error&) {
+    } catch (const json::exception&) {  // parse_error, or out_of_range for a number past double
       // A writer stopped mid-line leaves a last line without its newline: that one line
       // is left out with a warning. A complete line that is not JSON is corruption.
       if (!complete && c.line > 1) {

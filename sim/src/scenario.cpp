@@ -798,8 +798,10 @@ void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) 
     try {
       value = YAML::Load(item.substr(eq + 1));
     } catch (const YAML::Exception& e) {
-      fail("the value is not valid YAML (" + e.msg + ")");
+      fail("the value is not valid YAML (" + perception::printable(e.msg) + ")");
     }
+    if (const auto dup = perception::find_duplicate_key(value)) fail("the value gives " + dup->path + " twice");
+    if (perception::invalid_utf8_offset(item)) fail("not UTF-8 text");
     YAML::Node cur = root;
     std::string walked;
     for (std::size_t k = 0; k < path.size(); ++k) {

@@ -248,7 +248,7 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
     info.interrupted = stop && stop->load();
     nlohmann::json summary = summary_json(model, metrics, final_state, info);
     if (vision) summary["vision"] = vision_summary_json(*vision, info.wall_time_s);
-    write_atomically(dir / "summary.json", summary.dump(2) + "\n");
+    write_atomically(dir / "summary.json", json_text(summary));
     st.state = info.interrupted ? "interrupted" : "ok";
     if (info.interrupted) st.error = "interrupted at t = " + num_str(metrics.last_time) + " s";
     st.wall_time_s = info.wall_time_s;
@@ -261,7 +261,7 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
   status["config_hash"] = st.config_hash;
   status["wall_time_s"] = st.wall_time_s;
   if (!st.error.empty()) status["error"] = st.error;
-  write_atomically(dir / "status.json", status.dump(2) + "\n");
+  write_atomically(dir / "status.json", json_text(status));
   return st;
 }
 
@@ -425,6 +425,8 @@ nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>&
                             {"base", spec.base},
                             {"runs", runs.size()},
                             {"finished", done.size()},
+                            // false after an interrupted sweep (its missing runs: --resume)
+                            {"complete", done.size() == runs.size()},
                             {"failed_runs", failed},
                             {"missing_runs", missing},
                             {"note", "rates and quantiles are over the finished runs; failed and missing runs are excluded"},
@@ -450,7 +452,7 @@ nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>&
       }
     summary["grid_cells"] = {{"axes", {spec.grid[0].first, spec.grid[1].first}}, {"cells", cells}};
   }
-  write_atomically(fs::path(sweep_dir) / "sweep_summary.json", summary.dump(2) + "\n");
+  write_atomically(fs::path(sweep_dir) / "sweep_summary.json", json_text(summary));
   return summary;
 }
 

@@ -56,7 +56,8 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
   } else {
     const int width = integer(r, cam, p, "width", 640, 1, 8192);
     const int height = integer(r, cam, p, "height", 480, 1, 8192);
-    const bool explicit_k = cam["fx"].IsDefined() || cam["fy"].IsDefined();
+    const bool explicit_k =
+        cam["fx"].IsDefined() || cam["fy"].IsDefined() || cam["cx"].IsDefined() || cam["cy"].IsDefined();
     if (explicit_k && cam["hfov"].IsDefined())
       r.fail(p + ".hfov", show(cam["hfov"]), "give either hfov or fx/fy/cx/cy, not both");
     if (explicit_k) {
@@ -77,6 +78,13 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
     }
     const std::string problem = perception::camera_model_problem(m);
     if (!problem.empty()) throw ConfigError(r.file() + ": " + p + "." + problem);
+  }
+  // The renderer's own check (a distortion that folds the image), at load rather than
+  // at the first frame of a run.
+  try {
+    render::validate_camera_model(m);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(r.file() + ": " + e.what());
   }
   v.mount.height = positive(r, cam, p, "mount_height", v.mount.height);
   v.mount.tilt = r.number(cam, p, "tilt", 0.0);

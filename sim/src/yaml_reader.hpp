@@ -150,7 +150,8 @@ auto parse_document(const std::string& text, const std::string& file, Build&& bu
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " +
+                      perception::printable(e.msg));
   }
   if (const auto dup = perception::find_duplicate_key(root))
     throw ConfigError(file + ": " + dup->path + ": line " + std::to_string(dup->line) +
@@ -159,7 +160,7 @@ auto parse_document(const std::string& text, const std::string& file, Build&& bu
   try {
     return build(root, r);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + perception::printable(e.msg));
   }
 }
 

@@ -114,3 +114,45 @@ TEST(Render, ScenarioCameraImagesAtATime) {
 }
 
 }  // namespace
+
+#include "enclose/sim/image_set.hpp"
+
+namespace {
+
+// A spec is made one image at a time: the streamed images are expand_image_set's, in
+// its order, each the same however many come before it (its own seed), and the count
+// is known without making any.
+TEST(ImageSetSpec, StreamedImagesAreTheExpandedOnesAndCountedWithoutMaking) {
+  const enclose::sim::ImageSetSpec spec = enclose::sim::load_image_set_spec(
+      std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/edges_small.yaml");
+  const std::vector<enclose::sim::ImageItem> all = enclose::sim::expand_image_set(spec);
+  EXPECT_EQ(enclose::sim::image_set_size(spec), all.size());
+  std::size_t seen = 0;
+  enclose::sim::for_each_image_item(spec, 7, [&](std::size_t i, const enclose::sim::ImageItem& item) {
+    EXPECT_EQ(i, seen++);
+    EXPECT_EQ(item.group, all[i].group);
+    EXPECT_EQ(item.seed, all[i].seed);
+    EXPECT_EQ(item.params.dump(), all[i].params.dump());
+    EXPECT_TRUE(item.scene.camera.T_WC.isApprox(all[i].scene.camera.T_WC, 0));
+    return true;
+  });
+  EXPECT_EQ(seen, 7u);
+  // Stopping early is honoured.
+  seen = 0;
+  enclose::sim::for_each_image_item(spec, 100, [&](std::size_t, const enclose::sim::ImageItem&) { return ++seen < 3; });
+  EXPECT_EQ(seen, 3u);
+  // A spec of a billion images is counted, not expanded.
+  enclose::sim::ImageSetSpec huge = spec;
+  huge.groups.resize(1);
+  huge.groups[0].distance.assign(1000, 4.0);
+  huge.groups[0].noise.assign(100, 0.0);
+  huge.groups[0].count = 10000;
+  EXPECT_EQ(enclose::sim::image_set_size(huge), 1000u * 100u * 10000u *
+                                                    huge.groups[0].image_offset.size() * huge.groups[0].tilt.size() *
+                                                    huge.groups[0].camera_height.size() * huge.groups[0].blur.size() *
+                                                    huge.groups[0].motion_blur.size() * huge.groups[0].lighting.size() *
+                                                    huge.groups[0].occluders.size() *
+                                                    huge.groups[0].robots_in_view.size());
+}
+
+}  // namespace

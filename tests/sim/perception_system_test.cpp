@@ -72,18 +72,18 @@ std::vector<sim::ImageResult>* ShippedSet::tags_seeded_ = nullptr;
 TEST_F(ShippedSet, NoiseFreeTangentLinesWithinTheTargets) {
   // The `distance` group: noise-free, 2.2 to 11 m, the target anywhere across the image.
   auto clean = [](const sim::LabeledImage& im) { return im.group == "distance"; };
-  const sim::ErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, clean));
+  const sim::BenchErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, clean));
   EXPECT_GE(line.n, 20);
   EXPECT_LE(line.rms, 0.05);
   EXPECT_LE(std::abs(line.bias), 0.02);
-  const sim::ErrorStats beta = sim::error_stats(line_errors(*set_, *truth_seeded_, clean, true));
+  const sim::BenchErrorStats beta = sim::error_stats(line_errors(*set_, *truth_seeded_, clean, true));
   EXPECT_GE(beta.n, 10);
   EXPECT_LE(beta.rms, 2e-4);
 }
 
 TEST_F(ShippedSet, NoisyBlurredTangentLinesWithinTheTarget) {
   auto noisy = [](const sim::LabeledImage& im) { return param(im, "noise") == 0.02 && param(im, "blur") == 1.0; };
-  const sim::ErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, noisy));
+  const sim::BenchErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, noisy));
   EXPECT_EQ(line.n, 4);  // two images, two edges
   EXPECT_LE(line.rms, 0.15);
 }

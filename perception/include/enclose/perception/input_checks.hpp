@@ -25,6 +25,10 @@ std::optional<std::size_t> invalid_utf8_offset(std::string_view text);
 /// The 1-based line holding byte `offset` of `text`.
 int line_at(std::string_view text, std::size_t offset);
 
+/// `text` with control characters written as \xNN, so a library's message that quotes
+/// the input (a newline, a NUL) still fits on one line.
+std::string printable(std::string_view text);
+
 /// A one-line excerpt of a YAML value for messages, at most about `max_chars` long: a
 /// scalar quoted, a collection in flow style cut with "...". Walks only what it prints,
 /// so an alias bomb costs nothing.

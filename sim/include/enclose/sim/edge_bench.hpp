@@ -49,15 +49,15 @@ struct ImageResult {
   double ms = 0;                 ///< perception time for this frame
 };
 
-struct ErrorStats {
+struct BenchErrorStats {
   int n = 0;
   double bias = 0, rms = 0, p95 = 0, max = 0;  ///< p95 and max of |error|
 };
-ErrorStats error_stats(const std::vector<double>& errors);
+BenchErrorStats error_stats(const std::vector<double>& errors);
 
 struct BenchRow {
   int images = 0, detectable = 0, detected = 0, false_detections = 0;
-  ErrorStats line_px, phi, beta;
+  BenchErrorStats line_px, phi, beta;
   double ms_mean = 0;
 };
 

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Runs every libFuzzer target of build-fuzz/ (tools/setup.sh --fuzz) for a bounded time.
+# Usage: tools/run_fuzzers.sh [SECONDS_EACH (default 60)] [TARGET ...]
+# Each target starts from its seed corpus and its saved findings (tests/fuzz/). A finding
+# (a crash, a sanitizer report, a message that does not name the file, an input slower
+# than 10 s or over 2 GiB) is copied to tests/fuzz/regressions/<target>/, where the
+# ordinary test suite replays it from then on, and the script exits 1.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then targets=(scenario image_set_spec labels calibration telemetry); fi
+
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+status=0
+for t in "${targets[@]}"; do
+  exe="build-fuzz/tests/fuzz/fuzz_$t"
+  if [ ! -x "$exe" ]; then echo "run_fuzzers: $exe missing: build it with tools/setup.sh --fuzz" >&2; exit 2; fi
+  IFS=';' read -r -a inputs < "build-fuzz/tests/fuzz/fuzz_$t.inputs"
+  existing=()
+  for p in "${inputs[@]}"; do [ -e "$p" ] && existing+=("$p"); done
+  mkdir -p "$work/$t/corpus" "$work/$t/findings"
+  echo "== fuzz_$t for ${seconds} s (seeds: ${existing[*]})"
+  # Inputs from a folder or files go in as seeds; libFuzzer reads files given in a
+  # folder only, so single files are copied into the working corpus.
+  seeds=()
+  for p in "${existing[@]}"; do
+    if [ -d "$p" ]; then seeds+=("$p"); else cp "$p" "$work/$t/corpus/"; fi
+  done
+  if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
+      -artifact_prefix="$work/$t/findings/" "$work/$t/corpus" "${seeds[@]}" > "$work/$t/log" 2>&1; then
+    grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::new_units_added)" "$work/$t/log" || true
+  else
+    status=1
+    tail -40 "$work/$t/log"
+    mkdir -p "tests/fuzz/regressions/$t"
+    for f in "$work/$t/findings"/*; do
+      [ -e "$f" ] || continue
+      cp "$f" "tests/fuzz/regressions/$t/"
+      echo "run_fuzzers: finding saved as tests/fuzz/regressions/$t/$(basename "$f") (replayed by ctest from now on)"
+    done
+  fi
+done
+exit $status
