@@ -39,6 +39,33 @@ add_subdirectory(render)
 add_subdirectory(sim)
 add_subdirectory(tools)
 
+# The installed package: libraries, headers, the CLI, the data it defaults to and its
+# plotting scripts (share/enclose), and find_package(enclose CONFIG).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+foreach(lib options control perception render_scene render sim_core sim_vision sim_eval sim)
+  set_target_properties(enclose_${lib} PROPERTIES EXPORT_NAME ${lib})
+endforeach()
+install(TARGETS enclose_options enclose_control enclose_perception enclose_render_scene enclose_render
+                enclose_sim_core enclose_sim_vision enclose_sim_eval enclose_sim
+        EXPORT encloseTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+foreach(lib control perception render sim)
+  install(DIRECTORY ${lib}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endforeach()
+install(TARGETS enclose RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY datasets/scenarios datasets/footage datasets/image_sets datasets/sweeps
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/enclose/datasets)
+install(FILES tools/plot_run.py tools/plot_edge_bench.py tools/plot_sweep.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/enclose/tools)
+install(EXPORT encloseTargets NAMESPACE enclose:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/enclose)
+configure_package_config_file(cmake/encloseConfig.cmake.in ${PROJECT_BINARY_DIR}/encloseConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/enclose)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/encloseConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/encloseConfig.cmake ${PROJECT_BINARY_DIR}/encloseConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/enclose)
+
 if(ENCLOSE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -11,7 +11,7 @@ add_library(enclose_perception
   src/frame_source.cpp
   src/input_checks.cpp)
 add_library(enclose::perception ALIAS enclose_perception)
-target_include_directories(enclose_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(enclose_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(enclose_perception
   PUBLIC Eigen3::Eigen opencv_core yaml-cpp
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio apriltag::apriltag enclose_options)

@@ -1,5 +1,10 @@
 find_package(Threads REQUIRED)  # the vision loop's perception worker
-add_library(enclose_sim
+
+# Three libraries along the data flow (sim/README.md):
+# the core: model, state, dynamics, integrators, the measurement-source interface and the
+# ideal source, metrics, reports, scenario loading (the camera and scene are part of a
+# scenario, so their descriptions come from enclose::render_scene: no OpenGL here).
+add_library(enclose_sim_core
   src/model.cpp
   src/dynamics.cpp
   src/simulator.cpp
@@ -7,16 +12,37 @@ add_library(enclose_sim
   src/metrics.cpp
   src/scenario.cpp
   src/report.cpp
-  src/vision.cpp
+  src/vision.cpp)
+add_library(enclose::sim_core ALIAS enclose_sim_core)
+target_include_directories(enclose_sim_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(enclose_sim_core
+  PUBLIC enclose::control enclose::render_scene enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp enclose_options)
+target_compile_features(enclose_sim_core PUBLIC cxx_std_17)
+
+# The vision layer: the camera loop (render -> perception) as a measurement source, and
+# rendered footage.
+add_library(enclose_sim_vision
+  src/vision_source.cpp
+  src/rendered_footage.cpp)
+add_library(enclose::sim_vision ALIAS enclose_sim_vision)
+target_link_libraries(enclose_sim_vision
+  PUBLIC enclose::sim_core enclose::render
+  PRIVATE opencv_imgproc Threads::Threads enclose_options)
+
+# Evaluation: image sets and the edge benchmark, parameter studies (sweeps run vision
+# scenarios too).
+add_library(enclose_sim_eval
   src/image_set.cpp
   src/image_set_reader.cpp
   src/edge_bench.cpp
-  src/vision_source.cpp
-  src/rendered_footage.cpp
   src/sweep.cpp)
+add_library(enclose::sim_eval ALIAS enclose_sim_eval)
+target_link_libraries(enclose_sim_eval
+  PUBLIC enclose::sim_vision
+  PRIVATE yaml-cpp opencv_imgproc enclose_options)
+
+# All of sim, for programs that want everything (the CLI, the tests).
+add_library(enclose_sim INTERFACE)
 add_library(enclose::sim ALIAS enclose_sim)
-target_include_directories(enclose_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(enclose_sim
-  PUBLIC enclose::control enclose::render enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp opencv_imgproc Threads::Threads enclose_options)
-target_compile_features(enclose_sim PUBLIC cxx_std_17)
+target_link_libraries(enclose_sim INTERFACE enclose::sim_core enclose::sim_vision enclose::sim_eval)

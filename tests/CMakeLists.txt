@@ -70,3 +70,20 @@ foreach(kind options scenario dataset-spec labels calibration telemetry times fo
                    ${PROJECT_SOURCE_DIR} --kind ${kind})
   set_tests_properties(FaultCorpus.${kind} PROPERTIES TIMEOUT 1200)
 endforeach()
+
+# The simulation core without the vision layer: a program built against enclose::sim_core
+# alone runs a paper scenario, and its binary needs no GL library.
+add_executable(ideal_only core/ideal_only_main.cpp)
+target_link_libraries(ideal_only PRIVATE enclose::sim_core enclose_options)
+add_test(NAME Core.IdealOnlyProgramRunsAPaperScenario
+         COMMAND ideal_only ${PROJECT_SOURCE_DIR}/datasets/scenarios/paper_matlab.yaml)
+set_tests_properties(Core.IdealOnlyProgramRunsAPaperScenario PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"violated_safety\": false")
+add_test(NAME Core.IdealOnlyProgramLinksNoGL
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/core/needs_no_gl.sh $<TARGET_FILE:ideal_only>)
+
+# The installed package: a project outside enclose builds against it (find_package).
+add_test(NAME Package.AConsumerBuildsAgainstTheInstalledTree
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer/build_consumer.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
+set_tests_properties(Package.AConsumerBuildsAgainstTheInstalledTree PROPERTIES TIMEOUT 600)

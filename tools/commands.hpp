@@ -36,6 +36,13 @@ void run_plot_script(const std::string& script_name, const char* override_env, c
 void write_text(const std::filesystem::path& path, const std::string& text);
 
 /// Creates `dir` (its parent must exist); throws std::runtime_error with a one-line message.
+/// Where the data the CLI defaults to lives (scenarios, sample footage, plotting
+/// scripts): PREFIX/share/enclose when installed, else the source tree; ENCLOSE_DATA_DIR
+/// overrides.
+std::string data_dir();
+/// data_dir() + "/" + relative.
+std::string data_path(const std::string& relative);
+
 void make_output_dir(const std::string& dir, const std::string& option);
 
 }  // namespace enclose::tools

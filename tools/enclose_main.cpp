@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "enclose/sim/simulator.hpp"
 
 namespace {
 
@@ -25,7 +26,8 @@ int main(int argc, char** argv) {
   setenv("OPENCV_LOG_LEVEL", "ERROR", 0);
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("enclose ") + ENCLOSE_VERSION);
+  app.set_version_flag("--version", std::string("enclose ") + ENCLOSE_VERSION + " (data: " +
+                                        enclose::tools::data_dir() + ")");
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
   const enclose::tools::Command render = enclose::tools::add_render_command(app);
   const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);
@@ -66,6 +68,9 @@ int main(int argc, char** argv) {
   } catch (const enclose::tools::OutputError& e) {
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 1;  // a runtime failure: what was written before it is whole
+  } catch (const enclose::sim::RunError& e) {
+    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
+    return 1;  // the run failed midway; its row files end on whole rows
   } catch (const cv::Exception& e) {
     // OpenCV's own text spans lines and names its source files: keep the rule it states.
     std::cerr << "enclose: error: OpenCV failed in " << e.func << ": " << one_line(e.err) << "\n";

@@ -118,7 +118,7 @@ struct ScenarioBearings : sim::Observer {
 
 Command add_footage_command(CLI::App& app) {
   struct Options {
-    std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/footage/sample_clip.yaml";
+    std::string scenario = data_path("datasets/footage/sample_clip.yaml");
     std::string out;
     int robot = 1;
     double duration = 10;

@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "output_files.hpp"
 #include "enclose/render/ground_truth.hpp"
+#include "enclose/render/renderer.hpp"
 #include "enclose/sim/image_set.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/metrics.hpp"
@@ -58,7 +59,7 @@ void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
 
 Command add_render_command(CLI::App& app) {
   struct Options {
-    std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml";
+    std::string scenario = data_path("datasets/scenarios/paper_gazebo.yaml");
     std::string out;
     double time = 0.0;
     int robot = -1;

@@ -78,16 +78,29 @@ class Progress final : public sim::Observer {
   bool shown_ = false;
 };
 
-std::string default_scenario() {
-  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab_vision.yaml";
-}
+std::string default_scenario() { return data_path("datasets/scenarios/paper_matlab_vision.yaml"); }
 
 }  // namespace
+
+std::string data_dir() {
+  // An installed enclose (PREFIX/bin/enclose) reads PREFIX/share/enclose; a build tree's
+  // reads the source tree it was built from. ENCLOSE_DATA_DIR overrides both.
+  if (const char* env = std::getenv("ENCLOSE_DATA_DIR")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "enclose";
+    if (fs::is_directory(installed / "datasets", ec)) return installed.string();
+  }
+  return ENCLOSE_SOURCE_DIR;
+}
+
+std::string data_path(const std::string& relative) { return data_dir() + "/" + relative; }
 
 void run_plot_script(const std::string& script_name, const char* override_env, const fs::path& dir, bool quiet,
                      const std::string& complete_files) {
   const char* env = std::getenv(override_env);
-  const std::string script = env ? env : std::string(ENCLOSE_SOURCE_DIR) + "/tools/" + script_name;
+  const std::string script = env ? env : data_path("tools/" + script_name);
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const std::string cmd = python + " '" + script + "' '" + dir.string() + "'" + (quiet ? " >/dev/null 2>&1" : "");
   if (std::system(cmd.c_str()) != 0)
@@ -185,6 +198,8 @@ Command add_run_command(CLI::App& app) {
 
     RowFile csv(out / "trajectory.csv");
     sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30);  // RowFlusher flushes
+    writer.write_header(model);
+    csv.flush();  // every row file has its header on disk from the start
     RowFile events_file(out / "events.csv");
     sim::EventLogWriter events(events_file.stream());
     events_file.flush();  // the header is on disk from the start

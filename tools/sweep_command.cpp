@@ -3,6 +3,7 @@
 // runs (what each array task calls), `sweep collect DIR` aggregates what has finished.
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -92,9 +93,15 @@ Worker spawn_worker(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>
     throw std::runtime_error(std::string("cannot create a worker's pipes (") + std::strerror(errno) + ")");
   std::cout.flush();
   std::cerr.flush();
+  const pid_t parent = ::getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("cannot start a worker process (") + std::strerror(errno) + ")");
   if (pid == 0) {
+    // A parent killed outright (SIGKILL, a lost node) cannot stop its workers: the kernel
+    // sends them SIGTERM instead, so none runs on orphaned. (Checked after the call in
+    // case the parent died before it.)
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) std::_Exit(0);
     for (const Worker& o : others) {
       if (o.command >= 0) ::close(o.command);
       if (o.result >= 0) ::close(o.result);

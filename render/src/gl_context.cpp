@@ -12,14 +12,6 @@
 
 namespace enclose::render {
 
-const char* backend_name(Backend b) { return b == Backend::osmesa ? "osmesa" : "egl"; }
-
-Backend parse_backend(const std::string& name) {
-  if (name == "osmesa") return Backend::osmesa;
-  if (name == "egl") return Backend::egl;
-  throw std::invalid_argument("backend = '" + name + "': must be osmesa or egl");
-}
-
 namespace {
 
 constexpr int kCoreMajor = 3, kCoreMinor = 3;

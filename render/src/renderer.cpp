@@ -18,22 +18,6 @@
 
 namespace enclose::render {
 
-const char* antialiasing_name(Antialiasing a) {
-  switch (a) {
-    case Antialiasing::none: return "none";
-    case Antialiasing::analytic: return "analytic";
-    case Antialiasing::msaa4: return "msaa4";
-  }
-  return "?";
-}
-
-Antialiasing parse_antialiasing(const std::string& name) {
-  if (name == "none") return Antialiasing::none;
-  if (name == "analytic") return Antialiasing::analytic;
-  if (name == "msaa4") return Antialiasing::msaa4;
-  throw std::invalid_argument("antialiasing = '" + name + "': must be none, analytic or msaa4");
-}
-
 namespace {
 
 

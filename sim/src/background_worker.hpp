@@ -34,6 +34,27 @@ class BackgroundWorker {
     wake_.notify_all();
   }
 
+  /// Blocks until every submitted job has run, dropping any error: for unwinding, when
+  /// the jobs reference the caller's stack and must finish before it goes.
+  void drain() noexcept {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+    error_ = nullptr;
+  }
+
+  /// While alive, the caller's frame cannot be left with jobs of it still running: its
+  /// destructor drains the worker (declare it after the locals the jobs use).
+  class DrainOnExit {
+   public:
+    explicit DrainOnExit(BackgroundWorker& worker) : worker_(worker) {}
+    ~DrainOnExit() { worker_.drain(); }
+    DrainOnExit(const DrainOnExit&) = delete;
+    DrainOnExit& operator=(const DrainOnExit&) = delete;
+
+   private:
+    BackgroundWorker& worker_;
+  };
+
   void wait() {
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [this] { return pending_ == 0; });

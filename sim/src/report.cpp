@@ -64,9 +64,15 @@ std::string TrajectoryCsvWriter::header(const Model& model) {
   return h;
 }
 
+void TrajectoryCsvWriter::write_header(const Model& model) {
+  if (header_written_) return;
+  out_ << header(model) << '\n';
+  header_written_ = true;
+}
+
 void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
   if (!snap.is_output) return;
-  if (rows_ == 0) out_ << header(model) << '\n';
+  write_header(model);
   const bool bearing = model.variant == control::Variant::bearing;
   const FormationErrors& f = snap.errors;
   char buf[64];

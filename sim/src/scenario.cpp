@@ -1,5 +1,5 @@
 #include "enclose/sim/scenario.hpp"
-#include "enclose/sim/vision_source.hpp"
+#include "enclose/sim/vision.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -132,7 +132,8 @@ void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoo
       if (kind == "blind") fault.kind = VisionFault::Kind::blind;
       else if (kind == "wrong_detection") fault.kind = VisionFault::Kind::wrong_detection;
       else if (kind == "link_down") fault.kind = VisionFault::Kind::link_down;
-      else r.fail(fp + ".kind", "'" + kind + "'", "must be blind, wrong_detection or link_down");
+      else if (kind == "renderer_error") fault.kind = VisionFault::Kind::renderer_error;
+      else r.fail(fp + ".kind", "'" + kind + "'", "must be blind, wrong_detection, link_down or renderer_error");
       const double robot = r.number(f, fp, "robot", 1);
       if (robot != std::floor(robot) || robot < 1 || robot > robots)
         r.fail(fp + ".robot", detail::num_str(robot), "must be a robot number from 1 to " + std::to_string(robots));
@@ -994,7 +995,8 @@ std::string resolved_scenario_yaml(const Model& m) {
       for (const VisionFault& f : v.faults) {
         const char* kind = f.kind == VisionFault::Kind::blind             ? "blind"
                            : f.kind == VisionFault::Kind::wrong_detection ? "wrong_detection"
-                                                                          : "link_down";
+                           : f.kind == VisionFault::Kind::link_down       ? "link_down"
+                                                                          : "renderer_error";
         e << YAML::Flow << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << kind << YAML::Key << "robot"
           << YAML::Value << f.robot + 1 << YAML::Key << "from" << YAML::Value << f.from << YAML::Key << "to"
           << YAML::Value << f.to << YAML::Key << "phi_offset" << YAML::Value << f.phi_offset << YAML::EndMap;

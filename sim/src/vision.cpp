@@ -1,6 +1,8 @@
 #include "enclose/sim/vision.hpp"
 
+#include <algorithm>
 #include <filesystem>
+#include <sstream>
 
 #include "enclose/perception/calibration.hpp"
 #include "enclose/sim/model.hpp"
@@ -229,6 +231,20 @@ render::World world_at(const Model& model, const VisionSpec& vision, const std::
   w.lighting = vision.lighting;
   w.ground = vision.ground;
   return w;
+}
+
+void check_field_of_view(const Model& model) {
+  const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
+  double beta_max = 0;
+  for (const RobotSpec& r : model.robots) beta_max = std::max(beta_max, r.radial.max);
+  // The whole target at beta_max plus 0.1 rad for the pan servo's lag.
+  const double need = 2 * beta_max + 0.1;
+  if (!(hfov >= need)) {
+    std::ostringstream os;
+    os << "horizontal field of view = " << hfov << " rad: must be >= 2 beta_max + 0.1 = " << need
+       << " rad (Remark 1: the whole target in view at beta_max, with room for the pan servo)";
+    throw std::invalid_argument(os.str());
+  }
 }
 
 }  // namespace enclose::sim

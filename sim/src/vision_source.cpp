@@ -11,6 +11,7 @@
 
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/world.hpp"
+#include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision.hpp"
 
 namespace enclose::sim {
@@ -82,20 +83,6 @@ nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double
             {"render_ms_per_image", t.images ? 1e3 * t.render_s / t.images : 0.0},
             {"perception_ms_per_image", t.images ? 1e3 * t.perception_s / t.images : 0.0},
             {"share_text", share.str()}}}};
-}
-
-void check_field_of_view(const Model& model) {
-  const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
-  double beta_max = 0;
-  for (const RobotSpec& r : model.robots) beta_max = std::max(beta_max, r.radial.max);
-  // The whole target at beta_max plus 0.1 rad for the pan servo's lag.
-  const double need = 2 * beta_max + 0.1;
-  if (!(hfov >= need)) {
-    std::ostringstream os;
-    os << "horizontal field of view = " << hfov << " rad: must be >= 2 beta_max + 0.1 = " << need
-       << " rad (Remark 1: the whole target in view at beta_max, with room for the pan servo)";
-    throw std::invalid_argument(os.str());
-  }
 }
 
 namespace {
@@ -181,6 +168,10 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
   auto render_frame = [&](int i, const std::vector<cv::Rect>& regions, bool blank) {
     Job& job = jobs[i];
     const auto r0 = std::chrono::steady_clock::now();
+    for (const VisionFault& f : loop.faults)
+      if (active(f, VisionFault::Kind::renderer_error, i, t))
+        throw RunError("robot " + std::to_string(i + 1) + "'s camera at t = " + std::to_string(t) +
+                       " s: the renderer failed (injected fault renderer_error)");
     if (blank) {
       // The lens covered (or the target hidden): a frame with nothing in it.
       job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width,
@@ -209,6 +200,9 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     job.measured = perception_[i]->process(frame);
     job.perception_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
   };
+  // Robot i is perceived on the worker while robot i + 1 renders here: if that throws,
+  // the worker must be done with `jobs` and `perceive` before they go.
+  const BackgroundWorker::DrainOnExit drain_on_exit(*worker_);
   for (int i = 0; i < n; ++i) {
     VisionRobotStats& st = stats_[i];
     ++st.frames;

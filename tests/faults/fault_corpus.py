@@ -135,8 +135,10 @@ def run_case(enclose, source, case, base_work):
 
     env = dict(os.environ)
     t0 = time.monotonic()
+    # Its own process group: signals under test go to the command alone (as `kill PID`
+    # would), while a hang is cleared with everything the command started.
     proc = subprocess.Popen([enclose] + args, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=limits, env=env)
+                            preexec_fn=limits, env=env, start_new_session=True)
     problems = []
     if case.signal_after:
         sig, wait_for, extra = case.signal_after
@@ -153,8 +155,11 @@ def run_case(enclose, source, case, base_work):
     try:
         stdout, stderr = proc.communicate(timeout=max(1, case.timeout - (time.monotonic() - t0)))
     except subprocess.TimeoutExpired:
-        proc.kill()
-        stdout, stderr = proc.communicate()
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.communicate()
         return [f"hang: still running after {case.timeout} s"], None, ""
     rc = proc.returncode
     err = stderr.decode("utf-8", "replace")
@@ -593,6 +598,10 @@ def cases(source):
     C.append(Case("output", "stale-lock-taken-over", ["run", scen, "--out", "{W}/out", "--duration", "0.5", "-q",
                                                       "--no-plots"], 0,
                   setup=lambda w: write(f"{w}/out/.lock", f"999999999 {os.uname().nodename}\n")))
+    C.append(Case("output", "renderer-fails-midway",
+                  ["run", vision_scen, "--out", "{W}/out", "--duration", "2", "-q", "--no-plots",
+                   "--set", "measurement.faults=[{kind: renderer_error, robot: 2, from: 1.0, to: 2}]"], 1,
+                  names=["robot 2", "renderer"]))
     run_stale = ["vision.csv", "video.mp4", "errors.png"]
     C.append(Case("output", "stale-run-files", ["run", scen, "--out", "{W}/out", "--duration", "0.5", "-q",
                                                 "--no-plots"], 0, stale=run_stale))
@@ -627,10 +636,23 @@ def cases(source):
             if cmd == "edge-bench" and sig == signal.SIGKILL:
                 continue
             wait = first or "out/.lock"
+            check = summary_marked_interrupted if code and cmd not in ("footage", "dataset") else None
+            if cmd == "sweep" and not code:
+                check = no_orphaned_workers
             C.append(Case("signals", f"{cmd}-{sig.name}", args, {code} if code else set(), signal_after=(sig, wait, 0.5),
-                          timeout=240, setup=lambda w: write(f"{w}/spec.yaml", big),
-                          check=summary_marked_interrupted if code and cmd not in ("footage", "dataset") else None))
+                          timeout=240, setup=lambda w: write(f"{w}/spec.yaml", big), check=check))
     return C
+
+
+def no_orphaned_workers(work, rc, stdout, stderr):
+    """After the sweep's parent is killed outright its workers must stop too."""
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        out = subprocess.run(["pgrep", "-f", work], capture_output=True, text=True).stdout.split()
+        if not out:
+            return []
+        time.sleep(0.2)
+    return [f"worker processes still running 30 s after the parent was killed: {out}"]
 
 
 def summary_marked_interrupted(work, rc, stdout, stderr):

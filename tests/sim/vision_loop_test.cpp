@@ -130,6 +130,26 @@ TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
   EXPECT_FALSE(r->metrics->violated_safety());
 }
 
+// A renderer that fails for robot 3 while robot 2's frame is still being perceived on
+// the worker thread: the run stops with a RunError naming the robot, and the worker is
+// done with the frame's buffers before they go (under ASan a use after free otherwise).
+// The fault is set for each robot from 2 to 5 in turn, so that every position of the
+// failure in the frame's render/perceive pipeline is taken.
+TEST(VisionLoop, ARendererFailingMidFrameStopsTheRunCleanly) {
+  for (int robot = 2; robot <= 5; ++robot) {
+    const std::string fault = "  faults:\n    - {kind: renderer_error, robot: " + std::to_string(robot) +
+                              ", from: 0.3, to: 1.0}\n";
+    try {
+      run(fault, 1.0, 0.5);
+      ADD_FAILURE() << "robot " << robot << ": the run went on";
+    } catch (const sim::RunError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("robot " + std::to_string(robot) + "'s camera"), std::string::npos) << m;
+      EXPECT_NE(m.find("renderer_error"), std::string::npos) << m;
+    }
+  }
+}
+
 TEST(VisionLoop, FieldOfViewMustHoldTheTargetAtBetaMax) {
   std::string text = scenario_text("");
   text.replace(text.find("hfov: 90 deg"), 12, "hfov: 60 deg");
@@ -148,7 +168,7 @@ TEST(VisionLoop, BadVisionKeysNameTheKey) {
     sim::parse_scenario(text, "v.yaml");
     FAIL();
   } catch (const std::exception& e) {
-    EXPECT_STREQ(e.what(), "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection or link_down");
+    EXPECT_STREQ(e.what(), "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection, link_down or renderer_error");
   }
 }
 

@@ -13,13 +13,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "enclose/render/renderer_options.hpp"
+
 namespace enclose::render {
-
-enum class Backend { osmesa, egl };
-
-const char* backend_name(Backend b);
-/// "osmesa" or "egl"; throws std::invalid_argument naming the value otherwise.
-Backend parse_backend(const std::string& name);
 
 /// Raised when a context cannot be created or a GL call fails; the message is one line.
 class GlError : public std::runtime_error {

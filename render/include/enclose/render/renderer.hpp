@@ -23,31 +23,10 @@
 #include <opencv2/core.hpp>
 
 #include "enclose/render/gl_context.hpp"
+#include "enclose/render/renderer_options.hpp"
 #include "enclose/render/scene.hpp"
 
 namespace enclose::render {
-
-enum class Antialiasing { none, analytic, msaa4 };
-const char* antialiasing_name(Antialiasing a);
-/// "none", "analytic" or "msaa4"; throws std::invalid_argument otherwise.
-Antialiasing parse_antialiasing(const std::string& name);
-
-struct RendererOptions {
-  Backend backend = Backend::osmesa;
-  Antialiasing antialiasing = Antialiasing::analytic;
-  /// Run the cylinder shader's supersampling and tag parts only in the 8 x 8 tiles that
-  /// need them, and its cheap interior path inside the silhouette (the same image, byte
-  /// for byte; render/README.md gives the cost). false: the full
-  /// shader on every pixel of each cylinder's bounding rectangle, the reference the
-  /// tiling is tested against.
-  bool shader_regions = true;
-  /// llvmpipe's rasterizer threads (LP_NUM_THREADS), set for the process unless the
-  /// environment already sets it. Mesa reads it once, when the process's first context
-  /// is created, so it only takes effect there. -1: Mesa's default (one per core); 0:
-  /// draw on the calling thread (no hand-over to worker threads: faster for small
-  /// regions while another thread uses the other core). The pixels are the same.
-  int rasterizer_threads = -1;
-};
 
 /// Owns one GL context and its resources; renders cameras one after another (one
 /// context is as fast as several on llvmpipe: they share its worker threads).

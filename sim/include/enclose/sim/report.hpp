@@ -19,12 +19,16 @@ class TrajectoryCsvWriter final : public Observer {
   explicit TrajectoryCsvWriter(std::ostream& out, int flush_every = 50);
   void observe(const Model& model, const Snapshot& snap) override;
   static std::string header(const Model& model);
+  /// The header line now, before any row (a file killed before its first row still
+  /// says what its columns are); otherwise it comes with the first row.
+  void write_header(const Model& model);
   long rows() const { return rows_; }
 
  private:
   std::ostream& out_;
   int flush_every_;
   long rows_ = 0;
+  bool header_written_ = false;
 };
 
 /// Writes one CSV row per closed-loop event (events.csv): each time the barrier

@@ -3,6 +3,7 @@
 /// The closed loop: measurement source -> laws -> unicycles, in continuous time
 /// (adaptive Dormand-Prince 5(4)) or sampled-data (zero-order hold at a fixed rate).
 
+#include <stdexcept>
 #include <Eigen/Core>
 #include <atomic>
 #include <vector>
@@ -16,6 +17,13 @@
 namespace enclose::sim {
 
 /// One moment of a run as observers see it.
+/// A run that cannot go on (a renderer failed, say): what it wrote so far stays whole.
+/// The CLI reports it in one line with exit 1, a runtime failure, not bad input.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 struct Snapshot {
   double t = 0.0;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();

@@ -10,7 +10,8 @@
 
 #include "enclose/perception/edges.hpp"
 #include "enclose/render/degrade.hpp"
-#include "enclose/render/renderer.hpp"
+#include "enclose/render/renderer_options.hpp"
+#include "enclose/render/scene.hpp"
 #include "enclose/render/world.hpp"
 
 namespace YAML {
@@ -24,7 +25,9 @@ struct State;
 
 /// An injected fault of the vision loop (fault-injection tests, robustness runs).
 struct VisionFault {
-  enum class Kind { blind, wrong_detection, link_down } kind = Kind::blind;
+  /// renderer_error: the robot's renderer fails (a lost GL context, say); the run stops
+  /// with a RunError, the one fatal fault, which exercises the loop's failure path.
+  enum class Kind { blind, wrong_detection, link_down, renderer_error } kind = Kind::blind;
   int robot = 0;         ///< 0-based
   double from = 0, to = 0;  ///< [s], frames with from <= t < to
   double phi_offset = 0.3;  ///< wrong_detection: added to the measured phi [rad]
@@ -78,5 +81,10 @@ VisionSpec read_vision(const Reader& r, const YAML::Node& root, const std::strin
 /// The world the cameras see at a simulation snapshot (robot poses, target position).
 render::World world_at(const Model& model, const VisionSpec& vision, const std::vector<Eigen::Vector3d>& poses,
                        const Eigen::Vector2d& target_W, double target_yaw);
+
+struct Model;
+/// Remark 1 at load time: the camera must see the whole target at beta_max, with
+/// room for the pan servo's lag. Throws std::invalid_argument naming the numbers.
+void check_field_of_view(const Model& model);
 
 }  // namespace enclose::sim

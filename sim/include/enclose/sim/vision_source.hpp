@@ -116,8 +116,5 @@ nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double
 /// model says) for measurement.source: vision, exact geometry otherwise.
 std::unique_ptr<MeasurementSource> make_measurement_source(const Model& model);
 
-/// Remark 1 at load time: the camera must see the whole target at beta_max, with
-/// room for the pan servo's lag. Throws std::invalid_argument naming the numbers.
-void check_field_of_view(const Model& model);
 
 }  // namespace enclose::sim
