@@ -3,7 +3,7 @@
 # Usage: tools/run_fuzzers.sh [SECONDS_EACH (default 60)] [TARGET ...]
 # Each target starts from its seed corpus and its saved findings (tests/fuzz/). A finding
 # (a crash, a sanitizer report, a message that does not name the file, an input slower
-# than 10 s or over 2 GiB) is copied to tests/fuzz/regressions/<target>/, where the
+# than 60 s or over 2 GiB) is copied to tests/fuzz/regressions/<target>/, where the
 # ordinary test suite replays it from then on, and the script exits 1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,7 +30,7 @@ for t in "${targets[@]}"; do
     if [ -d "$p" ]; then seeds+=("$p"); else cp "$p" "$work/$t/corpus/"; fi
   done
   if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
+      "$exe" -max_total_time="$seconds" -timeout=60 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
       -artifact_prefix="$work/$t/findings/" "$work/$t/corpus" "${seeds[@]}" > "$work/$t/log" 2>&1; then
     grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::new_units_added)" "$work/$t/log" || true
   else

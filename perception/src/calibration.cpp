@@ -18,7 +18,8 @@ namespace {
 
 [[noreturn]] void fail(const std::string& file, const std::string& field, const std::string& value,
                        const std::string& rule) {
-  throw CalibrationError(file + ": " + field + (value.empty() ? "" : " = " + value) + ": " + rule);
+  throw CalibrationError(file + ": " + printable(field) + (value.empty() ? "" : " = " + printable(value)) + ": " +
+                         printable(rule));
 }
 
 std::string list_str(const std::vector<double>& v) {
@@ -119,7 +120,33 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
   }
 }
 
+CameraModel parse_opencv_storage(const std::string& text, const std::string& file, int format);
+
+/// OpenCV's FileStorage asserts (cv::Exception) on shapes it does not expect, a top level
+/// that is not a mapping say: every such failure becomes the one-line CalibrationError.
 CameraModel parse_opencv(const std::string& text, const std::string& file, int format) {
+  // OpenCV 4.6's FileStorage parsers read C strings: a NUL or another control byte in
+  // the text can crash its XML parser (found by fuzz_calibration). Text calibrations
+  // never hold them, so they are refused before OpenCV sees the text.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f)
+      fail(file, "line " + std::to_string(line_at(text, i)), "",
+           "holds a control byte (" + printable(std::string(1, static_cast<char>(c))) + "): not a text calibration");
+  }
+  try {
+    return parse_opencv_storage(text, file, format);
+  } catch (const CalibrationError&) {
+    throw;
+  } catch (const cv::Exception& e) {
+    fail(file, "(file)", "", "not a readable OpenCV FileStorage calibration: " + e.err);
+  } catch (const std::exception&) {
+    // Its parser also lets standard exceptions through (a length it read as a string size).
+    fail(file, "(file)", "", "not a readable OpenCV FileStorage calibration");
+  }
+}
+
+CameraModel parse_opencv_storage(const std::string& text, const std::string& file, int format) {
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | format);
@@ -176,10 +203,13 @@ CameraModel parse_calibration(const std::string& text, const std::string& name) 
   if (const auto bad = invalid_utf8_offset(text))
     fail(name, "line " + std::to_string(line_at(text, *bad)), "", "not UTF-8 text (byte " + std::to_string(*bad) + ")");
   // OpenCV's writer starts YAML with the %YAML:1.0 directive and tags matrices
-  // opencv-matrix; its XML starts with the XML declaration and an <opencv_storage> root.
+  // opencv-matrix.
   const std::size_t start = text.find_first_not_of(" \t\r\n");
-  if (text.compare(start, 5, "<?xml") == 0 || text.compare(start, 16, "<opencv_storage>") == 0)
-    return parse_opencv(text, name, cv::FileStorage::FORMAT_XML);
+  // OpenCV 4.6's XML parser crashes on malformed input (a 15-byte "<?xml versioN=" is
+  // enough; fuzz_calibration found several), so XML is refused rather than handed to it.
+  if (text.compare(start, 1, "<") == 0)
+    fail(name, "(file)", "", "an XML calibration: OpenCV's XML reader is not safe on untrusted input; "
+                             "write it as YAML (cv::FileStorage with a .yaml name) or ROS camera_info");
   const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
   return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name);
 }

@@ -134,7 +134,7 @@ std::optional<DuplicateKey> find_duplicate_key(const YAML::Node& root) {
     }
     std::set<std::string> keys;
     for (const auto& kv : node) {
-      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : yaml_excerpt(kv.first);
+      const std::string key = kv.first.IsScalar() ? printable(kv.first.Scalar()) : yaml_excerpt(kv.first);
       const std::string child = path.empty() ? key : path + "." + key;
       if (!keys.insert(key).second) return DuplicateKey{child, kv.first.Mark().line + 1};
       stack.push_back({kv.second, child});

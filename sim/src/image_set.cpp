@@ -97,7 +97,9 @@ ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
   s.source_file = r.file();
   s.name = r.text(root, "", "name", s.name);
   const double seed = r.number(root, "", "seed", 1);
-  if (seed != std::floor(seed) || seed < 0) r.fail("seed", num_str(seed), "must be a non-negative integer");
+  // Seeds are integers a double holds exactly (up to 2^53), so they also convert safely.
+  if (seed != std::floor(seed) || seed < 0 || seed > 9007199254740992.0)
+    r.fail("seed", num_str(seed), "must be an integer 0 .. 2^53");
   s.seed = static_cast<std::uint64_t>(seed);
   s.target_radius = r.number(root, "", "target_radius", s.target_radius);
   if (!(s.target_radius > 0)) r.fail("target_radius", num_str(s.target_radius), "must be > 0 m");

@@ -104,7 +104,8 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
   s.samples = whole(r, root, "", "samples", 0, 1000000);
   if (s.seeds > 0 && s.samples > 0) r.fail("samples", num_str(s.samples), "give seeds or samples, not both");
   const double seed = r.number(root, "", "seed", 1);
-  if (!(seed >= 0 && seed == std::floor(seed))) r.fail("seed", num_str(seed), "must be a non-negative integer");
+  if (!(seed >= 0 && seed == std::floor(seed) && seed <= 9007199254740992.0))
+    r.fail("seed", num_str(seed), "must be an integer 0 .. 2^53");
   s.seed = static_cast<std::uint64_t>(seed);
   const std::string outputs = r.text(root, "", "outputs", "summary");
   if (outputs != "summary" && outputs != "all") r.fail("outputs", "'" + outputs + "'", "must be summary or all");

@@ -53,7 +53,9 @@ class Reader {
     throw InitialConditionError(message(key, value, rule));
   }
   std::string message(const std::string& key, const std::string& value, const std::string& rule) const {
-    return file_ + ": " + key + (value.empty() ? "" : " = " + value) + ": " + rule;
+    // Keys and values come from the file: a quoted key may hold a newline.
+    return file_ + ": " + perception::printable(key) + (value.empty() ? "" : " = " + perception::printable(value)) +
+           ": " + rule;
   }
 
   void require_map(const YAML::Node& n, const std::string& path) const {

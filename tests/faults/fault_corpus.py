@@ -497,6 +497,7 @@ def cases(source):
                         "  rows: 100000\n  cols: 100000\n  dt: d\n  data: [320, 0, 319.5]\n"),
         "opencv-garbage": "%YAML:1.0\n---\n: : :\n",
         "xml-garbage": "<?xml version=\"1.0\"?>\n<opencv_storage><image_width>abc",
+        "xml-crasher": "<?xml versioN=\n",
         "size-mismatch": ros.replace("image_width: 640", "image_width: 800"),
         "principal-outside": ros.replace("321.30000000000001", "1e300", 1),
         "principal-negative": ros.replace("321.30000000000001", "-40", 1),

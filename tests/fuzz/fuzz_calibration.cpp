@@ -1,5 +1,5 @@
 // Fuzz target: camera calibrations (perception::parse_calibration): ROS camera_info
-// YAML and OpenCV FileStorage YAML or XML, recognised from the content.
+// YAML and OpenCV FileStorage YAML, recognised from the content (XML is refused).
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -130,15 +130,18 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"OpenCvMissingMatrix", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n", {"camera_matrix", "missing"}}),
     [](const ::testing::TestParamInfo<Bad>& param_info) { return std::string(param_info.param.name); });
 
-TEST(Calibration, OpenCvXmlFileStorage) {
+// OpenCV 4.6's XML reader crashes on malformed text (tests/fuzz/regressions/calibration),
+// so an XML calibration is refused by name, even a well-formed one.
+TEST(Calibration, OpenCvXmlIsRefusedByName) {
   cv::FileStorage fs("calib.xml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_XML);
   fs << "image_width" << 800 << "image_height" << 600;
   fs << "camera_matrix" << cv::Mat(cv::Matx33d(500.5, 0, 401.0, 0, 499.5, 298.0, 0, 0, 1));
-  fs << "distortion_coefficients" << cv::Mat(cv::Matx<double, 5, 1>(0.1, -0.02, 0.0, 0.001, 0.0));
-  const CameraModel c = parse_calibration(fs.releaseAndGetString(), "cv.xml");
-  EXPECT_EQ(c.intrinsics.height, 600);
-  EXPECT_DOUBLE_EQ(c.intrinsics.fy, 499.5);
-  EXPECT_DOUBLE_EQ(c.distortion.k2, -0.02);
+  try {
+    parse_calibration(fs.releaseAndGetString(), "cv.xml");
+    FAIL() << "accepted";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("cv.xml: (file): an XML calibration"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Calibration, MissingFile) {
