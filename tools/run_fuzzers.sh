@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target of build-fuzz/ (tools/setup.sh --fuzz) for a bounded time.
-# Usage: tools/run_fuzzers.sh [SECONDS_EACH (default 60)] [TARGET ...]
+# Usage: tools/run_fuzzers.sh [SECONDS_EACH (default 60) | ci] [TARGET ...]
+# `ci`: a fixed mutation seed and a fixed number of inputs per target (about a minute
+# each here, at most 120 s), so CI replays exactly the fuzzing that passed before a
+# push; a time budget explores further but differently each time.
 # Each target starts from its seed corpus and its saved findings (tests/fuzz/). A finding
 # (a crash, a sanitizer report, a message that does not name the file, an input slower
 # than 60 s or over 2 GiB) is copied to tests/fuzz/regressions/<target>/, where the
@@ -9,6 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
+declare -A ci_runs=([scenario]=40000 [image_set_spec]=40000 [labels]=60000 [calibration]=250000 [telemetry]=300000)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then targets=(scenario image_set_spec labels calibration telemetry); fi
 
@@ -22,15 +26,17 @@ for t in "${targets[@]}"; do
   existing=()
   for p in "${inputs[@]}"; do [ -e "$p" ] && existing+=("$p"); done
   mkdir -p "$work/$t/corpus" "$work/$t/findings"
-  echo "== fuzz_$t for ${seconds} s (seeds: ${existing[*]})"
+  echo "== fuzz_$t for ${seconds}$([ "$seconds" = ci ] && echo " (seed 1, ${ci_runs[$t]} inputs)" || echo " s") (seeds: ${existing[*]})"
   # Inputs from a folder or files go in as seeds; libFuzzer reads files given in a
   # folder only, so single files are copied into the working corpus.
   seeds=()
   for p in "${existing[@]}"; do
     if [ -d "$p" ]; then seeds+=("$p"); else cp "$p" "$work/$t/corpus/"; fi
   done
+  budget=(-max_total_time="$seconds")
+  if [ "$seconds" = ci ]; then budget=(-seed=1 -runs="${ci_runs[$t]}" -max_total_time=120); fi
   if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      "$exe" -max_total_time="$seconds" -timeout=60 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
+      "$exe" "${budget[@]}" -timeout=60 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
       -artifact_prefix="$work/$t/findings/" "$work/$t/corpus" "${seeds[@]}" > "$work/$t/log" 2>&1; then
     grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::new_units_added)" "$work/$t/log" || true
   else
