@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 namespace enclose::tools {
@@ -36,6 +37,17 @@ void run_plot_script(const std::string& script_name, const char* override_env, c
 void write_text(const std::filesystem::path& path, const std::string& text);
 
 /// Creates `dir` (its parent must exist); throws std::runtime_error with a one-line message.
+/// Runs `parse` (a value parser that throws std::invalid_argument naming the value and the
+/// rule) and puts the option or field it came from in front of its message.
+template <typename Parse>
+auto parse_for(const std::string& option, Parse&& parse) {
+  try {
+    return parse();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(option + ": " + e.what());
+  }
+}
+
 /// Where the data the CLI defaults to lives (scenarios, sample footage, plotting
 /// scripts): PREFIX/share/enclose when installed, else the source tree; ENCLOSE_DATA_DIR
 /// overrides.

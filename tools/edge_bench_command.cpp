@@ -58,11 +58,7 @@ Command add_edge_bench_command(CLI::App& app) {
     sim::EdgeBenchOptions options;
     options.methods.clear();
     for (const std::string& m : opt->methods) {
-      try {
-        options.methods.push_back(perception::parse_edge_method(m));
-      } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(std::string("--methods: ") + e.what());
-      }
+      options.methods.push_back(parse_for("--methods", [&] { return perception::parse_edge_method(m); }));
     }
     if (opt->seed == "tags") options.seed = sim::EdgeBenchSeed::tags;
     else if (opt->seed == "truth") options.seed = sim::EdgeBenchSeed::truth;

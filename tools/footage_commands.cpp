@@ -228,17 +228,9 @@ Command add_replay_command(CLI::App& app) {
     target.tag_size = opt->tag_size;
     target.tag_center_height = opt->tag_height;
     if (!opt->target_tags.empty()) target.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
-    try {
-      perception::validate(target);
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string("target: ") + e.what());
-    }
+    parse_for("target", [&] { perception::validate(target); });
     perception::PerceptionOptions po;
-    try {
-      po.edges.method = perception::parse_edge_method(opt->method);
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string("--method: ") + e.what());
-    }
+    po.edges.method = parse_for("--method", [&] { return perception::parse_edge_method(opt->method); });
     std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
     const std::optional<std::size_t> announced = source->frame_count();
     const perception::Intrinsics& K = camera.intrinsics;
@@ -378,7 +370,7 @@ Command add_replay_command(CLI::App& app) {
       for (double x : d) var += (x - mean) * (x - mean);
       return std::sqrt(var / (d.size() - 1));
     };
-    const nlohmann::json summary{
+    nlohmann::json summary{
         {"footage", opt->footage},
         {"calibration", opt->calib},
         {"frames", frames},
@@ -392,19 +384,18 @@ Command add_replay_command(CLI::App& app) {
         {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
         {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
         {"interrupted", stop.requested()}};
-    nlohmann::json summary_out = summary;
     // A container that announces more frames than it yields was cut short (a copy
     // interrupted, a recorder that died): said in the summary and on stderr.
     const bool truncated = !stop.requested() && announced && frames < *announced;
-    summary_out["frames_announced"] = announced ? nlohmann::json(*announced) : nlohmann::json();
-    summary_out["warnings"] = nlohmann::json::array();
+    summary["frames_announced"] = announced ? nlohmann::json(*announced) : nlohmann::json();
+    summary["warnings"] = nlohmann::json::array();
     if (truncated) {
       const std::string w = opt->footage + ": read " + std::to_string(frames) + " of the " + std::to_string(*announced) +
                             " frames the file announces: truncated?";
-      summary_out["warnings"].push_back(w);
+      summary["warnings"].push_back(w);
       std::cerr << "enclose: warning: " << w << "\n";
     }
-    write_text(out / "summary.json", sim::json_text(summary_out));
+    write_text(out / "summary.json", sim::json_text(summary));
     std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
               << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
               << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"

@@ -80,16 +80,11 @@ Command add_render_command(CLI::App& app) {
     sim::ScenarioOverrides ov;
     if (opt->time > 0) ov.duration = opt->time;
     sim::Model model = sim::load_scenario(opt->scenario, ov);
-    try {
-      if (!opt->antialiasing.empty()) model.vision.renderer.antialiasing = render::parse_antialiasing(opt->antialiasing);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(std::string("--antialiasing: ") + e.what());
-    }
-    try {
-      if (!opt->backend.empty()) model.vision.renderer.backend = render::parse_backend(opt->backend);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(std::string("--backend: ") + e.what());
-    }
+    if (!opt->antialiasing.empty())
+      model.vision.renderer.antialiasing =
+          parse_for("--antialiasing", [&] { return render::parse_antialiasing(opt->antialiasing); });
+    if (!opt->backend.empty())
+      model.vision.renderer.backend = parse_for("--backend", [&] { return render::parse_backend(opt->backend); });
     if (opt->robot >= model.n())
       throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 0.." +
                                std::to_string(model.n() - 1));
