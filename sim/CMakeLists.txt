@@ -7,6 +7,8 @@ find_package(Threads REQUIRED)  # the vision loop's perception worker
 add_library(enclose_sim_core
   src/model.cpp
   src/dynamics.cpp
+  src/measurement_source.cpp
+  src/laws.cpp
   src/simulator.cpp
   src/formation.cpp
   src/metrics.cpp
@@ -24,7 +26,8 @@ target_compile_features(enclose_sim_core PUBLIC cxx_std_17)
 # rendered footage.
 add_library(enclose_sim_vision
   src/vision_source.cpp
-  src/rendered_footage.cpp)
+  src/rendered_footage.cpp
+  src/replay.cpp)
 add_library(enclose::sim_vision ALIAS enclose_sim_vision)
 target_link_libraries(enclose_sim_vision
   PUBLIC enclose::sim_core enclose::render

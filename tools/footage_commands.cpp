@@ -23,6 +23,7 @@
 #include "enclose/perception/image_io.hpp"
 #include "enclose/perception/input_checks.hpp"
 #include "enclose/sim/rendered_footage.hpp"
+#include "enclose/sim/replay.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -47,71 +48,61 @@ cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
   return out;
 }
 
-/// A measurements.csv of another robot (its phi by time), for the neighbour's bearing.
-struct BearingTrack {
-  std::vector<double> t, phi;
-  bool at(double time, double* out) const {
-    if (t.empty() || time < t.front() - 0.1 || time > t.back() + 0.1) return false;
-    const auto hi = std::lower_bound(t.begin(), t.end(), time);
-    if (hi == t.begin()) { *out = phi.front(); return true; }
-    if (hi == t.end()) { *out = phi.back(); return true; }
-    const std::size_t k = hi - t.begin();
-    const double f = (time - t[k - 1]) / (t[k] - t[k - 1]);
-    *out = perception::interpolate_angle(phi[k - 1], phi[k], f);
-    return true;
+/// replay's files: measurements.csv, commands.csv (with a controller), annotated.mp4.
+class ReplayFiles final : public sim::ReplaySink {
+ public:
+  ReplayFiles(const fs::path& out, bool controller, bool video, double video_fps, cv::Size size)
+      : measurements_(out / "measurements.csv", 10) {
+    measurements_.stream()
+        << "time,phi,beta,valid,status,tracked,quality,sigma_phi,sigma_beta,left_u0,left_slope,left_v_ref,right_u0,"
+           "right_slope,right_v_ref,tags\n";
+    measurements_.flush();
+    if (controller) {
+      commands_ = std::make_unique<RowFile>(out / "commands.csv", 10);
+      commands_->stream() << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
+      commands_->flush();
+    }
+    if (video) video_ = open_mp4_writer(out / "annotated.mp4", video_fps, size);
+    video_path_ = out / "annotated.mp4";
   }
-};
 
-BearingTrack read_bearing_track(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the neighbour's measurements");
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream hs(line);
-  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
-  const auto col = [&](const char* name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw std::runtime_error(path + ":1: " + name + ": missing column (a measurements.csv of enclose replay)");
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  const std::size_t ct = col("time"), cp = col("phi"), cv = col("valid");
-  BearingTrack track;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
-    if (cells.size() <= std::max({ct, cp, cv})) throw std::runtime_error(path + ":" + std::to_string(line_no) + ": too few columns");
-    if (cells[cv] != "1") continue;
-    auto number = [&](std::size_t column, const char* name) {
-      const std::optional<double> v = perception::parse_finite_number(cells[column]);
-      if (!v)
-        throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + name + " = '" + cells[column] +
-                                 "': not a finite number");
-      return *v;
-    };
-    const double t = number(ct, "time");
-    if (!track.t.empty() && !(t > track.t.back()))
-      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": time: must increase");
-    track.t.push_back(t);
-    track.phi.push_back(number(cp, "phi"));
+  void frame(const perception::Frame& frame, const perception::Measurement& m,
+             const sim::OpenLoopCommand* command) override {
+    std::string tags;
+    for (const perception::TagDetection& t : m.tags) tags += (tags.empty() ? "" : " ") + std::to_string(t.id);
+    measurements_.stream() << m.time << "," << m.phi << "," << m.beta << "," << m.valid << ","
+                           << perception::to_string(m.status) << "," << m.tracked << "," << m.quality << ","
+                           << m.sigma_phi << "," << m.sigma_beta << "," << m.left.u0 << "," << m.left.slope << ","
+                           << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref
+                           << "," << tags << "\n";
+    if (command) {
+      const sim::OpenLoopCommand& c = *command;
+      commands_->stream() << m.time << "," << c.valid << "," << c.v << "," << c.w << "," << c.vhat << "," << c.e_beta
+                          << "," << c.e_alpha << "," << c.phi_next << "\n";
+    }
+    if (video_.isOpened()) video_.write(annotate(frame.image, m));
+    if (++frames_ % 30 == 0) flush();
   }
-  return track;
-}
 
-/// The true bearings of every robot over a scenario run with ideal measurements.
-struct ScenarioBearings : sim::Observer {
-  std::vector<double> t;
-  std::vector<std::vector<double>> phi;
-  void observe(const sim::Model&, const sim::Snapshot& snap) override {
-    if (!snap.is_output) return;
-    t.push_back(snap.t);
-    std::vector<double> p;
-    for (const sim::Measurement& m : snap.truth) p.push_back(m.phi);
-    phi.push_back(p);
+  /// Everything on disk; the video closed and checked (removed when incomplete).
+  void finish() {
+    if (video_.isOpened()) {
+      video_.release();
+      check_video_written(video_path_, frames_);
+    }
+    flush();
   }
+
+ private:
+  void flush() {
+    measurements_.flush();
+    if (commands_) commands_->flush();
+  }
+  RowFile measurements_;
+  std::unique_ptr<RowFile> commands_;
+  cv::VideoWriter video_;
+  fs::path video_path_;
+  std::size_t frames_ = 0;
 };
 
 }  // namespace
@@ -221,46 +212,32 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
   cmd->add_option("--neighbour", opt->neighbour, "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
-    perception::CameraModel camera = perception::load_calibration(opt->calib);
-    perception::TargetSpec target;
+    sim::ReplayOptions options;
+    options.camera = perception::load_calibration(opt->calib);
+    perception::TargetSpec& target = options.target;
     target.radius = opt->target_radius;
     target.height = opt->target_height;
     target.tag_size = opt->tag_size;
     target.tag_center_height = opt->tag_height;
     if (!opt->target_tags.empty()) target.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
     parse_for("target", [&] { perception::validate(target); });
-    perception::PerceptionOptions po;
-    po.edges.method = parse_for("--method", [&] { return perception::parse_edge_method(opt->method); });
+    options.perception.edges.method = parse_for("--method", [&] { return perception::parse_edge_method(opt->method); });
     std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
-    const std::optional<std::size_t> announced = source->frame_count();
-    const perception::Intrinsics& K = camera.intrinsics;
+    const perception::Intrinsics& K = options.camera.intrinsics;
     if (source->size() != cv::Size(K.width, K.height))
       throw std::runtime_error(opt->calib + ": image size " + std::to_string(K.width) + "x" + std::to_string(K.height) +
                                " differs from the footage's " + std::to_string(source->size().width) + "x" +
                                std::to_string(source->size().height) + " (" + opt->footage + ")");
-    perception::Telemetry telemetry;
-    if (!opt->telemetry.empty()) {
-      telemetry = perception::load_telemetry(opt->telemetry);
-      source = std::make_unique<perception::WithTelemetry>(std::move(source), telemetry);
-    }
+    if (!opt->telemetry.empty())
+      source = std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
     // The controller, open loop: robot I's law on these measurements.
-    std::optional<sim::Model> model;
-    BearingTrack neighbour;
-    ScenarioBearings scenario_bearings;
     if (!opt->controller.empty()) {
-      model = sim::load_scenario(opt->controller);
-      if (opt->robot < 1 || opt->robot > model->n())
+      sim::OpenLoopController c{sim::load_scenario(opt->controller), opt->robot, std::nullopt};
+      if (opt->robot < 1 || opt->robot > c.scenario.n())
         throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +
-                                 std::to_string(model->n()));
-      if (!opt->neighbour.empty()) {
-        neighbour = read_bearing_track(opt->neighbour);
-      } else {
-        sim::Model ideal = *model;
-        ideal.measurement = sim::MeasurementKind::ideal;
-        ideal.integrator.output_rate = 100;
-        sim::IdealMeasurementSource src(ideal);
-        sim::simulate(ideal, src, scenario_bearings);
-      }
+                                 std::to_string(c.scenario.n()));
+      if (!opt->neighbour.empty()) c.neighbour = sim::read_bearing_track(opt->neighbour);
+      options.controller = std::move(c);
     } else if (opt->robot != 0 || !opt->neighbour.empty()) {
       throw std::runtime_error("--robot and --neighbour go with --controller");
     }
@@ -271,138 +248,32 @@ Command add_replay_command(CLI::App& app) {
     // commands.csv of an earlier replay with --controller must not survive one without.
     const FolderLock lock(out, "enclose replay");
     clear_outputs(out, {"measurements.csv", "commands.csv", "summary.json", "annotated.mp4"});
-    RowFile measurements(out / "measurements.csv", 10);
-    std::ostream& csv = measurements.stream();
-    csv << "time,phi,beta,valid,status,tracked,quality,sigma_phi,sigma_beta,left_u0,left_slope,left_v_ref,right_u0,"
-           "right_slope,right_v_ref,tags\n";
-    measurements.flush();
-    std::unique_ptr<RowFile> command_file;
-    if (model) {
-      command_file = std::make_unique<RowFile>(out / "commands.csv", 10);
-      command_file->stream() << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
-      command_file->flush();
-    }
-    cv::VideoWriter video;
-    const double video_fps = opt->fps > 0 ? opt->fps : 30.0;
-    if (!opt->no_video) video = open_mp4_writer(out / "annotated.mp4", video_fps, source->size());
-
-    perception::TargetPerception perceive(camera, target, po);
+    ReplayFiles files(out, options.controller.has_value(), !opt->no_video, opt->fps > 0 ? opt->fps : 30.0,
+                      source->size());
     const StopSignals stop;
-    std::size_t frames = 0, valid = 0, tracked = 0;
-    double perceive_s = 0, decode_s = 0, vhat = model ? model->robots[opt->robot - 1].vhat0 : 0.0, last_t = 0;
-    std::vector<double> dphi, dbeta;
-    std::optional<perception::Measurement> last_valid;
-    perception::Frame frame;
-    for (;;) {
-      if (stop.requested()) break;
-      const auto t0 = std::chrono::steady_clock::now();
-      if (!source->next(frame)) break;
-      const auto t1 = std::chrono::steady_clock::now();
-      const perception::Measurement m = perceive.process(frame);
-      const auto t2 = std::chrono::steady_clock::now();
-      decode_s += std::chrono::duration<double>(t1 - t0).count();
-      perceive_s += std::chrono::duration<double>(t2 - t1).count();
-      ++frames;
-      valid += m.valid;
-      tracked += m.valid && m.tracked;
-      if (m.valid) {
-        if (last_valid) {
-          dphi.push_back(std::remainder(m.phi - last_valid->phi, 2 * M_PI));
-          dbeta.push_back(m.beta - last_valid->beta);
-        }
-        last_valid = m;
-      } else {
-        last_valid.reset();
-      }
-      std::string tags;
-      for (const perception::TagDetection& t : m.tags) tags += (tags.empty() ? "" : " ") + std::to_string(t.id);
-      csv << m.time << "," << m.phi << "," << m.beta << "," << m.valid << "," << perception::to_string(m.status) << ","
-          << m.tracked << "," << m.quality << "," << m.sigma_phi << "," << m.sigma_beta << "," << m.left.u0 << ","
-          << m.left.slope << "," << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref
-          << "," << tags << "\n";
-      if (model) {
-        const sim::RobotSpec& r = model->robots[opt->robot - 1];
-        control::LawInput in;
-        in.t = m.time;
-        in.phi = m.phi;
-        in.beta = m.beta;
-        in.heading = frame.pose.heading;  // from the telemetry (0 without it)
-        in.vhat = vhat;
-        bool have_next = true;
-        if (r.law.role == control::Role::follower) {
-          if (!opt->neighbour.empty()) {
-            have_next = neighbour.at(m.time, &in.phi_next);
-          } else {
-            const auto& bt = scenario_bearings.t;
-            const std::size_t k = std::min<std::size_t>(
-                bt.size() - 1, static_cast<std::size_t>(std::lower_bound(bt.begin(), bt.end(), m.time) - bt.begin()));
-            in.phi_next = scenario_bearings.phi[k][opt->robot];
-          }
-        }
-        const bool ok = m.valid && have_next;
-        control::LawOutput law;
-        if (ok) {
-          law = control::enclosing_law(r.law, in);
-          vhat += law.vhat_dot * std::max(0.0, m.time - last_t);
-        }
-        command_file->stream() << m.time << "," << ok << "," << (ok ? law.v : 0.0) << "," << (ok ? law.w : 0.0) << ","
-                               << vhat << "," << (ok ? law.e_radial : NAN) << "," << (ok ? law.e_alpha : NAN) << ","
-                               << in.phi_next << "\n";
-        last_t = m.time;
-      }
-      if (video.isOpened()) video.write(annotate(frame.image, m));
-      if (frames % 30 == 0) {
-        measurements.flush();
-        if (command_file) command_file->flush();
-      }
-    }
-    if (video.isOpened()) {
-      video.release();
-      check_video_written(out / "annotated.mp4", frames);
-    }
-    measurements.flush();
-    if (command_file) command_file->flush();
-    auto jitter = [](const std::vector<double>& d) {
-      if (d.size() < 2) return 0.0;
-      double mean = 0, var = 0;
-      for (double x : d) mean += x;
-      mean /= d.size();
-      for (double x : d) var += (x - mean) * (x - mean);
-      return std::sqrt(var / (d.size() - 1));
-    };
-    nlohmann::json summary{
-        {"footage", opt->footage},
-        {"calibration", opt->calib},
-        {"frames", frames},
-        {"valid", valid},
-        {"detection_rate", frames ? static_cast<double>(valid) / frames : 0.0},
-        {"tracked_without_tags", tracked},
-        {"jitter_phi_rad", jitter(dphi)},
-        {"jitter_beta_rad", jitter(dbeta)},
-        {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
-        {"ms_per_frame_decode", frames ? 1e3 * decode_s / frames : 0.0},
-        {"ms_per_frame_perception", frames ? 1e3 * perceive_s / frames : 0.0},
-        {"frames_per_second_decode_and_perceive", decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0},
-        {"interrupted", stop.requested()}};
-    // A container that announces more frames than it yields was cut short (a copy
-    // interrupted, a recorder that died): said in the summary and on stderr.
-    const bool truncated = !stop.requested() && announced && frames < *announced;
-    summary["frames_announced"] = announced ? nlohmann::json(*announced) : nlohmann::json();
+    options.stop = stop.flag();
+    sim::ReplaySummary result = sim::replay_footage(*source, options, files);
+    files.finish();
+    result.interrupted |= stop.requested();  // a signal during the last frame
+
+    nlohmann::json summary{{"footage", opt->footage}, {"calibration", opt->calib}};
+    summary.update(result.to_json());
     summary["warnings"] = nlohmann::json::array();
-    if (truncated) {
-      const std::string w = opt->footage + ": read " + std::to_string(frames) + " of the " + std::to_string(*announced) +
-                            " frames the file announces: truncated?";
+    if (result.truncated()) {
+      const std::string w = opt->footage + ": read " + std::to_string(result.frames) + " of the " +
+                            std::to_string(*result.frames_announced) + " frames the file announces: truncated?";
       summary["warnings"].push_back(w);
       std::cerr << "enclose: warning: " << w << "\n";
     }
     write_text(out / "summary.json", sim::json_text(summary));
-    std::cout << "replayed " << frames << " frames: " << valid << " valid (" << std::fixed << std::setprecision(1)
-              << 100.0 * valid / std::max<std::size_t>(1, frames) << "%), " << std::setprecision(3)
-              << (decode_s + perceive_s > 0 ? frames / (decode_s + perceive_s) : 0.0) << " frames/s decode + perceive\n"
-              << "wrote " << out.string() << "/{measurements.csv, summary.json" << (model ? ", commands.csv" : "")
-              << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
+    const double busy = result.decode_s + result.perception_s;
+    std::cout << "replayed " << result.frames << " frames: " << result.valid << " valid (" << std::fixed
+              << std::setprecision(1) << 100.0 * result.valid / std::max<std::size_t>(1, result.frames) << "%), "
+              << std::setprecision(3) << (busy > 0 ? result.frames / busy : 0.0) << " frames/s decode + perceive\n"
+              << "wrote " << out.string() << "/{measurements.csv, summary.json"
+              << (options.controller ? ", commands.csv" : "") << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
     if (stop.requested()) return stop.exit_code();
-    return truncated && opt->strict ? 3 : 0;
+    return result.truncated() && opt->strict ? 3 : 0;
   };
 }
 

@@ -246,7 +246,7 @@ Command add_run_command(CLI::App& app) {
     progress.reset();
     for (RowFile* f : row_files) f->flush();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-    if (vision) summary["vision"] = sim::vision_summary_json(*vision, info.wall_time_s);
+    if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
     write_text(out / "summary.json", sim::json_text(summary));
     if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {

@@ -9,6 +9,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "enclose/sim/dynamics.hpp"
+
 namespace enclose::tools {
 namespace {
 
@@ -73,7 +75,7 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     const Eigen::Vector3d& pose = snap.pose[i];
     const Eigen::Vector2d p_s = sim::sensor_point(pose, model.sensor_offset);
     // The camera's field of view, 3 m long.
-    const double yaw = pose.z() + source_.pan()[i];
+    const double yaw = pose.z() + source_.last_pan()[i];
     for (double side : {-0.5, 0.5}) {
       const Eigen::Vector2d far = p_s + 3.0 * Eigen::Vector2d(std::cos(yaw + side * hfov), std::sin(yaw + side * hfov));
       cv::line(img, px(p_s), px(far), robot_color(i), 1, cv::LINE_AA);

@@ -1,4 +1,5 @@
 #include "enclose/perception/target.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -22,7 +23,6 @@ void require(bool ok, const std::string& field, double value, const std::string&
   if (!ok) throw std::invalid_argument(field + " = " + str(value) + ": " + rule);
 }
 
-double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 /// The first pass searches this wide around a tag-based prediction, whose range
 /// error is a few percent; the second pass re-searches around the first line.
@@ -136,14 +136,6 @@ TargetPerception::TargetPerception(CameraModel camera, TargetSpec target, Percep
   validate(options_);
 }
 
-void TargetPerception::reset() {
-  track_.reset();
-  frames_since_tags_ = 0;
-  lost_frames_ = 0;
-  has_velocity_ = false;
-  retry_full_frame_ = false;
-}
-
 std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::vector<TagDetection>& tags,
                                                                    const Eigen::Matrix3d& R_WC) const {
   const Intrinsics& K = camera_.intrinsics;
@@ -232,11 +224,11 @@ Measurement TargetPerception::process(const Frame& frame) {
   Measurement m;
   m.time = frame.time;
   // What a frame that turns out to need the whole image must leave as it found it.
-  const std::int64_t frames_since_tags_before = frames_since_tags_;
-  const bool retry_full_frame_before = retry_full_frame_;
+  const std::int64_t frames_since_tags_before = state_.frames_since_tags;
+  const bool retry_full_frame_before = state_.retry_full_frame;
   auto needs_full_frame = [&] {
-    frames_since_tags_ = frames_since_tags_before;
-    retry_full_frame_ = retry_full_frame_before;
+    state_.frames_since_tags = frames_since_tags_before;
+    state_.retry_full_frame = retry_full_frame_before;
     Measurement none;
     none.time = frame.time;
     none.needs_full_frame = true;
@@ -249,16 +241,16 @@ Measurement TargetPerception::process(const Frame& frame) {
   // target's region now and then to confirm.
   std::optional<TargetGeometry> geometry;
   const bool run_tags = tags_due_next();
-  frames_since_tags_ = run_tags ? 0 : frames_since_tags_ + 1;
+  state_.frames_since_tags = run_tags ? 0 : state_.frames_since_tags + 1;
   if (run_tags) {
     const cv::Rect roi = tags_on_whole_frame() ? cv::Rect() : predicted_region(R_WC, *predicted);
     if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
       return needs_full_frame();
-    retry_full_frame_ = false;
+    state_.retry_full_frame = false;
     m.tags = detector_.detect(gray, roi);
     m.tags_searched = true;
     geometry = geometry_from_tags(m.tags, R_WC);
-    if (!geometry && track_) {
+    if (!geometry && state_.track) {
       // Another object's tag in the middle of the tracked silhouette at the
       // target's range: the track has slid onto a look-alike robot.
       EdgeSearch l, r;
@@ -270,7 +262,7 @@ Measurement TargetPerception::process(const Frame& frame) {
           const double ul = l.u0 + l.slope * (v - l.v_ref), ur = r.u0 + r.slope * (v - r.v_ref);
           const double tag_px = (t.corners_px[3] - t.corners_px[0]).norm();
           if (u > ul + 0.2 * (ur - ul) && u < ur - 0.2 * (ur - ul) && tag_px > 0.7 * expected_tag_px) {
-            track_.reset();
+            state_.track.reset();
             m.status = MeasurementStatus::wrong_identity;
             return m;
           }
@@ -279,7 +271,7 @@ Measurement TargetPerception::process(const Frame& frame) {
     }
   }
   if (!geometry) {
-    if (!track_) {
+    if (!state_.track) {
       m.status = MeasurementStatus::no_target_tag;
       return m;
     }
@@ -293,38 +285,38 @@ Measurement TargetPerception::process(const Frame& frame) {
     const double rho = target_.radius / std::sin(m.beta);
     next.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
     // Relative velocity from consecutive measurements, lightly smoothed.
-    const double dt = frame.time - track_time_;
-    if (track_ && lost_frames_ == 0 && dt > 0 && dt <= kMaxPredictionS) {
-      const Eigen::Vector2d velocity = (next.axis_xy - track_->axis_xy) / dt;
-      track_velocity_ = has_velocity_ ? 0.5 * (track_velocity_ + velocity) : velocity;
-      has_velocity_ = true;
+    const double dt = frame.time - state_.track_time;
+    if (state_.track && state_.lost_frames == 0 && dt > 0 && dt <= kMaxPredictionS) {
+      const Eigen::Vector2d velocity = (next.axis_xy - state_.track->axis_xy) / dt;
+      state_.track_velocity = state_.has_velocity ? 0.5 * (state_.track_velocity + velocity) : velocity;
+      state_.has_velocity = true;
     } else {
-      has_velocity_ = false;
+      state_.has_velocity = false;
     }
-    track_ = next;
-    track_time_ = frame.time;
-    lost_frames_ = 0;
-  } else if (track_ && ++lost_frames_ > kMaxLostFrames) {
-    track_.reset();
-    has_velocity_ = false;
-  } else if (!track_ && !m.tracked) {
+    state_.track = next;
+    state_.track_time = frame.time;
+    state_.lost_frames = 0;
+  } else if (state_.track && ++state_.lost_frames > kMaxLostFrames) {
+    state_.track.reset();
+    state_.has_velocity = false;
+  } else if (!state_.track && !m.tracked) {
     // Acquired from tags but not measured: follow the tag-based geometry next time.
-    track_ = *geometry;
-    track_time_ = frame.time;
-    has_velocity_ = false;
-    lost_frames_ = 0;
+    state_.track = *geometry;
+    state_.track_time = frame.time;
+    state_.has_velocity = false;
+    state_.lost_frames = 0;
   }
   // A tracked frame that failed: look for the tags on the whole next frame.
-  if (!m.valid && m.tracked) retry_full_frame_ = true;
+  if (!m.valid && m.tracked) state_.retry_full_frame = true;
   return m;
 }
 
 std::optional<TargetGeometry> TargetPerception::predicted_track(double time) const {
   // A robot driving at 2 m/s past a target 2.5 m away shifts its edges by several
   // pixels a frame.
-  std::optional<TargetGeometry> predicted = track_;
-  if (predicted && has_velocity_ && time > track_time_ && time - track_time_ <= kMaxPredictionS)
-    predicted->axis_xy += track_velocity_ * (time - track_time_);
+  std::optional<TargetGeometry> predicted = state_.track;
+  if (predicted && state_.has_velocity && time > state_.track_time && time - state_.track_time <= kMaxPredictionS)
+    predicted->axis_xy += state_.track_velocity * (time - state_.track_time);
   return predicted;
 }
 
@@ -464,9 +456,9 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
 
   m.g_left = edge_azimuth(camera_, R_WC, m.left);
   m.g_right = edge_azimuth(camera_, R_WC, m.right);
-  const double half_diff = 0.5 * wrap(m.g_left - m.g_right);
+  const double half_diff = 0.5 * wrap_pi(m.g_left - m.g_right);
   m.beta = half_diff;
-  m.phi = wrap(m.g_right + half_diff);
+  m.phi = wrap_pi(m.g_right + half_diff);
   if (!(m.beta > 0)) {
     m.status = MeasurementStatus::target_lost;
     return m;
@@ -475,7 +467,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
   auto sigma_g = [&](const EdgeLine& l) {
     EdgeLine shifted = l;
     shifted.u0 += 1.0;
-    return std::abs(wrap(edge_azimuth(camera_, R_WC, shifted) - edge_azimuth(camera_, R_WC, l))) * l.sigma_u_px;
+    return std::abs(wrap_pi(edge_azimuth(camera_, R_WC, shifted) - edge_azimuth(camera_, R_WC, l))) * l.sigma_u_px;
   };
   const double sl = sigma_g(m.left), sr = sigma_g(m.right);
   m.sigma_phi = m.sigma_beta = 0.5 * std::hypot(sl, sr);

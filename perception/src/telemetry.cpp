@@ -1,4 +1,5 @@
 #include "enclose/perception/telemetry.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include "enclose/perception/input_checks.hpp"
 
@@ -30,7 +31,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 }  // namespace
 
-double interpolate_angle(double a, double b, double f) { return a + f * std::remainder(b - a, 2 * M_PI); }
+double interpolate_angle(double a, double b, double f) { return a + f * wrap_pi(b - a); }
 
 TelemetrySample Telemetry::at(double time, bool* inside) const {
   if (samples.empty()) {

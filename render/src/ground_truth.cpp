@@ -1,4 +1,5 @@
 #include "enclose/render/ground_truth.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -128,7 +129,7 @@ GroundTruth compute_ground_truth(const Scene& scene) {
   g.target_present = true;
   const Tangents tan = tangent_points(target.center_W, target.radius, eye.head<2>());
   g.phi_W = tan.phi;
-  g.phi_C = std::remainder(tan.phi - g.camera_yaw, 2 * M_PI);
+  g.phi_C = perception::wrap_pi(tan.phi - g.camera_yaw);
   g.beta = tan.beta;
   g.rho = tan.distance;
   const Eigen::Vector3d mid(0.5 * (tan.left.x() + tan.right.x()), 0.5 * (tan.left.y() + tan.right.y()), eye.z());

@@ -1,4 +1,5 @@
 #include "render_target.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -238,7 +239,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
       for (int i = 0; i <= kSamples; ++i) {
         const double a = centre - half_azimuth + 2 * half_azimuth * i / kSamples;
         // Only the front arc (and a little past its ends, where fringe pixels look).
-        if (std::abs(std::remainder(a - psi, 2 * M_PI)) > visible + 0.1) continue;
+        if (std::abs(perception::wrap_pi(a - psi)) > visible + 0.1) continue;
         for (double z : {z0, 0.5 * (z0 + z1), z1}) {
           Eigen::Vector2d w;
           if (!window(a, z, w)) return whole;

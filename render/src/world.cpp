@@ -1,4 +1,5 @@
 #include "enclose/render/world.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include <cmath>
 
@@ -22,7 +23,7 @@ std::vector<int> robot_tag_ids(const RobotAppearance& look, int robot) {
 double pan_towards_target(const World& w, int robot) {
   const Eigen::Vector2d to = w.target_center_W - sensor_point(w, robot);
   const double pan = std::atan2(to.y(), to.x()) - w.robot_poses.at(static_cast<std::size_t>(robot)).z();
-  return std::remainder(pan, 2 * M_PI);
+  return perception::wrap_pi(pan);
 }
 
 Scene camera_view(const World& w, int robot, const CameraMount& mount, double pan_rad) {

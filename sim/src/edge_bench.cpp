@@ -1,4 +1,5 @@
 #include "enclose/sim/edge_bench.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -144,7 +145,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
           if (!im.target_present) {
             r.false_detection = true;
           } else {
-            r.error_phi = std::remainder(m.phi - im.phi_W, 2 * M_PI);
+            r.error_phi = perception::wrap_pi(m.phi - im.phi_W);
             r.error_beta = m.beta - im.beta;
             r.sigma_beta = m.sigma_beta;
             // Locked onto something else: off by more than half the target's width.

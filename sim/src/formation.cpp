@@ -17,7 +17,7 @@ ConstrainedError constrained(double value, const Bounds& b, const control::Funne
 }
 }  // namespace
 
-FormationErrors formation_errors(const Model& model, double t, const std::vector<Measurement>& truth) {
+FormationErrors formation_errors(const Model& model, double t, const std::vector<BearingMeasurement>& truth) {
   const int n = model.n();
   const bool bearing = model.variant == control::Variant::bearing;
   FormationErrors f;

@@ -1,6 +1,8 @@
 #include <cmath>
 
 #include "enclose/sim/model.hpp"
+
+#include "enclose/sim/measurement_source.hpp"
 #include "enclose/sim/state.hpp"
 
 namespace enclose::sim {
@@ -98,6 +100,12 @@ State State::initial(const Model& model) {
     s.vhat.push_back(r.vhat0);
   }
   s.events.assign(model.robots.size(), EventCounts{});
+  return s;
+}
+
+State State::initial(const Model& model, const MeasurementSource& source) {
+  State s = initial(model);
+  s.source = SourceStateCopy(source.initial_state(model));
   return s;
 }
 

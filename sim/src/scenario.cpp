@@ -1,10 +1,12 @@
 #include "enclose/sim/scenario.hpp"
+#include "enclose/perception/angles.hpp"
 #include "enclose/sim/vision.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
 #include <filesystem>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -13,7 +15,7 @@
 #include <random>
 #include <algorithm>
 
-#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/measurement.hpp"
 #include "yaml_reader.hpp"
 
 namespace enclose::sim {
@@ -262,7 +264,7 @@ void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, co
 
 std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
 
-int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& ok) {
+int infer_direction(const Model& m, const std::vector<BearingMeasurement>& meas, bool& ok) {
   for (int s : {-1, +1}) {
     bool all = true;
     for (int i = 0; i + 1 < m.n(); ++i) all = all && control::separation_angle(meas[i].phi, meas[i + 1].phi, s) > 0;
@@ -278,7 +280,7 @@ int infer_direction(const Model& m, const std::vector<Measurement>& meas, bool& 
 // Remark 6 needs e_theta(0) = theta(0) - theta_des(0) inside the heading funnel, as
 // Assumption 1 does for the angles: the law at t = 0 on the true geometry says where
 // each robot should be heading.
-void check_initial_heading(const Reader& r, const Model& m, const std::vector<Measurement>& meas0,
+void check_initial_heading(const Reader& r, const Model& m, const std::vector<BearingMeasurement>& meas0,
                            const YAML::Node& list) {
   for (int i = 0; i < m.n(); ++i) {
     const RobotSpec& rs = m.robots[i];
@@ -587,7 +589,7 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
 
   // direction convention
   const Eigen::Vector2d p0 = m.target.position(0.0);
-  std::vector<Measurement> meas0;
+  std::vector<BearingMeasurement> meas0;
   for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
   const YAML::Node dir = root["direction"];
   const std::string dir_text = dir.IsDefined() && dir.IsScalar() ? dir.Scalar() : "";
@@ -608,7 +610,7 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   // Assumption 1 at t = 0, on the funnel at t = 0 (which lies inside the safety bounds).
   for (int i = 0; i < n; ++i) {
     const RobotSpec& rs = m.robots[i];
-    const Measurement& me = meas0[i];
+    const BearingMeasurement& me = meas0[i];
     const std::string who = "robot " + std::to_string(i + 1);
     if (!me.valid)
       r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]), who + ": its sensor is inside the target disk at t = 0");
@@ -729,7 +731,7 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
     std::vector<int> order(n);
     for (int i = 0; i < n; ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](int a, int b) {
-      const double wa = std::remainder(angle[a] - start, 2 * M_PI), wb = std::remainder(angle[b] - start, 2 * M_PI);
+      const double wa = perception::wrap_pi(angle[a] - start), wb = perception::wrap_pi(angle[b] - start);
       return s < 0 ? wa < wb : wa > wb;
     });
     YAML::Node list(YAML::NodeType::Sequence);
@@ -849,17 +851,42 @@ Model load_scenario(const std::string& path, const ScenarioOverrides& overrides)
 }
 
 namespace {
-void emit_bounds(YAML::Emitter& e, const char* key, const Bounds& b) {
+/// A YAML emitter that writes every floating-point number in its shortest form that reads
+/// back to the same double (0.2, not 0.20000000000000001); the rest passes through.
+class ShortestEmitter {
+ public:
+  template <class T>
+  ShortestEmitter& operator<<(const T& x) {
+    e_ << x;
+    return *this;
+  }
+  ShortestEmitter& operator<<(double x) {
+    if (!std::isfinite(x)) {
+      e_ << x;  // yaml-cpp's .nan / .inf spellings
+      return *this;
+    }
+    char buf[32];
+    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
+    e_.Write(std::string(buf, r.ptr));
+    return *this;
+  }
+  const char* c_str() const { return e_.c_str(); }
+
+ private:
+  YAML::Emitter e_;
+};
+
+void emit_bounds(ShortestEmitter& e, const char* key, const Bounds& b) {
   e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "min" << YAML::Value
     << b.min << YAML::Key << "desired" << YAML::Value << b.desired << YAML::Key << "max" << YAML::Value << b.max
     << YAML::EndMap;
 }
-void emit_vec(YAML::Emitter& e, const Eigen::VectorXd& v) {
+void emit_vec(ShortestEmitter& e, const Eigen::VectorXd& v) {
   e << YAML::Flow << YAML::BeginSeq;
   for (Eigen::Index i = 0; i < v.size(); ++i) e << v[i];
   e << YAML::EndSeq;
 }
-void emit_funnel(YAML::Emitter& e, const char* key, const FunnelSpec& f) {
+void emit_funnel(ShortestEmitter& e, const char* key, const FunnelSpec& f) {
   e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "final" << YAML::Value
     << f.final << YAML::Key << "rate" << YAML::Value << f.rate;
   if (!std::isnan(f.initial_upper)) e << YAML::Key << "initial_upper" << YAML::Value << f.initial_upper;
@@ -880,8 +907,7 @@ const char* motion_name(TargetMotion::Type t) {
 
 std::string resolved_scenario_yaml(const Model& m) {
   const bool bearing = m.variant == control::Variant::bearing;
-  YAML::Emitter e;
-  e.SetDoublePrecision(17);
+  ShortestEmitter e;
   for (const std::string& o : m.overrides) e << YAML::Comment("enclose run ... " + o) << YAML::Newline;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << m.name;

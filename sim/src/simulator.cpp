@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/laws.hpp"
+
 namespace enclose::sim {
 
 namespace {
@@ -12,20 +15,22 @@ using Vec = Eigen::VectorXd;
 // State vector layout for the continuous integrator: per robot [x, y, theta, vhat].
 constexpr int kPerRobot = 4;
 
-void unpack(const Vec& y, State& s) {
-  for (std::size_t i = 0; i < s.pose.size(); ++i) {
-    s.pose[i] = y.segment<3>(kPerRobot * i);
-    s.vhat[i] = y[kPerRobot * i + 3];
+void unpack(const Vec& y, std::vector<Eigen::Vector3d>& pose, std::vector<double>& vhat) {
+  const std::size_t n = static_cast<std::size_t>(y.size() / kPerRobot);
+  pose.resize(n);
+  vhat.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    pose[i] = y.segment<3>(kPerRobot * i);
+    vhat[i] = y[kPerRobot * i + 3];
   }
 }
 
-Vec pack(const State& s) {
-  Vec y(kPerRobot * s.pose.size());
+void pack(const State& s, Vec& y) {
+  y.resize(kPerRobot * s.pose.size());
   for (std::size_t i = 0; i < s.pose.size(); ++i) {
     y.segment<3>(kPerRobot * i) = s.pose[i];
     y[kPerRobot * i + 3] = s.vhat[i];
   }
-  return y;
 }
 
 void count_events(const std::vector<control::LawOutput>& law, State& s) {
@@ -38,25 +43,33 @@ void count_events(const std::vector<control::LawOutput>& law, State& s) {
   }
 }
 
-class Loop {
+/// One step's worker: the scratch buffers a step needs, reused across the steps of a run.
+class Stepper {
  public:
-  Loop(const Model& model, MeasurementSource& source, Observer& observer)
-      : model_(model), source_(source), observer_(observer), scratch_(State::initial(model)) {}
+  Stepper(const Model& model, MeasurementSource& source, Observer& observer)
+      : model_(model), source_(source), observer_(observer) {}
 
+  bool step(State& state) {
+    if (state.stepper.finished) return false;
+    if (model_.integrator.mode == TimeMode::continuous) step_continuous(state);
+    else step_sampled(state);
+    return true;
+  }
+
+ private:
   // Right-hand side of the closed loop: measurements and laws at (t, y), the
   // unicycle (1) and adaptive laws (20)-(21) as derivatives.
-  void rhs(double t, const Vec& y, Vec& dy, std::vector<control::LawOutput>& law) {
-    scratch_.t = t;
-    unpack(y, scratch_);
-    source_.measure(model_, scratch_, meas_);
-    evaluate_laws(model_, t, scratch_.vhat, scratch_.pose, meas_, law);
+  void rhs(State& state, double t, const Vec& y, Vec& dy, std::vector<control::LawOutput>& law) {
+    unpack(y, pose_, vhat_);
+    source_.measure(model_, t, pose_, state.source.get(), meas_);
+    evaluate_laws(model_, t, vhat_, pose_, meas_, law);
     dy.resize(y.size());
     for (int i = 0; i < model_.n(); ++i) {
-      const double th = scratch_.pose[i].z();
+      const double th = pose_[i].z();
       dy.segment<4>(kPerRobot * i) << law[i].v * std::cos(th), law[i].v * std::sin(th), law[i].w,
           law[i].vhat_dot;
     }
-    ++rhs_evaluations_;
+    ++state.rhs_evaluations;
   }
 
   void emit(double t, const std::vector<Eigen::Vector3d>& pose, const std::vector<double>& vhat,
@@ -94,19 +107,23 @@ class Loop {
     }
   }
 
-  State run_continuous(const std::atomic<bool>* stop);
-  State run_sampled(const std::atomic<bool>* stop);
+  void step_continuous(State& state);
+  void step_sampled(State& state);
 
- private:
   double output_time(long k) const { return k / model_.integrator.output_rate; }
 
   const Model& model_;
   MeasurementSource& source_;
   Observer& observer_;
-  State scratch_;
-  std::vector<Measurement> meas_;
+  // Scratch, reused: the state at a stage, the stages, the laws at a trial.
+  std::vector<Eigen::Vector3d> pose_;
+  std::vector<double> vhat_;
+  std::vector<BearingMeasurement> meas_;
+  Vec y_, k2_, k3_, k4_, k5_, k6_, k7_, y_new_, err_, y_out_;
+  std::vector<control::LawOutput> law_new_, law_out_;
+  std::vector<Eigen::Vector3d> pose_out_;
+  std::vector<double> vhat_out_;
   Snapshot snap_;
-  std::int64_t rhs_evaluations_ = 0;
 };
 
 // Dormand-Prince 5(4) coefficients (Dormand & Prince 1980).
@@ -122,36 +139,39 @@ constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -218
 constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
 
-State Loop::run_continuous(const std::atomic<bool>* stop) {
-  const IntegratorSpec& spec = model_.integrator;
-  State state = State::initial(model_);
-  const double T = model_.duration;
-  Vec y = pack(state), k1, k2, k3, k4, k5, k6, k7, y_new, err;
-  std::vector<control::LawOutput> law, law_new, law_out;
-  rhs(0.0, y, k1, law);
-  count_events(law, state);
-  emit(0.0, state.pose, state.vhat, law, true);
-  long next_out = 1;
-  double t = 0.0, h = std::min(1e-3, spec.max_step);
-  std::vector<Eigen::Vector3d> pose_out(model_.n());
-  std::vector<double> vhat_out(model_.n());
-  Vec y_out;
 
-  while (t < T && !(stop && stop->load())) {
+void Stepper::step_continuous(State& state) {
+  const IntegratorSpec& spec = model_.integrator;
+  StepperState& st = state.stepper;
+  const double T = model_.duration;
+  Vec& k1 = st.slope;
+  Vec &y = y_, &k2 = k2_, &k3 = k3_, &k4 = k4_, &k5 = k5_, &k6 = k6_, &k7 = k7_, &y_new = y_new_, &err = err_;
+  pack(state, y);
+  if (!st.started) {
+    st.started = true;
+    rhs(state, 0.0, y, k1, st.law);
+    count_events(st.law, state);
+    emit(0.0, state.pose, state.vhat, st.law, true);
+    st.next_output = 1;
+    st.h = std::min(1e-3, spec.max_step);
+  }
+  double t = state.t, h = st.h;
+  const long last_out = static_cast<long>(std::floor(T * spec.output_rate + 1e-9));
+  while (t < T) {
     const bool last = t + h >= T * (1 - 1e-14);
     if (last) h = T - t;
     k2.noalias() = y + h * (a21 * k1);
-    rhs(t + c2 * h, k2, k2, law_new);
+    rhs(state, t + c2 * h, k2, k2, law_new_);
     k3.noalias() = y + h * (a31 * k1 + a32 * k2);
-    rhs(t + c3 * h, k3, k3, law_new);
+    rhs(state, t + c3 * h, k3, k3, law_new_);
     k4.noalias() = y + h * (a41 * k1 + a42 * k2 + a43 * k3);
-    rhs(t + c4 * h, k4, k4, law_new);
+    rhs(state, t + c4 * h, k4, k4, law_new_);
     k5.noalias() = y + h * (a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4);
-    rhs(t + c5 * h, k5, k5, law_new);
+    rhs(state, t + c5 * h, k5, k5, law_new_);
     k6.noalias() = y + h * (a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5);
-    rhs(t + h, k6, k6, law_new);
+    rhs(state, t + h, k6, k6, law_new_);
     y_new.noalias() = y + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
-    rhs(t + h, y_new, k7, law_new);
+    rhs(state, t + h, y_new, k7, law_new_);
     err.noalias() = h * (e1 * k1 + e3 * k3 + e4 * k4 + e5 * k5 + e6 * k6 + e7 * k7);
     double norm = 0.0;
     for (Eigen::Index j = 0; j < y.size(); ++j) {
@@ -168,133 +188,138 @@ State Loop::run_continuous(const std::atomic<bool>* stop) {
     // Accepted: resample the output grid inside (t, t+h] by cubic Hermite
     // interpolation on the step's end values and slopes (k1, k7).
     const double t_new = last ? T : t + h;
-    while (next_out <= static_cast<long>(std::floor(T * spec.output_rate + 1e-9)) &&
-           output_time(next_out) <= t_new + 1e-12) {
-      const double to = std::min(output_time(next_out), T);
+    while (st.next_output <= last_out && output_time(st.next_output) <= t_new + 1e-12) {
+      const double to = std::min(output_time(st.next_output), T);
       const double th = (to - t) / h;
       const double h00 = (1 + 2 * th) * (1 - th) * (1 - th), h10 = th * (1 - th) * (1 - th);
       const double h01 = th * th * (3 - 2 * th), h11 = th * th * (th - 1);
-      y_out = h00 * y + h10 * h * k1 + h01 * y_new + h11 * h * k7;
-      for (int i = 0; i < model_.n(); ++i) {
-        pose_out[i] = y_out.segment<3>(kPerRobot * i);
-        vhat_out[i] = y_out[kPerRobot * i + 3];
-      }
+      y_out_ = h00 * y + h10 * h * k1 + h01 * y_new + h11 * h * k7;
+      unpack(y_out_, pose_out_, vhat_out_);
       // The command logged at an output time is the law at the interpolated state.
-      scratch_.t = to;
-      unpack(y_out, scratch_);
-      source_.measure(model_, scratch_, meas_);
-      evaluate_laws(model_, to, vhat_out, pose_out, meas_, law_out);
-      emit(to, pose_out, vhat_out, law_out, true);
-      ++next_out;
+      source_.measure(model_, to, pose_out_, state.source.get(), meas_);
+      evaluate_laws(model_, to, vhat_out_, pose_out_, meas_, law_out_);
+      emit(to, pose_out_, vhat_out_, law_out_, true);
+      ++st.next_output;
     }
     t = t_new;
-    y.swap(y_new);
     k1.swap(k7);
-    law.swap(law_new);
-    unpack(y, state);
+    st.law.swap(law_new_);
+    unpack(y_new, state.pose, state.vhat);
     state.t = t;
     ++state.steps;
-    count_events(law, state);
-    emit(t, state.pose, state.vhat, law, false);
+    count_events(st.law, state);
+    emit(t, state.pose, state.vhat, st.law, false);
     h *= std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(norm, 1e-10), -0.2)));
-    h = std::min(h, spec.max_step);
+    st.h = std::min(h, spec.max_step);
+    break;
   }
-  state.rhs_evaluations = rhs_evaluations_;
-  return state;
+  st.finished = !(state.t < T);
 }
 
-State Loop::run_sampled(const std::atomic<bool>* stop) {
+void Stepper::step_sampled(State& state) {
   const IntegratorSpec& spec = model_.integrator;
-  State state = State::initial(model_);
+  StepperState& st = state.stepper;
   const double T = model_.duration;
+  const int n = model_.n();
   const int substeps = spec.prediction_substeps;
   const double dt_law = 1.0 / (spec.control_rate * substeps);
-  std::vector<control::LawOutput> law;
-  std::vector<Measurement> meas, used;
-  // Per robot, the target centre as last measured (sensor point + rho phi); between
-  // frames the robot predicts its own phi and beta from odometry against it.
-  std::vector<Eigen::Vector2d> anchor(model_.n());
   // Remark 6's inner heading loop: per robot, the (v, w) of each of the tick's
   // heading_substeps sub-intervals, closed on the robot's own heading.
   const int inner_steps = model_.heading_loop ? spec.heading_substeps : 1;
   const double dt_inner = dt_law / inner_steps;
-  std::vector<std::vector<Eigen::Vector2d>> inner(model_.n(), std::vector<Eigen::Vector2d>(inner_steps));
-  long tick = 0, next_out = 0;
+  if (!st.started) {
+    st.started = true;
+    // Per robot, the target centre as last measured (sensor point + rho phi); between
+    // frames the robot predicts its own phi and beta from odometry against it.
+    st.anchor.assign(n, Eigen::Vector2d::Zero());
+    st.inner.assign(n, std::vector<Eigen::Vector2d>(inner_steps));
+  }
   const long last_out = static_cast<long>(std::floor(T * spec.output_rate + 1e-9));
   const long last_tick = static_cast<long>(std::ceil(T / dt_law - 1e-9));
-  while (!(stop && stop->load())) {
-    const double t_tick = tick * dt_law;
-    if (tick < last_tick) {
-      state.t = t_tick;
-      if (tick % substeps == 0) {
-        // A measurement tick: a new frame from the source.
-        source_.measure(model_, state, meas);
-        used = meas;
-        for (int i = 0; i < model_.n(); ++i) anchor[i] = measured_target_position(model_, state.pose[i], meas[i]);
-      } else {
-        // A prediction tick: own motion only; the neighbour's bearing stays as last received.
-        for (int i = 0; i < model_.n(); ++i) {
-          if (!meas[i].valid) continue;
-          const Measurement p = true_measurement(model_, state.pose[i], anchor[i]);
-          used[i].phi = p.phi;
-          used[i].beta = p.beta;
-          used[i].rho = p.rho;
-          used[i].valid = p.valid;
-        }
+  const double t_tick = st.tick * dt_law;
+  std::vector<control::LawOutput>& law = st.law;
+  if (st.tick < last_tick) {
+    state.t = t_tick;
+    if (st.tick % substeps == 0) {
+      // A measurement tick: a new frame from the source.
+      source_.measure(model_, t_tick, state.pose, state.source.get(), st.measured);
+      st.used = st.measured;
+      for (int i = 0; i < n; ++i)
+        st.anchor[i] = measured_target_position(model_, state.pose[i], st.measured[i]);
+    } else {
+      // A prediction tick: own motion only; the neighbour's bearing stays as last received.
+      for (int i = 0; i < n; ++i) {
+        if (!st.measured[i].valid) continue;
+        const BearingMeasurement p = true_measurement(model_, state.pose[i], st.anchor[i]);
+        st.used[i].phi = p.phi;
+        st.used[i].beta = p.beta;
+        st.used[i].rho = p.rho;
+        st.used[i].valid = p.valid;
       }
-      const std::vector<Measurement>* sent = source_.communicated(t_tick);
-      evaluate_laws(model_, t_tick, state.vhat, state.pose, used, law, sent ? sent : &meas);
-      ++rhs_evaluations_;
-      ++state.steps;
-      count_events(law, state);
-      emit(t_tick, state.pose, state.vhat, law, false);
-      if (inner_steps > 1) plan_inner_heading_loop(t_tick, dt_inner, state, law, inner);
     }
-    const double t_next = std::min(T, (tick + 1) * dt_law);
-    // Output samples inside [t_tick, t_next), then the advance to t_next, all exact arcs.
-    double t = t_tick;
-    auto advance_to = [&](double t_to) {
-      for (int i = 0; i < model_.n(); ++i) {
-        if (inner_steps > 1) {
-          // Piecewise along the inner loop's sub-intervals [t_tick + k dt_inner, ...).
-          for (double a = t; a < t_to;) {
-            const int k = std::min(inner_steps - 1, static_cast<int>((a - t_tick) / dt_inner + 1e-9));
-            const double b = std::min(t_to, t_tick + (k + 1) * dt_inner);
-            state.pose[i] = advance_unicycle(state.pose[i], inner[i][k].x(), inner[i][k].y(), b - a);
-            if (b <= a) break;
-            a = b;
-          }
-        } else {
-          state.pose[i] = advance_unicycle(state.pose[i], law[i].v, law[i].w, t_to - t);
-        }
-        state.vhat[i] += law[i].vhat_dot * (t_to - t);
-      }
-      t = t_to;
-      state.t = t;
-    };
-    while (next_out <= last_out && output_time(next_out) < t_next - 1e-12) {
-      advance_to(std::max(t, output_time(next_out)));
-      emit(t, state.pose, state.vhat, law, true);
-      ++next_out;
-    }
-    advance_to(t_next);
-    ++tick;
-    if (t_next >= T - 1e-12) {
-      if (next_out <= last_out) emit(T, state.pose, state.vhat, law, true);
-      break;
-    }
+    const std::vector<BearingMeasurement>* sent = source_.communicated(t_tick, state.source.get());
+    evaluate_laws(model_, t_tick, state.vhat, state.pose, st.used, law, sent ? sent : &st.measured);
+    ++state.rhs_evaluations;
+    ++state.steps;
+    count_events(law, state);
+    emit(t_tick, state.pose, state.vhat, law, false);
+    if (inner_steps > 1) plan_inner_heading_loop(t_tick, dt_inner, state, law, st.inner);
   }
-  state.rhs_evaluations = rhs_evaluations_;
-  return state;
+  const double t_next = std::min(T, (st.tick + 1) * dt_law);
+  // Output samples inside [t_tick, t_next), then the advance to t_next, all exact arcs.
+  double t = t_tick;
+  auto advance_to = [&](double t_to) {
+    for (int i = 0; i < n; ++i) {
+      if (inner_steps > 1) {
+        // Piecewise along the inner loop's sub-intervals [t_tick + k dt_inner, ...).
+        for (double a = t; a < t_to;) {
+          const int k = std::min(inner_steps - 1, static_cast<int>((a - t_tick) / dt_inner + 1e-9));
+          const double b = std::min(t_to, t_tick + (k + 1) * dt_inner);
+          state.pose[i] = advance_unicycle(state.pose[i], st.inner[i][k].x(), st.inner[i][k].y(), b - a);
+          if (b <= a) break;
+          a = b;
+        }
+      } else {
+        state.pose[i] = advance_unicycle(state.pose[i], law[i].v, law[i].w, t_to - t);
+      }
+      state.vhat[i] += law[i].vhat_dot * (t_to - t);
+    }
+    t = t_to;
+    state.t = t;
+  };
+  while (st.next_output <= last_out && output_time(st.next_output) < t_next - 1e-12) {
+    advance_to(std::max(t, output_time(st.next_output)));
+    emit(t, state.pose, state.vhat, law, true);
+    ++st.next_output;
+  }
+  advance_to(t_next);
+  ++st.tick;
+  if (t_next >= T - 1e-12) {
+    if (st.next_output <= last_out) {
+      emit(T, state.pose, state.vhat, law, true);
+      ++st.next_output;
+    }
+    st.finished = true;
+  }
 }
 
 }  // namespace
 
+bool step(const Model& model, State& state, MeasurementSource& source, Observer& observer) {
+  return Stepper(model, source, observer).step(state);
+}
+
+State simulate(const Model& model, State state, MeasurementSource& source, Observer& observer,
+               const std::atomic<bool>* stop) {
+  Stepper stepper(model, source, observer);
+  while (!(stop && stop->load()) && stepper.step(state)) {
+  }
+  return state;
+}
+
 State simulate(const Model& model, MeasurementSource& source, Observer& observer,
                const std::atomic<bool>* stop) {
-  Loop loop(model, source, observer);
-  return model.integrator.mode == TimeMode::continuous ? loop.run_continuous(stop)
-                                                       : loop.run_sampled(stop);
+  return simulate(model, State::initial(model, source), source, observer, stop);
 }
 
 }  // namespace enclose::sim

@@ -248,7 +248,7 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
     info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     info.interrupted = stop && stop->load();
     nlohmann::json summary = summary_json(model, metrics, final_state, info);
-    if (vision) summary["vision"] = vision_summary_json(*vision, info.wall_time_s);
+    if (vision) summary["vision"] = vision_summary_json(final_state, *vision, info.wall_time_s);
     write_atomically(dir / "summary.json", json_text(summary));
     st.state = info.interrupted ? "interrupted" : "ok";
     if (info.interrupted) st.error = "interrupted at t = " + num_str(metrics.last_time) + " s";

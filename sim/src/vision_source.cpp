@@ -1,4 +1,5 @@
 #include "enclose/sim/vision_source.hpp"
+#include "enclose/perception/angles.hpp"
 
 #include "background_worker.hpp"
 
@@ -11,13 +12,14 @@
 
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/world.hpp"
+#include "enclose/sim/dynamics.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision.hpp"
 
 namespace enclose::sim {
 namespace {
 
-double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+using perception::wrap_pi;
 
 /// After this many frames without a used measurement the last target estimate is
 /// stale enough that the outlier test would lock perception out: accept again.
@@ -42,9 +44,15 @@ bool active(const VisionFault& f, VisionFault::Kind kind, int robot, double t) {
 
 }  // namespace
 
-nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double wall_time_s) {
+const VisionLoopState& vision_state(const State& state) {
+  const auto* vs = dynamic_cast<const VisionLoopState*>(state.source.get());
+  if (!vs) throw std::logic_error("vision_state: the run's State has no vision loop (measurement.source is not vision)");
+  return *vs;
+}
+
+nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSource& source, double wall_time_s) {
   nlohmann::json robots = nlohmann::json::array();
-  for (const VisionRobotStats& s : source.stats()) {
+  for (const VisionRobotStats& s : vision_state(state).stats) {
     const double n = std::max<std::int64_t>(1, s.error_samples);
     nlohmann::json status;
     for (std::size_t k = 0; k < s.status.size(); ++k)
@@ -101,7 +109,6 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
     : model_(model),
       full_frames_(full_frames),
       renderer_(loop_renderer_options(model, full_frames)),
-      rng_(model.seed * 0x9E3779B97F4A7C15ull + 7),
       log_(log),
       worker_(std::make_unique<BackgroundWorker>()) {
   const int n = model.n();
@@ -110,61 +117,66 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
   options.tag_interval = model.vision.loop.tag_interval;
   for (int i = 0; i < n; ++i)
     perception_.push_back(std::make_unique<perception::TargetPerception>(model.vision.mount.model, target_spec(model), options));
-  // The pan starts on the target (each robot is placed knowing where it is).
-  const Eigen::Vector2d target0 = model.target.position(0.0);
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d& pose = model.robots[i].initial_pose;
-    const Eigen::Vector2d to = target0 - sensor_point(pose, model.sensor_offset);
-    pan_.push_back(wrap(std::atan2(to.y(), to.x()) - pose.z()));
-  }
-  has_anchor_.assign(n, false);
-  anchor_.assign(n, Eigen::Vector2d::Zero());
-  held_frames_.assign(n, 0);
-  received_.assign(n, Measurement{});
-  sent_at_.assign(n, 0.0);
-  delivered_.assign(n, Measurement{});
-  delivered_rate_.assign(n, 0.0);
-  phi_rate_.assign(n, 0.0);
-  rate_history_.resize(n);
-  in_flight_.resize(n);
-  stats_.resize(n);
+  received_.assign(n, BearingMeasurement{});
   images_.resize(n);
   perceived_.resize(n);
+  pan_.assign(n, 0.0);
   if (log_) *log_ << "t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,phi_true,beta_true,pan,quality\n";
 }
 
 VisionMeasurementSource::~VisionMeasurementSource() = default;
 
+std::unique_ptr<SourceState> VisionMeasurementSource::initial_state(const Model& model) const {
+  const int n = model.n();
+  auto vs = std::make_unique<VisionLoopState>();
+  vs->rng.seed(model.seed * 0x9E3779B97F4A7C15ull + 7);
+  // The pan starts on the target (each robot is placed knowing where it is).
+  const Eigen::Vector2d target0 = model.target.position(0.0);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& pose = model.robots[i].initial_pose;
+    const Eigen::Vector2d to = target0 - sensor_point(pose, model.sensor_offset);
+    vs->pan.push_back(wrap_pi(std::atan2(to.y(), to.x()) - pose.z()));
+  }
+  vs->tracks.assign(n, perception::TrackState{});
+  vs->has_anchor.assign(n, false);
+  vs->anchor.assign(n, Eigen::Vector2d::Zero());
+  vs->held_frames.assign(n, 0);
+  vs->delivered.assign(n, BearingMeasurement{});
+  vs->delivered_rate.assign(n, 0.0);
+  vs->sent_at.assign(n, 0.0);
+  vs->phi_rate.assign(n, 0.0);
+  vs->rate_history.resize(n);
+  vs->in_flight.resize(n);
+  vs->stats.resize(n);
+  return vs;
+}
 
+struct VisionMeasurementSource::Job {
+  perception::CameraPose pose;
+  cv::Mat gray;
+  std::vector<cv::Rect> drawn;
+  perception::Measurement measured;
+  double render_s = 0, perception_s = 0;
+  bool rerendered = false;
+};
 
-void VisionMeasurementSource::measure(const Model& model, const State& state, std::vector<Measurement>& out) {
+void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
+                                                  const std::vector<Eigen::Vector3d>& pose, VisionLoopState& vs,
+                                                  std::vector<Job>& jobs) {
   const VisionLoopSpec& loop = model.vision.loop;
   const int n = model.n();
-  const double t = state.t;
-  const double dt = last_t_ < 0 ? 1.0 / model.integrator.control_rate : t - last_t_;
-  const bool first = last_t_ < 0;
-  last_t_ = t;
-  out.assign(n, Measurement{});
   const Eigen::Vector2d target_W = model.target.position(t);
-  const render::World world = world_at(model, model.vision, state.pose, target_W, 0.0);
+  const render::World world = world_at(model, model.vision, pose, target_W, 0.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  // Each camera goes on from its own track in the run's state.
+  for (int i = 0; i < n; ++i) perception_[i]->set_track_state(vs.tracks[i]);
 
-  // Phase 1, per robot: the frame is rendered here, and perceived on the worker thread
-  // while the next robot's frame renders. Robots are independent within a frame: each has
-  // its own perceiver, and robot i + 1's view does not depend on robot i's measurement
-  // (the pans move after all are measured). The random draws stay in robot order.
+  // Per robot: the frame is rendered here, and perceived on the worker thread while the
+  // next robot's frame renders. Robots are independent within a frame: each has its own
+  // perceiver, and robot i + 1's view does not depend on robot i's measurement (the pans
+  // move after all are measured). The random draws stay in robot order.
   // (Two workers each rendering and perceiving whole robots, with a renderer each, was
   // tried: slower, 8.0-8.5x against 9.3x, the two llvmpipe contexts contending.)
-  struct Job {
-    perception::CameraPose pose;
-    cv::Mat gray;
-    std::vector<cv::Rect> drawn;
-    perception::Measurement measured;
-    double render_s = 0, perception_s = 0;
-    bool rerendered = false;
-  };
-  std::vector<Job> jobs(n);
   auto render_frame = [&](int i, const std::vector<cv::Rect>& regions, bool blank) {
     Job& job = jobs[i];
     const auto r0 = std::chrono::steady_clock::now();
@@ -177,10 +189,10 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
       job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width,
                          CV_8UC1, cv::Scalar(0));
     } else {
-      const render::Scene scene = render::camera_view(world, i, model.vision.mount, pan_[i]);
+      const render::Scene scene = render::camera_view(world, i, model.vision.mount, vs.pan[i]);
       if (model.vision.degradations.any()) {
         const cv::Mat bgr = render::degrade(renderer_.render(scene), model.vision.degradations,
-                                            model.seed + 1000003ull * stats_[i].frames + i);
+                                            model.seed + 1000003ull * vs.stats[i].frames + i);
         cv::cvtColor(bgr, job.gray, cv::COLOR_BGR2GRAY);
       } else {
         job.gray = renderer_.render_gray(scene, regions);
@@ -204,20 +216,20 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
   // the worker must be done with `jobs` and `perceive` before they go.
   const BackgroundWorker::DrainOnExit drain_on_exit(*worker_);
   for (int i = 0; i < n; ++i) {
-    VisionRobotStats& st = stats_[i];
+    VisionRobotStats& st = vs.stats[i];
     ++st.frames;
     bool blind = false;
     for (const VisionFault& f : loop.faults) blind |= active(f, VisionFault::Kind::blind, i, t);
     // What the robot's compass and pan encoder report: the truth plus their noise.
-    const double heading = state.pose[i].z() + loop.heading_noise * gauss(rng_);
-    const double pan = pan_[i] + loop.pan_noise * gauss(rng_);
+    const double heading = pose[i].z() + loop.heading_noise * gauss(vs.rng);
+    const double pan = vs.pan[i] + loop.pan_noise * gauss(vs.rng);
     jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
     // A camera inside the target or another robot's body sees nothing (and the
     // renderer refuses such a scene): a blank frame, counted.
-    const Eigen::Vector2d p_s = sensor_point(state.pose[i], model.sensor_offset);
+    const Eigen::Vector2d p_s = sensor_point(pose[i], model.sensor_offset);
     bool inside = (p_s - target_W).norm() - model.target_radius <= model.vision.mount.near_m;
     for (int j = 0; j < n; ++j)
-      inside |= j != i && (p_s - state.pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
+      inside |= j != i && (p_s - pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
     if (inside) ++st.inside_target;
     st.blind_frames += blind;
     // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
@@ -236,12 +248,27 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
       render_frame(i, {}, false);
       perceive(i);
     }
+  for (int i = 0; i < n; ++i) vs.tracks[i] = perception_[i]->track_state();
+}
 
-  // Phase 2, per robot in order: what the measurements do (deterministic whatever ran where).
+void VisionMeasurementSource::measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
+                                      SourceState* state, std::vector<BearingMeasurement>& out) {
+  VisionLoopState& vs = source_state<VisionLoopState>(state, "VisionMeasurementSource");
+  const VisionLoopSpec& loop = model.vision.loop;
+  const int n = model.n();
+  const bool first = vs.last_t < 0;
+  const double dt = first ? 1.0 / model.integrator.control_rate : t - vs.last_t;
+  vs.last_t = t;
+  out.assign(n, BearingMeasurement{});
+  const Eigen::Vector2d target_W = model.target.position(t);
+
+  std::vector<Job> jobs(n);
+  render_and_perceive(model, t, pose, vs, jobs);
+
+  // Per robot in order: what the measurements do (deterministic whatever ran where).
   for (int i = 0; i < n; ++i) {
-    VisionRobotStats& st = stats_[i];
+    VisionRobotStats& st = vs.stats[i];
     perception::Measurement& pm = jobs[i].measured;
-    const cv::Mat& gray = jobs[i].gray;
     timings_.render_s += jobs[i].render_s;
     timings_.perception_s += jobs[i].perception_s;
     ++timings_.images;
@@ -249,18 +276,18 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     ++st.status[static_cast<std::size_t>(pm.status)];
     for (const VisionFault& f : loop.faults)
       if (pm.valid && active(f, VisionFault::Kind::wrong_detection, i, t)) {
-        pm.phi = wrap(pm.phi + f.phi_offset);
+        pm.phi = wrap_pi(pm.phi + f.phi_offset);
         ++st.wrong_detections;
       }
 
-    const Measurement truth = true_measurement(model, state.pose[i], target_W);
-    Measurement predicted;
-    if (has_anchor_[i]) predicted = true_measurement(model, state.pose[i], anchor_[i]);
+    const BearingMeasurement truth = true_measurement(model, pose[i], target_W);
+    BearingMeasurement predicted;
+    if (vs.has_anchor[i]) predicted = true_measurement(model, pose[i], vs.anchor[i]);
     bool outlier = false;
-    Measurement m;
+    BearingMeasurement m;
     if (pm.valid) {
-      outlier = has_anchor_[i] && held_frames_[i] < kReacquireAfterFrames && predicted.valid &&
-                (std::abs(wrap(pm.phi - predicted.phi)) > loop.outlier_rad ||
+      outlier = vs.has_anchor[i] && vs.held_frames[i] < kReacquireAfterFrames && predicted.valid &&
+                (std::abs(wrap_pi(pm.phi - predicted.phi)) > loop.outlier_rad ||
                  std::abs(pm.beta - predicted.beta) > loop.outlier_rad);
       st.outliers += outlier;
     }
@@ -269,12 +296,12 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
       m.beta = pm.beta;
       m.rho = model.target_radius / std::sin(pm.beta);
       m.valid = true;
-      anchor_[i] = measured_target_position(model, state.pose[i], m);
-      has_anchor_[i] = true;
-      held_frames_[i] = 0;
+      vs.anchor[i] = measured_target_position(model, pose[i], m);
+      vs.has_anchor[i] = true;
+      vs.held_frames[i] = 0;
       ++st.valid;
       st.tracked += pm.tracked;
-      const double ep = wrap(m.phi - truth.phi), eb = m.beta - truth.beta;
+      const double ep = wrap_pi(m.phi - truth.phi), eb = m.beta - truth.beta;
       st.sum_phi += ep;
       st.sum2_phi += ep * ep;
       st.max_phi = std::max(st.max_phi, std::abs(ep));
@@ -282,13 +309,13 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
       st.sum2_beta += eb * eb;
       st.max_beta = std::max(st.max_beta, std::abs(eb));
       ++st.error_samples;
-    } else if (has_anchor_[i] && held_frames_[i] < loop.hold_frames && predicted.valid) {
+    } else if (vs.has_anchor[i] && vs.held_frames[i] < loop.hold_frames && predicted.valid) {
       // Hold: the last target estimate, seen from where odometry says the robot is now.
       m = predicted;
-      ++held_frames_[i];
+      ++vs.held_frames[i];
       ++st.held;
     } else {
-      ++held_frames_[i];
+      ++vs.held_frames[i];
       ++st.unavailable;
     }
     out[i] = m;
@@ -296,31 +323,38 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
     // The pan servo: proportional on the target's offset from the optical axis, rate
     // and angle limited; it follows the prediction while the measurement is held.
     if (m.valid) {
-      const double error = wrap(m.phi - (state.pose[i].z() + pan_[i]));
+      const double error = wrap_pi(m.phi - (pose[i].z() + vs.pan[i]));
       const double step = std::clamp(loop.pan_gain * error * dt, -loop.pan_max_rate * dt, loop.pan_max_rate * dt);
-      pan_[i] = std::clamp(wrap(pan_[i] + step), -loop.pan_max_angle, loop.pan_max_angle);
+      vs.pan[i] = std::clamp(wrap_pi(vs.pan[i] + step), -loop.pan_max_angle, loop.pan_max_angle);
     }
     if (log_)
       *log_ << t << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
-            << perception::to_string(pm.status) << "," << pm.tracked << "," << (held_frames_[i] > 0) << "," << outlier
-            << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi << ","
-            << truth.beta << "," << pan_[i] << "," << pm.quality << "\n";
-    images_[i] = gray;
+            << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.held_frames[i] > 0) << ","
+            << outlier << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi
+            << "," << truth.beta << "," << vs.pan[i] << "," << pm.quality << "\n";
+    images_[i] = jobs[i].gray;
     perceived_[i] = pm;
   }
+  pan_ = vs.pan;
+  run_link(model, t, dt, first, out, vs);
+}
 
-  // The neighbour link: each robot's bearing (with its rate) is delivered after the
-  // latency, unless lost; the receiver extrapolates it over its age.
-  for (int i = 0; i < n; ++i) {
+void VisionMeasurementSource::run_link(const Model& model, double t, double dt, bool first,
+                                       const std::vector<BearingMeasurement>& out, VisionLoopState& vs) {
+  // Each robot's bearing (with its rate) is delivered after the latency, unless lost;
+  // the receiver extrapolates it over its age.
+  const VisionLoopSpec& loop = model.vision.loop;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int i = 0; i < model.n(); ++i) {
     if (out[i].valid) {
       // The rate is the least-squares slope of the last few bearings (unwrapped):
       // a frame-to-frame difference would pass the measurement noise straight on.
-      std::deque<std::pair<double, double>>& h = rate_history_[i];
-      const double unwrapped = h.empty() ? out[i].phi : h.back().second + wrap(out[i].phi - h.back().second);
+      std::deque<std::pair<double, double>>& h = vs.rate_history[i];
+      const double unwrapped = h.empty() ? out[i].phi : h.back().second + wrap_pi(out[i].phi - h.back().second);
       h.emplace_back(t, unwrapped);
       while (h.size() > kRateWindow) h.pop_front();
       while (!h.empty() && t - h.front().first > kRateWindow * dt + 1e-9) h.pop_front();
-      phi_rate_[i] = 0.0;
+      vs.phi_rate[i] = 0.0;
       if (h.size() >= 3) {
         double mt = 0, mp = 0;
         for (const auto& [ht, hp] : h) { mt += ht; mp += hp; }
@@ -328,39 +362,40 @@ void VisionMeasurementSource::measure(const Model& model, const State& state, st
         mp /= h.size();
         double stt = 0, stp = 0;
         for (const auto& [ht, hp] : h) { stt += (ht - mt) * (ht - mt); stp += (ht - mt) * (hp - mp); }
-        if (stt > 0) phi_rate_[i] = stp / stt;
+        if (stt > 0) vs.phi_rate[i] = stp / stt;
       }
     } else {
-      rate_history_[i].clear();
+      vs.rate_history[i].clear();
     }
     bool down = false;
     for (const VisionFault& f : loop.faults) down |= active(f, VisionFault::Kind::link_down, i, t);
-    const bool lost = !first && (down || (loop.link_loss > 0 && uniform(rng_) < loop.link_loss));
-    if (lost) ++stats_[i].messages_lost;
-    else in_flight_[i].push_back({t + loop.link_latency, t, phi_rate_[i], out[i]});
+    const bool lost = !first && (down || (loop.link_loss > 0 && uniform(vs.rng) < loop.link_loss));
+    if (lost) ++vs.stats[i].messages_lost;
+    else vs.in_flight[i].push_back({t + loop.link_latency, t, vs.phi_rate[i], out[i]});
     if (first) {  // the robots start knowing each other's bearings
-      delivered_[i] = out[i];
-      sent_at_[i] = t;
+      vs.delivered[i] = out[i];
+      vs.sent_at[i] = t;
     }
-    while (!in_flight_[i].empty() && in_flight_[i].front().deliver_at <= t + 1e-9) {
-      delivered_[i] = in_flight_[i].front().m;
-      delivered_rate_[i] = in_flight_[i].front().phi_rate;
-      sent_at_[i] = in_flight_[i].front().measured_at;
-      in_flight_[i].pop_front();
+    while (!vs.in_flight[i].empty() && vs.in_flight[i].front().deliver_at <= t + 1e-9) {
+      vs.delivered[i] = vs.in_flight[i].front().m;
+      vs.delivered_rate[i] = vs.in_flight[i].front().phi_rate;
+      vs.sent_at[i] = vs.in_flight[i].front().measured_at;
+      vs.in_flight[i].pop_front();
     }
-    const double age = t - sent_at_[i];
+    const double age = t - vs.sent_at[i];
     // Counted, not acted on: stopping the follower on a stale bearing (tried) did worse
     // than steering on the last received one.
-    if (delivered_[i].valid && age > loop.link_timeout + 1e-9) ++stats_[i].messages_stale;
+    if (vs.delivered[i].valid && age > loop.link_timeout + 1e-9) ++vs.stats[i].messages_stale;
   }
 }
 
-const std::vector<Measurement>* VisionMeasurementSource::communicated(double t) {
+const std::vector<BearingMeasurement>* VisionMeasurementSource::communicated(double t, const SourceState* state) {
+  const auto& vs = source_state<const VisionLoopState>(state, "VisionMeasurementSource");
   const VisionLoopSpec& loop = model_.vision.loop;
   for (std::size_t i = 0; i < received_.size(); ++i) {
-    received_[i] = delivered_[i];
-    const double age = std::clamp(t - sent_at_[i], 0.0, loop.link_timeout);
-    if (loop.link_compensate && received_[i].valid) received_[i].phi = wrap(received_[i].phi + delivered_rate_[i] * age);
+    received_[i] = vs.delivered[i];
+    const double age = std::clamp(t - vs.sent_at[i], 0.0, loop.link_timeout);
+    if (loop.link_compensate && received_[i].valid) received_[i].phi = wrap_pi(received_[i].phi + vs.delivered_rate[i] * age);
   }
   return &received_;
 }

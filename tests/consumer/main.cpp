@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "enclose/perception/camera.hpp"
-#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/measurement_source.hpp"
 #include "enclose/sim/metrics.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"

@@ -4,7 +4,7 @@
 // OSMesa or EGL library (tests/CMakeLists.txt).
 #include <iostream>
 
-#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/measurement_source.hpp"
 #include "enclose/sim/metrics.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"

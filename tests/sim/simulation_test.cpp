@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/laws.hpp"
+#include "enclose/sim/measurement_source.hpp"
 #include "enclose/sim/metrics.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"

@@ -48,6 +48,8 @@ struct Run {
   std::unique_ptr<sim::MetricsRecorder> metrics;
   std::unique_ptr<sim::VisionMeasurementSource> source;
   CommandCheck commands;
+  sim::State final_state;
+  const std::vector<sim::VisionRobotStats>& stats() const { return sim::vision_state(final_state).stats; }
 };
 
 std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
@@ -61,7 +63,7 @@ std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
   sim::ObserverList observers;
   observers.add(*r->metrics);
   observers.add(r->commands);
-  sim::simulate(r->model, *r->source, observers);
+  r->final_state = sim::simulate(r->model, *r->source, observers);
   return r;
 }
 
@@ -88,7 +90,7 @@ TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
     EXPECT_NEAR(r->metrics->radial[i].max_abs_e_tail, ideal_metrics.radial[i].max_abs_e_tail,
                 0.02 + 0.15 * ideal_metrics.radial[i].max_abs_e_tail) << "robot " << i + 1;
   // The cameras measured what is there: errors against the truth.
-  for (const sim::VisionRobotStats& s : r->source->stats()) {
+  for (const sim::VisionRobotStats& s : r->stats()) {
     EXPECT_EQ(s.frames, 240);
     EXPECT_GE(s.valid, 200);
     EXPECT_LT(std::sqrt(s.sum2_beta / s.error_samples), 1e-3);
@@ -116,7 +118,7 @@ TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
       "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
       "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
       3.0, 1.0);
-  const std::vector<sim::VisionRobotStats>& s = r->source->stats();
+  const std::vector<sim::VisionRobotStats>& s = r->stats();
   EXPECT_EQ(s[1].blind_frames, 15);  // 1.0 <= t < 1.5 at 30 Hz
   EXPECT_GE(s[1].held, 15);          // bridged by prediction, not passed on as nothing
   EXPECT_EQ(s[1].unavailable, 0);
@@ -184,9 +186,9 @@ TEST(VisionLoop, RenderingOnlyWhatPerceptionReadsGivesTheSameRun) {
   EXPECT_EQ(full->source->timings().region_images, 0);
   // Tags every 10th frame and the first frames read the whole image; the rest not.
   EXPECT_GT(t.region_images, t.images * 8 / 10) << t.region_images << " of " << t.images;
-  for (std::size_t i = 0; i < regions->source->stats().size(); ++i) {
-    const sim::VisionRobotStats& a = regions->source->stats()[i];
-    const sim::VisionRobotStats& b = full->source->stats()[i];
+  for (std::size_t i = 0; i < regions->stats().size(); ++i) {
+    const sim::VisionRobotStats& a = regions->stats()[i];
+    const sim::VisionRobotStats& b = full->stats()[i];
     EXPECT_EQ(a.valid, b.valid) << "robot " << i;
     EXPECT_EQ(a.status, b.status) << "robot " << i;
     EXPECT_EQ(a.sum_phi, b.sum_phi) << "robot " << i;

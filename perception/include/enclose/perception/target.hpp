@@ -118,7 +118,19 @@ double edge_azimuth(const CameraModel& camera, const Eigen::Matrix3d& R_WC, cons
 /// The camera's rotation (optical frame to world) for a pose.
 Eigen::Matrix3d camera_rotation(const CameraPose& pose);
 
-/// Stateful: holds the track between frames. One instance per camera.
+/// What a TargetPerception carries from one frame to the next: all of its dynamic state,
+/// so that a simulation can snapshot a camera loop and continue from the copy.
+struct TrackState {
+  std::optional<TargetGeometry> track;  ///< the target as last measured (none: acquiring)
+  std::int64_t frames_since_tags = 0;
+  int lost_frames = 0;
+  Eigen::Vector2d track_velocity = Eigen::Vector2d::Zero();  ///< of the axis, level frame [m/s]
+  double track_time = 0.0;  ///< when `track` was measured
+  bool has_velocity = false;
+  bool retry_full_frame = false;  ///< the last tracked frame failed: tags on the whole image next
+};
+
+/// Stateful: holds the track between frames (TrackState). One instance per camera.
 class TargetPerception {
  public:
   TargetPerception(CameraModel camera, TargetSpec target, PerceptionOptions options = {});
@@ -139,8 +151,11 @@ class TargetPerception {
   /// process() says so (Measurement::needs_full_frame) instead of measuring.
   std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const;
 
-  void reset();
-  bool tracking() const { return track_.has_value(); }
+  void reset() { state_ = TrackState{}; }
+  /// The track as it stands, and a track to go on from (a snapshot's).
+  const TrackState& track_state() const { return state_; }
+  void set_track_state(const TrackState& state) { state_ = state; }
+  bool tracking() const { return state_.track.has_value(); }
   const CameraModel& camera() const { return camera_; }
   const TargetSpec& target() const { return target_; }
 
@@ -161,22 +176,16 @@ class TargetPerception {
   std::optional<TargetGeometry> predicted_track(double time) const;
   /// Whether the next frame searches tags on the whole image (no track, or the last
   /// tracked frame failed), and whether it searches them at all.
-  bool tags_on_whole_frame() const { return !track_ || retry_full_frame_; }
+  bool tags_on_whole_frame() const { return !state_.track || state_.retry_full_frame; }
   bool tags_due_next() const {
-    return tags_on_whole_frame() || frames_since_tags_ + 1 >= options_.tag_interval;
+    return tags_on_whole_frame() || state_.frames_since_tags + 1 >= options_.tag_interval;
   }
 
   CameraModel camera_;
   TargetSpec target_;
   PerceptionOptions options_;
   TagDetector detector_;
-  std::optional<TargetGeometry> track_;
-  std::int64_t frames_since_tags_ = 0;
-  int lost_frames_ = 0;
-  Eigen::Vector2d track_velocity_ = Eigen::Vector2d::Zero();  ///< of the axis, level frame [m/s]
-  double track_time_ = 0.0;       ///< when track_ was measured
-  bool has_velocity_ = false;
-  bool retry_full_frame_ = false;
+  TrackState state_;
 };
 
 }  // namespace enclose::perception

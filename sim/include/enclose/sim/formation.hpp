@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/measurement.hpp"
 #include "enclose/sim/model.hpp"
 
 namespace enclose::sim {
@@ -27,6 +27,6 @@ struct FormationErrors {
   std::vector<ConstrainedError> alpha;
 };
 
-FormationErrors formation_errors(const Model& model, double t, const std::vector<Measurement>& truth);
+FormationErrors formation_errors(const Model& model, double t, const std::vector<BearingMeasurement>& truth);
 
 }  // namespace enclose::sim

@@ -21,7 +21,7 @@
 
 #include "enclose/perception/target.hpp"
 #include "enclose/render/renderer.hpp"
-#include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/measurement_source.hpp"
 
 namespace enclose::sim {
 
@@ -54,6 +54,38 @@ struct VisionTimings {
   std::int64_t full_rerenders = 0; ///< ... whose tags put an edge outside: rendered again whole
 };
 
+/// Everything the camera loop carries from one frame to the next: the pan servos, each
+/// camera's track, the held target estimates, the neighbour link's queues, the noise
+/// generator and the counts. Part of the run's State (State::source).
+struct VisionLoopState final : SourceState {
+  /// A bearing on the link: delivered at deliver_at, measured at measured_at.
+  struct Message {
+    double deliver_at = 0;
+    double measured_at = 0;
+    double phi_rate = 0;  ///< the sender's bearing rate estimate [rad/s]
+    BearingMeasurement m;
+  };
+  std::vector<double> pan;                        ///< per robot pan angle [rad]
+  std::vector<perception::TrackState> tracks;     ///< per camera
+  std::vector<bool> has_anchor;
+  std::vector<Eigen::Vector2d> anchor;            ///< last target position each robot measured
+  std::vector<int> held_frames;
+  std::vector<BearingMeasurement> delivered;      ///< the last message as delivered (before extrapolation)
+  std::vector<double> delivered_rate;
+  std::vector<double> sent_at;                    ///< when the bearing in `delivered` was measured
+  std::vector<double> phi_rate;                   ///< each robot's own bearing rate estimate [rad/s]
+  std::vector<std::deque<std::pair<double, double>>> rate_history;  ///< (t, unwrapped phi) per robot
+  std::vector<std::deque<Message>> in_flight;
+  std::vector<VisionRobotStats> stats;
+  std::mt19937_64 rng;
+  double last_t = -1;  ///< the last frame's time (none yet: negative)
+
+  std::unique_ptr<SourceState> clone() const override { return std::make_unique<VisionLoopState>(*this); }
+};
+
+/// The vision loop's part of a run's State; std::logic_error when the run is not one.
+const VisionLoopState& vision_state(const State& state);
+
 class VisionMeasurementSource final : public MeasurementSource {
  public:
   /// `log` (optional) receives vision.csv: one row per robot and frame, measured and true.
@@ -62,47 +94,40 @@ class VisionMeasurementSource final : public MeasurementSource {
   explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr, bool full_frames = false);
   ~VisionMeasurementSource() override;
 
-  void measure(const Model& model, const State& state, std::vector<Measurement>& out) override;
+  std::unique_ptr<SourceState> initial_state(const Model& model) const override;
+  void measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose, SourceState* state,
+               std::vector<BearingMeasurement>& out) override;
   /// The neighbours' bearings as received, extrapolated to t with the rate each
   /// message carries (link.compensate), at most link.timeout past the measurement.
-  const std::vector<Measurement>* communicated(double t) override;
+  const std::vector<BearingMeasurement>* communicated(double t, const SourceState* state) override;
 
-  const std::vector<VisionRobotStats>& stats() const { return stats_; }
+  /// Where the wall time went (not state: it differs between identical runs).
   const VisionTimings& timings() const { return timings_; }
-  /// The last frame of each robot (grey) and its perception result, for video.
+  /// The last frame of each robot (grey), its perception result and the pan it ended
+  /// with, for video.
   const std::vector<cv::Mat>& last_images() const { return images_; }
   const std::vector<perception::Measurement>& last_perception() const { return perceived_; }
-  const std::vector<double>& pan() const { return pan_; }
+  const std::vector<double>& last_pan() const { return pan_; }
 
  private:
-  struct Sent {
-    double deliver_at;
-    double measured_at;
-    double phi_rate;  ///< the sender's bearing rate estimate [rad/s]
-    Measurement m;
-  };
+  /// The frame of every robot, perceived (phase 1 of measure()).
+  struct Job;
+  void render_and_perceive(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
+                           VisionLoopState& vs, std::vector<Job>& jobs);
+  /// The neighbour link for one frame: rates, losses, deliveries (phase 3 of measure()).
+  void run_link(const Model& model, double t, double dt, bool first, const std::vector<BearingMeasurement>& out,
+                VisionLoopState& vs);
+
   const Model& model_;
   bool full_frames_;
   render::Renderer renderer_;
-  std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one tracker per camera
-  std::vector<double> pan_;
-  std::vector<bool> has_anchor_;
-  std::vector<Eigen::Vector2d> anchor_;  ///< last target position each robot measured
-  std::vector<int> held_frames_;
-  std::vector<Measurement> received_;    ///< the neighbours' bearings as received
-  std::vector<double> sent_at_;          ///< when the bearing in received_ was measured
-  std::vector<Measurement> delivered_;   ///< the last message as delivered (before extrapolation)
-  std::vector<double> delivered_rate_;
-  std::vector<double> phi_rate_;         ///< each robot's own bearing rate estimate [rad/s]
-  std::vector<std::deque<std::pair<double, double>>> rate_history_;  ///< (t, unwrapped phi) per robot
-  std::vector<std::deque<Sent>> in_flight_;
-  std::vector<VisionRobotStats> stats_;
+  std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one per camera; state in VisionLoopState
+  std::vector<BearingMeasurement> received_;  ///< communicated()'s answer
   VisionTimings timings_;
   std::vector<cv::Mat> images_;
   std::vector<perception::Measurement> perceived_;
-  std::mt19937_64 rng_;
+  std::vector<double> pan_;
   std::ostream* log_;
-  double last_t_ = -1;
   /// Perceives robot i's frame while robot i + 1's renders; declared last, so that its
   /// thread is gone before anything a job uses.
   std::unique_ptr<BackgroundWorker> worker_;
@@ -110,7 +135,7 @@ class VisionMeasurementSource final : public MeasurementSource {
 
 /// summary.json's "vision" block: per robot measurement errors (bias, RMS, max of phi
 /// and beta, against the truth) and fault counts; where the wall time went.
-nlohmann::json vision_summary_json(const VisionMeasurementSource& source, double wall_time_s);
+nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSource& source, double wall_time_s);
 
 /// The model's measurement source with its defaults: the cameras (no log, regions as the
 /// model says) for measurement.source: vision, exact geometry otherwise.

@@ -1,0 +1,81 @@
+#pragma once
+/// @file
+/// Recorded footage through perception, and optionally the commands one robot's law
+/// would issue from it (open loop): the pipeline behind `enclose replay`, for programs
+/// that replay footage without the CLI.
+
+#include <atomic>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "enclose/perception/frame_source.hpp"
+#include "enclose/perception/target.hpp"
+#include "enclose/sim/model.hpp"
+
+namespace enclose::sim {
+
+/// A neighbour's bearing by time (its valid measurements), for a follower's phi_next.
+struct BearingTrack {
+  std::vector<double> t, phi;
+  /// phi at `time`, interpolated; false outside the track (0.1 s of slack each end).
+  bool at(double time, double* phi_out) const;
+};
+
+/// A measurements.csv of `enclose replay` (columns time, phi, valid) as a BearingTrack.
+/// Throws std::runtime_error naming the file, line and column for bad input.
+BearingTrack read_bearing_track(const std::string& path);
+
+/// The open-loop controller: robot `robot` (1-based) of `scenario` runs its law on the
+/// footage's measurements; its neighbour's bearing comes from `neighbour` when given,
+/// else from the scenario itself run with ideal measurements.
+struct OpenLoopController {
+  Model scenario;
+  int robot = 1;
+  std::optional<BearingTrack> neighbour;
+};
+
+/// What the law issued at one frame.
+struct OpenLoopCommand {
+  bool valid = false;  ///< a valid measurement and a neighbour bearing: the law ran
+  double v = 0, w = 0, vhat = 0;
+  double e_beta = 0, e_alpha = 0;  ///< NaN when not valid
+  double phi_next = 0;
+};
+
+struct ReplayOptions {
+  perception::CameraModel camera;
+  perception::TargetSpec target;
+  perception::PerceptionOptions perception;
+  std::optional<OpenLoopController> controller;
+  const std::atomic<bool>* stop = nullptr;  ///< set (e.g. from SIGINT): stop after the frame
+};
+
+/// Receives every frame as it is replayed (the CLI writes its CSV rows and video here).
+class ReplaySink {
+ public:
+  virtual ~ReplaySink() = default;
+  /// `command` is null without a controller.
+  virtual void frame(const perception::Frame& frame, const perception::Measurement& m,
+                     const OpenLoopCommand* command) = 0;
+};
+
+struct ReplaySummary {
+  std::size_t frames = 0, valid = 0, tracked = 0;
+  double jitter_phi = 0, jitter_beta = 0;  ///< std. dev. of the change between consecutive valid frames [rad]
+  double decode_s = 0, perception_s = 0;
+  bool interrupted = false;
+  std::optional<std::size_t> frames_announced;  ///< what the container says it holds
+  /// The container announced more frames than it gave (a copy cut short, a recorder that died).
+  bool truncated() const { return !interrupted && frames_announced && frames < *frames_announced; }
+  /// summary.json's fields (the CLI adds the file names and warnings).
+  nlohmann::json to_json() const;
+};
+
+/// Replays `source` to its end (or the stop flag). Throws std::runtime_error for a
+/// controller robot outside the scenario, perception::ImageError for a bad frame.
+ReplaySummary replay_footage(perception::FrameSource& source, const ReplayOptions& options, ReplaySink& sink);
+
+}  // namespace enclose::sim

@@ -1,0 +1,64 @@
+#include "enclose/sim/measurement_source.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "enclose/sim/dynamics.hpp"
+
+namespace enclose::sim {
+
+BearingMeasurement true_measurement(const Model& model, const Eigen::Vector3d& pose,
+                             const Eigen::Vector2d& target) {
+  const Eigen::Vector2d r = target - sensor_point(pose, model.sensor_offset);
+  BearingMeasurement m;
+  m.rho = r.norm();
+  m.phi = std::atan2(r.y(), r.x());
+  // Inside the disk there is no tangent: beta is undefined, the measurement invalid.
+  m.valid = m.rho > model.target_radius;
+  m.beta = m.valid ? std::asin(model.target_radius / m.rho) : std::numeric_limits<double>::quiet_NaN();
+  return m;
+}
+
+Eigen::Vector2d measured_target_position(const Model& model, const Eigen::Vector3d& pose, const BearingMeasurement& m) {
+  const double rho = model.variant == control::Variant::bearing ? model.target_radius / std::sin(m.beta) : m.rho;
+  return sensor_point(pose, model.sensor_offset) + rho * control::bearing_vector(m.phi);
+}
+
+namespace {
+
+/// The ideal source's only dynamic state: where its noise generator is.
+struct IdealSourceState final : SourceState {
+  explicit IdealSourceState(std::uint64_t seed) : rng(seed) {}
+  std::unique_ptr<SourceState> clone() const override { return std::make_unique<IdealSourceState>(*this); }
+  std::mt19937_64 rng;
+};
+
+}  // namespace
+
+IdealMeasurementSource::IdealMeasurementSource(const Model& model) : noise_(model.noise) {}
+
+std::unique_ptr<SourceState> IdealMeasurementSource::initial_state(const Model& model) const {
+  return std::make_unique<IdealSourceState>(model.seed);
+}
+
+void IdealMeasurementSource::measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
+                                     SourceState* state, std::vector<BearingMeasurement>& out) {
+  const Eigen::Vector2d p0 = model.target.position(t);
+  out.resize(pose.size());
+  if (!noise_.any()) {
+    for (std::size_t i = 0; i < pose.size(); ++i) out[i] = true_measurement(model, pose[i], p0);
+    return;
+  }
+  std::mt19937_64& rng = source_state<IdealSourceState>(state, "IdealMeasurementSource").rng;
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (std::size_t i = 0; i < pose.size(); ++i) {
+    out[i] = true_measurement(model, pose[i], p0);
+    // Draw all three every time so one robot's stream does not depend on another's validity.
+    const double n_phi = gauss(rng), n_beta = gauss(rng), n_rho = gauss(rng);
+    out[i].phi += noise_.phi_std * n_phi;
+    out[i].beta += noise_.beta_std * n_beta;
+    out[i].rho += noise_.rho_std * n_rho;
+  }
+}
+
+}  // namespace enclose::sim
