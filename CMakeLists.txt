@@ -1,6 +1,8 @@
 cmake_minimum_required(VERSION 3.20)
 project(enclose VERSION 0.1.0 LANGUAGES CXX)
 
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # for clang-tidy (tools/lint.sh --tidy)
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -8,22 +10,28 @@ endif()
 option(ENCLOSE_BUILD_TESTS "Build the tests" ON)
 option(ENCLOSE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ENCLOSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(ENCLOSE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; tools/setup.sh --fuzz)" OFF)
+option(ENCLOSE_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang; implies ENCLOSE_SANITIZE)" OFF)
+option(ENCLOSE_TSAN "Build with ThreadSanitizer" OFF)
 
 # Warnings and sanitizers travel with the project's own targets only.
 add_library(enclose_options INTERFACE)
 target_compile_features(enclose_options INTERFACE cxx_std_17)
 target_compile_options(enclose_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
-if(ENCLOSE_SANITIZE)
-  target_compile_options(enclose_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+if(ENCLOSE_SANITIZE OR ENCLOSE_FUZZ)
+  # With ENCLOSE_FUZZ every enclose library also carries libFuzzer's coverage hooks, so one
+  # build serves the sanitized test suite and the fuzz targets (ASan provides the hooks'
+  # default bodies for ordinary programs).
+  set(enclose_sanitizers -fsanitize=address,undefined)
+  if(ENCLOSE_FUZZ)
+    set(enclose_sanitizers -fsanitize=fuzzer-no-link,address,undefined)
+  endif()
+  target_compile_options(enclose_options INTERFACE ${enclose_sanitizers} -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
   target_link_options(enclose_options INTERFACE -fsanitize=address,undefined)
 endif()
-if(ENCLOSE_FUZZ)
-  # Coverage for libFuzzer in every enclose library, the sanitizers as in ENCLOSE_SANITIZE.
-  target_compile_options(enclose_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
-                                                   -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  target_link_options(enclose_options INTERFACE -fsanitize=address,undefined)
+if(ENCLOSE_TSAN)
+  target_compile_options(enclose_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(enclose_options INTERFACE -fsanitize=thread)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -43,9 +43,7 @@ template <typename Parse>
 auto parse_for(const std::string& option, Parse&& parse) {
   try {
     return parse();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(option + ": " + e.what());
-  }
+  } catch (const std::invalid_argument& e) { throw std::invalid_argument(option + ": " + e.what()); }
 }
 
 /// Where the data the CLI defaults to lives (scenarios, sample footage, plotting

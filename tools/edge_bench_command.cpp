@@ -60,9 +60,12 @@ Command add_edge_bench_command(CLI::App& app) {
     for (const std::string& m : opt->methods) {
       options.methods.push_back(parse_for("--methods", [&] { return perception::parse_edge_method(m); }));
     }
-    if (opt->seed == "tags") options.seed = sim::EdgeBenchSeed::tags;
-    else if (opt->seed == "truth") options.seed = sim::EdgeBenchSeed::truth;
-    else throw std::runtime_error("--seed = '" + opt->seed + "': must be tags or truth");
+    if (opt->seed == "tags")
+      options.seed = sim::EdgeBenchSeed::tags;
+    else if (opt->seed == "truth")
+      options.seed = sim::EdgeBenchSeed::truth;
+    else
+      throw std::runtime_error("--seed = '" + opt->seed + "': must be tags or truth");
     const sim::ImageSet set = sim::read_image_set(opt->dataset);
     if (set.images.empty())
       throw std::runtime_error((fs::path(opt->dataset) / "labels.jsonl").string() +
@@ -71,7 +74,10 @@ Command add_edge_bench_command(CLI::App& app) {
     if (!opt->target_tags.empty() || opt->target_radius > 0) {
       perception::TargetSpec t;
       for (const sim::LabeledImage& im : set.images)
-        if (im.target) { t = *im.target; break; }
+        if (im.target) {
+          t = *im.target;
+          break;
+        }
       if (!opt->target_tags.empty()) t.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
       if (opt->target_radius > 0) t.radius = opt->target_radius;
       options.target = t;

@@ -26,8 +26,8 @@ int main(int argc, char** argv) {
   setenv("OPENCV_LOG_LEVEL", "ERROR", 0);
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("enclose ") + ENCLOSE_VERSION + " (data: " +
-                                        enclose::tools::data_dir() + ")");
+  app.set_version_flag("--version",
+                       std::string("enclose ") + ENCLOSE_VERSION + " (data: " + enclose::tools::data_dir() + ")");
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
   const enclose::tools::Command render = enclose::tools::add_render_command(app);
   const enclose::tools::Command dataset = enclose::tools::add_dataset_command(app);

@@ -33,12 +33,13 @@ namespace fs = std::filesystem;
 namespace enclose::tools {
 namespace {
 
-
 /// Draws a frame's perception: edges (green if valid), tags, the bearings.
 cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
   cv::Mat out;
-  if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
-  else out = image.clone();
+  if (image.channels() == 1)
+    cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  else
+    out = image.clone();
   draw_measurement(out, m);
   char text[160];
   std::snprintf(text, sizeof text, "t %.3f  %s%s  phi %.4f  beta %.4f  q %.2f", m.time, perception::to_string(m.status),
@@ -73,8 +74,8 @@ class ReplayFiles final : public sim::ReplaySink {
     measurements_.stream() << m.time << "," << m.phi << "," << m.beta << "," << m.valid << ","
                            << perception::to_string(m.status) << "," << m.tracked << "," << m.quality << ","
                            << m.sigma_phi << "," << m.sigma_beta << "," << m.left.u0 << "," << m.left.slope << ","
-                           << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref
-                           << "," << tags << "\n";
+                           << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref << ","
+                           << tags << "\n";
     if (command) {
       const sim::OpenLoopCommand& c = *command;
       commands_->stream() << m.time << "," << c.valid << "," << c.v << "," << c.w << "," << c.vhat << "," << c.e_beta
@@ -118,7 +119,8 @@ Command add_footage_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::App* footage = app.add_subcommand("footage", "Rendered footage for enclose replay");
   footage->require_subcommand(1);
-  CLI::App* make = footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
+  CLI::App* make =
+      footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
   make->add_option("scenario", opt->scenario, "Scenario YAML (camera, scene and degradations from it)");
   make->add_option("--out", opt->out,
                    "Output folder (created; its parent must exist; an earlier clip's files there are removed)")
@@ -145,8 +147,8 @@ Command add_footage_command(CLI::App& app) {
     const fs::path out = fs::absolute(opt->out);
     const FolderLock lock(out, "enclose footage make");
     clear_outputs(out, {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv"});
-    write_text(out / "camera.yaml", perception::ros_camera_info_yaml(model.vision.mount.model,
-                                                                     model.name + "_robot" + std::to_string(opt->robot)));
+    write_text(out / "camera.yaml", perception::ros_camera_info_yaml(
+                                        model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
     telemetry.stream() << "time,pan,tilt,heading,x,y\n";
     telemetry.flush();
@@ -162,7 +164,8 @@ Command add_footage_command(CLI::App& app) {
     while (!stop.requested() && source.next(frame)) {
       video.write(frame.image);
       const perception::TelemetrySample s = source.telemetry();
-      telemetry.stream() << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y << "\n";
+      telemetry.stream() << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y
+                         << "\n";
       const render::GroundTruth& g = source.truth();
       truth.stream() << frame.time << "," << g.phi_W << "," << g.beta << "," << g.phi_C << "," << g.rho << ","
                      << g.visible_fraction << "\n";
@@ -176,7 +179,8 @@ Command add_footage_command(CLI::App& app) {
     telemetry.flush();
     truth.flush();
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
-              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}" << (stop.requested() ? ", interrupted" : "") << "\n";
+              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}" << (stop.requested() ? ", interrupted" : "")
+              << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };
 }
@@ -201,7 +205,8 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--target-height", opt->target_height, "[m]")->check(finite_in(0, 1000, true, "m"));
   cmd->add_option("--tag-size", opt->tag_size, "Black-square edge of the target's tags [m]")
       ->check(finite_in(0, 100, true, "m"));
-  cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")->check(finite_in(0, 1000, false, "m"));
+  cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")
+      ->check(finite_in(0, 1000, false, "m"));
   cmd->add_option("--method", opt->method, "Edge method: canny, gradient, area");
   cmd->add_option("--out", opt->out,
                   "Output folder (default replay/; an earlier replay's files there are removed first)");
@@ -210,7 +215,8 @@ Command add_replay_command(CLI::App& app) {
                 "exit 3 when the footage ends before the frames its container announces (a truncated video)");
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
   cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
-  cmd->add_option("--neighbour", opt->neighbour, "With --controller: measurements.csv of robot I+1 (else from the scenario)");
+  cmd->add_option("--neighbour", opt->neighbour,
+                  "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
     sim::ReplayOptions options;
     options.camera = perception::load_calibration(opt->calib);
@@ -229,7 +235,8 @@ Command add_replay_command(CLI::App& app) {
                                " differs from the footage's " + std::to_string(source->size().width) + "x" +
                                std::to_string(source->size().height) + " (" + opt->footage + ")");
     if (!opt->telemetry.empty())
-      source = std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
+      source =
+          std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
     // The controller, open loop: robot I's law on these measurements.
     if (!opt->controller.empty()) {
       sim::OpenLoopController c{sim::load_scenario(opt->controller), opt->robot, std::nullopt};

@@ -26,7 +26,6 @@ namespace enclose::tools {
 
 namespace {
 
-
 /// The labels file, one JSON object per line, each on disk as soon as it is written:
 /// an interrupted run leaves a readable file that lists every image written so far,
 /// and a write error fails the command at once (RowFile).
@@ -104,12 +103,14 @@ Command add_render_command(CLI::App& app) {
     }
     const render::World world = sim::world_at(model, model.vision, state.pose, model.target.position(state.t), 0.0);
     render::Renderer renderer(model.vision.renderer);
-    LabelsWriter labels(out / "labels.jsonl",
-                        sim::image_set_header(model.name, {{"scenario", model.source_file}, {"time", state.t},
-                                                           {"renderer", renderer.description()}}));
+    LabelsWriter labels(
+        out / "labels.jsonl",
+        sim::image_set_header(
+            model.name, {{"scenario", model.source_file}, {"time", state.t}, {"renderer", renderer.description()}}));
     for (int i = 0; i < model.n(); ++i) {
       if (opt->robot >= 0 && i != opt->robot) continue;
-      const render::Scene scene = render::camera_view(world, i, model.vision.mount, render::pan_towards_target(world, i));
+      const render::Scene scene =
+          render::camera_view(world, i, model.vision.mount, render::pan_towards_target(world, i));
       const cv::Mat image = render::degrade(renderer.render(scene), model.vision.degradations, model.seed + i);
       const std::string file = "camera_" + std::to_string(i) + ".png";
       write_image(out / file, image, true);
@@ -169,10 +170,11 @@ Command add_dataset_command(CLI::App& app) {
     write_text(out / "spec.yaml", read_text_file(opt->spec));
     render::Renderer renderer(spec.vision.renderer);
     LabelsWriter labels(out / "labels.jsonl",
-                        sim::image_set_header(spec.name, {{"spec", "spec.yaml"}, {"renderer", renderer.description()},
-                                                          {"antialiasing",
-                                                           render::antialiasing_name(spec.vision.renderer.antialiasing)},
-                                                          {"images", total}}));
+                        sim::image_set_header(
+                            spec.name, {{"spec", "spec.yaml"},
+                                        {"renderer", renderer.description()},
+                                        {"antialiasing", render::antialiasing_name(spec.vision.renderer.antialiasing)},
+                                        {"images", total}}));
     const StopSignals stop;
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t written = 0;
@@ -195,10 +197,9 @@ Command add_dataset_command(CLI::App& app) {
       return true;
     });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cout << "wrote " << written << " of " << total << " images to " << out.string() << " in "
-              << std::fixed << std::setprecision(2) << seconds << " s (rendering "
-              << (written ? render_ms / written : 0.0) << " ms per image)" << (stop.requested() ? ", interrupted" : "")
-              << "\n";
+    std::cout << "wrote " << written << " of " << total << " images to " << out.string() << " in " << std::fixed
+              << std::setprecision(2) << seconds << " s (rendering " << (written ? render_ms / written : 0.0)
+              << " ms per image)" << (stop.requested() ? ", interrupted" : "") << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };
 }

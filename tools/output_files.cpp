@@ -122,7 +122,8 @@ extern "C" void on_stop_signal(int sig) {
   g_stop_signal = sig;
   g_stop_requested.store(true);
 }
-struct sigaction g_previous_int {}, g_previous_term {};
+struct sigaction g_previous_int {
+}, g_previous_term{};
 }  // namespace
 
 void StopSignals::install() {
@@ -177,9 +178,10 @@ void check_video_written(const fs::path& p, std::size_t frames) {
     // A container cut short has no index and plays nowhere: it goes, and the error says so.
     std::error_code ec;
     fs::remove(p, ec);
-    throw OutputError(p.string() + ": the video was not written whole (" + std::to_string(frames) + " frames written, " +
-                      (n < 0 ? std::string("the file does not open") : std::to_string(static_cast<long>(n)) + " readable") +
-                      "; disk full?), removed");
+    throw OutputError(
+        p.string() + ": the video was not written whole (" + std::to_string(frames) + " frames written, " +
+        (n < 0 ? std::string("the file does not open") : std::to_string(static_cast<long>(n)) + " readable") +
+        "; disk full?), removed");
   }
 }
 

@@ -95,8 +95,8 @@ void check_video_written(const std::filesystem::path& path, std::size_t frames);
 /// The whole of a file (to copy an input into an output folder atomically).
 std::string read_text_file(const std::filesystem::path& path);
 
-/// Removes `names` (files, or folders with what they hold) from `dir` where present, so no file of an earlier run survives beside
-/// this run's; throws OutputError when one cannot be removed.
+/// Removes `names` (files, or folders with what they hold) from `dir` where present, so no file of an earlier run
+/// survives beside this run's; throws OutputError when one cannot be removed.
 void clear_outputs(const std::filesystem::path& dir, const std::vector<std::string>& names);
 
 }  // namespace enclose::tools

@@ -27,9 +27,9 @@ namespace {
 
 // The files `enclose run` writes: cleared from --out before a run, so none of an earlier
 // run survives beside this one's.
-const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "events.csv", "vision.csv",
-                                            "summary.json", "trajectories.png", "inputs.png", "errors.png",
-                                            "video.mp4"};
+const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "events.csv",
+                                            "vision.csv",  "summary.json",   "trajectories.png",
+                                            "inputs.png",  "errors.png",     "video.mp4"};
 
 /// Flushes the run's row files between rows, every `every` output samples, so a kill
 /// leaves each ending on a whole row; a failed write stops the run at once (OutputError).
@@ -135,7 +135,8 @@ Command add_run_command(CLI::App& app) {
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
-  cmd->add_option("scenario", opt->scenario, "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
+  cmd->add_option("scenario", opt->scenario,
+                  "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
   cmd->add_option("--out", opt->out,
                   "run folder (default: runs/<scenario name>); its parent must exist. The files this command writes "
                   "are removed from it first; a folder another run is writing (its .lock) is refused");
@@ -147,12 +148,14 @@ Command add_run_command(CLI::App& app) {
                   "KEY.PATH=VALUE: override any scenario key before validation (repeatable; list indices from 0, "
                   "e.g. --set measurement.link.latency=0.066 --set robots.list.2.pose=[1,2,pi/3])")
       ->take_all();
-  cmd->add_option("--seed", opt->seed, "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
+  cmd->add_option("--seed", opt->seed,
+                  "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--bench", opt->bench, "time N repetitions without writing files; print a JSON report")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
-  cmd->add_flag("--video", opt->video, "write video.mp4 (vision runs do by default): top-down view beside every camera");
+  cmd->add_flag("--video", opt->video,
+                "write video.mp4 (vision runs do by default): top-down view beside every camera");
   cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
   cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
 
@@ -220,7 +223,8 @@ Command add_run_command(CLI::App& app) {
     if (model.measurement == sim::MeasurementKind::vision) {
       vision_log = std::make_unique<RowFile>(out / "vision.csv");
       // The video shows what the cameras see, not only what perception read.
-      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), /*full_frames=*/!opt->no_video);
+      auto v =
+          std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), /*full_frames=*/!opt->no_video);
       vision = v.get();
       source = std::move(v);
       vision_log->flush();  // its header is on disk from the start
@@ -248,32 +252,34 @@ Command add_run_command(CLI::App& app) {
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
     if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
     write_text(out / "summary.json", sim::json_text(summary));
-    if (!opt->no_plots && !info.interrupted) run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
+    if (!opt->no_plots && !info.interrupted)
+      run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
     if (!opt->quiet) {
-      std::cout << "scenario   " << model.name << " (" << opt->scenario << ")\n"
-                << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, "
-                << final_state.steps << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
-                << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
-                << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
-                << "tail |e|   " << figure(summary, model.variant == control::Variant::bearing ? "max_abs_e_beta_tail"
-                                                                                             : "max_abs_e_rho_tail")
-                << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
-                << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "")
-                << "\n"
-                << (model.heading_loop
-                        ? "heading    funnel " + std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
-                              ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") +
-                              " rad (Remark 6 heading loop)\n"
-                        : std::string())
-                << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
-                                 summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
-                           : std::string())
-                << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
-                << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "")
-                << (opt->no_plots ? "" : ", *.png") << ")\n";
+      std::cout
+          << "scenario   " << model.name << " (" << opt->scenario << ")\n"
+          << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, " << final_state.steps
+          << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
+          << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
+          << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
+          << "tail |e|   "
+          << figure(summary, model.variant == control::Variant::bearing ? "max_abs_e_beta_tail" : "max_abs_e_rho_tail")
+          << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
+          << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "") << "\n"
+          << (model.heading_loop
+                  ? "heading    funnel " +
+                        std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
+                        ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") + " rad (Remark 6 heading loop)\n"
+                  : std::string())
+          << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
+                           summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
+                     : std::string())
+          << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
+          << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "") << (opt->no_plots ? "" : ", *.png")
+          << ")\n";
     }
     if (info.interrupted) {
-      std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
+      std::cerr << "enclose: interrupted at t = " << metrics.last_time
+                << " s; the run folder holds what was simulated\n";
       return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
     }
     return 0;

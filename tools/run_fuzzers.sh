@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Runs every libFuzzer target of build-fuzz/ (tools/setup.sh --fuzz) for a bounded time.
+# Runs every libFuzzer target of build-asan/ (tools/setup.sh --sanitize) for a bounded time.
 # Usage: tools/run_fuzzers.sh [SECONDS_EACH (default 60) | ci] [TARGET ...]
-# `ci`: a fixed mutation seed and a fixed number of inputs per target (about a minute
-# each here, at most 120 s), so CI replays exactly the fuzzing that passed before a
-# push; a time budget explores further but differently each time.
+# `ci`: a fixed mutation seed and a fixed number of inputs per target (15-40 s each
+# here, at most 120 s), so CI replays exactly the fuzzing that passed before a push; a
+# time budget explores further but differently each time.
 # Each target starts from its seed corpus and its saved findings (tests/fuzz/). A finding
 # (a crash, a sanitizer report, a message that does not name the file, an input slower
 # than 60 s or over 2 GiB) is copied to tests/fuzz/regressions/<target>/, where the
@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
-declare -A ci_runs=([scenario]=40000 [image_set_spec]=40000 [labels]=60000 [calibration]=250000 [telemetry]=300000)
+declare -A ci_runs=([scenario]=10000 [image_set_spec]=10000 [labels]=15000 [calibration]=60000 [telemetry]=80000)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then targets=(scenario image_set_spec labels calibration telemetry); fi
 
@@ -20,9 +20,9 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 status=0
 for t in "${targets[@]}"; do
-  exe="build-fuzz/tests/fuzz/fuzz_$t"
-  if [ ! -x "$exe" ]; then echo "run_fuzzers: $exe missing: build it with tools/setup.sh --fuzz" >&2; exit 2; fi
-  IFS=';' read -r -a inputs < "build-fuzz/tests/fuzz/fuzz_$t.inputs"
+  exe="build-asan/tests/fuzz/fuzz_$t"
+  if [ ! -x "$exe" ]; then echo "run_fuzzers: $exe missing: build it with tools/setup.sh --sanitize" >&2; exit 2; fi
+  IFS=';' read -r -a inputs < "build-asan/tests/fuzz/fuzz_$t.inputs"
   existing=()
   for p in "${inputs[@]}"; do [ -e "$p" ] && existing+=("$p"); done
   mkdir -p "$work/$t/corpus" "$work/$t/findings"

@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # Installs what enclose needs on Debian 12 (as root, only what is missing) and
-# builds it. Usage: tools/setup.sh [--sanitize | --fuzz]
-#   (build dir: build/, build-asan/, or build-fuzz/ with clang's libFuzzer targets only)
+# builds it. Usage: tools/setup.sh [--sanitize | --tsan | --lint]
+#   (none)      build/: Release (gcc), the README's build.
+#   --sanitize  build-asan/: clang, a Debug build (assertions on, -O1) under AddressSanitizer
+#               and UndefinedBehaviorSanitizer, with the libFuzzer targets (tools/run_fuzzers.sh).
+#   --tsan      build-tsan/: clang, ThreadSanitizer, only what the vision-loop and replay
+#               tests need (sim_test and the CLI).
+#   --lint      installs clang-format and clang-tidy only (tools/lint.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,7 +17,10 @@ packages=(cmake g++ make pkg-config
   python3 python3-matplotlib python3-yaml
   slurm-wlm munge)  # the sweep's Slurm backend test starts a single-node cluster
 
-if [ "${1:-}" = "--fuzz" ]; then packages+=(clang-14 libclang-rt-14-dev); fi
+case "${1:-}" in
+  --sanitize | --tsan) packages+=(clang-14 libclang-rt-14-dev) ;;
+  --lint) packages=(git clang-format-14 clang-tidy-14) ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do
@@ -25,19 +33,22 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
+if [ "${1:-}" = "--lint" ]; then exit 0; fi
 build=build
 flags=(-DCMAKE_BUILD_TYPE=Release)
+targets=(all)
 if [ "${1:-}" = "--sanitize" ]; then
+  # Debug: NDEBUG unset, so Eigen's and enclose's assertions run; -O1 keeps the suite fast.
   build=build-asan
-  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENCLOSE_SANITIZE=ON -DENCLOSE_BUILD_BENCHMARKS=OFF)
+  export CC=clang-14 CXX=clang++-14
+  flags=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" -DENCLOSE_FUZZ=ON -DENCLOSE_BUILD_BENCHMARKS=OFF)
 fi
-if [ "${1:-}" = "--fuzz" ]; then
-  # Only the libraries the parsers live in and the fuzz targets, instrumented by clang.
-  CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DENCLOSE_FUZZ=ON \
-    -DENCLOSE_BUILD_TESTS=OFF -DENCLOSE_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build build-fuzz -j"$(nproc)" --target fuzz_scenario fuzz_image_set_spec fuzz_labels fuzz_calibration \
-    fuzz_telemetry
-  exit 0
+if [ "${1:-}" = "--tsan" ]; then
+  build=build-tsan
+  export CC=clang-14 CXX=clang++-14
+  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-g -O1" -DENCLOSE_TSAN=ON
+         -DENCLOSE_BUILD_BENCHMARKS=OFF)
+  targets=(sim_test enclose)
 fi
 cmake -S . -B "$build" "${flags[@]}" >/dev/null
-cmake --build "$build" -j"$(nproc)"
+cmake --build "$build" -j"$(nproc)" --target "${targets[@]}"

@@ -44,7 +44,8 @@ const char* kSpecName = "sweep.yaml";
 sim::SweepSpec load_folder_spec(const fs::path& dir) {
   const fs::path p = dir / kSpecName;
   if (!fs::is_regular_file(p))
-    throw std::runtime_error(dir.string() + ": not a sweep folder (no " + kSpecName + "; start it with enclose sweep SWEEP.yaml --out DIR)");
+    throw std::runtime_error(dir.string() + ": not a sweep folder (no " + kSpecName +
+                             "; start it with enclose sweep SWEEP.yaml --out DIR)");
   return sim::load_sweep_spec(p.string());
 }
 
@@ -53,13 +54,14 @@ void copy_spec_into(const std::string& sweep_file, const sim::SweepSpec& spec, c
   root["base"] = spec.base;
   YAML::Emitter e;
   e << root;
-  write_text(dir / kSpecName, std::string("# copied by enclose sweep from ") + fs::absolute(sweep_file).string() + "\n" +
-                                  e.c_str() + "\n");
+  write_text(dir / kSpecName, std::string("# copied by enclose sweep from ") + fs::absolute(sweep_file).string() +
+                                  "\n" + e.c_str() + "\n");
 }
 
 void progress(int done, int failed, int total, double elapsed) {
   const double eta = done > 0 ? elapsed / done * (total - done) : 0.0;
-  std::fprintf(stderr, "\r  runs %d/%d done, %d failed, elapsed %.0f s, ETA %.0f s   ", done, total, failed, elapsed, eta);
+  std::fprintf(stderr, "\r  runs %d/%d done, %d failed, elapsed %.0f s, ETA %.0f s   ", done, total, failed, elapsed,
+               eta);
   std::fflush(stderr);
 }
 
@@ -255,7 +257,8 @@ void wait_for_runs(const fs::path& dir, const std::string& job, const std::vecto
     }
     if (queued == 0) return;  // the array is gone; collect reports what is missing
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout)
-      throw std::runtime_error("--wait: job " + job + " not finished after " + std::to_string(static_cast<int>(timeout)) + " s");
+      throw std::runtime_error("--wait: job " + job + " not finished after " +
+                               std::to_string(static_cast<int>(timeout)) + " s");
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
   }
 }
@@ -284,7 +287,8 @@ void print_summary(const nlohmann::json& s, const fs::path& dir) {
 int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
                        bool quiet, bool plots) {
   const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
-  if (plots) run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, quiet, "sweep.csv and sweep_summary.json");
+  if (plots)
+    run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, quiet, "sweep.csv and sweep_summary.json");
   if (!quiet) print_summary(s, dir);
   return s["failed_runs"].empty() && s["missing_runs"].empty() ? 0 : 1;
 }
@@ -321,7 +325,8 @@ Command add_sweep_command(CLI::App& app) {
   CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
   task->add_option("dir", opt->dir, "sweep folder")->required();
   task->add_option("index", opt->index, "run index, from 0")->required()->check(CLI::NonNegativeNumber);
-  CLI::App* collect = cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
+  CLI::App* collect =
+      cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
   collect->add_option("dir", opt->dir, "sweep folder")->required();
   collect->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   collect->add_flag("--quiet,-q", opt->quiet, "print only errors");
@@ -353,7 +358,8 @@ Command add_sweep_command(CLI::App& app) {
     const fs::path dir = fs::absolute(out_dir);
     const FolderLock lock(dir, "sweep");
     if (fs::exists(dir / kSpecName) && !opt->resume)
-      throw std::runtime_error("--out = '" + out_dir + "': holds a sweep already; --resume continues it, or choose another folder");
+      throw std::runtime_error("--out = '" + out_dir +
+                               "': holds a sweep already; --resume continues it, or choose another folder");
     copy_spec_into(opt->file, given, dir);
     const sim::SweepSpec spec = load_folder_spec(dir);
     const std::vector<sim::SweepRun> runs = sim::expand_sweep(spec);
@@ -366,8 +372,7 @@ Command add_sweep_command(CLI::App& app) {
           std::string hash;
           try {
             hash = sim::run_config_hash(spec, r);
-          } catch (const std::exception&) {
-          }
+          } catch (const std::exception&) {}
           if (hash == st.config_hash) {
             ++skipped;
             continue;
@@ -376,7 +381,8 @@ Command add_sweep_command(CLI::App& app) {
       }
       todo.push_back(r.index);
     }
-    if (!opt->quiet && opt->resume) std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
+    if (!opt->quiet && opt->resume)
+      std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
     if (opt->backend == "slurm") {
       if (todo.empty()) return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
       // Runs that will be submitted again must not look finished meanwhile.
@@ -384,8 +390,8 @@ Command add_sweep_command(CLI::App& app) {
       const std::string job =
           submit_slurm(dir, todo, static_cast<int>(runs.size()), opt->max_parallel, opt->slurm_options);
       if (!opt->quiet)
-        std::cout << "submitted  job array " << job << " (" << todo.size() << " tasks); collect with: enclose sweep collect "
-                  << dir.string() << "\n";
+        std::cout << "submitted  job array " << job << " (" << todo.size()
+                  << " tasks); collect with: enclose sweep collect " << dir.string() << "\n";
       if (!opt->wait) return 0;
       wait_for_runs(dir, job, todo, opt->wait_timeout);
       if (stop_flag()->load()) return stop.exit_code();
@@ -403,7 +409,8 @@ Command add_sweep_command(CLI::App& app) {
         {"workers", jobs},
         {"wall_time_s", wall},
         {"run_wall_time_s_total", run_seconds},
-        {"overhead_per_run_s", todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
+        {"overhead_per_run_s",
+         todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
     write_text(dir / "timing.json", sim::json_text(timing));
     const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !stop_flag()->load());
     if (!opt->quiet)

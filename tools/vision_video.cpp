@@ -14,13 +14,13 @@
 namespace enclose::tools {
 namespace {
 
-constexpr int kMapPx = 480;          // the top-down view is square
+constexpr int kMapPx = 480;             // the top-down view is square
 constexpr double kMapHalfWidthM = 8.0;  // around the target
 constexpr int kPanelW = 320, kPanelH = 240;
 constexpr int kColumns = 3;
 
-const cv::Scalar kRobotColors[] = {{255, 120, 40}, {60, 180, 60}, {40, 40, 230}, {200, 60, 200}, {40, 200, 220},
-                                   {150, 150, 40}, {90, 90, 90}};
+const cv::Scalar kRobotColors[] = {{255, 120, 40}, {60, 180, 60},  {40, 40, 230}, {200, 60, 200},
+                                   {40, 200, 220}, {150, 150, 40}, {90, 90, 90}};
 
 cv::Scalar robot_color(int i) { return kRobotColors[i % 7]; }
 
@@ -66,9 +66,10 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     cv::line(img, px({g, c.y() - kMapHalfWidthM}), px({g, c.y() + kMapHalfWidthM}), cv::Scalar(225, 225, 225), 1);
   for (double g = std::floor(c.y() - kMapHalfWidthM); g <= c.y() + kMapHalfWidthM; g += 1.0)
     cv::line(img, px({c.x() - kMapHalfWidthM, g}), px({c.x() + kMapHalfWidthM, g}), cv::Scalar(225, 225, 225), 1);
-  cv::circle(img, px(c), static_cast<int>(model.target_radius * scale), cv::Scalar(56, 128, 217), cv::FILLED, cv::LINE_AA);
-  cv::circle(img, px(c), static_cast<int>((model.target_radius + model.robot_radius) * scale), cv::Scalar(150, 150, 150),
-             1, cv::LINE_AA);
+  cv::circle(img, px(c), static_cast<int>(model.target_radius * scale), cv::Scalar(56, 128, 217), cv::FILLED,
+             cv::LINE_AA);
+  cv::circle(img, px(c), static_cast<int>((model.target_radius + model.robot_radius) * scale),
+             cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
   const int n = model.n();
   const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
   for (int i = 0; i < n; ++i) {
@@ -83,8 +84,9 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     const Eigen::Vector2d next = snap.pose[(i + 1) % n].head<2>();
     cv::line(img, px(pose.head<2>()), px(next), cv::Scalar(180, 180, 180), 1, cv::LINE_AA);
     cv::circle(img, px(pose.head<2>()), static_cast<int>(0.25 * scale), robot_color(i), cv::FILLED, cv::LINE_AA);
-    cv::line(img, px(pose.head<2>()), px(pose.head<2>() + 0.45 * Eigen::Vector2d(std::cos(pose.z()), std::sin(pose.z()))),
-             cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
+    cv::line(img, px(pose.head<2>()),
+             px(pose.head<2>() + 0.45 * Eigen::Vector2d(std::cos(pose.z()), std::sin(pose.z()))), cv::Scalar(0, 0, 0),
+             2, cv::LINE_AA);
     cv::putText(img, std::to_string(i + 1), px(pose.head<2>()) + cv::Point2d(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }

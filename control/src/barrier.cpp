@@ -7,13 +7,9 @@
 
 namespace enclose::control {
 
-double ExponentialBound::value(double t) const {
-  return (initial - final) * std::exp(-rate * t) + final;
-}
+double ExponentialBound::value(double t) const { return (initial - final) * std::exp(-rate * t) + final; }
 
-double ExponentialBound::derivative(double t) const {
-  return -rate * (initial - final) * std::exp(-rate * t);
-}
+double ExponentialBound::derivative(double t) const { return -rate * (initial - final) * std::exp(-rate * t); }
 
 FunnelValue Funnel::evaluate(double t) const {
   const detail::FunnelTerms<double> f = detail::funnel_terms(*this, t);

@@ -13,18 +13,13 @@ double wrap_angle(double a) {
   return a - M_PI;
 }
 
-double separation_angle(double phi_i, double phi_next, int s) {
-  return s * wrap_angle(phi_i - phi_next);
-}
+double separation_angle(double phi_i, double phi_next, int s) { return s * wrap_angle(phi_i - phi_next); }
 
 Eigen::Vector2d bearing_vector(double phi) { return {std::cos(phi), std::sin(phi)}; }
 
-Eigen::Vector2d orthogonal_bearing(double phi, int s) {
-  return {s * std::sin(phi), -s * std::cos(phi)};
-}
+Eigen::Vector2d orthogonal_bearing(double phi, int s) { return {s * std::sin(phi), -s * std::cos(phi)}; }
 
-Eigen::Vector2d sensor_velocity_to_input(const Eigen::Vector2d& ps_dot, double heading,
-                                         double d) {
+Eigen::Vector2d sensor_velocity_to_input(const Eigen::Vector2d& ps_dot, double heading, double d) {
   const double c = std::cos(heading), sn = std::sin(heading);
   // G^-1 of (3)
   return {c * ps_dot.x() + sn * ps_dot.y(), (-sn * ps_dot.x() + c * ps_dot.y()) / d};
@@ -50,8 +45,8 @@ Channel evaluate_channel(double e, const Funnel& funnel, double t, double k, dou
   c.e = g.e;
   c.barrier = universal_barrier(g.e, c.funnel.upper, c.funnel.lower);
   const BarrierValue& b = c.barrier;
-  c.core = detail::barrier_core(detail::to_terms(b), c.funnel.upper, c.funnel.lower, c.funnel.d_upper,
-                                c.funnel.d_lower, k);
+  c.core =
+      detail::barrier_core(detail::to_terms(b), c.funnel.upper, c.funnel.lower, c.funnel.d_upper, c.funnel.d_lower, k);
   return c;
 }
 
@@ -72,8 +67,7 @@ LawOutput enclosing_law(const RobotLawConfig& cfg, const LawInput& in) {
   const Eigen::Vector2d phibar_v = orthogonal_bearing(in.phi, cfg.s);
 
   out.e_radial = (bearing ? in.beta : in.rho) - cfg.radial_des;
-  const Channel radial =
-      evaluate_channel(out.e_radial, cfg.radial_funnel, in.t, cfg.gains.k1, cfg.guard_margin);
+  const Channel radial = evaluate_channel(out.e_radial, cfg.radial_funnel, in.t, cfg.gains.k1, cfg.guard_margin);
   out.radial_funnel = radial.funnel;
   out.radial = radial.barrier;
   out.radial_guarded = radial.guarded;
@@ -105,8 +99,7 @@ LawOutput enclosing_law(const RobotLawConfig& cfg, const LawInput& in) {
     out.vhat_dot = cfg.gains.gamma * (-cfg.gains.sigma * in.vhat + r1);
   } else {
     out.e_alpha = separation_angle(in.phi, in.phi_next, cfg.s) - cfg.alpha_des;
-    const Channel alpha =
-        evaluate_channel(out.e_alpha, cfg.alpha_funnel, in.t, cfg.gains.k2, cfg.guard_margin);
+    const Channel alpha = evaluate_channel(out.e_alpha, cfg.alpha_funnel, in.t, cfg.gains.k2, cfg.guard_margin);
     out.alpha_funnel = alpha.funnel;
     out.alpha = alpha.barrier;
     out.alpha_guarded = alpha.guarded;

@@ -139,8 +139,8 @@ void close_heading_loop(const RobotLawConfig& cfg, double t, double heading, Law
   // (R6.4) v = |u_id| / cos e_theta
   out.v = h.speed / std::cos(e);
   // (R6.5) u_theta: decay towards 0 and exact compensation of the funnel's motion
-  h.u_theta = -cfg.gains.k3 * fh.upper * fh.lower * bt.eta -
-              (bt.deta_dOU * fh.d_upper + bt.deta_dOL * fh.d_lower) / bt.deta_de;
+  h.u_theta =
+      -cfg.gains.k3 * fh.upper * fh.lower * bt.eta - (bt.deta_dOU * fh.d_upper + bt.deta_dOL * fh.d_lower) / bt.deta_de;
   // (R6.6) tan(e)/X, finite at e = 0: X = eta deta/de and eta = OU OL e / ((OU - e)(e + OL)).
   const double tan_X = tan_over(e) * (fh.upper - e) * (e + fh.lower) / (fh.upper * fh.lower) / bt.deta_de;
   h.cross = tan_X * h.cross_bracket;
@@ -149,7 +149,8 @@ void close_heading_loop(const RobotLawConfig& cfg, double t, double heading, Law
   // cos and sin of phi - theta
   h.L1v = h.L1 * (h.cos_phi * c + h.sin_phi * sn) * out.v;
   h.L2v = h.L2 * (h.sin_phi * c - h.cos_phi * sn) * out.v;
-  const double sum = h.L1v * h.L1v + h.L2v * h.L2v + h.L1 * h.L1 + h.L2 * h.L2 + (follower ? h.L_alpha * h.L_alpha : 0.0);
+  const double sum =
+      h.L1v * h.L1v + h.L2v * h.L2v + h.L1 * h.L1 + h.L2 * h.L2 + (follower ? h.L_alpha * h.L_alpha : 0.0);
   h.damping = -X * sum;
   out.w = h.u_theta + h.u_F + h.cross + h.damping;
   // The camera's velocity this command gives: p' = v h(theta), plus d w across it.

@@ -44,7 +44,8 @@ CameraModel assemble(const std::string& file, int width, int height, const std::
   if (K[1] != 0 || K[3] != 0 || K[6] != 0 || K[7] != 0 || K[8] != 1)
     fail(file, k_field, list_str(K), "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)");
   if (!model_name.empty() && model_name != "plumb_bob")
-    fail(file, "distortion_model", "'" + model_name + "'", "only plumb_bob is supported (not rational_polynomial, equidistant or fisheye)");
+    fail(file, "distortion_model", "'" + model_name + "'",
+         "only plumb_bob is supported (not rational_polynomial, equidistant or fisheye)");
   if (!D.empty() && D.size() != 5 && D.size() != 4)
     fail(file, d_field, list_str(D), "plumb_bob takes 5 coefficients k1, k2, p1, p2, k3 (or 4 without k3)");
   for (double v : D)
@@ -68,9 +69,7 @@ std::vector<double> ros_matrix(const std::string& file, const YAML::Node& root, 
   std::vector<double> data;
   try {
     data = n["data"].as<std::vector<double>>();
-  } catch (const YAML::Exception&) {
-    fail(file, std::string(key) + ".data", "", "must be a list of numbers");
-  }
+  } catch (const YAML::Exception&) { fail(file, std::string(key) + ".data", "", "must be a list of numbers"); }
   // Calibration matrices are at most 3x4: larger sizes are refused before any arithmetic.
   auto dimension = [&](const char* which, int fallback) {
     const YAML::Node d = n[which];
@@ -115,9 +114,7 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
     const std::vector<double> D = ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
     const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
     return assemble(file, w, h, K, D, model, "camera_matrix.data", "distortion_coefficients.data");
-  } catch (const YAML::Exception& e) {
-    fail(file, "line " + std::to_string(e.mark.line + 1), "", printable(e.msg));
-  }
+  } catch (const YAML::Exception& e) { fail(file, "line " + std::to_string(e.mark.line + 1), "", printable(e.msg)); }
 }
 
 CameraModel parse_opencv_storage(const std::string& text, const std::string& file, int format);
@@ -136,9 +133,7 @@ CameraModel parse_opencv(const std::string& text, const std::string& file, int f
   }
   try {
     return parse_opencv_storage(text, file, format);
-  } catch (const CalibrationError&) {
-    throw;
-  } catch (const cv::Exception& e) {
+  } catch (const CalibrationError&) { throw; } catch (const cv::Exception& e) {
     fail(file, "(file)", "", "not a readable OpenCV FileStorage calibration: " + e.err);
   } catch (const std::exception&) {
     // Its parser also lets standard exceptions through (a length it read as a string size).
@@ -177,9 +172,7 @@ CameraModel parse_opencv_storage(const std::string& text, const std::string& fil
            "rows and cols must be 1..16");
     try {
       n >> m;
-    } catch (const cv::Exception& e) {
-      fail(file, key, "", "must be an opencv-matrix: " + printable(e.err));
-    }
+    } catch (const cv::Exception& e) { fail(file, key, "", "must be an opencv-matrix: " + printable(e.err)); }
     if (m.empty()) fail(file, key, "", "must be an opencv-matrix");
     m.convertTo(m, CV_64F);
     return std::vector<double>(m.begin<double>(), m.end<double>());
@@ -208,8 +201,9 @@ CameraModel parse_calibration(const std::string& text, const std::string& name) 
   // OpenCV 4.6's XML parser crashes on malformed input (a 15-byte "<?xml versioN=" is
   // enough; fuzz_calibration found several), so XML is refused rather than handed to it.
   if (text.compare(start, 1, "<") == 0)
-    fail(name, "(file)", "", "an XML calibration: OpenCV's XML reader is not safe on untrusted input; "
-                             "write it as YAML (cv::FileStorage with a .yaml name) or ROS camera_info");
+    fail(name, "(file)", "",
+         "an XML calibration: OpenCV's XML reader is not safe on untrusted input; "
+         "write it as YAML (cv::FileStorage with a .yaml name) or ROS camera_info");
   const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
   return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name);
 }
@@ -228,12 +222,12 @@ std::string ros_camera_info_yaml(const CameraModel& cam, const std::string& came
   std::ostringstream o;
   o.precision(17);
   o << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << camera_name
-    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", "
-    << k.cy << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: ["
-    << d.k1 << ", " << d.k2 << ", " << d.p1 << ", " << d.p2 << ", " << d.k3
+    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", " << k.cy
+    << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [" << d.k1
+    << ", " << d.k2 << ", " << d.p1 << ", " << d.p2 << ", " << d.k3
     << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
-    << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy
-    << ", " << k.cy << ", 0, 0, 0, 1, 0]\n";
+    << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy << ", "
+    << k.cy << ", 0, 0, 0, 1, 0]\n";
   return o.str();
 }
 

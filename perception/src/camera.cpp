@@ -76,7 +76,8 @@ std::string camera_model_problem(const CameraModel& camera) {
     return problem("cy", k.cy, "the principal point must lie in the image (-0.5 .. height - 0.5)");
   const double coefficients[] = {d.k1, d.k2, d.p1, d.p2, d.k3};
   for (double c : coefficients)
-    if (!(std::isfinite(c) && std::abs(c) < 1e6)) return problem("distortion", c, "coefficients must be finite (|c| < 1e6)");
+    if (!(std::isfinite(c) && std::abs(c) < 1e6))
+      return problem("distortion", c, "coefficients must be finite (|c| < 1e6)");
   return "";
 }
 

@@ -11,9 +11,12 @@ namespace enclose::perception {
 
 const char* to_string(EdgeMethod method) {
   switch (method) {
-    case EdgeMethod::canny: return "canny";
-    case EdgeMethod::gradient: return "gradient";
-    case EdgeMethod::area: return "area";
+    case EdgeMethod::canny:
+      return "canny";
+    case EdgeMethod::gradient:
+      return "gradient";
+    case EdgeMethod::area:
+      return "area";
   }
   return "?";
 }
@@ -48,7 +51,10 @@ Flank fit_flank(const float* p, int first, int count, int direction, bool linear
   double sk = 0, sv = 0, skk = 0, skv = 0;
   for (int k = 0; k < count; ++k) {
     const double v = p[first + direction * k];
-    sk += k; sv += v; skk += k * k; skv += k * v;
+    sk += k;
+    sv += v;
+    skk += k * k;
+    skv += k * v;
   }
   Flank f;
   const double n = count;
@@ -68,7 +74,10 @@ int gradient_peak(const float* p, int size, int lo, int hi) {
   float best_g = 0;
   for (int i = lo; i <= hi; ++i) {
     const float g = std::abs(p[i + 1] - p[i - 1]);
-    if (g > best_g) { best_g = g; best = i; }
+    if (g > best_g) {
+      best_g = g;
+      best = i;
+    }
   }
   return best;
 }
@@ -88,7 +97,11 @@ double limb_corrected(const float* p, int size, double position, int target_side
       const int i = m + target_side * k;
       if (i < 0 || i >= size) return position;
       const double x = std::sqrt(std::max(0.25, std::abs(i - e)));
-      s1 += 1; sx += x; sy += p[i]; sxx += x * x; sxy += x * p[i];
+      s1 += 1;
+      sx += x;
+      sy += p[i];
+      sxx += x * x;
+      sxy += x * p[i];
     }
     const double den = s1 * sxx - sx * sx;
     if (den <= 0) return position;
@@ -174,7 +187,8 @@ bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptio
       left_area += std::clamp((p[i] - R) / d, -0.5, 1.5);
     }
     e->position = l - 0.5 + left_area;
-    if (t == 1 && target_side != 0) e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right);
+    if (t == 1 && target_side != 0)
+      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right);
     return true;
   };
   ProfileEdge e;
@@ -205,7 +219,10 @@ struct LineFit {
 bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, LineFit* fit) {
   if (idx.size() < 2) return false;
   double sv = 0, su = 0;
-  for (int i : idx) { sv += pts[i].v; su += pts[i].u; }
+  for (int i : idx) {
+    sv += pts[i].v;
+    su += pts[i].u;
+  }
   const double n = static_cast<double>(idx.size());
   const double mv = sv / n, mu = su / n;
   double svv = 0, svu = 0;
@@ -236,7 +253,9 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
   if (n < min_points) return false;
   std::uint32_t state = 0x9E3779B9u;
   auto next = [&state]() {
-    state ^= state << 13; state ^= state >> 17; state ^= state << 5;
+    state ^= state << 13;
+    state ^= state >> 17;
+    state ^= state << 5;
     return state;
   };
   std::vector<int> best;
@@ -367,7 +386,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   std::vector<Point> pts;
   std::vector<double> contrasts;
   int last_row = INT32_MIN;
-  const double step = std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
+  const double step =
+      std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
   for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step) {
     bool skip = false;
     for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
@@ -388,7 +408,10 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       for (int du = 0; du <= W && best < 0; ++du)
         for (int s : {-1, 1}) {
           const int col = c + s * du - canny_roi.x;
-          if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) { best = col; break; }
+          if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) {
+            best = col;
+            break;
+          }
         }
       if (best < 0) continue;
       u_found = best + canny_roi.x;

@@ -79,8 +79,8 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const s
       times_.push_back(t);
     }
     if (times_.size() != files_.size())
-      throw ImageError(times_file + ": " + std::to_string(times_.size()) + " times for " + std::to_string(files_.size()) +
-                       " images in " + dir + ": must be one per image");
+      throw ImageError(times_file + ": " + std::to_string(times_.size()) + " times for " +
+                       std::to_string(files_.size()) + " images in " + dir + ": must be one per image");
   } else if (!(fps > 0)) {
     throw ImageError(dir + ": a folder of images needs a frame rate > 0 or a times file");
   } else {
@@ -97,8 +97,8 @@ bool ImageFolderSource::next(Frame& frame) {
   const std::string& file = files_[index_];
   cv::Mat image = read_image(file);
   if (image.size() != size_)
-    throw ImageError(file + ": size = " + size_text(image.size()) + ": differs from the first image's " + size_text(size_) +
-                     " (" + first_file_ + "); a folder of footage must hold one size");
+    throw ImageError(file + ": size = " + size_text(image.size()) + ": differs from the first image's " +
+                     size_text(size_) + " (" + first_file_ + "); a folder of footage must hold one size");
   frame = Frame{};
   frame.image = image;
   frame.time = times_[index_];
@@ -119,8 +119,7 @@ VideoFileSource::VideoFileSource(const std::string& path, double fps) : impl_(st
   size_ = cv::Size(static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_WIDTH)),
                    static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_HEIGHT)));
   fps_ = fps > 0 ? fps : impl_->capture.get(cv::CAP_PROP_FPS);
-  if (!(fps_ > 0 && std::isfinite(fps_)))
-    throw ImageError(path + ": the video has no frame rate: give one (--fps)");
+  if (!(fps_ > 0 && std::isfinite(fps_))) throw ImageError(path + ": the video has no frame rate: give one (--fps)");
   if (size_.width <= 0 || size_.height <= 0) throw ImageError(path + ": the video has no frames");
 }
 

@@ -10,14 +10,22 @@ namespace {
 
 const char* depth_name(int depth) {
   switch (depth) {
-    case CV_8U: return "8-bit unsigned";
-    case CV_8S: return "8-bit signed";
-    case CV_16U: return "16-bit unsigned";
-    case CV_16S: return "16-bit signed";
-    case CV_32S: return "32-bit integer";
-    case CV_32F: return "32-bit float";
-    case CV_64F: return "64-bit float";
-    default: return "unknown";
+    case CV_8U:
+      return "8-bit unsigned";
+    case CV_8S:
+      return "8-bit signed";
+    case CV_16U:
+      return "16-bit unsigned";
+    case CV_16S:
+      return "16-bit signed";
+    case CV_32S:
+      return "32-bit integer";
+    case CV_32F:
+      return "32-bit float";
+    case CV_64F:
+      return "64-bit float";
+    default:
+      return "unknown";
   }
 }
 
@@ -47,9 +55,7 @@ cv::Mat read_image(const std::string& path) {
   cv::Mat image;
   try {
     image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw ImageError(path + ": cannot decode image: " + e.what());
-  }
+  } catch (const cv::Exception& e) { throw ImageError(path + ": cannot decode image: " + e.what()); }
   if (image.empty()) throw ImageError(path + ": cannot decode image (corrupt, truncated or not an image)");
   check_image(image, path);
   return image;

@@ -19,7 +19,8 @@ struct TagDetector::Impl {
 TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_unique<Impl>()), options_(options) {
   if (!(options.quad_decimate >= 1.0f)) throw std::invalid_argument("tags.quad_decimate must be >= 1");
   if (options.threads < 1) throw std::invalid_argument("tags.threads must be >= 1");
-  if (options.max_hamming < 0 || options.max_hamming > 2) throw std::invalid_argument("tags.max_hamming must be 0, 1 or 2");
+  if (options.max_hamming < 0 || options.max_hamming > 2)
+    throw std::invalid_argument("tags.max_hamming must be 0, 1 or 2");
   impl_->family = tag36h11_create();
   impl_->detector = apriltag_detector_create();
   if (!impl_->family || !impl_->detector) throw std::runtime_error("libapriltag: cannot create the tag36h11 detector");

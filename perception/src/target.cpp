@@ -23,7 +23,6 @@ void require(bool ok, const std::string& field, double value, const std::string&
   if (!ok) throw std::invalid_argument(field + " = " + str(value) + ": " + rule);
 }
 
-
 /// The first pass searches this wide around a tag-based prediction, whose range
 /// error is a few percent; the second pass re-searches around the first line.
 constexpr int kRefineHalfWidthPx = 3;
@@ -36,13 +35,20 @@ constexpr double kMaxPredictionS = 0.3;
 
 const char* to_string(MeasurementStatus s) {
   switch (s) {
-    case MeasurementStatus::ok: return "ok";
-    case MeasurementStatus::no_target_tag: return "no_target_tag";
-    case MeasurementStatus::target_lost: return "target_lost";
-    case MeasurementStatus::cut_by_border: return "cut_by_border";
-    case MeasurementStatus::too_occluded: return "too_occluded";
-    case MeasurementStatus::too_small: return "too_small";
-    case MeasurementStatus::wrong_identity: return "wrong_identity";
+    case MeasurementStatus::ok:
+      return "ok";
+    case MeasurementStatus::no_target_tag:
+      return "no_target_tag";
+    case MeasurementStatus::target_lost:
+      return "target_lost";
+    case MeasurementStatus::cut_by_border:
+      return "cut_by_border";
+    case MeasurementStatus::too_occluded:
+      return "too_occluded";
+    case MeasurementStatus::too_small:
+      return "too_small";
+    case MeasurementStatus::wrong_identity:
+      return "wrong_identity";
   }
   return "?";
 }
@@ -82,8 +88,8 @@ Eigen::Matrix3d camera_rotation(const CameraPose& pose) {
   return camera_to_world(Eigen::Vector2d::Zero(), 0.0, pose.yaw, pose.tilt).linear();
 }
 
-bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const TargetGeometry& g,
-                        double radius, double rim_margin_px, EdgeSearch* left, EdgeSearch* right) {
+bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const TargetGeometry& g, double radius,
+                        double rim_margin_px, EdgeSearch* left, EdgeSearch* right) {
   const double rho = g.axis_xy.norm();
   if (rho <= radius * 1.0001) return false;
   const double beta = std::asin(radius / rho), phi = std::atan2(g.axis_xy.y(), g.axis_xy.x());
@@ -361,7 +367,8 @@ EdgeOptions TargetPerception::first_pass_options(bool tracked, double width_px) 
   EdgeOptions o = options_.edges;
   // From tags the range is known to a few percent: the first search is wider. A track
   // predicts to a few pixels.
-  if (!tracked) o.search_half_width_px = std::clamp(static_cast<int>(0.12 * 0.5 * width_px), o.search_half_width_px, 40);
+  if (!tracked)
+    o.search_half_width_px = std::clamp(static_cast<int>(0.12 * 0.5 * width_px), o.search_half_width_px, 40);
   return o;
 }
 
@@ -389,13 +396,16 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     return m;
   }
   // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
-  const int reach = options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
+  const int reach =
+      options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
   for (EdgeSearch& s : search)
     for (const TagDetection& t : m.tags) {
       double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
       for (const auto& c : t.corners_px) {
-        u0 = std::min(u0, c.x()); u1 = std::max(u1, c.x());
-        v0 = std::min(v0, c.y()); v1 = std::max(v1, c.y());
+        u0 = std::min(u0, c.x());
+        u1 = std::max(u1, c.x());
+        v0 = std::min(v0, c.y());
+        v1 = std::max(v1, c.y());
       }
       const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
       // The white quiet zone around the black square: one cell of eight.
@@ -410,7 +420,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     // A predicted edge outside the image over all its rows: cut by the border.
     const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
     const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
-    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) { cut = true; continue; }
+    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) {
+      cut = true;
+      continue;
+    }
     const EdgeOptions wide = first_pass_options(m.tracked, width_px);
     if (!drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size())) {
       m.needs_full_frame = true;
@@ -418,7 +431,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     }
     EdgeLine first = find_edge(gray, camera_, s, wide);
     // A track predicts to a few pixels: one pass is enough.
-    if (!first.found || m.tracked) { lines[k] = first; continue; }
+    if (!first.found || m.tracked) {
+      lines[k] = first;
+      continue;
+    }
     EdgeSearch refined = s;
     refined.u0 = first.u0;
     refined.slope = first.slope;
@@ -443,8 +459,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     if (!enough) {
       if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
       // Followed without tags and no line at all where the edge should be: gone.
-      else if (m.tracked && !l.found) m.status = MeasurementStatus::target_lost;
-      else m.status = MeasurementStatus::too_occluded;
+      else if (m.tracked && !l.found)
+        m.status = MeasurementStatus::target_lost;
+      else
+        m.status = MeasurementStatus::too_occluded;
       return m;
     }
     const double u = l.u_at(0.5 * (l.v_min + l.v_max));

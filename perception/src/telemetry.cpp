@@ -66,7 +66,8 @@ Telemetry parse_telemetry(const std::string& text, const std::string& name) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") != std::string::npos) break;
   }
-  if (line.find_first_not_of(" \t\r") == std::string::npos) throw std::runtime_error(name + ": the file is empty (no header)");
+  if (line.find_first_not_of(" \t\r") == std::string::npos)
+    throw std::runtime_error(name + ": the file is empty (no header)");
   const std::vector<std::string> header = split_csv(line);
   for (std::size_t k = 0; k < header.size(); ++k) col[header[k]] = static_cast<int>(k);
   for (const char* required : {"time", "pan", "heading"})

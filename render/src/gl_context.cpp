@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <string>
 
-
 namespace enclose::render {
 
 namespace {
@@ -19,8 +18,17 @@ constexpr int kCoreMajor = 3, kCoreMinor = 3;
 class OsmesaContext final : public GlContext {
  public:
   OsmesaContext() {
-    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                           OSMESA_CONTEXT_MAJOR_VERSION, kCoreMajor, OSMESA_CONTEXT_MINOR_VERSION, kCoreMinor, 0};
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           0,
+                           OSMESA_PROFILE,
+                           OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION,
+                           kCoreMajor,
+                           OSMESA_CONTEXT_MINOR_VERSION,
+                           kCoreMinor,
+                           0};
     context_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!context_) throw GlError("OSMesa: cannot create a core-profile 3.3 context (is libosmesa6 installed?)");
     make_current();
@@ -29,12 +37,9 @@ class OsmesaContext final : public GlContext {
 
   void make_current() override {
     // OSMesa wants a colour buffer to be current; all drawing goes to the renderer's FBOs.
-    if (!OSMesaMakeCurrent(context_, dummy_, GL_UNSIGNED_BYTE, 1, 1))
-      throw GlError("OSMesa: OSMesaMakeCurrent failed");
+    if (!OSMesaMakeCurrent(context_, dummy_, GL_UNSIGNED_BYTE, 1, 1)) throw GlError("OSMesa: OSMesaMakeCurrent failed");
   }
-  void* proc_address(const char* name) const override {
-    return reinterpret_cast<void*>(OSMesaGetProcAddress(name));
-  }
+  void* proc_address(const char* name) const override { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); }
   Backend backend() const override { return Backend::osmesa; }
 
  private:
@@ -46,7 +51,8 @@ class EglContext final : public GlContext {
  public:
   EglContext() {
     display_ = eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (display_ == EGL_NO_DISPLAY) throw GlError("EGL: no surfaceless platform display (EGL_MESA_platform_surfaceless)");
+    if (display_ == EGL_NO_DISPLAY)
+      throw GlError("EGL: no surfaceless platform display (EGL_MESA_platform_surfaceless)");
     EGLint major = 0, minor = 0;
     if (!eglInitialize(display_, &major, &minor))
       throw GlError("EGL: eglInitialize failed on the surfaceless platform (error 0x" + hex(eglGetError()) + ")");
@@ -59,8 +65,13 @@ class EglContext final : public GlContext {
       eglTerminate(display_);
       throw GlError("EGL: desktop OpenGL is not available (eglBindAPI failed)");
     }
-    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, kCoreMajor, EGL_CONTEXT_MINOR_VERSION, kCoreMinor,
-                              EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                              kCoreMajor,
+                              EGL_CONTEXT_MINOR_VERSION,
+                              kCoreMinor,
+                              EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                              EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                              EGL_NONE};
     context_ = eglCreateContext(display_, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attribs);
     if (context_ == EGL_NO_CONTEXT) {
       const EGLint err = eglGetError();
@@ -108,9 +119,7 @@ bool backend_available(Backend backend) {
   bool ok = true;
   try {
     create_context(backend);
-  } catch (const GlError&) {
-    ok = false;
-  }
+  } catch (const GlError&) { ok = false; }
   return known[backend] = ok;
 }
 

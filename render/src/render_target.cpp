@@ -45,11 +45,14 @@ RenderTarget RenderTarget::for_camera(const Camera& camera) {
   };
   for (int u = 0; u < K.width; ++u) visit(u, 0), visit(u, K.height - 1);
   for (int v = 0; v < K.height; ++v) visit(0, v), visit(K.width - 1, v);
-  const int left = static_cast<int>(std::ceil(-u_min)) + 2, right = static_cast<int>(std::ceil(u_max - (K.width - 1))) + 2;
-  const int top = static_cast<int>(std::ceil(-v_min)) + 2, bottom = static_cast<int>(std::ceil(v_max - (K.height - 1))) + 2;
+  const int left = static_cast<int>(std::ceil(-u_min)) + 2,
+            right = static_cast<int>(std::ceil(u_max - (K.width - 1))) + 2;
+  const int top = static_cast<int>(std::ceil(-v_min)) + 2,
+            bottom = static_cast<int>(std::ceil(v_max - (K.height - 1))) + 2;
   if (left + right > 2 * K.width || top + bottom > 2 * K.height)
-    throw std::invalid_argument("camera.distortion: the undistorted view is over three times the image size; "
-                                "the coefficients are implausible for this image");
+    throw std::invalid_argument(
+        "camera.distortion: the undistorted view is over three times the image size; "
+        "the coefficients are implausible for this image");
   rt.offset_u = left;
   rt.offset_v = top;
   rt.K.width = K.width + left + right;
@@ -71,8 +74,8 @@ Eigen::Matrix4d RenderTarget::clip_from_camera() const {
   return P;
 }
 
-bool RenderTarget::circle_bounds(const Eigen::Vector2d& center, double radius, double z,
-                                 const Eigen::Isometry3d& T_CW, std::array<double, 4>& bounds) const {
+bool RenderTarget::circle_bounds(const Eigen::Vector2d& center, double radius, double z, const Eigen::Isometry3d& T_CW,
+                                 std::array<double, 4>& bounds) const {
   constexpr int kSides = 64;
   // The circumscribed polygon holds the circle, so its image holds the circle's.
   const double r = radius / std::cos(M_PI / kSides);
@@ -89,7 +92,8 @@ bool RenderTarget::circle_bounds(const Eigen::Vector2d& center, double radius, d
 
 std::array<double, 4> RenderTarget::proxy_rectangle(const Cylinder& c, const Eigen::Isometry3d& T_CW) const {
   std::array<double, 4> bottom, top;
-  if (!circle_bounds(c.center_W, c.radius, 0.0, T_CW, bottom) || !circle_bounds(c.center_W, c.radius, c.height, T_CW, top))
+  if (!circle_bounds(c.center_W, c.radius, 0.0, T_CW, bottom) ||
+      !circle_bounds(c.center_W, c.radius, c.height, T_CW, top))
     return {0, 0, static_cast<double>(K.width), static_cast<double>(K.height)};
   const double margin = 2.0;  // the anti-aliased fringe
   return {std::max(0.0, std::floor(std::min(bottom[0], top[0]) - margin)),
@@ -146,7 +150,9 @@ class TileGrid {
   int edge_x(int col) const { return col < cols_ ? std::max(clip_x0_, x0_ + col * kTile) : x1_; }
   int edge_y(int row) const { return row < rows_ ? std::max(clip_y0_, y0_ + row * kTile) : y1_; }
   /// Window-coordinate bounds of a tile, clipped to the proxy rectangle.
-  std::array<int, 4> tile(int col, int row) const { return {edge_x(col), edge_y(row), edge_x(col + 1), edge_y(row + 1)}; }
+  std::array<int, 4> tile(int col, int row) const {
+    return {edge_x(col), edge_y(row), edge_x(col + 1), edge_y(row + 1)};
+  }
 
  private:
   int x0_, y0_, x1_, y1_, clip_x0_, clip_y0_, cols_, rows_;
@@ -198,11 +204,11 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
   const Eigen::Vector3d eye = T_WC.translation();
   const Eigen::Vector2d to_eye = eye.head<2>() - c.center_W;
   if (to_eye.norm() <= c.radius) return whole;
-  const double psi = std::atan2(to_eye.y(), to_eye.x());     // azimuth of the eye
+  const double psi = std::atan2(to_eye.y(), to_eye.x());       // azimuth of the eye
   const double visible = std::acos(c.radius / to_eye.norm());  // half the front arc
   auto window = [&](double azimuth, double z, Eigen::Vector2d& w) {
-    const Eigen::Vector3d q =
-        T_CW * Eigen::Vector3d(c.center_W.x() + c.radius * std::cos(azimuth), c.center_W.y() + c.radius * std::sin(azimuth), z);
+    const Eigen::Vector3d q = T_CW * Eigen::Vector3d(c.center_W.x() + c.radius * std::cos(azimuth),
+                                                     c.center_W.y() + c.radius * std::sin(azimuth), z);
     if (q.z() < rt.near_m) return false;
     w = {rt.K.fx * q.x() / q.z() + rt.K.cx + 0.5, rt.K.fy * q.y() / q.z() + rt.K.cy + 0.5};
     return true;
@@ -344,8 +350,7 @@ DistortionWarp make_distortion_warp(const perception::CameraModel& model, const 
     cv::Mat mx(K.height, K.width, CV_32FC1), my(K.height, K.width, CV_32FC1);
     for (int v = 0; v < K.height; ++v)
       for (int u = 0; u < K.width; ++u) {
-        const Eigen::Vector2d xu =
-            model.undistort(Eigen::Vector2d((u + o.x - K.cx) / K.fx, (v + o.y - K.cy) / K.fy));
+        const Eigen::Vector2d xu = model.undistort(Eigen::Vector2d((u + o.x - K.cx) / K.fx, (v + o.y - K.cy) / K.fy));
         mx.at<float>(v, u) = static_cast<float>(rt.K.fx * xu.x() + rt.K.cx);
         my.at<float>(v, u) = static_cast<float>(rt.K.fy * xu.y() + rt.K.cy);
       }

@@ -11,7 +11,7 @@
 namespace enclose::render {
 
 struct RenderTarget {
-  perception::Intrinsics K;  ///< pinhole intrinsics of the drawn image
+  perception::Intrinsics K;        ///< pinhole intrinsics of the drawn image
   int offset_u = 0, offset_v = 0;  ///< where the camera image's principal point moved
   bool distorted = false;
   double near_m = 0.02, far_m = 300.0;
@@ -97,7 +97,7 @@ class DistortionWarpCache {
 /// The warp itself: camera pixel position -> drawn-image pixel through the exact inverse
 /// of plumb_bob (CameraModel::undistort). `offsets`: the sub-pixel positions sampled.
 DistortionWarp make_distortion_warp(const perception::CameraModel& model, const RenderTarget& rt,
-                                    const std::vector<cv::Point2d>& offsets = {{-0.25, -0.25}, {0.25, -0.25},
-                                                                               {-0.25, 0.25}, {0.25, 0.25}});
+                                    const std::vector<cv::Point2d>& offsets = {
+                                        {-0.25, -0.25}, {0.25, -0.25}, {-0.25, 0.25}, {0.25, 0.25}});
 
 }  // namespace enclose::render

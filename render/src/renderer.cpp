@@ -20,7 +20,6 @@ namespace enclose::render {
 
 namespace {
 
-
 /// A GL info log as one line, for the one-line error rule.
 std::string one_line(std::string log) {
   std::replace(log.begin(), log.end(), '\n', ' ');
@@ -379,7 +378,8 @@ struct Renderer::Impl {
       const cv::Rect proxy(cv::Point(static_cast<int>(box[0]), static_cast<int>(box[1])),
                            cv::Point(static_cast<int>(box[2]), static_cast<int>(box[3])));
       std::vector<cv::Rect> windows;
-      if (!clip) windows.push_back(proxy);
+      if (!clip)
+        windows.push_back(proxy);
       else
         for (const cv::Rect& keep : *clip)
           if ((proxy & keep).area() > 0) windows.push_back(proxy & keep);
@@ -534,8 +534,7 @@ struct Renderer::Impl {
     if (resolve_fbo) {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
       gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
-      gl.BlitFramebuffer(0, 0, rt.K.width, rt.K.height, 0, 0, rt.K.width, rt.K.height, GL_COLOR_BUFFER_BIT,
-                         GL_NEAREST);
+      gl.BlitFramebuffer(0, 0, rt.K.width, rt.K.height, 0, 0, rt.K.width, rt.K.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
     } else {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);

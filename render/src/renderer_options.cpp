@@ -14,9 +14,12 @@ Backend parse_backend(const std::string& name) {
 
 const char* antialiasing_name(Antialiasing a) {
   switch (a) {
-    case Antialiasing::none: return "none";
-    case Antialiasing::analytic: return "analytic";
-    case Antialiasing::msaa4: return "msaa4";
+    case Antialiasing::none:
+      return "none";
+    case Antialiasing::analytic:
+      return "analytic";
+    case Antialiasing::msaa4:
+      return "msaa4";
   }
   return "?";
 }

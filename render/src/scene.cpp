@@ -67,7 +67,8 @@ void validate(const Scene& s) {
   check_positive(s.camera.near_m, "camera.near");
   if (!(s.camera.far_m > s.camera.near_m && std::isfinite(s.camera.far_m)))
     fail("camera.far", str(s.camera.far_m), "must be finite and greater than camera.near");
-  if (s.ground.visible && !(eye.z() > 0)) fail("camera.height", str(eye.z()), "the camera must be above the ground (> 0)");
+  if (s.ground.visible && !(eye.z() > 0))
+    fail("camera.height", str(eye.z()), "the camera must be above the ground (> 0)");
   if (s.ground.visible) {
     check_positive(s.ground.tile_size, "ground.tile_size");
     check_color(s.ground.color_a, "ground.color_a");
@@ -75,7 +76,8 @@ void validate(const Scene& s) {
   }
   const Lighting& L = s.lighting;
   if (!(L.sun >= 0 && std::isfinite(L.sun))) fail("lighting.sun", str(L.sun), "must be finite and >= 0");
-  if (!(L.ambient >= 0 && std::isfinite(L.ambient))) fail("lighting.ambient", str(L.ambient), "must be finite and >= 0");
+  if (!(L.ambient >= 0 && std::isfinite(L.ambient)))
+    fail("lighting.ambient", str(L.ambient), "must be finite and >= 0");
   if (!L.sun_direction_W.allFinite() || L.sun_direction_W.norm() < 1e-9)
     fail("lighting.sun_direction", "(zero or non-finite)", "must be a non-zero direction");
   check_color(L.background, "lighting.background");
@@ -115,7 +117,8 @@ void validate(const Scene& s) {
     for (int k = 0; k < 3; ++k) check_positive(b.size[k], name + ".size");
     if (!b.center_W.allFinite() || !std::isfinite(b.yaw)) fail(name + ".pose", "(non-finite)", "must be finite");
     if (s.ground.visible && b.center_W.z() - 0.5 * b.size.z() < -1e-9)
-      fail(name + ".center.z", str(b.center_W.z()), "the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand on or above the ground");
+      fail(name + ".center.z", str(b.center_W.z()),
+           "the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand on or above the ground");
     check_color(b.color, name + ".color");
   }
 }

@@ -77,9 +77,7 @@ class BackgroundWorker {
       std::exception_ptr failure;
       try {
         job();
-      } catch (...) {
-        failure = std::current_exception();
-      }
+      } catch (...) { failure = std::current_exception(); }
       lock.lock();
       if (failure && !error_) error_ = failure;
       if (--pending_ == 0) done_.notify_all();

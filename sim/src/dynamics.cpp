@@ -17,8 +17,8 @@ Eigen::Vector3d advance_unicycle(const Eigen::Vector3d& pose, double v, double w
     return {pose.x() + v * dt * std::cos(mid), pose.y() + v * dt * std::sin(mid), th + dth};
   }
   const double r = v / w;
-  return {pose.x() + r * (std::sin(th + dth) - std::sin(th)),
-          pose.y() - r * (std::cos(th + dth) - std::cos(th)), th + dth};
+  return {pose.x() + r * (std::sin(th + dth) - std::sin(th)), pose.y() - r * (std::cos(th + dth) - std::cos(th)),
+          th + dth};
 }
 
 }  // namespace enclose::sim

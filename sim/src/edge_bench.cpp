@@ -97,10 +97,10 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     try {
       const cv::Mat image = perception::read_image(im.file);
       if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
-        throw perception::ImageError(im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                                     ": must match the record's camera.width x camera.height (" +
-                                     std::to_string(im.camera.intrinsics.width) + "x" +
-                                     std::to_string(im.camera.intrinsics.height) + ")");
+        throw perception::ImageError(
+            im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+            ": must match the record's camera.width x camera.height (" + std::to_string(im.camera.intrinsics.width) +
+            "x" + std::to_string(im.camera.intrinsics.height) + ")");
       perception::Frame frame;
       frame.image = image;
       frame.pose = im.pose;
@@ -150,7 +150,8 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
             r.sigma_beta = m.sigma_beta;
             // Locked onto something else: off by more than half the target's width.
             if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
-            if (im.left.visible_fraction >= options.min_visible_fraction) r.error_left_px = line_error(m.left, im.left.line_px);
+            if (im.left.visible_fraction >= options.min_visible_fraction)
+              r.error_left_px = line_error(m.left, im.left.line_px);
             if (im.right.visible_fraction >= options.min_visible_fraction)
               r.error_right_px = line_error(m.right, im.right.line_px);
             if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
@@ -224,8 +225,9 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
       const std::string k = number_key(im.params, key);
       if (!k.empty()) groups[key][k].push_back(&r);
     }
-    const bool occluded = !im.occluding_robots.empty() || (im.params.contains("occluders") && im.params["occluders"].is_number() &&
-                                                           im.params["occluders"].get<double>() > 0);
+    const bool occluded =
+        !im.occluding_robots.empty() || (im.params.contains("occluders") && im.params["occluders"].is_number() &&
+                                         im.params["occluders"].get<double>() > 0);
     groups["occlusion"][occluded ? "occluded" : "clear"].push_back(&r);
     if (!im.group.empty()) groups["group"][im.group].push_back(&r);
   }
@@ -272,7 +274,8 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
     table_header(std::string("method, ") + name);
     for (const MethodSummary& s : summaries) {
       if (!s.breakdowns.count(name)) continue;
-      for (const auto& [value, r] : s.breakdowns.at(name)) row(std::string(perception::to_string(s.method)) + ", " + value, r);
+      for (const auto& [value, r] : s.breakdowns.at(name))
+        row(std::string(perception::to_string(s.method)) + ", " + value, r);
     }
   }
   return md.str();

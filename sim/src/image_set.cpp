@@ -14,8 +14,8 @@ namespace enclose::sim {
 
 namespace {
 
-using detail::Reader;
 using detail::num_str;
+using detail::Reader;
 using detail::show;
 
 template <typename T>
@@ -53,8 +53,9 @@ void check_all(const Reader& r, const std::string& path, const std::vector<doubl
 }
 
 ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p, const ImageSetSpec& spec) {
-  r.allow_only(n, p, {"name", "count", "distance", "image_offset", "tilt", "camera_height", "noise", "blur",
-                      "motion_blur", "lighting", "occluders", "robots_in_view", "target", "clutter"});
+  r.allow_only(n, p,
+               {"name", "count", "distance", "image_offset", "tilt", "camera_height", "noise", "blur", "motion_blur",
+                "lighting", "occluders", "robots_in_view", "target", "clutter"});
   ImageGroup g;
   g.name = r.text(n, p, "name", "group");
   const double count = r.number(n, p, "count", 1);
@@ -167,8 +168,8 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
   w.lighting = lighting_preset(params.lighting, spec.vision.lighting, psi);
   w.clutter = spec.vision.clutter;
   const Eigen::Vector2d heading(std::cos(yaw), std::sin(yaw));
-  w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(),
-                             eye.y() - spec.sensor_offset * heading.y(), yaw);
+  w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(), eye.y() - spec.sensor_offset * heading.y(),
+                             yaw);
   auto free_spot = [&](const Eigen::Vector2d& p) {
     if ((p - eye).norm() < robot_r + 0.35) return false;
     if (g.target && p.norm() < spec.target_radius + robot_r + 0.1) return false;
@@ -207,13 +208,12 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
     const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
     const Eigen::Vector2d side(-back.y(), back.x());
     const double far = spec.target_radius + 2.5 + 3 * uni(rng);
-    w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0),
-                         Eigen::Vector3d(0.2, 8.0, 2.0), std::atan2(back.y(), back.x()),
-                         Eigen::Vector3d(0.70, 0.68, 0.62)});
+    w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0), Eigen::Vector3d(0.2, 8.0, 2.0),
+                         std::atan2(back.y(), back.x()), Eigen::Vector3d(0.70, 0.68, 0.62)});
     for (int sgn : {-1, 1}) {
       const Eigen::Vector2d c = (spec.target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
-      w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6),
-                           uni(rng) * M_PI, Eigen::Vector3d(0.35, 0.45, 0.60)});
+      w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6), uni(rng) * M_PI,
+                           Eigen::Vector3d(0.35, 0.45, 0.60)});
     }
   }
   render::CameraMount mount = spec.vision.mount;
@@ -228,10 +228,18 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
   item.degradations.motion_blur_px = params.motion;
   item.degradations.motion_blur_angle = M_PI * uni(rng);
   item.seed = rng();
-  item.params = {{"distance", params.distance}, {"image_offset", params.offset}, {"tilt", params.tilt},
-                 {"camera_height", params.height}, {"noise", params.noise}, {"blur", params.blur},
-                 {"motion_blur", params.motion}, {"lighting", params.lighting}, {"occluders", params.occluders},
-                 {"robots_in_view", params.others}, {"target", g.target}, {"clutter", g.clutter}};
+  item.params = {{"distance", params.distance},
+                 {"image_offset", params.offset},
+                 {"tilt", params.tilt},
+                 {"camera_height", params.height},
+                 {"noise", params.noise},
+                 {"blur", params.blur},
+                 {"motion_blur", params.motion},
+                 {"lighting", params.lighting},
+                 {"occluders", params.occluders},
+                 {"robots_in_view", params.others},
+                 {"target", g.target},
+                 {"clutter", g.clutter}};
   return item;
 }
 
@@ -241,9 +249,17 @@ namespace {
 
 /// The sizes of a group's Cartesian product, in the order the lists are declared.
 std::array<std::size_t, 11> product_sizes(const ImageGroup& g) {
-  return {g.distance.size(),  g.image_offset.size(), g.tilt.size(),      g.camera_height.size(),
-          g.noise.size(),     g.blur.size(),         g.motion_blur.size(), g.lighting.size(),
-          g.occluders.size(), g.robots_in_view.size(), static_cast<std::size_t>(g.count)};
+  return {g.distance.size(),
+          g.image_offset.size(),
+          g.tilt.size(),
+          g.camera_height.size(),
+          g.noise.size(),
+          g.blur.size(),
+          g.motion_blur.size(),
+          g.lighting.size(),
+          g.occluders.size(),
+          g.robots_in_view.size(),
+          static_cast<std::size_t>(g.count)};
 }
 
 }  // namespace
@@ -270,8 +286,8 @@ void for_each_image_item(const ImageSetSpec& spec, std::size_t limit,
     std::array<std::size_t, 11> at{};
     for (std::size_t index = 0;; ++index) {
       if (produced >= limit) return;
-      const ImageParams params{g.distance[at[0]], g.image_offset[at[1]], g.tilt[at[2]], g.camera_height[at[3]],
-                               g.noise[at[4]],    g.blur[at[5]],         g.motion_blur[at[6]], g.lighting[at[7]],
+      const ImageParams params{g.distance[at[0]],  g.image_offset[at[1]],  g.tilt[at[2]],        g.camera_height[at[3]],
+                               g.noise[at[4]],     g.blur[at[5]],          g.motion_blur[at[6]], g.lighting[at[7]],
                                g.occluders[at[8]], g.robots_in_view[at[9]]};
       std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
       if (!visit(produced++, make_item(spec, g, params, rng))) return;
@@ -307,8 +323,11 @@ nlohmann::json vec(const Eigen::VectorXd& v) {
 }
 
 nlohmann::json edge_json(const render::EdgeTruth& e) {
-  return {{"bottom_W", vec(e.bottom_W)}, {"top_W", vec(e.top_W)}, {"azimuth_W", e.azimuth_W},
-          {"line_px", vec(e.line_px)}, {"visible_fraction", e.visible_fraction}};
+  return {{"bottom_W", vec(e.bottom_W)},
+          {"top_W", vec(e.top_W)},
+          {"azimuth_W", e.azimuth_W},
+          {"line_px", vec(e.line_px)},
+          {"visible_fraction", e.visible_fraction}};
 }
 
 }  // namespace
@@ -319,16 +338,28 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
   nlohmann::json T_rows = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) T_rows.push_back(vec(T.row(r).transpose()));
   nlohmann::json rec;
-  rec["camera"] = {{"width", m.intrinsics.width}, {"height", m.intrinsics.height}, {"fx", m.intrinsics.fx},
-                   {"fy", m.intrinsics.fy}, {"cx", m.intrinsics.cx}, {"cy", m.intrinsics.cy},
-                   {"distortion", {m.distortion.k1, m.distortion.k2, m.distortion.p1, m.distortion.p2, m.distortion.k3}},
-                   {"T_WC", T_rows}, {"position_W", vec(scene.camera.T_WC.translation())},
-                   {"yaw", t.camera_yaw}, {"tilt", t.camera_tilt}};
+  rec["camera"] = {
+      {"width", m.intrinsics.width},
+      {"height", m.intrinsics.height},
+      {"fx", m.intrinsics.fx},
+      {"fy", m.intrinsics.fy},
+      {"cx", m.intrinsics.cx},
+      {"cy", m.intrinsics.cy},
+      {"distortion", {m.distortion.k1, m.distortion.k2, m.distortion.p1, m.distortion.p2, m.distortion.k3}},
+      {"T_WC", T_rows},
+      {"position_W", vec(scene.camera.T_WC.translation())},
+      {"yaw", t.camera_yaw},
+      {"tilt", t.camera_tilt}};
   nlohmann::json objects = nlohmann::json::array();
   for (const render::Cylinder& c : scene.cylinders)
-    objects.push_back({{"object_id", c.object_id}, {"kind", c.object_id == -1 ? "target" : "robot"},
-                       {"center_W", vec(c.center_W)}, {"radius", c.radius}, {"height", c.height},
-                       {"tag_ids", c.tags.ids}, {"tag_size", c.tags.size}, {"tag_center_height", c.tags.center_height}});
+    objects.push_back({{"object_id", c.object_id},
+                       {"kind", c.object_id == -1 ? "target" : "robot"},
+                       {"center_W", vec(c.center_W)},
+                       {"radius", c.radius},
+                       {"height", c.height},
+                       {"tag_ids", c.tags.ids},
+                       {"tag_size", c.tags.size},
+                       {"tag_center_height", c.tags.center_height}});
   rec["objects"] = objects;
   nlohmann::json truth = {{"target_present", t.target_present}};
   if (t.target_present) {
@@ -345,8 +376,11 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
   for (const render::TagTruth& g : t.tags) {
     nlohmann::json corners = nlohmann::json::array();
     for (const auto& c : g.corners_px) corners.push_back(vec(c));
-    tags.push_back({{"id", g.id}, {"object_id", g.object_id}, {"corners_px", corners},
-                    {"center_px", vec(g.center_px)}, {"view_angle", g.view_angle}});
+    tags.push_back({{"id", g.id},
+                    {"object_id", g.object_id},
+                    {"corners_px", corners},
+                    {"center_px", vec(g.center_px)},
+                    {"view_angle", g.view_angle}});
   }
   truth["tags"] = tags;
   rec["truth"] = truth;

@@ -33,7 +33,8 @@ struct LineContext {
     return integer_value(v, path + key, lo, hi);
   }
   int integer_value(const json& v, const std::string& field, double lo, double hi) const {
-    if (!v.is_number() || v.get<double>() != std::floor(v.get<double>()) || v.get<double>() < lo || v.get<double>() > hi) {
+    if (!v.is_number() || v.get<double>() != std::floor(v.get<double>()) || v.get<double>() < lo ||
+        v.get<double>() > hi) {
       std::ostringstream rule;
       rule << "must be an integer " << lo << ".." << hi << ", got " << excerpt(v);
       fail(field, rule.str());
@@ -120,9 +121,7 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
       for (const json& id : ids) t.tag_ids.insert(c.integer_value(id, "objects[target].tag_ids", 0, 1 << 20));
       try {
         perception::validate(t);
-      } catch (const std::invalid_argument& e) {
-        c.fail("objects[target]", e.what());
-      }
+      } catch (const std::invalid_argument& e) { c.fail("objects[target]", e.what()); }
       const Eigen::VectorXd centre = c.vector(o, "center_W", "objects[target].", 2);
       im.target_center_W = centre;
       im.target = t;
@@ -143,7 +142,8 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
     if (truth.contains("occluding_robots")) {
       const json& robots = truth["occluding_robots"];
       if (!robots.is_array()) c.fail("truth.occluding_robots", "must be an array of robot indices");
-      for (const json& r : robots) im.occluding_robots.push_back(c.integer_value(r, "truth.occluding_robots", 0, 1 << 20));
+      for (const json& r : robots)
+        im.occluding_robots.push_back(c.integer_value(r, "truth.occluding_robots", 0, 1 << 20));
     }
     if (truth.contains("tags")) {
       const json& tags = truth["tags"];
@@ -192,7 +192,8 @@ ImageSet parse_image_set_labels(const std::string& text, const std::string& name
         if (!j.is_object() || !j.contains("format") || j["format"] != "enclose-image-set")
           c.fail("format", "the first line must be the header with format \"enclose-image-set\"");
         if (!j.contains("version") || j["version"] != 1)
-          c.fail("version", "must be 1, got " + (j.contains("version") ? LineContext::excerpt(j["version"]) : "nothing"));
+          c.fail("version",
+                 "must be 1, got " + (j.contains("version") ? LineContext::excerpt(j["version"]) : "nothing"));
         set.header = j;
         if (j.contains("name")) set.name = c.string(j, "name", "");
         continue;
@@ -212,7 +213,8 @@ ImageSet parse_image_set_labels(const std::string& text, const std::string& name
 
 ImageSet read_image_set(const std::string& dir) {
   const fs::path labels = fs::path(dir) / "labels.jsonl";
-  if (!fs::is_directory(dir)) throw std::runtime_error(dir + ": not a folder (an image set is a folder with labels.jsonl)");
+  if (!fs::is_directory(dir))
+    throw std::runtime_error(dir + ": not a folder (an image set is a folder with labels.jsonl)");
   std::ifstream in(labels, std::ios::binary);
   if (!in) throw std::runtime_error(labels.string() + ": cannot open (an image set needs labels.jsonl)");
   std::ostringstream text;

@@ -7,8 +7,7 @@
 
 namespace enclose::sim {
 
-BearingMeasurement true_measurement(const Model& model, const Eigen::Vector3d& pose,
-                             const Eigen::Vector2d& target) {
+BearingMeasurement true_measurement(const Model& model, const Eigen::Vector3d& pose, const Eigen::Vector2d& target) {
   const Eigen::Vector2d r = target - sensor_point(pose, model.sensor_offset);
   BearingMeasurement m;
   m.rho = r.norm();

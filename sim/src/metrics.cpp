@@ -24,7 +24,9 @@ void ErrorStats::add(const ConstrainedError& c, bool in_tail) {
 }
 
 MetricsRecorder::MetricsRecorder(const Model& model, double tail_seconds)
-    : radial(model.n()), alpha(model.n()), heading(model.heading_loop ? model.n() : 0),
+    : radial(model.n()),
+      alpha(model.n()),
+      heading(model.heading_loop ? model.n() : 0),
       tail_start(model.duration - tail_seconds) {}
 
 void MetricsRecorder::observe(const Model& model, const Snapshot& snap) {
@@ -44,8 +46,7 @@ void MetricsRecorder::observe(const Model& model, const Snapshot& snap) {
       c.safe_hi = M_PI / 2;
       heading[i].add(c, in_tail);
     }
-    min_robot_target_distance =
-        std::min(min_robot_target_distance, (snap.pose[i].head<2>() - snap.target).norm());
+    min_robot_target_distance = std::min(min_robot_target_distance, (snap.pose[i].head<2>() - snap.target).norm());
     for (int j = i + 1; j < n; ++j)
       min_robot_robot_distance =
           std::min(min_robot_robot_distance, (snap.pose[i].head<2>() - snap.pose[j].head<2>()).norm());

@@ -33,8 +33,8 @@ Eigen::Vector2d TargetMotion::position(double t) const {
       return start + velocity * t;
     case Type::sine_drift:
       // integral of vy + a sin(w t) is vy t + (a / w)(1 - cos(w t))
-      return start + Eigen::Vector2d(velocity.x() * t,
-                                     velocity.y() * t + amplitude / omega * (1.0 - std::cos(omega * t)));
+      return start +
+             Eigen::Vector2d(velocity.x() * t, velocity.y() * t + amplitude / omega * (1.0 - std::cos(omega * t)));
     case Type::circle:
       return center + radius * Eigen::Vector2d(std::cos(phase + omega * t), std::sin(phase + omega * t));
     case Type::waypoints: {
@@ -56,8 +56,7 @@ Eigen::Vector2d TargetMotion::velocity_at(double t) const {
     case Type::sine_drift:
       return {velocity.x(), velocity.y() + amplitude * std::sin(omega * t)};
     case Type::circle:
-      return radius * omega *
-             Eigen::Vector2d(-std::sin(phase + omega * t), std::cos(phase + omega * t));
+      return radius * omega * Eigen::Vector2d(-std::sin(phase + omega * t), std::cos(phase + omega * t));
     case Type::waypoints: {
       const LegPoint p = locate(*this, t);
       if (p.finished) return Eigen::Vector2d::Zero();

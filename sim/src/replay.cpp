@@ -119,8 +119,10 @@ class OpenLoopLaw {
     in.vhat = vhat_;
     bool have_next = true;
     if (r.law.role == control::Role::follower) {
-      if (c_.neighbour) have_next = c_.neighbour->at(m.time, &in.phi_next);
-      else in.phi_next = scenario_bearings_.at(m.time, c_.robot);  // robot I + 1, 0-based
+      if (c_.neighbour)
+        have_next = c_.neighbour->at(m.time, &in.phi_next);
+      else
+        in.phi_next = scenario_bearings_.at(m.time, c_.robot);  // robot I + 1, 0-based
     }
     OpenLoopCommand out;
     out.valid = m.valid && have_next;

@@ -40,8 +40,7 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   }
 }
 
-TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every)
-    : out_(out), flush_every_(flush_every) {}
+TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every) : out_(out), flush_every_(flush_every) {}
 
 std::string TrajectoryCsvWriter::header(const Model& model) {
   const bool bearing = model.variant == control::Variant::bearing;
@@ -222,7 +221,8 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
       for (nlohmann::json& e : out[group]) e["max_abs_e_tail"] = nullptr;
   }
   if (!model.generated_from.empty())
-    out["initial_conditions"] = {{"generated_by", model.generated_from}, {"draws_rejected", model.generated_rejections}};
+    out["initial_conditions"] = {{"generated_by", model.generated_from},
+                                 {"draws_rejected", model.generated_rejections}};
   if (!model.overrides.empty()) out["overrides"] = model.overrides;
   if (model.heading_loop) {
     // The heading funnel is the controller's own constraint (Remark 6), reported beside

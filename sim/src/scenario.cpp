@@ -16,6 +16,7 @@
 #include <algorithm>
 
 #include "enclose/sim/measurement.hpp"
+#include "config_archive.hpp"
 #include "yaml_reader.hpp"
 
 namespace enclose::sim {
@@ -68,82 +69,27 @@ double parse_scalar_expression(const std::string& text) {
 namespace {
 
 void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoopSpec& v, int robots) {
-  const std::string p = "measurement";
-  if (meas["edge_method"].IsDefined()) {
-    const std::string name = r.text(meas, p, "edge_method", "area");
-    try {
-      v.edge_method = perception::parse_edge_method(name);
-    } catch (const std::invalid_argument&) {
-      r.fail("measurement.edge_method", "'" + name + "'", "must be canny, gradient or area");
-    }
-  }
-  auto whole = [&](const char* key, int fallback, int lo, int hi) {
-    const double x = r.number(meas, p, key, fallback);
-    if (x != std::floor(x) || x < lo || x > hi)
-      r.fail(p + "." + key, detail::num_str(x), "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
-    return static_cast<int>(x);
-  };
-  if (meas["render"].IsDefined()) {
-    const std::string how = r.text(meas, p, "render", "regions");
-    if (how != "regions" && how != "full") r.fail("measurement.render", "'" + how + "'", "must be regions or full");
-    v.render_regions = how == "regions";
-  }
-  v.tag_interval = whole("tag_interval", v.tag_interval, 1, 10000);
-  v.hold_frames = whole("hold_frames", v.hold_frames, 0, 100000);
-  v.outlier_rad = r.number(meas, p, "outlier", v.outlier_rad);
-  if (!(v.outlier_rad > 0)) r.fail("measurement.outlier", detail::num_str(v.outlier_rad), "must be > 0 rad");
-  if (const YAML::Node pan = meas["pan"]; pan.IsDefined()) {
-    r.allow_only(pan, "measurement.pan", {"gain", "max_rate", "max_angle"});
-    v.pan_gain = r.number(pan, "measurement.pan", "gain", v.pan_gain);
-    v.pan_max_rate = r.number(pan, "measurement.pan", "max_rate", v.pan_max_rate);
-    v.pan_max_angle = r.number(pan, "measurement.pan", "max_angle", v.pan_max_angle);
-    if (!(v.pan_gain > 0)) r.fail("measurement.pan.gain", detail::num_str(v.pan_gain), "must be > 0 1/s");
-    if (!(v.pan_max_rate > 0)) r.fail("measurement.pan.max_rate", detail::num_str(v.pan_max_rate), "must be > 0 rad/s");
-    if (!(v.pan_max_angle > 0)) r.fail("measurement.pan.max_angle", detail::num_str(v.pan_max_angle), "must be > 0 rad");
-  }
-  if (const YAML::Node n = meas["encoder_noise"]; n.IsDefined()) {
-    r.allow_only(n, "measurement.encoder_noise", {"pan", "heading"});
-    v.pan_noise = r.number(n, "measurement.encoder_noise", "pan", 0.0);
-    v.heading_noise = r.number(n, "measurement.encoder_noise", "heading", 0.0);
-    if (!(v.pan_noise >= 0)) r.fail("measurement.encoder_noise.pan", detail::num_str(v.pan_noise), "must be >= 0 rad");
-    if (!(v.heading_noise >= 0)) r.fail("measurement.encoder_noise.heading", detail::num_str(v.heading_noise), "must be >= 0 rad");
-  }
-  if (const YAML::Node n = meas["link"]; n.IsDefined()) {
-    r.allow_only(n, "measurement.link", {"latency", "loss", "timeout", "compensate"});
-    v.link_latency = r.number(n, "measurement.link", "latency", 0.0);
-    v.link_loss = r.number(n, "measurement.link", "loss", 0.0);
-    if (!(v.link_latency >= 0)) r.fail("measurement.link.latency", detail::num_str(v.link_latency), "must be >= 0 s");
-    if (!(v.link_loss >= 0 && v.link_loss < 1)) r.fail("measurement.link.loss", detail::num_str(v.link_loss), "must be in [0, 1)");
-    v.link_timeout = r.number(n, "measurement.link", "timeout", v.link_timeout);
-    if (n["compensate"].IsDefined()) {
-      const std::string c = r.text(n, "measurement.link", "compensate", "true");
-      if (c != "true" && c != "false") r.fail("measurement.link.compensate", c, "must be true or false");
-      v.link_compensate = c == "true";
-    }
-    if (!(v.link_timeout > v.link_latency))
-      r.fail("measurement.link.timeout", detail::num_str(v.link_timeout), "must be > measurement.link.latency");
-  }
+  // measurement's own keys were allowed by the caller: the loop's fields sit beside them.
+  detail::ReadArchive loop(r, meas, "measurement");
+  describe(loop, v);
+  if (!(v.link_timeout > v.link_latency))
+    r.fail("measurement.link.timeout", detail::num_str(v.link_timeout), "must be > measurement.link.latency");
   if (const YAML::Node faults = meas["faults"]; faults.IsDefined()) {
     if (!faults.IsSequence()) r.fail("measurement.faults", detail::show(faults), "must be a list");
     for (std::size_t k = 0; k < faults.size(); ++k) {
       const std::string fp = "measurement.faults[" + std::to_string(k) + "]";
-      const YAML::Node f = faults[k];
-      r.allow_only(f, fp, {"kind", "robot", "from", "to", "phi_offset"});
       VisionFault fault;
-      const std::string kind = r.text(f, fp, "kind", "blind");
-      if (kind == "blind") fault.kind = VisionFault::Kind::blind;
-      else if (kind == "wrong_detection") fault.kind = VisionFault::Kind::wrong_detection;
-      else if (kind == "link_down") fault.kind = VisionFault::Kind::link_down;
-      else if (kind == "renderer_error") fault.kind = VisionFault::Kind::renderer_error;
-      else r.fail(fp + ".kind", "'" + kind + "'", "must be blind, wrong_detection, link_down or renderer_error");
-      const double robot = r.number(f, fp, "robot", 1);
+      fault.to = NAN;  // absent: the fault lasts from `from` to `from` (one instant)
+      double robot = 1;
+      detail::ReadArchive::read(r, faults[k], fp, [&](auto& a) {
+        a.number("robot", robot);
+        describe(a, fault);
+      });
       if (robot != std::floor(robot) || robot < 1 || robot > robots)
         r.fail(fp + ".robot", detail::num_str(robot), "must be a robot number from 1 to " + std::to_string(robots));
       fault.robot = static_cast<int>(robot) - 1;
-      fault.from = r.number(f, fp, "from", 0.0);
-      fault.to = r.number(f, fp, "to", fault.from);
+      if (std::isnan(fault.to)) fault.to = fault.from;
       if (!(fault.to >= fault.from)) r.fail(fp + ".to", detail::num_str(fault.to), "must be >= from");
-      fault.phi_offset = r.number(f, fp, "phi_offset", fault.phi_offset);
       v.faults.push_back(fault);
     }
   }
@@ -153,37 +99,22 @@ void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoo
 
 namespace {
 
-using detail::Reader;
 using detail::num_str;
+using detail::Reader;
 using detail::show;
 
 Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path, Bounds base) {
-  if (!n.IsDefined()) return base;
-  r.allow_only(n, path, {"min", "desired", "max"});
-  base.min = r.number(n, path, "min", base.min);
-  base.desired = r.number(n, path, "desired", base.desired);
-  base.max = r.number(n, path, "max", base.max);
+  detail::read_fields(r, n, path, base);
   return base;
 }
 
 control::Gains read_gains(const Reader& r, const YAML::Node& n, const std::string& path, control::Gains g) {
-  if (!n.IsDefined()) return g;
-  r.allow_only(n, path, {"k1", "k2", "k3", "gamma", "sigma"});
-  g.k1 = r.number(n, path, "k1", g.k1);
-  g.k2 = r.number(n, path, "k2", g.k2);
-  g.k3 = r.number(n, path, "k3", g.k3);
-  g.gamma = r.number(n, path, "gamma", g.gamma);
-  g.sigma = r.number(n, path, "sigma", g.sigma);
+  detail::read_fields(r, n, path, g);
   return g;
 }
 
 FunnelSpec read_funnel(const Reader& r, const YAML::Node& n, const std::string& path, FunnelSpec f) {
-  if (!n.IsDefined()) return f;
-  r.allow_only(n, path, {"final", "rate", "initial_upper", "initial_lower"});
-  f.final = r.number(n, path, "final", f.final);
-  f.rate = r.number(n, path, "rate", f.rate);
-  f.initial_upper = r.number(n, path, "initial_upper", f.initial_upper);
-  f.initial_lower = r.number(n, path, "initial_lower", f.initial_lower);
+  detail::read_fields(r, n, path, f);
   return f;
 }
 
@@ -246,14 +177,15 @@ control::Funnel make_funnel(const FunnelSpec& f, const Bounds& b, bool precision
 
 void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, const std::string& robot,
                   const std::string& path, const char* what) {
-  if (!(f.upper.final > 0)) r.fail(path + ".final", num_str(f.upper.final), std::string("must be > 0 (") + what + " funnel)");
+  if (!(f.upper.final > 0))
+    r.fail(path + ".final", num_str(f.upper.final), std::string("must be > 0 (") + what + " funnel)");
   if (!(f.upper.rate >= 0)) r.fail(path + ".rate", num_str(f.upper.rate), "must be >= 0 (funnels may not grow)");
   auto side = [&](const control::ExponentialBound& e, double safety, const char* key) {
-    if (!(e.initial > 0))
-      r.fail(path + "." + key, num_str(e.initial), "must be > 0");
+    if (!(e.initial > 0)) r.fail(path + "." + key, num_str(e.initial), "must be > 0");
     if (e.initial > safety * (1 + 1e-12))
-      r.fail(path + "." + key, num_str(e.initial),
-             robot + ": must not exceed its safety bound " + num_str(safety) + " (funnel inside the safety constraint)");
+      r.fail(
+          path + "." + key, num_str(e.initial),
+          robot + ": must not exceed its safety bound " + num_str(safety) + " (funnel inside the safety constraint)");
     if (e.final > e.initial * (1 + 1e-12))
       r.fail(path + ".final", num_str(e.final),
              robot + ": must not exceed the initial width " + num_str(e.initial) + " (funnels are non-increasing)");
@@ -294,9 +226,10 @@ void check_initial_heading(const Reader& r, const Model& m, const std::vector<Be
     const double e = out.heading_terms.e_theta, bound = out.heading_funnel.upper;
     if (!(std::abs(e) < bound))
       r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
-             "robot " + std::to_string(i + 1) + ": e_theta(0) = " + num_str(e) + " rad is outside (-" + num_str(bound) +
-                 ", " + num_str(bound) + "); theta_des(0) = " + num_str(out.heading_terms.theta_des) +
-                 " rad (Remark 6: the heading starts inside its funnel)");
+                     "robot " + std::to_string(i + 1) + ": e_theta(0) = " + num_str(e) + " rad is outside (-" +
+                         num_str(bound) + ", " + num_str(bound) +
+                         "); theta_des(0) = " + num_str(out.heading_terms.theta_des) +
+                         " rad (Remark 6: the heading starts inside its funnel)");
   }
 }
 
@@ -311,11 +244,14 @@ void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const 
     r.fail("controller.heading_loop", "false",
            "robots.sensor_offset: 0 needs the heading loop of Remark 6 (G of (3) is singular at d = 0)");
   if (m.heading_loop && m.variant != control::Variant::bearing)
-    r.fail("controller.heading_loop", "true", "Remark 6 is built on the bearing law: needs controller.law: bearing, not " + law);
+    r.fail("controller.heading_loop", "true",
+           "Remark 6 is built on the bearing law: needs controller.law: bearing, not " + law);
   const YAML::Node fun = root["funnels"];
   if (!fun.IsDefined() || !fun["theta"].IsDefined()) return;
   const YAML::Node th = fun["theta"];
-  if (!m.heading_loop) r.fail("funnels.theta", "", "only with the heading loop (robots.sensor_offset: 0 or controller.heading_loop: true)");
+  if (!m.heading_loop)
+    r.fail("funnels.theta", "",
+           "only with the heading loop (robots.sensor_offset: 0 or controller.heading_loop: true)");
   r.allow_only(th, "funnels.theta", {"initial", "final", "rate"});
   FunnelSpec& f = m.heading_funnel;
   f.initial_upper = r.number(th, "funnels.theta", "initial", f.initial_upper);
@@ -328,12 +264,14 @@ void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const 
   if (!(f.final > 0 && f.final <= f.initial_upper))
     r.fail("funnels.theta.final", num_str(f.final),
            "must be in (0, initial = " + num_str(f.initial_upper) + "] rad (funnels are non-increasing)");
-  if (!(f.rate >= 0 && std::isfinite(f.rate))) r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
+  if (!(f.rate >= 0 && std::isfinite(f.rate)))
+    r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
 }
 
 Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
-  r.allow_only(root, "", {"name", "description", "duration", "direction", "target", "robots", "controller",
-                          "funnels", "simulation", "measurement", "camera", "scene"});
+  r.allow_only(root, "",
+               {"name", "description", "duration", "direction", "target", "robots", "controller", "funnels",
+                "simulation", "measurement", "camera", "scene"});
   Model m;
   m.source_file = r.file();
   m.name = r.text(root, "", "name", "scenario");
@@ -438,7 +376,9 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     spec.radial = read_bounds(r, e[radial_key], rp + "." + radial_key, radial_default);
     if (i == n - 1 && e["alpha"].IsDefined())
       r.fail(rp + ".alpha", "", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
-    spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", alpha_default);
+    // The driver has no controlled pair: its alpha bounds stay unset (zero), whatever the
+    // defaults say, so that a model and its resolved config agree field by field.
+    if (i + 1 < n) spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", alpha_default);
     spec.law.gains = read_gains(r, e["gains"], rp + ".gains", gains_default);
     const control::Gains& g = spec.law.gains;
     // Name the key where the bad gain was written: the robot's entry or the defaults.
@@ -484,7 +424,7 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     spec.law.radial_des = spec.radial.desired;
     spec.law.alpha_des = spec.alpha.desired;
     spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
-    spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
+    if (i + 1 < n) spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
     spec.law.heading_loop = m.heading_loop;
     if (m.heading_loop) {
       // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
@@ -506,69 +446,47 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
 
   // simulation
   const YAML::Node sim = root["simulation"];
-  std::string mode = "continuous";
   IntegratorSpec& it = m.integrator;
-  if (sim.IsDefined()) {
-    r.allow_only(sim, "simulation",
-                 {"mode", "rtol", "atol", "max_step", "control_rate", "output_rate", "prediction_substeps", "heading_substeps"});
-    mode = r.text(sim, "simulation", "mode", mode);
-    it.rtol = r.number(sim, "simulation", "rtol", it.rtol);
-    it.atol = r.number(sim, "simulation", "atol", it.atol);
-    it.max_step = r.number(sim, "simulation", "max_step", it.max_step);
-    it.control_rate = r.number(sim, "simulation", "control_rate", it.control_rate);
-    it.output_rate = r.number(sim, "simulation", "output_rate", it.output_rate);
-    const double sub = r.number(sim, "simulation", "prediction_substeps", it.prediction_substeps);
-    if (!(sub >= 1 && sub <= 1000 && sub == std::floor(sub)))
-      r.fail("simulation.prediction_substeps", num_str(sub), "must be a whole number from 1 to 1000");
-    it.prediction_substeps = static_cast<int>(sub);
-    const double hsub = r.number(sim, "simulation", "heading_substeps", it.heading_substeps);
-    if (!(hsub >= 1 && hsub <= 1000 && hsub == std::floor(hsub)))
-      r.fail("simulation.heading_substeps", num_str(hsub), "must be a whole number from 1 to 1000");
-    if (hsub > 1 && !m.heading_loop)
-      r.fail("simulation.heading_substeps", num_str(hsub), "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
-    it.heading_substeps = static_cast<int>(hsub);
+  detail::read_fields(r, sim, "simulation", it);
+  if (it.heading_substeps > 1 && !m.heading_loop)
+    r.fail("simulation.heading_substeps", num_str(it.heading_substeps),
+           "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
+  if (!ov.mode.empty()) {
+    if (ov.mode == "continuous")
+      it.mode = TimeMode::continuous;
+    else if (ov.mode == "sampled")
+      it.mode = TimeMode::sampled;
+    else
+      r.fail("simulation.mode", "'" + ov.mode + "'", "must be continuous or sampled");
   }
-  if (!ov.mode.empty()) mode = ov.mode;
   if (ov.rtol > 0) it.rtol = ov.rtol;
-  if (mode == "continuous") {
-    it.mode = TimeMode::continuous;
-  } else if (mode == "sampled") {
-    it.mode = TimeMode::sampled;
-  } else {
-    r.fail("simulation.mode", "'" + mode + "'", "must be continuous or sampled");
-  }
+  const std::string mode = it.mode == TimeMode::continuous ? "continuous" : "sampled";
   if (it.heading_substeps > 1 && it.mode != TimeMode::sampled)
     r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
            "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
   if (!(it.rtol > 0 && it.rtol < 1)) r.fail("simulation.rtol", num_str(it.rtol), "must be in (0, 1)");
-  if (!(it.atol > 0)) r.fail("simulation.atol", num_str(it.atol), "must be > 0");
-  if (!(it.max_step > 0)) r.fail("simulation.max_step", num_str(it.max_step), "must be > 0 s");
-  if (!(it.control_rate > 0)) r.fail("simulation.control_rate", num_str(it.control_rate), "must be > 0 Hz");
-  if (!(it.output_rate > 0)) r.fail("simulation.output_rate", num_str(it.output_rate), "must be > 0 Hz");
 
   // measurement
   const YAML::Node meas = root["measurement"];
   if (meas.IsDefined()) {
-    r.allow_only(meas, "measurement", {"source", "noise", "seed", "edge_method", "render", "tag_interval",
-                                       "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"});
+    detail::KeyArchive vision_keys;
+    describe(vision_keys, m.vision.loop);
+    vision_keys.keys.push_back("faults");
+    std::vector<const char*> keys{"source", "noise", "seed"};
+    keys.insert(keys.end(), vision_keys.keys.begin(), vision_keys.keys.end());
+    r.allow_only(meas, "measurement", keys);
     const std::string src = r.text(meas, "measurement", "source", "ideal");
-    if (src == "vision") m.measurement = MeasurementKind::vision;
-    else if (src != "ideal") r.fail("measurement.source", "'" + src + "'", "must be ideal or vision");
-    if (m.measurement == MeasurementKind::vision) read_vision_loop(r, meas, m.vision.loop, m.n());
-    else
-      for (const char* k :
-           {"edge_method", "render", "tag_interval", "hold_frames", "outlier", "pan", "encoder_noise", "link", "faults"})
+    if (src == "vision")
+      m.measurement = MeasurementKind::vision;
+    else if (src != "ideal")
+      r.fail("measurement.source", "'" + src + "'", "must be ideal or vision");
+    if (m.measurement == MeasurementKind::vision) {
+      read_vision_loop(r, meas, m.vision.loop, m.n());
+    } else {
+      for (const char* k : vision_keys.keys)
         if (meas[k].IsDefined()) r.fail(std::string("measurement.") + k, "", "only with measurement.source: vision");
-    const YAML::Node noise = meas["noise"];
-    if (noise.IsDefined()) {
-      r.allow_only(noise, "measurement.noise", {"phi_std", "beta_std", "rho_std"});
-      m.noise.phi_std = r.number(noise, "measurement.noise", "phi_std", 0.0);
-      m.noise.beta_std = r.number(noise, "measurement.noise", "beta_std", 0.0);
-      m.noise.rho_std = r.number(noise, "measurement.noise", "rho_std", 0.0);
-      for (auto [k, v] : {std::pair<const char*, double>{"phi_std", m.noise.phi_std},
-                          {"beta_std", m.noise.beta_std}, {"rho_std", m.noise.rho_std}})
-        if (!(v >= 0)) r.fail(std::string("measurement.noise.") + k, num_str(v), "must be >= 0");
     }
+    detail::read_fields(r, meas["noise"], "measurement.noise", m.noise);
     const YAML::Node seed = meas["seed"];
     if (seed.IsDefined()) {
       long long sv;
@@ -579,13 +497,16 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   }
   if (m.measurement == MeasurementKind::vision) {
     if (it.mode != TimeMode::sampled)
-      r.fail("simulation.mode", mode, "measurement.source: vision needs simulation.mode: sampled (one camera frame per control tick)");
-    if (m.noise.any()) r.fail("measurement.noise", "", "is for the ideal source; vision has encoder_noise and its own images");
+      r.fail("simulation.mode", mode,
+             "measurement.source: vision needs simulation.mode: sampled (one camera frame per control tick)");
+    if (m.noise.any())
+      r.fail("measurement.noise", "", "is for the ideal source; vision has encoder_noise and its own images");
     if (m.variant != control::Variant::bearing)
       r.fail("controller.law", "position", "measurement.source: vision measures bearings: needs law: bearing");
   }
   if (m.noise.any() && it.mode == TimeMode::continuous)
-    r.fail("measurement.noise", "", "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
+    r.fail("measurement.noise", "",
+           "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
 
   // direction convention
   const Eigen::Vector2d p0 = m.target.position(0.0);
@@ -593,13 +514,16 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
   const YAML::Node dir = root["direction"];
   const std::string dir_text = dir.IsDefined() && dir.IsScalar() ? dir.Scalar() : "";
-  if (!dir.IsDefined()) r.fail("direction", "", "missing: must be -1, +1 or auto (NOTES.md: the convention s is never assumed)");
+  if (!dir.IsDefined())
+    r.fail("direction", "", "missing: must be -1, +1 or auto (NOTES.md: the convention s is never assumed)");
   if (dir_text == "auto") {
     bool ok;
     m.s = infer_direction(m, meas0, ok);
     m.s_inferred = true;
     if (!ok)
-      r.fail("direction", "auto", "no s in {-1, +1} makes every initial alpha_{i,i+} positive; relabel the robots in order around the target");
+      r.fail(
+          "direction", "auto",
+          "no s in {-1, +1} makes every initial alpha_{i,i+} positive; relabel the robots in order around the target");
   } else if (dir_text == "-1" || dir_text == "1" || dir_text == "+1") {
     m.s = dir_text == "-1" ? -1 : 1;
   } else {
@@ -613,15 +537,16 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     const BearingMeasurement& me = meas0[i];
     const std::string who = "robot " + std::to_string(i + 1);
     if (!me.valid)
-      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]), who + ": its sensor is inside the target disk at t = 0");
+      r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
+                     who + ": its sensor is inside the target disk at t = 0");
     const double value = bearing ? me.beta : me.rho;
     const control::FunnelValue f = rs.law.radial_funnel.evaluate(0.0);
     const double lo = rs.radial.desired - f.lower, hi = rs.radial.desired + f.upper;
     if (!(value > lo && value < hi)) {
       const double by = value <= lo ? lo - value : value - hi;
       r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
-             who + ": " + radial_key + "(0) = " + num_str(value) + " is outside (" + num_str(lo) + ", " + num_str(hi) +
-                 ") by " + num_str(by) + " (Assumption 1)");
+                     who + ": " + radial_key + "(0) = " + num_str(value) + " is outside (" + num_str(lo) + ", " +
+                         num_str(hi) + ") by " + num_str(by) + " (Assumption 1)");
     }
   }
   double sum_alpha = 0.0;
@@ -634,26 +559,25 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     if (!(a > lo && a < hi)) {
       const double by = a <= lo ? lo - a : a - hi;
       r.fail_initial(robot_path(i) + ".pose", show(list[i]["pose"]),
-             "pair (" + std::to_string(i + 1) + "," + std::to_string(i + 2) + "): alpha(0) = " + num_str(a) +
-                 " rad is outside (" + num_str(lo) + ", " + num_str(hi) + ") by " + num_str(by) + " rad (Assumption 1, s = " +
-                 std::to_string(m.s) + ")");
+                     "pair (" + std::to_string(i + 1) + "," + std::to_string(i + 2) + "): alpha(0) = " + num_str(a) +
+                         " rad is outside (" + num_str(lo) + ", " + num_str(hi) + ") by " + num_str(by) +
+                         " rad (Assumption 1, s = " + std::to_string(m.s) + ")");
     }
   }
   if (m.heading_loop) check_initial_heading(r, m, meas0, list);
   const double a_closing = 2 * M_PI - sum_alpha;
   if (!(a_closing > closing.min && a_closing < closing.max))
     r.fail_initial(robot_path(n - 1) + ".pose", show(list[n - 1]["pose"]),
-           "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) + " rad is outside its implied bounds (" +
-               num_str(closing.min) + ", " + num_str(closing.max) + ") (Assumption 1, eq. (10))");
+                   "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) +
+                       " rad is outside its implied bounds (" + num_str(closing.min) + ", " + num_str(closing.max) +
+                       ") (Assumption 1, eq. (10))");
   const VisionLoopSpec loop = m.vision.loop;
   m.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
   m.vision.loop = loop;
   if (m.measurement == MeasurementKind::vision) {
     try {
       check_field_of_view(m);
-    } catch (const std::invalid_argument& e) {
-      r.fail("camera", "", e.what());
-    }
+    } catch (const std::invalid_argument& e) { r.fail("camera", "", e.what()); }
   }
   if (root["scene"].IsDefined()) {
     YAML::Emitter scene;
@@ -673,7 +597,8 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
   const YAML::Node gen = robots["generate"];
   r.allow_only(gen, gp, {"count", "layout", "radius", "heading", "seed"});
   if (robots["list"].IsDefined() && !robots["list"].IsNull())
-    r.fail("robots.list", "", "give either robots.list or robots.generate, not both (--set robots.list=null drops a written list)");
+    r.fail("robots.list", "",
+           "give either robots.list or robots.generate, not both (--set robots.list=null drops a written list)");
   const double count = r.required_number(gen, gp, "count");
   if (!(count >= 2 && count <= 1000 && count == std::floor(count)))
     r.fail(gp + ".count", num_str(count), "must be a whole number from 2 to 1000");
@@ -681,12 +606,14 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
   const std::string layout = r.text(gen, gp, "layout", "ring");
   if (layout != "ring" && layout != "box" && layout != "random")
     r.fail(gp + ".layout", "'" + layout + "'", "must be ring, box or random");
-  if (!gen["radius"].IsDefined()) r.fail(gp + ".radius", "", "missing (required): [min, max] distance from the target [m]");
+  if (!gen["radius"].IsDefined())
+    r.fail(gp + ".radius", "", "missing (required): [min, max] distance from the target [m]");
   const Eigen::Vector2d radius = r.vector(gen["radius"], gp + ".radius", 2);
   if (!(radius.x() > 0 && radius.x() <= radius.y()))
     r.fail(gp + ".radius", show(gen["radius"]), "must be [a, b] with 0 < a <= b [m]");
   const std::string heading = r.text(gen, gp, "heading", "random");
-  if (heading != "random" && heading != "tangent") r.fail(gp + ".heading", "'" + heading + "'", "must be random or tangent");
+  if (heading != "random" && heading != "tangent")
+    r.fail(gp + ".heading", "'" + heading + "'", "must be random or tangent");
   long long seed = 1;
   const YAML::Node meas = root["measurement"];
   const YAML::Node seed_node = gen["seed"].IsDefined() ? gen["seed"] : (meas.IsDefined() ? meas["seed"] : YAML::Node());
@@ -698,8 +625,9 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
   // picks that), clockwise for s = +1 (NOTES.md).
   const YAML::Node dir = root["direction"];
   const int s = dir.IsDefined() && dir.IsScalar() && (dir.Scalar() == "1" || dir.Scalar() == "+1") ? 1 : -1;
-  const Eigen::Vector2d p0 = read_motion(r, root["target"].IsDefined() ? root["target"]["motion"] : YAML::Node(),
-                                         "target.motion").position(0.0);
+  const Eigen::Vector2d p0 =
+      read_motion(r, root["target"].IsDefined() ? root["target"]["motion"] : YAML::Node(), "target.motion")
+          .position(0.0);
   YAML::Emitter spec;
   spec << YAML::Flow << gen;
   const std::string generated_from = spec.c_str();
@@ -753,13 +681,11 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
       m.generated_from = generated_from;
       m.generated_rejections = draw;
       return m;
-    } catch (const InitialConditionError& e) {
-      last = e.what();
-    }
+    } catch (const InitialConditionError& e) { last = e.what(); }
   }
   r.fail(gp, generated_from,
-         "no layout of " + std::to_string(kMaxDraws) + " draws met Assumption 1 at t = 0 (the last: " +
-             last.substr(last.find(": ") + 2) + ")");
+         "no layout of " + std::to_string(kMaxDraws) +
+             " draws met Assumption 1 at t = 0 (the last: " + last.substr(last.find(": ") + 2) + ")");
 }
 
 Model build(const YAML::Node& written, const Reader& r, const ScenarioOverrides& ov) {
@@ -772,7 +698,7 @@ Model build(const YAML::Node& written, const Reader& r, const ScenarioOverrides&
     if (root["robots"].IsMap() && root["robots"]["generate"].IsDefined()) root["robots"]["generate"]["seed"] = ov.seed;
   }
   Model m = root["robots"].IsMap() && root["robots"]["generate"].IsDefined() ? generate_initial_conditions(root, r, ov)
-                                                                            : build_model(root, r, ov);
+                                                                             : build_model(root, r, ov);
   for (const std::string& o : ov.set) m.overrides.push_back("--set " + o);
   if (ov.seed >= 0) m.overrides.push_back("--seed " + std::to_string(ov.seed));
   return m;
@@ -800,9 +726,7 @@ void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) 
     YAML::Node value;
     try {
       value = YAML::Load(item.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      fail("the value is not valid YAML (" + perception::printable(e.msg) + ")");
-    }
+    } catch (const YAML::Exception& e) { fail("the value is not valid YAML (" + perception::printable(e.msg) + ")"); }
     if (const auto dup = perception::find_duplicate_key(value)) fail("the value gives " + dup->path + " twice");
     if (perception::invalid_utf8_offset(item)) fail("not UTF-8 text");
     YAML::Node cur = root;
@@ -840,8 +764,8 @@ void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) 
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
                      const ScenarioOverrides& overrides) {
   // A message about an overridden key must not blame the file alone.
-  const std::string name = overrides.set.empty() && overrides.seed < 0 ? name_for_messages
-                                                                       : name_for_messages + " (with --set/--seed)";
+  const std::string name =
+      overrides.set.empty() && overrides.seed < 0 ? name_for_messages : name_for_messages + " (with --set/--seed)";
   return detail::parse_document(yaml_text, name,
                                 [&](const YAML::Node& root, const Reader& r) { return build(root, r, overrides); });
 }
@@ -876,34 +800,169 @@ class ShortestEmitter {
   YAML::Emitter e_;
 };
 
-void emit_bounds(ShortestEmitter& e, const char* key, const Bounds& b) {
-  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "min" << YAML::Value
-    << b.min << YAML::Key << "desired" << YAML::Value << b.desired << YAML::Key << "max" << YAML::Value << b.max
-    << YAML::EndMap;
+/// `key: {fields}` on one line, from the struct's field list.
+template <class T>
+void emit_flow(ShortestEmitter& e, const char* key, const T& s) {
+  T copy = s;
+  detail::WriteArchive<ShortestEmitter> w(e);
+  w.group(key, [&](auto& a) { describe(a, copy); });
 }
 void emit_vec(ShortestEmitter& e, const Eigen::VectorXd& v) {
   e << YAML::Flow << YAML::BeginSeq;
   for (Eigen::Index i = 0; i < v.size(); ++i) e << v[i];
   e << YAML::EndSeq;
 }
-void emit_funnel(ShortestEmitter& e, const char* key, const FunnelSpec& f) {
-  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "final" << YAML::Value
-    << f.final << YAML::Key << "rate" << YAML::Value << f.rate;
-  if (!std::isnan(f.initial_upper)) e << YAML::Key << "initial_upper" << YAML::Value << f.initial_upper;
-  if (!std::isnan(f.initial_lower)) e << YAML::Key << "initial_lower" << YAML::Value << f.initial_lower;
-  e << YAML::EndMap;
-}
 const char* motion_name(TargetMotion::Type t) {
   switch (t) {
-    case TargetMotion::Type::stationary: return "stationary";
-    case TargetMotion::Type::constant_velocity: return "constant_velocity";
-    case TargetMotion::Type::sine_drift: return "sine_drift";
-    case TargetMotion::Type::circle: return "circle";
-    case TargetMotion::Type::waypoints: return "waypoints";
+    case TargetMotion::Type::stationary:
+      return "stationary";
+    case TargetMotion::Type::constant_velocity:
+      return "constant_velocity";
+    case TargetMotion::Type::sine_drift:
+      return "sine_drift";
+    case TargetMotion::Type::circle:
+      return "circle";
+    case TargetMotion::Type::waypoints:
+      return "waypoints";
   }
   return "stationary";
 }
 }  // namespace
+
+std::vector<std::pair<std::string, std::string>> model_fields(const Model& m) {
+  using detail::flatten_fields;
+  using detail::shortest_str;
+  std::vector<std::pair<std::string, std::string>> out;
+  auto add = [&](const std::string& path, const std::string& value) { out.emplace_back(path, value); };
+  auto num = [&](const std::string& path, double v) { add(path, shortest_str(v)); };
+  auto vec = [&](const std::string& path, const auto& v) {
+    for (Eigen::Index k = 0; k < v.size(); ++k) num(path + "[" + std::to_string(k) + "]", v[k]);
+  };
+  auto funnel = [&](const std::string& path, const control::Funnel& f) {
+    for (const auto& [side, b] :
+         {std::pair<const char*, control::ExponentialBound>{"upper", f.upper}, {"lower", f.lower}}) {
+      num(path + "." + side + ".initial", b.initial);
+      num(path + "." + side + ".final", b.final);
+      num(path + "." + side + ".rate", b.rate);
+    }
+  };
+  add("name", m.name);
+  add("description", m.description);
+  num("duration", m.duration);
+  add("direction", std::to_string(m.s));
+  num("target.radius", m.target_radius);
+  const TargetMotion& t = m.target;
+  add("target.motion.type", motion_name(t.type));
+  vec("target.motion.start", t.start);
+  vec("target.motion.velocity", t.velocity);
+  num("target.motion.amplitude", t.amplitude);
+  num("target.motion.omega", t.omega);
+  vec("target.motion.center", t.center);
+  num("target.motion.radius", t.radius);
+  num("target.motion.phase", t.phase);
+  num("target.motion.speed", t.speed);
+  for (std::size_t k = 0; k < t.points.size(); ++k) vec("target.motion.points[" + std::to_string(k) + "]", t.points[k]);
+  add("controller.law", m.variant == control::Variant::bearing ? "bearing" : "position");
+  add("controller.precision", m.precision ? "true" : "false");
+  num("controller.eps", m.eps);
+  num("controller.wbar", m.wbar);
+  num("controller.guard_margin", m.guard_margin);
+  add("controller.heading_loop", m.heading_loop ? "true" : "false");
+  flatten_fields(out, "funnels.radial", m.radial_funnel);
+  flatten_fields(out, "funnels.alpha", m.alpha_funnel);
+  flatten_fields(out, "funnels.theta", m.heading_funnel);
+  num("robots.sensor_offset", m.sensor_offset);
+  num("robots.safety_radius", m.robot_radius);
+  num("robots.max_speed", m.max_speed);
+  num("robots.max_turn_rate", m.max_turn_rate);
+  for (int i = 0; i < m.n(); ++i) {
+    const RobotSpec& r = m.robots[i];
+    const std::string p = "robots.list[" + std::to_string(i) + "]";
+    vec(p + ".pose", r.initial_pose);
+    num(p + ".vhat0", r.vhat0);
+    flatten_fields(out, p + ".radial", r.radial);
+    flatten_fields(out, p + ".alpha", r.alpha);
+    // The law each robot runs, as derived from all of the above.
+    const control::RobotLawConfig& law = r.law;
+    const std::string l = p + ".law";
+    add(l + ".role", law.role == control::Role::driver ? "driver" : "follower");
+    add(l + ".variant", law.variant == control::Variant::bearing ? "bearing" : "position");
+    add(l + ".s", std::to_string(law.s));
+    num(l + ".d", law.d);
+    num(l + ".eps", law.eps);
+    num(l + ".wbar", law.wbar);
+    num(l + ".guard_margin", law.guard_margin);
+    flatten_fields(out, l + ".gains", law.gains);
+    num(l + ".radial_des", law.radial_des);
+    num(l + ".alpha_des", law.alpha_des);
+    funnel(l + ".radial_funnel", law.radial_funnel);
+    funnel(l + ".alpha_funnel", law.alpha_funnel);
+    add(l + ".heading_loop", law.heading_loop ? "true" : "false");
+    funnel(l + ".heading_funnel", law.heading_funnel);
+  }
+  flatten_fields(out, "simulation", m.integrator);
+  add("measurement.source", m.measurement == MeasurementKind::vision ? "vision" : "ideal");
+  flatten_fields(out, "measurement.noise", m.noise);
+  add("measurement.seed", std::to_string(m.seed));
+  const VisionSpec& v = m.vision;
+  flatten_fields(out, "measurement", v.loop);
+  for (std::size_t k = 0; k < v.loop.faults.size(); ++k) {
+    const std::string p = "measurement.faults[" + std::to_string(k) + "]";
+    add(p + ".robot", std::to_string(v.loop.faults[k].robot + 1));
+    flatten_fields(out, p, v.loop.faults[k]);
+  }
+  const perception::CameraModel& cam = v.mount.model;
+  add("camera.width", std::to_string(cam.intrinsics.width));
+  add("camera.height", std::to_string(cam.intrinsics.height));
+  num("camera.fx", cam.intrinsics.fx);
+  num("camera.fy", cam.intrinsics.fy);
+  num("camera.cx", cam.intrinsics.cx);
+  num("camera.cy", cam.intrinsics.cy);
+  const perception::Distortion& d = cam.distortion;
+  vec("camera.distortion", Eigen::Matrix<double, 5, 1>(d.k1, d.k2, d.p1, d.p2, d.k3));
+  num("camera.mount_height", v.mount.height);
+  num("camera.tilt", v.mount.tilt);
+  num("camera.near", v.mount.near_m);
+  num("camera.far", v.mount.far_m);
+  add("camera.antialiasing", render::antialiasing_name(v.renderer.antialiasing));
+  add("camera.backend", render::backend_name(v.renderer.backend));
+  add("camera.rasterizer_threads", std::to_string(v.renderer.rasterizer_threads));
+  add("camera.shader_regions", v.renderer.shader_regions ? "true" : "false");
+  flatten_fields(out, "scene.degradations", v.degradations);
+  num("scene.target.height", v.target.height);
+  vec("scene.target.color", v.target.color);
+  vec("scene.target.top_color", v.target.top_color);
+  for (std::size_t k = 0; k < v.target.tags.ids.size(); ++k)
+    add("scene.target.tags.ids[" + std::to_string(k) + "]", std::to_string(v.target.tags.ids[k]));
+  num("scene.target.tags.size", v.target.tags.size);
+  num("scene.target.tags.center_height", v.target.tags.center_height);
+  num("scene.target.tags.phase", v.target.tags.phase);
+  const render::RobotAppearance& ra = v.robot;
+  num("scene.robots.radius", ra.radius);
+  num("scene.robots.height", ra.height);
+  vec("scene.robots.color", ra.color);
+  vec("scene.robots.top_color", ra.top_color);
+  add("scene.robots.first_tag_id", std::to_string(ra.first_tag_id));
+  add("scene.robots.tags_per_robot", std::to_string(ra.tags_per_robot));
+  num("scene.robots.tag_size", ra.tag_size);
+  num("scene.robots.tag_center_height", ra.tag_center_height);
+  vec("scene.lighting.sun_direction", v.lighting.sun_direction_W);
+  num("scene.lighting.sun", v.lighting.sun);
+  num("scene.lighting.ambient", v.lighting.ambient);
+  vec("scene.lighting.background", v.lighting.background);
+  add("scene.ground.visible", v.ground.visible ? "true" : "false");
+  num("scene.ground.tile_size", v.ground.tile_size);
+  vec("scene.ground.color_a", v.ground.color_a);
+  vec("scene.ground.color_b", v.ground.color_b);
+  for (std::size_t k = 0; k < v.clutter.size(); ++k) {
+    const std::string p = "scene.clutter[" + std::to_string(k) + "]";
+    vec(p + ".center", v.clutter[k].center_W);
+    vec(p + ".size", v.clutter[k].size);
+    num(p + ".yaw", v.clutter[k].yaw);
+    vec(p + ".color", v.clutter[k].color);
+  }
+  return out;
+}
 
 std::string resolved_scenario_yaml(const Model& m) {
   const bool bearing = m.variant == control::Variant::bearing;
@@ -954,8 +1013,8 @@ std::string resolved_scenario_yaml(const Model& m) {
   e << YAML::Key << "guard_margin" << YAML::Value << m.guard_margin;
   e << YAML::Key << "heading_loop" << YAML::Value << m.heading_loop << YAML::EndMap;
   e << YAML::Key << "funnels" << YAML::Value << YAML::BeginMap;
-  emit_funnel(e, bearing ? "beta" : "rho", m.radial_funnel);
-  emit_funnel(e, "alpha", m.alpha_funnel);
+  emit_flow(e, bearing ? "beta" : "rho", m.radial_funnel);
+  emit_flow(e, "alpha", m.alpha_funnel);
   if (m.heading_loop) {
     const FunnelSpec& h = m.heading_funnel;
     e << YAML::Key << "theta" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "initial" << YAML::Value
@@ -977,63 +1036,34 @@ std::string resolved_scenario_yaml(const Model& m) {
     e << YAML::BeginMap << YAML::Key << "pose" << YAML::Value;
     emit_vec(e, r.initial_pose);
     e << YAML::Key << "vhat0" << YAML::Value << r.vhat0;
-    emit_bounds(e, bearing ? "beta" : "rho", r.radial);
-    if (i + 1 < m.n()) emit_bounds(e, "alpha", r.alpha);
-    const control::Gains& g = r.law.gains;
-    e << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "k1" << YAML::Value
-      << g.k1 << YAML::Key << "k2" << YAML::Value << g.k2 << YAML::Key << "gamma" << YAML::Value << g.gamma
-      << YAML::Key << "sigma" << YAML::Value << g.sigma;
-    if (m.heading_loop) e << YAML::Key << "k3" << YAML::Value << g.k3;
-    e << YAML::EndMap;
+    emit_flow(e, bearing ? "beta" : "rho", r.radial);
+    if (i + 1 < m.n()) emit_flow(e, "alpha", r.alpha);
+    emit_flow(e, "gains", r.law.gains);
     e << YAML::EndMap;
   }
   e << YAML::EndSeq << YAML::EndMap;
-  const IntegratorSpec& it = m.integrator;
   e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "mode" << YAML::Value << (it.mode == TimeMode::continuous ? "continuous" : "sampled");
-  e << YAML::Key << "rtol" << YAML::Value << it.rtol << YAML::Key << "atol" << YAML::Value << it.atol;
-  e << YAML::Key << "max_step" << YAML::Value << it.max_step;
-  e << YAML::Key << "control_rate" << YAML::Value << it.control_rate;
-  e << YAML::Key << "output_rate" << YAML::Value << it.output_rate;
-  e << YAML::Key << "prediction_substeps" << YAML::Value << it.prediction_substeps;
-  if (m.heading_loop) e << YAML::Key << "heading_substeps" << YAML::Value << it.heading_substeps;
+  IntegratorSpec it = m.integrator;
+  detail::WriteArchive<ShortestEmitter> fields(e);
+  describe(fields, it);
   e << YAML::EndMap;
   e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
   if (m.measurement == MeasurementKind::vision) {
-    const VisionLoopSpec& v = m.vision.loop;
+    VisionLoopSpec v = m.vision.loop;
     e << YAML::Key << "source" << YAML::Value << "vision";
-    e << YAML::Key << "edge_method" << YAML::Value << perception::to_string(v.edge_method);
-    e << YAML::Key << "render" << YAML::Value << (v.render_regions ? "regions" : "full");
-    e << YAML::Key << "tag_interval" << YAML::Value << v.tag_interval;
-    e << YAML::Key << "hold_frames" << YAML::Value << v.hold_frames;
-    e << YAML::Key << "outlier" << YAML::Value << v.outlier_rad;
-    e << YAML::Key << "pan" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "gain" << YAML::Value
-      << v.pan_gain << YAML::Key << "max_rate" << YAML::Value << v.pan_max_rate << YAML::Key << "max_angle"
-      << YAML::Value << v.pan_max_angle << YAML::EndMap;
-    e << YAML::Key << "encoder_noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "pan"
-      << YAML::Value << v.pan_noise << YAML::Key << "heading" << YAML::Value << v.heading_noise << YAML::EndMap;
-    e << YAML::Key << "link" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "latency" << YAML::Value
-      << v.link_latency << YAML::Key << "loss" << YAML::Value << v.link_loss << YAML::Key << "timeout" << YAML::Value
-      << v.link_timeout << YAML::Key << "compensate" << YAML::Value << (v.link_compensate ? "true" : "false")
-      << YAML::EndMap;
+    describe(fields, v);
     if (!v.faults.empty()) {
       e << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
-      for (const VisionFault& f : v.faults) {
-        const char* kind = f.kind == VisionFault::Kind::blind             ? "blind"
-                           : f.kind == VisionFault::Kind::wrong_detection ? "wrong_detection"
-                           : f.kind == VisionFault::Kind::link_down       ? "link_down"
-                                                                          : "renderer_error";
-        e << YAML::Flow << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << kind << YAML::Key << "robot"
-          << YAML::Value << f.robot + 1 << YAML::Key << "from" << YAML::Value << f.from << YAML::Key << "to"
-          << YAML::Value << f.to << YAML::Key << "phi_offset" << YAML::Value << f.phi_offset << YAML::EndMap;
+      for (VisionFault f : v.faults) {
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "robot" << YAML::Value << f.robot + 1;
+        describe(fields, f);
+        e << YAML::EndMap;
       }
       e << YAML::EndSeq;
     }
   } else {
     e << YAML::Key << "source" << YAML::Value << "ideal";
-    e << YAML::Key << "noise" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "phi_std" << YAML::Value
-      << m.noise.phi_std << YAML::Key << "beta_std" << YAML::Value << m.noise.beta_std << YAML::Key << "rho_std"
-      << YAML::Value << m.noise.rho_std << YAML::EndMap;
+    emit_flow(e, "noise", m.noise);
   }
   e << YAML::Key << "seed" << YAML::Value << m.seed << YAML::EndMap;
   // The camera as explicit intrinsics (a calibration file's path would not travel).

@@ -51,8 +51,10 @@ class Stepper {
 
   bool step(State& state) {
     if (state.stepper.finished) return false;
-    if (model_.integrator.mode == TimeMode::continuous) step_continuous(state);
-    else step_sampled(state);
+    if (model_.integrator.mode == TimeMode::continuous)
+      step_continuous(state);
+    else
+      step_sampled(state);
     return true;
   }
 
@@ -66,8 +68,7 @@ class Stepper {
     dy.resize(y.size());
     for (int i = 0; i < model_.n(); ++i) {
       const double th = pose_[i].z();
-      dy.segment<4>(kPerRobot * i) << law[i].v * std::cos(th), law[i].v * std::sin(th), law[i].w,
-          law[i].vhat_dot;
+      dy.segment<4>(kPerRobot * i) << law[i].v * std::cos(th), law[i].v * std::sin(th), law[i].w, law[i].vhat_dot;
     }
     ++state.rhs_evaluations;
   }
@@ -80,8 +81,7 @@ class Stepper {
     snap_.vhat = vhat;
     snap_.law = law;
     snap_.truth.resize(pose.size());
-    for (std::size_t i = 0; i < pose.size(); ++i)
-      snap_.truth[i] = true_measurement(model_, pose[i], snap_.target);
+    for (std::size_t i = 0; i < pose.size(); ++i) snap_.truth[i] = true_measurement(model_, pose[i], snap_.target);
     snap_.errors = formation_errors(model_, t, snap_.truth);
     snap_.is_output = is_output;
     observer_.observe(model_, snap_);
@@ -132,13 +132,11 @@ constexpr double a21 = 1.0 / 5;
 constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
 constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
 constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729;
-constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
-                 a65 = -5103.0 / 18656;
+constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176, a65 = -5103.0 / 18656;
 constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784, b6 = 11.0 / 84;
 // Difference between the 5th- and the embedded 4th-order weights.
-constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
-                 e6 = 22.0 / 525, e7 = -1.0 / 40;
-
+constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200, e6 = 22.0 / 525,
+                 e7 = -1.0 / 40;
 
 void Stepper::step_continuous(State& state) {
   const IntegratorSpec& spec = model_.integrator;
@@ -244,8 +242,7 @@ void Stepper::step_sampled(State& state) {
       // A measurement tick: a new frame from the source.
       source_.measure(model_, t_tick, state.pose, state.source.get(), st.measured);
       st.used = st.measured;
-      for (int i = 0; i < n; ++i)
-        st.anchor[i] = measured_target_position(model_, state.pose[i], st.measured[i]);
+      for (int i = 0; i < n; ++i) st.anchor[i] = measured_target_position(model_, state.pose[i], st.measured[i]);
     } else {
       // A prediction tick: own motion only; the neighbour's bearing stays as last received.
       for (int i = 0; i < n; ++i) {
@@ -312,13 +309,11 @@ bool step(const Model& model, State& state, MeasurementSource& source, Observer&
 State simulate(const Model& model, State state, MeasurementSource& source, Observer& observer,
                const std::atomic<bool>* stop) {
   Stepper stepper(model, source, observer);
-  while (!(stop && stop->load()) && stepper.step(state)) {
-  }
+  while (!(stop && stop->load()) && stepper.step(state)) {}
   return state;
 }
 
-State simulate(const Model& model, MeasurementSource& source, Observer& observer,
-               const std::atomic<bool>* stop) {
+State simulate(const Model& model, MeasurementSource& source, Observer& observer, const std::atomic<bool>* stop) {
   return simulate(model, State::initial(model, source), source, observer, stop);
 }
 

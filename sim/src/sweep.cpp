@@ -47,7 +47,8 @@ void write_atomically(const fs::path& p, const std::string& text) { write_file_a
 int whole(const Reader& r, const YAML::Node& map, const std::string& path, const char* key, int lo, int hi) {
   const double v = r.number(map, path, key, 0);
   if (!(v >= lo && v <= hi && v == std::floor(v)))
-    r.fail(Reader::join(path, key), num_str(v), "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
+    r.fail(Reader::join(path, key), num_str(v),
+           "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
   return static_cast<int>(v);
 }
 
@@ -58,7 +59,8 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
   s.name = r.text(root, "", "name", fs::path(r.file()).stem().string());
   if (!root["base"].IsDefined()) r.fail("base", "", "missing (required): the base scenario file");
   const fs::path base = r.text(root, "", "base", "");
-  s.base = fs::absolute(base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
+  s.base =
+      fs::absolute(base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
   if (const YAML::Node set = root["set"]; set.IsDefined()) {
     r.require_map(set, "set");
     for (const auto& kv : set) s.fixed.push_back(kv.first.as<std::string>() + "=" + yaml_text(kv.second));
@@ -80,14 +82,16 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
       const std::string key = kv.first.as<std::string>();
       const std::string path = "random." + key;
       r.allow_only(kv.second, path, {"uniform", "normal", "choice"});
-      if (kv.second.size() != 1) r.fail(path, show(kv.second), "must be one of {uniform: [a, b]}, {normal: [mean, std]}, {choice: [...]}");
+      if (kv.second.size() != 1)
+        r.fail(path, show(kv.second), "must be one of {uniform: [a, b]}, {normal: [mean, std]}, {choice: [...]}");
       RandomAxis a;
       a.key = key;
       const std::string kind = kv.second.begin()->first.as<std::string>();
       const YAML::Node arg = kv.second.begin()->second;
       if (kind == "choice") {
         a.kind = RandomAxis::Kind::choice;
-        if (!arg.IsSequence() || arg.size() == 0) r.fail(path + ".choice", show(arg), "must be a non-empty list of values");
+        if (!arg.IsSequence() || arg.size() == 0)
+          r.fail(path + ".choice", show(arg), "must be a non-empty list of values");
         for (const auto& v : arg) a.choices.push_back(yaml_text(v));
       } else {
         a.kind = kind == "uniform" ? RandomAxis::Kind::uniform : RandomAxis::Kind::normal;
@@ -139,17 +143,22 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
       std::vector<std::pair<std::string, std::string>> grid_params(spec.grid.size());
       for (std::size_t a = spec.grid.size(); a-- > 0;) {
         const auto& values = spec.grid[a].second;
-        grid_params[a] = {spec.grid[a].first, values[static_cast<std::size_t>(rest % static_cast<long long>(values.size()))]};
+        grid_params[a] = {spec.grid[a].first,
+                          values[static_cast<std::size_t>(rest % static_cast<long long>(values.size()))]};
         rest /= static_cast<long long>(values.size());
       }
       run.params = grid_params;
       // Each run's draws come from its own stream: any process can expand run i alone.
-      std::mt19937_64 rng(spec.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(run.index) * 0xBF58476D1CE4E5B9ull + 1);
+      std::mt19937_64 rng(spec.seed * 0x9E3779B97F4A7C15ull +
+                          static_cast<std::uint64_t>(run.index) * 0xBF58476D1CE4E5B9ull + 1);
       for (const RandomAxis& a : spec.random) {
         std::string v;
-        if (a.kind == RandomAxis::Kind::uniform) v = detail::exact_str(std::uniform_real_distribution<double>(a.a, a.b)(rng));
-        else if (a.kind == RandomAxis::Kind::normal) v = detail::exact_str(std::normal_distribution<double>(a.a, a.b)(rng));
-        else v = a.choices[std::uniform_int_distribution<std::size_t>(0, a.choices.size() - 1)(rng)];
+        if (a.kind == RandomAxis::Kind::uniform)
+          v = detail::exact_str(std::uniform_real_distribution<double>(a.a, a.b)(rng));
+        else if (a.kind == RandomAxis::Kind::normal)
+          v = detail::exact_str(std::normal_distribution<double>(a.a, a.b)(rng));
+        else
+          v = a.choices[std::uniform_int_distribution<std::size_t>(0, a.choices.size() - 1)(rng)];
         run.params.emplace_back(a.key, v);
       }
       run.seed = spec.seeds > 0 ? k + 1 : static_cast<long long>(rng() % 1000000007ull);
@@ -170,9 +179,7 @@ SweepSpec load_sweep_spec(const std::string& path) {
     load_scenario(spec.base, ov);
   } catch (const InitialConditionError&) {
     // A random draw may miss Assumption 1; that run fails on its own, not the sweep.
-  } catch (const ConfigError& e) {
-    throw ConfigError(path + ": run 0 of the sweep: " + e.what());
-  }
+  } catch (const ConfigError& e) { throw ConfigError(path + ": run 0 of the sweep: " + e.what()); }
   return spec;
 }
 
@@ -332,19 +339,27 @@ nlohmann::json aggregate(const std::vector<RunFigures>& v) {
   for (const RunFigures& f : v) {
     safe += f.safety_kept;
     prec += f.precision_kept;
-    for (auto [vec, x] : {std::pair<std::vector<double>*, double>{&tr, f.tail_radial}, {&ta, f.tail_alpha},
-                          {&tc, f.tail_closing}, {&ms, f.min_safety_margin}, {&mp, f.min_precision_margin},
-                          {&ge, f.guard_events}, {&wall, f.wall}})
+    for (auto [vec, x] : {std::pair<std::vector<double>*, double>{&tr, f.tail_radial},
+                          {&ta, f.tail_alpha},
+                          {&tc, f.tail_closing},
+                          {&ms, f.min_safety_margin},
+                          {&mp, f.min_precision_margin},
+                          {&ge, f.guard_events},
+                          {&wall, f.wall}})
       if (!std::isnan(x)) vec->push_back(x);
   }
   auto rate = [&](long long k) {
     const auto [lo, hi] = wilson_interval(k, n);
-    return nlohmann::json{{"kept", k}, {"runs", n}, {"rate", n ? nlohmann::json(static_cast<double>(k) / n) : nlohmann::json()},
+    return nlohmann::json{{"kept", k},
+                          {"runs", n},
+                          {"rate", n ? nlohmann::json(static_cast<double>(k) / n) : nlohmann::json()},
                           {"wilson95", {lo, hi}}};
   };
   auto quantiles = [](const std::vector<double>& x) {
-    return nlohmann::json{{"min", null_if_nan(quantile(x, 0))},    {"q05", null_if_nan(quantile(x, 0.05))},
-                          {"median", null_if_nan(quantile(x, 0.5))}, {"q95", null_if_nan(quantile(x, 0.95))},
+    return nlohmann::json{{"min", null_if_nan(quantile(x, 0))},
+                          {"q05", null_if_nan(quantile(x, 0.05))},
+                          {"median", null_if_nan(quantile(x, 0.5))},
+                          {"q95", null_if_nan(quantile(x, 0.95))},
                           {"max", null_if_nan(quantile(x, 1))}};
   };
   double ge_sum = 0, wall_sum = 0;
@@ -415,23 +430,24 @@ nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>&
           << csv_num(f.min_precision_margin) << "," << csv_num(f.guard_events) << "," << csv_num(f.min_robot_target)
           << "," << csv_num(f.min_robot_robot) << "," << csv_num(f.wall) << ",\n";
     } else {
-      (st.state == "failed" ? failed : missing).push_back(st.state == "failed"
-                                                              ? nlohmann::json{{"index", run.index}, {"error", st.error}}
-                                                              : nlohmann::json(run.index));
+      (st.state == "failed" ? failed : missing)
+          .push_back(st.state == "failed" ? nlohmann::json{{"index", run.index}, {"error", st.error}}
+                                          : nlohmann::json(run.index));
       csv << ",,,,,,,,,,," << csv_num(st.wall_time_s) << "," << csv_field(st.error) << "\n";
     }
   }
   write_atomically(fs::path(sweep_dir) / "sweep.csv", csv.str());
-  nlohmann::json summary = {{"sweep", spec.name},
-                            {"base", spec.base},
-                            {"runs", runs.size()},
-                            {"finished", done.size()},
-                            // false after an interrupted sweep (its missing runs: --resume)
-                            {"complete", done.size() == runs.size()},
-                            {"failed_runs", failed},
-                            {"missing_runs", missing},
-                            {"note", "rates and quantiles are over the finished runs; failed and missing runs are excluded"},
-                            {"all", aggregate(done)}};
+  nlohmann::json summary = {
+      {"sweep", spec.name},
+      {"base", spec.base},
+      {"runs", runs.size()},
+      {"finished", done.size()},
+      // false after an interrupted sweep (its missing runs: --resume)
+      {"complete", done.size() == runs.size()},
+      {"failed_runs", failed},
+      {"missing_runs", missing},
+      {"note", "rates and quantiles are over the finished runs; failed and missing runs are excluded"},
+      {"all", aggregate(done)}};
   nlohmann::json per_axis = nlohmann::json::object();
   for (std::size_t a = 0; a < spec.grid.size(); ++a) {
     nlohmann::json values = nlohmann::json::array();

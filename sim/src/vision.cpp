@@ -6,6 +6,7 @@
 
 #include "enclose/perception/calibration.hpp"
 #include "enclose/sim/model.hpp"
+#include "config_archive.hpp"
 #include "yaml_reader.hpp"
 
 namespace enclose::sim {
@@ -29,8 +30,7 @@ int integer(const Reader& r, const YAML::Node& map, const std::string& path, con
   const YAML::Node n = map[key];
   if (!n.IsDefined()) return fallback;
   const double v = r.number(n, Reader::join(path, key));
-  if (v != std::floor(v) || v < lo || v > hi)
-    r.fail(Reader::join(path, key), show(n), "must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi));
+  if (v != std::floor(v) || v < lo || v > hi) r.fail(Reader::join(path, key), show(n), whole_from(lo, hi).text());
   return static_cast<int>(v);
 }
 
@@ -42,8 +42,9 @@ double positive(const Reader& r, const YAML::Node& map, const std::string& path,
 
 void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base_dir, VisionSpec& v) {
   const std::string p = "camera";
-  r.allow_only(cam, p, {"width", "height", "hfov", "fx", "fy", "cx", "cy", "distortion", "calibration",
-                        "mount_height", "tilt", "near", "far", "antialiasing", "backend"});
+  r.allow_only(cam, p,
+               {"width", "height", "hfov", "fx", "fy", "cx", "cy", "distortion", "calibration", "mount_height", "tilt",
+                "near", "far", "antialiasing", "backend"});
   perception::CameraModel& m = v.mount.model;
   if (cam["calibration"].IsDefined()) {
     for (const char* k : {"width", "height", "hfov", "fx", "fy", "cx", "cy", "distortion"})
@@ -52,9 +53,7 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
     if (file.is_relative()) file = std::filesystem::path(base_dir) / file;
     try {
       m = perception::load_calibration(file.string());
-    } catch (const std::exception& e) {
-      r.fail(p + ".calibration", "'" + file.string() + "'", e.what());
-    }
+    } catch (const std::exception& e) { r.fail(p + ".calibration", "'" + file.string() + "'", e.what()); }
   } else {
     const int width = integer(r, cam, p, "width", 640, 1, 8192);
     const int height = integer(r, cam, p, "height", 480, 1, 8192);
@@ -85,9 +84,7 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
   // at the first frame of a run.
   try {
     render::validate_camera_model(m);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(r.file() + ": " + e.what());
-  }
+  } catch (const std::invalid_argument& e) { throw ConfigError(r.file() + ": " + e.what()); }
   v.mount.height = positive(r, cam, p, "mount_height", v.mount.height);
   v.mount.tilt = r.number(cam, p, "tilt", 0.0);
   if (!(std::abs(v.mount.tilt) < M_PI / 2)) r.fail(p + ".tilt", num_str(v.mount.tilt), "must be within (-90, 90) deg");
@@ -97,9 +94,7 @@ void read_camera(const Reader& r, const YAML::Node& cam, const std::string& base
   try {
     v.renderer.antialiasing = render::parse_antialiasing(r.text(cam, p, "antialiasing", "analytic"));
     v.renderer.backend = render::parse_backend(r.text(cam, p, "backend", "osmesa"));
-  } catch (const std::invalid_argument& e) {
-    r.fail(p, "", std::string(e.what()));
-  }
+  } catch (const std::invalid_argument& e) { r.fail(p, "", std::string(e.what())); }
 }
 
 render::TagRing read_tags(const Reader& r, const YAML::Node& n, const std::string& p, render::TagRing t) {
@@ -134,8 +129,9 @@ void read_scene(const Reader& r, const YAML::Node& sc, VisionSpec& v) {
   }
   if (const YAML::Node b = sc["robots"]; b.IsDefined()) {
     const std::string q = p + ".robots";
-    r.allow_only(b, q, {"radius", "height", "color", "top_color", "first_tag_id", "tags_per_robot", "tag_size",
-                        "tag_center_height"});
+    r.allow_only(
+        b, q,
+        {"radius", "height", "color", "top_color", "first_tag_id", "tags_per_robot", "tag_size", "tag_center_height"});
     render::RobotAppearance& a = v.robot;
     a.radius = positive(r, b, q, "radius", a.radius);
     a.height = positive(r, b, q, "height", a.height);
@@ -149,7 +145,8 @@ void read_scene(const Reader& r, const YAML::Node& sc, VisionSpec& v) {
   if (const YAML::Node l = sc["lighting"]; l.IsDefined()) {
     const std::string q = p + ".lighting";
     r.allow_only(l, q, {"sun_direction", "sun", "ambient", "background"});
-    if (l["sun_direction"].IsDefined()) v.lighting.sun_direction_W = r.vector(l["sun_direction"], q + ".sun_direction", 3);
+    if (l["sun_direction"].IsDefined())
+      v.lighting.sun_direction_W = r.vector(l["sun_direction"], q + ".sun_direction", 3);
     if (!(v.lighting.sun_direction_W.norm() > 0))
       r.fail(q + ".sun_direction", show(l["sun_direction"]), "must be a non-zero direction");
     v.lighting.sun = r.number(l, q, "sun", v.lighting.sun);
@@ -178,7 +175,8 @@ void read_scene(const Reader& r, const YAML::Node& sc, VisionSpec& v) {
       for (int k = 0; k < 3; ++k)
         if (!(b.size[k] > 0)) r.fail(q + ".size", show(c[i]["size"]), "every extent must be > 0 m");
       if (b.center_W.z() - 0.5 * b.size.z() < -1e-9)
-        r.fail(q + ".center", show(c[i]["center"]), "the box's bottom (z - size.z / 2) must be >= 0: boxes stand on or above the ground");
+        r.fail(q + ".center", show(c[i]["center"]),
+               "the box's bottom (z - size.z / 2) must be >= 0: boxes stand on or above the ground");
       b.yaw = r.number(c[i], q, "yaw", 0.0);
       b.color = color(r, c[i], q, "color", b.color);
       v.clutter.push_back(b);
@@ -186,18 +184,8 @@ void read_scene(const Reader& r, const YAML::Node& sc, VisionSpec& v) {
   }
   if (const YAML::Node d = sc["degradations"]; d.IsDefined()) {
     const std::string q = p + ".degradations";
-    r.allow_only(d, q, {"gaussian_noise", "shot_noise_full_well", "defocus_px", "motion_blur_px", "motion_blur_angle",
-                        "exposure", "gamma", "vignetting", "jpeg_quality"});
     render::Degradations& g = v.degradations;
-    g.gaussian_noise = r.number(d, q, "gaussian_noise", 0.0);
-    g.shot_noise_full_well = r.number(d, q, "shot_noise_full_well", 0.0);
-    g.defocus_px = r.number(d, q, "defocus_px", 0.0);
-    g.motion_blur_px = r.number(d, q, "motion_blur_px", 0.0);
-    g.motion_blur_angle = r.number(d, q, "motion_blur_angle", 0.0);
-    g.exposure = r.number(d, q, "exposure", 1.0);
-    g.gamma = r.number(d, q, "gamma", 1.0);
-    g.vignetting = r.number(d, q, "vignetting", 0.0);
-    g.jpeg_quality = integer(r, d, q, "jpeg_quality", 0, 0, 100);
+    read_fields(r, d, q, g);
     try {
       render::validate(g);
     } catch (const std::invalid_argument& e) {

@@ -46,7 +46,8 @@ bool active(const VisionFault& f, VisionFault::Kind kind, int robot, double t) {
 
 const VisionLoopState& vision_state(const State& state) {
   const auto* vs = dynamic_cast<const VisionLoopState*>(state.source.get());
-  if (!vs) throw std::logic_error("vision_state: the run's State has no vision loop (measurement.source is not vision)");
+  if (!vs)
+    throw std::logic_error("vision_state: the run's State has no vision loop (measurement.source is not vision)");
   return *vs;
 }
 
@@ -57,20 +58,21 @@ nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSo
     nlohmann::json status;
     for (std::size_t k = 0; k < s.status.size(); ++k)
       status[perception::to_string(static_cast<perception::MeasurementStatus>(k))] = s.status[k];
-    robots.push_back({{"frames", s.frames},
-                      {"used", s.valid},
-                      {"tracked_without_tags", s.tracked},
-                      {"held", s.held},
-                      {"outliers_rejected", s.outliers},
-                      {"unavailable", s.unavailable},
-                      {"blind_frames", s.blind_frames},
-                      {"wrong_detections_injected", s.wrong_detections},
-                      {"messages_lost", s.messages_lost},
-                      {"messages_stale", s.messages_stale},
-                      {"camera_inside_a_body", s.inside_target},
-                      {"perception_status", status},
-                      {"phi_error", {{"bias", s.sum_phi / n}, {"rms", std::sqrt(s.sum2_phi / n)}, {"max", s.max_phi}}},
-                      {"beta_error", {{"bias", s.sum_beta / n}, {"rms", std::sqrt(s.sum2_beta / n)}, {"max", s.max_beta}}}});
+    robots.push_back(
+        {{"frames", s.frames},
+         {"used", s.valid},
+         {"tracked_without_tags", s.tracked},
+         {"held", s.held},
+         {"outliers_rejected", s.outliers},
+         {"unavailable", s.unavailable},
+         {"blind_frames", s.blind_frames},
+         {"wrong_detections_injected", s.wrong_detections},
+         {"messages_lost", s.messages_lost},
+         {"messages_stale", s.messages_stale},
+         {"camera_inside_a_body", s.inside_target},
+         {"perception_status", status},
+         {"phi_error", {{"bias", s.sum_phi / n}, {"rms", std::sqrt(s.sum2_phi / n)}, {"max", s.max_phi}}},
+         {"beta_error", {{"bias", s.sum_beta / n}, {"rms", std::sqrt(s.sum2_beta / n)}, {"max", s.max_beta}}}});
   }
   // Rendering runs on the main thread; perception on the worker, overlapping it. The rest
   // of the main thread's time: waiting for the last robot's perception, control, logs.
@@ -116,12 +118,14 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
   options.edges.method = model.vision.loop.edge_method;
   options.tag_interval = model.vision.loop.tag_interval;
   for (int i = 0; i < n; ++i)
-    perception_.push_back(std::make_unique<perception::TargetPerception>(model.vision.mount.model, target_spec(model), options));
+    perception_.push_back(
+        std::make_unique<perception::TargetPerception>(model.vision.mount.model, target_spec(model), options));
   received_.assign(n, BearingMeasurement{});
   images_.resize(n);
   perceived_.resize(n);
   pan_.assign(n, 0.0);
-  if (log_) *log_ << "t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,phi_true,beta_true,pan,quality\n";
+  if (log_)
+    *log_ << "t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,phi_true,beta_true,pan,quality\n";
 }
 
 VisionMeasurementSource::~VisionMeasurementSource() = default;
@@ -186,8 +190,8 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
                        " s: the renderer failed (injected fault renderer_error)");
     if (blank) {
       // The lens covered (or the target hidden): a frame with nothing in it.
-      job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width,
-                         CV_8UC1, cv::Scalar(0));
+      job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width, CV_8UC1,
+                         cv::Scalar(0));
     } else {
       const render::Scene scene = render::camera_view(world, i, model.vision.mount, vs.pan[i]);
       if (model.vision.degradations.any()) {
@@ -329,9 +333,9 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
     }
     if (log_)
       *log_ << t << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
-            << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.held_frames[i] > 0) << ","
-            << outlier << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi
-            << "," << truth.beta << "," << vs.pan[i] << "," << pm.quality << "\n";
+            << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.held_frames[i] > 0) << "," << outlier
+            << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi << ","
+            << truth.beta << "," << vs.pan[i] << "," << pm.quality << "\n";
     images_[i] = jobs[i].gray;
     perceived_[i] = pm;
   }
@@ -357,11 +361,17 @@ void VisionMeasurementSource::run_link(const Model& model, double t, double dt, 
       vs.phi_rate[i] = 0.0;
       if (h.size() >= 3) {
         double mt = 0, mp = 0;
-        for (const auto& [ht, hp] : h) { mt += ht; mp += hp; }
+        for (const auto& [ht, hp] : h) {
+          mt += ht;
+          mp += hp;
+        }
         mt /= h.size();
         mp /= h.size();
         double stt = 0, stp = 0;
-        for (const auto& [ht, hp] : h) { stt += (ht - mt) * (ht - mt); stp += (ht - mt) * (hp - mp); }
+        for (const auto& [ht, hp] : h) {
+          stt += (ht - mt) * (ht - mt);
+          stp += (ht - mt) * (hp - mp);
+        }
         if (stt > 0) vs.phi_rate[i] = stp / stt;
       }
     } else {
@@ -370,8 +380,10 @@ void VisionMeasurementSource::run_link(const Model& model, double t, double dt, 
     bool down = false;
     for (const VisionFault& f : loop.faults) down |= active(f, VisionFault::Kind::link_down, i, t);
     const bool lost = !first && (down || (loop.link_loss > 0 && uniform(vs.rng) < loop.link_loss));
-    if (lost) ++vs.stats[i].messages_lost;
-    else vs.in_flight[i].push_back({t + loop.link_latency, t, vs.phi_rate[i], out[i]});
+    if (lost)
+      ++vs.stats[i].messages_lost;
+    else
+      vs.in_flight[i].push_back({t + loop.link_latency, t, vs.phi_rate[i], out[i]});
     if (first) {  // the robots start knowing each other's bearings
       vs.delivered[i] = out[i];
       vs.sent_at[i] = t;
@@ -395,7 +407,8 @@ const std::vector<BearingMeasurement>* VisionMeasurementSource::communicated(dou
   for (std::size_t i = 0; i < received_.size(); ++i) {
     received_[i] = vs.delivered[i];
     const double age = std::clamp(t - vs.sent_at[i], 0.0, loop.link_timeout);
-    if (loop.link_compensate && received_[i].valid) received_[i].phi = wrap_pi(received_[i].phi + vs.delivered_rate[i] * age);
+    if (loop.link_compensate && received_[i].valid)
+      received_[i].phi = wrap_pi(received_[i].phi + vs.delivered_rate[i] * age);
   }
   return &received_;
 }

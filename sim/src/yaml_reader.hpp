@@ -14,6 +14,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "enclose/perception/input_checks.hpp"
 #include "enclose/sim/scenario.hpp"
@@ -62,7 +63,7 @@ class Reader {
     if (!n.IsMap()) fail(path.empty() ? "(top level)" : path, show(n), "must be a mapping of keys");
   }
 
-  void allow_only(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> keys) const {
+  void allow_only(const YAML::Node& n, const std::string& path, const std::vector<const char*>& keys) const {
     require_map(n, path);
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
@@ -103,8 +104,7 @@ class Reader {
     return number(n, join(path, key));
   }
 
-  std::string text(const YAML::Node& map, const std::string& path, const char* key,
-                   const std::string& fallback) const {
+  std::string text(const YAML::Node& map, const std::string& path, const char* key, const std::string& fallback) const {
     const YAML::Node n = map[key];
     if (!n.IsDefined()) return fallback;
     if (!n.IsScalar()) fail(join(path, key), show(n), "must be a string");
@@ -152,8 +152,8 @@ auto parse_document(const std::string& text, const std::string& file, Build&& bu
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " +
-                      perception::printable(e.msg));
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) +
+                      ": not valid YAML: " + perception::printable(e.msg));
   }
   if (const auto dup = perception::find_duplicate_key(root))
     throw ConfigError(file + ": " + dup->path + ": line " + std::to_string(dup->line) +
@@ -169,8 +169,7 @@ auto parse_document(const std::string& text, const std::string& file, Build&& bu
 /// The whole file; ConfigError "<path>: cannot open the <what> (<reason>)" if unreadable.
 inline std::string read_config_file(const std::string& path, const std::string& what) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw ConfigError(path + ": is a folder, not a " + what);
+  if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a folder, not a " + what);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
   std::ostringstream text;

@@ -13,8 +13,7 @@ namespace {
 using namespace enclose;
 
 sim::Model matlab(double rtol_divisor, const char* name = "paper_matlab") {
-  sim::Model m =
-      sim::load_scenario(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
+  sim::Model m = sim::load_scenario(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
   m.integrator.rtol /= rtol_divisor;
   return m;
 }
@@ -69,7 +68,6 @@ BENCHMARK(BM_HeadingLaw)->ArgName("driver")->Arg(0)->Arg(1);
 // The 60 s MATLAB scenario with the camera on the axle (Remark 6), continuous mode.
 void BM_MatlabD0Continuous(benchmark::State& st) { run_continuous(st, matlab(1.0, "paper_matlab_d0")); }
 BENCHMARK(BM_MatlabD0Continuous)->Unit(benchmark::kMillisecond);
-
 
 }  // namespace
 

@@ -59,7 +59,8 @@ LoopTimes run_in_child(const sim::Model& model) {
   close(fds[0]);
   int status = 0;
   waitpid(pid, &status, 0);
-  if (!got || !WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("the benchmark's child run failed");
+  if (!got || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("the benchmark's child run failed");
   return t;
 }
 

@@ -66,25 +66,25 @@ TEST_P(DesiredVelocityPartials, MatchCentralDifferences) {
     const double h = 1e-6;
     const Eigen::Vector2d fd_beta = diff([](LawInput& m, double x) { m.beta += x; }, h);
     const Eigen::Vector2d fd_alpha = diff([&](LawInput& m, double x) { m.phi_next -= pc.s * x; }, h);
-    const Eigen::Vector2d fd_phi = diff([](LawInput& m, double x) {
-      m.phi += x;
-      m.phi_next += x;
-    }, h);
+    const Eigen::Vector2d fd_phi = diff(
+        [](LawInput& m, double x) {
+          m.phi += x;
+          m.phi_next += x;
+        },
+        h);
     const Eigen::Vector2d fd_t = diff([](LawInput& m, double x) { m.t += x; }, h);
     const Eigen::Vector2d fd_vhat = diff([](LawInput& m, double x) { m.vhat += x; }, h);
     auto near = [&](const Eigen::Vector2d& exact, const Eigen::Vector2d& fd, const char* what) {
       const double tol = 1e-6 * (1.0 + exact.norm() + d.u.norm());
-      EXPECT_LT((exact - fd).norm(), tol) << what << " case " << k << ": exact " << exact.transpose()
-                                          << " fd " << fd.transpose();
+      EXPECT_LT((exact - fd).norm(), tol)
+          << what << " case " << k << ": exact " << exact.transpose() << " fd " << fd.transpose();
     };
     near(d.du_dbeta, fd_beta, "du/dbeta");
     near(d.du_dalpha, fd_alpha, "du/dalpha");
     near(d.du_dphi, fd_phi, "du/dphi");
     near(d.du_dt, fd_t, "du/dt");
     near(d.du_dvhat, fd_vhat, "du/dvhat");
-    if (!follower) {
-      EXPECT_EQ(d.du_dalpha.norm(), 0.0);
-    }
+    if (!follower) { EXPECT_EQ(d.du_dalpha.norm(), 0.0); }
     if (HasFailure()) return;
   }
 }

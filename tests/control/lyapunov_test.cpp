@@ -25,14 +25,14 @@ struct Case {
 
 struct World {
   double t = 0.0;
-  Eigen::Vector2d p0 = Eigen::Vector2d::Zero();  // target centre
+  Eigen::Vector2d p0 = Eigen::Vector2d::Zero();    // target centre
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x, y, theta of the robot
-  double phi_next = 0.0;  // neighbour's bearing
+  double phi_next = 0.0;                           // neighbour's bearing
   double vhat = 0.0;
 };
 
-constexpr double kR0 = 1.0;      // target radius
-constexpr double kVbar = 0.35;   // true target speed bound v0_bar
+constexpr double kR0 = 1.0;     // target radius
+constexpr double kVbar = 0.35;  // true target speed bound v0_bar
 
 RobotLawConfig make_config(const Case& c) {
   RobotLawConfig cfg;
@@ -149,8 +149,8 @@ Proof proof_terms(const Case& c, const RobotLawConfig& cfg, const LawOutput& out
   const double eta_r = out.radial.eta;
   if (c.role == Role::driver) {
     // (31)
-    p.bound = -cfg.gains.k1 * std::pow(eta_r, 4) - cfg.gains.sigma / 2 * vt * vt +
-              cfg.gains.sigma / 2 * kVbar * kVbar + cfg.eps * kVbar + cw * cw;
+    p.bound = -cfg.gains.k1 * std::pow(eta_r, 4) - cfg.gains.sigma / 2 * vt * vt + cfg.gains.sigma / 2 * kVbar * kVbar +
+              cfg.eps * kVbar + cw * cw;
   } else {
     const double ha = out.alpha.eta * out.alpha.deta_de;
     p.Vdot += channel_terms(out.alpha, out.alpha_funnel, cfg.gains.k2, cw) - out.H2 * phibar_v.dot(v0) -
@@ -199,9 +199,9 @@ bool check_heading_loop(const Case& c, const RobotLawConfig& cfg, const World& w
   if (h.u_des.norm() > kResolvableSpeed) return false;
   const double sb = std::sin(cfg.radial_des + out.e_radial), cb = std::cos(cfg.radial_des + out.e_radial);
   const Eigen::Vector2d p_dot = out.v * Eigen::Vector2d(std::cos(w.pose.z()), std::sin(w.pose.z()));
-  const double beta_rate = sb * sb / (kR0 * cb) * bearing_vector(phi).dot(p_dot - v0);       // (6)
+  const double beta_rate = sb * sb / (kR0 * cb) * bearing_vector(phi).dot(p_dot - v0);    // (6)
   const double phi_rate = c.s * orthogonal_bearing(phi, c.s).dot(p_dot - v0) * sb / kR0;  // (23)
-  const double alpha_rate = c.role == Role::follower ? c.s * phi_rate - next_rate : 0.0;   // (22)
+  const double alpha_rate = c.role == Role::follower ? c.s * phi_rate - next_rate : 0.0;  // (22)
 
   // The heading loop's rates are fast where u_id is large: central differences at h and
   // h/2, Richardson-extrapolated (error O(h^4)).
@@ -237,12 +237,12 @@ bool check_heading_loop(const Case& c, const RobotLawConfig& cfg, const World& w
   const double total_measured = rate([&](const World& m) { return lyapunov(m, cfg); }, hp / 10, held) + X * out.w;
   const FunnelValue& fh = out.heading_funnel;
   const BarrierValue& bh = out.heading;
-  const double heading_part =
-      X * (h.u_theta + h.damping + h.u_F + h.cross - thd_terms) + bh.eta * (bh.deta_dOU * fh.d_upper + bh.deta_dOL * fh.d_lower);
+  const double heading_part = X * (h.u_theta + h.damping + h.u_F + h.cross - thd_terms) +
+                              bh.eta * (bh.deta_dOU * fh.d_upper + bh.deta_dOL * fh.d_lower);
   const double total_proof = proof.Vdot - X * h.cross + heading_part;
   // Relative to the terms that cancel in it (X w against X theta_des'), not to their remainder.
-  const double total_scale = 1.0 + std::abs(proof.Vdot) + std::abs(X * out.w) + std::abs(X * thd_terms) +
-                             std::pow(out.radial.eta, 4);
+  const double total_scale =
+      1.0 + std::abs(proof.Vdot) + std::abs(X * out.w) + std::abs(X * thd_terms) + std::pow(out.radial.eta, 4);
   EXPECT_NEAR(total_measured, total_proof, 1e-4 * total_scale) << "V' at t=" << w.t;
   const double bound = proof.bound - cfg.gains.k3 * fh.upper * fh.lower * bh.deta_de * bh.eta * bh.eta +
                        0.5 / (kR0 * kR0) + 0.5 * kVbar * kVbar / (kR0 * kR0) +
@@ -257,8 +257,8 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
   const Case c = GetParam();
   const RobotLawConfig cfg = make_config(c);
   const bool bearing = c.variant == Variant::bearing;
-  std::mt19937 rng(1234 + 17 * static_cast<int>(c.role) + 5 * static_cast<int>(c.variant) + c.s +
-                   3 * c.precision + 11 * c.heading);
+  std::mt19937 rng(1234 + 17 * static_cast<int>(c.role) + 5 * static_cast<int>(c.variant) + c.s + 3 * c.precision +
+                   11 * c.heading);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   auto inside = [&](const FunnelValue& f) {
     const double r = u01(rng);
@@ -301,8 +301,9 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
     // Move the true world forward and back; Euler steps are second-order accurate
     // in a central difference (V is quadratic in vhat, so its rate needs no small step).
     const double h = 1e-7 / (1.0 + std::abs(out.v) + std::abs(out.w));
-    const double Vdot_measured = (lyapunov(moved(w, c, out, v0, next_rate, h), cfg) -
-                                  lyapunov(moved(w, c, out, v0, next_rate, -h), cfg)) / (2 * h);
+    const double Vdot_measured =
+        (lyapunov(moved(w, c, out, v0, next_rate, h), cfg) - lyapunov(moved(w, c, out, v0, next_rate, -h), cfg)) /
+        (2 * h);
 
     if (c.heading) {
       heading_checked += check_heading_loop(c, cfg, w, out, phi, v0, next_rate);
@@ -318,27 +319,19 @@ TEST_P(LyapunovTest, DerivativeMatchesProofAndObeysBound) {
     ASSERT_LT(Vdot_measured, bound + 1e-4 * scale) << "case " << k;
   }
   // Most sampled states are checked; the rest sit at a funnel's very edge (|u_id| > 1 km/s).
-  if (c.heading) {
-    EXPECT_GT(heading_checked, 2000);
-  }
+  if (c.heading) { EXPECT_GT(heading_checked, 2000); }
 }
 
 INSTANTIATE_TEST_SUITE_P(
     AllLaws, LyapunovTest,
-    ::testing::Values(Case{Variant::bearing, Role::follower, -1, true},
-                      Case{Variant::bearing, Role::follower, +1, true},
-                      Case{Variant::bearing, Role::driver, -1, true},
-                      Case{Variant::bearing, Role::driver, +1, true},
-                      Case{Variant::bearing, Role::follower, -1, false},
-                      Case{Variant::bearing, Role::driver, -1, false},
-                      Case{Variant::position, Role::follower, -1, true},
-                      Case{Variant::position, Role::driver, +1, true},
-                      Case{Variant::bearing, Role::follower, -1, true, true},
-                      Case{Variant::bearing, Role::follower, +1, true, true},
-                      Case{Variant::bearing, Role::driver, -1, true, true},
-                      Case{Variant::bearing, Role::driver, +1, true, true},
-                      Case{Variant::bearing, Role::follower, -1, false, true},
-                      Case{Variant::bearing, Role::driver, +1, false, true}),
+    ::testing::Values(
+        Case{Variant::bearing, Role::follower, -1, true}, Case{Variant::bearing, Role::follower, +1, true},
+        Case{Variant::bearing, Role::driver, -1, true}, Case{Variant::bearing, Role::driver, +1, true},
+        Case{Variant::bearing, Role::follower, -1, false}, Case{Variant::bearing, Role::driver, -1, false},
+        Case{Variant::position, Role::follower, -1, true}, Case{Variant::position, Role::driver, +1, true},
+        Case{Variant::bearing, Role::follower, -1, true, true}, Case{Variant::bearing, Role::follower, +1, true, true},
+        Case{Variant::bearing, Role::driver, -1, true, true}, Case{Variant::bearing, Role::driver, +1, true, true},
+        Case{Variant::bearing, Role::follower, -1, false, true}, Case{Variant::bearing, Role::driver, +1, false, true}),
     [](const ::testing::TestParamInfo<Case>& param_info) {
       const Case& c = param_info.param;
       std::string n = c.variant == Variant::bearing ? "Bearing" : "Position";

@@ -1,6 +1,6 @@
-# One fuzz target per parser of outside input (README.md here). With ENCLOSE_FUZZ (clang)
-# each is a libFuzzer program; in every other build each is a replay program that runs
-# the target on its seed corpus and its saved findings as an ordinary test.
+# One fuzz target per parser of outside input (README.md here). Every build has a replay
+# program per target that runs it on its seed corpus and its saved findings as an
+# ordinary test; with ENCLOSE_FUZZ (clang) each is also a libFuzzer program.
 set(enclose_fuzz_targets scenario image_set_spec labels calibration telemetry)
 set(enclose_fuzz_lib_scenario enclose::sim)
 set(enclose_fuzz_lib_image_set_spec enclose::sim)
@@ -23,7 +23,8 @@ foreach(target ${enclose_fuzz_targets})
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
     # Read by tools/run_fuzzers.sh: where this target's seeds and findings live.
     file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${target}.inputs "${regressions};${seeds}\n")
-  else()
+  endif()
+  if(ENCLOSE_BUILD_TESTS)
     add_executable(fuzz_${target}_replay fuzz_${target}.cpp replay_main.cpp)
     target_link_libraries(fuzz_${target}_replay PRIVATE ${enclose_fuzz_lib_${target}} enclose_options)
     add_test(NAME Fuzz.${target}.SeedsAndSavedFindings COMMAND fuzz_${target}_replay ${seeds} ${regressions})

@@ -100,19 +100,22 @@ TEST_P(BadCalibration, OneLineErrorNamingFieldAndRule) {
 INSTANTIATE_TEST_SUITE_P(
     Rules, BadCalibration,
     ::testing::Values(
-        Bad{"Empty", "  \n", {"empty"}},
-        Bad{"NotYaml", "image_width: [640\n", {"not valid YAML"}},
+        Bad{"Empty", "  \n", {"empty"}}, Bad{"NotYaml", "image_width: [640\n", {"not valid YAML"}},
         Bad{"MissingWidth", ros_with("image_width: 640\n", ""), {"image_width", "missing"}},
         Bad{"ZeroHeight", ros_with("image_height: 480", "image_height: 0"), {"image_height", "1..8192"}},
         Bad{"HugeSides", ros_with("image_width: 640", "image_width: 100000"), {"image_width", "100000", "1..8192"}},
-        Bad{"HugeMatrix", ros_with("rows: 3\n  cols: 3\n  data: [321.5", "rows: 100000\n  cols: 100000\n  data: [321.5"),
+        Bad{"HugeMatrix",
+            ros_with("rows: 3\n  cols: 3\n  data: [321.5", "rows: 100000\n  cols: 100000\n  data: [321.5"),
             {"camera_matrix.rows", "1..16"}},
         Bad{"DuplicateKey", std::string(kRos) + "image_width: 320\n", {"image_width", "given twice"}},
         Bad{"NotUtf8", ros_with("head_camera", "head\xff\xfe"), {"line 3", "not UTF-8"}},
         Bad{"FisheyeModel", ros_with("plumb_bob", "equidistant"), {"distortion_model", "'equidistant'", "plumb_bob"}},
-        Bad{"CountMismatch", ros_with("data: [321.5, 0, 318.25, 0, 320.75, 241.5, 0, 0, 1]", "data: [321.5, 0, 318.25]"),
+        Bad{"CountMismatch",
+            ros_with("data: [321.5, 0, 318.25, 0, 320.75, 241.5, 0, 0, 1]", "data: [321.5, 0, 318.25]"),
             {"camera_matrix.data", "rows x cols = 9"}},
-        Bad{"NegativeFocal", ros_with("data: [321.5, 0, 318.25", "data: [-321.5, 0, 318.25"), {"camera_matrix.data", "fx and fy"}},
+        Bad{"NegativeFocal",
+            ros_with("data: [321.5, 0, 318.25", "data: [-321.5, 0, 318.25"),
+            {"camera_matrix.data", "fx and fy"}},
         Bad{"Skew", ros_with("data: [321.5, 0, 318.25", "data: [321.5, 2, 318.25"), {"no skew"}},
         Bad{"PrincipalPointOutside", ros_with("318.25, 0, 320.75", "918.25, 0, 320.75"), {"principal point"}},
         Bad{"OtherModel", ros_with("plumb_bob", "rational_polynomial"), {"distortion_model", "plumb_bob"}},
@@ -120,14 +123,17 @@ INSTANTIATE_TEST_SUITE_P(
             ros_with("cols: 5\n  data: [-0.28, 0.09, 0.001, -0.0005, -0.012]", "cols: 3\n  data: [-0.28, 0.09, 0.001]"),
             {"distortion_coefficients.data", "5 coefficients"}},
         Bad{"OpenCvFisheye",
-            "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ndistortion_model: fisheye\ncamera_matrix: !!opencv-matrix\n"
+            "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ndistortion_model: fisheye\ncamera_matrix: "
+            "!!opencv-matrix\n"
             "  rows: 3\n  cols: 3\n  dt: d\n  data: [320, 0, 319.5, 0, 320, 239.5, 0, 0, 1]\n",
             {"distortion_model", "'fisheye'"}},
         Bad{"OpenCvHugeMatrix",
             "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
             "  rows: 100000\n  cols: 100000\n  dt: d\n  data: [320, 0, 319.5]\n",
             {"camera_matrix", "100000x100000", "1..16"}},
-        Bad{"OpenCvMissingMatrix", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n", {"camera_matrix", "missing"}}),
+        Bad{"OpenCvMissingMatrix",
+            "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n",
+            {"camera_matrix", "missing"}}),
     [](const ::testing::TestParamInfo<Bad>& param_info) { return std::string(param_info.param.name); });
 
 // OpenCV 4.6's XML reader crashes on malformed text (tests/fuzz/regressions/calibration),
@@ -144,9 +150,7 @@ TEST(Calibration, OpenCvXmlIsRefusedByName) {
   }
 }
 
-TEST(Calibration, MissingFile) {
-  EXPECT_THROW(load_calibration("/nonexistent/calib.yaml"), CalibrationError);
-}
+TEST(Calibration, MissingFile) { EXPECT_THROW(load_calibration("/nonexistent/calib.yaml"), CalibrationError); }
 
 }  // namespace
 }  // namespace enclose::perception

@@ -172,8 +172,12 @@ TEST(Bearing, EdgeAzimuthsOfAPredictedSilhouetteAreTheTangentDirections) {
     EdgeSearch l, r;
     ASSERT_TRUE(predict_silhouette(cam, R, g, 1.0, 3.0, &l, &r));
     EdgeLine ll, rl;
-    ll.u0 = l.u0; ll.slope = l.slope; ll.v_ref = l.v_ref;
-    rl.u0 = r.u0; rl.slope = r.slope; rl.v_ref = r.v_ref;
+    ll.u0 = l.u0;
+    ll.slope = l.slope;
+    ll.v_ref = l.v_ref;
+    rl.u0 = r.u0;
+    rl.slope = r.slope;
+    rl.v_ref = r.v_ref;
     const double beta = std::asin(1.0 / rho);
     EXPECT_NEAR(edge_azimuth(cam, R, ll), phi + beta, 1e-9);
     EXPECT_NEAR(edge_azimuth(cam, R, rl), phi - beta, 1e-9);
@@ -185,9 +189,7 @@ TEST(Images, BadImagesGetOneLineErrors) {
   auto message = [](const cv::Mat& m) {
     try {
       as_gray8(m, "img.png");
-    } catch (const ImageError& e) {
-      return std::string(e.what());
-    }
+    } catch (const ImageError& e) { return std::string(e.what()); }
     return std::string();
   };
   EXPECT_EQ(message(cv::Mat()), "img.png: image is empty: must have at least one pixel");
@@ -200,9 +202,7 @@ TEST(Images, BadImagesGetOneLineErrors) {
   auto read_message = [](const fs::path& p) {
     try {
       read_image(p.string());
-    } catch (const ImageError& e) {
-      return std::string(e.what());
-    }
+    } catch (const ImageError& e) { return std::string(e.what()); }
     return std::string();
   };
   EXPECT_EQ(read_message(dir / "missing.png"), (dir / "missing.png").string() + ": cannot open image file");
@@ -216,7 +216,8 @@ TEST(Images, BadImagesGetOneLineErrors) {
   std::ofstream(dir / "cut.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size() / 2);
   EXPECT_NE(read_message(dir / "cut.png").find("cannot decode image"), std::string::npos);
   cv::imwrite((dir / "deep.png").string(), cv::Mat(8, 8, CV_16UC1, cv::Scalar(1000)));
-  EXPECT_EQ(read_message(dir / "deep.png"), (dir / "deep.png").string() + ": depth = 16-bit unsigned: must be 8-bit unsigned");
+  EXPECT_EQ(read_message(dir / "deep.png"),
+            (dir / "deep.png").string() + ": depth = 16-bit unsigned: must be 8-bit unsigned");
   fs::remove_all(dir);
 }
 

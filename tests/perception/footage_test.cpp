@@ -29,9 +29,7 @@ fs::path temp_dir(const std::string& name) {
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
+  } catch (const std::exception& e) { return e.what(); }
   return "";
 }
 
@@ -39,7 +37,8 @@ std::string error_of(const std::function<void()>& f) {
 
 TEST(ImageFolder, FramesInNameOrderWithRateOrTimes) {
   const fs::path d = temp_dir("folder");
-  for (int k : {2, 0, 1}) cv::imwrite((d / ("f" + std::to_string(k) + ".png")).string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(k * 10)));
+  for (int k : {2, 0, 1})
+    cv::imwrite((d / ("f" + std::to_string(k) + ".png")).string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(k * 10)));
   ImageFolderSource by_rate(d.string(), 10.0);
   EXPECT_EQ(by_rate.size(), cv::Size(6, 4));
   Frame f;
@@ -67,8 +66,9 @@ TEST(ImageFolder, MixedSizesAreRefused) {
   ImageFolderSource s(d.string(), 30.0);
   Frame f;
   ASSERT_TRUE(s.next(f));
-  EXPECT_EQ(error_of([&] { s.next(f); }), (d / "b.png").string() + ": size = 6x5: differs from the first image's 6x4 (" +
-                                               (d / "a.png").string() + "); a folder of footage must hold one size");
+  EXPECT_EQ(error_of([&] { s.next(f); }), (d / "b.png").string() +
+                                              ": size = 6x5: differs from the first image's 6x4 (" +
+                                              (d / "a.png").string() + "); a folder of footage must hold one size");
   fs::remove_all(d);
 }
 
@@ -80,7 +80,8 @@ TEST(VideoFile, UnreadableAndEmptyVideosAreRefused) {
   std::ofstream(d / "text.mp4") << "this is not a video\n";
   EXPECT_EQ(error_of([&] { VideoFileSource((d / "text.mp4").string()); }),
             (d / "text.mp4").string() + ": cannot open as a video (not a video, or a codec FFmpeg lacks)");
-  EXPECT_EQ(error_of([&] { VideoFileSource((d / "missing.mp4").string()); }), (d / "missing.mp4").string() + ": no such video file");
+  EXPECT_EQ(error_of([&] { VideoFileSource((d / "missing.mp4").string()); }),
+            (d / "missing.mp4").string() + ": no such video file");
   fs::remove_all(d);
 }
 
@@ -107,5 +108,6 @@ TEST(Telemetry, BadFilesNameLineColumnAndRule) {
   EXPECT_EQ(error_of([] { parse_telemetry("time,pan,heading,x\n0,0,0,1\n", "tel.csv"); }),
             "tel.csv:1: y: missing column (x and y come together)");
   EXPECT_EQ(error_of([] { parse_telemetry("", "tel.csv"); }), "tel.csv: the file is empty (no header)");
-  EXPECT_EQ(error_of([] { load_telemetry("/nonexistent/tel.csv"); }), "/nonexistent/tel.csv: cannot open the telemetry file");
+  EXPECT_EQ(error_of([] { load_telemetry("/nonexistent/tel.csv"); }),
+            "/nonexistent/tel.csv: cannot open the telemetry file");
 }

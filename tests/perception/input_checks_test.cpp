@@ -17,11 +17,11 @@ TEST(InputChecks, NumbersAreParsedWhole) {
 TEST(InputChecks, Utf8IsCheckedAsRfc3629Says) {
   EXPECT_FALSE(invalid_utf8_offset("plain ascii").has_value());
   EXPECT_FALSE(invalid_utf8_offset("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80").has_value());  // é € 😀
-  EXPECT_EQ(invalid_utf8_offset("ab\xff"), 2u);             // never a UTF-8 byte
-  EXPECT_EQ(invalid_utf8_offset("a\xc3"), 1u);              // cut short
-  EXPECT_EQ(invalid_utf8_offset("\xc0\xaf"), 0u);           // overlong '/'
-  EXPECT_EQ(invalid_utf8_offset("x\xed\xa0\x80"), 1u);      // a surrogate
-  EXPECT_EQ(invalid_utf8_offset("\xf4\x90\x80\x80"), 0u);   // past U+10FFFF
+  EXPECT_EQ(invalid_utf8_offset("ab\xff"), 2u);                                                // never a UTF-8 byte
+  EXPECT_EQ(invalid_utf8_offset("a\xc3"), 1u);                                                 // cut short
+  EXPECT_EQ(invalid_utf8_offset("\xc0\xaf"), 0u);                                              // overlong '/'
+  EXPECT_EQ(invalid_utf8_offset("x\xed\xa0\x80"), 1u);                                         // a surrogate
+  EXPECT_EQ(invalid_utf8_offset("\xf4\x90\x80\x80"), 0u);                                      // past U+10FFFF
   EXPECT_EQ(line_at("a\nb\nc", 4), 3);
 }
 
@@ -37,7 +37,7 @@ TEST(InputChecks, ExcerptsStayShortEvenForAnAliasBomb) {
   EXPECT_LE(e.size(), 63u);
   EXPECT_EQ(e.substr(e.size() - 3), "...");
   EXPECT_EQ(e.find('\n'), std::string::npos);
-  EXPECT_FALSE(find_duplicate_key(root).has_value());  // and the walk is linear: this returns
+  EXPECT_FALSE(find_duplicate_key(root).has_value());                  // and the walk is linear: this returns
   EXPECT_EQ(yaml_excerpt(YAML::Load("'two\nlines'")), "'two lines'");  // folded by YAML itself
   EXPECT_EQ(printable(std::string("a\nb\0c", 5)), "a\\x0ab\\x00c");
 }

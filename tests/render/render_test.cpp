@@ -18,10 +18,10 @@ namespace {
 using perception::Intrinsics;
 
 struct View {
-  double distance;     // camera to target axis [m]
-  double yaw_offset;   // camera yaw minus the bearing to the target [rad]
-  double tilt;         // [rad], positive down
-  double height;       // camera height [m]
+  double distance;    // camera to target axis [m]
+  double yaw_offset;  // camera yaw minus the bearing to the target [rad]
+  double tilt;        // [rad], positive down
+  double height;      // camera height [m]
 };
 
 /// A white, untextured, evenly lit target on black: pixel value = 255 x coverage.
@@ -53,11 +53,11 @@ std::array<Eigen::Vector2d, 2> tangents_independent(const Eigen::Vector2d& c, do
           c + r * Eigen::Vector2d(std::cos(psi + a), std::sin(psi + a))};
 }
 
-cv::Mat camera_matrix(const Intrinsics& K) {
-  return (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
-}
+cv::Mat camera_matrix(const Intrinsics& K) { return (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1); }
 
-cv::Mat dist_coeffs(const perception::Distortion& d) { return (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3); }
+cv::Mat dist_coeffs(const perception::Distortion& d) {
+  return (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
+}
 
 /// cv::projectPoints of world points seen by the scene's camera.
 std::vector<cv::Point2d> project_cv(const Scene& s, const std::vector<Eigen::Vector3d>& pts, bool with_distortion) {
@@ -311,7 +311,8 @@ TEST(ShaderRegions, TheTiledShaderDrawsTheSameImageAsTheFullShader) {
     const int differing = cv::countNonZero(diff);
     double most = 0;
     cv::minMaxLoc(diff, nullptr, &most);
-    std::printf("view %zu: %d of %d channel values differ, by at most %.0f\n", i, differing, diff.rows * diff.cols, most);
+    std::printf("view %zu: %d of %d channel values differ, by at most %.0f\n", i, differing, diff.rows * diff.cols,
+                most);
     EXPECT_LE(most, 1.0) << "view " << i;
     EXPECT_LT(differing, diff.rows * diff.cols / 10000) << "view " << i;
   }
@@ -381,8 +382,9 @@ TEST(Ground, BoxesMustNotDipBelowIt) {
     validate(s);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "boxes[0].center.z = 0: the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand "
-                           "on or above the ground");
+    EXPECT_STREQ(e.what(),
+                 "boxes[0].center.z = 0: the box's bottom (center.z - size.z / 2) must be >= 0: boxes stand "
+                 "on or above the ground");
   }
   s.boxes[0].center_W.z() = 0.25;
   Renderer r;
@@ -457,7 +459,8 @@ TEST(Backends, EglSurfacelessRendersTheSameImageAsOsmesa) {
   Renderer osmesa({Backend::osmesa, Antialiasing::analytic}), egl({Backend::egl, Antialiasing::analytic});
   const cv::Mat a = osmesa.render(s), b = egl.render(s);
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
-  const EdgeError e = silhouette_error(flat_scene(kViews[1], wide_camera()), egl.render(flat_scene(kViews[1], wide_camera())), false);
+  const EdgeError e =
+      silhouette_error(flat_scene(kViews[1], wide_camera()), egl.render(flat_scene(kViews[1], wide_camera())), false);
   EXPECT_LT(e.max_abs, 0.02);
 }
 
@@ -514,7 +517,11 @@ TEST(Validation, BadScenesGetOneLineErrors) {
       {[](Scene& s) { s.camera.model.intrinsics.cx = 900; }, "camera.cx = 900"},
       {[](Scene& s) { s.camera.T_WC.translation().x() = -0.5; }, "the camera is inside"},
       {[](Scene& s) { s.camera.T_WC.translation().z() = -1; }, "camera.height = -1"},
-      {[](Scene& s) { s.cylinders[0].tags.ids = {0, 1, 9999}; s.cylinders[0].tags.size = 0.1; }, "tag36h11 ids"},
+      {[](Scene& s) {
+         s.cylinders[0].tags.ids = {0, 1, 9999};
+         s.cylinders[0].tags.size = 0.1;
+       },
+       "tag36h11 ids"},
       {[](Scene& s) { s.cylinders[0].radius = 0; }, "target.radius = 0"},
       {[](Scene& s) { s.camera.model.distortion.k1 = std::nan(""); }, "camera.distortion"},
   };

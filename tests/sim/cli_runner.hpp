@@ -36,8 +36,9 @@ inline std::filesystem::path fresh_temp_dir(const std::string& tag) {
 inline CliResult run_cli(const std::string& args) {
   // A file per process and call: ctest runs the test cases in parallel processes.
   static int calls = 0;
-  const std::filesystem::path err = std::filesystem::temp_directory_path() /
-                                    ("enclose_cli_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
+  const std::filesystem::path err =
+      std::filesystem::temp_directory_path() /
+      ("enclose_cli_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".err");
   const std::string cmd = std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   std::ifstream f(err);

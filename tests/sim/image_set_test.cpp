@@ -40,8 +40,10 @@ TEST(DatasetMake, BadSpecsGetOneLineErrors) {
       {"name: x\ncamera: {width: 0}\ngroups: [{distance: [3]}]\n", "camera.width = '0'"},
       {"name: x\ncamera: {fx: -5, width: 640, height: 480}\ngroups: [{distance: [3]}]\n", "camera.fx = -5"},
       {"name: x\ncamera: {cx: 900, fx: 300}\ngroups: [{distance: [3]}]\n", "camera.cx = 900"},
-      {"name: x\ngroups: [{distance: [0.5]}]\n", "groups[0].distance[0] = 0.5: the camera must stand outside the target"},
-      {"name: x\nscene: {degradations: {vignetting: 2}}\ngroups: [{distance: [3]}]\n", "scene.degradations.vignetting = 2"},
+      {"name: x\ngroups: [{distance: [0.5]}]\n",
+       "groups[0].distance[0] = 0.5: the camera must stand outside the target"},
+      {"name: x\nscene: {degradations: {vignetting: 2}}\ngroups: [{distance: [3]}]\n",
+       "scene.degradations.vignetting = 2"},
       {"name: x\ngroups: [{lighting: [sunset]}]\n", "groups[0].lighting[0] = 'sunset'"},
       {"name: x\ngroups: []\n", "groups"},
   };
@@ -99,8 +101,8 @@ TEST(DatasetMake, WritesImagesAndOneLabelLineEachDeterministically) {
 TEST(Render, ScenarioCameraImagesAtATime) {
   const fs::path out = fs::temp_directory_path() / "enclose_render_cli";
   fs::remove_all(out);
-  const Result r = run("render " + std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" +
-                       out.string() + "'");
+  const Result r = run("render " + std::string(ENCLOSE_SOURCE_DIR) +
+                       "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" + out.string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   for (int i = 0; i < 5; ++i) EXPECT_TRUE(fs::exists(out / ("camera_" + std::to_string(i) + ".png")));
   std::ifstream f(out / "labels.jsonl");
@@ -123,8 +125,8 @@ namespace {
 // its order, each the same however many come before it (its own seed), and the count
 // is known without making any.
 TEST(ImageSetSpec, StreamedImagesAreTheExpandedOnesAndCountedWithoutMaking) {
-  const enclose::sim::ImageSetSpec spec = enclose::sim::load_image_set_spec(
-      std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/edges_small.yaml");
+  const enclose::sim::ImageSetSpec spec =
+      enclose::sim::load_image_set_spec(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/edges_small.yaml");
   const std::vector<enclose::sim::ImageItem> all = enclose::sim::expand_image_set(spec);
   EXPECT_EQ(enclose::sim::image_set_size(spec), all.size());
   std::size_t seen = 0;
@@ -147,11 +149,10 @@ TEST(ImageSetSpec, StreamedImagesAreTheExpandedOnesAndCountedWithoutMaking) {
   huge.groups[0].distance.assign(1000, 4.0);
   huge.groups[0].noise.assign(100, 0.0);
   huge.groups[0].count = 10000;
-  EXPECT_EQ(enclose::sim::image_set_size(huge), 1000u * 100u * 10000u *
-                                                    huge.groups[0].image_offset.size() * huge.groups[0].tilt.size() *
-                                                    huge.groups[0].camera_height.size() * huge.groups[0].blur.size() *
-                                                    huge.groups[0].motion_blur.size() * huge.groups[0].lighting.size() *
-                                                    huge.groups[0].occluders.size() *
+  EXPECT_EQ(enclose::sim::image_set_size(huge), 1000u * 100u * 10000u * huge.groups[0].image_offset.size() *
+                                                    huge.groups[0].tilt.size() * huge.groups[0].camera_height.size() *
+                                                    huge.groups[0].blur.size() * huge.groups[0].motion_blur.size() *
+                                                    huge.groups[0].lighting.size() * huge.groups[0].occluders.size() *
                                                     huge.groups[0].robots_in_view.size());
 }
 

@@ -83,8 +83,8 @@ TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
   EXPECT_TRUE(fs::exists(out / ".lock"));  // its owner died holding it
   // The next run into the folder takes the stale lock, and clears the killed run's files:
   // an ideal run leaves no vision.csv behind.
-  const enclose::testing::CliResult r =
-      enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(fs::exists(out / "vision.csv"));
   EXPECT_FALSE(fs::exists(out / ".lock"));
@@ -127,8 +127,8 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   char host[256] = {};
   gethostname(host, sizeof host - 1);
   std::ofstream(out / ".lock") << ::getpid() << " " << host << "\n";
-  const enclose::testing::CliResult r =
-      enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("in use by another enclose run (pid " + std::to_string(::getpid())), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);

@@ -129,7 +129,8 @@ TEST(Tags, DetectedCornersMatchTheShippedTruth) {
   while (std::getline(in, line)) {
     const nlohmann::json j = nlohmann::json::parse(line);
     if (j["params"]["noise"].get<double>() > 0 || j["params"]["blur"].get<double>() > 0) continue;
-    const cv::Mat gray = perception::as_gray8(perception::read_image(kShippedSet + "/" + j["file"].get<std::string>()), "img");
+    const cv::Mat gray =
+        perception::as_gray8(perception::read_image(kShippedSet + "/" + j["file"].get<std::string>()), "img");
     const std::vector<perception::TagDetection> found = detector.detect(gray);
     for (const nlohmann::json& t : j["truth"]["tags"])
       for (const perception::TagDetection& d : found) {
@@ -375,8 +376,10 @@ TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
 
   const fs::path set = fs::temp_directory_path() / ("enclose_badset_" + std::to_string(getpid()));
   fs::create_directories(set);
-  std::ofstream(set / "labels.jsonl") << R"({"format":"enclose-image-set","version":1,"name":"x"})" << "\n"
-                                      << R"({"file":"a.png","camera":{"width":640}})" << "\n";
+  std::ofstream(set / "labels.jsonl") << R"({"format":"enclose-image-set","version":1,"name":"x"})"
+                                      << "\n"
+                                      << R"({"file":"a.png","camera":{"width":640}})"
+                                      << "\n";
   const Cli missing = run_cli("edge-bench '" + set.string() + "' --out '" + out.string() + "'");
   EXPECT_EQ(missing.code, 2);
   EXPECT_EQ(missing.err, "enclose: error: " + (set / "labels.jsonl").string() + ":2: camera.height: missing\n");

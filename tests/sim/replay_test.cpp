@@ -109,36 +109,40 @@ TEST(Replay, BadInputsGetOneLineErrors) {
   std::string small = cam.str();
   small.replace(small.find("image_width: 640"), 16, "image_width: 800");
   std::ofstream(d / "small.yaml") << small;
-  Cli r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (d / "small.yaml").string() + " --out " + out.string());
+  Cli r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (d / "small.yaml").string() + " --out " +
+              out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.err, "enclose: error: " + (d / "small.yaml").string() +
-                       ": image size 800x480 differs from the footage's 640x480 (" + (kSample / "clip.mp4").string() + ")\n");
+                       ": image size 800x480 differs from the footage's 640x480 (" + (kSample / "clip.mp4").string() +
+                       ")\n");
   // Telemetry without a heading column, and with time running backwards.
   std::ofstream(d / "tel1.csv") << "time,pan\n0,0\n";
-  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
-          (d / "tel1.csv").string() + " --out " + out.string());
+  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() +
+          " --telemetry " + (d / "tel1.csv").string() + " --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tel1.csv:1: heading: missing column"), std::string::npos) << r.err;
   std::ofstream(d / "tel2.csv") << "time,pan,heading\n0,0,0\n0.2,0,0\n0.1,0,0\n";
-  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
-          (d / "tel2.csv").string() + " --out " + out.string());
+  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() +
+          " --telemetry " + (d / "tel2.csv").string() + " --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tel2.csv:4: time: time = 0.1 after 0.2: must increase"), std::string::npos) << r.err;
   // Unreadable and empty videos.
   std::ofstream(d / "text.mp4") << "not a video";
-  r = cli("replay " + (d / "text.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " + out.string());
+  r = cli("replay " + (d / "text.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " +
+          out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("text.mp4: cannot open as a video"), std::string::npos) << r.err;
   std::ofstream(d / "empty.mp4").close();
-  r = cli("replay " + (d / "empty.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " + out.string());
+  r = cli("replay " + (d / "empty.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " +
+          out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("empty.mp4: video file is empty"), std::string::npos) << r.err;
   // An image folder with mixed sizes.
   fs::create_directories(d / "imgs");
   cv::imwrite((d / "imgs/a.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
   cv::imwrite((d / "imgs/b.png").string(), cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)));
-  r = cli("replay " + (d / "imgs").string() + " --fps 30 --calib " + (kSample / "camera.yaml").string() + " --no-video --out " +
-          out.string());
+  r = cli("replay " + (d / "imgs").string() + " --fps 30 --calib " + (kSample / "camera.yaml").string() +
+          " --no-video --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("b.png: size = 320x240: differs from the first image's 640x480"), std::string::npos) << r.err;
   // What was measured before the bad image is on disk, readable.

@@ -4,6 +4,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <charconv>
+#include <regex>
+#include <functional>
+#include <filesystem>
 #include <sstream>
 
 #include "enclose/sim/dynamics.hpp"
@@ -239,21 +243,53 @@ TEST(TargetMotion, VelocityIsTheDerivativeOfPositionAndBoundHolds) {
   EXPECT_NEAR((motions[4].position(30.0) - Eigen::Vector2d(3, 0)).norm(), 0.0, 1e-12);
 }
 
-TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
-  for (const char* name : {"paper_matlab", "paper_matlab_noprec", "paper_gazebo", "paper_matlab_d0"}) {
-    const Model a = load_scenario(scenario_path(name));
-    const Model b = parse_scenario(resolved_scenario_yaml(a), "resolved.yaml");
-    ASSERT_EQ(a.n(), b.n());
-    EXPECT_EQ(resolved_scenario_yaml(a), resolved_scenario_yaml(b)) << name;
-    for (int i = 0; i + 1 < a.n(); ++i) {
-      EXPECT_EQ(a.robots[i].initial_pose, b.robots[i].initial_pose);
-      EXPECT_EQ(a.robots[i].law.radial_funnel.upper.initial, b.robots[i].law.radial_funnel.upper.initial);
-      EXPECT_EQ(a.robots[i].alpha.max, b.robots[i].alpha.max);
-      EXPECT_EQ(a.robots[i].law.heading_loop, b.robots[i].law.heading_loop);
-      EXPECT_EQ(a.robots[i].law.heading_funnel.upper.initial, b.robots[i].law.heading_funnel.upper.initial);
-      EXPECT_EQ(a.robots[i].law.heading_funnel.lower.final, b.robots[i].law.heading_funnel.lower.final);
-      EXPECT_EQ(a.robots[i].law.gains.k3, b.robots[i].law.gains.k3);
+// Every shipped scenario, vision ones included: load, emit, reload, and compare the two
+// models field by field (model_fields lists every field and every derived law setting).
+// The emitted text is a fixed point, and its numbers are the shortest that read back.
+TEST(Scenario, ResolvedConfigReadsBackToTheSameModelFieldByField) {
+  int scenarios = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++scenarios;
+    const std::string name = entry.path().filename().string();
+    const Model a = load_scenario(entry.path().string());
+    const std::string text = resolved_scenario_yaml(a);
+    const Model b = parse_scenario(text, "resolved " + name);
+    const auto fa = model_fields(a), fb = model_fields(b);
+    ASSERT_EQ(fa.size(), fb.size()) << name;
+    for (std::size_t k = 0; k < fa.size(); ++k) {
+      ASSERT_EQ(fa[k].first, fb[k].first) << name;
+      EXPECT_EQ(fa[k].second, fb[k].second) << name << ": " << fa[k].first;
     }
+    EXPECT_EQ(text, resolved_scenario_yaml(b)) << name;
+    // Every decimal in it is the shortest text of its double (0.2, not 0.20000000000000001).
+    const std::regex decimal(R"((^|[ \[,])(-?[0-9]+\.[0-9]+(e[-+]?[0-9]+)?)(?=[,\]\n }]))");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), decimal); it != std::sregex_iterator(); ++it) {
+      const std::string written = (*it)[2];
+      char shortest[32];
+      const auto r = std::to_chars(shortest, shortest + sizeof shortest, std::stod(written));
+      EXPECT_EQ(written, std::string(shortest, r.ptr)) << name;
+    }
+  }
+  EXPECT_GE(scenarios, 7);
+}
+
+// The comparison can fail: a model differing in one field (a vision loop setting, a
+// derived law gain) differs in exactly that row.
+TEST(Scenario, ModelFieldsNameTheFieldThatDiffers) {
+  const Model a = load_scenario(scenario_path("paper_gazebo_vision"));
+  for (auto change : std::vector<std::pair<std::string, std::function<void(Model&)>>>{
+           {"measurement.link.timeout", [](Model& m) { m.vision.loop.link_timeout += 1e-12; }},
+           {"robots.list[2].law.gains.k2", [](Model& m) { m.robots[2].law.gains.k2 *= 2; }},
+           {"scene.degradations.gamma", [](Model& m) { m.vision.degradations.gamma = 2.2; }}}) {
+    Model b = a;
+    change.second(b);
+    const auto fa = model_fields(a), fb = model_fields(b);
+    std::vector<std::string> differ;
+    for (std::size_t k = 0; k < fa.size(); ++k)
+      if (fa[k] != fb[k]) differ.push_back(fa[k].first);
+    EXPECT_EQ(differ, std::vector<std::string>{change.first});
   }
 }
 

@@ -51,9 +51,7 @@ TEST(Overrides, SetReachesKeysAndListIndicesAndIsValidatedLikeTheFile) {
     bad.set = {set};
     try {
       load_scenario(scenario_path("paper_matlab"), bad);
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
+    } catch (const ConfigError& e) { return std::string(e.what()); }
     return std::string("no error");
   };
   EXPECT_NE(message("controller.eps=-1").find("controller.eps = -1: must be > 0"), std::string::npos);
@@ -75,8 +73,8 @@ std::string generated_scenario(const std::string& generate) {
 
 TEST(Generator, DrawsAdmissibleLayoutsReproduciblyAndReportsRejections) {
   for (const char* layout : {"ring", "random", "box"}) {
-    const std::string text =
-        generated_scenario(std::string("{count: 5, layout: ") + layout + ", radius: [2.2, 6.5], heading: random, seed: 9}");
+    const std::string text = generated_scenario(std::string("{count: 5, layout: ") + layout +
+                                                ", radius: [2.2, 6.5], heading: random, seed: 9}");
     const Model a = parse_scenario(text, "gen.yaml");
     const Model b = parse_scenario(text, "gen.yaml");
     ASSERT_EQ(a.n(), 5) << layout;
@@ -93,7 +91,8 @@ TEST(Generator, DrawsAdmissibleLayoutsReproduciblyAndReportsRejections) {
     EXPECT_NE(parse_scenario(text, "gen.yaml", ov).robots[0].initial_pose, a.robots[0].initial_pose);
   }
   // Tangent headings are perpendicular to the target direction.
-  const Model t = parse_scenario(generated_scenario("{count: 4, layout: ring, radius: [3, 3.5], heading: tangent}"), "t.yaml");
+  const Model t =
+      parse_scenario(generated_scenario("{count: 4, layout: ring, radius: [3, 3.5], heading: tangent}"), "t.yaml");
   for (const RobotSpec& r : t.robots) {
     const Eigen::Vector2d to = r.initial_pose.head<2>();  // the target starts at the origin
     EXPECT_NEAR(std::cos(r.initial_pose.z() - std::atan2(to.y(), to.x())), 0.0, 1e-9);
@@ -108,7 +107,8 @@ TEST(Generator, DrawsAdmissibleLayoutsReproduciblyAndReportsRejections) {
     EXPECT_EQ(m.find('\n'), std::string::npos);
   }
   EXPECT_THROW(parse_scenario(generated_scenario("{count: 1, radius: [2, 3]}"), "one.yaml"), ConfigError);
-  EXPECT_THROW(parse_scenario(generated_scenario("{count: 5, layout: spiral, radius: [2, 3]}"), "spiral.yaml"), ConfigError);
+  EXPECT_THROW(parse_scenario(generated_scenario("{count: 5, layout: spiral, radius: [2, 3]}"), "spiral.yaml"),
+               ConfigError);
 }
 
 TEST(SweepStatistics, WilsonIntervalMatchesReferenceValues) {
@@ -132,11 +132,12 @@ fs::path write_sweep(const fs::path& dir, const std::string& body) {
 
 TEST(SweepExpansion, GridOrderRepeatsAndDrawsAreDeterministic) {
   const fs::path dir = enclose::testing::fresh_temp_dir("expand");
-  const SweepSpec spec = load_sweep_spec(write_sweep(dir,
-                                                     "grid:\n  controller.wbar: [0.4, 0.5, 0.6]\n  controller.eps: [0.01, 0.02]\n"
-                                                     "random:\n  robots.defaults.gains.k2: {uniform: [4, 6]}\n"
-                                                     "seeds: 2\n")
-                                             .string());
+  const SweepSpec spec =
+      load_sweep_spec(write_sweep(dir,
+                                  "grid:\n  controller.wbar: [0.4, 0.5, 0.6]\n  controller.eps: [0.01, 0.02]\n"
+                                  "random:\n  robots.defaults.gains.k2: {uniform: [4, 6]}\n"
+                                  "seeds: 2\n")
+                          .string());
   const std::vector<SweepRun> runs = expand_sweep(spec);
   ASSERT_EQ(runs.size(), 12u);
   EXPECT_EQ(runs[0].params[0].second, "0.4");
@@ -155,9 +156,7 @@ TEST(SweepExpansion, GridOrderRepeatsAndDrawsAreDeterministic) {
   auto message = [&](const std::string& body) {
     try {
       load_sweep_spec(write_sweep(dir, body).string());
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
+    } catch (const ConfigError& e) { return std::string(e.what()); }
     return std::string("no error");
   };
   EXPECT_NE(message("grid: {controller.eps: []}\n").find("grid.controller.eps"), std::string::npos);
@@ -210,9 +209,12 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
   const testing::CliResult locked =
       testing::run_cli("sweep '" + file.string() + "' --out '" + out.string() + "' --resume --no-plots");
   EXPECT_EQ(locked.code, 2);
-  EXPECT_NE(locked.err.find("in use by another sweep (pid " + std::to_string(::getpid())), std::string::npos) << locked.err;
+  EXPECT_NE(locked.err.find("in use by another sweep (pid " + std::to_string(::getpid())), std::string::npos)
+      << locked.err;
   // A stale lock (its process gone) is taken over.
-  std::ofstream(out / ".lock") << 999999999 << " " << "nohost-but-this" << "\n";
+  std::ofstream(out / ".lock") << 999999999 << " "
+                               << "nohost-but-this"
+                               << "\n";
   fs::remove(out / ".lock");
   EXPECT_EQ(run_quiet("sweep collect '" + out.string() + "' --no-plots"), 0);
   // A failed run is listed with its message and excluded from the rates.

@@ -45,7 +45,8 @@ CliResult run_cli(const std::string& yaml, const std::string& out_dir = "") {
   std::ofstream(file) << yaml;
   const fs::path err = dir / "stderr.txt";
   const std::string cmd = std::string(ENCLOSE_CLI) + " run '" + file.string() + "' --no-plots -q --out '" +
-                          (out_dir.empty() ? (dir / "out").string() : out_dir) + "' 2>'" + err.string() + "' >/dev/null";
+                          (out_dir.empty() ? (dir / "out").string() : out_dir) + "' 2>'" + err.string() +
+                          "' >/dev/null";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(err.string())};
 }
@@ -58,17 +59,16 @@ struct Rule {
 
 std::vector<Rule> rules() {
   const std::string& b = matlab_text();
-  const std::string two_robots = replaced(
-      replaced(replaced(b, "    - {pose: [-1.2, 4.8, pi/12]}\n", ""), "    - {pose: [-2.3, 1, pi/3]}\n", ""),
-      "    - {pose: [-2.2, -3, 2*pi/3]}\n", "");
+  const std::string two_robots =
+      replaced(replaced(replaced(b, "    - {pose: [-1.2, 4.8, pi/12]}\n", ""), "    - {pose: [-2.3, 1, pi/3]}\n", ""),
+               "    - {pose: [-2.2, -3, 2*pi/3]}\n", "");
   return {
-      {"OneRobot",
-       replaced(two_robots, "    - {pose: [2, 3, 0]}\n", ""),
-       {"robots.list", "1 robot(s)", "n >= 2"}},
+      {"OneRobot", replaced(two_robots, "    - {pose: [2, 3, 0]}\n", ""), {"robots.list", "1 robot(s)", "n >= 2"}},
       {"ZeroSensorOffsetWithoutHeadingLoop",
        replaced(replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"), "wbar: 0.5", "wbar: 0.5\n  heading_loop: false"),
        {"controller.heading_loop", "false", "sensor_offset: 0", "Remark 6"}},
-      {"ZeroSensorOffsetHeadingOutsideItsFunnel", replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"),
+      {"ZeroSensorOffsetHeadingOutsideItsFunnel",
+       replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"),
        {"robots.list[3].pose", "robot 4", "e_theta(0)", "outside", "theta_des(0)", "Remark 6"}},
       {"HeadingFunnelAbovePiOver2",
        replaced(replaced(b, "sensor_offset: 0.2", "sensor_offset: 0"), "  alpha: {final: 0.012, rate: 0.3}\n",
@@ -79,31 +79,42 @@ std::vector<Rule> rules() {
                 "  alpha: {final: 0.012, rate: 0.3}\n  theta: {initial: 1.0, final: 1.2}\n"),
        {"funnels.theta.final", "1.2", "non-increasing"}},
       {"HeadingFunnelWithoutHeadingLoop",
-       replaced(b, "  alpha: {final: 0.012, rate: 0.3}\n", "  alpha: {final: 0.012, rate: 0.3}\n  theta: {final: 0.1}\n"),
+       replaced(b, "  alpha: {final: 0.012, rate: 0.3}\n",
+                "  alpha: {final: 0.012, rate: 0.3}\n  theta: {final: 0.1}\n"),
        {"funnels.theta", "only with the heading loop"}},
       {"HeadingLoopWithPositionLaw",
-       replaced(replaced(b, "law: bearing", "law: position\n  heading_loop: true"), "beta: {final: 0.005, rate: 0.3}\n", ""),
+       replaced(replaced(b, "law: bearing", "law: position\n  heading_loop: true"), "beta: {final: 0.005, rate: 0.3}\n",
+                ""),
        {"controller.heading_loop", "bearing"}},
       {"ZeroHeadingGain", replaced(b, "gains: {sigma: 0.1}", "gains: {k3: 0}"), {"robots.list[0].gains.k3", "> 0"}},
-      {"HeadingSubstepsWithoutHeadingLoop", replaced(b, "  output_rate: 20", "  output_rate: 20\n  heading_substeps: 10"),
+      {"HeadingSubstepsWithoutHeadingLoop",
+       replaced(b, "  output_rate: 20", "  output_rate: 20\n  heading_substeps: 10"),
        {"simulation.heading_substeps", "only with the heading loop"}},
       {"BetaMaxAbovePiOver2", replaced(b, "max: pi/6}", "max: 1.6}"), {"robots.list[0].beta.max", "1.6", "pi/2"}},
-      {"BetaDesOutsideBounds", replaced(b, "desired: pi/9", "desired: pi/5"),
+      {"BetaDesOutsideBounds",
+       replaced(b, "desired: pi/9", "desired: pi/5"),
        {"robots.list[0].beta", "beta_min < beta_des < beta_max"}},
-      {"AlphaDesOutsideBounds", replaced(b, "desired: 2*pi/5", "desired: 0.4"),
+      {"AlphaDesOutsideBounds",
+       replaced(b, "desired: 2*pi/5", "desired: 0.4"),
        {"robots.list[0].alpha", "alpha_min < alpha_des < alpha_max"}},
-      {"ClosingPairLowerBoundNotPositive", replaced(b, "max: 11*pi/24}", "max: 0.55*pi}"),
+      {"ClosingPairLowerBoundNotPositive",
+       replaced(b, "max: 11*pi/24}", "max: 0.55*pi}"),
        {"alpha_{n,1}", "not positive"}},
       {"FunnelFinalNotPositive", replaced(b, "beta: {final: 0.005", "beta: {final: 0"), {"funnels.beta.final", "> 0"}},
-      {"FunnelGrowing", replaced(b, "rate: 0.3}\n  alpha", "rate: -0.3}\n  alpha"),
+      {"FunnelGrowing",
+       replaced(b, "rate: 0.3}\n  alpha", "rate: -0.3}\n  alpha"),
        {"funnels.beta.rate", "-0.3", "may not grow"}},
-      {"FunnelOutsideSafety", replaced(b, "beta: {final: 0.005, rate: 0.3}", "beta: {final: 0.005, rate: 0.3, initial_upper: 0.5}"),
+      {"FunnelOutsideSafety",
+       replaced(b, "beta: {final: 0.005, rate: 0.3}", "beta: {final: 0.005, rate: 0.3, initial_upper: 0.5}"),
        {"funnels.beta.initial_upper", "0.5", "safety bound"}},
-      {"FunnelFinalAboveInitial", replaced(b, "alpha: {final: 0.012", "alpha: {final: 0.5"),
+      {"FunnelFinalAboveInitial",
+       replaced(b, "alpha: {final: 0.012", "alpha: {final: 0.5"),
        {"funnels.alpha.final", "0.5", "non-increasing"}},
-      {"Assumption1Beta", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [9, 9, 0]}"),
+      {"Assumption1Beta",
+       replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [9, 9, 0]}"),
        {"robots.list[1].pose", "robot 2", "beta(0)", "outside", "by", "Assumption 1"}},
-      {"Assumption1Alpha", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [3.5, 0.5, 0]}"),
+      {"Assumption1Alpha",
+       replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [3.5, 0.5, 0]}"),
        {"pair (1,2)", "alpha(0)", "outside", "Assumption 1"}},
       {"WrongDirection", replaced(b, "direction: -1", "direction: 1"), {"pair (1,2)", "Assumption 1", "s = 1"}},
       {"DirectionMissing", replaced(b, "direction: -1\n", ""), {"direction", "missing"}},
@@ -111,20 +122,25 @@ std::vector<Rule> rules() {
       {"ZeroGamma", replaced(b, "gains: {sigma: 0.1}", "gains: {gamma: 0}"), {"robots.list[0].gains.gamma", "> 0"}},
       {"NegativeEps", replaced(b, "eps: 0.01", "eps: -0.01"), {"controller.eps", "> 0"}},
       {"UnknownTopLevelKey", b + "duraton: 5\n", {"duraton", "unknown key"}},
-      {"UnknownNestedKey", replaced(b, "gains: {k1: 2,", "gains: {kl: 1, k1: 2,"),
+      {"UnknownNestedKey",
+       replaced(b, "gains: {k1: 2,", "gains: {kl: 1, k1: 2,"),
        {"robots.defaults.gains.kl", "unknown key", "k1, k2, k3, gamma, sigma"}},
       {"NaNValue", replaced(b, "wbar: 0.5", "wbar: .nan"), {"controller.wbar", "nan"}},
       {"WrongType", replaced(b, "duration: 60", "duration: [60]"), {"duration", "must be a number"}},
       {"WrongTypeBool", replaced(b, "precision: true", "precision: maybe"), {"controller.precision", "true or false"}},
-      {"PoseWrongLength", replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [2, 3]}"),
+      {"PoseWrongLength",
+       replaced(b, "- {pose: [2, 3, 0]}", "- {pose: [2, 3]}"),
        {"robots.list[1].pose", "list of 3 numbers"}},
-      {"DriverWithAlpha", replaced(b, "- {pose: [-2.2, -3, 2*pi/3]}", "- {pose: [-2.2, -3, 2*pi/3], alpha: {max: 1}}"),
+      {"DriverWithAlpha",
+       replaced(b, "- {pose: [-2.2, -3, 2*pi/3]}", "- {pose: [-2.2, -3, 2*pi/3], alpha: {max: 1}}"),
        {"robots.list[4].alpha", "driver"}},
       {"UnknownMotion", replaced(b, "type: sine_drift", "type: zigzag"), {"target.motion.type", "zigzag"}},
-      {"NoiseInContinuousMode", replaced(b, "  source: ideal", "  source: ideal\n  noise: {phi_std: 0.01}"),
+      {"NoiseInContinuousMode",
+       replaced(b, "  source: ideal", "  source: ideal\n  noise: {phi_std: 0.01}"),
        {"measurement.noise", "sampled"}},
       {"NegativeNoise",
-       replaced(replaced(b, "  source: ideal", "  source: ideal\n  noise: {beta_std: -1}"), "mode: continuous", "mode: sampled"),
+       replaced(replaced(b, "  source: ideal", "  source: ideal\n  noise: {beta_std: -1}"), "mode: continuous",
+                "mode: sampled"),
        {"measurement.noise.beta_std", "-1", ">= 0"}},
       {"NegativeDuration", replaced(b, "duration: 60", "duration: -1"), {"duration", "-1", "> 0"}},
       {"NotYaml", "robots: [unclosed\n", {"not valid YAML"}},
@@ -139,12 +155,15 @@ TEST_P(ValidationTest, OneLineErrorAndExitCode2) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   ASSERT_FALSE(r.err.empty());
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // exactly one line
-  EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;      // names the file
-  for (const std::string& s : rule.expect) EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in: " << r.err;
+  EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;        // names the file
+  for (const std::string& s : rule.expect)
+    EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in: " << r.err;
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryRule, ValidationTest, ::testing::ValuesIn(rules()),
-                         [](const ::testing::TestParamInfo<Rule>& param_info) { return std::string(param_info.param.name); });
+                         [](const ::testing::TestParamInfo<Rule>& param_info) {
+                           return std::string(param_info.param.name);
+                         });
 
 // Every number option is checked where it enters: whole, finite and in range, or a
 // one-line error naming the option, exit 2, before any work.
@@ -174,14 +193,21 @@ std::string in_source(const std::string& p) { return std::string(ENCLOSE_SOURCE_
 INSTANTIATE_TEST_SUITE_P(
     EveryNumberOption, OptionValidation,
     ::testing::Values(
-        OptionCase{"RunDurationNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration -1", "--duration"},
-        OptionCase{"RunDurationZero", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0", "--duration"},
-        OptionCase{"RunDurationNaN", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration nan", "--duration"},
-        OptionCase{"RunDurationInf", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration inf", "--duration"},
-        OptionCase{"RunDurationJunk", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0.1junk", "--duration"},
-        OptionCase{"RunRtolNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --rtol -1", "--rtol"},
+        OptionCase{"RunDurationNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration -1",
+                   "--duration"},
+        OptionCase{"RunDurationZero", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0",
+                   "--duration"},
+        OptionCase{"RunDurationNaN", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration nan",
+                   "--duration"},
+        OptionCase{"RunDurationInf", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration inf",
+                   "--duration"},
+        OptionCase{"RunDurationJunk",
+                   "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --duration 0.1junk", "--duration"},
+        OptionCase{"RunRtolNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --rtol -1",
+                   "--rtol"},
         OptionCase{"RunRtolNaN", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --rtol nan", "--rtol"},
-        OptionCase{"RunSeedNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --seed -3", "--seed"},
+        OptionCase{"RunSeedNegative", "run " + in_source("datasets/scenarios/paper_matlab.yaml") + " --seed -3",
+                   "--seed"},
         OptionCase{"RenderTimeNaN", "render --time nan --out /tmp/x", "--time"},
         OptionCase{"RenderRobotNegative", "render --robot -2 --out /tmp/x", "--robot"},
         OptionCase{"FootageFpsHuge", "footage make --fps 1e9 --out /tmp/x", "--fps"},
@@ -214,7 +240,8 @@ TEST(Cli, AGoodScenarioRunsAndWritesItsRunFolder) {
   const fs::path out = fs::temp_directory_path() / ("enclose_run_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string cmd = std::string(ENCLOSE_CLI) + " run " + ENCLOSE_SOURCE_DIR +
-                          "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out '" + out.string() + "'";
+                          "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out '" + out.string() +
+                          "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (const char* f : {"config.yaml", "trajectory.csv", "summary.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
   const std::string summary = read_file((out / "summary.json").string());

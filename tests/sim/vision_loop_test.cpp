@@ -18,8 +18,7 @@ using namespace enclose;
 
 namespace {
 
-std::string scenario_text(const std::string& extra_measurement_lines,
-                          const std::string& name = "paper_gazebo_vision") {
+std::string scenario_text(const std::string& extra_measurement_lines, const std::string& name = "paper_gazebo_vision") {
   std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
   std::stringstream s;
   s << f.rdbuf();
@@ -88,7 +87,8 @@ TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
   }
   for (std::size_t i = 0; i < r->metrics->radial.size(); ++i)
     EXPECT_NEAR(r->metrics->radial[i].max_abs_e_tail, ideal_metrics.radial[i].max_abs_e_tail,
-                0.02 + 0.15 * ideal_metrics.radial[i].max_abs_e_tail) << "robot " << i + 1;
+                0.02 + 0.15 * ideal_metrics.radial[i].max_abs_e_tail)
+        << "robot " << i + 1;
   // The cameras measured what is there: errors against the truth.
   for (const sim::VisionRobotStats& s : r->stats()) {
     EXPECT_EQ(s.frames, 240);
@@ -112,20 +112,20 @@ TEST(VisionLoop, CameraOnTheAxleKeepsSafetyThroughItsHeadingLoop) {
 }
 
 TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
-  const auto r = run(
-      "  faults:\n"
-      "    - {kind: blind, robot: 2, from: 1.0, to: 1.5}\n"
-      "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
-      "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
-      3.0, 1.0);
+  const auto r =
+      run("  faults:\n"
+          "    - {kind: blind, robot: 2, from: 1.0, to: 1.5}\n"
+          "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
+          "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
+          3.0, 1.0);
   const std::vector<sim::VisionRobotStats>& s = r->stats();
   EXPECT_EQ(s[1].blind_frames, 15);  // 1.0 <= t < 1.5 at 30 Hz
   EXPECT_GE(s[1].held, 15);          // bridged by prediction, not passed on as nothing
   EXPECT_EQ(s[1].unavailable, 0);
-  EXPECT_GE(s[2].messages_lost, 30);  // the link down for 30 frames, plus random 2% losses
+  EXPECT_GE(s[2].messages_lost, 30);   // the link down for 30 frames, plus random 2% losses
   EXPECT_GE(s[2].messages_stale, 20);  // older than the 0.25 s timeout from t = 1.25 s on
   EXPECT_EQ(s[0].wrong_detections, 3);
-  EXPECT_GE(s[0].outliers, 3);        // each rejected against the prediction
+  EXPECT_GE(s[0].outliers, 3);  // each rejected against the prediction
   EXPECT_FALSE(r->commands.non_finite);
   // When the link returns after 1 s, robot 2's separation error jumps; its command,
   // scaled to the actuator limits, keeps the true constraints.
@@ -139,8 +139,8 @@ TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
 // failure in the frame's render/perceive pipeline is taken.
 TEST(VisionLoop, ARendererFailingMidFrameStopsTheRunCleanly) {
   for (int robot = 2; robot <= 5; ++robot) {
-    const std::string fault = "  faults:\n    - {kind: renderer_error, robot: " + std::to_string(robot) +
-                              ", from: 0.3, to: 1.0}\n";
+    const std::string fault =
+        "  faults:\n    - {kind: renderer_error, robot: " + std::to_string(robot) + ", from: 0.3, to: 1.0}\n";
     try {
       run(fault, 1.0, 0.5);
       ADD_FAILURE() << "robot " << robot << ": the run went on";
@@ -159,7 +159,8 @@ TEST(VisionLoop, FieldOfViewMustHoldTheTargetAtBetaMax) {
     sim::parse_scenario(text, "v.yaml");
     FAIL();
   } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("v.yaml: camera: horizontal field of view = 1.04"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("v.yaml: camera: horizontal field of view = 1.04"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("must be >= 2 beta_max + 0.1 = 1.147"), std::string::npos) << e.what();
   }
 }
@@ -170,7 +171,9 @@ TEST(VisionLoop, BadVisionKeysNameTheKey) {
     sim::parse_scenario(text, "v.yaml");
     FAIL();
   } catch (const std::exception& e) {
-    EXPECT_STREQ(e.what(), "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection, link_down or renderer_error");
+    EXPECT_STREQ(
+        e.what(),
+        "v.yaml: measurement.faults[0].kind = 'fog': must be blind, wrong_detection, link_down or renderer_error");
   }
 }
 

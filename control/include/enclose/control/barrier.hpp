@@ -8,10 +8,10 @@ namespace enclose::control {
 
 /// Value and time derivative of the two sides of a constraint -OL(t) < e < OU(t).
 struct FunnelValue {
-  double upper = 0.0;     ///< OU(t) > 0
-  double lower = 0.0;     ///< OL(t) > 0 (the constraint is e > -OL)
-  double d_upper = 0.0;   ///< dOU/dt
-  double d_lower = 0.0;   ///< dOL/dt
+  double upper = 0.0;    ///< OU(t) > 0
+  double lower = 0.0;    ///< OL(t) > 0 (the constraint is e > -OL)
+  double d_upper = 0.0;  ///< dOU/dt
+  double d_lower = 0.0;  ///< dOL/dt
 };
 
 /// One side of a funnel: O(t) = (O(0) - O_inf) exp(-rate t) + O_inf.

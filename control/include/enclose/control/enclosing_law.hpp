@@ -65,7 +65,7 @@ struct RobotLawConfig {
   /// its heading towards u_id inside `heading_funnel` instead of inverting G (needed
   /// at d = 0, where G is singular). Bearing variant only.
   bool heading_loop = false;
-  Funnel heading_funnel;    ///< funnel on e_theta = theta - theta_des, both sides <= pi/2
+  Funnel heading_funnel;  ///< funnel on e_theta = theta - theta_des, both sides <= pi/2
 };
 
 /// The measured and estimated quantities one evaluation of the law consumes.
@@ -83,44 +83,44 @@ struct LawInput {
 /// derives them). Zero unless RobotLawConfig::heading_loop.
 struct HeadingTerms {
   Eigen::Vector2d u_des = Eigen::Vector2d::Zero();  ///< u_id = phi a + phibar b [m/s]
-  double a = 0.0;          ///< radial part u1 - u1_hat
-  double b = 0.0;          ///< tangential part u2 - u2_hat (driver: wbar / sin beta)
-  double theta_des = 0.0;  ///< theta_id = atan2(u_idy, u_idx) [rad]; the heading when u_id = 0
-  double e_theta = 0.0;    ///< wrap(theta - theta_id), before the guard [rad]
-  double u_theta = 0.0;    ///< -k3 OU OL eta_theta - (funnel motion) / (deta/de)
-  double u_F = 0.0;        ///< theta_id's known rate (funnels, vhat)
-  double cross = 0.0;      ///< the tan(e_theta) term of ubar_theta cancelling the heading error's
-                           ///< effect on the beta / alpha barriers
-  double damping = 0.0;    ///< uhat_theta, dominating the unknown rates (r0, v0, phi_{i+}')
+  double a = 0.0;                                   ///< radial part u1 - u1_hat
+  double b = 0.0;                                   ///< tangential part u2 - u2_hat (driver: wbar / sin beta)
+  double theta_des = 0.0;                           ///< theta_id = atan2(u_idy, u_idx) [rad]; the heading when u_id = 0
+  double e_theta = 0.0;                             ///< wrap(theta - theta_id), before the guard [rad]
+  double u_theta = 0.0;                             ///< -k3 OU OL eta_theta - (funnel motion) / (deta/de)
+  double u_F = 0.0;                                 ///< theta_id's known rate (funnels, vhat)
+  double cross = 0.0;    ///< the tan(e_theta) term of ubar_theta cancelling the heading error's
+                         ///< effect on the beta / alpha barriers
+  double damping = 0.0;  ///< uhat_theta, dominating the unknown rates (r0, v0, phi_{i+}')
   double L_beta = 0.0, L_alpha = 0.0, L_phi = 0.0;  ///< d theta_id / d (beta, alpha, phi)
   double L1 = 0.0, L2 = 0.0, L1v = 0.0, L2v = 0.0;
-  double cross_bracket = 0.0;  ///< s (H2 a - H1 b) (driver: -s H1 b): cross = tan(e)/X times it
-  double speed = 0.0;          ///< |u_id| [m/s]
-  double t = 0.0;              ///< when the outer terms were evaluated [s]
+  double cross_bracket = 0.0;           ///< s (H2 a - H1 b) (driver: -s H1 b): cross = tan(e)/X times it
+  double speed = 0.0;                   ///< |u_id| [m/s]
+  double t = 0.0;                       ///< when the outer terms were evaluated [s]
   double cos_phi = 1.0, sin_phi = 0.0;  ///< the bearing they were evaluated at
 };
 
 /// The law's command and every intermediate a log or a proof check may want.
 struct LawOutput {
-  double v = 0.0;         ///< linear velocity command [m/s]
-  double w = 0.0;         ///< angular velocity command [rad/s]
-  double vhat_dot = 0.0;  ///< adaptive law (20) or (21)
+  double v = 0.0;                                    ///< linear velocity command [m/s]
+  double w = 0.0;                                    ///< angular velocity command [rad/s]
+  double vhat_dot = 0.0;                             ///< adaptive law (20) or (21)
   Eigen::Vector2d ps_dot = Eigen::Vector2d::Zero();  ///< commanded p_s' = G u
-  double e_radial = 0.0;  ///< measured e_beta (or e_rho), before the guard
-  double e_alpha = 0.0;   ///< measured e_alpha, before the guard; 0 for the driver
+  double e_radial = 0.0;                             ///< measured e_beta (or e_rho), before the guard
+  double e_alpha = 0.0;                              ///< measured e_alpha, before the guard; 0 for the driver
   FunnelValue radial_funnel;
   FunnelValue alpha_funnel;
   BarrierValue radial;  ///< barrier at the (guarded) radial error
   BarrierValue alpha;   ///< barrier at the (guarded) separation error
   double u1 = 0.0, u2 = 0.0, u1_hat = 0.0, u2_hat = 0.0, H1 = 0.0, H2 = 0.0;
-  bool radial_guarded = false;  ///< the barrier guard altered e_radial
-  bool alpha_guarded = false;   ///< the barrier guard altered e_alpha
-  FunnelValue heading_funnel;   ///< Remark 6 only
-  BarrierValue heading;         ///< barrier at the (guarded) heading error; Remark 6 only
-  bool heading_guarded = false; ///< the barrier guard altered e_theta
-  HeadingTerms heading_terms;   ///< Remark 6 only
-  bool saturated = false;       ///< set by the caller: (v, w) scaled down to the robot's limits
-  bool invalid_input = false;   ///< phi, phi_next, heading or vhat not finite: zero command
+  bool radial_guarded = false;   ///< the barrier guard altered e_radial
+  bool alpha_guarded = false;    ///< the barrier guard altered e_alpha
+  FunnelValue heading_funnel;    ///< Remark 6 only
+  BarrierValue heading;          ///< barrier at the (guarded) heading error; Remark 6 only
+  bool heading_guarded = false;  ///< the barrier guard altered e_theta
+  HeadingTerms heading_terms;    ///< Remark 6 only
+  bool saturated = false;        ///< set by the caller: (v, w) scaled down to the robot's limits
+  bool invalid_input = false;    ///< phi, phi_next, heading or vhat not finite: zero command
 };
 
 /// Evaluates the enclosing law of one robot. Pure: no state, no allocation.
@@ -137,7 +137,7 @@ struct DesiredVelocity {
   Eigen::Vector2d du_dbeta = Eigen::Vector2d::Zero();
   Eigen::Vector2d du_dalpha = Eigen::Vector2d::Zero();  ///< zero for the driver
   Eigen::Vector2d du_dphi = Eigen::Vector2d::Zero();
-  Eigen::Vector2d du_dt = Eigen::Vector2d::Zero();     ///< through the funnels
+  Eigen::Vector2d du_dt = Eigen::Vector2d::Zero();  ///< through the funnels
   Eigen::Vector2d du_dvhat = Eigen::Vector2d::Zero();
 };
 DesiredVelocity desired_velocity(const RobotLawConfig& config, const LawInput& in);

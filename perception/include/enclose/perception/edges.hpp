@@ -38,13 +38,13 @@ enum class EdgeSide { left, right };
 
 struct EdgeOptions {
   EdgeMethod method = EdgeMethod::area;
-  int search_half_width_px = 8;   ///< around the predicted line, per row
+  int search_half_width_px = 8;      ///< around the predicted line, per row
   int transition_half_width_px = 3;  ///< area method: the largest half window summed over the edge
   /// Area method: the window stops growing where neighbouring pixels outside it
   /// differ by at most this fraction of the contrast.
   double settle_fraction = 0.03;
-  int flank_px = 3;               ///< pixels each side used to estimate the two intensities
-  double min_contrast = 12.0;     ///< grey levels between the flanks (0..255)
+  int flank_px = 3;            ///< pixels each side used to estimate the two intensities
+  double min_contrast = 12.0;  ///< grey levels between the flanks (0..255)
   /// Flank deviation allowed, as a fraction of the contrast or, with noise, in units
   /// of the noise sigma (whichever is larger): rejects rows crossing tags or texture.
   double max_flank_roughness = 0.03;
@@ -52,9 +52,9 @@ struct EdgeOptions {
   /// Image noise sigma [grey levels]; <= 0: estimated from the search band.
   double noise_sigma = 0.0;
   double inlier_threshold_px = 0.35;  ///< residual bound for the robust line fit
-  int row_step = 1;               ///< every n-th row is measured
-  int max_rows = 120;             ///< a longer edge is sampled on this many rows, evenly
-  int min_points = 12;            ///< fewer inliers: no line
+  int row_step = 1;                   ///< every n-th row is measured
+  int max_rows = 120;                 ///< a longer edge is sampled on this many rows, evenly
+  int min_points = 12;                ///< fewer inliers: no line
 };
 
 /// Where to look for one edge: a predicted line in undistorted pixels, between
@@ -73,14 +73,14 @@ struct EdgeLine {
   bool found = false;
   /// u = u0 + slope * (v - v_ref): near-vertical parametrisation.
   double u0 = 0, slope = 0, v_ref = 0;
-  double v_min = 0, v_max = 0;     ///< span of the inlier rows
-  int rows_searched = 0;           ///< rows in the search range
-  int points = 0;                  ///< rows where an edge point was found
+  double v_min = 0, v_max = 0;  ///< span of the inlier rows
+  int rows_searched = 0;        ///< rows in the search range
+  int points = 0;               ///< rows where an edge point was found
   int inliers = 0;
-  double rms_residual_px = 0;      ///< of the inliers
-  double sigma_u_px = 0;           ///< standard error of the line's position at v_ref
-  double contrast = 0;             ///< mean |L - R| of the inliers (grey levels)
-  bool touches_border = false;     ///< some search window hit the image border
+  double rms_residual_px = 0;                     ///< of the inliers
+  double sigma_u_px = 0;                          ///< standard error of the line's position at v_ref
+  double contrast = 0;                            ///< mean |L - R| of the inliers (grey levels)
+  bool touches_border = false;                    ///< some search window hit the image border
   std::vector<Eigen::Vector2d> inlier_points_px;  ///< undistorted, for drawing and diagnostics
 
   double u_at(double v) const { return u0 + slope * (v - v_ref); }
@@ -101,11 +101,11 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
 /// benchmark. `profile` holds the row's pixels, `guess` the predicted position
 /// (index into profile). Returns false when no edge passes the checks.
 struct ProfileEdge {
-  double position = 0;   ///< index units, pixel centres at integers
-  double contrast = 0;   ///< |L - R|
+  double position = 0;  ///< index units, pixel centres at integers
+  double contrast = 0;  ///< |L - R|
 };
 /// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
-bool locate_profile_edge(const float* profile, int size, double guess, const EdgeOptions& options,
-                         int target_side, ProfileEdge* out);
+bool locate_profile_edge(const float* profile, int size, double guess, const EdgeOptions& options, int target_side,
+                         ProfileEdge* out);
 
 }  // namespace enclose::perception

@@ -15,8 +15,8 @@ namespace enclose::perception {
 
 struct TagDetection {
   int id = 0;
-  int hamming = 0;              ///< corrected bit errors
-  double decision_margin = 0;   ///< libapriltag's confidence
+  int hamming = 0;             ///< corrected bit errors
+  double decision_margin = 0;  ///< libapriltag's confidence
   /// Black-square corners in image pixels (OpenCV convention), in libapriltag's
   /// order: bottom-left, bottom-right, top-right, top-left of the upright tag.
   std::array<Eigen::Vector2d, 4> corners_px;
@@ -28,7 +28,7 @@ struct TagDetectorOptions {
   float quad_sigma = 0.0f;     ///< Gaussian blur before quad finding
   int threads = 1;
   bool refine_edges = true;
-  int max_hamming = 1;          ///< detections with more bit errors are dropped
+  int max_hamming = 1;  ///< detections with more bit errors are dropped
   double min_decision_margin = 20.0;
 };
 

@@ -27,8 +27,8 @@ namespace enclose::perception {
 
 /// What perception knows of the target: its shape and which tags it carries.
 struct TargetSpec {
-  double radius = 1.0;             ///< r0 [m]
-  double height = 1.2;             ///< [m], standing on the ground
+  double radius = 1.0;  ///< r0 [m]
+  double height = 1.2;  ///< [m], standing on the ground
   std::set<int> tag_ids{0, 1, 2, 3, 4, 5};
   double tag_size = 0.3;           ///< black-square edge, as arc length on the side [m]
   double tag_center_height = 0.6;  ///< [m] above the ground
@@ -40,7 +40,7 @@ void validate(const TargetSpec& spec);
 /// world (robot heading + pan, CCW from +x) and tilt (positive down). When it is
 /// not known, bearings come out in the camera's own level frame (yaw 0).
 struct CameraPose {
-  double yaw = 0.0;   ///< heading + pan: what the bearings use
+  double yaw = 0.0;  ///< heading + pan: what the bearings use
   double tilt = 0.0;
   bool known = false;
   /// The parts of yaw where the source knows them (telemetry, simulation).
@@ -77,7 +77,7 @@ struct Measurement {
   double beta = 0.0;     ///< half the subtended angle [rad]
   double sigma_phi = 0.0, sigma_beta = 0.0;  ///< 1-sigma, from the line fits
   double g_left = 0.0, g_right = 0.0;        ///< g_TL, g_TR azimuths [rad]
-  double quality = 0.0;  ///< in [0, 1]: inlier fraction x residual and contrast terms
+  double quality = 0.0;                      ///< in [0, 1]: inlier fraction x residual and contrast terms
   EdgeLine left, right;
   std::vector<TagDetection> tags;  ///< every tag detected this frame (target's and others)
   bool tags_searched = false;      ///< the tag detector ran on this frame
@@ -92,10 +92,10 @@ struct PerceptionOptions {
   /// While the track holds, the detector runs on the target's region every this
   /// many frames (1: every frame); without a track it runs on the full frame.
   int tag_interval = 10;
-  double rim_margin_px = 3.0;      ///< rows dropped at each end of a generator (the rims' ellipses)
-  double min_edge_rows = 10.0;     ///< a shorter visible edge: too small
+  double rim_margin_px = 3.0;        ///< rows dropped at each end of a generator (the rims' ellipses)
+  double min_edge_rows = 10.0;       ///< a shorter visible edge: too small
   double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
-  double border_margin_px = 2.0;   ///< an edge this close to the border is cut
+  double border_margin_px = 2.0;     ///< an edge this close to the border is cut
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const PerceptionOptions& options);
@@ -104,7 +104,7 @@ void validate(const PerceptionOptions& options);
 /// origin at the optical centre): enough to predict its silhouette in any frame.
 struct TargetGeometry {
   Eigen::Vector2d axis_xy = Eigen::Vector2d::Zero();  ///< axis position [m]
-  double z_bottom = -0.35, z_top = 0.85;               ///< the side's ends [m]
+  double z_bottom = -0.35, z_top = 0.85;              ///< the side's ends [m]
 };
 
 /// The silhouette of a vertical cylinder seen from the origin, as two edge searches.
@@ -125,7 +125,7 @@ struct TrackState {
   std::int64_t frames_since_tags = 0;
   int lost_frames = 0;
   Eigen::Vector2d track_velocity = Eigen::Vector2d::Zero();  ///< of the axis, level frame [m/s]
-  double track_time = 0.0;  ///< when `track` was measured
+  double track_time = 0.0;                                   ///< when `track` was measured
   bool has_velocity = false;
   bool retry_full_frame = false;  ///< the last tracked frame failed: tags on the whole image next
 };
@@ -163,8 +163,8 @@ class TargetPerception {
   /// The frame as 8-bit grey, checked against the calibration's image size.
   cv::Mat checked_gray(const Frame& frame) const;
   /// `drawn`: Frame::drawn; an edge search reaching outside it sets needs_full_frame.
-  Measurement measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
-                      Measurement m, const std::vector<cv::Rect>& drawn = {});
+  Measurement measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry, Measurement m,
+                      const std::vector<cv::Rect>& drawn = {});
   /// The edge options measure() uses for the first pass of an edge.
   EdgeOptions first_pass_options(bool tracked, double width_px) const;
   /// Options whose footprint holds both passes when the edge lies where predicted.
@@ -177,9 +177,7 @@ class TargetPerception {
   /// Whether the next frame searches tags on the whole image (no track, or the last
   /// tracked frame failed), and whether it searches them at all.
   bool tags_on_whole_frame() const { return !state_.track || state_.retry_full_frame; }
-  bool tags_due_next() const {
-    return tags_on_whole_frame() || state_.frames_since_tags + 1 >= options_.tag_interval;
-  }
+  bool tags_due_next() const { return tags_on_whole_frame() || state_.frames_since_tags + 1 >= options_.tag_interval; }
 
   CameraModel camera_;
   TargetSpec target_;

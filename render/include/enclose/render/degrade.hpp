@@ -11,15 +11,15 @@
 namespace enclose::render {
 
 struct Degradations {
-  double gaussian_noise = 0.0;   ///< read-noise sigma, fraction of full scale (0.02 = 2%)
+  double gaussian_noise = 0.0;        ///< read-noise sigma, fraction of full scale (0.02 = 2%)
   double shot_noise_full_well = 0.0;  ///< electrons at full scale (Poisson, Gaussian approx.); 0: off
-  double defocus_px = 0.0;       ///< radius of the uniform disc (pillbox) blur [px]
-  double motion_blur_px = 0.0;   ///< length of the linear motion blur [px]
-  double motion_blur_angle = 0.0;  ///< its direction in the image, from +u towards +v [rad]
-  double exposure = 1.0;         ///< gain on linear intensity (clipped at full scale)
-  double gamma = 1.0;            ///< output = intensity^(1/gamma)
-  double vignetting = 0.0;       ///< relative fall-off at the image corners (cos^4-like), 0..0.9
-  int jpeg_quality = 0;          ///< 0: lossless; 1..100: JPEG round trip at that quality
+  double defocus_px = 0.0;            ///< radius of the uniform disc (pillbox) blur [px]
+  double motion_blur_px = 0.0;        ///< length of the linear motion blur [px]
+  double motion_blur_angle = 0.0;     ///< its direction in the image, from +u towards +v [rad]
+  double exposure = 1.0;              ///< gain on linear intensity (clipped at full scale)
+  double gamma = 1.0;                 ///< output = intensity^(1/gamma)
+  double vignetting = 0.0;            ///< relative fall-off at the image corners (cos^4-like), 0..0.9
+  int jpeg_quality = 0;               ///< 0: lossless; 1..100: JPEG round trip at that quality
 
   bool any() const;
 };

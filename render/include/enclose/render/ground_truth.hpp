@@ -37,11 +37,11 @@ struct GroundTruth {
   double phi_W = 0.0;
   /// The same bearing relative to the camera's heading (yaw of the optical axis), positive to the left.
   double phi_C = 0.0;
-  double beta = 0.0;   ///< half the subtended angle, asin(r0 / rho) [rad]
-  double rho = 0.0;    ///< horizontal distance camera centre to target axis [m]
+  double beta = 0.0;  ///< half the subtended angle, asin(r0 / rho) [rad]
+  double rho = 0.0;   ///< horizontal distance camera centre to target axis [m]
   double camera_yaw = 0.0, camera_tilt = 0.0;
-  EdgeTruth left, right;  ///< left: p_TL (azimuth phi + beta), on the image's left
-  double visible_fraction = 0.0;  ///< of the target's visible side surface (in image, unoccluded)
+  EdgeTruth left, right;              ///< left: p_TL (azimuth phi + beta), on the image's left
+  double visible_fraction = 0.0;      ///< of the target's visible side surface (in image, unoccluded)
   std::vector<int> occluding_robots;  ///< robots hiding some of the target's visible surface
   std::vector<TagTruth> tags;         ///< every tag (target's and robots') that a detector could read
 };

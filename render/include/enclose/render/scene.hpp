@@ -13,10 +13,10 @@ namespace enclose::render {
 
 /// AprilTag tag36h11 markers evenly spaced around a cylinder's side, upright, facing out.
 struct TagRing {
-  std::vector<int> ids;         ///< one tag per id; empty: no tags
-  double size = 0.2;            ///< edge of the black square [m] (AprilTag's "tag size")
-  double center_height = 0.5;   ///< height of the tag centres above the ground [m]
-  double phase = 0.0;           ///< world azimuth of the first tag's centre [rad]
+  std::vector<int> ids;        ///< one tag per id; empty: no tags
+  double size = 0.2;           ///< edge of the black square [m] (AprilTag's "tag size")
+  double center_height = 0.5;  ///< height of the tag centres above the ground [m]
+  double phase = 0.0;          ///< world azimuth of the first tag's centre [rad]
 };
 
 /// A vertical cylinder standing on the ground: the disk target or a robot body.

@@ -46,7 +46,7 @@ struct ImageResult {
   double error_left_px, error_right_px;
   double error_phi = 0, error_beta = 0;  ///< measured - true [rad] (NaN when not scored)
   double sigma_beta = 0;
-  double ms = 0;                 ///< perception time for this frame
+  double ms = 0;  ///< perception time for this frame
 };
 
 struct BenchErrorStats {

@@ -13,8 +13,8 @@ namespace enclose::sim {
 /// One constrained error at one time: its value, its funnel (precision) and
 /// its constant safety bounds, all as bounds on the error e.
 struct ConstrainedError {
-  double value = 0.0;   ///< the angle (or range) itself
-  double e = 0.0;       ///< value - desired
+  double value = 0.0;                       ///< the angle (or range) itself
+  double e = 0.0;                           ///< value - desired
   double funnel_lo = 0.0, funnel_hi = 0.0;  ///< -OL(t), OU(t)
   double safe_lo = 0.0, safe_hi = 0.0;      ///< -eL, eU
 };

@@ -18,18 +18,19 @@ namespace enclose::sim {
 struct ImageGroup {
   std::string name;
   int count = 1;
-  std::vector<double> distance{3.0};      ///< camera centre to target axis [m]
-  std::vector<double> image_offset{0.0};  ///< target's bearing off the optical axis, fraction of half the hfov (+: right)
-  std::vector<double> tilt{0.0};          ///< [rad], positive down
+  std::vector<double> distance{3.0};  ///< camera centre to target axis [m]
+  std::vector<double> image_offset{
+      0.0};                       ///< target's bearing off the optical axis, fraction of half the hfov (+: right)
+  std::vector<double> tilt{0.0};  ///< [rad], positive down
   std::vector<double> camera_height{0.35};
-  std::vector<double> noise{0.0};         ///< Gaussian sigma, fraction of full scale
-  std::vector<double> blur{0.0};          ///< defocus radius [px]
-  std::vector<double> motion_blur{0.0};   ///< [px], random direction
+  std::vector<double> noise{0.0};               ///< Gaussian sigma, fraction of full scale
+  std::vector<double> blur{0.0};                ///< defocus radius [px]
+  std::vector<double> motion_blur{0.0};         ///< [px], random direction
   std::vector<std::string> lighting{"normal"};  ///< normal | dim | backlit
-  std::vector<int> occluders{0};          ///< robots placed in front of a silhouette edge
-  std::vector<int> robots_in_view{0};     ///< other robots placed in the view
-  bool target = true;                     ///< false: only robots (negatives for identification)
-  bool clutter = false;                   ///< boxes behind and beside the target
+  std::vector<int> occluders{0};                ///< robots placed in front of a silhouette edge
+  std::vector<int> robots_in_view{0};           ///< other robots placed in the view
+  bool target = true;                           ///< false: only robots (negatives for identification)
+  bool clutter = false;                         ///< boxes behind and beside the target
 };
 
 struct ImageSetSpec {

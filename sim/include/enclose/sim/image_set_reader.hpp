@@ -23,8 +23,8 @@ struct EdgeLabel {
 };
 
 struct LabeledImage {
-  int line = 0;               ///< in labels.jsonl (1-based)
-  std::string file;           ///< absolute or relative to the working directory
+  int line = 0;      ///< in labels.jsonl (1-based)
+  std::string file;  ///< absolute or relative to the working directory
   std::string group;
   nlohmann::json params;
   perception::CameraModel camera;

@@ -27,8 +27,8 @@ class MeasurementSource {
   virtual std::unique_ptr<SourceState> initial_state(const Model& /*model*/) const { return nullptr; }
   /// Fills one measurement per robot at time t for the robots at `pose`, advancing
   /// `state` (this source's part of the run's State, from initial_state).
-  virtual void measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
-                       SourceState* state, std::vector<BearingMeasurement>& out) = 0;
+  virtual void measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose, SourceState* state,
+                       std::vector<BearingMeasurement>& out) = 0;
   /// What the neighbours hold of each robot's measurement at time t (a link with
   /// latency and loss, possibly extrapolated between messages); null: the
   /// measurements themselves.

@@ -32,7 +32,7 @@ struct TargetMotion {
   double omega = 0.0;      ///< sine_drift, circle: [rad/s]
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
   double radius = 0.0;
-  double phase = 0.0;  ///< circle: [rad]
+  double phase = 0.0;                   ///< circle: [rad]
   std::vector<Eigen::Vector2d> points;  ///< waypoints, the first is the start
   double speed = 0.0;                   ///< waypoints: [m/s]
 
@@ -63,8 +63,8 @@ struct FunnelSpec {
 struct RobotSpec {
   Eigen::Vector3d initial_pose = Eigen::Vector3d::Zero();  ///< x, y [m], theta [rad]
   double vhat0 = 0.0;
-  Bounds radial;  ///< beta [rad] (bearing law) or rho [m] (position law)
-  Bounds alpha;   ///< alpha_{i,i+} [rad]; unused for the driver (robot n)
+  Bounds radial;                ///< beta [rad] (bearing law) or rho [m] (position law)
+  Bounds alpha;                 ///< alpha_{i,i+} [rad]; unused for the driver (robot n)
   control::RobotLawConfig law;  ///< role, funnels, gains, desired values: all derived
 };
 
@@ -77,8 +77,8 @@ struct IntegratorSpec {
   TimeMode mode = TimeMode::continuous;
   double rtol = 1e-7;
   double atol = 1e-10;
-  double max_step = 0.5;      ///< [s], continuous mode
-  double control_rate = 30;   ///< [Hz], sampled mode: measurement (camera frame) rate
+  double max_step = 0.5;     ///< [s], continuous mode
+  double control_rate = 30;  ///< [Hz], sampled mode: measurement (camera frame) rate
   /// Sampled mode: law evaluations per measurement. 1 is a plain zero-order hold;
   /// N > 1 re-evaluates the law N times per frame on the robot's own bearing and
   /// subtended angle predicted from odometry against the last measured target position.
@@ -87,7 +87,7 @@ struct IntegratorSpec {
   /// evaluation on the robot's own heading (heading_command: the outer terms held), as a
   /// wheel controller does between frames. 1: (v, w) held like any other law.
   int heading_substeps = 1;
-  double output_rate = 20;    ///< [Hz], rows of trajectory.csv
+  double output_rate = 20;  ///< [Hz], rows of trajectory.csv
 };
 
 enum class MeasurementKind {
@@ -106,21 +106,21 @@ struct Model {
   std::string name;
   std::string source_file;  ///< where it was loaded from, for messages
   double duration = 60.0;
-  int s = -1;                 ///< direction convention (NOTES.md)
-  bool s_inferred = false;    ///< chosen from the initial layout ("direction: auto")
-  double sensor_offset = 0.2; ///< d [m]
-  double target_radius = 1.0; ///< r0 [m]
-  double robot_radius = 0.5;  ///< safety radius r_i [m]
+  int s = -1;                  ///< direction convention (NOTES.md)
+  bool s_inferred = false;     ///< chosen from the initial layout ("direction: auto")
+  double sensor_offset = 0.2;  ///< d [m]
+  double target_radius = 1.0;  ///< r0 [m]
+  double robot_radius = 0.5;   ///< safety radius r_i [m]
   /// The robots' actuator limits: a command beyond either is scaled down, (v, w)
   /// together, which keeps the direction of p_s' (infinite: the paper's unbounded law).
   double max_speed = std::numeric_limits<double>::infinity();      ///< |v| [m/s]
   double max_turn_rate = std::numeric_limits<double>::infinity();  ///< |w| [rad/s]
   control::Variant variant = control::Variant::bearing;
-  bool precision = true;      ///< false: Remark 8 (constant funnels)
-  double eps = 0.01;          ///< shared by every robot's law
+  bool precision = true;  ///< false: Remark 8 (constant funnels)
+  double eps = 0.01;      ///< shared by every robot's law
   double wbar = 0.5;
   double guard_margin = 1e-3;
-  FunnelSpec radial_funnel;   ///< beta (or rho) funnels
+  FunnelSpec radial_funnel;  ///< beta (or rho) funnels
   FunnelSpec alpha_funnel;
   /// Remark 6: each robot steers its heading towards the desired velocity u_id
   /// instead of inverting G of (3): required at d = 0, `controller.heading_loop` for any d.
@@ -134,8 +134,8 @@ struct Model {
   IntegratorSpec integrator;
   MeasurementKind measurement = MeasurementKind::ideal;
   MeasurementNoise noise;
-  VisionSpec vision;        ///< the `camera:` and `scene:` sections (renderer, images)
-  std::string scene_yaml;   ///< the `scene:` section as written, for the resolved config
+  VisionSpec vision;       ///< the `camera:` and `scene:` sections (renderer, images)
+  std::string scene_yaml;  ///< the `scene:` section as written, for the resolved config
   std::uint64_t seed = 1;
   /// The command-line overrides this model was loaded with ("--set KEY=VALUE", "--seed N"),
   /// recorded as comments of the resolved config.

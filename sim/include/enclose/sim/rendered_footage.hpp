@@ -15,9 +15,9 @@
 namespace enclose::sim {
 
 struct FootageOptions {
-  int robot = 0;              ///< 0-based
+  int robot = 0;  ///< 0-based
   double fps = 30.0;
-  double duration = 10.0;     ///< [s]
+  double duration = 10.0;  ///< [s]
   /// The pan servo's tracking error, a sinusoid [rad] at pan_wobble_hz, so the target
   /// moves in the image as it does behind a real servo.
   double pan_wobble = 0.08;

@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "enclose/sim/model.hpp"
@@ -56,6 +57,12 @@ Model load_scenario(const std::string& path, const ScenarioOverrides& overrides 
 /// Parses and validates scenario text; `name_for_messages` stands in for the file name.
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
                      const ScenarioOverrides& overrides = {});
+
+/// Every field of a model, derived law settings included, as (path, exact value) rows in a
+/// fixed order: two models are equal when their rows are, and the first differing row
+/// names the field (the config round-trip test compares loaded, emitted and reloaded
+/// models with it).
+std::vector<std::pair<std::string, std::string>> model_fields(const Model& m);
 
 /// The fully resolved scenario (every default filled in, angles in radians) as
 /// YAML that parse_scenario() reads back to the same model.

@@ -29,10 +29,10 @@ struct Snapshot {
   Eigen::Vector2d target = Eigen::Vector2d::Zero();
   std::vector<Eigen::Vector3d> pose;
   std::vector<double> vhat;
-  std::vector<BearingMeasurement> truth;        ///< exact geometry at t
-  std::vector<control::LawOutput> law;   ///< the command in force at t
-  FormationErrors errors;                ///< from `truth`, computed once for every observer
-  bool is_output = false;  ///< on the output grid (a trajectory row); else an integrator point
+  std::vector<BearingMeasurement> truth;  ///< exact geometry at t
+  std::vector<control::LawOutput> law;    ///< the command in force at t
+  FormationErrors errors;                 ///< from `truth`, computed once for every observer
+  bool is_output = false;                 ///< on the output grid (a trajectory row); else an integrator point
 };
 
 /// Receives every accepted integrator point (or control tick) and every output sample.

@@ -21,11 +21,11 @@ class MeasurementSource;
 
 /// Anomalies of the closed loop, counted (never fatal).
 struct EventCounts {
-  std::int64_t guard_radial = 0;      ///< the barrier guard held e_beta (e_rho) inside its funnel
-  std::int64_t guard_alpha = 0;       ///< ... held e_alpha inside its funnel
-  std::int64_t guard_heading = 0;     ///< ... held e_theta inside its funnel (Remark 6)
+  std::int64_t guard_radial = 0;         ///< the barrier guard held e_beta (e_rho) inside its funnel
+  std::int64_t guard_alpha = 0;          ///< ... held e_alpha inside its funnel
+  std::int64_t guard_heading = 0;        ///< ... held e_theta inside its funnel (Remark 6)
   std::int64_t invalid_measurement = 0;  ///< a measurement the law could not use
-  std::int64_t saturated = 0;  ///< commands scaled down to max_speed / max_turn_rate
+  std::int64_t saturated = 0;            ///< commands scaled down to max_speed / max_turn_rate
 };
 
 /// A measurement source's own dynamic state (a vision loop's pans, tracks and link
@@ -58,18 +58,18 @@ class SourceStateCopy {
 
 /// The integrator's memory between steps: what step() needs besides poses and estimates.
 struct StepperState {
-  bool started = false;   ///< the first step has run (the t = 0 sample is out)
-  bool finished = false;  ///< t reached the model's duration
-  long next_output = 0;   ///< index of the next output-grid sample
+  bool started = false;                 ///< the first step has run (the t = 0 sample is out)
+  bool finished = false;                ///< t reached the model's duration
+  long next_output = 0;                 ///< index of the next output-grid sample
   std::vector<control::LawOutput> law;  ///< the command in force (continuous: the law at the state)
   // Continuous mode (Dormand-Prince 5(4), first-same-as-last).
   double h = 0.0;         ///< the next trial step [s]
   Eigen::VectorXd slope;  ///< the right-hand side at the state: the next step's first stage
   // Sampled mode.
-  long tick = 0;                              ///< control ticks taken
-  std::vector<BearingMeasurement> measured;   ///< the last frame's measurements
-  std::vector<BearingMeasurement> used;       ///< ... predicted from odometry to this tick
-  std::vector<Eigen::Vector2d> anchor;        ///< per robot the target centre as last measured
+  long tick = 0;                                    ///< control ticks taken
+  std::vector<BearingMeasurement> measured;         ///< the last frame's measurements
+  std::vector<BearingMeasurement> used;             ///< ... predicted from odometry to this tick
+  std::vector<Eigen::Vector2d> anchor;              ///< per robot the target centre as last measured
   std::vector<std::vector<Eigen::Vector2d>> inner;  ///< per robot Remark 6's (v, w) per sub-interval
 };
 
@@ -80,8 +80,8 @@ struct State {
   std::vector<EventCounts> events;    ///< per robot
   std::int64_t steps = 0;             ///< accepted integrator steps (or control ticks)
   std::int64_t rejected_steps = 0;
-  std::int64_t rhs_evaluations = 0;   ///< law evaluations for all robots together
-  SourceStateCopy source;             ///< the measurement source's dynamic state
+  std::int64_t rhs_evaluations = 0;  ///< law evaluations for all robots together
+  SourceStateCopy source;            ///< the measurement source's dynamic state
   StepperState stepper;
 
   bool finished() const { return stepper.finished; }

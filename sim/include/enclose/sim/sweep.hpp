@@ -30,13 +30,13 @@ struct RandomAxis {
 struct SweepSpec {
   std::string file;  ///< the sweep file, for messages
   std::string name;
-  std::string base;  ///< the base scenario's path (relative paths are relative to the sweep file)
+  std::string base;                ///< the base scenario's path (relative paths are relative to the sweep file)
   std::vector<std::string> fixed;  ///< "KEY=VALUE" applied to every run (`set:`)
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;  ///< key -> values (YAML text)
   std::vector<RandomAxis> random;
-  int seeds = 0;    ///< > 0: every grid point run with --seed 1..seeds
-  int samples = 0;  ///< > 0: this many runs per grid point, each with its own draws and seed
-  std::uint64_t seed = 1;  ///< of the random axes' draws and of the samples' seeds
+  int seeds = 0;             ///< > 0: every grid point run with --seed 1..seeds
+  int samples = 0;           ///< > 0: this many runs per grid point, each with its own draws and seed
+  std::uint64_t seed = 1;    ///< of the random axes' draws and of the samples' seeds
   bool all_outputs = false;  ///< outputs: all (trajectory.csv and events.csv per run too)
 
   /// Runs per grid point.

@@ -28,7 +28,7 @@ struct VisionFault {
   /// renderer_error: the robot's renderer fails (a lost GL context, say); the run stops
   /// with a RunError, the one fatal fault, which exercises the loop's failure path.
   enum class Kind { blind, wrong_detection, link_down, renderer_error } kind = Kind::blind;
-  int robot = 0;         ///< 0-based
+  int robot = 0;            ///< 0-based
   double from = 0, to = 0;  ///< [s], frames with from <= t < to
   double phi_offset = 0.3;  ///< wrong_detection: added to the measured phi [rad]
 };
@@ -36,21 +36,21 @@ struct VisionFault {
 /// `measurement: {source: vision, ...}`: the camera loop around perception.
 struct VisionLoopSpec {
   perception::EdgeMethod edge_method = perception::EdgeMethod::area;
-  int tag_interval = 10;        ///< tag detection every n frames while tracking
-  int hold_frames = 30;         ///< frames bridged by prediction before the law gets nothing
+  int tag_interval = 10;  ///< tag detection every n frames while tracking
+  int hold_frames = 30;   ///< frames bridged by prediction before the law gets nothing
   /// `render: regions`: a camera whose perception is tracking renders only the windows
   /// it will read (perception::TargetPerception::planned_reads), byte for byte the
   /// pixels of the whole image there, so the measurements are the same. `full`: every
   /// pixel of every frame (a video always gets full frames).
   bool render_regions = true;
-  double outlier_rad = 0.06;    ///< |measured - predicted| of phi or beta beyond this: rejected
-  double pan_gain = 10.0;       ///< [1/s] pan rate per rad of target offset from the optical axis
-  double pan_max_rate = 3.0;    ///< [rad/s]
-  double pan_max_angle = 3.2;   ///< [rad] |pan| limit
-  double pan_noise = 0.0;       ///< pan-encoder noise sigma [rad]
-  double heading_noise = 0.0;   ///< compass noise sigma [rad]
-  double link_latency = 0.0;    ///< [s] neighbour bearing delivery delay
-  double link_loss = 0.0;       ///< probability a neighbour message is lost
+  double outlier_rad = 0.06;   ///< |measured - predicted| of phi or beta beyond this: rejected
+  double pan_gain = 10.0;      ///< [1/s] pan rate per rad of target offset from the optical axis
+  double pan_max_rate = 3.0;   ///< [rad/s]
+  double pan_max_angle = 3.2;  ///< [rad] |pan| limit
+  double pan_noise = 0.0;      ///< pan-encoder noise sigma [rad]
+  double heading_noise = 0.0;  ///< compass noise sigma [rad]
+  double link_latency = 0.0;   ///< [s] neighbour bearing delivery delay
+  double link_loss = 0.0;      ///< probability a neighbour message is lost
   /// A neighbour bearing older than this is counted as stale (it stays in use) [s].
   double link_timeout = 0.25;
   /// Each message carries the sender's bearing rate; the receiver extrapolates the

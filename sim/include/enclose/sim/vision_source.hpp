@@ -30,16 +30,16 @@ class BackgroundWorker;
 /// Per robot: what the camera loop saw and did.
 struct VisionRobotStats {
   std::int64_t frames = 0;
-  std::int64_t valid = 0;         ///< perception gave a measurement that was used
-  std::int64_t tracked = 0;       ///< ... followed from the last frame, no tag read
-  std::int64_t held = 0;          ///< no usable measurement: predicted from the last target estimate
-  std::int64_t outliers = 0;      ///< measurements rejected against the prediction
-  std::int64_t unavailable = 0;   ///< held too long: the law got no measurement
-  std::int64_t blind_frames = 0;  ///< injected: frames without an image
-  std::int64_t wrong_detections = 0;  ///< injected: measurements moved off the target
-  std::int64_t messages_lost = 0;     ///< this robot's bearings lost on the link
-  std::int64_t messages_stale = 0;    ///< frames its neighbour had only a bearing older than link.timeout
-  std::int64_t inside_target = 0;     ///< frames with the camera inside the target or a robot (no image)
+  std::int64_t valid = 0;                ///< perception gave a measurement that was used
+  std::int64_t tracked = 0;              ///< ... followed from the last frame, no tag read
+  std::int64_t held = 0;                 ///< no usable measurement: predicted from the last target estimate
+  std::int64_t outliers = 0;             ///< measurements rejected against the prediction
+  std::int64_t unavailable = 0;          ///< held too long: the law got no measurement
+  std::int64_t blind_frames = 0;         ///< injected: frames without an image
+  std::int64_t wrong_detections = 0;     ///< injected: measurements moved off the target
+  std::int64_t messages_lost = 0;        ///< this robot's bearings lost on the link
+  std::int64_t messages_stale = 0;       ///< frames its neighbour had only a bearing older than link.timeout
+  std::int64_t inside_target = 0;        ///< frames with the camera inside the target or a robot (no image)
   std::array<std::int64_t, 7> status{};  ///< perception::MeasurementStatus counts
   // Measured - true, over the frames whose measurement was used.
   double sum_phi = 0, sum2_phi = 0, max_phi = 0;
@@ -50,8 +50,8 @@ struct VisionRobotStats {
 struct VisionTimings {
   double render_s = 0, perception_s = 0;
   std::int64_t images = 0;
-  std::int64_t region_images = 0;  ///< of those, rendered only where perception reads
-  std::int64_t full_rerenders = 0; ///< ... whose tags put an edge outside: rendered again whole
+  std::int64_t region_images = 0;   ///< of those, rendered only where perception reads
+  std::int64_t full_rerenders = 0;  ///< ... whose tags put an edge outside: rendered again whole
 };
 
 /// Everything the camera loop carries from one frame to the next: the pan servos, each
@@ -65,15 +65,15 @@ struct VisionLoopState final : SourceState {
     double phi_rate = 0;  ///< the sender's bearing rate estimate [rad/s]
     BearingMeasurement m;
   };
-  std::vector<double> pan;                        ///< per robot pan angle [rad]
-  std::vector<perception::TrackState> tracks;     ///< per camera
+  std::vector<double> pan;                     ///< per robot pan angle [rad]
+  std::vector<perception::TrackState> tracks;  ///< per camera
   std::vector<bool> has_anchor;
-  std::vector<Eigen::Vector2d> anchor;            ///< last target position each robot measured
+  std::vector<Eigen::Vector2d> anchor;  ///< last target position each robot measured
   std::vector<int> held_frames;
-  std::vector<BearingMeasurement> delivered;      ///< the last message as delivered (before extrapolation)
+  std::vector<BearingMeasurement> delivered;  ///< the last message as delivered (before extrapolation)
   std::vector<double> delivered_rate;
-  std::vector<double> sent_at;                    ///< when the bearing in `delivered` was measured
-  std::vector<double> phi_rate;                   ///< each robot's own bearing rate estimate [rad/s]
+  std::vector<double> sent_at;                                      ///< when the bearing in `delivered` was measured
+  std::vector<double> phi_rate;                                     ///< each robot's own bearing rate estimate [rad/s]
   std::vector<std::deque<std::pair<double, double>>> rate_history;  ///< (t, unwrapped phi) per robot
   std::vector<std::deque<Message>> in_flight;
   std::vector<VisionRobotStats> stats;
@@ -112,8 +112,8 @@ class VisionMeasurementSource final : public MeasurementSource {
  private:
   /// The frame of every robot, perceived (phase 1 of measure()).
   struct Job;
-  void render_and_perceive(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
-                           VisionLoopState& vs, std::vector<Job>& jobs);
+  void render_and_perceive(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose, VisionLoopState& vs,
+                           std::vector<Job>& jobs);
   /// The neighbour link for one frame: rates, losses, deliveries (phase 3 of measure()).
   void run_link(const Model& model, double t, double dt, bool first, const std::vector<BearingMeasurement>& out,
                 VisionLoopState& vs);
@@ -122,7 +122,7 @@ class VisionMeasurementSource final : public MeasurementSource {
   bool full_frames_;
   render::Renderer renderer_;
   std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one per camera; state in VisionLoopState
-  std::vector<BearingMeasurement> received_;  ///< communicated()'s answer
+  std::vector<BearingMeasurement> received_;                               ///< communicated()'s answer
   VisionTimings timings_;
   std::vector<cv::Mat> images_;
   std::vector<perception::Measurement> perceived_;
@@ -140,6 +140,5 @@ nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSo
 /// The model's measurement source with its defaults: the cameras (no log, regions as the
 /// model says) for measurement.source: vision, exact geometry otherwise.
 std::unique_ptr<MeasurementSource> make_measurement_source(const Model& model);
-
 
 }  // namespace enclose::sim

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# The house's habits, checked: clang-format (every C++ file tracked, .clang-format) and,
+# with --tidy, clang-tidy's bugprone and performance checks (.clang-tidy) on every
+# translation unit of build/ (its compile_commands.json). Exit 1 on any finding.
+# Usage: tools/lint.sh [--tidy]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+files=$(git ls-files '*.cpp' '*.hpp' '*.h')
+echo "== clang-format --dry-run -Werror ($(echo "$files" | wc -l) files)"
+# shellcheck disable=SC2086
+clang-format-14 --dry-run -Werror $files
+if [ "${1:-}" = "--tidy" ]; then
+  if [ ! -f build/compile_commands.json ]; then
+    echo "lint: build/compile_commands.json missing: run tools/setup.sh first" >&2
+    exit 2
+  fi
+  sources=$(git ls-files "*.cpp")
+  echo "== clang-tidy ($(echo "$sources" | wc -l) translation units, $(nproc) at a time)"
+  # shellcheck disable=SC2086
+  echo $sources | tr ' ' '\n' | xargs -P "$(nproc)" -n 4 clang-tidy-14 -p build --quiet 2>/dev/null
+fi
+echo "lint: clean"
