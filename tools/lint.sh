@@ -17,6 +17,6 @@ if [ "${1:-}" = "--tidy" ]; then
   sources=$(git ls-files "*.cpp")
   echo "== clang-tidy ($(echo "$sources" | wc -l) translation units, $(nproc) at a time)"
   # shellcheck disable=SC2086
-  echo $sources | tr ' ' '\n' | xargs -P "$(nproc)" -n 4 clang-tidy-14 -p build --quiet 2>/dev/null
+  echo $sources | tr ' ' '\n' | xargs -P "$(nproc)" -n 4 clang-tidy-14 -p build --quiet --extra-arg=-std=c++17 2>/dev/null
 fi
 echo "lint: clean"

@@ -118,22 +118,79 @@ void make_output_dir(const std::string& dir, const std::string& option) {
     throw std::runtime_error(option + " = '" + dir + "': cannot create the folder (" + ec.message() + ")");
 }
 
+namespace {
+
+struct RunOptions {
+  std::string scenario = default_scenario();
+  std::string out;
+  double duration = -1;
+  std::string mode;
+  double rtol = -1;
+  int bench = 0;
+  bool no_plots = false;
+  bool video = false;
+  bool no_video = false;
+  bool quiet = false;
+  std::vector<std::string> set;
+  long long seed = -1;
+};
+
+/// --bench: the scenario run `repetitions` times without files, timed; a JSON report.
+int bench_run(const sim::Model& model, int repetitions) {
+  std::vector<double> wall;
+  sim::State st;
+  for (int k = 0; k < repetitions; ++k) {
+    sim::MetricsRecorder metrics(model);
+    const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
+    const auto t0 = std::chrono::steady_clock::now();
+    st = sim::simulate(model, *source, metrics);
+    wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(wall.begin(), wall.end());
+  const nlohmann::json report = {{"scenario", model.name},
+                                 {"repetitions", repetitions},
+                                 {"wall_time_s_median", wall[wall.size() / 2]},
+                                 {"wall_time_s_min", wall.front()},
+                                 {"steps", st.steps},
+                                 {"rejected_steps", st.rejected_steps},
+                                 {"rhs_evaluations", st.rhs_evaluations},
+                                 {"realtime_factor", model.duration / wall[wall.size() / 2]}};
+  std::cout << sim::json_text(report);
+  return 0;
+}
+
+/// What a run prints when it is done (the figures with their units).
+void print_run_report(const RunOptions& options, const sim::Model& model, const sim::MetricsRecorder& metrics,
+                      const sim::State& final_state, const sim::RunInfo& info, const nlohmann::json& summary,
+                      const sim::VisionMeasurementSource* vision, const fs::path& out, bool video) {
+  std::cout << "scenario   " << model.name << " (" << options.scenario << ")\n"
+            << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, " << final_state.steps
+            << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
+            << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
+            << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
+            << "tail |e|   "
+            << figure(summary,
+                      model.variant == control::Variant::bearing ? "max_abs_e_beta_tail" : "max_abs_e_rho_tail")
+            << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
+            << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "") << "\n"
+            << (model.heading_loop
+                    ? "heading    funnel " +
+                          std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
+                          ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") +
+                          " rad (Remark 6 heading loop)\n"
+                    : std::string())
+            << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
+                             summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
+                       : std::string())
+            << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
+            << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "") << (options.no_plots ? "" : ", *.png")
+            << ")\n";
+}
+
+}  // namespace
+
 Command add_run_command(CLI::App& app) {
-  struct Options {
-    std::string scenario = default_scenario();
-    std::string out;
-    double duration = -1;
-    std::string mode;
-    double rtol = -1;
-    int bench = 0;
-    bool no_plots = false;
-    bool video = false;
-    bool no_video = false;
-    bool quiet = false;
-    std::vector<std::string> set;
-    long long seed = -1;
-  };
-  auto opt = std::make_shared<Options>();
+  auto opt = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
   cmd->add_option("scenario", opt->scenario,
                   "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
@@ -168,28 +225,7 @@ Command add_run_command(CLI::App& app) {
     ov.seed = opt->seed;
     const sim::Model model = sim::load_scenario(opt->scenario, ov);
 
-    if (opt->bench > 0) {
-      std::vector<double> wall;
-      sim::State st;
-      for (int k = 0; k < opt->bench; ++k) {
-        sim::MetricsRecorder metrics(model);
-        const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
-        const auto t0 = std::chrono::steady_clock::now();
-        st = sim::simulate(model, *source, metrics);
-        wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      }
-      std::sort(wall.begin(), wall.end());
-      const nlohmann::json report = {{"scenario", model.name},
-                                     {"repetitions", opt->bench},
-                                     {"wall_time_s_median", wall[wall.size() / 2]},
-                                     {"wall_time_s_min", wall.front()},
-                                     {"steps", st.steps},
-                                     {"rejected_steps", st.rejected_steps},
-                                     {"rhs_evaluations", st.rhs_evaluations},
-                                     {"realtime_factor", model.duration / wall[wall.size() / 2]}};
-      std::cout << sim::json_text(report);
-      return 0;
-    }
+    if (opt->bench > 0) return bench_run(model, opt->bench);
 
     const std::string out_dir = opt->out.empty() ? "runs/" + model.name : opt->out;
     if (opt->out.empty()) fs::create_directories("runs");
@@ -254,29 +290,7 @@ Command add_run_command(CLI::App& app) {
     write_text(out / "summary.json", sim::json_text(summary));
     if (!opt->no_plots && !info.interrupted)
       run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
-    if (!opt->quiet) {
-      std::cout
-          << "scenario   " << model.name << " (" << opt->scenario << ")\n"
-          << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, " << final_state.steps
-          << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
-          << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
-          << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
-          << "tail |e|   "
-          << figure(summary, model.variant == control::Variant::bearing ? "max_abs_e_beta_tail" : "max_abs_e_rho_tail")
-          << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
-          << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "") << "\n"
-          << (model.heading_loop
-                  ? "heading    funnel " +
-                        std::string(summary["violated_heading_funnel"].get<bool>() ? "VIOLATED" : "kept") +
-                        ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") + " rad (Remark 6 heading loop)\n"
-                  : std::string())
-          << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
-                           summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
-                     : std::string())
-          << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
-          << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "") << (opt->no_plots ? "" : ", *.png")
-          << ")\n";
-    }
+    if (!opt->quiet) print_run_report(*opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
     if (info.interrupted) {
       std::cerr << "enclose: interrupted at t = " << metrics.last_time
                 << " s; the run folder holds what was simulated\n";

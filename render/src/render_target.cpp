@@ -192,6 +192,76 @@ bool vertically_inside(const ProbeResult& p, const Cylinder& c) {
          (p.kind == Probe::outside_strip && p.z >= 0.0 && p.z <= c.height);
 }
 
+/// Marks the box around each tag's front part, sampled along its azimuth and height;
+/// false where a sample falls behind the camera (then nothing can be left out).
+template <class Window>
+bool mark_tags(const Cylinder& c, double psi, double visible, Window&& window, TileGrid& grid) {
+  const int count = static_cast<int>(c.tags.ids.size());
+  if (count > 0) {
+    const double total = c.tags.size * kTagCells / kTagBlackCells;
+    const double half_azimuth = 0.5 * total / c.radius;
+    const double z0 = std::clamp(c.tags.center_height - 0.5 * total, 0.0, c.height);
+    const double z1 = std::clamp(c.tags.center_height + 0.5 * total, 0.0, c.height);
+    for (int k = 0; k < count; ++k) {
+      const double centre = c.tags.phase + 2 * M_PI * k / count;
+      std::array<double, 4> box{1e300, 1e300, -1e300, -1e300};
+      constexpr int kSamples = 16;
+      for (int i = 0; i <= kSamples; ++i) {
+        const double a = centre - half_azimuth + 2 * half_azimuth * i / kSamples;
+        // Only the front arc (and a little past its ends, where fringe pixels look).
+        if (std::abs(perception::wrap_pi(a - psi)) > visible + 0.1) continue;
+        for (double z : {z0, 0.5 * (z0 + z1), z1}) {
+          Eigen::Vector2d w;
+          if (!window(a, z, w)) return false;
+          box = {std::min(box[0], w.x()), std::min(box[1], w.y()), std::max(box[2], w.x()), std::max(box[3], w.y())};
+        }
+      }
+      if (box[0] <= box[2])
+        grid.mark(TileGrid::tags, box[0] - kTagReach, box[1] - kTagReach, box[2] + kTagReach, box[3] + kTagReach);
+    }
+  }
+  return true;
+}
+
+/// Runs of equal tiles along each tile row, then runs spanning the same columns in
+/// consecutive rows merged into one rectangle (fewer, larger triangles to rasterise).
+/// `classify(col, row, rims, tags)` gives a tile's region, or none for an empty tile.
+template <class Classify>
+std::vector<ShaderRegion> merge_tiles(const TileGrid& grid, Classify&& classify) {
+  std::vector<ShaderRegion> regions, previous_row;
+  for (int row = 0; row < grid.rows(); ++row) {
+    std::vector<ShaderRegion> runs;
+    bool open = false;  // whether runs.back() ends at this tile's left edge
+    for (int col = 0; col < grid.cols(); ++col) {
+      const auto r = classify(col, row, grid.has(TileGrid::rims, col, row), grid.has(TileGrid::tags, col, row));
+      if (!r) {
+        open = false;
+      } else if (open && runs.back().variant() == r->variant()) {
+        runs.back().x1 = r->x1;
+      } else {
+        runs.push_back(*r);
+        open = true;
+      }
+    }
+    std::vector<ShaderRegion> current;
+    for (ShaderRegion& run : runs) {
+      auto above = std::find_if(previous_row.begin(), previous_row.end(), [&](const ShaderRegion& p) {
+        return p.x0 == run.x0 && p.x1 == run.x1 && p.y1 == run.y0 && p.variant() == run.variant();
+      });
+      if (above != previous_row.end()) {
+        run.y0 = above->y0;
+        above->y1 = above->y0;  // taken over by the run: leave it out below
+      }
+      current.push_back(run);
+    }
+    for (const ShaderRegion& p : previous_row)
+      if (p.y1 > p.y0) regions.push_back(p);
+    previous_row = std::move(current);
+  }
+  regions.insert(regions.end(), previous_row.begin(), previous_row.end());
+  return regions;
+}
+
 }  // namespace
 
 std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,
@@ -231,31 +301,8 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
   if (!rim(0.0, psi - visible, psi + visible, 64) ||
       !(cap_seen ? rim(c.height, psi - M_PI, psi + M_PI, 128) : rim(c.height, psi - visible, psi + visible, 64)))
     return whole;
-  // Tags: the box around each tag's front part, sampled along its azimuth and height.
-  const int count = static_cast<int>(c.tags.ids.size());
-  if (count > 0) {
-    const double total = c.tags.size * kTagCells / kTagBlackCells;
-    const double half_azimuth = 0.5 * total / c.radius;
-    const double z0 = std::clamp(c.tags.center_height - 0.5 * total, 0.0, c.height);
-    const double z1 = std::clamp(c.tags.center_height + 0.5 * total, 0.0, c.height);
-    for (int k = 0; k < count; ++k) {
-      const double centre = c.tags.phase + 2 * M_PI * k / count;
-      std::array<double, 4> box{1e300, 1e300, -1e300, -1e300};
-      constexpr int kSamples = 16;
-      for (int i = 0; i <= kSamples; ++i) {
-        const double a = centre - half_azimuth + 2 * half_azimuth * i / kSamples;
-        // Only the front arc (and a little past its ends, where fringe pixels look).
-        if (std::abs(perception::wrap_pi(a - psi)) > visible + 0.1) continue;
-        for (double z : {z0, 0.5 * (z0 + z1), z1}) {
-          Eigen::Vector2d w;
-          if (!window(a, z, w)) return whole;
-          box = {std::min(box[0], w.x()), std::min(box[1], w.y()), std::max(box[2], w.x()), std::max(box[3], w.y())};
-        }
-      }
-      if (box[0] <= box[2])
-        grid.mark(TileGrid::tags, box[0] - kTagReach, box[1] - kTagReach, box[2] + kTagReach, box[3] + kTagReach);
-    }
-  }
+  // Tags: the box around each tag's front part.
+  if (!mark_tags(c, psi, visible, window, grid)) return whole;
   // A tile is empty when every pixel lies beyond one silhouette line (zero coverage), or
   // when no rim passes through it and it lies above or below the solid.
   const Eigen::Matrix3d R_WC = T_WC.linear();
@@ -306,40 +353,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
     r.interior = full && all_side;
     return std::optional<ShaderRegion>{r};
   };
-  // Runs of equal tiles along each tile row, then runs spanning the same columns in
-  // consecutive rows merged into one rectangle (fewer, larger triangles to rasterise).
-  std::vector<ShaderRegion> regions, previous_row;
-  for (int row = 0; row < grid.rows(); ++row) {
-    std::vector<ShaderRegion> runs;
-    bool open = false;  // whether runs.back() ends at this tile's left edge
-    for (int col = 0; col < grid.cols(); ++col) {
-      const auto r = classify(col, row, grid.has(TileGrid::rims, col, row), grid.has(TileGrid::tags, col, row));
-      if (!r) {
-        open = false;
-      } else if (open && runs.back().variant() == r->variant()) {
-        runs.back().x1 = r->x1;
-      } else {
-        runs.push_back(*r);
-        open = true;
-      }
-    }
-    std::vector<ShaderRegion> current;
-    for (ShaderRegion& run : runs) {
-      auto above = std::find_if(previous_row.begin(), previous_row.end(), [&](const ShaderRegion& p) {
-        return p.x0 == run.x0 && p.x1 == run.x1 && p.y1 == run.y0 && p.variant() == run.variant();
-      });
-      if (above != previous_row.end()) {
-        run.y0 = above->y0;
-        above->y1 = above->y0;  // taken over by the run: leave it out below
-      }
-      current.push_back(run);
-    }
-    for (const ShaderRegion& p : previous_row)
-      if (p.y1 > p.y0) regions.push_back(p);
-    previous_row = std::move(current);
-  }
-  regions.insert(regions.end(), previous_row.begin(), previous_row.end());
-  return regions;
+  return merge_tiles(grid, classify);
 }
 
 DistortionWarp make_distortion_warp(const perception::CameraModel& model, const RenderTarget& rt,

@@ -39,23 +39,34 @@ struct Rule {
 
   bool holds(double x) const {
     switch (kind) {
-      case Kind::any: return true;
-      case Kind::greater: return x > lo;
-      case Kind::at_least: return x >= lo;
-      case Kind::open_interval: return x > lo && x < hi;
-      case Kind::closed_open: return x >= lo && x < hi;
-      case Kind::whole: return x == std::floor(x) && x >= lo && x <= hi;
+      case Kind::any:
+        return true;
+      case Kind::greater:
+        return x > lo;
+      case Kind::at_least:
+        return x >= lo;
+      case Kind::open_interval:
+        return x > lo && x < hi;
+      case Kind::closed_open:
+        return x >= lo && x < hi;
+      case Kind::whole:
+        return x == std::floor(x) && x >= lo && x <= hi;
     }
     return false;
   }
   std::string text() const {
     const std::string u = *unit ? std::string(" ") + unit : "";
     switch (kind) {
-      case Kind::any: return "";
-      case Kind::greater: return "must be > " + num_str(lo) + u;
-      case Kind::at_least: return "must be >= " + num_str(lo) + u;
-      case Kind::open_interval: return "must be in (" + num_str(lo) + ", " + num_str(hi) + ")" + u;
-      case Kind::closed_open: return "must be in [" + num_str(lo) + ", " + num_str(hi) + ")" + u;
+      case Kind::any:
+        return "";
+      case Kind::greater:
+        return "must be > " + num_str(lo) + u;
+      case Kind::at_least:
+        return "must be >= " + num_str(lo) + u;
+      case Kind::open_interval:
+        return "must be in (" + num_str(lo) + ", " + num_str(hi) + ")" + u;
+      case Kind::closed_open:
+        return "must be in [" + num_str(lo) + ", " + num_str(hi) + ")" + u;
       case Kind::whole:
         return "must be a whole number from " + num_str(lo) + " to " + num_str(hi);
     }
@@ -88,7 +99,7 @@ std::string choice_rule(Names<E> names) {
 /// keys describe() lists are allowed. A key left out keeps the struct's value (a default).
 class ReadArchive {
  public:
-  ReadArchive(const Reader& r, YAML::Node map, std::string path) : r_(r), map_(std::move(map)), path_(std::move(path)) {}
+  ReadArchive(const Reader& r, const YAML::Node& map, std::string path) : r_(r), map_(map), path_(std::move(path)) {}
 
   /// Reads `describe`'s fields of `map` (when defined) into the struct it captures.
   template <class Describe>
@@ -144,15 +155,23 @@ class KeyArchive {
  public:
   std::vector<const char*> keys;
   template <class T, class... Rest>
-  void number(const char* key, T&, Rest&&...) { keys.push_back(key); }
+  void number(const char* key, T&, Rest&&...) {
+    keys.push_back(key);
+  }
   void optional_number(const char* key, double&) { keys.push_back(key); }
   template <class T>
-  void whole(const char* key, T&, int, int) { keys.push_back(key); }
+  void whole(const char* key, T&, int, int) {
+    keys.push_back(key);
+  }
   void flag(const char* key, bool&) { keys.push_back(key); }
   template <class E>
-  void choice(const char* key, E&, Names<E>) { keys.push_back(key); }
+  void choice(const char* key, E&, Names<E>) {
+    keys.push_back(key);
+  }
   template <class Describe>
-  void group(const char* key, Describe&&) { keys.push_back(key); }
+  void group(const char* key, Describe&&) {
+    keys.push_back(key);
+  }
 };
 
 template <class Describe>

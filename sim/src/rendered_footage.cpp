@@ -8,7 +8,7 @@
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/world.hpp"
 #include "enclose/sim/simulator.hpp"
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 namespace enclose::sim {
 namespace {

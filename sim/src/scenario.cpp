@@ -1,6 +1,6 @@
 #include "enclose/sim/scenario.hpp"
 #include "enclose/perception/angles.hpp"
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -268,25 +268,17 @@ void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const 
     r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
 }
 
-Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
-  r.allow_only(root, "",
-               {"name", "description", "duration", "direction", "target", "robots", "controller", "funnels",
-                "simulation", "measurement", "camera", "scene"});
-  Model m;
-  m.source_file = r.file();
-  m.name = r.text(root, "", "name", "scenario");
-  m.description = r.text(root, "", "description", "");
-  m.duration = ov.duration > 0 ? ov.duration : r.number(root, "", "duration", 60.0);
-  if (!(m.duration > 0)) r.fail("duration", num_str(m.duration), "must be > 0 s");
-
-  // target
+// `target:` (radius, motion).
+void read_target(const Reader& r, const YAML::Node& root, Model& m) {
   const YAML::Node target = root["target"];
   if (target.IsDefined()) r.allow_only(target, "target", {"radius", "motion"});
   m.target_radius = target.IsDefined() ? r.number(target, "target", "radius", 1.0) : 1.0;
   if (!(m.target_radius > 0)) r.fail("target.radius", num_str(m.target_radius), "must be > 0 m");
   if (target.IsDefined()) m.target = read_motion(r, target["motion"], "target.motion");
+}
 
-  // controller
+// `controller:`; returns the law's name as written (the messages quote it).
+std::string read_controller(const Reader& r, const YAML::Node& root, Model& m) {
   const YAML::Node ctl = root["controller"];
   std::string law = "bearing";
   if (ctl.IsDefined()) {
@@ -304,15 +296,20 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   } else {
     r.fail("controller.law", "'" + law + "'", "must be bearing (laws 18-21) or position (Remark 7)");
   }
-  const bool bearing = m.variant == control::Variant::bearing;
   if (!(m.eps > 0)) r.fail("controller.eps", num_str(m.eps), "must be > 0");
   if (!(m.wbar > 0)) r.fail("controller.wbar", num_str(m.wbar), "must be > 0");
   if (!(m.guard_margin > 0 && m.guard_margin < 0.5))
     r.fail("controller.guard_margin", num_str(m.guard_margin), "must be in (0, 0.5), a fraction of a funnel side");
+  return law;
+}
 
-  // funnels
+const char* radial_key_of(const Model& m) { return m.variant == control::Variant::bearing ? "beta" : "rho"; }
+
+// `funnels:` beta (or rho) and alpha; theta is the heading loop's (read_heading_loop).
+void read_funnels(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
+  const bool bearing = m.variant == control::Variant::bearing;
+  const char* radial_key = radial_key_of(m);
   const YAML::Node fun = root["funnels"];
-  const char* radial_key = bearing ? "beta" : "rho";
   m.radial_funnel.final = bearing ? 0.005 : 0.05;
   m.alpha_funnel.final = 0.012;
   if (fun.IsDefined()) {
@@ -323,8 +320,102 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     m.radial_funnel = read_funnel(r, fun[radial_key], std::string("funnels.") + radial_key, m.radial_funnel);
     m.alpha_funnel = read_funnel(r, fun["alpha"], "funnels.alpha", m.alpha_funnel);
   }
+}
 
-  // robots
+// `robots:`: the shared settings, the defaults, each robot's bounds, gains and law, and the
+// bounds every robot's funnels must fit in.
+// What robots.defaults gives a robot that does not say.
+struct RobotDefaults {
+  Bounds radial;
+  Bounds alpha{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
+  control::Gains gains{2.0, 5.0, 15.0, 0.01};
+  double vhat0 = 0.0;
+};
+
+// robots.list[i]: its pose, estimate, bounds and gains, checked, and the law they make
+// with the model's shared settings (controller, funnels, heading loop).
+RobotSpec read_robot(const Reader& r, const YAML::Node& e, int i, int n, const Model& m, const std::string& law,
+                     const RobotDefaults& defaults) {
+  const bool bearing = m.variant == control::Variant::bearing;
+  const char* radial_key = radial_key_of(m);
+  const std::string rp = robot_path(i);
+  r.allow_only(e, rp, {"pose", "vhat0", "beta", "alpha", "rho", "gains"});
+  RobotSpec spec;
+  if (!e["pose"].IsDefined()) r.fail(rp + ".pose", "", "missing (required): [x, y, theta]");
+  spec.initial_pose = r.vector(e["pose"], rp + ".pose", 3);
+  spec.vhat0 = r.number(e, rp, "vhat0", defaults.vhat0);
+  if (!(spec.vhat0 >= 0)) r.fail(rp + ".vhat0", num_str(spec.vhat0), "must be >= 0 (an estimate of a speed bound)");
+  if (e[bearing ? "rho" : "beta"].IsDefined())
+    r.fail(rp + "." + (bearing ? "rho" : "beta"), "", std::string("does not apply to the ") + law + " law");
+  spec.radial = read_bounds(r, e[radial_key], rp + "." + radial_key, defaults.radial);
+  if (i == n - 1 && e["alpha"].IsDefined())
+    r.fail(rp + ".alpha", "", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
+  // The driver has no controlled pair: its alpha bounds stay unset (zero), whatever the
+  // defaults say, so that a model and its resolved config agree field by field.
+  if (i + 1 < n) spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", defaults.alpha);
+  spec.law.gains = read_gains(r, e["gains"], rp + ".gains", defaults.gains);
+  const control::Gains& g = spec.law.gains;
+  // Name the key where the bad gain was written: the robot's entry or the defaults.
+  auto gain_path = [&](const char* key) {
+    return (e["gains"].IsDefined() && e["gains"][key].IsDefined() ? rp + ".gains." : "robots.defaults.gains.") +
+           std::string(key);
+  };
+  const std::string who_g = "robot " + std::to_string(i + 1) + ": must be > 0";
+  if (!(g.k1 > 0)) r.fail(gain_path("k1"), num_str(g.k1), who_g);
+  if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
+  if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
+  if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
+  if (!(g.k3 > 0)) r.fail(gain_path("k3"), num_str(g.k3), who_g);
+
+  // Safety bounds: (7) and (11)
+  const Bounds& b = spec.radial;
+  const std::string bp = rp + "." + radial_key;
+  if (bearing) {
+    if (!(b.min > 0)) r.fail(bp + ".min", num_str(b.min), "must be > 0 (0 < beta_min < beta_des < beta_max < pi/2)");
+    if (!(b.max < M_PI / 2))
+      r.fail(bp + ".max", num_str(b.max), "must be < pi/2 (0 < beta_min < beta_des < beta_max < pi/2)");
+  } else if (!(b.min > m.target_radius)) {
+    r.fail(bp + ".min", num_str(b.min), "must exceed the target radius " + num_str(m.target_radius) + " m");
+  }
+  if (!(b.min < b.desired && b.desired < b.max))
+    r.fail(bp, "{min: " + num_str(b.min) + ", desired: " + num_str(b.desired) + ", max: " + num_str(b.max) + "}",
+           std::string("must satisfy ") + radial_key + "_min < " + radial_key + "_des < " + radial_key + "_max");
+  if (i < n - 1) {
+    const Bounds& a = spec.alpha;
+    const std::string ap = rp + ".alpha";
+    if (!(a.min > 0)) r.fail(ap + ".min", num_str(a.min), "must be > 0");
+    if (!(a.max < M_PI)) r.fail(ap + ".max", num_str(a.max), "must be < pi (alpha = acos(phi_i . phi_i+))");
+    if (!(a.min < a.desired && a.desired < a.max))
+      r.fail(ap, "{min: " + num_str(a.min) + ", desired: " + num_str(a.desired) + ", max: " + num_str(a.max) + "}",
+             "must satisfy alpha_min < alpha_des < alpha_max");
+  }
+  spec.law.role = i == n - 1 ? control::Role::driver : control::Role::follower;
+  spec.law.variant = m.variant;
+  spec.law.d = m.sensor_offset;
+  spec.law.eps = m.eps;
+  spec.law.wbar = m.wbar;
+  spec.law.guard_margin = m.guard_margin;
+  spec.law.radial_des = spec.radial.desired;
+  spec.law.alpha_des = spec.alpha.desired;
+  spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
+  if (i + 1 < n) spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
+  spec.law.heading_loop = m.heading_loop;
+  if (m.heading_loop) {
+    // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
+    const double h0 = m.heading_funnel.initial_upper;
+    spec.law.heading_funnel = m.precision ? control::Funnel{{h0, m.heading_funnel.final, m.heading_funnel.rate},
+                                                            {h0, m.heading_funnel.final, m.heading_funnel.rate}}
+                                          : control::Funnel::constant(h0, h0);
+  }
+  const std::string who = "robot " + std::to_string(i + 1);
+  check_funnel(r, spec.law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
+  if (i < n - 1) check_funnel(r, spec.law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
+  return spec;
+}
+
+void read_robots(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
+  const bool bearing = m.variant == control::Variant::bearing;
+  const char* radial_key = radial_key_of(m);
   const YAML::Node robots = root["robots"];
   if (!robots.IsDefined()) r.fail("robots", "", "missing (required)");
   r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "max_speed", "max_turn_rate", "defaults", "list"});
@@ -343,108 +434,33 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     if (!(m.max_turn_rate > 0)) r.fail("robots.max_turn_rate", num_str(m.max_turn_rate), "must be > 0 rad/s");
   }
 
-  Bounds radial_default = bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
-  Bounds alpha_default{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
-  control::Gains gains_default{2.0, 5.0, 15.0, 0.01};
-  double vhat_default = 0.0;
+  RobotDefaults defaults;
+  defaults.radial = bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
   const YAML::Node defs = robots["defaults"];
   if (defs.IsDefined()) {
     r.allow_only(defs, "robots.defaults", {"beta", "alpha", "rho", "gains", "vhat0"});
     if (defs[bearing ? "rho" : "beta"].IsDefined())
       r.fail(std::string("robots.defaults.") + (bearing ? "rho" : "beta"), "",
              std::string("does not apply to the ") + law + " law");
-    radial_default = read_bounds(r, defs[radial_key], std::string("robots.defaults.") + radial_key, radial_default);
-    alpha_default = read_bounds(r, defs["alpha"], "robots.defaults.alpha", alpha_default);
-    gains_default = read_gains(r, defs["gains"], "robots.defaults.gains", gains_default);
-    vhat_default = r.number(defs, "robots.defaults", "vhat0", vhat_default);
+    defaults.radial = read_bounds(r, defs[radial_key], std::string("robots.defaults.") + radial_key, defaults.radial);
+    defaults.alpha = read_bounds(r, defs["alpha"], "robots.defaults.alpha", defaults.alpha);
+    defaults.gains = read_gains(r, defs["gains"], "robots.defaults.gains", defaults.gains);
+    defaults.vhat0 = r.number(defs, "robots.defaults", "vhat0", defaults.vhat0);
   }
   const YAML::Node list = robots["list"];
   if (!list.IsSequence()) r.fail("robots.list", show(list), "must be a list of robots");
   const int n = static_cast<int>(list.size());
   if (n < 2) r.fail("robots.list", std::to_string(n) + " robot(s)", "needs n >= 2 robots");
-  for (int i = 0; i < n; ++i) {
-    const std::string rp = robot_path(i);
-    const YAML::Node e = list[i];
-    r.allow_only(e, rp, {"pose", "vhat0", "beta", "alpha", "rho", "gains"});
-    RobotSpec spec;
-    if (!e["pose"].IsDefined()) r.fail(rp + ".pose", "", "missing (required): [x, y, theta]");
-    spec.initial_pose = r.vector(e["pose"], rp + ".pose", 3);
-    spec.vhat0 = r.number(e, rp, "vhat0", vhat_default);
-    if (!(spec.vhat0 >= 0)) r.fail(rp + ".vhat0", num_str(spec.vhat0), "must be >= 0 (an estimate of a speed bound)");
-    if (e[bearing ? "rho" : "beta"].IsDefined())
-      r.fail(rp + "." + (bearing ? "rho" : "beta"), "", std::string("does not apply to the ") + law + " law");
-    spec.radial = read_bounds(r, e[radial_key], rp + "." + radial_key, radial_default);
-    if (i == n - 1 && e["alpha"].IsDefined())
-      r.fail(rp + ".alpha", "", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
-    // The driver has no controlled pair: its alpha bounds stay unset (zero), whatever the
-    // defaults say, so that a model and its resolved config agree field by field.
-    if (i + 1 < n) spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", alpha_default);
-    spec.law.gains = read_gains(r, e["gains"], rp + ".gains", gains_default);
-    const control::Gains& g = spec.law.gains;
-    // Name the key where the bad gain was written: the robot's entry or the defaults.
-    auto gain_path = [&](const char* key) {
-      return (e["gains"].IsDefined() && e["gains"][key].IsDefined() ? rp + ".gains." : "robots.defaults.gains.") +
-             std::string(key);
-    };
-    const std::string who_g = "robot " + std::to_string(i + 1) + ": must be > 0";
-    if (!(g.k1 > 0)) r.fail(gain_path("k1"), num_str(g.k1), who_g);
-    if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
-    if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
-    if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
-    if (!(g.k3 > 0)) r.fail(gain_path("k3"), num_str(g.k3), who_g);
-
-    // Safety bounds: (7) and (11)
-    const Bounds& b = spec.radial;
-    const std::string bp = rp + "." + radial_key;
-    if (bearing) {
-      if (!(b.min > 0)) r.fail(bp + ".min", num_str(b.min), "must be > 0 (0 < beta_min < beta_des < beta_max < pi/2)");
-      if (!(b.max < M_PI / 2))
-        r.fail(bp + ".max", num_str(b.max), "must be < pi/2 (0 < beta_min < beta_des < beta_max < pi/2)");
-    } else if (!(b.min > m.target_radius)) {
-      r.fail(bp + ".min", num_str(b.min), "must exceed the target radius " + num_str(m.target_radius) + " m");
-    }
-    if (!(b.min < b.desired && b.desired < b.max))
-      r.fail(bp, "{min: " + num_str(b.min) + ", desired: " + num_str(b.desired) + ", max: " + num_str(b.max) + "}",
-             std::string("must satisfy ") + radial_key + "_min < " + radial_key + "_des < " + radial_key + "_max");
-    if (i < n - 1) {
-      const Bounds& a = spec.alpha;
-      const std::string ap = rp + ".alpha";
-      if (!(a.min > 0)) r.fail(ap + ".min", num_str(a.min), "must be > 0");
-      if (!(a.max < M_PI)) r.fail(ap + ".max", num_str(a.max), "must be < pi (alpha = acos(phi_i . phi_i+))");
-      if (!(a.min < a.desired && a.desired < a.max))
-        r.fail(ap, "{min: " + num_str(a.min) + ", desired: " + num_str(a.desired) + ", max: " + num_str(a.max) + "}",
-               "must satisfy alpha_min < alpha_des < alpha_max");
-    }
-    spec.law.role = i == n - 1 ? control::Role::driver : control::Role::follower;
-    spec.law.variant = m.variant;
-    spec.law.d = m.sensor_offset;
-    spec.law.eps = m.eps;
-    spec.law.wbar = m.wbar;
-    spec.law.guard_margin = m.guard_margin;
-    spec.law.radial_des = spec.radial.desired;
-    spec.law.alpha_des = spec.alpha.desired;
-    spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
-    if (i + 1 < n) spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
-    spec.law.heading_loop = m.heading_loop;
-    if (m.heading_loop) {
-      // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
-      const double h0 = m.heading_funnel.initial_upper;
-      spec.law.heading_funnel = m.precision ? control::Funnel{{h0, m.heading_funnel.final, m.heading_funnel.rate},
-                                                              {h0, m.heading_funnel.final, m.heading_funnel.rate}}
-                                            : control::Funnel::constant(h0, h0);
-    }
-    const std::string who = "robot " + std::to_string(i + 1);
-    check_funnel(r, spec.law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
-    if (i < n - 1) check_funnel(r, spec.law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
-    m.robots.push_back(spec);
-  }
+  for (int i = 0; i < n; ++i) m.robots.push_back(read_robot(r, list[i], i, n, m, law, defaults));
   const Bounds closing = m.closing_alpha();
   if (!(closing.min > 0))
     r.fail("robots.list[*].alpha.max", "sum " + num_str(2 * M_PI - closing.min),
            "must be < 2 pi: the implied lower bound of alpha_{n,1} = 2 pi - sum alpha_max is " + num_str(closing.min) +
                " rad, not positive (eq. after (10))");
+}
 
-  // simulation
+// `simulation:` and the command line's --mode and --rtol.
+void read_simulation(const Reader& r, const YAML::Node& root, Model& m, const ScenarioOverrides& ov) {
   const YAML::Node sim = root["simulation"];
   IntegratorSpec& it = m.integrator;
   detail::read_fields(r, sim, "simulation", it);
@@ -465,8 +481,12 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
            "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
   if (!(it.rtol > 0 && it.rtol < 1)) r.fail("simulation.rtol", num_str(it.rtol), "must be in (0, 1)");
+}
 
-  // measurement
+// `measurement:`: the source (ideal with its noise, or the camera loop), the seed.
+void read_measurement(const Reader& r, const YAML::Node& root, Model& m) {
+  const IntegratorSpec& it = m.integrator;
+  const std::string mode = it.mode == TimeMode::continuous ? "continuous" : "sampled";
   const YAML::Node meas = root["measurement"];
   if (meas.IsDefined()) {
     detail::KeyArchive vision_keys;
@@ -507,8 +527,11 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
   if (m.noise.any() && it.mode == TimeMode::continuous)
     r.fail("measurement.noise", "",
            "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
+}
 
-  // direction convention
+// `direction:` (-1, +1 or auto, inferred from the layout); returns the true
+// measurements at t = 0 it was judged on.
+std::vector<BearingMeasurement> resolve_direction(const Reader& r, const YAML::Node& root, Model& m) {
   const Eigen::Vector2d p0 = m.target.position(0.0);
   std::vector<BearingMeasurement> meas0;
   for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
@@ -530,8 +553,17 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
     r.fail("direction", show(dir), "must be -1, +1 or auto");
   }
   for (RobotSpec& rs : m.robots) rs.law.s = m.s;
+  return meas0;
+}
 
-  // Assumption 1 at t = 0, on the funnel at t = 0 (which lies inside the safety bounds).
+// Assumption 1 at t = 0, on the funnel at t = 0 (which lies inside the safety bounds).
+void check_initial_layout(const Reader& r, const YAML::Node& root, const Model& m,
+                          const std::vector<BearingMeasurement>& meas0) {
+  const bool bearing = m.variant == control::Variant::bearing;
+  const char* radial_key = radial_key_of(m);
+  const YAML::Node list = root["robots"]["list"];
+  const int n = m.n();
+  const Bounds closing = m.closing_alpha();
   for (int i = 0; i < n; ++i) {
     const RobotSpec& rs = m.robots[i];
     const BearingMeasurement& me = meas0[i];
@@ -571,6 +603,27 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
                    "pair (" + std::to_string(n) + ",1): alpha(0) = " + num_str(a_closing) +
                        " rad is outside its implied bounds (" + num_str(closing.min) + ", " + num_str(closing.max) +
                        ") (Assumption 1, eq. (10))");
+}
+
+Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
+  r.allow_only(root, "",
+               {"name", "description", "duration", "direction", "target", "robots", "controller", "funnels",
+                "simulation", "measurement", "camera", "scene"});
+  Model m;
+  m.source_file = r.file();
+  m.name = r.text(root, "", "name", "scenario");
+  m.description = r.text(root, "", "description", "");
+  m.duration = ov.duration > 0 ? ov.duration : r.number(root, "", "duration", 60.0);
+  if (!(m.duration > 0)) r.fail("duration", num_str(m.duration), "must be > 0 s");
+
+  read_target(r, root, m);
+  const std::string law = read_controller(r, root, m);
+  read_funnels(r, root, m, law);
+  read_robots(r, root, m, law);
+  read_simulation(r, root, m, ov);
+  read_measurement(r, root, m);
+  const std::vector<BearingMeasurement> meas0 = resolve_direction(r, root, m);
+  check_initial_layout(r, root, m, meas0);
   const VisionLoopSpec loop = m.vision.loop;
   m.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
   m.vision.loop = loop;

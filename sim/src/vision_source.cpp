@@ -14,7 +14,7 @@
 #include "enclose/render/world.hpp"
 #include "enclose/sim/dynamics.hpp"
 #include "enclose/sim/simulator.hpp"
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 namespace enclose::sim {
 namespace {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "enclose/render/ground_truth.hpp"
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 namespace enclose::sim {
 

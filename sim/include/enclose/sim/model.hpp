@@ -9,7 +9,7 @@
 #include <limits>
 #include <string>
 
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 #include <vector>
 
 #include "enclose/control/enclosing_law.hpp"

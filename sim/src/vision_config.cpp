@@ -1,4 +1,4 @@
-#include "enclose/sim/vision.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 #include <algorithm>
 #include <filesystem>
