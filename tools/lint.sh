@@ -14,7 +14,8 @@ if [ "${1:-}" = "--tidy" ]; then
     echo "lint: build/compile_commands.json missing: run tools/setup.sh first" >&2
     exit 2
   fi
-  sources=$(git ls-files "*.cpp")
+  # tests/consumer is its own CMake project (built against the installed tree).
+  sources=$(git ls-files "*.cpp" | grep -v "^tests/consumer/")
   echo "== clang-tidy ($(echo "$sources" | wc -l) translation units, $(nproc) at a time)"
   # shellcheck disable=SC2086
   echo $sources | tr ' ' '\n' | xargs -P "$(nproc)" -n 4 clang-tidy-14 -p build --quiet --extra-arg=-std=c++17 2>/dev/null

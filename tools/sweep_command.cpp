@@ -158,6 +158,7 @@ int run_local(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs
       for (const Worker& w : pool) ::kill(w.pid, SIGTERM);
     }
     std::vector<pollfd> fds;
+    fds.reserve(pool.size());
     for (const Worker& w : pool) fds.push_back({w.result, POLLIN, 0});
     if (::poll(fds.data(), fds.size(), 200) < 0 && errno != EINTR) break;
     for (std::size_t k = pool.size(); k-- > 0;) {
@@ -235,7 +236,7 @@ std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int 
   const int rc = ::pclose(p);
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   if (rc != 0) throw std::runtime_error("sbatch failed: " + out);
-  const std::string job = out.substr(0, out.find(';'));
+  std::string job = out.substr(0, out.find(';'));
   write_text(sdir / "job_id", job + "\n");
   return job;
 }

@@ -276,6 +276,7 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
     // The bound adapts to the noise actually present, never below `threshold`; the
     // scale is the residuals' median absolute deviation, which outliers cannot inflate.
     std::vector<double> residuals;
+    residuals.reserve(best.size());
     for (int i : best) residuals.push_back(std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))));
     std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
     const double bound = std::max(threshold, 3.0 * 1.4826 * residuals[residuals.size() / 2]);

@@ -39,12 +39,10 @@ std::optional<std::size_t> invalid_utf8_offset(std::string_view text) {
       len = 2;
     else if (c == 0xE0)
       len = 3, lo = 0xA0;
-    else if (c >= 0xE1 && c <= 0xEC)
+    else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF)
       len = 3;
     else if (c == 0xED)
       len = 3, hi = 0x9F;
-    else if (c >= 0xEE && c <= 0xEF)
-      len = 3;
     else if (c == 0xF0)
       len = 4, lo = 0x90;
     else if (c >= 0xF1 && c <= 0xF3)

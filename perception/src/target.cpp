@@ -136,8 +136,8 @@ double edge_azimuth(const CameraModel& camera, const Eigen::Matrix3d& R_WC, cons
   return std::atan2(d.y(), d.x());
 }
 
-TargetPerception::TargetPerception(CameraModel camera, TargetSpec target, PerceptionOptions options)
-    : camera_(std::move(camera)), target_(std::move(target)), options_(options), detector_(options.tags) {
+TargetPerception::TargetPerception(const CameraModel& camera, TargetSpec target, PerceptionOptions options)
+    : camera_(camera), target_(std::move(target)), options_(options), detector_(options.tags) {
   validate(target_);
   validate(options_);
 }
@@ -200,7 +200,7 @@ cv::Rect TargetPerception::predicted_region(const Eigen::Matrix3d& R_WC, const T
 cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
   std::ostringstream what;
   what << "frame at t = " << frame.time;
-  const cv::Mat gray = as_gray8(frame.image, what.str());
+  cv::Mat gray = as_gray8(frame.image, what.str());
   const Intrinsics& K = camera_.intrinsics;
   if (gray.cols != K.width || gray.rows != K.height)
     throw ImageError(what.str() + ": size = " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +

@@ -8,7 +8,7 @@ namespace enclose::render {
 void GlApi::load(const GlContext& context) {
 #define ENCLOSE_GL_LOAD(type, name)                                \
   name = reinterpret_cast<type>(context.proc_address("gl" #name)); \
-  if (!name) throw GlError(std::string(backend_name(context.backend())) + ": GL entry point gl" #name " missing");
+  if (!(name)) throw GlError(std::string(backend_name(context.backend())) + ": GL entry point gl" #name " missing");
   ENCLOSE_GL_FUNCTIONS(ENCLOSE_GL_LOAD)
 #undef ENCLOSE_GL_LOAD
 }

@@ -138,10 +138,10 @@ class TileGrid {
     const int r0 = std::max(0, static_cast<int>(std::floor((v0 - y0_) / kTile)));
     const int r1 = std::min(rows_ - 1, static_cast<int>(std::floor((v1 - y0_) / kTile)));
     for (int r = r0; r <= r1; ++r)
-      for (int c = c0; c <= c1; ++c) f[static_cast<std::size_t>(r * cols_ + c)] = 1;
+      for (int c = c0; c <= c1; ++c) f[static_cast<std::size_t>(r) * cols_ + c] = 1;
   }
   bool has(Flag flag, int col, int row) const {
-    return (flag == rims ? rims_ : tags_)[static_cast<std::size_t>(row * cols_ + col)] != 0;
+    return (flag == rims ? rims_ : tags_)[static_cast<std::size_t>(row) * cols_ + col] != 0;
   }
   int cols() const { return cols_; }
   int rows() const { return rows_; }
@@ -269,7 +269,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
                                          const Eigen::Vector3d& line_right) {
   const int px0 = static_cast<int>(proxy[0]), py0 = static_cast<int>(proxy[1]);
   const int px1 = static_cast<int>(proxy[2]), py1 = static_cast<int>(proxy[3]);
-  const std::vector<ShaderRegion> whole{ShaderRegion::full_shader(px0, py0, px1, py1, c)};
+  std::vector<ShaderRegion> whole{ShaderRegion::full_shader(px0, py0, px1, py1, c)};  // returned by value
   const Eigen::Isometry3d T_WC = T_CW.inverse();
   const Eigen::Vector3d eye = T_WC.translation();
   const Eigen::Vector2d to_eye = eye.head<2>() - c.center_W;
@@ -323,7 +323,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
   // bit 1 a side hit.
   std::vector<signed char> corner_probe(static_cast<std::size_t>((grid.cols() + 1) * (grid.rows() + 1)), -1);
   auto corner = [&](int col, int row) {
-    signed char& cached = corner_probe[static_cast<std::size_t>(row * (grid.cols() + 1) + col)];
+    signed char& cached = corner_probe[static_cast<std::size_t>(row) * (grid.cols() + 1) + col];
     if (cached < 0) {
       const ProbeResult p = probe(rt.K, R_WC, eye_rel, c, grid.edge_x(col) - 0.5, grid.edge_y(row) - 0.5);
       cached = static_cast<signed char>((vertically_inside(p, c) ? 1 : 0) | (p.kind == Probe::side ? 2 : 0));

@@ -286,7 +286,9 @@ struct Renderer::Impl {
     gl.BindVertexArray(vao);
     gl.BindBuffer(GL_ARRAY_BUFFER, surface_vbo);
     gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    // GL takes the attribute's byte offset into the bound buffer as a pointer.
+    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                           reinterpret_cast<void*>(3 * sizeof(float)));  // NOLINT(performance-no-int-to-ptr)
     gl.EnableVertexAttribArray(0);
     gl.EnableVertexAttribArray(1);
     GLint first = 0;

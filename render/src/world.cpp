@@ -16,6 +16,7 @@ Eigen::Vector2d sensor_point(const World& w, int robot) {
 
 std::vector<int> robot_tag_ids(const RobotAppearance& look, int robot) {
   std::vector<int> ids;
+  ids.reserve(static_cast<std::size_t>(std::max(0, look.tags_per_robot)));
   for (int k = 0; k < look.tags_per_robot; ++k) ids.push_back(look.first_tag_id + robot * look.tags_per_robot + k);
   return ids;
 }

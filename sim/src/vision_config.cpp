@@ -19,7 +19,7 @@ Eigen::Vector3d color(const Reader& r, const YAML::Node& map, const std::string&
                       const Eigen::Vector3d& fallback) {
   const YAML::Node n = map[key];
   if (!n.IsDefined()) return fallback;
-  const Eigen::Vector3d c = r.vector(n, Reader::join(path, key), 3);
+  Eigen::Vector3d c = r.vector(n, Reader::join(path, key), 3);
   for (int k = 0; k < 3; ++k)
     if (!(c[k] >= 0 && c[k] <= 1)) r.fail(Reader::join(path, key), show(n), "each channel must be in [0, 1]");
   return c;

@@ -20,7 +20,7 @@ using namespace enclose::perception;
 namespace {
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(::getpid()));
+  fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

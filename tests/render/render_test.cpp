@@ -69,6 +69,7 @@ std::vector<cv::Point2d> project_cv(const Scene& s, const std::vector<Eigen::Vec
   }
   cv::Rodrigues(R, rvec);
   std::vector<cv::Point3d> obj;
+  obj.reserve(pts.size());
   for (const auto& p : pts) obj.emplace_back(p.x(), p.y(), p.z());
   std::vector<cv::Point2d> out;
   cv::Mat D = with_distortion ? dist_coeffs(s.camera.model.distortion) : cv::Mat::zeros(1, 5, CV_64F);
@@ -151,6 +152,7 @@ TEST(Projection, GlTransformMatchesProjectPoints) {
     const RenderTarget rt = RenderTarget::for_camera(s.camera);
     const Eigen::Matrix4d M = rt.clip_from_camera() * s.camera.T_WC.inverse().matrix();
     std::vector<Eigen::Vector3d> pts;
+    pts.reserve(50);
     for (int i = 0; i < 50; ++i) pts.emplace_back(-0.5 + 0.07 * i, std::sin(i) * 1.5, 0.1 + 0.03 * i);
     const auto cv_px = project_cv(s, pts, false);
     for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -202,6 +204,7 @@ TEST(Distortion, WarpMapMatchesProjectPointsWithDistortion) {
   const RenderTarget rt = RenderTarget::for_camera(s.camera);
   const DistortionWarp w = make_distortion_warp(m, rt, {{0.0, 0.0}});
   std::vector<Eigen::Vector3d> pts;
+  pts.reserve(200);
   for (int i = 0; i < 200; ++i)
     pts.emplace_back(-0.9 + 0.9 * std::sin(0.37 * i), 2.2 * std::sin(1.3 * i), 0.75 + 0.7 * std::cos(0.71 * i));
   const auto distorted = project_cv(s, pts, true), ideal = project_cv(s, pts, false);
@@ -392,7 +395,7 @@ TEST(Ground, BoxesMustNotDipBelowIt) {
   int red = 0;
   for (int v = 0; v < img.rows; ++v)
     for (int u = 0; u < img.cols; ++u) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(v, u);
+      const cv::Vec3b& p = img.at<cv::Vec3b>(v, u);
       red += p[2] > 2 * p[1] + 20;
     }
   EXPECT_GT(red, 300);

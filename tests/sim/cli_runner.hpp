@@ -26,7 +26,7 @@ inline std::string read_text(const std::filesystem::path& p) {
 
 /// An empty folder of this test process under the temporary directory.
 inline std::filesystem::path fresh_temp_dir(const std::string& tag) {
-  const std::filesystem::path d =
+  std::filesystem::path d =
       std::filesystem::temp_directory_path() / ("enclose_" + tag + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);

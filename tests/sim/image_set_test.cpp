@@ -22,7 +22,7 @@ using enclose::testing::run_cli;
 Result run(const std::string& args) { return run_cli(args); }
 
 fs::path write_spec(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / name;
+  fs::path p = fs::temp_directory_path() / name;
   std::ofstream(p) << text;
   return p;
 }

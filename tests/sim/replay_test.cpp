@@ -37,7 +37,7 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(getpid()));
+  fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   return d;
 }

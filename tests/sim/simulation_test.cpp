@@ -279,7 +279,7 @@ TEST(Scenario, ResolvedConfigReadsBackToTheSameModelFieldByField) {
 // derived law gain) differs in exactly that row.
 TEST(Scenario, ModelFieldsNameTheFieldThatDiffers) {
   const Model a = load_scenario(scenario_path("paper_gazebo_vision"));
-  for (auto change : std::vector<std::pair<std::string, std::function<void(Model&)>>>{
+  for (const auto& change : std::vector<std::pair<std::string, std::function<void(Model&)>>>{
            {"measurement.link.timeout", [](Model& m) { m.vision.loop.link_timeout += 1e-12; }},
            {"robots.list[2].law.gains.k2", [](Model& m) { m.robots[2].law.gains.k2 *= 2; }},
            {"scene.degradations.gamma", [](Model& m) { m.vision.degradations.gamma = 2.2; }}}) {

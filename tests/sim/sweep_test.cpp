@@ -125,7 +125,7 @@ TEST(SweepStatistics, WilsonIntervalMatchesReferenceValues) {
 }
 
 fs::path write_sweep(const fs::path& dir, const std::string& body) {
-  const fs::path p = dir / "study.yaml";
+  fs::path p = dir / "study.yaml";
   std::ofstream(p) << "base: " << scenario_path("paper_matlab") << "\n" << body;
   return p;
 }

@@ -133,7 +133,7 @@ struct TrackState {
 /// Stateful: holds the track between frames (TrackState). One instance per camera.
 class TargetPerception {
  public:
-  TargetPerception(CameraModel camera, TargetSpec target, PerceptionOptions options = {});
+  TargetPerception(const CameraModel& camera, TargetSpec target, PerceptionOptions options = {});
 
   /// Measures one frame. Throws ImageError for an image that is not 8-bit grey
   /// or colour of the camera's size.
