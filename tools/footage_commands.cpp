@@ -239,6 +239,9 @@ Command add_replay_command(CLI::App& app) {
           std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
     // The controller, open loop: robot I's law on these measurements.
     if (!opt->controller.empty()) {
+      if (opt->robot == 0)
+        throw std::runtime_error("--controller " + opt->controller +
+                                 ": needs --robot I, the robot (1-based) whose law runs on the footage");
       sim::OpenLoopController c{sim::load_scenario(opt->controller), opt->robot, std::nullopt};
       if (opt->robot < 1 || opt->robot > c.scenario.n())
         throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +

@@ -61,7 +61,7 @@ Command add_render_command(CLI::App& app) {
     std::string scenario = data_path("datasets/scenarios/paper_gazebo.yaml");
     std::string out;
     double time = 0.0;
-    int robot = -1;
+    int robot = 0;  // 0: every robot
     std::string antialiasing, backend;
   };
   auto opt = std::make_shared<Options>();
@@ -72,7 +72,8 @@ Command add_render_command(CLI::App& app) {
       ->required();
   cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
       ->check(finite_in(0, 1e7, false, "seconds"));
-  cmd->add_option("--robot", opt->robot, "Only this robot's camera (0-based)")->check(CLI::Range(0, 1000));
+  cmd->add_option("--robot", opt->robot, "Only this robot's camera (1-based, as everywhere; default: every robot)")
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--antialiasing", opt->antialiasing, "none | analytic | msaa4 (default: the scenario's)");
   cmd->add_option("--backend", opt->backend, "osmesa | egl (default: the scenario's)");
   return [opt]() {
@@ -84,14 +85,14 @@ Command add_render_command(CLI::App& app) {
           parse_for("--antialiasing", [&] { return render::parse_antialiasing(opt->antialiasing); });
     if (!opt->backend.empty())
       model.vision.renderer.backend = parse_for("--backend", [&] { return render::parse_backend(opt->backend); });
-    if (opt->robot >= model.n())
-      throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 0.." +
-                               std::to_string(model.n() - 1));
+    if (opt->robot > model.n())
+      throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +
+                               std::to_string(model.n()));
     make_output_dir(opt->out, "--out");
     const fs::path out = fs::absolute(opt->out);
     const FolderLock lock(out, "enclose render");
     std::vector<std::string> stale{"config.yaml", "labels.jsonl"};
-    for (int i = 0; i < std::max(model.n(), 64); ++i) stale.push_back("camera_" + std::to_string(i) + ".png");
+    for (int i = 0; i <= std::max(model.n(), 64); ++i) stale.push_back("camera_" + std::to_string(i) + ".png");
     clear_outputs(out, stale);
     write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
     // The state at --time: the initial one, or where the ideal-measurement loop ends.
@@ -108,18 +109,18 @@ Command add_render_command(CLI::App& app) {
         sim::image_set_header(
             model.name, {{"scenario", model.source_file}, {"time", state.t}, {"renderer", renderer.description()}}));
     for (int i = 0; i < model.n(); ++i) {
-      if (opt->robot >= 0 && i != opt->robot) continue;
+      if (opt->robot > 0 && i + 1 != opt->robot) continue;
       const render::Scene scene =
           render::camera_view(world, i, model.vision.mount, render::pan_towards_target(world, i));
       const cv::Mat image = render::degrade(renderer.render(scene), model.vision.degradations, model.seed + i);
-      const std::string file = "camera_" + std::to_string(i) + ".png";
+      const std::string file = "camera_" + std::to_string(i + 1) + ".png";  // robot numbers are 1-based
       write_image(out / file, image, true);
       nlohmann::json rec = sim::image_record(scene, render::compute_ground_truth(scene));
       rec["file"] = file;
-      rec["params"] = {{"time", state.t}, {"robot", i}};
+      rec["params"] = {{"time", state.t}, {"robot", i + 1}};
       labels.line(rec);
     }
-    std::cout << "wrote " << (opt->robot >= 0 ? 1 : model.n()) << " camera images at t = " << state.t << " s to "
+    std::cout << "wrote " << (opt->robot > 0 ? 1 : model.n()) << " camera images at t = " << state.t << " s to "
               << out.string() << "\n";
     return 0;
   };

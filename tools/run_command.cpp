@@ -171,7 +171,8 @@ void print_run_report(const RunOptions& options, const sim::Model& model, const 
             << "tail |e|   "
             << figure(summary,
                       model.variant == control::Variant::bearing ? "max_abs_e_beta_tail" : "max_abs_e_rho_tail")
-            << " (radial), " << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
+            << (model.variant == control::Variant::bearing ? " rad (beta), " : " m (rho), ")
+            << figure(summary, "max_abs_e_alpha_tail") << " rad (alpha), last "
             << summary["tail_window_s"].get<double>() << " s" << (info.interrupted ? " (n/a: interrupted)" : "") << "\n"
             << (model.heading_loop
                     ? "heading    funnel " +

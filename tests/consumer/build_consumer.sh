@@ -16,4 +16,4 @@ case "$version" in
   *) echo "build_consumer: the installed CLI does not read $prefix/share/enclose" >&2; exit 1 ;;
 esac
 "$prefix/bin/enclose" render --out "$prefix/render" > /dev/null
-test -f "$prefix/render/camera_0.png"
+test -f "$prefix/render/camera_1.png"

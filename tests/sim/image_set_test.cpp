@@ -104,7 +104,7 @@ TEST(Render, ScenarioCameraImagesAtATime) {
   const Result r = run("render " + std::string(ENCLOSE_SOURCE_DIR) +
                        "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" + out.string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
-  for (int i = 0; i < 5; ++i) EXPECT_TRUE(fs::exists(out / ("camera_" + std::to_string(i) + ".png")));
+  for (int i = 1; i <= 5; ++i) EXPECT_TRUE(fs::exists(out / ("camera_" + std::to_string(i) + ".png")));
   std::ifstream f(out / "labels.jsonl");
   std::string header, first;
   std::getline(f, header);
@@ -113,6 +113,28 @@ TEST(Render, ScenarioCameraImagesAtATime) {
   // The pan tracks the target: its centre lies on the optical axis.
   EXPECT_LT(std::abs(rec["truth"]["phi_C"].get<double>()), 1e-9);
   EXPECT_GT(rec["truth"]["beta"].get<double>(), 0.1);
+  EXPECT_EQ(rec["params"]["robot"].get<int>(), 1);
+}
+
+// Robot numbers are 1-based on every subcommand: --robot 2 is camera_2.png, the second
+// robot's camera; the scenario's last robot is 5, and 6 is refused naming the range.
+TEST(Render, RobotNumbersAreOneBased) {
+  const fs::path out = fs::temp_directory_path() / "enclose_render_one_robot";
+  fs::remove_all(out);
+  const std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml";
+  const Result r = run("render " + scenario + " --robot 2 --out '" + out.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "camera_2.png"));
+  EXPECT_FALSE(fs::exists(out / "camera_1.png"));
+  EXPECT_FALSE(fs::exists(out / "camera_0.png"));
+  std::ifstream f(out / "labels.jsonl");
+  std::string header, first;
+  std::getline(f, header);
+  std::getline(f, first);
+  EXPECT_EQ(nlohmann::json::parse(first)["params"]["robot"].get<int>(), 2);
+  const Result bad = run("render " + scenario + " --robot 6 --out '" + out.string() + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--robot = 6: the scenario has robots 1..5"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -115,6 +115,12 @@ TEST(Replay, BadInputsGetOneLineErrors) {
   EXPECT_EQ(r.err, "enclose: error: " + (d / "small.yaml").string() +
                        ": image size 800x480 differs from the footage's 640x480 (" + (kSample / "clip.mp4").string() +
                        ")\n");
+  // A controller without the robot whose law it runs (robot numbers are 1-based).
+  r = cli("replay " + base_args() + " --no-video --out " + out.string() + " --controller " +
+          std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo_vision.yaml");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(": needs --robot I, the robot (1-based) whose law runs on the footage"), std::string::npos)
+      << r.err;
   // Telemetry without a heading column, and with time running backwards.
   std::ofstream(d / "tel1.csv") << "time,pan\n0,0\n";
   r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() +
