@@ -243,9 +243,7 @@ Command add_replay_command(CLI::App& app) {
         throw std::runtime_error("--controller " + opt->controller +
                                  ": needs --robot I, the robot (1-based) whose law runs on the footage");
       sim::OpenLoopController c{sim::load_scenario(opt->controller), opt->robot, std::nullopt};
-      if (opt->robot < 1 || opt->robot > c.scenario.n())
-        throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +
-                                 std::to_string(c.scenario.n()));
+      sim::check_controller(c);
       if (!opt->neighbour.empty()) c.neighbour = sim::read_bearing_track(opt->neighbour);
       options.controller = std::move(c);
     } else if (opt->robot != 0 || !opt->neighbour.empty()) {

@@ -8,7 +8,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <charconv>
 #include <cmath>
 #include <functional>
 #include <initializer_list>
@@ -20,16 +19,6 @@
 #include "yaml_reader.hpp"
 
 namespace enclose::sim::detail {
-
-/// The shortest decimal text that reads back to the same double (0.2, not
-/// 0.20000000000000001); YAML's spellings for the non-finite.
-inline std::string shortest_str(double v) {
-  if (std::isnan(v)) return ".nan";
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  char buf[32];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 /// What a number must satisfy, in the words its one-line message uses.
 struct Rule {

@@ -72,6 +72,12 @@ BearingTrack read_bearing_track(const std::string& path) {
   return track;
 }
 
+void check_controller(const OpenLoopController& c) {
+  if (c.robot < 1 || c.robot > c.scenario.n())
+    throw std::runtime_error("--robot = " + std::to_string(c.robot) + ": the scenario has robots 1.." +
+                             std::to_string(c.scenario.n()));
+}
+
 namespace {
 
 /// The true bearings of every robot over a scenario run with ideal measurements.
@@ -96,9 +102,7 @@ struct ScenarioBearings : Observer {
 class OpenLoopLaw {
  public:
   explicit OpenLoopLaw(const OpenLoopController& c) : c_(c) {
-    if (c.robot < 1 || c.robot > c.scenario.n())
-      throw std::runtime_error("--robot = " + std::to_string(c.robot) + ": the scenario has robots 1.." +
-                               std::to_string(c.scenario.n()));
+    check_controller(c);
     vhat_ = c.scenario.robots[c.robot - 1].vhat0;
     if (!c.neighbour) {
       Model ideal = c.scenario;

@@ -6,7 +6,6 @@
 
 #include <cerrno>
 #include <filesystem>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -468,15 +467,12 @@ void read_simulation(const Reader& r, const YAML::Node& root, Model& m, const Sc
     r.fail("simulation.heading_substeps", num_str(it.heading_substeps),
            "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
   if (!ov.mode.empty()) {
-    if (ov.mode == "continuous")
-      it.mode = TimeMode::continuous;
-    else if (ov.mode == "sampled")
-      it.mode = TimeMode::sampled;
-    else
-      r.fail("simulation.mode", "'" + ov.mode + "'", "must be continuous or sampled");
+    // --mode goes through the same field list (names and message) as the file's key.
+    YAML::Node mode_override;
+    mode_override["mode"] = ov.mode;
+    detail::read_fields(r, mode_override, "simulation", it);
   }
   if (ov.rtol > 0) it.rtol = ov.rtol;
-  const std::string mode = it.mode == TimeMode::continuous ? "continuous" : "sampled";
   if (it.heading_substeps > 1 && it.mode != TimeMode::sampled)
     r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
            "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
@@ -724,7 +720,7 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
       YAML::Node entry(YAML::NodeType::Map);
       YAML::Node pose(YAML::NodeType::Sequence);
       pose.SetStyle(YAML::EmitterStyle::Flow);
-      for (double v : {p.x(), p.y(), control::wrap_angle(th)}) pose.push_back(detail::exact_str(v));
+      for (double v : {p.x(), p.y(), control::wrap_angle(th)}) pose.push_back(detail::shortest_str(v));
       entry["pose"] = pose;
       list.push_back(entry);
     }
@@ -842,9 +838,7 @@ class ShortestEmitter {
       e_ << x;  // yaml-cpp's .nan / .inf spellings
       return *this;
     }
-    char buf[32];
-    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, x);
-    e_.Write(std::string(buf, r.ptr));
+    e_.Write(detail::shortest_str(x));
     return *this;
   }
   const char* c_str() const { return e_.c_str(); }

@@ -154,9 +154,9 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
       for (const RandomAxis& a : spec.random) {
         std::string v;
         if (a.kind == RandomAxis::Kind::uniform)
-          v = detail::exact_str(std::uniform_real_distribution<double>(a.a, a.b)(rng));
+          v = detail::shortest_str(std::uniform_real_distribution<double>(a.a, a.b)(rng));
         else if (a.kind == RandomAxis::Kind::normal)
-          v = detail::exact_str(std::normal_distribution<double>(a.a, a.b)(rng));
+          v = detail::shortest_str(std::normal_distribution<double>(a.a, a.b)(rng));
         else
           v = a.choices[std::uniform_int_distribution<std::size_t>(0, a.choices.size() - 1)(rng)];
         run.params.emplace_back(a.key, v);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -30,15 +31,15 @@ inline std::string num_str(double v) {
   return o.str();
 }
 
-/// The shortest text that reads back to the same double (a generated pose or a drawn
-/// value must load back exactly).
-inline std::string exact_str(double v) {
-  for (int prec = 15; prec <= 17; ++prec) {
-    std::ostringstream o;
-    o << std::setprecision(prec) << v;
-    if (std::stod(o.str()) == v) return o.str();
-  }
-  return std::to_string(v);
+/// The shortest decimal text that reads back to the same double (0.2, not
+/// 0.20000000000000001; a generated pose or a drawn value loads back exactly); YAML's
+/// spellings for the non-finite.
+inline std::string shortest_str(double v) {
+  if (std::isnan(v)) return ".nan";
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 /// Reads one YAML document with paths for every message, and rejects unknown keys.

@@ -37,6 +37,10 @@ struct OpenLoopController {
   std::optional<BearingTrack> neighbour;
 };
 
+/// Throws std::runtime_error naming --robot when the robot is not one of the scenario's
+/// (replay_footage checks it too; the CLI checks before it touches its output folder).
+void check_controller(const OpenLoopController& controller);
+
 /// What the law issued at one frame.
 struct OpenLoopCommand {
   bool valid = false;  ///< a valid measurement and a neighbour bearing: the law ran
