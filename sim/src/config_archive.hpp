@@ -9,12 +9,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <initializer_list>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "enclose/perception/calibration.hpp"
+#include "enclose/render/renderer.hpp"
 #include "enclose/sim/model.hpp"
 #include "yaml_reader.hpp"
 
@@ -22,9 +25,11 @@ namespace enclose::sim::detail {
 
 /// What a number must satisfy, in the words its one-line message uses.
 struct Rule {
-  enum class Kind { any, greater, at_least, open_interval, closed_open, whole } kind = Kind::any;
+  enum class Kind { any, greater, at_least, open_interval, closed_open, closed, whole, nonzero } kind = Kind::any;
   double lo = 0, hi = 0;
-  const char* unit = "";  ///< appended to the message: "must be > 0 Hz"
+  const char* unit = "";     ///< appended to the message: "must be > 0 Hz"
+  const char* note = "";     ///< appended after the unit: ", a fraction of a funnel side"
+  const char* wording = "";  ///< replaces the whole message where the rule has its own words
 
   bool holds(double x) const {
     switch (kind) {
@@ -38,36 +43,61 @@ struct Rule {
         return x > lo && x < hi;
       case Kind::closed_open:
         return x >= lo && x < hi;
+      case Kind::closed:
+        return x >= lo && x <= hi;
       case Kind::whole:
         return x == std::floor(x) && x >= lo && x <= hi;
+      case Kind::nonzero:
+        return x != 0;
     }
     return false;
   }
   std::string text() const {
+    if (*wording) return wording;
     const std::string u = *unit ? std::string(" ") + unit : "";
     switch (kind) {
       case Kind::any:
         return "";
       case Kind::greater:
-        return "must be > " + num_str(lo) + u;
+        return "must be > " + num_str(lo) + u + note;
       case Kind::at_least:
-        return "must be >= " + num_str(lo) + u;
+        return "must be >= " + num_str(lo) + u + note;
       case Kind::open_interval:
-        return "must be in (" + num_str(lo) + ", " + num_str(hi) + ")" + u;
+        return "must be in (" + num_str(lo) + ", " + num_str(hi) + ")" + u + note;
       case Kind::closed_open:
-        return "must be in [" + num_str(lo) + ", " + num_str(hi) + ")" + u;
+        return "must be in [" + num_str(lo) + ", " + num_str(hi) + ")" + u + note;
+      case Kind::closed:
+        return "must be in [" + num_str(lo) + ", " + num_str(hi) + "]" + u + note;
       case Kind::whole:
-        return "must be a whole number from " + num_str(lo) + " to " + num_str(hi);
+        return "must be a whole number from " + num_str(lo) + " to " + num_str(hi) + note;
+      case Kind::nonzero:
+        return "must be nonzero" + std::string(note);
     }
     return "";
+  }
+  /// The same rule, its message followed by `why`.
+  Rule because(const char* why) const {
+    Rule r = *this;
+    r.note = why;
+    return r;
+  }
+  /// The same rule, said in the given words.
+  Rule worded(const char* words) const {
+    Rule r = *this;
+    r.wording = words;
+    return r;
   }
 };
 inline Rule any_number() { return {}; }
 inline Rule greater_than(double lo, const char* unit = "") { return {Rule::Kind::greater, lo, 0, unit}; }
 inline Rule at_least(double lo, const char* unit = "") { return {Rule::Kind::at_least, lo, 0, unit}; }
-inline Rule in_open(double lo, double hi) { return {Rule::Kind::open_interval, lo, hi, ""}; }
-inline Rule in_closed_open(double lo, double hi) { return {Rule::Kind::closed_open, lo, hi, ""}; }
-inline Rule whole_from(int lo, int hi) { return {Rule::Kind::whole, double(lo), double(hi), ""}; }
+inline Rule in_open(double lo, double hi) { return {Rule::Kind::open_interval, lo, hi}; }
+inline Rule in_closed_open(double lo, double hi) { return {Rule::Kind::closed_open, lo, hi}; }
+inline Rule in_closed(double lo, double hi) { return {Rule::Kind::closed, lo, hi}; }
+inline Rule whole_from(int lo, int hi) { return {Rule::Kind::whole, double(lo), double(hi)}; }
+inline Rule nonzero() { return {Rule::Kind::nonzero}; }
+/// A colour channel: each of r, g, b.
+inline Rule channel() { return in_closed(0, 1).worded("each channel must be in [0, 1]"); }
 
 template <class E>
 using Names = std::initializer_list<std::pair<const char*, E>>;
@@ -84,6 +114,29 @@ std::string choice_rule(Names<E> names) {
   return "must be " + list;
 }
 
+/// How WriteArchive lays a group out: one `key: {a: 1, b: 2}` line, or a block.
+enum class Style { flow, block };
+
+/// A step of validation that needs more than one field (a cross-field rule, a default
+/// derived from another section); ReadArchive runs it where describe() lists it, with the
+/// group's map and path; the other archives skip it.
+using Check = std::function<void(const Reader&, const YAML::Node& map, const std::string& path)>;
+
+// Every archive answers the same calls, so one describe() serves them all:
+//   number(key, double&, Rule)        optional_number(key, double&, Rule)  (NaN/inf: unset)
+//   whole(key, int&, lo, hi, words)   count(key, uint64&)   flag(key, bool&)
+//   text(key, string&)                optional_text(key, string&)  (empty: unset)
+//   choice(key, E&, names, words)     vec(key, Eigen vector&, Rule for each element)
+//   group(key, fields, Style)         variant(key, E&, names, fields(archive, E), words)
+//   list(key, vector<T>&, what, element(archive, T&, i, n), first(i, n) -> T, Style)
+//   points(key, vector<Vector2d>&, min, words)    ids(key, vector<int>&, lo, hi, words, what)
+//   refuse(key, why)     a key that does not apply here (read: an error naming why)
+//   input_only(key)      a key read by the loader's own code and never written back
+//   required(key, words) read: an error when the key is missing
+//   input_group(key, fields)  read like group, never written (robots.defaults)
+//   check(Check)         read: a validation step in the order listed
+//   note(text)           write: a comment
+
 /// Parses a YAML mapping into a struct, validating each field against its rule; only the
 /// keys describe() lists are allowed. A key left out keeps the struct's value (a default).
 class ReadArchive {
@@ -94,8 +147,7 @@ class ReadArchive {
   template <class Describe>
   static void read(const Reader& r, const YAML::Node& map, const std::string& path, Describe&& describe) {
     if (!map.IsDefined()) return;
-    std::vector<const char*> keys = keys_of(describe);
-    r.allow_only(map, path, keys);
+    r.allow_only(map, path, keys_of(map, describe));
     ReadArchive a(r, map, path);
     describe(a);
   }
@@ -103,19 +155,31 @@ class ReadArchive {
   void number(const char* key, double& v, Rule rule = {}) {
     const YAML::Node n = map_[key];
     if (!n.IsDefined()) return;
-    v = r_.number(n, Reader::join(path_, key));
-    if (!rule.holds(v)) r_.fail(Reader::join(path_, key), num_str(v), rule.text());
+    v = r_.number(n, at(key));
+    if (!rule.holds(v)) r_.fail(at(key), num_str(v), rule.text());
   }
-  /// A number that may be unset (NaN: "use the default the model derives").
-  void optional_number(const char* key, double& v) { number(key, v); }
-  void whole(const char* key, int& v, int lo, int hi) {
-    double x = v;
-    number(key, x, whole_from(lo, hi));
+  void optional_number(const char* key, double& v, Rule rule = {}) { number(key, v, rule); }
+  void whole(const char* key, int& v, int lo, int hi, const char* words = "") {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    const double x = r_.number(n, at(key));
+    const Rule rule = whole_from(lo, hi).worded(words);
+    if (!rule.holds(x)) r_.fail(at(key), show(n), rule.text());
     v = static_cast<int>(x);
   }
+  void count(const char* key, std::uint64_t& v) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    long long x;
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, x) || x < 0)
+      r_.fail(at(key), show(n), "must be a non-negative integer");
+    v = static_cast<std::uint64_t>(x);
+  }
   void flag(const char* key, bool& v) { v = r_.boolean(map_, path_, key, v); }
+  void text(const char* key, std::string& v) { v = r_.text(map_, path_, key, v); }
+  void optional_text(const char* key, std::string& v) { text(key, v); }
   template <class E>
-  void choice(const char* key, E& v, Names<E> names) {
+  void choice(const char* key, E& v, Names<E> names, const char* words = "") {
     const YAML::Node n = map_[key];
     if (!n.IsDefined()) return;
     const std::string text = r_.text(map_, path_, key, "");
@@ -124,76 +188,247 @@ class ReadArchive {
         v = value;
         return;
       }
-    r_.fail(Reader::join(path_, key), "'" + text + "'", choice_rule(names));
+    r_.fail(at(key), "'" + text + "'", *words ? std::string(words) : choice_rule(names));
   }
-  template <class Describe>
-  void group(const char* key, Describe&& describe) {
-    read(r_, map_[key], Reader::join(path_, key), describe);
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>& v, Rule each = {}) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    const Eigen::VectorXd x = r_.vector(n, at(key), N);
+    for (int k = 0; k < N; ++k)
+      if (!each.holds(x[k])) r_.fail(at(key), show(n), each.text());
+    v = x;
   }
+  template <class Fields>
+  void group(const char* key, Fields&& fields, Style = Style::flow) {
+    read(r_, map_[key], at(key), fields);
+  }
+  template <class Fields>
+  void input_group(const char* key, Fields&& fields) {
+    group(key, fields);
+  }
+  template <class E, class Fields>
+  void variant(const char* key, E& v, Names<E> names, Fields&& fields, const char* words = "") {
+    choice(key, v, names, words);
+    fields(*this, v);
+  }
+  template <class T, class Element, class First>
+  void list(const char* key, std::vector<T>& v, const char* what, Element&& element, First&& first,
+            Style = Style::block) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsSequence()) r_.fail(at(key), show(n), what);
+    const int count = static_cast<int>(n.size());
+    v.clear();
+    for (int i = 0; i < count; ++i) {
+      T item = first(i, count);
+      read(r_, n[i], at(key) + "[" + std::to_string(i) + "]", [&](auto& a) { element(a, item, i, count); });
+      v.push_back(std::move(item));
+    }
+  }
+  void points(const char* key, std::vector<Eigen::Vector2d>& v, std::size_t min, const char* words) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsSequence() || n.size() < min) r_.fail(at(key), show(n), words);
+    v.clear();
+    for (std::size_t i = 0; i < n.size(); ++i)
+      v.emplace_back(r_.vector(n[i], at(key) + "[" + std::to_string(i) + "]", 2));
+  }
+  void ids(const char* key, std::vector<int>& v, int lo, int hi, const char* words, const char* what) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsSequence()) r_.fail(at(key), show(n), what);
+    v.clear();
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string p = at(key) + "[" + std::to_string(i) + "]";
+      const double id = r_.number(n[i], p);
+      if (!whole_from(lo, hi).holds(id)) r_.fail(p, show(n[i]), words);
+      v.push_back(static_cast<int>(id));
+    }
+  }
+  void refuse(const char* key, const std::string& why) {
+    if (map_[key].IsDefined()) r_.fail(at(key), "", why);
+  }
+  void input_only(const char*) {}
+  void required(const char* key, const std::string& words) {
+    if (!map_[key].IsDefined()) r_.fail(at(key), "", words);
+  }
+  void check(const Check& c) { c(r_, map_, path_); }
+  void note(const std::string&) {}
 
  private:
   template <class Describe>
-  static std::vector<const char*> keys_of(Describe& describe);
+  static std::vector<const char*> keys_of(const YAML::Node& map, Describe& describe);
+  std::string at(const char* key) const { return Reader::join(path_, key); }
   const Reader& r_;
   YAML::Node map_;
   std::string path_;
 };
 
 /// Collects the keys a describe() lists (ReadArchive's allowed keys), touching no value.
+/// A variant's keys are those of the alternative the map names (all of them when it names
+/// none, so that the bad name is the error reported).
 class KeyArchive {
  public:
+  explicit KeyArchive(const YAML::Node* map = nullptr) : map_(map) {}
   std::vector<const char*> keys;
-  template <class T, class... Rest>
-  void number(const char* key, T&, Rest&&...) {
+  template <class... Rest>
+  void number(const char* key, Rest&&...) {
+    add(key);
+  }
+  template <class... Rest>
+  void optional_number(const char* key, Rest&&...) {
+    add(key);
+  }
+  template <class... Rest>
+  void whole(const char* key, Rest&&...) {
+    add(key);
+  }
+  void count(const char* key, std::uint64_t&) { add(key); }
+  void flag(const char* key, bool&) { add(key); }
+  void text(const char* key, std::string&) { add(key); }
+  void optional_text(const char* key, std::string&) { add(key); }
+  template <class E, class... Rest>
+  void choice(const char* key, E&, Names<E>, Rest&&...) {
+    add(key);
+  }
+  template <class V, class... Rest>
+  void vec(const char* key, V&, Rest&&...) {
+    add(key);
+  }
+  template <class Fields>
+  void group(const char* key, Fields&&, Style = Style::flow) {
+    add(key);
+  }
+  template <class Fields>
+  void input_group(const char* key, Fields&&) {
+    add(key);
+  }
+  template <class E, class Fields>
+  void variant(const char* key, E&, Names<E> names, Fields&& fields, const char* = "") {
+    add(key);
+    const YAML::Node n = map_ ? (*map_)[key] : YAML::Node();
+    for (const auto& [name, value] : names)
+      if (n.IsDefined() && n.IsScalar() && n.Scalar() == name) {
+        fields(*this, value);
+        return;
+      }
+    for (const auto& [name, value] : names) fields(*this, value);
+  }
+  template <class... Rest>
+  void list(const char* key, Rest&&...) {
+    add(key);
+  }
+  template <class... Rest>
+  void points(const char* key, Rest&&...) {
+    add(key);
+  }
+  template <class... Rest>
+  void ids(const char* key, Rest&&...) {
+    add(key);
+  }
+  void refuse(const char* key, const std::string&) { add(key); }
+  void input_only(const char* key) { add(key); }
+  void required(const char*, const std::string&) {}
+  void check(const Check&) {}
+  void note(const std::string&) {}
+
+ private:
+  void add(const char* key) {
+    for (const char* k : keys)
+      if (std::string(k) == key) return;
     keys.push_back(key);
   }
-  void optional_number(const char* key, double&) { keys.push_back(key); }
-  template <class T>
-  void whole(const char* key, T&, int, int) {
-    keys.push_back(key);
-  }
-  void flag(const char* key, bool&) { keys.push_back(key); }
-  template <class E>
-  void choice(const char* key, E&, Names<E>) {
-    keys.push_back(key);
-  }
-  template <class Describe>
-  void group(const char* key, Describe&&) {
-    keys.push_back(key);
-  }
+  const YAML::Node* map_;
 };
 
 template <class Describe>
-std::vector<const char*> ReadArchive::keys_of(Describe& describe) {
-  KeyArchive k;
+std::vector<const char*> ReadArchive::keys_of(const YAML::Node& map, Describe& describe) {
+  KeyArchive k(&map);
   describe(k);
   return k.keys;
 }
 
-/// Emits a struct's fields as a YAML mapping (numbers shortest round-trip).
+/// Emits a struct's fields as YAML (numbers shortest round-trip).
 template <class Emitter>
 class WriteArchive {
  public:
   explicit WriteArchive(Emitter& e) : e_(e) {}
   void number(const char* key, double& v, Rule = {}) { e_ << YAML::Key << key << YAML::Value << v; }
-  void optional_number(const char* key, double& v) {
-    if (!std::isnan(v)) number(key, v);
+  void optional_number(const char* key, double& v, Rule = {}) {
+    if (std::isfinite(v)) number(key, v);
   }
-  void whole(const char* key, int& v, int, int) { e_ << YAML::Key << key << YAML::Value << v; }
+  void whole(const char* key, int& v, int, int, const char* = "") { e_ << YAML::Key << key << YAML::Value << v; }
+  void count(const char* key, std::uint64_t& v) { e_ << YAML::Key << key << YAML::Value << v; }
   void flag(const char* key, bool& v) { e_ << YAML::Key << key << YAML::Value << (v ? "true" : "false"); }
+  void text(const char* key, std::string& v) { e_ << YAML::Key << key << YAML::Value << v; }
+  void optional_text(const char* key, std::string& v) {
+    if (!v.empty()) text(key, v);
+  }
   template <class E>
-  void choice(const char* key, E& v, Names<E> names) {
+  void choice(const char* key, E& v, Names<E> names, const char* = "") {
     for (const auto& [name, value] : names)
-      if (v == value) e_ << YAML::Key << key << YAML::Value << name;
+      if (v == value) {
+        e_ << YAML::Key << key << YAML::Value << name;
+        return;
+      }
   }
-  template <class Describe>
-  void group(const char* key, Describe&& describe) {
-    e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
-    describe(*this);
-    e_ << YAML::EndMap;
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>& v, Rule = {}) {
+    e_ << YAML::Key << key << YAML::Value;
+    seq(v);
   }
+  template <class Fields>
+  void group(const char* key, Fields&& fields, Style style = Style::flow) {
+    e_ << YAML::Key << key << YAML::Value;
+    map(style, [&] { fields(*this); });
+  }
+  template <class Fields>
+  void input_group(const char*, Fields&&) {}
+  template <class E, class Fields>
+  void variant(const char* key, E& v, Names<E> names, Fields&& fields, const char* = "") {
+    choice(key, v, names);
+    fields(*this, v);
+  }
+  template <class T, class Element, class First>
+  void list(const char* key, std::vector<T>& v, const char*, Element&& element, First&&, Style style = Style::block) {
+    e_ << YAML::Key << key << YAML::Value;
+    if (v.empty()) e_ << YAML::Flow;  // `key: []`
+    e_ << YAML::BeginSeq;
+    const int count = static_cast<int>(v.size());
+    for (int i = 0; i < count; ++i) map(style, [&] { element(*this, v[i], i, count); });
+    e_ << YAML::EndSeq;
+  }
+  void points(const char* key, std::vector<Eigen::Vector2d>& v, std::size_t, const char*) {
+    e_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+    for (const Eigen::Vector2d& p : v) seq(p);
+    e_ << YAML::EndSeq;
+  }
+  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) {
+    e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (int id : v) e_ << id;
+    e_ << YAML::EndSeq;
+  }
+  void refuse(const char*, const std::string&) {}
+  void input_only(const char*) {}
+  void required(const char*, const std::string&) {}
+  void check(const Check&) {}
+  void note(const std::string& text) { e_ << YAML::Comment(text); }
 
  private:
+  template <class V>
+  void seq(const V& v) {
+    e_ << YAML::Flow << YAML::BeginSeq;
+    for (Eigen::Index k = 0; k < v.size(); ++k) e_ << double(v[k]);
+    e_ << YAML::EndSeq;
+  }
+  template <class Body>
+  void map(Style style, Body&& body) {
+    if (style == Style::flow) e_ << YAML::Flow;
+    e_ << YAML::BeginMap;
+    body();
+    e_ << YAML::EndMap;
+  }
   Emitter& e_;
 };
 
@@ -203,24 +438,65 @@ class FlattenArchive {
   explicit FlattenArchive(std::vector<std::pair<std::string, std::string>>& out, std::string path)
       : out_(out), path_(std::move(path)) {}
   void number(const char* key, double& v, Rule = {}) { add(key, shortest_str(v)); }
-  void optional_number(const char* key, double& v) { add(key, std::isnan(v) ? "(unset)" : shortest_str(v)); }
-  void whole(const char* key, int& v, int, int) { add(key, std::to_string(v)); }
+  void optional_number(const char* key, double& v, Rule = {}) {
+    add(key, std::isfinite(v) ? shortest_str(v) : "(unset)");
+  }
+  void whole(const char* key, int& v, int, int, const char* = "") { add(key, std::to_string(v)); }
+  void count(const char* key, std::uint64_t& v) { add(key, std::to_string(v)); }
   void flag(const char* key, bool& v) { add(key, v ? "true" : "false"); }
+  void text(const char* key, std::string& v) { add(key, v); }
+  void optional_text(const char* key, std::string& v) { add(key, v); }
   template <class E>
-  void choice(const char* key, E& v, Names<E> names) {
+  void choice(const char* key, E& v, Names<E> names, const char* = "") {
     std::string text = "(unnamed value " + std::to_string(static_cast<int>(v)) + ")";
     for (const auto& [name, value] : names)
-      if (v == value) text = name;
+      if (v == value) {
+        text = name;
+        break;
+      }
     add(key, text);
   }
-  template <class Describe>
-  void group(const char* key, Describe&& describe) {
-    FlattenArchive inner(out_, Reader::join(path_, key));
-    describe(inner);
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>& v, Rule = {}) {
+    for (int k = 0; k < N; ++k) add(std::string(key) + "[" + std::to_string(k) + "]", shortest_str(v[k]));
   }
+  template <class Fields>
+  void group(const char* key, Fields&& fields, Style = Style::flow) {
+    FlattenArchive inner(out_, Reader::join(path_, key));
+    fields(inner);
+  }
+  template <class Fields>
+  void input_group(const char*, Fields&&) {}
+  template <class E, class Fields>
+  void variant(const char* key, E& v, Names<E> names, Fields&& fields, const char* = "") {
+    choice(key, v, names);
+    fields(*this, v);
+  }
+  template <class T, class Element, class First>
+  void list(const char* key, std::vector<T>& v, const char*, Element&& element, First&&, Style = Style::block) {
+    const int count = static_cast<int>(v.size());
+    for (int i = 0; i < count; ++i) {
+      FlattenArchive inner(out_, Reader::join(path_, key) + "[" + std::to_string(i) + "]");
+      element(inner, v[i], i, count);
+    }
+  }
+  void points(const char* key, std::vector<Eigen::Vector2d>& v, std::size_t, const char*) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      for (int k = 0; k < 2; ++k)
+        add(std::string(key) + "[" + std::to_string(i) + "][" + std::to_string(k) + "]", shortest_str(v[i][k]));
+  }
+  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      add(std::string(key) + "[" + std::to_string(i) + "]", std::to_string(v[i]));
+  }
+  void refuse(const char*, const std::string&) {}
+  void input_only(const char*) {}
+  void required(const char*, const std::string&) {}
+  void check(const Check&) {}
+  void note(const std::string&) {}
 
  private:
-  void add(const char* key, std::string value) { out_.emplace_back(Reader::join(path_, key), std::move(value)); }
+  void add(const std::string& key, std::string value) { out_.emplace_back(Reader::join(path_, key), std::move(value)); }
   std::vector<std::pair<std::string, std::string>>& out_;
   std::string path_;
 };
@@ -322,6 +598,143 @@ void describe(A& a, render::Degradations& g) {
   a.number("gamma", g.gamma);
   a.number("vignetting", g.vignetting);
   a.whole("jpeg_quality", g.jpeg_quality, 0, 100);
+}
+
+// ---- camera: and scene: (scenario files and image-set specs) ----
+
+template <class A>
+void describe(A& a, render::TagRing& t) {
+  a.ids("ids", t.ids, 0, 586, "tag36h11 ids are integers 0..586", "must be a list of tag36h11 ids");
+  a.number("size", t.size, greater_than(0));
+  a.number("center_height", t.center_height, greater_than(0));
+  a.number("phase", t.phase);
+}
+
+template <class A>
+void describe(A& a, render::TargetAppearance& t) {
+  a.number("height", t.height, greater_than(0));
+  a.vec("color", t.color, channel());
+  a.vec("top_color", t.top_color, channel());
+  a.group("tags", [&](auto& g) { describe(g, t.tags); });
+}
+
+template <class A>
+void describe(A& a, render::RobotAppearance& r) {
+  a.number("radius", r.radius, greater_than(0));
+  a.number("height", r.height, greater_than(0));
+  a.vec("color", r.color, channel());
+  a.vec("top_color", r.top_color, channel());
+  a.whole("first_tag_id", r.first_tag_id, 0, 586);
+  a.whole("tags_per_robot", r.tags_per_robot, 0, 32);
+  a.number("tag_size", r.tag_size, greater_than(0));
+  a.number("tag_center_height", r.tag_center_height, greater_than(0));
+}
+
+template <class A>
+void describe(A& a, render::Lighting& l) {
+  a.vec("sun_direction", l.sun_direction_W);
+  a.check([&](const Reader& r, const YAML::Node& map, const std::string& path) {
+    if (!(l.sun_direction_W.norm() > 0))
+      r.fail(Reader::join(path, "sun_direction"), show(map["sun_direction"]), "must be a non-zero direction");
+  });
+  a.number("sun", l.sun, at_least(0));
+  a.number("ambient", l.ambient, at_least(0));
+  a.vec("background", l.background, channel());
+}
+
+template <class A>
+void describe(A& a, render::Ground& g) {
+  a.flag("visible", g.visible);
+  a.number("tile_size", g.tile_size, greater_than(0));
+  a.vec("color_a", g.color_a, channel());
+  a.vec("color_b", g.color_b, channel());
+}
+
+template <class A>
+void describe(A& a, render::Box& b) {
+  a.required("center", "missing (required)");
+  a.vec("center", b.center_W);
+  a.vec("size", b.size, greater_than(0).worded("every extent must be > 0 m"));
+  a.check([&](const Reader& r, const YAML::Node& map, const std::string& path) {
+    if (b.center_W.z() - 0.5 * b.size.z() < -1e-9)
+      r.fail(Reader::join(path, "center"), show(map["center"]),
+             "the box's bottom (z - size.z / 2) must be >= 0: boxes stand on or above the ground");
+  });
+  a.number("yaw", b.yaw);
+  a.vec("color", b.color, channel());
+}
+
+/// `scene:`: what the cameras see besides the geometry the model fixes.
+template <class A>
+void describe_scene(A& a, VisionSpec& v) {
+  a.group(
+      "target", [&](auto& t) { describe(t, v.target); }, Style::block);
+  a.group(
+      "robots", [&](auto& r) { describe(r, v.robot); }, Style::block);
+  a.group(
+      "lighting", [&](auto& l) { describe(l, v.lighting); }, Style::block);
+  a.group(
+      "ground", [&](auto& g) { describe(g, v.ground); }, Style::block);
+  a.list(
+      "clutter", v.clutter, "must be a list of boxes", [](auto& b, render::Box& box, int, int) { describe(b, box); },
+      [](int, int) { return render::Box{}; }, Style::flow);
+  a.group(
+      "degradations",
+      [&](auto& d) {
+        describe(d, v.degradations);
+        d.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+          try {
+            render::validate(v.degradations);
+          } catch (const std::invalid_argument& e) {
+            throw ConfigError(r.file() + ": scene." + e.what());  // e.what() names the field, value and rule
+          }
+        });
+      },
+      Style::block);
+}
+
+/// Fills the camera's intrinsics from whichever spelling `cam` uses: a calibration file
+/// (a relative path is resolved against the config file's folder), hfov, or fx/fy/cx/cy
+/// with their defaults (vision_config.cpp).
+void read_intrinsics(const Reader& r, const YAML::Node& cam, VisionSpec& v);
+/// The camera model's own rules and the renderer's (a distortion that folds the image),
+/// at load rather than at the first frame of a run.
+void check_camera_model(const Reader& r, const VisionSpec& v);
+
+/// `camera:` as the resolved config writes it: explicit intrinsics, whatever the file
+/// said (hfov, a calibration file: read by read_camera, which fills the intrinsics first,
+/// and never written back, since a calibration path would not travel with the config).
+template <class A>
+void describe_camera(A& a, VisionSpec& v) {
+  perception::Intrinsics& k = v.mount.model.intrinsics;
+  perception::Distortion& d = v.mount.model.distortion;
+  a.input_only("calibration");
+  a.input_only("hfov");
+  a.check([&](const Reader& r, const YAML::Node& cam, const std::string&) { read_intrinsics(r, cam, v); });
+  a.whole("width", k.width, 1, 8192);
+  a.whole("height", k.height, 1, 8192);
+  a.number("fx", k.fx, greater_than(0));
+  a.number("fy", k.fy, greater_than(0));
+  a.number("cx", k.cx);
+  a.number("cy", k.cy);
+  Eigen::Matrix<double, 5, 1> coefficients(d.k1, d.k2, d.p1, d.p2, d.k3);
+  a.vec("distortion", coefficients);
+  d = {coefficients[0], coefficients[1], coefficients[2], coefficients[3], coefficients[4]};
+  a.number("mount_height", v.mount.height, greater_than(0));
+  a.number("tilt", v.mount.tilt, in_open(-M_PI / 2, M_PI / 2).worded("must be within (-90, 90) deg"));
+  a.number("near", v.mount.near_m, greater_than(0));
+  a.number("far", v.mount.far_m);
+  a.check([&](const Reader& r, const YAML::Node&, const std::string& path) {
+    if (!(v.mount.far_m > v.mount.near_m))
+      r.fail(Reader::join(path, "far"), num_str(v.mount.far_m), "must be greater than camera.near");
+  });
+  a.choice("antialiasing", v.renderer.antialiasing,
+           Names<render::Antialiasing>{{"none", render::Antialiasing::none},
+                                       {"analytic", render::Antialiasing::analytic},
+                                       {"msaa4", render::Antialiasing::msaa4}});
+  a.choice("backend", v.renderer.backend,
+           Names<render::Backend>{{"osmesa", render::Backend::osmesa}, {"egl", render::Backend::egl}});
+  a.check([&](const Reader& r, const YAML::Node&, const std::string&) { check_camera_model(r, v); });
 }
 
 /// Reads `describe(archive, s)`'s fields of `map` into s.

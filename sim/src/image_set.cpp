@@ -106,7 +106,7 @@ ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
   if (!(s.target_radius > 0)) r.fail("target_radius", num_str(s.target_radius), "must be > 0 m");
   s.sensor_offset = r.number(root, "", "sensor_offset", s.sensor_offset);
   s.color = r.boolean(root, "", "color", true);
-  s.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
+  s.vision = detail::read_vision(r, root);
   const YAML::Node groups = root["groups"];
   if (!groups.IsDefined() || !groups.IsSequence() || groups.size() == 0)
     r.fail("groups", show(groups), "must be a non-empty list of image groups");

@@ -67,104 +67,221 @@ double parse_scalar_expression(const std::string& text) {
 
 namespace {
 
-void read_vision_loop(const detail::Reader& r, const YAML::Node& meas, VisionLoopSpec& v, int robots) {
-  // measurement's own keys were allowed by the caller: the loop's fields sit beside them.
-  detail::ReadArchive loop(r, meas, "measurement");
-  describe(loop, v);
-  if (!(v.link_timeout > v.link_latency))
-    r.fail("measurement.link.timeout", detail::num_str(v.link_timeout), "must be > measurement.link.latency");
-  if (const YAML::Node faults = meas["faults"]; faults.IsDefined()) {
-    if (!faults.IsSequence()) r.fail("measurement.faults", detail::show(faults), "must be a list");
-    for (std::size_t k = 0; k < faults.size(); ++k) {
-      const std::string fp = "measurement.faults[" + std::to_string(k) + "]";
-      VisionFault fault;
-      fault.to = NAN;  // absent: the fault lasts from `from` to `from` (one instant)
-      double robot = 1;
-      detail::ReadArchive::read(r, faults[k], fp, [&](auto& a) {
-        a.number("robot", robot);
-        describe(a, fault);
-      });
-      if (robot != std::floor(robot) || robot < 1 || robot > robots)
-        r.fail(fp + ".robot", detail::num_str(robot), "must be a robot number from 1 to " + std::to_string(robots));
-      fault.robot = static_cast<int>(robot) - 1;
-      if (std::isnan(fault.to)) fault.to = fault.from;
-      if (!(fault.to >= fault.from)) r.fail(fp + ".to", detail::num_str(fault.to), "must be >= from");
-      v.faults.push_back(fault);
-    }
-  }
-}
-
-}  // namespace
-
-namespace {
-
+using detail::Names;
 using detail::num_str;
 using detail::Reader;
 using detail::show;
+using detail::Style;
 
-Bounds read_bounds(const Reader& r, const YAML::Node& n, const std::string& path, Bounds base) {
-  detail::read_fields(r, n, path, base);
-  return base;
+const Names<TargetMotion::Type> kMotionTypes{{"stationary", TargetMotion::Type::stationary},
+                                             {"constant_velocity", TargetMotion::Type::constant_velocity},
+                                             {"sine_drift", TargetMotion::Type::sine_drift},
+                                             {"circle", TargetMotion::Type::circle},
+                                             {"waypoints", TargetMotion::Type::waypoints}};
+
+const char* radial_key_of(const Model& m) { return m.variant == control::Variant::bearing ? "beta" : "rho"; }
+/// The radial key the model's law does not use, and why it is refused.
+const char* other_radial_key(const Model& m) { return m.variant == control::Variant::bearing ? "rho" : "beta"; }
+std::string not_for_law(const Model& m) {
+  return std::string("does not apply to the ") + (m.variant == control::Variant::bearing ? "bearing" : "position") +
+         " law";
+}
+std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
+
+// ---- target: ----
+
+// The rules a motion's fields keep together (and the start a circle or a path implies).
+void check_motion(const Reader& r, const YAML::Node& map, const std::string& path, TargetMotion& t) {
+  if (t.type == TargetMotion::Type::sine_drift && t.omega == 0.0)
+    r.fail(Reader::join(path, "omega"), "0", "must be nonzero for sine_drift");
+  if (t.type == TargetMotion::Type::circle) {
+    if (!(t.radius > 0)) r.fail(Reader::join(path, "radius"), num_str(t.radius), "must be > 0");
+    t.start = t.position(0.0);
+  }
+  if (t.type == TargetMotion::Type::waypoints) {
+    if (t.points.size() < 2)
+      r.fail(Reader::join(path, "points"), show(map["points"]), "must be a list of at least 2 points [x, y]");
+    if (!(t.speed > 0)) r.fail(Reader::join(path, "speed"), num_str(t.speed), "must be > 0");
+    t.start = t.points.front();
+  }
 }
 
-control::Gains read_gains(const Reader& r, const YAML::Node& n, const std::string& path, control::Gains g) {
-  detail::read_fields(r, n, path, g);
-  return g;
-}
-
-FunnelSpec read_funnel(const Reader& r, const YAML::Node& n, const std::string& path, FunnelSpec f) {
-  detail::read_fields(r, n, path, f);
-  return f;
+template <class A>
+void describe_motion(A& a, TargetMotion& t) {
+  using Type = TargetMotion::Type;
+  a.variant(
+      "type", t.type, kMotionTypes,
+      [&](auto& f, Type type) {
+        if (type == Type::circle) {
+          f.vec("center", t.center);
+          f.number("radius", t.radius);
+          f.number("omega", t.omega);
+          f.number("phase", t.phase);
+        } else if (type == Type::waypoints) {
+          f.points("points", t.points, 2, "must be a list of at least 2 points [x, y]");
+          f.number("speed", t.speed);
+        } else {
+          f.vec("start", t.start);
+          if (type == Type::stationary) return;
+          f.vec("velocity", t.velocity);
+          if (type != Type::sine_drift) return;
+          f.number("amplitude", t.amplitude);
+          f.number("omega", t.omega);
+        }
+      },
+      "must be one of stationary, constant_velocity, sine_drift, circle, waypoints");
+  a.check([&](const Reader& r, const YAML::Node& map, const std::string& path) { check_motion(r, map, path, t); });
 }
 
 TargetMotion read_motion(const Reader& r, const YAML::Node& n, const std::string& path) {
-  TargetMotion m;
-  if (!n.IsDefined()) return m;
-  r.require_map(n, path);
-  const std::string type = r.text(n, path, "type", "stationary");
-  const std::string tp = Reader::join(path, "type");
-  if (type == "stationary") {
-    r.allow_only(n, path, {"type", "start"});
-    m.type = TargetMotion::Type::stationary;
-  } else if (type == "constant_velocity") {
-    r.allow_only(n, path, {"type", "start", "velocity"});
-    m.type = TargetMotion::Type::constant_velocity;
-  } else if (type == "sine_drift") {
-    r.allow_only(n, path, {"type", "start", "velocity", "amplitude", "omega"});
-    m.type = TargetMotion::Type::sine_drift;
-  } else if (type == "circle") {
-    r.allow_only(n, path, {"type", "center", "radius", "omega", "phase"});
-    m.type = TargetMotion::Type::circle;
-  } else if (type == "waypoints") {
-    r.allow_only(n, path, {"type", "points", "speed"});
-    m.type = TargetMotion::Type::waypoints;
+  TargetMotion t;
+  detail::ReadArchive::read(r, n, path, [&](auto& a) { describe_motion(a, t); });
+  return t;
+}
+
+template <class A>
+void describe_target(A& a, Model& m) {
+  a.number("radius", m.target_radius, detail::greater_than(0, "m"));
+  a.group(
+      "motion", [&](auto& g) { describe_motion(g, m.target); }, Style::block);
+}
+
+// ---- controller: ----
+
+template <class A>
+void describe_controller(A& a, Model& m) {
+  a.choice("law", m.variant,
+           Names<control::Variant>{{"bearing", control::Variant::bearing}, {"position", control::Variant::position}},
+           "must be bearing (laws 18-21) or position (Remark 7)");
+  a.flag("precision", m.precision);
+  a.number("eps", m.eps, detail::greater_than(0));
+  a.number("wbar", m.wbar, detail::greater_than(0));
+  a.number("guard_margin", m.guard_margin, detail::in_open(0, 0.5).because(", a fraction of a funnel side"));
+  // Its default depends on robots.sensor_offset: resolve_heading_loop.
+  a.flag("heading_loop", m.heading_loop);
+}
+
+// ---- robots: ----
+
+// What robots.defaults gives a robot that does not say.
+struct RobotDefaults {
+  bool heading_loop_asked = false;  ///< controller.heading_loop was written (its default depends on d)
+  Bounds radial;
+  Bounds alpha{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
+  control::Gains gains{2.0, 5.0, 15.0, 0.01};
+  double vhat0 = 0.0;
+
+  static RobotDefaults for_law(control::Variant v) {
+    RobotDefaults d;
+    d.radial = v == control::Variant::bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
+    return d;
+  }
+  /// Robot i of n before its entry is read: the driver (robot n) has no controlled pair,
+  /// so its alpha bounds stay unset (zero), whatever the defaults say, and a model and its
+  /// resolved config agree field by field.
+  RobotSpec robot(int i, int n) const {
+    RobotSpec r;
+    r.vhat0 = vhat0;
+    r.radial = radial;
+    if (i + 1 < n) r.alpha = alpha;
+    r.law.gains = gains;
+    return r;
+  }
+};
+
+const detail::Rule kSpeedBoundEstimate = detail::at_least(0).worded("must be >= 0 (an estimate of a speed bound)");
+
+template <class A>
+void describe_defaults(A& a, RobotDefaults& d, const Model& m) {
+  a.refuse(other_radial_key(m), not_for_law(m));
+  a.group(radial_key_of(m), [&](auto& b) { describe(b, d.radial); });
+  a.group("alpha", [&](auto& b) { describe(b, d.alpha); });
+  a.group("gains", [&](auto& g) { describe(g, d.gains); });
+  a.number("vhat0", d.vhat0, kSpeedBoundEstimate);
+}
+
+// robots.list[i] as written: the law it runs is put together by assemble_laws.
+template <class A>
+void describe_robot(A& a, RobotSpec& r, int i, int n, const Model& m) {
+  a.required("pose", "missing (required): [x, y, theta]");
+  a.vec("pose", r.initial_pose);
+  a.number("vhat0", r.vhat0, kSpeedBoundEstimate);
+  a.refuse(other_radial_key(m), not_for_law(m));
+  a.group(radial_key_of(m), [&](auto& b) { describe(b, r.radial); });
+  if (i == n - 1)
+    a.refuse("alpha", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
+  else
+    a.group("alpha", [&](auto& b) { describe(b, r.alpha); });
+  a.group("gains", [&](auto& g) { describe(g, r.law.gains); });
+}
+
+void resolve_heading_loop(const Reader& r, Model& m, bool asked);
+
+template <class A>
+void describe_robots(A& a, Model& m, RobotDefaults& defaults) {
+  a.number("sensor_offset", m.sensor_offset);
+  a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+    resolve_heading_loop(r, m, defaults.heading_loop_asked);
+  });
+  a.number("safety_radius", m.robot_radius, detail::at_least(0, "m"));
+  a.optional_number("max_speed", m.max_speed, detail::greater_than(0, "m/s"));  // unset: unbounded
+  a.optional_number("max_turn_rate", m.max_turn_rate, detail::greater_than(0, "rad/s"));
+  a.input_group("defaults", [&](auto& d) { describe_defaults(d, defaults, m); });
+  if (!m.generated_from.empty())
+    a.note("generated by robots.generate: " + m.generated_from + ", " + std::to_string(m.generated_rejections) +
+           " draws rejected");
+  a.required("list", "must be a list of robots");
+  a.list(
+      "list", m.robots, "must be a list of robots",
+      [&](auto& e, RobotSpec& r, int i, int n) { describe_robot(e, r, i, n, m); },
+      [&](int i, int n) { return defaults.robot(i, n); });
+  a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+    if (m.n() < 2) r.fail("robots.list", std::to_string(m.n()) + " robot(s)", "needs n >= 2 robots");
+  });
+}
+
+// Remark 6: the heading loop and its funnel. At d = 0 it is the only law there is (G of
+// (3) is singular); for any other d it is asked for with controller.heading_loop.
+void resolve_heading_loop(const Reader& r, Model& m, bool asked) {
+  const bool axle = m.sensor_offset == 0.0;
+  if (!asked) m.heading_loop = axle;
+  if (axle && !m.heading_loop)
+    r.fail("controller.heading_loop", "false",
+           "robots.sensor_offset: 0 needs the heading loop of Remark 6 (G of (3) is singular at d = 0)");
+  if (m.heading_loop && m.variant != control::Variant::bearing)
+    r.fail("controller.heading_loop", "true",
+           "Remark 6 is built on the bearing law: needs controller.law: bearing, not position");
+}
+
+// ---- funnels: ----
+
+// funnels.theta: the bound keeps cos(e_theta) > 0 in v = |u_id| / cos(e_theta) (Remark 6).
+void check_heading_funnel(const Reader& r, FunnelSpec& f) {
+  f.initial_lower = f.initial_upper;
+  if (!(f.initial_upper > 0 && f.initial_upper <= M_PI / 2))
+    r.fail("funnels.theta.initial", num_str(f.initial_upper), "must be in (0, pi/2] rad (Remark 6: cos(e_theta) > 0)");
+  if (!(f.final > 0 && f.final <= f.initial_upper))
+    r.fail("funnels.theta.final", num_str(f.final),
+           "must be in (0, initial = " + num_str(f.initial_upper) + "] rad (funnels are non-increasing)");
+  if (!(f.rate >= 0 && std::isfinite(f.rate)))
+    r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
+}
+
+template <class A>
+void describe_funnels(A& a, Model& m) {
+  a.refuse(other_radial_key(m), not_for_law(m));
+  a.group(radial_key_of(m), [&](auto& f) { describe(f, m.radial_funnel); });
+  a.group("alpha", [&](auto& f) { describe(f, m.alpha_funnel); });
+  if (m.heading_loop) {
+    a.group("theta", [&](auto& f) {
+      f.number("initial", m.heading_funnel.initial_upper);
+      f.number("final", m.heading_funnel.final);
+      f.number("rate", m.heading_funnel.rate);
+    });
+    a.check([&](const Reader& r, const YAML::Node&, const std::string&) { check_heading_funnel(r, m.heading_funnel); });
   } else {
-    r.fail(tp, "'" + type + "'", "must be one of stationary, constant_velocity, sine_drift, circle, waypoints");
+    a.refuse("theta", "only with the heading loop (robots.sensor_offset: 0 or controller.heading_loop: true)");
   }
-  m.start = r.vec2(n, path, "start", m.start);
-  m.velocity = r.vec2(n, path, "velocity", m.velocity);
-  m.amplitude = r.number(n, path, "amplitude", 0.0);
-  m.omega = r.number(n, path, "omega", 0.0);
-  m.center = r.vec2(n, path, "center", m.center);
-  m.radius = r.number(n, path, "radius", 0.0);
-  m.phase = r.number(n, path, "phase", 0.0);
-  m.speed = r.number(n, path, "speed", 0.0);
-  if (m.type == TargetMotion::Type::sine_drift && m.omega == 0.0)
-    r.fail(Reader::join(path, "omega"), "0", "must be nonzero for sine_drift");
-  if (m.type == TargetMotion::Type::circle) {
-    if (!(m.radius > 0)) r.fail(Reader::join(path, "radius"), num_str(m.radius), "must be > 0");
-    m.start = m.position(0.0);
-  }
-  if (m.type == TargetMotion::Type::waypoints) {
-    const YAML::Node pts = n["points"];
-    const std::string pp = Reader::join(path, "points");
-    if (!pts.IsSequence() || pts.size() < 2) r.fail(pp, show(pts), "must be a list of at least 2 points [x, y]");
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      m.points.emplace_back(r.vector(pts[i], pp + "[" + std::to_string(i) + "]", 2));
-    if (!(m.speed > 0)) r.fail(Reader::join(path, "speed"), num_str(m.speed), "must be > 0");
-    m.start = m.points.front();
-  }
-  return m;
 }
 
 control::Funnel make_funnel(const FunnelSpec& f, const Bounds& b, bool precision) {
@@ -193,7 +310,162 @@ void check_funnel(const Reader& r, const control::Funnel& f, const Bounds& b, co
   side(f.lower, b.e_lower(), "initial_lower");
 }
 
-std::string robot_path(int i) { return "robots.list[" + std::to_string(i) + "]"; }
+// Robot i's gains and safety bounds, (7) and (11), checked where they were written.
+void check_robot(const Reader& r, const YAML::Node& entry, int i, int n, const Model& m) {
+  const RobotSpec& spec = m.robots[i];
+  const std::string rp = robot_path(i);
+  const control::Gains& g = spec.law.gains;
+  // Name the key where the bad gain was written: the robot's entry or the defaults.
+  auto gain_path = [&](const char* key) {
+    return (entry["gains"].IsDefined() && entry["gains"][key].IsDefined() ? rp + ".gains." : "robots.defaults.gains.") +
+           std::string(key);
+  };
+  const std::string who_g = "robot " + std::to_string(i + 1) + ": must be > 0";
+  if (!(g.k1 > 0)) r.fail(gain_path("k1"), num_str(g.k1), who_g);
+  if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
+  if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
+  if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
+  if (!(g.k3 > 0)) r.fail(gain_path("k3"), num_str(g.k3), who_g);
+
+  const bool bearing = m.variant == control::Variant::bearing;
+  const char* radial_key = radial_key_of(m);
+  const Bounds& b = spec.radial;
+  const std::string bp = rp + "." + radial_key;
+  if (bearing) {
+    if (!(b.min > 0)) r.fail(bp + ".min", num_str(b.min), "must be > 0 (0 < beta_min < beta_des < beta_max < pi/2)");
+    if (!(b.max < M_PI / 2))
+      r.fail(bp + ".max", num_str(b.max), "must be < pi/2 (0 < beta_min < beta_des < beta_max < pi/2)");
+  } else if (!(b.min > m.target_radius)) {
+    r.fail(bp + ".min", num_str(b.min), "must exceed the target radius " + num_str(m.target_radius) + " m");
+  }
+  if (!(b.min < b.desired && b.desired < b.max))
+    r.fail(bp, "{min: " + num_str(b.min) + ", desired: " + num_str(b.desired) + ", max: " + num_str(b.max) + "}",
+           std::string("must satisfy ") + radial_key + "_min < " + radial_key + "_des < " + radial_key + "_max");
+  if (i < n - 1) {
+    const Bounds& a = spec.alpha;
+    const std::string ap = rp + ".alpha";
+    if (!(a.min > 0)) r.fail(ap + ".min", num_str(a.min), "must be > 0");
+    if (!(a.max < M_PI)) r.fail(ap + ".max", num_str(a.max), "must be < pi (alpha = acos(phi_i . phi_i+))");
+    if (!(a.min < a.desired && a.desired < a.max))
+      r.fail(ap, "{min: " + num_str(a.min) + ", desired: " + num_str(a.desired) + ", max: " + num_str(a.max) + "}",
+             "must satisfy alpha_min < alpha_des < alpha_max");
+  }
+}
+
+// Each robot's law, from its entry and the model's shared settings (controller, funnels,
+// heading loop), and the bounds every robot's funnels must fit in.
+void assemble_laws(const Reader& r, const YAML::Node& root, Model& m) {
+  const int n = m.n();
+  const char* radial_key = radial_key_of(m);
+  for (int i = 0; i < n; ++i) {
+    check_robot(r, root["robots"]["list"][i], i, n, m);
+    RobotSpec& spec = m.robots[i];
+    control::RobotLawConfig& law = spec.law;
+    law.role = i == n - 1 ? control::Role::driver : control::Role::follower;
+    law.variant = m.variant;
+    law.d = m.sensor_offset;
+    law.eps = m.eps;
+    law.wbar = m.wbar;
+    law.guard_margin = m.guard_margin;
+    law.radial_des = spec.radial.desired;
+    law.alpha_des = spec.alpha.desired;
+    law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
+    if (i + 1 < n) law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
+    law.heading_loop = m.heading_loop;
+    if (m.heading_loop) {
+      // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
+      const FunnelSpec& h = m.heading_funnel;
+      law.heading_funnel = m.precision
+                               ? control::Funnel{{h.initial_upper, h.final, h.rate}, {h.initial_upper, h.final, h.rate}}
+                               : control::Funnel::constant(h.initial_upper, h.initial_upper);
+    }
+    const std::string who = "robot " + std::to_string(i + 1);
+    check_funnel(r, law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
+    if (i < n - 1) check_funnel(r, law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
+  }
+  const Bounds closing = m.closing_alpha();
+  if (!(closing.min > 0))
+    r.fail("robots.list[*].alpha.max", "sum " + num_str(2 * M_PI - closing.min),
+           "must be < 2 pi: the implied lower bound of alpha_{n,1} = 2 pi - sum alpha_max is " + num_str(closing.min) +
+               " rad, not positive (eq. after (10))");
+}
+
+// ---- simulation: and measurement: ----
+
+void check_simulation(const Reader& r, const Model& m) {
+  const IntegratorSpec& it = m.integrator;
+  if (it.heading_substeps > 1 && !m.heading_loop)
+    r.fail("simulation.heading_substeps", num_str(it.heading_substeps),
+           "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
+  if (it.heading_substeps > 1 && it.mode != TimeMode::sampled)
+    r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
+           "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
+}
+
+template <class A>
+void describe_fault(A& a, VisionFault& f, int robots) {
+  int robot = f.robot + 1;  // 1-based in the file
+  const std::string robot_rule = "must be a robot number from 1 to " + std::to_string(robots);
+  a.whole("robot", robot, 1, robots, robot_rule.c_str());
+  f.robot = robot - 1;
+  describe(a, f);
+  a.check([&](const Reader& r, const YAML::Node&, const std::string& path) {
+    if (std::isnan(f.to)) f.to = f.from;  // absent: the fault lasts one instant
+    if (!(f.to >= f.from)) r.fail(path + ".to", num_str(f.to), "must be >= from");
+  });
+}
+
+template <class A>
+void describe_measurement(A& a, Model& m) {
+  a.choice("source", m.measurement,
+           Names<MeasurementKind>{{"ideal", MeasurementKind::ideal}, {"vision", MeasurementKind::vision}});
+  VisionLoopSpec& v = m.vision.loop;
+  if (m.measurement == MeasurementKind::vision) {
+    describe(a, v);
+    a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+      if (!(v.link_timeout > v.link_latency))
+        r.fail("measurement.link.timeout", num_str(v.link_timeout), "must be > measurement.link.latency");
+    });
+    const int robots = m.n();
+    a.list(
+        "faults", v.faults, "must be a list",
+        [&](auto& f, VisionFault& fault, int, int) { describe_fault(f, fault, robots); },
+        [](int, int) {
+          VisionFault f;
+          f.to = NAN;
+          return f;
+        },
+        Style::flow);
+    // Read so that an all-zero noise block stays accepted, never written.
+    a.input_group("noise", [&](auto& g) { describe(g, m.noise); });
+  } else {
+    detail::KeyArchive vision_keys;
+    describe(vision_keys, v);
+    for (const char* k : vision_keys.keys) a.refuse(k, "only with measurement.source: vision");
+    a.refuse("faults", "only with measurement.source: vision");
+    a.group("noise", [&](auto& g) { describe(g, m.noise); });
+  }
+  a.count("seed", m.seed);
+}
+
+void check_measurement(const Reader& r, const Model& m) {
+  const IntegratorSpec& it = m.integrator;
+  const std::string mode = it.mode == TimeMode::continuous ? "continuous" : "sampled";
+  if (m.measurement == MeasurementKind::vision) {
+    if (it.mode != TimeMode::sampled)
+      r.fail("simulation.mode", mode,
+             "measurement.source: vision needs simulation.mode: sampled (one camera frame per control tick)");
+    if (m.noise.any())
+      r.fail("measurement.noise", "", "is for the ideal source; vision has encoder_noise and its own images");
+    if (m.variant != control::Variant::bearing)
+      r.fail("controller.law", "position", "measurement.source: vision measures bearings: needs law: bearing");
+  }
+  if (m.noise.any() && it.mode == TimeMode::continuous)
+    r.fail("measurement.noise", "",
+           "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
+}
+
+// ---- direction: and the layout at t = 0 ----
 
 int infer_direction(const Model& m, const std::vector<BearingMeasurement>& meas, bool& ok) {
   for (int s : {-1, +1}) {
@@ -206,6 +478,25 @@ int infer_direction(const Model& m, const std::vector<BearingMeasurement>& meas,
   }
   ok = false;
   return -1;
+}
+
+// direction: auto (read as 0) is inferred from the layout; returns the true measurements
+// at t = 0 it was judged on.
+std::vector<BearingMeasurement> resolve_direction(const Reader& r, Model& m) {
+  const Eigen::Vector2d p0 = m.target.position(0.0);
+  std::vector<BearingMeasurement> meas0;
+  for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
+  if (m.s == 0) {
+    bool ok;
+    m.s = infer_direction(m, meas0, ok);
+    m.s_inferred = true;
+    if (!ok)
+      r.fail(
+          "direction", "auto",
+          "no s in {-1, +1} makes every initial alpha_{i,i+} positive; relabel the robots in order around the target");
+  }
+  for (RobotSpec& rs : m.robots) rs.law.s = m.s;
+  return meas0;
 }
 
 // Remark 6 needs e_theta(0) = theta(0) - theta_des(0) inside the heading funnel, as
@@ -230,326 +521,6 @@ void check_initial_heading(const Reader& r, const Model& m, const std::vector<Be
                          "); theta_des(0) = " + num_str(out.heading_terms.theta_des) +
                          " rad (Remark 6: the heading starts inside its funnel)");
   }
-}
-
-// Remark 6: the heading loop and its funnel. At d = 0 it is the only law there is (G of
-// (3) is singular); for any other d it is asked for with controller.heading_loop.
-void read_heading_loop(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
-  const YAML::Node ctl = root["controller"];
-  const bool axle = m.sensor_offset == 0.0;
-  const bool asked = ctl.IsDefined() && ctl["heading_loop"].IsDefined();
-  m.heading_loop = asked ? r.boolean(ctl, "controller", "heading_loop", false) : axle;
-  if (axle && !m.heading_loop)
-    r.fail("controller.heading_loop", "false",
-           "robots.sensor_offset: 0 needs the heading loop of Remark 6 (G of (3) is singular at d = 0)");
-  if (m.heading_loop && m.variant != control::Variant::bearing)
-    r.fail("controller.heading_loop", "true",
-           "Remark 6 is built on the bearing law: needs controller.law: bearing, not " + law);
-  const YAML::Node fun = root["funnels"];
-  if (!fun.IsDefined() || !fun["theta"].IsDefined()) return;
-  const YAML::Node th = fun["theta"];
-  if (!m.heading_loop)
-    r.fail("funnels.theta", "",
-           "only with the heading loop (robots.sensor_offset: 0 or controller.heading_loop: true)");
-  r.allow_only(th, "funnels.theta", {"initial", "final", "rate"});
-  FunnelSpec& f = m.heading_funnel;
-  f.initial_upper = r.number(th, "funnels.theta", "initial", f.initial_upper);
-  f.initial_lower = f.initial_upper;
-  f.final = r.number(th, "funnels.theta", "final", f.final);
-  f.rate = r.number(th, "funnels.theta", "rate", f.rate);
-  // The bound keeps cos(e_theta) > 0 in v = |u_id| / cos(e_theta) (Remark 6: <= pi/2).
-  if (!(f.initial_upper > 0 && f.initial_upper <= M_PI / 2))
-    r.fail("funnels.theta.initial", num_str(f.initial_upper), "must be in (0, pi/2] rad (Remark 6: cos(e_theta) > 0)");
-  if (!(f.final > 0 && f.final <= f.initial_upper))
-    r.fail("funnels.theta.final", num_str(f.final),
-           "must be in (0, initial = " + num_str(f.initial_upper) + "] rad (funnels are non-increasing)");
-  if (!(f.rate >= 0 && std::isfinite(f.rate)))
-    r.fail("funnels.theta.rate", num_str(f.rate), "must be >= 0 (funnels may not grow)");
-}
-
-// `target:` (radius, motion).
-void read_target(const Reader& r, const YAML::Node& root, Model& m) {
-  const YAML::Node target = root["target"];
-  if (target.IsDefined()) r.allow_only(target, "target", {"radius", "motion"});
-  m.target_radius = target.IsDefined() ? r.number(target, "target", "radius", 1.0) : 1.0;
-  if (!(m.target_radius > 0)) r.fail("target.radius", num_str(m.target_radius), "must be > 0 m");
-  if (target.IsDefined()) m.target = read_motion(r, target["motion"], "target.motion");
-}
-
-// `controller:`; returns the law's name as written (the messages quote it).
-std::string read_controller(const Reader& r, const YAML::Node& root, Model& m) {
-  const YAML::Node ctl = root["controller"];
-  std::string law = "bearing";
-  if (ctl.IsDefined()) {
-    r.allow_only(ctl, "controller", {"law", "precision", "eps", "wbar", "guard_margin", "heading_loop"});
-    law = r.text(ctl, "controller", "law", law);
-    m.precision = r.boolean(ctl, "controller", "precision", true);
-    m.eps = r.number(ctl, "controller", "eps", m.eps);
-    m.wbar = r.number(ctl, "controller", "wbar", m.wbar);
-    m.guard_margin = r.number(ctl, "controller", "guard_margin", m.guard_margin);
-  }
-  if (law == "bearing") {
-    m.variant = control::Variant::bearing;
-  } else if (law == "position") {
-    m.variant = control::Variant::position;
-  } else {
-    r.fail("controller.law", "'" + law + "'", "must be bearing (laws 18-21) or position (Remark 7)");
-  }
-  if (!(m.eps > 0)) r.fail("controller.eps", num_str(m.eps), "must be > 0");
-  if (!(m.wbar > 0)) r.fail("controller.wbar", num_str(m.wbar), "must be > 0");
-  if (!(m.guard_margin > 0 && m.guard_margin < 0.5))
-    r.fail("controller.guard_margin", num_str(m.guard_margin), "must be in (0, 0.5), a fraction of a funnel side");
-  return law;
-}
-
-const char* radial_key_of(const Model& m) { return m.variant == control::Variant::bearing ? "beta" : "rho"; }
-
-// `funnels:` beta (or rho) and alpha; theta is the heading loop's (read_heading_loop).
-void read_funnels(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
-  const bool bearing = m.variant == control::Variant::bearing;
-  const char* radial_key = radial_key_of(m);
-  const YAML::Node fun = root["funnels"];
-  m.radial_funnel.final = bearing ? 0.005 : 0.05;
-  m.alpha_funnel.final = 0.012;
-  if (fun.IsDefined()) {
-    r.allow_only(fun, "funnels", {"beta", "alpha", "rho", "theta"});
-    if (fun[bearing ? "rho" : "beta"].IsDefined())
-      r.fail(std::string("funnels.") + (bearing ? "rho" : "beta"), "",
-             std::string("does not apply to the ") + law + " law");
-    m.radial_funnel = read_funnel(r, fun[radial_key], std::string("funnels.") + radial_key, m.radial_funnel);
-    m.alpha_funnel = read_funnel(r, fun["alpha"], "funnels.alpha", m.alpha_funnel);
-  }
-}
-
-// `robots:`: the shared settings, the defaults, each robot's bounds, gains and law, and the
-// bounds every robot's funnels must fit in.
-// What robots.defaults gives a robot that does not say.
-struct RobotDefaults {
-  Bounds radial;
-  Bounds alpha{M_PI / 6, 2 * M_PI / 5, 11 * M_PI / 24};
-  control::Gains gains{2.0, 5.0, 15.0, 0.01};
-  double vhat0 = 0.0;
-};
-
-// robots.list[i]: its pose, estimate, bounds and gains, checked, and the law they make
-// with the model's shared settings (controller, funnels, heading loop).
-RobotSpec read_robot(const Reader& r, const YAML::Node& e, int i, int n, const Model& m, const std::string& law,
-                     const RobotDefaults& defaults) {
-  const bool bearing = m.variant == control::Variant::bearing;
-  const char* radial_key = radial_key_of(m);
-  const std::string rp = robot_path(i);
-  r.allow_only(e, rp, {"pose", "vhat0", "beta", "alpha", "rho", "gains"});
-  RobotSpec spec;
-  if (!e["pose"].IsDefined()) r.fail(rp + ".pose", "", "missing (required): [x, y, theta]");
-  spec.initial_pose = r.vector(e["pose"], rp + ".pose", 3);
-  spec.vhat0 = r.number(e, rp, "vhat0", defaults.vhat0);
-  if (!(spec.vhat0 >= 0)) r.fail(rp + ".vhat0", num_str(spec.vhat0), "must be >= 0 (an estimate of a speed bound)");
-  if (e[bearing ? "rho" : "beta"].IsDefined())
-    r.fail(rp + "." + (bearing ? "rho" : "beta"), "", std::string("does not apply to the ") + law + " law");
-  spec.radial = read_bounds(r, e[radial_key], rp + "." + radial_key, defaults.radial);
-  if (i == n - 1 && e["alpha"].IsDefined())
-    r.fail(rp + ".alpha", "", "robot n (the driver) has no controlled pair; alpha_{n,1} is implied by (10)");
-  // The driver has no controlled pair: its alpha bounds stay unset (zero), whatever the
-  // defaults say, so that a model and its resolved config agree field by field.
-  if (i + 1 < n) spec.alpha = read_bounds(r, e["alpha"], rp + ".alpha", defaults.alpha);
-  spec.law.gains = read_gains(r, e["gains"], rp + ".gains", defaults.gains);
-  const control::Gains& g = spec.law.gains;
-  // Name the key where the bad gain was written: the robot's entry or the defaults.
-  auto gain_path = [&](const char* key) {
-    return (e["gains"].IsDefined() && e["gains"][key].IsDefined() ? rp + ".gains." : "robots.defaults.gains.") +
-           std::string(key);
-  };
-  const std::string who_g = "robot " + std::to_string(i + 1) + ": must be > 0";
-  if (!(g.k1 > 0)) r.fail(gain_path("k1"), num_str(g.k1), who_g);
-  if (!(g.k2 > 0)) r.fail(gain_path("k2"), num_str(g.k2), who_g);
-  if (!(g.gamma > 0)) r.fail(gain_path("gamma"), num_str(g.gamma), who_g);
-  if (!(g.sigma > 0)) r.fail(gain_path("sigma"), num_str(g.sigma), who_g);
-  if (!(g.k3 > 0)) r.fail(gain_path("k3"), num_str(g.k3), who_g);
-
-  // Safety bounds: (7) and (11)
-  const Bounds& b = spec.radial;
-  const std::string bp = rp + "." + radial_key;
-  if (bearing) {
-    if (!(b.min > 0)) r.fail(bp + ".min", num_str(b.min), "must be > 0 (0 < beta_min < beta_des < beta_max < pi/2)");
-    if (!(b.max < M_PI / 2))
-      r.fail(bp + ".max", num_str(b.max), "must be < pi/2 (0 < beta_min < beta_des < beta_max < pi/2)");
-  } else if (!(b.min > m.target_radius)) {
-    r.fail(bp + ".min", num_str(b.min), "must exceed the target radius " + num_str(m.target_radius) + " m");
-  }
-  if (!(b.min < b.desired && b.desired < b.max))
-    r.fail(bp, "{min: " + num_str(b.min) + ", desired: " + num_str(b.desired) + ", max: " + num_str(b.max) + "}",
-           std::string("must satisfy ") + radial_key + "_min < " + radial_key + "_des < " + radial_key + "_max");
-  if (i < n - 1) {
-    const Bounds& a = spec.alpha;
-    const std::string ap = rp + ".alpha";
-    if (!(a.min > 0)) r.fail(ap + ".min", num_str(a.min), "must be > 0");
-    if (!(a.max < M_PI)) r.fail(ap + ".max", num_str(a.max), "must be < pi (alpha = acos(phi_i . phi_i+))");
-    if (!(a.min < a.desired && a.desired < a.max))
-      r.fail(ap, "{min: " + num_str(a.min) + ", desired: " + num_str(a.desired) + ", max: " + num_str(a.max) + "}",
-             "must satisfy alpha_min < alpha_des < alpha_max");
-  }
-  spec.law.role = i == n - 1 ? control::Role::driver : control::Role::follower;
-  spec.law.variant = m.variant;
-  spec.law.d = m.sensor_offset;
-  spec.law.eps = m.eps;
-  spec.law.wbar = m.wbar;
-  spec.law.guard_margin = m.guard_margin;
-  spec.law.radial_des = spec.radial.desired;
-  spec.law.alpha_des = spec.alpha.desired;
-  spec.law.radial_funnel = make_funnel(m.radial_funnel, spec.radial, m.precision);
-  if (i + 1 < n) spec.law.alpha_funnel = make_funnel(m.alpha_funnel, spec.alpha, m.precision);
-  spec.law.heading_loop = m.heading_loop;
-  if (m.heading_loop) {
-    // Remark 8 holds the heading at its feasibility bound, as the others at their safety bounds.
-    const double h0 = m.heading_funnel.initial_upper;
-    spec.law.heading_funnel = m.precision ? control::Funnel{{h0, m.heading_funnel.final, m.heading_funnel.rate},
-                                                            {h0, m.heading_funnel.final, m.heading_funnel.rate}}
-                                          : control::Funnel::constant(h0, h0);
-  }
-  const std::string who = "robot " + std::to_string(i + 1);
-  check_funnel(r, spec.law.radial_funnel, spec.radial, who, std::string("funnels.") + radial_key, radial_key);
-  if (i < n - 1) check_funnel(r, spec.law.alpha_funnel, spec.alpha, who, "funnels.alpha", "alpha");
-  return spec;
-}
-
-void read_robots(const Reader& r, const YAML::Node& root, Model& m, const std::string& law) {
-  const bool bearing = m.variant == control::Variant::bearing;
-  const char* radial_key = radial_key_of(m);
-  const YAML::Node robots = root["robots"];
-  if (!robots.IsDefined()) r.fail("robots", "", "missing (required)");
-  r.allow_only(robots, "robots", {"sensor_offset", "safety_radius", "max_speed", "max_turn_rate", "defaults", "list"});
-  m.sensor_offset = r.number(robots, "robots", "sensor_offset", 0.2);
-  if (!std::isfinite(m.sensor_offset))
-    r.fail("robots.sensor_offset", num_str(m.sensor_offset), "must be a finite distance [m]");
-  read_heading_loop(r, root, m, law);
-  m.robot_radius = r.number(robots, "robots", "safety_radius", 0.5);
-  if (!(m.robot_radius >= 0)) r.fail("robots.safety_radius", num_str(m.robot_radius), "must be >= 0 m");
-  if (robots["max_speed"].IsDefined()) {
-    m.max_speed = r.number(robots, "robots", "max_speed", 0.0);
-    if (!(m.max_speed > 0)) r.fail("robots.max_speed", num_str(m.max_speed), "must be > 0 m/s");
-  }
-  if (robots["max_turn_rate"].IsDefined()) {
-    m.max_turn_rate = r.number(robots, "robots", "max_turn_rate", 0.0);
-    if (!(m.max_turn_rate > 0)) r.fail("robots.max_turn_rate", num_str(m.max_turn_rate), "must be > 0 rad/s");
-  }
-
-  RobotDefaults defaults;
-  defaults.radial = bearing ? Bounds{7 * M_PI / 180, M_PI / 9, M_PI / 6} : Bounds{2.0, 3.0, 6.0};
-  const YAML::Node defs = robots["defaults"];
-  if (defs.IsDefined()) {
-    r.allow_only(defs, "robots.defaults", {"beta", "alpha", "rho", "gains", "vhat0"});
-    if (defs[bearing ? "rho" : "beta"].IsDefined())
-      r.fail(std::string("robots.defaults.") + (bearing ? "rho" : "beta"), "",
-             std::string("does not apply to the ") + law + " law");
-    defaults.radial = read_bounds(r, defs[radial_key], std::string("robots.defaults.") + radial_key, defaults.radial);
-    defaults.alpha = read_bounds(r, defs["alpha"], "robots.defaults.alpha", defaults.alpha);
-    defaults.gains = read_gains(r, defs["gains"], "robots.defaults.gains", defaults.gains);
-    defaults.vhat0 = r.number(defs, "robots.defaults", "vhat0", defaults.vhat0);
-  }
-  const YAML::Node list = robots["list"];
-  if (!list.IsSequence()) r.fail("robots.list", show(list), "must be a list of robots");
-  const int n = static_cast<int>(list.size());
-  if (n < 2) r.fail("robots.list", std::to_string(n) + " robot(s)", "needs n >= 2 robots");
-  for (int i = 0; i < n; ++i) m.robots.push_back(read_robot(r, list[i], i, n, m, law, defaults));
-  const Bounds closing = m.closing_alpha();
-  if (!(closing.min > 0))
-    r.fail("robots.list[*].alpha.max", "sum " + num_str(2 * M_PI - closing.min),
-           "must be < 2 pi: the implied lower bound of alpha_{n,1} = 2 pi - sum alpha_max is " + num_str(closing.min) +
-               " rad, not positive (eq. after (10))");
-}
-
-// `simulation:` and the command line's --mode and --rtol.
-void read_simulation(const Reader& r, const YAML::Node& root, Model& m, const ScenarioOverrides& ov) {
-  const YAML::Node sim = root["simulation"];
-  IntegratorSpec& it = m.integrator;
-  detail::read_fields(r, sim, "simulation", it);
-  if (it.heading_substeps > 1 && !m.heading_loop)
-    r.fail("simulation.heading_substeps", num_str(it.heading_substeps),
-           "only with the heading loop (Remark 6: sensor_offset 0 or controller.heading_loop)");
-  if (!ov.mode.empty()) {
-    // --mode goes through the same field list (names and message) as the file's key.
-    YAML::Node mode_override;
-    mode_override["mode"] = ov.mode;
-    detail::read_fields(r, mode_override, "simulation", it);
-  }
-  if (ov.rtol > 0) it.rtol = ov.rtol;
-  if (it.heading_substeps > 1 && it.mode != TimeMode::sampled)
-    r.fail("simulation.heading_substeps", std::to_string(it.heading_substeps),
-           "needs simulation.mode: sampled (continuous time closes the heading loop at every stage)");
-  if (!(it.rtol > 0 && it.rtol < 1)) r.fail("simulation.rtol", num_str(it.rtol), "must be in (0, 1)");
-}
-
-// `measurement:`: the source (ideal with its noise, or the camera loop), the seed.
-void read_measurement(const Reader& r, const YAML::Node& root, Model& m) {
-  const IntegratorSpec& it = m.integrator;
-  const std::string mode = it.mode == TimeMode::continuous ? "continuous" : "sampled";
-  const YAML::Node meas = root["measurement"];
-  if (meas.IsDefined()) {
-    detail::KeyArchive vision_keys;
-    describe(vision_keys, m.vision.loop);
-    vision_keys.keys.push_back("faults");
-    std::vector<const char*> keys{"source", "noise", "seed"};
-    keys.insert(keys.end(), vision_keys.keys.begin(), vision_keys.keys.end());
-    r.allow_only(meas, "measurement", keys);
-    const std::string src = r.text(meas, "measurement", "source", "ideal");
-    if (src == "vision")
-      m.measurement = MeasurementKind::vision;
-    else if (src != "ideal")
-      r.fail("measurement.source", "'" + src + "'", "must be ideal or vision");
-    if (m.measurement == MeasurementKind::vision) {
-      read_vision_loop(r, meas, m.vision.loop, m.n());
-    } else {
-      for (const char* k : vision_keys.keys)
-        if (meas[k].IsDefined()) r.fail(std::string("measurement.") + k, "", "only with measurement.source: vision");
-    }
-    detail::read_fields(r, meas["noise"], "measurement.noise", m.noise);
-    const YAML::Node seed = meas["seed"];
-    if (seed.IsDefined()) {
-      long long sv;
-      if (!seed.IsScalar() || !YAML::convert<long long>::decode(seed, sv) || sv < 0)
-        r.fail("measurement.seed", show(seed), "must be a non-negative integer");
-      m.seed = static_cast<std::uint64_t>(sv);
-    }
-  }
-  if (m.measurement == MeasurementKind::vision) {
-    if (it.mode != TimeMode::sampled)
-      r.fail("simulation.mode", mode,
-             "measurement.source: vision needs simulation.mode: sampled (one camera frame per control tick)");
-    if (m.noise.any())
-      r.fail("measurement.noise", "", "is for the ideal source; vision has encoder_noise and its own images");
-    if (m.variant != control::Variant::bearing)
-      r.fail("controller.law", "position", "measurement.source: vision measures bearings: needs law: bearing");
-  }
-  if (m.noise.any() && it.mode == TimeMode::continuous)
-    r.fail("measurement.noise", "",
-           "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");
-}
-
-// `direction:` (-1, +1 or auto, inferred from the layout); returns the true
-// measurements at t = 0 it was judged on.
-std::vector<BearingMeasurement> resolve_direction(const Reader& r, const YAML::Node& root, Model& m) {
-  const Eigen::Vector2d p0 = m.target.position(0.0);
-  std::vector<BearingMeasurement> meas0;
-  for (const RobotSpec& rs : m.robots) meas0.push_back(true_measurement(m, rs.initial_pose, p0));
-  const YAML::Node dir = root["direction"];
-  const std::string dir_text = dir.IsDefined() && dir.IsScalar() ? dir.Scalar() : "";
-  if (!dir.IsDefined())
-    r.fail("direction", "", "missing: must be -1, +1 or auto (NOTES.md: the convention s is never assumed)");
-  if (dir_text == "auto") {
-    bool ok;
-    m.s = infer_direction(m, meas0, ok);
-    m.s_inferred = true;
-    if (!ok)
-      r.fail(
-          "direction", "auto",
-          "no s in {-1, +1} makes every initial alpha_{i,i+} positive; relabel the robots in order around the target");
-  } else if (dir_text == "-1" || dir_text == "1" || dir_text == "+1") {
-    m.s = dir_text == "-1" ? -1 : 1;
-  } else {
-    r.fail("direction", show(dir), "must be -1, +1 or auto");
-  }
-  for (RobotSpec& rs : m.robots) rs.law.s = m.s;
-  return meas0;
 }
 
 // Assumption 1 at t = 0, on the funnel at t = 0 (which lies inside the safety bounds).
@@ -601,38 +572,64 @@ void check_initial_layout(const Reader& r, const YAML::Node& root, const Model& 
                        ") (Assumption 1, eq. (10))");
 }
 
-Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrides& ov) {
-  r.allow_only(root, "",
-               {"name", "description", "duration", "direction", "target", "robots", "controller", "funnels",
-                "simulation", "measurement", "camera", "scene"});
-  Model m;
-  m.source_file = r.file();
-  m.name = r.text(root, "", "name", "scenario");
-  m.description = r.text(root, "", "description", "");
-  m.duration = ov.duration > 0 ? ov.duration : r.number(root, "", "duration", 60.0);
-  if (!(m.duration > 0)) r.fail("duration", num_str(m.duration), "must be > 0 s");
+// ---- the whole file ----
 
-  read_target(r, root, m);
-  const std::string law = read_controller(r, root, m);
-  read_funnels(r, root, m, law);
-  read_robots(r, root, m, law);
-  read_simulation(r, root, m, ov);
-  read_measurement(r, root, m);
-  const std::vector<BearingMeasurement> meas0 = resolve_direction(r, root, m);
-  check_initial_layout(r, root, m, meas0);
-  const VisionLoopSpec loop = m.vision.loop;
-  m.vision = detail::read_vision(r, root, std::filesystem::path(r.file()).parent_path().string());
-  m.vision.loop = loop;
-  if (m.measurement == MeasurementKind::vision) {
+// Every section in the order it is read: a section's defaults and rules may depend on
+// the ones before it (the law decides the radial key, sensor_offset the heading loop),
+// and the checks between sections are the rules that span them.
+template <class A>
+void describe_scenario(A& a, Model& m, RobotDefaults& defaults) {
+  a.text("name", m.name);
+  a.optional_text("description", m.description);
+  a.number("duration", m.duration, detail::greater_than(0, "s"));
+  a.required("direction", "missing: must be -1, +1 or auto (NOTES.md: the convention s is never assumed)");
+  a.choice("direction", m.s, Names<int>{{"-1", -1}, {"1", 1}, {"+1", 1}, {"auto", 0}}, "must be -1, +1 or auto");
+  if (m.s_inferred) a.note("inferred from the initial layout (direction: auto)");
+  a.group(
+      "target", [&](auto& t) { describe_target(t, m); }, Style::block);
+  a.group(
+      "controller", [&](auto& c) { describe_controller(c, m); }, Style::block);
+  a.check([&](const Reader&, const YAML::Node& root, const std::string&) {
+    // The defaults that depend on the law.
+    defaults = RobotDefaults::for_law(m.variant);
+    defaults.heading_loop_asked = root["controller"].IsMap() && root["controller"]["heading_loop"].IsDefined();
+    m.radial_funnel.final = m.variant == control::Variant::bearing ? 0.005 : 0.05;
+    m.alpha_funnel.final = 0.012;
+  });
+  a.required("robots", "missing (required)");
+  a.group(
+      "robots", [&](auto& r) { describe_robots(r, m, defaults); }, Style::block);
+  a.group(
+      "funnels", [&](auto& f) { describe_funnels(f, m); }, Style::block);
+  a.check([&](const Reader& r, const YAML::Node& root, const std::string&) { assemble_laws(r, root, m); });
+  a.group(
+      "simulation", [&](auto& s) { describe(s, m.integrator); }, Style::block);
+  a.check([&](const Reader& r, const YAML::Node&, const std::string&) { check_simulation(r, m); });
+  a.group(
+      "measurement", [&](auto& g) { describe_measurement(g, m); }, Style::block);
+  a.check([&](const Reader& r, const YAML::Node& root, const std::string&) {
+    check_measurement(r, m);
+    check_initial_layout(r, root, m, resolve_direction(r, m));
+  });
+  // The camera as explicit intrinsics (a calibration file's path would not travel).
+  a.group(
+      "camera", [&](auto& c) { detail::describe_camera(c, m.vision); }, Style::block);
+  a.group(
+      "scene", [&](auto& s) { detail::describe_scene(s, m.vision); }, Style::block);
+  a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+    if (m.measurement != MeasurementKind::vision) return;
     try {
       check_field_of_view(m);
     } catch (const std::invalid_argument& e) { r.fail("camera", "", e.what()); }
-  }
-  if (root["scene"].IsDefined()) {
-    YAML::Emitter scene;
-    scene << root["scene"];
-    m.scene_yaml = scene.c_str();
-  }
+  });
+}
+
+Model build_model(const YAML::Node& root, const Reader& r) {
+  Model m;
+  m.source_file = r.file();
+  m.name = "scenario";
+  RobotDefaults defaults;
+  detail::ReadArchive::read(r, root, "", [&](auto& a) { describe_scenario(a, m, defaults); });
   return m;
 }
 
@@ -640,7 +637,7 @@ Model build_model(const YAML::Node& root, const Reader& r, const ScenarioOverrid
 // tangent, seed}: draws robot poses around the target's start until one layout meets
 // Assumption 1 (and Remark 6's heading condition) at t = 0, by rejection, each draw read
 // and validated exactly as a written robots.list is.
-Model generate_initial_conditions(YAML::Node root, const Reader& r, const ScenarioOverrides& ov) {
+Model generate_initial_conditions(YAML::Node root, const Reader& r) {
   const std::string gp = "robots.generate";
   YAML::Node robots = root["robots"];
   const YAML::Node gen = robots["generate"];
@@ -726,7 +723,7 @@ Model generate_initial_conditions(YAML::Node root, const Reader& r, const Scenar
     }
     robots["list"] = list;
     try {
-      Model m = build_model(root, r, ov);
+      Model m = build_model(root, r);
       m.generated_from = generated_from;
       m.generated_rejections = draw;
       return m;
@@ -742,12 +739,17 @@ Model build(const YAML::Node& written, const Reader& r, const ScenarioOverrides&
   YAML::Node root = YAML::Clone(written);
   r.require_map(root, "");
   apply_set_overrides(root, ov.set);
+  // The command line's --duration, --mode and --rtol are written into the document too,
+  // so that they meet the same field lists and rules as the file's keys.
+  if (ov.duration > 0) root["duration"] = detail::shortest_str(ov.duration);
+  if (!ov.mode.empty()) root["simulation"]["mode"] = ov.mode;
+  if (ov.rtol > 0) root["simulation"]["rtol"] = detail::shortest_str(ov.rtol);
   if (ov.seed >= 0) {
     root["measurement"]["seed"] = ov.seed;
     if (root["robots"].IsMap() && root["robots"]["generate"].IsDefined()) root["robots"]["generate"]["seed"] = ov.seed;
   }
-  Model m = root["robots"].IsMap() && root["robots"]["generate"].IsDefined() ? generate_initial_conditions(root, r, ov)
-                                                                             : build_model(root, r, ov);
+  Model m = root["robots"].IsMap() && root["robots"]["generate"].IsDefined() ? generate_initial_conditions(root, r)
+                                                                             : build_model(root, r);
   for (const std::string& o : ov.set) m.overrides.push_back("--set " + o);
   if (ov.seed >= 0) m.overrides.push_back("--seed " + std::to_string(ov.seed));
   return m;
@@ -847,44 +849,17 @@ class ShortestEmitter {
   YAML::Emitter e_;
 };
 
-/// `key: {fields}` on one line, from the struct's field list.
-template <class T>
-void emit_flow(ShortestEmitter& e, const char* key, const T& s) {
-  T copy = s;
-  detail::WriteArchive<ShortestEmitter> w(e);
-  w.group(key, [&](auto& a) { describe(a, copy); });
-}
-void emit_vec(ShortestEmitter& e, const Eigen::VectorXd& v) {
-  e << YAML::Flow << YAML::BeginSeq;
-  for (Eigen::Index i = 0; i < v.size(); ++i) e << v[i];
-  e << YAML::EndSeq;
-}
-const char* motion_name(TargetMotion::Type t) {
-  switch (t) {
-    case TargetMotion::Type::stationary:
-      return "stationary";
-    case TargetMotion::Type::constant_velocity:
-      return "constant_velocity";
-    case TargetMotion::Type::sine_drift:
-      return "sine_drift";
-    case TargetMotion::Type::circle:
-      return "circle";
-    case TargetMotion::Type::waypoints:
-      return "waypoints";
-  }
-  return "stationary";
-}
 }  // namespace
 
-std::vector<std::pair<std::string, std::string>> model_fields(const Model& m) {
-  using detail::flatten_fields;
+std::vector<std::pair<std::string, std::string>> model_fields(const Model& model) {
   using detail::shortest_str;
+  Model m = model;  // archives take mutable references (one field list reads and writes)
   std::vector<std::pair<std::string, std::string>> out;
+  RobotDefaults unused;  // resolved into every robot: not a field of the model
+  detail::FlattenArchive fields(out, "");
+  describe_scenario(fields, m, unused);
   auto add = [&](const std::string& path, const std::string& value) { out.emplace_back(path, value); };
   auto num = [&](const std::string& path, double v) { add(path, shortest_str(v)); };
-  auto vec = [&](const std::string& path, const auto& v) {
-    for (Eigen::Index k = 0; k < v.size(); ++k) num(path + "[" + std::to_string(k) + "]", v[k]);
-  };
   auto funnel = [&](const std::string& path, const control::Funnel& f) {
     for (const auto& [side, b] :
          {std::pair<const char*, control::ExponentialBound>{"upper", f.upper}, {"lower", f.lower}}) {
@@ -893,45 +868,10 @@ std::vector<std::pair<std::string, std::string>> model_fields(const Model& m) {
       num(path + "." + side + ".rate", b.rate);
     }
   };
-  add("name", m.name);
-  add("description", m.description);
-  num("duration", m.duration);
-  add("direction", std::to_string(m.s));
-  num("target.radius", m.target_radius);
-  const TargetMotion& t = m.target;
-  add("target.motion.type", motion_name(t.type));
-  vec("target.motion.start", t.start);
-  vec("target.motion.velocity", t.velocity);
-  num("target.motion.amplitude", t.amplitude);
-  num("target.motion.omega", t.omega);
-  vec("target.motion.center", t.center);
-  num("target.motion.radius", t.radius);
-  num("target.motion.phase", t.phase);
-  num("target.motion.speed", t.speed);
-  for (std::size_t k = 0; k < t.points.size(); ++k) vec("target.motion.points[" + std::to_string(k) + "]", t.points[k]);
-  add("controller.law", m.variant == control::Variant::bearing ? "bearing" : "position");
-  add("controller.precision", m.precision ? "true" : "false");
-  num("controller.eps", m.eps);
-  num("controller.wbar", m.wbar);
-  num("controller.guard_margin", m.guard_margin);
-  add("controller.heading_loop", m.heading_loop ? "true" : "false");
-  flatten_fields(out, "funnels.radial", m.radial_funnel);
-  flatten_fields(out, "funnels.alpha", m.alpha_funnel);
-  flatten_fields(out, "funnels.theta", m.heading_funnel);
-  num("robots.sensor_offset", m.sensor_offset);
-  num("robots.safety_radius", m.robot_radius);
-  num("robots.max_speed", m.max_speed);
-  num("robots.max_turn_rate", m.max_turn_rate);
+  // The law each robot runs, as derived from all of the above.
   for (int i = 0; i < m.n(); ++i) {
-    const RobotSpec& r = m.robots[i];
-    const std::string p = "robots.list[" + std::to_string(i) + "]";
-    vec(p + ".pose", r.initial_pose);
-    num(p + ".vhat0", r.vhat0);
-    flatten_fields(out, p + ".radial", r.radial);
-    flatten_fields(out, p + ".alpha", r.alpha);
-    // The law each robot runs, as derived from all of the above.
-    const control::RobotLawConfig& law = r.law;
-    const std::string l = p + ".law";
+    const control::RobotLawConfig& law = m.robots[i].law;
+    const std::string l = robot_path(i) + ".law";
     add(l + ".role", law.role == control::Role::driver ? "driver" : "follower");
     add(l + ".variant", law.variant == control::Variant::bearing ? "bearing" : "position");
     add(l + ".s", std::to_string(law.s));
@@ -939,7 +879,6 @@ std::vector<std::pair<std::string, std::string>> model_fields(const Model& m) {
     num(l + ".eps", law.eps);
     num(l + ".wbar", law.wbar);
     num(l + ".guard_margin", law.guard_margin);
-    flatten_fields(out, l + ".gains", law.gains);
     num(l + ".radial_des", law.radial_des);
     num(l + ".alpha_des", law.alpha_des);
     funnel(l + ".radial_funnel", law.radial_funnel);
@@ -947,189 +886,20 @@ std::vector<std::pair<std::string, std::string>> model_fields(const Model& m) {
     add(l + ".heading_loop", law.heading_loop ? "true" : "false");
     funnel(l + ".heading_funnel", law.heading_funnel);
   }
-  flatten_fields(out, "simulation", m.integrator);
-  add("measurement.source", m.measurement == MeasurementKind::vision ? "vision" : "ideal");
-  flatten_fields(out, "measurement.noise", m.noise);
-  add("measurement.seed", std::to_string(m.seed));
-  const VisionSpec& v = m.vision;
-  flatten_fields(out, "measurement", v.loop);
-  for (std::size_t k = 0; k < v.loop.faults.size(); ++k) {
-    const std::string p = "measurement.faults[" + std::to_string(k) + "]";
-    add(p + ".robot", std::to_string(v.loop.faults[k].robot + 1));
-    flatten_fields(out, p, v.loop.faults[k]);
-  }
-  const perception::CameraModel& cam = v.mount.model;
-  add("camera.width", std::to_string(cam.intrinsics.width));
-  add("camera.height", std::to_string(cam.intrinsics.height));
-  num("camera.fx", cam.intrinsics.fx);
-  num("camera.fy", cam.intrinsics.fy);
-  num("camera.cx", cam.intrinsics.cx);
-  num("camera.cy", cam.intrinsics.cy);
-  const perception::Distortion& d = cam.distortion;
-  vec("camera.distortion", Eigen::Matrix<double, 5, 1>(d.k1, d.k2, d.p1, d.p2, d.k3));
-  num("camera.mount_height", v.mount.height);
-  num("camera.tilt", v.mount.tilt);
-  num("camera.near", v.mount.near_m);
-  num("camera.far", v.mount.far_m);
-  add("camera.antialiasing", render::antialiasing_name(v.renderer.antialiasing));
-  add("camera.backend", render::backend_name(v.renderer.backend));
-  add("camera.rasterizer_threads", std::to_string(v.renderer.rasterizer_threads));
-  add("camera.shader_regions", v.renderer.shader_regions ? "true" : "false");
-  flatten_fields(out, "scene.degradations", v.degradations);
-  num("scene.target.height", v.target.height);
-  vec("scene.target.color", v.target.color);
-  vec("scene.target.top_color", v.target.top_color);
-  for (std::size_t k = 0; k < v.target.tags.ids.size(); ++k)
-    add("scene.target.tags.ids[" + std::to_string(k) + "]", std::to_string(v.target.tags.ids[k]));
-  num("scene.target.tags.size", v.target.tags.size);
-  num("scene.target.tags.center_height", v.target.tags.center_height);
-  num("scene.target.tags.phase", v.target.tags.phase);
-  const render::RobotAppearance& ra = v.robot;
-  num("scene.robots.radius", ra.radius);
-  num("scene.robots.height", ra.height);
-  vec("scene.robots.color", ra.color);
-  vec("scene.robots.top_color", ra.top_color);
-  add("scene.robots.first_tag_id", std::to_string(ra.first_tag_id));
-  add("scene.robots.tags_per_robot", std::to_string(ra.tags_per_robot));
-  num("scene.robots.tag_size", ra.tag_size);
-  num("scene.robots.tag_center_height", ra.tag_center_height);
-  vec("scene.lighting.sun_direction", v.lighting.sun_direction_W);
-  num("scene.lighting.sun", v.lighting.sun);
-  num("scene.lighting.ambient", v.lighting.ambient);
-  vec("scene.lighting.background", v.lighting.background);
-  add("scene.ground.visible", v.ground.visible ? "true" : "false");
-  num("scene.ground.tile_size", v.ground.tile_size);
-  vec("scene.ground.color_a", v.ground.color_a);
-  vec("scene.ground.color_b", v.ground.color_b);
-  for (std::size_t k = 0; k < v.clutter.size(); ++k) {
-    const std::string p = "scene.clutter[" + std::to_string(k) + "]";
-    vec(p + ".center", v.clutter[k].center_W);
-    vec(p + ".size", v.clutter[k].size);
-    num(p + ".yaw", v.clutter[k].yaw);
-    vec(p + ".color", v.clutter[k].color);
-  }
+  // Renderer settings the command line gives (not keys of the file).
+  add("camera.rasterizer_threads", std::to_string(m.vision.renderer.rasterizer_threads));
+  add("camera.shader_regions", m.vision.renderer.shader_regions ? "true" : "false");
   return out;
 }
 
-std::string resolved_scenario_yaml(const Model& m) {
-  const bool bearing = m.variant == control::Variant::bearing;
+std::string resolved_scenario_yaml(const Model& model) {
+  Model m = model;
   ShortestEmitter e;
   for (const std::string& o : m.overrides) e << YAML::Comment("enclose run ... " + o) << YAML::Newline;
   e << YAML::BeginMap;
-  e << YAML::Key << "name" << YAML::Value << m.name;
-  if (!m.description.empty()) e << YAML::Key << "description" << YAML::Value << m.description;
-  e << YAML::Key << "duration" << YAML::Value << m.duration;
-  e << YAML::Key << "direction" << YAML::Value << m.s;
-  if (m.s_inferred) e << YAML::Comment("inferred from the initial layout (direction: auto)");
-  e << YAML::Key << "target" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "radius" << YAML::Value << m.target_radius;
-  e << YAML::Key << "motion" << YAML::Value << YAML::BeginMap;
-  const TargetMotion& t = m.target;
-  e << YAML::Key << "type" << YAML::Value << motion_name(t.type);
-  switch (t.type) {
-    case TargetMotion::Type::stationary:
-      e << YAML::Key << "start" << YAML::Value;
-      emit_vec(e, t.start);
-      break;
-    case TargetMotion::Type::constant_velocity:
-    case TargetMotion::Type::sine_drift:
-      e << YAML::Key << "start" << YAML::Value;
-      emit_vec(e, t.start);
-      e << YAML::Key << "velocity" << YAML::Value;
-      emit_vec(e, t.velocity);
-      if (t.type == TargetMotion::Type::sine_drift)
-        e << YAML::Key << "amplitude" << YAML::Value << t.amplitude << YAML::Key << "omega" << YAML::Value << t.omega;
-      break;
-    case TargetMotion::Type::circle:
-      e << YAML::Key << "center" << YAML::Value;
-      emit_vec(e, t.center);
-      e << YAML::Key << "radius" << YAML::Value << t.radius << YAML::Key << "omega" << YAML::Value << t.omega
-        << YAML::Key << "phase" << YAML::Value << t.phase;
-      break;
-    case TargetMotion::Type::waypoints:
-      e << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
-      for (const auto& p : t.points) emit_vec(e, p);
-      e << YAML::EndSeq << YAML::Key << "speed" << YAML::Value << t.speed;
-      break;
-  }
-  e << YAML::EndMap << YAML::EndMap;
-  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "law" << YAML::Value << (bearing ? "bearing" : "position");
-  e << YAML::Key << "precision" << YAML::Value << m.precision;
-  e << YAML::Key << "eps" << YAML::Value << m.eps << YAML::Key << "wbar" << YAML::Value << m.wbar;
-  e << YAML::Key << "guard_margin" << YAML::Value << m.guard_margin;
-  e << YAML::Key << "heading_loop" << YAML::Value << m.heading_loop << YAML::EndMap;
-  e << YAML::Key << "funnels" << YAML::Value << YAML::BeginMap;
-  emit_flow(e, bearing ? "beta" : "rho", m.radial_funnel);
-  emit_flow(e, "alpha", m.alpha_funnel);
-  if (m.heading_loop) {
-    const FunnelSpec& h = m.heading_funnel;
-    e << YAML::Key << "theta" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "initial" << YAML::Value
-      << h.initial_upper << YAML::Key << "final" << YAML::Value << h.final << YAML::Key << "rate" << YAML::Value
-      << h.rate << YAML::EndMap;
-  }
-  e << YAML::EndMap;
-  e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "sensor_offset" << YAML::Value << m.sensor_offset;
-  e << YAML::Key << "safety_radius" << YAML::Value << m.robot_radius;
-  if (std::isfinite(m.max_speed)) e << YAML::Key << "max_speed" << YAML::Value << m.max_speed;
-  if (std::isfinite(m.max_turn_rate)) e << YAML::Key << "max_turn_rate" << YAML::Value << m.max_turn_rate;
-  if (!m.generated_from.empty())
-    e << YAML::Comment("generated by robots.generate: " + m.generated_from + ", " +
-                       std::to_string(m.generated_rejections) + " draws rejected");
-  e << YAML::Key << "list" << YAML::Value << YAML::BeginSeq;
-  for (int i = 0; i < m.n(); ++i) {
-    const RobotSpec& r = m.robots[i];
-    e << YAML::BeginMap << YAML::Key << "pose" << YAML::Value;
-    emit_vec(e, r.initial_pose);
-    e << YAML::Key << "vhat0" << YAML::Value << r.vhat0;
-    emit_flow(e, bearing ? "beta" : "rho", r.radial);
-    if (i + 1 < m.n()) emit_flow(e, "alpha", r.alpha);
-    emit_flow(e, "gains", r.law.gains);
-    e << YAML::EndMap;
-  }
-  e << YAML::EndSeq << YAML::EndMap;
-  e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
-  IntegratorSpec it = m.integrator;
+  RobotDefaults unused;
   detail::WriteArchive<ShortestEmitter> fields(e);
-  describe(fields, it);
-  e << YAML::EndMap;
-  e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
-  if (m.measurement == MeasurementKind::vision) {
-    VisionLoopSpec v = m.vision.loop;
-    e << YAML::Key << "source" << YAML::Value << "vision";
-    describe(fields, v);
-    if (!v.faults.empty()) {
-      e << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
-      for (VisionFault f : v.faults) {
-        e << YAML::Flow << YAML::BeginMap << YAML::Key << "robot" << YAML::Value << f.robot + 1;
-        describe(fields, f);
-        e << YAML::EndMap;
-      }
-      e << YAML::EndSeq;
-    }
-  } else {
-    e << YAML::Key << "source" << YAML::Value << "ideal";
-    emit_flow(e, "noise", m.noise);
-  }
-  e << YAML::Key << "seed" << YAML::Value << m.seed << YAML::EndMap;
-  // The camera as explicit intrinsics (a calibration file's path would not travel).
-  const perception::CameraModel& cam = m.vision.mount.model;
-  const perception::Distortion& d = cam.distortion;
-  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "width" << YAML::Value << cam.intrinsics.width << YAML::Key << "height" << YAML::Value
-    << cam.intrinsics.height;
-  e << YAML::Key << "fx" << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy;
-  e << YAML::Key << "cx" << YAML::Value << cam.intrinsics.cx << YAML::Key << "cy" << YAML::Value << cam.intrinsics.cy;
-  e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq << d.k1 << d.k2 << d.p1 << d.p2 << d.k3
-    << YAML::EndSeq;
-  e << YAML::Key << "mount_height" << YAML::Value << m.vision.mount.height;
-  e << YAML::Key << "tilt" << YAML::Value << m.vision.mount.tilt;
-  e << YAML::Key << "near" << YAML::Value << m.vision.mount.near_m << YAML::Key << "far" << YAML::Value
-    << m.vision.mount.far_m;
-  e << YAML::Key << "antialiasing" << YAML::Value << render::antialiasing_name(m.vision.renderer.antialiasing);
-  e << YAML::Key << "backend" << YAML::Value << render::backend_name(m.vision.renderer.backend) << YAML::EndMap;
-  if (!m.scene_yaml.empty()) e << YAML::Key << "scene" << YAML::Value << YAML::Load(m.scene_yaml);
+  describe_scenario(fields, m, unused);
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <charconv>
 #include <regex>
+#include <set>
+#include <yaml-cpp/yaml.h>
 #include <functional>
 #include <filesystem>
 #include <sstream>
@@ -275,13 +277,54 @@ TEST(Scenario, ResolvedConfigReadsBackToTheSameModelFieldByField) {
   EXPECT_GE(scenarios, 7);
 }
 
+// The key paths of `written` (a scenario file) that `emitted` (its resolved config) lacks,
+// except the spellings the loader resolves into other fields: hfov and a calibration file
+// into intrinsics, robots.defaults into each robot.
+std::vector<std::string> keys_missing(const YAML::Node& written, const YAML::Node& emitted,
+                                      const std::string& path = "") {
+  static const std::set<std::string> resolved_away{"camera.hfov", "camera.calibration", "robots.defaults"};
+  if (resolved_away.count(path)) return {};
+  if (!emitted.IsDefined()) return {path};
+  std::vector<std::string> missing;
+  auto add = [&](const std::vector<std::string>& more) { missing.insert(missing.end(), more.begin(), more.end()); };
+  if (written.IsMap()) {
+    for (const auto& kv : written) {
+      const std::string key = kv.first.as<std::string>();
+      add(keys_missing(kv.second, emitted[key], path.empty() ? key : path + "." + key));
+    }
+  } else if (written.IsSequence() && emitted.IsSequence() && written.size() == emitted.size()) {
+    for (std::size_t i = 0; i < written.size(); ++i)
+      add(keys_missing(written[i], emitted[i], path + "[" + std::to_string(i) + "]"));
+  }
+  return missing;
+}
+
+// Reading and writing walk one field list, so nothing a scenario file says is lost in
+// its resolved config.
+TEST(Scenario, ResolvedConfigKeepsEveryKeyTheFileWrites) {
+  int files = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++files;
+    const YAML::Node written = YAML::LoadFile(entry.path().string());
+    const YAML::Node emitted = YAML::Load(resolved_scenario_yaml(load_scenario(entry.path().string())));
+    EXPECT_EQ(keys_missing(written, emitted), std::vector<std::string>{}) << entry.path().filename();
+  }
+  EXPECT_GE(files, 7);
+  // The check can fail: a key an emitter left out is named.
+  EXPECT_EQ(keys_missing(YAML::Load("scene: {lighting: {sun: 0.5}, robots: {height: 1}}"),
+                         YAML::Load("scene: {lighting: {ambient: 0.3}, robots: {height: 1}}")),
+            std::vector<std::string>{"scene.lighting.sun"});
+}
+
 // The comparison can fail: a model differing in one field (a vision loop setting, a
-// derived law gain) differs in exactly that row.
+// robot's gain, a degradation) differs in exactly that row.
 TEST(Scenario, ModelFieldsNameTheFieldThatDiffers) {
   const Model a = load_scenario(scenario_path("paper_gazebo_vision"));
   for (const auto& change : std::vector<std::pair<std::string, std::function<void(Model&)>>>{
            {"measurement.link.timeout", [](Model& m) { m.vision.loop.link_timeout += 1e-12; }},
-           {"robots.list[2].law.gains.k2", [](Model& m) { m.robots[2].law.gains.k2 *= 2; }},
+           {"robots.list[2].gains.k2", [](Model& m) { m.robots[2].law.gains.k2 *= 2; }},
            {"scene.degradations.gamma", [](Model& m) { m.vision.degradations.gamma = 2.2; }}}) {
     Model b = a;
     change.second(b);

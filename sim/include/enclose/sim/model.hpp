@@ -134,8 +134,7 @@ struct Model {
   IntegratorSpec integrator;
   MeasurementKind measurement = MeasurementKind::ideal;
   MeasurementNoise noise;
-  VisionSpec vision;       ///< the `camera:` and `scene:` sections (renderer, images)
-  std::string scene_yaml;  ///< the `scene:` section as written, for the resolved config
+  VisionSpec vision;  ///< the `camera:` and `scene:` sections (renderer, images)
   std::uint64_t seed = 1;
   /// The command-line overrides this model was loaded with ("--set KEY=VALUE", "--seed N"),
   /// recorded as comments of the resolved config.

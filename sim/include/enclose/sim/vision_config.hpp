@@ -74,8 +74,8 @@ struct VisionSpec {
 namespace detail {
 class Reader;
 /// Reads `camera:` and `scene:` of `root` (either may be missing: defaults). Relative
-/// calibration paths are resolved against `base_dir`. Throws ConfigError.
-VisionSpec read_vision(const Reader& r, const YAML::Node& root, const std::string& base_dir);
+/// calibration paths are resolved against the config file's folder. Throws ConfigError.
+VisionSpec read_vision(const Reader& r, const YAML::Node& root);
 }  // namespace detail
 
 /// The world the cameras see at a simulation snapshot (robot poses, target position).
