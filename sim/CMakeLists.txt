@@ -14,6 +14,7 @@ add_library(enclose_sim_core
   src/metrics.cpp
   src/scenario.cpp
   src/report.cpp
+  src/columns.cpp
   src/vision_config.cpp)
 add_library(enclose::sim_core ALIAS enclose_sim_core)
 target_include_directories(enclose_sim_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -19,6 +19,26 @@ Command add_edge_bench_command(CLI::App& app);
 Command add_footage_command(CLI::App& app);
 Command add_replay_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
+Command add_plot_command(CLI::App& app);
+
+/// -q/--quiet and -v/--verbose, the same on every subcommand.
+enum class OutputLevel { quiet, normal, verbose };
+OutputLevel& output_level();
+inline bool quiet() { return output_level() == OutputLevel::quiet; }
+/// With -v: "enclose: MESSAGE" on stderr (what a command reads, writes and runs).
+void verbose_note(const std::string& message);
+/// Adds -q/--quiet and -v/--verbose to every subcommand of `app`, nested ones included.
+void add_output_level_flags(CLI::App& app);
+/// The --out default, one rule for every command: runs/NAME, NAME being the input's name
+/// (the scenario's, the sweep's, the image set's, the footage's) and, for a command that
+/// does not make a run, what it makes (_render, _footage, _replay, _edge_bench). Creates runs/.
+std::string default_out(const std::string& name);
+/// The interpreter that draws figures: $ENCLOSE_PYTHON, else python3 (or python) on PATH;
+/// throws std::runtime_error saying how to get one.
+std::string python_for_plots();
+/// Runs tools/SCRIPT_NAME (or $OVERRIDE_ENV) on `dir`; throws std::runtime_error with a
+/// one-line reason (no interpreter, no matplotlib, the script failed).
+void draw_figures(const std::string& script_name, const char* override_env, const std::filesystem::path& dir);
 
 /// A number option's rule, checked where it enters: the whole text must be a finite number
 /// in [lo, hi] (open ends where `open`), so "nan", "inf", "-1" and "0.1junk" are refused
@@ -28,10 +48,10 @@ CLI::Validator finite_in(double lo, double hi, bool open_lo = false, const std::
 /// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
 std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
 
-/// Runs tools/SCRIPT_NAME (or $OVERRIDE_ENV) on `dir` with Debian's python3 (matplotlib):
-/// a missing plotter is a warning naming `complete_files`, never fatal.
+/// draw_figures after a command's own files: a failure is a warning naming
+/// `complete_files`, never fatal.
 void run_plot_script(const std::string& script_name, const char* override_env, const std::filesystem::path& dir,
-                     bool quiet, const std::string& complete_files);
+                     const std::string& complete_files);
 
 /// Writes `text` to `path`; throws std::runtime_error naming the file when it cannot.
 void write_text(const std::filesystem::path& path, const std::string& text);

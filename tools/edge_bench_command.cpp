@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "report_page.hpp"
 #include "output_files.hpp"
+#include "enclose/sim/columns.hpp"
 #include "enclose/sim/edge_bench.hpp"
 #include "enclose/sim/report.hpp"
 
@@ -45,11 +47,17 @@ Command add_edge_bench_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("edge-bench", "Tangent-edge accuracy of each edge method on an image set");
   cmd->add_option("dataset", opt->dataset, "Image-set folder (labels.jsonl + images)")->required();
-  cmd->add_option("--methods", opt->methods, "Edge methods: canny, gradient, area")->delimiter(',');
+  cmd->add_option("--edge-method", opt->methods,
+                  "Edge methods to compare, comma-separated: canny, gradient, area (measurement.edge_method in a "
+                  "scenario, --edge-method in replay)")
+      ->delimiter(',');
   cmd->add_option("--out", opt->out,
-                  "Output folder (default: edge_bench/ in the current folder; its parent must exist). The files an "
+                  "Output folder (default: runs/<image set name>_edge_bench; its parent must exist). The files an "
                   "earlier bench wrote there are removed first; a folder in use by another command is refused");
-  cmd->add_option("--seed", opt->seed, "Silhouette prediction from: tags (as the loop acquires) or truth");
+  cmd->add_option("--predict-from", opt->seed,
+                  "Where each image's silhouette prediction comes from: tags (as the loop acquires) or truth (the "
+                  "labels)")
+      ->check(CLI::IsMember({"tags", "truth"}));
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
   cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels")
       ->check(finite_in(0, 1000, true, "m"));
@@ -58,14 +66,14 @@ Command add_edge_bench_command(CLI::App& app) {
     sim::EdgeBenchOptions options;
     options.methods.clear();
     for (const std::string& m : opt->methods) {
-      options.methods.push_back(parse_for("--methods", [&] { return perception::parse_edge_method(m); }));
+      options.methods.push_back(parse_for("--edge-method", [&] { return perception::parse_edge_method(m); }));
     }
     if (opt->seed == "tags")
       options.seed = sim::EdgeBenchSeed::tags;
     else if (opt->seed == "truth")
       options.seed = sim::EdgeBenchSeed::truth;
     else
-      throw std::runtime_error("--seed = '" + opt->seed + "': must be tags or truth");
+      throw std::runtime_error("--predict-from = '" + opt->seed + "': must be tags or truth");
     const sim::ImageSet set = sim::read_image_set(opt->dataset);
     if (set.images.empty())
       throw std::runtime_error((fs::path(opt->dataset) / "labels.jsonl").string() +
@@ -82,11 +90,12 @@ Command add_edge_bench_command(CLI::App& app) {
       if (opt->target_radius > 0) t.radius = opt->target_radius;
       options.target = t;
     }
-    const std::string out_dir = opt->out.empty() ? "edge_bench" : opt->out;
+    const std::string out_dir = opt->out.empty() ? default_out(set.name + "_edge_bench") : opt->out;
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose edge-bench");
-    clear_outputs(out, {"results.csv", "summary.json", "report.md", "error_vs_distance.png", "error_vs_noise.png"});
+    clear_outputs(out, {"results.csv", "summary.json", "report.md", "columns.json", "report.html",
+                        "error_vs_distance.png", "error_vs_noise.png"});
 
     const StopSignals stop;
     options.stop = stop.flag();
@@ -95,7 +104,7 @@ Command add_edge_bench_command(CLI::App& app) {
     nlohmann::json summary{{"dataset", fs::absolute(opt->dataset).string()},
                            {"name", set.name},
                            {"images", set.images.size()},
-                           {"seed", opt->seed},
+                           {"predict_from", opt->seed},
                            {"methods", nlohmann::json::array()},
                            {"warnings", set.warnings},
                            {"interrupted", stop.requested()},
@@ -105,13 +114,35 @@ Command add_edge_bench_command(CLI::App& app) {
       summary["methods"].push_back(sim::to_json(summaries.back()));
     }
     write_text(out / "results.csv", sim::results_csv(set, results));
+    sim::write_columns_json(out.string(), {"results.csv"});
     write_text(out / "summary.json", sim::json_text(summary));
     const std::string md = sim::markdown_report(set, summaries, options);
     write_text(out / "report.md", md);
     if (!opt->no_plots && !stop.requested())
-      run_plot_script("plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", out, true, "results.csv and summary.json");
+      run_plot_script("plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", out, "results.csv and summary.json");
+    ReportPage page;
+    page.title = "enclose edge-bench: " + set.name;
+    page.subtitle = std::to_string(set.images.size()) + " images of " + fs::absolute(opt->dataset).string() +
+                    ", silhouette predicted from " + opt->seed + (stop.requested() ? " (interrupted)" : "");
+    for (const sim::MethodSummary& m : summaries) {
+      const std::string name = perception::to_string(m.method);
+      const sim::BenchRow& a = m.all;
+      page.rows.push_back({name + ": detected / detectable",
+                           std::to_string(a.detected) + " / " + std::to_string(a.detectable), "", std::nullopt});
+      page.rows.push_back({name + ": tangent-line error, bias / RMS",
+                           figure_text(a.line_px.bias, "px") + " / " + figure_text(a.line_px.rms, "px"), "",
+                           std::nullopt});
+      page.rows.push_back({name + ": beta error, bias / RMS",
+                           figure_text(a.beta.bias, "rad") + " / " + figure_text(a.beta.rms, "rad"), "", std::nullopt});
+      page.rows.push_back(
+          {name + ": false detections", std::to_string(a.false_detections), "0", a.false_detections == 0});
+    }
+    page.figures = {"error_vs_distance.png", "error_vs_noise.png"};
+    page.texts = {{"report.md", "report.md"}};
+    write_report_page(out, page);
     std::cout << md.substr(0, md.find("\n## ")) << "\nwrote " << out.string()
-              << "/{results.csv, summary.json, report.md" << (opt->no_plots || stop.requested() ? "" : ", *.png") << "}"
+              << "/{results.csv, summary.json, report.md, report.html"
+              << (opt->no_plots || stop.requested() ? "" : ", *.png") << "}"
               << (stop.requested() ? ", interrupted" : "") << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };

@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   setenv("OPENCV_LOG_LEVEL", "ERROR", 0);
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
+  // Every option's default in --help ([default]), whatever the command.
+  app.option_defaults()->always_capture_default();
   app.set_version_flag("--version",
                        std::string("enclose ") + ENCLOSE_VERSION + " (data: " + enclose::tools::data_dir() + ")");
   const enclose::tools::Command run = enclose::tools::add_run_command(app);
@@ -35,6 +37,8 @@ int main(int argc, char** argv) {
   const enclose::tools::Command footage = enclose::tools::add_footage_command(app);
   const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
   const enclose::tools::Command sweep = enclose::tools::add_sweep_command(app);
+  const enclose::tools::Command plot = enclose::tools::add_plot_command(app);
+  enclose::tools::add_output_level_flags(app);
   // A first word that is neither an option nor a subcommand: CLI11 would report only
   // that a subcommand is required.
   if (argc > 1 && argv[1][0] != '-') {
@@ -57,6 +61,8 @@ int main(int argc, char** argv) {
     std::cerr << "enclose: error: " << e.what() << " (see --help)\n";
     return 2;
   }
+  // -q: the reports on stdout are left out; warnings and errors still reach stderr.
+  if (enclose::tools::quiet()) std::cout.setstate(std::ios::failbit);
   try {
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("render")) return render();
@@ -65,6 +71,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("footage")) return footage();
     if (app.got_subcommand("replay")) return replay();
     if (app.got_subcommand("sweep")) return sweep();
+    if (app.got_subcommand("plot")) return plot();
   } catch (const enclose::tools::OutputError& e) {
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 1;  // a runtime failure: what was written before it is whole

@@ -16,12 +16,14 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "report_page.hpp"
 #include "output_files.hpp"
 #include "draw_measurement.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
 #include "enclose/perception/image_io.hpp"
 #include "enclose/perception/input_checks.hpp"
+#include "enclose/sim/columns.hpp"
 #include "enclose/sim/rendered_footage.hpp"
 #include "enclose/sim/replay.hpp"
 #include "enclose/sim/report.hpp"
@@ -32,6 +34,14 @@ namespace fs = std::filesystem;
 
 namespace enclose::tools {
 namespace {
+
+// A clip's file stem, or an image folder's name ("sample/" as "sample").
+std::string footage_name(const std::string& footage) {
+  fs::path p = fs::path(footage).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  const std::string stem = p.stem().string();
+  return stem.empty() ? "footage" : stem;
+}
 
 /// Draws a frame's perception: edges (green if valid), tags, the bearings.
 cv::Mat annotate(const cv::Mat& image, const perception::Measurement& m) {
@@ -63,7 +73,7 @@ class ReplayFiles final : public sim::ReplaySink {
       commands_->stream() << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
       commands_->flush();
     }
-    if (video) video_ = open_mp4_writer(out / "annotated.mp4", video_fps, size);
+    if (video) video_ = open_mp4_writer(out / "annotated.mp4", video_fps, size, VideoCodec::h264);
     video_path_ = out / "annotated.mp4";
   }
 
@@ -71,15 +81,16 @@ class ReplayFiles final : public sim::ReplaySink {
              const sim::OpenLoopCommand* command) override {
     std::string tags;
     for (const perception::TagDetection& t : m.tags) tags += (tags.empty() ? "" : " ") + std::to_string(t.id);
-    measurements_.stream() << m.time << "," << m.phi << "," << m.beta << "," << m.valid << ","
-                           << perception::to_string(m.status) << "," << m.tracked << "," << m.quality << ","
-                           << m.sigma_phi << "," << m.sigma_beta << "," << m.left.u0 << "," << m.left.slope << ","
-                           << m.left.v_ref << "," << m.right.u0 << "," << m.right.slope << "," << m.right.v_ref << ","
-                           << tags << "\n";
+    using sim::csv;
+    measurements_.stream() << csv(m.time) << "," << csv(m.phi) << "," << csv(m.beta) << "," << m.valid << ","
+                           << perception::to_string(m.status) << "," << m.tracked << "," << csv(m.quality) << ","
+                           << csv(m.sigma_phi) << "," << csv(m.sigma_beta) << "," << csv(m.left.u0) << ","
+                           << csv(m.left.slope) << "," << csv(m.left.v_ref) << "," << csv(m.right.u0) << ","
+                           << csv(m.right.slope) << "," << csv(m.right.v_ref) << "," << tags << "\n";
     if (command) {
       const sim::OpenLoopCommand& c = *command;
-      commands_->stream() << m.time << "," << c.valid << "," << c.v << "," << c.w << "," << c.vhat << "," << c.e_beta
-                          << "," << c.e_alpha << "," << c.phi_next << "\n";
+      commands_->stream() << csv(m.time) << "," << c.valid << "," << csv(c.v) << "," << csv(c.w) << "," << csv(c.vhat)
+                          << "," << csv(c.e_beta) << "," << csv(c.e_alpha) << "," << csv(c.phi_next) << "\n";
     }
     if (video_.isOpened()) video_.write(annotate(frame.image, m));
     if (++frames_ % 30 == 0) flush();
@@ -123,8 +134,8 @@ Command add_footage_command(CLI::App& app) {
       footage->add_subcommand("make", "Render one robot's camera over a scenario as a video with telemetry");
   make->add_option("scenario", opt->scenario, "Scenario YAML (camera, scene and degradations from it)");
   make->add_option("--out", opt->out,
-                   "Output folder (created; its parent must exist; an earlier clip's files there are removed)")
-      ->required();
+                   "Output folder (default: runs/<scenario name>_robot<I>_footage; its parent must exist; an earlier "
+                   "clip's files there are removed)");
   make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(CLI::Range(1, 1000));
   make->add_option("--duration", opt->duration, "Seconds of footage")->check(finite_in(0, 86400, true, "seconds"));
   make->add_option("--fps", opt->fps, "Frame rate")->check(finite_in(0, 1000, true, "Hz"));
@@ -143,10 +154,12 @@ Command add_footage_command(CLI::App& app) {
     fo.fps = opt->fps;
     fo.duration = opt->duration;
     sim::RenderedFrameSource source(model, fo);
-    make_output_dir(opt->out, "--out");
-    const fs::path out = fs::absolute(opt->out);
+    const std::string out_dir =
+        opt->out.empty() ? default_out(model.name + "_robot" + std::to_string(opt->robot) + "_footage") : opt->out;
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose footage make");
-    clear_outputs(out, {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv"});
+    clear_outputs(out, {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json"});
     write_text(out / "camera.yaml", perception::ros_camera_info_yaml(
                                         model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
@@ -155,7 +168,8 @@ Command add_footage_command(CLI::App& app) {
     RowFile truth(out / "truth.csv", 10);
     truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
     truth.flush();
-    cv::VideoWriter video = open_mp4_writer(out / "clip.mp4", opt->fps, source.size());
+    sim::write_columns_json(out.string(), {"telemetry.csv", "truth.csv"});
+    cv::VideoWriter video = open_mp4_writer(out / "clip.mp4", opt->fps, source.size(), VideoCodec::mp4v);
     perception::Frame frame;
     std::size_t frames = 0;
     // Ctrl-C or SIGTERM stops at the next frame; the container is closed, so the clip
@@ -164,11 +178,12 @@ Command add_footage_command(CLI::App& app) {
     while (!stop.requested() && source.next(frame)) {
       video.write(frame.image);
       const perception::TelemetrySample s = source.telemetry();
-      telemetry.stream() << s.time << "," << s.pan << "," << s.tilt << "," << s.heading << "," << s.x << "," << s.y
-                         << "\n";
+      using sim::csv;
+      telemetry.stream() << csv(s.time) << "," << csv(s.pan) << "," << csv(s.tilt) << "," << csv(s.heading) << ","
+                         << csv(s.x) << "," << csv(s.y) << "\n";
       const render::GroundTruth& g = source.truth();
-      truth.stream() << frame.time << "," << g.phi_W << "," << g.beta << "," << g.phi_C << "," << g.rho << ","
-                     << g.visible_fraction << "\n";
+      truth.stream() << csv(frame.time) << "," << csv(g.phi_W) << "," << csv(g.beta) << "," << csv(g.phi_C) << ","
+                     << csv(g.rho) << "," << csv(g.visible_fraction) << "\n";
       if (++frames % 30 == 0) {
         telemetry.flush();
         truth.flush();
@@ -179,8 +194,8 @@ Command add_footage_command(CLI::App& app) {
     telemetry.flush();
     truth.flush();
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
-              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv}" << (stop.requested() ? ", interrupted" : "")
-              << "\n";
+              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv, columns.json}"
+              << (stop.requested() ? ", interrupted" : "") << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };
 }
@@ -190,7 +205,7 @@ Command add_replay_command(CLI::App& app) {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
     int robot = 0;
-    bool no_video = false, strict = false;
+    bool no_video = false, strict = false, no_plots = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("replay", "Perception on recorded footage (and the commands a law would issue)");
@@ -207,10 +222,12 @@ Command add_replay_command(CLI::App& app) {
       ->check(finite_in(0, 100, true, "m"));
   cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")
       ->check(finite_in(0, 1000, false, "m"));
-  cmd->add_option("--method", opt->method, "Edge method: canny, gradient, area");
+  cmd->add_option("--edge-method", opt->method, "Edge method: canny, gradient or area (measurement.edge_method)");
   cmd->add_option("--out", opt->out,
-                  "Output folder (default replay/; an earlier replay's files there are removed first)");
+                  "Output folder (default: runs/<footage name>_replay; an earlier replay's files there are removed "
+                  "first)");
   cmd->add_flag("--no-video", opt->no_video, "skip annotated.mp4");
+  cmd->add_flag("--no-plots", opt->no_plots, "skip measurements.png");
   cmd->add_flag("--strict", opt->strict,
                 "exit 3 when the footage ends before the frames its container announces (a truncated video)");
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
@@ -227,7 +244,8 @@ Command add_replay_command(CLI::App& app) {
     target.tag_center_height = opt->tag_height;
     if (!opt->target_tags.empty()) target.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
     parse_for("target", [&] { perception::validate(target); });
-    options.perception.edges.method = parse_for("--method", [&] { return perception::parse_edge_method(opt->method); });
+    options.perception.edges.method =
+        parse_for("--edge-method", [&] { return perception::parse_edge_method(opt->method); });
     std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
     const perception::Intrinsics& K = options.camera.intrinsics;
     if (source->size() != cv::Size(K.width, K.height))
@@ -250,14 +268,17 @@ Command add_replay_command(CLI::App& app) {
       throw std::runtime_error("--robot and --neighbour go with --controller");
     }
 
-    make_output_dir(opt->out, "--out");
-    const fs::path out = fs::absolute(opt->out);
+    const std::string out_dir = opt->out.empty() ? default_out(footage_name(opt->footage) + "_replay") : opt->out;
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
     // Row files: whole rows on disk after any stop, a write error fails the replay at once.
     // commands.csv of an earlier replay with --controller must not survive one without.
     const FolderLock lock(out, "enclose replay");
-    clear_outputs(out, {"measurements.csv", "commands.csv", "summary.json", "annotated.mp4"});
+    clear_outputs(out, {"measurements.csv", "commands.csv", "summary.json", "annotated.mp4", "columns.json",
+                        "measurements.png", "report.html"});
     ReplayFiles files(out, options.controller.has_value(), !opt->no_video, opt->fps > 0 ? opt->fps : 30.0,
                       source->size());
+    sim::write_columns_json(out.string(), {"measurements.csv", "commands.csv"});
     const StopSignals stop;
     options.stop = stop.flag();
     sim::ReplaySummary result = sim::replay_footage(*source, options, files);
@@ -274,11 +295,30 @@ Command add_replay_command(CLI::App& app) {
       std::cerr << "enclose: warning: " << w << "\n";
     }
     write_text(out / "summary.json", sim::json_text(summary));
+    if (!opt->no_plots && !stop.requested())
+      run_plot_script("plot_replay.py", "ENCLOSE_PLOT_REPLAY", out, "measurements.csv and summary.json");
+    ReportPage page;
+    page.title = "enclose replay: " + opt->footage;
+    page.subtitle = "calibration " + opt->calib + (result.interrupted ? " (interrupted)" : "");
+    const double valid = result.frames ? double(result.valid) / double(result.frames) : NAN;
+    page.rows = {{"frames", std::to_string(result.frames), "", std::nullopt},
+                 {"frames with both edges measured", figure_text(100 * valid, "%"), "", std::nullopt},
+                 {"frame-to-frame jitter of phi", figure_text(result.jitter_phi, "rad"), "", std::nullopt},
+                 {"frame-to-frame jitter of beta", figure_text(result.jitter_beta, "rad"), "", std::nullopt}};
+    if (result.frames_announced)
+      page.rows.push_back({"frames the container announces", std::to_string(*result.frames_announced),
+                           "all of them read", result.frames >= *result.frames_announced});
+    page.figures = {"measurements.png"};
+    if (!opt->no_video) page.video = "annotated.mp4";
+    page.table_csv = "measurements.csv";
+    page.table_title = "Measurements";
+    page.texts = {{"summary.json", "summary.json"}};
+    write_report_page(out, page);
     const double busy = result.decode_s + result.perception_s;
     std::cout << "replayed " << result.frames << " frames: " << result.valid << " valid (" << std::fixed
               << std::setprecision(1) << 100.0 * result.valid / std::max<std::size_t>(1, result.frames) << "%), "
               << std::setprecision(3) << (busy > 0 ? result.frames / busy : 0.0) << " frames/s decode + perceive\n"
-              << "wrote " << out.string() << "/{measurements.csv, summary.json"
+              << "wrote " << out.string() << "/{measurements.csv, summary.json, columns.json, report.html"
               << (options.controller ? ", commands.csv" : "") << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
     if (stop.requested()) return stop.exit_code();
     return result.truncated() && opt->strict ? 3 : 0;

@@ -68,8 +68,8 @@ Command add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Write each robot's camera image of a scenario at a given time");
   cmd->add_option("scenario", opt->scenario, "Scenario YAML (default: datasets/scenarios/paper_gazebo.yaml)");
   cmd->add_option("--out", opt->out,
-                  "Output folder (created; its parent must exist; an earlier render's files there are removed)")
-      ->required();
+                  "Output folder (default: runs/<scenario name>_render; its parent must exist; an earlier render's "
+                  "files there are removed)");
   cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
       ->check(finite_in(0, 1e7, false, "seconds"));
   cmd->add_option("--robot", opt->robot, "Only this robot's camera (1-based, as everywhere; default: every robot)")
@@ -88,8 +88,9 @@ Command add_render_command(CLI::App& app) {
     if (opt->robot > model.n())
       throw std::runtime_error("--robot = " + std::to_string(opt->robot) + ": the scenario has robots 1.." +
                                std::to_string(model.n()));
-    make_output_dir(opt->out, "--out");
-    const fs::path out = fs::absolute(opt->out);
+    const std::string out_dir = opt->out.empty() ? default_out(model.name + "_render") : opt->out;
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose render");
     std::vector<std::string> stale{"config.yaml", "labels.jsonl"};
     for (int i = 0; i <= std::max(model.n(), 64); ++i) stale.push_back("camera_" + std::to_string(i) + ".png");
@@ -138,9 +139,8 @@ Command add_dataset_command(CLI::App& app) {
   CLI::App* make = dataset->add_subcommand("make", "Render the image set a spec describes");
   make->add_option("spec", opt->spec, "Image-set spec YAML (datasets/README.md)")->required();
   make->add_option("--out", opt->out,
-                   "Output folder (created; its parent must exist; an earlier set's labels, spec and images/ there "
-                   "are removed first)")
-      ->required();
+                   "Output folder (default: runs/<spec name>; its parent must exist; an earlier set's labels, spec "
+                   "and images/ there are removed first)");
   make->add_option("--limit", opt->limit, "Stop after this many images")->check(CLI::Range(1, 100000000));
   return [opt]() {
     const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
@@ -162,8 +162,9 @@ Command add_dataset_command(CLI::App& app) {
       }
       return true;
     });
-    make_output_dir(opt->out, "--out");
-    const fs::path out = fs::absolute(opt->out);
+    const std::string out_dir = opt->out.empty() ? default_out(spec.name) : opt->out;
+    make_output_dir(out_dir, "--out");
+    const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose dataset make");
     // Images of an earlier set must not survive beside labels that no longer list them.
     clear_outputs(out, {"labels.jsonl", "spec.yaml", "images"});

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <iostream>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -22,6 +23,7 @@ std::string write_error(const fs::path& path) {
 }
 
 void write_text(const fs::path& p, const std::string& text) {
+  verbose_note("writing " + p.string());
   try {
     sim::write_file_atomically(p.string(), text);
   } catch (const std::runtime_error& e) {
@@ -30,6 +32,7 @@ void write_text(const fs::path& p, const std::string& text) {
 }
 
 RowFile::RowFile(const fs::path& path, int precision) : path_(path), buffer_(1 << 20) {
+  verbose_note("writing " + path.string() + " (row by row)");
   out_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   errno = 0;
   out_.open(path, std::ios::binary | std::ios::trunc);
@@ -164,7 +167,16 @@ void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
   }
 }
 
-cv::VideoWriter open_mp4_writer(const fs::path& p, double fps, cv::Size size) {
+cv::VideoWriter open_mp4_writer(const fs::path& p, double fps, cv::Size size, VideoCodec codec) {
+  if (codec == VideoCodec::h264) {
+    // H.264 plays in every browser and is about 5x smaller than MPEG-4 Part 2 at the same
+    // quality; an FFmpeg built without an H.264 encoder falls back, and says so.
+    cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), fps, size);
+    if (w.isOpened()) return w;
+    std::cerr << "enclose: warning: " << p.string()
+              << ": no H.264 (avc1) encoder in OpenCV's FFmpeg; writing MPEG-4 Part 2 (mp4v) instead (larger, and "
+                 "browsers do not play it)\n";
+  }
   cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
   if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
   return w;

@@ -12,9 +12,11 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "report_page.hpp"
 #include "output_files.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "vision_video.hpp"
+#include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -27,9 +29,11 @@ namespace {
 
 // The files `enclose run` writes: cleared from --out before a run, so none of an earlier
 // run survives beside this one's.
-const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "events.csv",
-                                            "vision.csv",  "summary.json",   "trajectories.png",
-                                            "inputs.png",  "errors.png",     "video.mp4"};
+const std::vector<std::string> kRunFiles = {
+    "config.yaml",  "trajectory.csv",   "trajectory_long.csv", "events.csv", "vision.csv", "summary.json",
+    "columns.json", "trajectories.png", "inputs.png",          "errors.png", "video.mp4"};
+// The run's CSV files, as columns.json describes them.
+const std::vector<std::string> kRunTables = {"trajectory.csv", "trajectory_long.csv", "events.csv", "vision.csv"};
 
 /// Flushes the run's row files between rows, every `every` output samples, so a kill
 /// leaves each ending on a whole row; a failed write stops the run at once (OutputError).
@@ -97,18 +101,9 @@ std::string data_dir() {
 
 std::string data_path(const std::string& relative) { return data_dir() + "/" + relative; }
 
-void run_plot_script(const std::string& script_name, const char* override_env, const fs::path& dir, bool quiet,
-                     const std::string& complete_files) {
-  const char* env = std::getenv(override_env);
-  const std::string script = env ? env : data_path("tools/" + script_name);
-  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " '" + script + "' '" + dir.string() + "'" + (quiet ? " >/dev/null 2>&1" : "");
-  if (std::system(cmd.c_str()) != 0)
-    std::cerr << "enclose: warning: plotting failed (" << cmd << "); " << complete_files << " are complete\n";
-}
-
 void make_output_dir(const std::string& dir, const std::string& option) {
   const fs::path p = fs::absolute(dir);
+  verbose_note(option + ": " + p.string());
   const fs::path parent = p.parent_path();
   if (!fs::is_directory(parent))
     throw std::runtime_error(option + " = '" + dir + "': its parent folder '" + parent.string() + "' does not exist");
@@ -120,6 +115,54 @@ void make_output_dir(const std::string& dir, const std::string& option) {
 
 namespace {
 
+// report.html: the summary against the scenario's bands (the funnels' final widths, or the
+// safety bounds without precision constraints), the figures, the video, the events, the config.
+void write_run_report(const sim::Model& model, const nlohmann::json& summary, const fs::path& out, bool vision) {
+  const bool bearing = model.variant == control::Variant::bearing;
+  const std::string radial = bearing ? "beta" : "rho", unit = bearing ? "rad" : "m";
+  const bool interrupted = summary.value("interrupted", false);
+  auto num = [&](const char* key) {
+    return summary.contains(key) && summary[key].is_number() ? summary[key].get<double>() : NAN;
+  };
+  ReportPage page;
+  page.title = "enclose run: " + model.name;
+  page.subtitle = model.description +
+                  (interrupted ? " (interrupted at t = " + figure_text(num("simulated_until_s"), "s") + ")" : "");
+  auto kept = [&](const char* what, const char* key) {
+    const bool violated = summary.value(key, false);
+    page.rows.push_back({what, violated ? "violated" : "kept", "never crossed", !violated});
+  };
+  kept("safety bounds (7), (11)", "violated_safety");
+  if (model.precision) kept("precision funnels", "violated_precision");
+  const std::string tail = "last " + figure_text(num("tail_window_s"), "s");
+  auto band_row = [&](const std::string& what, double value, double band, const std::string& u) {
+    const bool known = std::isfinite(value);
+    page.rows.push_back({what + ", " + tail, known ? figure_text(value, u) : "n/a (not reached)",
+                         "<= " + figure_text(band, u), known ? std::optional<bool>(value <= band) : std::nullopt});
+  };
+  if (model.precision) {
+    band_row("tail |e_" + radial + "|", num(("max_abs_e_" + radial + "_tail").c_str()), model.radial_funnel.final,
+             unit);
+    band_row("tail |e_alpha|, controlled pairs", num("max_abs_e_alpha_tail"), model.alpha_funnel.final, "rad");
+  }
+  page.rows.push_back({"tail |e_alpha|, closing pair (implied by (10), not controlled), " + tail,
+                       figure_text(num("max_abs_e_alpha_closing_tail"), "rad"), "", std::nullopt});
+  page.rows.push_back({"closest robot to target centre", figure_text(num("min_robot_target_distance_m"), "m"),
+                       "> " + figure_text(model.target_radius + model.robot_radius, "m") + " (r0 + r_i)",
+                       num("min_robot_target_distance_m") > model.target_radius + model.robot_radius});
+  page.rows.push_back({"closest two robots", figure_text(num("min_robot_robot_distance_m"), "m"), "", std::nullopt});
+  page.rows.push_back({"barrier-guard events", figure_text(num("barrier_guard_events"), ""), "", std::nullopt});
+  page.rows.push_back({"simulated / wall time",
+                       figure_text(num("simulated_until_s"), "s") + " in " + figure_text(num("wall_time_s"), "s"), "",
+                       std::nullopt});
+  page.figures = {"errors.png", "trajectories.png", "inputs.png"};
+  if (vision) page.video = "video.mp4";
+  page.table_csv = "events.csv";
+  page.table_title = "Events (barrier guard, unusable measurements)";
+  page.texts = {{"Resolved config (config.yaml)", "config.yaml"}};
+  write_report_page(out, page);
+}
+
 struct RunOptions {
   std::string scenario = default_scenario();
   std::string out;
@@ -130,10 +173,18 @@ struct RunOptions {
   bool no_plots = false;
   bool video = false;
   bool no_video = false;
-  bool quiet = false;
+  bool long_format = false;
+  bool fail_on_violation = false;
+  double video_fps = 10;
   std::vector<std::string> set;
   long long seed = -1;
 };
+
+/// Every k-th camera frame goes into the video (0: no video).
+int video_frame_every(const sim::Model& model, const RunOptions& opt) {
+  if (opt.no_video) return 0;
+  return std::max(1, static_cast<int>(std::lround(model.integrator.control_rate / opt.video_fps)));
+}
 
 /// --bench: the scenario run `repetitions` times without files, timed; a JSON report.
 int bench_run(const sim::Model& model, int repetitions) {
@@ -183,9 +234,9 @@ void print_run_report(const RunOptions& options, const sim::Model& model, const 
             << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
                              summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
                        : std::string())
-            << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json"
-            << (vision ? ", vision.csv" : "") << (video ? ", video.mp4" : "") << (options.no_plots ? "" : ", *.png")
-            << ")\n";
+            << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json, columns.json"
+            << (options.long_format ? ", trajectory_long.csv" : "") << (vision ? ", vision.csv" : "")
+            << (video ? ", video.mp4" : "") << (options.no_plots ? "" : ", *.png") << ")\n";
 }
 
 }  // namespace
@@ -215,7 +266,15 @@ Command add_run_command(CLI::App& app) {
   cmd->add_flag("--video", opt->video,
                 "write video.mp4 (vision runs do by default): top-down view beside every camera");
   cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
-  cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
+  cmd->add_option("--video-fps", opt->video_fps,
+                  "video.mp4's frame rate: every k-th camera frame, k = round(control_rate / fps), is rendered whole "
+                  "for it (the others only where perception reads), so a lower rate runs faster")
+      ->check(finite_in(0, 1000, true, "Hz"));
+  cmd->add_flag("--fail-on-violation,--strict", opt->fail_on_violation,
+                "exit 3 when the run crossed a safety bound or a precision funnel (the run folder is written as "
+                "always)");
+  cmd->add_flag("--long", opt->long_format,
+                "also write trajectory_long.csv: t,robot,quantity,value, one row per value (pandas' long format)");
 
   return [opt]() -> int {
     sim::ScenarioOverrides ov;
@@ -224,12 +283,12 @@ Command add_run_command(CLI::App& app) {
     ov.rtol = opt->rtol;
     ov.set = opt->set;
     ov.seed = opt->seed;
+    verbose_note("scenario: " + fs::absolute(opt->scenario).string());
     const sim::Model model = sim::load_scenario(opt->scenario, ov);
 
     if (opt->bench > 0) return bench_run(model, opt->bench);
 
-    const std::string out_dir = opt->out.empty() ? "runs/" + model.name : opt->out;
-    if (opt->out.empty()) fs::create_directories("runs");
+    const std::string out_dir = opt->out.empty() ? default_out(model.name) : opt->out;
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose run");
@@ -237,9 +296,13 @@ Command add_run_command(CLI::App& app) {
     write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
 
     RowFile csv(out / "trajectory.csv");
-    sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30);  // RowFlusher flushes
+    std::unique_ptr<RowFile> long_csv;
+    if (opt->long_format) long_csv = std::make_unique<RowFile>(out / "trajectory_long.csv");
+    sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30,  // RowFlusher flushes
+                                    long_csv ? &long_csv->stream() : nullptr);
     writer.write_header(model);
     csv.flush();  // every row file has its header on disk from the start
+    if (long_csv) long_csv->flush();
     RowFile events_file(out / "events.csv");
     sim::EventLogWriter events(events_file.stream());
     events_file.flush();  // the header is on disk from the start
@@ -249,7 +312,7 @@ Command add_run_command(CLI::App& app) {
     observers.add(events);
     observers.add(metrics);
     std::unique_ptr<Progress> progress;
-    if (!opt->quiet && isatty(STDERR_FILENO)) {
+    if (!quiet() && isatty(STDERR_FILENO)) {
       progress = std::make_unique<Progress>(model.duration);
       observers.add(*progress);
     }
@@ -261,7 +324,7 @@ Command add_run_command(CLI::App& app) {
       vision_log = std::make_unique<RowFile>(out / "vision.csv");
       // The video shows what the cameras see, not only what perception read.
       auto v =
-          std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), /*full_frames=*/!opt->no_video);
+          std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), video_frame_every(model, *opt));
       vision = v.get();
       source = std::move(v);
       vision_log->flush();  // its header is on disk from the start
@@ -271,11 +334,14 @@ Command add_run_command(CLI::App& app) {
     }
     std::unique_ptr<VisionVideo> video;
     if (vision && !opt->no_video) {
-      video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision);
+      video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, *opt));
       observers.add(*video);
     }
     std::vector<RowFile*> row_files = {&csv, &events_file};
     if (vision_log) row_files.push_back(vision_log.get());
+    if (long_csv) row_files.push_back(long_csv.get());
+    // Beside the headers from the start: a run killed midway still says what its columns are.
+    sim::write_columns_json(out.string(), kRunTables);
     RowFlusher flusher(row_files, 20);
     observers.add(flusher);
     const auto t0 = std::chrono::steady_clock::now();
@@ -290,12 +356,19 @@ Command add_run_command(CLI::App& app) {
     if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
     write_text(out / "summary.json", sim::json_text(summary));
     if (!opt->no_plots && !info.interrupted)
-      run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, opt->quiet, "trajectory.csv and summary.json");
-    if (!opt->quiet) print_run_report(*opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
+      run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
+    write_run_report(model, summary, out, vision != nullptr);
+    if (!quiet()) print_run_report(*opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
     if (info.interrupted) {
       std::cerr << "enclose: interrupted at t = " << metrics.last_time
                 << " s; the run folder holds what was simulated\n";
       return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
+    }
+    if (opt->fail_on_violation && (metrics.violated_safety() || metrics.violated_precision())) {
+      std::cerr << "enclose: the run violated its "
+                << (metrics.violated_safety() ? "safety bounds" : "precision funnels")
+                << " (--fail-on-violation): exit 3\n";
+      return 3;
     }
     return 0;
   };

@@ -15,7 +15,8 @@ packages=(cmake g++ make pkg-config
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-yaml
-  slurm-wlm munge)  # the sweep's Slurm backend test starts a single-node cluster
+  slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
+  chromium)        # the report page test opens report.html headless
 
 case "${1:-}" in
   --sanitize | --tsan) packages+=(clang-14 libclang-rt-14-dev) ;;

@@ -288,8 +288,7 @@ void print_summary(const nlohmann::json& s, const fs::path& dir) {
 int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
                        bool quiet, bool plots) {
   const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
-  if (plots)
-    run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, quiet, "sweep.csv and sweep_summary.json");
+  if (plots) run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, "sweep.csv and sweep_summary.json");
   if (!quiet) print_summary(s, dir);
   return s["failed_runs"].empty() && s["missing_runs"].empty() ? 0 : 1;
 }
@@ -300,7 +299,7 @@ Command add_sweep_command(CLI::App& app) {
   struct Options {
     std::string file, out, backend = "local", dir;
     int jobs = 0, index = -1, max_parallel = 0;
-    bool resume = false, quiet = false, no_plots = false, wait = false;
+    bool resume = false, no_plots = false, wait = false;
     double wait_timeout = 3600;
     std::vector<std::string> slurm_options;
   };
@@ -322,7 +321,6 @@ Command add_sweep_command(CLI::App& app) {
   cmd->add_option("--wait-timeout", opt->wait_timeout, "slurm backend with --wait: give up after this many s")
       ->check(finite_in(0, 1e7, true, "seconds"));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
-  cmd->add_flag("--quiet,-q", opt->quiet, "print only errors");
   CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
   task->add_option("dir", opt->dir, "sweep folder")->required();
   task->add_option("index", opt->index, "run index, from 0")->required()->check(CLI::NonNegativeNumber);
@@ -330,7 +328,6 @@ Command add_sweep_command(CLI::App& app) {
       cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
   collect->add_option("dir", opt->dir, "sweep folder")->required();
   collect->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
-  collect->add_flag("--quiet,-q", opt->quiet, "print only errors");
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
@@ -349,7 +346,7 @@ Command add_sweep_command(CLI::App& app) {
     if (cmd->got_subcommand(collect)) {
       const fs::path dir = fs::absolute(opt->dir);
       const sim::SweepSpec spec = load_folder_spec(dir);
-      return collect_and_report(spec, sim::expand_sweep(spec), dir, opt->quiet, !opt->no_plots);
+      return collect_and_report(spec, sim::expand_sweep(spec), dir, quiet(), !opt->no_plots);
     }
     if (opt->file.empty()) throw std::runtime_error("sweep: give a sweep file (enclose sweep SWEEP.yaml --out DIR)");
     const sim::SweepSpec given = sim::load_sweep_spec(opt->file);
@@ -382,25 +379,25 @@ Command add_sweep_command(CLI::App& app) {
       }
       todo.push_back(r.index);
     }
-    if (!opt->quiet && opt->resume)
+    if (!quiet() && opt->resume)
       std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
     if (opt->backend == "slurm") {
-      if (todo.empty()) return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
+      if (todo.empty()) return collect_and_report(spec, runs, dir, quiet(), !opt->no_plots);
       // Runs that will be submitted again must not look finished meanwhile.
       for (int i : todo) fs::remove(fs::path(sim::run_folder(dir.string(), i)) / "status.json");
       const std::string job =
           submit_slurm(dir, todo, static_cast<int>(runs.size()), opt->max_parallel, opt->slurm_options);
-      if (!opt->quiet)
+      if (!quiet())
         std::cout << "submitted  job array " << job << " (" << todo.size()
                   << " tasks); collect with: enclose sweep collect " << dir.string() << "\n";
       if (!opt->wait) return 0;
       wait_for_runs(dir, job, todo, opt->wait_timeout);
       if (stop_flag()->load()) return stop.exit_code();
-      return collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots);
+      return collect_and_report(spec, runs, dir, quiet(), !opt->no_plots);
     }
     const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
     const auto t0 = std::chrono::steady_clock::now();
-    run_local(spec, runs, todo, dir, jobs, !opt->quiet && isatty(STDERR_FILENO));
+    run_local(spec, runs, todo, dir, jobs, !quiet() && isatty(STDERR_FILENO));
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // The sweep's own cost: worker-seconds spent beyond what the runs report for themselves.
     double run_seconds = 0.0;
@@ -413,8 +410,8 @@ Command add_sweep_command(CLI::App& app) {
         {"overhead_per_run_s",
          todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
     write_text(dir / "timing.json", sim::json_text(timing));
-    const int rc = collect_and_report(spec, runs, dir, opt->quiet, !opt->no_plots && !stop_flag()->load());
-    if (!opt->quiet)
+    const int rc = collect_and_report(spec, runs, dir, quiet(), !opt->no_plots && !stop_flag()->load());
+    if (!quiet())
       std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs
                 << " workers; " << 1000 * timing["overhead_per_run_s"].get<double>()
                 << " ms of worker time per run beyond the runs themselves (timing.json)\n";

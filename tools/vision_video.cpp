@@ -14,24 +14,52 @@
 namespace enclose::tools {
 namespace {
 
-constexpr int kMapPx = 480;             // the top-down view is square
-constexpr double kMapHalfWidthM = 8.0;  // around the target
+constexpr int kMapPx = 480;  // the top-down view is square
 constexpr int kPanelW = 320, kPanelH = 240;
 constexpr int kColumns = 3;
 
-const cv::Scalar kRobotColors[] = {{255, 120, 40}, {60, 180, 60},  {40, 40, 230}, {200, 60, 200},
-                                   {40, 200, 220}, {150, 150, 40}, {90, 90, 90}};
+// Seven well-separated colours, then hues spread by the golden angle: no two robots share
+// a colour, however many there are.
+cv::Scalar robot_color(int i) {
+  static const cv::Scalar first[] = {{255, 120, 40}, {60, 180, 60},  {40, 40, 230}, {200, 60, 200},
+                                     {40, 200, 220}, {150, 150, 40}, {90, 90, 90}};
+  if (i < 7) return first[i];
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(std::fmod(i * 0.6180339887, 1.0) * 180, 200, 210)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+  return {double(c[0]), double(c[1]), double(c[2])};
+}
 
-cv::Scalar robot_color(int i) { return kRobotColors[i % 7]; }
+void dashed_line(cv::Mat& img, cv::Point2d a, cv::Point2d b, const cv::Scalar& color) {
+  const double length = std::hypot(b.x - a.x, b.y - a.y);
+  const int dashes = std::max(1, static_cast<int>(length / 6));
+  for (int k = 0; k < dashes; k += 2) {
+    const double s0 = double(k) / dashes, s1 = std::min(1.0, double(k + 1) / dashes);
+    cv::line(img, a + (b - a) * s0, a + (b - a) * s1, color, 1, cv::LINE_AA);
+  }
+}
+
+// 1, 2 or 5 times a power of ten: about a fifth of the window.
+double nice_length(double width_m) {
+  const double target = width_m / 5;
+  const double p = std::pow(10.0, std::floor(std::log10(target)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * p >= target * 0.7) return m * p;
+  return 10 * p;
+}
+
+void text(cv::Mat& img, const std::string& s, cv::Point at, double size, const cv::Scalar& color) {
+  cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, size, color, 1, cv::LINE_AA);
+}
 
 }  // namespace
 
 VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& model,
-                         const sim::VisionMeasurementSource& source)
+                         const sim::VisionMeasurementSource& source, int frame_every)
     : source_(source), path_(path) {
   const int rows = (model.n() + kColumns - 1) / kColumns;
   size_ = cv::Size(kMapPx + kColumns * kPanelW, std::max(kMapPx, rows * kPanelH));
-  writer_ = open_mp4_writer(path, model.integrator.control_rate, size_);
+  writer_ = open_mp4_writer(path, model.integrator.control_rate / std::max(1, frame_every), size_, VideoCodec::h264);
 }
 
 void VisionVideo::close() {
@@ -44,6 +72,7 @@ void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {
   // One video frame per camera frame: when the source has perceived new images.
   if (source_.timings().images == last_images_ || !writer_.isOpened()) return;
   last_images_ = source_.timings().images;
+  if (!source_.last_frame_full()) return;  // a frame between the video's frames
   cv::Mat canvas(size_, CV_8UC3, cv::Scalar(30, 30, 30));
   top_down(model, snap).copyTo(canvas(cv::Rect(0, 0, kMapPx, kMapPx)));
   for (int i = 0; i < model.n(); ++i) {
@@ -54,45 +83,92 @@ void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {
   ++frames_;
 }
 
-cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap) const {
+void VisionVideo::follow(const sim::Model& model, const sim::Snapshot& snap) {
+  Eigen::Vector2d lo = snap.target.array() - model.target_radius, hi = snap.target.array() + model.target_radius;
+  for (const Eigen::Vector3d& p : snap.pose) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  const double half = std::max(3.0, 0.5 * (hi - lo).maxCoeff() + 1.5);
+  if (window_half_width_ == 0) {
+    window_centre_ = centre;
+    window_half_width_ = half;
+    return;
+  }
+  // Eased over about a second of frames; widening at once keeps every robot in view.
+  const double k = 1.0 / std::max(1.0, model.integrator.control_rate);
+  window_centre_ += k * (centre - window_centre_);
+  window_half_width_ = std::max(half, window_half_width_ + k * (half - window_half_width_));
+}
+
+cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap) {
+  follow(model, snap);
   cv::Mat img(kMapPx, kMapPx, CV_8UC3, cv::Scalar(245, 245, 245));
-  const double scale = kMapPx / (2 * kMapHalfWidthM);
-  const Eigen::Vector2d c = snap.target;
+  const double half = window_half_width_, scale = kMapPx / (2 * half);
+  const Eigen::Vector2d c = window_centre_;
   auto px = [&](const Eigen::Vector2d& p) {
     return cv::Point2d(kMapPx / 2.0 + (p.x() - c.x()) * scale, kMapPx / 2.0 - (p.y() - c.y()) * scale);
   };
-  // A 1 m grid fixed in the world, so the motion shows.
-  for (double g = std::floor(c.x() - kMapHalfWidthM); g <= c.x() + kMapHalfWidthM; g += 1.0)
-    cv::line(img, px({g, c.y() - kMapHalfWidthM}), px({g, c.y() + kMapHalfWidthM}), cv::Scalar(225, 225, 225), 1);
-  for (double g = std::floor(c.y() - kMapHalfWidthM); g <= c.y() + kMapHalfWidthM; g += 1.0)
-    cv::line(img, px({c.x() - kMapHalfWidthM, g}), px({c.x() + kMapHalfWidthM, g}), cv::Scalar(225, 225, 225), 1);
-  cv::circle(img, px(c), static_cast<int>(model.target_radius * scale), cv::Scalar(56, 128, 217), cv::FILLED,
+  // A grid fixed in the world (the motion shows), at the scale bar's spacing.
+  const double step = nice_length(2 * half);
+  for (double g = std::floor((c.x() - half) / step) * step; g <= c.x() + half; g += step)
+    cv::line(img, px({g, c.y() - half}), px({g, c.y() + half}), cv::Scalar(228, 228, 228), 1);
+  for (double g = std::floor((c.y() - half) / step) * step; g <= c.y() + half; g += step)
+    cv::line(img, px({c.x() - half, g}), px({c.x() + half, g}), cv::Scalar(228, 228, 228), 1);
+  const Eigen::Vector2d target = snap.target;
+  cv::circle(img, px(target), static_cast<int>(model.target_radius * scale), cv::Scalar(56, 128, 217), cv::FILLED,
              cv::LINE_AA);
-  cv::circle(img, px(c), static_cast<int>((model.target_radius + model.robot_radius) * scale),
+  cv::circle(img, px(target), static_cast<int>((model.target_radius + model.robot_radius) * scale),
              cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
   const int n = model.n();
-  const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
+  const double r0 = model.target_radius;
+  auto ray = [&](const Eigen::Vector2d& from, double angle, double length) {
+    return Eigen::Vector2d(from + length * Eigen::Vector2d(std::cos(angle), std::sin(angle)));
+  };
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d& pose = snap.pose[i];
     const Eigen::Vector2d p_s = sim::sensor_point(pose, model.sensor_offset);
-    // The camera's field of view, 3 m long.
-    const double yaw = pose.z() + source_.last_pan()[i];
-    for (double side : {-0.5, 0.5}) {
-      const Eigen::Vector2d far = p_s + 3.0 * Eigen::Vector2d(std::cos(yaw + side * hfov), std::sin(yaw + side * hfov));
-      cv::line(img, px(p_s), px(far), robot_color(i), 1, cv::LINE_AA);
+    // True bearing's tangent lines (dashed grey), to the tangent points.
+    const sim::BearingMeasurement& truth = snap.truth[i];
+    if (truth.valid) {
+      const double to_tangent = std::sqrt(std::max(0.0, truth.rho * truth.rho - r0 * r0));
+      for (double side : {-1.0, 1.0})
+        dashed_line(img, px(p_s), px(ray(p_s, truth.phi + side * truth.beta, to_tangent)), cv::Scalar(120, 120, 120));
+    }
+    // What the camera measured (solid, the robot's colour): the bearing to the measured
+    // centre and both tangent lines the laws use.
+    const perception::Measurement& m = source_.last_perception()[i];
+    if (m.valid && m.beta > 0) {
+      const double rho = r0 / std::sin(m.beta), to_tangent = rho * std::cos(m.beta);
+      cv::line(img, px(p_s), px(ray(p_s, m.phi, rho)), robot_color(i), 2, cv::LINE_AA);
+      for (double side : {-1.0, 1.0})
+        cv::line(img, px(p_s), px(ray(p_s, m.phi + side * m.beta, to_tangent)), robot_color(i), 1, cv::LINE_AA);
     }
     const Eigen::Vector2d next = snap.pose[(i + 1) % n].head<2>();
-    cv::line(img, px(pose.head<2>()), px(next), cv::Scalar(180, 180, 180), 1, cv::LINE_AA);
-    cv::circle(img, px(pose.head<2>()), static_cast<int>(0.25 * scale), robot_color(i), cv::FILLED, cv::LINE_AA);
-    cv::line(img, px(pose.head<2>()),
-             px(pose.head<2>() + 0.45 * Eigen::Vector2d(std::cos(pose.z()), std::sin(pose.z()))), cv::Scalar(0, 0, 0),
-             2, cv::LINE_AA);
-    cv::putText(img, std::to_string(i + 1), px(pose.head<2>()) + cv::Point2d(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::line(img, px(pose.head<2>()), px(next), cv::Scalar(190, 190, 190), 1, cv::LINE_AA);
+    cv::circle(img, px(pose.head<2>()), std::max(3, static_cast<int>(0.25 * scale)), robot_color(i), cv::FILLED,
+               cv::LINE_AA);
+    cv::line(img, px(pose.head<2>()), px(ray(pose.head<2>(), pose.z(), 0.45)), cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
+    text(img, std::to_string(i + 1), px(pose.head<2>()) + cv::Point2d(8, -8), 0.5, cv::Scalar(0, 0, 0));
   }
-  char text[64];
-  std::snprintf(text, sizeof text, "t = %.2f s", snap.t);
-  cv::putText(img, text, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  // Scale bar, bottom left.
+  const double bar = nice_length(2 * half);
+  const cv::Point a(14, kMapPx - 44), b(14 + static_cast<int>(bar * scale), kMapPx - 44);
+  cv::line(img, a, b, cv::Scalar(0, 0, 0), 2);
+  cv::line(img, a + cv::Point(0, -4), a + cv::Point(0, 4), cv::Scalar(0, 0, 0), 2);
+  cv::line(img, b + cv::Point(0, -4), b + cv::Point(0, 4), cv::Scalar(0, 0, 0), 2);
+  char label[64];
+  std::snprintf(label, sizeof label, "%g m", bar);
+  text(img, label, a + cv::Point(0, -8), 0.45, cv::Scalar(0, 0, 0));
+  std::snprintf(label, sizeof label, "t = %.2f s", snap.t);
+  text(img, label, {10, 22}, 0.6, cv::Scalar(0, 0, 0));
+  // Legend.
+  cv::rectangle(img, {0, kMapPx - 26}, {kMapPx, kMapPx}, cv::Scalar(255, 255, 255), cv::FILLED);
+  cv::line(img, {8, kMapPx - 13}, {28, kMapPx - 13}, robot_color(0), 2, cv::LINE_AA);
+  text(img, "measured bearing, tangent lines", {32, kMapPx - 9}, 0.38, cv::Scalar(0, 0, 0));
+  dashed_line(img, {250, kMapPx - 13}, {272, kMapPx - 13}, cv::Scalar(120, 120, 120));
+  text(img, "true tangent lines", {276, kMapPx - 9}, 0.38, cv::Scalar(0, 0, 0));
   return img;
 }
 
@@ -105,11 +181,14 @@ cv::Mat VisionVideo::camera_panel(int robot) const {
   draw_measurement(bgr, m);
   cv::Mat panel;
   cv::resize(bgr, panel, cv::Size(kPanelW, kPanelH), 0, 0, cv::INTER_AREA);
-  char text[96];
-  std::snprintf(text, sizeof text, "robot %d  %s%s  phi %.3f beta %.4f", robot + 1, perception::to_string(m.status),
+  char line[112];
+  std::snprintf(line, sizeof line, "robot %d %s%s  phi %.3f  beta %.4f rad", robot + 1, perception::to_string(m.status),
                 m.tracked ? " (tracked)" : "", m.phi, m.beta);
   cv::rectangle(panel, {0, 0}, {kPanelW, 18}, cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(panel, text, {4, 13}, cv::FONT_HERSHEY_SIMPLEX, 0.38, robot_color(robot), 1, cv::LINE_AA);
+  text(panel, line, {4, 13}, 0.33, robot_color(robot));
+  // What the marks are: fitted edges green (red: not a valid measurement), tags orange.
+  cv::rectangle(panel, {0, kPanelH - 14}, {kPanelW, kPanelH}, cv::Scalar(0, 0, 0), cv::FILLED);
+  text(panel, "edges: green valid, red not; orange: AprilTags", {4, kPanelH - 4}, 0.33, cv::Scalar(220, 220, 220));
   cv::rectangle(panel, {0, 0}, {kPanelW - 1, kPanelH - 1}, robot_color(robot), 1);
   return panel;
 }

@@ -1,8 +1,10 @@
 #include "enclose/sim/edge_bench.hpp"
+#include "enclose/sim/report.hpp"
 #include "enclose/perception/angles.hpp"
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <cmath>
 #include <iomanip>
@@ -244,6 +246,21 @@ nlohmann::json to_json(const MethodSummary& s) {
   return j;
 }
 
+namespace {
+// A breakdown's rows by their value as a number (2.2 before 11), text after numbers.
+std::vector<std::pair<std::string, const BenchRow*>> in_number_order(const std::map<std::string, BenchRow>& rows) {
+  std::vector<std::pair<std::string, const BenchRow*>> out;
+  for (const auto& [value, r] : rows) out.emplace_back(value, &r);
+  auto key = [](const std::string& v) {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    return std::pair<bool, double>(end == v.c_str() || *end != '\0', end == v.c_str() ? 0.0 : x);
+  };
+  std::stable_sort(out.begin(), out.end(), [&](const auto& a, const auto& b) { return key(a.first) < key(b.first); });
+  return out;
+}
+}  // namespace
+
 std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary>& summaries,
                             const EdgeBenchOptions& options) {
   std::ostringstream md;
@@ -274,28 +291,27 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
     table_header(std::string("method, ") + name);
     for (const MethodSummary& s : summaries) {
       if (!s.breakdowns.count(name)) continue;
-      for (const auto& [value, r] : s.breakdowns.at(name))
-        row(std::string(perception::to_string(s.method)) + ", " + value, r);
+      for (const auto& [value, r] : in_number_order(s.breakdowns.at(name)))
+        row(std::string(perception::to_string(s.method)) + ", " + value, *r);
     }
   }
   return md.str();
 }
 
 std::string results_csv(const ImageSet& set, const std::vector<ImageResult>& results) {
-  std::ostringstream csv;
-  csv << std::setprecision(9);
-  csv << "file,group,method,distance,noise,blur,occluders,target_present,detectable,valid,status,false_detection,"
+  std::ostringstream out;
+  out << "file,group,method,distance,noise,blur,occluders,target_present,detectable,valid,status,false_detection,"
          "error_left_px,error_right_px,error_phi_rad,error_beta_rad,sigma_beta_rad,ms\n";
   for (const ImageResult& r : results) {
     const LabeledImage& im = set.images[r.image];
     auto param = [&im](const char* key) { return number_key(im.params, key); };
-    csv << im.file << "," << im.group << "," << perception::to_string(r.method) << "," << param("distance") << ","
+    out << im.file << "," << im.group << "," << perception::to_string(r.method) << "," << param("distance") << ","
         << param("noise") << "," << param("blur") << "," << param("occluders") << "," << r.target_present << ","
         << r.detectable << "," << r.valid << "," << perception::to_string(r.status) << "," << r.false_detection << ","
-        << r.error_left_px << "," << r.error_right_px << "," << r.error_phi << "," << r.error_beta << ","
-        << r.sigma_beta << "," << r.ms << "\n";
+        << csv(r.error_left_px) << "," << csv(r.error_right_px) << "," << csv(r.error_phi) << "," << csv(r.error_beta)
+        << "," << csv(r.sigma_beta) << "," << csv(r.ms) << "\n";
   }
-  return csv.str();
+  return out.str();
 }
 
 }  // namespace enclose::sim

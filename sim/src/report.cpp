@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +12,16 @@
 #include <stdexcept>
 
 namespace enclose::sim {
+
+std::string csv_number(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::ostream& operator<<(std::ostream& out, CsvNumber n) { return out << csv_number(n.value); }
 
 std::string json_text(const nlohmann::json& document) {
   return document.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
@@ -40,7 +51,8 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   }
 }
 
-TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every) : out_(out), flush_every_(flush_every) {}
+TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every, std::ostream* long_out)
+    : out_(out), flush_every_(flush_every), long_out_(long_out) {}
 
 std::string TrajectoryCsvWriter::header(const Model& model) {
   const bool bearing = model.variant == control::Variant::bearing;
@@ -67,6 +79,30 @@ void TrajectoryCsvWriter::write_header(const Model& model) {
   if (header_written_) return;
   out_ << header(model) << '\n';
   header_written_ = true;
+  if (!long_out_) return;
+  *long_out_ << "t,robot,quantity,value\n";
+  // x0, y0 are the target's; every other column is QUANTITY_ROBOT.
+  const std::string h = header(model);
+  std::size_t start = h.find(',') + 1;
+  while (start <= h.size()) {
+    std::size_t end = h.find(',', start);
+    if (end == std::string::npos) end = h.size();
+    const std::string name = h.substr(start, end - start);
+    const std::size_t us = name.rfind('_');
+    if (us == std::string::npos)
+      long_columns_.emplace_back("", name == "x0" ? "target_x" : "target_y");
+    else
+      long_columns_.emplace_back(name.substr(us + 1), name.substr(0, us));
+    start = end + 1;
+  }
+}
+
+void TrajectoryCsvWriter::write_long(const Model&, const std::vector<double>& row) {
+  const std::string t = csv_number(row.front());
+  for (std::size_t k = 1; k < row.size(); ++k) {
+    const auto& [robot, quantity] = long_columns_[k - 1];
+    *long_out_ << t << ',' << robot << ',' << quantity << ',' << csv_number(row[k]) << '\n';
+  }
 }
 
 void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
@@ -74,13 +110,10 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
   write_header(model);
   const bool bearing = model.variant == control::Variant::bearing;
   const FormationErrors& f = snap.errors;
-  char buf[64];
-  auto put = [&](double v) {
-    std::snprintf(buf, sizeof buf, ",%.10g", v);
-    out_ << buf;
-  };
-  std::snprintf(buf, sizeof buf, "%.6f", snap.t);
-  out_ << buf;
+  std::vector<double>& row = row_;
+  row.clear();
+  auto put = [&](double v) { row.push_back(v); };
+  put(snap.t);
   put(snap.target.x());
   put(snap.target.y());
   for (int i = 0; i < model.n(); ++i) {
@@ -110,8 +143,23 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
     put(f.alpha[i].funnel_lo);
     put(f.alpha[i].funnel_hi);
   }
+  char buf[32];
+  for (std::size_t k = 0; k < row.size(); ++k) {
+    if (k) out_ << ',';
+    const double v = row[k];
+    if (std::isfinite(v)) {
+      const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+      out_.write(buf, r.ptr - buf);
+    } else {
+      out_ << csv_number(v);
+    }
+  }
   out_ << '\n';
-  if (++rows_ % flush_every_ == 0) out_.flush();
+  if (long_out_) write_long(model, row);
+  if (++rows_ % flush_every_ == 0) {
+    out_.flush();
+    if (long_out_) long_out_->flush();
+  }
 }
 
 EventLogWriter::EventLogWriter(std::ostream& out) : out_(out) {
@@ -123,13 +171,11 @@ void EventLogWriter::observe(const Model& model, const Snapshot& snap) {
   // taken from the counted law evaluations only.
   if (snap.is_output) return;
   const std::string radial = model.variant == control::Variant::bearing ? "guard_beta" : "guard_rho";
-  char buf[160];
   for (std::size_t i = 0; i < snap.law.size(); ++i) {
     const control::LawOutput& l = snap.law[i];
     auto row = [&](const std::string& kind, double e, const control::FunnelValue& f) {
-      std::snprintf(buf, sizeof buf, "%.6f,%zu,%s,%.10g,%.10g,%.10g\n", snap.t, i + 1, kind.c_str(), e, -f.lower,
-                    f.upper);
-      out_ << buf;
+      out_ << csv(snap.t) << ',' << i + 1 << ',' << kind << ',' << csv(e) << ',' << csv(-f.lower) << ',' << csv(f.upper)
+           << '\n';
       ++rows_;
     };
     if (l.invalid_input) row("invalid_measurement", 0.0, l.radial_funnel);

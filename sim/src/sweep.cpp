@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "enclose/sim/metrics.hpp"
+#include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -383,12 +384,8 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
-std::string csv_num(double v) {
-  if (std::isnan(v)) return "";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
+// An empty cell where a run has no value (a failed run's metrics).
+std::string csv_num(double v) { return std::isnan(v) ? "" : csv_number(v); }
 
 }  // namespace
 
@@ -437,6 +434,7 @@ nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>&
     }
   }
   write_atomically(fs::path(sweep_dir) / "sweep.csv", csv.str());
+  write_columns_json(sweep_dir, {"sweep.csv"});
   nlohmann::json summary = {
       {"sweep", spec.name},
       {"base", spec.base},

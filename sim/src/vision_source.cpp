@@ -1,4 +1,5 @@
 #include "enclose/sim/vision_source.hpp"
+#include "enclose/sim/report.hpp"
 #include "enclose/perception/angles.hpp"
 
 #include "background_worker.hpp"
@@ -99,18 +100,18 @@ namespace {
 
 /// Region frames are small: llvmpipe draws them fastest on the calling thread, while the
 /// perception worker has the other core (9.3x against 8.5x real time with its threads).
-render::RendererOptions loop_renderer_options(const Model& model, bool full_frames) {
+render::RendererOptions loop_renderer_options(const Model& model, int full_frame_every) {
   render::RendererOptions o = model.vision.renderer;
-  if (model.vision.loop.render_regions && !full_frames) o.rasterizer_threads = 0;
+  if (model.vision.loop.render_regions && full_frame_every != 1) o.rasterizer_threads = 0;
   return o;
 }
 
 }  // namespace
 
-VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log, bool full_frames)
+VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log, int full_frame_every)
     : model_(model),
-      full_frames_(full_frames),
-      renderer_(loop_renderer_options(model, full_frames)),
+      full_frame_every_(full_frame_every),
+      renderer_(loop_renderer_options(model, full_frame_every)),
       log_(log),
       worker_(std::make_unique<BackgroundWorker>()) {
   const int n = model.n();
@@ -174,6 +175,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
   std::normal_distribution<double> gauss(0.0, 1.0);
   // Each camera goes on from its own track in the run's state.
   for (int i = 0; i < n; ++i) perception_[i]->set_track_state(vs.tracks[i]);
+  last_frame_full_ = full_frame_every_ > 0 && frames_measured_++ % full_frame_every_ == 0;
 
   // Per robot: the frame is rendered here, and perceived on the worker thread while the
   // next robot's frame renders. Robots are independent within a frame: each has its own
@@ -238,7 +240,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     st.blind_frames += blind;
     // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
     std::vector<cv::Rect> regions;
-    if (!blind && !inside && loop.render_regions && !full_frames_ && !model.vision.degradations.any())
+    if (!blind && !inside && loop.render_regions && !last_frame_full_ && !model.vision.degradations.any())
       regions = perception_[i]->planned_reads(jobs[i].pose, t);
     timings_.region_images += !regions.empty();
     render_frame(i, regions, blind || inside);
@@ -332,10 +334,10 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
       vs.pan[i] = std::clamp(wrap_pi(vs.pan[i] + step), -loop.pan_max_angle, loop.pan_max_angle);
     }
     if (log_)
-      *log_ << t << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
+      *log_ << csv(t) << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
             << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.held_frames[i] > 0) << "," << outlier
-            << "," << (m.valid ? m.phi : NAN) << "," << (m.valid ? m.beta : NAN) << "," << truth.phi << ","
-            << truth.beta << "," << vs.pan[i] << "," << pm.quality << "\n";
+            << "," << csv(m.valid ? m.phi : NAN) << "," << csv(m.valid ? m.beta : NAN) << "," << csv(truth.phi) << ","
+            << csv(truth.beta) << "," << csv(vs.pan[i]) << "," << csv(pm.quality) << "\n";
     images_[i] = jobs[i].gray;
     perceived_[i] = pm;
   }

@@ -289,10 +289,10 @@ def cases(source):
                      "1e9": "huge"}.get(v, v)
             C.append(Case("options", f"{base[0]}{option}={label}", base + [option, v], 2, names=[option], out=None))
     for base, option, value in [
-        (["edge-bench", images, "--out", "{W}/out"], "--methods", "sobel"),
-        (["edge-bench", images, "--out", "{W}/out"], "--seed", "7"),
+        (["edge-bench", images, "--out", "{W}/out"], "--edge-method", "sobel"),
+        (["edge-bench", images, "--out", "{W}/out"], "--predict-from", "7"),
         (["edge-bench", images, "--out", "{W}/out"], "--target-tags", "1,x"),
-        (["replay", clip, "--calib", calib, "--out", "{W}/out"], "--method", "sobel"),
+        (["replay", clip, "--calib", calib, "--out", "{W}/out"], "--edge-method", "sobel"),
         (["replay", clip, "--calib", calib, "--out", "{W}/out"], "--target-tags", "-3"),
         (["render", scen, "--out", "{W}/out"], "--antialiasing", "ssaa"),
         (["render", scen, "--out", "{W}/out"], "--backend", "vulkan"),
@@ -429,7 +429,7 @@ def cases(source):
             node[path[-1]] = value
         return json.dumps(r)
 
-    eb = ["edge-bench", "{W}/set", "--out", "{W}/out", "--no-plots", "--methods", "area"]
+    eb = ["edge-bench", "{W}/set", "--out", "{W}/out", "--no-plots", "--edge-method", "area"]
     lab = "{W}/set/labels.jsonl"
     for name, lines, tail, rc in [
         ("garbage-one-line", ["this is not json"], "", 2),
@@ -616,14 +616,17 @@ def cases(source):
         ("dataset", ["dataset", "make", spec, "--out", "{W}/out"]),
         ("edge-bench", ["edge-bench", images, "--out", "{W}/out", "--no-plots"]),
     ]:
-        video = cmd in ("replay", "footage")  # the video is what outgrows the limit there
+        # footage make's mp4v clip is what outgrows the limit there; replay's annotated
+        # video is H.264, smaller than its measurements.csv.
+        video = cmd == "footage"
         C.append(Case("output", f"full-disk-{cmd}", args, 1,
                       names=["{W}/out/", "not written whole" if video else "File too large"],
                       file_limit=60_000, timeout=180))
 
     # --- signals, sent to a real child once its first output is on disk.
     long_cases = [
-        ("run", ["run", scen, "--out", "{W}/out", "--duration", "600", "-q", "--no-plots"], "out/trajectory.csv"),
+        # Long enough that the signal always comes first (an ideal run writes ~20000 rows/s).
+        ("run", ["run", scen, "--out", "{W}/out", "--duration", "100000", "-q", "--no-plots"], "out/trajectory.csv"),
         ("run-vision", ["run", vision_scen, "--out", "{W}/out", "-q", "--no-plots"], "out/vision.csv"),
         ("replay", ["replay", clip, "--calib", calib, "--telemetry", tele, "--out", "{W}/out"], "out/measurements.csv"),
         ("footage", ["footage", "make", "--out", "{W}/out", "--duration", "60"], "out/telemetry.csv"),

@@ -350,7 +350,8 @@ using enclose::testing::run_cli;
 TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
   const fs::path out = fs::temp_directory_path() / ("enclose_eb_" + std::to_string(getpid()));
   fs::remove_all(out);
-  const Cli ok = run_cli("edge-bench " + kShippedSet + " --methods area,canny --no-plots --out '" + out.string() + "'");
+  const Cli ok =
+      run_cli("edge-bench " + kShippedSet + " --edge-method area,canny --no-plots --out '" + out.string() + "'");
   ASSERT_EQ(ok.code, 0) << ok.err;
   for (const char* f : {"results.csv", "summary.json", "report.md"}) EXPECT_TRUE(fs::exists(out / f)) << f;
   std::ifstream js(out / "summary.json");
@@ -362,17 +363,17 @@ TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
   fs::remove_all(out);
 
   // --target-tags overrides the labels: with ids no object carries, nothing is the target.
-  const Cli other_ids = run_cli("edge-bench " + kShippedSet + " --methods area --target-tags 500 --no-plots --out '" +
-                                out.string() + "'");
+  const Cli other_ids = run_cli("edge-bench " + kShippedSet +
+                                " --edge-method area --target-tags 500 --no-plots --out '" + out.string() + "'");
   ASSERT_EQ(other_ids.code, 0) << other_ids.err;
   std::ifstream js2(out / "summary.json");
   const nlohmann::json overridden = nlohmann::json::parse(js2);
   EXPECT_EQ(overridden["methods"][0]["all"]["detected"], 0);
   fs::remove_all(out);
 
-  const Cli bad_method = run_cli("edge-bench " + kShippedSet + " --methods sobel --out '" + out.string() + "'");
+  const Cli bad_method = run_cli("edge-bench " + kShippedSet + " --edge-method sobel --out '" + out.string() + "'");
   EXPECT_EQ(bad_method.code, 2);
-  EXPECT_EQ(bad_method.err, "enclose: error: --methods: edge method = 'sobel': must be canny, gradient or area\n");
+  EXPECT_EQ(bad_method.err, "enclose: error: --edge-method: edge method = 'sobel': must be canny, gradient or area\n");
 
   const fs::path set = fs::temp_directory_path() / ("enclose_badset_" + std::to_string(getpid()));
   fs::create_directories(set);

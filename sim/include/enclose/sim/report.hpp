@@ -6,17 +6,32 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "enclose/sim/metrics.hpp"
 
 namespace enclose::sim {
 
+/// Every CSV file enclose writes spells its numbers one way: the shortest decimal text
+/// that reads back to the same double (0.2, not 0.20000000000000001; nothing lost), NaN
+/// as `nan` and the infinities as `inf` / `-inf` (as pandas and numpy read them).
+std::string csv_number(double v);
+/// `out << csv(x)` writes csv_number(x).
+struct CsvNumber {
+  double value;
+};
+inline CsvNumber csv(double v) { return {v}; }
+std::ostream& operator<<(std::ostream& out, CsvNumber n);
+
 /// Writes one CSV row per output sample, header first. Each row is flushed
 /// every `flush_every` rows so an interrupted run leaves a readable file whose
-/// last line is complete.
+/// last line is complete. With a `long_out` stream it also writes the same samples in
+/// long format (trajectory_long.csv: t,robot,quantity,value, one row per value; robot is
+/// empty for the target's columns), the layout pandas' pivot and seaborn take.
 class TrajectoryCsvWriter final : public Observer {
  public:
-  explicit TrajectoryCsvWriter(std::ostream& out, int flush_every = 50);
+  explicit TrajectoryCsvWriter(std::ostream& out, int flush_every = 50, std::ostream* long_out = nullptr);
   void observe(const Model& model, const Snapshot& snap) override;
   static std::string header(const Model& model);
   /// The header line now, before any row (a file killed before its first row still
@@ -25,10 +40,15 @@ class TrajectoryCsvWriter final : public Observer {
   long rows() const { return rows_; }
 
  private:
+  void write_long(const Model& model, const std::vector<double>& row);
   std::ostream& out_;
   int flush_every_;
+  std::ostream* long_out_;
   long rows_ = 0;
   bool header_written_ = false;
+  /// The long format's (robot, quantity) of each wide column after t.
+  std::vector<std::pair<std::string, std::string>> long_columns_;
+  std::vector<double> row_;
 };
 
 /// Writes one CSV row per closed-loop event (events.csv): each time the barrier

@@ -89,9 +89,11 @@ const VisionLoopState& vision_state(const State& state);
 class VisionMeasurementSource final : public MeasurementSource {
  public:
   /// `log` (optional) receives vision.csv: one row per robot and frame, measured and true.
-  /// `full_frames`: every camera renders whole images, whatever measurement.render says
-  /// (for a video of what the cameras see).
-  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr, bool full_frames = false);
+  /// `full_frame_every` k > 0: every k-th camera frame (the first included) renders whole
+  /// images, whatever measurement.render says, for a video of what the cameras see at
+  /// 1/k of the camera rate. Region frames hold the same pixels where perception reads,
+  /// so the measurements are the same for any k. 0: only what measurement.render says.
+  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr, int full_frame_every = 0);
   ~VisionMeasurementSource() override;
 
   std::unique_ptr<SourceState> initial_state(const Model& model) const override;
@@ -108,6 +110,8 @@ class VisionMeasurementSource final : public MeasurementSource {
   const std::vector<cv::Mat>& last_images() const { return images_; }
   const std::vector<perception::Measurement>& last_perception() const { return perceived_; }
   const std::vector<double>& last_pan() const { return pan_; }
+  /// The last frame was rendered whole (full_frame_every): last_images() are whole images.
+  bool last_frame_full() const { return last_frame_full_; }
 
  private:
   /// The frame of every robot, perceived (phase 1 of measure()).
@@ -119,7 +123,9 @@ class VisionMeasurementSource final : public MeasurementSource {
                 VisionLoopState& vs);
 
   const Model& model_;
-  bool full_frames_;
+  int full_frame_every_;
+  long frames_measured_ = 0;  ///< camera frames so far (which ones are whole); not State: no effect on results
+  bool last_frame_full_ = false;
   render::Renderer renderer_;
   std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one per camera; state in VisionLoopState
   std::vector<BearingMeasurement> received_;                               ///< communicated()'s answer

@@ -1,0 +1,144 @@
+// What every subcommand shares, driven through the real CLI: -q and -v, the --out
+// default, defaults in --help, and `enclose plot` with its interpreter rules.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <opencv2/videoio.hpp>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Output {
+  int code;
+  std::string out, err;
+};
+
+// `enclose ARGS` run in folder `cwd`, with `env` (VAR=VALUE ...) before it; both streams kept.
+Output run_in(const fs::path& cwd, const std::string& args, const std::string& env = "") {
+  const fs::path o = cwd / ".stdout", e = cwd / ".stderr";
+  const std::string cmd = "cd '" + cwd.string() + "' && " + env + " " + ENCLOSE_CLI + " " + args + " >'" + o.string() +
+                          "' 2>'" + e.string() + "'";
+  const int status = std::system(cmd.c_str());
+  Output r{WEXITSTATUS(status), enclose::testing::read_text(o), enclose::testing::read_text(e)};
+  fs::remove(o);
+  fs::remove(e);
+  return r;
+}
+
+const std::string kSource = ENCLOSE_SOURCE_DIR;
+
+TEST(CliConventions, QuietPrintsNothingAndVerboseSaysWhatIsWritten) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_qv");
+  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots --out r";
+  const Output normal = run_in(dir, run);
+  ASSERT_EQ(normal.code, 0) << normal.err;
+  EXPECT_NE(normal.out.find("safety     kept"), std::string::npos);
+  const Output quiet = run_in(dir, run + " -q");
+  EXPECT_EQ(quiet.code, 0);
+  EXPECT_EQ(quiet.out, "");
+  const Output verbose = run_in(dir, run + " -v");
+  EXPECT_EQ(verbose.code, 0);
+  EXPECT_NE(verbose.err.find("enclose: writing " + (dir / "r" / "summary.json").string()), std::string::npos)
+      << verbose.err;
+  // Both at once is a usage error; every subcommand has them.
+  EXPECT_EQ(run_in(dir, run + " -q -v").code, 2);
+  for (const char* sub : {"render", "dataset make", "edge-bench", "footage make", "replay", "sweep", "plot"}) {
+    const Output help = run_in(dir, std::string(sub) + " --help");
+    EXPECT_NE(help.out.find("-q,--quiet"), std::string::npos) << sub;
+    EXPECT_NE(help.out.find("-v,--verbose"), std::string::npos) << sub;
+  }
+}
+
+TEST(CliConventions, OutDefaultsToRunsSlashTheInputsName) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_out");
+  const Output run = run_in(dir, "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 1 --no-plots -q");
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_TRUE(fs::exists(dir / "runs" / "paper_matlab" / "summary.json"));
+  const Output render = run_in(dir, "render " + kSource + "/datasets/scenarios/paper_gazebo.yaml --robot 1 -q");
+  ASSERT_EQ(render.code, 0) << render.err;
+  EXPECT_TRUE(fs::exists(dir / "runs" / "paper_gazebo_render" / "camera_1.png"));
+  const Output bench =
+      run_in(dir, "edge-bench " + kSource + "/datasets/image_sets/edges_small --edge-method area --no-plots -q");
+  ASSERT_EQ(bench.code, 0) << bench.err;
+  EXPECT_TRUE(fs::exists(dir / "runs" / "edges_small_edge_bench" / "results.csv"));
+}
+
+TEST(CliConventions, FailOnViolationExitsThreeOnlyWhenAConstraintWasCrossed) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_violation");
+  const std::string run =
+      "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --no-plots -q --out r --duration 20";
+  // Robots held to 5 cm/s cannot keep the formation's funnels.
+  const Output slow = run_in(dir, run + " --set robots.max_speed=0.05 --fail-on-violation");
+  EXPECT_EQ(slow.code, 3) << slow.err;
+  EXPECT_NE(slow.err.find("(--fail-on-violation): exit 3"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "r" / "summary.json"));
+  EXPECT_EQ(run_in(dir, run + " --set robots.max_speed=0.05").code, 0);  // a result, not a failure
+  EXPECT_EQ(run_in(dir, run + " --fail-on-violation").code, 0);          // the paper's run keeps them
+}
+
+// The video takes every k-th camera frame whole (k = control_rate / --video-fps), in H.264;
+// the frames between render only where perception reads, and the measurements are the
+// same with any video rate or none.
+TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_video");
+  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
+  ASSERT_EQ(run_in(dir, run + " --no-video --out none").code, 0);
+  ASSERT_EQ(run_in(dir, run + " --out ten").code, 0);  // the default, 10 fps
+  ASSERT_EQ(run_in(dir, run + " --video-fps 30 --out thirty").code, 0);
+  const std::string measured = enclose::testing::read_text(dir / "none" / "vision.csv");
+  ASSERT_GT(measured.size(), 1000u);
+  EXPECT_EQ(enclose::testing::read_text(dir / "ten" / "vision.csv"), measured);
+  EXPECT_EQ(enclose::testing::read_text(dir / "thirty" / "vision.csv"), measured);
+  EXPECT_EQ(enclose::testing::read_text(dir / "ten" / "trajectory.csv"),
+            enclose::testing::read_text(dir / "none" / "trajectory.csv"));
+  const long camera_frames = std::count(measured.begin(), measured.end(), '\n') - 1;  // rows: robots x frames
+  const long per_robot = camera_frames / 5;
+  for (const auto& [name, every] : {std::pair<const char*, long>{"ten", 3}, {"thirty", 1}}) {
+    cv::VideoCapture video((dir / name / "video.mp4").string(), cv::CAP_FFMPEG);
+    ASSERT_TRUE(video.isOpened()) << name;
+    EXPECT_EQ(static_cast<long>(video.get(cv::CAP_PROP_FRAME_COUNT)), (per_robot + every - 1) / every) << name;
+    const int fourcc = static_cast<int>(video.get(cv::CAP_PROP_FOURCC));
+    EXPECT_EQ(std::string({char(fourcc & 255), char((fourcc >> 8) & 255), char((fourcc >> 16) & 255),
+                           char((fourcc >> 24) & 255)}),
+              "avc1")
+        << name;
+  }
+}
+
+TEST(CliConventions, HelpShowsEveryDefault) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_help");
+  EXPECT_NE(run_in(dir, "edge-bench --help").out.find("=tags"), std::string::npos);
+  EXPECT_NE(run_in(dir, "footage make --help").out.find("=30"), std::string::npos);
+}
+
+TEST(CliConventions, PlotRedrawsARunAndSaysWhatIsMissing) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_plot");
+  ASSERT_EQ(
+      run_in(dir, "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out r").code,
+      0);
+  EXPECT_FALSE(fs::exists(dir / "r" / "errors.png"));
+  const Output plot = run_in(dir, "plot r");
+  ASSERT_EQ(plot.code, 0) << plot.err;
+  for (const char* png : {"errors.png", "inputs.png", "trajectories.png"}) EXPECT_TRUE(fs::exists(dir / "r" / png));
+  // An interpreter without matplotlib: a clear message and exit 1, the folder untouched.
+  const Output no_mpl = run_in(dir, "plot r", "ENCLOSE_PYTHON=/bin/false");
+  EXPECT_EQ(no_mpl.code, 1);
+  EXPECT_EQ(no_mpl.err,
+            "enclose: error: ENCLOSE_PYTHON = '/bin/false' has no matplotlib (its pip install matplotlib, or apt-get "
+            "install python3-matplotlib and unset ENCLOSE_PYTHON)\n");
+  // A folder no command wrote is an input error.
+  const Output empty = run_in(dir, "plot .");
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("not a folder of enclose run, replay, edge-bench or sweep"), std::string::npos);
+}
+
+}  // namespace
