@@ -84,6 +84,7 @@ int run_process(const std::vector<std::string>& argv, bool silent) {
       }
     }
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     ::execv(args[0], args.data());

@@ -62,6 +62,30 @@ TEST(ReportPage, AVisionRunsPageLoadsItsFiguresAndVideoInChromium) {
   EXPECT_EQ(p.console, "");
 }
 
+TEST(ReportPage, ReplayAndEdgeBenchPagesLoadInChromium) {
+  ASSERT_TRUE(have_chromium()) << "chromium is not installed (bash tools/setup.sh installs it)";
+  const std::string src = ENCLOSE_SOURCE_DIR;
+  const fs::path replay = enclose::testing::fresh_temp_dir("report_replay");
+  auto r = enclose::testing::run_cli("replay " + src + "/datasets/footage/sample/clip.mp4 --calib " + src +
+                                     "/datasets/footage/sample/camera.yaml --telemetry " + src +
+                                     "/datasets/footage/sample/telemetry.csv -q --out '" + replay.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  Page p = open_in_chromium(replay / "report.html");
+  EXPECT_EQ(p.status, "ok") << p.line;
+  EXPECT_NE(p.line.find("loaded: 1 figures, video 640x480"), std::string::npos) << p.line;
+  EXPECT_EQ(p.console, "");
+  const fs::path bench = enclose::testing::fresh_temp_dir("report_bench");
+  r = enclose::testing::run_cli("edge-bench " + src + "/datasets/image_sets/edges_small -q --out '" + bench.string() +
+                                "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  p = open_in_chromium(bench / "report.html");
+  EXPECT_EQ(p.status, "ok") << p.line;
+  EXPECT_NE(p.line.find("loaded: 2 figures, video none"), std::string::npos) << p.line;
+  EXPECT_EQ(p.console, "");
+  EXPECT_NE(enclose::testing::read_text(bench / "report.html").find("area: tangent-line error, bias / RMS"),
+            std::string::npos);
+}
+
 TEST(ReportPage, TheCheckSeesABrokenFigure) {
   ASSERT_TRUE(have_chromium()) << "chromium is not installed (bash tools/setup.sh installs it)";
   const fs::path out = enclose::testing::fresh_temp_dir("report_broken");
