@@ -131,6 +131,32 @@ CameraModel parse_opencv(const std::string& text, const std::string& file, int f
       fail(file, "line " + std::to_string(line_at(text, i)), "",
            "holds a control byte (" + printable(std::string(1, static_cast<char>(c))) + "): not a text calibration");
   }
+  // OpenCV 4.6's YAML parser also loops forever on some malformed text (fuzz_calibration:
+  // "  b: 2\n--\n-", "%YAML:1.0\n---L:0\n--\n-"). What OpenCV writes is a top-level
+  // mapping: after the %YAML line, each line at column 0 is a key or a lone "---", the
+  // first key at column 0. Anything else is refused before OpenCV's parser sees it.
+  if (format == cv::FileStorage::FORMAT_YAML) {
+    std::istringstream lines(text);
+    std::string line;
+    bool key_seen = false;
+    for (int number = 1; std::getline(lines, line); ++number) {
+      const std::size_t first = line.find_first_not_of(" \t\r");
+      if (first == std::string::npos || line[first] == '#' || (number == 1 && line.rfind("%YAML", 0) == 0)) continue;
+      const std::string at = "line " + std::to_string(number);
+      if (line.rfind("---", 0) == 0) {
+        if (line.find_first_not_of(" \t\r", 3) != std::string::npos)
+          fail(file, at, "", "a '---' document marker must stand alone on its line (an OpenCV FileStorage YAML)");
+        continue;
+      }
+      if (!key_seen && first > 0)
+        fail(file, at, "", "the first key is indented: an OpenCV FileStorage YAML starts its keys at column 0");
+      if (first == 0 && (line[0] == '-' || line[0] == '%'))
+        fail(file, at, "",
+             "a top-level line starts with '" + std::string(1, line[0]) +
+                 "': an OpenCV FileStorage YAML is a mapping of keys");
+      key_seen = true;
+    }
+  }
   try {
     return parse_opencv_storage(text, file, format);
   } catch (const CalibrationError&) { throw; } catch (const cv::Exception& e) {
