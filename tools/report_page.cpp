@@ -65,13 +65,6 @@ std::string base64(const std::string& bytes) {
   return out;
 }
 
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 void csv_table(std::ostringstream& html, const fs::path& file) {
   std::ifstream in(file);
   std::string line;
@@ -161,7 +154,7 @@ void write_report_page(const fs::path& dir, const ReportPage& page) {
     if (!any_figure) html << "<h2>Figures</h2>\n";
     any_figure = true;
     html << "<img class=\"figure\" alt=\"" << escape(f) << "\" src=\"data:image/png;base64,"
-         << base64(read_bytes(dir / f)) << "\">\n";
+         << base64(read_text_file(dir / f)) << "\">\n";
   }
   if (!any_figure && !page.figures.empty())
     html << "<h2>Figures</h2>\n<p class=\"note\">none drawn (enclose plot " << escape(dir.string())
@@ -171,7 +164,7 @@ void write_report_page(const fs::path& dir, const ReportPage& page) {
     std::error_code ec;
     if (fs::file_size(dir / page.video, ec) <= kMaxEmbeddedVideo)
       html << "<video controls muted preload=\"metadata\" src=\"data:video/mp4;base64,"
-           << base64(read_bytes(dir / page.video)) << "\"></video>\n";
+           << base64(read_text_file(dir / page.video)) << "\"></video>\n";
     else
       html << "<video controls muted preload=\"metadata\" src=\"" << escape(page.video) << "\"></video>\n"
            << "<p class=\"note\">linked, not embedded (over 64 MiB): keep " << escape(page.video)
@@ -183,7 +176,7 @@ void write_report_page(const fs::path& dir, const ReportPage& page) {
   }
   for (const auto& [heading, file] : page.texts) {
     if (!fs::exists(dir / file)) continue;
-    html << "<h2>" << escape(heading) << "</h2>\n<pre>" << escape(read_bytes(dir / file)) << "</pre>\n";
+    html << "<h2>" << escape(heading) << "</h2>\n<pre>" << escape(read_text_file(dir / file)) << "</pre>\n";
   }
   html << "</body></html>\n";
   write_text(dir / "report.html", html.str());

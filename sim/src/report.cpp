@@ -97,7 +97,7 @@ void TrajectoryCsvWriter::write_header(const Model& model) {
   }
 }
 
-void TrajectoryCsvWriter::write_long(const Model&, const std::vector<double>& row) {
+void TrajectoryCsvWriter::write_long(const std::vector<double>& row) {
   const std::string t = csv_number(row.front());
   for (std::size_t k = 1; k < row.size(); ++k) {
     const auto& [robot, quantity] = long_columns_[k - 1];
@@ -155,7 +155,7 @@ void TrajectoryCsvWriter::observe(const Model& model, const Snapshot& snap) {
     }
   }
   out_ << '\n';
-  if (long_out_) write_long(model, row);
+  if (long_out_) write_long(row);
   if (++rows_ % flush_every_ == 0) {
     out_.flush();
     if (long_out_) long_out_->flush();

@@ -40,7 +40,7 @@ class TrajectoryCsvWriter final : public Observer {
   long rows() const { return rows_; }
 
  private:
-  void write_long(const Model& model, const std::vector<double>& row);
+  void write_long(const std::vector<double>& row);
   std::ostream& out_;
   int flush_every_;
   std::ostream* long_out_;
