@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "report_page.hpp"
 
 namespace fs = std::filesystem;
 
@@ -176,6 +177,8 @@ Command add_plot_command(CLI::App& app) {
         throw OutputError(e.what());  // the folder is fine; the plotting is not: exit 1
       }
       if (!quiet()) std::cout << "figures    " << d.string() << "/ (" << k.figures << ")\n";
+      // The page embeds its figures: drawn again around the new ones.
+      if (rebuild_report_page(d) && !quiet()) std::cout << "page       " << (d / "report.html").string() << "\n";
       return 0;
     }
     throw std::invalid_argument(*dir +

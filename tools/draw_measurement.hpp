@@ -8,17 +8,21 @@
 
 namespace enclose::tools {
 
-inline void draw_measurement(cv::Mat& bgr, const perception::Measurement& m) {
+/// `scale`: the image is the camera's scaled by this much (a video tile drawn at its
+/// display size); pixel centres map as (u + 1/2) scale - 1/2.
+inline void draw_measurement(cv::Mat& bgr, const perception::Measurement& m, double scale = 1.0) {
+  auto at = [scale](double u, double v) { return cv::Point2d((u + 0.5) * scale - 0.5, (v + 0.5) * scale - 0.5); };
+  const int width = scale < 0.75 ? 1 : 2;
   for (const perception::TagDetection& t : m.tags)
     for (int k = 0; k < 4; ++k)
-      cv::line(bgr, cv::Point2d(t.corners_px[k].x(), t.corners_px[k].y()),
-               cv::Point2d(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), 2,
+      cv::line(bgr, at(t.corners_px[k].x(), t.corners_px[k].y()),
+               at(t.corners_px[(k + 1) % 4].x(), t.corners_px[(k + 1) % 4].y()), cv::Scalar(0, 200, 255), width,
                cv::LINE_AA);
   // The lines are in undistorted pixels: close enough to draw on the image itself.
   for (const perception::EdgeLine* l : {&m.left, &m.right})
     if (l->found)
-      cv::line(bgr, cv::Point2d(l->u_at(l->v_min), l->v_min), cv::Point2d(l->u_at(l->v_max), l->v_max),
-               m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+      cv::line(bgr, at(l->u_at(l->v_min), l->v_min), at(l->u_at(l->v_max), l->v_max),
+               m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), width, cv::LINE_AA);
 }
 
 }  // namespace enclose::tools

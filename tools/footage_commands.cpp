@@ -19,6 +19,7 @@
 #include "report_page.hpp"
 #include "output_files.hpp"
 #include "draw_measurement.hpp"
+#include "h264_writer.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
 #include "enclose/perception/image_io.hpp"
@@ -73,7 +74,7 @@ class ReplayFiles final : public sim::ReplaySink {
       commands_->stream() << "time,valid,v,w,vhat,e_beta,e_alpha,phi_next\n";
       commands_->flush();
     }
-    if (video) video_ = open_mp4_writer(out / "annotated.mp4", video_fps, size, VideoCodec::h264);
+    if (video) video_ = std::make_unique<H264Writer>(out / "annotated.mp4", video_fps, size);
     video_path_ = out / "annotated.mp4";
   }
 
@@ -92,15 +93,16 @@ class ReplayFiles final : public sim::ReplaySink {
       commands_->stream() << csv(m.time) << "," << c.valid << "," << csv(c.v) << "," << csv(c.w) << "," << csv(c.vhat)
                           << "," << csv(c.e_beta) << "," << csv(c.e_alpha) << "," << csv(c.phi_next) << "\n";
     }
-    if (video_.isOpened()) video_.write(annotate(frame.image, m));
+    if (video_) video_->write(annotate(frame.image, m));
     if (++frames_ % 30 == 0) flush();
   }
 
   /// Everything on disk; the video closed and checked (removed when incomplete).
   void finish() {
-    if (video_.isOpened()) {
-      video_.release();
+    if (video_) {
+      video_->close();
       check_video_written(video_path_, frames_);
+      video_.reset();
     }
     flush();
   }
@@ -112,7 +114,7 @@ class ReplayFiles final : public sim::ReplaySink {
   }
   RowFile measurements_;
   std::unique_ptr<RowFile> commands_;
-  cv::VideoWriter video_;
+  std::unique_ptr<H264Writer> video_;
   fs::path video_path_;
   std::size_t frames_ = 0;
 };
@@ -169,7 +171,7 @@ Command add_footage_command(CLI::App& app) {
     truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
     truth.flush();
     sim::write_columns_json(out.string(), {"telemetry.csv", "truth.csv"});
-    cv::VideoWriter video = open_mp4_writer(out / "clip.mp4", opt->fps, source.size(), VideoCodec::mp4v);
+    cv::VideoWriter video = open_mp4v_writer(out / "clip.mp4", opt->fps, source.size());
     perception::Frame frame;
     std::size_t frames = 0;
     // Ctrl-C or SIGTERM stops at the next frame; the container is closed, so the clip

@@ -167,16 +167,7 @@ void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
   }
 }
 
-cv::VideoWriter open_mp4_writer(const fs::path& p, double fps, cv::Size size, VideoCodec codec) {
-  if (codec == VideoCodec::h264) {
-    // H.264 plays in every browser and is about 5x smaller than MPEG-4 Part 2 at the same
-    // quality; an FFmpeg built without an H.264 encoder falls back, and says so.
-    cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), fps, size);
-    if (w.isOpened()) return w;
-    std::cerr << "enclose: warning: " << p.string()
-              << ": no H.264 (avc1) encoder in OpenCV's FFmpeg; writing MPEG-4 Part 2 (mp4v) instead (larger, and "
-                 "browsers do not play it)\n";
-  }
+cv::VideoWriter open_mp4v_writer(const fs::path& p, double fps, cv::Size size) {
   cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
   if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
   return w;

@@ -85,12 +85,10 @@ class StopSignals {
 /// The flag the handlers set (one per process), for code that has no StopSignals at hand.
 const std::atomic<bool>* stop_flag();
 
-/// h264: a video for people (video.mp4, annotated.mp4); mp4v: footage that replay measures
-/// (footage make's clip.mp4 keeps the codec its accuracy figures were measured with).
-enum class VideoCodec { h264, mp4v };
-/// An MP4 through OpenCV's FFmpeg backend for writing (H.264 falls back to mp4v with a
-/// warning where FFmpeg has no H.264 encoder); OutputError if it cannot.
-cv::VideoWriter open_mp4_writer(const std::filesystem::path& path, double fps, cv::Size size, VideoCodec codec);
+/// An MPEG-4 Part 2 (mp4v) MP4 through OpenCV's FFmpeg backend, for footage that replay
+/// measures (footage make's clip.mp4 keeps the codec its accuracy figures were measured
+/// with; videos for people are H.264, h264_writer.hpp); OutputError if it cannot.
+cv::VideoWriter open_mp4v_writer(const std::filesystem::path& path, double fps, cv::Size size);
 
 /// FFmpeg reports no write errors to OpenCV: the closed file is opened again and must
 /// hold `frames` frames, else OutputError (a full disk fails the command, not silently).

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "output_files.hpp"
 
@@ -117,6 +119,47 @@ const char* kLoadCheck = R"(<script>
 </script>
 )";
 
+// The page's own definition, kept in it so that `enclose plot` can draw it again around
+// new figures without the command that wrote it.
+constexpr const char* kSpecOpen = "<script type=\"application/json\" id=\"enclose-report-page\">";
+constexpr const char* kSpecClose = "</script>";
+
+nlohmann::json spec_json(const ReportPage& page) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const ReportRow& r : page.rows)
+    rows.push_back({{"what", r.what},
+                    {"value", r.value},
+                    {"band", r.band},
+                    {"pass", r.pass ? nlohmann::json(*r.pass) : nlohmann::json()}});
+  nlohmann::json texts = nlohmann::json::array();
+  for (const auto& [heading, file] : page.texts) texts.push_back({heading, file});
+  return {{"title", page.title},
+          {"subtitle", page.subtitle},
+          {"rows", rows},
+          {"figures", page.figures},
+          {"video", page.video},
+          {"table_csv", page.table_csv},
+          {"table_title", page.table_title},
+          {"texts", texts}};
+}
+
+ReportPage spec_from_json(const nlohmann::json& j) {
+  ReportPage page;
+  page.title = j.at("title").get<std::string>();
+  page.subtitle = j.at("subtitle").get<std::string>();
+  for (const nlohmann::json& r : j.at("rows"))
+    page.rows.push_back({r.at("what").get<std::string>(), r.at("value").get<std::string>(),
+                         r.at("band").get<std::string>(),
+                         r.at("pass").is_null() ? std::nullopt : std::optional<bool>(r.at("pass").get<bool>())});
+  page.figures = j.at("figures").get<std::vector<std::string>>();
+  page.video = j.at("video").get<std::string>();
+  page.table_csv = j.at("table_csv").get<std::string>();
+  page.table_title = j.at("table_title").get<std::string>();
+  for (const nlohmann::json& t : j.at("texts"))
+    page.texts.emplace_back(t.at(0).get<std::string>(), t.at(1).get<std::string>());
+  return page;
+}
+
 }  // namespace
 
 std::string figure_text(double value, const std::string& unit) {
@@ -178,8 +221,28 @@ void write_report_page(const fs::path& dir, const ReportPage& page) {
     if (!fs::exists(dir / file)) continue;
     html << "<h2>" << escape(heading) << "</h2>\n<pre>" << escape(read_text_file(dir / file)) << "</pre>\n";
   }
-  html << "</body></html>\n";
+  // JSON inside <script>: "</" would end the element, so it is written "<\/" (JSON reads it back as "</").
+  std::string spec = spec_json(page).dump();
+  for (std::size_t at = 0; (at = spec.find("</", at)) != std::string::npos; at += 3) spec.replace(at, 2, "<\\/");
+  html << kSpecOpen << spec << kSpecClose << "\n</body></html>\n";
   write_text(dir / "report.html", html.str());
+}
+
+bool rebuild_report_page(const fs::path& dir) {
+  const fs::path file = dir / "report.html";
+  if (!fs::exists(file)) return false;
+  const std::string html = read_text_file(file);
+  const std::size_t open = html.rfind(kSpecOpen);
+  const std::size_t begin = open == std::string::npos ? open : open + std::string(kSpecOpen).size();
+  const std::size_t end = open == std::string::npos ? open : html.find(kSpecClose, begin);
+  if (end == std::string::npos)
+    throw std::invalid_argument(file.string() + ": no page definition in it (written by an older enclose?)");
+  try {
+    write_report_page(dir, spec_from_json(nlohmann::json::parse(html.substr(begin, end - begin))));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(file.string() + ": its page definition does not read (" + e.what() + ")");
+  }
+  return true;
 }
 
 }  // namespace enclose::tools

@@ -32,6 +32,11 @@ struct ReportPage {
 /// Writes dir/report.html (atomically). Videos over 64 MiB are linked, not embedded.
 void write_report_page(const std::filesystem::path& dir, const ReportPage& page);
 
+/// Writes dir/report.html again from the definition its last write kept in it, around the
+/// folder's figures as they are now (after `enclose plot`). False when there is no
+/// report.html; std::invalid_argument naming the file when it holds no readable definition.
+bool rebuild_report_page(const std::filesystem::path& dir);
+
 /// A number with its unit, 4 significant digits ("0.01873 rad").
 std::string figure_text(double value, const std::string& unit);
 

@@ -1,4 +1,5 @@
 // enclose run SCENARIO: one closed-loop simulation, its run folder and plots.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include "commands.hpp"
 #include "report_page.hpp"
@@ -186,26 +188,80 @@ int video_frame_every(const sim::Model& model, const RunOptions& opt) {
   return std::max(1, static_cast<int>(std::lround(model.integrator.control_rate / opt.video_fps)));
 }
 
-/// --bench: the scenario run `repetitions` times without files, timed; a JSON report.
-int bench_run(const sim::Model& model, int repetitions) {
-  std::vector<double> wall;
-  sim::State st;
-  for (int k = 0; k < repetitions; ++k) {
-    sim::MetricsRecorder metrics(model);
-    const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
-    const auto t0 = std::chrono::steady_clock::now();
-    st = sim::simulate(model, *source, metrics);
-    wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+struct BenchTimes {
+  std::vector<double> wall, cpu;
+  sim::State last;
+  std::int64_t video_frames = 0;
+
+  double median_wall() {
+    std::vector<double> w = wall;
+    std::sort(w.begin(), w.end());
+    return w[w.size() / 2];
   }
-  std::sort(wall.begin(), wall.end());
-  const nlohmann::json report = {{"scenario", model.name},
-                                 {"repetitions", repetitions},
-                                 {"wall_time_s_median", wall[wall.size() / 2]},
-                                 {"wall_time_s_min", wall.front()},
-                                 {"steps", st.steps},
-                                 {"rejected_steps", st.rejected_steps},
-                                 {"rhs_evaluations", st.rhs_evaluations},
-                                 {"realtime_factor", model.duration / wall[wall.size() / 2]}};
+  nlohmann::json json(const sim::Model& model) {
+    std::vector<double> c = cpu;
+    std::sort(c.begin(), c.end());
+    const double median = median_wall();
+    return {{"wall_time_s_median", median},
+            {"wall_time_s_min", *std::min_element(wall.begin(), wall.end())},
+            {"process_cpu_s_median", c[c.size() / 2]},
+            {"realtime_factor", model.duration / median}};
+  }
+};
+
+/// --bench: the scenario run `repetitions` times without files, timed; a JSON report. A
+/// vision run is timed again with its video written (to a temporary file, then removed),
+/// from the loop's start to the video's last frame on disk, as `run` writes it.
+int bench_run(const sim::Model& model, int repetitions, int video_frame_every) {
+  BenchTimes plain, with_video;
+  const bool vision = model.measurement == sim::MeasurementKind::vision && video_frame_every > 0;
+  const fs::path video_path = fs::temp_directory_path() / ("enclose-bench-" + std::to_string(getpid()) + "-video.mp4");
+  for (int k = 0; k < repetitions; ++k) {
+    for (BenchTimes* times : {&plain, &with_video}) {
+      if (times == &with_video && !vision) continue;
+      sim::MetricsRecorder metrics(model);
+      const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
+      sim::ObserverList observers;
+      observers.add(metrics);
+      const double cpu0 = process_cpu_s();
+      const auto t0 = std::chrono::steady_clock::now();
+      std::unique_ptr<VisionVideo> video;
+      if (times == &with_video) {
+        video = std::make_unique<VisionVideo>(video_path, model, dynamic_cast<sim::VisionMeasurementSource&>(*source),
+                                              video_frame_every);
+        observers.add(*video);
+      }
+      times->last = sim::simulate(model, *source, observers);
+      if (video) {
+        video->close();
+        times->video_frames = video->frames();
+      }
+      times->wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      times->cpu.push_back(process_cpu_s() - cpu0);
+    }
+  }
+  std::error_code ec;
+  fs::remove(video_path, ec);
+  nlohmann::json report = {{"scenario", model.name},
+                           {"repetitions", repetitions},
+                           {"steps", plain.last.steps},
+                           {"rejected_steps", plain.last.rejected_steps},
+                           {"rhs_evaluations", plain.last.rhs_evaluations},
+                           {"cores", std::thread::hardware_concurrency()}};
+  report.update(plain.json(model));
+  if (vision) {
+    nlohmann::json v = with_video.json(model);
+    v["video_frames"] = with_video.video_frames;
+    v["video_fps"] = model.integrator.control_rate / video_frame_every;
+    v["slowdown"] = with_video.median_wall() / plain.median_wall();
+    report["with_video"] = v;
+  }
   std::cout << sim::json_text(report);
   return 0;
 }
@@ -260,15 +316,17 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--seed", opt->seed,
                   "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--bench", opt->bench, "time N repetitions without writing files; print a JSON report")
+  cmd->add_option("--bench", opt->bench,
+                  "time N repetitions without writing files (a vision run: also with its video, at --video-fps, "
+                  "unless --no-video); print a JSON report")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   cmd->add_flag("--video", opt->video,
                 "write video.mp4 (vision runs do by default): top-down view beside every camera");
   cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
   cmd->add_option("--video-fps", opt->video_fps,
-                  "video.mp4's frame rate: every k-th camera frame, k = round(control_rate / fps), is rendered whole "
-                  "for it (the others only where perception reads), so a lower rate runs faster")
+                  "video.mp4's frame rate: every k-th camera frame, k = round(control_rate / fps), is drawn and "
+                  "encoded (on a worker thread) for it, so a lower rate costs less")
       ->check(finite_in(0, 1000, true, "Hz"));
   cmd->add_flag("--fail-on-violation,--strict", opt->fail_on_violation,
                 "exit 3 when the run crossed a safety bound or a precision funnel (the run folder is written as "
@@ -286,7 +344,7 @@ Command add_run_command(CLI::App& app) {
     verbose_note("scenario: " + fs::absolute(opt->scenario).string());
     const sim::Model model = sim::load_scenario(opt->scenario, ov);
 
-    if (opt->bench > 0) return bench_run(model, opt->bench);
+    if (opt->bench > 0) return bench_run(model, opt->bench, video_frame_every(model, *opt));
 
     const std::string out_dir = opt->out.empty() ? default_out(model.name) : opt->out;
     make_output_dir(out_dir, "--out");
@@ -322,9 +380,7 @@ Command add_run_command(CLI::App& app) {
     sim::VisionMeasurementSource* vision = nullptr;
     if (model.measurement == sim::MeasurementKind::vision) {
       vision_log = std::make_unique<RowFile>(out / "vision.csv");
-      // The video shows what the cameras see, not only what perception read.
-      auto v =
-          std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream(), video_frame_every(model, *opt));
+      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream());
       vision = v.get();
       source = std::move(v);
       vision_log->flush();  // its header is on disk from the start

@@ -14,6 +14,7 @@ packages=(cmake g++ make pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopencv-dev
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # H.264 video (tools/h264_writer.hpp)
   python3 python3-matplotlib python3-yaml
   slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
   chromium)        # the report page test opens report.html headless

@@ -3,13 +3,19 @@
 #include "draw_measurement.hpp"
 #include "output_files.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
 
+#include "enclose/render/world.hpp"
 #include "enclose/sim/dynamics.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 namespace enclose::tools {
 namespace {
@@ -52,40 +58,113 @@ void text(cv::Mat& img, const std::string& s, cv::Point at, double size, const c
   cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, size, color, 1, cv::LINE_AA);
 }
 
+cv::Size video_size(const sim::Model& model) {
+  const int rows = (model.n() + kColumns - 1) / kColumns;
+  return {kMapPx + kColumns * kPanelW, std::max(kMapPx, rows * kPanelH)};
+}
+
+/// The loop's camera at the tile's size: the same view, pixel centres mapped as
+/// (u + 1/2) s - 1/2; distortion is in normalised coordinates and stays.
+render::CameraMount scaled_mount(const render::CameraMount& mount) {
+  render::CameraMount m = mount;
+  perception::Intrinsics& k = m.model.intrinsics;
+  const double s = std::min(double(kPanelW) / k.width, double(kPanelH) / k.height);
+  k.width = std::max(1, static_cast<int>(std::lround(k.width * s)));
+  k.height = std::max(1, static_cast<int>(std::lround(k.height * s)));
+  k.fx *= s;
+  k.fy *= s;
+  k.cx = (k.cx + 0.5) * s - 0.5;
+  k.cy = (k.cy + 0.5) * s - 0.5;
+  return m;
+}
+
 }  // namespace
+
+/// What one video frame shows, copied on the loop's thread for the worker.
+struct VisionVideo::Frame {
+  double t = 0;
+  std::vector<Eigen::Vector3d> pose;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();
+  std::vector<sim::BearingMeasurement> truth;
+  std::vector<perception::Measurement> measured;
+  sim::VisionMeasurementSource::View view;  ///< the cameras when the frame was taken
+  std::vector<cv::Mat> whole;               ///< a camera's whole image where it has one, else empty
+};
 
 VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& model,
                          const sim::VisionMeasurementSource& source, int frame_every)
-    : source_(source), path_(path) {
-  const int rows = (model.n() + kColumns - 1) / kColumns;
-  size_ = cv::Size(kMapPx + kColumns * kPanelW, std::max(kMapPx, rows * kPanelH));
-  writer_ = open_mp4_writer(path, model.integrator.control_rate / std::max(1, frame_every), size_, VideoCodec::h264);
+    : model_(model),
+      source_(source),
+      path_(path),
+      frame_every_(std::max(1, frame_every)),
+      fps_(model.integrator.control_rate / frame_every_),
+      size_(video_size(model)),
+      writer_(path, fps_, size_),
+      tile_mount_(scaled_mount(model.vision.mount)) {
+  // The tiles' renderer lives on the worker's thread, where its GL context is current.
+  worker_.submit([this] {
+    // Below the loop's threads: the video takes the CPU they leave (the loop waits only
+    // when the video is a second behind), so the loop keeps its pace on two busy cores.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+    render::RendererOptions o = model_.vision.renderer;
+    o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
+    tile_renderer_ = std::make_unique<render::Renderer>(o);
+  });
+}
+
+VisionVideo::~VisionVideo() {
+  try {
+    close();
+  } catch (const std::exception&) {  // NOLINT(bugprone-empty-catch): close() is how to see errors
+  }
 }
 
 void VisionVideo::close() {
-  if (!writer_.isOpened()) return;
-  writer_.release();
-  check_video_written(path_, static_cast<std::size_t>(frames_));
+  if (closed_) return;
+  closed_ = true;
+  worker_.submit([this] {
+    tile_renderer_.reset();
+    writer_.close();
+  });
+  worker_.wait();
+  check_video_written(path_, static_cast<std::size_t>(writer_.frames()));
 }
 
 void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {
-  // One video frame per camera frame: when the source has perceived new images.
-  if (source_.timings().images == last_images_ || !writer_.isOpened()) return;
+  // One video frame per frame_every camera frames: when the source has perceived new images.
+  if (closed_ || source_.timings().images == last_images_) return;
   last_images_ = source_.timings().images;
-  if (!source_.last_frame_full()) return;  // a frame between the video's frames
-  cv::Mat canvas(size_, CV_8UC3, cv::Scalar(30, 30, 30));
-  top_down(model, snap).copyTo(canvas(cv::Rect(0, 0, kMapPx, kMapPx)));
-  for (int i = 0; i < model.n(); ++i) {
-    const cv::Rect where(kMapPx + (i % kColumns) * kPanelW, (i / kColumns) * kPanelH, kPanelW, kPanelH);
-    camera_panel(i).copyTo(canvas(where));
-  }
-  writer_.write(canvas);
-  ++frames_;
+  if (camera_frames_++ % frame_every_ != 0) return;
+  auto frame = std::make_shared<Frame>();
+  frame->t = snap.t;
+  frame->pose = snap.pose;
+  frame->target = snap.target;
+  frame->truth = snap.truth;
+  frame->measured = source_.last_perception();
+  frame->view = source_.last_view();
+  frame->whole.resize(model.n());
+  for (int i = 0; i < model.n(); ++i)
+    if (source_.last_image_whole(i)) frame->whole[i] = source_.last_images()[i].clone();
+  // Up to about a second of frames may wait; beyond that the loop waits for the video.
+  // Either way an error of an earlier frame's writing comes out here.
+  worker_.wait_for_room(std::max(2, static_cast<int>(fps_)));
+  worker_.submit([this, frame] { draw_and_write(*frame); });
 }
 
-void VisionVideo::follow(const sim::Model& model, const sim::Snapshot& snap) {
-  Eigen::Vector2d lo = snap.target.array() - model.target_radius, hi = snap.target.array() + model.target_radius;
-  for (const Eigen::Vector3d& p : snap.pose) {
+void VisionVideo::draw_and_write(const Frame& frame) {
+  cv::Mat canvas(size_, CV_8UC3, cv::Scalar(30, 30, 30));
+  top_down(frame).copyTo(canvas(cv::Rect(0, 0, kMapPx, kMapPx)));
+  for (int i = 0; i < model_.n(); ++i) {
+    const cv::Rect where(kMapPx + (i % kColumns) * kPanelW, (i / kColumns) * kPanelH, kPanelW, kPanelH);
+    camera_panel(frame, i).copyTo(canvas(where));
+  }
+  writer_.write(canvas);
+}
+
+void VisionVideo::follow(const Frame& frame) {
+  const sim::Model& model = model_;
+  Eigen::Vector2d lo = frame.target.array() - model.target_radius, hi = frame.target.array() + model.target_radius;
+  for (const Eigen::Vector3d& p : frame.pose) {
     lo = lo.cwiseMin(p.head<2>());
     hi = hi.cwiseMax(p.head<2>());
   }
@@ -97,13 +176,14 @@ void VisionVideo::follow(const sim::Model& model, const sim::Snapshot& snap) {
     return;
   }
   // Eased over about a second of frames; widening at once keeps every robot in view.
-  const double k = 1.0 / std::max(1.0, model.integrator.control_rate);
+  const double k = 1.0 / std::max(1.0, fps_);
   window_centre_ += k * (centre - window_centre_);
   window_half_width_ = std::max(half, window_half_width_ + k * (half - window_half_width_));
 }
 
-cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap) {
-  follow(model, snap);
+cv::Mat VisionVideo::top_down(const Frame& frame) {
+  const sim::Model& model = model_;
+  follow(frame);
   cv::Mat img(kMapPx, kMapPx, CV_8UC3, cv::Scalar(245, 245, 245));
   const double half = window_half_width_, scale = kMapPx / (2 * half);
   const Eigen::Vector2d c = window_centre_;
@@ -116,7 +196,7 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     cv::line(img, px({g, c.y() - half}), px({g, c.y() + half}), cv::Scalar(228, 228, 228), 1);
   for (double g = std::floor((c.y() - half) / step) * step; g <= c.y() + half; g += step)
     cv::line(img, px({c.x() - half, g}), px({c.x() + half, g}), cv::Scalar(228, 228, 228), 1);
-  const Eigen::Vector2d target = snap.target;
+  const Eigen::Vector2d target = frame.target;
   cv::circle(img, px(target), static_cast<int>(model.target_radius * scale), cv::Scalar(56, 128, 217), cv::FILLED,
              cv::LINE_AA);
   cv::circle(img, px(target), static_cast<int>((model.target_radius + model.robot_radius) * scale),
@@ -127,10 +207,10 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     return Eigen::Vector2d(from + length * Eigen::Vector2d(std::cos(angle), std::sin(angle)));
   };
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d& pose = snap.pose[i];
+    const Eigen::Vector3d& pose = frame.pose[i];
     const Eigen::Vector2d p_s = sim::sensor_point(pose, model.sensor_offset);
     // True bearing's tangent lines (dashed grey), to the tangent points.
-    const sim::BearingMeasurement& truth = snap.truth[i];
+    const sim::BearingMeasurement& truth = frame.truth[i];
     if (truth.valid) {
       const double to_tangent = std::sqrt(std::max(0.0, truth.rho * truth.rho - r0 * r0));
       for (double side : {-1.0, 1.0})
@@ -138,14 +218,14 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
     }
     // What the camera measured (solid, the robot's colour): the bearing to the measured
     // centre and both tangent lines the laws use.
-    const perception::Measurement& m = source_.last_perception()[i];
+    const perception::Measurement& m = frame.measured[i];
     if (m.valid && m.beta > 0) {
       const double rho = r0 / std::sin(m.beta), to_tangent = rho * std::cos(m.beta);
       cv::line(img, px(p_s), px(ray(p_s, m.phi, rho)), robot_color(i), 2, cv::LINE_AA);
       for (double side : {-1.0, 1.0})
         cv::line(img, px(p_s), px(ray(p_s, m.phi + side * m.beta, to_tangent)), robot_color(i), 1, cv::LINE_AA);
     }
-    const Eigen::Vector2d next = snap.pose[(i + 1) % n].head<2>();
+    const Eigen::Vector2d next = frame.pose[(i + 1) % n].head<2>();
     cv::line(img, px(pose.head<2>()), px(next), cv::Scalar(190, 190, 190), 1, cv::LINE_AA);
     cv::circle(img, px(pose.head<2>()), std::max(3, static_cast<int>(0.25 * scale)), robot_color(i), cv::FILLED,
                cv::LINE_AA);
@@ -161,7 +241,7 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
   char label[64];
   std::snprintf(label, sizeof label, "%g m", bar);
   text(img, label, a + cv::Point(0, -8), 0.45, cv::Scalar(0, 0, 0));
-  std::snprintf(label, sizeof label, "t = %.2f s", snap.t);
+  std::snprintf(label, sizeof label, "t = %.2f s", frame.t);
   text(img, label, {10, 22}, 0.6, cv::Scalar(0, 0, 0));
   // Legend.
   cv::rectangle(img, {0, kMapPx - 26}, {kMapPx, kMapPx}, cv::Scalar(255, 255, 255), cv::FILLED);
@@ -172,15 +252,27 @@ cv::Mat VisionVideo::top_down(const sim::Model& model, const sim::Snapshot& snap
   return img;
 }
 
-cv::Mat VisionVideo::camera_panel(int robot) const {
-  const cv::Mat& gray = source_.last_images()[robot];
+cv::Mat VisionVideo::camera_panel(const Frame& frame, int robot) {
+  const perception::Measurement& m = frame.measured[robot];
+  const cv::Size tile(tile_mount_.model.intrinsics.width, tile_mount_.model.intrinsics.height);
+  cv::Mat gray;
+  double scale = 1;
+  if (!frame.whole[robot].empty()) {
+    // A whole image (degraded, blank, or re-rendered for tags): what the camera saw, shrunk.
+    scale = double(tile.width) / frame.whole[robot].cols;
+    cv::resize(frame.whole[robot], gray, tile, 0, 0, cv::INTER_AREA);
+  } else {
+    // The loop drew only where perception read: the same view, drawn at the tile's size.
+    const sim::VisionMeasurementSource::View& v = frame.view;
+    const render::World world = sim::world_at(model_, model_.vision, v.pose, model_.target.position(v.t), 0.0);
+    gray = tile_renderer_->render_gray(render::camera_view(world, robot, tile_mount_, v.pan[robot]));
+    scale = double(tile.width) / model_.vision.mount.model.intrinsics.width;
+  }
   cv::Mat bgr;
-  if (gray.empty()) return cv::Mat(kPanelH, kPanelW, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
-  const perception::Measurement& m = source_.last_perception()[robot];
-  draw_measurement(bgr, m);
-  cv::Mat panel;
-  cv::resize(bgr, panel, cv::Size(kPanelW, kPanelH), 0, 0, cv::INTER_AREA);
+  draw_measurement(bgr, m, scale);
+  cv::Mat panel(kPanelH, kPanelW, CV_8UC3, cv::Scalar(0, 0, 0));
+  bgr.copyTo(panel(cv::Rect((kPanelW - tile.width) / 2, (kPanelH - tile.height) / 2, tile.width, tile.height)));
   char line[112];
   std::snprintf(line, sizeof line, "robot %d %s%s  phi %.3f  beta %.4f rad", robot + 1, perception::to_string(m.status),
                 m.tracked ? " (tracked)" : "", m.phi, m.beta);

@@ -1,42 +1,67 @@
 #pragma once
-// The --video of a vision run, one video frame per camera frame (H.264 MP4): a top-down
-// map that follows the formation, with each robot's measured bearing and tangent lines
-// (solid, its colour) over the true ones (dashed grey) and a scale bar, beside every
-// robot's camera image with its fitted edges, tags and status drawn, and a legend.
+// The --video of a vision run (H.264 MP4, at --video-fps): a top-down map that follows the
+// formation, with each robot's measured bearing and tangent lines (solid, its colour) over
+// the true ones (dashed grey) and a scale bar, beside every robot's camera image with its
+// fitted edges, tags and status drawn, and a legend.
+//
+// What it costs the loop: a copy of what a frame shows, on the loop's thread. The camera
+// tiles are drawn at their display size by a renderer of the video's own (the loop's
+// cameras render only where perception reads), and the map, the tiles and the encoding
+// run on a worker thread, at most a few frames behind the loop (`enclose run --bench`
+// reports the real-time factor with and without the video).
 #include <filesystem>
-#include <opencv2/videoio.hpp>
+#include <memory>
 
+#include "enclose/render/renderer.hpp"
+#include "enclose/sim/background_worker.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
+#include "h264_writer.hpp"
 
 namespace enclose::tools {
 
 class VisionVideo final : public sim::Observer {
  public:
-  /// Throws std::runtime_error naming the file when it cannot be opened for writing.
-  /// One video frame per `frame_every` camera frames (the source renders those whole).
+  /// Throws OutputError naming the file when it cannot be opened for writing. One video
+  /// frame per `frame_every` camera frames.
   VisionVideo(const std::filesystem::path& path, const sim::Model& model, const sim::VisionMeasurementSource& source,
               int frame_every = 1);
+  ~VisionVideo() override;
+  VisionVideo(const VisionVideo&) = delete;
+  VisionVideo& operator=(const VisionVideo&) = delete;
+  /// Rethrows (as OutputError) a failure of an earlier frame's writing.
   void observe(const sim::Model& model, const sim::Snapshot& snap) override;
-  /// Finishes the file (also done on destruction); frames written so far stay playable.
+  /// Writes the frames still queued and finishes the file (also done on destruction,
+  /// errors swallowed there); what was written before a failure stays playable.
   void close();
-  std::int64_t frames() const { return frames_; }
+  std::int64_t frames() const { return writer_.frames(); }
 
  private:
-  cv::Mat top_down(const sim::Model& model, const sim::Snapshot& snap);
-  cv::Mat camera_panel(int robot) const;
+  struct Frame;
+  void draw_and_write(const Frame& frame);  // on the worker
+  cv::Mat top_down(const Frame& frame);
+  cv::Mat camera_panel(const Frame& frame, int robot);
   /// The map's window: centred on the formation and wide enough for all of it, eased from
   /// frame to frame so that it follows without jumping.
-  void follow(const sim::Model& model, const sim::Snapshot& snap);
+  void follow(const Frame& frame);
 
+  const sim::Model& model_;
   const sim::VisionMeasurementSource& source_;
-  cv::VideoWriter writer_;
   std::filesystem::path path_;
-  std::int64_t last_images_ = 0;
-  std::int64_t frames_ = 0;
+  int frame_every_;
+  double fps_;
   cv::Size size_;
+  H264Writer writer_;
+  render::CameraMount tile_mount_;  ///< the loop's camera scaled to the tile
+  std::int64_t last_images_ = 0;
+  std::int64_t camera_frames_ = 0;
+  bool closed_ = false;
+  // Touched only by the worker's jobs:
+  std::unique_ptr<render::Renderer> tile_renderer_;  ///< made and destroyed on the worker (its GL context's thread)
   Eigen::Vector2d window_centre_ = Eigen::Vector2d::Zero();
   double window_half_width_ = 0;  ///< [m]; 0 until the first frame
+  /// Declared last: its destructor runs the jobs still queued while the rest is alive.
+  sim::BackgroundWorker worker_;
 };
 
 }  // namespace enclose::tools

@@ -2,7 +2,7 @@
 #include "enclose/sim/report.hpp"
 #include "enclose/perception/angles.hpp"
 
-#include "background_worker.hpp"
+#include "enclose/sim/background_worker.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -100,20 +100,16 @@ namespace {
 
 /// Region frames are small: llvmpipe draws them fastest on the calling thread, while the
 /// perception worker has the other core (9.3x against 8.5x real time with its threads).
-render::RendererOptions loop_renderer_options(const Model& model, int full_frame_every) {
+render::RendererOptions loop_renderer_options(const Model& model) {
   render::RendererOptions o = model.vision.renderer;
-  if (model.vision.loop.render_regions && full_frame_every != 1) o.rasterizer_threads = 0;
+  if (model.vision.loop.render_regions) o.rasterizer_threads = 0;
   return o;
 }
 
 }  // namespace
 
-VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log, int full_frame_every)
-    : model_(model),
-      full_frame_every_(full_frame_every),
-      renderer_(loop_renderer_options(model, full_frame_every)),
-      log_(log),
-      worker_(std::make_unique<BackgroundWorker>()) {
+VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log)
+    : model_(model), renderer_(loop_renderer_options(model)), log_(log), worker_(std::make_unique<BackgroundWorker>()) {
   const int n = model.n();
   perception::PerceptionOptions options;
   options.edges.method = model.vision.loop.edge_method;
@@ -124,7 +120,7 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
   received_.assign(n, BearingMeasurement{});
   images_.resize(n);
   perceived_.resize(n);
-  pan_.assign(n, 0.0);
+  whole_.assign(n, 0);
   if (log_)
     *log_ << "t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,phi_true,beta_true,pan,quality\n";
 }
@@ -175,7 +171,9 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
   std::normal_distribution<double> gauss(0.0, 1.0);
   // Each camera goes on from its own track in the run's state.
   for (int i = 0; i < n; ++i) perception_[i]->set_track_state(vs.tracks[i]);
-  last_frame_full_ = full_frame_every_ > 0 && frames_measured_++ % full_frame_every_ == 0;
+  view_.t = t;
+  view_.pose = pose;
+  view_.pan = vs.pan;
 
   // Per robot: the frame is rendered here, and perceived on the worker thread while the
   // next robot's frame renders. Robots are independent within a frame: each has its own
@@ -240,7 +238,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     st.blind_frames += blind;
     // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
     std::vector<cv::Rect> regions;
-    if (!blind && !inside && loop.render_regions && !last_frame_full_ && !model.vision.degradations.any())
+    if (!blind && !inside && loop.render_regions && !model.vision.degradations.any())
       regions = perception_[i]->planned_reads(jobs[i].pose, t);
     timings_.region_images += !regions.empty();
     render_frame(i, regions, blind || inside);
@@ -339,9 +337,9 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
             << "," << csv(m.valid ? m.phi : NAN) << "," << csv(m.valid ? m.beta : NAN) << "," << csv(truth.phi) << ","
             << csv(truth.beta) << "," << csv(vs.pan[i]) << "," << csv(pm.quality) << "\n";
     images_[i] = jobs[i].gray;
+    whole_[i] = jobs[i].drawn.empty();
     perceived_[i] = pm;
   }
-  pan_ = vs.pan;
   run_link(model, t, dt, first, out, vs);
 }
 

@@ -21,14 +21,14 @@ double process_cpu_ms() {
   return 1e3 * (u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-Scene five_robot_scene(bool distorted) {
+Scene five_robot_scene(bool distorted, int width = 640, int height = 480) {
   World w;
   for (int i = 0; i < 5; ++i) {
     const double a = 2 * M_PI * i / 5;
     w.robot_poses.emplace_back(3 * std::cos(a), 3 * std::sin(a), a + M_PI / 2);
   }
   CameraMount m;
-  m.model.intrinsics = enclose::perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  m.model.intrinsics = enclose::perception::Intrinsics::from_horizontal_fov(width, height, M_PI / 2);
   if (distorted) m.model.distortion = {-0.12, 0.02, 0.0012, -0.0008, 0.0};
   return camera_view(w, 0, m, pan_towards_target(w, 0));
 }
@@ -60,6 +60,22 @@ BENCHMARK(BM_Render)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0)
     ->UseRealTime();
+
+// A video tile: the same view drawn at its display size (320x240) on the calling thread,
+// as the vision run's video draws its camera panels; against the full 640x480 frame
+// (on the calling thread too) that it replaces.
+void BM_RenderVideoTile(benchmark::State& state) {
+  RendererOptions o;
+  o.rasterizer_threads = 0;
+  Renderer r(o);
+  const int width = static_cast<int>(state.range(0));
+  const Scene s = five_robot_scene(false, width, width * 3 / 4);
+  for (int i = 0; i < 10; ++i) r.render(s);
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(s).data);
+  state.counters["cpu_ms_per_frame"] = (process_cpu_ms() - cpu0) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_RenderVideoTile)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Degrade(benchmark::State& state) {
   Renderer r;

@@ -85,9 +85,9 @@ TEST(CliConventions, FailOnViolationExitsThreeOnlyWhenAConstraintWasCrossed) {
   EXPECT_EQ(run_in(dir, run + " --fail-on-violation").code, 0);          // the paper's run keeps them
 }
 
-// The video takes every k-th camera frame whole (k = control_rate / --video-fps), in H.264;
-// the frames between render only where perception reads, and the measurements are the
-// same with any video rate or none.
+// The video takes every k-th camera frame (k = control_rate / --video-fps), in H.264, and
+// draws its camera tiles itself: the loop's cameras render only where perception reads,
+// and the measurements are the same with any video rate or none.
 TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_video");
   const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
@@ -114,6 +114,28 @@ TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
   }
 }
 
+// The MP4 is fragmented (a fragment per 2 s key frame): a run killed outright, with no
+// chance to write a trailer, still leaves a video that plays up to its last fragment.
+TEST(CliConventions, AVideoKilledMidwayStillPlays) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_video_kill");
+  const std::string script =
+      "cd '" + dir.string() + "' && (" + ENCLOSE_CLI + " run " + kSource +
+      "/datasets/scenarios/paper_matlab_vision.yaml --out k -q --no-plots & pid=$!; "
+      "for i in $(seq 1200); do s=$(stat -c%s k/video.mp4 2>/dev/null || echo 0); [ \"$s\" -gt 400000 ] && break; "
+      "sleep 0.05; done; kill -9 $pid; wait $pid; echo $? > status)";
+  ASSERT_EQ(std::system(script.c_str()), 0);
+  ASSERT_EQ(enclose::testing::read_text(dir / "status"), "137\n") << "the run ended before it was killed";
+  cv::VideoCapture video((dir / "k" / "video.mp4").string(), cv::CAP_FFMPEG);
+  ASSERT_TRUE(video.isOpened());
+  cv::Mat frame;
+  int frames = 0;
+  while (video.read(frame)) {
+    ASSERT_EQ(frame.size(), cv::Size(1440, 480));
+    ++frames;
+  }
+  EXPECT_GE(frames, 20);  // at least one whole fragment (2 s at 10 fps)
+}
+
 TEST(CliConventions, HelpShowsEveryDefault) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_help");
   EXPECT_NE(run_in(dir, "edge-bench --help").out.find("=tags"), std::string::npos);
@@ -126,9 +148,20 @@ TEST(CliConventions, PlotRedrawsARunAndSaysWhatIsMissing) {
       run_in(dir, "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out r").code,
       0);
   EXPECT_FALSE(fs::exists(dir / "r" / "errors.png"));
+  const std::string page_before = enclose::testing::read_text(dir / "r" / "report.html");
+  EXPECT_EQ(page_before.find("data:image/png"), std::string::npos);
+  EXPECT_NE(page_before.find("none drawn"), std::string::npos);
   const Output plot = run_in(dir, "plot r");
   ASSERT_EQ(plot.code, 0) << plot.err;
   for (const char* png : {"errors.png", "inputs.png", "trajectories.png"}) EXPECT_TRUE(fs::exists(dir / "r" / png));
+  // The page is drawn again around the new figures, its table and texts as they were.
+  const std::string page_after = enclose::testing::read_text(dir / "r" / "report.html");
+  std::size_t figures = 0;
+  for (std::size_t at = 0; (at = page_after.find("data:image/png", at)) != std::string::npos; ++at) ++figures;
+  EXPECT_EQ(figures, 3u);
+  EXPECT_EQ(page_after.find("none drawn"), std::string::npos);
+  for (const char* kept : {"<title>enclose run: paper_matlab</title>", "safety bounds (7), (11)", "Resolved config"})
+    EXPECT_NE(page_after.find(kept), std::string::npos) << kept;
   // An interpreter without matplotlib: a clear message and exit 1, the folder untouched.
   const Output no_mpl = run_in(dir, "plot r", "ENCLOSE_PYTHON=/bin/false");
   EXPECT_EQ(no_mpl.code, 1);

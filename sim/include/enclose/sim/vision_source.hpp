@@ -89,11 +89,7 @@ const VisionLoopState& vision_state(const State& state);
 class VisionMeasurementSource final : public MeasurementSource {
  public:
   /// `log` (optional) receives vision.csv: one row per robot and frame, measured and true.
-  /// `full_frame_every` k > 0: every k-th camera frame (the first included) renders whole
-  /// images, whatever measurement.render says, for a video of what the cameras see at
-  /// 1/k of the camera rate. Region frames hold the same pixels where perception reads,
-  /// so the measurements are the same for any k. 0: only what measurement.render says.
-  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr, int full_frame_every = 0);
+  explicit VisionMeasurementSource(const Model& model, std::ostream* log = nullptr);
   ~VisionMeasurementSource() override;
 
   std::unique_ptr<SourceState> initial_state(const Model& model) const override;
@@ -105,13 +101,20 @@ class VisionMeasurementSource final : public MeasurementSource {
 
   /// Where the wall time went (not state: it differs between identical runs).
   const VisionTimings& timings() const { return timings_; }
-  /// The last frame of each robot (grey), its perception result and the pan it ended
-  /// with, for video.
+  /// The last frame of each robot (grey) and its perception result, for video. A tracking
+  /// camera's image holds only the regions its perception read (black elsewhere) unless
+  /// last_image_whole(): a video draws its own view of such a frame from last_view().
   const std::vector<cv::Mat>& last_images() const { return images_; }
   const std::vector<perception::Measurement>& last_perception() const { return perceived_; }
-  const std::vector<double>& last_pan() const { return pan_; }
-  /// The last frame was rendered whole (full_frame_every): last_images() are whole images.
-  bool last_frame_full() const { return last_frame_full_; }
+  bool last_image_whole(int robot) const { return whole_[static_cast<std::size_t>(robot)] != 0; }
+  /// Where the cameras were when the last frame was taken: its time, the robots' true
+  /// poses and each camera's true pan (as rendered, before the servo moved it).
+  struct View {
+    double t = 0;
+    std::vector<Eigen::Vector3d> pose;
+    std::vector<double> pan;
+  };
+  const View& last_view() const { return view_; }
 
  private:
   /// The frame of every robot, perceived (phase 1 of measure()).
@@ -123,16 +126,14 @@ class VisionMeasurementSource final : public MeasurementSource {
                 VisionLoopState& vs);
 
   const Model& model_;
-  int full_frame_every_;
-  long frames_measured_ = 0;  ///< camera frames so far (which ones are whole); not State: no effect on results
-  bool last_frame_full_ = false;
   render::Renderer renderer_;
   std::vector<std::unique_ptr<perception::TargetPerception>> perception_;  // one per camera; state in VisionLoopState
   std::vector<BearingMeasurement> received_;                               ///< communicated()'s answer
   VisionTimings timings_;
   std::vector<cv::Mat> images_;
   std::vector<perception::Measurement> perceived_;
-  std::vector<double> pan_;
+  std::vector<char> whole_;
+  View view_;
   std::ostream* log_;
   /// Perceives robot i's frame while robot i + 1's renders; declared last, so that its
   /// thread is gone before anything a job uses.

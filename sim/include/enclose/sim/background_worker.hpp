@@ -1,7 +1,8 @@
 #pragma once
 // One background thread that runs submitted jobs in order; wait() blocks until all have
 // run and rethrows the first exception a job threw. The vision loop perceives robot i's
-// frame here while the main thread renders robot i + 1's.
+// frame here while the main thread renders robot i + 1's; the vision run's video draws and
+// encodes its frames on one (wait_for_room() bounds how far it may fall behind).
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -55,9 +56,13 @@ class BackgroundWorker {
     BackgroundWorker& worker_;
   };
 
-  void wait() {
+  void wait() { wait_for_room(0); }
+
+  /// Blocks until at most `pending` jobs are waiting or running, and rethrows the first
+  /// error a job threw.
+  void wait_for_room(int pending) {
     std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [this] { return pending_ == 0; });
+    done_.wait(lock, [this, pending] { return pending_ <= pending; });
     if (error_) {
       std::exception_ptr e = error_;
       error_ = nullptr;
@@ -80,7 +85,8 @@ class BackgroundWorker {
       } catch (...) { failure = std::current_exception(); }
       lock.lock();
       if (failure && !error_) error_ = failure;
-      if (--pending_ == 0) done_.notify_all();
+      --pending_;
+      done_.notify_all();
     }
   }
 
