@@ -18,6 +18,7 @@ Command add_dataset_command(CLI::App& app);
 Command add_edge_bench_command(CLI::App& app);
 Command add_footage_command(CLI::App& app);
 Command add_replay_command(CLI::App& app);
+Command add_bag_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 

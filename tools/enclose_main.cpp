@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   const enclose::tools::Command edge_bench = enclose::tools::add_edge_bench_command(app);
   const enclose::tools::Command footage = enclose::tools::add_footage_command(app);
   const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
+  const enclose::tools::Command bag = enclose::tools::add_bag_command(app);
   const enclose::tools::Command sweep = enclose::tools::add_sweep_command(app);
   const enclose::tools::Command plot = enclose::tools::add_plot_command(app);
   enclose::tools::add_output_level_flags(app);
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("edge-bench")) return edge_bench();
     if (app.got_subcommand("footage")) return footage();
     if (app.got_subcommand("replay")) return replay();
+    if (app.got_subcommand("bag")) return bag();
     if (app.got_subcommand("sweep")) return sweep();
     if (app.got_subcommand("plot")) return plot();
   } catch (const enclose::tools::OutputError& e) {

@@ -20,6 +20,7 @@
 #include "output_files.hpp"
 #include "draw_measurement.hpp"
 #include "h264_writer.hpp"
+#include "enclose/perception/bag.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
 #include "enclose/perception/image_io.hpp"
@@ -205,14 +206,25 @@ Command add_footage_command(CLI::App& app) {
 Command add_replay_command(CLI::App& app) {
   struct Options {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
+    std::string image_topic, camera_info_topic, odom_topic, tf_frames;
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
     int robot = 0;
     bool no_video = false, strict = false, no_plots = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("replay", "Perception on recorded footage (and the commands a law would issue)");
-  cmd->add_option("footage", opt->footage, "A video file or a folder of PNG/JPEG images")->required();
-  cmd->add_option("--calib", opt->calib, "Camera calibration (ROS camera_info or OpenCV FileStorage YAML)")->required();
+  cmd->add_option("footage", opt->footage,
+                  "A video file, a folder of PNG/JPEG images, or a ROS 2 bag (a rosbag2 folder, a .mcap or .db3 file)")
+      ->required();
+  cmd->add_option("--calib", opt->calib,
+                  "Camera calibration (ROS camera_info or OpenCV FileStorage YAML); a bag's CameraInfo when absent");
+  cmd->add_option("--image-topic", opt->image_topic, "Bag: the image topic (default: the bag's only one)");
+  cmd->add_option("--camera-info-topic", opt->camera_info_topic,
+                  "Bag: the CameraInfo topic (default: the image topic's sibling camera_info, or the only one)");
+  cmd->add_option("--odom-topic", opt->odom_topic, "Bag: nav_msgs/msg/Odometry giving the robot's heading");
+  cmd->add_option("--tf-frames", opt->tf_frames,
+                  "Bag: WORLD[:CAMERA], the camera's optical frame (default: the images' frame_id) in WORLD from "
+                  "/tf and /tf_static, interpolated to each image's stamp");
   cmd->add_option("--telemetry", opt->telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
   cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)")
       ->check(finite_in(0, 1000, true, "Hz"));
@@ -238,7 +250,7 @@ Command add_replay_command(CLI::App& app) {
                   "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
     sim::ReplayOptions options;
-    options.camera = perception::load_calibration(opt->calib);
+    if (!opt->calib.empty()) options.camera = perception::load_calibration(opt->calib);
     perception::TargetSpec& target = options.target;
     target.radius = opt->target_radius;
     target.height = opt->target_height;
@@ -248,12 +260,45 @@ Command add_replay_command(CLI::App& app) {
     parse_for("target", [&] { perception::validate(target); });
     options.perception.edges.method =
         parse_for("--edge-method", [&] { return perception::parse_edge_method(opt->method); });
-    std::unique_ptr<perception::FrameSource> source = perception::open_footage(opt->footage, opt->fps, opt->times);
+    std::unique_ptr<perception::FrameSource> source;
+    perception::BagFrameSource* bag = nullptr;
+    std::string calibration_name = opt->calib;
+    if (perception::is_bag(opt->footage)) {
+      perception::BagFootageOptions b;
+      b.image_topic = opt->image_topic;
+      b.camera_info_topic = opt->camera_info_topic;
+      b.odom_topic = opt->odom_topic;
+      if (!opt->tf_frames.empty()) {
+        const std::size_t colon = opt->tf_frames.find(':');
+        b.tf_world = opt->tf_frames.substr(0, colon);
+        if (colon != std::string::npos) b.tf_camera = opt->tf_frames.substr(colon + 1);
+        if (b.tf_world.empty()) throw std::invalid_argument("--tf-frames '" + opt->tf_frames + "': WORLD[:CAMERA]");
+      }
+      auto s = std::make_unique<perception::BagFrameSource>(opt->footage, b);
+      bag = s.get();
+      source = std::move(s);
+      if (opt->calib.empty()) {
+        if (!bag->camera_info())
+          throw std::runtime_error(opt->footage + ": topic " + bag->image_topic() +
+                                   ": the bag has no CameraInfo for it; give the calibration with --calib");
+        options.camera = *bag->camera_info();
+        calibration_name = opt->footage + " " + bag->camera_info_topic();
+      }
+    } else {
+      for (const auto& [name, value] : {std::pair<const char*, const std::string*>{"--image-topic", &opt->image_topic},
+                                        {"--camera-info-topic", &opt->camera_info_topic},
+                                        {"--odom-topic", &opt->odom_topic},
+                                        {"--tf-frames", &opt->tf_frames}})
+        if (!value->empty()) throw std::invalid_argument(std::string(name) + ": goes with a bag, not " + opt->footage);
+      if (opt->calib.empty()) throw std::invalid_argument("--calib is required (the footage is not a bag)");
+      source = perception::open_footage(opt->footage, opt->fps, opt->times);
+    }
     const perception::Intrinsics& K = options.camera.intrinsics;
     if (source->size() != cv::Size(K.width, K.height))
-      throw std::runtime_error(opt->calib + ": image size " + std::to_string(K.width) + "x" + std::to_string(K.height) +
-                               " differs from the footage's " + std::to_string(source->size().width) + "x" +
-                               std::to_string(source->size().height) + " (" + opt->footage + ")");
+      throw std::runtime_error(calibration_name + ": image size " + std::to_string(K.width) + "x" +
+                               std::to_string(K.height) + " differs from the footage's " +
+                               std::to_string(source->size().width) + "x" + std::to_string(source->size().height) +
+                               " (" + source->name() + ")");
     if (!opt->telemetry.empty())
       source =
           std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
@@ -287,9 +332,18 @@ Command add_replay_command(CLI::App& app) {
     files.finish();
     result.interrupted |= stop.requested();  // a signal during the last frame
 
-    nlohmann::json summary{{"footage", opt->footage}, {"calibration", opt->calib}};
+    nlohmann::json summary{{"footage", opt->footage}, {"calibration", calibration_name}};
     summary.update(result.to_json());
     summary["warnings"] = nlohmann::json::array();
+    if (bag) {
+      summary["image_topic"] = bag->image_topic();
+      summary["camera_info_topic"] = bag->camera_info_topic();
+      summary["times"] = "header.stamp [s] (the log time where a stamp is zero)";
+      for (const std::string& w : bag->warnings()) {
+        summary["warnings"].push_back(w);
+        std::cerr << "enclose: warning: " << w << "\n";
+      }
+    }
     if (result.truncated()) {
       const std::string w = opt->footage + ": read " + std::to_string(result.frames) + " of the " +
                             std::to_string(*result.frames_announced) + " frames the file announces: truncated?";
@@ -324,6 +378,51 @@ Command add_replay_command(CLI::App& app) {
               << (options.controller ? ", commands.csv" : "") << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
     if (stop.requested()) return stop.exit_code();
     return result.truncated() && opt->strict ? 3 : 0;
+  };
+}
+
+Command add_bag_command(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  CLI::App* bag = app.add_subcommand("bag", "ROS 2 bags (MCAP or sqlite3 storage)");
+  bag->require_subcommand(1);
+  CLI::App* info =
+      bag->add_subcommand("info", "Topics, types, message counts and time span of a bag (as ros2 bag info)");
+  info->add_option("bag", *path, "A rosbag2 folder (metadata.yaml), a .mcap or a .db3 file")->required();
+  return [path]() {
+    const perception::BagInfo b = perception::bag_info(*path);
+    std::uintmax_t bytes = 0;
+    for (const std::string& f : b.files) bytes += fs::file_size(f);
+    auto seconds = [](std::int64_t ns) {
+      char t[64];
+      std::snprintf(t, sizeof t, "%.9f", double(ns) * 1e-9);
+      return std::string(t);
+    };
+    std::cout << "Files:             ";
+    for (std::size_t i = 0; i < b.files.size(); ++i) std::cout << (i ? "\n                   " : "") << b.files[i];
+    std::cout << "\nBag size:          " << figure_text(double(bytes) / (1 << 20), "MiB") << "\n"
+              << "Storage id:        " << b.storage << "\n";
+    if (!b.compressions.empty()) {
+      std::string c;
+      for (const std::string& x : b.compressions) c += (c.empty() ? "" : ", ") + (x.empty() ? "none" : x);
+      std::cout << "Chunk compression: " << c << "\n";
+    }
+    std::cout << "Duration:          " << seconds(b.end_ns - b.start_ns) << " s\n"
+              << "Start:             " << seconds(b.start_ns) << " s (log time)\n"
+              << "End:               " << seconds(b.end_ns) << " s\n"
+              << "Messages:          " << b.messages << "\n"
+              << "Read from:         " << (b.from_summary ? "the summary sections" : "a pass over every message")
+              << "\nTopic information: ";
+    std::size_t width = 0;
+    for (const perception::BagTopic& t : b.topics) width = std::max(width, t.name.size());
+    for (std::size_t i = 0; i < b.topics.size(); ++i) {
+      const perception::BagTopic& t = b.topics[i];
+      std::cout << (i ? "                   " : "") << "Topic: " << t.name << std::string(width - t.name.size(), ' ')
+                << " | Type: " << t.type << " | Count: " << t.count
+                << " | Serialization Format: " << t.serialization_format << "\n";
+    }
+    if (b.topics.empty()) std::cout << "(none)\n";
+    for (const std::string& w : b.warnings) std::cerr << "enclose: warning: " << w << "\n";
+    return 0;
   };
 }
 

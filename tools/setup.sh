@@ -15,6 +15,8 @@ packages=(cmake g++ make pkg-config
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # H.264 video (tools/h264_writer.hpp)
+  libzstd-dev liblz4-dev libsqlite3-dev zlib1g-dev  # ROS 2 bags: MCAP chunks, sqlite3 storage
+  nodejs npm sqlite3  # the bag tests' independent writers (tests/bag_oracle) and sqlite3 CLI
   python3 python3-matplotlib python3-yaml
   slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
   chromium)        # the report page test opens report.html headless
@@ -36,6 +38,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 if [ "${1:-}" = "--lint" ]; then exit 0; fi
+# The bag tests' independent MCAP / CDR writers, pinned by tests/bag_oracle/package-lock.json.
+if command -v npm >/dev/null && [ ! -d tests/bag_oracle/node_modules/@mcap/core ]; then
+  (cd tests/bag_oracle && npm ci --no-audit --no-fund --loglevel=error)
+fi
 build=build
 flags=(-DCMAKE_BUILD_TYPE=Release)
 targets=(all)

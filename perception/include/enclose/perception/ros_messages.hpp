@@ -1,0 +1,137 @@
+#pragma once
+/// @file
+/// The ROS 2 messages a camera bag carries, decoded from CDR (the OMG XCDR1 encoding
+/// ROS 2's rmw layers write): a 4-byte encapsulation header (its second byte 0x00 big
+/// endian, 0x01 little endian), then the fields in order, each primitive aligned to its
+/// own size counted from the end of that header, strings as a uint32 length that counts
+/// the terminating NUL, sequences as a uint32 count. Every read is bounds-checked: a
+/// corrupt or truncated message is a RosMessageError naming the field, never a read
+/// past its end.
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "enclose/perception/camera.hpp"
+
+namespace enclose::perception {
+
+class RosMessageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads one CDR-encoded message; errors name the field being read and the offset.
+class CdrReader {
+ public:
+  CdrReader(const std::uint8_t* data, std::size_t size);
+  std::uint8_t u8(const char* field);
+  bool boolean(const char* field) { return u8(field) != 0; }
+  std::uint16_t u16(const char* field) { return primitive<std::uint16_t>(field); }
+  std::uint32_t u32(const char* field) { return primitive<std::uint32_t>(field); }
+  std::int32_t i32(const char* field) { return static_cast<std::int32_t>(primitive<std::uint32_t>(field)); }
+  std::uint64_t u64(const char* field) { return primitive<std::uint64_t>(field); }
+  double f64(const char* field);
+  std::string string(const char* field);
+  /// A sequence's count, checked against the bytes left (each element at least
+  /// `min_element_bytes`).
+  std::uint32_t sequence(const char* field, std::size_t min_element_bytes);
+  /// `n` bytes in place (a uint8[] payload).
+  const std::uint8_t* bytes(const char* field, std::size_t n);
+  bool little_endian() const { return little_; }
+  std::size_t offset() const { return at_; }
+
+ private:
+  template <typename T>
+  T primitive(const char* field);
+  void align(std::size_t n);
+  void need(std::size_t n, const char* field) const;
+  const std::uint8_t* p_;
+  std::size_t n_;
+  std::size_t at_ = 4;
+  bool little_ = true;
+};
+
+struct RosTime {
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  bool zero() const { return sec == 0 && nanosec == 0; }
+  std::int64_t nanoseconds() const { return std::int64_t(sec) * 1000000000 + nanosec; }
+};
+
+struct RosHeader {
+  RosTime stamp;
+  std::string frame_id;
+};
+
+/// sensor_msgs/msg/Image; `data` points into the message buffer.
+struct RosImage {
+  RosHeader header;
+  std::uint32_t height = 0, width = 0;
+  std::string encoding;
+  bool big_endian = false;
+  std::uint32_t step = 0;
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+};
+
+/// sensor_msgs/msg/CompressedImage.
+struct RosCompressedImage {
+  RosHeader header;
+  std::string format;
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+};
+
+/// sensor_msgs/msg/CameraInfo.
+struct RosCameraInfo {
+  RosHeader header;
+  std::uint32_t height = 0, width = 0;
+  std::string distortion_model;
+  std::vector<double> d;
+  std::array<double, 9> k{}, r{};
+  std::array<double, 12> p{};
+};
+
+/// One geometry_msgs/msg/TransformStamped: child_frame_id's pose in header.frame_id.
+struct RosTransform {
+  RosHeader header;
+  std::string child_frame_id;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+};
+
+/// nav_msgs/msg/Odometry (the pose; the twist is read past).
+struct RosOdometry {
+  RosHeader header;
+  std::string child_frame_id;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+};
+
+RosImage decode_image(const std::uint8_t* data, std::size_t size);
+RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size);
+RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size);
+RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size);
+/// tf2_msgs/msg/TFMessage.
+std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size);
+
+/// "sensor_msgs/msg/Image" and the ROS 1 spelling "sensor_msgs/Image" name one type.
+bool is_type(const std::string& type, const char* package, const char* name);
+
+/// The image as 8-bit grey or BGR: rgb8, bgr8, rgba8, bgra8, mono8, the four bayer_*8
+/// (demosaiced), mono16 and 16UC1 (scaled to 8 bits by their maximum). RosMessageError
+/// naming the encoding for any other, or for a step or size that do not fit.
+cv::Mat image_to_mat(const RosImage& image);
+/// JPEG or PNG by cv::imdecode; RosMessageError when it does not decode.
+cv::Mat compressed_to_mat(const RosCompressedImage& image);
+
+/// The camera model of a CameraInfo (K and D; plumb_bob, or rational_polynomial /
+/// equidistant refused with a message saying so). RosMessageError naming the field.
+CameraModel camera_model_of(const RosCameraInfo& info);
+
+}  // namespace enclose::perception

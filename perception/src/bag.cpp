@@ -1,0 +1,553 @@
+#include "enclose/perception/bag.hpp"
+
+#include <sqlite3.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "enclose/perception/image_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::perception {
+namespace {
+
+bool has_extension(const std::string& path, const char* ext) { return fs::path(path).extension() == ext; }
+
+/// The files of a rosbag2 folder, in order, and their storage, from its metadata.yaml.
+std::pair<std::vector<std::string>, std::string> folder_files(const fs::path& dir) {
+  const fs::path meta = dir / "metadata.yaml";
+  if (!fs::exists(meta)) {
+    // No metadata (a recorder that died before writing it): its storage files, in name order.
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (has_extension(e.path().string(), ".mcap") || has_extension(e.path().string(), ".db3"))
+        files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    if (files.empty())
+      throw BagError(dir.string() + ": not a bag (no metadata.yaml, and no .mcap or .db3 file in the folder)");
+    return {files, has_extension(files.front(), ".mcap") ? "mcap" : "sqlite3"};
+  }
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(meta.string());
+  } catch (const YAML::Exception& e) {
+    throw BagError(meta.string() + ": not YAML (" + e.msg + ", line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  const YAML::Node info = root["rosbag2_bagfile_information"];
+  if (!info || !info.IsMap()) throw BagError(meta.string() + ": no rosbag2_bagfile_information map");
+  std::string storage = info["storage_identifier"] ? info["storage_identifier"].as<std::string>("") : "";
+  if (storage != "mcap" && storage != "sqlite3")
+    throw BagError(meta.string() + ": storage_identifier '" + storage + "' is not one this reads (mcap, sqlite3)");
+  const std::string mode = info["compression_mode"] ? info["compression_mode"].as<std::string>("") : "";
+  if (!mode.empty() && mode != "NONE" && mode != "none")
+    throw BagError(meta.string() + ": compression_mode " + mode + " (" +
+                   (info["compression_format"] ? info["compression_format"].as<std::string>("") : "") +
+                   ") is not read; `ros2 bag decompress` it first (MCAP's own chunk compression is)");
+  std::vector<std::string> files;
+  const YAML::Node paths = info["relative_file_paths"];
+  if (paths && paths.IsSequence()) {
+    for (const YAML::Node& p : paths) files.push_back(p.as<std::string>(""));
+  } else if (info["files"] && info["files"].IsSequence()) {
+    for (const YAML::Node& f : info["files"]) files.push_back(f["path"] ? f["path"].as<std::string>("") : "");
+  }
+  if (files.empty()) throw BagError(meta.string() + ": relative_file_paths lists no file");
+  for (std::string& f : files) {
+    const std::string named = f;
+    fs::path p = dir / named;
+    // rosbag2 before Humble wrote the folder's name in front of each path.
+    if (!fs::exists(p) && fs::exists(dir / fs::path(named).filename())) p = dir / fs::path(named).filename();
+    if (!fs::exists(p))
+      throw BagError(meta.string() + ": relative_file_paths names '" + named + "', which is missing (" + p.string() +
+                     ")");
+    f = p.string();
+  }
+  return {files, storage};
+}
+
+}  // namespace
+
+bool is_bag(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return fs::exists(fs::path(path) / "metadata.yaml", ec);
+  return has_extension(path, ".mcap") || has_extension(path, ".db3");
+}
+
+struct BagReader::Sqlite {
+  sqlite3* db = nullptr;
+  sqlite3_stmt* rows = nullptr;
+  std::string file;
+  std::vector<std::uint8_t> data;
+
+  explicit Sqlite(const std::string& path) : file(path) {
+    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) fail("cannot open as sqlite3");
+    const char* query =
+        "SELECT messages.id, topics.name, topics.type, topics.serialization_format, messages.timestamp, "
+        "messages.data FROM messages JOIN topics ON messages.topic_id = topics.id "
+        "ORDER BY messages.timestamp, messages.id";
+    if (sqlite3_prepare_v2(db, query, -1, &rows, nullptr) != SQLITE_OK)
+      fail("not a rosbag2 sqlite3 file (its messages and topics tables do not read)");
+  }
+  ~Sqlite() {
+    sqlite3_finalize(rows);
+    sqlite3_close(db);
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw BagError(file + ": " + what + " (" + (db ? sqlite3_errmsg(db) : "no database") + ")");
+  }
+};
+
+BagReader::BagReader(const std::string& path) : path_(path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    std::tie(files_, storage_) = folder_files(path);
+  } else if (!fs::exists(path, ec)) {
+    throw BagError(path + ": no such file or folder");
+  } else if (has_extension(path, ".mcap")) {
+    files_ = {path}, storage_ = "mcap";
+  } else if (has_extension(path, ".db3")) {
+    files_ = {path}, storage_ = "sqlite3";
+  } else {
+    throw BagError(path + ": not a bag (a rosbag2 folder with metadata.yaml, a .mcap or a .db3 file)");
+  }
+  open_file(0);
+}
+
+BagReader::~BagReader() = default;
+
+bool BagReader::open_file(std::size_t index) {
+  if (mcap_) {
+    done_warnings_.insert(done_warnings_.end(), mcap_->warnings().begin(), mcap_->warnings().end());
+    done_bytes_ += mcap_->bytes_read();
+  }
+  mcap_.reset();
+  sqlite_.reset();
+  file_ = index;
+  if (index >= files_.size()) return false;
+  const std::string& f = files_[index];
+  if (has_extension(f, ".db3") || (storage_ == "sqlite3" && !has_extension(f, ".mcap")))
+    sqlite_ = std::make_unique<Sqlite>(f);
+  else
+    mcap_ = std::make_unique<McapReader>(f);
+  return true;
+}
+
+bool BagReader::next(BagMessage& m) {
+  for (;;) {
+    if (mcap_) {
+      McapMessage mm;
+      if (mcap_->next(mm)) {
+        const McapChannel& c = mcap_->channels().at(mm.channel_id);
+        const McapSchema* s = mcap_->schema_of(c);
+        if (c.message_encoding != "cdr")
+          throw BagError(mcap_->path() + ": byte " + std::to_string(mm.offset) + ": topic " + c.topic +
+                         " has message encoding '" + c.message_encoding + "', not ROS 2's cdr");
+        m.topic = &c.topic;
+        static const std::string no_type;
+        m.type = s ? &s->name : &no_type;
+        m.log_time = static_cast<std::int64_t>(mm.log_time);
+        m.data = mm.data;
+        m.size = mm.size;
+        m.where = mcap_->path() + ": byte " + std::to_string(mm.offset);
+        return true;
+      }
+    } else if (sqlite_) {
+      const int rc = sqlite3_step(sqlite_->rows);
+      if (rc == SQLITE_ROW) {
+        sqlite3_stmt* r = sqlite_->rows;
+        const auto text = [r](int col) {
+          const unsigned char* t = sqlite3_column_text(r, col);
+          return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+        };
+        const std::int64_t id = sqlite3_column_int64(r, 0);
+        topic_ = text(1);
+        type_ = text(2);
+        m.where = sqlite_->file + ": message id " + std::to_string(id);
+        if (const std::string format = text(3); format != "cdr")
+          throw BagError(m.where + ": topic " + topic_ + " has serialization_format '" + format + "', not ROS 2's cdr");
+        m.log_time = sqlite3_column_int64(r, 4);
+        const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(r, 5));
+        const int n = sqlite3_column_bytes(r, 5);
+        sqlite_->data.assign(blob, blob + std::max(0, n));
+        m.topic = &topic_;
+        m.type = &type_;
+        m.data = sqlite_->data.data();
+        m.size = sqlite_->data.size();
+        return true;
+      }
+      if (rc != SQLITE_DONE) sqlite_->fail("reading its messages");
+    }
+    if (!open_file(file_ + 1)) return false;
+  }
+}
+
+std::vector<std::string> BagReader::warnings() const {
+  std::vector<std::string> w = done_warnings_;
+  if (mcap_) w.insert(w.end(), mcap_->warnings().begin(), mcap_->warnings().end());
+  return w;
+}
+
+std::uint64_t BagReader::bytes_read() const { return done_bytes_ + (mcap_ ? mcap_->bytes_read() : 0); }
+
+BagInfo bag_info(const std::string& path) {
+  BagInfo info;
+  info.path = path;
+  std::map<std::string, BagTopic> topics;
+  bool summaries = true;
+  {
+    BagReader probe(path);
+    info.storage = probe.storage();
+    info.files = probe.files();
+  }
+  // Every file's summary, when each has one: no pass over the data.
+  if (info.storage == "mcap") {
+    std::vector<McapSummary> all;
+    for (const std::string& f : info.files) {
+      McapReader r(f);
+      std::optional<McapSummary> s = r.summary();
+      if (!s || !s->has_statistics) {
+        summaries = false;
+        break;
+      }
+      all.push_back(*s);
+    }
+    if (summaries) {
+      bool first = true;
+      for (const McapSummary& s : all) {
+        for (const auto& [id, count] : s.channel_message_counts) {
+          auto c = s.channels.find(id);
+          if (c == s.channels.end()) continue;
+          auto schema = s.schemas.find(c->second.schema_id);
+          BagTopic& t = topics[c->second.topic];
+          t.name = c->second.topic;
+          t.type = schema == s.schemas.end() ? "" : schema->second.name;
+          t.serialization_format = c->second.message_encoding;
+          t.count += count;
+        }
+        for (const auto& [id, c] : s.channels) {
+          BagTopic& t = topics[c.topic];
+          t.name = c.topic;
+          if (auto schema = s.schemas.find(c.schema_id); schema != s.schemas.end()) t.type = schema->second.name;
+          t.serialization_format = c.message_encoding;
+        }
+        info.messages += s.message_count;
+        if (s.message_count > 0) {
+          const auto start = static_cast<std::int64_t>(s.message_start_time),
+                     end = static_cast<std::int64_t>(s.message_end_time);
+          info.start_ns = first ? start : std::min(info.start_ns, start);
+          info.end_ns = first ? end : std::max(info.end_ns, end);
+          first = false;
+        }
+        for (const std::string& c : s.compressions)
+          if (std::find(info.compressions.begin(), info.compressions.end(), c) == info.compressions.end())
+            info.compressions.push_back(c);
+      }
+      info.from_summary = true;
+    }
+  } else {
+    summaries = false;
+  }
+  if (!info.from_summary) {
+    topics.clear();
+    BagReader reader(path);
+    BagMessage m;
+    bool first = true;
+    while (reader.next(m)) {
+      BagTopic& t = topics[*m.topic];
+      t.name = *m.topic;
+      t.type = *m.type;
+      t.serialization_format = "cdr";
+      ++t.count;
+      ++info.messages;
+      info.start_ns = first ? m.log_time : std::min(info.start_ns, m.log_time);
+      info.end_ns = first ? m.log_time : std::max(info.end_ns, m.log_time);
+      first = false;
+    }
+    info.warnings = reader.warnings();
+  }
+  for (auto& [name, t] : topics) info.topics.push_back(t);
+  return info;
+}
+
+void TfBuffer::add(const RosTransform& t, bool is_static) {
+  const std::string parent = t.header.frame_id, child = t.child_frame_id;
+  if (parent.empty() || child.empty() || parent == child) return;
+  parent_[child] = parent;
+  Link& l = links_[child];
+  l.is_static = is_static;
+  const std::int64_t at = t.header.stamp.nanoseconds();
+  if (is_static) {
+    l.t.assign(1, at);
+    l.translation.assign(1, t.translation);
+    l.rotation.assign(1, t.rotation);
+    return;
+  }
+  // Kept in time order (a recorder may interleave publishers).
+  const auto pos = std::upper_bound(l.t.begin(), l.t.end(), at) - l.t.begin();
+  l.t.insert(l.t.begin() + pos, at);
+  l.translation.insert(l.translation.begin() + pos, t.translation);
+  l.rotation.insert(l.rotation.begin() + pos, t.rotation);
+}
+
+std::optional<Eigen::Isometry3d> TfBuffer::link_at(const std::string& child, std::int64_t t, std::int64_t slack,
+                                                   std::string* why) const {
+  const Link& l = links_.at(child);
+  std::size_t i = 0, j = 0;
+  double f = 0;
+  if (!l.is_static && l.t.size() > 1) {
+    const auto hi = std::lower_bound(l.t.begin(), l.t.end(), t);
+    if (hi == l.t.begin()) {
+      i = j = 0;
+    } else if (hi == l.t.end()) {
+      i = j = l.t.size() - 1;
+    } else {
+      j = static_cast<std::size_t>(hi - l.t.begin());
+      i = j - 1;
+      f = double(t - l.t[i]) / double(l.t[j] - l.t[i]);
+    }
+  }
+  if (!l.is_static && (t < l.t.front() - slack || t > l.t.back() + slack)) {
+    if (why)
+      *why = "TF " + parent_.at(child) + " -> " + child + " has no transform within " + std::to_string(slack / 1e6) +
+             " ms of t = " + std::to_string(t * 1e-9) + " s";
+    return std::nullopt;
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = l.rotation[i].slerp(f, l.rotation[j]).toRotationMatrix();
+  T.translation() = l.translation[i] + f * (l.translation[j] - l.translation[i]);
+  return T;
+}
+
+std::optional<Eigen::Isometry3d> TfBuffer::lookup(const std::string& source, const std::string& target, std::int64_t t,
+                                                  std::int64_t slack, std::string* why) const {
+  // Both frames' paths up to the root; they meet at their lowest common ancestor.
+  auto chain = [this](std::string f) {
+    std::vector<std::string> up{f};
+    while (parent_.count(f) && up.size() < 1000) up.push_back(f = parent_.at(f));
+    return up;
+  };
+  const std::vector<std::string> a = chain(source), b = chain(target);
+  std::string common;
+  for (const std::string& f : b)
+    if (std::find(a.begin(), a.end(), f) != a.end()) {
+      common = f;
+      break;
+    }
+  if (common.empty()) {
+    if (why) *why = "TF has no chain between " + source + " and " + target;
+    return std::nullopt;
+  }
+  // pose of frame f in `common`: the product of links from common down to f.
+  auto in_common = [&](const std::vector<std::string>& up) -> std::optional<Eigen::Isometry3d> {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (const std::string& f : up) {
+      if (f == common) break;
+      const std::optional<Eigen::Isometry3d> link = link_at(f, t, slack, why);
+      if (!link) return std::nullopt;
+      T = *link * T;
+    }
+    return T;
+  };
+  const std::optional<Eigen::Isometry3d> s = in_common(a), g = in_common(b);
+  if (!s || !g) return std::nullopt;
+  return s->inverse() * *g;
+}
+
+namespace {
+
+std::string list_topics(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s.empty() ? "none" : s;
+}
+
+double yaw_of(const Eigen::Quaterniond& q) {
+  const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions& options)
+    : path_(path), options_(options) {
+  std::map<std::string, BagTopic> topics;
+  std::map<std::string, RosCameraInfo> infos;  // the first of each CameraInfo topic
+  std::map<std::string, std::vector<std::uint8_t>> first_image;
+  std::optional<std::string> deferred;  // a bad record: pass 2 stops there too
+  {
+    BagReader reader(path);
+    BagMessage m;
+    try {
+      while (reader.next(m)) {
+        BagTopic& t = topics[*m.topic];
+        t.name = *m.topic;
+        t.type = *m.type;
+        ++t.count;
+        try {
+          if (is_type(t.type, "sensor_msgs", "CameraInfo")) {
+            if (!infos.count(t.name)) infos[t.name] = decode_camera_info(m.data, m.size);
+          } else if (is_type(t.type, "sensor_msgs", "Image") || is_type(t.type, "sensor_msgs", "CompressedImage")) {
+            if (!first_image.count(t.name)) first_image[t.name].assign(m.data, m.data + m.size);
+          } else if (is_type(t.type, "nav_msgs", "Odometry") && t.name == options_.odom_topic) {
+            RosOdometry o = decode_odometry(m.data, m.size);
+            const std::int64_t at = o.header.stamp.zero() ? m.log_time : o.header.stamp.nanoseconds();
+            odometry_.emplace_back(at, std::move(o));
+          } else if (is_type(t.type, "tf2_msgs", "TFMessage") && !options_.tf_world.empty()) {
+            for (const RosTransform& tr : decode_tf_message(m.data, m.size)) tf_.add(tr, t.name == "/tf_static");
+          }
+        } catch (const RosMessageError& e) {
+          throw BagError(m.where + ": topic " + t.name + " (" + t.type + "): " + e.what());
+        }
+      }
+    } catch (const BagError& e) { deferred = e.what(); }
+    scan_warnings_ = reader.warnings();
+  }
+  std::vector<std::string> image_topics, info_topics;
+  for (const auto& [name, t] : topics) {
+    if (is_type(t.type, "sensor_msgs", "Image") || is_type(t.type, "sensor_msgs", "CompressedImage"))
+      image_topics.push_back(name);
+    if (is_type(t.type, "sensor_msgs", "CameraInfo")) info_topics.push_back(name);
+  }
+  if (deferred && image_topics.empty()) throw BagError(*deferred);
+  if (!options_.image_topic.empty()) {
+    if (!topics.count(options_.image_topic))
+      throw BagError(path + ": --image-topic " + options_.image_topic +
+                     ": no such topic (image topics: " + list_topics(image_topics) + ")");
+    if (std::find(image_topics.begin(), image_topics.end(), options_.image_topic) == image_topics.end())
+      throw BagError(path + ": --image-topic " + options_.image_topic + " is " + topics[options_.image_topic].type +
+                     ", not sensor_msgs/msg/Image or CompressedImage");
+    image_topic_ = options_.image_topic;
+  } else if (image_topics.size() == 1) {
+    image_topic_ = image_topics.front();
+  } else {
+    throw BagError(path + ": " +
+                   (image_topics.empty()
+                        ? std::string("no image topic (sensor_msgs/msg/Image or CompressedImage)")
+                        : "several image topics (" + list_topics(image_topics) + "): choose one with --image-topic"));
+  }
+  image_type_ = topics[image_topic_].type;
+  compressed_ = is_type(image_type_, "sensor_msgs", "CompressedImage");
+  images_ = topics[image_topic_].count;
+
+  // The calibration: the named topic, else the image topic's sibling camera_info, else the only one.
+  if (!options_.camera_info_topic.empty()) {
+    if (!infos.count(options_.camera_info_topic))
+      throw BagError(path + ": --camera-info-topic " + options_.camera_info_topic +
+                     ": no CameraInfo message on it (CameraInfo topics: " + list_topics(info_topics) + ")");
+    camera_info_topic_ = options_.camera_info_topic;
+  } else {
+    std::string ns = image_topic_;
+    for (const char* tail : {"/compressed", "/image_raw", "/image_rect", "/image_color", "/image_mono", "/image"})
+      if (ns.size() > std::strlen(tail) && ns.compare(ns.size() - std::strlen(tail), std::strlen(tail), tail) == 0)
+        ns.erase(ns.size() - std::strlen(tail));
+    if (infos.count(ns + "/camera_info"))
+      camera_info_topic_ = ns + "/camera_info";
+    else if (info_topics.size() == 1)
+      camera_info_topic_ = info_topics.front();
+  }
+  if (!camera_info_topic_.empty()) {
+    try {
+      camera_info_ = camera_model_of(infos.at(camera_info_topic_));
+    } catch (const RosMessageError& e) { throw BagError(path + ": topic " + camera_info_topic_ + ": " + e.what()); }
+  }
+  if (!options_.odom_topic.empty()) {
+    if (!topics.count(options_.odom_topic) || !is_type(topics[options_.odom_topic].type, "nav_msgs", "Odometry"))
+      throw BagError(path + ": --odom-topic " + options_.odom_topic + ": no nav_msgs/msg/Odometry topic of that name");
+    std::stable_sort(odometry_.begin(), odometry_.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+  }
+  if (!options_.tf_world.empty() && tf_.empty())
+    throw BagError(path + ": --tf-frames " + options_.tf_world + ":" + options_.tf_camera +
+                   ": the bag has no TF (tf2_msgs/msg/TFMessage on /tf or /tf_static)");
+  // The size, from the first image.
+  const std::vector<std::uint8_t>& first = first_image[image_topic_];
+  try {
+    const cv::Mat img = compressed_ ? compressed_to_mat(decode_compressed_image(first.data(), first.size()))
+                                    : image_to_mat(decode_image(first.data(), first.size()));
+    size_ = img.size();
+  } catch (const RosMessageError& e) {
+    throw BagError(path + ": topic " + image_topic_ + " (" + image_type_ + "), its first message: " + e.what());
+  }
+  reader_ = std::make_unique<BagReader>(path);
+}
+
+BagFrameSource::~BagFrameSource() = default;
+
+std::vector<std::string> BagFrameSource::warnings() const {
+  std::vector<std::string> w = reader_ ? reader_->warnings() : scan_warnings_;
+  return w;
+}
+
+bool BagFrameSource::pose_at(std::int64_t t, const std::string& frame_id, CameraPose& pose) {
+  // Yaw and tilt from the optical axis (z) in the world; pan is what TF adds to odometry's heading.
+  double heading = 0, yaw = 0, tilt = 0;
+  bool have_heading = false, have_camera = false;
+  if (!odometry_.empty()) {
+    auto hi = std::lower_bound(odometry_.begin(), odometry_.end(), t,
+                               [](const auto& o, std::int64_t at) { return o.first < at; });
+    if (hi == odometry_.end()) --hi;
+    auto lo = hi == odometry_.begin() ? hi : hi - 1;
+    const double f =
+        hi->first == lo->first ? 0.0 : std::clamp(double(t - lo->first) / double(hi->first - lo->first), 0.0, 1.0);
+    heading = yaw_of(lo->second.orientation.slerp(f, hi->second.orientation));
+    have_heading = true;
+  }
+  if (!options_.tf_world.empty()) {
+    const std::string camera = options_.tf_camera.empty() ? frame_id : options_.tf_camera;
+    const std::optional<Eigen::Isometry3d> T = tf_.lookup(options_.tf_world, camera, t, 200'000'000);
+    if (!T) return false;
+    const Eigen::Vector3d z = T->linear().col(2);
+    yaw = std::atan2(z.y(), z.x());
+    tilt = std::asin(std::clamp(-z.z(), -1.0, 1.0));
+    have_camera = true;
+  }
+  if (!have_heading && !have_camera) return false;
+  if (!have_camera) yaw = heading;
+  if (!have_heading) heading = yaw;
+  pose = CameraPose::of(heading, std::remainder(yaw - heading, 2 * M_PI), tilt);
+  return true;
+}
+
+bool BagFrameSource::next(Frame& frame) {
+  BagMessage m;
+  while (reader_->next(m)) {
+    if (*m.topic != image_topic_) continue;
+    RosHeader header;
+    cv::Mat image;
+    try {
+      if (compressed_) {
+        const RosCompressedImage c = decode_compressed_image(m.data, m.size);
+        header = c.header;
+        image = compressed_to_mat(c);
+      } else {
+        const RosImage r = decode_image(m.data, m.size);
+        header = r.header;
+        image = image_to_mat(r);
+      }
+    } catch (const RosMessageError& e) {
+      throw ImageError(m.where + ": topic " + image_topic_ + " (" + image_type_ + "): " + e.what());
+    }
+    if (image.size() != size_)
+      throw ImageError(m.where + ": topic " + image_topic_ + ": image of " + std::to_string(image.cols) + "x" +
+                       std::to_string(image.rows) + " after " + std::to_string(size_.width) + "x" +
+                       std::to_string(size_.height) + " ones");
+    const std::int64_t stamp = header.stamp.zero() ? m.log_time : header.stamp.nanoseconds();
+    if (stamp <= last_stamp_)
+      throw ImageError(m.where + ": topic " + image_topic_ + ": stamp " + std::to_string(stamp * 1e-9) +
+                       " s does not come after the previous image's " + std::to_string(last_stamp_ * 1e-9) +
+                       " s (stamps must increase)");
+    last_stamp_ = stamp;
+    frame = Frame{};
+    frame.image = image;
+    frame.time = double(stamp) * 1e-9;
+    if (!pose_at(stamp, header.frame_id, frame.pose)) frame.pose = CameraPose{};
+    ++index_;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace enclose::perception

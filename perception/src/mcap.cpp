@@ -1,0 +1,460 @@
+#include "enclose/perception/mcap.hpp"
+
+#include <lz4frame.h>
+#include <zlib.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+namespace enclose::perception {
+namespace {
+
+constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
+enum Opcode : std::uint8_t {
+  kHeader = 0x01,
+  kFooter = 0x02,
+  kSchema = 0x03,
+  kChannel = 0x04,
+  kMessage = 0x05,
+  kChunk = 0x06,
+  kMessageIndex = 0x07,
+  kChunkIndex = 0x08,
+  kStatistics = 0x0B,
+  kDataEnd = 0x0F,
+};
+constexpr std::size_t kRecordHeader = 9;  // opcode, uint64 length
+constexpr std::size_t kFooterRecord = kRecordHeader + 8 + 8 + 4;
+// A chunk's declared uncompressed size beyond this is taken as corrupt, not allocated.
+constexpr std::uint64_t kMaxChunk = 1ull << 31;
+
+std::string hex(std::uint64_t v) {
+  std::ostringstream s;
+  s << "0x" << std::hex << v;
+  return s.str();
+}
+
+/// Little-endian fields of one record's body; a field past its end names the record.
+class Fields {
+ public:
+  Fields(const std::uint8_t* data, std::size_t size, const char* record) : p_(data), n_(size), record_(record) {}
+  template <typename T>
+  T get(const char* field) {
+    need(sizeof(T), field);
+    T v = 0;
+    for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<T>(static_cast<T>(p_[at_ + i]) << (8 * i));
+    at_ += sizeof(T);
+    return v;
+  }
+  std::string text(const char* field) {
+    const std::uint32_t n = get<std::uint32_t>(field);
+    need(n, field);
+    std::string s(reinterpret_cast<const char*>(p_ + at_), n);
+    at_ += n;
+    return s;
+  }
+  /// A uint32 (or uint64) length prefix and its bytes.
+  template <typename Length>
+  std::pair<const std::uint8_t*, std::size_t> bytes(const char* field) {
+    const std::uint64_t n = get<Length>(field);
+    need(n, field);
+    const std::uint8_t* at = p_ + at_;
+    at_ += static_cast<std::size_t>(n);
+    return {at, static_cast<std::size_t>(n)};
+  }
+  std::pair<const std::uint8_t*, std::size_t> rest() {
+    const std::uint8_t* at = p_ + at_;
+    const std::size_t n = n_ - at_;
+    at_ = n_;
+    return {at, n};
+  }
+  std::size_t remaining() const { return n_ - at_; }
+  /// Set by need() when a field runs past the end; the caller throws with the offset.
+  std::string error;
+
+ private:
+  void need(std::uint64_t bytes, const char* field) {
+    if (bytes > n_ - at_)
+      throw std::out_of_range(std::string(record_) + " record: field '" + field + "' needs " + std::to_string(bytes) +
+                              " bytes, " + std::to_string(n_ - at_) + " left in the record");
+  }
+  const std::uint8_t* p_;
+  std::size_t n_;
+  std::size_t at_ = 0;
+  const char* record_;
+};
+
+McapSchema read_schema(Fields& f) {
+  McapSchema s;
+  s.id = f.get<std::uint16_t>("id");
+  s.name = f.text("name");
+  s.encoding = f.text("encoding");
+  const auto [data, size] = f.bytes<std::uint32_t>("data");
+  s.data.assign(reinterpret_cast<const char*>(data), size);
+  return s;
+}
+
+McapChannel read_channel(Fields& f) {
+  McapChannel c;
+  c.id = f.get<std::uint16_t>("id");
+  c.schema_id = f.get<std::uint16_t>("schema_id");
+  c.topic = f.text("topic");
+  c.message_encoding = f.text("message_encoding");
+  f.bytes<std::uint32_t>("metadata");  // a map<string, string>; not needed
+  return c;
+}
+
+}  // namespace
+
+std::uint32_t mcap_crc32(std::uint32_t crc, const void* data, std::size_t size) {
+  // zlib's crc32 takes uInt lengths: large buffers in pieces.
+  const auto* p = static_cast<const Bytef*>(data);
+  uLong c = crc;
+  while (size > 0) {
+    const uInt n = static_cast<uInt>(std::min<std::size_t>(size, 1u << 30));
+    c = ::crc32(c, p, n);
+    p += n;
+    size -= n;
+  }
+  return static_cast<std::uint32_t>(c);
+}
+
+McapReader::McapReader(const std::string& path) : path_(path) {
+  std::error_code ec;
+  file_size_ = std::filesystem::file_size(path, ec);
+  if (ec) throw BagError(path + ": cannot open (" + ec.message() + ")");
+  file_ = std::fopen(path.c_str(), "rb");
+  if (!file_) throw BagError(path + ": cannot open (" + std::strerror(errno) + ")");
+  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  std::uint8_t magic[8];
+  if (file_size_ < sizeof magic) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw BagError(path + ": " + std::to_string(file_size_) + " bytes, too short for an MCAP file (magic)");
+  }
+  read_exact(magic, sizeof magic);
+  if (std::memcmp(magic, kMagic, sizeof magic) != 0) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw BagError(path + ": not an MCAP file (its first 8 bytes are not the MCAP magic 0x89 MCAP0)");
+  }
+  data_crc_ = mcap_crc32(0, magic, sizeof magic);
+  // The Header record comes first.
+  std::uint8_t head[kRecordHeader];
+  if (file_size_ - pos_ < kRecordHeader) {
+    warnings_.push_back(path + ": truncated at byte " + std::to_string(pos_) + " (no Header record)");
+    ended_ = true;
+    return;
+  }
+  read_exact(head, kRecordHeader);
+  data_crc_ = mcap_crc32(data_crc_, head, kRecordHeader);
+  std::uint64_t length = 0;
+  for (int i = 0; i < 8; ++i) length |= std::uint64_t(head[1 + i]) << (8 * i);
+  if (head[0] != kHeader) fail(8, "the first record is opcode " + hex(head[0]) + ", not a Header (0x01)");
+  if (length > file_size_ - pos_) {
+    warnings_.push_back(path + ": truncated at byte " + std::to_string(file_size_) + " inside the Header record");
+    ended_ = true;
+    return;
+  }
+  record_.resize(static_cast<std::size_t>(length));
+  read_exact(record_.data(), record_.size());
+  data_crc_ = mcap_crc32(data_crc_, record_.data(), record_.size());
+  try {
+    Fields f(record_.data(), record_.size(), "Header");
+    profile_ = f.text("profile");
+    library_ = f.text("library");
+  } catch (const std::out_of_range& e) { fail(8, e.what()); }
+}
+
+McapReader::~McapReader() {
+  if (file_) std::fclose(file_);
+}
+
+void McapReader::fail(std::uint64_t offset, const std::string& what) const {
+  throw BagError(path_ + ": byte " + std::to_string(offset) + ": " + what);
+}
+
+void McapReader::read_exact(void* into, std::size_t n) {
+  if (n && std::fread(into, 1, n, file_) != n)
+    throw BagError(path_ + ": byte " + std::to_string(pos_) + ": read failed (" +
+                   (std::ferror(file_) ? std::strerror(errno) : "end of file") + ")");
+  pos_ += n;
+}
+
+const McapSchema* McapReader::schema_of(const McapChannel& channel) const {
+  auto it = schemas_.find(channel.schema_id);
+  return it == schemas_.end() ? nullptr : &it->second;
+}
+
+void McapReader::take_definition(std::uint8_t opcode, const std::uint8_t* body, std::uint64_t size,
+                                 std::uint64_t offset) {
+  try {
+    if (opcode == kSchema) {
+      Fields f(body, static_cast<std::size_t>(size), "Schema");
+      McapSchema s = read_schema(f);
+      if (s.id == 0) fail(offset, "Schema record with id 0 (reserved for 'no schema')");
+      schemas_[s.id] = std::move(s);
+    } else if (opcode == kChannel) {
+      Fields f(body, static_cast<std::size_t>(size), "Channel");
+      McapChannel c = read_channel(f);
+      if (c.schema_id != 0 && !schemas_.count(c.schema_id))
+        fail(offset, "Channel " + std::to_string(c.id) + " (" + c.topic + ") names schema " +
+                         std::to_string(c.schema_id) + ", not defined before it");
+      channels_[c.id] = std::move(c);
+    }
+  } catch (const std::out_of_range& e) { fail(offset, e.what()); }
+}
+
+void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t offset) {
+  std::uint64_t uncompressed_size = 0;
+  std::uint32_t crc = 0;
+  std::string compression;
+  const std::uint8_t* records = nullptr;
+  std::size_t records_size = 0;
+  try {
+    Fields f(body.data(), body.size(), "Chunk");
+    f.get<std::uint64_t>("message_start_time");
+    f.get<std::uint64_t>("message_end_time");
+    uncompressed_size = f.get<std::uint64_t>("uncompressed_size");
+    crc = f.get<std::uint32_t>("uncompressed_crc");
+    compression = f.text("compression");
+    std::tie(records, records_size) = f.bytes<std::uint64_t>("records");
+  } catch (const std::out_of_range& e) { fail(offset, e.what()); }
+  if (uncompressed_size > kMaxChunk)
+    fail(offset, "Chunk record declares " + std::to_string(uncompressed_size) +
+                     " bytes uncompressed (more than 2 GiB: corrupt?)");
+  chunk_.resize(static_cast<std::size_t>(uncompressed_size));
+  if (compression.empty()) {
+    if (records_size != uncompressed_size)
+      fail(offset, "uncompressed Chunk holds " + std::to_string(records_size) + " bytes of records but declares " +
+                       std::to_string(uncompressed_size));
+    std::memcpy(chunk_.data(), records, records_size);
+  } else if (compression == "zstd") {
+    const std::size_t n = ZSTD_decompress(chunk_.data(), chunk_.size(), records, records_size);
+    if (ZSTD_isError(n)) fail(offset, std::string("zstd chunk does not decompress (") + ZSTD_getErrorName(n) + ")");
+    if (n != uncompressed_size)
+      fail(offset, "zstd chunk decompresses to " + std::to_string(n) + " bytes, not the " +
+                       std::to_string(uncompressed_size) + " it declares");
+  } else if (compression == "lz4") {
+    LZ4F_dctx* dctx = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION))) fail(offset, "lz4: no context");
+    std::size_t in_at = 0, out_at = 0;
+    std::size_t rc = 1;
+    while (rc != 0 && in_at < records_size) {
+      std::size_t in_n = records_size - in_at, out_n = chunk_.size() - out_at;
+      rc = LZ4F_decompress(dctx, chunk_.data() + out_at, &out_n, records + in_at, &in_n, nullptr);
+      if (LZ4F_isError(rc)) {
+        LZ4F_freeDecompressionContext(dctx);
+        fail(offset, std::string("lz4 chunk does not decompress (") + LZ4F_getErrorName(rc) + ")");
+      }
+      in_at += in_n;
+      out_at += out_n;
+      if (in_n == 0 && out_n == 0) break;  // no progress: the output is full
+    }
+    LZ4F_freeDecompressionContext(dctx);
+    if (rc != 0 || out_at != uncompressed_size)
+      fail(offset, "lz4 chunk decompresses to " + std::to_string(out_at) + " bytes, not the " +
+                       std::to_string(uncompressed_size) + " it declares" + (rc != 0 ? " (frame incomplete)" : ""));
+  } else {
+    fail(offset, "Chunk compression '" + compression + "' is not one MCAP defines (none, zstd, lz4)");
+  }
+  if (crc != 0) {
+    const std::uint32_t computed = mcap_crc32(0, chunk_.data(), chunk_.size());
+    if (computed != crc)
+      fail(offset, "Chunk CRC mismatch: stored " + hex(crc) + ", its records give " + hex(computed) + " (corrupt)");
+  }
+  chunk_pos_ = 0;
+  chunk_offset_ = offset;
+  in_chunk_ = true;
+}
+
+bool McapReader::next(McapMessage& m) {
+  for (;;) {
+    if (in_chunk_) {
+      if (chunk_.size() - chunk_pos_ >= kRecordHeader) {
+        const std::uint8_t* head = chunk_.data() + chunk_pos_;
+        std::uint64_t length = 0;
+        for (int i = 0; i < 8; ++i) length |= std::uint64_t(head[1 + i]) << (8 * i);
+        if (length > chunk_.size() - chunk_pos_ - kRecordHeader)
+          fail(chunk_offset_, "a record inside the Chunk (opcode " + hex(head[0]) + ", " + std::to_string(length) +
+                                  " bytes at " + std::to_string(chunk_pos_) + ") runs past the chunk's end");
+        const std::uint8_t* body = head + kRecordHeader;
+        chunk_pos_ += kRecordHeader + static_cast<std::size_t>(length);
+        if (head[0] == kMessage) {
+          try {
+            Fields f(body, static_cast<std::size_t>(length), "Message");
+            m.channel_id = f.get<std::uint16_t>("channel_id");
+            m.sequence = f.get<std::uint32_t>("sequence");
+            m.log_time = f.get<std::uint64_t>("log_time");
+            m.publish_time = f.get<std::uint64_t>("publish_time");
+            std::tie(m.data, m.size) = f.rest();
+          } catch (const std::out_of_range& e) { fail(chunk_offset_, e.what()); }
+          m.offset = chunk_offset_;
+          if (!channels_.count(m.channel_id))
+            fail(chunk_offset_, "Message on channel " + std::to_string(m.channel_id) + ", never defined");
+          return true;
+        }
+        take_definition(head[0], body, length, chunk_offset_);
+        continue;
+      }
+      if (chunk_pos_ != chunk_.size())
+        fail(chunk_offset_, std::to_string(chunk_.size() - chunk_pos_) + " stray bytes at the end of the Chunk");
+      in_chunk_ = false;
+    }
+    if (ended_) return false;
+    const std::uint64_t offset = pos_;
+    if (file_size_ - pos_ < kRecordHeader) {
+      warnings_.push_back(path_ + ": truncated at byte " + std::to_string(file_size_) +
+                          " (no Data End record): read up to its last whole record, at byte " + std::to_string(pos_));
+      ended_ = true;
+      return false;
+    }
+    std::uint8_t head[kRecordHeader];
+    read_exact(head, kRecordHeader);
+    std::uint64_t length = 0;
+    for (int i = 0; i < 8; ++i) length |= std::uint64_t(head[1 + i]) << (8 * i);
+    const std::uint8_t opcode = head[0];
+    if (opcode == kFooter) {  // no Data End (allowed): the data section ends here
+      ended_ = true;
+      return false;
+    }
+    if (length > file_size_ - pos_) {
+      warnings_.push_back(path_ + ": truncated at byte " + std::to_string(file_size_) + " inside a record (opcode " +
+                          hex(opcode) + " at byte " + std::to_string(offset) + ", " + std::to_string(length) +
+                          " bytes): read up to its last whole record");
+      ended_ = true;
+      return false;
+    }
+    if (opcode == kDataEnd) {
+      record_.resize(static_cast<std::size_t>(length));
+      read_exact(record_.data(), record_.size());
+      ended_ = true;
+      if (record_.size() >= 4) {
+        std::uint32_t stored = 0;
+        for (int i = 0; i < 4; ++i) stored |= std::uint32_t(record_[i]) << (8 * i);
+        if (stored != 0 && stored != data_crc_)
+          fail(offset, "Data End CRC mismatch: stored " + hex(stored) + ", the data section gives " + hex(data_crc_) +
+                           " (corrupt)");
+      }
+      return false;
+    }
+    data_crc_ = mcap_crc32(data_crc_, head, kRecordHeader);
+    record_.resize(static_cast<std::size_t>(length));
+    read_exact(record_.data(), record_.size());
+    data_crc_ = mcap_crc32(data_crc_, record_.data(), record_.size());
+    if (opcode == kChunk) {
+      open_chunk(record_, offset);
+    } else if (opcode == kMessage) {
+      try {
+        Fields f(record_.data(), record_.size(), "Message");
+        m.channel_id = f.get<std::uint16_t>("channel_id");
+        m.sequence = f.get<std::uint32_t>("sequence");
+        m.log_time = f.get<std::uint64_t>("log_time");
+        m.publish_time = f.get<std::uint64_t>("publish_time");
+        std::tie(m.data, m.size) = f.rest();
+      } catch (const std::out_of_range& e) { fail(offset, e.what()); }
+      m.offset = offset;
+      if (!channels_.count(m.channel_id))
+        fail(offset, "Message on channel " + std::to_string(m.channel_id) + ", never defined");
+      return true;
+    } else if (opcode == kHeader) {
+      fail(offset, "a second Header record");
+    } else {
+      take_definition(opcode, record_.data(), length, offset);
+    }
+  }
+}
+
+std::optional<McapSummary> McapReader::summary() {
+  // The footer sits just before the closing magic.
+  if (file_size_ < 8 + kRecordHeader + kFooterRecord + 8) return std::nullopt;
+  std::FILE* f = std::fopen(path_.c_str(), "rb");
+  if (!f) throw BagError(path_ + ": cannot open (" + std::strerror(errno) + ")");
+  auto read_at = [&](std::uint64_t at, std::size_t n) {
+    std::vector<std::uint8_t> b(n);
+    if (fseeko(f, static_cast<off_t>(at), SEEK_SET) != 0 || std::fread(b.data(), 1, n, f) != n) b.clear();
+    return b;
+  };
+  const std::uint64_t footer_at = file_size_ - 8 - kFooterRecord;
+  const std::vector<std::uint8_t> tail = read_at(footer_at, kFooterRecord + 8);
+  if (tail.size() != kFooterRecord + 8 || std::memcmp(tail.data() + kFooterRecord, kMagic, 8) != 0 ||
+      tail[0] != kFooter) {
+    std::fclose(f);
+    return std::nullopt;  // cut short, or written without a footer
+  }
+  Fields footer(tail.data() + kRecordHeader, kFooterRecord - kRecordHeader, "Footer");
+  const std::uint64_t summary_start = footer.get<std::uint64_t>("summary_start");
+  footer.get<std::uint64_t>("summary_offset_start");
+  const std::uint32_t summary_crc = footer.get<std::uint32_t>("summary_crc");
+  if (summary_start == 0) {
+    std::fclose(f);
+    return std::nullopt;
+  }
+  if (summary_start < 8 || summary_start > footer_at) {
+    std::fclose(f);
+    fail(footer_at, "Footer's summary_start " + std::to_string(summary_start) + " lies outside the file");
+  }
+  const std::vector<std::uint8_t> bytes = read_at(summary_start, static_cast<std::size_t>(footer_at - summary_start));
+  std::fclose(f);
+  if (summary_crc != 0) {
+    std::uint32_t crc = mcap_crc32(0, bytes.data(), bytes.size());
+    crc = mcap_crc32(crc, tail.data(), kRecordHeader + 16);  // the footer up to its CRC field
+    if (crc != summary_crc)
+      fail(summary_start, "summary CRC mismatch: stored " + hex(summary_crc) + ", the section gives " + hex(crc));
+  }
+  McapSummary s;
+  std::size_t at = 0;
+  while (bytes.size() - at >= kRecordHeader) {
+    const std::uint8_t opcode = bytes[at];
+    std::uint64_t length = 0;
+    for (int i = 0; i < 8; ++i) length |= std::uint64_t(bytes[at + 1 + i]) << (8 * i);
+    const std::uint64_t offset = summary_start + at;
+    if (length > bytes.size() - at - kRecordHeader) fail(offset, "summary record runs past the footer");
+    const std::uint8_t* body = bytes.data() + at + kRecordHeader;
+    at += kRecordHeader + static_cast<std::size_t>(length);
+    try {
+      if (opcode == kSchema) {
+        Fields r(body, static_cast<std::size_t>(length), "Schema");
+        McapSchema schema = read_schema(r);
+        s.schemas[schema.id] = schema;
+      } else if (opcode == kChannel) {
+        Fields r(body, static_cast<std::size_t>(length), "Channel");
+        McapChannel channel = read_channel(r);
+        s.channels[channel.id] = channel;
+      } else if (opcode == kStatistics) {
+        Fields r(body, static_cast<std::size_t>(length), "Statistics");
+        s.has_statistics = true;
+        s.message_count = r.get<std::uint64_t>("message_count");
+        r.get<std::uint16_t>("schema_count");
+        r.get<std::uint32_t>("channel_count");
+        r.get<std::uint32_t>("attachment_count");
+        r.get<std::uint32_t>("metadata_count");
+        s.chunk_count = r.get<std::uint32_t>("chunk_count");
+        s.message_start_time = r.get<std::uint64_t>("message_start_time");
+        s.message_end_time = r.get<std::uint64_t>("message_end_time");
+        const auto [map, map_size] = r.bytes<std::uint32_t>("channel_message_counts");
+        Fields counts(map, map_size, "Statistics");
+        while (counts.remaining() > 0) {
+          const std::uint16_t channel = counts.get<std::uint16_t>("channel_message_counts key");
+          s.channel_message_counts[channel] = counts.get<std::uint64_t>("channel_message_counts value");
+        }
+      } else if (opcode == kChunkIndex) {
+        Fields r(body, static_cast<std::size_t>(length), "Chunk Index");
+        for (const char* field : {"message_start_time", "message_end_time", "chunk_start_offset"})
+          r.get<std::uint64_t>(field);
+        r.get<std::uint64_t>("chunk_length");
+        r.bytes<std::uint32_t>("message_index_offsets");
+        r.get<std::uint64_t>("message_index_length");
+        const std::string compression = r.text("compression");
+        if (std::find(s.compressions.begin(), s.compressions.end(), compression) == s.compressions.end())
+          s.compressions.push_back(compression);
+      }
+    } catch (const std::out_of_range& e) { fail(offset, e.what()); }
+  }
+  return s;
+}
+
+}  // namespace enclose::perception

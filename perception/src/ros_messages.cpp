@@ -1,0 +1,286 @@
+#include "enclose/perception/ros_messages.hpp"
+
+#include <cstring>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace enclose::perception {
+
+CdrReader::CdrReader(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {
+  if (size < 4)
+    throw RosMessageError("CDR: " + std::to_string(size) + " bytes, shorter than the 4-byte encapsulation header");
+  // Representation identifier: 0x0000 CDR_BE, 0x0001 CDR_LE (0x0002/0x0003 the PL_CDR
+  // forms, whose plain members read the same way).
+  if (data[0] != 0 || data[1] > 3)
+    throw RosMessageError("CDR: encapsulation header " + std::to_string(data[0]) + "," + std::to_string(data[1]) +
+                          " is not CDR (0,0 big endian or 0,1 little endian)");
+  little_ = (data[1] & 1) != 0;
+}
+
+void CdrReader::need(std::size_t n, const char* field) const {
+  if (n > n_ - at_)
+    throw RosMessageError(std::string("CDR: field '") + field + "' needs " + std::to_string(n) + " bytes at offset " +
+                          std::to_string(at_) + ", the message has " + std::to_string(n_) + " (truncated or corrupt)");
+}
+
+void CdrReader::align(std::size_t n) {
+  // Alignment counts from the end of the encapsulation header.
+  const std::size_t rel = at_ - 4;
+  const std::size_t pad = (n - rel % n) % n;
+  at_ = std::min(n_, at_ + pad);
+}
+
+template <typename T>
+T CdrReader::primitive(const char* field) {
+  align(sizeof(T));
+  need(sizeof(T), field);
+  T v = 0;
+  for (std::size_t i = 0; i < sizeof(T); ++i) {
+    const std::size_t byte = little_ ? i : sizeof(T) - 1 - i;
+    v |= static_cast<T>(static_cast<T>(p_[at_ + i]) << (8 * byte));
+  }
+  at_ += sizeof(T);
+  return v;
+}
+
+std::uint8_t CdrReader::u8(const char* field) {
+  need(1, field);
+  return p_[at_++];
+}
+
+double CdrReader::f64(const char* field) {
+  const std::uint64_t bits = primitive<std::uint64_t>(field);
+  double v;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+std::string CdrReader::string(const char* field) {
+  const std::uint32_t n = u32(field);
+  need(n, field);
+  // The length counts the NUL; an empty string is length 1 (some writers put 0).
+  std::size_t chars = n;
+  if (chars > 0 && p_[at_ + chars - 1] == 0) --chars;
+  std::string s(reinterpret_cast<const char*>(p_ + at_), chars);
+  at_ += n;
+  return s;
+}
+
+std::uint32_t CdrReader::sequence(const char* field, std::size_t min_element_bytes) {
+  const std::uint32_t count = u32(field);
+  if (min_element_bytes > 0 && count > (n_ - at_) / min_element_bytes)
+    throw RosMessageError(std::string("CDR: sequence '") + field + "' of " + std::to_string(count) +
+                          " elements at offset " + std::to_string(at_) + " cannot fit in the " +
+                          std::to_string(n_ - at_) + " bytes left (truncated or corrupt)");
+  return count;
+}
+
+const std::uint8_t* CdrReader::bytes(const char* field, std::size_t n) {
+  need(n, field);
+  const std::uint8_t* at = p_ + at_;
+  at_ += n;
+  return at;
+}
+
+namespace {
+
+RosHeader read_header(CdrReader& r) {
+  RosHeader h;
+  h.stamp.sec = r.i32("header.stamp.sec");
+  h.stamp.nanosec = r.u32("header.stamp.nanosec");
+  h.frame_id = r.string("header.frame_id");
+  return h;
+}
+
+Eigen::Vector3d read_vector3(CdrReader& r, const char* field) {
+  const double x = r.f64(field), y = r.f64(field), z = r.f64(field);
+  return {x, y, z};
+}
+
+Eigen::Quaterniond read_quaternion(CdrReader& r, const char* field) {
+  const double x = r.f64(field), y = r.f64(field), z = r.f64(field), w = r.f64(field);
+  Eigen::Quaterniond q(w, x, y, z);
+  const double norm = q.norm();
+  if (!(norm > 0.5 && norm < 2.0))  // all zeros (an unset quaternion) or garbage
+    throw RosMessageError(std::string("field '") + field + "': quaternion of norm " + std::to_string(norm) +
+                          " is not a rotation");
+  return q.normalized();
+}
+
+}  // namespace
+
+RosImage decode_image(const std::uint8_t* data, std::size_t size) {
+  CdrReader r(data, size);
+  RosImage m;
+  m.header = read_header(r);
+  m.height = r.u32("height");
+  m.width = r.u32("width");
+  m.encoding = r.string("encoding");
+  m.big_endian = r.u8("is_bigendian") != 0;
+  m.step = r.u32("step");
+  m.size = r.sequence("data", 1);
+  m.data = r.bytes("data", m.size);
+  return m;
+}
+
+RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size) {
+  CdrReader r(data, size);
+  RosCompressedImage m;
+  m.header = read_header(r);
+  m.format = r.string("format");
+  m.size = r.sequence("data", 1);
+  m.data = r.bytes("data", m.size);
+  return m;
+}
+
+RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size) {
+  CdrReader r(data, size);
+  RosCameraInfo m;
+  m.header = read_header(r);
+  m.height = r.u32("height");
+  m.width = r.u32("width");
+  m.distortion_model = r.string("distortion_model");
+  const std::uint32_t n = r.sequence("d", 8);
+  for (std::uint32_t i = 0; i < n; ++i) m.d.push_back(r.f64("d"));
+  for (double& v : m.k) v = r.f64("k");
+  for (double& v : m.r) v = r.f64("r");
+  for (double& v : m.p) v = r.f64("p");
+  r.u32("binning_x");
+  r.u32("binning_y");
+  for (const char* f : {"roi.x_offset", "roi.y_offset", "roi.height", "roi.width"}) r.u32(f);
+  r.u8("roi.do_rectify");
+  return m;
+}
+
+RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size) {
+  CdrReader r(data, size);
+  RosOdometry m;
+  m.header = read_header(r);
+  m.child_frame_id = r.string("child_frame_id");
+  m.position = read_vector3(r, "pose.pose.position");
+  m.orientation = read_quaternion(r, "pose.pose.orientation");
+  for (int i = 0; i < 36; ++i) r.f64("pose.covariance");
+  return m;
+}
+
+std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size) {
+  CdrReader r(data, size);
+  // Each TransformStamped is at least 4 + 4 + 4 (stamp, frame_id) + 4 + 56 bytes.
+  const std::uint32_t n = r.sequence("transforms", 72);
+  std::vector<RosTransform> out(n);
+  for (RosTransform& t : out) {
+    t.header = read_header(r);
+    t.child_frame_id = r.string("transforms.child_frame_id");
+    t.translation = read_vector3(r, "transforms.transform.translation");
+    t.rotation = read_quaternion(r, "transforms.transform.rotation");
+  }
+  return out;
+}
+
+bool is_type(const std::string& type, const char* package, const char* name) {
+  return type == std::string(package) + "/msg/" + name || type == std::string(package) + "/" + name;
+}
+
+cv::Mat image_to_mat(const RosImage& m) {
+  const std::string& e = m.encoding;
+  int type = -1, code = -1;
+  if (e == "mono8") {
+    type = CV_8UC1;
+  } else if (e == "bgr8" || e == "8UC3") {
+    type = CV_8UC3;
+  } else if (e == "rgb8") {
+    type = CV_8UC3, code = cv::COLOR_RGB2BGR;
+  } else if (e == "bgra8" || e == "8UC4") {
+    type = CV_8UC4, code = cv::COLOR_BGRA2BGR;
+  } else if (e == "rgba8") {
+    type = CV_8UC4, code = cv::COLOR_RGBA2BGR;
+  } else if (e == "bayer_rggb8") {  // OpenCV names a Bayer pattern by its second row
+    type = CV_8UC1, code = cv::COLOR_BayerBG2BGR;
+  } else if (e == "bayer_bggr8") {
+    type = CV_8UC1, code = cv::COLOR_BayerRG2BGR;
+  } else if (e == "bayer_gbrg8") {
+    type = CV_8UC1, code = cv::COLOR_BayerGR2BGR;
+  } else if (e == "bayer_grbg8") {
+    type = CV_8UC1, code = cv::COLOR_BayerGB2BGR;
+  } else if (e == "mono16" || e == "16UC1") {
+    type = CV_16UC1;
+  } else {
+    throw RosMessageError("image encoding '" + e +
+                          "' is not supported (rgb8, bgr8, rgba8, bgra8, mono8, bayer_rggb8, bayer_bggr8, "
+                          "bayer_gbrg8, bayer_grbg8, mono16, 16UC1)");
+  }
+  if (m.width == 0 || m.height == 0 || m.width > 65536 || m.height > 65536)
+    throw RosMessageError("image of " + std::to_string(m.width) + "x" + std::to_string(m.height) + " pixels");
+  const std::size_t row = std::size_t(m.width) * CV_ELEM_SIZE(type);
+  if (m.step < row || std::size_t(m.step) * m.height > m.size)
+    throw RosMessageError("image " + std::to_string(m.width) + "x" + std::to_string(m.height) + " " + e + ": step " +
+                          std::to_string(m.step) + " and " + std::to_string(m.size) +
+                          " data bytes do not hold its rows (step >= " + std::to_string(row) +
+                          ", data >= step x height)");
+  const cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), type, const_cast<std::uint8_t*>(m.data),
+                     m.step);
+  cv::Mat out;
+  if (type == CV_16UC1) {
+    cv::Mat wide = view;
+    const bool host_little = [] {
+      const std::uint16_t one = 1;
+      return *reinterpret_cast<const std::uint8_t*>(&one) == 1;
+    }();
+    if (m.big_endian == host_little) {  // byte order differs from this machine's
+      wide = view.clone();
+      for (int y = 0; y < wide.rows; ++y)
+        for (std::uint16_t& v : cv::Mat_<std::uint16_t>(wide.row(y)))
+          v = static_cast<std::uint16_t>((v >> 8) | (v << 8));
+    }
+    // Depth-like data: scaled by this frame's maximum so the silhouette keeps its contrast.
+    double max = 0;
+    cv::minMaxLoc(wide, nullptr, &max);
+    wide.convertTo(out, CV_8U, max > 0 ? 255.0 / max : 1.0);
+  } else if (code >= 0) {
+    cv::cvtColor(view, out, code);
+  } else {
+    out = view.clone();  // the message buffer goes with the next message
+  }
+  return out;
+}
+
+cv::Mat compressed_to_mat(const RosCompressedImage& m) {
+  if (m.size == 0) throw RosMessageError("compressed image '" + m.format + "' with no data");
+  const cv::Mat bytes(1, static_cast<int>(m.size), CV_8UC1, const_cast<std::uint8_t*>(m.data));
+  cv::Mat out = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  if (out.empty())
+    throw RosMessageError("compressed image (format '" + m.format + "', " + std::to_string(m.size) +
+                          " bytes) does not decode as JPEG or PNG");
+  if (out.depth() == CV_16U) out.convertTo(out, CV_8U, 1.0 / 257);
+  if (out.channels() == 4) cv::cvtColor(out, out, cv::COLOR_BGRA2BGR);
+  return out;
+}
+
+CameraModel camera_model_of(const RosCameraInfo& info) {
+  CameraModel c;
+  Intrinsics& K = c.intrinsics;
+  K.width = static_cast<int>(info.width);
+  K.height = static_cast<int>(info.height);
+  K.fx = info.k[0];
+  K.fy = info.k[4];
+  K.cx = info.k[2];
+  K.cy = info.k[5];
+  if (info.k[1] != 0) throw RosMessageError("k: skew " + std::to_string(info.k[1]) + " is not supported (must be 0)");
+  const std::string& model = info.distortion_model;
+  const std::vector<double>& d = info.d;
+  auto at = [&](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
+  if (model == "plumb_bob" || (model.empty() && d.size() <= 5)) {
+    c.distortion = {at(0), at(1), at(2), at(3), at(4)};
+  } else if (model == "rational_polynomial" && at(5) == 0 && at(6) == 0 && at(7) == 0) {
+    c.distortion = {at(0), at(1), at(2), at(3), at(4)};  // k4..k6 zero: plumb_bob exactly
+  } else {
+    throw RosMessageError("distortion_model '" + model + "' with " + std::to_string(d.size()) +
+                          " coefficients is not supported (plumb_bob, or rational_polynomial with k4 = k5 = k6 = 0)");
+  }
+  if (const std::string problem = camera_model_problem(c); !problem.empty())
+    throw RosMessageError("camera info: " + problem);
+  return c;
+}
+
+}  // namespace enclose::perception

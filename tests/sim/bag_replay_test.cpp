@@ -1,0 +1,425 @@
+// ROS 2 bags written by independent implementations (tests/bag_oracle: @mcap/core for
+// MCAP, @foxglove/rosmsg2-serialization for CDR, the sqlite3 CLI for .db3), replayed
+// through the real CLI: the same frames, poses and calibration as the shipped sample clip
+// must give the same measurements as that clip does; bad bags give one-line errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "cli_runner.hpp"
+#include "enclose/perception/calibration.hpp"
+#include "enclose/perception/telemetry.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kSource = ENCLOSE_SOURCE_DIR;
+const std::string kSample = kSource + "/datasets/footage/sample";
+constexpr int kFrames = 40;
+constexpr std::int64_t kEpochNs = 1700000000LL * 1000000000LL;
+
+bool have_node() { return std::system("command -v node >/dev/null 2>&1") == 0; }
+
+#define SKIP_WITHOUT_NODE()                                                                             \
+  do {                                                                                                  \
+    if (!have_node()) GTEST_SKIP() << "Node.js is missing: the bag oracles (tests/bag_oracle) need it"; \
+    ASSERT_TRUE(fs::exists(kSource + "/tests/bag_oracle/node_modules/@mcap/core"))                      \
+        << "run `npm ci` in tests/bag_oracle (tools/setup.sh does)";                                    \
+  } while (0)
+
+json stamp(std::int64_t ns) {
+  return {{"sec", static_cast<std::int64_t>(ns / 1000000000)}, {"nanosec", static_cast<std::int64_t>(ns % 1000000000)}};
+}
+json header(std::int64_t ns, const std::string& frame) { return {{"stamp", stamp(ns)}, {"frame_id", frame}}; }
+json quaternion(const Eigen::Quaterniond& q) { return {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}; }
+json vec3(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}}; }
+
+struct Sample {
+  std::vector<cv::Mat> frames;
+  enclose::perception::Telemetry telemetry;
+  enclose::perception::CameraModel camera;
+};
+
+const Sample& sample() {
+  static const Sample s = [] {
+    Sample out;
+    cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
+    cv::Mat f;
+    while (static_cast<int>(out.frames.size()) < kFrames && clip.read(f)) out.frames.push_back(f.clone());
+    out.telemetry = enclose::perception::load_telemetry(kSample + "/telemetry.csv");
+    out.camera = enclose::perception::load_calibration(kSample + "/camera.yaml");
+    return out;
+  }();
+  return s;
+}
+
+enum class Images { bgr8, mono8, png, jpeg };
+
+struct BagSpec {
+  Images images = Images::bgr8;
+  std::string compression = "zstd";
+  bool chunked = true, summary = true;
+  bool camera_info = true;
+  int info_width = 0;       ///< 0: the camera's
+  std::string encoding;     ///< overrides the raw images' encoding
+  int swap_stamps_at = -1;  ///< frames k and k+1 swap their stamps
+};
+
+std::int64_t frame_ns(int k) { return kEpochNs + std::llround(k / 30.0 * 1e9); }
+
+/// The sample's first frames as a bag spec for write_bag.js: images, CameraInfo, TF
+/// (odom -> base_link -> camera_optical) and Odometry, all from the clip and its telemetry.
+json messages(const fs::path& dir, const BagSpec& spec) {
+  const Sample& s = sample();
+  json out = json::array();
+  const enclose::perception::Intrinsics& K = s.camera.intrinsics;
+  const enclose::perception::Distortion& D = s.camera.distortion;
+  // The optical frame (z forward, x right, y down) in a body frame (x forward, z up).
+  Eigen::Matrix3d optical;
+  optical.col(0) = -Eigen::Vector3d::UnitY();
+  optical.col(1) = -Eigen::Vector3d::UnitZ();
+  optical.col(2) = Eigen::Vector3d::UnitX();
+  for (int k = 0; k < static_cast<int>(s.frames.size()); ++k) {
+    std::int64_t ns = frame_ns(k);
+    if (spec.swap_stamps_at >= 0 && (k == spec.swap_stamps_at || k == spec.swap_stamps_at + 1))
+      ns = frame_ns(k == spec.swap_stamps_at ? k + 1 : k - 1);
+    const enclose::perception::TelemetrySample t = s.telemetry.at(k / 30.0);
+    const Eigen::Quaterniond heading(Eigen::AngleAxisd(t.heading, Eigen::Vector3d::UnitZ()));
+    const Eigen::Quaterniond camera(Eigen::AngleAxisd(t.pan, Eigen::Vector3d::UnitZ()).toRotationMatrix() * optical);
+    const std::string log = std::to_string(frame_ns(k));
+    out.push_back({{"topic", "/tf"},
+                   {"type", "tf2_msgs/msg/TFMessage"},
+                   {"log_time", log},
+                   {"msg",
+                    {{"transforms",
+                      {{{"header", header(ns, "odom")},
+                        {"child_frame_id", "base_link"},
+                        {"transform", {{"translation", vec3(t.x, t.y, 0)}, {"rotation", quaternion(heading)}}}},
+                       {{"header", header(ns, "base_link")},
+                        {"child_frame_id", "camera_optical"},
+                        {"transform", {{"translation", vec3(0.1, 0, 0.35)}, {"rotation", quaternion(camera)}}}}}}}}});
+    out.push_back({{"topic", "/odom"},
+                   {"type", "nav_msgs/msg/Odometry"},
+                   {"log_time", log},
+                   {"msg",
+                    {{"header", header(ns, "odom")},
+                     {"child_frame_id", "base_link"},
+                     {"pose",
+                      {{"pose", {{"position", vec3(t.x, t.y, 0)}, {"orientation", quaternion(heading)}}},
+                       {"covariance", std::vector<double>(36, 0.0)}}},
+                     {"twist",
+                      {{"twist", {{"linear", vec3(0, 0, 0)}, {"angular", vec3(0, 0, 0)}}},
+                       {"covariance", std::vector<double>(36, 0.0)}}}}}});
+    if (spec.camera_info && k == 0) {
+      const int width = spec.info_width ? spec.info_width : K.width;
+      out.push_back(
+          {{"topic", "/camera/camera_info"},
+           {"type", "sensor_msgs/msg/CameraInfo"},
+           {"log_time", log},
+           {"msg",
+            {{"header", header(ns, "camera_optical")},
+             {"height", K.height},
+             {"width", width},
+             {"distortion_model", "plumb_bob"},
+             {"d", {D.k1, D.k2, D.p1, D.p2, D.k3}},
+             {"k", {K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1}},
+             {"r", {1, 0, 0, 0, 1, 0, 0, 0, 1}},
+             {"p", {K.fx, 0, K.cx, 0, 0, K.fy, K.cy, 0, 0, 0, 1, 0}},
+             {"binning_x", 0},
+             {"binning_y", 0},
+             {"roi", {{"x_offset", 0}, {"y_offset", 0}, {"height", 0}, {"width", 0}, {"do_rectify", false}}}}}});
+    }
+    const cv::Mat& f = s.frames[k];
+    const fs::path data = dir / ("image_" + std::to_string(k) + ".bin");
+    std::vector<std::uint8_t> bytes;
+    json msg = {{"header", header(ns, "camera_optical")}};
+    std::string type = "sensor_msgs/msg/Image", topic = "/camera/image_raw";
+    if (spec.images == Images::png || spec.images == Images::jpeg) {
+      cv::imencode(spec.images == Images::png ? ".png" : ".jpg", f, bytes);
+      msg["format"] = spec.images == Images::png ? "png" : "jpeg";
+      type = "sensor_msgs/msg/CompressedImage";
+      topic = "/camera/image_raw/compressed";
+    } else {
+      cv::Mat img = f;
+      if (spec.images == Images::mono8) cv::cvtColor(f, img, cv::COLOR_BGR2GRAY);
+      bytes.assign(img.data, img.data + img.total() * img.elemSize());
+      msg.update(
+          {{"height", img.rows},
+           {"width", img.cols},
+           {"encoding", !spec.encoding.empty() ? spec.encoding : (spec.images == Images::mono8 ? "mono8" : "bgr8")},
+           {"is_bigendian", 0},
+           {"step", img.cols * img.elemSize()}});
+    }
+    std::ofstream(data, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    out.push_back({{"topic", topic}, {"type", type}, {"log_time", log}, {"msg", msg}, {"data_file", data.string()}});
+  }
+  return out;
+}
+
+/// Writes the bag with the oracle; `name` ends in .mcap or .db3.
+fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& spec) {
+  const fs::path out = dir / name;
+  const bool sqlite = out.extension() == ".db3";
+  json j = {{"out", sqlite ? (dir / (name + ".sql")).string() : out.string()},
+            {"compression", spec.compression},
+            {"chunked", spec.chunked},
+            {"summary", spec.summary},
+            {"chunk_size", 256 * 1024},
+            {"messages", messages(dir, spec)}};
+  std::ofstream(dir / "spec.json") << j.dump();
+  const std::string node =
+      "node '" + kSource + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
+  EXPECT_EQ(std::system(node.c_str()), 0) << node;
+  if (sqlite) {
+    const std::string load = "sqlite3 '" + out.string() + "' < '" + (dir / (name + ".sql")).string() + "'";
+    EXPECT_EQ(std::system(load.c_str()), 0) << load;
+  }
+  return out;
+}
+
+struct Row {
+  double time, phi, beta;
+  int valid;
+};
+
+std::vector<Row> measurements(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string cell;
+    Row r{};
+    std::getline(s, cell, ',');
+    r.time = std::stod(cell);
+    std::getline(s, cell, ',');
+    r.phi = std::stod(cell);
+    std::getline(s, cell, ',');
+    r.beta = std::stod(cell);
+    std::getline(s, cell, ',');
+    r.valid = std::stoi(cell);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+/// The clip itself, replayed with its telemetry: what every bag of it must give.
+const std::vector<Row>& clip_measurements() {
+  static const std::vector<Row> rows = [] {
+    const fs::path dir = enclose::testing::fresh_temp_dir("bag_clip");
+    const enclose::testing::CliResult r =
+        enclose::testing::run_cli("replay " + kSample + "/clip.mp4 --calib " + kSample + "/camera.yaml --telemetry " +
+                                  kSample + "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::vector<Row> all = measurements(dir / "out" / "measurements.csv");
+    all.resize(std::min<std::size_t>(all.size(), kFrames));
+    return all;
+  }();
+  return rows;
+}
+
+void expect_same_as_clip(const std::vector<Row>& bag, double tolerance) {
+  const std::vector<Row>& clip = clip_measurements();
+  ASSERT_EQ(bag.size(), clip.size());
+  int valid = 0;
+  for (std::size_t k = 0; k < bag.size(); ++k) {
+    EXPECT_NEAR(bag[k].time, 1.7e9 + clip[k].time, 1e-6) << "frame " << k;  // the header stamps
+    EXPECT_EQ(bag[k].valid, clip[k].valid) << "frame " << k;
+    if (!bag[k].valid || !clip[k].valid) continue;
+    ++valid;
+    EXPECT_NEAR(bag[k].phi, clip[k].phi, tolerance) << "frame " << k;
+    EXPECT_NEAR(bag[k].beta, clip[k].beta, tolerance) << "frame " << k;
+  }
+  EXPECT_GT(valid, kFrames * 3 / 4);
+}
+
+enclose::testing::CliResult replay(const fs::path& bag, const fs::path& out, const std::string& extra = "") {
+  return enclose::testing::run_cli("replay '" + bag.string() + "' --tf-frames odom --no-video --no-plots -q --out '" +
+                                   out.string() + "' " + extra);
+}
+
+TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_zstd");
+  const fs::path bag = write_bag(dir, "clip.mcap", {});
+  // Calibration from the bag's CameraInfo, pose from TF at each image's stamp.
+  const enclose::testing::CliResult r = replay(bag, dir / "out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_same_as_clip(measurements(dir / "out" / "measurements.csv"), 1e-9);
+  const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["image_topic"], "/camera/image_raw");
+  EXPECT_EQ(summary["camera_info_topic"], "/camera/camera_info");
+}
+
+TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_lz4");
+  BagSpec lz4;
+  lz4.compression = "lz4";
+  lz4.images = Images::png;  // lossless: the same pixels
+  const enclose::testing::CliResult a = replay(write_bag(dir, "lz4.mcap", lz4), dir / "a");
+  ASSERT_EQ(a.code, 0) << a.err;
+  expect_same_as_clip(measurements(dir / "a" / "measurements.csv"), 1e-9);
+  BagSpec plain;
+  plain.chunked = false;
+  plain.summary = false;
+  plain.images = Images::mono8;  // the grey perception makes of bgr8 itself
+  const enclose::testing::CliResult b =
+      replay(write_bag(dir, "plain.mcap", plain), dir / "b", "--odom-topic /odom");  // heading from odometry
+  ASSERT_EQ(b.code, 0) << b.err;
+  expect_same_as_clip(measurements(dir / "b" / "measurements.csv"), 1e-9);
+}
+
+TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_db3");
+  fs::create_directories(dir / "rosbag");
+  const fs::path db3 = write_bag(dir / "rosbag", "rosbag_0.db3", {});
+  std::ofstream(dir / "rosbag" / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 5\n"
+                                                     "  storage_identifier: sqlite3\n  relative_file_paths:\n"
+                                                     "    - rosbag_0.db3\n  compression_format: \"\"\n"
+                                                     "  compression_mode: \"\"\n";
+  const enclose::testing::CliResult r = replay(dir / "rosbag", dir / "out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_same_as_clip(measurements(dir / "out" / "measurements.csv"), 1e-9);
+  // JPEG: close, not equal.
+  BagSpec jpeg;
+  jpeg.images = Images::jpeg;
+  const enclose::testing::CliResult j = replay(write_bag(dir, "jpeg.db3", jpeg), dir / "jpeg");
+  ASSERT_EQ(j.code, 0) << j.err;
+  const std::vector<Row> rows = measurements(dir / "jpeg" / "measurements.csv");
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(kFrames));
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k].valid && clip_measurements()[k].valid) EXPECT_NEAR(rows[k].beta, clip_measurements()[k].beta, 2e-3);
+}
+
+TEST(BagInfo, ListsTopicsCountsAndSpanFromTheSummaryOrAPass) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_info");
+  BagSpec no_summary;
+  no_summary.summary = false;
+  for (const auto& [name, spec, how] :
+       {std::tuple<const char*, BagSpec, const char*>{"a.mcap", BagSpec{}, "the summary sections"},
+        {"b.mcap", no_summary, "a pass over every message"}}) {
+    const fs::path bag = write_bag(dir, name, spec);
+    const std::string cmd =
+        std::string(ENCLOSE_CLI) + " bag info '" + bag.string() + "' > '" + (dir / "info.txt").string() + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    const std::string info = enclose::testing::read_text(dir / "info.txt");
+    EXPECT_NE(info.find("Read from:         " + std::string(how)), std::string::npos) << info;
+    EXPECT_NE(info.find("Topic: /camera/image_raw   | Type: sensor_msgs/msg/Image | Count: 40"), std::string::npos)
+        << info;
+    EXPECT_NE(info.find("Topic: /camera/camera_info | Type: sensor_msgs/msg/CameraInfo | Count: 1"), std::string::npos)
+        << info;
+    EXPECT_NE(info.find("Messages:          121"), std::string::npos) << info;
+    EXPECT_NE(info.find("Duration:          1.300000000 s"), std::string::npos) << info;
+  }
+}
+
+// Each bad bag: exit 2 and one line naming the file and where; the measurements before
+// the bad record stay in measurements.csv.
+TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_bad");
+  BagSpec small_chunks;
+  const fs::path good = write_bag(dir, "good.mcap", small_chunks);
+  std::string bytes = enclose::testing::read_text(good);
+  auto write = [&](const std::string& name, const std::string& content) {
+    std::ofstream(dir / name, std::ios::binary) << content;
+    return dir / name;
+  };
+  auto rows = [&](const std::string& out) { return measurements(dir / out / "measurements.csv").size(); };
+  auto one_line = [](const std::string& err) { return std::count(err.begin(), err.end(), '\n') == 1; };
+
+  // Cut mid-record: a warning, the frames before it.
+  const enclose::testing::CliResult cut =
+      replay(write("cut.mcap", bytes.substr(0, bytes.size() * 6 / 10)), dir / "cut");
+  EXPECT_EQ(cut.code, 0) << cut.err;
+  EXPECT_NE(cut.err.find("truncated at byte"), std::string::npos) << cut.err;
+  EXPECT_GT(rows("cut"), 5u);
+  EXPECT_LT(rows("cut"), static_cast<std::size_t>(kFrames));
+
+  // A flipped byte inside the third chunk's compressed records: its CRC.
+  std::vector<std::size_t> chunks;
+  for (std::size_t at = 8; at + 9 <= bytes.size();) {
+    std::uint64_t length = 0;
+    for (int i = 0; i < 8; ++i) length |= std::uint64_t(static_cast<unsigned char>(bytes[at + 1 + i])) << (8 * i);
+    if (bytes[at] == 0x06) chunks.push_back(at);
+    at += 9 + length;
+  }
+  ASSERT_GE(chunks.size(), 3u);
+  std::string flipped = bytes;
+  flipped[chunks[2] + 200] ^= 0x40;
+  const enclose::testing::CliResult crc = replay(write("crc.mcap", flipped), dir / "crc");
+  EXPECT_EQ(crc.code, 2) << crc.err;
+  EXPECT_TRUE(one_line(crc.err)) << crc.err;
+  EXPECT_NE(crc.err.find("crc.mcap: byte " + std::to_string(chunks[2])), std::string::npos) << crc.err;
+  EXPECT_GT(rows("crc"), 0u);
+
+  std::string unknown = bytes;
+  const std::size_t z = unknown.find("zstd", chunks[1]);
+  unknown.replace(z, 4, "zstx");
+  const enclose::testing::CliResult comp = replay(write("comp.mcap", unknown), dir / "comp");
+  EXPECT_EQ(comp.code, 2);
+  EXPECT_NE(comp.err.find("Chunk compression 'zstx' is not one MCAP defines"), std::string::npos) << comp.err;
+
+  const enclose::testing::CliResult topic = replay(good, dir / "t", "--image-topic /nope");
+  EXPECT_EQ(topic.code, 2);
+  EXPECT_NE(topic.err.find("--image-topic /nope: no such topic (image topics: /camera/image_raw)"), std::string::npos)
+      << topic.err;
+
+  BagSpec no_info;
+  no_info.camera_info = false;
+  const enclose::testing::CliResult info = replay(write_bag(dir, "noinfo.mcap", no_info), dir / "i");
+  EXPECT_EQ(info.code, 2);
+  EXPECT_NE(info.err.find("the bag has no CameraInfo for it; give the calibration with --calib"), std::string::npos)
+      << info.err;
+
+  BagSpec yuv;
+  yuv.encoding = "yuv422";
+  const enclose::testing::CliResult enc = replay(write_bag(dir, "yuv.mcap", yuv), dir / "y");
+  EXPECT_EQ(enc.code, 2);
+  EXPECT_NE(enc.err.find("topic /camera/image_raw (sensor_msgs/msg/Image)"), std::string::npos) << enc.err;
+  EXPECT_NE(enc.err.find("image encoding 'yuv422' is not supported"), std::string::npos) << enc.err;
+
+  BagSpec narrow;
+  narrow.info_width = 700;
+  const enclose::testing::CliResult size = replay(write_bag(dir, "narrow.mcap", narrow), dir / "n");
+  EXPECT_EQ(size.code, 2);
+  EXPECT_NE(size.err.find("/camera/camera_info: image size 700x480 differs from the footage's 640x480"),
+            std::string::npos)
+      << size.err;
+
+  fs::create_directories(dir / "folder");
+  std::ofstream(dir / "folder" / "metadata.yaml")
+      << "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: [gone_0.mcap]\n";
+  const enclose::testing::CliResult missing = replay(dir / "folder", dir / "m");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("metadata.yaml: relative_file_paths names 'gone_0.mcap', which is missing"),
+            std::string::npos)
+      << missing.err;
+
+  BagSpec backwards;
+  backwards.swap_stamps_at = 20;
+  const enclose::testing::CliResult order = replay(write_bag(dir, "order.mcap", backwards), dir / "o");
+  EXPECT_EQ(order.code, 2);
+  EXPECT_NE(order.err.find("does not come after the previous image's"), std::string::npos) << order.err;
+  EXPECT_EQ(rows("o"), 21u);  // frames 0..20 measured before the stamp that went back
+}
+
+}  // namespace
