@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
@@ -120,6 +121,85 @@ class ReplayFiles final : public sim::ReplaySink {
   std::size_t frames_ = 0;
 };
 
+/// footage make --format mcap: one robot's camera as a ROS 2 bag that rosbag2 and Foxglove
+/// open and `enclose replay clip.mcap --tf-frames odom` measures: per frame its image
+/// (lossless PNG), CameraInfo, TF odom -> robotI/base_link -> robotI/camera_optical (the
+/// telemetry's heading, pan and tilt), Odometry, and the true bearing.
+class FootageBag {
+ public:
+  FootageBag(const fs::path& path, const sim::Model& model, int robot)
+      : bag_(path.string()), camera_(model.vision.mount.model), robot_("robot" + std::to_string(robot)) {
+    offset_ = Eigen::Vector3d(model.sensor_offset, 0, model.vision.mount.height);
+    const std::string ns = "/" + robot_;
+    image_ = channel(ns + "/camera/image_raw/compressed", "sensor_msgs/msg/CompressedImage");
+    info_ = channel(ns + "/camera/camera_info", "sensor_msgs/msg/CameraInfo");
+    tf_ = channel("/tf", "tf2_msgs/msg/TFMessage");
+    odom_ = channel(ns + "/odom", "nav_msgs/msg/Odometry");
+    truth_ = channel(ns + "/target_truth", "enclose_msgs/msg/TargetBearing");
+  }
+
+  void frame(const perception::Frame& frame, const perception::TelemetrySample& s, const render::GroundTruth& truth) {
+    const std::int64_t ns = std::llround(frame.time * 1e9);
+    const std::uint64_t log = static_cast<std::uint64_t>(ns);
+    auto header = [&](const std::string& frame_id) {
+      perception::RosHeader h;
+      h.stamp.sec = static_cast<std::int32_t>(ns / 1000000000);
+      h.stamp.nanosec = static_cast<std::uint32_t>(ns % 1000000000);
+      h.frame_id = frame_id;
+      return h;
+    };
+    const std::string base = robot_ + "/base_link", optical = robot_ + "/camera_optical";
+    std::vector<std::uint8_t> png;
+    cv::imencode(".png", frame.image, png);
+    write(image_, log, perception::encode_compressed_image(header(optical), "png", png));
+    write(info_, log, perception::encode_camera_info(header(optical), camera_));
+    // The optical frame (z forward, x right, y down) on a pan-tilt head: pan about the
+    // body's z, tilt (positive down) about its y.
+    Eigen::Matrix3d optical_axes;
+    optical_axes << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+    const Eigen::Quaterniond heading(Eigen::AngleAxisd(s.heading, Eigen::Vector3d::UnitZ()));
+    perception::RosTransform world_base, base_camera;
+    world_base.header = header("odom");
+    world_base.child_frame_id = base;
+    world_base.translation = Eigen::Vector3d(s.x, s.y, 0);
+    world_base.rotation = heading;
+    base_camera.header = header(base);
+    base_camera.child_frame_id = optical;
+    base_camera.translation = offset_;
+    base_camera.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(s.pan, Eigen::Vector3d::UnitZ()) *
+                                              Eigen::AngleAxisd(s.tilt, Eigen::Vector3d::UnitY()) * optical_axes);
+    write(tf_, log, perception::encode_tf_message({world_base, base_camera}));
+    perception::RosOdometry odom;
+    odom.header = header("odom");
+    odom.child_frame_id = base;
+    odom.position = world_base.translation;
+    odom.orientation = heading;
+    write(odom_, log, perception::encode_odometry(odom));
+    write(truth_, log, perception::encode_target_bearing(header(optical), truth.phi_W, truth.beta, truth.rho));
+  }
+
+  void close() { bag_.close(); }
+
+ private:
+  std::uint16_t channel(const std::string& topic, const std::string& type) {
+    const std::uint16_t schema = bag_.add_schema(type, "ros2msg", perception::ros2msg_definition(type));
+    return bag_.add_channel(topic, schema, "cdr");
+  }
+  void write(std::uint16_t channel, std::uint64_t log, const std::vector<std::uint8_t>& data) {
+    try {
+      bag_.write(channel, log, data.data(), data.size());
+    } catch (const perception::BagError& e) {
+      throw OutputError(e.what());  // a full disk: exit 1, what was written before stays readable
+    }
+  }
+
+  perception::McapWriter bag_;
+  perception::CameraModel camera_;
+  std::string robot_;
+  Eigen::Vector3d offset_;
+  std::uint16_t image_ = 0, info_ = 0, tf_ = 0, odom_ = 0, truth_ = 0;
+};
+
 }  // namespace
 
 Command add_footage_command(CLI::App& app) {
@@ -129,6 +209,7 @@ Command add_footage_command(CLI::App& app) {
     int robot = 1;
     double duration = 10;
     double fps = 30;
+    std::string format = "mp4";
   };
   auto opt = std::make_shared<Options>();
   CLI::App* footage = app.add_subcommand("footage", "Rendered footage for enclose replay");
@@ -142,6 +223,10 @@ Command add_footage_command(CLI::App& app) {
   make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(CLI::Range(1, 1000));
   make->add_option("--duration", opt->duration, "Seconds of footage")->check(finite_in(0, 86400, true, "seconds"));
   make->add_option("--fps", opt->fps, "Frame rate")->check(finite_in(0, 1000, true, "Hz"));
+  make->add_option("--format", opt->format,
+                   "mp4: clip.mp4 (MPEG-4 Part 2); mcap: clip.mcap, a ROS 2 bag (PNG CompressedImage, CameraInfo, "
+                   "/tf, Odometry and the true bearing per frame)")
+      ->check(CLI::IsMember({"mp4", "mcap"}));
   return [opt]() {
     // The frames' poses are simulated before the first is rendered: bound how many.
     constexpr double kMaxFrames = 1e6;
@@ -162,7 +247,7 @@ Command add_footage_command(CLI::App& app) {
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose footage make");
-    clear_outputs(out, {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json"});
+    clear_outputs(out, {"clip.mp4", "clip.mcap", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json"});
     write_text(out / "camera.yaml", perception::ros_camera_info_yaml(
                                         model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
@@ -172,15 +257,24 @@ Command add_footage_command(CLI::App& app) {
     truth.stream() << "time,phi,beta,phi_C,rho,visible_fraction\n";
     truth.flush();
     sim::write_columns_json(out.string(), {"telemetry.csv", "truth.csv"});
-    cv::VideoWriter video = open_mp4v_writer(out / "clip.mp4", opt->fps, source.size());
+    const bool bag = opt->format == "mcap";
+    cv::VideoWriter video;
+    std::unique_ptr<FootageBag> mcap;
+    if (bag)
+      mcap = std::make_unique<FootageBag>(out / "clip.mcap", model, opt->robot);
+    else
+      video = open_mp4v_writer(out / "clip.mp4", opt->fps, source.size());
     perception::Frame frame;
     std::size_t frames = 0;
     // Ctrl-C or SIGTERM stops at the next frame; the container is closed, so the clip
     // stays playable, and both CSVs end on whole rows.
     const StopSignals stop;
     while (!stop.requested() && source.next(frame)) {
-      video.write(frame.image);
       const perception::TelemetrySample s = source.telemetry();
+      if (mcap)
+        mcap->frame(frame, s, source.truth());
+      else
+        video.write(frame.image);
       using sim::csv;
       telemetry.stream() << csv(s.time) << "," << csv(s.pan) << "," << csv(s.tilt) << "," << csv(s.heading) << ","
                          << csv(s.x) << "," << csv(s.y) << "\n";
@@ -192,12 +286,16 @@ Command add_footage_command(CLI::App& app) {
         truth.flush();
       }
     }
-    video.release();
-    check_video_written(out / "clip.mp4", frames);
+    if (mcap) {
+      mcap->close();
+    } else {
+      video.release();
+      check_video_written(out / "clip.mp4", frames);
+    }
     telemetry.flush();
     truth.flush();
-    std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string()
-              << "/{clip.mp4, camera.yaml, telemetry.csv, truth.csv, columns.json}"
+    std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string() << "/{"
+              << (bag ? "clip.mcap" : "clip.mp4") << ", camera.yaml, telemetry.csv, truth.csv, columns.json}"
               << (stop.requested() ? ", interrupted" : "") << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };
@@ -228,7 +326,9 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--telemetry", opt->telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
   cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)")
       ->check(finite_in(0, 1000, true, "Hz"));
-  cmd->add_option("--times", opt->times, "Image folder: one time [s] per image, per line");
+  cmd->add_option("--times", opt->times,
+                  "Image folder: a file of one time [s] per image, per line; or 'stamps': each image's name is its "
+                  "time (nanoseconds when 16+ digits, else seconds)");
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids, comma-separated (default 0-5)");
   cmd->add_option("--target-radius", opt->target_radius, "r0 [m]")->check(finite_in(0, 1000, true, "m"));
   cmd->add_option("--target-height", opt->target_height, "[m]")->check(finite_in(0, 1000, true, "m"));

@@ -62,7 +62,26 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const s
   // Numbered frames sort by their numbers (1.png, 2.png, ..., 10.png), as a recorder meant.
   std::sort(files_.begin(), files_.end(), natural_less);
   if (files_.empty()) throw ImageError(dir + ": no PNG or JPEG images in the folder");
-  if (!times_file.empty()) {
+  if (times_file == "stamps") {
+    // Each file's name is its time: an integer of 16 or more digits in nanoseconds (what
+    // ROS tools write), else seconds ("12.5.png"); the frames go in time order.
+    std::vector<std::pair<double, std::string>> timed;
+    for (const std::string& f : files_) {
+      const std::string stem = fs::path(f).stem().string();
+      const std::optional<double> parsed = parse_finite_number(stem);
+      if (!parsed)
+        throw ImageError(f + ": --times stamps: the file name '" + stem + "' is not a time (seconds, or nanoseconds)");
+      const bool nanoseconds = stem.size() >= 16 && stem.find_first_not_of("0123456789") == std::string::npos;
+      timed.emplace_back(nanoseconds ? *parsed * 1e-9 : *parsed, f);
+    }
+    std::stable_sort(timed.begin(), timed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t k = 0; k < timed.size(); ++k) {
+      if (k > 0 && !(timed[k].first > timed[k - 1].first))
+        throw ImageError(timed[k].second + ": --times stamps: the same time as " + timed[k - 1].second);
+      files_[k] = timed[k].second;
+      times_.push_back(timed[k].first);
+    }
+  } else if (!times_file.empty()) {
     std::ifstream in(times_file);
     if (!in) throw ImageError(times_file + ": cannot open the times file");
     std::string line;
@@ -118,6 +137,7 @@ VideoFileSource::VideoFileSource(const std::string& path, double fps) : impl_(st
     throw ImageError(path + ": cannot open as a video (not a video, or a codec FFmpeg lacks)");
   size_ = cv::Size(static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_WIDTH)),
                    static_cast<int>(impl_->capture.get(cv::CAP_PROP_FRAME_HEIGHT)));
+  fps_given_ = fps > 0;
   fps_ = fps > 0 ? fps : impl_->capture.get(cv::CAP_PROP_FPS);
   if (!(fps_ > 0 && std::isfinite(fps_))) throw ImageError(path + ": the video has no frame rate: give one (--fps)");
   if (size_.width <= 0 || size_.height <= 0) throw ImageError(path + ": the video has no frames");
@@ -139,7 +159,14 @@ bool VideoFileSource::next(Frame& frame) {
   }
   frame = Frame{};
   frame.image = image;
-  frame.time = index_ / fps_;
+  // The container's time of the frame (variable frame rates, a recorder's gaps), unless
+  // --fps overrides it or the container gives none that increases.
+  const double ms = impl_->capture.get(cv::CAP_PROP_POS_MSEC);
+  if (!fps_given_ && std::isfinite(ms) && ms >= 0 && (index_ == 0 || ms * 1e-3 > last_time_))
+    frame.time = ms * 1e-3;
+  else
+    frame.time = index_ == 0 ? 0.0 : last_time_ + 1.0 / fps_;
+  last_time_ = frame.time;
   ++index_;
   return true;
 }

@@ -231,7 +231,7 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
     if (records_size != uncompressed_size)
       fail(offset, "uncompressed Chunk holds " + std::to_string(records_size) + " bytes of records but declares " +
                        std::to_string(uncompressed_size));
-    std::memcpy(chunk_.data(), records, records_size);
+    if (records_size > 0) std::memcpy(chunk_.data(), records, records_size);
   } else if (compression == "zstd") {
     const std::size_t n = ZSTD_decompress(chunk_.data(), chunk_.size(), records, records_size);
     if (ZSTD_isError(n)) fail(offset, std::string("zstd chunk does not decompress (") + ZSTD_getErrorName(n) + ")");
@@ -455,6 +455,176 @@ std::optional<McapSummary> McapReader::summary() {
     } catch (const std::out_of_range& e) { fail(offset, e.what()); }
   }
   return s;
+}
+
+}  // namespace enclose::perception
+
+namespace enclose::perception {
+namespace {
+
+/// A record being built: little-endian fields after an opcode and a length filled in last.
+class Record {
+ public:
+  explicit Record(std::uint8_t opcode) : bytes_{opcode, 0, 0, 0, 0, 0, 0, 0, 0} {}
+  template <typename T>
+  Record& put(T v) {
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      bytes_.push_back(static_cast<std::uint8_t>(std::uint64_t(v) >> (8 * i)));
+    return *this;
+  }
+  Record& text(const std::string& s) {
+    put<std::uint32_t>(static_cast<std::uint32_t>(s.size()));
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+    return *this;
+  }
+  Record& raw(const std::uint8_t* p, std::size_t n) {
+    bytes_.insert(bytes_.end(), p, p + n);
+    return *this;
+  }
+  std::vector<std::uint8_t> done() {
+    const std::uint64_t n = bytes_.size() - kRecordHeader;
+    for (int i = 0; i < 8; ++i) bytes_[1 + i] = static_cast<std::uint8_t>(n >> (8 * i));
+    return std::move(bytes_);
+  }
+
+ private:
+  std::vector<std::uint8_t> bytes_;
+};
+
+}  // namespace
+
+McapWriter::McapWriter(const std::string& path, std::size_t chunk_bytes, int zstd_level)
+    : path_(path), chunk_bytes_(chunk_bytes), level_(zstd_level) {
+  file_ = std::fopen(path.c_str(), "wb");
+  if (!file_) throw BagError(path + ": cannot create (" + std::strerror(errno) + ")");
+  put(std::vector<std::uint8_t>(kMagic, kMagic + 8), true);
+  put(Record(kHeader).text("ros2").text("enclose").done(), true);
+}
+
+McapWriter::~McapWriter() {
+  try {
+    close();
+  } catch (const BagError&) {  // NOLINT(bugprone-empty-catch): close() is how to see errors
+  }
+  if (file_) std::fclose(file_);
+}
+
+void McapWriter::put(const std::vector<std::uint8_t>& bytes, bool data_section) {
+  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size())
+    throw BagError(path_ + ": byte " + std::to_string(pos_) + ": write failed (" + std::strerror(errno) + ")");
+  if (data_section) data_crc_ = mcap_crc32(data_crc_, bytes.data(), bytes.size());
+  pos_ += bytes.size();
+}
+
+std::uint16_t McapWriter::add_schema(const std::string& name, const std::string& encoding, const std::string& data) {
+  const std::uint16_t id = next_schema_++;
+  Record r(kSchema);
+  r.put<std::uint16_t>(id).text(name).text(encoding).text(data);
+  std::vector<std::uint8_t> bytes = r.done();
+  put(bytes, true);  // before any chunk that uses it
+  schema_records_.push_back(std::move(bytes));
+  return id;
+}
+
+std::uint16_t McapWriter::add_channel(const std::string& topic, std::uint16_t schema_id,
+                                      const std::string& message_encoding) {
+  const std::uint16_t id = next_channel_++;
+  Record r(kChannel);
+  r.put<std::uint16_t>(id).put<std::uint16_t>(schema_id).text(topic).text(message_encoding);
+  r.put<std::uint32_t>(0);  // metadata: an empty map
+  std::vector<std::uint8_t> bytes = r.done();
+  put(bytes, true);
+  channel_records_.push_back(std::move(bytes));
+  counts_[id] = 0;
+  return id;
+}
+
+void McapWriter::write(std::uint16_t channel, std::uint64_t log_time, const std::uint8_t* data, std::size_t size) {
+  if (closed_) throw BagError(path_ + ": written after it was closed");
+  if (chunk_.empty()) chunk_start_ = log_time;
+  chunk_start_ = std::min(chunk_start_, log_time);
+  chunk_end_ = std::max(chunk_end_, log_time);
+  chunk_index_[channel].emplace_back(log_time, chunk_.size());
+  Record r(kMessage);
+  r.put<std::uint16_t>(channel).put<std::uint32_t>(sequence_[channel]++).put<std::uint64_t>(log_time);
+  r.put<std::uint64_t>(log_time).raw(data, size);
+  const std::vector<std::uint8_t> bytes = r.done();
+  chunk_.insert(chunk_.end(), bytes.begin(), bytes.end());
+  first_time_ = messages_ == 0 ? log_time : std::min(first_time_, log_time);
+  last_time_ = std::max(last_time_, log_time);
+  ++messages_;
+  ++counts_[channel];
+  if (chunk_.size() >= chunk_bytes_) flush_chunk();
+}
+
+void McapWriter::flush_chunk() {
+  if (chunk_.empty()) return;
+  std::vector<std::uint8_t> compressed(ZSTD_compressBound(chunk_.size()));
+  const std::size_t n = ZSTD_compress(compressed.data(), compressed.size(), chunk_.data(), chunk_.size(), level_);
+  if (ZSTD_isError(n)) throw BagError(path_ + ": zstd: " + ZSTD_getErrorName(n));
+  const std::uint64_t chunk_at = pos_;
+  Record c(kChunk);
+  c.put<std::uint64_t>(chunk_start_).put<std::uint64_t>(chunk_end_).put<std::uint64_t>(chunk_.size());
+  c.put<std::uint32_t>(mcap_crc32(0, chunk_.data(), chunk_.size())).text("zstd").put<std::uint64_t>(n);
+  c.raw(compressed.data(), n);
+  const std::vector<std::uint8_t> chunk_record = c.done();
+  put(chunk_record, true);
+  // A Message Index per channel, and their offsets for the Chunk Index.
+  const std::uint64_t indexes_at = pos_;
+  std::vector<std::uint8_t> offsets;
+  for (const auto& [channel, entries] : chunk_index_) {
+    Record m(kMessageIndex);
+    m.put<std::uint16_t>(channel).put<std::uint32_t>(static_cast<std::uint32_t>(entries.size() * 16));
+    for (const auto& [time, offset] : entries) m.put<std::uint64_t>(time).put<std::uint64_t>(offset);
+    const std::uint64_t at = pos_;
+    put(m.done(), true);
+    for (int i = 0; i < 2; ++i) offsets.push_back(static_cast<std::uint8_t>(channel >> (8 * i)));
+    for (int i = 0; i < 8; ++i) offsets.push_back(static_cast<std::uint8_t>(at >> (8 * i)));
+  }
+  const std::uint64_t offsets_bytes = pos_ - indexes_at;
+  Record ci(kChunkIndex);
+  ci.put<std::uint64_t>(chunk_start_).put<std::uint64_t>(chunk_end_).put<std::uint64_t>(chunk_at);
+  ci.put<std::uint64_t>(chunk_record.size());
+  ci.put<std::uint32_t>(static_cast<std::uint32_t>(offsets.size())).raw(offsets.data(), offsets.size());
+  ci.put<std::uint64_t>(offsets_bytes).text("zstd").put<std::uint64_t>(n).put<std::uint64_t>(chunk_.size());
+  chunk_indexes_.push_back(ci.done());
+  ++chunks_;
+  chunk_.clear();
+  chunk_index_.clear();
+  chunk_end_ = 0;
+}
+
+void McapWriter::close() {
+  if (closed_ || !file_) return;
+  closed_ = true;
+  flush_chunk();
+  put(Record(kDataEnd).put<std::uint32_t>(data_crc_).done(), false);
+  const std::uint64_t summary_start = pos_;
+  std::uint32_t crc = 0;
+  auto summary = [&](const std::vector<std::uint8_t>& bytes) {
+    put(bytes, false);
+    crc = mcap_crc32(crc, bytes.data(), bytes.size());
+  };
+  for (const auto& r : schema_records_) summary(r);
+  for (const auto& r : channel_records_) summary(r);
+  Record st(kStatistics);
+  st.put<std::uint64_t>(messages_).put<std::uint16_t>(static_cast<std::uint16_t>(schema_records_.size()));
+  st.put<std::uint32_t>(static_cast<std::uint32_t>(channel_records_.size()))
+      .put<std::uint32_t>(0)
+      .put<std::uint32_t>(0);
+  st.put<std::uint32_t>(chunks_).put<std::uint64_t>(first_time_).put<std::uint64_t>(last_time_);
+  st.put<std::uint32_t>(static_cast<std::uint32_t>(counts_.size() * 10));
+  for (const auto& [channel, count] : counts_) st.put<std::uint16_t>(channel).put<std::uint64_t>(count);
+  summary(st.done());
+  for (const auto& r : chunk_indexes_) summary(r);
+  // The summary CRC covers the footer up to its own CRC field.
+  std::vector<std::uint8_t> f =
+      Record(kFooter).put<std::uint64_t>(summary_start).put<std::uint64_t>(0).put<std::uint32_t>(0).done();
+  crc = mcap_crc32(crc, f.data(), f.size() - 4);
+  for (int i = 0; i < 4; ++i) f[f.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  put(f, false);
+  put(std::vector<std::uint8_t>(kMagic, kMagic + 8), false);
+  if (std::fflush(file_) != 0) throw BagError(path_ + ": write failed (" + std::strerror(errno) + ")");
 }
 
 }  // namespace enclose::perception

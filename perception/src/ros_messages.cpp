@@ -283,4 +283,154 @@ CameraModel camera_model_of(const RosCameraInfo& info) {
   return c;
 }
 
+template <typename T>
+CdrWriter& CdrWriter::primitive(T v) {
+  while ((bytes_.size() - 4) % sizeof(T)) bytes_.push_back(0);
+  for (std::size_t i = 0; i < sizeof(T); ++i) bytes_.push_back(static_cast<std::uint8_t>(std::uint64_t(v) >> (8 * i)));
+  return *this;
+}
+
+CdrWriter& CdrWriter::u8(std::uint8_t v) {
+  bytes_.push_back(v);
+  return *this;
+}
+
+CdrWriter& CdrWriter::f64(double v) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  return primitive(bits);
+}
+
+CdrWriter& CdrWriter::string(const std::string& s) {
+  u32(static_cast<std::uint32_t>(s.size() + 1));
+  bytes_.insert(bytes_.end(), s.begin(), s.end());
+  bytes_.push_back(0);
+  return *this;
+}
+
+CdrWriter& CdrWriter::bytes(const std::uint8_t* data, std::size_t n) {
+  u32(static_cast<std::uint32_t>(n));
+  bytes_.insert(bytes_.end(), data, data + n);
+  return *this;
+}
+
+namespace {
+
+void write_header(CdrWriter& w, const RosHeader& h) { w.i32(h.stamp.sec).u32(h.stamp.nanosec).string(h.frame_id); }
+void write_vector3(CdrWriter& w, const Eigen::Vector3d& v) { w.f64(v.x()).f64(v.y()).f64(v.z()); }
+void write_quaternion(CdrWriter& w, const Eigen::Quaterniond& q) { w.f64(q.x()).f64(q.y()).f64(q.z()).f64(q.w()); }
+
+const char* kTime = "int32 sec\nuint32 nanosec\n";
+const char* kHeader = "builtin_interfaces/Time stamp\nstring frame_id\n";
+const char* kVector3 = "float64 x\nfloat64 y\nfloat64 z\n";
+const char* kQuaternion = "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n";
+
+std::string with_dependencies(const std::string& fields,
+                              const std::vector<std::pair<const char*, const char*>>& dependencies) {
+  std::string text = fields;
+  for (const auto& [name, body] : dependencies) text += std::string(80, '=') + "\nMSG: " + name + "\n" + body;
+  return text;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_compressed_image(const RosHeader& header, const std::string& format,
+                                                  const std::vector<std::uint8_t>& data) {
+  CdrWriter w;
+  write_header(w, header);
+  w.string(format).bytes(data.data(), data.size());
+  return w.data();
+}
+
+std::vector<std::uint8_t> encode_camera_info(const RosHeader& header, const CameraModel& camera) {
+  const Intrinsics& K = camera.intrinsics;
+  const Distortion& D = camera.distortion;
+  CdrWriter w;
+  write_header(w, header);
+  w.u32(static_cast<std::uint32_t>(K.height)).u32(static_cast<std::uint32_t>(K.width)).string("plumb_bob");
+  w.u32(5);
+  for (double d : {D.k1, D.k2, D.p1, D.p2, D.k3}) w.f64(d);
+  for (double k : {K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0}) w.f64(k);
+  for (int i = 0; i < 9; ++i) w.f64(i % 4 == 0 ? 1.0 : 0.0);
+  for (double p : {K.fx, 0.0, K.cx, 0.0, 0.0, K.fy, K.cy, 0.0, 0.0, 0.0, 1.0, 0.0}) w.f64(p);
+  w.u32(0).u32(0);                      // binning
+  w.u32(0).u32(0).u32(0).u32(0).u8(0);  // roi: the whole image
+  return w.data();
+}
+
+std::vector<std::uint8_t> encode_tf_message(const std::vector<RosTransform>& transforms) {
+  CdrWriter w;
+  w.u32(static_cast<std::uint32_t>(transforms.size()));
+  for (const RosTransform& t : transforms) {
+    write_header(w, t.header);
+    w.string(t.child_frame_id);
+    write_vector3(w, t.translation);
+    write_quaternion(w, t.rotation);
+  }
+  return w.data();
+}
+
+std::vector<std::uint8_t> encode_odometry(const RosOdometry& o) {
+  CdrWriter w;
+  write_header(w, o.header);
+  w.string(o.child_frame_id);
+  write_vector3(w, o.position);
+  write_quaternion(w, o.orientation);
+  for (int i = 0; i < 36; ++i) w.f64(0.0);
+  for (int i = 0; i < 6 + 36; ++i) w.f64(0.0);  // the twist, not known here, and its covariance
+  return w.data();
+}
+
+std::vector<std::uint8_t> encode_target_bearing(const RosHeader& header, double phi, double beta, double rho) {
+  CdrWriter w;
+  write_header(w, header);
+  w.f64(phi).f64(beta).f64(rho);
+  return w.data();
+}
+
+std::string ros2msg_definition(const std::string& type) {
+  const std::pair<const char*, const char*> header{"std_msgs/Header", kHeader}, time{"builtin_interfaces/Time", kTime},
+      vector3{"geometry_msgs/Vector3", kVector3}, quaternion{"geometry_msgs/Quaternion", kQuaternion};
+  if (is_type(type, "sensor_msgs", "CompressedImage"))
+    return with_dependencies("std_msgs/Header header\nstring format\nuint8[] data\n", {header, time});
+  if (is_type(type, "sensor_msgs", "CameraInfo"))
+    return with_dependencies(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\n"
+        "float64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nsensor_msgs/RegionOfInterest roi\n",
+        {header,
+         time,
+         {"sensor_msgs/RegionOfInterest",
+          "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n"}});
+  if (is_type(type, "tf2_msgs", "TFMessage"))
+    return with_dependencies(
+        "geometry_msgs/TransformStamped[] transforms\n",
+        {{"geometry_msgs/TransformStamped",
+          "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n"},
+         header,
+         time,
+         {"geometry_msgs/Transform", "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"},
+         vector3,
+         quaternion});
+  if (is_type(type, "nav_msgs", "Odometry"))
+    return with_dependencies(
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
+        "geometry_msgs/TwistWithCovariance twist\n",
+        {header,
+         time,
+         {"geometry_msgs/PoseWithCovariance", "geometry_msgs/Pose pose\nfloat64[36] covariance\n"},
+         {"geometry_msgs/Pose", "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"},
+         {"geometry_msgs/Point", kVector3},
+         quaternion,
+         {"geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist twist\nfloat64[36] covariance\n"},
+         {"geometry_msgs/Twist", "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n"},
+         vector3});
+  if (is_type(type, "enclose_msgs", "TargetBearing"))
+    return with_dependencies(
+        "# The target's bearing phi [rad, world, CCW from x], half the angle it subtends beta [rad],\n"
+        "# and the range to its centre rho [m], seen from the camera.\n"
+        "std_msgs/Header header\nfloat64 phi\nfloat64 beta\nfloat64 rho\n",
+        {header, time});
+  throw RosMessageError("no ros2msg definition for " + type);
+}
+
 }  // namespace enclose::perception

@@ -111,3 +111,41 @@ TEST(Telemetry, BadFilesNameLineColumnAndRule) {
   EXPECT_EQ(error_of([] { load_telemetry("/nonexistent/tel.csv"); }),
             "/nonexistent/tel.csv: cannot open the telemetry file");
 }
+
+namespace {
+
+// --times stamps: each image's name is its time (nanoseconds when 16+ digits, as ROS
+// tools write them, else seconds), and the frames go in time order whatever the names.
+TEST(ImageFolder, TimesFromNumericFileNames) {
+  const fs::path dir = fs::temp_directory_path() / ("enclose_stamps_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "ns");
+  fs::create_directories(dir / "s");
+  const cv::Mat img(8, 8, CV_8UC1, cv::Scalar(90));
+  for (const char* n : {"1700000000500000000", "1700000000000000000", "1700000000250000000"})
+    cv::imwrite((dir / "ns" / (std::string(n) + ".png")).string(), img);
+  ImageFolderSource ns((dir / "ns").string(), 0, "stamps");
+  Frame f;
+  for (double expected : {0.0, 0.25, 0.5}) {
+    ASSERT_TRUE(ns.next(f));
+    EXPECT_NEAR(f.time, 1.7e9 + expected, 1e-6);
+  }
+  for (const char* n : {"10", "2.5", "0.75"}) cv::imwrite((dir / "s" / (std::string(n) + ".png")).string(), img);
+  ImageFolderSource s((dir / "s").string(), 0, "stamps");
+  for (double expected : {0.75, 2.5, 10.0}) {
+    ASSERT_TRUE(s.next(f));
+    EXPECT_DOUBLE_EQ(f.time, expected);
+  }
+  cv::imwrite((dir / "s" / "frame.png").string(), img);
+  try {
+    ImageFolderSource bad((dir / "s").string(), 0, "stamps");
+    FAIL();
+  } catch (const ImageError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame.png: --times stamps: the file name 'frame' is not a time"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -54,16 +54,18 @@ struct Sample {
   enclose::perception::CameraModel camera;
 };
 
+Sample load_sample(int frames) {
+  Sample out;
+  cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
+  cv::Mat f;
+  while (static_cast<int>(out.frames.size()) < frames && clip.read(f)) out.frames.push_back(f.clone());
+  out.telemetry = enclose::perception::load_telemetry(kSample + "/telemetry.csv");
+  out.camera = enclose::perception::load_calibration(kSample + "/camera.yaml");
+  return out;
+}
+
 const Sample& sample() {
-  static const Sample s = [] {
-    Sample out;
-    cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
-    cv::Mat f;
-    while (static_cast<int>(out.frames.size()) < kFrames && clip.read(f)) out.frames.push_back(f.clone());
-    out.telemetry = enclose::perception::load_telemetry(kSample + "/telemetry.csv");
-    out.camera = enclose::perception::load_calibration(kSample + "/camera.yaml");
-    return out;
-  }();
+  static const Sample s = load_sample(kFrames);
   return s;
 }
 
@@ -77,14 +79,15 @@ struct BagSpec {
   int info_width = 0;       ///< 0: the camera's
   std::string encoding;     ///< overrides the raw images' encoding
   int swap_stamps_at = -1;  ///< frames k and k+1 swap their stamps
+  int jpeg_quality = 95;
+  bool grey = false;  ///< compressed images of the grey frame
 };
 
 std::int64_t frame_ns(int k) { return kEpochNs + std::llround(k / 30.0 * 1e9); }
 
 /// The sample's first frames as a bag spec for write_bag.js: images, CameraInfo, TF
 /// (odom -> base_link -> camera_optical) and Odometry, all from the clip and its telemetry.
-json messages(const fs::path& dir, const BagSpec& spec) {
-  const Sample& s = sample();
+json messages(const fs::path& dir, const BagSpec& spec, const Sample& s = sample()) {
   json out = json::array();
   const enclose::perception::Intrinsics& K = s.camera.intrinsics;
   const enclose::perception::Distortion& D = s.camera.distortion;
@@ -149,7 +152,10 @@ json messages(const fs::path& dir, const BagSpec& spec) {
     json msg = {{"header", header(ns, "camera_optical")}};
     std::string type = "sensor_msgs/msg/Image", topic = "/camera/image_raw";
     if (spec.images == Images::png || spec.images == Images::jpeg) {
-      cv::imencode(spec.images == Images::png ? ".png" : ".jpg", f, bytes);
+      cv::Mat img = f;
+      if (spec.grey) cv::cvtColor(f, img, cv::COLOR_BGR2GRAY);
+      cv::imencode(spec.images == Images::png ? ".png" : ".jpg", img, bytes,
+                   {cv::IMWRITE_JPEG_QUALITY, spec.jpeg_quality});
       msg["format"] = spec.images == Images::png ? "png" : "jpeg";
       type = "sensor_msgs/msg/CompressedImage";
       topic = "/camera/image_raw/compressed";
@@ -171,7 +177,7 @@ json messages(const fs::path& dir, const BagSpec& spec) {
 }
 
 /// Writes the bag with the oracle; `name` ends in .mcap or .db3.
-fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& spec) {
+fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& spec, const Sample& s = sample()) {
   const fs::path out = dir / name;
   const bool sqlite = out.extension() == ".db3";
   json j = {{"out", sqlite ? (dir / (name + ".sql")).string() : out.string()},
@@ -179,7 +185,7 @@ fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& 
             {"chunked", spec.chunked},
             {"summary", spec.summary},
             {"chunk_size", 256 * 1024},
-            {"messages", messages(dir, spec)}};
+            {"messages", messages(dir, spec, s)}};
   std::ofstream(dir / "spec.json") << j.dump();
   const std::string node =
       "node '" + kSource + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
@@ -219,22 +225,26 @@ std::vector<Row> measurements(const fs::path& csv) {
 }
 
 /// The clip itself, replayed with its telemetry: what every bag of it must give.
+std::vector<Row> replay_clip() {
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_clip");
+  const enclose::testing::CliResult r =
+      enclose::testing::run_cli("replay " + kSample + "/clip.mp4 --calib " + kSample + "/camera.yaml --telemetry " +
+                                kSample + "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  return measurements(dir / "out" / "measurements.csv");
+}
+
 const std::vector<Row>& clip_measurements() {
   static const std::vector<Row> rows = [] {
-    const fs::path dir = enclose::testing::fresh_temp_dir("bag_clip");
-    const enclose::testing::CliResult r =
-        enclose::testing::run_cli("replay " + kSample + "/clip.mp4 --calib " + kSample + "/camera.yaml --telemetry " +
-                                  kSample + "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
-    EXPECT_EQ(r.code, 0) << r.err;
-    std::vector<Row> all = measurements(dir / "out" / "measurements.csv");
+    std::vector<Row> all = replay_clip();
     all.resize(std::min<std::size_t>(all.size(), kFrames));
     return all;
   }();
   return rows;
 }
 
-void expect_same_as_clip(const std::vector<Row>& bag, double tolerance) {
-  const std::vector<Row>& clip = clip_measurements();
+void expect_same_as_clip(const std::vector<Row>& bag, double tolerance,
+                         const std::vector<Row>& clip = clip_measurements()) {
   ASSERT_EQ(bag.size(), clip.size());
   int valid = 0;
   for (std::size_t k = 0; k < bag.size(); ++k) {
@@ -245,7 +255,7 @@ void expect_same_as_clip(const std::vector<Row>& bag, double tolerance) {
     EXPECT_NEAR(bag[k].phi, clip[k].phi, tolerance) << "frame " << k;
     EXPECT_NEAR(bag[k].beta, clip[k].beta, tolerance) << "frame " << k;
   }
-  EXPECT_GT(valid, kFrames * 3 / 4);
+  EXPECT_GT(valid, static_cast<int>(clip.size()) * 3 / 4);
 }
 
 enclose::testing::CliResult replay(const fs::path& bag, const fs::path& out, const std::string& extra = "") {
@@ -306,6 +316,51 @@ TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(kFrames));
   for (std::size_t k = 0; k < rows.size(); ++k)
     if (rows[k].valid && clip_measurements()[k].valid) EXPECT_NEAR(rows[k].beta, clip_measurements()[k].beta, 2e-3);
+}
+
+// The shipped sample bag (datasets/footage/sample/clip.mcap: the whole clip as grey JPEG
+// CompressedImages at quality 80 in zstd chunks, 2.9 MB, written by the oracle) measures
+// the clip's truth as the clip itself does (Replay.SampleClipMeasuresTheTruth's bounds).
+// ENCLOSE_WRITE_SAMPLE_BAG=1 writes it again first.
+TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
+  const fs::path shipped = kSample + "/clip.mcap";
+  if (std::getenv("ENCLOSE_WRITE_SAMPLE_BAG")) {
+    SKIP_WITHOUT_NODE();
+    const fs::path dir = enclose::testing::fresh_temp_dir("bag_sample");
+    BagSpec spec;
+    spec.images = Images::jpeg;
+    spec.grey = true;
+    spec.jpeg_quality = 80;
+    fs::copy_file(write_bag(dir, "clip.mcap", spec, load_sample(100000)), shipped,
+                  fs::copy_options::overwrite_existing);
+  }
+  EXPECT_LE(fs::file_size(shipped), 3u << 20);
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_shipped");
+  const enclose::testing::CliResult r = replay(shipped, dir / "out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<Row> bag = measurements(dir / "out" / "measurements.csv");
+  std::ifstream truth_file(kSample + "/truth.csv");
+  std::string line;
+  std::getline(truth_file, line);
+  std::size_t k = 0;
+  int valid = 0;
+  double sum_phi = 0, sum_beta = 0;
+  while (std::getline(truth_file, line)) {
+    ASSERT_LT(k, bag.size());
+    double t, phi, beta;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &phi, &beta), 3);
+    EXPECT_NEAR(bag[k].time, 1.7e9 + t, 1e-6);
+    if (bag[k].valid) {
+      ++valid;
+      sum_phi += std::pow(std::remainder(bag[k].phi - phi, 2 * M_PI), 2);
+      sum_beta += std::pow(bag[k].beta - beta, 2);
+    }
+    ++k;
+  }
+  EXPECT_EQ(k, bag.size());
+  EXPECT_GE(valid, static_cast<int>(0.95 * bag.size()));
+  EXPECT_LT(std::sqrt(sum_phi / valid), 1.5e-3);
+  EXPECT_LT(std::sqrt(sum_beta / valid), 1.5e-3);
 }
 
 TEST(BagInfo, ListsTopicsCountsAndSpanFromTheSummaryOrAPass) {
@@ -420,6 +475,81 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   EXPECT_EQ(order.code, 2);
   EXPECT_NE(order.err.find("does not come after the previous image's"), std::string::npos) << order.err;
   EXPECT_EQ(rows("o"), 21u);  // frames 0..20 measured before the stamp that went back
+}
+
+}  // namespace
+
+namespace {
+
+// footage make --format mcap: a bag that someone else's reader (@mcap/core, streamed and
+// indexed, every CRC checked, each message decoded from the schema text the file carries)
+// reads whole, and that replay measures as the truth says.
+TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_writer");
+  const enclose::testing::CliResult made =
+      enclose::testing::run_cli("footage make --format mcap --duration 2 --out '" + (dir / "f").string() + "'");
+  ASSERT_EQ(made.code, 0) << made.err;
+  const fs::path bag = dir / "f" / "clip.mcap";
+  ASSERT_TRUE(fs::exists(bag));
+  EXPECT_FALSE(fs::exists(dir / "f" / "clip.mp4"));
+  const std::string read = "node '" + kSource + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
+                           (dir / "read.json").string() + "'";
+  ASSERT_EQ(std::system(read.c_str()), 0) << read;
+  const json r = json::parse(enclose::testing::read_text(dir / "read.json"));
+  const int frames = 61;  // 2 s at 30 fps, both ends
+  EXPECT_TRUE(r["stream"]["data_crc_ok"].get<bool>());
+  EXPECT_EQ(r["stream"]["messages"], 5 * frames);
+  EXPECT_EQ(r["statistics"]["message_count"], 5 * frames);
+  const json& topics = r["topics"];
+  for (const char* t : {"/robot1/camera/image_raw/compressed", "/robot1/camera/camera_info", "/tf", "/robot1/odom",
+                        "/robot1/target_truth"})
+    EXPECT_EQ(topics[t]["count"], frames) << t;
+  EXPECT_EQ(topics["/robot1/camera/image_raw/compressed"]["first"]["format"], "png");
+  EXPECT_EQ(topics["/robot1/target_truth"]["type"], "enclose_msgs/msg/TargetBearing");
+  // What the oracle decoded is what the footage's own files say.
+  const enclose::perception::CameraModel camera =
+      enclose::perception::load_calibration((dir / "f" / "camera.yaml").string());
+  const json& info = topics["/robot1/camera/camera_info"]["first"];
+  EXPECT_DOUBLE_EQ(info["k"]["0"].get<double>(), camera.intrinsics.fx);
+  EXPECT_DOUBLE_EQ(info["k"]["5"].get<double>(), camera.intrinsics.cy);
+  EXPECT_EQ(info["width"], camera.intrinsics.width);
+  const enclose::perception::Telemetry telemetry =
+      enclose::perception::load_telemetry((dir / "f" / "telemetry.csv").string());
+  const json& base = topics["/tf"]["first"]["transforms"][0];
+  EXPECT_EQ(base["child_frame_id"], "robot1/base_link");
+  EXPECT_DOUBLE_EQ(base["transform"]["translation"]["x"].get<double>(), telemetry.samples[0].x);
+  EXPECT_DOUBLE_EQ(base["transform"]["translation"]["y"].get<double>(), telemetry.samples[0].y);
+  std::ifstream truth_file(dir / "f" / "truth.csv");
+  std::string line;
+  std::getline(truth_file, line);
+  std::getline(truth_file, line);
+  double t0, phi0, beta0;
+  ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t0, &phi0, &beta0), 3);
+  EXPECT_DOUBLE_EQ(topics["/robot1/target_truth"]["first"]["beta"].get<double>(), beta0);
+
+  // Replayed with nothing but the bag: the truth, as the clip's own bounds.
+  const enclose::testing::CliResult rep = replay(bag, dir / "r");
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const std::vector<Row> m = measurements(dir / "r" / "measurements.csv");
+  ASSERT_EQ(m.size(), static_cast<std::size_t>(frames));
+  int valid = 0;
+  double sum_phi = 0, sum_beta = 0;
+  std::ifstream again(dir / "f" / "truth.csv");
+  std::getline(again, line);
+  for (const Row& row : m) {
+    ASSERT_TRUE(std::getline(again, line));
+    double t, phi, beta;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &phi, &beta), 3);
+    EXPECT_NEAR(row.time, t, 1e-9);
+    if (!row.valid) continue;
+    ++valid;
+    sum_phi += std::pow(std::remainder(row.phi - phi, 2 * M_PI), 2);
+    sum_beta += std::pow(row.beta - beta, 2);
+  }
+  EXPECT_GE(valid, static_cast<int>(0.95 * frames));
+  EXPECT_LT(std::sqrt(sum_phi / valid), 1.5e-3);
+  EXPECT_LT(std::sqrt(sum_beta / valid), 1.5e-3);
 }
 
 }  // namespace

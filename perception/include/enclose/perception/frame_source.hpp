@@ -27,8 +27,10 @@ class FrameSource {
   virtual std::string name() const = 0;
 };
 
-/// A folder of PNG/JPEG images in name order. Times from `times_file` (one time in
-/// seconds per line, one per image, increasing) or frame index / fps.
+/// A folder of PNG/JPEG images in name order (numbers in names compared as numbers). Times
+/// from `times_file` (one time in seconds per line, one per image, increasing), from the
+/// file names when `times_file` is "stamps" (nanoseconds when 16 or more digits, else
+/// seconds; the frames then go in time order), or frame index / fps.
 class ImageFolderSource final : public FrameSource {
  public:
   ImageFolderSource(const std::string& dir, double fps, const std::string& times_file = "");
@@ -47,8 +49,8 @@ class ImageFolderSource final : public FrameSource {
   std::string first_file_;
 };
 
-/// A video file through cv::VideoCapture (FFmpeg). Times from the container's frame
-/// rate, or `fps` when > 0.
+/// A video file through cv::VideoCapture (FFmpeg). Times from the container's time of
+/// each frame (CAP_PROP_POS_MSEC), or index / `fps` when `fps` > 0.
 class VideoFileSource final : public FrameSource {
  public:
   explicit VideoFileSource(const std::string& path, double fps = 0.0);
@@ -64,6 +66,8 @@ class VideoFileSource final : public FrameSource {
   std::unique_ptr<Impl> impl_;
   std::string path_;
   double fps_ = 0;
+  bool fps_given_ = false;
+  double last_time_ = 0;
   cv::Size size_;
   std::size_t index_ = 0;
 };

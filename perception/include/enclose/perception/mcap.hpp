@@ -119,6 +119,49 @@ class McapReader {
   std::vector<std::string> warnings_;
 };
 
+/// Writes an MCAP file: Header (profile "ros2"), Schema and Channel records as they are
+/// added, messages in zstd chunks (each with its CRC and Message Index records), then
+/// Data End with the data section's CRC and a summary section (the schemas, channels,
+/// Statistics and a Chunk Index per chunk) with its CRC, so that indexed readers
+/// (Foxglove, `ros2 bag play` through rosbag2_storage_mcap) seek in it and linear ones
+/// stream it. Messages must come in log-time order per channel.
+class McapWriter {
+ public:
+  /// BagError naming the file when it cannot be created.
+  explicit McapWriter(const std::string& path, std::size_t chunk_bytes = 4 << 20, int zstd_level = 3);
+  ~McapWriter();  ///< close(), errors swallowed
+  McapWriter(const McapWriter&) = delete;
+  McapWriter& operator=(const McapWriter&) = delete;
+  std::uint16_t add_schema(const std::string& name, const std::string& encoding, const std::string& data);
+  std::uint16_t add_channel(const std::string& topic, std::uint16_t schema_id, const std::string& message_encoding);
+  /// BagError naming the file on a failed write (a full disk).
+  void write(std::uint16_t channel, std::uint64_t log_time, const std::uint8_t* data, std::size_t size);
+  /// Writes the last chunk, Data End, the summary and the footer. Idempotent.
+  void close();
+
+ private:
+  struct ChunkIndex;
+  void put(const std::vector<std::uint8_t>& bytes, bool data_section);
+  void flush_chunk();
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::size_t chunk_bytes_;
+  int level_;
+  std::uint64_t pos_ = 0;
+  std::uint32_t data_crc_ = 0;
+  std::vector<std::uint8_t> chunk_;  ///< records of the open chunk
+  std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>>
+      chunk_index_;  ///< channel -> (time, offset)
+  std::vector<std::vector<std::uint8_t>> schema_records_, channel_records_, chunk_indexes_;
+  std::map<std::uint16_t, std::uint64_t> counts_;
+  std::map<std::uint16_t, std::uint32_t> sequence_;
+  std::uint64_t messages_ = 0, first_time_ = 0, last_time_ = 0;
+  std::uint16_t next_schema_ = 1, next_channel_ = 0;
+  std::uint32_t chunks_ = 0;
+  bool closed_ = false;
+};
+
 /// CRC-32 (ISO-HDLC, zlib's) as MCAP uses it.
 std::uint32_t mcap_crc32(std::uint32_t crc, const void* data, std::size_t size);
 

@@ -56,6 +56,24 @@ class CdrReader {
   bool little_ = true;
 };
 
+/// Writes one message in little-endian CDR (what rmw writes on x86 and ARM).
+class CdrWriter {
+ public:
+  CdrWriter() : bytes_{0, 1, 0, 0} {}
+  CdrWriter& u8(std::uint8_t v);
+  CdrWriter& u32(std::uint32_t v) { return primitive(v); }
+  CdrWriter& i32(std::int32_t v) { return primitive(static_cast<std::uint32_t>(v)); }
+  CdrWriter& f64(double v);
+  CdrWriter& string(const std::string& s);
+  CdrWriter& bytes(const std::uint8_t* data, std::size_t n);  ///< a uint8[] with its count
+  const std::vector<std::uint8_t>& data() const { return bytes_; }
+
+ private:
+  template <typename T>
+  CdrWriter& primitive(T v);
+  std::vector<std::uint8_t> bytes_;
+};
+
 struct RosTime {
   std::int32_t sec = 0;
   std::uint32_t nanosec = 0;
@@ -119,6 +137,21 @@ RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size);
 RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size);
 /// tf2_msgs/msg/TFMessage.
 std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size);
+
+std::vector<std::uint8_t> encode_compressed_image(const RosHeader& header, const std::string& format,
+                                                  const std::vector<std::uint8_t>& data);
+/// A CameraInfo of a camera model (plumb_bob; R identity, P = [K | 0]).
+std::vector<std::uint8_t> encode_camera_info(const RosHeader& header, const CameraModel& camera);
+std::vector<std::uint8_t> encode_tf_message(const std::vector<RosTransform>& transforms);
+std::vector<std::uint8_t> encode_odometry(const RosOdometry& odometry);
+
+/// The ros2msg schema text of a type this writes (its fields, then each dependency after
+/// a line of '=' and "MSG: pkg/Name", as rosbag2 records it): sensor_msgs/msg/
+/// CompressedImage, CameraInfo, tf2_msgs/msg/TFMessage, nav_msgs/msg/Odometry, and
+/// enclose_msgs/msg/TargetBearing (header; float64 phi, beta, rho: the truth or a
+/// measurement of the target's bearing [rad], half-angle [rad] and range [m]).
+std::string ros2msg_definition(const std::string& type);
+std::vector<std::uint8_t> encode_target_bearing(const RosHeader& header, double phi, double beta, double rho);
 
 /// "sensor_msgs/msg/Image" and the ROS 1 spelling "sensor_msgs/Image" name one type.
 bool is_type(const std::string& type, const char* package, const char* name);
