@@ -20,6 +20,7 @@
 #include "report_page.hpp"
 #include "output_files.hpp"
 #include "draw_measurement.hpp"
+#include "bag_topics.hpp"
 #include "h264_writer.hpp"
 #include "enclose/perception/bag.hpp"
 #include "enclose/perception/calibration.hpp"
@@ -131,68 +132,31 @@ class FootageBag {
       : bag_(path.string()), camera_(model.vision.mount.model), robot_("robot" + std::to_string(robot)) {
     offset_ = Eigen::Vector3d(model.sensor_offset, 0, model.vision.mount.height);
     const std::string ns = "/" + robot_;
-    image_ = channel(ns + "/camera/image_raw/compressed", "sensor_msgs/msg/CompressedImage");
-    info_ = channel(ns + "/camera/camera_info", "sensor_msgs/msg/CameraInfo");
-    tf_ = channel("/tf", "tf2_msgs/msg/TFMessage");
-    odom_ = channel(ns + "/odom", "nav_msgs/msg/Odometry");
-    truth_ = channel(ns + "/target_truth", "enclose_msgs/msg/TargetBearing");
+    image_ = bag_channel(bag_, ns + "/camera/image_raw/compressed", "sensor_msgs/msg/CompressedImage");
+    info_ = bag_channel(bag_, ns + "/camera/camera_info", "sensor_msgs/msg/CameraInfo");
+    tf_ = bag_channel(bag_, "/tf", "tf2_msgs/msg/TFMessage");
+    odom_ = bag_channel(bag_, ns + "/odom", "nav_msgs/msg/Odometry");
+    truth_ = bag_channel(bag_, ns + "/target_truth", "enclose_msgs/msg/TargetBearing");
   }
 
   void frame(const perception::Frame& frame, const perception::TelemetrySample& s, const render::GroundTruth& truth) {
     const std::int64_t ns = std::llround(frame.time * 1e9);
-    const std::uint64_t log = static_cast<std::uint64_t>(ns);
-    auto header = [&](const std::string& frame_id) {
-      perception::RosHeader h;
-      h.stamp.sec = static_cast<std::int32_t>(ns / 1000000000);
-      h.stamp.nanosec = static_cast<std::uint32_t>(ns % 1000000000);
-      h.frame_id = frame_id;
-      return h;
-    };
-    const std::string base = robot_ + "/base_link", optical = robot_ + "/camera_optical";
+    const std::string optical = robot_ + "/camera_optical";
     std::vector<std::uint8_t> png;
     cv::imencode(".png", frame.image, png);
-    write(image_, log, perception::encode_compressed_image(header(optical), "png", png));
-    write(info_, log, perception::encode_camera_info(header(optical), camera_));
-    // The optical frame (z forward, x right, y down) on a pan-tilt head: pan about the
-    // body's z, tilt (positive down) about its y.
-    Eigen::Matrix3d optical_axes;
-    optical_axes << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-    const Eigen::Quaterniond heading(Eigen::AngleAxisd(s.heading, Eigen::Vector3d::UnitZ()));
-    perception::RosTransform world_base, base_camera;
-    world_base.header = header("odom");
-    world_base.child_frame_id = base;
-    world_base.translation = Eigen::Vector3d(s.x, s.y, 0);
-    world_base.rotation = heading;
-    base_camera.header = header(base);
-    base_camera.child_frame_id = optical;
-    base_camera.translation = offset_;
-    base_camera.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(s.pan, Eigen::Vector3d::UnitZ()) *
-                                              Eigen::AngleAxisd(s.tilt, Eigen::Vector3d::UnitY()) * optical_axes);
-    write(tf_, log, perception::encode_tf_message({world_base, base_camera}));
-    perception::RosOdometry odom;
-    odom.header = header("odom");
-    odom.child_frame_id = base;
-    odom.position = world_base.translation;
-    odom.orientation = heading;
-    write(odom_, log, perception::encode_odometry(odom));
-    write(truth_, log, perception::encode_target_bearing(header(optical), truth.phi_W, truth.beta, truth.rho));
+    bag_write(bag_, image_, ns, perception::encode_compressed_image(ros_header(ns, optical), "png", png));
+    bag_write(bag_, info_, ns, perception::encode_camera_info(ros_header(ns, optical), camera_));
+    const std::vector<perception::RosTransform> tf =
+        robot_transforms(ns, robot_, s.x, s.y, s.heading, s.pan, s.tilt, offset_);
+    bag_write(bag_, tf_, ns, perception::encode_tf_message(tf));
+    bag_write(bag_, odom_, ns, perception::encode_odometry(robot_odometry(tf[0])));
+    bag_write(bag_, truth_, ns,
+              perception::encode_target_bearing(ros_header(ns, optical), truth.phi_W, truth.beta, truth.rho));
   }
 
   void close() { bag_.close(); }
 
  private:
-  std::uint16_t channel(const std::string& topic, const std::string& type) {
-    const std::uint16_t schema = bag_.add_schema(type, "ros2msg", perception::ros2msg_definition(type));
-    return bag_.add_channel(topic, schema, "cdr");
-  }
-  void write(std::uint16_t channel, std::uint64_t log, const std::vector<std::uint8_t>& data) {
-    try {
-      bag_.write(channel, log, data.data(), data.size());
-    } catch (const perception::BagError& e) {
-      throw OutputError(e.what());  // a full disk: exit 1, what was written before stays readable
-    }
-  }
-
   perception::McapWriter bag_;
   perception::CameraModel camera_;
   std::string robot_;

@@ -17,6 +17,7 @@
 #include "report_page.hpp"
 #include "output_files.hpp"
 #include "enclose/sim/vision_source.hpp"
+#include "run_bag.hpp"
 #include "vision_video.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
@@ -31,9 +32,9 @@ namespace {
 
 // The files `enclose run` writes: cleared from --out before a run, so none of an earlier
 // run survives beside this one's.
-const std::vector<std::string> kRunFiles = {
-    "config.yaml",  "trajectory.csv",   "trajectory_long.csv", "events.csv", "vision.csv", "summary.json",
-    "columns.json", "trajectories.png", "inputs.png",          "errors.png", "video.mp4"};
+const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "trajectory_long.csv", "events.csv",
+                                            "vision.csv",  "summary.json",   "columns.json",        "trajectories.png",
+                                            "inputs.png",  "errors.png",     "video.mp4",           "bag.mcap"};
 // The run's CSV files, as columns.json describes them.
 const std::vector<std::string> kRunTables = {"trajectory.csv", "trajectory_long.csv", "events.csv", "vision.csv"};
 
@@ -176,6 +177,7 @@ struct RunOptions {
   bool video = false;
   bool no_video = false;
   bool long_format = false;
+  bool bag = false;
   bool fail_on_violation = false;
   double video_fps = 10;
   std::vector<std::string> set;
@@ -324,6 +326,9 @@ Command add_run_command(CLI::App& app) {
   cmd->add_flag("--video", opt->video,
                 "write video.mp4 (vision runs do by default): top-down view beside every camera");
   cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
+  cmd->add_flag("--bag", opt->bag,
+                "vision runs: also write bag.mcap, a ROS 2 bag of every camera frame (grey PNG), CameraInfo, TF, "
+                "odometry, the measured bearings and the commands (tools/run_bag.hpp)");
   cmd->add_option("--video-fps", opt->video_fps,
                   "video.mp4's frame rate: every k-th camera frame, k = round(control_rate / fps), is drawn and "
                   "encoded (on a worker thread) for it, so a lower rate costs less")
@@ -393,6 +398,12 @@ Command add_run_command(CLI::App& app) {
       video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, *opt));
       observers.add(*video);
     }
+    std::unique_ptr<RunBag> bag;
+    if (opt->bag) {
+      if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
+      bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
+      observers.add(*bag);
+    }
     std::vector<RowFile*> row_files = {&csv, &events_file};
     if (vision_log) row_files.push_back(vision_log.get());
     if (long_csv) row_files.push_back(long_csv.get());
@@ -406,6 +417,7 @@ Command add_run_command(CLI::App& app) {
     info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     info.interrupted = stop.requested();
     if (video) video->close();
+    if (bag) bag->close();
     progress.reset();
     for (RowFile* f : row_files) f->flush();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);

@@ -388,6 +388,13 @@ std::vector<std::uint8_t> encode_target_bearing(const RosHeader& header, double 
   return w.data();
 }
 
+std::vector<std::uint8_t> encode_unicycle_command(const RosHeader& header, double v, double omega) {
+  CdrWriter w;
+  write_header(w, header);
+  w.f64(v).f64(omega);
+  return w.data();
+}
+
 std::string ros2msg_definition(const std::string& type) {
   const std::pair<const char*, const char*> header{"std_msgs/Header", kHeader}, time{"builtin_interfaces/Time", kTime},
       vector3{"geometry_msgs/Vector3", kVector3}, quaternion{"geometry_msgs/Quaternion", kQuaternion};
@@ -429,6 +436,11 @@ std::string ros2msg_definition(const std::string& type) {
         "# The target's bearing phi [rad, world, CCW from x], half the angle it subtends beta [rad],\n"
         "# and the range to its centre rho [m], seen from the camera.\n"
         "std_msgs/Header header\nfloat64 phi\nfloat64 beta\nfloat64 rho\n",
+        {header, time});
+  if (is_type(type, "enclose_msgs", "UnicycleCommand"))
+    return with_dependencies(
+        "# The command a robot's law issued: forward speed v [m/s] and turn rate omega [rad/s].\n"
+        "std_msgs/Header header\nfloat64 v\nfloat64 omega\n",
         {header, time});
   throw RosMessageError("no ros2msg definition for " + type);
 }

@@ -174,6 +174,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
   view_.t = t;
   view_.pose = pose;
   view_.pan = vs.pan;
+  view_.reported.resize(n);
 
   // Per robot: the frame is rendered here, and perceived on the worker thread while the
   // next robot's frame renders. Robots are independent within a frame: each has its own
@@ -228,6 +229,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     const double heading = pose[i].z() + loop.heading_noise * gauss(vs.rng);
     const double pan = vs.pan[i] + loop.pan_noise * gauss(vs.rng);
     jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
+    view_.reported[i] = jobs[i].pose;
     // A camera inside the target or another robot's body sees nothing (and the
     // renderer refuses such a scene): a blank frame, counted.
     const Eigen::Vector2d p_s = sensor_point(pose[i], model.sensor_offset);

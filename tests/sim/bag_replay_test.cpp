@@ -553,3 +553,67 @@ TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
 }
 
 }  // namespace
+
+namespace {
+
+// run --bag: replaying one robot's camera from the run's bag, with the compass and pan
+// readings its TF and odometry carry, measures exactly what the run's perception did.
+TEST(BagWriter, ARunsBagReplaysToTheRunsMeasurements) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_run");
+  const enclose::testing::CliResult run = enclose::testing::run_cli(
+      "run " + kSource +
+      "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --bag --no-video --no-plots -q "
+      "--out '" +
+      (dir / "run").string() + "'");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const fs::path bag = dir / "run" / "bag.mcap";
+  const std::string read = "node '" + kSource + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
+                           (dir / "read.json").string() + "'";
+  ASSERT_EQ(std::system(read.c_str()), 0) << read;
+  const json r = json::parse(enclose::testing::read_text(dir / "read.json"));
+  EXPECT_TRUE(r["stream"]["data_crc_ok"].get<bool>());
+  const int frames = 60;  // 2 s of a 30 Hz camera
+  for (int i = 1; i <= 5; ++i)
+    for (const char* t : {"/camera/image_raw/compressed", "/camera/camera_info", "/odom", "/measurement", "/cmd"})
+      EXPECT_EQ(r["topics"]["/robot" + std::to_string(i) + t]["count"], frames) << i << t;
+  EXPECT_EQ(r["topics"]["/tf"]["count"], frames);
+  EXPECT_EQ(r["topics"]["/tf"]["first"]["transforms"].size(), 11u);  // 5 robots x (base, camera) + the target
+  EXPECT_EQ(r["topics"]["/robot2/cmd"]["type"], "enclose_msgs/msg/UnicycleCommand");
+
+  for (int robot : {1, 4}) {
+    const std::string ns = "/robot" + std::to_string(robot);
+    const fs::path out = dir / ("replay" + std::to_string(robot));
+    const enclose::testing::CliResult rep = enclose::testing::run_cli(
+        "replay '" + bag.string() + "' --image-topic " + ns + "/camera/image_raw/compressed --odom-topic " + ns +
+        "/odom --tf-frames odom --no-video --no-plots -q --out '" + out.string() + "'");
+    ASSERT_EQ(rep.code, 0) << rep.err;
+    const std::vector<Row> replayed = measurements(out / "measurements.csv");
+    ASSERT_EQ(replayed.size(), static_cast<std::size_t>(frames));
+    // vision.csv: t,robot,valid,used,status,tracked,held,outlier,phi_meas,beta_meas,...
+    std::ifstream vision(dir / "run" / "vision.csv");
+    std::string line;
+    std::getline(vision, line);
+    std::size_t k = 0;
+    int compared = 0;
+    while (std::getline(vision, line)) {
+      std::vector<std::string> c;
+      std::stringstream s(line);
+      for (std::string cell; std::getline(s, cell, ',');) c.push_back(cell);
+      if (std::stoi(c[1]) != robot) continue;
+      ASSERT_LT(k, replayed.size());
+      EXPECT_NEAR(replayed[k].time, std::stod(c[0]), 1e-9);
+      EXPECT_EQ(replayed[k].valid, std::stoi(c[2])) << "frame " << k;
+      if (c[3] == "1") {  // used: phi_meas and beta_meas are perception's
+        EXPECT_NEAR(replayed[k].phi, std::stod(c[8]), 1e-12) << "frame " << k;
+        EXPECT_NEAR(replayed[k].beta, std::stod(c[9]), 1e-12) << "frame " << k;
+        ++compared;
+      }
+      ++k;
+    }
+    EXPECT_EQ(k, replayed.size());
+    EXPECT_GT(compared, frames * 3 / 4);
+  }
+}
+
+}  // namespace

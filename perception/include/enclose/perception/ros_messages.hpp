@@ -152,6 +152,8 @@ std::vector<std::uint8_t> encode_odometry(const RosOdometry& odometry);
 /// measurement of the target's bearing [rad], half-angle [rad] and range [m]).
 std::string ros2msg_definition(const std::string& type);
 std::vector<std::uint8_t> encode_target_bearing(const RosHeader& header, double phi, double beta, double rho);
+/// enclose_msgs/msg/UnicycleCommand: header; float64 v [m/s], omega [rad/s].
+std::vector<std::uint8_t> encode_unicycle_command(const RosHeader& header, double v, double omega);
 
 /// "sensor_msgs/msg/Image" and the ROS 1 spelling "sensor_msgs/Image" name one type.
 bool is_type(const std::string& type, const char* package, const char* name);

@@ -108,11 +108,13 @@ class VisionMeasurementSource final : public MeasurementSource {
   const std::vector<perception::Measurement>& last_perception() const { return perceived_; }
   bool last_image_whole(int robot) const { return whole_[static_cast<std::size_t>(robot)] != 0; }
   /// Where the cameras were when the last frame was taken: its time, the robots' true
-  /// poses and each camera's true pan (as rendered, before the servo moved it).
+  /// poses, each camera's true pan (as rendered, before the servo moved it), and the
+  /// camera pose perception was given (the compass and pan encoder readings, with their noise).
   struct View {
     double t = 0;
     std::vector<Eigen::Vector3d> pose;
     std::vector<double> pan;
+    std::vector<perception::CameraPose> reported;
   };
   const View& last_view() const { return view_; }
 

@@ -1,0 +1,66 @@
+#pragma once
+// What the bags enclose writes have in common (footage make --format mcap, run --bag): the
+// topics' types with their schemas, headers, and the TF of a robot and its pan-tilt camera.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "enclose/perception/mcap.hpp"
+#include "enclose/perception/ros_messages.hpp"
+#include "output_files.hpp"
+
+namespace enclose::tools {
+
+inline perception::RosHeader ros_header(std::int64_t ns, const std::string& frame_id) {
+  perception::RosHeader h;
+  h.stamp.sec = static_cast<std::int32_t>(ns / 1000000000);
+  h.stamp.nanosec = static_cast<std::uint32_t>(ns % 1000000000);
+  h.frame_id = frame_id;
+  return h;
+}
+
+/// A topic of `type` (its ros2msg schema recorded with it).
+inline std::uint16_t bag_channel(perception::McapWriter& bag, const std::string& topic, const std::string& type) {
+  return bag.add_channel(topic, bag.add_schema(type, "ros2msg", perception::ros2msg_definition(type)), "cdr");
+}
+
+/// One message; a failed write (a full disk) is an OutputError: exit 1, what was
+/// written before stays readable.
+inline void bag_write(perception::McapWriter& bag, std::uint16_t channel, std::int64_t ns,
+                      const std::vector<std::uint8_t>& data) {
+  try {
+    bag.write(channel, static_cast<std::uint64_t>(ns), data.data(), data.size());
+  } catch (const perception::BagError& e) { throw OutputError(e.what()); }
+}
+
+/// odom -> ROBOT/base_link (position, heading) and ROBOT/base_link -> ROBOT/camera_optical:
+/// the optical frame (z forward, x right, y down) on a pan-tilt head, pan about the body's
+/// z and tilt (positive down) about its y, at `offset` on the body.
+inline std::vector<perception::RosTransform> robot_transforms(std::int64_t ns, const std::string& robot, double x,
+                                                              double y, double heading, double pan, double tilt,
+                                                              const Eigen::Vector3d& offset) {
+  Eigen::Matrix3d optical_axes;
+  optical_axes << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  perception::RosTransform base, camera;
+  base.header = ros_header(ns, "odom");
+  base.child_frame_id = robot + "/base_link";
+  base.translation = Eigen::Vector3d(x, y, 0);
+  base.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()));
+  camera.header = ros_header(ns, robot + "/base_link");
+  camera.child_frame_id = robot + "/camera_optical";
+  camera.translation = offset;
+  camera.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()) *
+                                       Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()) * optical_axes);
+  return {base, camera};
+}
+
+inline perception::RosOdometry robot_odometry(const perception::RosTransform& base) {
+  perception::RosOdometry odom;
+  odom.header = base.header;
+  odom.child_frame_id = base.child_frame_id;
+  odom.position = base.translation;
+  odom.orientation = base.rotation;
+  return odom;
+}
+
+}  // namespace enclose::tools
