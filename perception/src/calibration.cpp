@@ -9,6 +9,8 @@
 #include <cstring>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <cctype>
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -43,16 +45,20 @@ CameraModel assemble(const std::string& file, int width, int height, const std::
   if (!(K[0] > 0 && K[4] > 0)) fail(file, k_field, list_str(K), "fx and fy must be > 0");
   if (K[1] != 0 || K[3] != 0 || K[6] != 0 || K[7] != 0 || K[8] != 1)
     fail(file, k_field, list_str(K), "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)");
-  if (!model_name.empty() && model_name != "plumb_bob")
-    fail(file, "distortion_model", "'" + model_name + "'",
-         "only plumb_bob is supported (not rational_polynomial, equidistant or fisheye)");
-  if (!D.empty() && D.size() != 5 && D.size() != 4)
-    fail(file, d_field, list_str(D), "plumb_bob takes 5 coefficients k1, k2, p1, p2, k3 (or 4 without k3)");
   for (double v : D)
     if (!std::isfinite(v)) fail(file, d_field, list_str(D), "must be finite");
   CameraModel cam;
   cam.intrinsics = Intrinsics{width, height, K[0], K[4], K[2], K[5]};
-  if (D.size() >= 4) cam.distortion = Distortion{D[0], D[1], D[2], D[3], D.size() == 5 ? D[4] : 0.0};
+  try {
+    cam.distortion = make_distortion(model_name, D);
+  } catch (const std::invalid_argument& e) {
+    const bool known = model_name.empty() || model_name == "plumb_bob" || model_name == "rational_polynomial" ||
+                       model_name == "equidistant" || model_name == "fisheye";
+    if (known)  // the count is wrong for the model
+      fail(file, d_field, list_str(D),
+           (model_name.empty() ? std::string() : "distortion_model '" + model_name + "': ") + e.what());
+    fail(file, "distortion_model", "'" + model_name + "'", e.what());
+  }
   const std::string problem = camera_model_problem(cam);
   if (!problem.empty()) throw CalibrationError(file + ": " + problem);
   return cam;
@@ -100,8 +106,14 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
   if (const auto dup = find_duplicate_key(root))
     fail(file, dup->path, "", "line " + std::to_string(dup->line) + ": key given twice (YAML keys must be unique)");
   try {
-    if (!root["image_width"].IsDefined()) fail(file, "image_width", "", "missing (required)");
-    if (!root["image_height"].IsDefined()) fail(file, "image_height", "", "missing (required)");
+    // ROS 1's camera_calibration (and ROS 2's camera_info_manager) write image_width,
+    // camera_matrix: {rows, cols, data}; a CameraInfo message as YAML (ros2 topic echo)
+    // spells it width, height, k, d.
+    const bool message = !root["image_width"].IsDefined() && root["width"].IsDefined() && root["k"].IsDefined();
+    const char* width_key = message ? "width" : "image_width";
+    const char* height_key = message ? "height" : "image_height";
+    if (!root[width_key].IsDefined()) fail(file, width_key, "", "missing (required)");
+    if (!root[height_key].IsDefined()) fail(file, height_key, "", "missing (required)");
     auto side = [&](const char* key) {
       const YAML::Node d = root[key];
       const std::optional<double> v = d.IsScalar() ? parse_finite_number(d.Scalar()) : std::nullopt;
@@ -109,11 +121,27 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
         fail(file, key, yaml_excerpt(d), "must be an integer 1.." + std::to_string(kMaxImageSide));
       return static_cast<int>(*v);
     };
-    const int w = side("image_width"), h = side("image_height");
-    const std::vector<double> K = ros_matrix(file, root, "camera_matrix", 3, 3, true);
-    const std::vector<double> D = ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
+    const int w = side(width_key), h = side(height_key);
+    auto flat = [&](const char* key, std::size_t size, bool required) {
+      const YAML::Node n = root[key];
+      if (!n.IsDefined()) {
+        if (required) fail(file, key, "", "missing (required)");
+        return std::vector<double>{};
+      }
+      if (!n.IsSequence()) fail(file, key, yaml_excerpt(n), "must be a list of numbers");
+      std::vector<double> v;
+      try {
+        v = n.as<std::vector<double>>();
+      } catch (const YAML::Exception&) { fail(file, key, yaml_excerpt(n), "must be a list of numbers"); }
+      if (size && v.size() != size) fail(file, key, list_str(v), "must hold " + std::to_string(size) + " numbers");
+      return v;
+    };
+    const std::vector<double> K = message ? flat("k", 9, true) : ros_matrix(file, root, "camera_matrix", 3, 3, true);
+    const std::vector<double> D =
+        message ? flat("d", 0, false) : ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
     const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
-    return assemble(file, w, h, K, D, model, "camera_matrix.data", "distortion_coefficients.data");
+    return assemble(file, w, h, K, D, model, message ? "k" : "camera_matrix.data",
+                    message ? "d" : "distortion_coefficients.data");
   } catch (const YAML::Exception& e) { fail(file, "line " + std::to_string(e.mark.line + 1), "", printable(e.msg)); }
 }
 
@@ -167,52 +195,216 @@ CameraModel parse_opencv(const std::string& text, const std::string& file, int f
   }
 }
 
-CameraModel parse_opencv_storage(const std::string& text, const std::string& file, int format) {
-  cv::FileStorage fs;
-  try {
-    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | format);
-  } catch (const cv::Exception& e) {
-    fail(file, "(file)", "", "not a readable OpenCV FileStorage file: " + printable(e.err));
+// OpenCV FileStorage's XML as its writer lays it out: <opencv_storage> holding one element
+// per key, whose text is a number or a string, or, with type_id="opencv-matrix", child
+// elements rows, cols, dt and data. A strict reader of that subset (OpenCV 4.6's own XML
+// parser crashes on malformed input: tests/fuzz/regressions/calibration), giving the same
+// tree as a YAML or JSON file.
+class StorageXml {
+ public:
+  StorageXml(const std::string& text, const std::string& file) : t_(text), file_(file) {}
+  YAML::Node parse() {
+    skip_prolog();
+    std::string name = open_tag();
+    if (name != "opencv_storage") error("the root element is <" + name + ">, not <opencv_storage>");
+    YAML::Node root = children("opencv_storage", 0);
+    skip_space();
+    if (at_ != t_.size()) error("text after </opencv_storage>");
+    return root;
   }
-  if (!fs.isOpened()) fail(file, "(file)", "", "not a readable OpenCV FileStorage YAML");
-  auto read_int = [&](const char* key) {
-    const cv::FileNode n = fs[key];
-    if (n.empty()) fail(file, key, "", "missing (required)");
-    if (!n.isInt()) fail(file, key, "", "must be an integer");
-    return static_cast<int>(n);
-  };
-  auto read_mat = [&](const char* key, bool required) {
-    cv::Mat m;
-    const cv::FileNode n = fs[key];
-    if (n.empty()) {
-      if (required) fail(file, key, "", "missing (required)");
-      return std::vector<double>{};
+
+ private:
+  [[noreturn]] void error(const std::string& what) const {
+    fail(file_, "line " + std::to_string(line_at(t_, std::min(at_, t_.size() ? t_.size() - 1 : 0))), "",
+         "OpenCV FileStorage XML: " + what);
+  }
+  void skip_space() {
+    while (at_ < t_.size()) {
+      if (std::isspace(static_cast<unsigned char>(t_[at_]))) {
+        ++at_;
+      } else if (t_.compare(at_, 4, "<!--") == 0) {
+        const std::size_t end = t_.find("-->", at_ + 4);
+        if (end == std::string::npos) error("a comment that does not end");
+        at_ = end + 3;
+      } else {
+        return;
+      }
     }
-    // OpenCV allocates rows x cols before it reads the data: bound them first.
-    const cv::FileNode rows = n["rows"], cols = n["cols"];
-    if (!n.isMap() || !rows.isInt() || !cols.isInt())
-      fail(file, key, "", "must be an opencv-matrix with integer rows and cols");
-    if (static_cast<int>(rows) < 1 || static_cast<int>(rows) > 16 || static_cast<int>(cols) < 1 ||
-        static_cast<int>(cols) > 16)
-      fail(file, key, std::to_string(static_cast<int>(rows)) + "x" + std::to_string(static_cast<int>(cols)),
-           "rows and cols must be 1..16");
-    try {
-      n >> m;
-    } catch (const cv::Exception& e) { fail(file, key, "", "must be an opencv-matrix: " + printable(e.err)); }
-    if (m.empty()) fail(file, key, "", "must be an opencv-matrix");
-    m.convertTo(m, CV_64F);
-    return std::vector<double>(m.begin<double>(), m.end<double>());
-  };
-  const int w = read_int("image_width"), h = read_int("image_height");
-  const std::vector<double> K = read_mat("camera_matrix", true);
-  const std::vector<double> D = read_mat("distortion_coefficients", false);
-  std::string model;
-  const cv::FileNode model_node = fs["distortion_model"];
-  if (!model_node.empty()) {
-    if (!model_node.isString()) fail(file, "distortion_model", "", "must be a string");
-    model = static_cast<std::string>(model_node);
   }
-  return assemble(file, w, h, K, D, model, "camera_matrix", "distortion_coefficients");
+  void skip_prolog() {
+    skip_space();
+    if (t_.compare(at_, 5, "<?xml") == 0) {
+      const std::size_t end = t_.find("?>", at_);
+      if (end == std::string::npos) error("an <?xml declaration that does not end");
+      at_ = end + 2;
+    }
+    skip_space();
+  }
+  std::string name() {
+    const std::size_t start = at_;
+    while (at_ < t_.size() &&
+           (std::isalnum(static_cast<unsigned char>(t_[at_])) || t_[at_] == '_' || t_[at_] == '-' || t_[at_] == '.'))
+      ++at_;
+    if (at_ == start) error("an element name expected");
+    return t_.substr(start, at_ - start);
+  }
+  /// "<name attr="v" ...>"; attributes kept in attrs_.
+  std::string open_tag() {
+    skip_space();
+    if (at_ >= t_.size() || t_[at_] != '<') error("an element expected");
+    ++at_;
+    const std::string n = name();
+    attrs_.clear();
+    for (;;) {
+      skip_space();
+      if (at_ >= t_.size()) error("<" + n + " does not end");
+      if (t_[at_] == '>') {
+        ++at_;
+        return n;
+      }
+      const std::string key = name();
+      skip_space();
+      if (at_ + 1 >= t_.size() || t_[at_] != '=' || (t_[at_ + 1] != '"' && t_[at_ + 1] != '\''))
+        error("attribute " + key + " of <" + n + "> without a quoted value");
+      const char quote = t_[at_ + 1];
+      const std::size_t end = t_.find(quote, at_ + 2);
+      if (end == std::string::npos) error("attribute " + key + " of <" + n + "> does not end");
+      attrs_[key] = t_.substr(at_ + 2, end - at_ - 2);
+      at_ = end + 1;
+    }
+  }
+  /// The elements inside <parent> up to </parent>, as a map; text elements as scalars.
+  YAML::Node children(const std::string& parent, int depth) {
+    if (depth > 4) error("elements nested too deep for a calibration");
+    YAML::Node map(YAML::NodeType::Map);
+    for (;;) {
+      skip_space();
+      if (t_.compare(at_, 2, "</") == 0) {
+        at_ += 2;
+        if (name() != parent) error("</" + parent + "> expected");
+        skip_space();
+        if (at_ >= t_.size() || t_[at_] != '>') error("</" + parent + " does not end");
+        ++at_;
+        return map;
+      }
+      const std::string key = open_tag();
+      const bool matrix = attrs_.count("type_id") && attrs_["type_id"] == "opencv-matrix";
+      if (map[key].IsDefined()) error("<" + key + "> given twice");
+      if (matrix) {
+        map[key] = children(key, depth + 1);
+      } else {
+        const std::size_t end = t_.find('<', at_);
+        if (end == std::string::npos) error("<" + key + "> does not end");
+        std::string text = t_.substr(at_, end - at_);
+        at_ = end;
+        if (t_.compare(at_, 2, "</") != 0) error("<" + key + "> holds elements; only opencv-matrix ones may");
+        at_ += 2;
+        if (name() != key) error("</" + key + "> expected");
+        skip_space();
+        if (at_ >= t_.size() || t_[at_] != '>') error("</" + key + " does not end");
+        ++at_;
+        const std::size_t first = text.find_first_not_of(" \t\r\n"), last = text.find_last_not_of(" \t\r\n");
+        text = first == std::string::npos ? "" : text.substr(first, last - first + 1);
+        const bool quoted = text.size() >= 2 && text.front() == '"' && text.back() == '"';
+        if (quoted) text = text.substr(1, text.size() - 2);
+        // Numbers separated by spaces: a sequence (a matrix's data, a std::vector).
+        if (!quoted && (key == "data" || text.find_first_of(" \t\r\n") != std::string::npos)) {
+          YAML::Node seq(YAML::NodeType::Sequence);
+          std::istringstream words(text);
+          for (std::string w; words >> w;) seq.push_back(w);
+          map[key] = seq;
+        } else {
+          map[key] = text;
+        }
+      }
+    }
+  }
+
+  const std::string& t_;
+  const std::string& file_;
+  std::size_t at_ = 0;
+  std::map<std::string, std::string> attrs_;
+};
+
+CameraModel parse_opencv_storage(const std::string& text, const std::string& file, int format) {
+  YAML::Node root;
+  if (format == cv::FileStorage::FORMAT_XML) {
+    root = StorageXml(text, file).parse();
+  } else {
+    // OpenCV's YAML opens with "%YAML:1.0", which YAML 1.2 spells "%YAML 1.2": the
+    // directive goes; its !!opencv-matrix tags are kept as tags. JSON is YAML already.
+    std::string yaml = text;
+    if (yaml.rfind("%YAML:", 0) == 0) yaml.erase(0, yaml.find('\n'));
+    try {
+      root = YAML::Load(yaml);
+    } catch (const YAML::Exception& e) {
+      fail(file, "line " + std::to_string(e.mark.line + 1), "", "not valid YAML or JSON: " + printable(e.msg));
+    }
+    if (const auto dup = find_duplicate_key(root))
+      fail(file, dup->path, "", "line " + std::to_string(dup->line) + ": key given twice (keys must be unique)");
+  }
+  if (!root.IsMap()) fail(file, "(top level)", "", "must be a mapping of keys (an OpenCV FileStorage calibration)");
+  // The spellings OpenCV's own tools write: samples/cpp/calibration.cpp (image_width,
+  // camera_matrix, distortion_coefficients), the interactive calibration app
+  // (cameraResolution, cameraMatrix, dist_coeffs), and distCoeffs.
+  auto first_key = [&](std::initializer_list<const char*> keys) -> std::string {
+    for (const char* k : keys)
+      if (root[k].IsDefined()) return k;
+    return "";
+  };
+  auto number = [&](const YAML::Node& n, const std::string& key) {
+    const std::optional<double> v = n.IsScalar() ? parse_finite_number(n.Scalar()) : std::nullopt;
+    if (!v) fail(file, key, n.IsScalar() ? n.Scalar() : "", "must be a number");
+    return *v;
+  };
+  auto side = [&](const YAML::Node& n, const std::string& key) {
+    const double v = number(n, key);
+    if (v != std::floor(v) || v < 1 || v > kMaxImageSide)
+      fail(file, key, n.Scalar(), "must be an integer 1.." + std::to_string(kMaxImageSide));
+    return static_cast<int>(v);
+  };
+  auto matrix = [&](const std::string& key) {
+    const YAML::Node n = root[key];
+    std::vector<double> out;
+    if (n.IsSequence()) {  // a plain list, as some writers give distortion
+      for (std::size_t i = 0; i < n.size() && i < 256; ++i) out.push_back(number(n[i], key));
+      return out;
+    }
+    if (!n.IsMap() || !n["rows"].IsDefined() || !n["cols"].IsDefined() || !n["data"].IsSequence())
+      fail(file, key, "", "must be an opencv-matrix with rows, cols and data");
+    const double rows = number(n["rows"], key + ".rows"), cols = number(n["cols"], key + ".cols");
+    if (rows != std::floor(rows) || cols != std::floor(cols) || rows < 1 || rows > 16 || cols < 1 || cols > 16)
+      fail(file, key, n["rows"].Scalar() + "x" + n["cols"].Scalar(), "rows and cols must be 1..16");
+    const YAML::Node data = n["data"];
+    if (data.size() != static_cast<std::size_t>(rows * cols))
+      fail(file, key + ".data", std::to_string(data.size()) + " numbers",
+           "rows x cols = " + std::to_string(static_cast<int>(rows * cols)));
+    for (const YAML::Node& v : data) out.push_back(number(v, key + ".data"));
+    return out;
+  };
+  int w = 0, h = 0;
+  if (const std::string res = first_key({"cameraResolution"}); !res.empty() && !root["image_width"].IsDefined()) {
+    const std::vector<double> wh = matrix(res);
+    if (wh.size() != 2) fail(file, res, list_str(wh), "must be [width, height]");
+    w = side(YAML::Node(wh[0]), res);
+    h = side(YAML::Node(wh[1]), res);
+  } else {
+    for (const char* k : {"image_width", "image_height"})
+      if (!root[k].IsDefined()) fail(file, k, "", "missing (required)");
+    w = side(root["image_width"], "image_width");
+    h = side(root["image_height"], "image_height");
+  }
+  const std::string k_key = first_key({"camera_matrix", "cameraMatrix"});
+  if (k_key.empty()) fail(file, "camera_matrix", "", "missing (required; or cameraMatrix)");
+  const std::vector<double> K = matrix(k_key);
+  const std::string d_key = first_key({"distortion_coefficients", "dist_coeffs", "distCoeffs"});
+  const std::vector<double> D = d_key.empty() ? std::vector<double>{} : matrix(d_key);
+  std::string model;
+  if (root["distortion_model"].IsDefined()) {
+    if (!root["distortion_model"].IsScalar()) fail(file, "distortion_model", "", "must be a string");
+    model = root["distortion_model"].Scalar();
+  }
+  return assemble(file, w, h, K, D, model, k_key.c_str(), d_key.empty() ? "distortion_coefficients" : d_key.c_str());
 }
 
 }  // namespace
@@ -224,12 +416,11 @@ CameraModel parse_calibration(const std::string& text, const std::string& name) 
   // OpenCV's writer starts YAML with the %YAML:1.0 directive and tags matrices
   // opencv-matrix.
   const std::size_t start = text.find_first_not_of(" \t\r\n");
-  // OpenCV 4.6's XML parser crashes on malformed input (a 15-byte "<?xml versioN=" is
-  // enough; fuzz_calibration found several), so XML is refused rather than handed to it.
-  if (text.compare(start, 1, "<") == 0)
-    fail(name, "(file)", "",
-         "an XML calibration: OpenCV's XML reader is not safe on untrusted input; "
-         "write it as YAML (cv::FileStorage with a .yaml name) or ROS camera_info");
+  // What OpenCV's FileStorage writes: XML (<?xml / <opencv_storage>), JSON ({), or YAML
+  // opening with the %YAML:1.0 directive and tagging matrices opencv-matrix; anything
+  // else is a ROS camera_info YAML.
+  if (text.compare(start, 1, "<") == 0) return parse_opencv(text, name, cv::FileStorage::FORMAT_XML);
+  if (text.compare(start, 1, "{") == 0) return parse_opencv(text, name, cv::FileStorage::FORMAT_JSON);
   const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
   return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name);
 }
@@ -247,11 +438,13 @@ std::string ros_camera_info_yaml(const CameraModel& cam, const std::string& came
   const Distortion& d = cam.distortion;
   std::ostringstream o;
   o.precision(17);
+  const std::vector<double> c = d.coefficients();
   o << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << camera_name
     << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", " << k.cy
-    << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [" << d.k1
-    << ", " << d.k2 << ", " << d.p1 << ", " << d.p2 << ", " << d.k3
-    << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
+    << ", 0, 0, 1]\ndistortion_model: " << to_string(d.model)
+    << "\ndistortion_coefficients:\n  rows: 1\n  cols: " << c.size() << "\n  data: [";
+  for (std::size_t i = 0; i < c.size(); ++i) o << (i ? ", " : "") << c[i];
+  o << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
     << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy << ", "
     << k.cy << ", 0, 0, 0, 1, 0]\n";
   return o.str();

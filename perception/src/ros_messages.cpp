@@ -267,16 +267,11 @@ CameraModel camera_model_of(const RosCameraInfo& info) {
   K.cx = info.k[2];
   K.cy = info.k[5];
   if (info.k[1] != 0) throw RosMessageError("k: skew " + std::to_string(info.k[1]) + " is not supported (must be 0)");
-  const std::string& model = info.distortion_model;
-  const std::vector<double>& d = info.d;
-  auto at = [&](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
-  if (model == "plumb_bob" || (model.empty() && d.size() <= 5)) {
-    c.distortion = {at(0), at(1), at(2), at(3), at(4)};
-  } else if (model == "rational_polynomial" && at(5) == 0 && at(6) == 0 && at(7) == 0) {
-    c.distortion = {at(0), at(1), at(2), at(3), at(4)};  // k4..k6 zero: plumb_bob exactly
-  } else {
-    throw RosMessageError("distortion_model '" + model + "' with " + std::to_string(d.size()) +
-                          " coefficients is not supported (plumb_bob, or rational_polynomial with k4 = k5 = k6 = 0)");
+  try {
+    c.distortion = make_distortion(info.distortion_model, info.d);
+  } catch (const std::invalid_argument& e) {
+    throw RosMessageError("distortion_model '" + info.distortion_model + "', d of " + std::to_string(info.d.size()) +
+                          ": " + e.what());
   }
   if (const std::string problem = camera_model_problem(c); !problem.empty())
     throw RosMessageError("camera info: " + problem);
@@ -334,6 +329,18 @@ std::string with_dependencies(const std::string& fields,
 
 }  // namespace
 
+std::vector<std::uint8_t> encode_image(const RosHeader& header, const cv::Mat& image) {
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+    throw RosMessageError("encode_image: an 8-bit grey or BGR image");
+  const cv::Mat m = image.isContinuous() ? image : image.clone();
+  CdrWriter w;
+  write_header(w, header);
+  w.u32(static_cast<std::uint32_t>(m.rows)).u32(static_cast<std::uint32_t>(m.cols));
+  w.string(m.channels() == 1 ? "mono8" : "bgr8").u8(0).u32(static_cast<std::uint32_t>(m.cols * m.elemSize()));
+  w.bytes(m.data, m.total() * m.elemSize());
+  return w.data();
+}
+
 std::vector<std::uint8_t> encode_compressed_image(const RosHeader& header, const std::string& format,
                                                   const std::vector<std::uint8_t>& data) {
   CdrWriter w;
@@ -347,9 +354,10 @@ std::vector<std::uint8_t> encode_camera_info(const RosHeader& header, const Came
   const Distortion& D = camera.distortion;
   CdrWriter w;
   write_header(w, header);
-  w.u32(static_cast<std::uint32_t>(K.height)).u32(static_cast<std::uint32_t>(K.width)).string("plumb_bob");
-  w.u32(5);
-  for (double d : {D.k1, D.k2, D.p1, D.p2, D.k3}) w.f64(d);
+  w.u32(static_cast<std::uint32_t>(K.height)).u32(static_cast<std::uint32_t>(K.width)).string(to_string(D.model));
+  const std::vector<double> coefficients = D.coefficients();
+  w.u32(static_cast<std::uint32_t>(coefficients.size()));
+  for (double d : coefficients) w.f64(d);
   for (double k : {K.fx, 0.0, K.cx, 0.0, K.fy, K.cy, 0.0, 0.0, 1.0}) w.f64(k);
   for (int i = 0; i < 9; ++i) w.f64(i % 4 == 0 ? 1.0 : 0.0);
   for (double p : {K.fx, 0.0, K.cx, 0.0, 0.0, K.fy, K.cy, 0.0, 0.0, 0.0, 1.0, 0.0}) w.f64(p);
@@ -398,6 +406,11 @@ std::vector<std::uint8_t> encode_unicycle_command(const RosHeader& header, doubl
 std::string ros2msg_definition(const std::string& type) {
   const std::pair<const char*, const char*> header{"std_msgs/Header", kHeader}, time{"builtin_interfaces/Time", kTime},
       vector3{"geometry_msgs/Vector3", kVector3}, quaternion{"geometry_msgs/Quaternion", kQuaternion};
+  if (is_type(type, "sensor_msgs", "Image"))
+    return with_dependencies(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\n"
+        "uint8[] data\n",
+        {header, time});
   if (is_type(type, "sensor_msgs", "CompressedImage"))
     return with_dependencies("std_msgs/Header header\nstring format\nuint8[] data\n", {header, time});
   if (is_type(type, "sensor_msgs", "CameraInfo"))

@@ -13,10 +13,8 @@ namespace {
 bool same_model(const perception::CameraModel& a, const perception::CameraModel& b) {
   const auto& ka = a.intrinsics;
   const auto& kb = b.intrinsics;
-  const auto& da = a.distortion;
-  const auto& db = b.distortion;
   return ka.width == kb.width && ka.height == kb.height && ka.fx == kb.fx && ka.fy == kb.fy && ka.cx == kb.cx &&
-         ka.cy == kb.cy && da.k1 == db.k1 && da.k2 == db.k2 && da.p1 == db.p1 && da.p2 == db.p2 && da.k3 == db.k3;
+         ka.cy == kb.cy && a.distortion == b.distortion;
 }
 
 }  // namespace
@@ -36,8 +34,10 @@ RenderTarget RenderTarget::for_camera(const Camera& camera) {
     const Eigen::Vector2d xd((u - K.cx) / K.fx, (v - K.cy) / K.fy);
     const Eigen::Vector2d xu = camera.model.undistort(xd);
     if ((camera.model.distort(xu) - xd).norm() * K.fx > 1e-6 || !xu.allFinite())
-      throw std::invalid_argument("camera.distortion: plumb_bob is not invertible at pixel (" + std::to_string(u) +
-                                  ", " + std::to_string(v) + "): the coefficients fold the image");
+      throw std::invalid_argument(
+          "camera.distortion: " + std::string(perception::to_string(camera.model.distortion.model)) +
+          " is not invertible at pixel (" + std::to_string(u) + ", " + std::to_string(v) +
+          "): the coefficients fold the image");
     u_min = std::min(u_min, K.fx * xu.x() + K.cx);
     u_max = std::max(u_max, K.fx * xu.x() + K.cx);
     v_min = std::min(v_min, K.fy * xu.y() + K.cy);

@@ -717,9 +717,25 @@ void describe_camera(A& a, VisionSpec& v) {
   a.number("fy", k.fy, greater_than(0));
   a.number("cx", k.cx);
   a.number("cy", k.cy);
-  Eigen::Matrix<double, 5, 1> coefficients(d.k1, d.k2, d.p1, d.p2, d.k3);
-  a.vec("distortion", coefficients);
-  d = {coefficients[0], coefficients[1], coefficients[2], coefficients[3], coefficients[4]};
+  // The lens model first: it says how many coefficients `distortion` holds (5, 8 or 4).
+  a.choice("distortion_model", d.model,
+           Names<perception::DistortionModel>{{"plumb_bob", perception::DistortionModel::plumb_bob},
+                                              {"rational_polynomial", perception::DistortionModel::rational_polynomial},
+                                              {"equidistant", perception::DistortionModel::equidistant}});
+  if (d.model == perception::DistortionModel::rational_polynomial) {
+    Eigen::Matrix<double, 8, 1> c;
+    c << d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6;
+    a.vec("distortion", c);
+    d = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], d.model};
+  } else if (d.model == perception::DistortionModel::equidistant) {
+    Eigen::Matrix<double, 4, 1> c(d.k1, d.k2, d.k3, d.k4);
+    a.vec("distortion", c);
+    d = {c[0], c[1], 0, 0, c[2], c[3], 0, 0, d.model};
+  } else {
+    Eigen::Matrix<double, 5, 1> c(d.k1, d.k2, d.p1, d.p2, d.k3);
+    a.vec("distortion", c);
+    d = {c[0], c[1], c[2], c[3], c[4], 0, 0, 0, d.model};
+  }
   a.number("mount_height", v.mount.height, greater_than(0));
   a.number("tilt", v.mount.tilt, in_open(-M_PI / 2, M_PI / 2).worded("must be within (-90, 90) deg"));
   a.number("near", v.mount.near_m, greater_than(0));

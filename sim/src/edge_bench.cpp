@@ -42,7 +42,7 @@ bool same_camera(const perception::CameraModel& a, const perception::CameraModel
   const perception::Intrinsics &p = a.intrinsics, &q = b.intrinsics;
   const perception::Distortion &d = a.distortion, &e = b.distortion;
   return p.width == q.width && p.height == q.height && p.fx == q.fx && p.fy == q.fy && p.cx == q.cx && p.cy == q.cy &&
-         d.k1 == e.k1 && d.k2 == e.k2 && d.p1 == e.p1 && d.p2 == e.p2 && d.k3 == e.k3;
+         d == e;
 }
 
 bool same_target(const perception::TargetSpec& a, const perception::TargetSpec& b) {

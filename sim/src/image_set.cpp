@@ -338,18 +338,20 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
   nlohmann::json T_rows = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) T_rows.push_back(vec(T.row(r).transpose()));
   nlohmann::json rec;
-  rec["camera"] = {
-      {"width", m.intrinsics.width},
-      {"height", m.intrinsics.height},
-      {"fx", m.intrinsics.fx},
-      {"fy", m.intrinsics.fy},
-      {"cx", m.intrinsics.cx},
-      {"cy", m.intrinsics.cy},
-      {"distortion", {m.distortion.k1, m.distortion.k2, m.distortion.p1, m.distortion.p2, m.distortion.k3}},
-      {"T_WC", T_rows},
-      {"position_W", vec(scene.camera.T_WC.translation())},
-      {"yaw", t.camera_yaw},
-      {"tilt", t.camera_tilt}};
+  rec["camera"] = {{"width", m.intrinsics.width},
+                   {"height", m.intrinsics.height},
+                   {"fx", m.intrinsics.fx},
+                   {"fy", m.intrinsics.fy},
+                   {"cx", m.intrinsics.cx},
+                   {"cy", m.intrinsics.cy},
+                   {"distortion", m.distortion.coefficients()},
+                   {"T_WC", T_rows},
+                   {"position_W", vec(scene.camera.T_WC.translation())},
+                   {"yaw", t.camera_yaw},
+                   {"tilt", t.camera_tilt}};
+  // plumb_bob, the default, is left unsaid (the labels of earlier sets read the same).
+  if (m.distortion.model != perception::DistortionModel::plumb_bob)
+    rec["camera"]["distortion_model"] = perception::to_string(m.distortion.model);
   nlohmann::json objects = nlohmann::json::array();
   for (const render::Cylinder& c : scene.cylinders)
     objects.push_back({{"object_id", c.object_id},

@@ -95,8 +95,16 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
   K.cx = c.number(cam, "cx", "camera.");
   K.cy = c.number(cam, "cy", "camera.");
   if (cam.contains("distortion")) {
-    const Eigen::VectorXd d = c.vector(cam, "distortion", "camera.", 5);
-    im.camera.distortion = {d[0], d[1], d[2], d[3], d[4]};
+    std::string model = "plumb_bob";
+    if (cam.contains("distortion_model")) {
+      if (!cam["distortion_model"].is_string()) c.fail("camera.distortion_model", "must be a string");
+      model = cam["distortion_model"].get<std::string>();
+    }
+    const int count = model == "rational_polynomial" ? 8 : model == "equidistant" ? 4 : 5;
+    const Eigen::VectorXd d = c.vector(cam, "distortion", "camera.", count);
+    try {
+      im.camera.distortion = perception::make_distortion(model, std::vector<double>(d.data(), d.data() + d.size()));
+    } catch (const std::invalid_argument& e) { c.fail("camera.distortion_model", e.what()); }
   }
   const std::string problem = perception::camera_model_problem(im.camera);
   if (!problem.empty()) c.fail("camera", problem);

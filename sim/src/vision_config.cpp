@@ -35,7 +35,7 @@ void read_intrinsics(const Reader& r, const YAML::Node& cam, VisionSpec& v) {
   const std::string p = "camera";
   perception::CameraModel& m = v.mount.model;
   if (cam["calibration"].IsDefined()) {
-    for (const char* k : {"width", "height", "hfov", "fx", "fy", "cx", "cy", "distortion"})
+    for (const char* k : {"width", "height", "hfov", "fx", "fy", "cx", "cy", "distortion", "distortion_model"})
       if (cam[k].IsDefined()) r.fail(p + "." + k, show(cam[k]), "cannot be given together with camera.calibration");
     std::filesystem::path file = r.text(cam, p, "calibration", "");
     if (file.is_relative()) file = std::filesystem::path(r.file()).parent_path() / file;

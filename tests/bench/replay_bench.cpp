@@ -1,9 +1,23 @@
 // Replay speed: decode + perceive the shipped sample clip (640x480 MPEG-4, lens
 // distortion, noise, motion blur), frames per second. Target: at least 500.
+// ROS 2 bags: MCAP reading alone (MB/s of zstd-compressed chunks, uncompressed bytes), and
+// replay end to end (both passes of BagFrameSource, decode, perceive) of a 640x480 bag
+// with raw sensor_msgs/Image (bgr8, the clip's frames, written once per process with
+// enclose's McapWriter) and of the shipped grey JPEG CompressedImage bag.
+// Targets: 200 MB/s; 800 and 300 frames/s.
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include <opencv2/videoio.hpp>
+
+#include "enclose/perception/bag.hpp"
 #include "enclose/perception/calibration.hpp"
 #include "enclose/perception/frame_source.hpp"
+#include "enclose/perception/mcap.hpp"
 
 namespace {
 
@@ -40,6 +54,93 @@ void BM_DecodeOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeOnly)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
+/// The clip's first 150 frames as raw bgr8 Images with CameraInfo and TF, zstd chunks.
+const std::string& raw_bag() {
+  static const std::string path = [] {
+    const std::string p =
+        std::filesystem::temp_directory_path().string() + "/enclose_bench_raw_" + std::to_string(getpid()) + ".mcap";
+    const CameraModel camera = load_calibration(kSample + "/camera.yaml");
+    const Telemetry telemetry = load_telemetry(kSample + "/telemetry.csv");
+    McapWriter bag(p);
+    auto channel = [&](const char* topic, const char* type) {
+      return bag.add_channel(topic, bag.add_schema(type, "ros2msg", ros2msg_definition(type)), "cdr");
+    };
+    const std::uint16_t image = channel("/camera/image_raw", "sensor_msgs/msg/Image");
+    const std::uint16_t info = channel("/camera/camera_info", "sensor_msgs/msg/CameraInfo");
+    const std::uint16_t tf = channel("/tf", "tf2_msgs/msg/TFMessage");
+    cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
+    cv::Mat f;
+    Eigen::Matrix3d optical;
+    optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+    for (int k = 0; k < 150 && clip.read(f); ++k) {
+      const std::int64_t ns = 1700000000LL * 1000000000LL + std::llround(k / 30.0 * 1e9);
+      RosHeader h;
+      h.stamp = {static_cast<std::int32_t>(ns / 1000000000), static_cast<std::uint32_t>(ns % 1000000000)};
+      h.frame_id = "camera_optical";
+      const TelemetrySample s = telemetry.at(k / 30.0);
+      RosTransform t;
+      t.header = h;
+      t.header.frame_id = "odom";
+      t.child_frame_id = "camera_optical";
+      t.translation = Eigen::Vector3d(s.x, s.y, 0.35);
+      t.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(s.heading + s.pan, Eigen::Vector3d::UnitZ()) * optical);
+      auto put = [&](std::uint16_t c, const std::vector<std::uint8_t>& d) {
+        bag.write(c, static_cast<std::uint64_t>(ns), d.data(), d.size());
+      };
+      put(tf, encode_tf_message({t}));
+      if (k == 0) put(info, encode_camera_info(h, camera));
+      put(image, encode_image(h, f));
+    }
+    bag.close();
+    return p;
+  }();
+  return path;
+}
+
+void BM_McapReadZstd(benchmark::State& state) {
+  const std::string& path = raw_bag();
+  std::int64_t bytes = 0;
+  for (auto _ : state) {
+    McapReader reader(path);
+    McapMessage m;
+    while (reader.next(m)) bytes += static_cast<std::int64_t>(m.size);
+  }
+  state.counters["message_MB_per_second"] =
+      benchmark::Counter(static_cast<double>(bytes) / 1e6, benchmark::Counter::kIsRate);
+  state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_McapReadZstd)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+void replay_bag(benchmark::State& state, const std::string& path) {
+  std::int64_t frames = 0, valid = 0;
+  for (auto _ : state) {
+    BagFootageOptions o;
+    o.tf_world = "odom";
+    BagFrameSource source(path, o);
+    TargetPerception perceive(*source.camera_info(), TargetSpec{});
+    Frame frame;
+    while (source.next(frame)) {
+      valid += perceive.process(frame).valid;
+      ++frames;
+    }
+  }
+  state.counters["frames_per_second"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(frames);
+}
+
+void BM_ReplayBagRawImage(benchmark::State& state) { replay_bag(state, raw_bag()); }
+BENCHMARK(BM_ReplayBagRawImage)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+void BM_ReplayBagJpeg(benchmark::State& state) { replay_bag(state, kSample + "/clip.mcap"); }
+BENCHMARK(BM_ReplayBagJpeg)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  std::error_code ec;
+  std::filesystem::remove(
+      std::filesystem::temp_directory_path().string() + "/enclose_bench_raw_" + std::to_string(getpid()) + ".mcap", ec);
+  return 0;
+}

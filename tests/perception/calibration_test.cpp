@@ -109,7 +109,7 @@ INSTANTIATE_TEST_SUITE_P(
             {"camera_matrix.rows", "1..16"}},
         Bad{"DuplicateKey", std::string(kRos) + "image_width: 320\n", {"image_width", "given twice"}},
         Bad{"NotUtf8", ros_with("head_camera", "head\xff\xfe"), {"line 3", "not UTF-8"}},
-        Bad{"FisheyeModel", ros_with("plumb_bob", "equidistant"), {"distortion_model", "'equidistant'", "plumb_bob"}},
+        Bad{"FisheyeCount", ros_with("plumb_bob", "equidistant"), {"distortion_model", "'equidistant'", "takes 4"}},
         Bad{"CountMismatch",
             ros_with("data: [321.5, 0, 318.25, 0, 320.75, 241.5, 0, 0, 1]", "data: [321.5, 0, 318.25]"),
             {"camera_matrix.data", "rows x cols = 9"}},
@@ -118,10 +118,14 @@ INSTANTIATE_TEST_SUITE_P(
             {"camera_matrix.data", "fx and fy"}},
         Bad{"Skew", ros_with("data: [321.5, 0, 318.25", "data: [321.5, 2, 318.25"), {"no skew"}},
         Bad{"PrincipalPointOutside", ros_with("318.25, 0, 320.75", "918.25, 0, 320.75"), {"principal point"}},
-        Bad{"OtherModel", ros_with("plumb_bob", "rational_polynomial"), {"distortion_model", "plumb_bob"}},
+        Bad{"RationalCount", ros_with("plumb_bob", "rational_polynomial"), {"distortion_model", "takes 8"}},
+        Bad{"OtherModel", ros_with("plumb_bob", "kannala"), {"distortion_model", "'kannala'", "equidistant"}},
         Bad{"WrongDistortionCount",
             ros_with("cols: 5\n  data: [-0.28, 0.09, 0.001, -0.0005, -0.012]", "cols: 3\n  data: [-0.28, 0.09, 0.001]"),
             {"distortion_coefficients.data", "5 coefficients"}},
+        Bad{"XmlNotStorage", "<?xml version=\"1.0\"?>\n<calib><a>1</a></calib>\n", {"line", "<opencv_storage>"}},
+        Bad{"XmlUnclosed", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>640", {"does not end"}},
+        Bad{"JsonNoMatrix", "{\"image_width\": 640, \"image_height\": 480}", {"camera_matrix", "missing"}},
         Bad{"OpenCvFisheye",
             "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ndistortion_model: fisheye\ncamera_matrix: "
             "!!opencv-matrix\n"
@@ -136,18 +140,50 @@ INSTANTIATE_TEST_SUITE_P(
             {"camera_matrix", "missing"}}),
     [](const ::testing::TestParamInfo<Bad>& param_info) { return std::string(param_info.param.name); });
 
-// OpenCV 4.6's XML reader crashes on malformed text (tests/fuzz/regressions/calibration),
-// so an XML calibration is refused by name, even a well-formed one.
-TEST(Calibration, OpenCvXmlIsRefusedByName) {
-  cv::FileStorage fs("calib.xml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_XML);
-  fs << "image_width" << 800 << "image_height" << 600;
-  fs << "camera_matrix" << cv::Mat(cv::Matx33d(500.5, 0, 401.0, 0, 499.5, 298.0, 0, 0, 1));
-  try {
-    parse_calibration(fs.releaseAndGetString(), "cv.xml");
-    FAIL() << "accepted";
-  } catch (const CalibrationError& e) {
-    EXPECT_NE(std::string(e.what()).find("cv.xml: (file): an XML calibration"), std::string::npos) << e.what();
+// OpenCV FileStorage in each of its formats and with the key spellings its own tools
+// write, read by name; XML by this project's strict reader (OpenCV 4.6's XML parser
+// crashes on malformed text: tests/fuzz/regressions/calibration).
+TEST(Calibration, OpenCvXmlJsonAndYamlInEverySpelling) {
+  const cv::Matx33d K(500.5, 0, 401.0, 0, 499.5, 298.0, 0, 0, 1);
+  const cv::Mat D = (cv::Mat_<double>(1, 8) << -0.2, 0.05, 0.001, -0.002, 0.01, 0.1, -0.01, 0.002);
+  for (int format : {cv::FileStorage::FORMAT_XML, cv::FileStorage::FORMAT_JSON, cv::FileStorage::FORMAT_YAML}) {
+    for (int spelling = 0; spelling < 3; ++spelling) {
+      cv::FileStorage fs("calib", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | format);
+      if (spelling == 1) {
+        fs << "cameraResolution" << std::vector<int>{800, 600} << "cameraMatrix" << cv::Mat(K) << "dist_coeffs" << D;
+      } else {
+        fs << "image_width" << 800 << "image_height" << 600 << "camera_matrix" << cv::Mat(K)
+           << (spelling == 0 ? "distortion_coefficients" : "distCoeffs") << D;
+      }
+      const std::string text = fs.releaseAndGetString();
+      const CameraModel m = parse_calibration(text, "calib");
+      EXPECT_EQ(m.intrinsics.width, 800) << text;
+      EXPECT_EQ(m.intrinsics.height, 600);
+      EXPECT_DOUBLE_EQ(m.intrinsics.fx, 500.5);
+      EXPECT_DOUBLE_EQ(m.intrinsics.cy, 298.0);
+      EXPECT_EQ(m.distortion.model, DistortionModel::rational_polynomial);  // 8 coefficients, k4..k6 set
+      EXPECT_DOUBLE_EQ(m.distortion.k5, -0.01);
+    }
   }
+}
+
+// ROS camera_info in both spellings and every model camera_calibration writes.
+TEST(Calibration, RosModelsAndTheMessageSpelling) {
+  const std::string ros1 =
+      "image_width: 640\nimage_height: 480\ncamera_name: c\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+      "  data: [320, 0, 319.5, 0, 321, 239.5, 0, 0, 1]\ndistortion_model: equidistant\n"
+      "distortion_coefficients:\n  rows: 1\n  cols: 4\n  data: [0.1, -0.02, 0.003, -0.0004]\n";
+  const CameraModel f = parse_calibration(ros1, "fisheye.yaml");
+  EXPECT_EQ(f.distortion.model, DistortionModel::equidistant);
+  EXPECT_DOUBLE_EQ(f.distortion.k4, -0.0004);
+  const std::string ros2 =
+      "height: 480\nwidth: 640\ndistortion_model: rational_polynomial\n"
+      "d: [-0.2, 0.05, 0.001, -0.002, 0.01, 0.1, -0.01, 0.002]\nk: [320, 0, 319.5, 0, 321, 239.5, 0, 0, 1]\n"
+      "r: [1, 0, 0, 0, 1, 0, 0, 0, 1]\np: [320, 0, 319.5, 0, 0, 321, 239.5, 0, 0, 0, 1, 0]\n";
+  const CameraModel r = parse_calibration(ros2, "info.yaml");
+  EXPECT_EQ(r.distortion.model, DistortionModel::rational_polynomial);
+  EXPECT_DOUBLE_EQ(r.intrinsics.fy, 321);
+  EXPECT_DOUBLE_EQ(r.distortion.k6, 0.002);
 }
 
 TEST(Calibration, MissingFile) { EXPECT_THROW(load_calibration("/nonexistent/calib.yaml"), CalibrationError); }

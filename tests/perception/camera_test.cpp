@@ -57,3 +57,40 @@ TEST(CameraPose, OpticalAxesFollowPanAndTilt) {
 
 }  // namespace
 }  // namespace enclose::perception
+
+namespace {
+
+using namespace enclose::perception;
+
+// Every lens model against OpenCV's own projection (cv::projectPoints with 5 or 8
+// coefficients, cv::fisheye::projectPoints), and back-projection as its exact inverse.
+TEST(CameraModels, MatchOpenCvAndInvert) {
+  CameraModel cam;
+  cam.intrinsics = {640, 480, 330, 331, 321.3, 238.2};
+  std::vector<cv::Point3d> points;
+  for (double x = -1.0; x <= 1.0; x += 0.25)
+    for (double y = -0.7; y <= 0.7; y += 0.35) points.emplace_back(x, y, 1.0 + 0.3 * x * x);
+  const cv::Matx33d K(330, 0, 321.3, 0, 331, 238.2, 0, 0, 1);
+  for (int which = 0; which < 3; ++which) {
+    std::vector<cv::Point2d> expected;
+    if (which == 0) {
+      cam.distortion = make_distortion("plumb_bob", {-0.12, 0.02, 0.0012, -0.0008, 0.003});
+      cv::projectPoints(points, cv::Vec3d(), cv::Vec3d(), K, cam.distortion.coefficients(), expected);
+    } else if (which == 1) {
+      cam.distortion = make_distortion("rational_polynomial", {-0.3, 0.09, 0.001, -0.002, 0.01, 0.05, 0.02, 0.004});
+      cv::projectPoints(points, cv::Vec3d(), cv::Vec3d(), K, cam.distortion.coefficients(), expected);
+    } else {
+      cam.distortion = make_distortion("equidistant", {0.05, -0.01, 0.002, -0.0003});
+      cv::fisheye::projectPoints(points, expected, cv::Vec3d(), cv::Vec3d(), K, cam.distortion.coefficients());
+    }
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d p(points[i].x, points[i].y, points[i].z);
+      const Eigen::Vector2d px = cam.project(p);
+      EXPECT_NEAR(px.x(), expected[i].x, 0.01) << to_string(cam.distortion.model) << " point " << i;
+      EXPECT_NEAR(px.y(), expected[i].y, 0.01) << to_string(cam.distortion.model) << " point " << i;
+      EXPECT_LT((cam.back_project(px) - p.normalized()).norm(), 1e-9) << to_string(cam.distortion.model);
+    }
+  }
+}
+
+}  // namespace

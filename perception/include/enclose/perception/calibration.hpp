@@ -1,8 +1,12 @@
 #pragma once
 /// @file
-/// Camera calibration files: ROS camera_info YAML (read with yaml-cpp, which is
-/// what ROS writes) and OpenCV FileStorage YAML (as OpenCV's calibration sample
-/// writes it: %YAML:1.0, opencv-matrix nodes). plumb_bob distortion only.
+/// Camera calibration files: ROS camera_info YAML (read with yaml-cpp, which is what ROS
+/// writes) in its ROS 1 spelling (image_width, camera_matrix: {data}, distortion_model,
+/// distortion_coefficients) and as a CameraInfo message (width, k, d, ...), and OpenCV
+/// FileStorage in YAML (%YAML:1.0, opencv-matrix nodes), JSON and XML, with the keys
+/// OpenCV's tools write (camera_matrix / cameraMatrix, distortion_coefficients /
+/// dist_coeffs / distCoeffs, image_width / cameraResolution). Every lens model of
+/// camera.hpp: plumb_bob, rational_polynomial, equidistant (fisheye).
 
 #include <stdexcept>
 #include <string>

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <string>
+#include <vector>
 
 namespace enclose::perception {
 
@@ -23,11 +24,33 @@ struct Intrinsics {
   double horizontal_fov() const;
 };
 
-/// plumb_bob (Brown-Conrady) coefficients, OpenCV's order k1, k2, p1, p2, k3.
+/// The lens models ROS's camera_calibration and OpenCV write:
+///  - plumb_bob (Brown-Conrady, cv::projectPoints with 5 coefficients k1, k2, p1, p2, k3);
+///  - rational_polynomial (cv::projectPoints with 8: k1, k2, p1, p2, k3, k4, k5, k6; the
+///    radial factor is (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6));
+///  - equidistant (cv::fisheye, ROS's "equidistant": k1..k4 in the fields k1, k2, k3, k4;
+///    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8), theta the
+///    angle from the optical axis, p1 = p2 = 0).
+enum class DistortionModel { plumb_bob, rational_polynomial, equidistant };
+const char* to_string(DistortionModel model);
+
+/// Coefficients in OpenCV's order; which of them mean what depends on `model`.
 struct Distortion {
   double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
-  bool any() const { return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0; }
+  double k4 = 0, k5 = 0, k6 = 0;
+  DistortionModel model = DistortionModel::plumb_bob;
+  bool any() const { return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0 || k4 != 0 || k5 != 0 || k6 != 0; }
+  /// The coefficients as OpenCV lists them for this model (5, 8 or 4 numbers).
+  std::vector<double> coefficients() const;
+  bool operator==(const Distortion& o) const {
+    return model == o.model && k1 == o.k1 && k2 == o.k2 && p1 == o.p1 && p2 == o.p2 && k3 == o.k3 && k4 == o.k4 &&
+           k5 == o.k5 && k6 == o.k6;
+  }
+  bool operator!=(const Distortion& o) const { return !(*this == o); }
 };
+/// A model by the name ROS writes ("plumb_bob", "rational_polynomial", "equidistant";
+/// "fisheye" too) and its coefficients; std::invalid_argument saying which counts it takes.
+Distortion make_distortion(const std::string& model, const std::vector<double>& coefficients);
 
 struct CameraModel {
   Intrinsics intrinsics;

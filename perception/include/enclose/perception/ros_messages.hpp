@@ -138,9 +138,11 @@ RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size);
 /// tf2_msgs/msg/TFMessage.
 std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size);
 
+/// sensor_msgs/msg/Image of an 8-bit grey (mono8) or BGR (bgr8) image.
+std::vector<std::uint8_t> encode_image(const RosHeader& header, const cv::Mat& image);
 std::vector<std::uint8_t> encode_compressed_image(const RosHeader& header, const std::string& format,
                                                   const std::vector<std::uint8_t>& data);
-/// A CameraInfo of a camera model (plumb_bob; R identity, P = [K | 0]).
+/// A CameraInfo of a camera model (its distortion model; R identity, P = [K | 0]).
 std::vector<std::uint8_t> encode_camera_info(const RosHeader& header, const CameraModel& camera);
 std::vector<std::uint8_t> encode_tf_message(const std::vector<RosTransform>& transforms);
 std::vector<std::uint8_t> encode_odometry(const RosOdometry& odometry);
@@ -165,8 +167,8 @@ cv::Mat image_to_mat(const RosImage& image);
 /// JPEG or PNG by cv::imdecode; RosMessageError when it does not decode.
 cv::Mat compressed_to_mat(const RosCompressedImage& image);
 
-/// The camera model of a CameraInfo (K and D; plumb_bob, or rational_polynomial /
-/// equidistant refused with a message saying so). RosMessageError naming the field.
+/// The camera model of a CameraInfo (K, and D in its distortion_model: plumb_bob,
+/// rational_polynomial or equidistant). RosMessageError naming the field.
 CameraModel camera_model_of(const RosCameraInfo& info);
 
 }  // namespace enclose::perception
