@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "bag_topics.hpp"
+#include "vision_video.hpp"
 #include "enclose/render/world.hpp"
 #include "enclose/sim/vision_config.hpp"
 
@@ -28,11 +29,7 @@ RunBag::RunBag(const std::filesystem::path& path, const sim::Model& model, const
                        bag_channel(bag_, ns + "/cmd", "enclose_msgs/msg/UnicycleCommand")});
   }
   tf_ = bag_channel(bag_, "/tf", "tf2_msgs/msg/TFMessage");
-  worker_.submit([this] {
-    render::RendererOptions o = model_.vision.renderer;
-    o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
-    renderer_ = std::make_unique<render::Renderer>(o);
-  });
+  worker_.submit([this] { renderer_ = make_side_renderer(model_); });
 }
 
 RunBag::~RunBag() {

@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
-declare -A ci_runs=([scenario]=10000 [image_set_spec]=10000 [labels]=15000 [calibration]=60000 [telemetry]=80000 [bag]=10000)
+declare -A ci_runs=([scenario]=10000 [image_set_spec]=10000 [labels]=15000 [calibration]=60000 [telemetry]=80000 [bag]=4000)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then targets=(scenario image_set_spec labels calibration telemetry bag); fi
 

@@ -102,14 +102,16 @@ VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& mo
       writer_(path, fps_, size_),
       tile_mount_(scaled_mount(model.vision.mount)) {
   // The tiles' renderer lives on the worker's thread, where its GL context is current.
-  worker_.submit([this] {
-    // Below the loop's threads: the video takes the CPU they leave (the loop waits only
-    // when the video is a second behind), so the loop keeps its pace on two busy cores.
-    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
-    render::RendererOptions o = model_.vision.renderer;
-    o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
-    tile_renderer_ = std::make_unique<render::Renderer>(o);
-  });
+  worker_.submit([this] { tile_renderer_ = make_side_renderer(model_); });
+}
+
+std::unique_ptr<render::Renderer> make_side_renderer(const sim::Model& model) {
+  // Below the loop's threads: this one takes the CPU they leave (the loop waits only when
+  // it falls far behind).
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  render::RendererOptions o = model.vision.renderer;
+  o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
+  return std::make_unique<render::Renderer>(o);
 }
 
 VisionVideo::~VisionVideo() {

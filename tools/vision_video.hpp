@@ -20,6 +20,12 @@
 
 namespace enclose::tools {
 
+/// For an observer that draws the cameras itself on its worker thread (the video's tiles,
+/// run --bag's whole frames): call on that worker. Lowers the calling thread's priority,
+/// so the loop's threads keep their pace on two busy cores, and makes a renderer of the
+/// scenario's options for it (its GL context current on that thread; destroy it there).
+std::unique_ptr<render::Renderer> make_side_renderer(const sim::Model& model);
+
 class VisionVideo final : public sim::Observer {
  public:
   /// Throws OutputError naming the file when it cannot be opened for writing. One video

@@ -271,6 +271,20 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
   in_chunk_ = true;
 }
 
+void McapReader::read_message(const std::uint8_t* body, std::size_t size, std::uint64_t offset, McapMessage& m) {
+  try {
+    Fields f(body, size, "Message");
+    m.channel_id = f.get<std::uint16_t>("channel_id");
+    m.sequence = f.get<std::uint32_t>("sequence");
+    m.log_time = f.get<std::uint64_t>("log_time");
+    m.publish_time = f.get<std::uint64_t>("publish_time");
+    std::tie(m.data, m.size) = f.rest();
+  } catch (const std::out_of_range& e) { fail(offset, e.what()); }
+  m.offset = offset;
+  if (!channels_.count(m.channel_id))
+    fail(offset, "Message on channel " + std::to_string(m.channel_id) + ", never defined");
+}
+
 bool McapReader::next(McapMessage& m) {
   for (;;) {
     if (in_chunk_) {
@@ -284,17 +298,7 @@ bool McapReader::next(McapMessage& m) {
         const std::uint8_t* body = head + kRecordHeader;
         chunk_pos_ += kRecordHeader + static_cast<std::size_t>(length);
         if (head[0] == kMessage) {
-          try {
-            Fields f(body, static_cast<std::size_t>(length), "Message");
-            m.channel_id = f.get<std::uint16_t>("channel_id");
-            m.sequence = f.get<std::uint32_t>("sequence");
-            m.log_time = f.get<std::uint64_t>("log_time");
-            m.publish_time = f.get<std::uint64_t>("publish_time");
-            std::tie(m.data, m.size) = f.rest();
-          } catch (const std::out_of_range& e) { fail(chunk_offset_, e.what()); }
-          m.offset = chunk_offset_;
-          if (!channels_.count(m.channel_id))
-            fail(chunk_offset_, "Message on channel " + std::to_string(m.channel_id) + ", never defined");
+          read_message(body, static_cast<std::size_t>(length), chunk_offset_, m);
           return true;
         }
         take_definition(head[0], body, length, chunk_offset_);
@@ -348,17 +352,7 @@ bool McapReader::next(McapMessage& m) {
     if (opcode == kChunk) {
       open_chunk(record_, offset);
     } else if (opcode == kMessage) {
-      try {
-        Fields f(record_.data(), record_.size(), "Message");
-        m.channel_id = f.get<std::uint16_t>("channel_id");
-        m.sequence = f.get<std::uint32_t>("sequence");
-        m.log_time = f.get<std::uint64_t>("log_time");
-        m.publish_time = f.get<std::uint64_t>("publish_time");
-        std::tie(m.data, m.size) = f.rest();
-      } catch (const std::out_of_range& e) { fail(offset, e.what()); }
-      m.offset = offset;
-      if (!channels_.count(m.channel_id))
-        fail(offset, "Message on channel " + std::to_string(m.channel_id) + ", never defined");
+      read_message(record_.data(), record_.size(), offset, m);
       return true;
     } else if (opcode == kHeader) {
       fail(offset, "a second Header record");

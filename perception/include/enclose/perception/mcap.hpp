@@ -101,6 +101,8 @@ class McapReader {
   /// channels are kept, the rest skipped.
   void take_definition(std::uint8_t opcode, const std::uint8_t* body, std::uint64_t size, std::uint64_t offset);
   void open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t offset);
+  /// A Message record's fields; `offset` is where errors say it is.
+  void read_message(const std::uint8_t* body, std::size_t size, std::uint64_t offset, McapMessage& m);
 
   std::string path_;
   std::FILE* file_ = nullptr;
