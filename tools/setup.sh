@@ -16,10 +16,15 @@ packages=(cmake g++ make pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # H.264 video (tools/h264_writer.hpp)
   libzstd-dev liblz4-dev libsqlite3-dev zlib1g-dev  # ROS 2 bags: MCAP chunks, sqlite3 storage
-  nodejs npm sqlite3  # the bag tests' independent writers (tests/bag_oracle) and sqlite3 CLI
+  sqlite3  # the bag tests' .db3 files are written by the sqlite3 CLI
   python3 python3-matplotlib python3-yaml
   slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
   chromium)        # the report page test opens report.html headless
+
+# Node.js for the bag tests' independent MCAP / CDR writers (tests/bag_oracle): Debian's
+# packages where no node and npm are on PATH (a NodeSource nodejs brings its own npm, and
+# Debian's npm package conflicts with it).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then packages+=(nodejs npm); fi
 
 case "${1:-}" in
   --sanitize | --tsan) packages+=(clang-14 libclang-rt-14-dev) ;;

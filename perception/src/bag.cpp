@@ -192,82 +192,79 @@ std::vector<std::string> BagReader::warnings() const {
 
 std::uint64_t BagReader::bytes_read() const { return done_bytes_ + (mcap_ ? mcap_->bytes_read() : 0); }
 
-BagInfo bag_info(const std::string& path) {
-  BagInfo info;
-  info.path = path;
+namespace {
+
+/// The topics (with counts), time span and chunk compressions of an MCAP bag from its
+/// files' summary sections, when every file has one with Statistics; else nullopt.
+std::optional<BagInfo> summary_info(const std::string& path, const std::vector<std::string>& files) {
   std::map<std::string, BagTopic> topics;
-  bool summaries = true;
-  {
-    BagReader probe(path);
-    info.storage = probe.storage();
-    info.files = probe.files();
-  }
-  // Every file's summary, when each has one: no pass over the data.
-  if (info.storage == "mcap") {
-    std::vector<McapSummary> all;
-    for (const std::string& f : info.files) {
-      McapReader r(f);
-      std::optional<McapSummary> s = r.summary();
-      if (!s || !s->has_statistics) {
-        summaries = false;
-        break;
-      }
-      all.push_back(*s);
+  BagInfo info;
+  bool first = true;
+  for (const std::string& f : files) {
+    if (!has_extension(f, ".mcap")) return std::nullopt;
+    McapReader r(f);
+    const std::optional<McapSummary> s = r.summary();
+    if (!s || !s->has_statistics) return std::nullopt;
+    for (const auto& [id, c] : s->channels) {
+      BagTopic& t = topics[c.topic];
+      t.name = c.topic;
+      if (auto schema = s->schemas.find(c.schema_id); schema != s->schemas.end()) t.type = schema->second.name;
+      t.serialization_format = c.message_encoding;
+      if (auto n = s->channel_message_counts.find(id); n != s->channel_message_counts.end()) t.count += n->second;
     }
-    if (summaries) {
-      bool first = true;
-      for (const McapSummary& s : all) {
-        for (const auto& [id, count] : s.channel_message_counts) {
-          auto c = s.channels.find(id);
-          if (c == s.channels.end()) continue;
-          auto schema = s.schemas.find(c->second.schema_id);
-          BagTopic& t = topics[c->second.topic];
-          t.name = c->second.topic;
-          t.type = schema == s.schemas.end() ? "" : schema->second.name;
-          t.serialization_format = c->second.message_encoding;
-          t.count += count;
-        }
-        for (const auto& [id, c] : s.channels) {
-          BagTopic& t = topics[c.topic];
-          t.name = c.topic;
-          if (auto schema = s.schemas.find(c.schema_id); schema != s.schemas.end()) t.type = schema->second.name;
-          t.serialization_format = c.message_encoding;
-        }
-        info.messages += s.message_count;
-        if (s.message_count > 0) {
-          const auto start = static_cast<std::int64_t>(s.message_start_time),
-                     end = static_cast<std::int64_t>(s.message_end_time);
-          info.start_ns = first ? start : std::min(info.start_ns, start);
-          info.end_ns = first ? end : std::max(info.end_ns, end);
-          first = false;
-        }
-        for (const std::string& c : s.compressions)
-          if (std::find(info.compressions.begin(), info.compressions.end(), c) == info.compressions.end())
-            info.compressions.push_back(c);
-      }
-      info.from_summary = true;
-    }
-  } else {
-    summaries = false;
-  }
-  if (!info.from_summary) {
-    topics.clear();
-    BagReader reader(path);
-    BagMessage m;
-    bool first = true;
-    while (reader.next(m)) {
-      BagTopic& t = topics[*m.topic];
-      t.name = *m.topic;
-      t.type = *m.type;
-      t.serialization_format = "cdr";
-      ++t.count;
-      ++info.messages;
-      info.start_ns = first ? m.log_time : std::min(info.start_ns, m.log_time);
-      info.end_ns = first ? m.log_time : std::max(info.end_ns, m.log_time);
+    info.messages += s->message_count;
+    if (s->message_count > 0) {
+      const auto start = static_cast<std::int64_t>(s->message_start_time),
+                 end = static_cast<std::int64_t>(s->message_end_time);
+      info.start_ns = first ? start : std::min(info.start_ns, start);
+      info.end_ns = first ? end : std::max(info.end_ns, end);
       first = false;
     }
-    info.warnings = reader.warnings();
+    for (const std::string& c : s->compressions)
+      if (std::find(info.compressions.begin(), info.compressions.end(), c) == info.compressions.end())
+        info.compressions.push_back(c);
   }
+  for (auto& [name, t] : topics) info.topics.push_back(t);
+  info.from_summary = true;
+  return info;
+}
+
+}  // namespace
+
+BagInfo bag_info(const std::string& path) {
+  std::vector<std::string> files;
+  std::string storage;
+  {
+    BagReader probe(path);
+    storage = probe.storage();
+    files = probe.files();
+  }
+  if (std::optional<BagInfo> s = storage == "mcap" ? summary_info(path, files) : std::nullopt) {
+    s->path = path;
+    s->storage = storage;
+    s->files = files;
+    return *s;
+  }
+  BagInfo info;
+  info.path = path;
+  info.storage = storage;
+  info.files = files;
+  std::map<std::string, BagTopic> topics;
+  BagReader reader(path);
+  BagMessage m;
+  bool first = true;
+  while (reader.next(m)) {
+    BagTopic& t = topics[*m.topic];
+    t.name = *m.topic;
+    t.type = *m.type;
+    t.serialization_format = "cdr";
+    ++t.count;
+    ++info.messages;
+    info.start_ns = first ? m.log_time : std::min(info.start_ns, m.log_time);
+    info.end_ns = first ? m.log_time : std::max(info.end_ns, m.log_time);
+    first = false;
+  }
+  info.warnings = reader.warnings();
   for (auto& [name, t] : topics) info.topics.push_back(t);
   return info;
 }
@@ -371,13 +368,69 @@ double yaw_of(const Eigen::Quaterniond& q) {
 
 }  // namespace
 
+void BagFrameSource::absorb(const BagMessage& m, bool inventory) {
+  const std::string& type = *m.type;
+  try {
+    if (is_type(type, "sensor_msgs", "CameraInfo")) {
+      if (!infos_.count(*m.topic)) infos_[*m.topic] = decode_camera_info(m.data, m.size);
+    } else if (is_type(type, "sensor_msgs", "Image") || is_type(type, "sensor_msgs", "CompressedImage")) {
+      if (inventory) {
+        if (!first_image_.count(*m.topic)) first_image_[*m.topic].assign(m.data, m.data + m.size);
+      } else if (*m.topic == image_topic_) {
+        cv::Mat bytes(1, static_cast<int>(m.size), CV_8UC1);
+        if (m.size) std::memcpy(bytes.data, m.data, m.size);
+        queue_.push_back({bytes, m.log_time, m.where});
+      }
+    } else if (is_type(type, "nav_msgs", "Odometry") && *m.topic == options_.odom_topic) {
+      RosOdometry o = decode_odometry(m.data, m.size);
+      const std::int64_t at = o.header.stamp.zero() ? m.log_time : o.header.stamp.nanoseconds();
+      // Kept in time order (a recorder may interleave publishers).
+      const auto pos = std::upper_bound(odometry_.begin(), odometry_.end(), at,
+                                        [](std::int64_t t, const auto& e) { return t < e.first; });
+      odometry_.emplace(pos, at, std::move(o));
+    } else if (is_type(type, "tf2_msgs", "TFMessage") && !options_.tf_world.empty()) {
+      for (const RosTransform& tr : decode_tf_message(m.data, m.size)) tf_.add(tr, *m.topic == "/tf_static");
+    }
+  } catch (const RosMessageError& e) {
+    throw BagError(m.where + ": topic " + *m.topic + " (" + type + "): " + e.what());
+  }
+}
+
+bool BagFrameSource::read_one() {
+  if (end_ || deferred_) return false;
+  BagMessage m;
+  try {
+    if (!reader_->next(m)) {
+      end_ = true;
+      return false;
+    }
+    absorb(m, false);
+  } catch (const BagError& e) {
+    // The frames read before it go out first; next() reports it after them.
+    deferred_ = e.what();
+    return false;
+  }
+  last_log_ = m.log_time;
+  return true;
+}
+
 BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions& options)
     : path_(path), options_(options) {
   std::map<std::string, BagTopic> topics;
-  std::map<std::string, RosCameraInfo> infos;  // the first of each CameraInfo topic
-  std::map<std::string, std::vector<std::uint8_t>> first_image;
-  std::optional<std::string> deferred;  // a bad record: pass 2 stops there too
+  std::optional<std::string> deferred;  // a bad record met by the first pass: the second stops there too
+  std::optional<BagInfo> summary;
   {
+    BagReader probe(path);
+    if (probe.storage() == "mcap") summary = summary_info(path, probe.files());
+  }
+  if (summary) {
+    // Every file's summary lists its topics: one pass, reading a second ahead of each
+    // image for the transforms and odometry around its stamp.
+    streaming_ = true;
+    for (const BagTopic& t : summary->topics) topics[t.name] = t;
+    reader_ = std::make_unique<BagReader>(path);
+  } else {
+    // Topics known only by reading: a first pass for them, the calibration, odometry and TF.
     BagReader reader(path);
     BagMessage m;
     try {
@@ -386,27 +439,14 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
         t.name = *m.topic;
         t.type = *m.type;
         ++t.count;
-        try {
-          if (is_type(t.type, "sensor_msgs", "CameraInfo")) {
-            if (!infos.count(t.name)) infos[t.name] = decode_camera_info(m.data, m.size);
-          } else if (is_type(t.type, "sensor_msgs", "Image") || is_type(t.type, "sensor_msgs", "CompressedImage")) {
-            if (!first_image.count(t.name)) first_image[t.name].assign(m.data, m.data + m.size);
-          } else if (is_type(t.type, "nav_msgs", "Odometry") && t.name == options_.odom_topic) {
-            RosOdometry o = decode_odometry(m.data, m.size);
-            const std::int64_t at = o.header.stamp.zero() ? m.log_time : o.header.stamp.nanoseconds();
-            odometry_.emplace_back(at, std::move(o));
-          } else if (is_type(t.type, "tf2_msgs", "TFMessage") && !options_.tf_world.empty()) {
-            for (const RosTransform& tr : decode_tf_message(m.data, m.size)) tf_.add(tr, t.name == "/tf_static");
-          }
-        } catch (const RosMessageError& e) {
-          throw BagError(m.where + ": topic " + t.name + " (" + t.type + "): " + e.what());
-        }
+        absorb(m, true);
       }
     } catch (const BagError& e) { deferred = e.what(); }
     scan_warnings_ = reader.warnings();
   }
   std::vector<std::string> image_topics, info_topics;
   for (const auto& [name, t] : topics) {
+    if (t.count == 0) continue;
     if (is_type(t.type, "sensor_msgs", "Image") || is_type(t.type, "sensor_msgs", "CompressedImage"))
       image_topics.push_back(name);
     if (is_type(t.type, "sensor_msgs", "CameraInfo")) info_topics.push_back(name);
@@ -418,7 +458,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
                      ": no such topic (image topics: " + list_topics(image_topics) + ")");
     if (std::find(image_topics.begin(), image_topics.end(), options_.image_topic) == image_topics.end())
       throw BagError(path + ": --image-topic " + options_.image_topic + " is " + topics[options_.image_topic].type +
-                     ", not sensor_msgs/msg/Image or CompressedImage");
+                     ", not sensor_msgs/msg/Image or CompressedImage (with messages)");
     image_topic_ = options_.image_topic;
   } else if (image_topics.size() == 1) {
     image_topic_ = image_topics.front();
@@ -431,10 +471,13 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   image_type_ = topics[image_topic_].type;
   compressed_ = is_type(image_type_, "sensor_msgs", "CompressedImage");
   images_ = topics[image_topic_].count;
+  auto has_info = [&](const std::string& name) {
+    return std::find(info_topics.begin(), info_topics.end(), name) != info_topics.end();
+  };
 
   // The calibration: the named topic, else the image topic's sibling camera_info, else the only one.
   if (!options_.camera_info_topic.empty()) {
-    if (!infos.count(options_.camera_info_topic))
+    if (!has_info(options_.camera_info_topic))
       throw BagError(path + ": --camera-info-topic " + options_.camera_info_topic +
                      ": no CameraInfo message on it (CameraInfo topics: " + list_topics(info_topics) + ")");
     camera_info_topic_ = options_.camera_info_topic;
@@ -443,35 +486,45 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
     for (const char* tail : {"/compressed", "/image_raw", "/image_rect", "/image_color", "/image_mono", "/image"})
       if (ns.size() > std::strlen(tail) && ns.compare(ns.size() - std::strlen(tail), std::strlen(tail), tail) == 0)
         ns.erase(ns.size() - std::strlen(tail));
-    if (infos.count(ns + "/camera_info"))
+    if (has_info(ns + "/camera_info"))
       camera_info_topic_ = ns + "/camera_info";
     else if (info_topics.size() == 1)
       camera_info_topic_ = info_topics.front();
   }
-  if (!camera_info_topic_.empty()) {
-    try {
-      camera_info_ = camera_model_of(infos.at(camera_info_topic_));
-    } catch (const RosMessageError& e) { throw BagError(path + ": topic " + camera_info_topic_ + ": " + e.what()); }
-  }
-  if (!options_.odom_topic.empty()) {
-    if (!topics.count(options_.odom_topic) || !is_type(topics[options_.odom_topic].type, "nav_msgs", "Odometry"))
-      throw BagError(path + ": --odom-topic " + options_.odom_topic + ": no nav_msgs/msg/Odometry topic of that name");
-    std::stable_sort(odometry_.begin(), odometry_.end(),
-                     [](const auto& a, const auto& b) { return a.first < b.first; });
-  }
-  if (!options_.tf_world.empty() && tf_.empty())
+  if (!options_.odom_topic.empty() &&
+      (!topics.count(options_.odom_topic) || !is_type(topics[options_.odom_topic].type, "nav_msgs", "Odometry")))
+    throw BagError(path + ": --odom-topic " + options_.odom_topic + ": no nav_msgs/msg/Odometry topic of that name");
+  bool has_tf = !tf_.empty();
+  for (const char* t : {"/tf", "/tf_static"})
+    has_tf |= streaming_ && topics.count(t) && topics[t].count > 0 && is_type(topics[t].type, "tf2_msgs", "TFMessage");
+  if (!options_.tf_world.empty() && !has_tf)
     throw BagError(path + ": --tf-frames " + options_.tf_world + ":" + options_.tf_camera +
                    ": the bag has no TF (tf2_msgs/msg/TFMessage on /tf or /tf_static)");
+  if (streaming_) {
+    // Read up to the first image and the calibration (recorders publish it beside the images).
+    while ((queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_))) && read_one()) {}
+    if (queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_)))
+      throw BagError(deferred_ ? *deferred_
+                               : path + ": topic " + (queue_.empty() ? image_topic_ : camera_info_topic_) +
+                                     ": the summary counts messages the file does not hold");
+  }
+  if (!camera_info_topic_.empty()) {
+    try {
+      camera_info_ = camera_model_of(infos_.at(camera_info_topic_));
+    } catch (const RosMessageError& e) { throw BagError(path + ": topic " + camera_info_topic_ + ": " + e.what()); }
+  }
   // The size, from the first image.
-  const std::vector<std::uint8_t>& first = first_image[image_topic_];
+  const std::uint8_t* first = streaming_ ? queue_.front().data.data : first_image_[image_topic_].data();
+  const std::size_t first_size = streaming_ ? queue_.front().data.total() : first_image_[image_topic_].size();
   try {
-    const cv::Mat img = compressed_ ? compressed_to_mat(decode_compressed_image(first.data(), first.size()))
-                                    : image_to_mat(decode_image(first.data(), first.size()));
+    const cv::Mat img = compressed_ ? compressed_to_mat(decode_compressed_image(first, first_size))
+                                    : image_to_mat(decode_image(first, first_size));
     size_ = img.size();
   } catch (const RosMessageError& e) {
     throw BagError(path + ": topic " + image_topic_ + " (" + image_type_ + "), its first message: " + e.what());
   }
-  reader_ = std::make_unique<BagReader>(path);
+  first_image_.clear();
+  if (!streaming_) reader_ = std::make_unique<BagReader>(path);
 }
 
 BagFrameSource::~BagFrameSource() = default;
@@ -512,42 +565,67 @@ bool BagFrameSource::pose_at(std::int64_t t, const std::string& frame_id, Camera
 }
 
 bool BagFrameSource::next(Frame& frame) {
+  if (streaming_) {
+    while (queue_.empty() && read_one()) {}
+    if (queue_.empty()) {
+      if (deferred_) throw BagError(*deferred_);
+      return false;
+    }
+    // The transforms and odometry of the second after the image, for its interpolation.
+    if (!options_.tf_world.empty() || !options_.odom_topic.empty())
+      while (last_log_ < queue_.front().log_time + 1'000'000'000 && read_one()) {}
+    const Queued q = std::move(queue_.front());
+    queue_.pop_front();
+    return emit(q.data.data, q.data.total(), q.log_time, q.where, frame, &q.data);
+  }
   BagMessage m;
-  while (reader_->next(m)) {
-    if (*m.topic != image_topic_) continue;
-    RosHeader header;
-    cv::Mat image;
-    try {
-      if (compressed_) {
-        const RosCompressedImage c = decode_compressed_image(m.data, m.size);
-        header = c.header;
-        image = compressed_to_mat(c);
+  while (reader_->next(m))
+    if (*m.topic == image_topic_) return emit(m.data, m.size, m.log_time, m.where, frame);
+  return false;
+}
+
+bool BagFrameSource::emit(const std::uint8_t* data, std::size_t size, std::int64_t log_time, const std::string& where,
+                          Frame& frame, const cv::Mat* owner) {
+  RosHeader header;
+  cv::Mat image;
+  try {
+    if (compressed_) {
+      const RosCompressedImage c = decode_compressed_image(data, size);
+      header = c.header;
+      image = compressed_to_mat(c);
+    } else {
+      const RosImage r = decode_image(data, size);
+      header = r.header;
+      const int channels = r.encoding == "mono8" ? 1 : r.encoding == "bgr8" ? 3 : 0;
+      if (owner && channels && r.width > 0 && r.height > 0 && r.step == r.width * std::uint32_t(channels) &&
+          std::size_t(r.step) * r.height <= r.size) {
+        // The image as it lies in the message: no copy (the frame keeps the message alive).
+        const int begin = static_cast<int>(r.data - owner->data);
+        image = owner->colRange(begin, begin + static_cast<int>(r.step * r.height))
+                    .reshape(channels, static_cast<int>(r.height));
       } else {
-        const RosImage r = decode_image(m.data, m.size);
-        header = r.header;
         image = image_to_mat(r);
       }
-    } catch (const RosMessageError& e) {
-      throw ImageError(m.where + ": topic " + image_topic_ + " (" + image_type_ + "): " + e.what());
     }
-    if (image.size() != size_)
-      throw ImageError(m.where + ": topic " + image_topic_ + ": image of " + std::to_string(image.cols) + "x" +
-                       std::to_string(image.rows) + " after " + std::to_string(size_.width) + "x" +
-                       std::to_string(size_.height) + " ones");
-    const std::int64_t stamp = header.stamp.zero() ? m.log_time : header.stamp.nanoseconds();
-    if (stamp <= last_stamp_)
-      throw ImageError(m.where + ": topic " + image_topic_ + ": stamp " + std::to_string(stamp * 1e-9) +
-                       " s does not come after the previous image's " + std::to_string(last_stamp_ * 1e-9) +
-                       " s (stamps must increase)");
-    last_stamp_ = stamp;
-    frame = Frame{};
-    frame.image = image;
-    frame.time = double(stamp) * 1e-9;
-    if (!pose_at(stamp, header.frame_id, frame.pose)) frame.pose = CameraPose{};
-    ++index_;
-    return true;
+  } catch (const RosMessageError& e) {
+    throw ImageError(where + ": topic " + image_topic_ + " (" + image_type_ + "): " + e.what());
   }
-  return false;
+  if (image.size() != size_)
+    throw ImageError(where + ": topic " + image_topic_ + ": image of " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + " after " + std::to_string(size_.width) + "x" +
+                     std::to_string(size_.height) + " ones");
+  const std::int64_t stamp = header.stamp.zero() ? log_time : header.stamp.nanoseconds();
+  if (stamp <= last_stamp_)
+    throw ImageError(where + ": topic " + image_topic_ + ": stamp " + std::to_string(stamp * 1e-9) +
+                     " s does not come after the previous image's " + std::to_string(last_stamp_ * 1e-9) +
+                     " s (stamps must increase)");
+  last_stamp_ = stamp;
+  frame = Frame{};
+  frame.image = image;
+  frame.time = double(stamp) * 1e-9;
+  if (!pose_at(stamp, header.frame_id, frame.pose)) frame.pose = CameraPose{};
+  ++index_;
+  return true;
 }
 
 }  // namespace enclose::perception

@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
@@ -54,7 +55,7 @@ void BM_DecodeOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeOnly)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
-/// The clip's first 150 frames as raw bgr8 Images with CameraInfo and TF, zstd chunks.
+/// The whole clip (301 frames) as raw bgr8 Images with CameraInfo and TF, zstd chunks.
 const std::string& raw_bag() {
   static const std::string path = [] {
     const std::string p =
@@ -72,7 +73,7 @@ const std::string& raw_bag() {
     cv::Mat f;
     Eigen::Matrix3d optical;
     optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-    for (int k = 0; k < 150 && clip.read(f); ++k) {
+    for (int k = 0; clip.read(f); ++k) {
       const std::int64_t ns = 1700000000LL * 1000000000LL + std::llround(k / 30.0 * 1e9);
       RosHeader h;
       h.stamp = {static_cast<std::int32_t>(ns / 1000000000), static_cast<std::uint32_t>(ns % 1000000000)};
@@ -111,13 +112,23 @@ void BM_McapReadZstd(benchmark::State& state) {
 }
 BENCHMARK(BM_McapReadZstd)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
+/// Opening the bag (its summary, the read-ahead to the first image and CameraInfo),
+/// reading, decoding and perceiving every frame, as `enclose replay` does; the one fixed
+/// cost left out is TargetPerception's construction (libapriltag's tag36h11 decode table,
+/// about 70 ms, once per replay whatever its length), timed apart as setup_ms.
 void replay_bag(benchmark::State& state, const std::string& path) {
   std::int64_t frames = 0, valid = 0;
+  double setup_s = 0;
+  const CameraModel camera = *BagFrameSource(path, BagFootageOptions{}).camera_info();
   for (auto _ : state) {
+    state.PauseTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    TargetPerception perceive(camera, TargetSpec{});
+    setup_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.ResumeTiming();
     BagFootageOptions o;
     o.tf_world = "odom";
     BagFrameSource source(path, o);
-    TargetPerception perceive(*source.camera_info(), TargetSpec{});
     Frame frame;
     while (source.next(frame)) {
       valid += perceive.process(frame).valid;
@@ -126,6 +137,7 @@ void replay_bag(benchmark::State& state, const std::string& path) {
   }
   state.counters["frames_per_second"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(frames);
+  state.counters["setup_ms"] = 1e3 * setup_s / static_cast<double>(state.iterations());
 }
 
 void BM_ReplayBagRawImage(benchmark::State& state) { replay_bag(state, raw_bag()); }

@@ -8,6 +8,7 @@
 ///
 /// Time is each message's header.stamp, or its log time where the stamp is zero.
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -116,7 +117,10 @@ struct BagFootageOptions {
 };
 
 /// The images of one topic as Frames (8-bit grey or BGR), in order, each with its stamp
-/// and, given odometry or TF, the camera's pose.
+/// and, given odometry or TF, the camera's pose. An MCAP bag whose files all have summary
+/// sections is read once (its topics from the summaries; each image waits until the
+/// messages of the second after it are read, for the transforms around its stamp);
+/// other bags are read twice (a first pass for the topics, calibration, odometry and TF).
 class BagFrameSource final : public FrameSource {
  public:
   /// Reads the bag once for its topics, the camera info, odometry and TF; BagError (a
@@ -141,6 +145,18 @@ class BagFrameSource final : public FrameSource {
 
  private:
   bool pose_at(std::int64_t t_ns, const std::string& frame_id, CameraPose& pose);
+  /// A message into the calibrations, odometry or TF, or (not `inventory`) the image queue.
+  void absorb(const BagMessage& m, bool inventory);
+  /// One more message of the single pass; false at the end or at a bad record (kept).
+  bool read_one();
+  /// `owner` (optional) holds `data`: a raw bgr8 or mono8 image then shares it, uncopied.
+  bool emit(const std::uint8_t* data, std::size_t size, std::int64_t log_time, const std::string& where, Frame& frame,
+            const cv::Mat* owner = nullptr);
+  struct Queued {
+    cv::Mat data;  ///< the message, 1 x size bytes
+    std::int64_t log_time = 0;
+    std::string where;
+  };
 
   std::string path_;
   BagFootageOptions options_;
@@ -154,6 +170,12 @@ class BagFrameSource final : public FrameSource {
   std::vector<std::string> scan_warnings_;
   std::unique_ptr<BagReader> reader_;
   std::int64_t last_stamp_ = INT64_MIN;
+  bool streaming_ = false, end_ = false;
+  std::deque<Queued> queue_;
+  std::map<std::string, RosCameraInfo> infos_;  ///< the first message of each CameraInfo topic
+  std::map<std::string, std::vector<std::uint8_t>> first_image_;
+  std::optional<std::string> deferred_;
+  std::int64_t last_log_ = INT64_MIN;
 };
 
 /// True for what BagReader opens: a folder holding metadata.yaml, or a .mcap / .db3 file.
