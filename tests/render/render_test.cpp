@@ -55,9 +55,7 @@ std::array<Eigen::Vector2d, 2> tangents_independent(const Eigen::Vector2d& c, do
 
 cv::Mat camera_matrix(const Intrinsics& K) { return (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1); }
 
-cv::Mat dist_coeffs(const perception::Distortion& d) {
-  return (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
-}
+cv::Mat dist_coeffs(const perception::Distortion& d) { return cv::Mat(d.coefficients(), true).reshape(1, 1); }
 
 /// cv::projectPoints of world points seen by the scene's camera.
 std::vector<cv::Point2d> project_cv(const Scene& s, const std::vector<Eigen::Vector3d>& pts, bool with_distortion) {
@@ -72,6 +70,11 @@ std::vector<cv::Point2d> project_cv(const Scene& s, const std::vector<Eigen::Vec
   obj.reserve(pts.size());
   for (const auto& p : pts) obj.emplace_back(p.x(), p.y(), p.z());
   std::vector<cv::Point2d> out;
+  if (with_distortion && s.camera.model.distortion.model == perception::DistortionModel::equidistant) {
+    cv::fisheye::projectPoints(obj, out, rvec, tvec, camera_matrix(s.camera.model.intrinsics),
+                               dist_coeffs(s.camera.model.distortion));
+    return out;
+  }
   cv::Mat D = with_distortion ? dist_coeffs(s.camera.model.distortion) : cv::Mat::zeros(1, 5, CV_64F);
   cv::projectPoints(obj, rvec, tvec, camera_matrix(s.camera.model.intrinsics), D, out);
   return out;
@@ -238,6 +241,25 @@ TEST(Distortion, RenderedEdgesFollowTheDistortedGenerators) {
     EXPECT_LT(e.max_abs, 0.05);
     std::printf("distorted silhouette: max %.4f px, mean %.4f px over %d rows\n", e.max_abs, e.mean, e.rows);
     EXPECT_LT(std::abs(e.mean), 0.02);
+  }
+}
+
+// The same for the other lens models, against OpenCV's projections of them
+// (cv::projectPoints with 8 coefficients, cv::fisheye::projectPoints).
+TEST(Distortion, EveryLensModelsEdgesFollowItsGenerators) {
+  for (const auto& [name, coefficients] :
+       {std::pair<const char*, std::vector<double>>{"rational_polynomial",
+                                                    {-0.3, 0.09, 0.001, -0.002, 0.01, 0.05, 0.02, 0.004}},
+        {"equidistant", {0.05, -0.01, 0.002, -0.0003}}}) {
+    perception::CameraModel m = wide_camera();
+    m.distortion = perception::make_distortion(name, coefficients);
+    const Scene s = flat_scene(View{3.0, 0.5, 0.05, 0.5}, m);
+    Renderer r;
+    const EdgeError e = silhouette_error(s, r.render(s), true);
+    ASSERT_GT(e.rows, 40) << name;
+    EXPECT_LT(e.max_abs, 0.05) << name;
+    std::printf("%s silhouette: max %.4f px, mean %.4f px over %d rows\n", name, e.max_abs, e.mean, e.rows);
+    EXPECT_LT(std::abs(e.mean), 0.02) << name;
   }
 }
 
