@@ -442,7 +442,6 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
         absorb(m, true);
       }
     } catch (const BagError& e) { deferred = e.what(); }
-    scan_warnings_ = reader.warnings();
   }
   std::vector<std::string> image_topics, info_topics;
   for (const auto& [name, t] : topics) {
@@ -529,10 +528,8 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
 
 BagFrameSource::~BagFrameSource() = default;
 
-std::vector<std::string> BagFrameSource::warnings() const {
-  std::vector<std::string> w = reader_ ? reader_->warnings() : scan_warnings_;
-  return w;
-}
+// The reading pass (the only one, or the second) meets every warning the first met.
+std::vector<std::string> BagFrameSource::warnings() const { return reader_->warnings(); }
 
 bool BagFrameSource::pose_at(std::int64_t t, const std::string& frame_id, CameraPose& pose) {
   // Yaw and tilt from the optical axis (z) in the world; pan is what TF adds to odometry's heading.

@@ -140,8 +140,8 @@ class BagFrameSource final : public FrameSource {
   const std::optional<CameraModel>& camera_info() const { return camera_info_; }
   const std::string& camera_info_topic() const { return camera_info_topic_; }
   std::vector<std::string> warnings() const;
-  /// The images' log times [ns] (time 0 of measurements.csv is not moved: stamps are absolute).
-  std::uint64_t bytes_read() const { return reader_ ? reader_->bytes_read() : 0; }
+  /// Bytes of storage read so far (for throughput figures).
+  std::uint64_t bytes_read() const { return reader_->bytes_read(); }
 
  private:
   bool pose_at(std::int64_t t_ns, const std::string& frame_id, CameraPose& pose);
@@ -167,7 +167,6 @@ class BagFrameSource final : public FrameSource {
   std::optional<CameraModel> camera_info_;
   std::vector<std::pair<std::int64_t, RosOdometry>> odometry_;
   TfBuffer tf_;
-  std::vector<std::string> scan_warnings_;
   std::unique_ptr<BagReader> reader_;
   std::int64_t last_stamp_ = INT64_MIN;
   bool streaming_ = false, end_ = false;
