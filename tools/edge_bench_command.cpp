@@ -42,6 +42,7 @@ Command add_edge_bench_command(CLI::App& app) {
     std::string seed = "tags";
     std::string target_tags;
     double target_radius = 0;
+    std::string transfer;
     bool no_plots = false;
   };
   auto opt = std::make_shared<Options>();
@@ -61,6 +62,8 @@ Command add_edge_bench_command(CLI::App& app) {
   cmd->add_option("--target-tags", opt->target_tags, "Target tag ids (comma-separated), overriding the labels");
   cmd->add_option("--target-radius", opt->target_radius, "Target radius [m], overriding the labels")
       ->check(finite_in(0, 1000, true, "m"));
+  cmd->add_option("--transfer", opt->transfer,
+                  "The images' transfer curve, linear or srgb, overriding each record's camera.transfer");
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   return [opt]() {
     sim::EdgeBenchOptions options;
@@ -68,6 +71,8 @@ Command add_edge_bench_command(CLI::App& app) {
     for (const std::string& m : opt->methods) {
       options.methods.push_back(parse_for("--edge-method", [&] { return perception::parse_edge_method(m); }));
     }
+    if (!opt->transfer.empty())
+      options.transfer = parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
     if (opt->seed == "tags")
       options.seed = sim::EdgeBenchSeed::tags;
     else if (opt->seed == "truth")

@@ -268,7 +268,7 @@ Command add_footage_command(CLI::App& app) {
 Command add_replay_command(CLI::App& app) {
   struct Options {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
-    std::string image_topic, camera_info_topic, odom_topic, tf_frames;
+    std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
     int robot = 0;
     bool no_video = false, strict = false, no_plots = false;
@@ -301,6 +301,9 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")
       ->check(finite_in(0, 1000, false, "m"));
   cmd->add_option("--edge-method", opt->method, "Edge method: canny, gradient or area (measurement.edge_method)");
+  cmd->add_option("--transfer", opt->transfer,
+                  "How the footage encodes light: linear, or srgb (most cameras' and video codecs' curve); edges "
+                  "are located in linear light");
   cmd->add_option("--out", opt->out,
                   "Output folder (default: runs/<footage name>_replay; an earlier replay's files there are removed "
                   "first)");
@@ -324,6 +327,8 @@ Command add_replay_command(CLI::App& app) {
     parse_for("target", [&] { perception::validate(target); });
     options.perception.edges.method =
         parse_for("--edge-method", [&] { return perception::parse_edge_method(opt->method); });
+    options.perception.edges.transfer =
+        parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
     std::unique_ptr<perception::FrameSource> source;
     perception::BagFrameSource* bag = nullptr;
     std::string calibration_name = opt->calib;

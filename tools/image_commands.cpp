@@ -194,6 +194,8 @@ Command add_dataset_command(CLI::App& app) {
       rec["file"] = name.str();
       rec["group"] = item.group;
       rec["params"] = item.params;
+      // Linear, the default, is left unsaid (earlier sets' labels read the same).
+      if (item.degradations.srgb) rec["camera"]["transfer"] = "srgb";
       labels.line(rec);
       ++written;
       return true;

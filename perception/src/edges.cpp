@@ -28,6 +28,30 @@ EdgeMethod parse_edge_method(const std::string& name) {
   throw std::invalid_argument("edge method = '" + name + "': must be canny, gradient or area");
 }
 
+const char* to_string(Transfer transfer) { return transfer == Transfer::srgb ? "srgb" : "linear"; }
+
+Transfer parse_transfer(const std::string& name) {
+  if (name == "linear") return Transfer::linear;
+  if (name == "srgb") return Transfer::srgb;
+  throw std::invalid_argument("transfer = '" + name + "': must be linear or srgb");
+}
+
+const float* linear_values(Transfer transfer) {
+  struct Tables {
+    float linear[256], srgb[256];
+    Tables() {
+      for (int i = 0; i < 256; ++i) {
+        const double c = i / 255.0;
+        linear[i] = static_cast<float>(i);
+        // IEC 61966-2-1's decoding curve.
+        srgb[i] = static_cast<float>(255.0 * (c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)));
+      }
+    }
+  };
+  static const Tables tables;
+  return transfer == Transfer::srgb ? tables.srgb : tables.linear;
+}
+
 Eigen::Vector3d EdgeLine::homogeneous() const {
   // u - slope v - (u0 - slope v_ref) = 0, normalised.
   Eigen::Vector3d l(1.0, -slope, -(u0 - slope * v_ref));
@@ -293,10 +317,36 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
   return true;
 }
 
+/// The fit's inliers in `band` are dropped when, together, they sit off the line the
+/// other inliers give: their mean residual beyond three standard errors of it (and beyond
+/// 0.1 px). Needs 2 min_points inliers outside the band, else the fit stays.
+void drop_disagreeing_band(const std::vector<Point>& pts, const std::vector<std::pair<double, double>>& band,
+                           double threshold, int min_points, LineFit* fit) {
+  std::vector<int> in_band, outside;
+  for (int i : fit->inliers) {
+    bool inside = false;
+    for (const auto& [lo, hi] : band) inside |= pts[i].v >= lo && pts[i].v <= hi;
+    (inside ? in_band : outside).push_back(i);
+  }
+  // The other rows must fix the line well on their own: on a short edge the band is half
+  // of it, and its rows are as likely the good ones.
+  if (in_band.empty() || static_cast<int>(outside.size()) < 2 * min_points) return;
+  LineFit clean;
+  if (!least_squares(pts, outside, &clean)) return;
+  double mean = 0;
+  for (int i : in_band) mean += pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref));
+  mean /= static_cast<double>(in_band.size());
+  const double spread = std::max(clean.rms, 0.1 * threshold);
+  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_band.size())))) return;
+  clean.inliers = outside;
+  *fit = clean;
+}
+
 /// Noise sigma [grey levels] from the second differences along rows of the search
 /// band: sigma = 1.4826 median|d2| / sqrt(6), robust to the edge and texture.
 template <class ToDistorted>
-double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDistorted& to_distorted, int half) {
+double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDistorted& to_distorted, int half,
+                      const float* value) {
   std::vector<float> d2;
   const double span = search.v_end - search.v_begin;
   for (int k = 0; k < 16; ++k) {
@@ -306,7 +356,7 @@ double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDis
     if (row < 0 || row >= gray.rows) continue;
     const uint8_t* src = gray.ptr<uint8_t>(row);
     for (int col = std::max(1, c - half); col <= std::min(gray.cols - 2, c + half); ++col)
-      d2.push_back(std::abs(src[col - 1] - 2.0f * src[col] + src[col + 1]));
+      d2.push_back(std::abs(value[src[col - 1]] - 2.0f * value[src[col]] + value[src[col + 1]]));
   }
   if (d2.empty()) return 0.0;
   std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
@@ -383,7 +433,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   }
 
   EdgeOptions row_options = o;
-  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(gray, search, to_distorted, half);
+  const float* value = linear_values(o.transfer);
+  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(gray, search, to_distorted, half, value);
   std::vector<Point> pts;
   std::vector<double> contrasts;
   int last_row = INT32_MIN;
@@ -423,7 +474,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       int lo = 0, hi = static_cast<int>(profile.size()) - 1;
       for (int k = 0; k < static_cast<int>(profile.size()); ++k) {
         const int col = start + k;
-        profile[k] = src[std::clamp(col, 0, gray.cols - 1)];
+        profile[k] = value[src[std::clamp(col, 0, gray.cols - 1)]];
         if (col < 0) lo = k + 1;
         if (col >= gray.cols && hi == static_cast<int>(profile.size()) - 1) hi = k - 1;
       }
@@ -439,8 +490,11 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
     contrasts.push_back(contrast);
   }
   line.points = static_cast<int>(pts.size());
+  const int min_points = std::clamp(line.rows_searched / 2, std::min(5, o.min_points), o.min_points);
   LineFit fit;
-  if (!robust_line(pts, o.inlier_threshold_px, o.min_points, &fit)) return line;
+  if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return line;
+  if (!search.suspect_rows.empty())
+    drop_disagreeing_band(pts, search.suspect_rows, o.inlier_threshold_px, min_points, &fit);
   line.found = true;
   line.u0 = fit.u0;
   line.slope = fit.slope;

@@ -2,6 +2,7 @@
 #include "enclose/perception/angles.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -142,12 +143,57 @@ TargetPerception::TargetPerception(const CameraModel& camera, TargetSpec target,
   validate(options_);
 }
 
+namespace {
+
+/// A tag on the target's side stands upright on a vertical cylinder: its up axis is the
+/// world's, its normal horizontal. Tags more than this far from upright are refused.
+constexpr double kMaxTagTiltRad = 0.35;
+
+/// The target's base centre (level frame, optical centre at the origin) from one of its
+/// tags. IPPE gives two poses for a planar square, and at a few pixels per cell the wrong
+/// one can have the smaller reprojection error; a tag may also be mounted turned, which
+/// the decoder reports as a rotation of its corner order. Of the two poses for each of
+/// the four corner orders, the one whose up axis lies nearest the world's vertical is
+/// the physical one (the others tip the tag's normal out of the horizontal plane or turn
+/// it over); none within kMaxTagTiltRad: no pose.
+std::optional<Eigen::Vector3d> tag_origin(const std::array<Eigen::Vector2d, 4>& corners,
+                                          const std::vector<cv::Point3d>& model, const Eigen::Matrix3d& R_WC) {
+  const cv::Matx33d identity = cv::Matx33d::eye();
+  double best_cos = std::cos(kMaxTagTiltRad);
+  std::optional<Eigen::Vector3d> best;
+  for (int turn = 0; turn < 4; ++turn) {
+    std::vector<cv::Point2d> image;
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector2d& c = corners[static_cast<std::size_t>((q + turn) % 4)];
+      image.emplace_back(c.x(), c.y());
+    }
+    std::vector<cv::Mat> rvecs, tvecs;
+    try {
+      cv::solvePnPGeneric(model, image, identity, cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+    } catch (const cv::Exception&) {
+      continue;  // degenerate corners (collinear): this order gives no pose
+    }
+    for (std::size_t k = 0; k < rvecs.size(); ++k) {
+      cv::Matx33d R;
+      cv::Rodrigues(rvecs[k], R);
+      const cv::Vec3d tv(tvecs[k]);
+      if (!(tv[2] > 0)) continue;
+      // The model's up axis (+z) in the level frame.
+      const Eigen::Vector3d up_W = R_WC * Eigen::Vector3d(R(0, 2), R(1, 2), R(2, 2));
+      if (up_W.z() > best_cos) {
+        best_cos = up_W.z();
+        best = R_WC * Eigen::Vector3d(tv[0], tv[1], tv[2]);
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::vector<TagDetection>& tags,
                                                                    const Eigen::Matrix3d& R_WC) const {
   const Intrinsics& K = camera_.intrinsics;
-  const cv::Matx33d Kcv(K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
-  const Distortion& D = camera_.distortion;
-  const std::vector<double> dist{D.k1, D.k2, D.p1, D.p2, D.k3};
   // The tag's corners on the cylinder, in a frame with the axis at the origin at
   // ground level and the tag facing +x (libapriltag's corner order: BL, BR, TR, TL).
   const double r = target_.radius, half_arc = 0.5 * target_.tag_size / r;
@@ -160,16 +206,17 @@ std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::ve
   double sum_z = 0, sum_w = 0;
   for (const TagDetection& t : tags) {
     if (!target_.tag_ids.count(t.id)) continue;
-    std::vector<cv::Point2d> image;
-    for (const auto& c : t.corners_px) image.emplace_back(c.x(), c.y());
-    cv::Vec3d rvec, tvec;
-    if (!cv::solvePnP(model, image, Kcv, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) continue;
-    if (tvec[2] <= 0) continue;
-    const Eigen::Vector3d origin_W = R_WC * Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+    // Corners in undistorted normalised coordinates: every lens model the camera has, where
+    // solvePnP knows only plumb_bob and rational_polynomial.
+    std::array<Eigen::Vector2d, 4> normalised;
+    for (std::size_t q = 0; q < 4; ++q)
+      normalised[q] = camera_.undistort({(t.corners_px[q].x() - K.cx) / K.fx, (t.corners_px[q].y() - K.cy) / K.fy});
+    const std::optional<Eigen::Vector3d> origin_W = tag_origin(normalised, model, R_WC);
+    if (!origin_W) continue;
     // Weight by the tag's area in the image: big tags give the better pose.
     const double area = std::abs((t.corners_px[2] - t.corners_px[0]).x() * (t.corners_px[2] - t.corners_px[0]).y());
-    sum_xy += area * origin_W.head<2>();
-    sum_z += area * origin_W.z();
+    sum_xy += area * origin_W->head<2>();
+    sum_z += area * origin_W->z();
     sum_w += area;
   }
   if (sum_w <= 0) return std::nullopt;
@@ -212,6 +259,9 @@ namespace {
 
 /// Whether `r` (clipped to the image) lies inside one of the drawn rectangles (none: the
 /// whole image is drawn).
+/// The frame's colour image, when it has one (8-bit BGR), for edges grey cannot see.
+const cv::Mat* colour_of(const Frame& frame) { return frame.image.type() == CV_8UC3 ? &frame.image : nullptr; }
+
 bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size& image) {
   if (drawn.empty()) return true;
   r &= cv::Rect(cv::Point(0, 0), image);
@@ -284,7 +334,7 @@ Measurement TargetPerception::process(const Frame& frame) {
     geometry = *predicted;
     m.tracked = true;
   }
-  m = measure(gray, R_WC, *geometry, m, frame.drawn);
+  m = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
   if (m.needs_full_frame) return needs_full_frame();
   if (m.valid) {
     TargetGeometry next = *geometry;
@@ -360,7 +410,7 @@ Measurement TargetPerception::process_with_prior(const Frame& frame, const Targe
   const cv::Mat gray = checked_gray(frame);
   Measurement m;
   m.time = frame.time;
-  return measure(gray, camera_rotation(frame.pose), geometry, m);
+  return measure(gray, colour_of(frame), camera_rotation(frame.pose), geometry, m);
 }
 
 EdgeOptions TargetPerception::first_pass_options(bool tracked, double width_px) const {
@@ -379,8 +429,9 @@ EdgeOptions TargetPerception::planned_edge_reach(bool tracked, double width_px) 
   return o;
 }
 
-Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
-                                      Measurement m, const std::vector<cv::Rect>& drawn) {
+Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                      const TargetGeometry& geometry, Measurement m,
+                                      const std::vector<cv::Rect>& drawn) {
   const Intrinsics& K = camera_.intrinsics;
   EdgeSearch search[2];
   if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
@@ -394,6 +445,28 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
       rows < options_.min_edge_rows) {
     m.status = MeasurementStatus::too_small;
     return m;
+  }
+  // The band of rows the tags occupy, on each generator (wherever around the side the
+  // tags are, one may stand at the silhouette), with its white border and a margin.
+  {
+    const double rho = geometry.axis_xy.norm(), beta = std::asin(target_.radius / rho);
+    const double phi = std::atan2(geometry.axis_xy.y(), geometry.axis_xy.x());
+    const double reach_m = std::sqrt(rho * rho - target_.radius * target_.radius);
+    const double band_half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.02;
+    const double zc = geometry.z_bottom + target_.tag_center_height;
+    const Eigen::Matrix3d R_CW = R_WC.transpose();
+    for (int k = 0; k < 2; ++k) {
+      const double azimuth = k == 0 ? phi + beta : phi - beta;
+      const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
+      double v[2];
+      bool ok = true;
+      for (int e = 0; e < 2; ++e) {
+        const Eigen::Vector3d p = R_CW * Eigen::Vector3d(t.x(), t.y(), zc + (e == 0 ? -band_half : band_half));
+        ok &= p.z() > 0.05;
+        v[e] = K.fy * p.y() / std::max(p.z(), 0.05) + K.cy;
+      }
+      if (ok) search[k].suspect_rows.emplace_back(std::min(v[0], v[1]) - 1.0, std::max(v[0], v[1]) + 1.0);
+    }
   }
   // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
   const int reach =
@@ -415,6 +488,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
 
   EdgeLine lines[2];
   bool cut = false;
+  std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
+  auto edge_enough = [&](const EdgeLine& l) {
+    return l.found && l.inliers >= options_.min_inlier_fraction * std::max(1, l.rows_searched);
+  };
   for (int k = 0; k < 2; ++k) {
     const EdgeSearch& s = search[k];
     // A predicted edge outside the image over all its rows: cut by the border.
@@ -429,24 +506,41 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
       m.needs_full_frame = true;
       return m;
     }
-    EdgeLine first = find_edge(gray, camera_, s, wide);
-    // A track predicts to a few pixels: one pass is enough.
-    if (!first.found || m.tracked) {
-      lines[k] = first;
-      continue;
-    }
-    EdgeSearch refined = s;
-    refined.u0 = first.u0;
-    refined.slope = first.slope;
-    refined.v_ref = first.v_ref;
     EdgeOptions narrow = options_.edges;
     narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
-    if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
+    // One edge on one image plane: a wide pass around the prediction, then (unless a
+    // track predicted it to a few pixels) a narrow one around the line found.
+    bool outside_drawn = false;
+    auto two_passes = [&](const cv::Mat& plane) {
+      EdgeLine first = find_edge(plane, camera_, s, wide);
+      if (!first.found || m.tracked) return first;
+      EdgeSearch refined = s;
+      refined.u0 = first.u0;
+      refined.slope = first.slope;
+      refined.v_ref = first.v_ref;
+      if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
+        outside_drawn = true;
+        return first;
+      }
+      EdgeLine line = find_edge(plane, camera_, refined, narrow);
+      line.touches_border = line.touches_border || first.touches_border;
+      return line;
+    };
+    lines[k] = two_passes(gray);
+    if (outside_drawn) {
       m.needs_full_frame = true;
       return m;
     }
-    lines[k] = find_edge(gray, camera_, refined, narrow);
-    lines[k].touches_border = lines[k].touches_border || first.touches_border;
+    // Where grey contrast vanishes (a sky as bright as the target's side), a colour
+    // channel may still separate them: each is tried, the one with most inliers kept.
+    if (colour && !edge_enough(lines[k])) {
+      if (planes.empty()) cv::split(*colour, planes);
+      for (int c = 0; c < static_cast<int>(planes.size()); ++c) {
+        EdgeLine line = two_passes(planes[static_cast<std::size_t>(c)]);
+        line.channel = c;
+        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
+      }
+    }
   }
   m.left = lines[0];
   m.right = lines[1];
@@ -455,8 +549,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const Eigen::Matrix3d
     return m;
   }
   for (const EdgeLine& l : lines) {
-    const bool enough = l.found && l.inliers >= options_.min_inlier_fraction * std::max(1, l.rows_searched);
-    if (!enough) {
+    if (!edge_enough(l)) {
       if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
       // Followed without tags and no line at all where the edge should be: gone.
       else if (m.tracked && !l.found)

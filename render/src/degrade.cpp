@@ -12,7 +12,7 @@ namespace enclose::render {
 
 bool Degradations::any() const {
   return gaussian_noise > 0 || shot_noise_full_well > 0 || defocus_px > 0 || motion_blur_px > 0 || exposure != 1.0 ||
-         gamma != 1.0 || vignetting > 0 || jpeg_quality > 0;
+         gamma != 1.0 || srgb || vignetting > 0 || jpeg_quality > 0;
 }
 
 namespace {
@@ -75,6 +75,7 @@ void validate(const Degradations& d) {
   check_range("exposure", d.exposure, 1e-3, 100, "must be in [0.001, 100]");
   check_range("gamma", d.gamma, 0.1, 10, "must be in [0.1, 10]");
   check_range("vignetting", d.vignetting, 0, 0.9, "must be in [0, 0.9]");
+  if (d.srgb && d.gamma != 1.0) fail("gamma", d.gamma, "must be 1 with encoding srgb (the sRGB curve replaces it)");
   if (d.jpeg_quality < 0 || d.jpeg_quality > 100) fail("jpeg_quality", d.jpeg_quality, "must be 0 (off) or 1..100");
 }
 
@@ -108,6 +109,7 @@ cv::Mat degrade(const cv::Mat& image, const Degradations& d, std::uint64_t seed)
         if (d.gaussian_noise > 0) v += d.gaussian_noise * normal(rng);
         v = std::clamp(v, 0.0, 1.0);
         if (d.gamma != 1.0) v = std::pow(v, 1.0 / d.gamma);
+        if (d.srgb) v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
         row[x * channels + c] = static_cast<float>(v);
       }
     }

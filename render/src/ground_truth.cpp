@@ -119,6 +119,14 @@ GroundTruth compute_ground_truth(const Scene& scene) {
         ok = in_image(model, T_CW * p, &t.corners_px[static_cast<std::size_t>(q)]) &&
              !occluded(scene, p, static_cast<int>(ci));
       }
+      // A turned pattern's own top-left corner (what a decoder reports first) is another
+      // of the square's four points: label the corners in the pattern's order.
+      const int turns = c.tags.turns_of(static_cast<std::size_t>(k));
+      if (turns != 0) {
+        const auto upright = t.corners_px;
+        for (int q = 0; q < 4; ++q)
+          t.corners_px[static_cast<std::size_t>(q)] = upright[static_cast<std::size_t>((q - turns + 4) % 4)];
+      }
       if (ok) g.tags.push_back(t);
     }
   }

@@ -179,22 +179,32 @@ struct Renderer::Impl {
   }
 
   /// The 10 x 10 cell pattern of a tag36h11 tag (with its white border) as 100 bits,
-  /// from libapriltag's own tables; cached per id.
-  const std::array<GLuint, 4>& tag_bits(int id) {
-    auto it = tag_bit_cache.find(id);
+  /// from libapriltag's own tables, turned `quarter_turns` times counter-clockwise as
+  /// seen from outside; cached per id and turn.
+  const std::array<GLuint, 4>& tag_bits(int id, int quarter_turns) {
+    const int key = id * 4 + quarter_turns;
+    auto it = tag_bit_cache.find(key);
     if (it != tag_bit_cache.end()) return it->second;
     apriltag_family_t* family = tag36h11_create();
     image_u8_t* img = apriltag_to_image(family, id);
     std::array<GLuint, 4> bits{};
     for (int y = 0; y < kTagCells; ++y)
-      for (int x = 0; x < kTagCells; ++x)
-        if (img->buf[y * img->stride + x] > 127) {
+      for (int x = 0; x < kTagCells; ++x) {
+        // Cell (x, y) of the turned pattern shows the upright pattern's cell (sx, sy).
+        int sx = x, sy = y;
+        for (int q = 0; q < quarter_turns; ++q) {
+          const int px = sx;
+          sx = kTagCells - 1 - sy;
+          sy = px;
+        }
+        if (img->buf[sy * img->stride + sx] > 127) {
           const int index = y * kTagCells + x;
           bits[static_cast<std::size_t>(index >> 5)] |= 1u << (index & 31);
         }
+      }
     image_u8_destroy(img);
     tag36h11_destroy(family);
-    return tag_bit_cache[id] = bits;
+    return tag_bit_cache[key] = bits;
   }
 
   void upload(GLuint buffer, const std::vector<float>& data) {
@@ -321,6 +331,14 @@ struct Renderer::Impl {
     const Eigen::Matrix3f R = scene.camera.T_WC.linear().cast<float>();
     gl.UniformMatrix3fv(u["u_R_WC"], 1, GL_FALSE, R.data());
     set_lighting(u, scene.lighting);
+    // What a coated side reflects: the sky above the horizon, the lit ground's mean below.
+    const Lighting& L = scene.lighting;
+    set_vector(u["u_env_up"], L.background);
+    const Eigen::Vector3d ground_albedo =
+        scene.ground.visible ? Eigen::Vector3d(0.5 * (scene.ground.color_a + scene.ground.color_b)) : L.background;
+    const double ground_shade =
+        scene.ground.visible ? L.ambient + L.sun * std::max(0.0, L.sun_direction_W.normalized().z()) : 1.0;
+    set_vector(u["u_env_down"], ground_albedo * ground_shade);
     // The cheap rim-distance estimate ignores tilt's foreshortening; widen it to match.
     const double tilt = std::asin(std::clamp(-scene.camera.T_WC.linear()(2, 2), -1.0, 1.0));
     gl.Uniform1f(u["u_rim_trigger"], static_cast<float>(2.0 / std::max(std::cos(tilt), 0.05)));
@@ -335,12 +353,14 @@ struct Renderer::Impl {
     gl.Uniform1f(u["u_height"], static_cast<float>(c.height));
     set_vector(u["u_side_color"], c.side_color);
     set_vector(u["u_top_color"], c.top_color);
+    gl.Uniform1f(u["u_gloss"], static_cast<float>(c.gloss));
+    gl.Uniform1f(u["u_f0"], static_cast<float>(c.fresnel_f0));
     const int count = static_cast<int>(c.tags.ids.size());
     gl.Uniform1i(u["u_tag_count"], tags ? count : 0);
     if (!tags || count == 0) return;
     std::array<GLuint, 4 * 32> bits{};
     for (int k = 0; k < count; ++k) {
-      const auto& b = tag_bits(c.tags.ids[static_cast<std::size_t>(k)]);
+      const auto& b = tag_bits(c.tags.ids[static_cast<std::size_t>(k)], c.tags.turns_of(static_cast<std::size_t>(k)));
       std::copy(b.begin(), b.end(), bits.begin() + 4 * k);
     }
     gl.Uniform4uiv(u["u_tag_bits"], count, bits.data());

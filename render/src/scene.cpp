@@ -96,8 +96,13 @@ void validate(const Scene& s) {
     if (!(eye_distance > c.radius))
       fail(name + ".radius", str(c.radius),
            "the camera is inside this cylinder (" + str(eye_distance) + " m from its axis): it must be outside");
+    if (!(c.gloss >= 0 && c.gloss <= 1)) fail(name + ".gloss", str(c.gloss), "must be in [0, 1]");
+    if (!(c.fresnel_f0 >= 0 && c.fresnel_f0 <= 1)) fail(name + ".fresnel_f0", str(c.fresnel_f0), "must be in [0, 1]");
     const TagRing& t = c.tags;
     if (t.ids.empty()) continue;
+    if (t.quarter_turns.size() > t.ids.size())
+      fail(name + ".tags.quarter_turns", std::to_string(t.quarter_turns.size()) + " turns",
+           "at most one per tag id (" + std::to_string(t.ids.size()) + ")");
     if (static_cast<int>(t.ids.size()) > kMaxTagsPerCylinder)
       fail(name + ".tags.ids", std::to_string(t.ids.size()) + " ids", "at most 32 tags per cylinder");
     for (int id : t.ids)

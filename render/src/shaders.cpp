@@ -79,6 +79,10 @@ uniform float u_tag_phase;
 uniform float u_tag_total;   // edge of a tag with its white border [m]
 uniform float u_tag_z;
 uniform float u_rim_trigger;  // approximate rim distance [px] below which to check exactly
+uniform float u_gloss;        // Schlick-Fresnel coat (scene.hpp, Cylinder::gloss); 0: Lambertian
+uniform float u_f0;
+uniform vec3 u_env_up;        // radiance the coat reflects from above the horizon (the sky)
+uniform vec3 u_env_down;      // and from below it (the lit ground)
 out vec4 frag;
 
 const float kPi = 3.14159265358979;
@@ -197,12 +201,30 @@ vec3 side_albedo(vec3 p, vec3 normal, vec2 px, float t) {
   return albedo;
 }
 
-// The pixel: its albedo shaded (Lambert), the coverage as alpha, and the depth of the
-// point its ray reaches (camera-frame depth t).
-void write_pixel(vec3 albedo, vec3 normal, float coverage, float t) {
-  float shade = u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun));
-  frag = vec4(min(albedo * shade, vec3(1.0)), coverage);
+// Radiance leaving a surface point towards the camera along `ray`: Lambert, and with a
+// coat its Fresnel-weighted reflection of the environment (the branch is on a uniform).
+vec3 shaded(vec3 albedo, vec3 normal, vec3 ray) {
+  vec3 c = albedo * (u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun)));
+  if (u_gloss > 0.0) {
+    vec3 v = normalize(ray);
+    float grazing = 1.0 - clamp(-dot(v, normal), 0.0, 1.0);
+    float g2 = grazing * grazing;
+    float f = u_f0 + (1.0 - u_f0) * g2 * g2 * grazing;
+    vec3 r = reflect(v, normal);
+    c = mix(c, r.z >= 0.0 ? u_env_up : u_env_down, u_gloss * f);
+  }
+  return c;
+}
+
+// The pixel: its radiance, the coverage as alpha, and the depth of the point its ray
+// reaches (camera-frame depth t).
+void write_colour(vec3 colour, float coverage, float t) {
+  frag = vec4(min(colour, vec3(1.0)), coverage);
   gl_FragDepth = 0.5 * (u_depth.x + u_depth.y / t) + 0.5;
+}
+
+void write_pixel(vec3 albedo, vec3 normal, vec2 px, float coverage, float t) {
+  write_colour(shaded(albedo, normal, ray_direction(px)), coverage, t);
 }
 
 #if INTERIOR
@@ -219,7 +241,7 @@ void main() {
   vec3 hit = u_eye + t * d;
   vec2 radial = normalize(hit.xy);
   vec3 normal = vec3(radial, 0.0);
-  write_pixel(side_albedo(vec3(radial * u_radius, clamp(hit.z, 0.0, u_height)), normal, px, t), normal, 1.0, t);
+  write_pixel(side_albedo(vec3(radial * u_radius, clamp(hit.z, 0.0, u_height)), normal, px, t), normal, px, 1.0, t);
 }
 #else
 void main() {
@@ -271,7 +293,28 @@ void main() {
     normal = vec3(radial, 0.0);
     albedo = side_albedo(vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height)), normal, px, centre.t);
   }
-  write_pixel(albedo, normal, coverage, centre.t);
+  if (u_gloss > 0.0 && coverage < 1.0) {
+    // A coated rim's radiance changes within the pixel (F climbs to 1 at the silhouette):
+    // the mean over the covered part, from 4 x 4 samples, not the silhouette's value.
+    vec3 sum = vec3(0.0);
+    float hits = 0.0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) {
+        vec2 q = px + (vec2(i, j) + 0.5) / 4.0 - 0.5;
+        Probe s = probe(q);
+        if (s.t <= 0.0 || s.kind > 1) continue;
+        vec2 radial = length(s.p.xy) > 0.0 ? normalize(s.p.xy) : vec2(1.0, 0.0);
+        vec3 n = s.kind == 1 ? vec3(0.0, 0.0, 1.0) : vec3(radial, 0.0);
+        vec3 a = s.kind == 1 ? u_top_color : side_albedo(vec3(radial * u_radius, s.p.z), n, q, s.t);
+        sum += shaded(a, n, ray_direction(q));
+        hits += 1.0;
+      }
+    if (hits > 0.0) {
+      write_colour(sum / hits, coverage, centre.t);
+      return;
+    }
+  }
+  write_pixel(albedo, normal, px, coverage, centre.t);
 }
 #endif
 )";

@@ -46,6 +46,8 @@ Scene camera_view(const World& w, int robot, const CameraMount& mount, double pa
     t.side_color = w.target.color;
     t.top_color = w.target.top_color;
     t.tags = w.target.tags;
+    t.gloss = w.target.gloss;
+    t.fresnel_f0 = w.target.fresnel_f0;
     t.tags.phase += w.target_yaw;
     s.cylinders.push_back(t);
   }

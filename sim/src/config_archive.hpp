@@ -596,6 +596,7 @@ void describe(A& a, render::Degradations& g) {
   a.number("motion_blur_angle", g.motion_blur_angle);
   a.number("exposure", g.exposure);
   a.number("gamma", g.gamma);
+  a.choice("encoding", g.srgb, Names<bool>{{"linear", false}, {"srgb", true}});
   a.number("vignetting", g.vignetting);
   a.whole("jpeg_quality", g.jpeg_quality, 0, 100);
 }
@@ -608,6 +609,8 @@ void describe(A& a, render::TagRing& t) {
   a.number("size", t.size, greater_than(0));
   a.number("center_height", t.center_height, greater_than(0));
   a.number("phase", t.phase);
+  a.ids("quarter_turns", t.quarter_turns, 0, 3, "quarter turns are integers 0..3",
+        "must be a list of quarter turns, one per tag");
 }
 
 template <class A>
@@ -616,6 +619,8 @@ void describe(A& a, render::TargetAppearance& t) {
   a.vec("color", t.color, channel());
   a.vec("top_color", t.top_color, channel());
   a.group("tags", [&](auto& g) { describe(g, t.tags); });
+  a.number("gloss", t.gloss, in_closed(0, 1));
+  a.number("fresnel_f0", t.fresnel_f0, in_closed(0, 1));
 }
 
 template <class A>

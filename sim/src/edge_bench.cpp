@@ -87,6 +87,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     std::unique_ptr<perception::TargetPerception> perceive;
     perception::CameraModel camera;
     perception::TargetSpec target;
+    perception::Transfer transfer = perception::Transfer::linear;
   };
   std::vector<Perceiver> perceivers(options.methods.size());
 
@@ -113,12 +114,16 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
         // One perceiver per method, rebuilt only when the camera or target changes:
         // building one builds libapriltag's tag36h11 decoder, megabytes of tables.
         Perceiver& p = perceivers[k];
-        if (!p.perceive || !same_camera(p.camera, im.camera) || !same_target(p.target, image_target)) {
+        const perception::Transfer transfer = options.transfer.value_or(im.transfer);
+        if (!p.perceive || !same_camera(p.camera, im.camera) || !same_target(p.target, image_target) ||
+            p.transfer != transfer) {
           perception::PerceptionOptions po = options.perception;
           po.edges.method = method;
+          po.edges.transfer = transfer;
           p.perceive = std::make_unique<perception::TargetPerception>(im.camera, image_target, po);
           p.camera = im.camera;
           p.target = image_target;
+          p.transfer = transfer;
         }
         perception::TargetPerception& perceive = *p.perceive;
         perceive.reset();  // every image stands alone: no track from the previous one
@@ -227,6 +232,15 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
       const std::string k = number_key(im.params, key);
       if (!k.empty()) groups[key][k].push_back(&r);
     }
+    // Each degradation pair on its own row, so that a bias that only one pair shows (blur
+    // outward, noise inward) is not averaged away.
+    const std::string noise = number_key(im.params, "noise"), blur = number_key(im.params, "blur");
+    if (!noise.empty() && !blur.empty()) groups["condition"]["noise " + noise + ", blur " + blur].push_back(&r);
+    for (const char* key : {"lighting", "shading", "encoding"})
+      if (im.params.contains(key) && im.params[key].is_string())
+        groups[key][im.params[key].get<std::string>()].push_back(&r);
+    const std::string turns = number_key(im.params, "tag_turns");
+    if (!turns.empty()) groups["tag_turns"][turns].push_back(&r);
     const bool occluded =
         !im.occluding_robots.empty() || (im.params.contains("occluders") && im.params["occluders"].is_number() &&
                                          im.params["occluders"].get<double>() > 0);
@@ -285,7 +299,8 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
   };
   table_header("method");
   for (const MethodSummary& s : summaries) row(perception::to_string(s.method), s.all);
-  for (const char* name : {"distance", "noise", "blur", "occlusion", "group"}) {
+  for (const char* name : {"distance", "noise", "blur", "condition", "lighting", "shading", "encoding", "tag_turns",
+                           "occlusion", "group"}) {
     if (summaries.empty() || !summaries.front().breakdowns.count(name)) continue;
     md << "\n## By " << name << "\n\n";
     table_header(std::string("method, ") + name);

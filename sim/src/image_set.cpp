@@ -1,5 +1,6 @@
 #include "enclose/sim/image_set.hpp"
 
+#include <algorithm>
 #include <functional>
 #include <limits>
 #include <array>
@@ -55,7 +56,7 @@ void check_all(const Reader& r, const std::string& path, const std::vector<doubl
 ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p, const ImageSetSpec& spec) {
   r.allow_only(n, p,
                {"name", "count", "distance", "image_offset", "tilt", "camera_height", "noise", "blur", "motion_blur",
-                "lighting", "occluders", "robots_in_view", "target", "clutter"});
+                "lighting", "shading", "encoding", "tag_turns", "occluders", "robots_in_view", "target", "clutter"});
   ImageGroup g;
   g.name = r.text(n, p, "name", "group");
   const double count = r.number(n, p, "count", 1);
@@ -83,8 +84,24 @@ ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p
   check_all(r, p + ".motion_blur", g.motion_blur, 0, 100, "must be in [0, 100] px");
   g.lighting = list<std::string>(r, n, p, "lighting", g.lighting);
   for (std::size_t i = 0; i < g.lighting.size(); ++i)
-    if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit")
-      r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'", "must be normal, dim or backlit");
+    if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit" &&
+        g.lighting[i] != "flat_sky")
+      r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'",
+             "must be normal, dim, backlit or flat_sky");
+  auto names = [&](const char* key, std::vector<std::string> fallback, const std::vector<std::string>& allowed,
+                   const char* rule) {
+    std::vector<std::string> v = list<std::string>(r, n, p, key, std::move(fallback));
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (std::find(allowed.begin(), allowed.end(), v[i]) == allowed.end())
+        r.fail(p + "." + key + "[" + std::to_string(i) + "]", "'" + v[i] + "'", rule);
+    return v;
+  };
+  g.shading = names("shading", g.shading, {"matte", "glossy"}, "must be matte or glossy");
+  g.encoding = names("encoding", g.encoding, {"linear", "srgb"}, "must be linear or srgb");
+  g.tag_turns = list<int>(r, n, p, "tag_turns", g.tag_turns);
+  for (std::size_t i = 0; i < g.tag_turns.size(); ++i)
+    if (g.tag_turns[i] > 3)
+      r.fail(p + ".tag_turns[" + std::to_string(i) + "]", num_str(g.tag_turns[i]), "must be 0..3");
   g.occluders = list<int>(r, n, p, "occluders", g.occluders);
   g.robots_in_view = list<int>(r, n, p, "robots_in_view", g.robots_in_view);
   g.target = r.boolean(n, p, "target", true);
@@ -115,11 +132,18 @@ ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
   return s;
 }
 
-render::Lighting lighting_preset(const std::string& name, const render::Lighting& base, double camera_azimuth) {
+render::Lighting lighting_preset(const std::string& name, const render::Lighting& base, double camera_azimuth,
+                                 const Eigen::Vector3d& target_color) {
   render::Lighting l = base;
   if (name == "dim") {
     l.sun *= 0.3;
     l.ambient *= 0.45;
+  } else if (name == "flat_sky") {
+    // An overcast sky as bright (in grey) as the side the sun lights: only colour, or
+    // nothing, tells the target from it there.
+    const Eigen::Vector3d lit = target_color * (l.ambient + l.sun * 0.7);
+    const double grey = 0.299 * lit.z() + 0.587 * lit.y() + 0.114 * lit.x();
+    l.background = Eigen::Vector3d::Constant(std::min(1.0, grey));
   } else if (name == "backlit") {
     // The sun low behind the target: the side the camera sees gets only ambient light.
     const double a = camera_azimuth + M_PI;
@@ -144,8 +168,8 @@ namespace {
 /// One combination of a group's lists.
 struct ImageParams {
   double distance, offset, tilt, height, noise, blur, motion;
-  std::string lighting;
-  int occluders, others;
+  std::string lighting, shading, encoding;
+  int tag_turns, occluders, others;
 };
 
 /// The world, camera and degradations of one image (random choices from rng).
@@ -165,7 +189,9 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
   w.sensor_offset = spec.sensor_offset;
   w.robot = spec.vision.robot;
   w.ground = spec.vision.ground;
-  w.lighting = lighting_preset(params.lighting, spec.vision.lighting, psi);
+  w.lighting = lighting_preset(params.lighting, spec.vision.lighting, psi, spec.vision.target.color);
+  if (params.shading == "glossy") w.target.gloss = 1.0;
+  if (params.tag_turns != 0) w.target.tags.quarter_turns.assign(w.target.tags.ids.size(), params.tag_turns);
   w.clutter = spec.vision.clutter;
   const Eigen::Vector2d heading(std::cos(yaw), std::sin(yaw));
   w.robot_poses.emplace_back(eye.x() - spec.sensor_offset * heading.x(), eye.y() - spec.sensor_offset * heading.y(),
@@ -227,6 +253,10 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
   item.degradations.defocus_px = params.blur;
   item.degradations.motion_blur_px = params.motion;
   item.degradations.motion_blur_angle = M_PI * uni(rng);
+  if (params.encoding == "srgb") {
+    item.degradations.srgb = true;
+    item.degradations.gamma = 1.0;
+  }
   item.seed = rng();
   item.params = {{"distance", params.distance},
                  {"image_offset", params.offset},
@@ -236,6 +266,9 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
                  {"blur", params.blur},
                  {"motion_blur", params.motion},
                  {"lighting", params.lighting},
+                 {"shading", params.shading},
+                 {"encoding", params.encoding},
+                 {"tag_turns", params.tag_turns},
                  {"occluders", params.occluders},
                  {"robots_in_view", params.others},
                  {"target", g.target},
@@ -248,18 +281,14 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
 namespace {
 
 /// The sizes of a group's Cartesian product, in the order the lists are declared.
-std::array<std::size_t, 11> product_sizes(const ImageGroup& g) {
-  return {g.distance.size(),
-          g.image_offset.size(),
-          g.tilt.size(),
-          g.camera_height.size(),
-          g.noise.size(),
-          g.blur.size(),
-          g.motion_blur.size(),
-          g.lighting.size(),
-          g.occluders.size(),
-          g.robots_in_view.size(),
-          static_cast<std::size_t>(g.count)};
+std::array<std::size_t, 14> product_sizes(const ImageGroup& g) {
+  return {g.distance.size(),       g.image_offset.size(),
+          g.tilt.size(),           g.camera_height.size(),
+          g.noise.size(),          g.blur.size(),
+          g.motion_blur.size(),    g.lighting.size(),
+          g.shading.size(),        g.encoding.size(),
+          g.tag_turns.size(),      g.occluders.size(),
+          g.robots_in_view.size(), static_cast<std::size_t>(g.count)};
 }
 
 }  // namespace
@@ -282,13 +311,15 @@ void for_each_image_item(const ImageSetSpec& spec, std::size_t limit,
     const ImageGroup& g = spec.groups[gi];
     // The Cartesian product, the last list varying fastest. Each image's random choices
     // come from its own seed, so an image is the same however many are made before it.
-    const std::array<std::size_t, 11> sizes = product_sizes(g);
-    std::array<std::size_t, 11> at{};
+    const std::array<std::size_t, 14> sizes = product_sizes(g);
+    std::array<std::size_t, 14> at{};
     for (std::size_t index = 0;; ++index) {
       if (produced >= limit) return;
-      const ImageParams params{g.distance[at[0]],  g.image_offset[at[1]],  g.tilt[at[2]],        g.camera_height[at[3]],
-                               g.noise[at[4]],     g.blur[at[5]],          g.motion_blur[at[6]], g.lighting[at[7]],
-                               g.occluders[at[8]], g.robots_in_view[at[9]]};
+      const ImageParams params{g.distance[at[0]],       g.image_offset[at[1]], g.tilt[at[2]],
+                               g.camera_height[at[3]],  g.noise[at[4]],        g.blur[at[5]],
+                               g.motion_blur[at[6]],    g.lighting[at[7]],     g.shading[at[8]],
+                               g.encoding[at[9]],       g.tag_turns[at[10]],   g.occluders[at[11]],
+                               g.robots_in_view[at[12]]};
       std::mt19937_64 rng(spec.seed * 1000003ull + gi * 7919ull + index);
       if (!visit(produced++, make_item(spec, g, params, rng))) return;
       int k = static_cast<int>(sizes.size()) - 1;

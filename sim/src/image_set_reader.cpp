@@ -106,6 +106,12 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
       im.camera.distortion = perception::make_distortion(model, std::vector<double>(d.data(), d.data() + d.size()));
     } catch (const std::invalid_argument& e) { c.fail("camera.distortion_model", e.what()); }
   }
+  if (cam.contains("transfer")) {
+    if (!cam["transfer"].is_string()) c.fail("camera.transfer", "must be \"linear\" or \"srgb\"");
+    try {
+      im.transfer = perception::parse_transfer(cam["transfer"].get<std::string>());
+    } catch (const std::invalid_argument& e) { c.fail("camera.transfer", e.what()); }
+  }
   const std::string problem = perception::camera_model_problem(im.camera);
   if (!problem.empty()) c.fail("camera", problem);
   im.pose.yaw = c.number(cam, "yaw", "camera.");

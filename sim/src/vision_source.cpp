@@ -113,6 +113,8 @@ VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostrea
   const int n = model.n();
   perception::PerceptionOptions options;
   options.edges.method = model.vision.loop.edge_method;
+  // The renderer's images are linear unless the scenario encodes them with the sRGB curve.
+  options.edges.transfer = model.vision.degradations.srgb ? perception::Transfer::srgb : perception::Transfer::linear;
   options.tag_interval = model.vision.loop.tag_interval;
   for (int i = 0; i < n; ++i)
     perception_.push_back(

@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "enclose/perception/tags.hpp"
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
@@ -474,6 +475,50 @@ TEST(Degradations, BadSettingsNameTheField) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("degradations.vignetting = 1.5"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Degradations, SrgbReplacesGammaAndFollowsTheStandardCurve) {
+  Degradations d;
+  d.srgb = true;
+  d.gamma = 2.2;
+  EXPECT_THROW(validate(d), std::invalid_argument);
+  d.gamma = 1.0;
+  // Linear 0.5 (128 of 255 after rounding: 0.50196) encodes as 1.055 x^(1/2.4) - 0.055.
+  const cv::Mat in(1, 3, CV_8UC1, cv::Scalar(128));
+  const cv::Mat out = degrade(in, d, 1);
+  const double expected = 255.0 * (1.055 * std::pow(128.0 / 255.0, 1.0 / 2.4) - 0.055);
+  EXPECT_NEAR(out.at<uint8_t>(0, 0), expected, 0.51);
+  EXPECT_EQ(degrade(cv::Mat(1, 1, CV_8UC1, cv::Scalar(0)), d, 1).at<uint8_t>(0, 0), 0);
+  EXPECT_EQ(degrade(cv::Mat(1, 1, CV_8UC1, cv::Scalar(255)), d, 1).at<uint8_t>(0, 0), 255);
+}
+
+TEST(Tags, TurnedTagsDecodeWithTheirCornersInThePatternsOrder) {
+  // A tag's pattern turned on the side: libapriltag decodes it and reports its corners
+  // from the pattern's own top-left; the labels list them the same way.
+  World w = five_robot_world();
+  w.robot_poses.resize(1);
+  w.robot_poses[0] = {4.0, 0.0, M_PI};
+  for (int turns = 0; turns < 4; ++turns) {
+    w.target.tags.quarter_turns.assign(w.target.tags.ids.size(), turns);
+    const Scene s = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+    Renderer r;
+    cv::Mat gray;
+    cv::cvtColor(r.render(s), gray, cv::COLOR_BGR2GRAY);
+    const std::vector<perception::TagDetection> found = perception::TagDetector().detect(gray);
+    const GroundTruth truth = compute_ground_truth(s);
+    int matched = 0;
+    for (const TagTruth& t : truth.tags)
+      for (const perception::TagDetection& d : found) {
+        if (d.id != t.id || t.object_id != -1) continue;
+        ++matched;
+        // Labels: TL, TR, BR, BL; libapriltag: BL, BR, TR, TL.
+        for (int k = 0; k < 4; ++k)
+          EXPECT_LT((d.corners_px[static_cast<std::size_t>(3 - k)] - t.corners_px[static_cast<std::size_t>(k)]).norm(),
+                    1.0)
+              << "turns " << turns << " tag " << t.id << " corner " << k;
+      }
+    EXPECT_GE(matched, 1) << "turns " << turns;
   }
 }
 

@@ -45,6 +45,9 @@ TEST(DatasetMake, BadSpecsGetOneLineErrors) {
       {"name: x\nscene: {degradations: {vignetting: 2}}\ngroups: [{distance: [3]}]\n",
        "scene.degradations.vignetting = 2"},
       {"name: x\ngroups: [{lighting: [sunset]}]\n", "groups[0].lighting[0] = 'sunset'"},
+      {"name: x\ngroups: [{shading: [shiny]}]\n", "groups[0].shading[0] = 'shiny': must be matte or glossy"},
+      {"name: x\ngroups: [{encoding: [rec709]}]\n", "groups[0].encoding[0] = 'rec709': must be linear or srgb"},
+      {"name: x\ngroups: [{tag_turns: [4]}]\n", "groups[0].tag_turns[0] = 4: must be 0..3"},
       {"name: x\ngroups: []\n", "groups"},
   };
   int i = 0;

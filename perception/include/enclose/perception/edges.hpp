@@ -33,13 +33,25 @@ const char* to_string(EdgeMethod method);
 /// Throws std::invalid_argument naming the value and the choices.
 EdgeMethod parse_edge_method(const std::string& name);
 
+/// The image's transfer curve: how its 8-bit values encode light. A silhouette pixel holds
+/// the area-weighted mix of the two sides' *light*, so edges are located in linear
+/// intensity; an sRGB image read as linear puts them 0.03-0.05 px inward (the curve is
+/// concave: the mix looks brighter than it is).
+enum class Transfer { linear, srgb };
+const char* to_string(Transfer transfer);
+/// "linear" or "srgb"; throws std::invalid_argument naming the value and the choices.
+Transfer parse_transfer(const std::string& name);
+/// The 256 linear intensities (0..255 scale) the 8-bit codes of `transfer` stand for.
+const float* linear_values(Transfer transfer);
+
 /// Which silhouette: the image's left edge (p_TL) has background on its left.
 enum class EdgeSide { left, right };
 
 struct EdgeOptions {
   EdgeMethod method = EdgeMethod::area;
-  int search_half_width_px = 8;      ///< around the predicted line, per row
-  int transition_half_width_px = 3;  ///< area method: the largest half window summed over the edge
+  Transfer transfer = Transfer::linear;  ///< of the image; contrasts below are in linear grey levels
+  int search_half_width_px = 8;          ///< around the predicted line, per row
+  int transition_half_width_px = 3;      ///< area method: the largest half window summed over the edge
   /// Area method: the window stops growing where neighbouring pixels outside it
   /// differ by at most this fraction of the contrast.
   double settle_fraction = 0.03;
@@ -54,7 +66,10 @@ struct EdgeOptions {
   double inlier_threshold_px = 0.35;  ///< residual bound for the robust line fit
   int row_step = 1;                   ///< every n-th row is measured
   int max_rows = 120;                 ///< a longer edge is sampled on this many rows, evenly
-  int min_points = 12;                ///< fewer inliers: no line
+  /// Fewer inliers: no line. A short edge (a far target) needs only half its rows, and
+  /// never fewer than 5: each row's point is as good as on a near target, so the line's
+  /// position error grows as 1/sqrt(rows) (EdgeLine::sigma_u_px), not faster.
+  int min_points = 12;
 };
 
 /// Where to look for one edge: a predicted line in undistorted pixels, between
@@ -66,6 +81,12 @@ struct EdgeSearch {
   double v_begin = 0, v_end = 0;
   /// Rows (undistorted) to skip, e.g. the rows of a tag that reaches the edge.
   std::vector<std::pair<double, double>> excluded_rows;
+  /// Rows (undistorted) that may hold texture at the silhouette (the band the target's
+  /// tags occupy, wherever around the side they are): kept only where they agree with
+  /// the line the other rows give. A tag seen edge-on is too fine to decode or to fail a
+  /// row's flank test, yet its white border or its cells under the rim's mixed pixel
+  /// shift that band's points together by up to half a pixel.
+  std::vector<std::pair<double, double>> suspect_rows;
 };
 
 /// A fitted silhouette line, in undistorted pixel coordinates.
@@ -77,10 +98,11 @@ struct EdgeLine {
   int rows_searched = 0;        ///< rows in the search range
   int points = 0;               ///< rows where an edge point was found
   int inliers = 0;
-  double rms_residual_px = 0;                     ///< of the inliers
-  double sigma_u_px = 0;                          ///< standard error of the line's position at v_ref
-  double contrast = 0;                            ///< mean |L - R| of the inliers (grey levels)
-  bool touches_border = false;                    ///< some search window hit the image border
+  double rms_residual_px = 0;   ///< of the inliers
+  double sigma_u_px = 0;        ///< standard error of the line's position at v_ref
+  double contrast = 0;          ///< mean |L - R| of the inliers (grey levels)
+  bool touches_border = false;  ///< some search window hit the image border
+  int channel = -1;             ///< the image plane it was found on: -1 grey, 0..2 a BGR colour channel
   std::vector<Eigen::Vector2d> inlier_points_px;  ///< undistorted, for drawing and diagnostics
 
   double u_at(double v) const { return u0 + slope * (v - v_ref); }

@@ -93,7 +93,7 @@ struct PerceptionOptions {
   /// many frames (1: every frame); without a track it runs on the full frame.
   int tag_interval = 10;
   double rim_margin_px = 3.0;        ///< rows dropped at each end of a generator (the rims' ellipses)
-  double min_edge_rows = 10.0;       ///< a shorter visible edge: too small
+  double min_edge_rows = 5.0;        ///< a shorter visible edge: too small (EdgeOptions::min_points)
   double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
   double border_margin_px = 2.0;     ///< an edge this close to the border is cut
 };
@@ -162,9 +162,11 @@ class TargetPerception {
  private:
   /// The frame as 8-bit grey, checked against the calibration's image size.
   cv::Mat checked_gray(const Frame& frame) const;
-  /// `drawn`: Frame::drawn; an edge search reaching outside it sets needs_full_frame.
-  Measurement measure(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry, Measurement m,
-                      const std::vector<cv::Rect>& drawn = {});
+  /// `colour`: the frame's BGR image or null; an edge grey cannot find is tried on each
+  /// of its channels. `drawn`: Frame::drawn; an edge search reaching outside it sets
+  /// needs_full_frame.
+  Measurement measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                      const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {});
   /// The edge options measure() uses for the first pass of an edge.
   EdgeOptions first_pass_options(bool tracked, double width_px) const;
   /// Options whose footprint holds both passes when the edge lies where predicted.

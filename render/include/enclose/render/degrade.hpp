@@ -18,8 +18,11 @@ struct Degradations {
   double motion_blur_angle = 0.0;     ///< its direction in the image, from +u towards +v [rad]
   double exposure = 1.0;              ///< gain on linear intensity (clipped at full scale)
   double gamma = 1.0;                 ///< output = intensity^(1/gamma)
-  double vignetting = 0.0;            ///< relative fall-off at the image corners (cos^4-like), 0..0.9
-  int jpeg_quality = 0;               ///< 0: lossless; 1..100: JPEG round trip at that quality
+  /// Encode with the sRGB transfer curve (IEC 61966-2-1) in place of `gamma`, as most
+  /// cameras and every PNG from a path tracer's default view transform do.
+  bool srgb = false;
+  double vignetting = 0.0;  ///< relative fall-off at the image corners (cos^4-like), 0..0.9
+  int jpeg_quality = 0;     ///< 0: lossless; 1..100: JPEG round trip at that quality
 
   bool any() const;
 };

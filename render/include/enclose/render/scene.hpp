@@ -17,6 +17,12 @@ struct TagRing {
   double size = 0.2;           ///< edge of the black square [m] (AprilTag's "tag size")
   double center_height = 0.5;  ///< height of the tag centres above the ground [m]
   double phase = 0.0;          ///< world azimuth of the first tag's centre [rad]
+  /// Per tag, how its pattern is turned on the side, in quarter turns counter-clockwise
+  /// seen from outside (2: upside down); empty: every tag upright. The black square's
+  /// corners are the same four points whatever the turn: only which corner the decoder
+  /// calls the tag's top-left changes.
+  std::vector<int> quarter_turns;
+  int turns_of(std::size_t k) const { return k < quarter_turns.size() ? ((quarter_turns[k] % 4) + 4) % 4 : 0; }
 };
 
 /// A vertical cylinder standing on the ground: the disk target or a robot body.
@@ -29,6 +35,13 @@ struct Cylinder {
   Eigen::Vector3d side_color{0.80, 0.45, 0.20};
   Eigen::Vector3d top_color{0.55, 0.30, 0.15};
   TagRing tags;
+  /// A glossy side: a clear coat reflecting the sky (above the horizon) or the ground
+  /// (below it) with Schlick's Fresnel factor F = f0 + (1 - f0)(1 - cos i)^5, weighted
+  /// by `gloss`, over the Lambertian base weighted by 1 - gloss F. At the silhouette the
+  /// view grazes the surface (cos i -> 0, F -> 1): the rim takes the environment's
+  /// brightness, as real painted and plastic targets do. 0: Lambertian only.
+  double gloss = 0.0;
+  double fresnel_f0 = 0.04;  ///< reflectance at normal incidence (0.04: paint, plastic)
 };
 
 /// An axis-aligned-then-yawed box (walls, crates).

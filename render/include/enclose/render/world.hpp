@@ -14,7 +14,9 @@ struct TargetAppearance {
   double height = 1.2;  ///< [m]
   Eigen::Vector3d color{0.85, 0.50, 0.22};
   Eigen::Vector3d top_color{0.60, 0.35, 0.16};
-  TagRing tags{{0, 1, 2, 3, 4, 5}, 0.3, 0.6, 0.0};
+  TagRing tags{{0, 1, 2, 3, 4, 5}, 0.3, 0.6, 0.0, {}};
+  double gloss = 0.0;        ///< Cylinder::gloss: a clear coat's weight (0: matte)
+  double fresnel_f0 = 0.04;  ///< Cylinder::fresnel_f0
 };
 
 /// Robots are cylinders too, by default the target's colour: only their tags (ids from

@@ -28,6 +28,8 @@ struct EdgeBenchOptions {
   EdgeBenchSeed seed = EdgeBenchSeed::tags;
   perception::PerceptionOptions perception;
   std::optional<perception::TargetSpec> target;  ///< overrides the labels' target (sets from elsewhere)
+  /// Overrides each record's camera.transfer (sets from writers that do not say it).
+  std::optional<perception::Transfer> transfer;
   /// An edge counts for the error statistics when this much of it is visible.
   double min_visible_fraction = 0.5;
   /// When set and true, the bench stops before its next image and returns what it has.

@@ -28,6 +28,8 @@ struct LabeledImage {
   std::string group;
   nlohmann::json params;
   perception::CameraModel camera;
+  /// `camera.transfer`: how the image encodes light (linear when the record says nothing).
+  perception::Transfer transfer = perception::Transfer::linear;
   perception::CameraPose pose;
   Eigen::Vector3d position_W = Eigen::Vector3d::Zero();
   std::optional<perception::TargetSpec> target;  ///< from the `objects` entry of kind target

@@ -1,0 +1,143 @@
+// The shipped conditions set (datasets/image_sets/edges_conditions): far targets, views
+// from above, a flat sky, glossy rims, sRGB images, heavy blur, turned tags, negatives.
+// Each test asserts what the perception achieves there today; the glossy rim's bias,
+// which it does not yet remove, is asserted as measured so that a change shows.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "enclose/sim/edge_bench.hpp"
+
+using namespace enclose;
+
+namespace {
+
+const std::string kConditionsSet = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/edges_conditions";
+
+sim::BenchErrorStats line_stats(const sim::ImageSet& set, const std::vector<sim::ImageResult>& rs,
+                                const std::function<bool(const sim::LabeledImage&)>& keep) {
+  std::vector<double> e;
+  for (const sim::ImageResult& r : rs)
+    if (keep(set.images[r.image])) {
+      e.push_back(r.error_left_px);
+      e.push_back(r.error_right_px);
+    }
+  return sim::error_stats(e);
+}
+
+int valid_in(const sim::ImageSet& set, const std::vector<sim::ImageResult>& rs, const std::string& group) {
+  int n = 0;
+  for (const sim::ImageResult& r : rs) n += set.images[r.image].group == group && r.valid;
+  return n;
+}
+
+class ConditionsSet : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    set_ = new sim::ImageSet(sim::read_image_set(kConditionsSet));
+    sim::EdgeBenchOptions truth;
+    truth.seed = sim::EdgeBenchSeed::truth;
+    truth.methods = {perception::EdgeMethod::area};
+    truth_ = new std::vector<sim::ImageResult>(sim::run_edge_bench(*set_, truth));
+    truth.transfer = perception::Transfer::linear;  // every image read as linear, the sRGB ones too
+    as_linear_ = new std::vector<sim::ImageResult>(sim::run_edge_bench(*set_, truth));
+    sim::EdgeBenchOptions tags;
+    tags.methods = {perception::EdgeMethod::area};
+    tags_ = new std::vector<sim::ImageResult>(sim::run_edge_bench(*set_, tags));
+  }
+  static void TearDownTestSuite() {
+    delete set_;
+    delete truth_;
+    delete as_linear_;
+    delete tags_;
+  }
+  static sim::ImageSet* set_;
+  static std::vector<sim::ImageResult>* truth_;
+  static std::vector<sim::ImageResult>* as_linear_;
+  static std::vector<sim::ImageResult>* tags_;
+};
+sim::ImageSet* ConditionsSet::set_ = nullptr;
+std::vector<sim::ImageResult>* ConditionsSet::truth_ = nullptr;
+std::vector<sim::ImageResult>* ConditionsSet::as_linear_ = nullptr;
+std::vector<sim::ImageResult>* ConditionsSet::tags_ = nullptr;
+
+auto in_group(const std::string& g) {
+  return [g](const sim::LabeledImage& im) { return im.group == g; };
+}
+
+}  // namespace
+
+TEST_F(ConditionsSet, FarTargetsDownToTwentyPixelsAreMeasured) {
+  // 14 to 30 m: 46 to 21 px wide, 27 to 13 rows tall. Before the row count adapted to the
+  // edge's length, 2 of these 8 were measured (4 too_small).
+  EXPECT_GE(valid_in(*set_, *truth_, "far"), 6);
+  const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("far"));
+  EXPECT_GE(s.n, 12);
+  EXPECT_LE(s.rms, 0.05);
+  EXPECT_LE(std::abs(s.bias), 0.02);
+}
+
+TEST_F(ConditionsSet, SrgbImagesAreMeasuredInLinearLight) {
+  const auto srgb = [](const sim::LabeledImage& im) {
+    return im.transfer == perception::Transfer::srgb && im.params.value("shading", "") == "matte";
+  };
+  const sim::BenchErrorStats decoded = line_stats(*set_, *truth_, srgb);
+  const sim::BenchErrorStats raw = line_stats(*set_, *as_linear_, srgb);
+  ASSERT_GE(decoded.n, 4);
+  EXPECT_LE(decoded.rms, 0.02);
+  EXPECT_LE(std::abs(decoded.bias), 0.01);
+  // Read as linear, the concave curve brightens the mixed pixel: the edge moves inward
+  // (measured -0.041 px; the path-traced images gave -0.038).
+  EXPECT_LT(raw.bias, decoded.bias - 0.02);
+}
+
+TEST_F(ConditionsSet, TurnedTagsStillPlaceTheTarget) {
+  // A quarter turn, upside down, three quarters: the IPPE pose taken with the corner
+  // order whose up axis is the world's. Before, an upside-down tag put the target 1.2 m
+  // too high and nothing was measured.
+  int identified = 0, valid = 0, images = 0;
+  for (const sim::ImageResult& r : *tags_) {
+    if (set_->images[r.image].group != "tags_turned") continue;
+    ++images;
+    identified += r.status != perception::MeasurementStatus::no_target_tag;
+    valid += r.valid;
+  }
+  EXPECT_EQ(images, 6);
+  EXPECT_EQ(identified, 6);
+  EXPECT_GE(valid, 5);
+  const sim::BenchErrorStats s = line_stats(*set_, *tags_, in_group("tags_turned"));
+  EXPECT_LE(s.rms, 0.03);
+}
+
+TEST_F(ConditionsSet, ViewsFromAboveAndAFlatSkyAreMeasured) {
+  EXPECT_EQ(valid_in(*set_, *truth_, "above"), 4);
+  EXPECT_EQ(valid_in(*set_, *truth_, "flat_sky"), 4);
+  EXPECT_LE(line_stats(*set_, *truth_, in_group("flat_sky")).rms, 0.08);
+  EXPECT_LE(line_stats(*set_, *truth_, in_group("above")).rms, 0.2);
+}
+
+TEST_F(ConditionsSet, NothingIsTakenForTheTargetWhereThereIsNone) {
+  int negatives = 0;
+  for (const std::vector<sim::ImageResult>* rs : {tags_, truth_})
+    for (const sim::ImageResult& r : *rs) {
+      EXPECT_FALSE(r.false_detection) << set_->images[r.image].file;
+      if (!set_->images[r.image].target_present && rs == tags_) {
+        ++negatives;
+        EXPECT_FALSE(r.valid);
+      }
+    }
+  EXPECT_EQ(negatives, 3);
+}
+
+TEST_F(ConditionsSet, AGlossyRimsBiasIsMeasuredNotYetRemoved) {
+  // The Fresnel coat's rim takes the sky's brightness over its outer pixel: the area
+  // method puts the edge inward by about 0.29 px (the path-traced images: 0.3 px
+  // at 10-12 m). Not within the 0.02 px target; this pins the measurement.
+  const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("glossy"));
+  EXPECT_EQ(s.n, 12);
+  EXPECT_LT(s.bias, -0.2);
+  EXPECT_GT(s.bias, -0.4);
+}
