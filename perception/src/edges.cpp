@@ -62,6 +62,10 @@ namespace {
 
 /// Window pixels may leave the two sides' range by this fraction of the contrast.
 constexpr double kWindowTolerance = 0.15;
+/// A sharp edge's neighbours are pure within this fraction of the contrast (plus noise):
+/// a box-filtered slanted edge leaves them a few percent, a 1 px defocus 12-17% in most
+/// sub-pixel phases (limb_corrected).
+constexpr double kSharpNeighbourTolerance = 0.1;
 
 /// Least-squares fit of the flank: value and slope at the pixel nearest the edge.
 struct Flank {
@@ -111,8 +115,30 @@ int gradient_peak(const float* p, int size, int lo, int hi) {
 /// turns as sqrt(2 x / R)), too steep for the flat or linear flank of the area
 /// sum. Fits I(x) = a + b sqrt(x) to the target's pixels beside the edge and
 /// solves the one mixed pixel for its covered fraction under that model.
-double limb_corrected(const float* p, int size, double position, int target_side, const Flank& background) {
+double limb_corrected(const float* p, int size, double position, int target_side, const Flank& background,
+                      double tolerance) {
   double e = position;
+  {
+    // Only a sharp edge has one mixed pixel: under blur its neighbours are mixed too,
+    // and solving one pixel for the whole transition is wrong by up to 0.3 px. The
+    // neighbour on the target's side must lie on the limb model fitted to the four
+    // beyond it.
+    const int m = static_cast<int>(std::lround(e));
+    double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int k = 2; k <= 5; ++k) {
+      const int i = m + target_side * k;
+      if (i < 0 || i >= size) return position;
+      const double x = std::sqrt(std::abs(i - e));
+      s1 += 1, sx += x, sy += p[i], sxx += x * x, sxy += x * p[i];
+    }
+    const double den = s1 * sxx - sx * sx;
+    if (den <= 0) return position;
+    const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
+    const int n = m + target_side, before = m - target_side;
+    if (std::abs(p[n] - (a + b * std::sqrt(std::max(0.25, std::abs(n - e))))) > tolerance) return position;
+    // And the neighbour on the background's side must be background.
+    if (before < 0 || before >= size || std::abs(p[before] - background.value_at_inner) > tolerance) return position;
+  }
   for (int iteration = 0; iteration < 2; ++iteration) {
     const int m = static_cast<int>(std::lround(e));
     // The target's pixels next to the mixed one: x = distance of their centres from the edge.
@@ -212,7 +238,8 @@ bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptio
     }
     e->position = l - 0.5 + left_area;
     if (t == 1 && target_side != 0)
-      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right);
+      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right,
+                                   kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma);
     return true;
   };
   ProfileEdge e;

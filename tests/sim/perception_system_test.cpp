@@ -85,7 +85,10 @@ TEST_F(ShippedSet, NoisyBlurredTangentLinesWithinTheTarget) {
   auto noisy = [](const sim::LabeledImage& im) { return param(im, "noise") == 0.02 && param(im, "blur") == 1.0; };
   const sim::BenchErrorStats line = sim::error_stats(line_errors(*set_, *truth_seeded_, noisy));
   EXPECT_EQ(line.n, 4);  // two images, two edges
-  EXPECT_LE(line.rms, 0.15);
+  // Measured 0.044 px RMS, +0.024 bias; before the limb model was kept to sharp edges
+  // (a blurred transition's second mixed pixel), 0.07-0.13 px.
+  EXPECT_LE(line.rms, 0.10);
+  EXPECT_LE(std::abs(line.bias), 0.03);
 }
 
 TEST_F(ShippedSet, RobotsAreNeverTakenForTheTarget) {
