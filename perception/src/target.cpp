@@ -328,6 +328,21 @@ Measurement TargetPerception::process(const Frame& frame) {
   }
   if (!geometry) {
     if (!state_.track) {
+      if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0 && frame.drawn.empty()) {
+        Measurement s = acquire_by_silhouette(gray, colour_of(frame), R_WC, frame.pose.height, m);
+        if (s.valid) {
+          m = s;
+          geometry = TargetGeometry{};
+          geometry->z_bottom = -frame.pose.height;
+          geometry->z_top = geometry->z_bottom + target_.height;
+          state_.track = *geometry;
+          state_.track->axis_xy = target_.radius / std::sin(m.beta) * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
+          state_.track_time = frame.time;
+          state_.has_velocity = false;
+          state_.lost_frames = 0;
+          return m;
+        }
+      }
       m.status = MeasurementStatus::no_target_tag;
       return m;
     }
@@ -404,6 +419,140 @@ std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, do
   // small rectangle serves, but an empty list would mean the whole frame.
   if (reads.empty()) reads.push_back({0, 0, 1, 1});
   return reads;
+}
+
+Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
+                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m) {
+  const Intrinsics& K = camera_.intrinsics;
+  const int W = gray.cols, H = gray.rows;
+  const double r = target_.radius;
+  // Column sums of the horizontal gradient, cumulative down the rows: any row band's
+  // edge strength per column in O(1).
+  cv::Mat cumulative(H + 1, W, CV_32S, cv::Scalar(0));
+  for (int v = 0; v < H; ++v) {
+    const uint8_t* row = gray.ptr<uint8_t>(v);
+    const int* above = cumulative.ptr<int>(v);
+    int* below = cumulative.ptr<int>(v + 1);
+    below[0] = above[0];
+    below[W - 1] = above[W - 1];
+    for (int u = 1; u + 1 < W; ++u) below[u] = above[u] + (static_cast<int>(row[u + 1]) - row[u - 1]);
+  }
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  const double optical_azimuth = std::atan2(R_WC(1, 2), R_WC(0, 2));
+  struct Candidate {
+    double score, rho, azimuth;
+  };
+  std::vector<Candidate> candidates;
+  // Ranges from just outside the target to where it is as narrow as the edge windows
+  // allow, 3% apart (a range error the wide first pass absorbs).
+  const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
+  const double rho_max = 2.0 * K.fx * r / narrowest_px;
+  std::vector<double> column_angle(static_cast<std::size_t>(W));
+  for (int u = 0; u < W; ++u) column_angle[static_cast<std::size_t>(u)] = std::atan((u - K.cx) / K.fx);
+  for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
+    // The rows the side fills at this range (near the optical axis; the band is kept to
+    // its middle 60%, which the off-axis change of scale does not move out of).
+    double v_end[2];
+    bool in_front = true;
+    for (int e = 0; e < 2; ++e) {
+      const double z = e == 0 ? -camera_height : target_.height - camera_height;
+      const Eigen::Vector3d p =
+          R_CW * Eigen::Vector3d(rho * std::cos(optical_azimuth), rho * std::sin(optical_azimuth), z);
+      in_front &= p.z() > 0.1;
+      v_end[e] = K.fy * p.y() / std::max(p.z(), 0.1) + K.cy;
+    }
+    if (!in_front) continue;
+    const double top = std::min(v_end[0], v_end[1]), bottom = std::max(v_end[0], v_end[1]);
+    const int v0 = std::max(0, static_cast<int>(std::ceil(top + 0.2 * (bottom - top))));
+    const int v1 = std::min(H, static_cast<int>(std::floor(bottom - 0.2 * (bottom - top))));
+    if (v1 - v0 < 3) continue;
+    const int* c0 = cumulative.ptr<int>(v0);
+    const int* c1 = cumulative.ptr<int>(v1);
+    const double beta = std::asin(r / rho);
+    const double rows = v1 - v0;
+    for (int uc = 0; uc < W; ++uc) {
+      const double theta = column_angle[static_cast<std::size_t>(uc)];
+      const double ul = K.cx + K.fx * std::tan(theta - beta), ur = K.cx + K.fx * std::tan(theta + beta);
+      const int il = static_cast<int>(std::lround(ul)), ir = static_cast<int>(std::lround(ur));
+      if (il < 2 || ir > W - 3) continue;
+      // Each edge's strength: the stronger of its column and the next (sub-pixel phase).
+      auto strength = [&](int u) { return std::max(std::abs(c1[u] - c0[u]), std::abs(c1[u + 1] - c0[u + 1])) / rows; };
+      const double score = std::min(strength(il), strength(ir));
+      if (score < 0.5 * options_.edges.min_contrast) continue;
+      const Eigen::Vector3d ray = R_WC * Eigen::Vector3d((uc - K.cx) / K.fx, ((v0 + v1) * 0.5 - K.cy) / K.fy, 1.0);
+      candidates.push_back({score, rho, std::atan2(ray.y(), ray.x())});
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  // The strongest few distinct candidates are measured, as if the tags had placed them.
+  std::vector<Candidate> tried;
+  for (const Candidate& c : candidates) {
+    if (tried.size() >= 8) break;
+    bool seen = false;
+    for (const Candidate& t : tried)
+      seen |= std::abs(wrap_pi(t.azimuth - c.azimuth)) < std::asin(r / c.rho) && std::abs(t.rho - c.rho) < 0.15 * c.rho;
+    if (seen) continue;
+    tried.push_back(c);
+    TargetGeometry g;
+    g.axis_xy = c.rho * Eigen::Vector2d(std::cos(c.azimuth), std::sin(c.azimuth));
+    g.z_bottom = -camera_height;
+    g.z_top = g.z_bottom + target_.height;
+    Measurement got = measure(gray, colour, R_WC, g, m);
+    if (!got.valid) continue;
+    // The width measured must put the target at the range whose rows it fills.
+    const double rho = r / std::sin(got.beta);
+    if (std::abs(rho - c.rho) > 0.1 * c.rho) continue;
+    // Its edges must run the whole height the target has at that range (a nearer robot of
+    // the same apparent width is shorter; a box or a wall runs on past the ends).
+    g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
+    EdgeSearch search[2];
+    if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) continue;
+    bool whole = true;
+    for (int k = 0; k < 2 && whole; ++k) {
+      const EdgeLine& l = k == 0 ? got.left : got.right;
+      const double length = search[k].v_end - search[k].v_begin, tolerance = std::max(1.5, 0.08 * length);
+      whole &= l.v_min <= search[k].v_begin + tolerance && l.v_max >= search[k].v_end - tolerance;
+      // Past either end no straight edge goes on: above the top (seen from below it) the
+      // side simply ends, below the bottom the rim's ellipse curves away from the line.
+      // As long as the side itself (5 rows at least, find_edge's minimum): a nearer robot
+      // of the same apparent width runs on for several times the target's height.
+      const double extent = std::max(12.0, 2.0 * length);
+      for (int end = 0; end < 2 && whole; ++end) {
+        if (end == 0 && !(g.z_top > 0.05)) continue;  // seen from above: the cap's rim goes on
+        EdgeSearch beyond = search[k];
+        beyond.u0 = l.u0, beyond.slope = l.slope, beyond.v_ref = l.v_ref;
+        if (end == 0) {
+          beyond.v_end = search[k].v_begin - options_.rim_margin_px - 1.0;
+          beyond.v_begin = beyond.v_end - extent;
+        } else {
+          beyond.v_begin = search[k].v_end + options_.rim_margin_px + 1.0;
+          beyond.v_end = beyond.v_begin + extent;
+        }
+        EdgeOptions narrow = options_.edges;
+        narrow.search_half_width_px = 2;
+        const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
+        whole &= !(on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched));
+      }
+    }
+    // Another object's tag between the edges, in the silhouette or in the rows just past
+    // it: that object (the target's own are not readable, or tags would have placed it).
+    const double span = search[0].v_end - search[0].v_begin;
+    for (const TagDetection& t : got.tags) {
+      const double v = t.center_px.y(), u = t.center_px.x();
+      whole &= !(v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
+                 u < got.right.u_at(v));
+    }
+    if (!whole) continue;
+    // Measured once more where the first measurement put it: the candidate's range was on
+    // a 3% grid, and the rows searched (the rims' margins) follow the range.
+    Measurement again = measure(gray, colour, R_WC, g, m);
+    if (again.valid) got = again;
+    got.from_silhouette = true;
+    return got;
+  }
+  m.status = MeasurementStatus::no_target_tag;
+  return m;
 }
 
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {

@@ -118,6 +118,7 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
   im.pose.tilt = c.number(cam, "tilt", "camera.");
   im.pose.known = true;
   im.position_W = c.vector(cam, "position_W", "camera.", 3);
+  im.pose.height = im.position_W.z();  // the ground is z = 0 in the labels' world
 
   if (j.contains("objects")) {
     const json& objects = j["objects"];

@@ -78,7 +78,8 @@ bool RenderedFrameSource::next(perception::Frame& frame) {
   frame = perception::Frame{};
   frame.image = image;
   frame.time = times_[k];
-  frame.pose = perception::CameraPose::of(poses_[k][options_.robot].z(), pan_, model_.vision.mount.tilt);
+  frame.pose = perception::CameraPose::of(poses_[k][options_.robot].z(), pan_, model_.vision.mount.tilt,
+                                          model_.vision.mount.height);
   return true;
 }
 

@@ -230,7 +230,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     // What the robot's compass and pan encoder report: the truth plus their noise.
     const double heading = pose[i].z() + loop.heading_noise * gauss(vs.rng);
     const double pan = vs.pan[i] + loop.pan_noise * gauss(vs.rng);
-    jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt);
+    jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt, model.vision.mount.height);
     view_.reported[i] = jobs[i].pose;
     // A camera inside the target or another robot's body sees nothing (and the
     // renderer refuses such a scene): a blank frame, counted.

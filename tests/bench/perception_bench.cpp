@@ -93,6 +93,44 @@ void BM_FullFrameTagDetection(benchmark::State& state) {
 }
 BENCHMARK(BM_FullFrameTagDetection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+/// One view of the target `distance` away, with the camera's height known.
+perception::Frame single_view(double distance, perception::CameraModel* camera) {
+  render::CameraMount mount;
+  mount.model.intrinsics = perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  *camera = mount.model;
+  render::World w;
+  w.robot_poses.emplace_back(distance, 0.0, M_PI);
+  w.robot_poses.emplace_back(0.4 * distance, 0.35 * distance, 0.3);  // a look-alike robot in view
+  const double pan = render::pan_towards_target(w, 0) + 0.15;
+  render::Renderer renderer;
+  cv::Mat gray;
+  cv::cvtColor(renderer.render(render::camera_view(w, 0, mount, pan)), gray, cv::COLOR_BGR2GRAY);
+  perception::Frame f;
+  f.image = gray;
+  f.pose = perception::CameraPose::of(M_PI, pan, 0.0, mount.height);
+  return f;
+}
+
+/// Acquisition on the whole frame, from nothing: at 5 m by the tags, at 20 m (tags not
+/// readable) by the silhouette search, after the tag detector found none.
+void BM_FullFrameAcquisition(benchmark::State& state) {
+  perception::CameraModel camera;
+  const perception::Frame frame = single_view(static_cast<double>(state.range(0)), &camera);
+  perception::TargetPerception perceive(camera, perception::TargetSpec{});
+  std::size_t valid = 0, silhouette = 0, total = 0;
+  for (auto _ : state) {
+    perceive.reset();
+    const perception::Measurement m = perceive.process(frame);
+    valid += m.valid;
+    silhouette += m.from_silhouette;
+    ++total;
+  }
+  state.counters["valid_fraction"] = static_cast<double>(valid) / total;
+  state.counters["from_silhouette"] = static_cast<double>(silhouette) / total;
+  state.SetLabel(std::to_string(state.range(0)) + " m");
+}
+BENCHMARK(BM_FullFrameAcquisition)->Arg(5)->Arg(20)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
 }  // namespace
 
 BENCHMARK_MAIN();

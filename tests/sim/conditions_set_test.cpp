@@ -80,6 +80,19 @@ TEST_F(ConditionsSet, FarTargetsDownToTwentyPixelsAreMeasured) {
   EXPECT_LE(std::abs(s.bias), 0.02);
 }
 
+TEST_F(ConditionsSet, FarTargetsAreAcquiredFromTheirSilhouetteBeforeTheirTags) {
+  // Beyond ~11 m no tag is readable: with the camera's height known, the silhouette
+  // alone (width fitting the radius at the range whose rows the height fills) acquires
+  // the target. Before, none of these 8 was acquired (no_target_tag).
+  int acquired = 0;
+  for (const sim::ImageResult& r : *tags_)
+    if (set_->images[r.image].group == "far") acquired += r.valid;
+  EXPECT_GE(acquired, 5);
+  const auto far = in_group("far");
+  const sim::BenchErrorStats s = line_stats(*set_, *tags_, far);
+  EXPECT_LE(s.rms, 0.06);
+}
+
 TEST_F(ConditionsSet, NoiseAndBlurLeaveNoSystematicBias) {
   // 2% noise and a 1 px defocus, alone and together, at 3.5 and 7 m (issue targets: RMS
   // 0.10 px, |bias| 0.03 px). Measured: RMS 0.032 px, bias +0.010 px.

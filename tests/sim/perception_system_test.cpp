@@ -187,6 +187,53 @@ perception::Frame frame_of(render::Renderer& r, const View& v, double t = 0) {
 
 }  // namespace
 
+TEST(Perception, AFarTargetIsAcquiredFromItsSilhouetteAndARobotIsNot) {
+  render::Renderer r;
+  View v = basic_view(22.0);  // 29 px wide: its 0.3 m tags are 4 px, unreadable
+  v.pan += 0.1;
+  perception::Frame f = frame_of(r, v);
+  f.pose.height = v.mount.height;
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+  const perception::Measurement m = p.process(f);
+  ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+  EXPECT_TRUE(m.from_silhouette);
+  const render::GroundTruth truth = render::compute_ground_truth(v.scene());
+  EXPECT_NEAR(std::remainder(m.phi - truth.phi_W, 2 * M_PI), 0.0, 2e-4);
+  // Measured -5.8e-4 rad, the same as with the true geometry as the prior: on this view
+  // only 6 of 11 rows per edge agree, and both lines sit 0.19 px inward (accuracy at
+  // range is the conditions set's business; this test is about the acquisition).
+  EXPECT_NEAR(m.beta, truth.beta, 8e-4);
+  EXPECT_TRUE(p.tracking());  // the next frame follows it
+  // Without the camera's height there is no ground to stand the silhouette on.
+  perception::TargetPerception q(v.mount.model, perception::TargetSpec{});
+  f.pose.height = -1;
+  EXPECT_EQ(q.process(f).status, perception::MeasurementStatus::no_target_tag);
+
+  // Robots only, near and far (a robot 4 m away is as wide as the target at 22 m).
+  View robots = basic_view(6.0);
+  robots.world.target_present = false;
+  for (double d : {2.5, 4.0, 7.0}) robots.world.robot_poses.emplace_back(6.0 - d, 0.12 * d, 0.4 * d);
+  robots.pan = 0.0;
+  perception::Frame g = frame_of(r, robots);
+  g.pose.height = robots.mount.height;
+  perception::TargetPerception none(robots.mount.model, perception::TargetSpec{});
+  EXPECT_FALSE(none.process(g).valid);
+}
+
+TEST(Perception, AnUpsideDownTagPlacesTheTargetOnTheGround) {
+  render::Renderer r;
+  View v = basic_view(6.0);
+  v.world.target.tags.quarter_turns.assign(v.world.target.tags.ids.size(), 2);
+  perception::Frame f = frame_of(r, v);
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+  const perception::Measurement m = p.process(f);
+  ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+  EXPECT_FALSE(m.from_silhouette);  // the tags placed it (no camera height given)
+  ASSERT_TRUE(p.tracking());
+  // The ground is 0.35 m below the camera; a pose from the tag read upright put it 1.2 m too high.
+  EXPECT_NEAR(p.track_state().track->z_bottom, -v.mount.height, 0.1);
+}
+
 TEST(Perception, MeasuresPhiAndBetaOfARenderedView) {
   render::Renderer r;
   View v = basic_view(3.5);

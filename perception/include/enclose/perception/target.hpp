@@ -45,7 +45,13 @@ struct CameraPose {
   bool known = false;
   /// The parts of yaw where the source knows them (telemetry, simulation).
   double pan = 0.0, heading = 0.0;
-  static CameraPose of(double heading, double pan, double tilt) { return {heading + pan, tilt, true, pan, heading}; }
+  /// The optical centre's height above the ground [m] where the source knows it (a robot's
+  /// mount, a labelled image); < 0: unknown. With it, a target too far for its tags to be
+  /// read is acquired from its silhouette alone (PerceptionOptions::acquire_from_silhouette).
+  double height = -1.0;
+  static CameraPose of(double heading, double pan, double tilt, double height = -1.0) {
+    return {heading + pan, tilt, true, pan, heading, height};
+  }
 };
 
 /// One image with its time and camera orientation (rendered, or recorded footage).
@@ -73,8 +79,11 @@ struct Measurement {
   bool valid = false;
   MeasurementStatus status = MeasurementStatus::no_target_tag;
   bool tracked = false;  ///< no target tag this frame: edges followed from the last frame
-  double phi = 0.0;      ///< bearing of the target centre [rad], world frame (or camera level frame)
-  double beta = 0.0;     ///< half the subtended angle [rad]
+  /// Acquired from the silhouette alone (no target tag readable, no track): a cylinder of
+  /// the target's radius and height standing on the ground, nothing else.
+  bool from_silhouette = false;
+  double phi = 0.0;   ///< bearing of the target centre [rad], world frame (or camera level frame)
+  double beta = 0.0;  ///< half the subtended angle [rad]
   double sigma_phi = 0.0, sigma_beta = 0.0;  ///< 1-sigma, from the line fits
   double g_left = 0.0, g_right = 0.0;        ///< g_TL, g_TR azimuths [rad]
   double quality = 0.0;                      ///< in [0, 1]: inlier fraction x residual and contrast terms
@@ -96,6 +105,11 @@ struct PerceptionOptions {
   double min_edge_rows = 5.0;        ///< a shorter visible edge: too small (EdgeOptions::min_points)
   double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
   double border_margin_px = 2.0;     ///< an edge this close to the border is cut
+  /// Without a track and without a readable target tag, look for the target's silhouette
+  /// (needs the frame's CameraPose::height): a pair of vertical edges whose separation fits
+  /// the known radius at a range where the known height, standing on the ground, fills
+  /// exactly the rows they span. Tags confirm or refute the identity once readable.
+  bool acquire_from_silhouette = true;
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const PerceptionOptions& options);
@@ -173,6 +187,10 @@ class TargetPerception {
   EdgeOptions planned_edge_reach(bool tracked, double width_px) const;
   std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
                                                    const Eigen::Matrix3d& R_WC) const;
+  /// The target found by its silhouette (acquire_from_silhouette), measured; invalid when
+  /// no candidate passes every check.
+  Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                    double camera_height, Measurement m);
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
   /// The track moved on by its relative velocity to `time`.
   std::optional<TargetGeometry> predicted_track(double time) const;
