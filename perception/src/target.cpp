@@ -150,17 +150,18 @@ namespace {
 constexpr double kMaxTagTiltRad = 0.35;
 
 /// The target's base centre (level frame, optical centre at the origin) from one of its
-/// tags. IPPE gives two poses for a planar square, and at a few pixels per cell the wrong
-/// one can have the smaller reprojection error; a tag may also be mounted turned, which
-/// the decoder reports as a rotation of its corner order. Of the two poses for each of
-/// the four corner orders, the one whose up axis lies nearest the world's vertical is
-/// the physical one (the others tip the tag's normal out of the horizontal plane or turn
-/// it over); none within kMaxTagTiltRad: no pose.
-std::optional<Eigen::Vector3d> tag_origin(const std::array<Eigen::Vector2d, 4>& corners,
-                                          const std::vector<cv::Point3d>& model, const Eigen::Matrix3d& R_WC) {
+/// tags: the physical poses, best first. IPPE gives two poses for a planar square, and a
+/// tag may be mounted turned, which the decoder reports as a rotation of its corner order.
+/// Of the two poses for each of the four corner orders, those whose up axis lies within
+/// kMaxTagTiltRad of the world's vertical are physical (the others tip the tag's normal
+/// out of the horizontal plane or turn it over), the most vertical first. Seen nearly
+/// level, IPPE's two poses of a small tag can both be upright, mirrored in yaw about the
+/// line of sight: both are returned (when they put the axis apart), for the silhouette
+/// to decide.
+std::vector<Eigen::Vector3d> tag_origins(const std::array<Eigen::Vector2d, 4>& corners,
+                                         const std::vector<cv::Point3d>& model, const Eigen::Matrix3d& R_WC) {
   const cv::Matx33d identity = cv::Matx33d::eye();
-  double best_cos = std::cos(kMaxTagTiltRad);
-  std::optional<Eigen::Vector3d> best;
+  std::vector<std::pair<double, Eigen::Vector3d>> upright;  // (up . z, origin)
   for (int turn = 0; turn < 4; ++turn) {
     std::vector<cv::Point2d> image;
     for (int q = 0; q < 4; ++q) {
@@ -180,19 +181,26 @@ std::optional<Eigen::Vector3d> tag_origin(const std::array<Eigen::Vector2d, 4>& 
       if (!(tv[2] > 0)) continue;
       // The model's up axis (+z) in the level frame.
       const Eigen::Vector3d up_W = R_WC * Eigen::Vector3d(R(0, 2), R(1, 2), R(2, 2));
-      if (up_W.z() > best_cos) {
-        best_cos = up_W.z();
-        best = R_WC * Eigen::Vector3d(tv[0], tv[1], tv[2]);
-      }
+      if (up_W.z() > std::cos(kMaxTagTiltRad))
+        upright.emplace_back(up_W.z(), R_WC * Eigen::Vector3d(tv[0], tv[1], tv[2]));
     }
   }
-  return best;
+  std::sort(upright.begin(), upright.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<Eigen::Vector3d> origins;
+  for (const auto& [cos_up, origin] : upright) {
+    bool distinct = true;
+    for (const Eigen::Vector3d& o : origins) distinct &= (o - origin).norm() > 0.02 * origin.norm();
+    if (distinct && origins.size() < 2) origins.push_back(origin);
+  }
+  return origins;
 }
 
 }  // namespace
 
 std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::vector<TagDetection>& tags,
-                                                                   const Eigen::Matrix3d& R_WC) const {
+                                                                   const Eigen::Matrix3d& R_WC, int choice,
+                                                                   bool* has_alternative) const {
+  bool alternatives = false;
   const Intrinsics& K = camera_.intrinsics;
   // The tag's corners on the cylinder, in a frame with the axis at the origin at
   // ground level and the tag facing +x (libapriltag's corner order: BL, BR, TR, TL).
@@ -211,14 +219,18 @@ std::optional<TargetGeometry> TargetPerception::geometry_from_tags(const std::ve
     std::array<Eigen::Vector2d, 4> normalised;
     for (std::size_t q = 0; q < 4; ++q)
       normalised[q] = camera_.undistort({(t.corners_px[q].x() - K.cx) / K.fx, (t.corners_px[q].y() - K.cy) / K.fy});
-    const std::optional<Eigen::Vector3d> origin_W = tag_origin(normalised, model, R_WC);
-    if (!origin_W) continue;
+    const std::vector<Eigen::Vector3d> origins = tag_origins(normalised, model, R_WC);
+    if (origins.empty()) continue;
+    const Eigen::Vector3d* origin_W =
+        &origins[std::min<std::size_t>(static_cast<std::size_t>(choice), origins.size() - 1)];
+    alternatives |= origins.size() > 1;
     // Weight by the tag's area in the image: big tags give the better pose.
     const double area = std::abs((t.corners_px[2] - t.corners_px[0]).x() * (t.corners_px[2] - t.corners_px[0]).y());
     sum_xy += area * origin_W->head<2>();
     sum_z += area * origin_W->z();
     sum_w += area;
   }
+  if (has_alternative) *has_alternative = alternatives;
   if (sum_w <= 0) return std::nullopt;
   TargetGeometry g;
   g.axis_xy = sum_xy / sum_w;
@@ -292,6 +304,7 @@ Measurement TargetPerception::process(const Frame& frame) {
   };
 
   const std::optional<TargetGeometry> predicted = predicted_track(frame.time);
+  bool tag_alternative = false;  // a tag's other upright IPPE pose places the target elsewhere
 
   // Tags: on the full frame to acquire (or after a failed tracked frame), on the
   // target's region now and then to confirm.
@@ -305,7 +318,7 @@ Measurement TargetPerception::process(const Frame& frame) {
     state_.retry_full_frame = false;
     m.tags = detector_.detect(gray, roi);
     m.tags_searched = true;
-    geometry = geometry_from_tags(m.tags, R_WC);
+    geometry = geometry_from_tags(m.tags, R_WC, 0, &tag_alternative);
     if (!geometry && state_.track) {
       // Another object's tag in the middle of the tracked silhouette at the
       // target's range: the track has slid onto a look-alike robot.
@@ -349,8 +362,19 @@ Measurement TargetPerception::process(const Frame& frame) {
     geometry = *predicted;
     m.tracked = true;
   }
-  m = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
-  if (m.needs_full_frame) return needs_full_frame();
+  Measurement first = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
+  if (first.needs_full_frame) return needs_full_frame();
+  if (!first.valid && tag_alternative) {
+    // The tags' other pose: kept if the silhouette is where it says.
+    const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, R_WC, 1);
+    Measurement second = measure(gray, colour_of(frame), R_WC, *other, m, frame.drawn);
+    if (second.needs_full_frame) return needs_full_frame();
+    if (second.valid) {
+      first = second;
+      geometry = other;
+    }
+  }
+  m = first;
   if (m.valid) {
     TargetGeometry next = *geometry;
     const double rho = target_.radius / std::sin(m.beta);

@@ -185,8 +185,11 @@ class TargetPerception {
   EdgeOptions first_pass_options(bool tracked, double width_px) const;
   /// Options whose footprint holds both passes when the edge lies where predicted.
   EdgeOptions planned_edge_reach(bool tracked, double width_px) const;
-  std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags,
-                                                   const Eigen::Matrix3d& R_WC) const;
+  /// The target placed by its readable tags (area-weighted over them). `choice` 1 takes
+  /// each tag's second physical pose where it has one (tag_origins); `has_alternative`
+  /// says whether any has.
+  std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags, const Eigen::Matrix3d& R_WC,
+                                                   int choice = 0, bool* has_alternative = nullptr) const;
   /// The target found by its silhouette (acquire_from_silhouette), measured; invalid when
   /// no candidate passes every check.
   Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
