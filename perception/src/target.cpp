@@ -344,16 +344,16 @@ Measurement TargetPerception::process(const Frame& frame) {
       if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0 && frame.drawn.empty()) {
         Measurement s = acquire_by_silhouette(gray, colour_of(frame), R_WC, frame.pose.height, m);
         if (s.valid) {
-          m = s;
-          geometry = TargetGeometry{};
-          geometry->z_bottom = -frame.pose.height;
-          geometry->z_top = geometry->z_bottom + target_.height;
-          state_.track = *geometry;
-          state_.track->axis_xy = target_.radius / std::sin(m.beta) * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
+          // Followed from here as if the tags had placed it; they confirm it once readable.
+          TargetGeometry found;
+          found.axis_xy = target_.radius / std::sin(s.beta) * Eigen::Vector2d(std::cos(s.phi), std::sin(s.phi));
+          found.z_bottom = -frame.pose.height;
+          found.z_top = found.z_bottom + target_.height;
+          state_.track = found;
           state_.track_time = frame.time;
           state_.has_velocity = false;
           state_.lost_frames = 0;
-          return m;
+          return s;
         }
       }
       m.status = MeasurementStatus::no_target_tag;
