@@ -223,6 +223,34 @@ struct Renderer::Impl {
     gl.Uniform1f(u["u_ambient"], static_cast<float>(L.ambient));
   }
 
+  /// The cylinders whose shadows the ground shows (Lighting::shadows): the nearest the
+  /// camera first, at most kMaxShadowCasters.
+  void set_shadow_casters(Uniforms& u, const Scene& scene) {
+    const Lighting& L = scene.lighting;
+    std::vector<const Cylinder*> casters;
+    if (L.shadows)
+      for (const Cylinder& c : scene.cylinders) casters.push_back(&c);
+    const Eigen::Vector2d eye = scene.camera.T_WC.translation().head<2>();
+    std::stable_sort(casters.begin(), casters.end(), [&](const Cylinder* a, const Cylinder* b) {
+      return (a->center_W - eye).norm() < (b->center_W - eye).norm();
+    });
+    if (casters.size() > static_cast<std::size_t>(kMaxShadowCasters)) casters.resize(kMaxShadowCasters);
+    std::array<float, 4 * kMaxShadowCasters> data{};
+    for (std::size_t i = 0; i < casters.size(); ++i) {
+      data[4 * i] = static_cast<float>(casters[i]->center_W.x());
+      data[4 * i + 1] = static_cast<float>(casters[i]->center_W.y());
+      data[4 * i + 2] = static_cast<float>(casters[i]->radius);
+      data[4 * i + 3] = static_cast<float>(casters[i]->height);
+    }
+    const Eigen::Vector3d sun = L.sun_direction_W.normalized();
+    gl.Uniform1i(u["u_shadow_count"], static_cast<GLint>(casters.size()));
+    if (casters.empty()) return;
+    gl.Uniform4fv(u["u_casters"], static_cast<GLsizei>(casters.size()), data.data());
+    set_vector(u["u_sun_dir"], sun);
+    gl.Uniform1f(u["u_sun_direct"], static_cast<float>(L.sun * std::max(0.0, sun.z())));
+    gl.Uniform1f(u["u_penumbra"], static_cast<float>(L.sun_angular_radius));
+  }
+
   /// Everything a frame draws, built and uploaded once (prepare), then issued (issue):
   /// a region-of-interest frame issues the ground and boxes once per region.
   struct CylinderDraw {
@@ -252,6 +280,7 @@ struct Renderer::Impl {
     };
     draws.ground = scene.ground.visible;
     if (scene.ground.visible) {
+      set_shadow_casters(u, scene);
       gl.Uniform1f(u["u_tile"], static_cast<float>(scene.ground.tile_size));
       set_vector(u["u_color_a"], scene.ground.color_a);
       set_vector(u["u_color_b"], scene.ground.color_b);

@@ -81,6 +81,8 @@ void validate(const Scene& s) {
   if (!L.sun_direction_W.allFinite() || L.sun_direction_W.norm() < 1e-9)
     fail("lighting.sun_direction", "(zero or non-finite)", "must be a non-zero direction");
   check_color(L.background, "lighting.background");
+  if (!(L.sun_angular_radius >= 0 && L.sun_angular_radius <= 0.2))
+    fail("lighting.sun_angular_radius", str(L.sun_angular_radius), "must be in [0, 0.2] rad");
 
   int targets = 0;
   for (std::size_t i = 0; i < s.cylinders.size(); ++i) {

@@ -11,9 +11,11 @@ uniform float u_sun_strength;
 uniform float u_ambient;
 uniform float u_tile;            // [m]
 out vec2 v_ground_xy;            // in units of two tiles (one period of the checkerboard)
+out vec2 v_world_xy;             // [m], for the shadows
 flat out float v_shade;
 void main() {
   v_ground_xy = a_position_W.xy * (0.5 / u_tile);
+  v_world_xy = a_position_W.xy;
   v_shade = u_ambient + u_sun_strength * max(0.0, dot(a_normal_W, u_sun));
   gl_Position = u_clip_from_world * vec4(a_position_W, 1.0);
 }
@@ -26,15 +28,49 @@ void main() {
 // two axes share one division.
 const char* const kSurfaceFragment = R"(#version 330 core
 in vec2 v_ground_xy;
+in vec2 v_world_xy;
 flat in float v_shade;
 uniform int u_is_ground;
 uniform vec3 u_color_a;
 uniform vec3 u_color_b;
 uniform vec3 u_color;
+uniform vec3 u_sun_dir;          // unit, towards the sun
+uniform float u_sun_direct;      // the sun's share of the ground's shade
+uniform float u_penumbra;        // the sun's angular radius [rad]
+uniform int u_shadow_count;
+uniform vec4 u_casters[8];       // x, y, radius, height of each cylinder
 out vec4 frag;
+
+// The fraction of the sun a vertical cylinder hides from ground point p: the ray towards
+// the sun passes the axis at horizontal distance D after L metres, at height L tan(el);
+// across the penumbra (L times the sun's angular radius) the cover ramps linearly.
+float sun_hidden(vec2 p) {
+  float hidden = 0.0;
+  vec2 s = u_sun_dir.xy;
+  float s_len = length(s);
+  if (s_len < 1e-6 || u_sun_dir.z <= 0.0) return 0.0;
+  vec2 d = s / s_len;
+  float rise = u_sun_dir.z / s_len;  // height gained per metre along the ground
+  for (int i = 0; i < u_shadow_count; ++i) {
+    vec2 c = u_casters[i].xy - p;
+    float along = dot(c, d);
+    float across = abs(c.x * d.y - c.y * d.x);
+    float r = u_casters[i].z;
+    float L = max(along, 0.0);
+    float w = max(L * u_penumbra, 1e-4);
+    float side = clamp(0.5 + 0.5 * (r - across) / w, 0.0, 1.0);
+    float top = clamp(0.5 + 0.5 * (u_casters[i].w - L * rise) / max(w * rise, 1e-4), 0.0, 1.0);
+    float ahead = along > -r ? 1.0 : 0.0;
+    hidden = max(hidden, side * top * ahead);
+  }
+  return hidden;
+}
+
 void main() {
   vec3 albedo = u_color;
+  float shade = v_shade;
   if (u_is_ground == 1) {
+    if (u_shadow_count > 0) shade -= u_sun_direct * sun_hidden(v_world_xy);
     // Per axis, the mean of the square wave over the footprint [q - w/2, q + w/2] is
     // the difference of its integral (a triangle wave) at the ends, over w.
     vec2 q = v_ground_xy;
@@ -42,7 +78,7 @@ void main() {
     vec2 d = abs(fract(q - 0.5 * w) - 0.5) - abs(fract(q + 0.5 * w) - 0.5);
     albedo = mix(u_color_a, u_color_b, 0.5 - 0.5 * (d.x * d.y) / (w.x * w.y));
   }
-  frag = vec4(min(albedo * v_shade, vec3(1.0)), 1.0);
+  frag = vec4(min(albedo * shade, vec3(1.0)), 1.0);
 }
 )";
 

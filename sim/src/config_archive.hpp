@@ -645,6 +645,8 @@ void describe(A& a, render::Lighting& l) {
   a.number("sun", l.sun, at_least(0));
   a.number("ambient", l.ambient, at_least(0));
   a.vec("background", l.background, channel());
+  a.flag("shadows", l.shadows);
+  a.number("sun_angular_radius", l.sun_angular_radius, in_closed(0, 0.2));
 }
 
 template <class A>

@@ -85,9 +85,9 @@ ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p
   g.lighting = list<std::string>(r, n, p, "lighting", g.lighting);
   for (std::size_t i = 0; i < g.lighting.size(); ++i)
     if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit" &&
-        g.lighting[i] != "flat_sky")
+        g.lighting[i] != "flat_sky" && g.lighting[i] != "low_sun")
       r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'",
-             "must be normal, dim, backlit or flat_sky");
+             "must be normal, dim, backlit, flat_sky or low_sun");
   auto names = [&](const char* key, std::vector<std::string> fallback, const std::vector<std::string>& allowed,
                    const char* rule) {
     std::vector<std::string> v = list<std::string>(r, n, p, key, std::move(fallback));
@@ -144,6 +144,13 @@ render::Lighting lighting_preset(const std::string& name, const render::Lighting
     const Eigen::Vector3d lit = target_color * (l.ambient + l.sun * 0.7);
     const double grey = 0.299 * lit.z() + 0.587 * lit.y() + 0.114 * lit.x();
     l.background = Eigen::Vector3d::Constant(std::min(1.0, grey));
+  } else if (name == "low_sun") {
+    // A low sun from the camera's side: every cylinder casts a long, soft-edged shadow
+    // across the ground behind it, beside the silhouette in the image.
+    const double a = camera_azimuth + 2.0;
+    l.sun_direction_W = Eigen::Vector3d(std::cos(a), std::sin(a), 0.45);
+    l.shadows = true;
+    l.sun_angular_radius = 0.01;
   } else if (name == "backlit") {
     // The sun low behind the target: the side the camera sees gets only ambient light.
     const double a = camera_azimuth + M_PI;

@@ -478,6 +478,42 @@ TEST(Degradations, BadSettingsNameTheField) {
   }
 }
 
+TEST(Shadows, ACylinderShadesTheGroundAwayFromTheSunAndNowhereElse) {
+  // The target alone, the sun low in the -y direction from it... seen from +x.
+  World w;
+  w.robot_poses = {{6.0, 0.0, M_PI}};
+  w.sensor_offset = 0.0;
+  w.target.tags.ids.clear();
+  w.lighting.sun_direction_W = Eigen::Vector3d(0.0, -1.0, 0.5);
+  CameraMount m = mount();
+  m.height = 3.0;
+  m.tilt = 0.5;
+  const Scene lit = camera_view(w, 0, m, pan_towards_target(w, 0));
+  Scene shaded = lit;
+  shaded.lighting.shadows = true;
+  Renderer r;
+  cv::Mat a, b;
+  cv::cvtColor(r.render(lit), a, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(r.render(shaded), b, cv::COLOR_BGR2GRAY);
+  // A ground point 1.5 m on the target's far side from the sun (+y) and one on its sunny side.
+  auto pixel_of = [&](const Eigen::Vector3d& p_W) {
+    const Eigen::Vector3d p_C = lit.camera.T_WC.inverse() * p_W;
+    return lit.camera.model.project(p_C);
+  };
+  const Eigen::Vector2d in_shadow = pixel_of({0.0, 1.8, 0.0}), in_sun = pixel_of({0.0, -1.8, 0.0});
+  auto grey = [](const cv::Mat& img, const Eigen::Vector2d& px) {
+    return static_cast<int>(
+        img.at<uint8_t>(static_cast<int>(std::lround(px.y())), static_cast<int>(std::lround(px.x()))));
+  };
+  // The sun's share of the ground's light (sun 0.65 x sin(elevation) against ambient 0.35) is gone.
+  const double sun_share = 0.65 * 0.5 / std::sqrt(1.25) / (0.35 + 0.65 * 0.5 / std::sqrt(1.25));
+  EXPECT_NEAR(grey(b, in_shadow), grey(a, in_shadow) * (1 - sun_share), 3.0);
+  EXPECT_EQ(grey(b, in_sun), grey(a, in_sun));
+  Scene bad = shaded;
+  bad.lighting.sun_angular_radius = 0.5;
+  EXPECT_THROW(validate(bad), std::invalid_argument);
+}
+
 TEST(Degradations, SrgbReplacesGammaAndFollowsTheStandardCurve) {
   Degradations d;
   d.srgb = true;

@@ -144,6 +144,14 @@ TEST_F(ConditionsSet, ViewsFromAboveAndAFlatSkyAreMeasured) {
   EXPECT_LE(line_stats(*set_, *truth_, in_group("above")).rms, 0.2);
 }
 
+TEST_F(ConditionsSet, SoftShadowsBesideTheSilhouetteDoNotCaptureTheEdge) {
+  // A low sun: the target's long, soft-edged shadow on the ground beside its edge.
+  EXPECT_EQ(valid_in(*set_, *truth_, "shadows"), 4);
+  const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("shadows"));
+  EXPECT_LE(s.rms, 0.06);
+  EXPECT_LE(std::abs(s.bias), 0.03);
+}
+
 TEST_F(ConditionsSet, NothingIsTakenForTheTargetWhereThereIsNone) {
   int negatives = 0;
   for (const std::vector<sim::ImageResult>* rs : {tags_, truth_})

@@ -52,11 +52,16 @@ struct Box {
   Eigen::Vector3d color{0.5, 0.5, 0.5};
 };
 
-/// Lambertian shading: ambient + sun * max(0, n . sun_direction). No shadows.
+/// Lambertian shading: ambient + sun * max(0, n . sun_direction).
 struct Lighting {
   Eigen::Vector3d sun_direction_W{0.4, 0.3, 0.87};  ///< towards the sun; normalised on use
   double sun = 0.65;
   double ambient = 0.35;
+  /// The cylinders' shadows on the ground (up to kMaxShadowCasters of them, nearest the
+  /// camera first), soft over the penumbra a sun of this angular radius casts [rad]
+  /// (the sun's own: 0.0047). Not on the cylinders or boxes themselves. false: no shadows.
+  bool shadows = false;
+  double sun_angular_radius = 0.0047;
   Eigen::Vector3d background{0.62, 0.70, 0.80};  ///< where no surface is hit (sky)
 };
 
@@ -100,5 +105,7 @@ void validate_camera_model(const perception::CameraModel& model);
 /// width is size * kTagCells / kTagBlackCells.
 constexpr int kTagCells = 10;
 constexpr int kTagBlackCells = 8;
+/// Cylinders whose ground shadows a frame draws (Lighting::shadows).
+constexpr int kMaxShadowCasters = 8;
 
 }  // namespace enclose::render

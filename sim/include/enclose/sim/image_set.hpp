@@ -26,7 +26,7 @@ struct ImageGroup {
   std::vector<double> noise{0.0};               ///< Gaussian sigma, fraction of full scale
   std::vector<double> blur{0.0};                ///< defocus radius [px]
   std::vector<double> motion_blur{0.0};         ///< [px], random direction
-  std::vector<std::string> lighting{"normal"};  ///< normal | dim | backlit | flat_sky
+  std::vector<std::string> lighting{"normal"};  ///< normal | dim | backlit | flat_sky | low_sun (shadows)
   std::vector<std::string> shading{"matte"};    ///< matte | glossy (the target's Fresnel coat)
   std::vector<std::string> encoding{"linear"};  ///< linear | srgb (the image's transfer curve)
   std::vector<int> tag_turns{0};                ///< quarter turns of every target tag (2: upside down)
