@@ -145,6 +145,20 @@ TargetPerception::TargetPerception(const CameraModel& camera, TargetSpec target,
 
 namespace {
 
+/// The undistorted rows (top, bottom) a vertical segment spans in the image: at level-frame
+/// position `xy`, from height z0 to z1 relative to the optical centre. Nothing when an end
+/// lies within `near` metres of the camera plane.
+std::optional<std::pair<double, double>> segment_rows(const Intrinsics& K, const Eigen::Matrix3d& R_CW,
+                                                      const Eigen::Vector2d& xy, double z0, double z1, double near) {
+  double v[2];
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector3d p = R_CW * Eigen::Vector3d(xy.x(), xy.y(), e == 0 ? z0 : z1);
+    if (!(p.z() > near)) return std::nullopt;
+    v[e] = K.fy * p.y() / p.z() + K.cy;
+  }
+  return std::make_pair(std::min(v[0], v[1]), std::max(v[0], v[1]));
+}
+
 /// A tag on the target's side stands upright on a vertical cylinder: its up axis is the
 /// world's, its normal horizontal. Tags more than this far from upright are refused.
 constexpr double kMaxTagTiltRad = 0.35;
@@ -476,17 +490,11 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
     // The rows the side fills at this range (near the optical axis; the band is kept to
     // its middle 60%, which the off-axis change of scale does not move out of).
-    double v_end[2];
-    bool in_front = true;
-    for (int e = 0; e < 2; ++e) {
-      const double z = e == 0 ? -camera_height : target_.height - camera_height;
-      const Eigen::Vector3d p =
-          R_CW * Eigen::Vector3d(rho * std::cos(optical_azimuth), rho * std::sin(optical_azimuth), z);
-      in_front &= p.z() > 0.1;
-      v_end[e] = K.fy * p.y() / std::max(p.z(), 0.1) + K.cy;
-    }
-    if (!in_front) continue;
-    const double top = std::min(v_end[0], v_end[1]), bottom = std::max(v_end[0], v_end[1]);
+    const std::optional<std::pair<double, double>> side =
+        segment_rows(K, R_CW, rho * Eigen::Vector2d(std::cos(optical_azimuth), std::sin(optical_azimuth)),
+                     -camera_height, target_.height - camera_height, 0.1);
+    if (!side) continue;
+    const double top = side->first, bottom = side->second;
     const int v0 = std::max(0, static_cast<int>(std::ceil(top + 0.2 * (bottom - top))));
     const int v1 = std::min(H, static_cast<int>(std::floor(bottom - 0.2 * (bottom - top))));
     if (v1 - v0 < 3) continue;
@@ -631,14 +639,9 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
     for (int k = 0; k < 2; ++k) {
       const double azimuth = k == 0 ? phi + beta : phi - beta;
       const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
-      double v[2];
-      bool ok = true;
-      for (int e = 0; e < 2; ++e) {
-        const Eigen::Vector3d p = R_CW * Eigen::Vector3d(t.x(), t.y(), zc + (e == 0 ? -band_half : band_half));
-        ok &= p.z() > 0.05;
-        v[e] = K.fy * p.y() / std::max(p.z(), 0.05) + K.cy;
-      }
-      if (ok) search[k].suspect_rows.emplace_back(std::min(v[0], v[1]) - 1.0, std::max(v[0], v[1]) + 1.0);
+      const std::optional<std::pair<double, double>> band =
+          segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
+      if (band) search[k].suspect_rows.emplace_back(band->first - 1.0, band->second + 1.0);
     }
   }
   // Rows where a detected tag reaches an edge's window: its texture breaks the flank.

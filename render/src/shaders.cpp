@@ -38,7 +38,7 @@ uniform vec3 u_sun_dir;          // unit, towards the sun
 uniform float u_sun_direct;      // the sun's share of the ground's shade
 uniform float u_penumbra;        // the sun's angular radius [rad]
 uniform int u_shadow_count;
-uniform vec4 u_casters[8];       // x, y, radius, height of each cylinder
+uniform vec4 u_casters[8];       // x, y, radius, height of each cylinder (kMaxShadowCasters)
 out vec4 frag;
 
 // The fraction of the sun a vertical cylinder hides from ground point p: the ray towards
