@@ -42,6 +42,7 @@ Command add_edge_bench_command(CLI::App& app) {
     std::string seed = "tags";
     std::string target_tags;
     double target_radius = 0;
+    double rim_reflectance = -1;
     std::string transfer;
     bool no_plots = false;
   };
@@ -64,6 +65,10 @@ Command add_edge_bench_command(CLI::App& app) {
       ->check(finite_in(0, 1000, true, "m"));
   cmd->add_option("--transfer", opt->transfer,
                   "The images' transfer curve, linear or srgb, overriding each record's camera.transfer");
+  cmd->add_option("--rim-reflectance", opt->rim_reflectance,
+                  "The target's clear coat: the fraction of the environment it mirrors at grazing incidence, 0 "
+                  "(matte) to 1 (a smooth coat), overriding the labels' objects[target].rim_reflectance")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   return [opt]() {
     sim::EdgeBenchOptions options;
@@ -84,7 +89,7 @@ Command add_edge_bench_command(CLI::App& app) {
       throw std::runtime_error((fs::path(opt->dataset) / "labels.jsonl").string() +
                                ": holds no image records (a header only): nothing to measure");
     for (const std::string& w : set.warnings) std::cerr << "enclose: warning: " << w << "\n";
-    if (!opt->target_tags.empty() || opt->target_radius > 0) {
+    if (!opt->target_tags.empty() || opt->target_radius > 0 || opt->rim_reflectance >= 0) {
       perception::TargetSpec t;
       for (const sim::LabeledImage& im : set.images)
         if (im.target) {
@@ -93,6 +98,7 @@ Command add_edge_bench_command(CLI::App& app) {
         }
       if (!opt->target_tags.empty()) t.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
       if (opt->target_radius > 0) t.radius = opt->target_radius;
+      if (opt->rim_reflectance >= 0) t.rim_reflectance = opt->rim_reflectance;
       options.target = t;
     }
     const std::string out_dir = opt->out.empty() ? default_out(set.name + "_edge_bench") : opt->out;

@@ -269,7 +269,7 @@ Command add_replay_command(CLI::App& app) {
   struct Options {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
     std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear";
-    double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6;
+    double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
     int robot = 0;
     bool no_video = false, strict = false, no_plots = false;
   };
@@ -300,6 +300,10 @@ Command add_replay_command(CLI::App& app) {
       ->check(finite_in(0, 100, true, "m"));
   cmd->add_option("--tag-height", opt->tag_height, "Height of the tags' centres [m]")
       ->check(finite_in(0, 1000, false, "m"));
+  cmd->add_option("--rim-reflectance", opt->rim_reflectance,
+                  "The target's clear coat: the fraction of the environment it mirrors at grazing incidence, 0 "
+                  "(matte) to 1 (a smooth coat)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--edge-method", opt->method, "Edge method: canny, gradient or area (measurement.edge_method)");
   cmd->add_option("--transfer", opt->transfer,
                   "How the footage encodes light: linear, or srgb (most cameras' and video codecs' curve); edges "
@@ -323,6 +327,7 @@ Command add_replay_command(CLI::App& app) {
     target.height = opt->target_height;
     target.tag_size = opt->tag_size;
     target.tag_center_height = opt->tag_height;
+    target.rim_reflectance = opt->rim_reflectance;
     if (!opt->target_tags.empty()) target.tag_ids = parse_tag_ids(opt->target_tags, "--target-tags");
     parse_for("target", [&] { perception::validate(target); });
     options.perception.edges.method =

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -51,6 +52,8 @@ const float* linear_values(Transfer transfer) {
   static const Tables tables;
   return transfer == Transfer::srgb ? tables.srgb : tables.linear;
 }
+
+double coat_rim_reflectance(double gloss, double f0) { return gloss * (1 - f0) / (1 - gloss * f0); }
 
 Eigen::Vector3d EdgeLine::homogeneous() const {
   // u - slope v - (u0 - slope v_ref) = 0, normalised.
@@ -175,16 +178,71 @@ double limb_corrected(const float* p, int size, double position, int target_side
   return e;
 }
 
+/// The integral of (1 - u)^5 u over [0, U] (U capped at 1): the coat's rim term
+/// (1 - sqrt(2 x / R))^5 integrated over x from 0 is R times this at U = sqrt(2 x / R),
+/// since dx = R u du.
+double rim_integral(double U) {
+  U = std::min(U, 1.0);
+  return U * U * (1.0 / 2 + U * (-5.0 / 3 + U * (5.0 / 2 + U * (-2.0 + U * (5.0 / 6 - U / 7.0)))));
+}
+
+/// The mean of reflectance (1 - cos i)^5 over the inward distances [lo, hi] px.
+double rim_mean(double lo, double hi, double limb_radius, double reflectance) {
+  auto integral = [&](double x) { return limb_radius * rim_integral(std::sqrt(2.0 * std::max(x, 0.0) / limb_radius)); };
+  return reflectance * (integral(hi) - integral(lo)) / (hi - lo);
+}
+
+/// How badly the coat's model fits a row with its edge at `e` (CoatedRim): each target
+/// pixel covering the inward distances [lo, hi] holds D (1 - G) + B G, G the coat's mean
+/// excess over it, so D = (p - B G) / (1 - G) is what a matte side would show, and that
+/// must be the body's smooth shading near the limb, D(x) = a + b sqrt(x) (the Lambertian
+/// limb's leading terms: a term in x, its next, is too weakly fixed over these pixels and
+/// took the rim's place, 0.03 px inward on the glossy views).
+/// The mixed pixel, covering c of its width, holds B - c (1 - G) (B - D). The sum of
+/// squared residuals of both, D's coefficients fitted for this e.
+double coat_misfit(const float* p, int size, double e, int target_side, double background, const CoatedRim& rim) {
+  constexpr int kInner = 8;
+  const int mixed = static_cast<int>(std::lround(e));
+  const int last = mixed + target_side * kInner;
+  if (mixed < 0 || mixed >= size || last < 0 || last >= size) return std::numeric_limits<double>::infinity();
+  // Pixel k >= 1 beyond the mixed one spans the inward distances [covered + k - 1,
+  // covered + k]: the coat's integral at those boundaries, shared by neighbours.
+  const double covered = 0.5 + target_side * (mixed - e);
+  const double R = rim.limb_radius_px;
+  double integral[kInner + 1];
+  for (int j = 0; j <= kInner; ++j) integral[j] = R * rim_integral(std::sqrt(2.0 * (covered + j) / R));
+  double x[kInner], d[kInner];
+  double s1 = 0, sx = 0, sxx = 0, sy = 0, sxy = 0;  // least squares of d on (1, sqrt(x))
+  for (int k = 1; k <= kInner; ++k) {
+    const double g = std::min(rim.reflectance * (integral[k] - integral[k - 1]), 0.95);
+    const double root = std::sqrt(covered + k - 0.5);
+    x[k - 1] = root;
+    d[k - 1] = (p[mixed + target_side * k] - background * g) / (1.0 - g);
+    s1 += 1, sx += root, sxx += root * root, sy += d[k - 1], sxy += root * d[k - 1];
+  }
+  const double den = s1 * sxx - sx * sx;
+  if (!(den > 0)) return std::numeric_limits<double>::infinity();
+  const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
+  double sum = 0;
+  for (int k = 0; k < kInner; ++k) sum += (d[k] - a - b * x[k]) * (d[k] - a - b * x[k]);
+  if (covered > 0) {
+    const double g = std::min(rim.reflectance * integral[0] / covered, 0.95);
+    const double predicted = background - covered * (1.0 - g) * (background - a - b * std::sqrt(0.5 * covered));
+    sum += (p[mixed] - predicted) * (p[mixed] - predicted);
+  }
+  return sum;
+}
+
 }  // namespace
 
-bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptions& o, int target_side,
-                         ProfileEdge* out) {
+bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOptions& o, int target_side,
+                         ProfileEdge* out, const CoatedRim& rim) {
   const int T = o.transition_half_width_px, F = o.flank_px;
   const int g0 = static_cast<int>(std::lround(guess));
-  const int peak = gradient_peak(p, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
+  const int peak = gradient_peak(raw, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
   if (peak < 0) return false;
   // The window [l, r] spans the transition; the flanks lie just outside it.
-  auto measure = [&](int centre, ProfileEdge* e) {
+  auto measure = [&](const float* p, int centre, ProfileEdge* e) {
     // The window grows until the pixels just outside it have settled: as narrow as
     // the blur allows, because the shading of the target's side near its limb is
     // steep and a wide window mixes it into the edge's area.
@@ -210,6 +268,7 @@ bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptio
     const double tolerance = std::max(o.max_flank_roughness * contrast, o.max_flank_roughness_sigmas * o.noise_sigma);
     if (std::max(left.roughness, right.roughness) > tolerance) return false;
     e->contrast = contrast;
+    e->background = target_side > 0 ? left.value_at_inner : right.value_at_inner;
     if (o.method == EdgeMethod::gradient) {
       const double a = std::abs(p[centre] - p[centre - 2]), b = std::abs(p[centre + 1] - p[centre - 1]),
                    c = std::abs(p[centre + 2] - p[centre]);
@@ -243,12 +302,42 @@ bool locate_profile_edge(const float* p, int size, double guess, const EdgeOptio
     return true;
   };
   ProfileEdge e;
-  if (!measure(peak, &e)) return false;
+  if (!measure(raw, peak, &e)) return false;
   // Centre the window on the estimate once, so the transition sits mid-window.
   const int centred = static_cast<int>(std::lround(e.position));
   if (o.method == EdgeMethod::area && centred != peak) {
     ProfileEdge again;
-    if (measure(centred, &again)) e = again;
+    if (measure(raw, centred, &again)) e = again;
+  }
+  if (rim.active() && target_side != 0) {
+    // A coated rim: the edge is where the coat's model fits the row best. The matte
+    // estimate lies up to a few tenths inward of it (the rim looks like background): the
+    // misfit is sampled from half a pixel inward to a pixel outward of that estimate,
+    // then refined by parabolas through the best sample and its neighbours.
+    const double start = e.position;
+    auto misfit = [&](double at) { return coat_misfit(raw, size, at, target_side, e.background, rim); };
+    double best = start, best_misfit = std::numeric_limits<double>::infinity(), spacing = 0.4;
+    for (double outward : {-0.45, -0.05, 0.35, 0.75}) {
+      const double at = start - target_side * outward;
+      const double m = misfit(at);
+      if (m < best_misfit) best = at, best_misfit = m;
+    }
+    if (!std::isfinite(best_misfit)) return false;
+    for (int round = 0; round < 4; ++round) {
+      spacing *= round == 0 ? 0.5 : 0.3;
+      const double ml = misfit(best - spacing), mr = misfit(best + spacing);
+      if (ml < best_misfit || mr < best_misfit) {  // the minimum lies beyond a neighbour: move there first
+        const bool left = ml < mr;
+        best += left ? -spacing : spacing;
+        best_misfit = left ? ml : mr;
+        continue;
+      }
+      const double curvature = ml - 2 * best_misfit + mr;
+      if (!(curvature > 0)) break;
+      const double at = best + 0.5 * (ml - mr) / curvature * spacing, m = misfit(at);
+      if (m < best_misfit) best = at, best_misfit = m;
+    }
+    e.position = best;
   }
   if (std::abs(e.position - guess) > o.search_half_width_px + 0.5) return false;
   *out = e;
@@ -346,27 +435,25 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
 
 /// The fit's inliers in `band` are dropped when, together, they sit off the line the
 /// other inliers give: their mean residual beyond three standard errors of it (and beyond
-/// 0.1 px). Needs 2 min_points inliers outside the band, else the fit stays.
-void drop_disagreeing_band(const std::vector<Point>& pts, const std::vector<std::pair<double, double>>& band,
-                           double threshold, int min_points, LineFit* fit) {
+/// 0.1 px). Needs 2 min_points inliers outside the band, else the fit stays. Returns how
+/// many were dropped.
+int drop_disagreeing_band(const std::vector<Point>& pts, const std::pair<double, double>& band, double threshold,
+                          int min_points, LineFit* fit) {
   std::vector<int> in_band, outside;
-  for (int i : fit->inliers) {
-    bool inside = false;
-    for (const auto& [lo, hi] : band) inside |= pts[i].v >= lo && pts[i].v <= hi;
-    (inside ? in_band : outside).push_back(i);
-  }
+  for (int i : fit->inliers) (pts[i].v >= band.first && pts[i].v <= band.second ? in_band : outside).push_back(i);
   // The other rows must fix the line well on their own: on a short edge the band is half
   // of it, and its rows are as likely the good ones.
-  if (in_band.empty() || static_cast<int>(outside.size()) < 2 * min_points) return;
+  if (in_band.empty() || static_cast<int>(outside.size()) < 2 * min_points) return 0;
   LineFit clean;
-  if (!least_squares(pts, outside, &clean)) return;
+  if (!least_squares(pts, outside, &clean)) return 0;
   double mean = 0;
   for (int i : in_band) mean += pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref));
   mean /= static_cast<double>(in_band.size());
   const double spread = std::max(clean.rms, 0.1 * threshold);
-  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_band.size())))) return;
+  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_band.size())))) return 0;
   clean.inliers = outside;
   *fit = clean;
+  return static_cast<int>(in_band.size());
 }
 
 /// Noise sigma [grey levels] from the second differences along rows of the search
@@ -507,7 +594,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       }
       ProfileEdge e;
       const int target_side = search.side == EdgeSide::left ? +1 : -1;
-      if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, row_options, target_side, &e))
+      if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, row_options, target_side, &e,
+                               search.rim))
         continue;
       u_found = start + lo + e.position;
       contrast = e.contrast;
@@ -520,8 +608,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   const int min_points = std::clamp(line.rows_searched / 2, std::min(5, o.min_points), o.min_points);
   LineFit fit;
   if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return line;
-  if (!search.suspect_rows.empty())
-    drop_disagreeing_band(pts, search.suspect_rows, o.inlier_threshold_px, min_points, &fit);
+  for (const auto& band : search.suspect_rows)
+    line.rows_set_aside += drop_disagreeing_band(pts, band, o.inlier_threshold_px, min_points, &fit);
   line.found = true;
   line.u0 = fit.u0;
   line.slope = fit.slope;

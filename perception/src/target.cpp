@@ -63,6 +63,8 @@ void validate(const TargetSpec& s) {
           "target.tag_center_height", s.tag_center_height, "the tags must lie on the target's side");
   if (s.tag_ids.empty()) throw std::invalid_argument("target.tag_ids = []: the target needs at least one tag id");
   for (int id : s.tag_ids) require(id >= 0 && id < 587, "target.tag_ids", id, "tag36h11 ids are 0..586");
+  require(s.rim_reflectance >= 0 && s.rim_reflectance <= 1, "target.rim_reflectance", s.rim_reflectance,
+          "must be in [0, 1]");
 }
 
 void validate(const PerceptionOptions& o) {
@@ -97,6 +99,27 @@ bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, 
   const double reach = std::sqrt(rho * rho - radius * radius);
   const Intrinsics& K = camera.intrinsics;
   const Eigen::Matrix3d R_CW = R_WC.transpose();
+  // The limb's curvature in the image (CoatedRim::limb_radius_px), from a surface point
+  // a small angle in from the tangent point `t` at the generator's middle, `mid` (camera
+  // frame): its distance from the silhouette in pixels and its incidence, 2 x / cos^2 i.
+  auto limb_radius_px = [&](const Eigen::Vector2d& t, const Eigen::Vector3d& mid) {
+    const double z = (R_WC * mid).z();
+    const Eigen::Vector2d normal = (t - g.axis_xy) / radius;
+    // Of the two points 0.05 rad either way, the one on the visible side faces the camera.
+    Eigen::Vector3d q_W = Eigen::Vector3d::Zero();
+    double cos_i = -1;
+    for (double turn : {-0.05, 0.05}) {
+      const Eigen::Vector2d n(std::cos(turn) * normal.x() - std::sin(turn) * normal.y(),
+                              std::sin(turn) * normal.x() + std::cos(turn) * normal.y());
+      const Eigen::Vector3d q(g.axis_xy.x() + radius * n.x(), g.axis_xy.y() + radius * n.y(), z);
+      const double c = -q.normalized().dot(Eigen::Vector3d(n.x(), n.y(), 0.0));
+      if (c > cos_i) cos_i = c, q_W = q;
+    }
+    const Eigen::Vector3d q = R_CW * q_W;
+    if (q.z() <= 0 || mid.z() <= 0 || !(cos_i > 0)) return 0.0;
+    const double x = std::abs(K.fx * (q.x() / q.z() - mid.x() / mid.z()));
+    return 2.0 * x / (cos_i * cos_i);
+  };
   auto make = [&](double azimuth, EdgeSide side, EdgeSearch* out) {
     const Eigen::Vector2d t = reach * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
     Eigen::Vector3d a = R_CW * Eigen::Vector3d(t.x(), t.y(), g.z_bottom);
@@ -121,6 +144,7 @@ bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, 
     out->v_begin = std::max(out->v_begin, -0.5 * K.height);
     out->v_end = std::min(out->v_end, 1.5 * K.height);
     out->excluded_rows.clear();
+    out->rim.limb_radius_px = limb_radius_px(t, (a + b) / 2);
     return true;  // an empty row span is the caller's "too small"
   };
   return make(phi + beta, EdgeSide::left, left) && make(phi - beta, EdgeSide::right, right);
@@ -642,11 +666,20 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       const std::optional<std::pair<double, double>> band =
           segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
       if (band) search[k].suspect_rows.emplace_back(band->first - 1.0, band->second + 1.0);
+      // A coat mirrors the ground where the view looks down on the side (a vertical
+      // cylinder keeps the ray's slope): a textured ground's reflection is not the
+      // background beside the rim the coat model assumes (CoatedRim), the sky's is.
+      if (target_.rim_reflectance > 0 && geometry.z_bottom < 0) {
+        const std::optional<std::pair<double, double>> below =
+            segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
+        if (below) search[k].suspect_rows.emplace_back(below->first, below->second);
+      }
     }
   }
   // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
   const int reach =
       options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
+  for (EdgeSearch& s : search) s.rim.reflectance = target_.rim_reflectance;
   for (EdgeSearch& s : search)
     for (const TagDetection& t : m.tags) {
       double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
@@ -666,7 +699,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
   bool cut = false;
   std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
   auto edge_enough = [&](const EdgeLine& l) {
-    return l.found && l.inliers >= options_.min_inlier_fraction * std::max(1, l.rows_searched);
+    return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
   };
   for (int k = 0; k < 2; ++k) {
     const EdgeSearch& s = search[k];
@@ -759,7 +792,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
   const double sl = sigma_g(m.left), sr = sigma_g(m.right);
   m.sigma_phi = m.sigma_beta = 0.5 * std::hypot(sl, sr);
   auto line_quality = [&](const EdgeLine& l) {
-    const double fraction = static_cast<double>(l.inliers) / std::max(1, l.rows_searched);
+    const double fraction = static_cast<double>(l.inliers) / l.rows_expected();
     return std::min(1.0, fraction) * std::exp(-l.rms_residual_px / 0.5) *
            std::min(1.0, l.contrast / (4.0 * options_.edges.min_contrast));
   };

@@ -338,7 +338,7 @@ std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder&
       const double h2 = 0.5 * (std::abs(line->x()) + std::abs(line->y())) + 1e-3;
       const auto range = line_range(*line, t);
       if (range[1] < -h2) return std::optional<ShaderRegion>{};
-      full = full && range[0] > h2;
+      full = full && range[0] > h2 + (c.gloss > 0 ? kCoatReachPx : 0.0);
     }
     if (rims) return std::optional<ShaderRegion>{r};
     // No rim within reach of the tile: the probe's answer is the same over it, corners

@@ -60,6 +60,11 @@ struct ShaderRegion {
   }
 };
 
+/// A coated cylinder's pixels this close to a silhouette line [px] (inside) average the
+/// coat's radiance over 4 x 4 samples: the Fresnel term changes too fast there for one
+/// sample to stand for the pixel. Such pixels are never in an interior tile.
+constexpr double kCoatReachPx = 3.0;
+
 /// Splits a cylinder's proxy rectangle (or any window inside it) into 8 x 8 pixel tiles
 /// (on the window's 8-pixel grid) so that the expensive
 /// shader variants run only where rims or tags are. Tiles that no pixel of the cylinder

@@ -20,6 +20,10 @@ namespace enclose::render {
 
 namespace {
 
+/// The ground drawn reaches this fraction of the far plane from the camera (a square; a
+/// coat's reflection of it, a disc).
+constexpr double kGroundReach = 0.9;
+
 /// A GL info log as one line, for the one-line error rule.
 std::string one_line(std::string log) {
   std::replace(log.begin(), log.end(), '\n', ' ');
@@ -115,7 +119,8 @@ struct Renderer::Impl {
       const ShaderRegion needs = ShaderRegion::of_variant(v);
       const std::string source = "#version 330 core\n#define RIMS " + std::to_string(needs.rims) + "\n#define TAGS " +
                                  std::to_string(needs.tags) + "\n#define INTERIOR " + std::to_string(needs.interior) +
-                                 "\n" + shaders::kCylinderFragment;
+                                 "\n#define COAT_REACH_PX " + std::to_string(kCoatReachPx) + "\n" +
+                                 shaders::kCylinderFragment;
       cylinder_programs[v] = link(gl, shaders::kCylinderVertex, source.c_str());
       cylinder_uniforms[v] = std::make_unique<Uniforms>(gl, cylinder_programs[v]);
     }
@@ -286,7 +291,7 @@ struct Renderer::Impl {
       set_vector(u["u_color_b"], scene.ground.color_b);
       // A square of ground centred under the camera, reaching 90% of the far plane.
       const Eigen::Vector3d c = scene.camera.T_WC.translation();
-      const double R = 0.9 * scene.camera.far_m;
+      const double R = kGroundReach * scene.camera.far_m;
       const Eigen::Vector3d up(0, 0, 1);
       const Eigen::Vector3d p00(c.x() - R, c.y() - R, 0), p10(c.x() + R, c.y() - R, 0), p11(c.x() + R, c.y() + R, 0),
           p01(c.x() - R, c.y() + R, 0);
@@ -360,14 +365,17 @@ struct Renderer::Impl {
     const Eigen::Matrix3f R = scene.camera.T_WC.linear().cast<float>();
     gl.UniformMatrix3fv(u["u_R_WC"], 1, GL_FALSE, R.data());
     set_lighting(u, scene.lighting);
-    // What a coated side reflects: the sky above the horizon, the lit ground's mean below.
+    // What a coated side reflects: the sky above the horizon, the ground's checkerboard
+    // (as lit, without shadows) below it, out to the ground's edge.
     const Lighting& L = scene.lighting;
     set_vector(u["u_env_up"], L.background);
-    const Eigen::Vector3d ground_albedo =
-        scene.ground.visible ? Eigen::Vector3d(0.5 * (scene.ground.color_a + scene.ground.color_b)) : L.background;
-    const double ground_shade =
-        scene.ground.visible ? L.ambient + L.sun * std::max(0.0, L.sun_direction_W.normalized().z()) : 1.0;
-    set_vector(u["u_env_down"], ground_albedo * ground_shade);
+    set_vector(u["u_env_down"], L.background);
+    const double ground_shade = L.ambient + L.sun * std::max(0.0, L.sun_direction_W.normalized().z());
+    gl.Uniform1i(u["u_ground_seen"], scene.ground.visible ? 1 : 0);
+    set_vector(u["u_ground_lit_a"], Eigen::Vector3d(scene.ground.color_a * ground_shade));
+    set_vector(u["u_ground_lit_b"], Eigen::Vector3d(scene.ground.color_b * ground_shade));
+    gl.Uniform1f(u["u_ground_tile"], static_cast<float>(scene.ground.tile_size));
+    gl.Uniform1f(u["u_ground_reach"], static_cast<float>(kGroundReach * scene.camera.far_m));
     // The cheap rim-distance estimate ignores tilt's foreshortening; widen it to match.
     const double tilt = std::asin(std::clamp(-scene.camera.T_WC.linear()(2, 2), -1.0, 1.0));
     gl.Uniform1f(u["u_rim_trigger"], static_cast<float>(2.0 / std::max(std::cos(tilt), 0.05)));
@@ -376,6 +384,7 @@ struct Renderer::Impl {
   void set_cylinder_uniforms(Uniforms& u, const Cylinder& c, const Eigen::Vector3d& eye_rel,
                              const Eigen::Vector3d& line_l, const Eigen::Vector3d& line_r, bool tags) {
     set_vector(u["u_eye"], eye_rel);
+    gl.Uniform2f(u["u_base_W"], static_cast<float>(c.center_W.x()), static_cast<float>(c.center_W.y()));
     set_vector(u["u_line_left"], line_l);
     set_vector(u["u_line_right"], line_r);
     gl.Uniform1f(u["u_radius"], static_cast<float>(c.radius));

@@ -118,7 +118,13 @@ uniform float u_rim_trigger;  // approximate rim distance [px] below which to ch
 uniform float u_gloss;        // Schlick-Fresnel coat (scene.hpp, Cylinder::gloss); 0: Lambertian
 uniform float u_f0;
 uniform vec3 u_env_up;        // radiance the coat reflects from above the horizon (the sky)
-uniform vec3 u_env_down;      // and from below it (the lit ground)
+uniform vec3 u_env_down;      // and from below it where there is no ground
+uniform int u_ground_seen;    // the coat reflects the ground's checkerboard (Ground::visible)
+uniform vec3 u_ground_lit_a;  // its two colours as lit (shadows are not reflected)
+uniform vec3 u_ground_lit_b;
+uniform float u_ground_tile;  // [m]
+uniform vec2 u_base_W;        // the cylinder's base centre in the world [m]
+uniform float u_ground_reach; // how far the ground extends from the camera [m]
 out vec4 frag;
 
 const float kPi = 3.14159265358979;
@@ -237,17 +243,41 @@ vec3 side_albedo(vec3 p, vec3 normal, vec2 px, float t) {
   return albedo;
 }
 
-// Radiance leaving a surface point towards the camera along `ray`: Lambert, and with a
+// What a coat at surface point p (relative to the base centre) mirrors along r: the sky,
+// or the ground's checkerboard where r meets it, box-filtered over the `spread` [rad]
+// the reflected ray sweeps over the sample's footprint (a convex mirror spreads it).
+vec3 environment(vec3 p, vec3 r, float spread) {
+  if (r.z >= 0.0) return u_env_up;
+  if (u_ground_seen == 0) return u_env_down;
+  float reach = p.z / -r.z;
+  vec2 hit = u_base_W + p.xy + reach * r.xy;
+  if (length(hit - u_base_W - u_eye.xy) > u_ground_reach) return u_env_up;
+  vec2 q = hit * (0.5 / u_ground_tile);
+  // The footprint is stretched along the ray by 1 / sin(elevation); per axis, its mean
+  // of the square wave (as the ground's own shader filters it).
+  float w_m = reach * spread / max(-r.z, 0.02);
+  vec2 w = vec2(w_m * 0.5 / u_ground_tile) + 5e-5;
+  vec2 d = abs(fract(q - 0.5 * w) - 0.5) - abs(fract(q + 0.5 * w) - 0.5);
+  return mix(u_ground_lit_a, u_ground_lit_b, 0.5 - 0.5 * (d.x * d.y) / (w.x * w.y));
+}
+
+// Radiance leaving a surface point p towards the camera along `ray`: Lambert, and with a
 // coat its Fresnel-weighted reflection of the environment (the branch is on a uniform).
-vec3 shaded(vec3 albedo, vec3 normal, vec3 ray) {
+// `footprint_px`: the image width the value stands for (a sample's spacing).
+vec3 shaded(vec3 albedo, vec3 normal, vec3 ray, vec3 p, float footprint_px) {
   vec3 c = albedo * (u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun)));
   if (u_gloss > 0.0) {
     vec3 v = normalize(ray);
-    float grazing = 1.0 - clamp(-dot(v, normal), 0.0, 1.0);
+    float cos_i = clamp(-dot(v, normal), 0.0, 1.0);
+    float grazing = 1.0 - cos_i;
     float g2 = grazing * grazing;
     float f = u_f0 + (1.0 - u_f0) * g2 * g2 * grazing;
     vec3 r = reflect(v, normal);
-    c = mix(c, r.z >= 0.0 ? u_env_up : u_env_down, u_gloss * f);
+    // Across a footprint of one pixel the surface point moves by depth / (fx cos i) and
+    // the normal turns by that over the radius; the reflection turns twice as much.
+    float depth = dot(p - u_eye, u_R_WC[2]);
+    float spread = 2.0 * footprint_px * depth / (u_K.x * max(cos_i, 0.02) * u_radius);
+    c = mix(c, environment(p, r, spread), u_gloss * f);
   }
   return c;
 }
@@ -260,7 +290,8 @@ void write_colour(vec3 colour, float coverage, float t) {
 }
 
 void write_pixel(vec3 albedo, vec3 normal, vec2 px, float coverage, float t) {
-  write_colour(shaded(albedo, normal, ray_direction(px)), coverage, t);
+  vec3 ray = ray_direction(px);
+  write_colour(shaded(albedo, normal, ray, u_eye + t * ray, 1.0), coverage, t);
 }
 
 #if INTERIOR
@@ -329,9 +360,15 @@ void main() {
     normal = vec3(radial, 0.0);
     albedo = side_albedo(vec3(radial * u_radius, clamp(centre.p.z, 0.0, u_height)), normal, px, centre.t);
   }
-  if (u_gloss > 0.0 && coverage < 1.0) {
-    // A coated rim's radiance changes within the pixel (F climbs to 1 at the silhouette):
-    // the mean over the covered part, from 4 x 4 samples, not the silhouette's value.
+  // A coated rim's radiance changes within the pixel (F climbs to 1 at the silhouette,
+  // steeply: (1 - cos i)^5 with cos i ~ sqrt(distance)): the mean over the pixel's
+  // covered part, from 4 x 4 samples, not one sample's value, out to COAT_REACH_PX in
+  // (kCoatReachPx, render_target.hpp).
+  bool coat_varies = u_gloss > 0.0 && coverage < 1.0;
+  if (u_gloss > 0.0 && u_antialias == 1)
+    coat_varies = coat_varies || min(dot(u_line_left.xy, px) + u_line_left.z,
+                                     dot(u_line_right.xy, px) + u_line_right.z) < COAT_REACH_PX;
+  if (coat_varies) {
     vec3 sum = vec3(0.0);
     float hits = 0.0;
     for (int i = 0; i < 4; ++i)
@@ -342,7 +379,7 @@ void main() {
         vec2 radial = length(s.p.xy) > 0.0 ? normalize(s.p.xy) : vec2(1.0, 0.0);
         vec3 n = s.kind == 1 ? vec3(0.0, 0.0, 1.0) : vec3(radial, 0.0);
         vec3 a = s.kind == 1 ? u_top_color : side_albedo(vec3(radial * u_radius, s.p.z), n, q, s.t);
-        sum += shaded(a, n, ray_direction(q));
+        sum += shaded(a, n, ray_direction(q), s.p, 0.25);
         hits += 1.0;
       }
     if (hits > 0.0) {

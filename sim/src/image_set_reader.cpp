@@ -130,6 +130,7 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
       t.height = c.number(o, "height", "objects[target].");
       t.tag_size = c.number(o, "tag_size", "objects[target].");
       t.tag_center_height = c.number(o, "tag_center_height", "objects[target].");
+      if (o.contains("rim_reflectance")) t.rim_reflectance = c.number(o, "rim_reflectance", "objects[target].");
       t.tag_ids.clear();
       const json& ids = c.at(o, "tag_ids", "objects[target].");
       if (!ids.is_array()) c.fail("objects[target].tag_ids", "must be an array of tag ids");

@@ -21,35 +21,41 @@ struct Sequence {
   std::vector<perception::Frame> frames;
 };
 
-const Sequence& sequence() {
-  static const Sequence seq = [] {
-    Sequence s;
-    render::CameraMount mount;
-    mount.model.intrinsics = perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
-    s.camera = mount.model;
-    render::Renderer renderer;
-    const int n = 90;  // 3 s at 30 Hz
-    for (int k = 0; k < n; ++k) {
-      render::World w;
-      const double t = k / 30.0;
-      for (int i = 0; i < 5; ++i) {
-        const double a = 2 * M_PI * i / 5 + 0.15 * t, r = 4.0 + 0.8 * std::sin(0.7 * t + i);
-        w.robot_poses.emplace_back(r * std::cos(a), r * std::sin(a), a + M_PI / 2);
-      }
-      const double pan = render::pan_towards_target(w, 0) + 0.1 * std::sin(2 * t);
-      cv::Mat gray;
-      cv::cvtColor(renderer.render(render::camera_view(w, 0, mount, pan)), gray, cv::COLOR_BGR2GRAY);
-      perception::Frame f;
-      f.image = gray;
-      f.time = t;
-      f.pose.yaw = w.robot_poses[0].z() + pan;
-      f.pose.tilt = 0.0;
-      f.pose.known = true;
-      s.frames.push_back(f);
+/// `coated`: the target wears a clear coat (gloss 1), and perception is told so.
+Sequence render_sequence(bool coated) {
+  Sequence s;
+  render::CameraMount mount;
+  mount.model.intrinsics = perception::Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  s.camera = mount.model;
+  render::Renderer renderer;
+  const int n = 90;  // 3 s at 30 Hz
+  for (int k = 0; k < n; ++k) {
+    render::World w;
+    w.target.gloss = coated ? 1.0 : 0.0;
+    const double t = k / 30.0;
+    for (int i = 0; i < 5; ++i) {
+      const double a = 2 * M_PI * i / 5 + 0.15 * t, r = 4.0 + 0.8 * std::sin(0.7 * t + i);
+      w.robot_poses.emplace_back(r * std::cos(a), r * std::sin(a), a + M_PI / 2);
     }
-    return s;
-  }();
-  return seq;
+    const double pan = render::pan_towards_target(w, 0) + 0.1 * std::sin(2 * t);
+    cv::Mat gray;
+    cv::cvtColor(renderer.render(render::camera_view(w, 0, mount, pan)), gray, cv::COLOR_BGR2GRAY);
+    perception::Frame f;
+    f.image = gray;
+    f.time = t;
+    f.pose.yaw = w.robot_poses[0].z() + pan;
+    f.pose.tilt = 0.0;
+    f.pose.known = true;
+    s.frames.push_back(f);
+  }
+  return s;
+}
+
+const Sequence& sequence(bool coated = false) {
+  static const Sequence matte = render_sequence(false);
+  if (!coated) return matte;
+  static const Sequence glossy = render_sequence(true);
+  return glossy;
 }
 
 void BM_TrackedSequence(benchmark::State& state) {
@@ -76,6 +82,26 @@ BENCHMARK(BM_TrackedSequence)
     ->Arg(static_cast<int>(perception::EdgeMethod::area))
     ->Unit(benchmark::kMicrosecond)
     ->MinTime(1.0);
+
+/// The same sequence with a coated target, perception using the coat's model
+/// (CoatedRim): its cost against BM_TrackedSequence/area's in the same run.
+void BM_TrackedSequenceCoatedTarget(benchmark::State& state) {
+  const Sequence& seq = sequence(true);
+  perception::TargetSpec target;
+  target.rim_reflectance = 1.0;
+  perception::TargetPerception perceive(seq.camera, target, perception::PerceptionOptions{});
+  std::size_t k = 0, valid = 0, total = 0;
+  for (auto _ : state) {
+    valid += perceive.process(seq.frames[k]).valid;
+    ++total;
+    if (++k == seq.frames.size()) {
+      k = 0;
+      perceive.reset();
+    }
+  }
+  state.counters["valid_fraction"] = static_cast<double>(valid) / total;
+}
+BENCHMARK(BM_TrackedSequenceCoatedTarget)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
 void BM_FullFrameTagDetection(benchmark::State& state) {
   const Sequence& seq = sequence();

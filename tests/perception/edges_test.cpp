@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 
 #include <unistd.h>
@@ -234,4 +235,83 @@ TEST(Options, InvalidSettingsNameTheField) {
   t.tag_ids = {};
   EXPECT_THROW(validate(t), std::invalid_argument);
   EXPECT_THROW(parse_edge_method("sobel"), std::invalid_argument);
+}
+
+namespace {
+
+/// A row across a coated limb, integrated numerically (independent of the closed form
+/// perception uses): background `bg` left of `edge`, then a Lambertian side lit from
+/// 1.2 rad off its limb normal, mixed with the background by Schlick's (1 - cos i)^5,
+/// cos i the exact sqrt(2 x / R - (x / R)^2) of a cylinder R px in radius; 8-bit.
+std::vector<float> coated_limb_profile(int n, double edge, double bg, double limb_radius, double reflectance) {
+  std::vector<float> p(n);
+  constexpr int kSub = 2000;
+  for (int i = 0; i < n; ++i) {
+    double sum = 0;
+    for (int s = 0; s < kSub; ++s) {
+      const double x = (i - 0.5 + (s + 0.5) / kSub) - edge;  // inward distance
+      if (x < 0) {
+        sum += bg;
+        continue;
+      }
+      const double r = std::min(x / limb_radius, 1.0);
+      const double cos_i = std::sqrt(std::max(0.0, 2 * r - r * r));
+      const double body = 40 + 60 * std::max(0.0, std::cos(1.2) * (1 - r) + std::sin(1.2) * cos_i);
+      const double fresnel = reflectance * std::pow(1 - cos_i, 5);
+      sum += body * (1 - fresnel) + bg * fresnel;
+    }
+    p[i] = static_cast<float>(std::round(sum / kSub));
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST(ProfileEdge, ACoatedRimIsLocatedWithTheCoatsModel) {
+  EXPECT_DOUBLE_EQ(coat_rim_reflectance(1.0, 0.04), 1.0);  // a full coat, whatever its f0
+  EXPECT_DOUBLE_EQ(coat_rim_reflectance(0.0, 0.04), 0.0);
+  EXPECT_NEAR(coat_rim_reflectance(0.5, 0.04), 0.5 * 0.96 / 0.98, 1e-12);
+  EdgeOptions o;
+  for (double limb_radius : {40.0, 120.0}) {
+    double bias = 0, bias_matte = 0, worst = 0;
+    int n = 0;
+    for (int k = 0; k < 20; ++k) {
+      const double edge = 20.0 + k / 20.0;
+      const std::vector<float> p = coated_limb_profile(41, edge, 174, limb_radius, 1.0);
+      ProfileEdge coat, matte;
+      ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, o, +1, &coat, CoatedRim{1.0, limb_radius})) << edge;
+      ASSERT_TRUE(locate_profile_edge(p.data(), 41, 20.0, o, +1, &matte)) << edge;
+      bias += coat.position - edge;  // + inward (the target lies at higher indices)
+      bias_matte += matte.position - edge;
+      worst = std::max(worst, std::abs(coat.position - edge));
+      ++n;
+    }
+    bias /= n;
+    bias_matte /= n;
+    std::cout << "coated limb of " << limb_radius << " px: bias " << bias << " px (read as matte " << bias_matte
+              << "), worst " << worst << " px\n";
+    // Read as matte the rim, as bright as the background beside it, looks like background.
+    EXPECT_GT(bias_matte, 0.15) << limb_radius;
+    EXPECT_LT(std::abs(bias), 0.02) << limb_radius;
+    EXPECT_LT(worst, 0.04) << limb_radius;
+  }
+}
+
+TEST(ProfileEdge, ThePredictedLimbRadiusIsTheSilhouettesCurvature) {
+  // Seen from 3 m, a 1 m cylinder's limb lies 2.83 m off (the tangent) at 0.34 rad from
+  // the optical axis: cos^2 i = 2 x / (R f / (D cos^2 psi)) for a point x px inside.
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(640, 480, M_PI / 2);
+  const Eigen::Matrix3d R = camera_rotation(CameraPose{0.0, 0.0, true});
+  TargetGeometry g;
+  g.axis_xy = Eigen::Vector2d(3.0, 0.0);
+  g.z_bottom = -0.6;
+  g.z_top = 0.6;
+  EdgeSearch l, r;
+  ASSERT_TRUE(predict_silhouette(cam, R, g, 1.0, 3.0, &l, &r));
+  const double psi = std::asin(1.0 / 3.0), tangent = std::sqrt(8.0);
+  const double expected = 1.0 * cam.intrinsics.fx / (tangent * std::cos(psi) * std::cos(psi));
+  EXPECT_NEAR(l.rim.limb_radius_px, expected, 0.03 * expected);
+  EXPECT_NEAR(r.rim.limb_radius_px, expected, 0.03 * expected);
+  EXPECT_EQ(l.rim.reflectance, 0.0);  // the search's coat is the target's, set by its caller
 }

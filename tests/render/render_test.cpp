@@ -654,5 +654,53 @@ TEST(Validation, FoldingDistortionIsRefused) {
   EXPECT_THROW(r.render(s), std::invalid_argument);
 }
 
+TEST(Coat, AGlossyRimTakesTheBrightnessOfWhatItMirrors) {
+  // The target alone at eye level, 4 m off, against a bright sky above the horizon and a
+  // dark, untextured ground below it. A clear coat's Fresnel term climbs to 1 at the
+  // silhouette, so the side's outer pixels turn towards the sky's brightness on rows that
+  // look up at it, and towards the ground's on rows that look down (a vertical side keeps
+  // the ray's slope): the ground the coat mirrors, not a stand-in.
+  World w;
+  w.robot_poses = {{4.0, 0.0, M_PI}};
+  w.sensor_offset = 0.0;
+  w.target.tags.ids.clear();
+  CameraMount m = mount();
+  m.height = 0.6;
+  Scene matte = camera_view(w, 0, m, pan_towards_target(w, 0));
+  matte.lighting.background = Eigen::Vector3d(0.85, 0.85, 0.85);
+  matte.ground.color_a = matte.ground.color_b = Eigen::Vector3d(0.08, 0.08, 0.08);
+  Scene glossy = matte;
+  for (Cylinder& c : glossy.cylinders) c.gloss = 1.0;
+  Renderer r;
+  cv::Mat a, b;
+  cv::cvtColor(r.render(matte), a, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(r.render(glossy), b, cv::COLOR_BGR2GRAY);
+  const GroundTruth t = compute_ground_truth(matte);
+  ASSERT_TRUE(t.target_present);
+  const Eigen::Vector3d& l = t.left.line_px;  // a u + b v + c = 0, vertical here
+  const double edge = -l.z() / l.x();
+  const int inside = static_cast<int>(std::ceil(edge)) + 1, far_inside = inside + 12;
+  const double cy = matte.camera.model.intrinsics.cy;
+  const int sky_row = static_cast<int>(cy) - 30, ground_row = static_cast<int>(cy) + 20;
+  auto grey = [](const cv::Mat& img, int v, int u) { return static_cast<int>(img.at<uint8_t>(v, u)); };
+  // Beside the rim: the sky above, the ground below; the coat's pixel next to the edge.
+  EXPECT_GT(grey(b, sky_row, inside), grey(a, sky_row, inside) + 25);
+  EXPECT_LT(grey(b, ground_row, inside), grey(a, ground_row, inside) - 10);
+  // Far from the rim the coat reflects little (f0 = 0.04): the body shows.
+  EXPECT_NEAR(grey(b, sky_row, far_inside), grey(a, sky_row, far_inside), 12);
+  // The coat changes the target's pixels and nothing else.
+  const Eigen::Vector3d& rl = t.right.line_px;
+  const double right_edge = -rl.z() / rl.x();
+  cv::Mat differs;
+  cv::compare(a, b, differs, cv::CMP_NE);
+  std::vector<cv::Point> changed;
+  cv::findNonZero(differs, changed);
+  ASSERT_FALSE(changed.empty());
+  for (const cv::Point& p : changed) {
+    ASSERT_GE(p.x, std::floor(edge)) << p;
+    ASSERT_LE(p.x, std::ceil(right_edge)) << p;
+  }
+}
+
 }  // namespace
 }  // namespace enclose::render

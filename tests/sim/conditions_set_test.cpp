@@ -1,7 +1,6 @@
 // The shipped conditions set (datasets/image_sets/edges_conditions): far targets, views
 // from above, a flat sky, glossy rims, sRGB images, heavy blur, turned tags, negatives.
-// Each test asserts what the perception achieves there today; the glossy rim's bias,
-// which it does not yet remove, is asserted as measured so that a change shows.
+// Each test asserts what the perception achieves there today, so that a change shows.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -165,12 +164,31 @@ TEST_F(ConditionsSet, NothingIsTakenForTheTargetWhereThereIsNone) {
   EXPECT_EQ(negatives, 3);
 }
 
-TEST_F(ConditionsSet, AGlossyRimsBiasIsMeasuredNotYetRemoved) {
-  // The Fresnel coat's rim takes the sky's brightness over its outer pixel: the area
-  // method puts the edge inward by about 0.29 px (the path-traced images: 0.3 px
-  // at 10-12 m). Not within the 0.02 px target; this pins the measurement.
+TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
+  // The Fresnel coat's rim takes the brightness of what it mirrors beside it; the labels
+  // say the target is coated (objects[target].rim_reflectance), and the edges are located
+  // with the coat's model. Measured: bias -0.003 px, RMS 0.057 px on the 12 edges.
+  int coated = 0;
+  for (const sim::LabeledImage& im : set_->images)
+    if (im.group == "glossy") coated += im.target && im.target->rim_reflectance == 1.0;
+  EXPECT_EQ(coated, 6);
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("glossy"));
   EXPECT_EQ(s.n, 12);
-  EXPECT_LT(s.bias, -0.2);
-  EXPECT_GT(s.bias, -0.4);
+  EXPECT_LE(std::abs(s.bias), 0.02);
+  EXPECT_LE(s.rms, 0.07);
+  // The same images read as matte: the edge comes out inward by about 0.3 px (the issue's
+  // path-traced images: 0.3 px at 10-12 m).
+  sim::ImageSet glossy = *set_;
+  glossy.images.clear();
+  for (sim::LabeledImage im : set_->images)
+    if (im.group == "glossy") {
+      im.target->rim_reflectance = 0.0;
+      glossy.images.push_back(im);
+    }
+  sim::EdgeBenchOptions truth;
+  truth.seed = sim::EdgeBenchSeed::truth;
+  truth.methods = {perception::EdgeMethod::area};
+  const sim::BenchErrorStats matte = line_stats(glossy, sim::run_edge_bench(glossy, truth), in_group("glossy"));
+  EXPECT_EQ(matte.n, 12);
+  EXPECT_LT(matte.bias, -0.2);
 }

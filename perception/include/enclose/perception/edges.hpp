@@ -18,6 +18,7 @@
 ///    edge slope, where the parabola peak is biased by up to 0.1 px depending on
 ///    the sub-pixel phase; the flank intensities L and R are fitted per row.
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,30 @@ struct EdgeOptions {
   int min_points = 12;
 };
 
+/// A target's clear coat, as its silhouette edge shows it. A coat's Schlick-Fresnel term
+/// F = f0 + (1 - f0)(1 - cos i)^5 climbs to 1 as the view grazes the surface, so the rim
+/// takes the brightness of what lies beside it and the transition starts inside the
+/// target: read as a matte edge it comes out up to 0.3 px inward. With a reflectance set,
+/// the rim's excess, reflectance (1 - cos i)^5 (B - D) for background B and body D, is
+/// taken out of the target's pixels before the edge is located.
+struct CoatedRim {
+  /// The fraction of the environment's radiance, beyond the body's, the coat mirrors at
+  /// grazing incidence: 0 matte, 1 a smooth clear coat whatever its f0
+  /// (coat_rim_reflectance for a coat mixed over the body).
+  double reflectance = 0;
+  /// The limb's curvature in the image: a surface point x px inside the silhouette is
+  /// seen at cos i = sqrt(2 x / limb_radius_px) (about R f / (distance to the tangent
+  /// point), with the row's obliquity). 0: unknown (no rim model).
+  double limb_radius_px = 0;
+  bool active() const { return reflectance > 0 && limb_radius_px > 0; }
+};
+
+/// CoatedRim::reflectance of a coat of weight `gloss` and normal reflectance `f0` mixed
+/// over a Lambertian body (the renderer's Cylinder::gloss, fresnel_f0): the body then
+/// shows D = L (1 - g f0) + E g f0 and the rim D + g (1 - f0)(1 - cos i)^5 (E - L), so the
+/// excess over D is g (1 - f0) / (1 - g f0) of E - D.
+double coat_rim_reflectance(double gloss, double f0);
+
 /// Where to look for one edge: a predicted line in undistorted pixels, between
 /// two undistorted rows (the ends of the visible generator, rims excluded).
 struct EdgeSearch {
@@ -85,8 +110,10 @@ struct EdgeSearch {
   /// tags occupy, wherever around the side they are): kept only where they agree with
   /// the line the other rows give. A tag seen edge-on is too fine to decode or to fail a
   /// row's flank test, yet its white border or its cells under the rim's mixed pixel
-  /// shift that band's points together by up to half a pixel.
+  /// shift that band's points together by up to half a pixel. Each band is tested on
+  /// its own.
   std::vector<std::pair<double, double>> suspect_rows;
+  CoatedRim rim;  ///< the target's coat, if it has one
 };
 
 /// A fitted silhouette line, in undistorted pixel coordinates.
@@ -98,6 +125,11 @@ struct EdgeLine {
   int rows_searched = 0;        ///< rows in the search range
   int points = 0;               ///< rows where an edge point was found
   int inliers = 0;
+  /// Inliers dropped with a suspect band that disagreed with the rest (EdgeSearch::
+  /// suspect_rows): rows that saw the edge through texture, not rows hidden from it.
+  int rows_set_aside = 0;
+  /// The rows the inliers are counted against: searched, less those set aside.
+  int rows_expected() const { return std::max(1, rows_searched - rows_set_aside); }
   double rms_residual_px = 0;   ///< of the inliers
   double sigma_u_px = 0;        ///< standard error of the line's position at v_ref
   double contrast = 0;          ///< mean |L - R| of the inliers (grey levels)
@@ -125,9 +157,11 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
 struct ProfileEdge {
   double position = 0;  ///< index units, pixel centres at integers
   double contrast = 0;  ///< |L - R|
+  double background = 0;  ///< the background side's level next to the transition (target_side != 0)
 };
 /// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
+/// `rim`: the target's coat (EdgeSearch::rim).
 bool locate_profile_edge(const float* profile, int size, double guess, const EdgeOptions& options, int target_side,
-                         ProfileEdge* out);
+                         ProfileEdge* out, const CoatedRim& rim = {});
 
 }  // namespace enclose::perception

@@ -32,6 +32,10 @@ struct TargetSpec {
   std::set<int> tag_ids{0, 1, 2, 3, 4, 5};
   double tag_size = 0.3;           ///< black-square edge, as arc length on the side [m]
   double tag_center_height = 0.6;  ///< [m] above the ground
+  /// Its side's finish: the fraction of the environment's radiance, beyond the body's, a
+  /// clear coat mirrors at grazing incidence (CoatedRim, edges.hpp): 0 matte, 1 a smooth
+  /// coat. The edges are then located in the profile a matte side would give.
+  double rim_reflectance = 0.0;
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const TargetSpec& spec);
