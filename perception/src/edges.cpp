@@ -186,16 +186,11 @@ double rim_integral(double U) {
   return U * U * (1.0 / 2 + U * (-5.0 / 3 + U * (5.0 / 2 + U * (-2.0 + U * (5.0 / 6 - U / 7.0)))));
 }
 
-/// The mean of reflectance (1 - cos i)^5 over the inward distances [lo, hi] px.
-double rim_mean(double lo, double hi, double limb_radius, double reflectance) {
-  auto integral = [&](double x) { return limb_radius * rim_integral(std::sqrt(2.0 * std::max(x, 0.0) / limb_radius)); };
-  return reflectance * (integral(hi) - integral(lo)) / (hi - lo);
-}
-
 /// How badly the coat's model fits a row with its edge at `e` (CoatedRim): each target
 /// pixel covering the inward distances [lo, hi] holds D (1 - G) + B G, G the coat's mean
 /// excess over it, so D = (p - B G) / (1 - G) is what a matte side would show, and that
-/// must be the body's smooth shading near the limb, D(x) = a + b sqrt(x) (the Lambertian
+/// must be the body's smooth shading near the limb over the 8 pixels beyond the mixed
+/// one, D(x) = a + b sqrt(x) (the Lambertian
 /// limb's leading terms: a term in x, its next, is too weakly fixed over these pixels and
 /// took the rim's place, 0.03 px inward on the glossy views).
 /// The mixed pixel, covering c of its width, holds B - c (1 - G) (B - D). The sum of

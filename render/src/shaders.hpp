@@ -10,9 +10,9 @@ extern const char* const kSurfaceFragment;
 /// solid and compute the pixel's coverage analytically. The fragment source has no
 /// #version line: prepend it with RIMS (supersample near the rims), TAGS (draw the tag
 /// texture) and INTERIOR (only side hits fully inside the silhouette: no coverage, rim
-/// or cap logic) defined to 0 or 1, and COAT_REACH_PX (kCoatReachPx). llvmpipe runs both sides of every branch, so code a
-/// pixel does not need is compiled out and each 8 x 8 tile gets the cheapest variant
-/// (shader_regions in render_target.hpp).
+/// or cap logic) defined to 0 or 1, and COAT_REACH_PX (kCoatReachPx). llvmpipe runs
+/// both sides of every branch, so code a pixel does not need is compiled out and each
+/// 8 x 8 tile gets the cheapest variant (shader_regions in render_target.hpp).
 extern const char* const kCylinderVertex;
 extern const char* const kCylinderFragment;
 

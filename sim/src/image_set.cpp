@@ -392,14 +392,10 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
     rec["camera"]["distortion_model"] = perception::to_string(m.distortion.model);
   nlohmann::json objects = nlohmann::json::array();
   for (const render::Cylinder& c : scene.cylinders) {
-    nlohmann::json o = {{"object_id", c.object_id},
-                        {"kind", c.object_id == -1 ? "target" : "robot"},
-                        {"center_W", vec(c.center_W)},
-                        {"radius", c.radius},
-                        {"height", c.height},
-                        {"tag_ids", c.tags.ids},
-                        {"tag_size", c.tags.size},
-                        {"tag_center_height", c.tags.center_height}};
+    nlohmann::json o = {{"object_id", c.object_id},    {"kind", c.object_id == -1 ? "target" : "robot"},
+                        {"center_W", vec(c.center_W)}, {"radius", c.radius},
+                        {"height", c.height},          {"tag_ids", c.tags.ids},
+                        {"tag_size", c.tags.size},     {"tag_center_height", c.tags.center_height}};
     // A matte side, the default, is left unsaid (earlier sets' labels read the same).
     if (c.gloss > 0) o["rim_reflectance"] = perception::coat_rim_reflectance(c.gloss, c.fresnel_f0);
     objects.push_back(o);

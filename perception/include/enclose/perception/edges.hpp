@@ -155,8 +155,8 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
 /// benchmark. `profile` holds the row's pixels, `guess` the predicted position
 /// (index into profile). Returns false when no edge passes the checks.
 struct ProfileEdge {
-  double position = 0;  ///< index units, pixel centres at integers
-  double contrast = 0;  ///< |L - R|
+  double position = 0;    ///< index units, pixel centres at integers
+  double contrast = 0;    ///< |L - R|
   double background = 0;  ///< the background side's level next to the transition (target_side != 0)
 };
 /// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
