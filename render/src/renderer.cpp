@@ -96,10 +96,17 @@ struct Renderer::Impl {
   GlApi gl;
   GLuint surface_program = 0;
   std::unique_ptr<Uniforms> surface_uniforms;
-  /// Cylinder shader variants, indexed by ShaderRegion::variant().
+  /// Cylinder shader variants, indexed by ShaderRegion::variant(), in two sets: without
+  /// and with the cylinders' shadows on each other (Lighting::shadows), the second built
+  /// when a scene first needs it. The shadow test costs a fifth of a frame even when no
+  /// caster is set (llvmpipe runs both sides of a branch), so it is compiled out.
   static constexpr std::size_t kVariants = ShaderRegion::kVariants;
-  std::array<GLuint, kVariants> cylinder_programs{};
-  std::array<std::unique_ptr<Uniforms>, kVariants> cylinder_uniforms;
+  struct CylinderPrograms {
+    std::array<GLuint, kVariants> programs{};
+    std::array<std::unique_ptr<Uniforms>, kVariants> uniforms;
+  };
+  std::array<CylinderPrograms, 2> cylinder_sets;
+  CylinderPrograms* frame_cylinders = nullptr;  ///< the set this frame draws with
   GLuint vao = 0, surface_vbo = 0, cylinder_vbo = 0;
   // Framebuffers: `draw` (multisampled for msaa4) and, for msaa4, `resolve`.
   GLuint draw_fbo = 0, draw_color = 0, draw_depth = 0, resolve_fbo = 0, resolve_color = 0;
@@ -114,16 +121,9 @@ struct Renderer::Impl {
       setenv("LP_NUM_THREADS", std::to_string(options.rasterizer_threads).c_str(), /*overwrite=*/0);
     context = create_context(options.backend);
     gl.load(*context);
-    surface_program = link(gl, shaders::kSurfaceVertex, shaders::kSurfaceFragment);
-    for (std::size_t v = 0; v < kVariants; ++v) {
-      const ShaderRegion needs = ShaderRegion::of_variant(v);
-      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(needs.rims) + "\n#define TAGS " +
-                                 std::to_string(needs.tags) + "\n#define INTERIOR " + std::to_string(needs.interior) +
-                                 "\n#define COAT_REACH_PX " + std::to_string(kCoatReachPx) + "\n" +
-                                 shaders::kCylinderFragment;
-      cylinder_programs[v] = link(gl, shaders::kCylinderVertex, source.c_str());
-      cylinder_uniforms[v] = std::make_unique<Uniforms>(gl, cylinder_programs[v]);
-    }
+    const std::string surface = std::string("#version 330 core\n") + shaders::kSunShadow + shaders::kSurfaceFragment;
+    surface_program = link(gl, shaders::kSurfaceVertex, surface.c_str());
+    build_cylinder_programs(false);
     surface_uniforms = std::make_unique<Uniforms>(gl, surface_program);
     gl.GenVertexArrays(1, &vao);
     gl.GenBuffers(1, &surface_vbo);
@@ -138,7 +138,24 @@ struct Renderer::Impl {
     gl.DeleteBuffers(1, &cylinder_vbo);
     gl.DeleteVertexArrays(1, &vao);
     gl.DeleteProgram(surface_program);
-    for (GLuint p : cylinder_programs) gl.DeleteProgram(p);
+    for (const CylinderPrograms& set : cylinder_sets)
+      for (GLuint p : set.programs)
+        if (p) gl.DeleteProgram(p);
+  }
+
+  CylinderPrograms& build_cylinder_programs(bool shadows) {
+    CylinderPrograms& set = cylinder_sets[shadows ? 1 : 0];
+    if (set.programs[0]) return set;
+    for (std::size_t v = 0; v < kVariants; ++v) {
+      const ShaderRegion needs = ShaderRegion::of_variant(v);
+      const std::string source = "#version 330 core\n#define RIMS " + std::to_string(needs.rims) + "\n#define TAGS " +
+                                 std::to_string(needs.tags) + "\n#define INTERIOR " + std::to_string(needs.interior) +
+                                 "\n#define SHADOWS " + std::to_string(shadows ? 1 : 0) + "\n#define COAT_REACH_PX " +
+                                 std::to_string(kCoatReachPx) + "\n" + shaders::kSunShadow + shaders::kCylinderFragment;
+      set.programs[v] = link(gl, shaders::kCylinderVertex, source.c_str());
+      set.uniforms[v] = std::make_unique<Uniforms>(gl, set.programs[v]);
+    }
+    return set;
   }
 
   void release_framebuffers() {
@@ -365,6 +382,7 @@ struct Renderer::Impl {
     const Eigen::Matrix3f R = scene.camera.T_WC.linear().cast<float>();
     gl.UniformMatrix3fv(u["u_R_WC"], 1, GL_FALSE, R.data());
     set_lighting(u, scene.lighting);
+    set_shadow_casters(u, scene);  // the other cylinders' shadows on each side
     // What a coated side reflects: the sky above the horizon, the ground's checkerboard
     // (as lit, without shadows) below it, out to the ground's edge.
     const Lighting& L = scene.lighting;
@@ -411,9 +429,10 @@ struct Renderer::Impl {
   /// `clip` (disjoint rectangles, or null): only the parts of the regions inside them.
   void prepare_cylinders(const Scene& scene, const RenderTarget& rt, const std::vector<cv::Rect>* clip,
                          FrameDraws& draws) {
+    frame_cylinders = &build_cylinder_programs(scene.lighting.shadows);
     for (std::size_t v = 0; v < kVariants; ++v) {
-      gl.UseProgram(cylinder_programs[v]);
-      set_frame_uniforms(*cylinder_uniforms[v], scene, rt);
+      gl.UseProgram(frame_cylinders->programs[v]);
+      set_frame_uniforms(*frame_cylinders->uniforms[v], scene, rt);
     }
     const Eigen::Isometry3d T_CW = scene.camera.T_WC.inverse();
     const Eigen::Vector3d eye = scene.camera.T_WC.translation();
@@ -475,9 +494,10 @@ struct Renderer::Impl {
     gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
     gl.EnableVertexAttribArray(0);
     for (const CylinderDraw& d : draws.cylinders) {
-      gl.UseProgram(cylinder_programs[d.variant]);
+      gl.UseProgram(frame_cylinders->programs[d.variant]);
       const ShaderRegion needs = ShaderRegion::of_variant(d.variant);
-      set_cylinder_uniforms(*cylinder_uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r, needs.tags);
+      set_cylinder_uniforms(*frame_cylinders->uniforms[d.variant], *d.cylinder, d.eye_rel, d.line_l, d.line_r,
+                            needs.tags);
       // Interior pixels are opaque: blending them would only cost the read of what is behind.
       if (needs.interior) gl.Disable(GL_BLEND);
       gl.DrawArrays(GL_TRIANGLES, d.first, d.count);

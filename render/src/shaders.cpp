@@ -21,30 +21,19 @@ void main() {
 }
 )";
 
-// The ground's checkerboard is procedural and box-filtered over the pixel footprint
-// (the integral of the square wave), so it is anti-aliased at every distance without
-// a mipmapped texture (trilinear sampling over half the image costs ~1 ms on llvmpipe).
-// It is half the cost of the ground: the scale is folded into the vertex stage and the
-// two axes share one division.
-const char* const kSurfaceFragment = R"(#version 330 core
-in vec2 v_ground_xy;
-in vec2 v_world_xy;
-flat in float v_shade;
-uniform int u_is_ground;
-uniform vec3 u_color_a;
-uniform vec3 u_color_b;
-uniform vec3 u_color;
+// Shared by both fragment programs (prepended to each): the cylinders' shadows.
+const char* const kSunShadow = R"(
 uniform vec3 u_sun_dir;          // unit, towards the sun
-uniform float u_sun_direct;      // the sun's share of the ground's shade
 uniform float u_penumbra;        // the sun's angular radius [rad]
 uniform int u_shadow_count;
 uniform vec4 u_casters[8];       // x, y, radius, height of each cylinder (kMaxShadowCasters)
-out vec4 frag;
 
-// The fraction of the sun a vertical cylinder hides from ground point p: the ray towards
-// the sun passes the axis at horizontal distance D after L metres, at height L tan(el);
-// across the penumbra (L times the sun's angular radius) the cover ramps linearly.
-float sun_hidden(vec2 p) {
+// The fraction of the sun the vertical cylinders hide from world point p (the ground, or
+// another cylinder's surface; the caster standing at `self` is skipped): the ray towards
+// the sun passes a caster's axis at horizontal distance D after L metres, at height
+// p.z + L tan(el); across the penumbra (L times the sun's angular radius) the cover ramps
+// linearly.
+float sun_hidden(vec3 p, vec2 self) {
   float hidden = 0.0;
   vec2 s = u_sun_dir.xy;
   float s_len = length(s);
@@ -52,25 +41,43 @@ float sun_hidden(vec2 p) {
   vec2 d = s / s_len;
   float rise = u_sun_dir.z / s_len;  // height gained per metre along the ground
   for (int i = 0; i < u_shadow_count; ++i) {
-    vec2 c = u_casters[i].xy - p;
+    if (distance(u_casters[i].xy, self) < 1e-3) continue;
+    vec2 c = u_casters[i].xy - p.xy;
     float along = dot(c, d);
     float across = abs(c.x * d.y - c.y * d.x);
     float r = u_casters[i].z;
     float L = max(along, 0.0);
     float w = max(L * u_penumbra, 1e-4);
     float side = clamp(0.5 + 0.5 * (r - across) / w, 0.0, 1.0);
-    float top = clamp(0.5 + 0.5 * (u_casters[i].w - L * rise) / max(w * rise, 1e-4), 0.0, 1.0);
+    float top = clamp(0.5 + 0.5 * (u_casters[i].w - (p.z + L * rise)) / max(w * rise, 1e-4), 0.0, 1.0);
     float ahead = along > -r ? 1.0 : 0.0;
     hidden = max(hidden, side * top * ahead);
   }
   return hidden;
 }
+)";
+
+// The ground's checkerboard is procedural and box-filtered over the pixel footprint
+// (the integral of the square wave), so it is anti-aliased at every distance without
+// a mipmapped texture (trilinear sampling over half the image costs ~1 ms on llvmpipe).
+// It is half the cost of the ground: the scale is folded into the vertex stage and the
+// two axes share one division.
+const char* const kSurfaceFragment = R"(
+in vec2 v_ground_xy;
+in vec2 v_world_xy;
+flat in float v_shade;
+uniform int u_is_ground;
+uniform vec3 u_color_a;
+uniform vec3 u_color_b;
+uniform vec3 u_color;
+uniform float u_sun_direct;      // the sun's share of the ground's shade
+out vec4 frag;
 
 void main() {
   vec3 albedo = u_color;
   float shade = v_shade;
   if (u_is_ground == 1) {
-    if (u_shadow_count > 0) shade -= u_sun_direct * sun_hidden(v_world_xy);
+    if (u_shadow_count > 0) shade -= u_sun_direct * sun_hidden(vec3(v_world_xy, 0.0), vec2(1e30));
     // Per axis, the mean of the square wave over the footprint [q - w/2, q + w/2] is
     // the difference of its integral (a triangle wave) at the ends, over w.
     vec2 q = v_ground_xy;
@@ -265,7 +272,11 @@ vec3 environment(vec3 p, vec3 r, float spread) {
 // coat its Fresnel-weighted reflection of the environment (the branch is on a uniform).
 // `footprint_px`: the image width the value stands for (a sample's spacing).
 vec3 shaded(vec3 albedo, vec3 normal, vec3 ray, vec3 p, float footprint_px) {
-  vec3 c = albedo * (u_ambient + u_sun_strength * max(0.0, dot(normal, u_sun)));
+  float sun = u_sun_strength * max(0.0, dot(normal, u_sun));
+#if SHADOWS
+  if (u_shadow_count > 0 && sun > 0.0) sun *= 1.0 - sun_hidden(vec3(u_base_W + p.xy, p.z), u_base_W);
+#endif
+  vec3 c = albedo * (u_ambient + sun);
   if (u_gloss > 0.0) {
     vec3 v = normalize(ray);
     float cos_i = clamp(-dot(v, normal), 0.0, 1.0);

@@ -15,6 +15,18 @@ namespace enclose::sim {
 
 namespace {
 
+/// The object id of a scene's shadow-casting post (lighting: shadow_across): neither the
+/// target (-1) nor a robot (>= 0).
+constexpr int kPostObjectId = -2;
+
+const char* object_kind(int object_id) {
+  return object_id == -1 ? "target" : object_id == kPostObjectId ? "post" : "robot";
+}
+
+}  // namespace
+
+namespace {
+
 using detail::num_str;
 using detail::Reader;
 using detail::show;
@@ -85,9 +97,9 @@ ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p
   g.lighting = list<std::string>(r, n, p, "lighting", g.lighting);
   for (std::size_t i = 0; i < g.lighting.size(); ++i)
     if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit" &&
-        g.lighting[i] != "flat_sky" && g.lighting[i] != "low_sun")
+        g.lighting[i] != "flat_sky" && g.lighting[i] != "low_sun" && g.lighting[i] != "shadow_across")
       r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'",
-             "must be normal, dim, backlit, flat_sky or low_sun");
+             "must be normal, dim, backlit, flat_sky, low_sun or shadow_across");
   auto names = [&](const char* key, std::vector<std::string> fallback, const std::vector<std::string>& allowed,
                    const char* rule) {
     std::vector<std::string> v = list<std::string>(r, n, p, key, std::move(fallback));
@@ -132,6 +144,22 @@ ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
   return s;
 }
 
+/// `lighting: shadow_across`: the sun's azimuth from the camera's (seen from the target),
+/// and the post that casts the shadow: 2.5 m sunward of the target's axis, 3 m tall.
+constexpr double kShadowPostAzimuth = 1.25;
+
+render::Cylinder shadow_post(double camera_azimuth) {
+  render::Cylinder post;
+  post.object_id = kPostObjectId;
+  const double a = camera_azimuth + kShadowPostAzimuth;
+  post.center_W = 2.5 * Eigen::Vector2d(std::cos(a), std::sin(a));
+  post.radius = 0.12;
+  post.height = 3.0;
+  post.side_color = post.top_color = Eigen::Vector3d(0.55, 0.55, 0.52);
+  post.tags.ids.clear();
+  return post;
+}
+
 render::Lighting lighting_preset(const std::string& name, const render::Lighting& base, double camera_azimuth,
                                  const Eigen::Vector3d& target_color) {
   render::Lighting l = base;
@@ -149,6 +177,14 @@ render::Lighting lighting_preset(const std::string& name, const render::Lighting
     // across the ground behind it, beside the silhouette in the image.
     const double a = camera_azimuth + 2.0;
     l.sun_direction_W = Eigen::Vector3d(std::cos(a), std::sin(a), 0.45);
+    l.shadows = true;
+    l.sun_angular_radius = 0.01;
+  } else if (name == "shadow_across") {
+    // A low sun from beside the camera, 1.25 rad round from it: a post standing sunward
+    // (shadow_post) casts a vertical shadow band across the target's lit side, a pixel
+    // or two inside one silhouette edge and parallel to it.
+    const double a = camera_azimuth + kShadowPostAzimuth;
+    l.sun_direction_W = Eigen::Vector3d(std::cos(a), std::sin(a), 0.36);
     l.shadows = true;
     l.sun_angular_radius = 0.01;
   } else if (name == "backlit") {
@@ -255,6 +291,7 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
   ImageItem item;
   item.group = g.name;
   item.scene = render::camera_view(w, 0, mount, 0.0);
+  if (params.lighting == "shadow_across") item.scene.cylinders.push_back(shadow_post(psi));
   item.degradations = spec.vision.degradations;
   item.degradations.gaussian_noise = params.noise;
   item.degradations.defocus_px = params.blur;
@@ -392,7 +429,7 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
     rec["camera"]["distortion_model"] = perception::to_string(m.distortion.model);
   nlohmann::json objects = nlohmann::json::array();
   for (const render::Cylinder& c : scene.cylinders) {
-    nlohmann::json o = {{"object_id", c.object_id},    {"kind", c.object_id == -1 ? "target" : "robot"},
+    nlohmann::json o = {{"object_id", c.object_id},    {"kind", object_kind(c.object_id)},
                         {"center_W", vec(c.center_W)}, {"radius", c.radius},
                         {"height", c.height},          {"tag_ids", c.tags.ids},
                         {"tag_size", c.tags.size},     {"tag_center_height", c.tags.center_height}};

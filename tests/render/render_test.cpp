@@ -514,6 +514,53 @@ TEST(Shadows, ACylinderShadesTheGroundAwayFromTheSunAndNowhereElse) {
   EXPECT_THROW(validate(bad), std::invalid_argument);
 }
 
+TEST(Shadows, APostsShadowFallsAcrossTheTargetsSide) {
+  // The target seen from +x at 4 m, a low sun 1 rad round from the camera, and a 3 m post
+  // 2.5 m from the target towards it: the post hides the sun from a vertical band of the
+  // side facing the sun (in view: the side is seen out to 1.32 rad), which keeps only the
+  // ambient light there.
+  const double sun_azimuth = 1.0;
+  World w;
+  w.robot_poses = {{4.0, 0.0, M_PI}};
+  w.sensor_offset = 0.0;
+  w.target.tags.ids.clear();
+  w.lighting.sun_direction_W = Eigen::Vector3d(std::cos(sun_azimuth), std::sin(sun_azimuth), 0.36);
+  w.lighting.shadows = true;
+  Scene open = camera_view(w, 0, mount(), pan_towards_target(w, 0));
+  Scene posted = open;
+  Cylinder post;
+  post.object_id = -2;
+  post.center_W = 2.5 * Eigen::Vector2d(std::cos(sun_azimuth), std::sin(sun_azimuth));
+  post.radius = 0.12;
+  post.height = 3.0;
+  post.tags.ids.clear();
+  posted.cylinders.push_back(post);
+  Renderer r;
+  cv::Mat a, b;
+  cv::cvtColor(r.render(open), a, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(r.render(posted), b, cv::COLOR_BGR2GRAY);
+  auto pixel_of = [&](const Eigen::Vector3d& p_W) {
+    const Eigen::Vector2d px = open.camera.model.project(open.camera.T_WC.inverse() * p_W);
+    return cv::Point(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
+  };
+  const double radius = w.target_radius;
+  const cv::Point facing_sun = pixel_of({radius * std::cos(sun_azimuth), radius * std::sin(sun_azimuth), 0.6});
+  const cv::Point facing_camera = pixel_of({radius, 0.0, 0.6});
+  // The sun's part of the side's light is gone in the band; the ambient part stays.
+  const double n_dot_sun = 1.0 / std::sqrt(1.0 + 0.36 * 0.36);
+  const double lit = a.at<uint8_t>(facing_sun), shaded = b.at<uint8_t>(facing_sun);
+  EXPECT_NEAR(shaded, lit * 0.35 / (0.35 + 0.65 * n_dot_sun), 3.0);
+  // Outside the band the side is lit as before.
+  EXPECT_EQ(a.at<uint8_t>(facing_camera), b.at<uint8_t>(facing_camera));
+  // Without shadows, the post changes the target nowhere.
+  Scene without = posted, open_without = open;
+  without.lighting.shadows = open_without.lighting.shadows = false;
+  cv::Mat c, d;
+  cv::cvtColor(r.render(without), c, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(r.render(open_without), d, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(c.at<uint8_t>(facing_sun), d.at<uint8_t>(facing_sun));
+}
+
 TEST(Degradations, SrgbReplacesGammaAndFollowsTheStandardCurve) {
   Degradations d;
   d.srgb = true;

@@ -192,3 +192,25 @@ TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
   EXPECT_EQ(matte.n, 12);
   EXPECT_LT(matte.bias, -0.2);
 }
+
+TEST_F(ConditionsSet, AShadowOnTheRimIsNotYetToldFromTheSilhouette) {
+  // A post's shadow falls across the target's side as a band one or two pixels wide just
+  // inside one edge. Where the band is as dark as the ground behind it, grey shows no
+  // silhouette there, only the shadow's edge: that edge's line sits 1-2 px inward. Where
+  // the band is two pixels of target between the sky and the lit side, no row holds three
+  // flat pixels of it, and the edge is refused. Not met; this pins what happens so that a
+  // change shows: of the 4 views 1 is measured (its shadowed edge 1.06 px inward, the
+  // other within 0.02 px) and 3 are refused as too occluded.
+  int measured = 0, refused = 0;
+  for (const sim::ImageResult& r : *truth_)
+    if (set_->images[r.image].group == "shadow_on_target") {
+      if (r.valid) {
+        ++measured;
+        EXPECT_LT(std::min(r.error_left_px, r.error_right_px), -0.5);
+        EXPECT_LT(std::abs(std::max(r.error_left_px, r.error_right_px)), 0.05);
+      } else {
+        refused += r.status == perception::MeasurementStatus::too_occluded;
+      }
+    }
+  EXPECT_EQ(measured + refused, 4);
+}

@@ -57,9 +57,10 @@ struct Lighting {
   Eigen::Vector3d sun_direction_W{0.4, 0.3, 0.87};  ///< towards the sun; normalised on use
   double sun = 0.65;
   double ambient = 0.35;
-  /// The cylinders' shadows on the ground (up to kMaxShadowCasters of them, nearest the
-  /// camera first), soft over the penumbra a sun of this angular radius casts [rad]
-  /// (the sun's own: 0.0047). Not on the cylinders or boxes themselves. false: no shadows.
+  /// The cylinders' shadows (up to kMaxShadowCasters of them, nearest the camera first)
+  /// on the ground and on each other's sides and tops, soft over the penumbra a sun of
+  /// this angular radius casts [rad] (the sun's own: 0.0047). Boxes neither cast nor take
+  /// them. false: no shadows.
   bool shadows = false;
   double sun_angular_radius = 0.0047;
   Eigen::Vector3d background{0.62, 0.70, 0.80};  ///< where no surface is hit (sky)
