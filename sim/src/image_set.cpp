@@ -23,10 +23,6 @@ const char* object_kind(int object_id) {
   return object_id == -1 ? "target" : object_id == kPostObjectId ? "post" : "robot";
 }
 
-}  // namespace
-
-namespace {
-
 using detail::num_str;
 using detail::Reader;
 using detail::show;
