@@ -190,9 +190,9 @@ double rim_integral(double U) {
 /// pixel covering the inward distances [lo, hi] holds D (1 - G) + B G, G the coat's mean
 /// excess over it, so D = (p - B G) / (1 - G) is what a matte side would show, and that
 /// must be the body's smooth shading near the limb over the 8 pixels beyond the mixed
-/// one, D(x) = a + b sqrt(x) (the Lambertian
-/// limb's leading terms: a term in x, its next, is too weakly fixed over these pixels and
-/// took the rim's place, 0.03 px inward on the glossy views).
+/// one, D(x) = a + b sqrt(x) (the Lambertian limb's leading terms: a term in x, its next,
+/// is too weakly fixed over these pixels and took the rim's place, 0.03 px inward on the
+/// glossy views).
 /// The mixed pixel, covering c of its width, holds B - c (1 - G) (B - D). The sum of
 /// squared residuals of both, D's coefficients fitted for this e.
 double coat_misfit(const float* p, int size, double e, int target_side, double background, const CoatedRim& rim) {
@@ -206,12 +206,12 @@ double coat_misfit(const float* p, int size, double e, int target_side, double b
   const double R = rim.limb_radius_px;
   double integral[kInner + 1];
   for (int j = 0; j <= kInner; ++j) integral[j] = R * rim_integral(std::sqrt(2.0 * (covered + j) / R));
-  double x[kInner], d[kInner];
+  double root_x[kInner], d[kInner];                 // sqrt of each pixel centre's inward distance; its matte value
   double s1 = 0, sx = 0, sxx = 0, sy = 0, sxy = 0;  // least squares of d on (1, sqrt(x))
   for (int k = 1; k <= kInner; ++k) {
     const double g = std::min(rim.reflectance * (integral[k] - integral[k - 1]), 0.95);
     const double root = std::sqrt(covered + k - 0.5);
-    x[k - 1] = root;
+    root_x[k - 1] = root;
     d[k - 1] = (p[mixed + target_side * k] - background * g) / (1.0 - g);
     s1 += 1, sx += root, sxx += root * root, sy += d[k - 1], sxy += root * d[k - 1];
   }
@@ -219,13 +219,43 @@ double coat_misfit(const float* p, int size, double e, int target_side, double b
   if (!(den > 0)) return std::numeric_limits<double>::infinity();
   const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
   double sum = 0;
-  for (int k = 0; k < kInner; ++k) sum += (d[k] - a - b * x[k]) * (d[k] - a - b * x[k]);
+  for (int k = 0; k < kInner; ++k) sum += (d[k] - a - b * root_x[k]) * (d[k] - a - b * root_x[k]);
   if (covered > 0) {
     const double g = std::min(rim.reflectance * integral[0] / covered, 0.95);
     const double predicted = background - covered * (1.0 - g) * (background - a - b * std::sqrt(0.5 * covered));
     sum += (p[mixed] - predicted) * (p[mixed] - predicted);
   }
   return sum;
+}
+
+/// A coated rim's edge (CoatedRim): where the coat's model fits the row best. The matte
+/// estimate `start` lies up to a few tenths inward of it (the rim looks like background):
+/// the misfit is sampled from half a pixel inward to a pixel outward of it, then refined
+/// by parabolas through the best sample and its neighbours. NaN where no sample fits.
+double coat_edge(const float* p, int size, double start, int target_side, double background, const CoatedRim& rim) {
+  auto misfit = [&](double at) { return coat_misfit(p, size, at, target_side, background, rim); };
+  double best = start, best_misfit = std::numeric_limits<double>::infinity(), spacing = 0.4;
+  for (double outward : {-0.45, -0.05, 0.35, 0.75}) {
+    const double at = start - target_side * outward;
+    const double m = misfit(at);
+    if (m < best_misfit) best = at, best_misfit = m;
+  }
+  if (!std::isfinite(best_misfit)) return std::numeric_limits<double>::quiet_NaN();
+  for (int round = 0; round < 4; ++round) {
+    spacing *= round == 0 ? 0.5 : 0.3;
+    const double ml = misfit(best - spacing), mr = misfit(best + spacing);
+    if (ml < best_misfit || mr < best_misfit) {  // the minimum lies beyond a neighbour: move there first
+      const bool left = ml < mr;
+      best += left ? -spacing : spacing;
+      best_misfit = left ? ml : mr;
+      continue;
+    }
+    const double curvature = ml - 2 * best_misfit + mr;
+    if (!(curvature > 0)) break;
+    const double at = best + 0.5 * (ml - mr) / curvature * spacing, m = misfit(at);
+    if (m < best_misfit) best = at, best_misfit = m;
+  }
+  return best;
 }
 
 }  // namespace
@@ -305,34 +335,8 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
     if (measure(raw, centred, &again)) e = again;
   }
   if (rim.active() && target_side != 0) {
-    // A coated rim: the edge is where the coat's model fits the row best. The matte
-    // estimate lies up to a few tenths inward of it (the rim looks like background): the
-    // misfit is sampled from half a pixel inward to a pixel outward of that estimate,
-    // then refined by parabolas through the best sample and its neighbours.
-    const double start = e.position;
-    auto misfit = [&](double at) { return coat_misfit(raw, size, at, target_side, e.background, rim); };
-    double best = start, best_misfit = std::numeric_limits<double>::infinity(), spacing = 0.4;
-    for (double outward : {-0.45, -0.05, 0.35, 0.75}) {
-      const double at = start - target_side * outward;
-      const double m = misfit(at);
-      if (m < best_misfit) best = at, best_misfit = m;
-    }
-    if (!std::isfinite(best_misfit)) return false;
-    for (int round = 0; round < 4; ++round) {
-      spacing *= round == 0 ? 0.5 : 0.3;
-      const double ml = misfit(best - spacing), mr = misfit(best + spacing);
-      if (ml < best_misfit || mr < best_misfit) {  // the minimum lies beyond a neighbour: move there first
-        const bool left = ml < mr;
-        best += left ? -spacing : spacing;
-        best_misfit = left ? ml : mr;
-        continue;
-      }
-      const double curvature = ml - 2 * best_misfit + mr;
-      if (!(curvature > 0)) break;
-      const double at = best + 0.5 * (ml - mr) / curvature * spacing, m = misfit(at);
-      if (m < best_misfit) best = at, best_misfit = m;
-    }
-    e.position = best;
+    e.position = coat_edge(raw, size, e.position, target_side, e.background, rim);
+    if (!std::isfinite(e.position)) return false;
   }
   if (std::abs(e.position - guess) > o.search_half_width_px + 0.5) return false;
   *out = e;

@@ -247,27 +247,40 @@ struct Renderer::Impl {
 
   /// The cylinders whose shadows the ground shows (Lighting::shadows): the nearest the
   /// camera first, at most kMaxShadowCasters.
-  void set_shadow_casters(Uniforms& u, const Scene& scene) {
-    const Lighting& L = scene.lighting;
+  /// The shadow casters of a frame (Lighting::shadows): the cylinders nearest the camera,
+  /// at most kMaxShadowCasters, as the shaders' u_casters (x, y, radius, height).
+  struct ShadowCasters {
+    std::array<float, 4 * kMaxShadowCasters> data{};
+    int count = 0;
+  };
+  ShadowCasters frame_casters;  ///< this frame's (prepare)
+
+  static ShadowCasters shadow_casters(const Scene& scene) {
+    ShadowCasters out;
+    if (!scene.lighting.shadows) return out;
     std::vector<const Cylinder*> casters;
-    if (L.shadows)
-      for (const Cylinder& c : scene.cylinders) casters.push_back(&c);
+    for (const Cylinder& c : scene.cylinders) casters.push_back(&c);
     const Eigen::Vector2d eye = scene.camera.T_WC.translation().head<2>();
     std::stable_sort(casters.begin(), casters.end(), [&](const Cylinder* a, const Cylinder* b) {
       return (a->center_W - eye).norm() < (b->center_W - eye).norm();
     });
     if (casters.size() > static_cast<std::size_t>(kMaxShadowCasters)) casters.resize(kMaxShadowCasters);
-    std::array<float, 4 * kMaxShadowCasters> data{};
     for (std::size_t i = 0; i < casters.size(); ++i) {
-      data[4 * i] = static_cast<float>(casters[i]->center_W.x());
-      data[4 * i + 1] = static_cast<float>(casters[i]->center_W.y());
-      data[4 * i + 2] = static_cast<float>(casters[i]->radius);
-      data[4 * i + 3] = static_cast<float>(casters[i]->height);
+      out.data[4 * i] = static_cast<float>(casters[i]->center_W.x());
+      out.data[4 * i + 1] = static_cast<float>(casters[i]->center_W.y());
+      out.data[4 * i + 2] = static_cast<float>(casters[i]->radius);
+      out.data[4 * i + 3] = static_cast<float>(casters[i]->height);
     }
+    out.count = static_cast<int>(casters.size());
+    return out;
+  }
+
+  /// The frame's casters (computed once, in prepare) to the bound program.
+  void set_shadow_casters(Uniforms& u, const Lighting& L) {
+    gl.Uniform1i(u["u_shadow_count"], static_cast<GLint>(frame_casters.count));
+    if (frame_casters.count == 0) return;
+    gl.Uniform4fv(u["u_casters"], static_cast<GLsizei>(frame_casters.count), frame_casters.data.data());
     const Eigen::Vector3d sun = L.sun_direction_W.normalized();
-    gl.Uniform1i(u["u_shadow_count"], static_cast<GLint>(casters.size()));
-    if (casters.empty()) return;
-    gl.Uniform4fv(u["u_casters"], static_cast<GLsizei>(casters.size()), data.data());
     set_vector(u["u_sun_dir"], sun);
     gl.Uniform1f(u["u_sun_direct"], static_cast<float>(L.sun * std::max(0.0, sun.z())));
     gl.Uniform1f(u["u_penumbra"], static_cast<float>(L.sun_angular_radius));
@@ -302,7 +315,7 @@ struct Renderer::Impl {
     };
     draws.ground = scene.ground.visible;
     if (scene.ground.visible) {
-      set_shadow_casters(u, scene);
+      set_shadow_casters(u, scene.lighting);
       gl.Uniform1f(u["u_tile"], static_cast<float>(scene.ground.tile_size));
       set_vector(u["u_color_a"], scene.ground.color_a);
       set_vector(u["u_color_b"], scene.ground.color_b);
@@ -382,7 +395,7 @@ struct Renderer::Impl {
     const Eigen::Matrix3f R = scene.camera.T_WC.linear().cast<float>();
     gl.UniformMatrix3fv(u["u_R_WC"], 1, GL_FALSE, R.data());
     set_lighting(u, scene.lighting);
-    set_shadow_casters(u, scene);  // the other cylinders' shadows on each side
+    set_shadow_casters(u, scene.lighting);  // the other cylinders' shadows on each side
     // What a coated side reflects: the sky above the horizon, the ground's checkerboard
     // (as lit, without shadows) below it, out to the ground's edge.
     const Lighting& L = scene.lighting;
@@ -507,6 +520,7 @@ struct Renderer::Impl {
 
   FrameDraws prepare(const Scene& scene, const RenderTarget& rt, const std::vector<cv::Rect>* clip) {
     FrameDraws draws;
+    frame_casters = shadow_casters(scene);
     prepare_surfaces(scene, rt, draws);
     prepare_cylinders(scene, rt, clip, draws);
     return draws;

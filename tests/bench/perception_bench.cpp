@@ -58,15 +58,13 @@ const Sequence& sequence(bool coated = false) {
   return glossy;
 }
 
-void BM_TrackedSequence(benchmark::State& state) {
-  const Sequence& seq = sequence();
-  perception::PerceptionOptions options;
-  options.edges.method = static_cast<perception::EdgeMethod>(state.range(0));
-  perception::TargetPerception perceive(seq.camera, perception::TargetSpec{}, options);
+/// Frames of `seq` in turn through one perception, restarting from tags at each pass.
+void track(benchmark::State& state, const Sequence& seq, const perception::TargetSpec& target,
+           const perception::PerceptionOptions& options) {
+  perception::TargetPerception perceive(seq.camera, target, options);
   std::size_t k = 0, valid = 0, total = 0;
   for (auto _ : state) {
-    const perception::Measurement m = perceive.process(seq.frames[k]);
-    valid += m.valid;
+    valid += perceive.process(seq.frames[k]).valid;
     ++total;
     if (++k == seq.frames.size()) {
       k = 0;
@@ -74,6 +72,12 @@ void BM_TrackedSequence(benchmark::State& state) {
     }
   }
   state.counters["valid_fraction"] = static_cast<double>(valid) / total;
+}
+
+void BM_TrackedSequence(benchmark::State& state) {
+  perception::PerceptionOptions options;
+  options.edges.method = static_cast<perception::EdgeMethod>(state.range(0));
+  track(state, sequence(), perception::TargetSpec{}, options);
   state.SetLabel(perception::to_string(options.edges.method));
 }
 BENCHMARK(BM_TrackedSequence)
@@ -86,20 +90,9 @@ BENCHMARK(BM_TrackedSequence)
 /// The same sequence with a coated target, perception using the coat's model
 /// (CoatedRim): its cost against BM_TrackedSequence/area's in the same run.
 void BM_TrackedSequenceCoatedTarget(benchmark::State& state) {
-  const Sequence& seq = sequence(true);
   perception::TargetSpec target;
   target.rim_reflectance = 1.0;
-  perception::TargetPerception perceive(seq.camera, target, perception::PerceptionOptions{});
-  std::size_t k = 0, valid = 0, total = 0;
-  for (auto _ : state) {
-    valid += perceive.process(seq.frames[k]).valid;
-    ++total;
-    if (++k == seq.frames.size()) {
-      k = 0;
-      perceive.reset();
-    }
-  }
-  state.counters["valid_fraction"] = static_cast<double>(valid) / total;
+  track(state, sequence(true), target, perception::PerceptionOptions{});
 }
 BENCHMARK(BM_TrackedSequenceCoatedTarget)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
