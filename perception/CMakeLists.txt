@@ -12,6 +12,7 @@ add_library(enclose_perception
   src/image_io.cpp
   src/tags.cpp
   src/edges.cpp
+  src/shading_free.cpp
   src/target.cpp
   src/telemetry.cpp
   src/frame_source.cpp

@@ -455,21 +455,48 @@ int drop_disagreeing_band(const std::vector<Point>& pts, const std::pair<double,
   return static_cast<int>(in_band.size());
 }
 
+/// One edge plane's pixels as linear intensities: an 8-bit plane through its transfer
+/// curve, a float plane (shading_free_plane: linear already) as it is.
+class PlaneValues {
+ public:
+  PlaneValues(const cv::Mat& plane, Transfer transfer)
+      : plane_(plane), lut_(plane.type() == CV_8UC1 ? linear_values(transfer) : nullptr) {}
+  /// Row `row`'s value at `col`, the column clamped into the image.
+  float at(int row, int col) const {
+    col = std::clamp(col, 0, plane_.cols - 1);
+    return lut_ ? lut_[plane_.ptr<uint8_t>(row)[col]] : plane_.ptr<float>(row)[col];
+  }
+  /// Row `row`'s values at columns start .. start + n - 1 into `out`, clamped likewise.
+  void read_row(int row, int start, int n, float* out) const {
+    const int last = plane_.cols - 1;
+    if (lut_) {
+      const uint8_t* src = plane_.ptr<uint8_t>(row);
+      for (int k = 0; k < n; ++k) out[k] = lut_[src[std::clamp(start + k, 0, last)]];
+    } else {
+      const float* src = plane_.ptr<float>(row);
+      for (int k = 0; k < n; ++k) out[k] = src[std::clamp(start + k, 0, last)];
+    }
+  }
+
+ private:
+  const cv::Mat& plane_;
+  const float* lut_;
+};
+
 /// Noise sigma [grey levels] from the second differences along rows of the search
 /// band: sigma = 1.4826 median|d2| / sqrt(6), robust to the edge and texture.
 template <class ToDistorted>
-double estimate_noise(const cv::Mat& gray, const EdgeSearch& search, const ToDistorted& to_distorted, int half,
-                      const float* value) {
+double estimate_noise(const cv::Mat& plane, const EdgeSearch& search, const ToDistorted& to_distorted, int half,
+                      const PlaneValues& value) {
   std::vector<float> d2;
   const double span = search.v_end - search.v_begin;
   for (int k = 0; k < 16; ++k) {
     const double v = search.v_begin + span * (k + 0.5) / 16;
     const Eigen::Vector2d pd = to_distorted(search.u0 + search.slope * (v - search.v_ref), v);
     const int row = static_cast<int>(std::lround(pd.y())), c = static_cast<int>(std::lround(pd.x()));
-    if (row < 0 || row >= gray.rows) continue;
-    const uint8_t* src = gray.ptr<uint8_t>(row);
-    for (int col = std::max(1, c - half); col <= std::min(gray.cols - 2, c + half); ++col)
-      d2.push_back(std::abs(value[src[col - 1]] - 2.0f * value[src[col]] + value[src[col + 1]]));
+    if (row < 0 || row >= plane.rows) continue;
+    for (int col = std::max(1, c - half); col <= std::min(plane.cols - 2, c + half); ++col)
+      d2.push_back(std::abs(value.at(row, col - 1) - 2.0f * value.at(row, col) + value.at(row, col + 1)));
   }
   if (d2.empty()) return 0.0;
   std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
@@ -515,7 +542,7 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
 }
 
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
-  CV_Assert(gray.type() == CV_8UC1);
+  CV_Assert(gray.type() == CV_8UC1 || (gray.type() == CV_32FC1 && o.method != EdgeMethod::canny));
   EdgeLine line;
   const Intrinsics& K = camera.intrinsics;
   const bool distorted = camera.distortion.any();
@@ -546,7 +573,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   }
 
   EdgeOptions row_options = o;
-  const float* value = linear_values(o.transfer);
+  const PlaneValues value(gray, o.transfer);
   if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(gray, search, to_distorted, half, value);
   std::vector<Point> pts;
   std::vector<double> contrasts;
@@ -582,12 +609,11 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       u_found = best + canny_roi.x;
       contrast = o.min_contrast;
     } else {
-      const uint8_t* src = gray.ptr<uint8_t>(row);
       const int start = c - half;
       int lo = 0, hi = static_cast<int>(profile.size()) - 1;
+      value.read_row(row, start, static_cast<int>(profile.size()), profile.data());
       for (int k = 0; k < static_cast<int>(profile.size()); ++k) {
         const int col = start + k;
-        profile[k] = value[src[std::clamp(col, 0, gray.cols - 1)]];
         if (col < 0) lo = k + 1;
         if (col >= gray.cols && hi == static_cast<int>(profile.size()) - 1) hi = k - 1;
       }

@@ -10,6 +10,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "enclose/perception/image_io.hpp"
+#include "enclose/perception/shading_free.hpp"
 
 namespace enclose::perception {
 namespace {
@@ -31,6 +32,68 @@ constexpr int kRefineHalfWidthPx = 3;
 constexpr int kMaxLostFrames = 15;
 /// The track's velocity extrapolates at most this far [s].
 constexpr double kMaxPredictionS = 0.3;
+
+/// An undistorted pixel position, rounded to the distorted image's pixel that shows it.
+cv::Point distorted_pixel_at(const CameraModel& camera, double u, double v) {
+  const Intrinsics& K = camera.intrinsics;
+  const Eigen::Vector2d p =
+      camera.distortion.any() ? camera.project({(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0}) : Eigen::Vector2d(u, v);
+  return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
+}
+
+/// Where the shading-free plane's direction is sampled (shading_free_direction): a grid
+/// over the middle of the predicted side, and the background beyond each edge's widest
+/// search (`reach_px` outward), where neither a wrong prediction nor the rim reaches.
+std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const CameraModel& camera,
+                                                                         const EdgeSearch (&search)[2], int reach_px) {
+  std::vector<cv::Point> target, background;
+  const double v0 = std::max(search[0].v_begin, search[1].v_begin), v1 = std::min(search[0].v_end, search[1].v_end);
+  auto edge_u = [&](const EdgeSearch& s, double v) { return s.u0 + s.slope * (v - s.v_ref); };
+  constexpr int kRows = 8, kColumns = 8;
+  for (int i = 0; i < kRows; ++i) {
+    const double v = v0 + (v1 - v0) * (i + 0.5) / kRows;
+    const double ul = edge_u(search[0], v), ur = edge_u(search[1], v);
+    for (int j = 0; j < kColumns; ++j)
+      target.push_back(distorted_pixel_at(camera, ul + (ur - ul) * (0.2 + 0.6 * (j + 0.5) / kColumns), v));
+    for (const EdgeSearch& s : search) {
+      const double outward = s.side == EdgeSide::left ? -1.0 : 1.0;
+      for (int k = 0; k < 3; ++k)
+        background.push_back(distorted_pixel_at(camera, edge_u(s, v) + outward * (reach_px + 2 * k), v));
+    }
+  }
+  return {target, background};
+}
+
+/// The inlier rows of a line found in grey whose pixel just outside it (one pixel beyond
+/// the line, away from the target) has the target's chromaticity, while the background
+/// four pixels out does not: rows where grey found the end of a shadow on the side, whose
+/// shadowed part matched the background's grey, not the silhouette. Chromaticities (the
+/// shading-free value over the pixel's brightness) are compared, so a background's own
+/// brightness texture (a checkerboard's dark squares) reads as background. Rows whose
+/// background has too little colour contrast give no verdict.
+int rows_target_coloured_outside(const cv::Mat& bgr, Transfer transfer, const ShadingFreeDirection& d,
+                                 const CameraModel& camera, const EdgeLine& line, EdgeSide side, double min_contrast) {
+  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
+  const float* value = linear_values(transfer);
+  auto brightness = [&](cv::Point q) {
+    const cv::Vec3b& c = bgr.at<cv::Vec3b>(q);
+    return std::sqrt(double(value[c[0]]) * value[c[0]] + double(value[c[1]]) * value[c[1]] +
+                     double(value[c[2]]) * value[c[2]]);
+  };
+  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
+  int rows = 0;
+  for (const Eigen::Vector2d& p : line.inlier_points_px) {
+    const cv::Point near = distorted_pixel_at(camera, p.x() + outward, p.y());
+    const cv::Point far = distorted_pixel_at(camera, p.x() + 4 * outward, p.y());
+    if (!in_image(near) || !in_image(far)) continue;
+    const double background = shading_free_value(bgr, transfer, d.weights, far);
+    const double near_brightness = brightness(near);
+    if (background < min_contrast || near_brightness < min_contrast) continue;
+    const double near_chroma = shading_free_value(bgr, transfer, d.weights, near) / near_brightness;
+    rows += near_chroma < 0.35 * background / brightness(far);
+  }
+  return rows;
+}
 
 }  // namespace
 
@@ -698,6 +761,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
   EdgeLine lines[2];
   bool cut = false;
   std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
+  // The shading-free plane's direction and the plane, found when first needed.
+  bool shading_free_tried = false;
+  std::optional<ShadingFreeDirection> shading_free;
+  cv::Mat free_plane;
   auto edge_enough = [&](const EdgeLine& l) {
     return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
   };
@@ -740,15 +807,58 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       m.needs_full_frame = true;
       return m;
     }
-    // Where grey contrast vanishes (a sky as bright as the target's side), a colour
-    // channel may still separate them: each is tried, the one with most inliers kept.
-    if (colour && !edge_enough(lines[k])) {
+    if (!colour) continue;
+    // The shading-free plane (shading_free.hpp) where grey may have taken a shadow's end
+    // on the side for the silhouette (the pixel beyond the line has the target's colour):
+    // its line replaces grey's when it is whole.
+    if (!shading_free_tried) {
+      shading_free_tried = true;
+      auto [target_px, background_px] = colour_samples(camera_, search, wide.search_half_width_px + 2);
+      // With a region-of-interest readout, only the pixels drawn are samples.
+      auto undrawn = [&](const cv::Point& p) {
+        return !drawn.empty() &&
+               std::none_of(drawn.begin(), drawn.end(), [&](const cv::Rect& r) { return r.contains(p); });
+      };
+      for (auto* px : {&target_px, &background_px})
+        px->erase(std::remove_if(px->begin(), px->end(), undrawn), px->end());
+      // Canny, the pixel-level baseline, reads 8-bit planes only.
+      if (options_.edges.method != EdgeMethod::canny)
+        shading_free = shading_free_direction(*colour, options_.edges.transfer, target_px, background_px,
+                                              options_.edges.min_contrast);
+    }
+    auto shading_free_line = [&]() {
+      if (free_plane.empty()) {
+        std::vector<cv::Rect> regions;
+        for (const EdgeSearch& e : search) {
+          // The refined pass may reach past the wide one by its own half width.
+          const cv::Rect r = find_edge_footprint(camera_, e, wide);
+          regions.emplace_back(r.x - kRefineHalfWidthPx, r.y, r.width + 2 * kRefineHalfWidthPx, r.height);
+        }
+        free_plane = shading_free_plane(*colour, options_.edges.transfer, shading_free->weights, regions);
+      }
+      EdgeLine line = two_passes(free_plane);
+      line.channel = kShadingFreeChannel;
+      return line;
+    };
+    if (shading_free && edge_enough(lines[k]) &&
+        rows_target_coloured_outside(*colour, options_.edges.transfer, *shading_free, camera_, lines[k], s.side,
+                                     options_.edges.min_contrast) >= std::max(3.0, 0.2 * lines[k].inliers)) {
+      EdgeLine line = shading_free_line();
+      if (edge_enough(line)) lines[k] = line;
+    }
+    // Where grey finds too little (a sky as bright as the target's side, a shadowed band
+    // too narrow for a flank), the shading-free plane and each colour channel are tried,
+    // the one with most inliers kept.
+    if (!edge_enough(lines[k])) {
+      std::vector<EdgeLine> candidates;
+      if (shading_free) candidates.push_back(shading_free_line());
       if (planes.empty()) cv::split(*colour, planes);
       for (int c = 0; c < static_cast<int>(planes.size()); ++c) {
-        EdgeLine line = two_passes(planes[static_cast<std::size_t>(c)]);
-        line.channel = c;
-        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
+        candidates.push_back(two_passes(planes[static_cast<std::size_t>(c)]));
+        candidates.back().channel = c;
       }
+      for (const EdgeLine& line : candidates)
+        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
     }
   }
   m.left = lines[0];

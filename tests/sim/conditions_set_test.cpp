@@ -193,24 +193,42 @@ TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
   EXPECT_LT(matte.bias, -0.2);
 }
 
-TEST_F(ConditionsSet, AShadowOnTheRimIsNotYetToldFromTheSilhouette) {
+TEST_F(ConditionsSet, AShadowAcrossTheRimIsMeasuredOnTheShadingFreePlane) {
   // A post's shadow falls across the target's side as a band one or two pixels wide just
   // inside one edge. Where the band is as dark as the ground behind it, grey shows no
-  // silhouette there, only the shadow's edge: that edge's line sits 1-2 px inward. Where
-  // the band is two pixels of target between the sky and the lit side, no row holds three
-  // flat pixels of it, and the edge is refused. Not met; this pins what happens so that a
-  // change shows: of the 4 views 1 is measured (its shadowed edge 1.06 px inward, the
-  // other within 0.02 px) and 3 are refused as too occluded.
-  int measured = 0, refused = 0;
-  for (const sim::ImageResult& r : *truth_)
-    if (set_->images[r.image].group == "shadow_on_target") {
-      if (r.valid) {
-        ++measured;
-        EXPECT_LT(std::min(r.error_left_px, r.error_right_px), -0.5);
-        EXPECT_LT(std::abs(std::max(r.error_left_px, r.error_right_px)), 0.05);
-      } else {
-        refused += r.status == perception::MeasurementStatus::too_occluded;
-      }
-    }
-  EXPECT_EQ(measured + refused, 4);
+  // silhouette there, only the shadow's edge; where it is two pixels of target between the
+  // sky and the lit side, no row holds three flat pixels of it. Grey alone measured 1 of
+  // these 4 views (its shadowed edge 1.06 px inward) and refused 3 as too occluded. On the
+  // shading-free plane (the colour orthogonal to the target's own) the band is not there.
+  EXPECT_EQ(valid_in(*set_, *truth_, "shadow_on_target"), 4);
+  const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("shadow_on_target"));
+  EXPECT_EQ(s.n, 8);
+  EXPECT_LE(s.max, 0.15);
+  EXPECT_LE(s.rms, 0.05);
+  EXPECT_LE(std::abs(s.bias), 0.02);
+  // From tags, one view's tags give a pose whose silhouette is not in the image.
+  EXPECT_GE(valid_in(*set_, *tags_, "shadow_on_target"), 3);
+}
+
+TEST_F(ConditionsSet, EveryEdgeMethodMeasuresTheShadowedViews) {
+  // The shading-free plane is a float plane: gradient reads it too; canny, the 8-bit
+  // pixel-level baseline, keeps to grey and the channels (it once threw on this group).
+  sim::ImageSet shadowed = *set_;
+  shadowed.images.clear();
+  for (const sim::LabeledImage& im : set_->images)
+    if (im.group == "shadow_on_target") shadowed.images.push_back(im);
+  ASSERT_EQ(shadowed.images.size(), 4u);
+  sim::EdgeBenchOptions o;
+  o.seed = sim::EdgeBenchSeed::truth;
+  o.methods = {perception::EdgeMethod::gradient, perception::EdgeMethod::canny};
+  const std::vector<sim::ImageResult> rs = sim::run_edge_bench(shadowed, o);
+  ASSERT_EQ(rs.size(), 8u);
+  std::vector<double> gradient;
+  for (const sim::ImageResult& r : rs) {
+    EXPECT_TRUE(r.valid) << shadowed.images[r.image].file << " " << perception::to_string(r.method);
+    if (r.method == perception::EdgeMethod::gradient)
+      gradient.insert(gradient.end(), {r.error_left_px, r.error_right_px});
+  }
+  // Grey alone put gradient's lines 1.24 px RMS off here.
+  EXPECT_LE(sim::error_stats(gradient).rms, 0.3);
 }

@@ -116,6 +116,9 @@ struct EdgeSearch {
   CoatedRim rim;  ///< the target's coat, if it has one
 };
 
+/// EdgeLine::channel of a line found on the shading-free plane.
+constexpr int kShadingFreeChannel = 3;
+
 /// A fitted silhouette line, in undistorted pixel coordinates.
 struct EdgeLine {
   bool found = false;
@@ -134,7 +137,9 @@ struct EdgeLine {
   double sigma_u_px = 0;        ///< standard error of the line's position at v_ref
   double contrast = 0;          ///< mean |L - R| of the inliers (grey levels)
   bool touches_border = false;  ///< some search window hit the image border
-  int channel = -1;             ///< the image plane it was found on: -1 grey, 0..2 a BGR colour channel
+  /// The image plane it was found on: -1 grey, 0..2 a BGR colour channel,
+  /// kShadingFreeChannel the colour image's shading-free plane (shading_free.hpp).
+  int channel = -1;
   std::vector<Eigen::Vector2d> inlier_points_px;  ///< undistorted, for drawing and diagnostics
 
   double u_at(double v) const { return u0 + slope * (v - v_ref); }
@@ -142,7 +147,8 @@ struct EdgeLine {
   Eigen::Vector3d homogeneous() const;
 };
 
-/// Locates one silhouette edge. `gray` is CV_8UC1.
+/// Locates one silhouette edge. `gray` is CV_8UC1, read through options.transfer, or
+/// CV_32FC1 holding linear intensities (shading_free_plane; not with the canny method).
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search,
                    const EdgeOptions& options);
 
