@@ -148,6 +148,8 @@ void validate(const PerceptionOptions& o) {
   require(o.min_inlier_fraction > 0 && o.min_inlier_fraction <= 1, "min_inlier_fraction", o.min_inlier_fraction,
           "must be in (0, 1]");
   require(o.border_margin_px >= 0, "border_margin_px", o.border_margin_px, "must be >= 0");
+  require(o.tag_search_min_distance > 0 && std::isfinite(o.tag_search_min_distance), "tag_search_min_distance",
+          o.tag_search_min_distance, "must be finite and > 0");
 }
 
 Eigen::Matrix3d camera_rotation(const CameraPose& pose) {
@@ -406,6 +408,7 @@ Measurement TargetPerception::process(const Frame& frame) {
 
   const std::optional<TargetGeometry> predicted = predicted_track(frame.time);
   bool tag_alternative = false;  // a tag's other upright IPPE pose places the target elsewhere
+  cv::Rect tags_in;              // where the tags were searched when acquiring (empty: everywhere)
 
   // Tags: on the full frame to acquire (or after a failed tracked frame), on the
   // target's region now and then to confirm.
@@ -413,13 +416,32 @@ Measurement TargetPerception::process(const Frame& frame) {
   const bool run_tags = tags_due_next();
   state_.frames_since_tags = run_tags ? 0 : state_.frames_since_tags + 1;
   if (run_tags) {
-    const cv::Rect roi = tags_on_whole_frame() ? cv::Rect() : predicted_region(R_WC, *predicted);
+    cv::Rect roi = tags_on_whole_frame() ? cv::Rect() : predicted_region(R_WC, *predicted);
+    if (!state_.track && frame.pose.known && frame.pose.height > 0) {
+      roi = tag_search_band(R_WC, frame.pose.height);
+      tags_in = roi;
+    }
     if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
       return needs_full_frame();
     state_.retry_full_frame = false;
     m.tags = detector_.detect(gray, roi);
     m.tags_searched = true;
     geometry = geometry_from_tags(m.tags, R_WC, 0, &tag_alternative);
+    if (geometry && tags_in.area() > 0) {
+      // Other objects carry their tags at their own heights, outside the target's band:
+      // where one stands in front of an edge its tag's rows are left out of the edge
+      // search, so the target's region is read for them too.
+      const cv::Rect region = predicted_region(R_WC, *geometry) & cv::Rect(0, 0, K.width, K.height);
+      if ((region & tags_in) != region && drawn_covers(frame.drawn, region, gray.size()))
+        for (const TagDetection& t : detector_.detect(gray, region)) {
+          // One straddling the band's border was not found in it: only those read twice are
+          // dropped.
+          const bool seen = std::any_of(m.tags.begin(), m.tags.end(), [&](const TagDetection& u) {
+            return u.id == t.id && (u.center_px - t.center_px).norm() < 2.0;
+          });
+          if (!seen) m.tags.push_back(t);
+        }
+    }
     if (!geometry && state_.track) {
       // Another object's tag in the middle of the tracked silhouette at the
       // target's range: the track has slid onto a look-alike robot.
@@ -443,7 +465,7 @@ Measurement TargetPerception::process(const Frame& frame) {
   if (!geometry) {
     if (!state_.track) {
       if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0 && frame.drawn.empty()) {
-        Measurement s = acquire_by_silhouette(gray, colour_of(frame), R_WC, frame.pose.height, m);
+        Measurement s = acquire_by_silhouette(gray, colour_of(frame), R_WC, frame.pose.height, m, tags_in);
         if (s.valid) {
           // Followed from here as if the tags had placed it; they confirm it once readable.
           TargetGeometry found;
@@ -547,7 +569,8 @@ std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, do
 }
 
 Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
-                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m) {
+                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
+                                                    cv::Rect tags_in) {
   const Intrinsics& K = camera_.intrinsics;
   const int W = gray.cols, H = gray.rows;
   const double r = target_.radius;
@@ -656,7 +679,20 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     }
     // Another object's tag between the edges, in the silhouette or in the rows just past
     // it: that object (the target's own are not readable, or tags would have placed it).
+    // Where the tags were read only in the target's tag band, the candidate's region is
+    // read too: another object carries its tags at its own height.
     const double span = search[0].v_end - search[0].v_begin;
+    if (whole && tags_in.area() > 0) {
+      const double u0 = std::min(got.left.u_at(search[0].v_begin), got.left.u_at(search[0].v_end));
+      const double u1 = std::max(got.right.u_at(search[1].v_begin), got.right.u_at(search[1].v_end));
+      const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 8,
+                                                 static_cast<int>(std::floor(search[0].v_begin - 2 * span)) - 8),
+                                       cv::Point(static_cast<int>(std::ceil(u1)) + 9,
+                                                 static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
+                              cv::Rect(0, 0, gray.cols, gray.rows);
+      if ((region & tags_in) != region)
+        for (const TagDetection& t : detector_.detect(gray, region)) got.tags.push_back(t);
+    }
     for (const TagDetection& t : got.tags) {
       const double v = t.center_px.y(), u = t.center_px.x();
       whole &= !(v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
@@ -672,6 +708,42 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   }
   m.status = MeasurementStatus::no_target_tag;
   return m;
+}
+
+cv::Rect TargetPerception::tag_search_band(const Eigen::Matrix3d& R_WC, double height) const {
+  const Intrinsics& K = camera_.intrinsics;
+  // The tag band with its white quiet zone (one cell of eight each side) and a margin for
+  // a ground not quite level.
+  const double half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.05;
+  const double dz[2] = {target_.tag_center_height - half - height, target_.tag_center_height + half - height};
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  double v_min = 1e300, v_max = -1e300;
+  // The band's rows are extreme at the nearest distance and at the horizon; in between, a
+  // tilted or distorted view bends them, so distances double out to where they have met
+  // the horizon to a fraction of a pixel.
+  constexpr int kAzimuths = 72;
+  for (int a = 0; a < kAzimuths; ++a) {
+    const double azimuth = 2 * M_PI * a / kAzimuths;
+    const Eigen::Vector2d dir(std::cos(azimuth), std::sin(azimuth));
+    for (double d = options_.tag_search_min_distance; d < 2e4; d *= 2)
+      for (double z : dz) {
+        const Eigen::Vector3d p_C = R_CW * Eigen::Vector3d(d * dir.x(), d * dir.y(), z);
+        if (p_C.z() < 0.05 * p_C.norm()) continue;  // behind or beside the camera
+        const Eigen::Vector2d px = camera_.project(p_C);
+        if (!std::isfinite(px.y()) || px.x() < -0.5 || px.x() > K.width - 0.5) continue;
+        v_min = std::min(v_min, px.y());
+        v_max = std::max(v_max, px.y());
+      }
+  }
+  if (v_min > v_max) return {};
+  // A detector needs a tag's surroundings: past the band each way by its threshold's
+  // reach (libapriltag thresholds by the min and max over 3 x 3 tiles of 4 px).
+  constexpr int kPadPx = 16;
+  const int y0 = std::max(0, static_cast<int>(std::floor(v_min)) - kPadPx);
+  const int y1 = std::min(K.height, static_cast<int>(std::ceil(v_max)) + kPadPx + 1);
+  if (y0 == 0 && y1 == K.height) return {};
+  if (y1 - y0 < 16) return {};  // the detector's minimum: read it all rather than nothing
+  return {0, y0, K.width, y1 - y0};
 }
 
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {

@@ -150,6 +150,22 @@ void BM_FullFrameAcquisition(benchmark::State& state) {
 }
 BENCHMARK(BM_FullFrameAcquisition)->Arg(5)->Arg(20)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+/// The tag detector alone on BM_FullFrameAcquisition's frames: what of acquisition's
+/// cost is the detector's, and what the rest (poses, silhouette, edges).
+void BM_FullFrameAcquisitionTagsOnly(benchmark::State& state) {
+  perception::CameraModel camera;
+  const perception::Frame frame = single_view(static_cast<double>(state.range(0)), &camera);
+  const perception::TagDetector detector;
+  std::size_t tags = 0, total = 0;
+  for (auto _ : state) {
+    tags += detector.detect(frame.image).size();
+    ++total;
+  }
+  state.counters["tags_per_frame"] = static_cast<double>(tags) / total;
+  state.SetLabel(std::to_string(state.range(0)) + " m");
+}
+BENCHMARK(BM_FullFrameAcquisitionTagsOnly)->Arg(5)->Arg(20)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -231,6 +231,14 @@ TEST(Options, InvalidSettingsNameTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "edges.search_half_width_px = 0: must be in 2..200");
   }
+  PerceptionOptions band;
+  band.tag_search_min_distance = 0;
+  try {
+    validate(band);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "tag_search_min_distance = 0: must be finite and > 0");
+  }
   TargetSpec t;
   t.tag_ids = {};
   EXPECT_THROW(validate(t), std::invalid_argument);

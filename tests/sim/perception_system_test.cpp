@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
@@ -120,6 +121,19 @@ TEST_F(ShippedSet, TagsIdentifyTheTargetWhereTheyAreReadable) {
   EXPECT_EQ(found, readable);
 }
 
+TEST_F(ShippedSet, AnOccludingRobotsTagKeepsItsRowsOutOfTheEdgeSearch) {
+  // Robots in front of the target carry their tags lower than the target's: acquisition
+  // reads the target's tag band, then the target's region for such tags, whose rows cross
+  // the robot's own edge. Missing one put a line 0.78 px off.
+  std::vector<double> e;
+  for (const sim::ImageResult& r : *tags_seeded_)
+    if (set_->images[r.image].group == "occluded" && r.method == perception::EdgeMethod::area)
+      e.insert(e.end(), {r.error_left_px, r.error_right_px});
+  const sim::BenchErrorStats line = sim::error_stats(e);
+  EXPECT_GE(line.n, 4);
+  EXPECT_LE(line.max, 0.05);
+}
+
 TEST(Tags, DetectedCornersMatchTheShippedTruth) {
   // Golden data: libapriltag on the noise-free shipped images against the renderer's
   // analytic corners (labels order TL, TR, BR, BL; libapriltag's p[0..3] BL, BR, TR, TL).
@@ -218,6 +232,65 @@ TEST(Perception, AFarTargetIsAcquiredFromItsSilhouetteAndARobotIsNot) {
   g.pose.height = robots.mount.height;
   perception::TargetPerception none(robots.mount.model, perception::TargetSpec{});
   EXPECT_FALSE(none.process(g).valid);
+}
+
+TEST(Perception, AcquiringReadsTagsOnlyWhereTheTargetsCanBeAndFindsThemAll) {
+  // With the camera's height known, acquisition reads only the rows where the target's
+  // tag band can appear (PerceptionOptions::tag_search_min_distance out to the horizon).
+  // Across ranges, mount heights, tilts and places in the view it must find every target
+  // tag and give every result that reading the whole image gives.
+  render::Renderer r;
+  const perception::TargetSpec target;
+  auto target_tags = [&](const perception::Measurement& m) {
+    std::set<int> ids;
+    for (const perception::TagDetection& t : m.tags)
+      if (target.tag_ids.count(t.id)) ids.insert(t.id);
+    return ids;
+  };
+  int with_tags = 0, measured = 0, differing_status = 0;
+  for (double distance : {1.8, 3.0, 6.0, 10.0})
+    for (double height : {0.35, 1.0, 2.2})
+      for (double tilt : {-0.3, 0.0, 0.3})
+        for (double off_centre : {0.0, 0.45}) {
+          View v = basic_view(distance);
+          v.mount.height = height;
+          v.mount.tilt = tilt;
+          v.pan += off_centre;
+          perception::Frame f = frame_of(r, v);
+          perception::PerceptionOptions options;
+          options.acquire_from_silhouette = false;  // tags or nothing, both ways
+          perception::TargetPerception whole(v.mount.model, target, options);
+          const perception::Measurement a = whole.process(f);  // height unknown: the whole image
+          f.pose.height = height;
+          perception::TargetPerception band(v.mount.model, target, options);
+          const perception::Measurement b = band.process(f);
+          const std::string where = "distance " + std::to_string(distance) + " height " + std::to_string(height) +
+                                    " tilt " + std::to_string(tilt) + " off centre " + std::to_string(off_centre);
+          const std::set<int> ids = target_tags(a);
+          with_tags += !ids.empty();
+          EXPECT_EQ(target_tags(b), ids) << where;
+          // libapriltag's corners depend on where its image starts, even for a tag far inside
+          // it: one view read from rows 0, 100, 200 and 320 moves one corner by 0.05, 0.04 and
+          // 0.11 px. The measurement comes from the silhouette, which that does not move.
+          for (const perception::TagDetection& ta : a.tags)
+            for (const perception::TagDetection& tb : b.tags)
+              if (ta.id == tb.id && target.tag_ids.count(ta.id))
+                for (int k = 0; k < 4; ++k) EXPECT_LT((ta.corners_px[k] - tb.corners_px[k]).norm(), 0.2) << where;
+          // A view on the edge of a bound may fall either side of it with a hair's move of
+          // the corners: one here has 24 against 25 of 81 rows of an edge agreeing, 30% the bound.
+          differing_status += b.status != a.status;
+          if (!a.valid || !b.valid) continue;
+          // The detector's thresholds are tiled from the region's corner: corners may move
+          // by a hair.
+          EXPECT_NEAR(b.phi, a.phi, 1e-6) << where;
+          EXPECT_NEAR(b.beta, a.beta, 1e-6) << where;
+          ++measured;
+        }
+  // Of the 72 views, 21 are measured reading the whole image (the others see the target
+  // cut by the border, from above against the ground, or not at all).
+  EXPECT_GE(with_tags, 30);
+  EXPECT_GE(measured, 18);
+  EXPECT_LE(differing_status, 2);
 }
 
 TEST(Perception, AnUpsideDownTagPlacesTheTargetOnTheGround) {

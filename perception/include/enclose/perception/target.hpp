@@ -114,6 +114,12 @@ struct PerceptionOptions {
   /// the known radius at a range where the known height, standing on the ground, fills
   /// exactly the rows they span. Tags confirm or refute the identity once readable.
   bool acquire_from_silhouette = true;
+  /// Acquiring (no track) with the camera's height and tilt known, the tag detector reads
+  /// only the rows where the target's tags can appear: its tag band, seen from this
+  /// horizontal distance [m] out to the horizon, anywhere across the view. On a level
+  /// camera below the tags that is the image above the horizon, so the ground's texture
+  /// (most of the detector's work) is not read.
+  double tag_search_min_distance = 0.5;
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const PerceptionOptions& options);
@@ -196,9 +202,14 @@ class TargetPerception {
                                                    int choice = 0, bool* has_alternative = nullptr) const;
   /// The target found by its silhouette (acquire_from_silhouette), measured; invalid when
   /// no candidate passes every check.
+  /// `tags_in`: where m.tags were searched (empty: the whole image); a candidate reaching
+  /// outside it has its own region searched for other objects' tags.
   Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                                    double camera_height, Measurement m);
+                                    double camera_height, Measurement m, cv::Rect tags_in = {});
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
+  /// The image rows where the target's tags can be, whole width (tag_search_min_distance),
+  /// for a camera `height` above the ground; empty when that is the whole image.
+  cv::Rect tag_search_band(const Eigen::Matrix3d& R_WC, double height) const;
   /// The track moved on by its relative velocity to `time`.
   std::optional<TargetGeometry> predicted_track(double time) const;
   /// Whether the next frame searches tags on the whole image (no track, or the last
