@@ -3,7 +3,7 @@
 # (Schlick-Fresnel) target whose rim takes the sky's brightness, sRGB-encoded images,
 # heavy blur, tags mounted turned or upside down, long soft shadows on the ground beside
 # the silhouette (a low sun), a post's shadow across the target's side a pixel or two
-# inside one edge; plus views without the target.
+# inside one edge (also sRGB-encoded with 2% noise); plus views without the target.
 # Colour images, so that edges grey cannot see can be found in a colour channel.
 # Rebuild with:
 #   ./build/enclose dataset make datasets/image_sets/edges_conditions.yaml --out datasets/image_sets/edges_conditions
@@ -26,3 +26,4 @@ groups:
   - {name: clutter_only, target: false, distance: [5], clutter: true, robots_in_view: [1]}
   - {name: shadows, distance: [4, 8], lighting: [low_sun], image_offset: [-0.3, 0.3]}
   - {name: shadow_on_target, distance: [4, 8], lighting: [shadow_across], image_offset: [-0.3, 0.3]}
+  - {name: shadow_on_target_srgb_noise, distance: [4, 8], lighting: [shadow_across], image_offset: [-0.3, 0.3], encoding: [srgb], noise: [0.02]}
