@@ -133,6 +133,12 @@ Eigen::Vector2d CameraModel::project(const Eigen::Vector3d& p_C) const {
   return {intrinsics.fx * xd.x() + intrinsics.cx, intrinsics.fy * xd.y() + intrinsics.cy};
 }
 
+Eigen::Vector2d CameraModel::distorted_pixel(const Eigen::Vector2d& undistorted_px) const {
+  if (!distortion.any()) return undistorted_px;
+  const Intrinsics& K = intrinsics;
+  return project({(undistorted_px.x() - K.cx) / K.fx, (undistorted_px.y() - K.cy) / K.fy, 1.0});
+}
+
 Eigen::Vector3d CameraModel::back_project(const Eigen::Vector2d& px) const {
   const Eigen::Vector2d xd((px.x() - intrinsics.cx) / intrinsics.fx, (px.y() - intrinsics.cy) / intrinsics.fy);
   const Eigen::Vector2d xy = undistort(xd);

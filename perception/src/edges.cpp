@@ -512,13 +512,6 @@ int profile_half_width(const EdgeOptions& o) {
   return o.search_half_width_px + o.transition_half_width_px + o.flank_px + 2;
 }
 
-/// An undistorted pixel position (u, v) in the distorted image.
-Eigen::Vector2d distorted_pixel(const CameraModel& camera, double u, double v) {
-  if (!camera.distortion.any()) return {u, v};
-  const Intrinsics& K = camera.intrinsics;
-  return camera.project({(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0});
-}
-
 }  // namespace
 
 cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
@@ -529,7 +522,7 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
   constexpr int kSamples = 32;
   for (int k = 0; k <= kSamples; ++k) {
     const double v = search.v_begin + (search.v_end - search.v_begin) * k / kSamples;
-    const Eigen::Vector2d p = distorted_pixel(camera, search.u0 + search.slope * (v - search.v_ref), v);
+    const Eigen::Vector2d p = camera.distorted_pixel({search.u0 + search.slope * (v - search.v_ref), v});
     u0 = std::min(u0, p.x()), u1 = std::max(u1, p.x()), v0 = std::min(v0, p.y()), v1 = std::max(v1, p.y());
   }
   // Pixel coordinates become ints only within a bound far outside any image, so a line
@@ -553,7 +546,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Mat canny_map;
   cv::Rect canny_roi;
-  auto to_distorted = [&](double u, double v) { return distorted_pixel(camera, u, v); };
+  auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
   auto to_undistorted = [&](double u, double v) {
     if (!distorted) return Eigen::Vector2d(u, v);
     const Eigen::Vector2d xy = camera.undistort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});

@@ -8,11 +8,6 @@
 namespace enclose::perception {
 namespace {
 
-Eigen::Vector3d linear_bgr(const cv::Mat& bgr, const float* value, cv::Point p) {
-  const cv::Vec3b& c = bgr.at<cv::Vec3b>(p);
-  return {value[c[0]], value[c[1]], value[c[2]]};
-}
-
 bool inside(const cv::Mat& image, cv::Point p) { return p.x >= 0 && p.y >= 0 && p.x < image.cols && p.y < image.rows; }
 
 double median(std::vector<double> x) {
@@ -28,11 +23,10 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
                                                            const std::vector<cv::Point>& background_px,
                                                            double min_contrast, double min_level) {
   CV_Assert(bgr.type() == CV_8UC3);
-  const float* value = linear_values(transfer);
   std::vector<double> chroma[3];
   for (const cv::Point& p : target_px) {
     if (!inside(bgr, p)) continue;
-    const Eigen::Vector3d c = linear_bgr(bgr, value, p);
+    const Eigen::Vector3d c = linear_colour(bgr, transfer, p);
     if (c.sum() < min_level) continue;
     const Eigen::Vector3d unit = c.normalized();
     for (int k = 0; k < 3; ++k) chroma[k].push_back(unit[k]);
@@ -46,7 +40,7 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const cv::Point& p : background_px) {
     if (!inside(bgr, p)) continue;
-    const Eigen::Vector3d b = linear_bgr(bgr, value, p);
+    const Eigen::Vector3d b = linear_colour(bgr, transfer, p);
     off.push_back(b - b.dot(d.target_bgr) * d.target_bgr);
     scatter += off.back() * off.back().transpose();
   }
@@ -66,8 +60,14 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
   return d;
 }
 
+Eigen::Vector3d linear_colour(const cv::Mat& bgr, Transfer transfer, cv::Point p) {
+  const float* value = linear_values(transfer);
+  const cv::Vec3b& c = bgr.at<cv::Vec3b>(p);
+  return {value[c[0]], value[c[1]], value[c[2]]};
+}
+
 double shading_free_value(const cv::Mat& bgr, Transfer transfer, const Eigen::Vector3d& weights, cv::Point p) {
-  return weights.dot(linear_bgr(bgr, linear_values(transfer), p));
+  return weights.dot(linear_colour(bgr, transfer, p));
 }
 
 cv::Mat shading_free_plane(const cv::Mat& bgr, Transfer transfer, const Eigen::Vector3d& weights,

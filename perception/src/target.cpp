@@ -35,9 +35,7 @@ constexpr double kMaxPredictionS = 0.3;
 
 /// An undistorted pixel position, rounded to the distorted image's pixel that shows it.
 cv::Point distorted_pixel_at(const CameraModel& camera, double u, double v) {
-  const Intrinsics& K = camera.intrinsics;
-  const Eigen::Vector2d p =
-      camera.distortion.any() ? camera.project({(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0}) : Eigen::Vector2d(u, v);
+  const Eigen::Vector2d p = camera.distorted_pixel({u, v});
   return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
 }
 
@@ -74,23 +72,16 @@ std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const C
 int rows_target_coloured_outside(const cv::Mat& bgr, Transfer transfer, const ShadingFreeDirection& d,
                                  const CameraModel& camera, const EdgeLine& line, EdgeSide side, double min_contrast) {
   const double outward = side == EdgeSide::left ? -1.0 : 1.0;
-  const float* value = linear_values(transfer);
-  auto brightness = [&](cv::Point q) {
-    const cv::Vec3b& c = bgr.at<cv::Vec3b>(q);
-    return std::sqrt(double(value[c[0]]) * value[c[0]] + double(value[c[1]]) * value[c[1]] +
-                     double(value[c[2]]) * value[c[2]]);
-  };
   auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
   int rows = 0;
   for (const Eigen::Vector2d& p : line.inlier_points_px) {
-    const cv::Point near = distorted_pixel_at(camera, p.x() + outward, p.y());
-    const cv::Point far = distorted_pixel_at(camera, p.x() + 4 * outward, p.y());
-    if (!in_image(near) || !in_image(far)) continue;
-    const double background = shading_free_value(bgr, transfer, d.weights, far);
-    const double near_brightness = brightness(near);
-    if (background < min_contrast || near_brightness < min_contrast) continue;
-    const double near_chroma = shading_free_value(bgr, transfer, d.weights, near) / near_brightness;
-    rows += near_chroma < 0.35 * background / brightness(far);
+    const cv::Point near_px = distorted_pixel_at(camera, p.x() + outward, p.y());
+    const cv::Point far_px = distorted_pixel_at(camera, p.x() + 4 * outward, p.y());
+    if (!in_image(near_px) || !in_image(far_px)) continue;
+    const Eigen::Vector3d near = linear_colour(bgr, transfer, near_px), far = linear_colour(bgr, transfer, far_px);
+    const double background = d.weights.dot(far);
+    if (background < min_contrast || near.norm() < min_contrast) continue;
+    rows += d.weights.dot(near) / near.norm() < 0.35 * background / far.norm();
   }
   return rows;
 }
@@ -691,7 +682,8 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
                                                  static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
                               cv::Rect(0, 0, gray.cols, gray.rows);
       if ((region & tags_in) != region)
-        for (const TagDetection& t : detector_.detect(gray, region)) got.tags.push_back(t);
+        for (const TagDetection& t : detector_.detect(gray, region))
+          if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
     }
     for (const TagDetection& t : got.tags) {
       const double v = t.center_px.y(), u = t.center_px.x();

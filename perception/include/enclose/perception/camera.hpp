@@ -64,6 +64,9 @@ struct CameraModel {
   Eigen::Vector2d project(const Eigen::Vector3d& p_C) const;
   /// A pixel to the unit ray through it in the optical frame.
   Eigen::Vector3d back_project(const Eigen::Vector2d& px) const;
+  /// An undistorted pixel position (where a pinhole with these intrinsics puts a ray) to
+  /// the distorted image's pixel position of the same ray.
+  Eigen::Vector2d distorted_pixel(const Eigen::Vector2d& undistorted_px) const;
 };
 
 /// The largest image side any reader accepts, checked before an image or a buffer of

@@ -47,7 +47,10 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
                                                            const std::vector<cv::Point>& background_px,
                                                            double min_contrast, double min_level = 12.0);
 
-/// Pixel `p` of the 8-bit BGR image, decoded through `transfer` and projected on w.
+/// Pixel `p` of the 8-bit BGR image decoded through `transfer`: linear B, G, R (0..255).
+Eigen::Vector3d linear_colour(const cv::Mat& bgr, Transfer transfer, cv::Point p);
+
+/// Pixel `p`'s linear colour projected on w.
 double shading_free_value(const cv::Mat& bgr, Transfer transfer, const Eigen::Vector3d& weights, cv::Point p);
 
 /// The plane itself, CV_32FC1 of the image's size, in linear grey levels (what find_edge
