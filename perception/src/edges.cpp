@@ -466,6 +466,8 @@ class PlaneValues {
     col = std::clamp(col, 0, plane_.cols - 1);
     return lut_ ? lut_[plane_.ptr<uint8_t>(row)[col]] : plane_.ptr<float>(row)[col];
   }
+  int rows() const { return plane_.rows; }
+  int cols() const { return plane_.cols; }
   /// Row `row`'s values at columns start .. start + n - 1 into `out`, clamped likewise.
   void read_row(int row, int start, int n, float* out) const {
     const int last = plane_.cols - 1;
@@ -486,16 +488,15 @@ class PlaneValues {
 /// Noise sigma [grey levels] from the second differences along rows of the search
 /// band: sigma = 1.4826 median|d2| / sqrt(6), robust to the edge and texture.
 template <class ToDistorted>
-double estimate_noise(const cv::Mat& plane, const EdgeSearch& search, const ToDistorted& to_distorted, int half,
-                      const PlaneValues& value) {
+double estimate_noise(const PlaneValues& value, const EdgeSearch& search, const ToDistorted& to_distorted, int half) {
   std::vector<float> d2;
   const double span = search.v_end - search.v_begin;
   for (int k = 0; k < 16; ++k) {
     const double v = search.v_begin + span * (k + 0.5) / 16;
     const Eigen::Vector2d pd = to_distorted(search.u0 + search.slope * (v - search.v_ref), v);
     const int row = static_cast<int>(std::lround(pd.y())), c = static_cast<int>(std::lround(pd.x()));
-    if (row < 0 || row >= plane.rows) continue;
-    for (int col = std::max(1, c - half); col <= std::min(plane.cols - 2, c + half); ++col)
+    if (row < 0 || row >= value.rows()) continue;
+    for (int col = std::max(1, c - half); col <= std::min(value.cols() - 2, c + half); ++col)
       d2.push_back(std::abs(value.at(row, col - 1) - 2.0f * value.at(row, col) + value.at(row, col + 1)));
   }
   if (d2.empty()) return 0.0;
@@ -567,7 +568,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
 
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);
-  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(gray, search, to_distorted, half, value);
+  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(value, search, to_distorted, half);
   std::vector<Point> pts;
   std::vector<double> contrasts;
   int last_row = INT32_MIN;
@@ -602,14 +603,10 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       u_found = best + canny_roi.x;
       contrast = o.min_contrast;
     } else {
-      const int start = c - half;
-      int lo = 0, hi = static_cast<int>(profile.size()) - 1;
-      value.read_row(row, start, static_cast<int>(profile.size()), profile.data());
-      for (int k = 0; k < static_cast<int>(profile.size()); ++k) {
-        const int col = start + k;
-        if (col < 0) lo = k + 1;
-        if (col >= gray.cols && hi == static_cast<int>(profile.size()) - 1) hi = k - 1;
-      }
+      const int start = c - half, size = static_cast<int>(profile.size());
+      value.read_row(row, start, size, profile.data());
+      // Only the part of the profile inside the image is searched.
+      const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
       ProfileEdge e;
       const int target_side = search.side == EdgeSide::left ? +1 : -1;
       if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, row_options, target_side, &e,
