@@ -345,8 +345,17 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
 
 namespace {
 
+/// The upper median of a non-empty list.
+template <typename T>
+T median_of(std::vector<T> values) {
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
 struct Point {
   double v, u;
+  double weight = 1.0;  ///< the point's precision, relative (find_edge)
 };
 
 struct LineFit {
@@ -357,30 +366,37 @@ struct LineFit {
 
 bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, LineFit* fit) {
   if (idx.size() < 2) return false;
-  double sv = 0, su = 0;
+  double sw = 0, sv = 0, su = 0;
   for (int i : idx) {
-    sv += pts[i].v;
-    su += pts[i].u;
+    const double w = pts[i].weight;
+    sw += w;
+    sv += w * pts[i].v;
+    su += w * pts[i].u;
   }
+  if (!(sw > 0)) return false;
   const double n = static_cast<double>(idx.size());
-  const double mv = sv / n, mu = su / n;
+  const double mv = sv / sw, mu = su / sw;
   double svv = 0, svu = 0;
   for (int i : idx) {
+    const double w = pts[i].weight;
     const double dv = pts[i].v - mv;
-    svv += dv * dv;
-    svu += dv * (pts[i].u - mu);
+    svv += w * dv * dv;
+    svu += w * dv * (pts[i].u - mu);
   }
   if (svv <= 0) return false;
   fit->slope = svu / svv;
   fit->u0 = mu;
   fit->v_ref = mv;
-  double ss = 0;
+  double ss = 0, wss = 0;
   for (int i : idx) {
+    const double w = pts[i].weight;
     const double r = pts[i].u - (mu + fit->slope * (pts[i].v - mv));
     ss += r * r;
+    wss += w * r * r;
   }
   fit->rms = std::sqrt(ss / n);
-  fit->sigma_u = n > 2 ? std::sqrt(ss / (n - 2)) / std::sqrt(n) : fit->rms;
+  // The standard error of the weighted mean position: the weights' scale cancels.
+  fit->sigma_u = n > 2 ? std::sqrt(wss / (n - 2) / sw) : fit->rms;
   return true;
 }
 
@@ -434,15 +450,21 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
 
 /// The fit's inliers in `band` are dropped when, together, they sit off the line the
 /// other inliers give: their mean residual beyond three standard errors of it (and beyond
-/// 0.1 px). Needs 2 min_points inliers outside the band, else the fit stays. Returns how
-/// many were dropped.
+/// 0.1 px). Needs 2 min_points inliers outside the band, or min_points with two each side
+/// of it, else the fit stays. Returns how many were dropped.
 int drop_disagreeing_band(const std::vector<Point>& pts, const std::pair<double, double>& band, double threshold,
                           int min_points, LineFit* fit) {
   std::vector<int> in_band, outside;
   for (int i : fit->inliers) (pts[i].v >= band.first && pts[i].v <= band.second ? in_band : outside).push_back(i);
-  // The other rows must fix the line well on their own: on a short edge the band is half
-  // of it, and its rows are as likely the good ones.
-  if (in_band.empty() || static_cast<int>(outside.size()) < 2 * min_points) return 0;
+  // The other rows must fix the line well on their own: twice the points a line needs,
+  // or (a short edge, a far target's, whose band is half of it) as many as a line needs
+  // with two at least on each side of the band, so the line is interpolated across it,
+  // not extrapolated from one end. The band's rows are suspect before they are read (a
+  // tag's texture), the others are not: where they disagree, the others are kept.
+  if (in_band.empty() || static_cast<int>(outside.size()) < min_points) return 0;
+  int above = 0, below = 0;
+  for (int i : outside) (pts[i].v < band.first ? above : below) += 1;
+  if (static_cast<int>(outside.size()) < 2 * min_points && std::min(above, below) < 2) return 0;
   LineFit clean;
   if (!least_squares(pts, outside, &clean)) return 0;
   double mean = 0;
@@ -620,7 +642,19 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
     contrasts.push_back(contrast);
   }
   line.points = static_cast<int>(pts.size());
-  const int min_points = std::clamp(line.rows_searched / 2, std::min(5, o.min_points), o.min_points);
+  // Each point weighs in the line fit by its precision: a row's position error, from the
+  // image's noise and from any misfit of the edge model in grey levels, goes as one over
+  // its contrast. Rows of low contrast (ground nearly as dark as the side below the
+  // horizon) count less; no row counts more than one of the edge's typical (median)
+  // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
+  if (!pts.empty()) {
+    const double typical = median_of(contrasts);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const double c = std::min(contrasts[i], typical);
+      pts[i].weight = c * c;
+    }
+  }
+  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
   LineFit fit;
   if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return line;
   for (const auto& band : search.suspect_rows)

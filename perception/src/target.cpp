@@ -62,6 +62,31 @@ std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const C
   return {target, background};
 }
 
+/// How close to an end of its search a line's inliers must come to reach it: a pixel and
+/// a half, or 8% of a long edge.
+double end_tolerance(const EdgeSearch& search) { return std::max(1.5, 0.08 * (search.v_end - search.v_begin)); }
+
+/// Whether a line's inliers run the whole length of its search: a line that stops short
+/// has rows it could not read, or belongs to something shorter than the target.
+bool spans_edge(const EdgeLine& line, const EdgeSearch& search) {
+  const double tolerance = end_tolerance(search);
+  return line.found && line.v_min <= search.v_begin + tolerance && line.v_max >= search.v_end - tolerance;
+}
+
+/// Whether two lines, the silhouette's edges, reach both ends of their searches between
+/// them, each over half its search at least.
+bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
+                       const EdgeSearch& right_search) {
+  auto half = [](const EdgeLine& l, const EdgeSearch& s) {
+    return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
+  };
+  auto reaches_top = [](const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); };
+  auto reaches_bottom = [](const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); };
+  return half(left, left_search) && half(right, right_search) &&
+         (reaches_top(left, left_search) || reaches_top(right, right_search)) &&
+         (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
+}
+
 /// The inlier rows of a line found in grey whose pixel just outside it (one pixel beyond
 /// the line, away from the target) has the target's chromaticity, while the background
 /// four pixels out does not: rows where grey found the end of a shadow on the side, whose
@@ -641,11 +666,14 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
     EdgeSearch search[2];
     if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) continue;
-    bool whole = true;
+    // Its edges must run the whole height between them, each at least half of it: an
+    // edge's rows where the side's grey matches the background's (a dark side against
+    // the ground below the horizon) give no points, and the other edge's rows show that
+    // the object goes on there. A nearer robot starts below the target's top on both.
+    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1]);
     for (int k = 0; k < 2 && whole; ++k) {
       const EdgeLine& l = k == 0 ? got.left : got.right;
-      const double length = search[k].v_end - search[k].v_begin, tolerance = std::max(1.5, 0.08 * length);
-      whole &= l.v_min <= search[k].v_begin + tolerance && l.v_max >= search[k].v_end - tolerance;
+      const double length = search[k].v_end - search[k].v_begin;
       // Past either end no straight edge goes on: above the top (seen from below it) the
       // side simply ends, below the bottom the rim's ellipse curves away from the line.
       // As long as the side itself (5 rows at least, find_edge's minimum): a nearer robot
@@ -664,6 +692,10 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
         }
         EdgeOptions narrow = options_.edges;
         narrow.search_half_width_px = 2;
+        // A few rows on the line are enough to say it goes on: another object's tag or
+        // texture just past the end may leave no more than that (a nearer robot's tags
+        // below a far candidate's bottom).
+        narrow.min_points = 3;
         const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
         whole &= !(on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched));
       }
@@ -910,9 +942,22 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       EdgeLine line = shading_free_line();
       if (edge_enough(line)) lines[k] = line;
     }
+    // Where grey's line stops short of the edge's ends (the ground below the horizon as
+    // dark as the side, a sky as bright: no grey contrast on those rows), the
+    // shading-free plane may see the whole edge: its line is kept when it has more inliers.
+    if (shading_free && edge_enough(lines[k]) && lines[k].channel != kShadingFreeChannel && !spans_edge(lines[k], s)) {
+      EdgeLine line = shading_free_line();
+      if (edge_enough(line) && line.inliers > lines[k].inliers) lines[k] = line;
+    }
     // Where grey finds too little (a sky as bright as the target's side, a shadowed band
-    // too narrow for a flank), the shading-free plane and each colour channel are tried,
-    // the one with most inliers kept.
+    // too narrow for a flank), the shading-free plane is taken if it finds enough: the
+    // side reads flat in it, with no shading for the edge model to follow, where a single
+    // colour channel keeps it. Else each colour channel is tried as well, the line with
+    // most inliers kept.
+    if (!edge_enough(lines[k]) && shading_free) {
+      EdgeLine line = shading_free_line();
+      if (edge_enough(line)) lines[k] = line;
+    }
     if (!edge_enough(lines[k])) {
       std::vector<EdgeLine> candidates;
       if (shading_free) candidates.push_back(shading_free_line());

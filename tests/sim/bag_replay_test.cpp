@@ -243,12 +243,14 @@ const std::vector<Row>& clip_measurements() {
   return rows;
 }
 
+/// `clip`: the reference, by default the clip itself, whose stamps lie `time_offset`
+/// before the bags' header stamps.
 void expect_same_as_clip(const std::vector<Row>& bag, double tolerance,
-                         const std::vector<Row>& clip = clip_measurements()) {
+                         const std::vector<Row>& clip = clip_measurements(), double time_offset = 1.7e9) {
   ASSERT_EQ(bag.size(), clip.size());
   int valid = 0;
   for (std::size_t k = 0; k < bag.size(); ++k) {
-    EXPECT_NEAR(bag[k].time, 1.7e9 + clip[k].time, 1e-6) << "frame " << k;  // the header stamps
+    EXPECT_NEAR(bag[k].time, time_offset + clip[k].time, 1e-6) << "frame " << k;  // the header stamps
     EXPECT_EQ(bag[k].valid, clip[k].valid) << "frame " << k;
     if (!bag[k].valid || !clip[k].valid) continue;
     ++valid;
@@ -292,7 +294,18 @@ TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   const enclose::testing::CliResult b =
       replay(write_bag(dir, "plain.mcap", plain), dir / "b", "--odom-topic /odom");  // heading from odometry
   ASSERT_EQ(b.code, 0) << b.err;
-  expect_same_as_clip(measurements(dir / "b" / "measurements.csv"), 1e-9);
+  // Grey images are measured on grey alone: where the clip's colour frames let the
+  // shading-free plane read rows of an edge that grey cannot (perception's colour
+  // fallback), its lines differ, by up to 2.4e-4 rad in this clip.
+  const std::vector<Row> grey = measurements(dir / "b" / "measurements.csv");
+  expect_same_as_clip(grey, 5e-4);
+  // The same grey pixels through a PNG bag: mono8 is decoded as the grey it is.
+  BagSpec grey_png;
+  grey_png.images = Images::png;
+  grey_png.grey = true;
+  const enclose::testing::CliResult c = replay(write_bag(dir, "grey_png.mcap", grey_png), dir / "c");
+  ASSERT_EQ(c.code, 0) << c.err;
+  expect_same_as_clip(measurements(dir / "c" / "measurements.csv"), 1e-9, grey, 0.0);
 }
 
 TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {

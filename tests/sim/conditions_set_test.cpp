@@ -71,8 +71,12 @@ auto in_group(const std::string& g) {
 
 TEST_F(ConditionsSet, FarTargetsDownToTwentyPixelsAreMeasured) {
   // 14 to 30 m: 46 to 21 px wide, 27 to 13 rows tall. Before the row count adapted to the
-  // edge's length, 2 of these 8 were measured (4 too_small).
-  EXPECT_GE(valid_in(*set_, *truth_, "far"), 6);
+  // edge's length, 2 of these 8 were measured (4 too_small); before the rim margin kept a
+  // far target's end rows (1.5 px, not 3), the line weighed its rows by contrast and the
+  // shading-free plane read the rows below the horizon, 6 (26 and 30 m refused as too
+  // occluded: a tag at the edge and a ground as dark as the side left 3 of 9 rows).
+  // Measured: 8 of 8, RMS 0.044 px, bias -0.002 px, worst 0.125 px (30 m).
+  EXPECT_EQ(valid_in(*set_, *truth_, "far"), 8);
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("far"));
   EXPECT_GE(s.n, 12);
   EXPECT_LE(s.rms, 0.05);
@@ -82,11 +86,13 @@ TEST_F(ConditionsSet, FarTargetsDownToTwentyPixelsAreMeasured) {
 TEST_F(ConditionsSet, FarTargetsAreAcquiredFromTheirSilhouetteBeforeTheirTags) {
   // Beyond ~11 m no tag is readable: with the camera's height known, the silhouette
   // alone (width fitting the radius at the range whose rows the height fills) acquires
-  // the target. Before, none of these 8 was acquired (no_target_tag).
+  // the target. Before, none of these 8 was acquired (no_target_tag); then 5, while an
+  // edge had to show the whole height in grey by itself (the ground below the horizon is
+  // as dark as the side: the other edge, or the shading-free plane, shows it goes on).
   int acquired = 0;
   for (const sim::ImageResult& r : *tags_)
     if (set_->images[r.image].group == "far") acquired += r.valid;
-  EXPECT_GE(acquired, 5);
+  EXPECT_EQ(acquired, 8);
   const auto far = in_group("far");
   const sim::BenchErrorStats s = line_stats(*set_, *tags_, far);
   EXPECT_LE(s.rms, 0.06);
@@ -94,7 +100,9 @@ TEST_F(ConditionsSet, FarTargetsAreAcquiredFromTheirSilhouetteBeforeTheirTags) {
 
 TEST_F(ConditionsSet, NoiseAndBlurLeaveNoSystematicBias) {
   // 2% noise and a 1 px defocus, alone and together, at 3.5 and 7 m (issue targets: RMS
-  // 0.10 px, |bias| 0.03 px). Measured: RMS 0.032 px, bias +0.010 px.
+  // 0.10 px, |bias| 0.03 px). Measured: RMS 0.054 px, bias +0.017 px (before the rows'
+  // contrast weights: 0.037 px, +0.013 px; the sky's rows, now weighing more, carry the
+  // noise's outward pull, FindEdge.TwoPercentNoiseOnABlurredShadedEdge...).
   const auto degraded = [](const sim::LabeledImage& im) {
     return im.group == "noise_blur" && (im.params.value("noise", 0.0) > 0 || im.params.value("blur", 0.0) > 0);
   };
@@ -141,7 +149,8 @@ TEST_F(ConditionsSet, TurnedTagsStillPlaceTheTarget) {
 TEST_F(ConditionsSet, ViewsFromAboveAndAFlatSkyAreMeasured) {
   EXPECT_EQ(valid_in(*set_, *truth_, "above"), 4);
   EXPECT_EQ(valid_in(*set_, *truth_, "flat_sky"), 4);
-  EXPECT_LE(line_stats(*set_, *truth_, in_group("flat_sky")).rms, 0.08);
+  // Measured 0.045 px RMS (flat_sky), 0.087 px (above).
+  EXPECT_LE(line_stats(*set_, *truth_, in_group("flat_sky")).rms, 0.06);
   EXPECT_LE(line_stats(*set_, *truth_, in_group("above")).rms, 0.2);
 }
 
@@ -169,7 +178,8 @@ TEST_F(ConditionsSet, NothingIsTakenForTheTargetWhereThereIsNone) {
 TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
   // The Fresnel coat's rim takes the brightness of what it mirrors beside it; the labels
   // say the target is coated (objects[target].rim_reflectance), and the edges are located
-  // with the coat's model. Measured: bias -0.003 px, RMS 0.057 px on the 12 edges.
+  // with the coat's model. Measured: bias -0.007 px, RMS 0.020 px on the 12 edges (0.057
+  // px before the line weighed its rows by contrast: the ground's low-contrast rows).
   int coated = 0;
   for (const sim::LabeledImage& im : set_->images)
     if (im.group == "glossy") coated += im.target && im.target->rim_reflectance == 1.0;
@@ -177,7 +187,7 @@ TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("glossy"));
   EXPECT_EQ(s.n, 12);
   EXPECT_LE(std::abs(s.bias), 0.02);
-  EXPECT_LE(s.rms, 0.07);
+  EXPECT_LE(s.rms, 0.04);
   // The same images read as matte: the edge comes out inward by about 0.3 px (the issue's
   // path-traced images: 0.3 px at 10-12 m).
   sim::ImageSet glossy = *set_;
@@ -204,21 +214,23 @@ TEST_F(ConditionsSet, AShadowAcrossTheRimIsMeasuredOnTheShadingFreePlane) {
   // shading-free plane (the colour orthogonal to the target's own) the band is not there.
   EXPECT_EQ(valid_in(*set_, *truth_, "shadow_on_target"), 4);
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("shadow_on_target"));
+  // Measured: RMS 0.008 px, worst 0.019 px.
   EXPECT_EQ(s.n, 8);
-  EXPECT_LE(s.max, 0.15);
-  EXPECT_LE(s.rms, 0.05);
-  EXPECT_LE(std::abs(s.bias), 0.02);
+  EXPECT_LE(s.max, 0.05);
+  EXPECT_LE(s.rms, 0.02);
+  EXPECT_LE(std::abs(s.bias), 0.01);
   // From tags, one view's tags give a pose whose silhouette is not in the image.
   EXPECT_GE(valid_in(*set_, *tags_, "shadow_on_target"), 3);
 
   // The same views sRGB-encoded with 2% noise: grey alone measured 2 of 4 (0.125 px RMS).
-  // Measured 4 of 4, 0.063 px RMS, bias -0.045 px (the noise's inward pull, as on the
-  // noise_blur group's noisy views; the issue's bound for noise is 0.03 px).
+  // Measured 4 of 4, 0.019 px RMS, bias -0.000 px, worst 0.033 px (before the rows'
+  // contrast weights: 0.063 px RMS, bias -0.045 px).
   EXPECT_EQ(valid_in(*set_, *truth_, "shadow_on_target_srgb_noise"), 4);
   const sim::BenchErrorStats noisy = line_stats(*set_, *truth_, in_group("shadow_on_target_srgb_noise"));
   EXPECT_EQ(noisy.n, 8);
-  EXPECT_LE(noisy.max, 0.2);
-  EXPECT_LE(noisy.rms, 0.08);
+  EXPECT_LE(noisy.max, 0.08);
+  EXPECT_LE(noisy.rms, 0.04);
+  EXPECT_LE(std::abs(noisy.bias), 0.03);
 }
 
 TEST_F(ConditionsSet, EveryEdgeMethodMeasuresTheShadowedViews) {

@@ -67,9 +67,10 @@ struct EdgeOptions {
   double inlier_threshold_px = 0.35;  ///< residual bound for the robust line fit
   int row_step = 1;                   ///< every n-th row is measured
   int max_rows = 120;                 ///< a longer edge is sampled on this many rows, evenly
-  /// Fewer inliers: no line. A short edge (a far target) needs only half its rows, and
-  /// never fewer than 5: each row's point is as good as on a near target, so the line's
-  /// position error grows as 1/sqrt(rows) (EdgeLine::sigma_u_px), not faster.
+  /// Fewer inliers: no line. A short edge (a far target) needs only a third of its rows,
+  /// and never fewer than 5: each row's point is as good as on a near target, so the
+  /// line's position error grows as 1/sqrt(rows) (EdgeLine::sigma_u_px), not faster; a
+  /// far target's tag band and a ground as dark as its side can leave a third usable.
   int min_points = 12;
 };
 

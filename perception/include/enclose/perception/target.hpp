@@ -105,7 +105,7 @@ struct PerceptionOptions {
   /// While the track holds, the detector runs on the target's region every this
   /// many frames (1: every frame); without a track it runs on the full frame.
   int tag_interval = 10;
-  double rim_margin_px = 3.0;        ///< rows dropped at each end of a generator (the rims' ellipses)
+  double rim_margin_px = 1.5;        ///< rows dropped at each end of a generator (the rims' ellipses)
   double min_edge_rows = 5.0;        ///< a shorter visible edge: too small (EdgeOptions::min_points)
   double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
   double border_margin_px = 2.0;     ///< an edge this close to the border is cut
@@ -132,7 +132,8 @@ struct TargetGeometry {
 };
 
 /// The silhouette of a vertical cylinder seen from the origin, as two edge searches.
-/// Returns false when the camera is inside it or it is behind the camera.
+/// Each generator's rows stop `rim_margin_px` (or 2% of its length) short of its ends.
+/// Returns false when the camera is inside the cylinder or it is behind the camera.
 bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry,
                         double radius, double rim_margin_px, EdgeSearch* left, EdgeSearch* right);
 
