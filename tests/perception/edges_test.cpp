@@ -48,6 +48,20 @@ cv::Mat slanted_edge_image(int w, int h, double u0, double slope, double v_ref, 
   return img;
 }
 
+/// The right silhouette edge (the target on the left) of a 200x160 image, predicted
+/// vertical at column 98, searched over rows 5-155 with the default options.
+EdgeLine find_right_edge_near_98(const cv::Mat& img) {
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
+  EdgeSearch s;
+  s.side = EdgeSide::right;
+  s.u0 = 98.0;
+  s.v_ref = 80;
+  s.v_begin = 5;
+  s.v_end = 155;
+  return find_edge(img, cam, s, EdgeOptions{});
+}
+
 }  // namespace
 
 TEST(ProfileEdge, AreaMethodRecoversSubPixelStepsExactly) {
@@ -153,15 +167,7 @@ TEST(FindEdge, RowsOfLowContrastWeighLessInTheLine) {
   const cv::Mat dull = slanted_edge_image(200, 160, 97.55, 0.0, 80, 40, 55);
   cv::Mat img = bright.clone();
   dull.rowRange(100, 160).copyTo(img.rowRange(100, 160));
-  CameraModel cam;
-  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
-  EdgeSearch s;
-  s.side = EdgeSide::right;
-  s.u0 = 98.0;
-  s.v_ref = 80;
-  s.v_begin = 5;
-  s.v_end = 155;
-  const EdgeLine line = find_edge(img, cam, s, EdgeOptions{});
+  const EdgeLine line = find_right_edge_near_98(img);
   ASSERT_TRUE(line.found);
   EXPECT_GT(line.v_max, 140);  // the dull rows are inliers
   EXPECT_NEAR(line.u_at(50), 97.3, 0.01);
@@ -246,15 +252,7 @@ TEST(FindEdge, RowsHiddenByAnOccluderAreRejectedByTheRobustFit) {
   cv::Mat img = slanted_edge_image(200, 160, 97.3, 0.0, 80, 40, 200);
   // An occluder of the target's colour over the lower third, its own edge 6 px further out.
   img(cv::Rect(0, 110, 103, 50)).setTo(40);
-  CameraModel cam;
-  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
-  EdgeSearch s;
-  s.side = EdgeSide::right;
-  s.u0 = 98.0;
-  s.v_ref = 80;
-  s.v_begin = 5;
-  s.v_end = 155;
-  const EdgeLine line = find_edge(img, cam, s, EdgeOptions{});
+  const EdgeLine line = find_right_edge_near_98(img);
   ASSERT_TRUE(line.found);
   EXPECT_NEAR(line.u_at(80), 97.3, 0.01);
   EXPECT_LT(line.v_max, 111);
