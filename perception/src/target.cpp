@@ -922,7 +922,10 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
         shading_free = shading_free_direction(*colour, options_.edges.transfer, target_px, background_px,
                                               options_.edges.min_contrast);
     }
-    auto shading_free_line = [&]() {
+    // This edge's line on the shading-free plane, found once when first needed.
+    std::optional<EdgeLine> free_line;
+    auto shading_free_line = [&]() -> const EdgeLine& {
+      if (free_line) return *free_line;
       if (free_plane.empty()) {
         std::vector<cv::Rect> regions;
         for (const EdgeSearch& e : search) {
@@ -932,21 +935,21 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
         }
         free_plane = shading_free_plane(*colour, options_.edges.transfer, shading_free->weights, regions);
       }
-      EdgeLine line = two_passes(free_plane);
-      line.channel = kShadingFreeChannel;
-      return line;
+      free_line = two_passes(free_plane);
+      free_line->channel = kShadingFreeChannel;
+      return *free_line;
     };
     if (shading_free && edge_enough(lines[k]) &&
         rows_target_coloured_outside(*colour, options_.edges.transfer, *shading_free, camera_, lines[k], s.side,
                                      options_.edges.min_contrast) >= std::max(3.0, 0.2 * lines[k].inliers)) {
-      EdgeLine line = shading_free_line();
+      const EdgeLine& line = shading_free_line();
       if (edge_enough(line)) lines[k] = line;
     }
     // Where grey's line stops short of the edge's ends (the ground below the horizon as
     // dark as the side, a sky as bright: no grey contrast on those rows), the
     // shading-free plane may see the whole edge: its line is kept when it has more inliers.
     if (shading_free && edge_enough(lines[k]) && lines[k].channel != kShadingFreeChannel && !spans_edge(lines[k], s)) {
-      EdgeLine line = shading_free_line();
+      const EdgeLine& line = shading_free_line();
       if (edge_enough(line) && line.inliers > lines[k].inliers) lines[k] = line;
     }
     // Where grey finds too little (a sky as bright as the target's side, a shadowed band
@@ -955,7 +958,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
     // colour channel keeps it. Else each colour channel is tried as well, the line with
     // most inliers kept.
     if (!edge_enough(lines[k]) && shading_free) {
-      EdgeLine line = shading_free_line();
+      const EdgeLine& line = shading_free_line();
       if (edge_enough(line)) lines[k] = line;
     }
     if (!edge_enough(lines[k])) {

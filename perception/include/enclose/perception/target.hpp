@@ -105,7 +105,9 @@ struct PerceptionOptions {
   /// While the track holds, the detector runs on the target's region every this
   /// many frames (1: every frame); without a track it runs on the full frame.
   int tag_interval = 10;
-  double rim_margin_px = 1.5;        ///< rows dropped at each end of a generator (the rims' ellipses)
+  /// Rows dropped at each end of a generator: the end row is part side, part cap or
+  /// background. A far target has few rows (15 at 26 m) and needs the rest.
+  double rim_margin_px = 1.5;
   double min_edge_rows = 5.0;        ///< a shorter visible edge: too small (EdgeOptions::min_points)
   double min_inlier_fraction = 0.3;  ///< of the searched rows: below, too occluded
   double border_margin_px = 2.0;     ///< an edge this close to the border is cut
