@@ -296,7 +296,7 @@ TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   ASSERT_EQ(b.code, 0) << b.err;
   // Grey images are measured on grey alone: where the clip's colour frames let the
   // shading-free plane read rows of an edge that grey cannot (perception's colour
-  // fallback), its lines differ, by up to 2.4e-4 rad in this clip.
+  // fallback), its lines differ, by up to 2.8e-4 rad in this clip.
   const std::vector<Row> grey = measurements(dir / "b" / "measurements.csv");
   expect_same_as_clip(grey, 5e-4);
   // The same grey pixels through a PNG bag: mono8 is decoded as the grey it is.
