@@ -161,8 +161,8 @@ TEST(FindEdge, RowsOfLowContrastWeighLessInTheLine) {
   // Rows 0-99 against a bright background, 160 levels of contrast; rows 100-159 against
   // one 15 levels from the side, their edge drawn 0.25 px further out (within the inlier
   // bound: a low-contrast row's model error, as below the horizon). Weighted by contrast
-  // squared, they move the line by (15/160)^2 of that; unweighted they would take it
-  // 0.1 px out and tilt it.
+  // squared, they move the line by (15/160)^2 of that; unweighted they would tilt it,
+  // 0.02 px out at row 50 and 0.21 px at row 130.
   const cv::Mat bright = slanted_edge_image(200, 160, 97.3, 0.0, 80, 40, 200);
   const cv::Mat dull = slanted_edge_image(200, 160, 97.55, 0.0, 80, 40, 55);
   cv::Mat img = bright.clone();
