@@ -1,5 +1,6 @@
 #include "enclose/sim/report.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -27,10 +28,62 @@ std::string json_text(const nlohmann::json& document) {
   return document.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
+namespace {
+
+/// Writes all of `text` to `fd`; false (errno set) on a failed write.
+bool write_all(int fd, const std::string& text) {
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
 void write_file_atomically(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path p(path);
-  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  const fs::path tmp = dir / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
+  auto fail = [&](const std::string& why) { throw std::runtime_error(path + ": cannot write (" + why + ")"); };
+  // An unnamed file in the folder (O_TMPFILE), written whole and then given its name: a
+  // run killed outright (SIGKILL, a power cut) leaves no temporary file behind, only
+  // whole files. Where the file exists already it is linked to the temporary name and
+  // renamed over it, the name held for the instant between the two calls.
+  const int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+  if (fd >= 0) {
+    if (!write_all(fd, text)) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      fail(why);
+    }
+    const std::string self = "/proc/self/fd/" + std::to_string(fd);
+    auto link_as = [&](const fs::path& name) {
+      return ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0;
+    };
+    bool named = link_as(p);
+    if (!named && errno == EEXIST) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      if (link_as(tmp)) {
+        fs::rename(tmp, p, ec);
+        if (ec) fs::remove(tmp, ec);
+        named = !ec;
+      }
+    }
+    ::close(fd);
+    if (named) return;
+  }
+  // No O_TMPFILE on this file system or no /proc to name the file by (or either failed:
+  // this reports the folder's own error): a named temporary beside it, renamed over it.
   errno = 0;
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
@@ -40,14 +93,14 @@ void write_file_atomically(const std::string& path, const std::string& text) {
       const std::string why = errno ? std::strerror(errno) : "the stream failed";
       std::error_code ec;
       fs::remove(tmp, ec);
-      throw std::runtime_error(path + ": cannot write (" + why + ")");
+      fail(why);
     }
   }
   std::error_code ec;
   fs::rename(tmp, p, ec);
   if (ec) {
     fs::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot write (" + ec.message() + ")");
+    fail(ec.message());
   }
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "cli_runner.hpp"
+#include "enclose/sim/report.hpp"
 
 namespace {
 
@@ -153,3 +154,45 @@ TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {
 }
 
 }  // namespace
+
+TEST(WholeFiles, AFileIsWrittenWholeReplacedWholeAndNothingElseIsLeft) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("whole_files");
+  const fs::path p = dir / "summary.json";
+  enclose::sim::write_file_atomically(p.string(), "first\n");
+  EXPECT_EQ(enclose::testing::read_text(p), "first\n");
+  enclose::sim::write_file_atomically(p.string(), "second, longer\n");  // over an existing file
+  EXPECT_EQ(enclose::testing::read_text(p), "second, longer\n");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1);
+  try {
+    enclose::sim::write_file_atomically((dir / "no_such_folder" / "x.json").string(), "x");
+    FAIL() << "wrote into a folder that does not exist";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_folder/x.json: cannot write"), std::string::npos) << e.what();
+  }
+}
+
+TEST(WholeFiles, AWriterKilledOutrightLeavesOnlyWholeFiles) {
+  // A child writes 4 MB files, new and over old ones, until it is killed (SIGKILL: no
+  // handler runs). Every name left in the folder must be a whole file; none a temporary.
+  // A named temporary written and then renamed held its name for the whole write, and a
+  // kill then left it (the fault corpus found one after `dataset make`).
+  const fs::path dir = enclose::testing::fresh_temp_dir("whole_files_kill");
+  const std::string block(4 << 20, 'x');
+  const pid_t pid = fork();
+  if (pid == 0) {
+    for (int k = 0;; ++k) enclose::sim::write_file_atomically((dir / ("f" + std::to_string(k % 8))).string(), block);
+    _exit(0);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  int files = 0;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    ++files;
+    EXPECT_EQ(e.path().filename().string().rfind('.', 0), std::string::npos) << e.path() << ": a temporary";
+    EXPECT_EQ(fs::file_size(e.path()), block.size()) << e.path();
+  }
+  EXPECT_GE(files, 1);  // it wrote something in 300 ms
+}

@@ -72,13 +72,15 @@ struct RunInfo {
   bool interrupted = false;
 };
 
-/// Writes a whole-file result (config.yaml, summary.json, ...) to a temporary name beside
-/// `path` and renames it over `path`, so a reader never sees half a file; throws
-/// std::runtime_error "<path>: cannot write (<OS error>)".
 /// A JSON document as every output file holds it: indented, a final newline, and any
 /// text that is not UTF-8 (a path from the command line) replaced rather than thrown on.
 std::string json_text(const nlohmann::json& document);
 
+/// Writes a whole-file result (config.yaml, summary.json, an image, ...) so that a reader
+/// never sees half a file and a run killed midway leaves no temporary file: an unnamed
+/// file in the folder, named when whole (a named temporary renamed over `path` where the
+/// file system has no O_TMPFILE); throws std::runtime_error "<path>: cannot write (<OS
+/// error>)".
 void write_file_atomically(const std::string& path, const std::string& text);
 
 nlohmann::json summary_json(const Model& model, const MetricsRecorder& metrics, const State& final_state,
