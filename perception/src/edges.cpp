@@ -1,10 +1,13 @@
 #include "enclose/perception/edges.hpp"
 
+#include "median.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -345,14 +348,6 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
 
 namespace {
 
-/// The upper median of a non-empty list.
-template <typename T>
-T median_of(std::vector<T> values) {
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
-
 struct Point {
   double v, u;
   double weight = 1.0;  ///< the point's precision, relative (find_edge)
@@ -433,8 +428,7 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
     std::vector<double> residuals;
     residuals.reserve(best.size());
     for (int i : best) residuals.push_back(std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))));
-    std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
-    const double bound = std::max(threshold, 3.0 * 1.4826 * residuals[residuals.size() / 2]);
+    const double bound = std::max(threshold, 3.0 * 1.4826 * upper_median(std::move(residuals)));
     std::vector<int> next_set;
     for (int i = 0; i < n; ++i)
       if (std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))) < bound) next_set.push_back(i);
@@ -522,8 +516,7 @@ double estimate_noise(const PlaneValues& value, const EdgeSearch& search, const 
       d2.push_back(std::abs(value.at(row, col - 1) - 2.0f * value.at(row, col) + value.at(row, col + 1)));
   }
   if (d2.empty()) return 0.0;
-  std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
-  return 1.4826 * d2[d2.size() / 2] / std::sqrt(6.0);
+  return 1.4826 * upper_median(std::move(d2)) / std::sqrt(6.0);
 }
 
 }  // namespace
@@ -648,7 +641,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   // horizon) count less; no row counts more than one of the edge's typical (median)
   // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
   if (!pts.empty()) {
-    const double typical = median_of(contrasts);
+    const double typical = upper_median(contrasts);
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const double c = std::min(contrasts[i], typical);
       pts[i].weight = c * c;

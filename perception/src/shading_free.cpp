@@ -1,5 +1,7 @@
 #include "enclose/perception/shading_free.hpp"
 
+#include "median.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -9,12 +11,6 @@ namespace enclose::perception {
 namespace {
 
 bool inside(const cv::Mat& image, cv::Point p) { return p.x >= 0 && p.y >= 0 && p.x < image.cols && p.y < image.rows; }
-
-double median(std::vector<double> x) {
-  const auto mid = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
-  std::nth_element(x.begin(), mid, x.end());
-  return *mid;
-}
 
 }  // namespace
 
@@ -33,7 +29,8 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
   }
   if (chroma[0].size() < 16) return std::nullopt;
   ShadingFreeDirection d;
-  d.target_bgr = Eigen::Vector3d(median(chroma[0]), median(chroma[1]), median(chroma[2])).normalized();
+  d.target_bgr =
+      Eigen::Vector3d(upper_median(chroma[0]), upper_median(chroma[1]), upper_median(chroma[2])).normalized();
 
   // The backgrounds' components off the target's colour, and their principal axis.
   std::vector<Eigen::Vector3d> off;
@@ -51,11 +48,11 @@ std::optional<ShadingFreeDirection> shading_free_direction(const cv::Mat& bgr, T
   d.weights = (d.weights - d.weights.dot(d.target_bgr) * d.target_bgr).normalized();
   std::vector<double> reads;
   for (const Eigen::Vector3d& o : off) reads.push_back(d.weights.dot(o));
-  if (median(reads) < 0) {
+  if (upper_median(reads) < 0) {
     d.weights = -d.weights;
     for (double& r : reads) r = -r;
   }
-  d.background = median(reads);
+  d.background = upper_median(reads);
   if (!(d.background >= min_contrast)) return std::nullopt;
   return d;
 }

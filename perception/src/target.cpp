@@ -66,11 +66,14 @@ std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const C
 /// a half, or 8% of a long edge.
 double end_tolerance(const EdgeSearch& search) { return std::max(1.5, 0.08 * (search.v_end - search.v_begin)); }
 
+/// Whether a line's inliers reach the top or the bottom end of its search.
+bool reaches_top(const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); }
+bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
+
 /// Whether a line's inliers run the whole length of its search: a line that stops short
 /// has rows it could not read, or belongs to something shorter than the target.
 bool spans_edge(const EdgeLine& line, const EdgeSearch& search) {
-  const double tolerance = end_tolerance(search);
-  return line.found && line.v_min <= search.v_begin + tolerance && line.v_max >= search.v_end - tolerance;
+  return line.found && reaches_top(line, search) && reaches_bottom(line, search);
 }
 
 /// Whether two lines, the silhouette's edges, reach both ends of their searches between
@@ -80,8 +83,6 @@ bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSe
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
-  auto reaches_top = [](const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); };
-  auto reaches_bottom = [](const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); };
   return half(left, left_search) && half(right, right_search) &&
          (reaches_top(left, left_search) || reaches_top(right, right_search)) &&
          (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
