@@ -4,6 +4,7 @@
 #include <apriltag/tag36h11.h>
 
 #include <stdexcept>
+#include <string>
 
 namespace enclose::perception {
 
@@ -34,8 +35,12 @@ TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_un
 
 TagDetector::~TagDetector() = default;
 
-std::vector<TagDetection> TagDetector::detect(const cv::Mat& gray, cv::Rect roi) const {
+std::vector<TagDetection> TagDetector::detect(const cv::Mat& gray, cv::Rect roi, float quad_decimate) const {
   if (gray.empty() || gray.type() != CV_8UC1) throw std::invalid_argument("TagDetector::detect: image must be CV_8UC1");
+  if (quad_decimate != 0.0f && !(quad_decimate >= 1.0f))
+    throw std::invalid_argument("TagDetector::detect: quad_decimate = " + std::to_string(quad_decimate) +
+                                ": must be 0 (the options') or >= 1");
+  impl_->detector->quad_decimate = quad_decimate > 0.0f ? quad_decimate : options_.quad_decimate;
   if (roi.area() <= 0) roi = cv::Rect(0, 0, gray.cols, gray.rows);
   roi &= cv::Rect(0, 0, gray.cols, gray.rows);
   std::vector<TagDetection> out;

@@ -160,6 +160,8 @@ void validate(const PerceptionOptions& o) {
   require(e.row_step >= 1, "edges.row_step", e.row_step, "must be >= 1");
   require(e.min_points >= 3, "edges.min_points", e.min_points, "must be >= 3");
   require(o.tag_interval >= 1, "tag_interval", o.tag_interval, "must be >= 1");
+  require(o.decimated_tags_min_side_px >= 0 && std::isfinite(o.decimated_tags_min_side_px),
+          "decimated_tags_min_side_px", o.decimated_tags_min_side_px, "must be finite and >= 0");
   require(o.rim_margin_px >= 0, "rim_margin_px", o.rim_margin_px, "must be >= 0");
   require(o.min_edge_rows >= 3, "min_edge_rows", o.min_edge_rows, "must be >= 3");
   require(o.min_inlier_fraction > 0 && o.min_inlier_fraction <= 1, "min_inlier_fraction", o.min_inlier_fraction,
@@ -441,7 +443,15 @@ Measurement TargetPerception::process(const Frame& frame) {
     if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
       return needs_full_frame();
     state_.retry_full_frame = false;
-    m.tags = detector_.detect(gray, roi);
+    // Following the target, its tags' size is known: large ones are read at half
+    // resolution.
+    float decimate = 0.0f;
+    if (roi.area() > 0 && tags_in.area() == 0 && options_.decimated_tags_min_side_px > 0 &&
+        options_.tags.quad_decimate < 2.0f) {
+      const double nearest = predicted->axis_xy.norm() - target_.radius;
+      if (nearest > 0 && K.fy * target_.tag_size / nearest >= options_.decimated_tags_min_side_px) decimate = 2.0f;
+    }
+    m.tags = detector_.detect(gray, roi, decimate);
     m.tags_searched = true;
     geometry = geometry_from_tags(m.tags, R_WC, 0, &tag_alternative);
     if (geometry && tags_in.area() > 0) {
@@ -502,16 +512,50 @@ Measurement TargetPerception::process(const Frame& frame) {
     geometry = *predicted;
     m.tracked = true;
   }
-  Measurement first = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
-  if (first.needs_full_frame) return needs_full_frame();
-  if (!first.valid && tag_alternative) {
-    // The tags' other pose: kept if the silhouette is where it says.
-    const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, R_WC, 1);
-    Measurement second = measure(gray, colour_of(frame), R_WC, *other, m, frame.drawn);
-    if (second.needs_full_frame) return needs_full_frame();
-    if (second.valid) {
-      first = second;
-      geometry = other;
+  // Lines whose silhouette holds the target's tags read this frame (not a look-alike's).
+  auto tags_between = [&](const Measurement& found) {
+    for (const TagDetection& t : m.tags) {
+      if (!target_.tag_ids.count(t.id)) continue;
+      // The lines are in undistorted pixels, the tag's centre as detected.
+      const Eigen::Vector2d c = camera_.undistort({(t.center_px.x() - K.cx) / K.fx, (t.center_px.y() - K.cy) / K.fy});
+      const double u = K.fx * c.x() + K.cx, v = K.fy * c.y() + K.cy;
+      if (u <= found.left.u_at(v) || u >= found.right.u_at(v)) return false;
+    }
+    return true;
+  };
+  // Following the target, a frame whose tags confirm it is measured where the track
+  // predicts, as a tracked frame is: the last frame's edges predict to a pixel, where a
+  // small tag's pose may not (seen nearly face-on it fixes its turn about the vertical
+  // poorly: at 10 m an 11 px tag put the axis, a metre behind it, 0.3 m to the side, 9 px,
+  // past the first pass's 8), and a wide search from a poor pose can settle on another
+  // edge, which the track then follows. The tags' own pose places the target only where
+  // the track's lines fail or do not hold the target's tags.
+  Measurement first;
+  bool from_track = false;
+  if (!m.tracked && predicted) {
+    Measurement as_tracked = m;
+    as_tracked.tracked = true;  // the track's single narrow pass
+    first = measure(gray, colour_of(frame), R_WC, *predicted, as_tracked, frame.drawn);
+    if (first.needs_full_frame) return needs_full_frame();
+    first.tracked = false;
+    from_track = first.valid && tags_between(first);
+    // Its height too is the track's: with the tags' own height, refreshed on each tag
+    // frame, 873 of 900 frames circling the target at 8-10.5 m were measured, with the
+    // track's 887.
+    if (from_track) geometry = predicted;
+  }
+  if (!from_track) {
+    first = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
+    if (first.needs_full_frame) return needs_full_frame();
+    if (!first.valid && tag_alternative) {
+      // The tags' other pose: kept if the silhouette is where it says.
+      const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, R_WC, 1);
+      Measurement second = measure(gray, colour_of(frame), R_WC, *other, m, frame.drawn);
+      if (second.needs_full_frame) return needs_full_frame();
+      if (second.valid) {
+        first = second;
+        geometry = other;
+      }
     }
   }
   m = first;

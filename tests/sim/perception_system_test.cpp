@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -408,6 +409,64 @@ TEST(Perception, FollowsTheTargetWhenNoTagIsReadable) {
   const perception::Measurement m = p.process(frame_of(r, v, 1 / 30.0));
   ASSERT_TRUE(m.valid) << perception::to_string(m.status);
   EXPECT_TRUE(m.tracked);
+  const render::GroundTruth truth = render::compute_ground_truth(v.scene());
+  EXPECT_NEAR(std::remainder(m.phi - truth.phi_W, 2 * M_PI), 0.0, 3e-4);
+  EXPECT_NEAR(m.beta, truth.beta, 3e-4);
+}
+
+TEST(Perception, TrackedFramesReadTheTargetsTagsAtEveryRangeTheFullImageDoes) {
+  // While tracking, a region whose nearest tag is predicted at 28 px or more is read at
+  // half resolution (PerceptionOptions::decimated_tags_min_side_px); a smaller one at full
+  // resolution. Either way the target's tags must be found, with the corners a
+  // full-resolution read gives: from 2.5 m (tags about 60 px) to 9 m (12 px, which half
+  // resolution misses here: the test fails with the bound at 1 px).
+  render::Renderer r;
+  const perception::TagDetector full_resolution;
+  for (double distance : {2.5, 3.0, 4.0, 4.5, 5.0, 6.0, 8.0, 9.0}) {
+    SCOPED_TRACE("distance " + std::to_string(distance));
+    View v = basic_view(distance);
+    perception::PerceptionOptions options;
+    options.tag_interval = 1;
+    perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, options);
+    ASSERT_TRUE(p.process(frame_of(r, v, 0.0)).valid);
+    v.world.robot_poses[0].y() += 0.02;
+    const perception::Frame frame = frame_of(r, v, 1 / 30.0);
+    const perception::Measurement m = p.process(frame);
+    ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+    ASSERT_TRUE(m.tags_searched);
+    EXPECT_FALSE(m.tracked);  // the tags placed it
+    const std::vector<perception::TagDetection> reference = full_resolution.detect(frame.image);
+    int target_tags = 0;
+    for (const perception::TagDetection& t : reference) {
+      if (t.id >= 100) continue;  // robots' ids
+      ++target_tags;
+      const auto same = std::find_if(m.tags.begin(), m.tags.end(), [&](const auto& u) { return u.id == t.id; });
+      ASSERT_NE(same, m.tags.end()) << "tag " << t.id;
+      for (int k = 0; k < 4; ++k) EXPECT_LT((same->corners_px[k] - t.corners_px[k]).norm(), 0.3) << "tag " << t.id;
+    }
+    EXPECT_GE(target_tags, 1);
+  }
+  const perception::TagDetector detector;
+  const cv::Mat image(64, 64, CV_8UC1, cv::Scalar(128));
+  EXPECT_THROW(detector.detect(image, {}, 0.5f), std::invalid_argument);
+}
+
+TEST(Perception, ATrackedTargetWhoseTagsMisplaceItIsMeasuredWhereTheTrackPredicts) {
+  // A tag's pose can be wrong where the track is right (a small tag seen face-on fixes its
+  // turn poorly). Here frame 1's tags are drawn smaller than the target's spec says, so
+  // they place it half as far again: its edges are not where they say, but the tags still
+  // confirm the target, and the track from frame 0 finds the edges.
+  render::Renderer r;
+  View v = basic_view(3.5);
+  perception::PerceptionOptions options;
+  options.tag_interval = 1;
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, options);
+  ASSERT_TRUE(p.process(frame_of(r, v, 0.0)).valid);
+  v.world.target.tags.size = 0.2;
+  v.world.robot_poses[0].y() += 0.02;
+  const perception::Measurement m = p.process(frame_of(r, v, 1 / 30.0));
+  ASSERT_TRUE(m.valid) << perception::to_string(m.status);
+  EXPECT_FALSE(m.tracked);  // a target tag was read
   const render::GroundTruth truth = render::compute_ground_truth(v.scene());
   EXPECT_NEAR(std::remainder(m.phi - truth.phi_W, 2 * M_PI), 0.0, 3e-4);
   EXPECT_NEAR(m.beta, truth.beta, 3e-4);

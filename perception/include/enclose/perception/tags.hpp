@@ -40,8 +40,10 @@ class TagDetector {
   TagDetector& operator=(const TagDetector&) = delete;
 
   /// Detects tags in `gray` (CV_8UC1) within `roi` (the whole image when empty).
-  /// Corners are returned in full-image coordinates.
-  std::vector<TagDetection> detect(const cv::Mat& gray, cv::Rect roi = {}) const;
+  /// Corners are returned in full-image coordinates. `quad_decimate` >= 1 replaces the
+  /// options' for this call (a region whose tags are known to be large); 0 keeps it.
+  /// One detector serves one thread at a time (libapriltag's detector keeps working state).
+  std::vector<TagDetection> detect(const cv::Mat& gray, cv::Rect roi = {}, float quad_decimate = 0.0f) const;
 
  private:
   struct Impl;
