@@ -557,6 +557,26 @@ Measurement TargetPerception::process(const Frame& frame) {
         geometry = other;
       }
     }
+    // Several tags that disagree: their area-weighted mean places the target between
+    // them, where neither may (on two of the conditions set's shadow views, two tags' mean
+    // put both edges outside their searches). Each tag on its own, with each of its
+    // upright poses, is tried in turn, the lines kept where every target tag lies between
+    // them.
+    std::vector<const TagDetection*> own;
+    for (const TagDetection& t : m.tags)
+      if (target_.tag_ids.count(t.id)) own.push_back(&t);
+    for (std::size_t k = 0; !first.valid && own.size() > 1 && k < own.size(); ++k)
+      for (int choice = 0; choice < 2 && !first.valid; ++choice) {
+        bool alternative = false;
+        const std::optional<TargetGeometry> single = geometry_from_tags({*own[k]}, R_WC, choice, &alternative);
+        if (!single || (choice == 1 && !alternative)) continue;
+        Measurement alone = measure(gray, colour_of(frame), R_WC, *single, m, frame.drawn);
+        if (alone.needs_full_frame) return needs_full_frame();
+        if (alone.valid && tags_between(alone)) {
+          first = alone;
+          geometry = single;
+        }
+      }
   }
   m = first;
   if (m.valid) {

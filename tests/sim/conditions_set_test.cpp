@@ -160,6 +160,13 @@ TEST_F(ConditionsSet, SoftShadowsBesideTheSilhouetteDoNotCaptureTheEdge) {
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("shadows"));
   EXPECT_LE(s.rms, 0.06);
   EXPECT_LE(std::abs(s.bias), 0.03);
+  // From the tags as well (3 of 4 before each tag was tried on its own where their mean
+  // pose finds no edges). Measured 0.024 px RMS, bias -0.010 px.
+  EXPECT_EQ(valid_in(*set_, *tags_, "shadows"), 4);
+  const sim::BenchErrorStats from_tags = line_stats(*set_, *tags_, in_group("shadows"));
+  EXPECT_EQ(from_tags.n, 8);
+  EXPECT_LE(from_tags.rms, 0.06);
+  EXPECT_LE(std::abs(from_tags.bias), 0.03);
 }
 
 TEST_F(ConditionsSet, NothingIsTakenForTheTargetWhereThereIsNone) {
@@ -219,8 +226,9 @@ TEST_F(ConditionsSet, AShadowAcrossTheRimIsMeasuredOnTheShadingFreePlane) {
   EXPECT_LE(s.max, 0.05);
   EXPECT_LE(s.rms, 0.02);
   EXPECT_LE(std::abs(s.bias), 0.01);
-  // From tags, one view's tags give a pose whose silhouette is not in the image.
-  EXPECT_GE(valid_in(*set_, *tags_, "shadow_on_target"), 3);
+  // From tags too: one view's two tags disagree, and their mean pose put both edges outside
+  // their searches; each tag on its own is tried after it (3 of 4 before).
+  EXPECT_EQ(valid_in(*set_, *tags_, "shadow_on_target"), 4);
 
   // The same views sRGB-encoded with 2% noise: grey alone measured 2 of 4 (0.125 px RMS).
   // Measured 4 of 4, 0.019 px RMS, bias -0.000 px, worst 0.033 px (before the rows'
