@@ -139,6 +139,13 @@ Eigen::Vector2d CameraModel::distorted_pixel(const Eigen::Vector2d& undistorted_
   return project({(undistorted_px.x() - K.cx) / K.fx, (undistorted_px.y() - K.cy) / K.fy, 1.0});
 }
 
+Eigen::Vector2d CameraModel::undistorted_pixel(const Eigen::Vector2d& distorted_px) const {
+  if (!distortion.any()) return distorted_px;
+  const Intrinsics& K = intrinsics;
+  const Eigen::Vector2d xy = undistort({(distorted_px.x() - K.cx) / K.fx, (distorted_px.y() - K.cy) / K.fy});
+  return {K.fx * xy.x() + K.cx, K.fy * xy.y() + K.cy};
+}
+
 Eigen::Vector3d CameraModel::back_project(const Eigen::Vector2d& px) const {
   const Eigen::Vector2d xd((px.x() - intrinsics.cx) / intrinsics.fx, (px.y() - intrinsics.cy) / intrinsics.fy);
   const Eigen::Vector2d xy = undistort(xd);

@@ -594,8 +594,6 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   CV_Assert(gray.type() == CV_8UC1 || (gray.type() == CV_32FC1 && o.method != EdgeMethod::canny));
   EdgeLine line;
-  const Intrinsics& K = camera.intrinsics;
-  const bool distorted = camera.distortion.any();
   const int W = o.search_half_width_px;
   const int half = profile_half_width(o);
   std::vector<float> profile(2 * half + 1);
@@ -604,11 +602,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   cv::Mat canny_map;
   cv::Rect canny_roi;
   auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
-  auto to_undistorted = [&](double u, double v) {
-    if (!distorted) return Eigen::Vector2d(u, v);
-    const Eigen::Vector2d xy = camera.undistort({(u - K.cx) / K.fx, (v - K.cy) / K.fy});
-    return Eigen::Vector2d(K.fx * xy.x() + K.cx, K.fy * xy.y() + K.cy);
-  };
+
   auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
   if (o.method == EdgeMethod::canny) {
     const Eigen::Vector2d a = to_distorted(predicted_u(search.v_begin), search.v_begin);
@@ -671,7 +665,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       u_found = start + lo + e.position;
       contrast = e.contrast;
     }
-    const Eigen::Vector2d pu = to_undistorted(u_found, row);
+    const Eigen::Vector2d pu = camera.undistorted_pixel({u_found, static_cast<double>(row)});
     pts.push_back({pu.y(), pu.x()});
     contrasts.push_back(contrast);
   }

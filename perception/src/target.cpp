@@ -517,9 +517,8 @@ Measurement TargetPerception::process(const Frame& frame) {
     for (const TagDetection& t : m.tags) {
       if (!target_.tag_ids.count(t.id)) continue;
       // The lines are in undistorted pixels, the tag's centre as detected.
-      const Eigen::Vector2d c = camera_.undistort({(t.center_px.x() - K.cx) / K.fx, (t.center_px.y() - K.cy) / K.fy});
-      const double u = K.fx * c.x() + K.cx, v = K.fy * c.y() + K.cy;
-      if (u <= found.left.u_at(v) || u >= found.right.u_at(v)) return false;
+      const Eigen::Vector2d c = camera_.undistorted_pixel(t.center_px);
+      if (c.x() <= found.left.u_at(c.y()) || c.x() >= found.right.u_at(c.y())) return false;
     }
     return true;
   };
@@ -527,9 +526,10 @@ Measurement TargetPerception::process(const Frame& frame) {
   // predicts, as a tracked frame is: the last frame's edges predict to a pixel, where a
   // small tag's pose may not (seen nearly face-on it fixes its turn about the vertical
   // poorly: at 10 m an 11 px tag put the axis, a metre behind it, 0.3 m to the side, 9 px,
-  // past the first pass's 8), and a wide search from a poor pose can settle on another
-  // edge, which the track then follows. The tags' own pose places the target only where
-  // the track's lines fail or do not hold the target's tags.
+  // past the first pass's 8). Measured from the tags' pose, one tag frame of the Gazebo
+  // vision run (t = 121.67 s, quality 0.30) was followed by 359 invalid frames of three
+  // robots to the run's end. The tags' own pose places the target only where the track's
+  // lines fail or do not hold the target's tags.
   Measurement first;
   bool from_track = false;
   if (!m.tracked && predicted) {

@@ -89,6 +89,10 @@ TEST(CameraModels, MatchOpenCvAndInvert) {
       EXPECT_NEAR(px.x(), expected[i].x, 0.01) << to_string(cam.distortion.model) << " point " << i;
       EXPECT_NEAR(px.y(), expected[i].y, 0.01) << to_string(cam.distortion.model) << " point " << i;
       EXPECT_LT((cam.back_project(px) - p.normalized()).norm(), 1e-9) << to_string(cam.distortion.model);
+      // Where a pinhole puts the ray, and back: the edge lines are fitted there.
+      const Eigen::Vector2d pinhole(330 * p.x() / p.z() + 321.3, 331 * p.y() / p.z() + 238.2);
+      EXPECT_LT((cam.distorted_pixel(pinhole) - px).norm(), 1e-9) << to_string(cam.distortion.model);
+      EXPECT_LT((cam.undistorted_pixel(px) - pinhole).norm(), 1e-7) << to_string(cam.distortion.model);
     }
   }
 }

@@ -67,6 +67,8 @@ struct CameraModel {
   /// An undistorted pixel position (where a pinhole with these intrinsics puts a ray) to
   /// the distorted image's pixel position of the same ray.
   Eigen::Vector2d distorted_pixel(const Eigen::Vector2d& undistorted_px) const;
+  /// Its inverse: a distorted image's pixel position to where a pinhole puts its ray.
+  Eigen::Vector2d undistorted_pixel(const Eigen::Vector2d& distorted_px) const;
 };
 
 /// The largest image side any reader accepts, checked before an image or a buffer of
