@@ -602,7 +602,6 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   cv::Mat canny_map;
   cv::Rect canny_roi;
   auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
-
   auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
   if (o.method == EdgeMethod::canny) {
     const Eigen::Vector2d a = to_distorted(predicted_u(search.v_begin), search.v_begin);

@@ -108,10 +108,10 @@ struct PerceptionOptions {
   /// While tracking, the target's region is read for tags at half resolution (libapriltag's
   /// quad_decimate 2, corners still refined on the full image) when its nearest tag is
   /// predicted at least this many pixels across: twice the smallest side decimation 2
-  /// read in every view of this project's renders (14 px; 10 px at full resolution), about
-  /// a third of the detector's time there. Other objects' smaller tags in the region may
-  /// then be missed on that frame, their rows left to the line fit's outlier rejection as on
-  /// frames without tags. 0: always at the detector's own resolution.
+  /// read in every view of this project's renders (14 px; 10 px at full resolution; with 2%
+  /// noise and a 1 px defocus 20 px), about a third of the detector's time there. Other objects' smaller tags in the
+  /// region may then be missed on that frame, their rows left to the line fit's outlier rejection as on frames without
+  /// tags. 0: always at the detector's own resolution.
   double decimated_tags_min_side_px = 28.0;
   /// Rows dropped at each end of a generator: the end row is part side, part cap or
   /// background. A far target has few rows (15 at 26 m) and needs the rest.
