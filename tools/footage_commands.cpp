@@ -268,7 +268,7 @@ Command add_footage_command(CLI::App& app) {
 Command add_replay_command(CLI::App& app) {
   struct Options {
     std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
-    std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear";
+    std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear", coding = "auto";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
     int robot = 0;
     bool no_video = false, strict = false, no_plots = false;
@@ -308,6 +308,11 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--transfer", opt->transfer,
                   "How the footage encodes light: linear, or srgb (most cameras' and video codecs' curve); edges "
                   "are located in linear light");
+  cmd->add_option("--coding", opt->coding,
+                  "How the footage's pixels were coded: lossy (a video codec, JPEG: ringing beside edges, colour at "
+                  "half resolution), lossless (a camera's raw frames, PNG), or auto (from the container: a video "
+                  "or DCT-coded JPEG is lossy); the edge refinements that need exact pixels stand down on lossy ones")
+      ->check(CLI::IsMember({"auto", "lossy", "lossless"}));
   cmd->add_option("--out", opt->out,
                   "Output folder (default: runs/<footage name>_replay; an earlier replay's files there are removed "
                   "first)");
@@ -334,6 +339,7 @@ Command add_replay_command(CLI::App& app) {
         parse_for("--edge-method", [&] { return perception::parse_edge_method(opt->method); });
     options.perception.edges.transfer =
         parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
+    if (opt->coding != "auto") options.lossy = opt->coding == "lossy";
     std::unique_ptr<perception::FrameSource> source;
     perception::BagFrameSource* bag = nullptr;
     std::string calibration_name = opt->calib;

@@ -196,7 +196,7 @@ namespace {
 
 /// The topics (with counts), time span and chunk compressions of an MCAP bag from its
 /// files' summary sections, when every file has one with Statistics; else nullopt.
-std::optional<BagInfo> summary_info(const std::string& path, const std::vector<std::string>& files) {
+std::optional<BagInfo> summary_info(const std::vector<std::string>& files) {
   std::map<std::string, BagTopic> topics;
   BagInfo info;
   bool first = true;
@@ -239,7 +239,7 @@ BagInfo bag_info(const std::string& path) {
     storage = probe.storage();
     files = probe.files();
   }
-  if (std::optional<BagInfo> s = storage == "mcap" ? summary_info(path, files) : std::nullopt) {
+  if (std::optional<BagInfo> s = storage == "mcap" ? summary_info(files) : std::nullopt) {
     s->path = path;
     s->storage = storage;
     s->files = files;
@@ -421,7 +421,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   std::optional<BagInfo> summary;
   {
     BagReader probe(path);
-    if (probe.storage() == "mcap") summary = summary_info(path, probe.files());
+    if (probe.storage() == "mcap") summary = summary_info(probe.files());
   }
   if (summary) {
     // Every file's summary lists its topics: one pass, reading a second ahead of each
@@ -585,11 +585,13 @@ bool BagFrameSource::emit(const std::uint8_t* data, std::size_t size, std::int64
                           Frame& frame, const cv::Mat* owner) {
   RosHeader header;
   cv::Mat image;
+  bool lossy = false;
   try {
     if (compressed_) {
       const RosCompressedImage c = decode_compressed_image(data, size);
       header = c.header;
       image = compressed_to_mat(c);
+      lossy = is_lossy_jpeg(c.data, c.size);
     } else {
       const RosImage r = decode_image(data, size);
       header = r.header;
@@ -619,6 +621,7 @@ bool BagFrameSource::emit(const std::uint8_t* data, std::size_t size, std::int64
   last_stamp_ = stamp;
   frame = Frame{};
   frame.image = image;
+  frame.lossy = lossy;
   frame.time = double(stamp) * 1e-9;
   if (!pose_at(stamp, header.frame_id, frame.pose)) frame.pose = CameraPose{};
   ++index_;

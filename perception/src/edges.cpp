@@ -344,9 +344,18 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
       left_area += std::clamp((p[i] - R) / d, -0.5, 1.5);
     }
     e->position = l - 0.5 + left_area;
+    // What a sharp step leaves of either side's level: its pixels pure to this.
+    const double pure = kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma;
+    // The window's pixels wholly on the background's side of that edge that do not read as
+    // the background: none on a sharp step; a texture's edge beside it, or blur.
+    e->impure_background = 0;
+    if (target_side != 0) {
+      const double level = target_side > 0 ? left.value_at_inner : right.value_at_inner;
+      for (int i = l; i <= r; ++i)
+        if (target_side * (e->position - i) >= 0.5 && std::abs(p[i] - level) > pure) ++e->impure_background;
+    }
     if (t == 1 && target_side != 0)
-      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right,
-                                   kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma);
+      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right, pure);
     return true;
   };
   ProfileEdge e;
@@ -360,6 +369,8 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
   if (rim.active() && target_side != 0) {
     e.position = coat_edge(raw, size, e.position, target_side, e.background, rim);
     if (!std::isfinite(e.position)) return false;
+    // The area estimate the background's pixels were judged from lay inward of this edge.
+    e.impure_background = 0;
   }
   if (std::abs(e.position - guess) > o.search_half_width_px + 0.5) return false;
   *out = e;
@@ -371,6 +382,8 @@ namespace {
 struct Point {
   double v, u;
   double weight = 1.0;  ///< the point's precision, relative (find_edge)
+  /// Its window's background was not the background (mark_impure_rows).
+  bool impure = false;
 };
 
 struct LineFit {
@@ -474,33 +487,82 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
   return true;
 }
 
-/// The fit's inliers in `band` are dropped when, together, they sit off the line the
-/// other inliers give: their mean residual beyond three standard errors of it (and beyond
-/// 0.1 px). Needs 2 min_points inliers outside the band, or min_points with two each side
-/// of it, else the fit stays. Returns how many were dropped.
-int drop_disagreeing_band(const std::vector<Point>& pts, const std::pair<double, double>& band, double threshold,
-                          int min_points, LineFit* fit) {
-  std::vector<int> in_band, outside;
-  for (int i : fit->inliers) (pts[i].v >= band.first && pts[i].v <= band.second ? in_band : outside).push_back(i);
-  // The other rows must fix the line well on their own: twice the points a line needs,
-  // or (a short edge, a far target's, whose band is half of it) as many as a line needs
-  // with two at least on each side of the band, so the line is interpolated across it,
-  // not extrapolated from one end. The band's rows are suspect before they are read (a
-  // tag's texture), the others are not: where they disagree, the others are kept.
-  if (in_band.empty() || static_cast<int>(outside.size()) < min_points) return 0;
-  int above = 0, below = 0;
-  for (int i : outside) (pts[i].v < band.first ? above : below) += 1;
-  if (static_cast<int>(outside.size()) < 2 * min_points && std::min(above, below) < 2) return 0;
+/// The fit's inliers that `suspect` names are judged by the line the other inliers give;
+/// where they agree they stay (suspicion alone costs no rows). A `band` (rows suspect
+/// before they are read: a tag's) goes together, where its mean residual is beyond three
+/// standard errors and 0.1 px; other suspects (each seen to be suspect) go each on its
+/// own, where off the line by three times the others' scatter and 0.1 px. The others must
+/// fix the line on their own, with as many points as a line needs; a band, whose rows are
+/// not seen to be wrong, asks twice that, or (a short edge, a far target's, whose band is
+/// half of it) as many with two at least on each side of the band, so the line is
+/// interpolated across it, not extrapolated from one end. Returns how many were dropped,
+/// or -1 where the others are too few to judge the suspects by.
+template <class Suspect>
+int drop_disagreeing(const std::vector<Point>& pts, const Suspect& suspect, bool band, double threshold, int min_points,
+                     LineFit* fit) {
+  std::vector<int> in_set, outside;
+  double v_lo = 1e300, v_hi = -1e300;
+  for (int i : fit->inliers) {
+    if (suspect(pts[i])) {
+      in_set.push_back(i);
+      v_lo = std::min(v_lo, pts[i].v), v_hi = std::max(v_hi, pts[i].v);
+    } else {
+      outside.push_back(i);
+    }
+  }
+  if (in_set.empty()) return 0;
+  if (static_cast<int>(outside.size()) < min_points) return -1;
+  if (band && static_cast<int>(outside.size()) < 2 * min_points) {
+    int above = 0, below = 0;
+    for (int i : outside) {
+      if (pts[i].v < v_lo) ++above;
+      if (pts[i].v > v_hi) ++below;
+    }
+    if (std::min(above, below) < 2) return -1;
+  }
   LineFit clean;
-  if (!least_squares(pts, outside, &clean)) return 0;
-  double mean = 0;
-  for (int i : in_band) mean += pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref));
-  mean /= static_cast<double>(in_band.size());
+  if (!least_squares(pts, outside, &clean)) return -1;
   const double spread = std::max(clean.rms, 0.1 * threshold);
-  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_band.size())))) return 0;
+  if (!band) {
+    std::vector<int> kept = outside;
+    for (int i : in_set)
+      if (std::abs(pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref))) <= std::max(0.1, 3.0 * spread))
+        kept.push_back(i);
+    const int dropped = static_cast<int>(fit->inliers.size() - kept.size());
+    if (dropped == 0) return 0;
+    std::sort(kept.begin(), kept.end());
+    LineFit refit;
+    if (!least_squares(pts, kept, &refit)) return 0;
+    refit.inliers = kept;
+    *fit = refit;
+    return dropped;
+  }
+  double mean = 0;
+  for (int i : in_set) mean += pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref));
+  mean /= static_cast<double>(in_set.size());
+  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_set.size())))) return 0;
   clean.inliers = outside;
   *fit = clean;
-  return static_cast<int>(in_band.size());
+  return static_cast<int>(in_set.size());
+}
+
+/// Marks the rows of a sharp edge whose window's background was not the background
+/// (ProfileEdge::impure_background; `impure` holds each point's count). Blur is the same
+/// all along an edge, its generator lying at one depth: where most rows show a sharp step
+/// (none impure), a row with background pixels off the background's level has another
+/// transition beside the silhouette (a ground tile's edge, seen from above), which the
+/// area sum takes in as part of the target's: 0.3-0.7 px off, often inside RANSAC's bound.
+/// Only where that test is decided by the image, not its noise (two pixels' difference,
+/// 2 sigma, below the settle bound). The rows marked are dropped only where each leaves
+/// the others' line (drop_disagreeing). A lossily coded image's ringing beside an edge
+/// would mark clean rows, and is not judged so (EdgeOptions::lossy: find_edge does not
+/// call this).
+void mark_impure_rows(double noise_sigma, double settle_fraction, double typical_contrast,
+                      const std::vector<int>& impure, std::vector<Point>* pts) {
+  if (pts->empty()) return;
+  if (!(2.0 * std::sqrt(2.0) * noise_sigma < settle_fraction * typical_contrast)) return;
+  if (upper_median(impure) > 0) return;
+  for (std::size_t i = 0; i < pts->size(); ++i) (*pts)[i].impure = impure[i] > 0;
 }
 
 /// One edge plane's pixels as linear intensities: an 8-bit plane through its transfer
@@ -620,6 +682,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(value, search, to_distorted, half);
   std::vector<Point> pts;
   std::vector<double> contrasts;
+  std::vector<int> impure;
   int last_row = INT32_MIN;
   const double step =
       std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
@@ -635,6 +698,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
     const int c = static_cast<int>(std::lround(pd.x()));
     if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
     double u_found = 0, contrast = 0;
+    int impure_pixels = 0;
     if (o.method == EdgeMethod::canny) {
       if (canny_map.empty()) continue;
       const int r = row - canny_roi.y;
@@ -663,29 +727,44 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
         continue;
       u_found = start + lo + e.position;
       contrast = e.contrast;
+      impure_pixels = e.impure_background;
     }
     const Eigen::Vector2d pu = camera.undistorted_pixel({u_found, static_cast<double>(row)});
     pts.push_back({pu.y(), pu.x()});
     contrasts.push_back(contrast);
+    impure.push_back(impure_pixels);
   }
+  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
   line.points = static_cast<int>(pts.size());
+  if (pts.empty()) return line;
   // Each point weighs in the line fit by its precision: a row's position error, from the
   // image's noise and from any misfit of the edge model in grey levels, goes as one over
   // its contrast. Rows of low contrast (ground nearly as dark as the side below the
   // horizon) count less; no row counts more than one of the edge's typical (median)
   // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
-  if (!pts.empty()) {
-    const double typical = upper_median(contrasts);
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const double c = std::min(contrasts[i], typical);
-      pts[i].weight = c * c;
-    }
+  const double typical = upper_median(contrasts);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double c = std::min(contrasts[i], typical);
+    pts[i].weight = c * c;
   }
-  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
+  if (o.method == EdgeMethod::area && !o.lossy)
+    mark_impure_rows(row_options.noise_sigma, o.settle_fraction, typical, impure, &pts);
   LineFit fit;
   if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return line;
-  for (const auto& band : search.suspect_rows)
-    line.rows_set_aside += drop_disagreeing_band(pts, band, o.inlier_threshold_px, min_points, &fit);
+  auto rows_in = [](double first, double second) {
+    return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
+  };
+  for (const SuspectRows& band : search.suspect_rows) {
+    int dropped =
+        drop_disagreeing(pts, rows_in(band.first, band.second), true, o.inlier_threshold_px, min_points, &fit);
+    if (dropped < 0 && band.core_first <= band.core_second)
+      dropped = drop_disagreeing(pts, rows_in(band.core_first, band.core_second), true, o.inlier_threshold_px,
+                                 min_points, &fit);
+    line.rows_set_aside += std::max(0, dropped);
+  }
+  line.rows_set_aside +=
+      std::max(0, drop_disagreeing(
+                      pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
   line.found = true;
   line.u0 = fit.u0;
   line.slope = fit.slope;

@@ -114,12 +114,14 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, double fps, const s
 bool ImageFolderSource::next(Frame& frame) {
   if (index_ >= files_.size()) return false;
   const std::string& file = files_[index_];
-  cv::Mat image = read_image(file);
+  bool lossy = false;
+  cv::Mat image = read_image(file, &lossy);
   if (image.size() != size_)
     throw ImageError(file + ": size = " + size_text(image.size()) + ": differs from the first image's " +
                      size_text(size_) + " (" + first_file_ + "); a folder of footage must hold one size");
   frame = Frame{};
   frame.image = image;
+  frame.lossy = lossy;
   frame.time = times_[index_];
   ++index_;
   return true;
@@ -159,6 +161,8 @@ bool VideoFileSource::next(Frame& frame) {
   }
   frame = Frame{};
   frame.image = image;
+  // OpenCV's capture does not say which codec: every one it reads in practice is lossy.
+  frame.lossy = true;
   // The container's time of the frame (variable frame rates, a recorder's gaps), unless
   // --fps overrides it or the container gives none that increases.
   const double ms = impl_->capture.get(cv::CAP_PROP_POS_MSEC);

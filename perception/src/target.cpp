@@ -11,6 +11,7 @@
 
 #include "enclose/perception/image_io.hpp"
 #include "enclose/perception/shading_free.hpp"
+#include "median.hpp"
 
 namespace enclose::perception {
 namespace {
@@ -110,6 +111,27 @@ int rows_target_coloured_outside(const cv::Mat& bgr, Transfer transfer, const Sh
     rows += d.weights.dot(near) / near.norm() < 0.35 * background / far.norm();
   }
   return rows;
+}
+
+/// The colour difference across a found line, target side minus background, in linear
+/// BGR: per component, the median over up to 16 of its inlier rows of the pixels 3 px
+/// either side (past the mixed pixel, inside the flanks the edge model reads).
+Eigen::Vector3d colour_step(const cv::Mat& bgr, Transfer transfer, const CameraModel& camera, const EdgeLine& line,
+                            EdgeSide side) {
+  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
+  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
+  std::vector<double> step[3];
+  const std::size_t n = line.inlier_points_px.size(), stride = std::max<std::size_t>(1, n / 16);
+  for (std::size_t i = 0; i < n; i += stride) {
+    const Eigen::Vector2d& p = line.inlier_points_px[i];
+    const cv::Point target_px = distorted_pixel_at(camera, p.x() - 3 * outward, p.y());
+    const cv::Point background_px = distorted_pixel_at(camera, p.x() + 3 * outward, p.y());
+    if (!in_image(target_px) || !in_image(background_px)) continue;
+    const Eigen::Vector3d d = linear_colour(bgr, transfer, target_px) - linear_colour(bgr, transfer, background_px);
+    for (int c = 0; c < 3; ++c) step[c].push_back(d[c]);
+  }
+  if (step[0].empty()) return Eigen::Vector3d::Zero();
+  return {upper_median(step[0]), upper_median(step[1]), upper_median(step[2])};
 }
 
 }  // namespace
@@ -409,6 +431,7 @@ bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size
 
 Measurement TargetPerception::process(const Frame& frame) {
   const cv::Mat gray = checked_gray(frame);
+  lossy_ = frame.lossy;
   const Intrinsics& K = camera_.intrinsics;
   const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
   Measurement m;
@@ -755,7 +778,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
           beyond.v_begin = search[k].v_end + options_.rim_margin_px + 1.0;
           beyond.v_end = beyond.v_begin + extent;
         }
-        EdgeOptions narrow = options_.edges;
+        EdgeOptions narrow = frame_edge_options();
         narrow.search_half_width_px = 2;
         // A few rows on the line are enough to say it goes on: another object's tag or
         // texture just past the end may leave no more than that (a nearer robot's tags
@@ -837,13 +860,20 @@ cv::Rect TargetPerception::tag_search_band(const Eigen::Matrix3d& R_WC, double h
 
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {
   const cv::Mat gray = checked_gray(frame);
+  lossy_ = frame.lossy;
   Measurement m;
   m.time = frame.time;
   return measure(gray, colour_of(frame), camera_rotation(frame.pose), geometry, m);
 }
 
-EdgeOptions TargetPerception::first_pass_options(bool tracked, double width_px) const {
+EdgeOptions TargetPerception::frame_edge_options() const {
   EdgeOptions o = options_.edges;
+  o.lossy = lossy_;
+  return o;
+}
+
+EdgeOptions TargetPerception::first_pass_options(bool tracked, double width_px) const {
+  EdgeOptions o = frame_edge_options();
   // From tags the range is known to a few percent: the first search is wider. A track
   // predicts to a few pixels.
   if (!tracked)
@@ -889,14 +919,21 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
       const std::optional<std::pair<double, double>> band =
           segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
-      if (band) search[k].suspect_rows.emplace_back(band->first - 1.0, band->second + 1.0);
+      if (band) {
+        // The tag's own square: what a far target's short edge is judged by (SuspectRows).
+        const std::optional<std::pair<double, double>> core =
+            segment_rows(K, R_CW, t, zc - 0.5 * target_.tag_size, zc + 0.5 * target_.tag_size, 0.05);
+        SuspectRows rows{band->first - 1.0, band->second + 1.0};
+        if (core) rows.core_first = core->first, rows.core_second = core->second;
+        search[k].suspect_rows.push_back(rows);
+      }
       // A coat mirrors the ground where the view looks down on the side (a vertical
       // cylinder keeps the ray's slope): a textured ground's reflection is not the
       // background beside the rim the coat model assumes (CoatedRim), the sky's is.
       if (target_.rim_reflectance > 0 && geometry.z_bottom < 0) {
         const std::optional<std::pair<double, double>> below =
             segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
-        if (below) search[k].suspect_rows.emplace_back(below->first, below->second);
+        if (below) search[k].suspect_rows.push_back({below->first, below->second});
       }
     }
   }
@@ -943,7 +980,7 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       m.needs_full_frame = true;
       return m;
     }
-    EdgeOptions narrow = options_.edges;
+    EdgeOptions narrow = frame_edge_options();
     narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
     // One edge on one image plane: a wide pass around the prediction, then (unless a
     // track predicted it to a few pixels) a narrow one around the line found.
@@ -1036,6 +1073,39 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       }
       for (const EdgeLine& line : candidates)
         if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
+    }
+    // Where grey's step is small beside the colours' (a sky as bright as the side, of
+    // another hue), the edge is measured where the step is largest: the shading-free plane
+    // (no shading for the edge model to follow) or the strongest colour channel. A row's
+    // error from the model's misfit and from quantisation goes as one over the step; the
+    // other plane is taken where its step is at least twice grey's (grey averages the
+    // channels' noise down by no more than that) and it sees as many rows, or nearly. Not
+    // on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
+    // sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
+    // RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
+    if (colour && !lossy_ && options_.edges.method != EdgeMethod::canny && lines[k].found && lines[k].channel == -1) {
+      const Eigen::Vector3d step = colour_step(*colour, options_.edges.transfer, camera_, lines[k], s.side);
+      // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
+      const double grey_step = std::abs(step.dot(Eigen::Vector3d(0.114, 0.587, 0.299)));
+      int best = -1;
+      double best_step = 2.0 * std::max(grey_step, 0.5 * options_.edges.min_contrast);
+      if (shading_free) {
+        const double free_step = std::abs(shading_free->weights.dot(step));
+        if (free_step >= best_step) best = kShadingFreeChannel, best_step = free_step;
+      }
+      for (int c = 0; c < 3; ++c)
+        if (std::abs(step[c]) > best_step) best = c, best_step = std::abs(step[c]);
+      if (best >= 0) {
+        EdgeLine line;
+        if (best == kShadingFreeChannel) {
+          line = shading_free_line();
+        } else {
+          if (planes.empty()) cv::split(*colour, planes);
+          line = two_passes(planes[static_cast<std::size_t>(best)]);
+          line.channel = best;
+        }
+        if (edge_enough(line) && line.inliers >= 0.8 * lines[k].inliers) lines[k] = line;
+      }
     }
   }
   m.left = lines[0];

@@ -98,7 +98,8 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     // Whatever one image's camera or target makes perception refuse is reported at its
     // labels line, so the message says which record to fix.
     try {
-      const cv::Mat image = perception::read_image(im.file);
+      bool lossy = false;
+      const cv::Mat image = perception::read_image(im.file, &lossy);
       if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
         throw perception::ImageError(
             im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
@@ -106,6 +107,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
             "x" + std::to_string(im.camera.intrinsics.height) + ")");
       perception::Frame frame;
       frame.image = image;
+      frame.lossy = lossy;
       frame.pose = im.pose;
       // --target-tags / --target-radius override what the labels say.
       const perception::TargetSpec image_target = options.target ? *options.target : im.target.value_or(target);

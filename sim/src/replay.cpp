@@ -194,6 +194,7 @@ ReplaySummary replay_footage(perception::FrameSource& source, const ReplayOption
     }
     const auto t0 = std::chrono::steady_clock::now();
     if (!source.next(frame)) break;
+    if (options.lossy) frame.lossy = *options.lossy;
     const auto t1 = std::chrono::steady_clock::now();
     const perception::Measurement m = perceive.process(frame);
     const auto t2 = std::chrono::steady_clock::now();

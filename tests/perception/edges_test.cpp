@@ -211,23 +211,44 @@ std::vector<double> shaded_blurred_row(int n, double edge, double bg, double blu
 
 }  // namespace
 
+namespace {
+
+/// The left edge u = u0 + slope (v - v_ref) of a w x h image (the target on its right),
+/// searched over its rows from a prediction 0.6 px off.
+struct SlantedLeftEdge {
+  int w = 100, h = 150;
+  double u0 = 50.2, slope = 0.05, v_ref = 75;
+  CameraModel camera() const {
+    CameraModel cam;
+    cam.intrinsics = Intrinsics::from_horizontal_fov(w, h, 1.2);
+    return cam;
+  }
+  EdgeSearch search() const {
+    EdgeSearch s;
+    s.side = EdgeSide::left;
+    s.u0 = u0 + 0.6;
+    s.slope = slope;
+    s.v_ref = v_ref;
+    s.v_begin = 2;
+    s.v_end = h - 3;
+    return s;
+  }
+  double at(double v) const { return u0 + slope * (v - v_ref); }
+};
+
+}  // namespace
+
 TEST(FindEdge, TwoPercentNoiseOnABlurredShadedEdgeStaysWithinTheIssuesBounds) {
   // The issue's noisy condition (2% noise, 5 levels; a 1 px defocus) on a shaded side, the
   // edge slanted so its rows take every sub-pixel phase, over 30 noise seeds: one edge's
   // line error has no seed to hide behind. Measured: RMS 0.050 px, mean -0.026 px
   // (outward; its standard error 0.009 px): at the issue's 0.03 px, not below it. The area
   // method's single rows pull outward under noise; this test keeps that from growing.
-  const int w = 100, h = 150;
-  const double u0 = 50.2, slope = 0.05, v_ref = 75;
-  CameraModel cam;
-  cam.intrinsics = Intrinsics::from_horizontal_fov(w, h, 1.2);
-  EdgeSearch s;
-  s.side = EdgeSide::left;
-  s.u0 = u0 + 0.6;  // predicted 0.6 px off
-  s.slope = slope;
-  s.v_ref = v_ref;
-  s.v_begin = 2;
-  s.v_end = h - 3;
+  const SlantedLeftEdge edge;
+  const int w = edge.w, h = edge.h;
+  const double u0 = edge.u0, slope = edge.slope, v_ref = edge.v_ref;
+  const CameraModel cam = edge.camera();
+  const EdgeSearch s = edge.search();
   std::vector<std::vector<double>> clean;
   for (int v = 0; v < h; ++v) clean.push_back(shaded_blurred_row(w, u0 + slope * (v - v_ref), 174, 1.0));
   double sum = 0, sum2 = 0;
@@ -246,6 +267,75 @@ TEST(FindEdge, TwoPercentNoiseOnABlurredShadedEdgeStaysWithinTheIssuesBounds) {
   }
   EXPECT_LE(std::sqrt(sum2 / kSeeds), 0.10);
   EXPECT_LE(std::abs(sum / kSeeds), 0.035);
+}
+
+TEST(FindEdge, AGroundTilesEdgeBesideASharpSilhouetteDoesNotEnterItsArea) {
+  // A camera above the target sees ground behind the whole edge. The side (20) stands on
+  // ground of 120, but on a third of the rows on a darker tile (90) whose edge runs
+  // 1.5-2.2 px outside the silhouette: a pixel between the two that is neither, inside the
+  // row's window, so the area sum takes part of the tile's step for the target's. Those
+  // rows sit 0.45-0.65 px outward, inside the robust fit's bound: kept, they pulled the
+  // line 0.18 px out at its centre and 0.25 px at row 40. A sharp edge's background pixels
+  // read as the background, so these are set aside as texture.
+  const SlantedLeftEdge edge_line;
+  cv::Mat img(edge_line.h, edge_line.w, CV_8UC1);
+  for (int v = 0; v < img.rows; ++v) {
+    const double edge = edge_line.at(v);
+    const bool tiled = v >= 30 && v < 80;
+    const double tile_edge = tiled ? edge - (1.5 + 0.7 * (v - 30) / 50.0) : edge;
+    for (int u = 0; u < img.cols; ++u) {
+      // Box coverage of pixel u, [u - 0.5, u + 0.5], by each part of the row.
+      const double far = std::clamp(tile_edge - (u - 0.5), 0.0, 1.0);
+      const double target = std::clamp((u + 0.5) - edge, 0.0, 1.0);
+      img.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(120 * far + 20 * target + 90 * (1 - far - target));
+    }
+  }
+  const EdgeLine line = find_edge(img, edge_line.camera(), edge_line.search(), EdgeOptions{});
+  ASSERT_TRUE(line.found);
+  EXPECT_NEAR(line.u_at(edge_line.v_ref), edge_line.u0, 0.02);
+  EXPECT_NEAR(line.u_at(40), edge_line.at(40), 0.02);
+  EXPECT_GE(line.rows_set_aside, 20);
+  EXPECT_LT(line.v_min, 10);
+  EXPECT_GT(line.v_max, 140);
+  // A lossily coded image's ringing is no texture: there the rows are not judged by it.
+  EdgeOptions lossy;
+  lossy.lossy = true;
+  const EdgeLine kept = find_edge(img, edge_line.camera(), edge_line.search(), lossy);
+  ASSERT_TRUE(kept.found);
+  EXPECT_EQ(kept.rows_set_aside, 0);
+  EXPECT_GT(std::abs(kept.u_at(40) - edge_line.at(40)), 0.1);
+}
+
+TEST(FindEdge, AFarTargetsShortEdgeIsJudgedByItsTagsOwnRows) {
+  // A far target's edge: 12 rows, 8 of them in the tags' band (its square, white border
+  // and the prediction's margins), so the 4 others are too few to judge the band by. A
+  // tag at the limb moves its own square's 3 rows 0.25 px out; those are judged by the
+  // other 9 and dropped. With no square given, the band stays, and so does its pull.
+  const cv::Mat clean = slanted_edge_image(200, 20, 97.3, 0.0, 10, 40, 200);
+  const cv::Mat shifted = slanted_edge_image(200, 20, 97.55, 0.0, 10, 40, 200);
+  cv::Mat img = clean.clone();
+  shifted.rowRange(8, 11).copyTo(img.rowRange(8, 11));
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 20, 1.2);
+  EdgeSearch s;
+  s.side = EdgeSide::right;  // the target (40) on the left
+  s.u0 = 98.0;
+  s.v_ref = 10;
+  s.v_begin = 3;
+  s.v_end = 14;
+  SuspectRows band{5.0, 12.0};
+  band.core_first = 7.5, band.core_second = 10.5;
+  s.suspect_rows = {band};
+  const EdgeLine line = find_edge(img, cam, s, EdgeOptions{});
+  ASSERT_TRUE(line.found);
+  EXPECT_EQ(line.rows_searched, 12);
+  EXPECT_EQ(line.rows_set_aside, 3);
+  EXPECT_NEAR(line.u_at(10), 97.3, 0.01);
+  s.suspect_rows = {SuspectRows{5.0, 12.0}};
+  const EdgeLine kept = find_edge(img, cam, s, EdgeOptions{});
+  ASSERT_TRUE(kept.found);
+  EXPECT_EQ(kept.rows_set_aside, 0);
+  EXPECT_GT(kept.u_at(10) - 97.3, 0.05);
 }
 
 TEST(FindEdge, RowsHiddenByAnOccluderAreRejectedByTheRobustFit) {

@@ -72,6 +72,39 @@ TEST(ImageFolder, MixedSizesAreRefused) {
   fs::remove_all(d);
 }
 
+TEST(ImageFolder, JpegFramesAreLossyByTheirBytesNotTheirNames) {
+  // A JPEG's ringing and half-resolution colour stand the exact-pixel edge refinements
+  // down (Frame::lossy); a PNG, even one named .jpg, is not lossy.
+  const fs::path d = temp_dir("lossy");
+  const cv::Mat image(8, 8, CV_8UC3, cv::Scalar(40, 90, 160));
+  std::vector<uchar> png;
+  cv::imencode(".png", image, png);
+  cv::imwrite((d / "a.jpg").string(), image);
+  std::ofstream(d / "b.jpg", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size());
+  cv::imwrite((d / "c.png").string(), image);
+  ImageFolderSource s(d.string(), 30.0);
+  Frame f;
+  for (bool lossy : {true, false, false}) {
+    ASSERT_TRUE(s.next(f));
+    EXPECT_EQ(f.lossy, lossy);
+  }
+  const std::uint8_t truncated[] = {0xFF, 0xD8};
+  EXPECT_FALSE(is_lossy_jpeg(truncated, sizeof truncated));
+  // libjpeg's progressive coding (SOF2) is a DCT process too.
+  std::vector<uchar> progressive;
+  cv::imencode(".jpg", image, progressive, {cv::IMWRITE_JPEG_PROGRESSIVE, 1});
+  EXPECT_TRUE(is_lossy_jpeg(progressive.data(), progressive.size()));
+  // T.81's lossless process (SOF3), written from the specification: SOI, a fill byte, a
+  // COM segment, then the frame header (8 bits, 8 x 8, one component). Not lossy; the same
+  // header as baseline (SOF0) is.
+  std::vector<std::uint8_t> header = {0xFF, 0xD8, 0xFF, 0xFF, 0xFE, 0x00, 0x04, 'h',  'i',  0xFF, 0xC3,
+                                      0x00, 0x0B, 0x08, 0x00, 0x08, 0x00, 0x08, 0x01, 0x01, 0x11, 0x00};
+  EXPECT_FALSE(is_lossy_jpeg(header.data(), header.size()));
+  header[10] = 0xC0;
+  EXPECT_TRUE(is_lossy_jpeg(header.data(), header.size()));
+  fs::remove_all(d);
+}
+
 TEST(VideoFile, UnreadableAndEmptyVideosAreRefused) {
   const fs::path d = temp_dir("video");
   std::ofstream(d / "empty.mp4").close();

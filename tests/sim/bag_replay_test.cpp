@@ -260,9 +260,12 @@ void expect_same_as_clip(const std::vector<Row>& bag, double tolerance,
   EXPECT_GT(valid, static_cast<int>(clip.size()) * 3 / 4);
 }
 
+/// The bags hold the clip's frames as its decoder gave them: H.264's pixels in a lossless
+/// container, said to be lossy as the clip itself is (--coding), so they are measured alike.
 enclose::testing::CliResult replay(const fs::path& bag, const fs::path& out, const std::string& extra = "") {
-  return enclose::testing::run_cli("replay '" + bag.string() + "' --tf-frames odom --no-video --no-plots -q --out '" +
-                                   out.string() + "' " + extra);
+  return enclose::testing::run_cli("replay '" + bag.string() +
+                                   "' --coding lossy --tf-frames odom --no-video --no-plots -q --out '" + out.string() +
+                                   "' " + extra);
 }
 
 TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {

@@ -75,11 +75,14 @@ TEST_F(ConditionsSet, FarTargetsDownToTwentyPixelsAreMeasured) {
   // far target's end rows (1.5 px, not 3), the line weighed its rows by contrast and the
   // shading-free plane read the rows below the horizon, 6 (26 and 30 m refused as too
   // occluded: a tag at the edge and a ground as dark as the side left 3 of 9 rows).
-  // Measured: 8 of 8, RMS 0.044 px, bias -0.002 px, worst 0.125 px (30 m).
+  // Measured: 8 of 8, RMS 0.024 px, bias -0.008 px, worst 0.063 px (30 m). It was 0.044
+  // px, worst 0.125 px, until a short edge whose tag band is most of it (at 30 m 7 of 10
+  // rows) had the tag's own square judged by the others where the band cannot be: a tag
+  // at the limb put those rows 0.1-0.3 px off.
   EXPECT_EQ(valid_in(*set_, *truth_, "far"), 8);
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("far"));
   EXPECT_GE(s.n, 12);
-  EXPECT_LE(s.rms, 0.05);
+  EXPECT_LE(s.rms, 0.03);
   EXPECT_LE(std::abs(s.bias), 0.02);
 }
 
@@ -149,9 +152,20 @@ TEST_F(ConditionsSet, TurnedTagsStillPlaceTheTarget) {
 TEST_F(ConditionsSet, ViewsFromAboveAndAFlatSkyAreMeasured) {
   EXPECT_EQ(valid_in(*set_, *truth_, "above"), 4);
   EXPECT_EQ(valid_in(*set_, *truth_, "flat_sky"), 4);
-  // Measured 0.045 px RMS (flat_sky), 0.087 px (above).
-  EXPECT_LE(line_stats(*set_, *truth_, in_group("flat_sky")).rms, 0.06);
-  EXPECT_LE(line_stats(*set_, *truth_, in_group("above")).rms, 0.2);
+  EXPECT_EQ(valid_in(*set_, *tags_, "above"), 4);
+  EXPECT_EQ(valid_in(*set_, *tags_, "flat_sky"), 4);
+  // Measured:
+  // - under the flat sky 0.014 px RMS from the truth and from the tags (before: 0.045):
+  //   where the sky's grey nearly matches the side's, the edge is measured on the plane
+  //   where the step is largest;
+  // - from above 0.018 px from the truth, 0.010 px from the tags (before: 0.087, 0.115):
+  //   rows whose background beside a sharp edge is not the background (a ground tile's
+  //   edge inside the window) are dropped where they leave the other rows' line.
+  // Both within the 0.03 px.
+  for (const auto* results : {truth_, tags_}) {
+    EXPECT_LE(line_stats(*set_, *results, in_group("flat_sky")).rms, 0.03);
+    EXPECT_LE(line_stats(*set_, *results, in_group("above")).rms, 0.03);
+  }
 }
 
 TEST_F(ConditionsSet, SoftShadowsBesideTheSilhouetteDoNotCaptureTheEdge) {

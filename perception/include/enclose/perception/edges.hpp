@@ -72,6 +72,10 @@ struct EdgeOptions {
   /// line's position error grows as 1/sqrt(rows) (EdgeLine::sigma_u_px), not faster; a
   /// far target's tag band and a ground as dark as its side can leave a third usable.
   int min_points = 12;
+  /// The image was coded lossily (Frame::lossy): its ringing beside a strong edge leaves
+  /// background pixels off the background's level on rows that are not textured, so rows
+  /// are not judged by them (ProfileEdge::impure_background).
+  bool lossy = false;
 };
 
 /// A target's clear coat, as its silhouette edge shows it. A coat's Schlick-Fresnel term
@@ -98,6 +102,17 @@ struct CoatedRim {
 /// excess over D is g (1 - f0) / (1 - g f0) of E - D.
 double coat_rim_reflectance(double gloss, double f0);
 
+/// A band of rows (undistorted) that may hold texture at the silhouette (EdgeSearch::
+/// suspect_rows).
+struct SuspectRows {
+  double first = 0, second = 0;  ///< the band's rows [first, second]
+  /// Within it, the rows most suspect (a tag's own square, not its white border and the
+  /// prediction's margins), judged on their own where the band's rows cannot be: too few
+  /// rows outside the band to fix the line (a far target's short edge, of which the band
+  /// is most). None where core_first > core_second.
+  double core_first = 1, core_second = 0;
+};
+
 /// Where to look for one edge: a predicted line in undistorted pixels, between
 /// two undistorted rows (the ends of the visible generator, rims excluded).
 struct EdgeSearch {
@@ -113,7 +128,7 @@ struct EdgeSearch {
   /// row's flank test, yet its white border or its cells under the rim's mixed pixel
   /// shift that band's points together by up to half a pixel. Each band is tested on
   /// its own.
-  std::vector<std::pair<double, double>> suspect_rows;
+  std::vector<SuspectRows> suspect_rows;
   CoatedRim rim;  ///< the target's coat, if it has one
 };
 
@@ -165,6 +180,10 @@ struct ProfileEdge {
   double position = 0;    ///< index units, pixel centres at integers
   double contrast = 0;    ///< |L - R|
   double background = 0;  ///< the background side's level next to the transition (target_side != 0)
+  /// Area method, target_side != 0: the window's pixels wholly on the background's side of
+  /// the edge found that differ from the background's level by over a tenth of the contrast
+  /// and twice the noise. None on a sharp step; blur, or a texture's edge beside it, gives some.
+  int impure_background = 0;
 };
 /// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
 /// `rim`: the target's coat (EdgeSearch::rim).

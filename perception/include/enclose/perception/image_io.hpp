@@ -4,6 +4,8 @@
 /// images; colour (BGR, BGRA) is converted, anything else is refused with a
 /// one-line message naming the image and the rule it breaks.
 
+#include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -24,7 +26,14 @@ cv::Mat as_gray8(const cv::Mat& image, const std::string& what);
 
 /// Reads an image file (PNG, JPEG, anything OpenCV decodes) and checks it as
 /// as_gray8 does, keeping its channels. Throws ImageError naming the file for a
-/// missing, unreadable, truncated or empty file.
-cv::Mat read_image(const std::string& path);
+/// missing, unreadable, truncated or empty file. `lossy` (optional) receives
+/// is_lossy_jpeg of the file's bytes, read once for both.
+cv::Mat read_image(const std::string& path, bool* lossy = nullptr);
+
+/// Whether encoded image bytes (from their start) are a JPEG coded by one of ITU-T T.81's
+/// DCT processes (baseline, extended, progressive, hierarchical DCT: frame markers C0-C2,
+/// C5-C6, C9-CA, CD-CE), which quantise; false for its lossless processes (C3, C7, CB, CF),
+/// for JPEG-LS, for anything not a JPEG, and where no frame header comes before the scan.
+bool is_lossy_jpeg(const std::uint8_t* data, std::size_t size);
 
 }  // namespace enclose::perception

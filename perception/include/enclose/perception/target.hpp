@@ -65,6 +65,12 @@ struct Frame {
   CameraPose pose;
   /// Where the image holds pixels (region-of-interest readout); empty: everywhere.
   std::vector<cv::Rect> drawn;
+  /// It was coded lossily (a video codec, JPEG): ringing beside strong edges, and colour
+  /// stored at a lower resolution than brightness (4:2:0 nearly always), brought up by the
+  /// decoder up to half a pixel off where it sites the samples. The edge refinements that
+  /// rest on exact pixels then stand down (EdgeOptions::lossy; a colour plane only where
+  /// grey finds no edge).
+  bool lossy = false;
 };
 
 enum class MeasurementStatus : std::uint8_t {
@@ -109,9 +115,10 @@ struct PerceptionOptions {
   /// quad_decimate 2, corners still refined on the full image) when its nearest tag is
   /// predicted at least this many pixels across: twice the smallest side decimation 2
   /// read in every view of this project's renders (14 px; 10 px at full resolution; with 2%
-  /// noise and a 1 px defocus 20 px), about a third of the detector's time there. Other objects' smaller tags in the
-  /// region may then be missed on that frame, their rows left to the line fit's outlier rejection as on frames without
-  /// tags. 0: always at the detector's own resolution.
+  /// noise and a 1 px defocus 20 px), about a third of the detector's time there. Other
+  /// objects' smaller tags in the region may then be missed on that frame, their rows left
+  /// to the line fit's outlier rejection as on frames without tags. 0: always at the
+  /// detector's own resolution.
   double decimated_tags_min_side_px = 28.0;
   /// Rows dropped at each end of a generator: the end row is part side, part cap or
   /// background. A far target has few rows (15 at 26 m) and needs the rest.
@@ -204,6 +211,8 @@ class TargetPerception {
                       const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {});
   /// The edge options measure() uses for the first pass of an edge.
   EdgeOptions first_pass_options(bool tracked, double width_px) const;
+  /// options_.edges for the frame being measured (its EdgeOptions::lossy).
+  EdgeOptions frame_edge_options() const;
   /// Options whose footprint holds both passes when the edge lies where predicted.
   EdgeOptions planned_edge_reach(bool tracked, double width_px) const;
   /// The target placed by its readable tags (area-weighted over them). `choice` 1 takes
@@ -233,6 +242,9 @@ class TargetPerception {
   PerceptionOptions options_;
   TagDetector detector_;
   TrackState state_;
+  /// The frame being measured's Frame::lossy (set by process and process_with_prior for
+  /// the measurements they make).
+  bool lossy_ = false;
 };
 
 }  // namespace enclose::perception

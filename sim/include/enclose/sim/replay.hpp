@@ -55,6 +55,10 @@ struct ReplayOptions {
   perception::PerceptionOptions perception;
   std::optional<OpenLoopController> controller;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. from SIGINT): stop after the frame
+  /// Whether the footage was coded lossily (perception::Frame::lossy), overriding what its
+  /// source says (a video or JPEG is, a raw or PNG image is not): a bag of raw frames
+  /// decoded from a video still carries the video's ringing and half-resolution colour.
+  std::optional<bool> lossy;
 };
 
 /// Receives every frame as it is replayed (the CLI writes its CSV rows and video here).
