@@ -3,6 +3,7 @@
 #include "median.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -72,6 +73,11 @@ constexpr double kWindowTolerance = 0.15;
 /// a box-filtered slanted edge leaves them a few percent, a 1 px defocus 12-17% in most
 /// sub-pixel phases (limb_corrected).
 constexpr double kSharpNeighbourTolerance = 0.1;
+/// A blur's tail is settled where the rows' pooled background pixels are within this
+/// fraction of the contrast (BlurProfile): a sharp edge's are exactly pure, and a median
+/// over rows is not thrown by one row's texture, so the per-row settle_fraction's 3%
+/// margin is not needed; at 3% a 2 px pillbox's tail (about 5% at 1.5-2 px) was cut.
+constexpr double kPooledSettle = 0.005;
 
 /// Least-squares fit of the flank: value and slope at the pixel nearest the edge.
 struct Flank {
@@ -290,15 +296,16 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
   const int peak = gradient_peak(raw, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
   if (peak < 0) return false;
   // The window [l, r] spans the transition; the flanks lie just outside it.
+  const int T_max = std::max(T, o.fixed_window_half_width);
   auto measure = [&](const float* p, int centre, ProfileEdge* e) {
     // The window grows until the pixels just outside it have settled: as narrow as
     // the blur allows, because the shading of the target's side near its limb is
     // steep and a wide window mixes it into the edge's area.
-    const int outer_l = centre - T - F - 1, outer_r = centre + T + F + 1;
+    const int outer_l = centre - T_max - F - 1, outer_r = centre + T_max + F + 1;
     if (outer_l < 0 || outer_r >= size) return false;
     const double rough_contrast = std::abs(p[outer_l] - p[outer_r]);
-    int t = 1;
-    for (; t < T; ++t) {
+    int t = o.fixed_window_half_width > 0 ? o.fixed_window_half_width : 1;
+    for (; t < T && o.fixed_window_half_width <= 0; ++t) {
       // Only the background side decides: the target's side carries the limb's
       // shading, which never settles near the edge.
       const double settle = o.settle_fraction * rough_contrast;
@@ -354,8 +361,9 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
       for (int i = l; i <= r; ++i)
         if (target_side * (e->position - i) >= 0.5 && std::abs(p[i] - level) > pure) ++e->impure_background;
     }
-    if (t == 1 && target_side != 0)
+    if (t == 1 && target_side != 0 && o.fixed_window_half_width <= 0)
       e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right, pure);
+    e->target_level = target_side > 0 ? right.value_at_inner : left.value_at_inner;
     return true;
   };
   ProfileEdge e;
@@ -628,8 +636,62 @@ namespace {
 
 /// Half the width of the window find_edge reads around the predicted column of a row.
 int profile_half_width(const EdgeOptions& o) {
-  return o.search_half_width_px + o.transition_half_width_px + o.flank_px + 2;
+  return o.search_half_width_px + std::max(o.transition_half_width_px, o.fixed_window_half_width) + o.flank_px + 2;
 }
+
+/// Where a blur's transition has settled on an edge's background side, from all its rows:
+/// each row's background-side pixels, normalised to 0 at its background and 1 at its
+/// target's level, binned by their centres' distance from its edge estimate (half-pixel
+/// bins: rows differ in phase) and reduced to each bin's median (a textured row is
+/// outvoted, the noise falls by the rows' square root). A pixel whose centre lies x from
+/// the edge is pure once the blur's reach plus its own half width is below x: at x = 0.5
+/// on a sharp (box-filtered) edge, at r + 0.5 under a pillbox of radius r.
+class BlurProfile {
+ public:
+  static constexpr int kBins = 15;
+  static constexpr double kBinWidth = 0.5;  ///< the first bin starts at x = kBinWidth
+
+  void add(const float* p, int size, const ProfileEdge& e, int target_side) {
+    const double span = e.target_level - e.background;
+    if (target_side == 0 || std::abs(span) <= 0) return;
+    ++rows_;
+    // The background side's pixels from kBinWidth to (kBins + 1) kBinWidth out.
+    const double reach = (kBins + 1) * kBinWidth;
+    const int first = std::max(0, static_cast<int>(std::floor(std::min(e.position, e.position - target_side * reach))));
+    const int last =
+        std::min(size - 1, static_cast<int>(std::ceil(std::max(e.position, e.position - target_side * reach))));
+    for (int i = first; i <= last; ++i) {
+      const int bin = static_cast<int>(std::floor(target_side * (e.position - i) / kBinWidth)) - 1;
+      if (bin >= 0 && bin < kBins) bins_[bin].push_back(static_cast<float>((p[i] - e.background) / span));
+    }
+  }
+
+  /// The distance from the edge from which on the background's pixels are pure: the
+  /// first bin of three pixels or more whose median is not towards the target from the
+  /// background by more than `settle`, plus two of that median's noise. A blur's tail falls off monotonically, so a
+  /// pure bin with an impure one beyond it is texture beside a sharp edge, not blur (the ground 1-1.5 px beside the
+  /// silhouette, seen from above: a window widened to it was 0.18 px off). Where the noise allowance is the larger, the
+  /// tail below it cannot be seen and the distance is taken a pixel further: a 3 px pillbox's last 1% (2.5-3 px out)
+  /// hides under 2% noise, and a window a pixel short of it was 0.14 px inward over 20 noise seeds (0.03 px with the
+  /// pixel added). NaN where there are too few rows to say.
+  double settled_distance(double settle, double noise_sigma, double contrast) const {
+    if (rows_ < 5) return std::numeric_limits<double>::quiet_NaN();
+    for (int k = 0; k < kBins; ++k) {
+      const std::size_t n = bins_[k].size();
+      if (n < 3) continue;
+      // A median of n values is about 1.25 sigma / sqrt(n) uncertain.
+      const double noise = 2.0 * 1.25 * noise_sigma / (std::max(contrast, 1e-9) * std::sqrt(static_cast<double>(n)));
+      // A blur's tail lies between the background and the target: a bin beyond the
+      // background, away from the target's level, is another level beside the edge.
+      if (upper_median(bins_[k]) <= settle + noise) return kBinWidth * (k + 1) + (noise > settle ? 1.0 : 0.0);
+    }
+    return kBinWidth * (kBins + 1);
+  }
+
+ private:
+  int rows_ = 0;
+  std::array<std::vector<float>, kBins> bins_;
+};
 
 }  // namespace
 
@@ -658,7 +720,6 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   EdgeLine line;
   const int W = o.search_half_width_px;
   const int half = profile_half_width(o);
-  std::vector<float> profile(2 * half + 1);
 
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Mat canny_map;
@@ -683,56 +744,89 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   std::vector<Point> pts;
   std::vector<double> contrasts;
   std::vector<int> impure;
-  int last_row = INT32_MIN;
+  const int target_side = search.side == EdgeSide::left ? +1 : -1;
   const double step =
       std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
-  for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step) {
-    bool skip = false;
-    for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
-    if (skip) continue;
-    const Eigen::Vector2d pd = to_distorted(predicted_u(v), v);
-    const int row = static_cast<int>(std::lround(pd.y()));
-    if (row < 0 || row >= gray.rows || row == last_row) continue;
-    last_row = row;
-    ++line.rows_searched;
-    const int c = static_cast<int>(std::lround(pd.x()));
-    if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
-    double u_found = 0, contrast = 0;
-    int impure_pixels = 0;
-    if (o.method == EdgeMethod::canny) {
-      if (canny_map.empty()) continue;
-      const int r = row - canny_roi.y;
-      if (r < 0 || r >= canny_map.rows) continue;
-      int best = -1;
-      for (int du = 0; du <= W && best < 0; ++du)
-        for (int s : {-1, 1}) {
-          const int col = c + s * du - canny_roi.x;
-          if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) {
-            best = col;
-            break;
+  // One pass over the edge's rows with `ro`, a point from each that gives an edge.
+  auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur) {
+    pts.clear(), contrasts.clear(), impure.clear();
+    line.rows_searched = 0;
+    const int reach = profile_half_width(ro);
+    std::vector<float> profile(2 * reach + 1);
+    int last_row = INT32_MIN;
+    for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step) {
+      bool skip = false;
+      for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
+      if (skip) continue;
+      const Eigen::Vector2d pd = to_distorted(predicted_u(v), v);
+      const int row = static_cast<int>(std::lround(pd.y()));
+      if (row < 0 || row >= gray.rows || row == last_row) continue;
+      last_row = row;
+      ++line.rows_searched;
+      const int c = static_cast<int>(std::lround(pd.x()));
+      if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
+      double u_found = 0, contrast = 0;
+      int impure_pixels = 0;
+      if (ro.method == EdgeMethod::canny) {
+        if (canny_map.empty()) continue;
+        const int r = row - canny_roi.y;
+        if (r < 0 || r >= canny_map.rows) continue;
+        int best = -1;
+        for (int du = 0; du <= W && best < 0; ++du)
+          for (int s : {-1, 1}) {
+            const int col = c + s * du - canny_roi.x;
+            if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) {
+              best = col;
+              break;
+            }
           }
-        }
-      if (best < 0) continue;
-      u_found = best + canny_roi.x;
-      contrast = o.min_contrast;
-    } else {
-      const int start = c - half, size = static_cast<int>(profile.size());
-      value.read_row(row, start, size, profile.data());
-      // Only the part of the profile inside the image is searched.
-      const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
-      ProfileEdge e;
-      const int target_side = search.side == EdgeSide::left ? +1 : -1;
-      if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, row_options, target_side, &e,
-                               search.rim))
-        continue;
-      u_found = start + lo + e.position;
-      contrast = e.contrast;
-      impure_pixels = e.impure_background;
+        if (best < 0) continue;
+        u_found = best + canny_roi.x;
+        contrast = ro.min_contrast;
+      } else {
+        const int start = c - reach, size = static_cast<int>(profile.size());
+        value.read_row(row, start, size, profile.data());
+        // Only the part of the profile inside the image is searched.
+        const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
+        ProfileEdge e;
+        if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side, &e,
+                                 search.rim))
+          continue;
+        if (blur) blur->add(profile.data() + lo, hi - lo + 1, e, target_side);
+        u_found = start + lo + e.position;
+        contrast = e.contrast;
+        impure_pixels = e.impure_background;
+      }
+      const Eigen::Vector2d pu = camera.undistorted_pixel({u_found, static_cast<double>(row)});
+      pts.push_back({pu.y(), pu.x()});
+      contrasts.push_back(contrast);
+      impure.push_back(impure_pixels);
     }
-    const Eigen::Vector2d pu = camera.undistorted_pixel({u_found, static_cast<double>(row)});
-    pts.push_back({pu.y(), pu.x()});
-    contrasts.push_back(contrast);
-    impure.push_back(impure_pixels);
+  };
+  BlurProfile blur;
+  const bool pooled_window = o.method == EdgeMethod::area && o.fixed_window_half_width <= 0 && !search.rim.active();
+  read_rows(row_options, pooled_window ? &blur : nullptr);
+  if (pooled_window && !contrasts.empty()) {
+    // A blur is the same all along an edge (its generator lies at one depth), but each
+    // row's window, grown until its background side settles, is not: a defocus's soft
+    // start settles a row a pixel or two early (a 2 px pillbox's first pixel is within 1%
+    // of the background), and noise settles or unsettles rows at random. A window short of
+    // the transition on the target's side has its flank fitted to the transition's tail
+    // (+0.13 px outward at a 2 px defocus, noise-free), and rows of mixed windows mix
+    // their biases. Where the rows' pooled profile shows a blurred edge (its background
+    // pure only from 2 px out: a sharp edge's is from 0.5 px, a 1 px pillbox's from 1.5
+    // px, which the rows' own windows hold), every row is read again with the one window
+    // that holds its transition, as far past the edge on the target's side as the
+    // background's side takes to settle: the pixels whose centres lie within that
+    // distance of the edge, wherever it falls in the centre pixel.
+    const double settled = blur.settled_distance(kPooledSettle, row_options.noise_sigma, upper_median(contrasts));
+    if (settled >= 2.0) {
+      EdgeOptions wide = row_options;
+      wide.fixed_window_half_width =
+          std::min(static_cast<int>(std::ceil(settled - 0.5)), o.transition_half_width_px + 2);
+      read_rows(wide, nullptr);
+      line.window_half_width_px = wide.fixed_window_half_width;
+    }
   }
   const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
   line.points = static_cast<int>(pts.size());

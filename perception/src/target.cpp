@@ -923,9 +923,9 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
         // The tag's own square: what a far target's short edge is judged by (SuspectRows).
         const std::optional<std::pair<double, double>> core =
             segment_rows(K, R_CW, t, zc - 0.5 * target_.tag_size, zc + 0.5 * target_.tag_size, 0.05);
-        SuspectRows rows{band->first - 1.0, band->second + 1.0};
-        if (core) rows.core_first = core->first, rows.core_second = core->second;
-        search[k].suspect_rows.push_back(rows);
+        SuspectRows suspect{band->first - 1.0, band->second + 1.0};
+        if (core) suspect.core_first = core->first, suspect.core_second = core->second;
+        search[k].suspect_rows.push_back(suspect);
       }
       // A coat mirrors the ground where the view looks down on the side (a vertical
       // cylinder keeps the ray's slope): a textured ground's reflection is not the

@@ -103,15 +103,27 @@ TEST_F(ConditionsSet, FarTargetsAreAcquiredFromTheirSilhouetteBeforeTheirTags) {
 
 TEST_F(ConditionsSet, NoiseAndBlurLeaveNoSystematicBias) {
   // 2% noise and a 1 px defocus, alone and together, at 3.5 and 7 m (issue targets: RMS
-  // 0.10 px, |bias| 0.03 px). Measured: RMS 0.054 px, bias +0.017 px (before the rows'
-  // contrast weights: 0.037 px, +0.013 px; the sky's rows, now weighing more, carry the
-  // noise's outward pull, FindEdge.TwoPercentNoiseOnABlurredShadedEdge...).
+  // 0.10 px, |bias| 0.03 px). Measured: RMS 0.046 px, bias -0.022 px; it was 0.053 px,
+  // +0.021 px while each row of a blurred edge chose its own window (before the rows'
+  // contrast weights: 0.037 px, +0.013 px).
   const auto degraded = [](const sim::LabeledImage& im) {
     return im.group == "noise_blur" && (im.params.value("noise", 0.0) > 0 || im.params.value("blur", 0.0) > 0);
   };
   const sim::BenchErrorStats s = line_stats(*set_, *truth_, degraded);
   EXPECT_EQ(s.n, 12);
   EXPECT_LE(s.rms, 0.10);
+  EXPECT_LE(std::abs(s.bias), 0.03);
+}
+
+TEST_F(ConditionsSet, AHeavyDefocusLeavesNoSystematicBias) {
+  // A 2 and a 3 px pillbox defocus at 5 m, noise-free and with 2% noise. Measured from the
+  // truth: RMS 0.053 px, bias -0.005 px. While each row's window grew until its background
+  // settled (a pillbox's soft start settles it early, the target's flank then lying on the
+  // transition's tail) it was 0.147 px, +0.108 px; one window for the edge, from its rows'
+  // pooled profile, holds the whole transition (FindEdge.AHeavyDefocusIsReadWith...).
+  const sim::BenchErrorStats s = line_stats(*set_, *truth_, in_group("heavy_blur"));
+  EXPECT_EQ(s.n, 8);
+  EXPECT_LE(s.rms, 0.08);
   EXPECT_LE(std::abs(s.bias), 0.03);
 }
 

@@ -53,6 +53,10 @@ struct EdgeOptions {
   Transfer transfer = Transfer::linear;  ///< of the image; contrasts below are in linear grey levels
   int search_half_width_px = 8;          ///< around the predicted line, per row
   int transition_half_width_px = 3;      ///< area method: the largest half window summed over the edge
+  /// Area method: every row's window this half width, not grown per row until settled
+  /// (find_edge's choice for a blurred edge, from all its rows); 0: per row. At most
+  /// transition_half_width_px + 2 (the profile find_edge reads).
+  int fixed_window_half_width = 0;
   /// Area method: the window stops growing where neighbouring pixels outside it
   /// differ by at most this fraction of the contrast.
   double settle_fraction = 0.03;
@@ -153,6 +157,9 @@ struct EdgeLine {
   double sigma_u_px = 0;        ///< standard error of the line's position at v_ref
   double contrast = 0;          ///< mean |L - R| of the inliers (grey levels)
   bool touches_border = false;  ///< some search window hit the image border
+  /// Area method: the half width of the window every row was read with, where the rows'
+  /// pooled profile showed a blurred edge; 0 where each row chose its own.
+  int window_half_width_px = 0;
   /// The image plane it was found on: -1 grey, 0..2 a BGR colour channel,
   /// kShadingFreeChannel the colour image's shading-free plane (shading_free.hpp).
   int channel = -1;
@@ -184,6 +191,7 @@ struct ProfileEdge {
   /// the edge found that differ from the background's level by over a tenth of the contrast
   /// and twice the noise. None on a sharp step; blur, or a texture's edge beside it, gives some.
   int impure_background = 0;
+  double target_level = 0;  ///< the target side's level next to the transition (target_side != 0)
 };
 /// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
 /// `rim`: the target's coat (EdgeSearch::rim).
