@@ -76,7 +76,8 @@ constexpr double kSharpNeighbourTolerance = 0.1;
 /// A blur's tail is settled where the rows' pooled background pixels are within this
 /// fraction of the contrast (BlurProfile): a sharp edge's are exactly pure, and a median
 /// over rows is not thrown by one row's texture, so the per-row settle_fraction's 3%
-/// margin is not needed; at 3% a 2 px pillbox's tail (about 5% at 1.5-2 px) was cut.
+/// margin is not needed. A 3 px pillbox's last half pixel holds 0.7% of the contrast: at
+/// 1% its window came out a pixel short (-0.13 px on the synthetic row), at 0.5% not.
 constexpr double kPooledSettle = 0.005;
 
 /// Least-squares fit of the flank: value and slope at the pixel nearest the edge.
@@ -668,12 +669,14 @@ class BlurProfile {
 
   /// The distance from the edge from which on the background's pixels are pure: the
   /// first bin of three pixels or more whose median is not towards the target from the
-  /// background by more than `settle`, plus two of that median's noise. A blur's tail falls off monotonically, so a
-  /// pure bin with an impure one beyond it is texture beside a sharp edge, not blur (the ground 1-1.5 px beside the
-  /// silhouette, seen from above: a window widened to it was 0.18 px off). Where the noise allowance is the larger, the
-  /// tail below it cannot be seen and the distance is taken a pixel further: a 3 px pillbox's last 1% (2.5-3 px out)
-  /// hides under 2% noise, and a window a pixel short of it was 0.14 px inward over 20 noise seeds (0.03 px with the
-  /// pixel added). NaN where there are too few rows to say.
+  /// background by more than `settle`, plus two of that median's noise. A blur's tail
+  /// falls off monotonically, so a pure bin with an impure one beyond it is texture beside
+  /// a sharp edge, not blur (the ground 1-1.5 px beside the silhouette, seen from above: a
+  /// window widened to it was 0.18 px off). Where the noise allowance is the larger, the
+  /// tail below it cannot be seen and the distance is taken a pixel further: a 3 px
+  /// pillbox's last 1% (2.5-3 px out) hides under 2% noise, and a window a pixel short of
+  /// it was 0.14 px inward over 20 noise seeds (0.03 px with the pixel added). NaN where
+  /// there are too few rows to say.
   double settled_distance(double settle, double noise_sigma, double contrast) const {
     if (rows_ < 5) return std::numeric_limits<double>::quiet_NaN();
     for (int k = 0; k < kBins; ++k) {
