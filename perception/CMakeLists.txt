@@ -1,29 +1,27 @@
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
-# ROS 2 bags: MCAP chunk compression, CRCs, and the sqlite3 storage (Debian's packages).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
-find_package(SQLite3 REQUIRED)
-find_package(ZLIB REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d)
 
+# The camera model (intrinsics, lens distortion, projection) and angle helpers: pure
+# geometry on Eigen. Scenario validation (Remark 1's field of view), the scene
+# description and perception all share it, so it is a library of its own that loads
+# nothing else.
+add_library(enclose_camera src/camera.cpp)
+add_library(enclose::camera ALIAS enclose_camera)
+target_include_directories(enclose_camera PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(enclose_camera PUBLIC Eigen3::Eigen PRIVATE enclose_options)
+target_compile_features(enclose_camera PUBLIC cxx_std_17)
+
+# Perception's algorithms only: tags, the edge model, target acquisition and tracking,
+# bearings. It takes images and structs, never file names (enclose::io reads files).
 add_library(enclose_perception
-  src/camera.cpp
-  src/calibration.cpp
-  src/image_io.cpp
+  src/image.cpp
   src/tags.cpp
   src/edges.cpp
   src/shading_free.cpp
-  src/target.cpp
-  src/telemetry.cpp
-  src/frame_source.cpp
-  src/input_checks.cpp
-  src/mcap.cpp
-  src/ros_messages.cpp
-  src/bag.cpp)
+  src/target.cpp)
 add_library(enclose::perception ALIAS enclose_perception)
-target_include_directories(enclose_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(enclose_perception
-  PUBLIC Eigen3::Eigen opencv_core yaml-cpp
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio apriltag::apriltag PkgConfig::ZSTD PkgConfig::LZ4
-          SQLite::SQLite3 ZLIB::ZLIB enclose_options)
+  PUBLIC enclose::camera Eigen3::Eigen opencv_core
+  PRIVATE opencv_imgproc opencv_calib3d apriltag::apriltag enclose_options)
 target_compile_features(enclose_perception PUBLIC cxx_std_17)
+
+add_subdirectory(io)

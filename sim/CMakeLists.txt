@@ -1,9 +1,14 @@
 find_package(Threads REQUIRED)  # the vision loop's perception worker
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+
+add_subdirectory(config)
 
 # Three libraries along the data flow (sim/README.md):
 # the core: model, state, dynamics, integrators, the measurement-source interface and the
-# ideal source, metrics, reports, scenario loading (the camera and scene are part of a
-# scenario, so their descriptions come from enclose::render_scene: no OpenGL here).
+# ideal source, metrics, reports, scenario loading. The camera and scene are part of a
+# scenario, so their descriptions come from enclose::camera and enclose::render_scene,
+# which are pure geometry: no OpenCV, no OpenGL, no bag or image library here (a
+# calibration file is read through the FileReaders a vision program passes in).
 add_library(enclose_sim_core
   src/model.cpp
   src/dynamics.cpp
@@ -19,7 +24,8 @@ add_library(enclose_sim_core
 add_library(enclose::sim_core ALIAS enclose_sim_core)
 target_include_directories(enclose_sim_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(enclose_sim_core
-  PUBLIC enclose::control enclose::render_scene enclose::perception Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC enclose::control enclose::camera enclose::render_scene enclose::config Eigen3::Eigen
+         nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp enclose_options)
 target_compile_features(enclose_sim_core PUBLIC cxx_std_17)
 
@@ -28,10 +34,11 @@ target_compile_features(enclose_sim_core PUBLIC cxx_std_17)
 add_library(enclose_sim_vision
   src/vision_source.cpp
   src/rendered_footage.cpp
-  src/replay.cpp)
+  src/replay.cpp
+  src/vision_readers.cpp)
 add_library(enclose::sim_vision ALIAS enclose_sim_vision)
 target_link_libraries(enclose_sim_vision
-  PUBLIC enclose::sim_core enclose::render
+  PUBLIC enclose::sim_core enclose::render enclose::perception enclose::io
   PRIVATE opencv_imgproc Threads::Threads enclose_options)
 
 # Evaluation: image sets and the edge benchmark, parameter studies (sweeps run vision

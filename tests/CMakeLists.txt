@@ -17,7 +17,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
   SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp
-  LIBS enclose::perception opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
+  LIBS enclose::perception enclose::io opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
 
 enclose_add_test(sim_test
   SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp
@@ -43,7 +43,7 @@ if(ENCLOSE_BUILD_BENCHMARKS)
   target_link_libraries(vision_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
   target_compile_definitions(vision_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(replay_bench bench/replay_bench.cpp)
-  target_link_libraries(replay_bench PRIVATE enclose::perception benchmark::benchmark enclose_options)
+  target_link_libraries(replay_bench PRIVATE enclose::io benchmark::benchmark enclose_options)
   target_compile_definitions(replay_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(perception_bench bench/perception_bench.cpp)
   target_link_libraries(perception_bench PRIVATE enclose::perception enclose::render opencv_imgproc
@@ -53,7 +53,7 @@ endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc)
 enclose_add_test(render_test
   SOURCES render/render_test.cpp
-  LIBS enclose::render opencv_core opencv_calib3d opencv_imgproc)
+  LIBS enclose::render enclose::perception opencv_core opencv_calib3d opencv_imgproc)
 # The projection and warp tests read the renderer's internal render-target maths.
 target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
@@ -72,15 +72,17 @@ foreach(kind options scenario dataset-spec labels calibration telemetry times fo
 endforeach()
 
 # The simulation core without the vision layer: a program built against enclose::sim_core
-# alone runs a paper scenario, and its binary needs no GL library.
+# alone runs a paper scenario, and neither maps nor loads (dlopen included) any GL,
+# OpenCV, AprilTag, FFmpeg or bag library.
 add_executable(ideal_only core/ideal_only_main.cpp)
 target_link_libraries(ideal_only PRIVATE enclose::sim_core enclose_options)
 add_test(NAME Core.IdealOnlyProgramRunsAPaperScenario
          COMMAND ideal_only ${PROJECT_SOURCE_DIR}/datasets/scenarios/paper_matlab.yaml)
 set_tests_properties(Core.IdealOnlyProgramRunsAPaperScenario PROPERTIES
   PASS_REGULAR_EXPRESSION "\"violated_safety\": false")
-add_test(NAME Core.IdealOnlyProgramLinksNoGL
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/core/needs_no_gl.sh $<TARGET_FILE:ideal_only>)
+add_test(NAME Core.IdealOnlyProgramLoadsNoGlOpenCvOrBagLibrary
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/core/needs_no_gl.sh $<TARGET_FILE:ideal_only>
+                 ${PROJECT_SOURCE_DIR}/datasets/scenarios/paper_matlab.yaml)
 
 # The installed package: a project outside enclose builds against it (find_package).
 add_test(NAME Package.AConsumerBuildsAgainstTheInstalledTree

@@ -5,14 +5,14 @@
 #include <string>
 #include <vector>
 
-#include "enclose/perception/mcap.hpp"
-#include "enclose/perception/ros_messages.hpp"
+#include "enclose/io/mcap.hpp"
+#include "enclose/io/ros_messages.hpp"
 #include "output_files.hpp"
 
 namespace enclose::tools {
 
-inline perception::RosHeader ros_header(std::int64_t ns, const std::string& frame_id) {
-  perception::RosHeader h;
+inline io::RosHeader ros_header(std::int64_t ns, const std::string& frame_id) {
+  io::RosHeader h;
   h.stamp.sec = static_cast<std::int32_t>(ns / 1000000000);
   h.stamp.nanosec = static_cast<std::uint32_t>(ns % 1000000000);
   h.frame_id = frame_id;
@@ -20,28 +20,28 @@ inline perception::RosHeader ros_header(std::int64_t ns, const std::string& fram
 }
 
 /// A topic of `type` (its ros2msg schema recorded with it).
-inline std::uint16_t bag_channel(perception::McapWriter& bag, const std::string& topic, const std::string& type) {
-  return bag.add_channel(topic, bag.add_schema(type, "ros2msg", perception::ros2msg_definition(type)), "cdr");
+inline std::uint16_t bag_channel(io::McapWriter& bag, const std::string& topic, const std::string& type) {
+  return bag.add_channel(topic, bag.add_schema(type, "ros2msg", io::ros2msg_definition(type)), "cdr");
 }
 
 /// One message; a failed write (a full disk) is an OutputError: exit 1, what was
 /// written before stays readable.
-inline void bag_write(perception::McapWriter& bag, std::uint16_t channel, std::int64_t ns,
+inline void bag_write(io::McapWriter& bag, std::uint16_t channel, std::int64_t ns,
                       const std::vector<std::uint8_t>& data) {
   try {
     bag.write(channel, static_cast<std::uint64_t>(ns), data.data(), data.size());
-  } catch (const perception::BagError& e) { throw OutputError(e.what()); }
+  } catch (const io::BagError& e) { throw OutputError(e.what()); }
 }
 
 /// odom -> ROBOT/base_link (position, heading) and ROBOT/base_link -> ROBOT/camera_optical:
 /// the optical frame (z forward, x right, y down) on a pan-tilt head, pan about the body's
 /// z and tilt (positive down) about its y, at `offset` on the body.
-inline std::vector<perception::RosTransform> robot_transforms(std::int64_t ns, const std::string& robot, double x,
-                                                              double y, double heading, double pan, double tilt,
-                                                              const Eigen::Vector3d& offset) {
+inline std::vector<io::RosTransform> robot_transforms(std::int64_t ns, const std::string& robot, double x, double y,
+                                                      double heading, double pan, double tilt,
+                                                      const Eigen::Vector3d& offset) {
   Eigen::Matrix3d optical_axes;
   optical_axes << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-  perception::RosTransform base, camera;
+  io::RosTransform base, camera;
   base.header = ros_header(ns, "odom");
   base.child_frame_id = robot + "/base_link";
   base.translation = Eigen::Vector3d(x, y, 0);
@@ -54,8 +54,8 @@ inline std::vector<perception::RosTransform> robot_transforms(std::int64_t ns, c
   return {base, camera};
 }
 
-inline perception::RosOdometry robot_odometry(const perception::RosTransform& base) {
-  perception::RosOdometry odom;
+inline io::RosOdometry robot_odometry(const io::RosTransform& base) {
+  io::RosOdometry odom;
   odom.header = base.header;
   odom.child_frame_id = base.child_frame_id;
   odom.position = base.translation;

@@ -22,11 +22,13 @@
 #include "draw_measurement.hpp"
 #include "bag_topics.hpp"
 #include "h264_writer.hpp"
-#include "enclose/perception/bag.hpp"
-#include "enclose/perception/calibration.hpp"
-#include "enclose/perception/frame_source.hpp"
-#include "enclose/perception/image_io.hpp"
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/io/bag.hpp"
+#include "enclose/io/calibration.hpp"
+#include "enclose/io/frame_source.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
+#include "enclose/config/input_checks.hpp"
+#include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/rendered_footage.hpp"
 #include "enclose/sim/replay.hpp"
@@ -139,25 +141,23 @@ class FootageBag {
     truth_ = bag_channel(bag_, ns + "/target_truth", "enclose_msgs/msg/TargetBearing");
   }
 
-  void frame(const perception::Frame& frame, const perception::TelemetrySample& s, const render::GroundTruth& truth) {
+  void frame(const perception::Frame& frame, const io::TelemetrySample& s, const render::GroundTruth& truth) {
     const std::int64_t ns = std::llround(frame.time * 1e9);
     const std::string optical = robot_ + "/camera_optical";
     std::vector<std::uint8_t> png;
     cv::imencode(".png", frame.image, png);
-    bag_write(bag_, image_, ns, perception::encode_compressed_image(ros_header(ns, optical), "png", png));
-    bag_write(bag_, info_, ns, perception::encode_camera_info(ros_header(ns, optical), camera_));
-    const std::vector<perception::RosTransform> tf =
-        robot_transforms(ns, robot_, s.x, s.y, s.heading, s.pan, s.tilt, offset_);
-    bag_write(bag_, tf_, ns, perception::encode_tf_message(tf));
-    bag_write(bag_, odom_, ns, perception::encode_odometry(robot_odometry(tf[0])));
-    bag_write(bag_, truth_, ns,
-              perception::encode_target_bearing(ros_header(ns, optical), truth.phi_W, truth.beta, truth.rho));
+    bag_write(bag_, image_, ns, io::encode_compressed_image(ros_header(ns, optical), "png", png));
+    bag_write(bag_, info_, ns, io::encode_camera_info(ros_header(ns, optical), camera_));
+    const std::vector<io::RosTransform> tf = robot_transforms(ns, robot_, s.x, s.y, s.heading, s.pan, s.tilt, offset_);
+    bag_write(bag_, tf_, ns, io::encode_tf_message(tf));
+    bag_write(bag_, odom_, ns, io::encode_odometry(robot_odometry(tf[0])));
+    bag_write(bag_, truth_, ns, io::encode_target_bearing(ros_header(ns, optical), truth.phi_W, truth.beta, truth.rho));
   }
 
   void close() { bag_.close(); }
 
  private:
-  perception::McapWriter bag_;
+  io::McapWriter bag_;
   perception::CameraModel camera_;
   std::string robot_;
   Eigen::Vector3d offset_;
@@ -200,7 +200,7 @@ Command add_footage_command(CLI::App& app) {
           << " frames: at most " << kMaxFrames << " in one clip";
       throw std::runtime_error(msg.str());
     }
-    const sim::Model model = sim::load_scenario(opt->scenario);
+    const sim::Model model = sim::load_scenario(opt->scenario, {}, sim::vision_file_readers());
     sim::FootageOptions fo;
     fo.robot = opt->robot - 1;
     fo.fps = opt->fps;
@@ -212,8 +212,8 @@ Command add_footage_command(CLI::App& app) {
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose footage make");
     clear_outputs(out, {"clip.mp4", "clip.mcap", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json"});
-    write_text(out / "camera.yaml", perception::ros_camera_info_yaml(
-                                        model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
+    write_text(out / "camera.yaml",
+               io::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
     telemetry.stream() << "time,pan,tilt,heading,x,y\n";
     telemetry.flush();
@@ -234,7 +234,7 @@ Command add_footage_command(CLI::App& app) {
     // stays playable, and both CSVs end on whole rows.
     const StopSignals stop;
     while (!stop.requested() && source.next(frame)) {
-      const perception::TelemetrySample s = source.telemetry();
+      const io::TelemetrySample s = source.telemetry();
       if (mcap)
         mcap->frame(frame, s, source.truth());
       else
@@ -326,7 +326,7 @@ Command add_replay_command(CLI::App& app) {
                   "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
     sim::ReplayOptions options;
-    if (!opt->calib.empty()) options.camera = perception::load_calibration(opt->calib);
+    if (!opt->calib.empty()) options.camera = io::load_calibration(opt->calib);
     perception::TargetSpec& target = options.target;
     target.radius = opt->target_radius;
     target.height = opt->target_height;
@@ -340,11 +340,11 @@ Command add_replay_command(CLI::App& app) {
     options.perception.edges.transfer =
         parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
     if (opt->coding != "auto") options.lossy = opt->coding == "lossy";
-    std::unique_ptr<perception::FrameSource> source;
-    perception::BagFrameSource* bag = nullptr;
+    std::unique_ptr<io::FrameSource> source;
+    io::BagFrameSource* bag = nullptr;
     std::string calibration_name = opt->calib;
-    if (perception::is_bag(opt->footage)) {
-      perception::BagFootageOptions b;
+    if (io::is_bag(opt->footage)) {
+      io::BagFootageOptions b;
       b.image_topic = opt->image_topic;
       b.camera_info_topic = opt->camera_info_topic;
       b.odom_topic = opt->odom_topic;
@@ -354,7 +354,7 @@ Command add_replay_command(CLI::App& app) {
         if (colon != std::string::npos) b.tf_camera = opt->tf_frames.substr(colon + 1);
         if (b.tf_world.empty()) throw std::invalid_argument("--tf-frames '" + opt->tf_frames + "': WORLD[:CAMERA]");
       }
-      auto s = std::make_unique<perception::BagFrameSource>(opt->footage, b);
+      auto s = std::make_unique<io::BagFrameSource>(opt->footage, b);
       bag = s.get();
       source = std::move(s);
       if (opt->calib.empty()) {
@@ -371,7 +371,7 @@ Command add_replay_command(CLI::App& app) {
                                         {"--tf-frames", &opt->tf_frames}})
         if (!value->empty()) throw std::invalid_argument(std::string(name) + ": goes with a bag, not " + opt->footage);
       if (opt->calib.empty()) throw std::invalid_argument("--calib is required (the footage is not a bag)");
-      source = perception::open_footage(opt->footage, opt->fps, opt->times);
+      source = io::open_footage(opt->footage, opt->fps, opt->times);
     }
     const perception::Intrinsics& K = options.camera.intrinsics;
     if (source->size() != cv::Size(K.width, K.height))
@@ -380,14 +380,14 @@ Command add_replay_command(CLI::App& app) {
                                std::to_string(source->size().width) + "x" + std::to_string(source->size().height) +
                                " (" + source->name() + ")");
     if (!opt->telemetry.empty())
-      source =
-          std::make_unique<perception::WithTelemetry>(std::move(source), perception::load_telemetry(opt->telemetry));
+      source = std::make_unique<io::WithTelemetry>(std::move(source), io::load_telemetry(opt->telemetry));
     // The controller, open loop: robot I's law on these measurements.
     if (!opt->controller.empty()) {
       if (opt->robot == 0)
         throw std::runtime_error("--controller " + opt->controller +
                                  ": needs --robot I, the robot (1-based) whose law runs on the footage");
-      sim::OpenLoopController c{sim::load_scenario(opt->controller), opt->robot, std::nullopt};
+      sim::OpenLoopController c{sim::load_scenario(opt->controller, {}, sim::vision_file_readers()), opt->robot,
+                                std::nullopt};
       sim::check_controller(c);
       if (!opt->neighbour.empty()) c.neighbour = sim::read_bearing_track(opt->neighbour);
       options.controller = std::move(c);
@@ -469,7 +469,7 @@ Command add_bag_command(CLI::App& app) {
       bag->add_subcommand("info", "Topics, types, message counts and time span of a bag (as ros2 bag info)");
   info->add_option("bag", *path, "A rosbag2 folder (metadata.yaml), a .mcap or a .db3 file")->required();
   return [path]() {
-    const perception::BagInfo b = perception::bag_info(*path);
+    const io::BagInfo b = io::bag_info(*path);
     std::uintmax_t bytes = 0;
     for (const std::string& f : b.files) bytes += fs::file_size(f);
     auto seconds = [](std::int64_t ns) {
@@ -493,9 +493,9 @@ Command add_bag_command(CLI::App& app) {
               << "Read from:         " << (b.from_summary ? "the summary sections" : "a pass over every message")
               << "\nTopic information: ";
     std::size_t width = 0;
-    for (const perception::BagTopic& t : b.topics) width = std::max(width, t.name.size());
+    for (const io::BagTopic& t : b.topics) width = std::max(width, t.name.size());
     for (std::size_t i = 0; i < b.topics.size(); ++i) {
-      const perception::BagTopic& t = b.topics[i];
+      const io::BagTopic& t = b.topics[i];
       std::cout << (i ? "                   " : "") << "Topic: " << t.name << std::string(width - t.name.size(), ' ')
                 << " | Type: " << t.type << " | Count: " << t.count
                 << " | Serialization Format: " << t.serialization_format << "\n";

@@ -15,6 +15,8 @@
 #include "output_files.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
+#include "enclose/render/degrade.hpp"
+#include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/image_set.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/metrics.hpp"
@@ -79,7 +81,7 @@ Command add_render_command(CLI::App& app) {
   return [opt]() {
     sim::ScenarioOverrides ov;
     if (opt->time > 0) ov.duration = opt->time;
-    sim::Model model = sim::load_scenario(opt->scenario, ov);
+    sim::Model model = sim::load_scenario(opt->scenario, ov, sim::vision_file_readers());
     if (!opt->antialiasing.empty())
       model.vision.renderer.antialiasing =
           parse_for("--antialiasing", [&] { return render::parse_antialiasing(opt->antialiasing); });

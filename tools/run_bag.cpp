@@ -46,7 +46,7 @@ void RunBag::close() {
     renderer_.reset();
     try {
       bag_.close();
-    } catch (const perception::BagError& e) { throw OutputError(e.what()); }
+    } catch (const io::BagError& e) { throw OutputError(e.what()); }
   });
   worker_.wait();
 }
@@ -71,7 +71,7 @@ void RunBag::write_frame(const Frame& f) {
   const Eigen::Vector2d target = model_.target.position(v.t);
   const render::World world = sim::world_at(model_, model_.vision, v.pose, target, 0.0);
   const Eigen::Vector3d offset(model_.sensor_offset, 0, model_.vision.mount.height);
-  std::vector<perception::RosTransform> tf;
+  std::vector<io::RosTransform> tf;
   for (int i = 0; i < model_.n(); ++i) {
     const std::string robot = "robot" + std::to_string(i + 1), optical = robot + "/camera_optical";
     const perception::CameraPose& reported = v.reported[i];
@@ -80,27 +80,26 @@ void RunBag::write_frame(const Frame& f) {
     std::vector<std::uint8_t> png;
     cv::imencode(".png", gray, png);
     const Topics& t = topics_[i];
-    bag_write(bag_, t.image, ns, perception::encode_compressed_image(ros_header(ns, optical), "png", png));
-    bag_write(bag_, t.info, ns, perception::encode_camera_info(ros_header(ns, optical), model_.vision.mount.model));
-    const std::vector<perception::RosTransform> robot_tf = robot_transforms(
+    bag_write(bag_, t.image, ns, io::encode_compressed_image(ros_header(ns, optical), "png", png));
+    bag_write(bag_, t.info, ns, io::encode_camera_info(ros_header(ns, optical), model_.vision.mount.model));
+    const std::vector<io::RosTransform> robot_tf = robot_transforms(
         ns, robot, v.pose[i].x(), v.pose[i].y(), reported.heading, reported.pan, reported.tilt, offset);
     tf.insert(tf.end(), robot_tf.begin(), robot_tf.end());
-    bag_write(bag_, t.odom, ns, perception::encode_odometry(robot_odometry(robot_tf[0])));
+    bag_write(bag_, t.odom, ns, io::encode_odometry(robot_odometry(robot_tf[0])));
     const perception::Measurement& m = f.measured[i];
     const double beta = m.valid ? m.beta : NAN;
     bag_write(bag_, t.measurement, ns,
-              perception::encode_target_bearing(ros_header(ns, optical), m.valid ? m.phi : NAN, beta,
-                                                m.valid ? model_.target_radius / std::sin(beta) : NAN));
+              io::encode_target_bearing(ros_header(ns, optical), m.valid ? m.phi : NAN, beta,
+                                        m.valid ? model_.target_radius / std::sin(beta) : NAN));
     const control::LawOutput& law = f.law[static_cast<std::size_t>(i)];
-    bag_write(bag_, t.command, ns,
-              perception::encode_unicycle_command(ros_header(ns, robot + "/base_link"), law.v, law.w));
+    bag_write(bag_, t.command, ns, io::encode_unicycle_command(ros_header(ns, robot + "/base_link"), law.v, law.w));
   }
-  perception::RosTransform target_tf;
+  io::RosTransform target_tf;
   target_tf.header = ros_header(ns, "odom");
   target_tf.child_frame_id = "target";
   target_tf.translation = Eigen::Vector3d(target.x(), target.y(), 0);
   tf.push_back(target_tf);
-  bag_write(bag_, tf_, ns, perception::encode_tf_message(tf));
+  bag_write(bag_, tf_, ns, io::encode_tf_message(tf));
 }
 
 }  // namespace enclose::tools

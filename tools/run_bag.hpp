@@ -13,7 +13,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "enclose/perception/mcap.hpp"
+#include "enclose/io/mcap.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/sim/background_worker.hpp"
 #include "enclose/sim/simulator.hpp"
@@ -37,7 +37,7 @@ class RunBag final : public sim::Observer {
 
   const sim::Model& model_;
   const sim::VisionMeasurementSource& source_;
-  perception::McapWriter bag_;
+  io::McapWriter bag_;
   struct Topics {
     std::uint16_t image, info, odom, measurement, command;
   };

@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "report_page.hpp"
 #include "output_files.hpp"
+#include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "run_bag.hpp"
 #include "vision_video.hpp"
@@ -347,7 +348,7 @@ Command add_run_command(CLI::App& app) {
     ov.set = opt->set;
     ov.seed = opt->seed;
     verbose_note("scenario: " + fs::absolute(opt->scenario).string());
-    const sim::Model model = sim::load_scenario(opt->scenario, ov);
+    const sim::Model model = sim::load_scenario(opt->scenario, ov, sim::vision_file_readers());
 
     if (opt->bench > 0) return bench_run(model, opt->bench, video_frame_every(model, *opt));
 

@@ -14,25 +14,6 @@
 
 namespace enclose::perception {
 
-const char* to_string(EdgeMethod method) {
-  switch (method) {
-    case EdgeMethod::canny:
-      return "canny";
-    case EdgeMethod::gradient:
-      return "gradient";
-    case EdgeMethod::area:
-      return "area";
-  }
-  return "?";
-}
-
-EdgeMethod parse_edge_method(const std::string& name) {
-  if (name == "canny") return EdgeMethod::canny;
-  if (name == "gradient") return EdgeMethod::gradient;
-  if (name == "area") return EdgeMethod::area;
-  throw std::invalid_argument("edge method = '" + name + "': must be canny, gradient or area");
-}
-
 const char* to_string(Transfer transfer) { return transfer == Transfer::srgb ? "srgb" : "linear"; }
 
 Transfer parse_transfer(const std::string& name) {

@@ -9,7 +9,7 @@
 
 #include <opencv2/calib3d.hpp>
 
-#include "enclose/perception/image_io.hpp"
+#include "enclose/perception/image.hpp"
 #include "enclose/perception/shading_free.hpp"
 #include "median.hpp"
 

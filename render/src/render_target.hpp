@@ -1,10 +1,9 @@
 #pragma once
 // The undistorted image the GL pipeline draws (larger than the camera image when the
-// camera has distortion, so that the warp has every pixel it needs), its projection,
-// and the cached warp from it to the distorted camera image.
+// camera has distortion, so that the warp has every pixel it needs) and its projection;
+// distortion_warp.hpp warps it to the distorted camera image.
 #include <array>
 #include <vector>
-#include <opencv2/core.hpp>
 
 #include "enclose/render/scene.hpp"
 
@@ -76,33 +75,5 @@ constexpr double kCoatReachPx = 3.0;
 std::vector<ShaderRegion> shader_regions(const RenderTarget& rt, const Cylinder& c, const Eigen::Isometry3d& T_CW,
                                          const std::array<double, 4>& proxy, const Eigen::Vector3d& line_left,
                                          const Eigen::Vector3d& line_right);
-
-/// For each camera pixel, where to sample the drawn image: x and y maps (CV_32FC1) for
-/// each of 2 x 2 sub-pixel positions (+-1/4 px), in the order x0, y0, x1, y1, ...
-struct DistortionWarp {
-  std::vector<cv::Mat> maps;
-};
-
-/// The render target and warp of a distorted camera, built once and reused while the
-/// camera model is unchanged (both take thousands of inverse-distortion solves).
-class DistortionWarpCache {
- public:
-  /// RenderTarget::for_camera(camera), from the cache when the model is the same.
-  RenderTarget render_target(const Camera& camera);
-  const DistortionWarp& get(const perception::CameraModel& model, const RenderTarget& rt);
-
- private:
-  perception::CameraModel model_, target_model_;
-  bool have_target_ = false;
-  RenderTarget target_;
-  int offset_u_ = -1, offset_v_ = -1;
-  DistortionWarp warp_;
-};
-
-/// The warp itself: camera pixel position -> drawn-image pixel through the exact inverse
-/// of plumb_bob (CameraModel::undistort). `offsets`: the sub-pixel positions sampled.
-DistortionWarp make_distortion_warp(const perception::CameraModel& model, const RenderTarget& rt,
-                                    const std::vector<cv::Point2d>& offsets = {
-                                        {-0.25, -0.25}, {0.25, -0.25}, {-0.25, 0.25}, {0.25, 0.25}});
 
 }  // namespace enclose::render

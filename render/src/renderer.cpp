@@ -13,7 +13,7 @@
 
 #include "enclose/render/geometry.hpp"
 #include "gl_api.hpp"
-#include "render_target.hpp"
+#include "distortion_warp.hpp"
 #include "shaders.hpp"
 
 namespace enclose::render {

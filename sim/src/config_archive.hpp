@@ -16,8 +16,7 @@
 #include <utility>
 #include <vector>
 
-#include "enclose/perception/calibration.hpp"
-#include "enclose/render/renderer.hpp"
+#include "enclose/render/renderer_options.hpp"
 #include "enclose/sim/model.hpp"
 #include "yaml_reader.hpp"
 

@@ -12,7 +12,8 @@
 #include <memory>
 #include <sstream>
 
-#include "enclose/perception/image_io.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
 
 namespace enclose::sim {
 namespace {
@@ -99,7 +100,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
     // labels line, so the message says which record to fix.
     try {
       bool lossy = false;
-      const cv::Mat image = perception::read_image(im.file, &lossy);
+      const cv::Mat image = io::read_image(im.file, &lossy);
       if (image.cols != im.camera.intrinsics.width || image.rows != im.camera.intrinsics.height)
         throw perception::ImageError(
             im.file + ": size = " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +

@@ -1,4 +1,6 @@
 #include "enclose/sim/image_set.hpp"
+#include "enclose/sim/vision_readers.hpp"
+#include "enclose/perception/edges.hpp"
 
 #include <algorithm>
 #include <functional>
@@ -195,7 +197,7 @@ render::Lighting lighting_preset(const std::string& name, const render::Lighting
 }  // namespace
 
 ImageSetSpec parse_image_set_spec(const std::string& yaml_text, const std::string& file) {
-  return detail::parse_document(yaml_text, file, build_spec);
+  return detail::parse_document(yaml_text, file, build_spec, &vision_file_readers());
 }
 
 ImageSetSpec load_image_set_spec(const std::string& path) {

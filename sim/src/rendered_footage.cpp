@@ -52,10 +52,10 @@ cv::Size RenderedFrameSource::size() const {
   return {K.width, K.height};
 }
 
-perception::TelemetrySample RenderedFrameSource::telemetry() const {
+io::TelemetrySample RenderedFrameSource::telemetry() const {
   const std::size_t k = index_ - 1;
   const Eigen::Vector3d& pose = poses_[k][options_.robot];
-  perception::TelemetrySample s;
+  io::TelemetrySample s;
   s.time = times_[k];
   s.pan = pan_;
   s.tilt = model_.vision.mount.tilt;

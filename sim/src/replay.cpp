@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/config/input_checks.hpp"
 #include "enclose/sim/measurement_source.hpp"
 #include "enclose/sim/simulator.hpp"
 
@@ -27,7 +27,7 @@ bool BearingTrack::at(double time, double* phi_out) const {
   }
   const std::size_t k = hi - t.begin();
   const double f = (time - t[k - 1]) / (t[k] - t[k - 1]);
-  *phi_out = perception::interpolate_angle(phi[k - 1], phi[k], f);
+  *phi_out = io::interpolate_angle(phi[k - 1], phi[k], f);
   return true;
 }
 
@@ -57,7 +57,7 @@ BearingTrack read_bearing_track(const std::string& path) {
       throw std::runtime_error(path + ":" + std::to_string(line_no) + ": too few columns");
     if (cells[cv] != "1") continue;
     auto number = [&](std::size_t column, const char* name) {
-      const std::optional<double> v = perception::parse_finite_number(cells[column]);
+      const std::optional<double> v = config::parse_finite_number(cells[column]);
       if (!v)
         throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + name + " = '" + cells[column] +
                                  "': not a finite number");
@@ -178,7 +178,7 @@ nlohmann::json ReplaySummary::to_json() const {
           {"frames_announced", frames_announced ? nlohmann::json(*frames_announced) : nlohmann::json()}};
 }
 
-ReplaySummary replay_footage(perception::FrameSource& source, const ReplayOptions& options, ReplaySink& sink) {
+ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& options, ReplaySink& sink) {
   std::optional<OpenLoopLaw> law;
   if (options.controller) law.emplace(*options.controller);
   perception::TargetPerception perceive(options.camera, options.target, options.perception);

@@ -20,51 +20,6 @@
 
 namespace enclose::sim {
 
-double parse_scalar_expression(const std::string& text) {
-  std::string s;
-  for (char c : text)
-    if (!std::isspace(static_cast<unsigned char>(c))) s += c;
-  if (s.empty()) throw std::invalid_argument("empty");
-  double scale = 1.0;
-  auto ends_with = [&](const std::string& suf) {
-    return s.size() >= suf.size() && s.compare(s.size() - suf.size(), suf.size(), suf) == 0;
-  };
-  if (ends_with("deg")) {
-    scale = M_PI / 180.0;
-    s.resize(s.size() - 3);
-  }
-  double sign = 1.0;
-  std::size_t pos = 0;
-  if (pos < s.size() && (s[pos] == '-' || s[pos] == '+')) {
-    if (s[pos] == '-') sign = -1.0;
-    ++pos;
-  }
-  // factor (('*' | '/') factor)*, factor = number | "pi"
-  double value = 1.0;
-  char op = '*';
-  bool any = false;
-  while (pos <= s.size()) {
-    double f;
-    if (s.compare(pos, 2, "pi") == 0) {
-      f = M_PI;
-      pos += 2;
-    } else {
-      const char* begin = s.c_str() + pos;
-      char* end = nullptr;
-      f = std::strtod(begin, &end);
-      if (end == begin) throw std::invalid_argument("not a number");
-      pos += static_cast<std::size_t>(end - begin);
-    }
-    value = op == '*' ? value * f : value / f;
-    any = true;
-    if (pos == s.size()) break;
-    if (s[pos] != '*' && s[pos] != '/') throw std::invalid_argument("unexpected character");
-    op = s[pos++];
-  }
-  if (!any) throw std::invalid_argument("empty");
-  return sign * value * scale;
-}
-
 namespace {
 
 using detail::Names;
@@ -777,9 +732,9 @@ void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) 
     YAML::Node value;
     try {
       value = YAML::Load(item.substr(eq + 1));
-    } catch (const YAML::Exception& e) { fail("the value is not valid YAML (" + perception::printable(e.msg) + ")"); }
-    if (const auto dup = perception::find_duplicate_key(value)) fail("the value gives " + dup->path + " twice");
-    if (perception::invalid_utf8_offset(item)) fail("not UTF-8 text");
+    } catch (const YAML::Exception& e) { fail("the value is not valid YAML (" + config::printable(e.msg) + ")"); }
+    if (const auto dup = config::find_duplicate_key(value)) fail("the value gives " + dup->path + " twice");
+    if (config::invalid_utf8_offset(item)) fail("not UTF-8 text");
     YAML::Node cur = root;
     std::string walked;
     for (std::size_t k = 0; k < path.size(); ++k) {
@@ -813,16 +768,16 @@ void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set) 
 }
 
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
-                     const ScenarioOverrides& overrides) {
+                     const ScenarioOverrides& overrides, const FileReaders& readers) {
   // A message about an overridden key must not blame the file alone.
   const std::string name =
       overrides.set.empty() && overrides.seed < 0 ? name_for_messages : name_for_messages + " (with --set/--seed)";
-  return detail::parse_document(yaml_text, name,
-                                [&](const YAML::Node& root, const Reader& r) { return build(root, r, overrides); });
+  return detail::parse_document(
+      yaml_text, name, [&](const YAML::Node& root, const Reader& r) { return build(root, r, overrides); }, &readers);
 }
 
-Model load_scenario(const std::string& path, const ScenarioOverrides& overrides) {
-  return parse_scenario(detail::read_config_file(path, "scenario file"), path, overrides);
+Model load_scenario(const std::string& path, const ScenarioOverrides& overrides, const FileReaders& readers) {
+  return parse_scenario(detail::read_config_file(path, "scenario file"), path, overrides, readers);
 }
 
 namespace {

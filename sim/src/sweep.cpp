@@ -1,3 +1,4 @@
+#include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/sweep.hpp"
 
 #include <algorithm>
@@ -177,7 +178,7 @@ SweepSpec load_sweep_spec(const std::string& path) {
   ov.set = runs.front().set(spec);
   ov.seed = runs.front().seed;
   try {
-    load_scenario(spec.base, ov);
+    load_scenario(spec.base, ov, vision_file_readers());
   } catch (const InitialConditionError&) {
     // A random draw may miss Assumption 1; that run fails on its own, not the sweep.
   } catch (const ConfigError& e) { throw ConfigError(path + ": run 0 of the sweep: " + e.what()); }
@@ -194,7 +195,7 @@ std::string run_config_hash(const SweepSpec& spec, const SweepRun& run) {
   ScenarioOverrides ov;
   ov.set = run.set(spec);
   ov.seed = run.seed;
-  return fnv1a(resolved_scenario_yaml(load_scenario(spec.base, ov)));
+  return fnv1a(resolved_scenario_yaml(load_scenario(spec.base, ov, vision_file_readers())));
 }
 
 RunStatus read_run_status(const std::string& sweep_dir, int index) {
@@ -231,7 +232,7 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
     ScenarioOverrides ov;
     ov.set = run.set(spec);
     ov.seed = run.seed;
-    const Model model = load_scenario(spec.base, ov);
+    const Model model = load_scenario(spec.base, ov, vision_file_readers());
     const std::string config = resolved_scenario_yaml(model);
     st.config_hash = fnv1a(config);
     write_atomically(dir / "config.yaml", config);

@@ -4,7 +4,6 @@
 #include <filesystem>
 #include <sstream>
 
-#include "enclose/perception/calibration.hpp"
 #include "enclose/sim/model.hpp"
 #include "config_archive.hpp"
 #include "yaml_reader.hpp"
@@ -39,8 +38,12 @@ void read_intrinsics(const Reader& r, const YAML::Node& cam, VisionSpec& v) {
       if (cam[k].IsDefined()) r.fail(p + "." + k, show(cam[k]), "cannot be given together with camera.calibration");
     std::filesystem::path file = r.text(cam, p, "calibration", "");
     if (file.is_relative()) file = std::filesystem::path(r.file()).parent_path() / file;
+    if (!r.readers() || !r.readers()->calibration)
+      r.fail(p + ".calibration", "'" + file.string() + "'",
+             "this program reads no calibration files (it links the simulation core without enclose::io): give "
+             "width, height and fx, fy, cx, cy");
     try {
-      m = perception::load_calibration(file.string());
+      m = r.readers()->calibration(file.string());
     } catch (const std::exception& e) { r.fail(p + ".calibration", "'" + file.string() + "'", e.what()); }
     return;
   }

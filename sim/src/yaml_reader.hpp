@@ -17,13 +17,18 @@
 #include <string>
 #include <vector>
 
-#include "enclose/perception/input_checks.hpp"
-#include "enclose/sim/scenario.hpp"
+#include "enclose/config/input_checks.hpp"
+#include "enclose/config/config_error.hpp"
+#include "enclose/config/scalar_expression.hpp"
+#include "enclose/sim/file_readers.hpp"
 
 namespace enclose::sim::detail {
 
+using config::ConfigError;
+using config::InitialConditionError;
+
 /// A value as messages show it: short and on one line, whatever the document holds.
-inline std::string show(const YAML::Node& n) { return perception::yaml_excerpt(n); }
+inline std::string show(const YAML::Node& n) { return config::yaml_excerpt(n); }
 
 inline std::string num_str(double v) {
   std::ostringstream o;
@@ -45,7 +50,7 @@ inline std::string shortest_str(double v) {
 /// Reads one YAML document with paths for every message, and rejects unknown keys.
 class Reader {
  public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+  explicit Reader(std::string file, const FileReaders* readers = nullptr) : file_(std::move(file)), readers_(readers) {}
 
   [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& rule) const {
     throw ConfigError(message(key, value, rule));
@@ -56,8 +61,8 @@ class Reader {
   }
   std::string message(const std::string& key, const std::string& value, const std::string& rule) const {
     // Keys and values come from the file: a quoted key may hold a newline.
-    return file_ + ": " + perception::printable(key) + (value.empty() ? "" : " = " + perception::printable(value)) +
-           ": " + rule;
+    return file_ + ": " + config::printable(key) + (value.empty() ? "" : " = " + config::printable(value)) + ": " +
+           rule;
   }
 
   void require_map(const YAML::Node& n, const std::string& path) const {
@@ -86,7 +91,7 @@ class Reader {
     if (!n.IsScalar()) fail(path, show(n), "must be a number");
     double v;
     try {
-      v = parse_scalar_expression(n.Scalar());
+      v = config::parse_scalar_expression(n.Scalar());
     } catch (const std::invalid_argument&) {
       fail(path, show(n), "must be a number or an expression like pi/9, 2*pi/3, 7 deg");
     }
@@ -135,35 +140,39 @@ class Reader {
   }
 
   const std::string& file() const { return file_; }
+  /// The readers of other files the document may name (nullptr: none).
+  const FileReaders* readers() const { return readers_; }
 
  private:
   std::string file_;
+  const FileReaders* readers_ = nullptr;
 };
 
 /// Loads one YAML document and hands it to build(root, reader); yaml-cpp's exceptions
 /// become ConfigError naming the file and the line.
 template <typename Build>
-auto parse_document(const std::string& text, const std::string& file, Build&& build) {
+auto parse_document(const std::string& text, const std::string& file, Build&& build,
+                    const FileReaders* readers = nullptr) {
   // Text that is not UTF-8 is refused here, before it can reach a JSON summary at the
   // end of a run.
-  if (const auto bad = perception::invalid_utf8_offset(text))
-    throw ConfigError(file + ": line " + std::to_string(perception::line_at(text, *bad)) + ": not UTF-8 text (byte " +
+  if (const auto bad = config::invalid_utf8_offset(text))
+    throw ConfigError(file + ": line " + std::to_string(config::line_at(text, *bad)) + ": not UTF-8 text (byte " +
                       std::to_string(*bad) + ")");
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) +
-                      ": not valid YAML: " + perception::printable(e.msg));
+                      ": not valid YAML: " + config::printable(e.msg));
   }
-  if (const auto dup = perception::find_duplicate_key(root))
+  if (const auto dup = config::find_duplicate_key(root))
     throw ConfigError(file + ": " + dup->path + ": line " + std::to_string(dup->line) +
                       ": key given twice (YAML keys must be unique)");
-  const Reader r(file);
+  const Reader r(file, readers);
   try {
     return build(root, r);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + perception::printable(e.msg));
+    throw ConfigError(file + ": line " + std::to_string(e.mark.line + 1) + ": " + config::printable(e.msg));
   }
 }
 

@@ -15,14 +15,15 @@
 
 #include <opencv2/videoio.hpp>
 
-#include "enclose/perception/bag.hpp"
-#include "enclose/perception/calibration.hpp"
-#include "enclose/perception/frame_source.hpp"
-#include "enclose/perception/mcap.hpp"
+#include "enclose/io/bag.hpp"
+#include "enclose/io/calibration.hpp"
+#include "enclose/io/frame_source.hpp"
+#include "enclose/io/mcap.hpp"
 
 namespace {
 
 using namespace enclose::perception;
+using namespace enclose::io;
 
 const std::string kSample = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/footage/sample";
 

@@ -5,9 +5,9 @@ set(enclose_fuzz_targets scenario image_set_spec labels calibration telemetry ba
 set(enclose_fuzz_lib_scenario enclose::sim)
 set(enclose_fuzz_lib_image_set_spec enclose::sim)
 set(enclose_fuzz_lib_labels enclose::sim)
-set(enclose_fuzz_lib_calibration enclose::perception)
-set(enclose_fuzz_lib_telemetry enclose::perception)
-set(enclose_fuzz_lib_bag enclose::perception)
+set(enclose_fuzz_lib_calibration enclose::io)
+set(enclose_fuzz_lib_telemetry enclose::io)
+set(enclose_fuzz_lib_bag enclose::io)
 # Extra seeds kept elsewhere in the repository (the shipped files are valid inputs).
 set(enclose_fuzz_extra_scenario ${PROJECT_SOURCE_DIR}/datasets/scenarios)
 set(enclose_fuzz_extra_image_set_spec ${PROJECT_SOURCE_DIR}/datasets/image_sets/edges_small.yaml)

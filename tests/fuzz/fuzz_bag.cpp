@@ -1,4 +1,4 @@
-// Fuzz target: MCAP files (perception::McapReader, the data section and the summary) and
+// Fuzz target: MCAP files (io::McapReader, the data section and the summary) and
 // the CDR decoders of every message type a camera bag carries, on whatever the file's
 // messages hold. A bag error must be one line naming the file; a message that does not
 // decode is a RosMessageError (the replay adds the file and topic); nothing may crash or
@@ -10,14 +10,15 @@
 #include <cstdio>
 #include <string>
 
-#include "enclose/perception/mcap.hpp"
-#include "enclose/perception/ros_messages.hpp"
+#include "enclose/io/mcap.hpp"
+#include "enclose/io/ros_messages.hpp"
 #include "fuzz_check.hpp"
 
 namespace {
 
 void decode_all(const std::uint8_t* data, std::size_t size) {
   using namespace enclose::perception;
+  using namespace enclose::io;
   try {
     image_to_mat(decode_image(data, size));
   } catch (const RosMessageError&) {}
@@ -45,9 +46,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::fwrite(data, 1, size, f);
   std::fclose(f);
   enclose::fuzz::expect_parsed_or_named_error(path.c_str(), [&] {
-    enclose::perception::McapReader reader(path);
+    enclose::io::McapReader reader(path);
     reader.summary();
-    enclose::perception::McapMessage m;
+    enclose::io::McapMessage m;
     while (reader.next(m)) decode_all(m.data, m.size);
   });
   decode_all(data, size);  // the raw input as a message, too

@@ -1,11 +1,14 @@
-#include "enclose/perception/calibration.hpp"
+#include "enclose/io/calibration.hpp"
 
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
 
-namespace enclose::perception {
+namespace enclose::io {
 namespace {
+
+using perception::DistortionModel;
+using perception::Intrinsics;
 
 const char* kRos = R"(image_width: 640
 image_height: 480
@@ -189,4 +192,4 @@ TEST(Calibration, RosModelsAndTheMessageSpelling) {
 TEST(Calibration, MissingFile) { EXPECT_THROW(load_calibration("/nonexistent/calib.yaml"), CalibrationError); }
 
 }  // namespace
-}  // namespace enclose::perception
+}  // namespace enclose::io

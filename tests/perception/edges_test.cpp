@@ -14,11 +14,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "enclose/perception/edges.hpp"
-#include "enclose/perception/image_io.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
 #include "enclose/perception/target.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose::perception;
+using namespace enclose::io;
 
 namespace {
 

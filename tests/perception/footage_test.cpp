@@ -11,11 +11,13 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "enclose/perception/frame_source.hpp"
-#include "enclose/perception/image_io.hpp"
+#include "enclose/io/frame_source.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose::perception;
+using namespace enclose::io;
 
 namespace {
 

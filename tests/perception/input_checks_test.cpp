@@ -1,11 +1,14 @@
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <gtest/gtest.h>
 
 #include "enclose/perception/camera.hpp"
 
-namespace enclose::perception {
+namespace enclose::config {
 namespace {
+
+using perception::camera_model_problem;
+using perception::CameraModel;
 
 TEST(InputChecks, NumbersAreParsedWhole) {
   EXPECT_EQ(parse_finite_number("0.25"), 0.25);
@@ -68,4 +71,4 @@ TEST(InputChecks, CameraModelsAreBoundedBeforeUse) {
 }
 
 }  // namespace
-}  // namespace enclose::perception
+}  // namespace enclose::config

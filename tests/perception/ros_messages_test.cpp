@@ -6,12 +6,13 @@
 #include <cstring>
 #include <vector>
 
-#include "enclose/perception/mcap.hpp"
-#include "enclose/perception/ros_messages.hpp"
+#include "enclose/io/mcap.hpp"
+#include "enclose/io/ros_messages.hpp"
 
 namespace {
 
 using namespace enclose::perception;
+using namespace enclose::io;
 
 /// A CDR writer for the tests, either byte order (the oracles write little endian only).
 class Cdr {

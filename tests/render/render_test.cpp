@@ -11,7 +11,7 @@
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/render/world.hpp"
-#include "render_target.hpp"
+#include "distortion_warp.hpp"
 
 namespace enclose::render {
 namespace {

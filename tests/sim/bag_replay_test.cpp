@@ -19,8 +19,8 @@
 #include <opencv2/videoio.hpp>
 
 #include "cli_runner.hpp"
-#include "enclose/perception/calibration.hpp"
-#include "enclose/perception/telemetry.hpp"
+#include "enclose/io/calibration.hpp"
+#include "enclose/io/telemetry.hpp"
 
 namespace {
 
@@ -50,7 +50,7 @@ json vec3(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}};
 
 struct Sample {
   std::vector<cv::Mat> frames;
-  enclose::perception::Telemetry telemetry;
+  enclose::io::Telemetry telemetry;
   enclose::perception::CameraModel camera;
 };
 
@@ -59,8 +59,8 @@ Sample load_sample(int frames) {
   cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
   cv::Mat f;
   while (static_cast<int>(out.frames.size()) < frames && clip.read(f)) out.frames.push_back(f.clone());
-  out.telemetry = enclose::perception::load_telemetry(kSample + "/telemetry.csv");
-  out.camera = enclose::perception::load_calibration(kSample + "/camera.yaml");
+  out.telemetry = enclose::io::load_telemetry(kSample + "/telemetry.csv");
+  out.camera = enclose::io::load_calibration(kSample + "/camera.yaml");
   return out;
 }
 
@@ -100,7 +100,7 @@ json messages(const fs::path& dir, const BagSpec& spec, const Sample& s = sample
     std::int64_t ns = frame_ns(k);
     if (spec.swap_stamps_at >= 0 && (k == spec.swap_stamps_at || k == spec.swap_stamps_at + 1))
       ns = frame_ns(k == spec.swap_stamps_at ? k + 1 : k - 1);
-    const enclose::perception::TelemetrySample t = s.telemetry.at(k / 30.0);
+    const enclose::io::TelemetrySample t = s.telemetry.at(k / 30.0);
     const Eigen::Quaterniond heading(Eigen::AngleAxisd(t.heading, Eigen::Vector3d::UnitZ()));
     const Eigen::Quaterniond camera(Eigen::AngleAxisd(t.pan, Eigen::Vector3d::UnitZ()).toRotationMatrix() * optical);
     const std::string log = std::to_string(frame_ns(k));
@@ -524,14 +524,12 @@ TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
   EXPECT_EQ(topics["/robot1/camera/image_raw/compressed"]["first"]["format"], "png");
   EXPECT_EQ(topics["/robot1/target_truth"]["type"], "enclose_msgs/msg/TargetBearing");
   // What the oracle decoded is what the footage's own files say.
-  const enclose::perception::CameraModel camera =
-      enclose::perception::load_calibration((dir / "f" / "camera.yaml").string());
+  const enclose::perception::CameraModel camera = enclose::io::load_calibration((dir / "f" / "camera.yaml").string());
   const json& info = topics["/robot1/camera/camera_info"]["first"];
   EXPECT_DOUBLE_EQ(info["k"]["0"].get<double>(), camera.intrinsics.fx);
   EXPECT_DOUBLE_EQ(info["k"]["5"].get<double>(), camera.intrinsics.cy);
   EXPECT_EQ(info["width"], camera.intrinsics.width);
-  const enclose::perception::Telemetry telemetry =
-      enclose::perception::load_telemetry((dir / "f" / "telemetry.csv").string());
+  const enclose::io::Telemetry telemetry = enclose::io::load_telemetry((dir / "f" / "telemetry.csv").string());
   const json& base = topics["/tf"]["first"]["transforms"][0];
   EXPECT_EQ(base["child_frame_id"], "robot1/base_link");
   EXPECT_DOUBLE_EQ(base["transform"]["translation"]["x"].get<double>(), telemetry.samples[0].x);

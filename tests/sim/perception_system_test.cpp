@@ -13,7 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "enclose/perception/image_io.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
 #include "enclose/perception/target.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
@@ -151,8 +152,7 @@ TEST(Tags, DetectedCornersMatchTheShippedTruth) {
   while (std::getline(in, line)) {
     const nlohmann::json j = nlohmann::json::parse(line);
     if (j["params"]["noise"].get<double>() > 0 || j["params"]["blur"].get<double>() > 0) continue;
-    const cv::Mat gray =
-        perception::as_gray8(perception::read_image(kShippedSet + "/" + j["file"].get<std::string>()), "img");
+    const cv::Mat gray = perception::as_gray8(io::read_image(kShippedSet + "/" + j["file"].get<std::string>()), "img");
     const std::vector<perception::TagDetection> found = detector.detect(gray);
     for (const nlohmann::json& t : j["truth"]["tags"])
       for (const perception::TagDetection& d : found) {

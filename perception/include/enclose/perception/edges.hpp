@@ -26,13 +26,9 @@
 #include <opencv2/core.hpp>
 
 #include "enclose/perception/camera.hpp"
+#include "enclose/perception/edge_method.hpp"
 
 namespace enclose::perception {
-
-enum class EdgeMethod { canny, gradient, area };
-const char* to_string(EdgeMethod method);
-/// Throws std::invalid_argument naming the value and the choices.
-EdgeMethod parse_edge_method(const std::string& name);
 
 /// The image's transfer curve: how its 8-bit values encode light. A silhouette pixel holds
 /// the area-weighted mix of the two sides' *light*, so edges are located in linear

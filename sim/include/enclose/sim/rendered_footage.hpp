@@ -7,7 +7,7 @@
 
 #include <vector>
 
-#include "enclose/perception/frame_source.hpp"
+#include "enclose/io/frame_source.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/sim/model.hpp"
@@ -24,7 +24,7 @@ struct FootageOptions {
   double pan_wobble_hz = 0.4;
 };
 
-class RenderedFrameSource final : public perception::FrameSource {
+class RenderedFrameSource final : public io::FrameSource {
  public:
   /// Simulates the scenario with ideal measurements first (cheap), then renders on demand.
   RenderedFrameSource(const Model& model, const FootageOptions& options);
@@ -35,7 +35,7 @@ class RenderedFrameSource final : public perception::FrameSource {
 
   /// Of the frame last returned by next().
   const render::GroundTruth& truth() const { return truth_; }
-  perception::TelemetrySample telemetry() const;
+  io::TelemetrySample telemetry() const;
 
  private:
   const Model& model_;

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "enclose/perception/frame_source.hpp"
+#include "enclose/io/frame_source.hpp"
 #include "enclose/perception/target.hpp"
 #include "enclose/sim/model.hpp"
 
@@ -84,6 +84,6 @@ struct ReplaySummary {
 
 /// Replays `source` to its end (or the stop flag). Throws std::runtime_error for a
 /// controller robot outside the scenario, perception::ImageError for a bad frame.
-ReplaySummary replay_footage(perception::FrameSource& source, const ReplayOptions& options, ReplaySink& sink);
+ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& options, ReplaySink& sink);
 
 }  // namespace enclose::sim

@@ -11,6 +11,9 @@
 #include <utility>
 #include <vector>
 
+#include "enclose/config/config_error.hpp"
+#include "enclose/config/scalar_expression.hpp"
+#include "enclose/sim/file_readers.hpp"
 #include "enclose/sim/model.hpp"
 
 namespace YAML {
@@ -19,19 +22,9 @@ class Node;
 
 namespace enclose::sim {
 
-/// Bad configuration or input: the message is the whole one-line diagnosis.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-/// A failure of Assumption 1 (or of Remark 6's heading condition) at t = 0: the initial
-/// layout, not the rest of the file, is what is wrong. The generator of initial conditions
-/// (robots.generate) rejects such draws and tries again.
-class InitialConditionError : public ConfigError {
- public:
-  using ConfigError::ConfigError;
-};
+/// Bad configuration or input (config/config_error.hpp): sim's name for it.
+using ConfigError = config::ConfigError;
+using InitialConditionError = config::InitialConditionError;
 
 /// Command-line overrides applied before validation, so they are validated too.
 struct ScenarioOverrides {
@@ -51,12 +44,14 @@ struct ScenarioOverrides {
 /// Applies ScenarioOverrides::set to a parsed document; ConfigError naming the option.
 void apply_set_overrides(YAML::Node& root, const std::vector<std::string>& set);
 
-/// Loads and validates a scenario file.
-Model load_scenario(const std::string& path, const ScenarioOverrides& overrides = {});
+/// Loads and validates a scenario file. `readers` read the other files it may name (a
+/// camera calibration): the vision layer's sim::vision_file_readers() in programs that
+/// have it; without them such a key is refused.
+Model load_scenario(const std::string& path, const ScenarioOverrides& overrides = {}, const FileReaders& readers = {});
 
 /// Parses and validates scenario text; `name_for_messages` stands in for the file name.
 Model parse_scenario(const std::string& yaml_text, const std::string& name_for_messages,
-                     const ScenarioOverrides& overrides = {});
+                     const ScenarioOverrides& overrides = {}, const FileReaders& readers = {});
 
 /// Every field of a model, derived law settings included, as (path, exact value) rows in a
 /// fixed order: two models are equal when their rows are, and the first differing row
@@ -68,8 +63,6 @@ std::vector<std::pair<std::string, std::string>> model_fields(const Model& m);
 /// YAML that parse_scenario() reads back to the same model.
 std::string resolved_scenario_yaml(const Model& model);
 
-/// Parses an angle or length scalar: a number, or an expression such as
-/// "pi/9", "-2*pi/3", "11*pi/24", "7 deg". Throws std::invalid_argument.
-double parse_scalar_expression(const std::string& text);
+using config::parse_scalar_expression;  ///< scalar_expression.hpp
 
 }  // namespace enclose::sim

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "enclose/perception/edges.hpp"
-#include "enclose/render/degrade.hpp"
+#include "enclose/perception/edge_method.hpp"
+#include "enclose/render/degradations.hpp"
 #include "enclose/render/renderer_options.hpp"
 #include "enclose/render/scene.hpp"
 #include "enclose/render/world.hpp"

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace enclose::perception {
+namespace enclose::io {
 
 struct TelemetrySample {
   double time = 0, pan = 0, tilt = 0, heading = 0, x = 0, y = 0;
@@ -33,4 +33,4 @@ double interpolate_angle(double a, double b, double f);
 Telemetry parse_telemetry(const std::string& text, const std::string& name);
 Telemetry load_telemetry(const std::string& path);
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

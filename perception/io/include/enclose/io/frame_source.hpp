@@ -9,10 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "enclose/perception/image.hpp"
 #include "enclose/perception/target.hpp"
-#include "enclose/perception/telemetry.hpp"
+#include "enclose/io/telemetry.hpp"
 
-namespace enclose::perception {
+namespace enclose::io {
+
+using perception::Frame;
+using perception::ImageError;
 
 class FrameSource {
  public:
@@ -91,4 +95,4 @@ class WithTelemetry final : public FrameSource {
   Telemetry telemetry_;
 };
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

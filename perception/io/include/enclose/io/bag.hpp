@@ -15,11 +15,17 @@
 #include <string>
 #include <vector>
 
-#include "enclose/perception/frame_source.hpp"
-#include "enclose/perception/mcap.hpp"
-#include "enclose/perception/ros_messages.hpp"
+#include "enclose/perception/image.hpp"
+#include "enclose/io/frame_source.hpp"
+#include "enclose/io/mcap.hpp"
+#include "enclose/io/ros_messages.hpp"
 
-namespace enclose::perception {
+namespace enclose::io {
+
+using perception::CameraModel;
+using perception::CameraPose;
+using perception::Frame;
+using perception::ImageError;
 
 /// One message of a bag; `data` is valid until the next call on the reader.
 struct BagMessage {
@@ -180,4 +186,4 @@ class BagFrameSource final : public FrameSource {
 /// True for what BagReader opens: a folder holding metadata.yaml, or a .mcap / .db3 file.
 bool is_bag(const std::string& path);
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

@@ -1,4 +1,4 @@
-#include "enclose/perception/frame_source.hpp"
+#include "enclose/io/frame_source.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -9,12 +9,17 @@
 
 #include <opencv2/videoio.hpp>
 
-#include "enclose/perception/image_io.hpp"
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
+#include "enclose/config/input_checks.hpp"
 
 namespace fs = std::filesystem;
 
-namespace enclose::perception {
+namespace enclose::io {
+
+// io reads files into perception's types and checks them as every config reader does.
+using namespace enclose::perception;
+using namespace enclose::config;
 namespace {
 
 std::string size_text(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
@@ -188,4 +193,4 @@ bool WithTelemetry::next(Frame& frame) {
   return true;
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

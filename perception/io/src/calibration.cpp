@@ -1,6 +1,7 @@
-#include "enclose/perception/calibration.hpp"
+#include "enclose/io/calibration.hpp"
+#include "enclose/perception/image.hpp"
 
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -14,7 +15,11 @@
 #include <sstream>
 #include <vector>
 
-namespace enclose::perception {
+namespace enclose::io {
+
+// io reads files into perception's types and checks them as every config reader does.
+using namespace enclose::perception;
+using namespace enclose::config;
 
 namespace {
 
@@ -450,4 +455,4 @@ std::string ros_camera_info_yaml(const CameraModel& cam, const std::string& came
   return o.str();
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

@@ -1,4 +1,4 @@
-#include "enclose/perception/mcap.hpp"
+#include "enclose/io/mcap.hpp"
 
 #include <lz4frame.h>
 #include <zlib.h>
@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <sstream>
 
-namespace enclose::perception {
+namespace enclose::io {
 namespace {
 
 constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
@@ -451,9 +451,9 @@ std::optional<McapSummary> McapReader::summary() {
   return s;
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io
 
-namespace enclose::perception {
+namespace enclose::io {
 namespace {
 
 /// A record being built: little-endian fields after an opcode and a length filled in last.
@@ -621,4 +621,4 @@ void McapWriter::close() {
   if (std::fflush(file_) != 0) throw BagError(path_ + ": write failed (" + std::strerror(errno) + ")");
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

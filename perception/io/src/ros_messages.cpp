@@ -1,11 +1,17 @@
-#include "enclose/perception/ros_messages.hpp"
+#include "enclose/io/ros_messages.hpp"
+#include "enclose/perception/image.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <cstring>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace enclose::perception {
+namespace enclose::io {
+
+// io reads files into perception's types and checks them as every config reader does.
+using namespace enclose::perception;
+using namespace enclose::config;
 
 CdrReader::CdrReader(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {
   if (size < 4)
@@ -458,4 +464,4 @@ std::string ros2msg_definition(const std::string& type) {
   throw RosMessageError("no ros2msg definition for " + type);
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

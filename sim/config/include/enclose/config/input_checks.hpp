@@ -12,7 +12,7 @@
 #include <string>
 #include <string_view>
 
-namespace enclose::perception {
+namespace enclose::config {
 
 /// The whole of `text` (blanks around it allowed) as a finite double; nullopt for
 /// anything else ("0.1junk", "", "nan", "1e999").
@@ -44,4 +44,4 @@ struct DuplicateKey {
 /// first). Each aliased collection is visited once, so the walk is linear in the text.
 std::optional<DuplicateKey> find_duplicate_key(const YAML::Node& root);
 
-}  // namespace enclose::perception
+}  // namespace enclose::config

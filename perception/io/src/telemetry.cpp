@@ -1,7 +1,8 @@
-#include "enclose/perception/telemetry.hpp"
+#include "enclose/io/telemetry.hpp"
+#include "enclose/perception/image.hpp"
 #include "enclose/perception/angles.hpp"
 
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +11,11 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace enclose::perception {
+namespace enclose::io {
+
+// io reads files into perception's types and checks them as every config reader does.
+using namespace enclose::perception;
+using namespace enclose::config;
 namespace {
 
 std::vector<std::string> split_csv(const std::string& line) {
@@ -115,4 +120,4 @@ Telemetry load_telemetry(const std::string& path) {
   return parse_telemetry(ss.str(), path);
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

@@ -1,4 +1,4 @@
-#include "enclose/perception/input_checks.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-namespace enclose::perception {
+namespace enclose::config {
 
 std::optional<double> parse_finite_number(std::string_view text) {
   const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
@@ -150,4 +150,4 @@ std::optional<DuplicateKey> find_duplicate_key(const YAML::Node& root) {
   return std::nullopt;
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::config

@@ -13,7 +13,9 @@
 
 #include "enclose/perception/camera.hpp"
 
-namespace enclose::perception {
+namespace enclose::io {
+
+using perception::CameraModel;
 
 /// A malformed or inconsistent calibration: the message is one line naming the
 /// file, the field, the value and the rule.
@@ -32,4 +34,4 @@ CameraModel load_calibration(const std::string& path);
 /// Writes a ROS camera_info YAML for `camera` (camera_name as given).
 std::string ros_camera_info_yaml(const CameraModel& camera, const std::string& camera_name);
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

@@ -18,7 +18,9 @@
 
 #include "enclose/perception/camera.hpp"
 
-namespace enclose::perception {
+namespace enclose::io {
+
+using perception::CameraModel;
 
 class RosMessageError : public std::runtime_error {
  public:
@@ -171,4 +173,4 @@ cv::Mat compressed_to_mat(const RosCompressedImage& image);
 /// rational_polynomial or equidistant). RosMessageError naming the field.
 CameraModel camera_model_of(const RosCameraInfo& info);
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

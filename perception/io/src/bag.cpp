@@ -1,4 +1,5 @@
-#include "enclose/perception/bag.hpp"
+#include "enclose/io/bag.hpp"
+#include "enclose/config/input_checks.hpp"
 
 #include <sqlite3.h>
 #include <yaml-cpp/yaml.h>
@@ -8,11 +9,16 @@
 #include <cstring>
 #include <filesystem>
 
-#include "enclose/perception/image_io.hpp"
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/image.hpp"
 
 namespace fs = std::filesystem;
 
-namespace enclose::perception {
+namespace enclose::io {
+
+// io reads files into perception's types and checks them as every config reader does.
+using namespace enclose::perception;
+using namespace enclose::config;
 namespace {
 
 bool has_extension(const std::string& path, const char* ext) { return fs::path(path).extension() == ext; }
@@ -628,4 +634,4 @@ bool BagFrameSource::emit(const std::uint8_t* data, std::size_t size, std::int64
   return true;
 }
 
-}  // namespace enclose::perception
+}  // namespace enclose::io

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace enclose::perception {
+namespace enclose::io {
 
 /// A bag that cannot be read on: the message names the file and where (byte offset,
 /// record, topic) and the rule broken.
@@ -167,4 +167,4 @@ class McapWriter {
 /// CRC-32 (ISO-HDLC, zlib's) as MCAP uses it.
 std::uint32_t mcap_crc32(std::uint32_t crc, const void* data, std::size_t size);
 
-}  // namespace enclose::perception
+}  // namespace enclose::io
