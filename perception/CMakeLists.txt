@@ -16,8 +16,11 @@ add_library(enclose_perception
   src/image.cpp
   src/tags.cpp
   src/edges.cpp
+  src/edge_line_fit.cpp
   src/shading_free.cpp
-  src/target.cpp)
+  src/target.cpp
+  src/target_measure.cpp
+  src/target_silhouette.cpp)
 add_library(enclose::perception ALIAS enclose_perception)
 target_link_libraries(enclose_perception
   PUBLIC enclose::camera Eigen3::Eigen opencv_core

@@ -18,6 +18,7 @@ add_library(enclose_sim_core
   src/formation.cpp
   src/metrics.cpp
   src/scenario.cpp
+  src/initial_layout.cpp
   src/report.cpp
   src/columns.cpp
   src/vision_config.cpp)

@@ -89,3 +89,7 @@ add_test(NAME Package.AConsumerBuildsAgainstTheInstalledTree
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer/build_consumer.sh ${PROJECT_BINARY_DIR}
                  ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
 set_tests_properties(Package.AConsumerBuildsAgainstTheInstalledTree PROPERTIES TIMEOUT 600)
+
+# The house: the architecture picture in the README is what the CMakeLists draw.
+add_test(NAME House.ArchitecturePictureIsCurrent
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/draw_architecture.py --check)

@@ -1,5 +1,6 @@
 #include "enclose/perception/edges.hpp"
 
+#include "edge_line_fit.hpp"
 #include "median.hpp"
 
 #include <algorithm>
@@ -13,6 +14,8 @@
 #include <opencv2/imgproc.hpp>
 
 namespace enclose::perception {
+
+using namespace detail;
 
 const char* to_string(Transfer transfer) { return transfer == Transfer::srgb ? "srgb" : "linear"; }
 
@@ -368,173 +371,6 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
 }
 
 namespace {
-
-struct Point {
-  double v, u;
-  double weight = 1.0;  ///< the point's precision, relative (find_edge)
-  /// Its window's background was not the background (mark_impure_rows).
-  bool impure = false;
-};
-
-struct LineFit {
-  double u0 = 0, slope = 0, v_ref = 0;
-  double rms = 0, sigma_u = 0;
-  std::vector<int> inliers;
-};
-
-bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, LineFit* fit) {
-  if (idx.size() < 2) return false;
-  double sw = 0, sv = 0, su = 0;
-  for (int i : idx) {
-    const double w = pts[i].weight;
-    sw += w;
-    sv += w * pts[i].v;
-    su += w * pts[i].u;
-  }
-  if (!(sw > 0)) return false;
-  const double n = static_cast<double>(idx.size());
-  const double mv = sv / sw, mu = su / sw;
-  double svv = 0, svu = 0;
-  for (int i : idx) {
-    const double w = pts[i].weight;
-    const double dv = pts[i].v - mv;
-    svv += w * dv * dv;
-    svu += w * dv * (pts[i].u - mu);
-  }
-  if (svv <= 0) return false;
-  fit->slope = svu / svv;
-  fit->u0 = mu;
-  fit->v_ref = mv;
-  double ss = 0, wss = 0;
-  for (int i : idx) {
-    const double w = pts[i].weight;
-    const double r = pts[i].u - (mu + fit->slope * (pts[i].v - mv));
-    ss += r * r;
-    wss += w * r * r;
-  }
-  fit->rms = std::sqrt(ss / n);
-  // The standard error of the weighted mean position: the weights' scale cancels.
-  fit->sigma_u = n > 2 ? std::sqrt(wss / (n - 2) / sw) : fit->rms;
-  return true;
-}
-
-/// RANSAC on two-point lines (fixed seed: reproducible), then least squares on the
-/// consensus, re-selected until it settles. Rows hidden by a robot or crossing
-/// texture give points off the line; the largest consistent set wins.
-bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out) {
-  const int n = static_cast<int>(pts.size());
-  if (n < min_points) return false;
-  std::uint32_t state = 0x9E3779B9u;
-  auto next = [&state]() {
-    state ^= state << 13;
-    state ^= state >> 17;
-    state ^= state << 5;
-    return state;
-  };
-  std::vector<int> best, cons;
-  best.reserve(static_cast<std::size_t>(n));
-  cons.reserve(static_cast<std::size_t>(n));
-  int iterations = std::min(100, n * (n - 1) / 2);
-  for (int it = 0; it < iterations; ++it) {
-    const int a = static_cast<int>(next() % n), b = static_cast<int>(next() % n);
-    if (std::abs(pts[a].v - pts[b].v) < 2.0) continue;
-    const double slope = (pts[b].u - pts[a].u) / (pts[b].v - pts[a].v);
-    cons.clear();
-    for (int i = 0; i < n; ++i)
-      if (std::abs(pts[i].u - (pts[a].u + slope * (pts[i].v - pts[a].v))) < 2 * threshold) cons.push_back(i);
-    if (cons.size() > best.size()) {
-      best.swap(cons);
-      // Draws enough that two points of a set this large would have been drawn together
-      // with probability 0.999 (the usual adaptive stop): a clean edge, most rows on its
-      // line, needs a handful, not a hundred. The re-selection below settles most edges
-      // on the same set whichever draw found their line; where two lines compete within
-      // a pixel (an occluder's edge beside the target's), the draw can decide, as before.
-      const double w = static_cast<double>(best.size()) / n;
-      const double needed = w >= 1.0 ? 0.0 : std::ceil(std::log(1.0 - 0.999) / std::log(1.0 - w * w));
-      iterations = std::min(iterations, std::max(it + 1, static_cast<int>(std::min(needed, 100.0))));
-    }
-  }
-  if (static_cast<int>(best.size()) < min_points) return false;
-  LineFit fit;
-  for (int round = 0; round < 5; ++round) {
-    if (!least_squares(pts, best, &fit)) return false;
-    // The bound adapts to the noise actually present, never below `threshold`; the
-    // scale is the residuals' median absolute deviation, which outliers cannot inflate.
-    std::vector<double> residuals;
-    residuals.reserve(best.size());
-    for (int i : best) residuals.push_back(std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))));
-    const double bound = std::max(threshold, 3.0 * 1.4826 * upper_median(std::move(residuals)));
-    std::vector<int> next_set;
-    for (int i = 0; i < n; ++i)
-      if (std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))) < bound) next_set.push_back(i);
-    if (static_cast<int>(next_set.size()) < min_points) return false;
-    if (next_set == best) break;
-    best.swap(next_set);
-  }
-  if (!least_squares(pts, best, &fit)) return false;
-  fit.inliers = best;
-  *out = fit;
-  return true;
-}
-
-/// The fit's inliers that `suspect` names are judged by the line the other inliers give;
-/// where they agree they stay (suspicion alone costs no rows). A `band` (rows suspect
-/// before they are read: a tag's) goes together, where its mean residual is beyond three
-/// standard errors and 0.1 px; other suspects (each seen to be suspect) go each on its
-/// own, where off the line by three times the others' scatter and 0.1 px. The others must
-/// fix the line on their own, with as many points as a line needs; a band, whose rows are
-/// not seen to be wrong, asks twice that, or (a short edge, a far target's, whose band is
-/// half of it) as many with two at least on each side of the band, so the line is
-/// interpolated across it, not extrapolated from one end. Returns how many were dropped,
-/// or -1 where the others are too few to judge the suspects by.
-template <class Suspect>
-int drop_disagreeing(const std::vector<Point>& pts, const Suspect& suspect, bool band, double threshold, int min_points,
-                     LineFit* fit) {
-  std::vector<int> in_set, outside;
-  double v_lo = 1e300, v_hi = -1e300;
-  for (int i : fit->inliers) {
-    if (suspect(pts[i])) {
-      in_set.push_back(i);
-      v_lo = std::min(v_lo, pts[i].v), v_hi = std::max(v_hi, pts[i].v);
-    } else {
-      outside.push_back(i);
-    }
-  }
-  if (in_set.empty()) return 0;
-  if (static_cast<int>(outside.size()) < min_points) return -1;
-  if (band && static_cast<int>(outside.size()) < 2 * min_points) {
-    int above = 0, below = 0;
-    for (int i : outside) {
-      if (pts[i].v < v_lo) ++above;
-      if (pts[i].v > v_hi) ++below;
-    }
-    if (std::min(above, below) < 2) return -1;
-  }
-  LineFit clean;
-  if (!least_squares(pts, outside, &clean)) return -1;
-  const double spread = std::max(clean.rms, 0.1 * threshold);
-  if (!band) {
-    std::vector<int> kept = outside;
-    for (int i : in_set)
-      if (std::abs(pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref))) <= std::max(0.1, 3.0 * spread))
-        kept.push_back(i);
-    const int dropped = static_cast<int>(fit->inliers.size() - kept.size());
-    if (dropped == 0) return 0;
-    std::sort(kept.begin(), kept.end());
-    LineFit refit;
-    if (!least_squares(pts, kept, &refit)) return 0;
-    refit.inliers = kept;
-    *fit = refit;
-    return dropped;
-  }
-  double mean = 0;
-  for (int i : in_set) mean += pts[i].u - (clean.u0 + clean.slope * (pts[i].v - clean.v_ref));
-  mean /= static_cast<double>(in_set.size());
-  if (std::abs(mean) <= std::max(0.1, 3.0 * spread / std::sqrt(static_cast<double>(in_set.size())))) return 0;
-  clean.inliers = outside;
-  *fit = clean;
-  return static_cast<int>(in_set.size());
-}
 
 /// Marks the rows of a sharp edge whose window's background was not the background
 /// (ProfileEdge::impure_background; `impure` holds each point's count). Blur is the same

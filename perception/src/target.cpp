@@ -12,8 +12,12 @@
 #include "enclose/perception/image.hpp"
 #include "enclose/perception/shading_free.hpp"
 #include "median.hpp"
+#include "target_internal.hpp"
 
 namespace enclose::perception {
+
+using namespace detail;
+
 namespace {
 
 std::string str(double v) {
@@ -24,114 +28,6 @@ std::string str(double v) {
 
 void require(bool ok, const std::string& field, double value, const std::string& rule) {
   if (!ok) throw std::invalid_argument(field + " = " + str(value) + ": " + rule);
-}
-
-/// The first pass searches this wide around a tag-based prediction, whose range
-/// error is a few percent; the second pass re-searches around the first line.
-constexpr int kRefineHalfWidthPx = 3;
-/// Frames a track survives without a valid measurement before tags are needed again.
-constexpr int kMaxLostFrames = 15;
-/// The track's velocity extrapolates at most this far [s].
-constexpr double kMaxPredictionS = 0.3;
-
-/// An undistorted pixel position, rounded to the distorted image's pixel that shows it.
-cv::Point distorted_pixel_at(const CameraModel& camera, double u, double v) {
-  const Eigen::Vector2d p = camera.distorted_pixel({u, v});
-  return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
-}
-
-/// Where the shading-free plane's direction is sampled (shading_free_direction): a grid
-/// over the middle of the predicted side, and the background beyond each edge's widest
-/// search (`reach_px` outward), where neither a wrong prediction nor the rim reaches.
-std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const CameraModel& camera,
-                                                                         const EdgeSearch (&search)[2], int reach_px) {
-  std::vector<cv::Point> target, background;
-  const double v0 = std::max(search[0].v_begin, search[1].v_begin), v1 = std::min(search[0].v_end, search[1].v_end);
-  auto edge_u = [&](const EdgeSearch& s, double v) { return s.u0 + s.slope * (v - s.v_ref); };
-  constexpr int kRows = 8, kColumns = 8;
-  for (int i = 0; i < kRows; ++i) {
-    const double v = v0 + (v1 - v0) * (i + 0.5) / kRows;
-    const double ul = edge_u(search[0], v), ur = edge_u(search[1], v);
-    for (int j = 0; j < kColumns; ++j)
-      target.push_back(distorted_pixel_at(camera, ul + (ur - ul) * (0.2 + 0.6 * (j + 0.5) / kColumns), v));
-    for (const EdgeSearch& s : search) {
-      const double outward = s.side == EdgeSide::left ? -1.0 : 1.0;
-      for (int k = 0; k < 3; ++k)
-        background.push_back(distorted_pixel_at(camera, edge_u(s, v) + outward * (reach_px + 2 * k), v));
-    }
-  }
-  return {target, background};
-}
-
-/// How close to an end of its search a line's inliers must come to reach it: a pixel and
-/// a half, or 8% of a long edge.
-double end_tolerance(const EdgeSearch& search) { return std::max(1.5, 0.08 * (search.v_end - search.v_begin)); }
-
-/// Whether a line's inliers reach the top or the bottom end of its search.
-bool reaches_top(const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); }
-bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
-
-/// Whether a line's inliers run the whole length of its search: a line that stops short
-/// has rows it could not read, or belongs to something shorter than the target.
-bool spans_edge(const EdgeLine& line, const EdgeSearch& search) {
-  return line.found && reaches_top(line, search) && reaches_bottom(line, search);
-}
-
-/// Whether two lines, the silhouette's edges, reach both ends of their searches between
-/// them, each over half its search at least.
-bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
-                       const EdgeSearch& right_search) {
-  auto half = [](const EdgeLine& l, const EdgeSearch& s) {
-    return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
-  };
-  return half(left, left_search) && half(right, right_search) &&
-         (reaches_top(left, left_search) || reaches_top(right, right_search)) &&
-         (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
-}
-
-/// The inlier rows of a line found in grey whose pixel just outside it (one pixel beyond
-/// the line, away from the target) has the target's chromaticity, while the background
-/// four pixels out does not: rows where grey found the end of a shadow on the side, whose
-/// shadowed part matched the background's grey, not the silhouette. Chromaticities (the
-/// shading-free value over the pixel's brightness) are compared, so a background's own
-/// brightness texture (a checkerboard's dark squares) reads as background. Rows whose
-/// background has too little colour contrast give no verdict.
-int rows_target_coloured_outside(const cv::Mat& bgr, Transfer transfer, const ShadingFreeDirection& d,
-                                 const CameraModel& camera, const EdgeLine& line, EdgeSide side, double min_contrast) {
-  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
-  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
-  int rows = 0;
-  for (const Eigen::Vector2d& p : line.inlier_points_px) {
-    const cv::Point near_px = distorted_pixel_at(camera, p.x() + outward, p.y());
-    const cv::Point far_px = distorted_pixel_at(camera, p.x() + 4 * outward, p.y());
-    if (!in_image(near_px) || !in_image(far_px)) continue;
-    const Eigen::Vector3d near = linear_colour(bgr, transfer, near_px), far = linear_colour(bgr, transfer, far_px);
-    const double background = d.weights.dot(far);
-    if (background < min_contrast || near.norm() < min_contrast) continue;
-    rows += d.weights.dot(near) / near.norm() < 0.35 * background / far.norm();
-  }
-  return rows;
-}
-
-/// The colour difference across a found line, target side minus background, in linear
-/// BGR: per component, the median over up to 16 of its inlier rows of the pixels 3 px
-/// either side (past the mixed pixel, inside the flanks the edge model reads).
-Eigen::Vector3d colour_step(const cv::Mat& bgr, Transfer transfer, const CameraModel& camera, const EdgeLine& line,
-                            EdgeSide side) {
-  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
-  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
-  std::vector<double> step[3];
-  const std::size_t n = line.inlier_points_px.size(), stride = std::max<std::size_t>(1, n / 16);
-  for (std::size_t i = 0; i < n; i += stride) {
-    const Eigen::Vector2d& p = line.inlier_points_px[i];
-    const cv::Point target_px = distorted_pixel_at(camera, p.x() - 3 * outward, p.y());
-    const cv::Point background_px = distorted_pixel_at(camera, p.x() + 3 * outward, p.y());
-    if (!in_image(target_px) || !in_image(background_px)) continue;
-    const Eigen::Vector3d d = linear_colour(bgr, transfer, target_px) - linear_colour(bgr, transfer, background_px);
-    for (int c = 0; c < 3; ++c) step[c].push_back(d[c]);
-  }
-  if (step[0].empty()) return Eigen::Vector3d::Zero();
-  return {upper_median(step[0]), upper_median(step[1]), upper_median(step[2])};
 }
 
 }  // namespace
@@ -275,20 +171,6 @@ TargetPerception::TargetPerception(const CameraModel& camera, TargetSpec target,
 
 namespace {
 
-/// The undistorted rows (top, bottom) a vertical segment spans in the image: at level-frame
-/// position `xy`, from height z0 to z1 relative to the optical centre. Nothing when an end
-/// lies within `near` metres of the camera plane.
-std::optional<std::pair<double, double>> segment_rows(const Intrinsics& K, const Eigen::Matrix3d& R_CW,
-                                                      const Eigen::Vector2d& xy, double z0, double z1, double near) {
-  double v[2];
-  for (int e = 0; e < 2; ++e) {
-    const Eigen::Vector3d p = R_CW * Eigen::Vector3d(xy.x(), xy.y(), e == 0 ? z0 : z1);
-    if (!(p.z() > near)) return std::nullopt;
-    v[e] = K.fy * p.y() / p.z() + K.cy;
-  }
-  return std::make_pair(std::min(v[0], v[1]), std::max(v[0], v[1]));
-}
-
 /// A tag on the target's side stands upright on a vertical cylinder: its up axis is the
 /// world's, its normal horizontal. Tags more than this far from upright are refused.
 constexpr double kMaxTagTiltRad = 0.35;
@@ -413,19 +295,8 @@ cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
 
 namespace {
 
-/// Whether `r` (clipped to the image) lies inside one of the drawn rectangles (none: the
-/// whole image is drawn).
 /// The frame's colour image, when it has one (8-bit BGR), for edges grey cannot see.
 const cv::Mat* colour_of(const Frame& frame) { return frame.image.type() == CV_8UC3 ? &frame.image : nullptr; }
-
-bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size& image) {
-  if (drawn.empty()) return true;
-  r &= cv::Rect(cv::Point(0, 0), image);
-  if (r.area() <= 0) return true;
-  for (const cv::Rect& d : drawn)
-    if ((r & d) == r) return true;
-  return false;
-}
 
 }  // namespace
 
@@ -672,192 +543,6 @@ std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, do
   return reads;
 }
 
-Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
-                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
-                                                    cv::Rect tags_in) {
-  const Intrinsics& K = camera_.intrinsics;
-  const int W = gray.cols, H = gray.rows;
-  const double r = target_.radius;
-  // Column sums of the horizontal gradient, cumulative down the rows: any row band's
-  // edge strength per column in O(1).
-  cv::Mat cumulative(H + 1, W, CV_32S, cv::Scalar(0));
-  for (int v = 0; v < H; ++v) {
-    const uint8_t* row = gray.ptr<uint8_t>(v);
-    const int* above = cumulative.ptr<int>(v);
-    int* below = cumulative.ptr<int>(v + 1);
-    below[0] = above[0];
-    below[W - 1] = above[W - 1];
-    for (int u = 1; u + 1 < W; ++u) below[u] = above[u] + (static_cast<int>(row[u + 1]) - row[u - 1]);
-  }
-  const Eigen::Matrix3d R_CW = R_WC.transpose();
-  const double optical_azimuth = std::atan2(R_WC(1, 2), R_WC(0, 2));
-  struct Candidate {
-    double score, rho, azimuth;
-  };
-  std::vector<Candidate> candidates;
-  // Ranges from just outside the target to where it is as narrow as the edge windows
-  // allow, 3% apart (a range error the wide first pass absorbs).
-  const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
-  const double rho_max = 2.0 * K.fx * r / narrowest_px;
-  std::vector<double> column_angle(static_cast<std::size_t>(W));
-  for (int u = 0; u < W; ++u) column_angle[static_cast<std::size_t>(u)] = std::atan((u - K.cx) / K.fx);
-  for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
-    // The rows the side fills at this range (near the optical axis; the band is kept to
-    // its middle 60%, which the off-axis change of scale does not move out of).
-    const std::optional<std::pair<double, double>> side =
-        segment_rows(K, R_CW, rho * Eigen::Vector2d(std::cos(optical_azimuth), std::sin(optical_azimuth)),
-                     -camera_height, target_.height - camera_height, 0.1);
-    if (!side) continue;
-    const double top = side->first, bottom = side->second;
-    const int v0 = std::max(0, static_cast<int>(std::ceil(top + 0.2 * (bottom - top))));
-    const int v1 = std::min(H, static_cast<int>(std::floor(bottom - 0.2 * (bottom - top))));
-    if (v1 - v0 < 3) continue;
-    const int* c0 = cumulative.ptr<int>(v0);
-    const int* c1 = cumulative.ptr<int>(v1);
-    const double beta = std::asin(r / rho);
-    const double rows = v1 - v0;
-    for (int uc = 0; uc < W; ++uc) {
-      const double theta = column_angle[static_cast<std::size_t>(uc)];
-      const double ul = K.cx + K.fx * std::tan(theta - beta), ur = K.cx + K.fx * std::tan(theta + beta);
-      const int il = static_cast<int>(std::lround(ul)), ir = static_cast<int>(std::lround(ur));
-      if (il < 2 || ir > W - 3) continue;
-      // Each edge's strength: the stronger of its column and the next (sub-pixel phase).
-      auto strength = [&](int u) { return std::max(std::abs(c1[u] - c0[u]), std::abs(c1[u + 1] - c0[u + 1])) / rows; };
-      const double score = std::min(strength(il), strength(ir));
-      if (score < 0.5 * options_.edges.min_contrast) continue;
-      const Eigen::Vector3d ray = R_WC * Eigen::Vector3d((uc - K.cx) / K.fx, ((v0 + v1) * 0.5 - K.cy) / K.fy, 1.0);
-      candidates.push_back({score, rho, std::atan2(ray.y(), ray.x())});
-    }
-  }
-  std::sort(candidates.begin(), candidates.end(),
-            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
-  // The strongest few distinct candidates are measured, as if the tags had placed them.
-  std::vector<Candidate> tried;
-  for (const Candidate& c : candidates) {
-    if (tried.size() >= 8) break;
-    bool seen = false;
-    for (const Candidate& t : tried)
-      seen |= std::abs(wrap_pi(t.azimuth - c.azimuth)) < std::asin(r / c.rho) && std::abs(t.rho - c.rho) < 0.15 * c.rho;
-    if (seen) continue;
-    tried.push_back(c);
-    TargetGeometry g;
-    g.axis_xy = c.rho * Eigen::Vector2d(std::cos(c.azimuth), std::sin(c.azimuth));
-    g.z_bottom = -camera_height;
-    g.z_top = g.z_bottom + target_.height;
-    Measurement got = measure(gray, colour, R_WC, g, m);
-    if (!got.valid) continue;
-    // The width measured must put the target at the range whose rows it fills.
-    const double rho = r / std::sin(got.beta);
-    if (std::abs(rho - c.rho) > 0.1 * c.rho) continue;
-    // Its edges must run the whole height the target has at that range (a nearer robot of
-    // the same apparent width is shorter; a box or a wall runs on past the ends).
-    g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
-    EdgeSearch search[2];
-    if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) continue;
-    // Its edges must run the whole height between them, each at least half of it: an
-    // edge's rows where the side's grey matches the background's (a dark side against
-    // the ground below the horizon) give no points, and the other edge's rows show that
-    // the object goes on there. A nearer robot starts below the target's top on both.
-    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1]);
-    for (int k = 0; k < 2 && whole; ++k) {
-      const EdgeLine& l = k == 0 ? got.left : got.right;
-      const double length = search[k].v_end - search[k].v_begin;
-      // Past either end no straight edge goes on: above the top (seen from below it) the
-      // side simply ends, below the bottom the rim's ellipse curves away from the line.
-      // As long as the side itself (5 rows at least, find_edge's minimum): a nearer robot
-      // of the same apparent width runs on for several times the target's height.
-      const double extent = std::max(12.0, 2.0 * length);
-      for (int end = 0; end < 2 && whole; ++end) {
-        if (end == 0 && !(g.z_top > 0.05)) continue;  // seen from above: the cap's rim goes on
-        EdgeSearch beyond = search[k];
-        beyond.u0 = l.u0, beyond.slope = l.slope, beyond.v_ref = l.v_ref;
-        if (end == 0) {
-          beyond.v_end = search[k].v_begin - options_.rim_margin_px - 1.0;
-          beyond.v_begin = beyond.v_end - extent;
-        } else {
-          beyond.v_begin = search[k].v_end + options_.rim_margin_px + 1.0;
-          beyond.v_end = beyond.v_begin + extent;
-        }
-        EdgeOptions narrow = frame_edge_options();
-        narrow.search_half_width_px = 2;
-        // A few rows on the line are enough to say it goes on: another object's tag or
-        // texture just past the end may leave no more than that (a nearer robot's tags
-        // below a far candidate's bottom).
-        narrow.min_points = 3;
-        const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
-        whole &= !(on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched));
-      }
-    }
-    // Another object's tag between the edges, in the silhouette or in the rows just past
-    // it: that object (the target's own are not readable, or tags would have placed it).
-    // Where the tags were read only in the target's tag band, the candidate's region is
-    // read too: another object carries its tags at its own height.
-    const double span = search[0].v_end - search[0].v_begin;
-    if (whole && tags_in.area() > 0) {
-      const double u0 = std::min(got.left.u_at(search[0].v_begin), got.left.u_at(search[0].v_end));
-      const double u1 = std::max(got.right.u_at(search[1].v_begin), got.right.u_at(search[1].v_end));
-      const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 8,
-                                                 static_cast<int>(std::floor(search[0].v_begin - 2 * span)) - 8),
-                                       cv::Point(static_cast<int>(std::ceil(u1)) + 9,
-                                                 static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
-                              cv::Rect(0, 0, gray.cols, gray.rows);
-      if ((region & tags_in) != region)
-        for (const TagDetection& t : detector_.detect(gray, region))
-          if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
-    }
-    for (const TagDetection& t : got.tags) {
-      const double v = t.center_px.y(), u = t.center_px.x();
-      whole &= !(v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
-                 u < got.right.u_at(v));
-    }
-    if (!whole) continue;
-    // Measured once more where the first measurement put it: the candidate's range was on
-    // a 3% grid, and the rows searched (the rims' margins) follow the range.
-    Measurement again = measure(gray, colour, R_WC, g, m);
-    if (again.valid) got = again;
-    got.from_silhouette = true;
-    return got;
-  }
-  m.status = MeasurementStatus::no_target_tag;
-  return m;
-}
-
-cv::Rect TargetPerception::tag_search_band(const Eigen::Matrix3d& R_WC, double height) const {
-  const Intrinsics& K = camera_.intrinsics;
-  // The tag band with its white quiet zone (one cell of eight each side) and a margin for
-  // a ground not quite level.
-  const double half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.05;
-  const double dz[2] = {target_.tag_center_height - half - height, target_.tag_center_height + half - height};
-  const Eigen::Matrix3d R_CW = R_WC.transpose();
-  double v_min = 1e300, v_max = -1e300;
-  // The band's rows are extreme at the nearest distance and at the horizon; in between, a
-  // tilted or distorted view bends them, so distances double out to where they have met
-  // the horizon to a fraction of a pixel.
-  constexpr int kAzimuths = 72;
-  for (int a = 0; a < kAzimuths; ++a) {
-    const double azimuth = 2 * M_PI * a / kAzimuths;
-    const Eigen::Vector2d dir(std::cos(azimuth), std::sin(azimuth));
-    for (double d = options_.tag_search_min_distance; d < 2e4; d *= 2)
-      for (double z : dz) {
-        const Eigen::Vector3d p_C = R_CW * Eigen::Vector3d(d * dir.x(), d * dir.y(), z);
-        if (p_C.z() < 0.05 * p_C.norm()) continue;  // behind or beside the camera
-        const Eigen::Vector2d px = camera_.project(p_C);
-        if (!std::isfinite(px.y()) || px.x() < -0.5 || px.x() > K.width - 0.5) continue;
-        v_min = std::min(v_min, px.y());
-        v_max = std::max(v_max, px.y());
-      }
-  }
-  if (v_min > v_max) return {};
-  // A detector needs a tag's surroundings: past the band each way by its threshold's
-  // reach (libapriltag thresholds by the min and max over 3 x 3 tiles of 4 px).
-  constexpr int kPadPx = 16;
-  const int y0 = std::max(0, static_cast<int>(std::floor(v_min)) - kPadPx);
-  const int y1 = std::min(K.height, static_cast<int>(std::ceil(v_max)) + kPadPx + 1);
-  if (y0 == 0 && y1 == K.height) return {};
-  if (y1 - y0 < 16) return {};  // the detector's minimum: read it all rather than nothing
-  return {0, y0, K.width, y1 - y0};
-}
-
 Measurement TargetPerception::process_with_prior(const Frame& frame, const TargetGeometry& geometry) {
   const cv::Mat gray = checked_gray(frame);
   lossy_ = frame.lossy;
@@ -888,275 +573,27 @@ EdgeOptions TargetPerception::planned_edge_reach(bool tracked, double width_px) 
   return o;
 }
 
-Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                                      const TargetGeometry& geometry, Measurement m,
-                                      const std::vector<cv::Rect>& drawn) {
-  const Intrinsics& K = camera_.intrinsics;
-  EdgeSearch search[2];
-  if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
-    m.status = MeasurementStatus::target_lost;
-    return m;
-  }
-  // Too small: the silhouette is narrower than the edge windows or too short.
-  const double width_px = std::abs(search[1].u0 - search[0].u0);
-  const double rows = std::min(search[0].v_end - search[0].v_begin, search[1].v_end - search[1].v_begin);
-  if (width_px < 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) ||
-      rows < options_.min_edge_rows) {
-    m.status = MeasurementStatus::too_small;
-    return m;
-  }
-  // The band of rows the tags occupy, on each generator (wherever around the side the
-  // tags are, one may stand at the silhouette), with its white border and a margin.
-  {
-    const double rho = geometry.axis_xy.norm(), beta = std::asin(target_.radius / rho);
-    const double phi = std::atan2(geometry.axis_xy.y(), geometry.axis_xy.x());
-    const double reach_m = std::sqrt(rho * rho - target_.radius * target_.radius);
-    const double band_half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.02;
-    const double zc = geometry.z_bottom + target_.tag_center_height;
-    const Eigen::Matrix3d R_CW = R_WC.transpose();
-    for (int k = 0; k < 2; ++k) {
-      const double azimuth = k == 0 ? phi + beta : phi - beta;
-      const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
-      const std::optional<std::pair<double, double>> band =
-          segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
-      if (band) {
-        // The tag's own square: what a far target's short edge is judged by (SuspectRows).
-        const std::optional<std::pair<double, double>> core =
-            segment_rows(K, R_CW, t, zc - 0.5 * target_.tag_size, zc + 0.5 * target_.tag_size, 0.05);
-        SuspectRows suspect{band->first - 1.0, band->second + 1.0};
-        if (core) suspect.core_first = core->first, suspect.core_second = core->second;
-        search[k].suspect_rows.push_back(suspect);
-      }
-      // A coat mirrors the ground where the view looks down on the side (a vertical
-      // cylinder keeps the ray's slope): a textured ground's reflection is not the
-      // background beside the rim the coat model assumes (CoatedRim), the sky's is.
-      if (target_.rim_reflectance > 0 && geometry.z_bottom < 0) {
-        const std::optional<std::pair<double, double>> below =
-            segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
-        if (below) search[k].suspect_rows.push_back({below->first, below->second});
-      }
-    }
-  }
-  // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
-  const int reach =
-      options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
-  for (EdgeSearch& s : search) s.rim.reflectance = target_.rim_reflectance;
-  for (EdgeSearch& s : search)
-    for (const TagDetection& t : m.tags) {
-      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
-      for (const auto& c : t.corners_px) {
-        u0 = std::min(u0, c.x());
-        u1 = std::max(u1, c.x());
-        v0 = std::min(v0, c.y());
-        v1 = std::max(v1, c.y());
-      }
-      const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
-      // The white quiet zone around the black square: one cell of eight.
-      const double pad = 0.125 * (u1 - u0) + 2;
-      if (ue > u0 - pad - reach && ue < u1 + pad + reach) s.excluded_rows.emplace_back(v0 - pad, v1 + pad);
-    }
+namespace detail {
 
-  EdgeLine lines[2];
-  bool cut = false;
-  std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
-  // The shading-free plane's direction and the plane, found when first needed.
-  bool shading_free_tried = false;
-  std::optional<ShadingFreeDirection> shading_free;
-  cv::Mat free_plane;
-  auto edge_enough = [&](const EdgeLine& l) {
-    return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
-  };
-  for (int k = 0; k < 2; ++k) {
-    const EdgeSearch& s = search[k];
-    // A predicted edge outside the image over all its rows: cut by the border.
-    const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
-    const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
-    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) {
-      cut = true;
-      continue;
-    }
-    const EdgeOptions wide = first_pass_options(m.tracked, width_px);
-    if (!drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size())) {
-      m.needs_full_frame = true;
-      return m;
-    }
-    EdgeOptions narrow = frame_edge_options();
-    narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
-    // One edge on one image plane: a wide pass around the prediction, then (unless a
-    // track predicted it to a few pixels) a narrow one around the line found.
-    bool outside_drawn = false;
-    auto two_passes = [&](const cv::Mat& plane) {
-      EdgeLine first = find_edge(plane, camera_, s, wide);
-      if (!first.found || m.tracked) return first;
-      EdgeSearch refined = s;
-      refined.u0 = first.u0;
-      refined.slope = first.slope;
-      refined.v_ref = first.v_ref;
-      if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
-        outside_drawn = true;
-        return first;
-      }
-      EdgeLine line = find_edge(plane, camera_, refined, narrow);
-      line.touches_border = line.touches_border || first.touches_border;
-      return line;
-    };
-    lines[k] = two_passes(gray);
-    if (outside_drawn) {
-      m.needs_full_frame = true;
-      return m;
-    }
-    if (!colour) continue;
-    // The shading-free plane (shading_free.hpp) where grey may have taken a shadow's end
-    // on the side for the silhouette (the pixel beyond the line has the target's colour):
-    // its line replaces grey's when it is whole.
-    if (!shading_free_tried) {
-      shading_free_tried = true;
-      auto [target_px, background_px] = colour_samples(camera_, search, wide.search_half_width_px + 2);
-      // With a region-of-interest readout, only the pixels drawn are samples.
-      auto undrawn = [&](const cv::Point& p) {
-        return !drawn.empty() &&
-               std::none_of(drawn.begin(), drawn.end(), [&](const cv::Rect& r) { return r.contains(p); });
-      };
-      for (auto* px : {&target_px, &background_px})
-        px->erase(std::remove_if(px->begin(), px->end(), undrawn), px->end());
-      // Canny, the pixel-level baseline, reads 8-bit planes only.
-      if (options_.edges.method != EdgeMethod::canny)
-        shading_free = shading_free_direction(*colour, options_.edges.transfer, target_px, background_px,
-                                              options_.edges.min_contrast);
-    }
-    // This edge's line on the shading-free plane, found once when first needed.
-    std::optional<EdgeLine> free_line;
-    auto shading_free_line = [&]() -> const EdgeLine& {
-      if (free_line) return *free_line;
-      if (free_plane.empty()) {
-        std::vector<cv::Rect> regions;
-        for (const EdgeSearch& e : search) {
-          // The refined pass may reach past the wide one by its own half width.
-          const cv::Rect r = find_edge_footprint(camera_, e, wide);
-          regions.emplace_back(r.x - kRefineHalfWidthPx, r.y, r.width + 2 * kRefineHalfWidthPx, r.height);
-        }
-        free_plane = shading_free_plane(*colour, options_.edges.transfer, shading_free->weights, regions);
-      }
-      free_line = two_passes(free_plane);
-      free_line->channel = kShadingFreeChannel;
-      return *free_line;
-    };
-    if (shading_free && edge_enough(lines[k]) &&
-        rows_target_coloured_outside(*colour, options_.edges.transfer, *shading_free, camera_, lines[k], s.side,
-                                     options_.edges.min_contrast) >= std::max(3.0, 0.2 * lines[k].inliers)) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line)) lines[k] = line;
-    }
-    // Where grey's line stops short of the edge's ends (the ground below the horizon as
-    // dark as the side, a sky as bright: no grey contrast on those rows), the
-    // shading-free plane may see the whole edge: its line is kept when it has more inliers.
-    if (shading_free && edge_enough(lines[k]) && lines[k].channel != kShadingFreeChannel && !spans_edge(lines[k], s)) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line) && line.inliers > lines[k].inliers) lines[k] = line;
-    }
-    // Where grey finds too little (a sky as bright as the target's side, a shadowed band
-    // too narrow for a flank), the shading-free plane is taken if it finds enough: the
-    // side reads flat in it, with no shading for the edge model to follow, where a single
-    // colour channel keeps it. Else each colour channel is tried as well, the line with
-    // most inliers kept.
-    if (!edge_enough(lines[k]) && shading_free) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line)) lines[k] = line;
-    }
-    if (!edge_enough(lines[k])) {
-      std::vector<EdgeLine> candidates;
-      if (shading_free) candidates.push_back(shading_free_line());
-      if (planes.empty()) cv::split(*colour, planes);
-      for (int c = 0; c < static_cast<int>(planes.size()); ++c) {
-        candidates.push_back(two_passes(planes[static_cast<std::size_t>(c)]));
-        candidates.back().channel = c;
-      }
-      for (const EdgeLine& line : candidates)
-        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
-    }
-    // Where grey's step is small beside the colours' (a sky as bright as the side, of
-    // another hue), the edge is measured where the step is largest: the shading-free plane
-    // (no shading for the edge model to follow) or the strongest colour channel. A row's
-    // error from the model's misfit and from quantisation goes as one over the step; the
-    // other plane is taken where its step is at least twice grey's (grey averages the
-    // channels' noise down by no more than that) and it sees as many rows, or nearly. Not
-    // on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
-    // sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
-    // RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
-    if (colour && !lossy_ && options_.edges.method != EdgeMethod::canny && lines[k].found && lines[k].channel == -1) {
-      const Eigen::Vector3d step = colour_step(*colour, options_.edges.transfer, camera_, lines[k], s.side);
-      // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
-      const double grey_step = std::abs(step.dot(Eigen::Vector3d(0.114, 0.587, 0.299)));
-      int best = -1;
-      double best_step = 2.0 * std::max(grey_step, 0.5 * options_.edges.min_contrast);
-      if (shading_free) {
-        const double free_step = std::abs(shading_free->weights.dot(step));
-        if (free_step >= best_step) best = kShadingFreeChannel, best_step = free_step;
-      }
-      for (int c = 0; c < 3; ++c)
-        if (std::abs(step[c]) > best_step) best = c, best_step = std::abs(step[c]);
-      if (best >= 0) {
-        EdgeLine line;
-        if (best == kShadingFreeChannel) {
-          line = shading_free_line();
-        } else {
-          if (planes.empty()) cv::split(*colour, planes);
-          line = two_passes(planes[static_cast<std::size_t>(best)]);
-          line.channel = best;
-        }
-        if (edge_enough(line) && line.inliers >= 0.8 * lines[k].inliers) lines[k] = line;
-      }
-    }
+std::optional<std::pair<double, double>> segment_rows(const Intrinsics& K, const Eigen::Matrix3d& R_CW,
+                                                      const Eigen::Vector2d& xy, double z0, double z1, double near) {
+  double v[2];
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector3d p = R_CW * Eigen::Vector3d(xy.x(), xy.y(), e == 0 ? z0 : z1);
+    if (!(p.z() > near)) return std::nullopt;
+    v[e] = K.fy * p.y() / p.z() + K.cy;
   }
-  m.left = lines[0];
-  m.right = lines[1];
-  if (cut) {
-    m.status = MeasurementStatus::cut_by_border;
-    return m;
-  }
-  for (const EdgeLine& l : lines) {
-    if (!edge_enough(l)) {
-      if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
-      // Followed without tags and no line at all where the edge should be: gone.
-      else if (m.tracked && !l.found)
-        m.status = MeasurementStatus::target_lost;
-      else
-        m.status = MeasurementStatus::too_occluded;
-      return m;
-    }
-    const double u = l.u_at(0.5 * (l.v_min + l.v_max));
-    if (u < options_.border_margin_px || u > K.width - 1 - options_.border_margin_px) {
-      m.status = MeasurementStatus::cut_by_border;
-      return m;
-    }
-  }
-
-  m.g_left = edge_azimuth(camera_, R_WC, m.left);
-  m.g_right = edge_azimuth(camera_, R_WC, m.right);
-  const double half_diff = 0.5 * wrap_pi(m.g_left - m.g_right);
-  m.beta = half_diff;
-  m.phi = wrap_pi(m.g_right + half_diff);
-  if (!(m.beta > 0)) {
-    m.status = MeasurementStatus::target_lost;
-    return m;
-  }
-  // Uncertainty: each line's position error at its centre, through the azimuth.
-  auto sigma_g = [&](const EdgeLine& l) {
-    EdgeLine shifted = l;
-    shifted.u0 += 1.0;
-    return std::abs(wrap_pi(edge_azimuth(camera_, R_WC, shifted) - edge_azimuth(camera_, R_WC, l))) * l.sigma_u_px;
-  };
-  const double sl = sigma_g(m.left), sr = sigma_g(m.right);
-  m.sigma_phi = m.sigma_beta = 0.5 * std::hypot(sl, sr);
-  auto line_quality = [&](const EdgeLine& l) {
-    const double fraction = static_cast<double>(l.inliers) / l.rows_expected();
-    return std::min(1.0, fraction) * std::exp(-l.rms_residual_px / 0.5) *
-           std::min(1.0, l.contrast / (4.0 * options_.edges.min_contrast));
-  };
-  m.quality = std::min(line_quality(m.left), line_quality(m.right));
-  m.valid = true;
-  m.status = MeasurementStatus::ok;
-  return m;
+  return std::make_pair(std::min(v[0], v[1]), std::max(v[0], v[1]));
 }
+bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size& image) {
+  if (drawn.empty()) return true;
+  r &= cv::Rect(cv::Point(0, 0), image);
+  if (r.area() <= 0) return true;
+  for (const cv::Rect& d : drawn)
+    if ((r & d) == r) return true;
+  return false;
+}
+
+}  // namespace detail
 
 }  // namespace enclose::perception

@@ -1,0 +1,42 @@
+#pragma once
+// What target.cpp, target_measure.cpp and target_silhouette.cpp share: the stages of
+// TargetPerception live in three files, their common constants and helpers here.
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "enclose/perception/camera.hpp"
+#include "enclose/perception/edges.hpp"
+
+namespace enclose::perception::detail {
+
+/// The first pass searches this wide around a tag-based prediction, whose range
+/// error is a few percent; the second pass re-searches around the first line.
+constexpr int kRefineHalfWidthPx = 3;
+/// Frames a track survives without a valid measurement before tags are needed again.
+constexpr int kMaxLostFrames = 15;
+/// The track's velocity extrapolates at most this far [s].
+constexpr double kMaxPredictionS = 0.3;
+
+/// How close to an end of its search a line's inliers must come to reach it: a pixel and
+/// a half, or 8% of a long edge.
+inline double end_tolerance(const EdgeSearch& search) { return std::max(1.5, 0.08 * (search.v_end - search.v_begin)); }
+
+/// Whether a line's inliers reach the top or the bottom end of its search.
+inline bool reaches_top(const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); }
+inline bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
+
+/// The undistorted rows (top, bottom) a vertical segment spans in the image: at level-frame
+/// position `xy`, from height z0 to z1 relative to the optical centre. Nothing when an end
+/// lies within `near` metres of the camera plane.
+std::optional<std::pair<double, double>> segment_rows(const Intrinsics& K, const Eigen::Matrix3d& R_CW,
+                                                      const Eigen::Vector2d& xy, double z0, double z1, double near);
+
+/// Whether `r` (clipped to the image) lies inside one of the drawn rectangles (none: the
+/// whole image is drawn).
+bool drawn_covers(const std::vector<cv::Rect>& drawn, cv::Rect r, const cv::Size& image);
+
+}  // namespace enclose::perception::detail

@@ -1,0 +1,372 @@
+#include "enclose/perception/target.hpp"
+#include "enclose/perception/angles.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "enclose/perception/shading_free.hpp"
+#include "median.hpp"
+#include "target_internal.hpp"
+
+// Locating the silhouette's edges where the prediction puts them and measuring the
+// bearing and half-angle from them (TargetPerception::measure).
+namespace enclose::perception {
+
+using namespace detail;
+
+namespace {
+
+/// An undistorted pixel position, rounded to the distorted image's pixel that shows it.
+cv::Point distorted_pixel_at(const CameraModel& camera, double u, double v) {
+  const Eigen::Vector2d p = camera.distorted_pixel({u, v});
+  return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
+}
+
+/// Where the shading-free plane's direction is sampled (shading_free_direction): a grid
+/// over the middle of the predicted side, and the background beyond each edge's widest
+/// search (`reach_px` outward), where neither a wrong prediction nor the rim reaches.
+std::pair<std::vector<cv::Point>, std::vector<cv::Point>> colour_samples(const CameraModel& camera,
+                                                                         const EdgeSearch (&search)[2], int reach_px) {
+  std::vector<cv::Point> target, background;
+  const double v0 = std::max(search[0].v_begin, search[1].v_begin), v1 = std::min(search[0].v_end, search[1].v_end);
+  auto edge_u = [&](const EdgeSearch& s, double v) { return s.u0 + s.slope * (v - s.v_ref); };
+  constexpr int kRows = 8, kColumns = 8;
+  for (int i = 0; i < kRows; ++i) {
+    const double v = v0 + (v1 - v0) * (i + 0.5) / kRows;
+    const double ul = edge_u(search[0], v), ur = edge_u(search[1], v);
+    for (int j = 0; j < kColumns; ++j)
+      target.push_back(distorted_pixel_at(camera, ul + (ur - ul) * (0.2 + 0.6 * (j + 0.5) / kColumns), v));
+    for (const EdgeSearch& s : search) {
+      const double outward = s.side == EdgeSide::left ? -1.0 : 1.0;
+      for (int k = 0; k < 3; ++k)
+        background.push_back(distorted_pixel_at(camera, edge_u(s, v) + outward * (reach_px + 2 * k), v));
+    }
+  }
+  return {target, background};
+}
+
+/// Whether a line's inliers run the whole length of its search: a line that stops short
+/// has rows it could not read, or belongs to something shorter than the target.
+bool spans_edge(const EdgeLine& line, const EdgeSearch& search) {
+  return line.found && reaches_top(line, search) && reaches_bottom(line, search);
+}
+
+/// The inlier rows of a line found in grey whose pixel just outside it (one pixel beyond
+/// the line, away from the target) has the target's chromaticity, while the background
+/// four pixels out does not: rows where grey found the end of a shadow on the side, whose
+/// shadowed part matched the background's grey, not the silhouette. Chromaticities (the
+/// shading-free value over the pixel's brightness) are compared, so a background's own
+/// brightness texture (a checkerboard's dark squares) reads as background. Rows whose
+/// background has too little colour contrast give no verdict.
+int rows_target_coloured_outside(const cv::Mat& bgr, Transfer transfer, const ShadingFreeDirection& d,
+                                 const CameraModel& camera, const EdgeLine& line, EdgeSide side, double min_contrast) {
+  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
+  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
+  int rows = 0;
+  for (const Eigen::Vector2d& p : line.inlier_points_px) {
+    const cv::Point near_px = distorted_pixel_at(camera, p.x() + outward, p.y());
+    const cv::Point far_px = distorted_pixel_at(camera, p.x() + 4 * outward, p.y());
+    if (!in_image(near_px) || !in_image(far_px)) continue;
+    const Eigen::Vector3d near = linear_colour(bgr, transfer, near_px), far = linear_colour(bgr, transfer, far_px);
+    const double background = d.weights.dot(far);
+    if (background < min_contrast || near.norm() < min_contrast) continue;
+    rows += d.weights.dot(near) / near.norm() < 0.35 * background / far.norm();
+  }
+  return rows;
+}
+
+/// The colour difference across a found line, target side minus background, in linear
+/// BGR: per component, the median over up to 16 of its inlier rows of the pixels 3 px
+/// either side (past the mixed pixel, inside the flanks the edge model reads).
+Eigen::Vector3d colour_step(const cv::Mat& bgr, Transfer transfer, const CameraModel& camera, const EdgeLine& line,
+                            EdgeSide side) {
+  const double outward = side == EdgeSide::left ? -1.0 : 1.0;
+  auto in_image = [&](cv::Point q) { return q.x >= 0 && q.y >= 0 && q.x < bgr.cols && q.y < bgr.rows; };
+  std::vector<double> step[3];
+  const std::size_t n = line.inlier_points_px.size(), stride = std::max<std::size_t>(1, n / 16);
+  for (std::size_t i = 0; i < n; i += stride) {
+    const Eigen::Vector2d& p = line.inlier_points_px[i];
+    const cv::Point target_px = distorted_pixel_at(camera, p.x() - 3 * outward, p.y());
+    const cv::Point background_px = distorted_pixel_at(camera, p.x() + 3 * outward, p.y());
+    if (!in_image(target_px) || !in_image(background_px)) continue;
+    const Eigen::Vector3d d = linear_colour(bgr, transfer, target_px) - linear_colour(bgr, transfer, background_px);
+    for (int c = 0; c < 3; ++c) step[c].push_back(d[c]);
+  }
+  if (step[0].empty()) return Eigen::Vector3d::Zero();
+  return {upper_median(step[0]), upper_median(step[1]), upper_median(step[2])};
+}
+
+}  // namespace
+
+Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                      const TargetGeometry& geometry, Measurement m,
+                                      const std::vector<cv::Rect>& drawn) {
+  const Intrinsics& K = camera_.intrinsics;
+  EdgeSearch search[2];
+  if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
+    m.status = MeasurementStatus::target_lost;
+    return m;
+  }
+  // Too small: the silhouette is narrower than the edge windows or too short.
+  const double width_px = std::abs(search[1].u0 - search[0].u0);
+  const double rows = std::min(search[0].v_end - search[0].v_begin, search[1].v_end - search[1].v_begin);
+  if (width_px < 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) ||
+      rows < options_.min_edge_rows) {
+    m.status = MeasurementStatus::too_small;
+    return m;
+  }
+  // The band of rows the tags occupy, on each generator (wherever around the side the
+  // tags are, one may stand at the silhouette), with its white border and a margin.
+  {
+    const double rho = geometry.axis_xy.norm(), beta = std::asin(target_.radius / rho);
+    const double phi = std::atan2(geometry.axis_xy.y(), geometry.axis_xy.x());
+    const double reach_m = std::sqrt(rho * rho - target_.radius * target_.radius);
+    const double band_half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.02;
+    const double zc = geometry.z_bottom + target_.tag_center_height;
+    const Eigen::Matrix3d R_CW = R_WC.transpose();
+    for (int k = 0; k < 2; ++k) {
+      const double azimuth = k == 0 ? phi + beta : phi - beta;
+      const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
+      const std::optional<std::pair<double, double>> band =
+          segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
+      if (band) {
+        // The tag's own square: what a far target's short edge is judged by (SuspectRows).
+        const std::optional<std::pair<double, double>> core =
+            segment_rows(K, R_CW, t, zc - 0.5 * target_.tag_size, zc + 0.5 * target_.tag_size, 0.05);
+        SuspectRows suspect{band->first - 1.0, band->second + 1.0};
+        if (core) suspect.core_first = core->first, suspect.core_second = core->second;
+        search[k].suspect_rows.push_back(suspect);
+      }
+      // A coat mirrors the ground where the view looks down on the side (a vertical
+      // cylinder keeps the ray's slope): a textured ground's reflection is not the
+      // background beside the rim the coat model assumes (CoatedRim), the sky's is.
+      if (target_.rim_reflectance > 0 && geometry.z_bottom < 0) {
+        const std::optional<std::pair<double, double>> below =
+            segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
+        if (below) search[k].suspect_rows.push_back({below->first, below->second});
+      }
+    }
+  }
+  // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
+  const int reach =
+      options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
+  for (EdgeSearch& s : search) s.rim.reflectance = target_.rim_reflectance;
+  for (EdgeSearch& s : search)
+    for (const TagDetection& t : m.tags) {
+      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+      for (const auto& c : t.corners_px) {
+        u0 = std::min(u0, c.x());
+        u1 = std::max(u1, c.x());
+        v0 = std::min(v0, c.y());
+        v1 = std::max(v1, c.y());
+      }
+      const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
+      // The white quiet zone around the black square: one cell of eight.
+      const double pad = 0.125 * (u1 - u0) + 2;
+      if (ue > u0 - pad - reach && ue < u1 + pad + reach) s.excluded_rows.emplace_back(v0 - pad, v1 + pad);
+    }
+
+  EdgeLine lines[2];
+  bool cut = false;
+  std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
+  // The shading-free plane's direction and the plane, found when first needed.
+  bool shading_free_tried = false;
+  std::optional<ShadingFreeDirection> shading_free;
+  cv::Mat free_plane;
+  auto edge_enough = [&](const EdgeLine& l) {
+    return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
+  };
+  for (int k = 0; k < 2; ++k) {
+    const EdgeSearch& s = search[k];
+    // A predicted edge outside the image over all its rows: cut by the border.
+    const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
+    const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
+    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) {
+      cut = true;
+      continue;
+    }
+    const EdgeOptions wide = first_pass_options(m.tracked, width_px);
+    if (!drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size())) {
+      m.needs_full_frame = true;
+      return m;
+    }
+    EdgeOptions narrow = frame_edge_options();
+    narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+    // One edge on one image plane: a wide pass around the prediction, then (unless a
+    // track predicted it to a few pixels) a narrow one around the line found.
+    bool outside_drawn = false;
+    auto two_passes = [&](const cv::Mat& plane) {
+      EdgeLine first = find_edge(plane, camera_, s, wide);
+      if (!first.found || m.tracked) return first;
+      EdgeSearch refined = s;
+      refined.u0 = first.u0;
+      refined.slope = first.slope;
+      refined.v_ref = first.v_ref;
+      if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
+        outside_drawn = true;
+        return first;
+      }
+      EdgeLine line = find_edge(plane, camera_, refined, narrow);
+      line.touches_border = line.touches_border || first.touches_border;
+      return line;
+    };
+    lines[k] = two_passes(gray);
+    if (outside_drawn) {
+      m.needs_full_frame = true;
+      return m;
+    }
+    if (!colour) continue;
+    // The shading-free plane (shading_free.hpp) where grey may have taken a shadow's end
+    // on the side for the silhouette (the pixel beyond the line has the target's colour):
+    // its line replaces grey's when it is whole.
+    if (!shading_free_tried) {
+      shading_free_tried = true;
+      auto [target_px, background_px] = colour_samples(camera_, search, wide.search_half_width_px + 2);
+      // With a region-of-interest readout, only the pixels drawn are samples.
+      auto undrawn = [&](const cv::Point& p) {
+        return !drawn.empty() &&
+               std::none_of(drawn.begin(), drawn.end(), [&](const cv::Rect& r) { return r.contains(p); });
+      };
+      for (auto* px : {&target_px, &background_px})
+        px->erase(std::remove_if(px->begin(), px->end(), undrawn), px->end());
+      // Canny, the pixel-level baseline, reads 8-bit planes only.
+      if (options_.edges.method != EdgeMethod::canny)
+        shading_free = shading_free_direction(*colour, options_.edges.transfer, target_px, background_px,
+                                              options_.edges.min_contrast);
+    }
+    // This edge's line on the shading-free plane, found once when first needed.
+    std::optional<EdgeLine> free_line;
+    auto shading_free_line = [&]() -> const EdgeLine& {
+      if (free_line) return *free_line;
+      if (free_plane.empty()) {
+        std::vector<cv::Rect> regions;
+        for (const EdgeSearch& e : search) {
+          // The refined pass may reach past the wide one by its own half width.
+          const cv::Rect r = find_edge_footprint(camera_, e, wide);
+          regions.emplace_back(r.x - kRefineHalfWidthPx, r.y, r.width + 2 * kRefineHalfWidthPx, r.height);
+        }
+        free_plane = shading_free_plane(*colour, options_.edges.transfer, shading_free->weights, regions);
+      }
+      free_line = two_passes(free_plane);
+      free_line->channel = kShadingFreeChannel;
+      return *free_line;
+    };
+    if (shading_free && edge_enough(lines[k]) &&
+        rows_target_coloured_outside(*colour, options_.edges.transfer, *shading_free, camera_, lines[k], s.side,
+                                     options_.edges.min_contrast) >= std::max(3.0, 0.2 * lines[k].inliers)) {
+      const EdgeLine& line = shading_free_line();
+      if (edge_enough(line)) lines[k] = line;
+    }
+    // Where grey's line stops short of the edge's ends (the ground below the horizon as
+    // dark as the side, a sky as bright: no grey contrast on those rows), the
+    // shading-free plane may see the whole edge: its line is kept when it has more inliers.
+    if (shading_free && edge_enough(lines[k]) && lines[k].channel != kShadingFreeChannel && !spans_edge(lines[k], s)) {
+      const EdgeLine& line = shading_free_line();
+      if (edge_enough(line) && line.inliers > lines[k].inliers) lines[k] = line;
+    }
+    // Where grey finds too little (a sky as bright as the target's side, a shadowed band
+    // too narrow for a flank), the shading-free plane is taken if it finds enough: the
+    // side reads flat in it, with no shading for the edge model to follow, where a single
+    // colour channel keeps it. Else each colour channel is tried as well, the line with
+    // most inliers kept.
+    if (!edge_enough(lines[k]) && shading_free) {
+      const EdgeLine& line = shading_free_line();
+      if (edge_enough(line)) lines[k] = line;
+    }
+    if (!edge_enough(lines[k])) {
+      std::vector<EdgeLine> candidates;
+      if (shading_free) candidates.push_back(shading_free_line());
+      if (planes.empty()) cv::split(*colour, planes);
+      for (int c = 0; c < static_cast<int>(planes.size()); ++c) {
+        candidates.push_back(two_passes(planes[static_cast<std::size_t>(c)]));
+        candidates.back().channel = c;
+      }
+      for (const EdgeLine& line : candidates)
+        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
+    }
+    // Where grey's step is small beside the colours' (a sky as bright as the side, of
+    // another hue), the edge is measured where the step is largest: the shading-free plane
+    // (no shading for the edge model to follow) or the strongest colour channel. A row's
+    // error from the model's misfit and from quantisation goes as one over the step; the
+    // other plane is taken where its step is at least twice grey's (grey averages the
+    // channels' noise down by no more than that) and it sees as many rows, or nearly. Not
+    // on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
+    // sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
+    // RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
+    if (colour && !lossy_ && options_.edges.method != EdgeMethod::canny && lines[k].found && lines[k].channel == -1) {
+      const Eigen::Vector3d step = colour_step(*colour, options_.edges.transfer, camera_, lines[k], s.side);
+      // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
+      const double grey_step = std::abs(step.dot(Eigen::Vector3d(0.114, 0.587, 0.299)));
+      int best = -1;
+      double best_step = 2.0 * std::max(grey_step, 0.5 * options_.edges.min_contrast);
+      if (shading_free) {
+        const double free_step = std::abs(shading_free->weights.dot(step));
+        if (free_step >= best_step) best = kShadingFreeChannel, best_step = free_step;
+      }
+      for (int c = 0; c < 3; ++c)
+        if (std::abs(step[c]) > best_step) best = c, best_step = std::abs(step[c]);
+      if (best >= 0) {
+        EdgeLine line;
+        if (best == kShadingFreeChannel) {
+          line = shading_free_line();
+        } else {
+          if (planes.empty()) cv::split(*colour, planes);
+          line = two_passes(planes[static_cast<std::size_t>(best)]);
+          line.channel = best;
+        }
+        if (edge_enough(line) && line.inliers >= 0.8 * lines[k].inliers) lines[k] = line;
+      }
+    }
+  }
+  m.left = lines[0];
+  m.right = lines[1];
+  if (cut) {
+    m.status = MeasurementStatus::cut_by_border;
+    return m;
+  }
+  for (const EdgeLine& l : lines) {
+    if (!edge_enough(l)) {
+      if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
+      // Followed without tags and no line at all where the edge should be: gone.
+      else if (m.tracked && !l.found)
+        m.status = MeasurementStatus::target_lost;
+      else
+        m.status = MeasurementStatus::too_occluded;
+      return m;
+    }
+    const double u = l.u_at(0.5 * (l.v_min + l.v_max));
+    if (u < options_.border_margin_px || u > K.width - 1 - options_.border_margin_px) {
+      m.status = MeasurementStatus::cut_by_border;
+      return m;
+    }
+  }
+
+  m.g_left = edge_azimuth(camera_, R_WC, m.left);
+  m.g_right = edge_azimuth(camera_, R_WC, m.right);
+  const double half_diff = 0.5 * wrap_pi(m.g_left - m.g_right);
+  m.beta = half_diff;
+  m.phi = wrap_pi(m.g_right + half_diff);
+  if (!(m.beta > 0)) {
+    m.status = MeasurementStatus::target_lost;
+    return m;
+  }
+  // Uncertainty: each line's position error at its centre, through the azimuth.
+  auto sigma_g = [&](const EdgeLine& l) {
+    EdgeLine shifted = l;
+    shifted.u0 += 1.0;
+    return std::abs(wrap_pi(edge_azimuth(camera_, R_WC, shifted) - edge_azimuth(camera_, R_WC, l))) * l.sigma_u_px;
+  };
+  const double sl = sigma_g(m.left), sr = sigma_g(m.right);
+  m.sigma_phi = m.sigma_beta = 0.5 * std::hypot(sl, sr);
+  auto line_quality = [&](const EdgeLine& l) {
+    const double fraction = static_cast<double>(l.inliers) / l.rows_expected();
+    return std::min(1.0, fraction) * std::exp(-l.rms_residual_px / 0.5) *
+           std::min(1.0, l.contrast / (4.0 * options_.edges.min_contrast));
+  };
+  m.quality = std::min(line_quality(m.left), line_quality(m.right));
+  m.valid = true;
+  m.status = MeasurementStatus::ok;
+  return m;
+}
+
+}  // namespace enclose::perception

@@ -1,0 +1,220 @@
+#include "enclose/perception/target.hpp"
+#include "enclose/perception/angles.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "enclose/perception/shading_free.hpp"
+#include "median.hpp"
+#include "target_internal.hpp"
+
+// Acquiring the target from its silhouette where no target tag is read, and the band of
+// rows the target's tags can take (TargetPerception::acquire_by_silhouette,
+// ::tag_search_band).
+namespace enclose::perception {
+
+using namespace detail;
+
+namespace {
+
+/// Whether two lines, the silhouette's edges, reach both ends of their searches between
+/// them, each over half its search at least.
+bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
+                       const EdgeSearch& right_search) {
+  auto half = [](const EdgeLine& l, const EdgeSearch& s) {
+    return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
+  };
+  return half(left, left_search) && half(right, right_search) &&
+         (reaches_top(left, left_search) || reaches_top(right, right_search)) &&
+         (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
+}
+
+}  // namespace
+
+Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
+                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
+                                                    cv::Rect tags_in) {
+  const Intrinsics& K = camera_.intrinsics;
+  const int W = gray.cols, H = gray.rows;
+  const double r = target_.radius;
+  // Column sums of the horizontal gradient, cumulative down the rows: any row band's
+  // edge strength per column in O(1).
+  cv::Mat cumulative(H + 1, W, CV_32S, cv::Scalar(0));
+  for (int v = 0; v < H; ++v) {
+    const uint8_t* row = gray.ptr<uint8_t>(v);
+    const int* above = cumulative.ptr<int>(v);
+    int* below = cumulative.ptr<int>(v + 1);
+    below[0] = above[0];
+    below[W - 1] = above[W - 1];
+    for (int u = 1; u + 1 < W; ++u) below[u] = above[u] + (static_cast<int>(row[u + 1]) - row[u - 1]);
+  }
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  const double optical_azimuth = std::atan2(R_WC(1, 2), R_WC(0, 2));
+  struct Candidate {
+    double score, rho, azimuth;
+  };
+  std::vector<Candidate> candidates;
+  // Ranges from just outside the target to where it is as narrow as the edge windows
+  // allow, 3% apart (a range error the wide first pass absorbs).
+  const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
+  const double rho_max = 2.0 * K.fx * r / narrowest_px;
+  std::vector<double> column_angle(static_cast<std::size_t>(W));
+  for (int u = 0; u < W; ++u) column_angle[static_cast<std::size_t>(u)] = std::atan((u - K.cx) / K.fx);
+  for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
+    // The rows the side fills at this range (near the optical axis; the band is kept to
+    // its middle 60%, which the off-axis change of scale does not move out of).
+    const std::optional<std::pair<double, double>> side =
+        segment_rows(K, R_CW, rho * Eigen::Vector2d(std::cos(optical_azimuth), std::sin(optical_azimuth)),
+                     -camera_height, target_.height - camera_height, 0.1);
+    if (!side) continue;
+    const double top = side->first, bottom = side->second;
+    const int v0 = std::max(0, static_cast<int>(std::ceil(top + 0.2 * (bottom - top))));
+    const int v1 = std::min(H, static_cast<int>(std::floor(bottom - 0.2 * (bottom - top))));
+    if (v1 - v0 < 3) continue;
+    const int* c0 = cumulative.ptr<int>(v0);
+    const int* c1 = cumulative.ptr<int>(v1);
+    const double beta = std::asin(r / rho);
+    const double rows = v1 - v0;
+    for (int uc = 0; uc < W; ++uc) {
+      const double theta = column_angle[static_cast<std::size_t>(uc)];
+      const double ul = K.cx + K.fx * std::tan(theta - beta), ur = K.cx + K.fx * std::tan(theta + beta);
+      const int il = static_cast<int>(std::lround(ul)), ir = static_cast<int>(std::lround(ur));
+      if (il < 2 || ir > W - 3) continue;
+      // Each edge's strength: the stronger of its column and the next (sub-pixel phase).
+      auto strength = [&](int u) { return std::max(std::abs(c1[u] - c0[u]), std::abs(c1[u + 1] - c0[u + 1])) / rows; };
+      const double score = std::min(strength(il), strength(ir));
+      if (score < 0.5 * options_.edges.min_contrast) continue;
+      const Eigen::Vector3d ray = R_WC * Eigen::Vector3d((uc - K.cx) / K.fx, ((v0 + v1) * 0.5 - K.cy) / K.fy, 1.0);
+      candidates.push_back({score, rho, std::atan2(ray.y(), ray.x())});
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  // The strongest few distinct candidates are measured, as if the tags had placed them.
+  std::vector<Candidate> tried;
+  for (const Candidate& c : candidates) {
+    if (tried.size() >= 8) break;
+    bool seen = false;
+    for (const Candidate& t : tried)
+      seen |= std::abs(wrap_pi(t.azimuth - c.azimuth)) < std::asin(r / c.rho) && std::abs(t.rho - c.rho) < 0.15 * c.rho;
+    if (seen) continue;
+    tried.push_back(c);
+    TargetGeometry g;
+    g.axis_xy = c.rho * Eigen::Vector2d(std::cos(c.azimuth), std::sin(c.azimuth));
+    g.z_bottom = -camera_height;
+    g.z_top = g.z_bottom + target_.height;
+    Measurement got = measure(gray, colour, R_WC, g, m);
+    if (!got.valid) continue;
+    // The width measured must put the target at the range whose rows it fills.
+    const double rho = r / std::sin(got.beta);
+    if (std::abs(rho - c.rho) > 0.1 * c.rho) continue;
+    // Its edges must run the whole height the target has at that range (a nearer robot of
+    // the same apparent width is shorter; a box or a wall runs on past the ends).
+    g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
+    EdgeSearch search[2];
+    if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) continue;
+    // Its edges must run the whole height between them, each at least half of it: an
+    // edge's rows where the side's grey matches the background's (a dark side against
+    // the ground below the horizon) give no points, and the other edge's rows show that
+    // the object goes on there. A nearer robot starts below the target's top on both.
+    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1]);
+    for (int k = 0; k < 2 && whole; ++k) {
+      const EdgeLine& l = k == 0 ? got.left : got.right;
+      const double length = search[k].v_end - search[k].v_begin;
+      // Past either end no straight edge goes on: above the top (seen from below it) the
+      // side simply ends, below the bottom the rim's ellipse curves away from the line.
+      // As long as the side itself (5 rows at least, find_edge's minimum): a nearer robot
+      // of the same apparent width runs on for several times the target's height.
+      const double extent = std::max(12.0, 2.0 * length);
+      for (int end = 0; end < 2 && whole; ++end) {
+        if (end == 0 && !(g.z_top > 0.05)) continue;  // seen from above: the cap's rim goes on
+        EdgeSearch beyond = search[k];
+        beyond.u0 = l.u0, beyond.slope = l.slope, beyond.v_ref = l.v_ref;
+        if (end == 0) {
+          beyond.v_end = search[k].v_begin - options_.rim_margin_px - 1.0;
+          beyond.v_begin = beyond.v_end - extent;
+        } else {
+          beyond.v_begin = search[k].v_end + options_.rim_margin_px + 1.0;
+          beyond.v_end = beyond.v_begin + extent;
+        }
+        EdgeOptions narrow = frame_edge_options();
+        narrow.search_half_width_px = 2;
+        // A few rows on the line are enough to say it goes on: another object's tag or
+        // texture just past the end may leave no more than that (a nearer robot's tags
+        // below a far candidate's bottom).
+        narrow.min_points = 3;
+        const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
+        whole &= !(on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched));
+      }
+    }
+    // Another object's tag between the edges, in the silhouette or in the rows just past
+    // it: that object (the target's own are not readable, or tags would have placed it).
+    // Where the tags were read only in the target's tag band, the candidate's region is
+    // read too: another object carries its tags at its own height.
+    const double span = search[0].v_end - search[0].v_begin;
+    if (whole && tags_in.area() > 0) {
+      const double u0 = std::min(got.left.u_at(search[0].v_begin), got.left.u_at(search[0].v_end));
+      const double u1 = std::max(got.right.u_at(search[1].v_begin), got.right.u_at(search[1].v_end));
+      const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 8,
+                                                 static_cast<int>(std::floor(search[0].v_begin - 2 * span)) - 8),
+                                       cv::Point(static_cast<int>(std::ceil(u1)) + 9,
+                                                 static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
+                              cv::Rect(0, 0, gray.cols, gray.rows);
+      if ((region & tags_in) != region)
+        for (const TagDetection& t : detector_.detect(gray, region))
+          if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
+    }
+    for (const TagDetection& t : got.tags) {
+      const double v = t.center_px.y(), u = t.center_px.x();
+      whole &= !(v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
+                 u < got.right.u_at(v));
+    }
+    if (!whole) continue;
+    // Measured once more where the first measurement put it: the candidate's range was on
+    // a 3% grid, and the rows searched (the rims' margins) follow the range.
+    Measurement again = measure(gray, colour, R_WC, g, m);
+    if (again.valid) got = again;
+    got.from_silhouette = true;
+    return got;
+  }
+  m.status = MeasurementStatus::no_target_tag;
+  return m;
+}
+
+cv::Rect TargetPerception::tag_search_band(const Eigen::Matrix3d& R_WC, double height) const {
+  const Intrinsics& K = camera_.intrinsics;
+  // The tag band with its white quiet zone (one cell of eight each side) and a margin for
+  // a ground not quite level.
+  const double half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.05;
+  const double dz[2] = {target_.tag_center_height - half - height, target_.tag_center_height + half - height};
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  double v_min = 1e300, v_max = -1e300;
+  // The band's rows are extreme at the nearest distance and at the horizon; in between, a
+  // tilted or distorted view bends them, so distances double out to where they have met
+  // the horizon to a fraction of a pixel.
+  constexpr int kAzimuths = 72;
+  for (int a = 0; a < kAzimuths; ++a) {
+    const double azimuth = 2 * M_PI * a / kAzimuths;
+    const Eigen::Vector2d dir(std::cos(azimuth), std::sin(azimuth));
+    for (double d = options_.tag_search_min_distance; d < 2e4; d *= 2)
+      for (double z : dz) {
+        const Eigen::Vector3d p_C = R_CW * Eigen::Vector3d(d * dir.x(), d * dir.y(), z);
+        if (p_C.z() < 0.05 * p_C.norm()) continue;  // behind or beside the camera
+        const Eigen::Vector2d px = camera_.project(p_C);
+        if (!std::isfinite(px.y()) || px.x() < -0.5 || px.x() > K.width - 0.5) continue;
+        v_min = std::min(v_min, px.y());
+        v_max = std::max(v_max, px.y());
+      }
+  }
+  if (v_min > v_max) return {};
+  // A detector needs a tag's surroundings: past the band each way by its threshold's
+  // reach (libapriltag thresholds by the min and max over 3 x 3 tiles of 4 px).
+  constexpr int kPadPx = 16;
+  const int y0 = std::max(0, static_cast<int>(std::floor(v_min)) - kPadPx);
+  const int y1 = std::min(K.height, static_cast<int>(std::ceil(v_max)) + kPadPx + 1);
+  if (y0 == 0 && y1 == K.height) return {};
+  if (y1 - y0 < 16) return {};  // the detector's minimum: read it all rather than nothing
+  return {0, y0, K.width, y1 - y0};
+}
+
+}  // namespace enclose::perception
