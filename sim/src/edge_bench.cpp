@@ -51,6 +51,28 @@ bool same_target(const perception::TargetSpec& a, const perception::TargetSpec& 
          a.tag_center_height == b.tag_center_height && a.rim_reflectance == b.rim_reflectance;
 }
 
+/// A measurement's errors against the image's labels; a valid measurement of an image
+/// without a target, or one locked onto something else, is a false detection.
+void score(const perception::Measurement& m, const LabeledImage& im, double min_visible_fraction, ImageResult& r) {
+  r.valid = m.valid;
+  r.status = m.status;
+  r.error_left_px = r.error_right_px = r.error_phi = r.error_beta = kNaN;
+  if (!m.valid) return;
+  if (!im.target_present) {
+    r.false_detection = true;
+    return;
+  }
+  r.error_phi = perception::wrap_pi(m.phi - im.phi_W);
+  r.error_beta = m.beta - im.beta;
+  r.sigma_beta = m.sigma_beta;
+  // Locked onto something else: off by more than half the target's width.
+  if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
+  if (im.left.visible_fraction >= min_visible_fraction) r.error_left_px = line_error(m.left, im.left.line_px);
+  if (im.right.visible_fraction >= min_visible_fraction) r.error_right_px = line_error(m.right, im.right.line_px);
+  if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
+  if (r.false_detection) r.error_left_px = r.error_right_px = kNaN;
+}
+
 }  // namespace
 
 BenchErrorStats error_stats(const std::vector<double>& errors) {
@@ -148,26 +170,7 @@ std::vector<ImageResult> run_edge_bench(const ImageSet& set, const EdgeBenchOpti
           m = perceive.process(frame);
         }
         r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        r.valid = m.valid;
-        r.status = m.status;
-        r.error_left_px = r.error_right_px = r.error_phi = r.error_beta = kNaN;
-        if (m.valid) {
-          if (!im.target_present) {
-            r.false_detection = true;
-          } else {
-            r.error_phi = perception::wrap_pi(m.phi - im.phi_W);
-            r.error_beta = m.beta - im.beta;
-            r.sigma_beta = m.sigma_beta;
-            // Locked onto something else: off by more than half the target's width.
-            if (std::abs(r.error_phi) > 0.5 * im.beta) r.false_detection = true;
-            if (im.left.visible_fraction >= options.min_visible_fraction)
-              r.error_left_px = line_error(m.left, im.left.line_px);
-            if (im.right.visible_fraction >= options.min_visible_fraction)
-              r.error_right_px = line_error(m.right, im.right.line_px);
-            if (!r.detectable || r.false_detection) r.error_phi = r.error_beta = kNaN;
-            if (r.false_detection) r.error_left_px = r.error_right_px = kNaN;
-          }
-        }
+        score(m, im, options.min_visible_fraction, r);
         results.push_back(r);
         if (progress) progress(++done, total);
       }

@@ -10,6 +10,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "enclose/io/calibration.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/vision_readers.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -250,3 +254,35 @@ TEST(Cli, AGoodScenarioRunsAndWritesItsRunFolder) {
 }
 
 }  // namespace
+
+// The simulation core reads YAML only: a scenario's camera.calibration is read through the
+// FileReaders the program passes (the vision layer's read it with enclose::io), and a
+// program without them is told so by name, not handed a wrong camera.
+TEST(FileReaders, ACalibrationFileIsReadByTheVisionLayersReadersAndRefusedWithoutThem) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "enclose_file_readers_test";
+  std::filesystem::create_directories(dir);
+  enclose::perception::CameraModel camera;
+  camera.intrinsics = {800, 600, 330.5, 331.25, 401.5, 297.75};
+  { std::ofstream(dir / "cam.yaml") << enclose::io::ros_camera_info_yaml(camera, "cam"); }
+  std::ifstream in(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab_vision.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::string old_camera = "camera: {width: 640, height: 480, hfov: 90 deg,";
+  ASSERT_NE(yaml.find(old_camera), std::string::npos);
+  yaml.replace(yaml.find(old_camera), old_camera.size(), "camera: {calibration: cam.yaml,");
+  const std::string file = (dir / "scenario.yaml").string();
+  const enclose::sim::Model read = enclose::sim::parse_scenario(yaml, file, {}, enclose::sim::vision_file_readers());
+  EXPECT_EQ(read.vision.mount.model.intrinsics.width, 800);
+  EXPECT_EQ(read.vision.mount.model.intrinsics.fx, 330.5);
+  EXPECT_EQ(read.vision.mount.model.intrinsics.cy, 297.75);
+  try {
+    enclose::sim::parse_scenario(yaml, file);
+    ADD_FAILURE() << "a calibration file was read without a reader";
+  } catch (const enclose::sim::ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), file + ": camera.calibration = '" + (dir / "cam.yaml").string() +
+                                         "': this program reads no calibration files (it links the simulation core "
+                                         "without enclose::io): give width, height and fx, fy, cx, cy");
+  }
+  std::filesystem::remove_all(dir);
+}
