@@ -81,13 +81,13 @@ add_test(NAME Core.IdealOnlyProgramRunsAPaperScenario
 set_tests_properties(Core.IdealOnlyProgramRunsAPaperScenario PROPERTIES
   PASS_REGULAR_EXPRESSION "\"violated_safety\": false")
 add_test(NAME Core.IdealOnlyProgramLoadsNoGlOpenCvOrBagLibrary
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/core/needs_no_gl.sh $<TARGET_FILE:ideal_only>
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/core/loads_no_heavy_library.sh $<TARGET_FILE:ideal_only>
                  ${PROJECT_SOURCE_DIR}/datasets/scenarios/paper_matlab.yaml)
 
 # The installed package: a project outside enclose builds against it (find_package).
 add_test(NAME Package.AConsumerBuildsAgainstTheInstalledTree
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer/build_consumer.sh ${PROJECT_BINARY_DIR}
-                 ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
+                 ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_SOURCE_DIR}/core/loads_no_heavy_library.sh)
 set_tests_properties(Package.AConsumerBuildsAgainstTheInstalledTree PROPERTIES TIMEOUT 600)
 
 # The house: the architecture picture in the README is what the CMakeLists draw.

@@ -66,19 +66,21 @@ def strip_code(text):
     return "".join(out)
 
 
-def matching_open_paren(code, close):
+def matching_open(code, close):
+    """Index of the '(' or '{' that the ')' or '}' at `close` closes, or -1."""
+    opener = "(" if code[close] == ")" else "{"
     depth = 0
     for k in range(close, -1, -1):
-        if code[k] == ")":
+        if code[k] in ")}":
             depth += 1
-        elif code[k] == "(":
+        elif code[k] in "({":
             depth -= 1
             if depth == 0:
-                return k
+                return k if code[k] == opener else -1
     return -1
 
 
-def function_name_before(code, open_paren):
+def name_before(code, open_paren):
     """The identifier (possibly qualified, an operator) just before a '(' and where it starts."""
     k = open_paren - 1
     while k >= 0 and code[k].isspace():
@@ -89,36 +91,52 @@ def function_name_before(code, open_paren):
     return code[k + 1:end], k + 1
 
 
+def previous_char(code, k):
+    """The last character before index k that is not white space, and its index."""
+    k -= 1
+    while k >= 0 and code[k].isspace():
+        k -= 1
+    return (code[k], k) if k >= 0 else ("", -1)
+
+
 def body_kind(code, brace):
-    """'function', 'lambda' or None for the '{' at index `brace`."""
-    k = brace - 1
-    # Skip back over what may sit between ')' and '{': qualifiers, a trailing return type,
-    # member initialisers (name(args), name{args}).
-    tail_limit = max(0, brace - 400)
-    seg = code[tail_limit:brace]
+    """('function' | 'lambda' | None, where its name starts) for the '{' at index `brace`."""
+    seg = code[max(0, brace - 400):brace]
     # Lambda without parameters: `] {` or `] mutable {`.
     if re.search(r"\]\s*(mutable\s*)?(->\s*[\w:<>,\s*&]+)?\s*$", seg):
         return "lambda", code.rfind("]", 0, brace)
-    m = re.search(r"\)\s*(const\s*)?(noexcept\s*)?(override\s*|final\s*)*(mutable\s*)?(->\s*[\w:<>,\s*&]+)?\s*$", seg)
-    close = None
-    if m:
-        close = tail_limit + m.start()
-    else:
-        # Constructor initialiser lists: `) : a_(x), b_{y} {`
-        mi = re.search(r"\)\s*:\s*[\w:]+\s*[({][^;{}]*[)}](\s*,\s*[\w:]+\s*[({][^;{}]*[)}])*\s*$", seg)
-        if not mi:
-            return None, None
-        close = tail_limit + mi.start()
-    while close > 0 and code[close] != ")":
-        close -= 1
-    op = matching_open_paren(code, close)
-    if op < 0:
+    # What may sit between a parameter list and its body: qualifiers, a trailing return type.
+    m = re.search(r"[)}]\s*(const\s*)?(noexcept\s*)?(override\s*|final\s*)*(mutable\s*)?(->\s*[\w:<>,\s*&]+)?\s*$",
+                  seg)
+    if not m:
         return None, None
-    name, start = function_name_before(code, op)
+    close = brace - len(seg) + m.start()
+    # A constructor's member initialisers (`) : a_(x), b_{y} {`): walk back over each to the
+    # parameter list, so that the function is named and measured from its signature.
+    while True:
+        op = matching_open(code, close)
+        if op < 0:
+            return None, None
+        name, start = name_before(code, op)
+        before, at = previous_char(code, start)
+        if before == "," and code[op] in "({":
+            before, at = previous_char(code, at)
+            if before not in ")}":
+                break
+            close = at
+        elif before == ":" and (at == 0 or code[at - 1] != ":"):
+            before, at = previous_char(code, at)
+            if before != ")":
+                break
+            close = at
+        else:
+            break
+    if code[close] != ")":
+        return None, None
     if name.endswith("]"):
         return "lambda", start
     bare = name.split("::")[-1]
-    if not name or bare in CONTROL or not re.match(r"[A-Za-z_~]", bare or "?"):
+    if not name or bare in CONTROL or not re.match(r"[A-Za-z_~]", bare):
         return None, None
     return "function", start
 
@@ -139,12 +157,10 @@ def functions(path):
             kind, start = body_kind(code, i)
             stack.append((i, kind, start))
         elif ch == "}" and stack:
-            o, kind, start = stack.pop()
+            _, kind, start = stack.pop()
             if kind:
-                first = line_of[start]
-                name_match = re.search(r"([\w:~]+)\s*$", code[max(0, start - 80):start + 80].split("(")[0])
                 name = code[start:code.find("(", start)].strip() if kind == "function" else "lambda"
-                found.append((first, line_of[i], kind, name or (name_match.group(1) if name_match else "?")))
+                found.append((line_of[start], line_of[i], kind, name))
     return found
 
 

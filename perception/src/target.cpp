@@ -10,8 +10,6 @@
 #include <opencv2/calib3d.hpp>
 
 #include "enclose/perception/image.hpp"
-#include "enclose/perception/shading_free.hpp"
-#include "median.hpp"
 #include "target_internal.hpp"
 
 namespace enclose::perception {
@@ -19,6 +17,11 @@ namespace enclose::perception {
 using namespace detail;
 
 namespace {
+
+/// Frames a track survives without a valid measurement before tags are needed again.
+constexpr int kMaxLostFrames = 15;
+/// The track's velocity extrapolates at most this far [s].
+constexpr double kMaxPredictionS = 0.3;
 
 std::string str(double v) {
   std::ostringstream os;

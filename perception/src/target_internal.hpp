@@ -16,10 +16,6 @@ namespace enclose::perception::detail {
 /// The first pass searches this wide around a tag-based prediction, whose range
 /// error is a few percent; the second pass re-searches around the first line.
 constexpr int kRefineHalfWidthPx = 3;
-/// Frames a track survives without a valid measurement before tags are needed again.
-constexpr int kMaxLostFrames = 15;
-/// The track's velocity extrapolates at most this far [s].
-constexpr double kMaxPredictionS = 0.3;
 
 /// How close to an end of its search a line's inliers must come to reach it: a pixel and
 /// a half, or 8% of a long edge.

@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "enclose/perception/shading_free.hpp"
-#include "median.hpp"
 #include "target_internal.hpp"
 
 // Acquiring the target from its silhouette where no target tag is read, and the band of

@@ -1,5 +1,4 @@
 #include "enclose/io/bag.hpp"
-#include "enclose/config/input_checks.hpp"
 
 #include <sqlite3.h>
 #include <yaml-cpp/yaml.h>
@@ -10,15 +9,11 @@
 #include <filesystem>
 
 #include "enclose/io/image_files.hpp"
-#include "enclose/perception/image.hpp"
 
 namespace fs = std::filesystem;
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
 namespace {
 
 bool has_extension(const std::string& path, const char* ext) { return fs::path(path).extension() == ext; }

@@ -1,5 +1,4 @@
 #include "enclose/io/calibration.hpp"
-#include "enclose/perception/image.hpp"
 
 #include "enclose/config/input_checks.hpp"
 
@@ -17,9 +16,18 @@
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
+// The names this file takes from perception and config.
+using config::find_duplicate_key;
+using config::invalid_utf8_offset;
+using config::line_at;
+using config::parse_finite_number;
+using config::printable;
+using config::yaml_excerpt;
+using perception::Distortion;
+using perception::Intrinsics;
+using perception::kMaxImageSide;
+using perception::make_distortion;
+using perception::to_string;
 
 namespace {
 

@@ -10,16 +10,16 @@
 #include <opencv2/videoio.hpp>
 
 #include "enclose/io/image_files.hpp"
-#include "enclose/perception/image.hpp"
 #include "enclose/config/input_checks.hpp"
 
 namespace fs = std::filesystem;
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
+// The names this file takes from perception and config.
+using config::parse_finite_number;
+using perception::CameraPose;
+
 namespace {
 
 std::string size_text(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }

@@ -1,5 +1,4 @@
 #include "enclose/io/image_files.hpp"
-#include "enclose/config/input_checks.hpp"
 
 #include <fstream>
 #include <vector>
@@ -10,9 +9,9 @@
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
+// The names this file takes from perception and config.
+using perception::check_image;
+using perception::ImageError;
 
 cv::Mat read_image(const std::string& path, bool* lossy) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);

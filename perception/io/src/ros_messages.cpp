@@ -1,6 +1,4 @@
 #include "enclose/io/ros_messages.hpp"
-#include "enclose/perception/image.hpp"
-#include "enclose/config/input_checks.hpp"
 
 #include <cstring>
 
@@ -9,9 +7,11 @@
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
+// The names this file takes from perception and config.
+using perception::Distortion;
+using perception::Intrinsics;
+using perception::make_distortion;
+using perception::to_string;
 
 CdrReader::CdrReader(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {
   if (size < 4)

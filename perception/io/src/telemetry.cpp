@@ -1,5 +1,4 @@
 #include "enclose/io/telemetry.hpp"
-#include "enclose/perception/image.hpp"
 #include "enclose/perception/angles.hpp"
 
 #include "enclose/config/input_checks.hpp"
@@ -13,9 +12,10 @@
 
 namespace enclose::io {
 
-// io reads files into perception's types and checks them as every config reader does.
-using namespace enclose::perception;
-using namespace enclose::config;
+// The names this file takes from perception and config.
+using config::parse_finite_number;
+using perception::wrap_pi;
+
 namespace {
 
 std::vector<std::string> split_csv(const std::string& line) {
