@@ -20,7 +20,8 @@ add_library(enclose_perception
   src/shading_free.cpp
   src/target.cpp
   src/target_measure.cpp
-  src/target_silhouette.cpp)
+  src/target_silhouette.cpp
+  src/target_check.cpp)
 add_library(enclose::perception ALIAS enclose_perception)
 target_link_libraries(enclose_perception
   PUBLIC enclose::camera Eigen3::Eigen opencv_core

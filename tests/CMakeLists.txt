@@ -16,11 +16,12 @@ enclose_add_test(control_test
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp
-  LIBS enclose::perception enclose::io opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs)
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp perception/real_photographs_test.cpp
+  LIBS enclose::perception enclose::io opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs
+       apriltag::apriltag apriltag::apriltag-utils)
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -134,6 +135,7 @@ Command add_dataset_command(CLI::App& app) {
     std::string spec;
     std::string out;
     int limit = -1;
+    bool scenes_only = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* dataset = app.add_subcommand("dataset", "Image sets with ground truth");
@@ -144,6 +146,9 @@ Command add_dataset_command(CLI::App& app) {
                    "Output folder (default: runs/<spec name>; its parent must exist; an earlier set's labels, spec "
                    "and images/ there are removed first)");
   make->add_option("--limit", opt->limit, "Stop after this many images")->check(CLI::Range(1, 100000000));
+  make->add_flag("--scenes-only", opt->scenes_only,
+                 "Write the labels and scenes.jsonl (each image's full scene) but no images: another renderer "
+                 "draws them (tools/cycles/make_cycles_set.py)");
   return [opt]() {
     const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
     const std::size_t described = sim::image_set_size(spec);
@@ -169,29 +174,39 @@ Command add_dataset_command(CLI::App& app) {
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose dataset make");
     // Images of an earlier set must not survive beside labels that no longer list them.
-    clear_outputs(out, {"labels.jsonl", "spec.yaml", "images"});
+    clear_outputs(out, {"labels.jsonl", "spec.yaml", "images", "scenes.jsonl"});
     fs::create_directories(out / "images");
     write_text(out / "spec.yaml", read_text_file(opt->spec));
-    render::Renderer renderer(spec.vision.renderer);
+    // Scenes only: no GL context is made (the images come from another renderer).
+    std::optional<render::Renderer> renderer;
+    if (!opt->scenes_only) renderer.emplace(spec.vision.renderer);
     LabelsWriter labels(out / "labels.jsonl",
                         sim::image_set_header(
                             spec.name, {{"spec", "spec.yaml"},
-                                        {"renderer", renderer.description()},
+                                        {"renderer", renderer ? renderer->description() : "none (scenes only)"},
                                         {"antialiasing", render::antialiasing_name(spec.vision.renderer.antialiasing)},
                                         {"images", total}}));
+    std::optional<LabelsWriter> scenes;
+    if (opt->scenes_only)
+      scenes.emplace(out / "scenes.jsonl", nlohmann::json{{"format", "enclose-scenes"}, {"version", 1}});
     const StopSignals stop;
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t written = 0;
     double render_ms = 0;
     sim::for_each_image_item(spec, total, [&](std::size_t i, const sim::ImageItem& item) {
       if (stop.requested()) return false;
-      const auto r0 = std::chrono::steady_clock::now();
-      const cv::Mat clean = renderer.render(item.scene);
-      render_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
-      const cv::Mat image = render::degrade(clean, item.degradations, item.seed);
       std::ostringstream name;
       name << "images/" << std::setw(6) << std::setfill('0') << i << ".png";
-      write_image(out / name.str(), image, spec.color);
+      if (renderer) {
+        const auto r0 = std::chrono::steady_clock::now();
+        const cv::Mat clean = renderer->render(item.scene);
+        render_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
+        write_image(out / name.str(), render::degrade(clean, item.degradations, item.seed), spec.color);
+      } else {
+        nlohmann::json scene = sim::scene_record(item.scene);
+        scene["file"] = name.str();
+        scenes->line(scene);
+      }
       nlohmann::json rec = sim::image_record(item.scene, render::compute_ground_truth(item.scene));
       rec["file"] = name.str();
       rec["group"] = item.group;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -51,6 +53,16 @@ const char* to_string(MeasurementStatus s) {
       return "too_small";
     case MeasurementStatus::wrong_identity:
       return "wrong_identity";
+    case MeasurementStatus::width_mismatch:
+      return "width_mismatch";
+    case MeasurementStatus::not_vertical:
+      return "not_vertical";
+    case MeasurementStatus::tags_outside:
+      return "tags_outside";
+    case MeasurementStatus::edges_run_on:
+      return "edges_run_on";
+    case MeasurementStatus::no_rim:
+      return "no_rim";
   }
   return "?";
 }
@@ -90,6 +102,13 @@ void validate(const PerceptionOptions& o) {
   require(o.border_margin_px >= 0, "border_margin_px", o.border_margin_px, "must be >= 0");
   require(o.tag_search_min_distance > 0 && std::isfinite(o.tag_search_min_distance), "tag_search_min_distance",
           o.tag_search_min_distance, "must be finite and > 0");
+  require(o.silhouette_min_rows >= 5 && std::isfinite(o.silhouette_min_rows), "silhouette_min_rows",
+          o.silhouette_min_rows, "must be finite and >= 5");
+  require(o.max_width_range_mismatch > 0 && o.max_width_range_mismatch < 1, "max_width_range_mismatch",
+          o.max_width_range_mismatch, "must be in (0, 1)");
+  require(o.max_lean_px > 0 && std::isfinite(o.max_lean_px), "max_lean_px", o.max_lean_px, "must be finite and > 0");
+  require(o.max_lean_fraction > 0 && o.max_lean_fraction < 1, "max_lean_fraction", o.max_lean_fraction,
+          "must be in (0, 1)");
 }
 
 Eigen::Matrix3d camera_rotation(const CameraPose& pose) {
@@ -296,129 +315,158 @@ cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
   return gray;
 }
 
+/// The frame as process()'s stages share it.
+struct TargetPerception::FrameWork {
+  const Frame& frame;
+  cv::Mat gray;           ///< checked_gray(frame)
+  const cv::Mat* colour;  ///< the frame's BGR image, or null
+  Eigen::Matrix3d R_WC;
+  std::optional<TargetGeometry> predicted;  ///< the track moved on to the frame's time
+  /// The track's tag counters before the frame (restored where it needs the whole image).
+  std::int64_t frames_since_tags_before;
+  bool retry_full_frame_before;
+  bool tag_alternative = false;  ///< a tag's other upright IPPE pose places the target elsewhere
+  cv::Rect tags_in;              ///< where the tags were searched when acquiring (empty: everywhere)
+};
+
 namespace {
+
+/// The statuses of the check stage (TargetPerception::check_silhouette): the lines found
+/// are not the target's silhouette.
+bool refused_by_check(MeasurementStatus s) {
+  return s == MeasurementStatus::width_mismatch || s == MeasurementStatus::not_vertical ||
+         s == MeasurementStatus::tags_outside || s == MeasurementStatus::edges_run_on || s == MeasurementStatus::no_rim;
+}
 
 /// The frame's colour image, when it has one (8-bit BGR), for edges grey cannot see.
 const cv::Mat* colour_of(const Frame& frame) { return frame.image.type() == CV_8UC3 ? &frame.image : nullptr; }
 
 }  // namespace
 
-Measurement TargetPerception::process(const Frame& frame) {
-  const cv::Mat gray = checked_gray(frame);
+Measurement TargetPerception::process(const Frame& frame, TrackState& track) {
+  FrameWork w{frame,
+              checked_gray(frame),
+              colour_of(frame),
+              camera_rotation(frame.pose),
+              predicted_track(track, frame.time),
+              track.frames_since_tags,
+              track.retry_full_frame,
+              false,
+              {}};
   lossy_ = frame.lossy;
-  const Intrinsics& K = camera_.intrinsics;
-  const Eigen::Matrix3d R_WC = camera_rotation(frame.pose);
   Measurement m;
   m.time = frame.time;
-  // What a frame that turns out to need the whole image must leave as it found it.
-  const std::int64_t frames_since_tags_before = state_.frames_since_tags;
-  const bool retry_full_frame_before = state_.retry_full_frame;
-  auto needs_full_frame = [&] {
-    state_.frames_since_tags = frames_since_tags_before;
-    state_.retry_full_frame = retry_full_frame_before;
-    Measurement none;
-    none.time = frame.time;
-    none.needs_full_frame = true;
-    return none;
-  };
-
-  const std::optional<TargetGeometry> predicted = predicted_track(frame.time);
-  bool tag_alternative = false;  // a tag's other upright IPPE pose places the target elsewhere
-  cv::Rect tags_in;              // where the tags were searched when acquiring (empty: everywhere)
-
-  // Tags: on the full frame to acquire (or after a failed tracked frame), on the
-  // target's region now and then to confirm.
   std::optional<TargetGeometry> geometry;
-  const bool run_tags = tags_due_next();
-  state_.frames_since_tags = run_tags ? 0 : state_.frames_since_tags + 1;
-  if (run_tags) {
-    cv::Rect roi = tags_on_whole_frame() ? cv::Rect() : predicted_region(R_WC, *predicted);
-    if (!state_.track && frame.pose.known && frame.pose.height > 0) {
-      roi = tag_search_band(R_WC, frame.pose.height);
-      tags_in = roi;
-    }
-    if (!drawn_covers(frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), gray.size()))
-      return needs_full_frame();
-    state_.retry_full_frame = false;
-    // Following the target, its tags' size is known: large ones are read at half
-    // resolution.
-    float decimate = 0.0f;
-    if (roi.area() > 0 && tags_in.area() == 0 && options_.decimated_tags_min_side_px > 0 &&
-        options_.tags.quad_decimate < 2.0f) {
-      const double nearest = predicted->axis_xy.norm() - target_.radius;
-      if (nearest > 0 && K.fy * target_.tag_size / nearest >= options_.decimated_tags_min_side_px) decimate = 2.0f;
-    }
-    m.tags = detector_.detect(gray, roi, decimate);
-    m.tags_searched = true;
-    geometry = geometry_from_tags(m.tags, R_WC, 0, &tag_alternative);
-    if (geometry && tags_in.area() > 0) {
-      // Other objects carry their tags at their own heights, outside the target's band:
-      // where one stands in front of an edge its tag's rows are left out of the edge
-      // search, so the target's region is read for them too.
-      const cv::Rect region = predicted_region(R_WC, *geometry) & cv::Rect(0, 0, K.width, K.height);
-      if ((region & tags_in) != region && drawn_covers(frame.drawn, region, gray.size()))
-        for (const TagDetection& t : detector_.detect(gray, region)) {
-          // One straddling the band's border was not found in it: only those read twice are
-          // dropped.
-          const bool seen = std::any_of(m.tags.begin(), m.tags.end(), [&](const TagDetection& u) {
-            return u.id == t.id && (u.center_px - t.center_px).norm() < 2.0;
-          });
-          if (!seen) m.tags.push_back(t);
-        }
-    }
-    if (!geometry && state_.track) {
-      // Another object's tag in the middle of the tracked silhouette at the
-      // target's range: the track has slid onto a look-alike robot.
-      EdgeSearch l, r;
-      if (predict_silhouette(camera_, R_WC, *predicted, target_.radius, 0.0, &l, &r)) {
-        const double rho = predicted->axis_xy.norm();
-        const double expected_tag_px = K.fy * target_.tag_size / rho;
-        for (const TagDetection& t : m.tags) {
-          const double u = t.center_px.x(), v = t.center_px.y();
-          const double ul = l.u0 + l.slope * (v - l.v_ref), ur = r.u0 + r.slope * (v - r.v_ref);
-          const double tag_px = (t.corners_px[3] - t.corners_px[0]).norm();
-          if (u > ul + 0.2 * (ur - ul) && u < ur - 0.2 * (ur - ul) && tag_px > 0.7 * expected_tag_px) {
-            state_.track.reset();
-            m.status = MeasurementStatus::wrong_identity;
-            return m;
-          }
-        }
-      }
-    }
-  }
+  if (std::optional<Measurement> done = read_tags(w, track, m, geometry)) return *done;
   if (!geometry) {
-    if (!state_.track) {
-      if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0 && frame.drawn.empty()) {
-        Measurement s = acquire_by_silhouette(gray, colour_of(frame), R_WC, frame.pose.height, m, tags_in);
-        if (s.valid) {
-          // Followed from here as if the tags had placed it; they confirm it once readable.
-          TargetGeometry found;
-          found.axis_xy = target_.radius / std::sin(s.beta) * Eigen::Vector2d(std::cos(s.phi), std::sin(s.phi));
-          found.z_bottom = -frame.pose.height;
-          found.z_top = found.z_bottom + target_.height;
-          state_.track = found;
-          state_.track_time = frame.time;
-          state_.has_velocity = false;
-          state_.lost_frames = 0;
-          return s;
-        }
-      }
-      m.status = MeasurementStatus::no_target_tag;
-      return m;
-    }
-    geometry = *predicted;
+    if (!track.track) return acquire_from_outline(w, track, m);
+    geometry = *w.predicted;
     m.tracked = true;
   }
-  // Lines whose silhouette holds the target's tags read this frame (not a look-alike's).
-  auto tags_between = [&](const Measurement& found) {
-    for (const TagDetection& t : m.tags) {
-      if (!target_.tag_ids.count(t.id)) continue;
-      // The lines are in undistorted pixels, the tag's centre as detected.
-      const Eigen::Vector2d c = camera_.undistorted_pixel(t.center_px);
-      if (c.x() <= found.left.u_at(c.y()) || c.x() >= found.right.u_at(c.y())) return false;
+  m = locate_edges(w, m, *geometry);
+  if (m.needs_full_frame) return needs_full_frame(w, track);
+  update_track(track, m, *geometry, frame.time);
+  return m;
+}
+
+Measurement TargetPerception::needs_full_frame(const FrameWork& w, TrackState& track) const {
+  // What a frame that turns out to need the whole image must leave as it found it.
+  track.frames_since_tags = w.frames_since_tags_before;
+  track.retry_full_frame = w.retry_full_frame_before;
+  Measurement none;
+  none.time = w.frame.time;
+  none.needs_full_frame = true;
+  return none;
+}
+
+std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState& track, Measurement& m,
+                                                       std::optional<TargetGeometry>& geometry) {
+  // Tags: on the full frame to acquire (or after a failed tracked frame), on the
+  // target's region now and then to confirm.
+  const Intrinsics& K = camera_.intrinsics;
+  const bool run_tags = tags_due_next(track);
+  track.frames_since_tags = run_tags ? 0 : track.frames_since_tags + 1;
+  if (!run_tags) return std::nullopt;
+  cv::Rect roi = tags_on_whole_frame(track) ? cv::Rect() : predicted_region(w.R_WC, *w.predicted);
+  if (!track.track && w.frame.pose.known && w.frame.pose.height > 0) {
+    roi = tag_search_band(w.R_WC, w.frame.pose.height);
+    w.tags_in = roi;
+  }
+  if (!drawn_covers(w.frame.drawn, roi.area() > 0 ? roi : cv::Rect(0, 0, K.width, K.height), w.gray.size()))
+    return needs_full_frame(w, track);
+  track.retry_full_frame = false;
+  // Following the target, its tags' size is known: large ones are read at half
+  // resolution.
+  float decimate = 0.0f;
+  if (roi.area() > 0 && w.tags_in.area() == 0 && options_.decimated_tags_min_side_px > 0 &&
+      options_.tags.quad_decimate < 2.0f) {
+    const double nearest = w.predicted->axis_xy.norm() - target_.radius;
+    if (nearest > 0 && K.fy * target_.tag_size / nearest >= options_.decimated_tags_min_side_px) decimate = 2.0f;
+  }
+  m.tags = detector_.detect(w.gray, roi, decimate);
+  m.tags_searched = true;
+  geometry = geometry_from_tags(m.tags, w.R_WC, 0, &w.tag_alternative);
+  if (geometry && w.tags_in.area() > 0) {
+    // Other objects carry their tags at their own heights, outside the target's band:
+    // where one stands in front of an edge its tag's rows are left out of the edge
+    // search, so the target's region is read for them too.
+    const cv::Rect region = predicted_region(w.R_WC, *geometry) & cv::Rect(0, 0, K.width, K.height);
+    if ((region & w.tags_in) != region && drawn_covers(w.frame.drawn, region, w.gray.size()))
+      for (const TagDetection& t : detector_.detect(w.gray, region)) {
+        // One straddling the band's border was not found in it: only those read twice are
+        // dropped.
+        const bool seen = std::any_of(m.tags.begin(), m.tags.end(), [&](const TagDetection& u) {
+          return u.id == t.id && (u.center_px - t.center_px).norm() < 2.0;
+        });
+        if (!seen) m.tags.push_back(t);
+      }
+  }
+  if (!geometry && track.track && look_alike_in_track(w, m)) {
+    track.track.reset();
+    m.status = MeasurementStatus::wrong_identity;
+    return m;
+  }
+  return std::nullopt;
+}
+
+bool TargetPerception::look_alike_in_track(const FrameWork& w, const Measurement& m) const {
+  // Another object's tag in the middle of the tracked silhouette at the target's range:
+  // the track has slid onto a look-alike robot.
+  EdgeSearch l, r;
+  if (!predict_silhouette(camera_, w.R_WC, *w.predicted, target_.radius, 0.0, &l, &r)) return false;
+  const double rho = w.predicted->axis_xy.norm();
+  const double expected_tag_px = camera_.intrinsics.fy * target_.tag_size / rho;
+  for (const TagDetection& t : m.tags) {
+    const double u = t.center_px.x(), v = t.center_px.y();
+    const double ul = l.u0 + l.slope * (v - l.v_ref), ur = r.u0 + r.slope * (v - r.v_ref);
+    const double tag_px = (t.corners_px[3] - t.corners_px[0]).norm();
+    if (u > ul + 0.2 * (ur - ul) && u < ur - 0.2 * (ur - ul) && tag_px > 0.7 * expected_tag_px) return true;
+  }
+  return false;
+}
+
+Measurement TargetPerception::acquire_from_outline(const FrameWork& w, TrackState& track, Measurement m) {
+  const CameraPose& pose = w.frame.pose;
+  if (options_.acquire_from_silhouette && pose.known && pose.height > 0 && w.frame.drawn.empty()) {
+    Measurement s = acquire_by_silhouette(w.gray, w.colour, w.R_WC, pose.height, m, w.tags_in);
+    if (s.valid) {
+      // Followed from here as if the tags had placed it; they confirm it once readable.
+      TargetGeometry found;
+      found.axis_xy = target_.radius / std::sin(s.beta) * Eigen::Vector2d(std::cos(s.phi), std::sin(s.phi));
+      found.z_bottom = -pose.height;
+      found.z_top = found.z_bottom + target_.height;
+      track.track = found;
+      track.track_time = w.frame.time;
+      track.has_velocity = false;
+      track.lost_frames = 0;
+      return s;
     }
-    return true;
-  };
+  }
+  m.status = MeasurementStatus::no_target_tag;
+  return m;
+}
+
+Measurement TargetPerception::locate_edges(const FrameWork& w, const Measurement& m, TargetGeometry& geometry) {
   // Following the target, a frame whose tags confirm it is measured where the track
   // predicts, as a tracked frame is: the last frame's edges predict to a pixel, where a
   // small tag's pose may not (seen nearly face-on it fixes its turn about the vertical
@@ -427,107 +475,141 @@ Measurement TargetPerception::process(const Frame& frame) {
   // vision run (t = 121.67 s, quality 0.30) was followed by 359 invalid frames of three
   // robots to the run's end. The tags' own pose places the target only where the track's
   // lines fail or do not hold the target's tags.
-  Measurement first;
-  bool from_track = false;
-  if (!m.tracked && predicted) {
+  if (!m.tracked && w.predicted) {
     Measurement as_tracked = m;
     as_tracked.tracked = true;  // the track's single narrow pass
-    first = measure(gray, colour_of(frame), R_WC, *predicted, as_tracked, frame.drawn);
-    if (first.needs_full_frame) return needs_full_frame();
+    Measurement first = measure(w.gray, w.colour, w.R_WC, *w.predicted, as_tracked, w.frame.drawn);
+    if (first.needs_full_frame) return first;
     first.tracked = false;
-    from_track = first.valid && tags_between(first);
     // Its height too is the track's: with the tags' own height, refreshed on each tag
     // frame, 873 of 900 frames circling the target at 8-10.5 m were measured, with the
     // track's 887.
-    if (from_track) geometry = predicted;
+    if (first.valid && tags_between(first)) {
+      geometry = *w.predicted;
+      return first;
+    }
   }
-  if (!from_track) {
-    first = measure(gray, colour_of(frame), R_WC, *geometry, m, frame.drawn);
-    if (first.needs_full_frame) return needs_full_frame();
-    if (!first.valid && tag_alternative) {
-      // The tags' other pose: kept if the silhouette is where it says.
-      const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, R_WC, 1);
-      Measurement second = measure(gray, colour_of(frame), R_WC, *other, m, frame.drawn);
-      if (second.needs_full_frame) return needs_full_frame();
-      if (second.valid) {
-        first = second;
-        geometry = other;
+  // Followed without tags: the track is the identity, as the tags confirm every
+  // tag_interval frames (a look-alike's tag in its silhouette drops it: wrong_identity).
+  if (m.tracked) return measure(w.gray, w.colour, w.R_WC, geometry, m, w.frame.drawn);
+  return placed_by_tags(w, m, geometry);
+}
+
+Measurement TargetPerception::placed_by_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry) {
+  // A measurement where the tags placed the target, kept only if it passes the check stage.
+  auto checked = [&](const TargetGeometry& placed) {
+    Measurement got = measure(w.gray, w.colour, w.R_WC, placed, m, w.frame.drawn);
+    if (got.valid) {
+      bool outside_drawn = false;
+      const MeasurementStatus why = check_silhouette(w.gray, w.R_WC, placed, got, w.frame.drawn, &outside_drawn);
+      if (outside_drawn) {
+        got.valid = false;
+        got.needs_full_frame = true;
+      } else if (why != MeasurementStatus::ok) {
+        got.valid = false;
+        got.status = why;
       }
     }
-    // Several tags that disagree: their area-weighted mean places the target between
-    // them, where neither may (on two of the conditions set's shadow views, two tags' mean
-    // put both edges outside their searches). Each tag on its own, with each of its
-    // upright poses, is tried in turn, the lines kept where every target tag lies between
-    // them.
-    std::vector<const TagDetection*> own;
-    for (const TagDetection& t : m.tags)
-      if (target_.tag_ids.count(t.id)) own.push_back(&t);
-    for (std::size_t k = 0; !first.valid && own.size() > 1 && k < own.size(); ++k)
-      for (int choice = 0; choice < 2 && !first.valid; ++choice) {
-        bool alternative = false;
-        const std::optional<TargetGeometry> single = geometry_from_tags({*own[k]}, R_WC, choice, &alternative);
-        if (!single || (choice == 1 && !alternative)) continue;
-        Measurement alone = measure(gray, colour_of(frame), R_WC, *single, m, frame.drawn);
-        if (alone.needs_full_frame) return needs_full_frame();
-        if (alone.valid && tags_between(alone)) {
-          first = alone;
-          geometry = single;
-        }
-      }
+    return got;
+  };
+  Measurement first = checked(geometry);
+  if (first.needs_full_frame || first.valid) return first;
+  if (w.tag_alternative) {
+    // The tags' other pose: kept if the silhouette is where it says.
+    const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, w.R_WC, 1);
+    Measurement second = checked(*other);
+    if (second.needs_full_frame || second.valid) {
+      if (second.valid) geometry = *other;
+      return second;
+    }
   }
-  m = first;
+  // Several tags that disagree: their area-weighted mean places the target between them,
+  // where neither may (on two of the conditions set's shadow views, two tags' mean put both
+  // edges outside their searches). Each tag on its own, with each of its upright poses, is
+  // tried in turn, the lines kept where they pass the check (every target tag between them).
+  std::vector<const TagDetection*> own;
+  for (const TagDetection& t : m.tags)
+    if (target_.tag_ids.count(t.id)) own.push_back(&t);
+  for (std::size_t k = 0; own.size() > 1 && k < own.size(); ++k)
+    for (int choice = 0; choice < 2; ++choice) {
+      bool alternative = false;
+      const std::optional<TargetGeometry> single = geometry_from_tags({*own[k]}, w.R_WC, choice, &alternative);
+      if (!single || (choice == 1 && !alternative)) continue;
+      Measurement alone = checked(*single);
+      if (alone.needs_full_frame) return alone;
+      if (alone.valid) {
+        geometry = *single;
+        return alone;
+      }
+    }
+  return first;
+}
+
+bool TargetPerception::tags_between(const Measurement& found) const {
+  // The lines are in undistorted pixels, the tags' centres as detected.
+  for (const TagDetection& t : found.tags) {
+    if (!target_.tag_ids.count(t.id)) continue;
+    const Eigen::Vector2d c = camera_.undistorted_pixel(t.center_px);
+    if (c.x() <= found.left.u_at(c.y()) || c.x() >= found.right.u_at(c.y())) return false;
+  }
+  return true;
+}
+
+void TargetPerception::update_track(TrackState& track, const Measurement& m, const TargetGeometry& geometry,
+                                    double time) const {
   if (m.valid) {
-    TargetGeometry next = *geometry;
+    TargetGeometry next = geometry;
     const double rho = target_.radius / std::sin(m.beta);
     next.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
     // Relative velocity from consecutive measurements, lightly smoothed.
-    const double dt = frame.time - state_.track_time;
-    if (state_.track && state_.lost_frames == 0 && dt > 0 && dt <= kMaxPredictionS) {
-      const Eigen::Vector2d velocity = (next.axis_xy - state_.track->axis_xy) / dt;
-      state_.track_velocity = state_.has_velocity ? 0.5 * (state_.track_velocity + velocity) : velocity;
-      state_.has_velocity = true;
+    const double dt = time - track.track_time;
+    if (track.track && track.lost_frames == 0 && dt > 0 && dt <= kMaxPredictionS) {
+      const Eigen::Vector2d velocity = (next.axis_xy - track.track->axis_xy) / dt;
+      track.track_velocity = track.has_velocity ? 0.5 * (track.track_velocity + velocity) : velocity;
+      track.has_velocity = true;
     } else {
-      state_.has_velocity = false;
+      track.has_velocity = false;
     }
-    state_.track = next;
-    state_.track_time = frame.time;
-    state_.lost_frames = 0;
-  } else if (state_.track && ++state_.lost_frames > kMaxLostFrames) {
-    state_.track.reset();
-    state_.has_velocity = false;
-  } else if (!state_.track && !m.tracked) {
-    // Acquired from tags but not measured: follow the tag-based geometry next time.
-    state_.track = *geometry;
-    state_.track_time = frame.time;
-    state_.has_velocity = false;
-    state_.lost_frames = 0;
+    track.track = next;
+    track.track_time = time;
+    track.lost_frames = 0;
+  } else if (track.track && ++track.lost_frames > kMaxLostFrames) {
+    track.track.reset();
+    track.has_velocity = false;
+  } else if (!track.track && !m.tracked && !refused_by_check(m.status)) {
+    // Acquired from tags but not measured: follow the tag-based geometry next time (not
+    // where the lines there failed the check stage: that is not the target).
+    track.track = geometry;
+    track.track_time = time;
+    track.has_velocity = false;
+    track.lost_frames = 0;
   }
   // A tracked frame that failed: look for the tags on the whole next frame.
-  if (!m.valid && m.tracked) state_.retry_full_frame = true;
-  return m;
+  if (!m.valid && m.tracked) track.retry_full_frame = true;
 }
 
-std::optional<TargetGeometry> TargetPerception::predicted_track(double time) const {
+std::optional<TargetGeometry> TargetPerception::predicted_track(const TrackState& track, double time) const {
   // A robot driving at 2 m/s past a target 2.5 m away shifts its edges by several
   // pixels a frame.
-  std::optional<TargetGeometry> predicted = state_.track;
-  if (predicted && state_.has_velocity && time > state_.track_time && time - state_.track_time <= kMaxPredictionS)
-    predicted->axis_xy += state_.track_velocity * (time - state_.track_time);
+  std::optional<TargetGeometry> predicted = track.track;
+  if (predicted && track.has_velocity && time > track.track_time && time - track.track_time <= kMaxPredictionS)
+    predicted->axis_xy += track.track_velocity * (time - track.track_time);
   return predicted;
 }
 
-std::vector<cv::Rect> TargetPerception::planned_reads(const CameraPose& pose, double time) const {
+std::vector<cv::Rect> TargetPerception::planned_reads(const TrackState& track, const CameraPose& pose,
+                                                      double time) const {
   // The same decisions as process(): without a track, or after a failed frame, the tags
   // are searched on the whole image.
-  if (tags_on_whole_frame()) return {};
+  if (tags_on_whole_frame(track)) return {};
   const Eigen::Matrix3d R_WC = camera_rotation(pose);
-  const TargetGeometry predicted = *predicted_track(time);
+  const TargetGeometry predicted = *predicted_track(track, time);
   EdgeSearch search[2];
   if (!predict_silhouette(camera_, R_WC, predicted, target_.radius, options_.rim_margin_px, &search[0], &search[1]))
     return {};
   const cv::Rect image(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
   std::vector<cv::Rect> reads;
-  const bool tags_due = tags_due_next();
+  const bool tags_due = tags_due_next(track);
   if (tags_due) {
     // The tags on the target's region; then the edges where the tags put them (near the
     // prediction, searched wide), or where the track does if no tag is read.

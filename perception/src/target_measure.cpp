@@ -96,6 +96,248 @@ Eigen::Vector3d colour_step(const cv::Mat& bgr, Transfer transfer, const CameraM
   return {upper_median(step[0]), upper_median(step[1]), upper_median(step[2])};
 }
 
+/// Marks on each edge search the rows its line should not be judged by (EdgeSearch's
+/// suspect_rows and excluded_rows): the target's tag band at each generator (wherever
+/// around the side the tags are, one may stand at the silhouette), a coat's mirror image of
+/// the ground, and the rows where a detected tag reaches an edge's window.
+void mark_rows(const CameraModel& camera, const TargetSpec& target, const EdgeOptions& edges,
+               const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry, const std::vector<TagDetection>& tags,
+               EdgeSearch (&search)[2]) {
+  const Intrinsics& K = camera.intrinsics;
+  const double rho = geometry.axis_xy.norm(), beta = std::asin(target.radius / rho);
+  const double phi = std::atan2(geometry.axis_xy.y(), geometry.axis_xy.x());
+  const double reach_m = std::sqrt(rho * rho - target.radius * target.radius);
+  // The band with the tags' white border and a margin.
+  const double band_half = 0.5 * target.tag_size * 10.0 / 8.0 + 0.02;
+  const double zc = geometry.z_bottom + target.tag_center_height;
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  for (int k = 0; k < 2; ++k) {
+    const double azimuth = k == 0 ? phi + beta : phi - beta;
+    const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
+    const std::optional<std::pair<double, double>> band =
+        segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
+    if (band) {
+      // The tag's own square: what a far target's short edge is judged by (SuspectRows).
+      const std::optional<std::pair<double, double>> core =
+          segment_rows(K, R_CW, t, zc - 0.5 * target.tag_size, zc + 0.5 * target.tag_size, 0.05);
+      SuspectRows suspect{band->first - 1.0, band->second + 1.0};
+      if (core) suspect.core_first = core->first, suspect.core_second = core->second;
+      search[k].suspect_rows.push_back(suspect);
+    }
+    // A coat mirrors the ground where the view looks down on the side (a vertical
+    // cylinder keeps the ray's slope): a textured ground's reflection is not the
+    // background beside the rim the coat model assumes (CoatedRim), the sky's is.
+    if (target.rim_reflectance > 0 && geometry.z_bottom < 0) {
+      const std::optional<std::pair<double, double>> below =
+          segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
+      if (below) search[k].suspect_rows.push_back({below->first, below->second});
+    }
+  }
+  // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
+  const int reach = edges.search_half_width_px + edges.transition_half_width_px + edges.flank_px;
+  for (EdgeSearch& s : search) s.rim.reflectance = target.rim_reflectance;
+  for (EdgeSearch& s : search)
+    for (const TagDetection& t : tags) {
+      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+      for (const auto& c : t.corners_px) {
+        u0 = std::min(u0, c.x());
+        u1 = std::max(u1, c.x());
+        v0 = std::min(v0, c.y());
+        v1 = std::max(v1, c.y());
+      }
+      const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
+      // The white quiet zone around the black square: one cell of eight.
+      const double pad = 0.125 * (u1 - u0) + 2;
+      if (ue > u0 - pad - reach && ue < u1 + pad + reach) s.excluded_rows.emplace_back(v0 - pad, v1 + pad);
+    }
+}
+
+/// Locating one silhouette edge on the frame's planes: grey first, then the colour image's
+/// shading-free plane or one of its channels where grey cannot see the edge or sees a
+/// shadow's end instead. The colour planes are made when first needed, once per frame.
+class EdgeLocator {
+ public:
+  EdgeLocator(const CameraModel& camera, const PerceptionOptions& options, const cv::Mat& gray, const cv::Mat* colour,
+              const std::vector<cv::Rect>& drawn, const EdgeSearch (&search)[2], EdgeOptions wide, EdgeOptions narrow,
+              bool tracked, bool lossy)
+      : camera_(camera),
+        options_(options),
+        gray_(gray),
+        colour_(colour),
+        drawn_(drawn),
+        search_(search),
+        wide_(wide),
+        narrow_(narrow),
+        tracked_(tracked),
+        lossy_(lossy) {}
+
+  /// Edge k's line; `outside_drawn` set where a pass would read past the drawn regions.
+  EdgeLine locate(int k, bool& outside_drawn) {
+    outside_drawn_ = false;
+    EdgeLine line = two_passes(gray_, search_[k]);
+    outside_drawn = outside_drawn_;
+    if (outside_drawn || !colour_) return line;
+    free_line_.reset();
+    shading_free_for_grey(k, line);
+    strongest_plane(k, line);
+    return line;
+  }
+
+ private:
+  bool enough(const EdgeLine& l) const {
+    return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
+  }
+
+  /// One edge on one image plane: a wide pass around the prediction, then (unless a
+  /// track predicted it to a few pixels) a narrow one around the line found.
+  EdgeLine two_passes(const cv::Mat& plane, const EdgeSearch& s) {
+    EdgeLine first = find_edge(plane, camera_, s, wide_);
+    if (!first.found || tracked_) return first;
+    EdgeSearch refined = s;
+    refined.u0 = first.u0;
+    refined.slope = first.slope;
+    refined.v_ref = first.v_ref;
+    if (!drawn_covers(drawn_, find_edge_footprint(camera_, refined, narrow_), gray_.size())) {
+      outside_drawn_ = true;
+      return first;
+    }
+    EdgeLine line = find_edge(plane, camera_, refined, narrow_);
+    line.touches_border = line.touches_border || first.touches_border;
+    return line;
+  }
+
+  /// The shading-free plane's direction (shading_free.hpp), found once per frame.
+  const std::optional<ShadingFreeDirection>& direction() {
+    if (direction_tried_) return direction_;
+    direction_tried_ = true;
+    auto [target_px, background_px] = colour_samples(camera_, search_, wide_.search_half_width_px + 2);
+    // With a region-of-interest readout, only the pixels drawn are samples.
+    auto undrawn = [&](const cv::Point& p) {
+      return !drawn_.empty() &&
+             std::none_of(drawn_.begin(), drawn_.end(), [&](const cv::Rect& r) { return r.contains(p); });
+    };
+    for (auto* px : {&target_px, &background_px}) px->erase(std::remove_if(px->begin(), px->end(), undrawn), px->end());
+    // Canny, the pixel-level baseline, reads 8-bit planes only.
+    if (options_.edges.method != EdgeMethod::canny)
+      direction_ = shading_free_direction(*colour_, options_.edges.transfer, target_px, background_px,
+                                          options_.edges.min_contrast);
+    return direction_;
+  }
+
+  /// Edge k's line on the shading-free plane, found once when first needed.
+  const EdgeLine& shading_free_line(int k) {
+    if (free_line_) return *free_line_;
+    if (free_plane_.empty()) {
+      std::vector<cv::Rect> regions;
+      for (const EdgeSearch& e : search_) {
+        // The refined pass may reach past the wide one by its own half width.
+        const cv::Rect r = find_edge_footprint(camera_, e, wide_);
+        regions.emplace_back(r.x - kRefineHalfWidthPx, r.y, r.width + 2 * kRefineHalfWidthPx, r.height);
+      }
+      free_plane_ = shading_free_plane(*colour_, options_.edges.transfer, direction()->weights, regions);
+    }
+    free_line_ = two_passes(free_plane_, search_[k]);
+    free_line_->channel = kShadingFreeChannel;
+    return *free_line_;
+  }
+
+  const cv::Mat& channel(int c) {
+    if (planes_.empty()) cv::split(*colour_, planes_);
+    return planes_[static_cast<std::size_t>(c)];
+  }
+
+  /// Where grey's line is not the silhouette's, or is not whole, or is not enough.
+  void shading_free_for_grey(int k, EdgeLine& line) {
+    const EdgeSearch& s = search_[k];
+    const std::optional<ShadingFreeDirection>& free = direction();
+    // The shading-free plane where grey may have taken a shadow's end on the side for
+    // the silhouette (the pixel beyond the line has the target's colour): its line
+    // replaces grey's when it is whole.
+    if (free && enough(line) &&
+        rows_target_coloured_outside(*colour_, options_.edges.transfer, *free, camera_, line, s.side,
+                                     options_.edges.min_contrast) >= std::max(3.0, 0.2 * line.inliers)) {
+      const EdgeLine& other = shading_free_line(k);
+      if (enough(other)) line = other;
+    }
+    // Where grey's line stops short of the edge's ends (the ground below the horizon as
+    // dark as the side, a sky as bright: no grey contrast on those rows), the
+    // shading-free plane may see the whole edge: its line is kept when it has more inliers.
+    if (free && enough(line) && line.channel != kShadingFreeChannel && !spans_edge(line, s)) {
+      const EdgeLine& other = shading_free_line(k);
+      if (enough(other) && other.inliers > line.inliers) line = other;
+    }
+    // Where grey finds too little (a sky as bright as the target's side, a shadowed band
+    // too narrow for a flank), the shading-free plane is taken if it finds enough: the
+    // side reads flat in it, with no shading for the edge model to follow, where a single
+    // colour channel keeps it. Else each colour channel is tried as well, the line with
+    // most inliers kept.
+    if (!enough(line) && free) {
+      const EdgeLine& other = shading_free_line(k);
+      if (enough(other)) line = other;
+    }
+    if (!enough(line)) {
+      std::vector<EdgeLine> candidates;
+      if (free) candidates.push_back(shading_free_line(k));
+      for (int c = 0; c < colour_->channels(); ++c) {
+        candidates.push_back(two_passes(channel(c), s));
+        candidates.back().channel = c;
+      }
+      for (const EdgeLine& l : candidates)
+        if (l.found && (!line.found || l.inliers > line.inliers)) line = l;
+    }
+  }
+
+  /// Where grey's step is small beside the colours' (a sky as bright as the side, of
+  /// another hue), the edge is measured where the step is largest: the shading-free plane
+  /// (no shading for the edge model to follow) or the strongest colour channel. A row's
+  /// error from the model's misfit and from quantisation goes as one over the step; the
+  /// other plane is taken where its step is at least twice grey's (grey averages the
+  /// channels' noise down by no more than that) and it sees as many rows, or nearly. Not
+  /// on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
+  /// sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
+  /// RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
+  void strongest_plane(int k, EdgeLine& line) {
+    if (lossy_ || options_.edges.method == EdgeMethod::canny || !line.found || line.channel != -1) return;
+    const EdgeSearch& s = search_[k];
+    const Eigen::Vector3d step = colour_step(*colour_, options_.edges.transfer, camera_, line, s.side);
+    // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
+    const double grey_step = std::abs(step.dot(Eigen::Vector3d(0.114, 0.587, 0.299)));
+    int best = -1;
+    double best_step = 2.0 * std::max(grey_step, 0.5 * options_.edges.min_contrast);
+    const std::optional<ShadingFreeDirection>& free = direction();
+    if (free) {
+      const double free_step = std::abs(free->weights.dot(step));
+      if (free_step >= best_step) best = kShadingFreeChannel, best_step = free_step;
+    }
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(step[c]) > best_step) best = c, best_step = std::abs(step[c]);
+    if (best < 0) return;
+    EdgeLine other;
+    if (best == kShadingFreeChannel) {
+      other = shading_free_line(k);
+    } else {
+      other = two_passes(channel(best), s);
+      other.channel = best;
+    }
+    if (enough(other) && other.inliers >= 0.8 * line.inliers) line = other;
+  }
+
+  const CameraModel& camera_;
+  const PerceptionOptions& options_;
+  const cv::Mat& gray_;
+  const cv::Mat* colour_;
+  const std::vector<cv::Rect>& drawn_;
+  const EdgeSearch (&search_)[2];
+  EdgeOptions wide_, narrow_;
+  bool tracked_, lossy_;
+  bool outside_drawn_ = false;
+  std::vector<cv::Mat> planes_;  // the colour image's channels, split when first needed
+  bool direction_tried_ = false;
+  std::optional<ShadingFreeDirection> direction_;
+  cv::Mat free_plane_;
+  std::optional<EdgeLine> free_line_;  // this edge's line on the shading-free plane
+};
+
 }  // namespace
 
 Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
@@ -115,67 +357,13 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
     m.status = MeasurementStatus::too_small;
     return m;
   }
-  // The band of rows the tags occupy, on each generator (wherever around the side the
-  // tags are, one may stand at the silhouette), with its white border and a margin.
-  {
-    const double rho = geometry.axis_xy.norm(), beta = std::asin(target_.radius / rho);
-    const double phi = std::atan2(geometry.axis_xy.y(), geometry.axis_xy.x());
-    const double reach_m = std::sqrt(rho * rho - target_.radius * target_.radius);
-    const double band_half = 0.5 * target_.tag_size * 10.0 / 8.0 + 0.02;
-    const double zc = geometry.z_bottom + target_.tag_center_height;
-    const Eigen::Matrix3d R_CW = R_WC.transpose();
-    for (int k = 0; k < 2; ++k) {
-      const double azimuth = k == 0 ? phi + beta : phi - beta;
-      const Eigen::Vector2d t = reach_m * Eigen::Vector2d(std::cos(azimuth), std::sin(azimuth));
-      const std::optional<std::pair<double, double>> band =
-          segment_rows(K, R_CW, t, zc - band_half, zc + band_half, 0.05);
-      if (band) {
-        // The tag's own square: what a far target's short edge is judged by (SuspectRows).
-        const std::optional<std::pair<double, double>> core =
-            segment_rows(K, R_CW, t, zc - 0.5 * target_.tag_size, zc + 0.5 * target_.tag_size, 0.05);
-        SuspectRows suspect{band->first - 1.0, band->second + 1.0};
-        if (core) suspect.core_first = core->first, suspect.core_second = core->second;
-        search[k].suspect_rows.push_back(suspect);
-      }
-      // A coat mirrors the ground where the view looks down on the side (a vertical
-      // cylinder keeps the ray's slope): a textured ground's reflection is not the
-      // background beside the rim the coat model assumes (CoatedRim), the sky's is.
-      if (target_.rim_reflectance > 0 && geometry.z_bottom < 0) {
-        const std::optional<std::pair<double, double>> below =
-            segment_rows(K, R_CW, t, geometry.z_bottom, std::min(0.0, geometry.z_top), 0.05);
-        if (below) search[k].suspect_rows.push_back({below->first, below->second});
-      }
-    }
-  }
-  // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
-  const int reach =
-      options_.edges.search_half_width_px + options_.edges.transition_half_width_px + options_.edges.flank_px;
-  for (EdgeSearch& s : search) s.rim.reflectance = target_.rim_reflectance;
-  for (EdgeSearch& s : search)
-    for (const TagDetection& t : m.tags) {
-      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
-      for (const auto& c : t.corners_px) {
-        u0 = std::min(u0, c.x());
-        u1 = std::max(u1, c.x());
-        v0 = std::min(v0, c.y());
-        v1 = std::max(v1, c.y());
-      }
-      const double ue = s.u0 + s.slope * (0.5 * (v0 + v1) - s.v_ref);
-      // The white quiet zone around the black square: one cell of eight.
-      const double pad = 0.125 * (u1 - u0) + 2;
-      if (ue > u0 - pad - reach && ue < u1 + pad + reach) s.excluded_rows.emplace_back(v0 - pad, v1 + pad);
-    }
-
+  mark_rows(camera_, target_, options_.edges, R_WC, geometry, m.tags, search);
+  const EdgeOptions wide = first_pass_options(m.tracked, width_px);
+  EdgeOptions narrow = frame_edge_options();
+  narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+  EdgeLocator locator(camera_, options_, gray, colour, drawn, search, wide, narrow, m.tracked, lossy_);
   EdgeLine lines[2];
   bool cut = false;
-  std::vector<cv::Mat> planes;  // the colour image's channels, split when first needed
-  // The shading-free plane's direction and the plane, found when first needed.
-  bool shading_free_tried = false;
-  std::optional<ShadingFreeDirection> shading_free;
-  cv::Mat free_plane;
-  auto edge_enough = [&](const EdgeLine& l) {
-    return l.found && l.inliers >= options_.min_inlier_fraction * l.rows_expected();
-  };
   for (int k = 0; k < 2; ++k) {
     const EdgeSearch& s = search[k];
     // A predicted edge outside the image over all its rows: cut by the border.
@@ -185,137 +373,11 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
       cut = true;
       continue;
     }
-    const EdgeOptions wide = first_pass_options(m.tracked, width_px);
-    if (!drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size())) {
-      m.needs_full_frame = true;
-      return m;
-    }
-    EdgeOptions narrow = frame_edge_options();
-    narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
-    // One edge on one image plane: a wide pass around the prediction, then (unless a
-    // track predicted it to a few pixels) a narrow one around the line found.
-    bool outside_drawn = false;
-    auto two_passes = [&](const cv::Mat& plane) {
-      EdgeLine first = find_edge(plane, camera_, s, wide);
-      if (!first.found || m.tracked) return first;
-      EdgeSearch refined = s;
-      refined.u0 = first.u0;
-      refined.slope = first.slope;
-      refined.v_ref = first.v_ref;
-      if (!drawn_covers(drawn, find_edge_footprint(camera_, refined, narrow), gray.size())) {
-        outside_drawn = true;
-        return first;
-      }
-      EdgeLine line = find_edge(plane, camera_, refined, narrow);
-      line.touches_border = line.touches_border || first.touches_border;
-      return line;
-    };
-    lines[k] = two_passes(gray);
+    bool outside_drawn = !drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size());
+    if (!outside_drawn) lines[k] = locator.locate(k, outside_drawn);
     if (outside_drawn) {
       m.needs_full_frame = true;
       return m;
-    }
-    if (!colour) continue;
-    // The shading-free plane (shading_free.hpp) where grey may have taken a shadow's end
-    // on the side for the silhouette (the pixel beyond the line has the target's colour):
-    // its line replaces grey's when it is whole.
-    if (!shading_free_tried) {
-      shading_free_tried = true;
-      auto [target_px, background_px] = colour_samples(camera_, search, wide.search_half_width_px + 2);
-      // With a region-of-interest readout, only the pixels drawn are samples.
-      auto undrawn = [&](const cv::Point& p) {
-        return !drawn.empty() &&
-               std::none_of(drawn.begin(), drawn.end(), [&](const cv::Rect& r) { return r.contains(p); });
-      };
-      for (auto* px : {&target_px, &background_px})
-        px->erase(std::remove_if(px->begin(), px->end(), undrawn), px->end());
-      // Canny, the pixel-level baseline, reads 8-bit planes only.
-      if (options_.edges.method != EdgeMethod::canny)
-        shading_free = shading_free_direction(*colour, options_.edges.transfer, target_px, background_px,
-                                              options_.edges.min_contrast);
-    }
-    // This edge's line on the shading-free plane, found once when first needed.
-    std::optional<EdgeLine> free_line;
-    auto shading_free_line = [&]() -> const EdgeLine& {
-      if (free_line) return *free_line;
-      if (free_plane.empty()) {
-        std::vector<cv::Rect> regions;
-        for (const EdgeSearch& e : search) {
-          // The refined pass may reach past the wide one by its own half width.
-          const cv::Rect r = find_edge_footprint(camera_, e, wide);
-          regions.emplace_back(r.x - kRefineHalfWidthPx, r.y, r.width + 2 * kRefineHalfWidthPx, r.height);
-        }
-        free_plane = shading_free_plane(*colour, options_.edges.transfer, shading_free->weights, regions);
-      }
-      free_line = two_passes(free_plane);
-      free_line->channel = kShadingFreeChannel;
-      return *free_line;
-    };
-    if (shading_free && edge_enough(lines[k]) &&
-        rows_target_coloured_outside(*colour, options_.edges.transfer, *shading_free, camera_, lines[k], s.side,
-                                     options_.edges.min_contrast) >= std::max(3.0, 0.2 * lines[k].inliers)) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line)) lines[k] = line;
-    }
-    // Where grey's line stops short of the edge's ends (the ground below the horizon as
-    // dark as the side, a sky as bright: no grey contrast on those rows), the
-    // shading-free plane may see the whole edge: its line is kept when it has more inliers.
-    if (shading_free && edge_enough(lines[k]) && lines[k].channel != kShadingFreeChannel && !spans_edge(lines[k], s)) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line) && line.inliers > lines[k].inliers) lines[k] = line;
-    }
-    // Where grey finds too little (a sky as bright as the target's side, a shadowed band
-    // too narrow for a flank), the shading-free plane is taken if it finds enough: the
-    // side reads flat in it, with no shading for the edge model to follow, where a single
-    // colour channel keeps it. Else each colour channel is tried as well, the line with
-    // most inliers kept.
-    if (!edge_enough(lines[k]) && shading_free) {
-      const EdgeLine& line = shading_free_line();
-      if (edge_enough(line)) lines[k] = line;
-    }
-    if (!edge_enough(lines[k])) {
-      std::vector<EdgeLine> candidates;
-      if (shading_free) candidates.push_back(shading_free_line());
-      if (planes.empty()) cv::split(*colour, planes);
-      for (int c = 0; c < static_cast<int>(planes.size()); ++c) {
-        candidates.push_back(two_passes(planes[static_cast<std::size_t>(c)]));
-        candidates.back().channel = c;
-      }
-      for (const EdgeLine& line : candidates)
-        if (line.found && (!lines[k].found || line.inliers > lines[k].inliers)) lines[k] = line;
-    }
-    // Where grey's step is small beside the colours' (a sky as bright as the side, of
-    // another hue), the edge is measured where the step is largest: the shading-free plane
-    // (no shading for the edge model to follow) or the strongest colour channel. A row's
-    // error from the model's misfit and from quantisation goes as one over the step; the
-    // other plane is taken where its step is at least twice grey's (grey averages the
-    // channels' noise down by no more than that) and it sees as many rows, or nearly. Not
-    // on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
-    // sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
-    // RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
-    if (colour && !lossy_ && options_.edges.method != EdgeMethod::canny && lines[k].found && lines[k].channel == -1) {
-      const Eigen::Vector3d step = colour_step(*colour, options_.edges.transfer, camera_, lines[k], s.side);
-      // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
-      const double grey_step = std::abs(step.dot(Eigen::Vector3d(0.114, 0.587, 0.299)));
-      int best = -1;
-      double best_step = 2.0 * std::max(grey_step, 0.5 * options_.edges.min_contrast);
-      if (shading_free) {
-        const double free_step = std::abs(shading_free->weights.dot(step));
-        if (free_step >= best_step) best = kShadingFreeChannel, best_step = free_step;
-      }
-      for (int c = 0; c < 3; ++c)
-        if (std::abs(step[c]) > best_step) best = c, best_step = std::abs(step[c]);
-      if (best >= 0) {
-        EdgeLine line;
-        if (best == kShadingFreeChannel) {
-          line = shading_free_line();
-        } else {
-          if (planes.empty()) cv::split(*colour, planes);
-          line = two_passes(planes[static_cast<std::size_t>(best)]);
-          line.channel = best;
-        }
-        if (edge_enough(line) && line.inliers >= 0.8 * lines[k].inliers) lines[k] = line;
-      }
     }
   }
   m.left = lines[0];
@@ -324,23 +386,27 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
     m.status = MeasurementStatus::cut_by_border;
     return m;
   }
-  for (const EdgeLine& l : lines) {
-    if (!edge_enough(l)) {
-      if (l.touches_border) m.status = MeasurementStatus::cut_by_border;
+  return bearings_from_lines(R_WC, m);
+}
+
+Measurement TargetPerception::bearings_from_lines(const Eigen::Matrix3d& R_WC, Measurement m) const {
+  const Intrinsics& K = camera_.intrinsics;
+  for (const EdgeLine* l : {&m.left, &m.right}) {
+    if (!(l->found && l->inliers >= options_.min_inlier_fraction * l->rows_expected())) {
+      if (l->touches_border) m.status = MeasurementStatus::cut_by_border;
       // Followed without tags and no line at all where the edge should be: gone.
-      else if (m.tracked && !l.found)
+      else if (m.tracked && !l->found)
         m.status = MeasurementStatus::target_lost;
       else
         m.status = MeasurementStatus::too_occluded;
       return m;
     }
-    const double u = l.u_at(0.5 * (l.v_min + l.v_max));
+    const double u = l->u_at(0.5 * (l->v_min + l->v_max));
     if (u < options_.border_margin_px || u > K.width - 1 - options_.border_margin_px) {
       m.status = MeasurementStatus::cut_by_border;
       return m;
     }
   }
-
   m.g_left = edge_azimuth(camera_, R_WC, m.left);
   m.g_right = edge_azimuth(camera_, R_WC, m.right);
   const double half_diff = 0.5 * wrap_pi(m.g_left - m.g_right);

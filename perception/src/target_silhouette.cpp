@@ -29,9 +29,10 @@ bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSe
 
 }  // namespace
 
-Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
-                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
-                                                    cv::Rect tags_in) {
+std::vector<TargetPerception::SilhouetteCandidate> TargetPerception::silhouette_candidates(const cv::Mat& gray,
+                                                                                           const Eigen::Matrix3d& R_WC,
+                                                                                           double camera_height,
+                                                                                           double& rho_max) const {
   const Intrinsics& K = camera_.intrinsics;
   const int W = gray.cols, H = gray.rows;
   const double r = target_.radius;
@@ -48,14 +49,13 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   }
   const Eigen::Matrix3d R_CW = R_WC.transpose();
   const double optical_azimuth = std::atan2(R_WC(1, 2), R_WC(0, 2));
-  struct Candidate {
-    double score, rho, azimuth;
-  };
-  std::vector<Candidate> candidates;
+  std::vector<SilhouetteCandidate> candidates;
   // Ranges from just outside the target to where it is as narrow as the edge windows
   // allow, 3% apart (a range error the wide first pass absorbs).
   const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
-  const double rho_max = 2.0 * K.fx * r / narrowest_px;
+  // ... and no farther than where the side still spans silhouette_min_rows: a shorter pair
+  // of edges is matched by chance in a textured scene (a butterfly's spots at 34 m).
+  rho_max = std::min(2.0 * K.fx * r / narrowest_px, K.fy * target_.height / options_.silhouette_min_rows);
   std::vector<double> column_angle(static_cast<std::size_t>(W));
   for (int u = 0; u < W; ++u) column_angle[static_cast<std::size_t>(u)] = std::atan((u - K.cx) / K.fx);
   for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
@@ -87,13 +87,50 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     }
   }
   std::sort(candidates.begin(), candidates.end(),
-            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+            [](const SilhouetteCandidate& a, const SilhouetteCandidate& b) { return a.score > b.score; });
+  return candidates;
+}
+
+bool TargetPerception::others_tag_inside(const cv::Mat& gray, const EdgeSearch (&search)[2], cv::Rect tags_in,
+                                         Measurement& got) {
+  // Another object's tag between the edges, in the silhouette or in the rows just past
+  // it: that object (the target's own are not readable, or tags would have placed it).
+  // Where the tags were read only in the target's tag band, the candidate's region is
+  // read too: another object carries its tags at its own height.
+  const double span = search[0].v_end - search[0].v_begin;
+  if (tags_in.area() > 0) {
+    const double u0 = std::min(got.left.u_at(search[0].v_begin), got.left.u_at(search[0].v_end));
+    const double u1 = std::max(got.right.u_at(search[1].v_begin), got.right.u_at(search[1].v_end));
+    const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 8,
+                                               static_cast<int>(std::floor(search[0].v_begin - 2 * span)) - 8),
+                                     cv::Point(static_cast<int>(std::ceil(u1)) + 9,
+                                               static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
+                            cv::Rect(0, 0, gray.cols, gray.rows);
+    if ((region & tags_in) != region)
+      for (const TagDetection& t : detector_.detect(gray, region))
+        if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
+  }
+  for (const TagDetection& t : got.tags) {
+    const double v = t.center_px.y(), u = t.center_px.x();
+    if (v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
+        u < got.right.u_at(v))
+      return true;
+  }
+  return false;
+}
+
+Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
+                                                    const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
+                                                    cv::Rect tags_in) {
+  const double r = target_.radius;
+  double rho_max = 0;
+  const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height, rho_max);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
-  std::vector<Candidate> tried;
-  for (const Candidate& c : candidates) {
+  std::vector<SilhouetteCandidate> tried;
+  for (const SilhouetteCandidate& c : candidates) {
     if (tried.size() >= 8) break;
     bool seen = false;
-    for (const Candidate& t : tried)
+    for (const SilhouetteCandidate& t : tried)
       seen |= std::abs(wrap_pi(t.azimuth - c.azimuth)) < std::asin(r / c.rho) && std::abs(t.rho - c.rho) < 0.15 * c.rho;
     if (seen) continue;
     tried.push_back(c);
@@ -105,7 +142,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     if (!got.valid) continue;
     // The width measured must put the target at the range whose rows it fills.
     const double rho = r / std::sin(got.beta);
-    if (std::abs(rho - c.rho) > 0.1 * c.rho) continue;
+    if (std::abs(rho - c.rho) > 0.1 * c.rho || rho > rho_max) continue;
     // Its edges must run the whole height the target has at that range (a nearer robot of
     // the same apparent width is shorter; a box or a wall runs on past the ends).
     g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
@@ -116,58 +153,17 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // the ground below the horizon) give no points, and the other edge's rows show that
     // the object goes on there. A nearer robot starts below the target's top on both.
     bool whole = reaches_both_ends(got.left, got.right, search[0], search[1]);
-    for (int k = 0; k < 2 && whole; ++k) {
-      const EdgeLine& l = k == 0 ? got.left : got.right;
-      const double length = search[k].v_end - search[k].v_begin;
-      // Past either end no straight edge goes on: above the top (seen from below it) the
-      // side simply ends, below the bottom the rim's ellipse curves away from the line.
-      // As long as the side itself (5 rows at least, find_edge's minimum): a nearer robot
-      // of the same apparent width runs on for several times the target's height.
-      const double extent = std::max(12.0, 2.0 * length);
-      for (int end = 0; end < 2 && whole; ++end) {
-        if (end == 0 && !(g.z_top > 0.05)) continue;  // seen from above: the cap's rim goes on
-        EdgeSearch beyond = search[k];
-        beyond.u0 = l.u0, beyond.slope = l.slope, beyond.v_ref = l.v_ref;
-        if (end == 0) {
-          beyond.v_end = search[k].v_begin - options_.rim_margin_px - 1.0;
-          beyond.v_begin = beyond.v_end - extent;
-        } else {
-          beyond.v_begin = search[k].v_end + options_.rim_margin_px + 1.0;
-          beyond.v_end = beyond.v_begin + extent;
-        }
-        EdgeOptions narrow = frame_edge_options();
-        narrow.search_half_width_px = 2;
-        // A few rows on the line are enough to say it goes on: another object's tag or
-        // texture just past the end may leave no more than that (a nearer robot's tags
-        // below a far candidate's bottom).
-        narrow.min_points = 3;
-        const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
-        whole &= !(on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched));
-      }
-    }
-    // Another object's tag between the edges, in the silhouette or in the rows just past
-    // it: that object (the target's own are not readable, or tags would have placed it).
-    // Where the tags were read only in the target's tag band, the candidate's region is
-    // read too: another object carries its tags at its own height.
-    const double span = search[0].v_end - search[0].v_begin;
-    if (whole && tags_in.area() > 0) {
-      const double u0 = std::min(got.left.u_at(search[0].v_begin), got.left.u_at(search[0].v_end));
-      const double u1 = std::max(got.right.u_at(search[1].v_begin), got.right.u_at(search[1].v_end));
-      const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 8,
-                                                 static_cast<int>(std::floor(search[0].v_begin - 2 * span)) - 8),
-                                       cv::Point(static_cast<int>(std::ceil(u1)) + 9,
-                                                 static_cast<int>(std::ceil(search[0].v_end + 3 * span)) + 9)) &
-                              cv::Rect(0, 0, gray.cols, gray.rows);
-      if ((region & tags_in) != region)
-        for (const TagDetection& t : detector_.detect(gray, region))
-          if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
-    }
-    for (const TagDetection& t : got.tags) {
-      const double v = t.center_px.y(), u = t.center_px.x();
-      whole &= !(v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
-                 u < got.right.u_at(v));
-    }
+    // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
+    // cap's rim goes on past the top.
+    for (int k = 0; k < 2 && whole; ++k)
+      for (int end = 0; end < 2 && whole; ++end)
+        if (end == 1 || g.z_top > 0.05)
+          whole &= !runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0);
+    whole = whole && !others_tag_inside(gray, search, tags_in, got);
     if (!whole) continue;
+    // And what any placement of the target must pass: vertical lines, a rim where its
+    // height puts one (check_silhouette).
+    if (check_silhouette(gray, R_WC, g, got) != MeasurementStatus::ok) continue;
     // Measured once more where the first measurement put it: the candidate's range was on
     // a 3% grid, and the rows searched (the rims' margins) follow the range.
     Measurement again = measure(gray, colour, R_WC, g, m);

@@ -234,7 +234,7 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
     const LabeledImage& im = set.images[r.image];
     s.negatives += !im.target_present;
     if (!im.target_present) continue;  // negatives count in the totals, not in the breakdowns
-    for (const char* key : {"distance", "noise", "blur"}) {
+    for (const char* key : {"distance", "noise", "blur", "camera_height", "defocus_px", "jpeg_quality"}) {
       const std::string k = number_key(im.params, key);
       if (!k.empty()) groups[key][k].push_back(&r);
     }
@@ -242,7 +242,8 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
     // outward, noise inward) is not averaged away.
     const std::string noise = number_key(im.params, "noise"), blur = number_key(im.params, "blur");
     if (!noise.empty() && !blur.empty()) groups["condition"]["noise " + noise + ", blur " + blur].push_back(&r);
-    for (const char* key : {"lighting", "shading", "encoding"})
+    // The path-traced sets' looks (tools/cycles/make_cycles_set.py) as well.
+    for (const char* key : {"lighting", "shading", "encoding", "material", "ground", "sky", "sensor", "backdrop"})
       if (im.params.contains(key) && im.params[key].is_string())
         groups[key][im.params[key].get<std::string>()].push_back(&r);
     const std::string turns = number_key(im.params, "tag_turns");
@@ -305,8 +306,9 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
   };
   table_header("method");
   for (const MethodSummary& s : summaries) row(perception::to_string(s.method), s.all);
-  for (const char* name : {"distance", "noise", "blur", "condition", "lighting", "shading", "encoding", "tag_turns",
-                           "occlusion", "group"}) {
+  for (const char* name :
+       {"distance", "noise", "blur", "condition", "lighting", "shading", "encoding", "tag_turns", "occlusion", "group",
+        "camera_height", "defocus_px", "jpeg_quality", "material", "ground", "sky", "sensor", "backdrop"}) {
     if (summaries.empty() || !summaries.front().breakdowns.count(name)) continue;
     md << "\n## By " << name << "\n\n";
     table_header(std::string("method, ") + name);

@@ -395,6 +395,13 @@ nlohmann::json vec(const Eigen::VectorXd& v) {
   return a;
 }
 
+/// A pose as its 4 x 4 matrix's rows.
+nlohmann::json matrix_rows(const Eigen::Isometry3d& T) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back(vec(T.matrix().row(r).transpose()));
+  return rows;
+}
+
 nlohmann::json edge_json(const render::EdgeTruth& e) {
   return {{"bottom_W", vec(e.bottom_W)},
           {"top_W", vec(e.top_W)},
@@ -407,9 +414,7 @@ nlohmann::json edge_json(const render::EdgeTruth& e) {
 
 nlohmann::json image_record(const render::Scene& scene, const render::GroundTruth& t) {
   const perception::CameraModel& m = scene.camera.model;
-  const Eigen::Matrix4d T = scene.camera.T_WC.matrix();
-  nlohmann::json T_rows = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r) T_rows.push_back(vec(T.row(r).transpose()));
+  const nlohmann::json T_rows = matrix_rows(scene.camera.T_WC);
   nlohmann::json rec;
   rec["camera"] = {{"width", m.intrinsics.width},
                    {"height", m.intrinsics.height},
@@ -459,6 +464,60 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
   }
   truth["tags"] = tags;
   rec["truth"] = truth;
+  return rec;
+}
+
+nlohmann::json scene_record(const render::Scene& scene) {
+  const nlohmann::json T_rows = matrix_rows(scene.camera.T_WC);
+  const perception::Intrinsics& k = scene.camera.model.intrinsics;
+  const render::Lighting& l = scene.lighting;
+  nlohmann::json rec;
+  rec["camera"] = {{"width", k.width},
+                   {"height", k.height},
+                   {"fx", k.fx},
+                   {"fy", k.fy},
+                   {"cx", k.cx},
+                   {"cy", k.cy},
+                   {"T_WC", T_rows},
+                   {"near", scene.camera.near_m},
+                   {"far", scene.camera.far_m}};
+  rec["lighting"] = {{"sun_direction_W", vec(l.sun_direction_W.normalized())},
+                     {"sun", l.sun},
+                     {"ambient", l.ambient},
+                     {"shadows", l.shadows},
+                     {"sun_angular_radius", l.sun_angular_radius},
+                     {"background", vec(l.background)}};
+  rec["ground"] = {{"visible", scene.ground.visible},
+                   {"tile_size", scene.ground.tile_size},
+                   {"color_a", vec(scene.ground.color_a)},
+                   {"color_b", vec(scene.ground.color_b)}};
+  nlohmann::json cylinders = nlohmann::json::array();
+  for (const render::Cylinder& c : scene.cylinders) {
+    std::vector<int> turns;
+    for (std::size_t i = 0; i < c.tags.ids.size(); ++i) turns.push_back(c.tags.turns_of(i));
+    cylinders.push_back({{"object_id", c.object_id},
+                         {"kind", object_kind(c.object_id)},
+                         {"center_W", vec(c.center_W)},
+                         {"radius", c.radius},
+                         {"height", c.height},
+                         {"side_color", vec(c.side_color)},
+                         {"top_color", vec(c.top_color)},
+                         {"gloss", c.gloss},
+                         {"fresnel_f0", c.fresnel_f0},
+                         {"tags",
+                          {{"ids", c.tags.ids},
+                           {"size", c.tags.size},
+                           {"center_height", c.tags.center_height},
+                           {"phase", c.tags.phase},
+                           {"quarter_turns", turns},
+                           {"cells", render::kTagCells},
+                           {"black_cells", render::kTagBlackCells}}}});
+  }
+  rec["cylinders"] = cylinders;
+  nlohmann::json boxes = nlohmann::json::array();
+  for (const render::Box& b : scene.boxes)
+    boxes.push_back({{"center_W", vec(b.center_W)}, {"size", vec(b.size)}, {"yaw", b.yaw}, {"color", vec(b.color)}});
+  rec["boxes"] = boxes;
   return rec;
 }
 

@@ -172,8 +172,6 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
   const Eigen::Vector2d target_W = model.target.position(t);
   const render::World world = world_at(model, model.vision, pose, target_W, 0.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  // Each camera goes on from its own track in the run's state.
-  for (int i = 0; i < n; ++i) perception_[i]->set_track_state(vs.tracks[i]);
   view_.t = t;
   view_.pose = pose;
   view_.pan = vs.pan;
@@ -209,7 +207,8 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     job.drawn = regions;
     job.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
   };
-  auto perceive = [&jobs, t, this](int i) {
+  // Each camera goes on from its own track in the run's state (a snapshot copies them).
+  auto perceive = [&jobs, &vs, t, this](int i) {
     Job& job = jobs[i];
     const auto p0 = std::chrono::steady_clock::now();
     perception::Frame frame;
@@ -217,7 +216,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     frame.time = t;
     frame.pose = job.pose;
     frame.drawn = job.drawn;
-    job.measured = perception_[i]->process(frame);
+    job.measured = perception_[i]->process(frame, vs.tracks[i]);
     job.perception_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
   };
   // Robot i is perceived on the worker while robot i + 1 renders here: if that throws,
@@ -244,7 +243,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
     std::vector<cv::Rect> regions;
     if (!blind && !inside && loop.render_regions && !model.vision.degradations.any())
-      regions = perception_[i]->planned_reads(jobs[i].pose, t);
+      regions = perception_[i]->planned_reads(vs.tracks[i], jobs[i].pose, t);
     timings_.region_images += !regions.empty();
     render_frame(i, regions, blind || inside);
     worker_->submit([&perceive, i] { perceive(i); });
@@ -257,7 +256,6 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
       render_frame(i, {}, false);
       perceive(i);
     }
-  for (int i = 0; i < n; ++i) vs.tracks[i] = perception_[i]->track_state();
 }
 
 void VisionMeasurementSource::measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,

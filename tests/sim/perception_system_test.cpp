@@ -366,6 +366,51 @@ TEST(Perception, ReasonsForInvalidMeasurements) {
   }
 }
 
+// The check stage: lines found where the tags put the target that do not behave as its
+// silhouette would are refused, with the reason, and start no track.
+TEST(Perception, LinesThatAreNotTheTargetsSilhouetteAreRefusedWithTheReason) {
+  render::Renderer r;
+  {  // a cylinder with the target's tags, 5% wider: its width puts it 4% nearer than its tags
+    View v = basic_view(5);
+    v.world.target_radius = 1.05;
+    perception::PerceptionOptions strict;
+    strict.max_width_range_mismatch = 0.02;
+    perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, strict);
+    const perception::Measurement m = p.process(frame_of(r, v));
+    EXPECT_FALSE(m.valid);
+    EXPECT_EQ(m.status, perception::MeasurementStatus::width_mismatch) << perception::to_string(m.status);
+    EXPECT_FALSE(p.tracking());
+    // The default tolerance, 15%, takes it (a tag's pose places the axis to a few percent).
+    perception::TargetPerception lenient(v.mount.model, perception::TargetSpec{});
+    EXPECT_TRUE(lenient.process(frame_of(r, v)).valid);
+  }
+  {  // a pillar with the target's radius and tags, 3 m tall: its edges go on above the target's top
+    View v = basic_view(5);
+    v.world.target.height = 3.0;
+    perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+    const perception::Measurement m = p.process(frame_of(r, v));
+    EXPECT_FALSE(m.valid);
+    EXPECT_EQ(m.status, perception::MeasurementStatus::edges_run_on) << perception::to_string(m.status);
+    EXPECT_FALSE(p.tracking());
+  }
+  {  // the camera's tilt misreported by 0.1 rad: the lines lean in the world it assumes
+    View v = basic_view(3);
+    v.pan += 0.3;  // the target off centre, where a tilt error leans a vertical
+    perception::Frame f = frame_of(r, v);
+    f.pose.tilt += 0.1;
+    perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+    const perception::Measurement m = p.process(f);
+    EXPECT_FALSE(m.valid);
+    EXPECT_EQ(m.status, perception::MeasurementStatus::not_vertical) << perception::to_string(m.status);
+  }
+  {  // and the target itself passes
+    View v = basic_view(5);
+    perception::TargetPerception p(v.mount.model, perception::TargetSpec{});
+    const perception::Measurement m = p.process(frame_of(r, v));
+    EXPECT_TRUE(m.valid) << perception::to_string(m.status);
+  }
+}
+
 TEST(Perception, TrackedTargetGoneIsLostAndALookAlikeIsAWrongIdentity) {
   render::Renderer r;
   View v = basic_view(3.5);

@@ -81,6 +81,13 @@ enum class MeasurementStatus : std::uint8_t {
   too_occluded,    ///< too few rows of an edge agree with a line
   too_small,       ///< the target covers too few pixels
   wrong_identity,  ///< tags of another object sit where the target was tracked
+  // Lines found where the tags put the target that do not behave as its silhouette would
+  // (TargetPerception's check stage): not reported as the target.
+  width_mismatch,  ///< their separation does not fit the range the tags give
+  not_vertical,    ///< a line is not vertical in the world, given the camera's tilt
+  tags_outside,    ///< a target tag read this frame lies outside the lines
+  edges_run_on,    ///< the lines go on past the target's top or bottom (a door, a curtain, a wall)
+  no_rim,          ///< neither its top nor its bottom rim shows where the target's height puts them
 };
 const char* to_string(MeasurementStatus status);
 
@@ -131,12 +138,23 @@ struct PerceptionOptions {
   /// the known radius at a range where the known height, standing on the ground, fills
   /// exactly the rows they span. Tags confirm or refute the identity once readable.
   bool acquire_from_silhouette = true;
+  /// ... only where the target's side spans at least this many rows (12: 30 m for the
+  /// project's 90 degree 640 x 480 camera).
+  double silhouette_min_rows = 12.0;
   /// Acquiring (no track) with the camera's height and tilt known, the tag detector reads
   /// only the rows where the target's tags can appear: its tag band, seen from this
   /// horizontal distance [m] out to the horizon, anywhere across the view. On a level
   /// camera below the tags that is the image above the horizon, so the ground's texture
   /// (most of the detector's work) is not read.
   double tag_search_min_distance = 0.5;
+  /// The check stage, where the tags placed the target: the range its measured width gives,
+  /// r / sin(beta), may differ from the tags' by this fraction of it (a tag's pose places
+  /// the axis to a few percent; see perception/README.md for what was measured).
+  double max_width_range_mismatch = 0.15;
+  /// ... and each line may lean from the world's vertical through its middle by this many
+  /// pixels at its ends, or by this fraction of its length where that is more.
+  double max_lean_px = 2.0;
+  double max_lean_fraction = 0.015;
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const PerceptionOptions& options);
@@ -177,9 +195,15 @@ class TargetPerception {
  public:
   TargetPerception(const CameraModel& camera, TargetSpec target, PerceptionOptions options = {});
 
-  /// Measures one frame. Throws ImageError for an image that is not 8-bit grey
-  /// or colour of the camera's size.
-  Measurement process(const Frame& frame);
+  /// Measures one frame, going on from `track` and leaving it as the next frame needs it:
+  /// the caller holds each camera's track (a simulation keeps them in its state). The
+  /// stages: read the tags (read_tags), acquire from the outline where none places the
+  /// target (acquire_from_outline), predict and locate the edges (locate_edges, measure),
+  /// check them (check_silhouette), follow the track (update_track). Throws ImageError
+  /// for an image that is not 8-bit grey or colour of the camera's size.
+  Measurement process(const Frame& frame, TrackState& track);
+  /// One camera whose track this perceiver keeps (reset() forgets it).
+  Measurement process(const Frame& frame) { return process(frame, state_); }
   /// As process(), but the silhouette is predicted from `geometry` instead of tags
   /// or the track (the edge benchmark's `--seed truth`).
   Measurement process_with_prior(const Frame& frame, const TargetGeometry& geometry);
@@ -191,12 +215,14 @@ class TargetPerception {
   /// (region-of-interest readout; pass them as Frame::drawn). When the tags are due,
   /// where the edges will be is known only from the tags: if they land outside,
   /// process() says so (Measurement::needs_full_frame) instead of measuring.
-  std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const;
+  std::vector<cv::Rect> planned_reads(const TrackState& track, const CameraPose& pose, double time) const;
+  std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const {
+    return planned_reads(state_, pose, time);
+  }
 
   void reset() { state_ = TrackState{}; }
   /// The track as it stands, and a track to go on from (a snapshot's).
   const TrackState& track_state() const { return state_; }
-  void set_track_state(const TrackState& state) { state_ = state; }
   bool tracking() const { return state_.track.has_value(); }
   const CameraModel& camera() const { return camera_; }
   const TargetSpec& target() const { return target_; }
@@ -209,6 +235,8 @@ class TargetPerception {
   /// needs_full_frame.
   Measurement measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
                       const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {});
+  /// measure()'s last stage: the bearing and half-angle from its two lines, or why not.
+  Measurement bearings_from_lines(const Eigen::Matrix3d& R_WC, Measurement m) const;
   /// The edge options measure() uses for the first pass of an edge.
   EdgeOptions first_pass_options(bool tracked, double width_px) const;
   /// options_.edges for the frame being measured (its EdgeOptions::lossy).
@@ -226,16 +254,62 @@ class TargetPerception {
   /// outside it has its own region searched for other objects' tags.
   Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
                                     double camera_height, Measurement m, cv::Rect tags_in = {});
+  /// The check stage: whether lines measured where `placed` (from the tags) put the target
+  /// behave as its silhouette would: the target's tags between them, their separation
+  /// fitting the tags' range, both vertical in the world, neither going on past the
+  /// target's ends. MeasurementStatus::ok, or why not.
+  /// Where the frame holds only `drawn` and the check would read past it, it sets
+  /// `outside_drawn` instead (the frame is then measured on the whole image).
+  MeasurementStatus check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& placed,
+                                     const Measurement& m, const std::vector<cv::Rect>& drawn = {},
+                                     bool* outside_drawn = nullptr) const;
+  /// Whether a line goes on past the end of its search (`top`: above it): the edge of
+  /// something taller or longer than the target.
+  /// Whether the target's top or bottom rim (`both`: and), placed at `g`, shows as a step in
+  /// brightness along the middle of its front arc.
+  bool rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g, bool both) const;
+  bool runs_on_past_end(const cv::Mat& gray, const EdgeLine& line, const EdgeSearch& search, bool top,
+                        const std::vector<cv::Rect>& drawn = {}, bool* outside_drawn = nullptr) const;
+  /// A place the target's silhouette may be (acquire_by_silhouette): the range whose rows
+  /// a pair of vertical edges fills and their separation fits, and its edge strength.
+  struct SilhouetteCandidate {
+    double score, rho, azimuth;
+  };
+  /// The candidates, strongest first; `rho_max` the farthest range searched.
+  std::vector<SilhouetteCandidate> silhouette_candidates(const cv::Mat& gray, const Eigen::Matrix3d& R_WC,
+                                                         double camera_height, double& rho_max) const;
+  /// Whether another object's tag lies between a candidate's lines or just past their ends
+  /// (reading, where the tags were read only in `tags_in`, the candidate's region too, its
+  /// other tags added to got.tags).
+  bool others_tag_inside(const cv::Mat& gray, const EdgeSearch (&search)[2], cv::Rect tags_in, Measurement& got);
   cv::Rect predicted_region(const Eigen::Matrix3d& R_WC, const TargetGeometry& geometry) const;
   /// The image rows where the target's tags can be, whole width (tag_search_min_distance),
   /// for a camera `height` above the ground; empty when that is the whole image.
   cv::Rect tag_search_band(const Eigen::Matrix3d& R_WC, double height) const;
   /// The track moved on by its relative velocity to `time`.
-  std::optional<TargetGeometry> predicted_track(double time) const;
+  std::optional<TargetGeometry> predicted_track(const TrackState& track, double time) const;
   /// Whether the next frame searches tags on the whole image (no track, or the last
   /// tracked frame failed), and whether it searches them at all.
-  bool tags_on_whole_frame() const { return !state_.track || state_.retry_full_frame; }
-  bool tags_due_next() const { return tags_on_whole_frame() || state_.frames_since_tags + 1 >= options_.tag_interval; }
+  static bool tags_on_whole_frame(const TrackState& t) { return !t.track || t.retry_full_frame; }
+  bool tags_due_next(const TrackState& t) const {
+    return tags_on_whole_frame(t) || t.frames_since_tags + 1 >= options_.tag_interval;
+  }
+
+  /// One frame on its way through process()'s stages (target_internal.hpp).
+  struct FrameWork;
+  /// The stages of process(), in order.
+  std::optional<Measurement> read_tags(FrameWork& w, TrackState& track, Measurement& m,
+                                       std::optional<TargetGeometry>& geometry);
+  bool look_alike_in_track(const FrameWork& w, const Measurement& m) const;
+  Measurement acquire_from_outline(const FrameWork& w, TrackState& track, Measurement m);
+  /// `geometry`: where the target was looked for; set to where it was found.
+  Measurement locate_edges(const FrameWork& w, const Measurement& m, TargetGeometry& geometry);
+  Measurement placed_by_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry);
+  void update_track(TrackState& track, const Measurement& m, const TargetGeometry& geometry, double time) const;
+  /// The frame needs the whole image after all: the track as it was, nothing measured.
+  Measurement needs_full_frame(const FrameWork& w, TrackState& track) const;
+  /// Whether every target tag read this frame lies between the measured lines.
+  bool tags_between(const Measurement& found) const;
 
   CameraModel camera_;
   TargetSpec target_;

@@ -78,4 +78,10 @@ nlohmann::json image_set_header(const std::string& name, const nlohmann::json& e
 /// The per-image record: camera, objects, ground truth (without file name and params).
 nlohmann::json image_record(const render::Scene& scene, const render::GroundTruth& truth);
 
+/// Everything a renderer needs to draw the image (camera with its pose, lighting,
+/// ground, every cylinder with its tags' placement and colours, boxes), for a renderer
+/// outside the project (tools/cycles: Blender Cycles) to draw the same scene the truth
+/// describes. Colours are linear reflectances; frames as in render/scene.hpp.
+nlohmann::json scene_record(const render::Scene& scene);
+
 }  // namespace enclose::sim

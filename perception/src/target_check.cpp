@@ -1,0 +1,152 @@
+#include "enclose/perception/target.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "target_internal.hpp"
+
+// The check stage: lines measured where the tags put the target are reported as the
+// target only when they behave as its silhouette would (TargetPerception::check_silhouette).
+// Edges found beside tags that are not on the target (a pair of curtain edges beside two
+// wall tags, a door frame) fail one of these tests; the target's own silhouette passes them
+// on every view of the shipped sets (perception/README.md).
+namespace enclose::perception {
+
+using namespace detail;
+
+namespace {
+
+/// How far a line's ends lie from the world-vertical line through its middle [px]:
+/// vertical lines in the world meet at the image of the vertical's vanishing point.
+double lean_px(const EdgeLine& line, const Eigen::Vector3d& vanishing) {
+  const double mid_v = 0.5 * (line.v_min + line.v_max);
+  Eigen::Vector3d vertical = Eigen::Vector3d(line.u_at(mid_v), mid_v, 1.0).cross(vanishing);
+  const double norm = std::hypot(vertical.x(), vertical.y());
+  if (!(norm > 0)) return 0.0;
+  vertical /= norm;
+  auto distance = [&](double v) { return std::abs(vertical.dot(Eigen::Vector3d(line.u_at(v), v, 1.0))); };
+  return std::max(distance(line.v_min), distance(line.v_max));
+}
+
+}  // namespace
+
+bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& line, const EdgeSearch& search, bool top,
+                                        const std::vector<cv::Rect>& drawn, bool* outside_drawn) const {
+  // Past either end no straight edge goes on: above the top (seen from below it) the side
+  // simply ends, below the bottom the rim's ellipse curves away from the line. Searched as
+  // long as the side itself (12 rows at least): a nearer robot of the same apparent width,
+  // a door or a curtain runs on for several times the target's height.
+  const double length = search.v_end - search.v_begin;
+  const double extent = std::max(12.0, 2.0 * length);
+  EdgeSearch beyond = search;
+  beyond.u0 = line.u0, beyond.slope = line.slope, beyond.v_ref = line.v_ref;
+  beyond.suspect_rows.clear();
+  beyond.excluded_rows.clear();
+  if (top) {
+    beyond.v_end = search.v_begin - options_.rim_margin_px - 1.0;
+    beyond.v_begin = beyond.v_end - extent;
+  } else {
+    beyond.v_begin = search.v_end + options_.rim_margin_px + 1.0;
+    beyond.v_end = beyond.v_begin + extent;
+  }
+  // Past the image's border nothing can be told: a search that keeps fewer than a quarter
+  // of its rows (6 at least) in the image does not judge (a near target's top beyond the
+  // image's top; before, 2 rows there "went on" on two path-traced views at 1.8 m).
+  const double inside = std::min<double>(beyond.v_end, gray.rows - 1) - std::max(beyond.v_begin, 0.0);
+  if (inside < std::max(6.0, 0.25 * extent)) return false;
+  EdgeOptions narrow = frame_edge_options();
+  narrow.search_half_width_px = 2;
+  // A few rows on the line are enough to say it goes on: another object's tag or texture
+  // just past the end may leave no more than that.
+  narrow.min_points = 3;
+  if (outside_drawn && !drawn_covers(drawn, find_edge_footprint(camera_, beyond, narrow), gray.size())) {
+    *outside_drawn = true;
+    return false;
+  }
+  const EdgeLine on = find_edge(gray, camera_, beyond, narrow);
+  return on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched);
+}
+
+bool TargetPerception::rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g,
+                                bool both) const {
+  const float* linear = linear_values(options_.edges.transfer);
+  const Eigen::Matrix3d R_CW = R_WC.transpose();
+  const double r = target_.radius, rho = g.axis_xy.norm();
+  if (!(rho > r)) return false;
+  const double towards_camera = std::atan2(-g.axis_xy.y(), -g.axis_xy.x());
+  const double visible = std::acos(r / rho);  // half the front arc, to the tangent points
+  constexpr int kSamples = 24;
+  int rims = 0;
+  for (double z : {g.z_top, g.z_bottom}) {
+    int samples = 0, brighter = 0, darker = 0;
+    for (int i = 0; i < kSamples; ++i) {
+      // The middle 60% of the front arc, where the rim runs across the image's columns.
+      const double a = towards_camera + 0.6 * visible * (2.0 * (i + 0.5) / kSamples - 1.0);
+      const Eigen::Vector3d p_C =
+          R_CW * Eigen::Vector3d(g.axis_xy.x() + r * std::cos(a), g.axis_xy.y() + r * std::sin(a), z);
+      if (p_C.z() < 0.05) continue;
+      const Eigen::Vector2d px = camera_.project(p_C);
+      if (!std::isfinite(px.x()) || !std::isfinite(px.y())) continue;
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      if (u < 0 || u >= gray.cols || v < 4 || v + 4 >= gray.rows) continue;
+      ++samples;
+      double above = 0, below = 0;
+      for (int k = 2; k <= 4; ++k) {
+        above += linear[gray.at<uint8_t>(v - k, u)];
+        below += linear[gray.at<uint8_t>(v + k, u)];
+      }
+      const double step = (below - above) / 3.0;
+      brighter += step >= 0.5 * options_.edges.min_contrast;
+      darker += step <= -0.5 * options_.edges.min_contrast;
+    }
+    // The top rim against one background: one sign along 60% of it. The bottom rim
+    // against the ground, whose texture (tiles, gravel) may flip the step's sign: a step
+    // of either sign along half of it.
+    const bool top = z == g.z_top;
+    rims += samples >= 4 && (top ? std::max(brighter, darker) >= 0.6 * samples : brighter + darker >= 0.5 * samples);
+  }
+  return both ? rims == 2 : rims >= 1;
+}
+
+MeasurementStatus TargetPerception::check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC,
+                                                     const TargetGeometry& placed, const Measurement& m,
+                                                     const std::vector<cv::Rect>& drawn, bool* outside_drawn) const {
+  const bool outline_only = m.tags.empty() || std::none_of(m.tags.begin(), m.tags.end(), [&](const TagDetection& t) {
+                              return target_.tag_ids.count(t.id) > 0;
+                            });
+  // The target's tags read this frame lie between its lines.
+  if (!tags_between(m)) return MeasurementStatus::tags_outside;
+  // The width gives the range, r / sin(beta): it must be the tags' range.
+  const double rho_tags = placed.axis_xy.norm();
+  const double rho = target_.radius / std::sin(m.beta);
+  if (!(std::abs(rho - rho_tags) <= options_.max_width_range_mismatch * rho_tags))
+    return MeasurementStatus::width_mismatch;
+  // Both lines vertical in the world.
+  const Intrinsics& K = camera_.intrinsics;
+  Eigen::Matrix3d Km;
+  Km << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+  const Eigen::Vector3d vanishing = Km * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  for (const EdgeLine* l : {&m.left, &m.right})
+    if (lean_px(*l, vanishing) > std::max(options_.max_lean_px, options_.max_lean_fraction * (l->v_max - l->v_min)))
+      return MeasurementStatus::not_vertical;
+  // Its top or its bottom rim where the target's height puts it.
+  TargetGeometry g = placed;
+  g.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
+  // Placed by its outline alone (no target tag read, nothing else to tell it from texture
+  // that happens to match its width and rows): its top and bottom rims where its height
+  // puts them. Where its tags were read they identify it; a rim against a background of
+  // the side's brightness (an overcast sky, a dark ground) is no reason to refuse it.
+  if (outline_only && !rim_seen(gray, R_WC, g, true)) return MeasurementStatus::no_rim;
+  // Seen from below its top, nothing goes on above the target's side. (Below its bottom a
+  // shadow the sun casts straight towards the camera lies in the plane of the line of
+  // sight, and so on the line's continuation: the bottom end is not judged here.)
+  EdgeSearch search[2];
+  if (g.z_top > 0.05 &&
+      predict_silhouette(camera_, R_WC, g, target_.radius, options_.rim_margin_px, &search[0], &search[1]))
+    for (int k = 0; k < 2; ++k)
+      if (runs_on_past_end(gray, k == 0 ? m.left : m.right, search[k], true, drawn, outside_drawn))
+        return MeasurementStatus::edges_run_on;
+  return MeasurementStatus::ok;
+}
+
+}  // namespace enclose::perception

@@ -1,0 +1,103 @@
+// The shipped path-traced set (datasets/image_sets/cycles_physical, Blender Cycles through
+// tools/cycles/make_cycles_set.py): the project's geometry and truth, physical light. Each
+// test asserts what perception achieves there today, so that a change shows; the issue's
+// targets (0.05 px RMS, 0.02 px bias, 95% measured from the tags) are not met yet, and the
+// figures below say by how much.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "enclose/sim/edge_bench.hpp"
+
+using namespace enclose;
+
+namespace {
+
+const std::string kCyclesSet = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/image_sets/cycles_physical";
+
+struct Figures {
+  int detectable = 0, detected = 0, false_detections = 0;
+  sim::BenchErrorStats lines;
+};
+
+Figures figures(const std::vector<sim::ImageResult>& rs) {
+  Figures f;
+  std::vector<double> e;
+  for (const sim::ImageResult& r : rs) {
+    f.detectable += r.detectable;
+    f.detected += r.detectable && r.valid;
+    f.false_detections += r.false_detection;
+    if (!std::isnan(r.error_left_px)) e.push_back(r.error_left_px);
+    if (!std::isnan(r.error_right_px)) e.push_back(r.error_right_px);
+  }
+  f.lines = sim::error_stats(e);
+  return f;
+}
+
+/// The set and its three benchmark runs, made once for the tests below.
+struct Runs {
+  sim::ImageSet set;
+  std::vector<sim::ImageResult> truth, rim, tags;
+};
+
+const Runs& runs() {
+  static const Runs r = [] {
+    Runs out{sim::read_image_set(kCyclesSet), {}, {}, {}};
+    sim::EdgeBenchOptions options;
+    options.methods = {perception::EdgeMethod::area};
+    out.tags = sim::run_edge_bench(out.set, options);
+    options.seed = sim::EdgeBenchSeed::truth;
+    out.truth = sim::run_edge_bench(out.set, options);
+    perception::TargetSpec coated;
+    for (const sim::LabeledImage& im : out.set.images)
+      if (im.target) {
+        coated = *im.target;
+        break;
+      }
+    coated.rim_reflectance = 0.3;
+    options.target = coated;
+    out.rim = sim::run_edge_bench(out.set, options);
+    return out;
+  }();
+  return r;
+}
+
+}  // namespace
+
+TEST(PathTracedSet, IsTheShippedSet) {
+  // 94 images: 91 with the target (90 of them detectable: both edges at least half
+  // visible), 3 with robots only.
+  EXPECT_EQ(runs().set.images.size(), 94u);
+  EXPECT_EQ(figures(runs().truth).detectable, 90);
+}
+
+TEST(PathTracedSet, EdgesFromTheTruthAsToday) {
+  // Measured when the set was made: 80 of 90 views, line RMS 0.305 px, bias -0.136 px
+  // (inward: see the next test), beta RMS 7.6e-4 rad.
+  const Figures f = figures(runs().truth);
+  EXPECT_GE(f.detected, 80);
+  EXPECT_LE(f.lines.rms, 0.33);
+  EXPECT_LE(std::abs(f.lines.bias), 0.15);
+}
+
+TEST(PathTracedSet, ADielectricsFresnelRimIsWhatPullsTheEdgesInward) {
+  // A principled BSDF's specular layer (F0 = 0.04) reflects the environment more and more
+  // towards grazing incidence: the side's last pixels take the background's brightness,
+  // and a matte edge model puts the silhouette inside. Told of a rim reflectance of 0.3
+  // (CoatedRim), the same views measure with half the bias: -0.069 px, RMS 0.266 px.
+  const Figures matte = figures(runs().truth), rim = figures(runs().rim);
+  EXPECT_LT(matte.lines.bias, -0.10);
+  EXPECT_GT(rim.lines.bias, matte.lines.bias + 0.04);
+  EXPECT_LT(rim.lines.rms, matte.lines.rms);
+}
+
+TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
+  // As the loop acquires, each view on its own: 66 of 90 measured (the targets ask 95%),
+  // RMS 0.276 px; the robots-only views and every other view give no false bearing.
+  const Figures f = figures(runs().tags);
+  EXPECT_GE(f.detected, 66);
+  EXPECT_EQ(f.false_detections, 0);
+  EXPECT_LE(f.lines.rms, 0.30);
+}
