@@ -267,7 +267,8 @@ Command add_footage_command(CLI::App& app) {
 
 Command add_replay_command(CLI::App& app) {
   struct Options {
-    std::string footage, calib, telemetry, times, out = "replay", target_tags, controller, neighbour, method = "area";
+    std::string footage, calib, calib_camera, telemetry, times, out = "replay", target_tags, controller, neighbour,
+                                                                method = "area";
     std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear", coding = "auto";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
     int robot = 0;
@@ -280,6 +281,8 @@ Command add_replay_command(CLI::App& app) {
       ->required();
   cmd->add_option("--calib", opt->calib,
                   "Camera calibration (ROS camera_info or OpenCV FileStorage YAML); a bag's CameraInfo when absent");
+  cmd->add_option("--calib-camera", opt->calib_camera,
+                  "With --calib: which camera of a Kalibr camchain (cam0, cam1, ...; default cam0)");
   cmd->add_option("--image-topic", opt->image_topic, "Bag: the image topic (default: the bag's only one)");
   cmd->add_option("--camera-info-topic", opt->camera_info_topic,
                   "Bag: the CameraInfo topic (default: the image topic's sibling camera_info, or the only one)");
@@ -326,7 +329,11 @@ Command add_replay_command(CLI::App& app) {
                   "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {
     sim::ReplayOptions options;
-    if (!opt->calib.empty()) options.camera = io::load_calibration(opt->calib);
+    if (!opt->calib_camera.empty() && opt->calib.empty())
+      throw std::invalid_argument("--calib-camera '" + opt->calib_camera + "': goes with --calib");
+    if (!opt->calib.empty()) options.camera = io::load_calibration(opt->calib, opt->calib_camera);
+    nlohmann::json camera_source = {{"file", opt->calib}};
+    if (!opt->calib_camera.empty()) camera_source["camera"] = opt->calib_camera;
     perception::TargetSpec& target = options.target;
     target.radius = opt->target_radius;
     target.height = opt->target_height;
@@ -363,6 +370,7 @@ Command add_replay_command(CLI::App& app) {
                                    ": the bag has no CameraInfo for it; give the calibration with --calib");
         options.camera = *bag->camera_info();
         calibration_name = opt->footage + " " + bag->camera_info_topic();
+        camera_source = {{"bag", opt->footage}, {"camera_info_topic", bag->camera_info_topic()}};
       }
     } else {
       for (const auto& [name, value] : {std::pair<const char*, const std::string*>{"--image-topic", &opt->image_topic},
@@ -412,7 +420,9 @@ Command add_replay_command(CLI::App& app) {
     files.finish();
     result.interrupted |= stop.requested();  // a signal during the last frame
 
-    nlohmann::json summary{{"footage", opt->footage}, {"calibration", calibration_name}};
+    nlohmann::json summary{{"footage", opt->footage},
+                           {"calibration", calibration_name},
+                           {"camera", sim::camera_json(options.camera, camera_source)}};
     summary.update(result.to_json());
     summary["warnings"] = nlohmann::json::array();
     if (bag) {

@@ -422,7 +422,11 @@ Command add_run_command(CLI::App& app) {
     progress.reset();
     for (RowFile* f : row_files) f->flush();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-    if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
+    if (vision) {
+      summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
+      // The camera every robot's frames were rendered with (the scenario's vision.camera).
+      summary["vision"]["camera"] = sim::camera_json(model.vision.mount.model, {{"scenario", opt->scenario}});
+    }
     write_text(out / "summary.json", sim::json_text(summary));
     if (!opt->no_plots && !info.interrupted)
       run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");

@@ -18,6 +18,7 @@ packages=(cmake g++ make pkg-config
   libzstd-dev liblz4-dev libsqlite3-dev zlib1g-dev  # ROS 2 bags: MCAP chunks, sqlite3 storage
   sqlite3  # the bag tests' .db3 files are written by the sqlite3 CLI
   python3 python3-matplotlib python3-yaml
+  python3-camera-calibration-parsers  # ROS's own calibration reader: tests/perception/field_calibrations_test.cpp
   opencv-doc  # its example photographs: the real-photograph tests (tests/perception/real_photographs_test.cpp)
   slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
   chromium)        # the report page test opens report.html headless

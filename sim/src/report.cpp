@@ -334,4 +334,17 @@ nlohmann::json summary_json(const Model& model, const MetricsRecorder& m, const 
   return out;
 }
 
+nlohmann::json camera_json(const perception::CameraModel& camera, const nlohmann::json& source) {
+  const perception::Intrinsics& k = camera.intrinsics;
+  return {{"width", k.width},
+          {"height", k.height},
+          {"fx", k.fx},
+          {"fy", k.fy},
+          {"cx", k.cx},
+          {"cy", k.cy},
+          {"distortion_model", perception::to_string(camera.distortion.model)},
+          {"distortion", camera.distortion.coefficients()},
+          {"source", source}};
+}
+
 }  // namespace enclose::sim

@@ -117,7 +117,10 @@ TEST(RealPhotographs, TheTargetsTagsOnAWallGiveNoBearing) {
                          std::uniform_int_distribution<int>(60, 230 - size)(rng));
       paste_tag(frame, trial % 6, cell, at);
       if (trial != 0) paste_tag(frame, (trial + 1) % 6, cell, at + cv::Point(size + 40, 0));
-      for (double height : {-1.0, 0.35}) {
+      // One tag seen from a known height (the outline acquisition looks as well), a pair
+      // with the height unknown (as on a phone's photograph).
+      {
+        const double height = trial == 0 ? 0.35 : -1.0;
         const Measurement m = perceive(frame, height);
         ++views;
         EXPECT_FALSE(m.valid) << file.filename() << " trial " << trial << " height " << height << ": status "

@@ -279,6 +279,16 @@ TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
   const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
   EXPECT_EQ(summary["image_topic"], "/camera/image_raw");
   EXPECT_EQ(summary["camera_info_topic"], "/camera/camera_info");
+  // The camera used, on record: the bag's CameraInfo, the clip's calibration's values.
+  const json& camera = summary["camera"];
+  EXPECT_EQ(camera["source"]["camera_info_topic"], "/camera/camera_info");
+  const enclose::perception::CameraModel clip =
+      enclose::io::load_calibration(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/footage/sample/camera.yaml");
+  EXPECT_EQ(camera["width"], clip.intrinsics.width);
+  EXPECT_EQ(camera["fx"].get<double>(), clip.intrinsics.fx);
+  EXPECT_EQ(camera["cy"].get<double>(), clip.intrinsics.cy);
+  EXPECT_EQ(camera["distortion_model"], "plumb_bob");
+  EXPECT_EQ(camera["distortion"].get<std::vector<double>>(), clip.distortion.coefficients());
 }
 
 TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {

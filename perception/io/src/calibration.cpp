@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -11,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <cctype>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -108,7 +110,172 @@ std::vector<double> ros_matrix(const std::string& file, const YAML::Node& root, 
   return data;
 }
 
-CameraModel parse_ros(const std::string& text, const std::string& file) {
+/// A finite number at `key` of a YAML mapping (the field's formats below).
+double number_at(const std::string& file, const YAML::Node& map, const std::string& path, const char* key) {
+  const YAML::Node n = map[key];
+  if (!n.IsDefined()) fail(file, path + key, "", "missing (required)");
+  const std::optional<double> v = n.IsScalar() ? parse_finite_number(n.Scalar()) : std::nullopt;
+  if (!v) fail(file, path + key, n.IsScalar() ? n.Scalar() : "", "must be a number");
+  return *v;
+}
+
+std::vector<double> numbers_at(const std::string& file, const YAML::Node& map, const std::string& path, const char* key,
+                               std::size_t size) {
+  const YAML::Node n = map[key];
+  if (!n.IsDefined()) fail(file, path + key, "", "missing (required)");
+  if (!n.IsSequence() || (size && n.size() != size))
+    fail(file, path + key, yaml_excerpt(n),
+         size ? "must be a list of " + std::to_string(size) + " numbers" : "must be a list of numbers");
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n.size() && i < 64; ++i) {
+    const std::optional<double> v = n[i].IsScalar() ? parse_finite_number(n[i].Scalar()) : std::nullopt;
+    if (!v) fail(file, path + key, yaml_excerpt(n), "must be a list of numbers");
+    out.push_back(*v);
+  }
+  return out;
+}
+
+/// K, row-major, from the four numbers the field's formats give.
+std::vector<double> camera_matrix(double fx, double fy, double cx, double cy) {
+  return {fx, 0, cx, 0, fy, cy, 0, 0, 1};
+}
+
+int side_of(const std::string& file, const std::string& field, double v) {
+  if (v != std::floor(v) || v < 1 || v > kMaxImageSide)
+    fail(file, field, std::to_string(v), "must be an integer 1.." + std::to_string(kMaxImageSide));
+  return static_cast<int>(v);
+}
+
+/// What the camera model cannot represent, refused by name.
+[[noreturn]] void unrepresentable(const std::string& file, const std::string& field, const std::string& model,
+                                  const std::string& what) {
+  fail(file, field, "'" + model + "'",
+       what +
+           ": not a model enclose's camera represents (pinhole with plumb_bob, rational_polynomial or "
+           "equidistant distortion)");
+}
+
+/// A Kalibr camchain (cam0, cam1, ...: camera_model, intrinsics [fu, fv, pu, pv],
+/// distortion_model radtan / equidistant / none, distortion_coeffs, resolution [w, h]).
+CameraModel parse_kalibr(const YAML::Node& root, const std::string& file, const std::string& camera) {
+  std::vector<std::string> names;
+  for (const auto& kv : root)
+    if (kv.first.IsScalar() && kv.second.IsMap() && kv.second["camera_model"].IsDefined())
+      names.push_back(kv.first.Scalar());
+  const std::string name = camera.empty() ? (root["cam0"].IsDefined() ? "cam0" : names.front()) : camera;
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string held;
+    for (const std::string& n : names) held += (held.empty() ? "" : ", ") + n;
+    fail(file, "camera", "'" + name + "'", "the camchain holds " + held);
+  }
+  const YAML::Node cam = root[name];
+  const std::string path = name + ".";
+  const std::string model = cam["camera_model"].IsScalar() ? cam["camera_model"].Scalar() : "";
+  if (model != "pinhole") {
+    const std::string what = model == "omni"   ? "the unified omnidirectional (Mei) model"
+                             : model == "ds"   ? "the double sphere model"
+                             : model == "eucm" ? "the extended unified model"
+                                               : "Kalibr's camera model '" + model + "'";
+    unrepresentable(file, path + "camera_model", model, what);
+  }
+  const std::vector<double> in = numbers_at(file, cam, path, "intrinsics", 4);
+  const std::vector<double> res = numbers_at(file, cam, path, "resolution", 2);
+  const std::string dm = cam["distortion_model"].IsScalar() ? cam["distortion_model"].Scalar() : "none";
+  std::vector<double> D = cam["distortion_coeffs"].IsDefined() ? numbers_at(file, cam, path, "distortion_coeffs", 0)
+                                                               : std::vector<double>{};
+  std::string ours;
+  if (dm == "radtan") {
+    if (D.size() != 4) fail(file, path + "distortion_coeffs", list_str(D), "radtan holds 4: k1, k2, p1, p2");
+    D.push_back(0.0);  // plumb_bob's k3
+    ours = "plumb_bob";
+  } else if (dm == "equidistant") {
+    ours = "equidistant";
+  } else if (dm == "none") {
+    D.assign(5, 0.0);
+    ours = "plumb_bob";
+  } else {
+    unrepresentable(file, path + "distortion_model", dm, "Kalibr's distortion model '" + dm + "'");
+  }
+  const std::vector<double> K = camera_matrix(in[0], in[1], in[2], in[3]);
+  const int w = side_of(file, path + "resolution", res[0]), h = side_of(file, path + "resolution", res[1]);
+  return assemble(file, w, h, K, D, ours, (path + "intrinsics").c_str(), (path + "distortion_coeffs").c_str());
+}
+
+/// camodocal's (and VINS-Fusion's) camera YAML: model_type PINHOLE (projection_parameters
+/// fx fy cx cy, distortion_parameters k1 k2 p1 p2) or KANNALA_BRANDT (k2..k5, mu mv u0
+/// v0: OpenCV's fisheye, the equidistant model); MEI and SCARAMUZZA are refused by name.
+CameraModel parse_camodocal(const YAML::Node& root, const std::string& file) {
+  const std::string type = root["model_type"].IsScalar() ? root["model_type"].Scalar() : "";
+  const int w = side_of(file, "image_width", number_at(file, root, "", "image_width"));
+  const int h = side_of(file, "image_height", number_at(file, root, "", "image_height"));
+  const YAML::Node p = root["projection_parameters"];
+  if ((type == "PINHOLE" || type == "KANNALA_BRANDT") && !p.IsMap())
+    fail(file, "projection_parameters", "", "missing or not a mapping (required)");
+  if (type == "PINHOLE") {
+    const YAML::Node d = root["distortion_parameters"];
+    if (!d.IsMap()) fail(file, "distortion_parameters", "", "missing or not a mapping (required)");
+    const std::string pp = "projection_parameters.", dp = "distortion_parameters.";
+    const std::vector<double> K = camera_matrix(number_at(file, p, pp, "fx"), number_at(file, p, pp, "fy"),
+                                                number_at(file, p, pp, "cx"), number_at(file, p, pp, "cy"));
+    const std::vector<double> D{number_at(file, d, dp, "k1"), number_at(file, d, dp, "k2"),
+                                number_at(file, d, dp, "p1"), number_at(file, d, dp, "p2"), 0.0};
+    return assemble(file, w, h, K, D, "plumb_bob", "projection_parameters", "distortion_parameters");
+  }
+  if (type == "KANNALA_BRANDT") {
+    const std::string pp = "projection_parameters.";
+    const std::vector<double> K = camera_matrix(number_at(file, p, pp, "mu"), number_at(file, p, pp, "mv"),
+                                                number_at(file, p, pp, "u0"), number_at(file, p, pp, "v0"));
+    const std::vector<double> D{number_at(file, p, pp, "k2"), number_at(file, p, pp, "k3"),
+                                number_at(file, p, pp, "k4"), number_at(file, p, pp, "k5")};
+    return assemble(file, w, h, K, D, "equidistant", "projection_parameters", "projection_parameters");
+  }
+  unrepresentable(file, "model_type", type,
+                  type == "MEI"          ? "the unified omnidirectional (Mei) model"
+                  : type == "SCARAMUZZA" ? "Scaramuzza's omnidirectional model"
+                                         : "camodocal's model '" + type + "'");
+}
+
+/// ROS camera_calibration's .ini ([image] width, height; [name] camera matrix,
+/// distortion, rectification, projection), as camera_calibration_parsers writes it: 5
+/// distortion coefficients are plumb_bob, 8 rational_polynomial.
+CameraModel parse_ros_ini(const std::string& text, const std::string& file) {
+  std::map<std::string, std::vector<double>> values;
+  std::string key;
+  std::istringstream lines(text);
+  std::string line;
+  for (int number = 1; std::getline(lines, line); ++number) {
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    const std::size_t a = line.find_first_not_of(" \t\r"), b = line.find_last_not_of(" \t\r");
+    if (a == std::string::npos) continue;
+    line = line.substr(a, b - a + 1);
+    if (line.front() == '[') continue;  // a section: [image], then the camera's name
+    if (std::isalpha(static_cast<unsigned char>(line.front()))) {
+      key = line;
+      continue;
+    }
+    std::istringstream numbers(line);
+    std::string word;
+    while (numbers >> word) {
+      const std::optional<double> v = parse_finite_number(word);
+      if (!v || key.empty())
+        fail(file, "line " + std::to_string(number), word, key.empty() ? "a value before any key" : "must be a number");
+      values[key].push_back(*v);
+    }
+  }
+  auto one = [&](const char* k) {
+    if (values[k].size() != 1) fail(file, k, list_str(values[k]), "must be one number");
+    return values[k][0];
+  };
+  const int w = side_of(file, "width", one("width")), h = side_of(file, "height", one("height"));
+  const std::vector<double>& D = values["distortion"];
+  if (D.size() != 5 && D.size() != 8 && !D.empty())
+    fail(file, "distortion", list_str(D), "must hold 5 (plumb_bob) or 8 (rational_polynomial) numbers");
+  return assemble(file, w, h, values["camera matrix"], D, D.size() == 8 ? "rational_polynomial" : "plumb_bob",
+                  "camera matrix", "distortion");
+}
+
+CameraModel parse_ros(const std::string& text, const std::string& file, const std::string& camera) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -119,6 +286,10 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
   if (const auto dup = find_duplicate_key(root))
     fail(file, dup->path, "", "line " + std::to_string(dup->line) + ": key given twice (YAML keys must be unique)");
   try {
+    for (const auto& kv : root)
+      if (kv.first.IsScalar() && kv.second.IsMap() && kv.second["camera_model"].IsDefined())
+        return parse_kalibr(root, file, camera);
+    if (!camera.empty()) fail(file, "camera", "'" + camera + "'", "only a Kalibr camchain names its cameras");
     // ROS 1's camera_calibration (and ROS 2's camera_info_manager) write image_width,
     // camera_matrix: {rows, cols, data}; a CameraInfo message as YAML (ros2 topic echo)
     // spells it width, height, k, d.
@@ -152,7 +323,10 @@ CameraModel parse_ros(const std::string& text, const std::string& file) {
     const std::vector<double> K = message ? flat("k", 9, true) : ros_matrix(file, root, "camera_matrix", 3, 3, true);
     const std::vector<double> D =
         message ? flat("d", 0, false) : ros_matrix(file, root, "distortion_coefficients", 0, 0, false);
-    const std::string model = root["distortion_model"].IsDefined() ? root["distortion_model"].as<std::string>() : "";
+    // ROS 1's early camera_calibration_parsers wrote the lens model as camera_model.
+    const char* model_key =
+        !root["distortion_model"].IsDefined() && root["camera_model"].IsScalar() ? "camera_model" : "distortion_model";
+    const std::string model = root[model_key].IsDefined() ? root[model_key].as<std::string>() : "";
     return assemble(file, w, h, K, D, model, message ? "k" : "camera_matrix.data",
                     message ? "d" : "distortion_coefficients.data");
   } catch (const YAML::Exception& e) { fail(file, "line " + std::to_string(e.mark.line + 1), "", printable(e.msg)); }
@@ -357,6 +531,7 @@ CameraModel parse_opencv_storage(const std::string& text, const std::string& fil
       fail(file, dup->path, "", "line " + std::to_string(dup->line) + ": key given twice (keys must be unique)");
   }
   if (!root.IsMap()) fail(file, "(top level)", "", "must be a mapping of keys (an OpenCV FileStorage calibration)");
+  if (root["model_type"].IsDefined()) return parse_camodocal(root, file);
   // The spellings OpenCV's own tools write: samples/cpp/calibration.cpp (image_width,
   // camera_matrix, distortion_coefficients), the interactive calibration app
   // (cameraResolution, cameraMatrix, dist_coeffs), and distCoeffs.
@@ -422,7 +597,7 @@ CameraModel parse_opencv_storage(const std::string& text, const std::string& fil
 
 }  // namespace
 
-CameraModel parse_calibration(const std::string& text, const std::string& name) {
+CameraModel parse_calibration(const std::string& text, const std::string& name, const std::string& camera) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) fail(name, "(file)", "", "is empty");
   if (const auto bad = invalid_utf8_offset(text))
     fail(name, "line " + std::to_string(line_at(text, *bad)), "", "not UTF-8 text (byte " + std::to_string(*bad) + ")");
@@ -432,18 +607,26 @@ CameraModel parse_calibration(const std::string& text, const std::string& name) 
   // What OpenCV's FileStorage writes: XML (<?xml / <opencv_storage>), JSON ({), or YAML
   // opening with the %YAML:1.0 directive and tagging matrices opencv-matrix; anything
   // else is a ROS camera_info YAML.
+  // ROS camera_calibration's .ini: a line "[image]".
+  if (text.find("[image]") != std::string::npos && text.find("camera matrix") != std::string::npos) {
+    if (!camera.empty()) fail(name, "camera", "'" + camera + "'", "only a Kalibr camchain names its cameras");
+    return parse_ros_ini(text, name);
+  }
+  if (!camera.empty() && (text.compare(start, 1, "<") == 0 || text.compare(start, 1, "{") == 0))
+    fail(name, "camera", "'" + camera + "'", "only a Kalibr camchain names its cameras");
   if (text.compare(start, 1, "<") == 0) return parse_opencv(text, name, cv::FileStorage::FORMAT_XML);
   if (text.compare(start, 1, "{") == 0) return parse_opencv(text, name, cv::FileStorage::FORMAT_JSON);
   const bool opencv = text.rfind("%YAML:1.0", 0) == 0 || text.find("!!opencv-matrix") != std::string::npos;
-  return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name);
+  if (opencv && !camera.empty()) fail(name, "camera", "'" + camera + "'", "only a Kalibr camchain names its cameras");
+  return opencv ? parse_opencv(text, name, cv::FileStorage::FORMAT_YAML) : parse_ros(text, name, camera);
 }
 
-CameraModel load_calibration(const std::string& path) {
+CameraModel load_calibration(const std::string& path, const std::string& camera) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CalibrationError(path + ": cannot open the calibration file (" + std::strerror(errno) + ")");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_calibration(text.str(), path);
+  return parse_calibration(text.str(), path, camera);
 }
 
 std::string ros_camera_info_yaml(const CameraModel& cam, const std::string& camera_name) {

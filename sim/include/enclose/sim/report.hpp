@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "enclose/perception/camera.hpp"
 #include "enclose/sim/metrics.hpp"
 
 namespace enclose::sim {
@@ -85,5 +86,11 @@ void write_file_atomically(const std::string& path, const std::string& text);
 
 nlohmann::json summary_json(const Model& model, const MetricsRecorder& metrics, const State& final_state,
                             const RunInfo& info);
+
+/// The camera a run, a replay or a footage make used, as its summary.json records it:
+/// width, height, fx, fy, cx, cy, distortion_model and the coefficients as read (JSON's
+/// shortest round-trip numbers), and `source` (where it came from: a file and which camera
+/// in it, a bag's CameraInfo topic, a scenario).
+nlohmann::json camera_json(const perception::CameraModel& camera, const nlohmann::json& source);
 
 }  // namespace enclose::sim
