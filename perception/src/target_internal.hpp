@@ -1,6 +1,6 @@
 #pragma once
-// What target.cpp, target_measure.cpp and target_silhouette.cpp share: the stages of
-// TargetPerception live in three files, their common constants and helpers here.
+// What target.cpp, target_measure.cpp, target_silhouette.cpp and target_check.cpp share:
+// the stages of TargetPerception live in four files, their common constants and helpers here.
 #include <optional>
 #include <utility>
 #include <vector>

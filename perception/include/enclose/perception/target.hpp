@@ -249,7 +249,7 @@ class TargetPerception {
   std::optional<TargetGeometry> geometry_from_tags(const std::vector<TagDetection>& tags, const Eigen::Matrix3d& R_WC,
                                                    int choice = 0, bool* has_alternative = nullptr) const;
   /// The target found by its silhouette (acquire_from_silhouette), measured; invalid when
-  /// no candidate passes every check.
+  /// no candidate passes every check (check_silhouette's among them).
   /// `tags_in`: where m.tags were searched (empty: the whole image); a candidate reaching
   /// outside it has its own region searched for other objects' tags.
   Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
@@ -263,11 +263,11 @@ class TargetPerception {
   MeasurementStatus check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& placed,
                                      const Measurement& m, const std::vector<cv::Rect>& drawn = {},
                                      bool* outside_drawn = nullptr) const;
-  /// Whether a line goes on past the end of its search (`top`: above it): the edge of
-  /// something taller or longer than the target.
   /// Whether the target's top or bottom rim (`both`: and), placed at `g`, shows as a step in
   /// brightness along the middle of its front arc.
   bool rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g, bool both) const;
+  /// Whether a line goes on past the end of its search (`top`: above it): the edge of
+  /// something taller or longer than the target.
   bool runs_on_past_end(const cv::Mat& gray, const EdgeLine& line, const EdgeSearch& search, bool top,
                         const std::vector<cv::Rect>& drawn = {}, bool* outside_drawn = nullptr) const;
   /// A place the target's silhouette may be (acquire_by_silhouette): the range whose rows
@@ -295,7 +295,7 @@ class TargetPerception {
     return tags_on_whole_frame(t) || t.frames_since_tags + 1 >= options_.tag_interval;
   }
 
-  /// One frame on its way through process()'s stages (target_internal.hpp).
+  /// One frame on its way through process()'s stages (defined in target.cpp).
   struct FrameWork;
   /// The stages of process(), in order.
   std::optional<Measurement> read_tags(FrameWork& w, TrackState& track, Measurement& m,
