@@ -418,6 +418,13 @@ Command add_replay_command(CLI::App& app) {
     options.stop = stop.flag();
     sim::ReplaySummary result = sim::replay_footage(*source, options, files);
     files.finish();
+    if (result.frames_with_pose < result.frames) {
+      // Not every frame had a camera pose: columns.json must not call phi's frame the world.
+      nlohmann::ordered_json columns = sim::columns_json(out.string(), {"measurements.csv", "commands.csv"});
+      if (columns.contains("measurements.csv") && columns["measurements.csv"].contains("phi"))
+        columns["measurements.csv"]["phi"]["meaning"] = "measured bearing, frame: " + result.phi_frame();
+      write_text(out / "columns.json", columns.dump(2) + "\n");
+    }
     result.interrupted |= stop.requested();  // a signal during the last frame
 
     nlohmann::json summary{{"footage", opt->footage},

@@ -162,9 +162,20 @@ double jitter(const std::vector<double>& d) {
 
 }  // namespace
 
+std::string ReplaySummary::phi_frame() const {
+  if (frames_with_pose == frames) return "world";
+  if (frames_with_pose == 0)
+    return "camera: no camera pose was given (a bag's TF with --tf-frames, its odometry with --odom-topic, or "
+           "--telemetry), so phi is measured from the optical axis and beta without the camera's tilt";
+  return "world on the " + std::to_string(frames_with_pose) + " frames whose camera pose was known, camera on the " +
+         std::to_string(frames - frames_with_pose) + " others";
+}
+
 nlohmann::json ReplaySummary::to_json() const {
   const double busy = decode_s + perception_s;
   return {{"frames", frames},
+          {"frames_with_camera_pose", frames_with_pose},
+          {"phi_frame", phi_frame()},
           {"valid", valid},
           {"detection_rate", frames ? static_cast<double>(valid) / frames : 0.0},
           {"tracked_without_tags", tracked},
@@ -201,6 +212,7 @@ ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& optio
     summary.decode_s += std::chrono::duration<double>(t1 - t0).count();
     summary.perception_s += std::chrono::duration<double>(t2 - t1).count();
     ++summary.frames;
+    summary.frames_with_pose += frame.pose.known;
     summary.valid += m.valid;
     summary.tracked += m.valid && m.tracked;
     if (m.valid) {

@@ -279,6 +279,7 @@ TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
   const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
   EXPECT_EQ(summary["image_topic"], "/camera/image_raw");
   EXPECT_EQ(summary["camera_info_topic"], "/camera/camera_info");
+  EXPECT_EQ(summary["phi_frame"], "world");  // every frame's pose from TF
   // The camera used, on record: the bag's CameraInfo, the clip's calibration's values.
   const json& camera = summary["camera"];
   EXPECT_EQ(camera["source"]["camera_info_topic"], "/camera/camera_info");
@@ -289,6 +290,23 @@ TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
   EXPECT_EQ(camera["cy"].get<double>(), clip.intrinsics.cy);
   EXPECT_EQ(camera["distortion_model"], "plumb_bob");
   EXPECT_EQ(camera["distortion"].get<std::vector<double>>(), clip.distortion.coefficients());
+}
+
+TEST(BagReplay, PhiWithoutACameraPoseIsNeverCalledTheWorlds) {
+  // The shipped bag replayed bare (no --tf-frames, odometry or telemetry): phi is measured
+  // from the camera's optical axis, and summary.json and columns.json say so.
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_bare");
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "replay '" + std::string(ENCLOSE_SOURCE_DIR) +
+      "/datasets/footage/sample/clip.mcap' --no-video --no-plots -q --out '" + (dir / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["frames_with_camera_pose"], 0);
+  EXPECT_EQ(summary["phi_frame"].get<std::string>().rfind("camera: ", 0), 0u) << summary["phi_frame"];
+  const json columns = json::parse(enclose::testing::read_text(dir / "out" / "columns.json"));
+  const std::string meaning = columns["measurements.csv"]["phi"]["meaning"];
+  EXPECT_EQ(meaning.find("world"), std::string::npos) << meaning;
+  EXPECT_NE(meaning.find("camera"), std::string::npos) << meaning;
 }
 
 TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {

@@ -72,6 +72,9 @@ class ReplaySink {
 
 struct ReplaySummary {
   std::size_t frames = 0, valid = 0, tracked = 0;
+  /// Frames whose camera pose (yaw, tilt) the source knew (TF, odometry, telemetry): their
+  /// phi is in the world frame; the others' in the camera's own level frame.
+  std::size_t frames_with_pose = 0;
   double jitter_phi = 0, jitter_beta = 0;  ///< std. dev. of the change between consecutive valid frames [rad]
   double decode_s = 0, perception_s = 0;
   bool interrupted = false;
@@ -80,6 +83,9 @@ struct ReplaySummary {
   bool truncated() const { return !interrupted && frames_announced && frames < *frames_announced; }
   /// summary.json's fields (the CLI adds the file names and warnings).
   nlohmann::json to_json() const;
+  /// The frame measurements.csv's phi is in, in words: "world", "camera" (no pose on any
+  /// frame: from the optical axis, tilt unknown) or both, with the counts.
+  std::string phi_frame() const;
 };
 
 /// Replays `source` to its end (or the stop flag). Throws std::runtime_error for a
