@@ -175,7 +175,7 @@ Command add_dataset_command(CLI::App& app) {
     const FolderLock lock(out, "enclose dataset make");
     // Images of an earlier set must not survive beside labels that no longer list them.
     clear_outputs(out, {"labels.jsonl", "spec.yaml", "images", "scenes.jsonl"});
-    fs::create_directories(out / "images");
+    if (!opt->scenes_only) fs::create_directories(out / "images");
     write_text(out / "spec.yaml", read_text_file(opt->spec));
     // Scenes only: no GL context is made (the images come from another renderer).
     std::optional<render::Renderer> renderer;

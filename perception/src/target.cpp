@@ -61,8 +61,6 @@ const char* to_string(MeasurementStatus s) {
       return "tags_outside";
     case MeasurementStatus::edges_run_on:
       return "edges_run_on";
-    case MeasurementStatus::no_rim:
-      return "no_rim";
   }
   return "?";
 }
@@ -175,11 +173,8 @@ bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, 
 }
 
 double edge_azimuth(const CameraModel& camera, const Eigen::Matrix3d& R_WC, const EdgeLine& line) {
-  const Intrinsics& K = camera.intrinsics;
-  Eigen::Matrix3d Km;
-  Km << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
   // The plane through the camera centre and the image line has normal K^T l.
-  const Eigen::Vector3d n_W = R_WC * (Km.transpose() * line.homogeneous());
+  const Eigen::Vector3d n_W = R_WC * (camera.intrinsics.matrix().transpose() * line.homogeneous());
   Eigen::Vector3d d = Eigen::Vector3d::UnitZ().cross(n_W);
   if (d.dot(R_WC.col(2)) < 0) d = -d;
   return std::atan2(d.y(), d.x());
@@ -335,7 +330,7 @@ namespace {
 /// are not the target's silhouette.
 bool refused_by_check(MeasurementStatus s) {
   return s == MeasurementStatus::width_mismatch || s == MeasurementStatus::not_vertical ||
-         s == MeasurementStatus::tags_outside || s == MeasurementStatus::edges_run_on || s == MeasurementStatus::no_rim;
+         s == MeasurementStatus::tags_outside || s == MeasurementStatus::edges_run_on;
 }
 
 /// The frame's colour image, when it has one (8-bit BGR), for edges grey cannot see.

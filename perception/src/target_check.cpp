@@ -9,7 +9,8 @@
 // target only when they behave as its silhouette would (TargetPerception::check_silhouette).
 // Edges found beside tags that are not on the target (a pair of curtain edges beside two
 // wall tags, a door frame) fail one of these tests; the target's own silhouette passes them
-// on every view of the shipped sets (perception/README.md).
+// on every view of the shipped sets (perception/README.md). The outline acquisition
+// (target_silhouette.cpp) asks for upright lines and both rims as well.
 namespace enclose::perception {
 
 using namespace detail;
@@ -67,8 +68,7 @@ bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& lin
   return on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched);
 }
 
-bool TargetPerception::rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g,
-                                bool both) const {
+bool TargetPerception::rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g) const {
   const float* linear = linear_values(options_.edges.transfer);
   const Eigen::Matrix3d R_CW = R_WC.transpose();
   const double r = target_.radius, rho = g.axis_xy.norm();
@@ -76,14 +76,13 @@ bool TargetPerception::rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC
   const double towards_camera = std::atan2(-g.axis_xy.y(), -g.axis_xy.x());
   const double visible = std::acos(r / rho);  // half the front arc, to the tangent points
   constexpr int kSamples = 24;
-  int rims = 0;
-  for (double z : {g.z_top, g.z_bottom}) {
+  for (const bool top : {true, false}) {
     int samples = 0, brighter = 0, darker = 0;
     for (int i = 0; i < kSamples; ++i) {
       // The middle 60% of the front arc, where the rim runs across the image's columns.
       const double a = towards_camera + 0.6 * visible * (2.0 * (i + 0.5) / kSamples - 1.0);
-      const Eigen::Vector3d p_C =
-          R_CW * Eigen::Vector3d(g.axis_xy.x() + r * std::cos(a), g.axis_xy.y() + r * std::sin(a), z);
+      const Eigen::Vector3d p_C = R_CW * Eigen::Vector3d(g.axis_xy.x() + r * std::cos(a),
+                                                         g.axis_xy.y() + r * std::sin(a), top ? g.z_top : g.z_bottom);
       if (p_C.z() < 0.05) continue;
       const Eigen::Vector2d px = camera_.project(p_C);
       if (!std::isfinite(px.x()) || !std::isfinite(px.y())) continue;
@@ -102,18 +101,24 @@ bool TargetPerception::rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC
     // The top rim against one background: one sign along 60% of it. The bottom rim
     // against the ground, whose texture (tiles, gravel) may flip the step's sign: a step
     // of either sign along half of it.
-    const bool top = z == g.z_top;
-    rims += samples >= 4 && (top ? std::max(brighter, darker) >= 0.6 * samples : brighter + darker >= 0.5 * samples);
+    const bool seen =
+        samples >= 4 && (top ? std::max(brighter, darker) >= 0.6 * samples : brighter + darker >= 0.5 * samples);
+    if (!seen) return false;
   }
-  return both ? rims == 2 : rims >= 1;
+  return true;
+}
+
+bool TargetPerception::upright(const Measurement& m, const Eigen::Matrix3d& R_WC) const {
+  const Eigen::Vector3d vanishing = camera_.intrinsics.matrix() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  for (const EdgeLine* l : {&m.left, &m.right})
+    if (lean_px(*l, vanishing) > std::max(options_.max_lean_px, options_.max_lean_fraction * (l->v_max - l->v_min)))
+      return false;
+  return true;
 }
 
 MeasurementStatus TargetPerception::check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC,
                                                      const TargetGeometry& placed, const Measurement& m,
                                                      const std::vector<cv::Rect>& drawn, bool* outside_drawn) const {
-  const bool outline_only = m.tags.empty() || std::none_of(m.tags.begin(), m.tags.end(), [&](const TagDetection& t) {
-                              return target_.tag_ids.count(t.id) > 0;
-                            });
   // The target's tags read this frame lie between its lines.
   if (!tags_between(m)) return MeasurementStatus::tags_outside;
   // The width gives the range, r / sin(beta): it must be the tags' range.
@@ -121,25 +126,12 @@ MeasurementStatus TargetPerception::check_silhouette(const cv::Mat& gray, const 
   const double rho = target_.radius / std::sin(m.beta);
   if (!(std::abs(rho - rho_tags) <= options_.max_width_range_mismatch * rho_tags))
     return MeasurementStatus::width_mismatch;
-  // Both lines vertical in the world.
-  const Intrinsics& K = camera_.intrinsics;
-  Eigen::Matrix3d Km;
-  Km << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
-  const Eigen::Vector3d vanishing = Km * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
-  for (const EdgeLine* l : {&m.left, &m.right})
-    if (lean_px(*l, vanishing) > std::max(options_.max_lean_px, options_.max_lean_fraction * (l->v_max - l->v_min)))
-      return MeasurementStatus::not_vertical;
-  // Its top or its bottom rim where the target's height puts it.
-  TargetGeometry g = placed;
-  g.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
-  // Placed by its outline alone (no target tag read, nothing else to tell it from texture
-  // that happens to match its width and rows): its top and bottom rims where its height
-  // puts them. Where its tags were read they identify it; a rim against a background of
-  // the side's brightness (an overcast sky, a dark ground) is no reason to refuse it.
-  if (outline_only && !rim_seen(gray, R_WC, g, true)) return MeasurementStatus::no_rim;
+  if (!upright(m, R_WC)) return MeasurementStatus::not_vertical;
   // Seen from below its top, nothing goes on above the target's side. (Below its bottom a
   // shadow the sun casts straight towards the camera lies in the plane of the line of
   // sight, and so on the line's continuation: the bottom end is not judged here.)
+  TargetGeometry g = placed;
+  g.axis_xy = rho * Eigen::Vector2d(std::cos(m.phi), std::sin(m.phi));
   EdgeSearch search[2];
   if (g.z_top > 0.05 &&
       predict_silhouette(camera_, R_WC, g, target_.radius, options_.rim_margin_px, &search[0], &search[1]))

@@ -29,10 +29,18 @@ bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSe
 
 }  // namespace
 
+double TargetPerception::silhouette_max_range() const {
+  // Where the target is as narrow as the edge windows allow, and no farther than where
+  // the side still spans silhouette_min_rows: a shorter pair of edges is matched by chance
+  // in a textured scene (a butterfly's spots at 34 m).
+  const Intrinsics& K = camera_.intrinsics;
+  const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
+  return std::min(2.0 * K.fx * target_.radius / narrowest_px, K.fy * target_.height / options_.silhouette_min_rows);
+}
+
 std::vector<TargetPerception::SilhouetteCandidate> TargetPerception::silhouette_candidates(const cv::Mat& gray,
                                                                                            const Eigen::Matrix3d& R_WC,
-                                                                                           double camera_height,
-                                                                                           double& rho_max) const {
+                                                                                           double camera_height) const {
   const Intrinsics& K = camera_.intrinsics;
   const int W = gray.cols, H = gray.rows;
   const double r = target_.radius;
@@ -50,12 +58,9 @@ std::vector<TargetPerception::SilhouetteCandidate> TargetPerception::silhouette_
   const Eigen::Matrix3d R_CW = R_WC.transpose();
   const double optical_azimuth = std::atan2(R_WC(1, 2), R_WC(0, 2));
   std::vector<SilhouetteCandidate> candidates;
-  // Ranges from just outside the target to where it is as narrow as the edge windows
-  // allow, 3% apart (a range error the wide first pass absorbs).
-  const double narrowest_px = 2.0 * (options_.edges.transition_half_width_px + options_.edges.flank_px) + 2;
-  // ... and no farther than where the side still spans silhouette_min_rows: a shorter pair
-  // of edges is matched by chance in a textured scene (a butterfly's spots at 34 m).
-  rho_max = std::min(2.0 * K.fx * r / narrowest_px, K.fy * target_.height / options_.silhouette_min_rows);
+  // Ranges from just outside the target to silhouette_max_range, 3% apart (a range error
+  // the wide first pass absorbs).
+  const double rho_max = silhouette_max_range();
   std::vector<double> column_angle(static_cast<std::size_t>(W));
   for (int u = 0; u < W; ++u) column_angle[static_cast<std::size_t>(u)] = std::atan((u - K.cx) / K.fx);
   for (double rho = 1.5 * r; rho <= rho_max; rho *= 1.03) {
@@ -123,8 +128,8 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
                                                     const Eigen::Matrix3d& R_WC, double camera_height, Measurement m,
                                                     cv::Rect tags_in) {
   const double r = target_.radius;
-  double rho_max = 0;
-  const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height, rho_max);
+  const double rho_max = silhouette_max_range();
+  const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
   std::vector<SilhouetteCandidate> tried;
   for (const SilhouetteCandidate& c : candidates) {
@@ -161,9 +166,11 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
           whole &= !runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0);
     whole = whole && !others_tag_inside(gray, search, tags_in, got);
     if (!whole) continue;
-    // And what any placement of the target must pass: vertical lines, a rim where its
-    // height puts one (check_silhouette).
-    if (check_silhouette(gray, R_WC, g, got) != MeasurementStatus::ok) continue;
+    // Nothing else tells it from texture that happens to match its width and rows: its
+    // lines upright in the world, and its top and bottom rims where its height puts them.
+    // (The check stage's other tests hold here by construction: no target tag was read,
+    // the range is the width's, and the ends were judged above.)
+    if (!upright(got, R_WC) || !rims_seen(gray, R_WC, g)) continue;
     // Measured once more where the first measurement put it: the candidate's range was on
     // a 3% grid, and the rows searched (the rims' margins) follow the range.
     Measurement again = measure(gray, colour, R_WC, g, m);

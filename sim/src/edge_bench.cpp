@@ -234,7 +234,7 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
     const LabeledImage& im = set.images[r.image];
     s.negatives += !im.target_present;
     if (!im.target_present) continue;  // negatives count in the totals, not in the breakdowns
-    for (const char* key : {"distance", "noise", "blur", "camera_height", "defocus_px", "jpeg_quality"}) {
+    for (const char* key : {"distance", "noise", "blur", "camera_height", "jpeg_quality"}) {
       const std::string k = number_key(im.params, key);
       if (!k.empty()) groups[key][k].push_back(&r);
     }
@@ -308,7 +308,7 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
   for (const MethodSummary& s : summaries) row(perception::to_string(s.method), s.all);
   for (const char* name :
        {"distance", "noise", "blur", "condition", "lighting", "shading", "encoding", "tag_turns", "occlusion", "group",
-        "camera_height", "defocus_px", "jpeg_quality", "material", "ground", "sky", "sensor", "backdrop"}) {
+        "camera_height", "jpeg_quality", "material", "ground", "sky", "sensor", "backdrop"}) {
     if (summaries.empty() || !summaries.front().breakdowns.count(name)) continue;
     md << "\n## By " << name << "\n\n";
     table_header(std::string("method, ") + name);

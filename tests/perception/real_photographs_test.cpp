@@ -85,7 +85,6 @@ Measurement perceive(const cv::Mat& image, double height) {
 TEST(RealPhotographs, NoTargetTagNoBearing) {
   const std::vector<fs::path> photos = photographs();
   ASSERT_GE(photos.size(), 40u) << kPhotos << ": install Debian's opencv-doc (tools/setup.sh does)";
-  int searched = 0;
   for (const fs::path& file : photos) {
     const cv::Mat frame = as_frame(file);
     // A robot's camera at 0.35 m and at 1.2 m: the silhouette search reads other rows.
@@ -93,10 +92,8 @@ TEST(RealPhotographs, NoTargetTagNoBearing) {
       const Measurement m = perceive(frame, height);
       EXPECT_FALSE(m.valid) << file.filename() << " at height " << height << ": phi " << m.phi << " beta " << m.beta
                             << (m.from_silhouette ? " (from the silhouette)" : "");
-      ++searched;
     }
   }
-  EXPECT_EQ(searched, 2 * static_cast<int>(photos.size()));
 }
 
 TEST(RealPhotographs, TheTargetsTagsOnAWallGiveNoBearing) {
@@ -127,8 +124,7 @@ TEST(RealPhotographs, TheTargetsTagsOnAWallGiveNoBearing) {
                               << to_string(m.status) << " phi " << m.phi << " beta " << m.beta;
         refused_by_check += m.status == MeasurementStatus::width_mismatch ||
                             m.status == MeasurementStatus::not_vertical ||
-                            m.status == MeasurementStatus::tags_outside ||
-                            m.status == MeasurementStatus::edges_run_on || m.status == MeasurementStatus::no_rim;
+                            m.status == MeasurementStatus::tags_outside || m.status == MeasurementStatus::edges_run_on;
         read += !m.tags.empty();
         ++statuses[to_string(m.status)];
       }

@@ -205,7 +205,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--enclose", default=os.path.join(ROOT, "build", "enclose"))
     ap.add_argument("--blender", default="blender")
-    ap.add_argument("--work", help="folder for the radiance renders (default: OUT.work); kept, so a rerun resumes")
+    ap.add_argument("--work", help="folder for the radiance renders (default: OUT.work); kept, so a rerun resumes "
+                                   "(a render is named by the hash of its view and sampling)")
     ap.add_argument("--seed-offset", type=int, default=0,
                     help="added to every Cycles seed: the same views with other sampling noise (seed repeats)")
     ap.add_argument("--only", type=int, default=0, help="render only the first N views")
@@ -225,11 +226,13 @@ def main():
     subprocess.run([args.enclose, "dataset", "make", geo_path, "--out", geo_dir, "--scenes-only"], check=True)
     labels = read_jsonl(os.path.join(geo_dir, "labels.jsonl"))
     scenes = read_jsonl(os.path.join(geo_dir, "scenes.jsonl"))
-    header, labels, scenes = labels[0], labels[1:], scenes[1:]
+    labels, scenes = labels[1:], scenes[1:]  # past their header lines
     if args.only:
         labels, scenes = labels[:args.only], scenes[:args.only]
     groups = {g["name"]: g for g in spec["groups"]}
     render = spec.get("render", {})
+    sampling = {"samples": render.get("samples", 256), "adaptive_threshold": render.get("adaptive_threshold", 0.002),
+                "filter_width_px": render.get("filter_width_px", 1.5)}
     views, looks = [], []
     for i, (label, scene) in enumerate(zip(labels, scenes)):
         g = groups[label["group"]]
@@ -251,15 +254,16 @@ def main():
             look["sky"] = "overcast"
         view = {"scene": scene, "seed": int(hashlib.sha1(f"{i}".encode()).hexdigest()[:6], 16) + args.seed_offset,
                 "light": SKIES[look["sky"]], "ground": GROUNDS[look["ground"]],
-                "target_look": MATERIALS[look["target_material"]], "other_look": MATERIALS[look["robot_material"]],
-                "out": os.path.join(work, f"radiance_{i:06d}_s{args.seed_offset}.npy")}
+                "target_look": MATERIALS[look["target_material"]], "other_look": MATERIALS[look["robot_material"]]}
         if look["backdrop"] != "none":
             view["backdrop"] = backdrop_for(scene, label, look["backdrop"], rng)
+        # A render is reused only for the same view and sampling: its name holds their hash.
+        key = hashlib.sha1(json.dumps([view, sampling], sort_keys=True).encode()).hexdigest()[:16]
+        view["out"] = os.path.join(work, f"radiance_{i:06d}_{key}.npy")
         views.append(view)
         looks.append(look)
     ids = {t for s in scenes for c in s["cylinders"] for t in c["tags"]["ids"]}
-    job = {"samples": render.get("samples", 256), "adaptive_threshold": render.get("adaptive_threshold", 0.002),
-           "filter_width_px": render.get("filter_width_px", 1.5), "tag_bits": tag_bits(ids), "views": views}
+    job = dict(sampling, tag_bits=tag_bits(ids), views=views)
     job_path = os.path.join(work, f"job_s{args.seed_offset}.json")
     with open(job_path, "w") as f:
         json.dump(job, f)
@@ -273,7 +277,7 @@ def main():
     head = {"format": "enclose-image-set", "version": 1, "name": spec["name"], "spec": "spec.yaml",
             "renderer": f"{version.strip()} Cycles, path traced, {job['samples']} samples (adaptive "
                         f"{job['adaptive_threshold']}), Blackman-Harris {job['filter_width_px']} px; geometry and "
-                        f"truth by {header.get('renderer', 'enclose')}",
+                        f"truth by enclose dataset make --scenes-only",
             "antialiasing": "path traced", "images": len(views)}
     tmp = os.path.join(out, "labels.jsonl.tmp")
     with open(tmp, "w") as f:

@@ -47,6 +47,12 @@ std::string list_str(const std::vector<double>& v) {
   return o.str();
 }
 
+std::string number_str(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
 // The checks both formats share, on the values as read.
 CameraModel assemble(const std::string& file, int width, int height, const std::vector<double>& K,
                      const std::vector<double>& D, const std::string& model_name, const char* k_field,
@@ -142,7 +148,7 @@ std::vector<double> camera_matrix(double fx, double fy, double cx, double cy) {
 
 int side_of(const std::string& file, const std::string& field, double v) {
   if (v != std::floor(v) || v < 1 || v > kMaxImageSide)
-    fail(file, field, std::to_string(v), "must be an integer 1.." + std::to_string(kMaxImageSide));
+    fail(file, field, number_str(v), "must be an integer 1.." + std::to_string(kMaxImageSide));
   return static_cast<int>(v);
 }
 

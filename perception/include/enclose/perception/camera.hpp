@@ -22,6 +22,12 @@ struct Intrinsics {
   /// Intrinsics with a given horizontal field of view [rad], square pixels, centred.
   static Intrinsics from_horizontal_fov(int width, int height, double hfov_rad);
   double horizontal_fov() const;
+  /// K = [fx 0 cx; 0 fy cy; 0 0 1].
+  Eigen::Matrix3d matrix() const {
+    Eigen::Matrix3d K;
+    K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
+    return K;
+  }
 };
 
 /// The lens models ROS's camera_calibration and OpenCV write:

@@ -87,7 +87,6 @@ enum class MeasurementStatus : std::uint8_t {
   not_vertical,    ///< a line is not vertical in the world, given the camera's tilt
   tags_outside,    ///< a target tag read this frame lies outside the lines
   edges_run_on,    ///< the lines go on past the target's top or bottom (a door, a curtain, a wall)
-  no_rim,          ///< neither its top nor its bottom rim shows where the target's height puts them
 };
 const char* to_string(MeasurementStatus status);
 
@@ -257,15 +256,18 @@ class TargetPerception {
   /// The check stage: whether lines measured where `placed` (from the tags) put the target
   /// behave as its silhouette would: the target's tags between them, their separation
   /// fitting the tags' range, both vertical in the world, neither going on past the
-  /// target's ends. MeasurementStatus::ok, or why not.
+  /// target's top. MeasurementStatus::ok, or why not.
   /// Where the frame holds only `drawn` and the check would read past it, it sets
   /// `outside_drawn` instead (the frame is then measured on the whole image).
   MeasurementStatus check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& placed,
                                      const Measurement& m, const std::vector<cv::Rect>& drawn = {},
                                      bool* outside_drawn = nullptr) const;
-  /// Whether the target's top or bottom rim (`both`: and), placed at `g`, shows as a step in
-  /// brightness along the middle of its front arc.
-  bool rim_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g, bool both) const;
+  /// Whether the target's top and bottom rims, placed at `g`, show as steps in brightness
+  /// along the middle of their front arcs (the outline acquisition's test).
+  bool rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g) const;
+  /// Whether both lines stand vertical in the world, given the camera's tilt, to within
+  /// max_lean_px or max_lean_fraction of their length.
+  bool upright(const Measurement& m, const Eigen::Matrix3d& R_WC) const;
   /// Whether a line goes on past the end of its search (`top`: above it): the edge of
   /// something taller or longer than the target.
   bool runs_on_past_end(const cv::Mat& gray, const EdgeLine& line, const EdgeSearch& search, bool top,
@@ -275,9 +277,11 @@ class TargetPerception {
   struct SilhouetteCandidate {
     double score, rho, azimuth;
   };
-  /// The candidates, strongest first; `rho_max` the farthest range searched.
+  /// The candidates, strongest first, out to silhouette_max_range().
   std::vector<SilhouetteCandidate> silhouette_candidates(const cv::Mat& gray, const Eigen::Matrix3d& R_WC,
-                                                         double camera_height, double& rho_max) const;
+                                                         double camera_height) const;
+  /// The farthest range the outline acquisition searches (and accepts) [m].
+  double silhouette_max_range() const;
   /// Whether another object's tag lies between a candidate's lines or just past their ends
   /// (reading, where the tags were read only in `tags_in`, the candidate's region too, its
   /// other tags added to got.tags).
