@@ -117,6 +117,54 @@ TEST(Cdr, ImagesOfEachEncodingAndTheirRules) {
   EXPECT_THROW(image_to_mat(decode_image(short_rows.data(), short_rows.size())), RosMessageError);
 }
 
+/// A minimal MCAP file: the header, one chunk as given, the data end and a footer.
+std::string mcap_with_chunk(const std::string& compression, const std::vector<std::uint8_t>& records,
+                            std::uint64_t declared_size) {
+  std::vector<std::uint8_t> out = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
+  auto le = [](std::vector<std::uint8_t>& b, std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  };
+  auto text = [&](std::vector<std::uint8_t>& b, const std::string& t) {
+    le(b, t.size(), 4);
+    b.insert(b.end(), t.begin(), t.end());
+  };
+  auto record = [&](std::uint8_t opcode, const std::vector<std::uint8_t>& body) {
+    out.push_back(opcode);
+    le(out, body.size(), 8);
+    out.insert(out.end(), body.begin(), body.end());
+  };
+  std::vector<std::uint8_t> header;
+  text(header, "ros2");
+  text(header, "enclose test");
+  record(0x01, header);
+  std::vector<std::uint8_t> chunk;
+  le(chunk, 0, 8);
+  le(chunk, 0, 8);
+  le(chunk, declared_size, 8);
+  le(chunk, 0, 4);  // no CRC
+  text(chunk, compression);
+  le(chunk, records.size(), 8);
+  chunk.insert(chunk.end(), records.begin(), records.end());
+  record(0x06, chunk);
+  record(0x0F, std::vector<std::uint8_t>(4, 0));
+  record(0x02, std::vector<std::uint8_t>(20, 0));
+  out.insert(out.end(), {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'});
+  const std::string path = ::testing::TempDir() + "/chunk_" + (compression.empty() ? "none" : compression) + ".mcap";
+  FILE* f = std::fopen(path.c_str(), "wb");
+  std::fwrite(out.data(), 1, out.size(), f);
+  std::fclose(f);
+  return path;
+}
+
+std::string first_error(const std::string& path) {
+  try {
+    McapReader r(path);
+    McapMessage m;
+    while (r.next(m)) {}
+  } catch (const BagError& e) { return e.what(); }
+  return "";
+}
+
 TEST(Mcap, Crc32IsTheIsoHdlcCrc) {
   const char* check = "123456789";
   EXPECT_EQ(mcap_crc32(0, check, 9), 0xCBF43926u);
@@ -133,6 +181,31 @@ TEST(Mcap, NotAnMcapFileIsOneLineNamingIt) {
   } catch (const BagError& e) {
     EXPECT_EQ(std::string(e.what()), path + ": not an MCAP file (its first 8 bytes are not the MCAP magic 0x89 MCAP0)");
   }
+}
+
+// A chunk's declared uncompressed size is held to what its records can hold before any
+// of it is allocated (the fuzzer's finding: a few bytes that claimed 1.8 GB).
+TEST(Mcap, AChunkClaimingMoreThanItsRecordsHoldIsRefusedBeforeAllocating) {
+  const std::uint64_t claim = 1900000000;  // under the 2 GiB ceiling: only the records can refute it
+  const std::string none = mcap_with_chunk("", {1, 2, 3}, claim);
+  EXPECT_EQ(first_error(none), none + ": byte 41: uncompressed Chunk holds 3 bytes of records but declares 1900000000");
+  // One zstd frame holding one empty record of an opcode MCAP leaves to extensions
+  // (readers skip it), 9 raw bytes, and saying so in its header: zstd's bound is exact.
+  const std::vector<std::uint8_t> frame = {0x28, 0xB5, 0x2F, 0xFD, 0x20, 9, 0x49, 0, 0, 0x80, 0, 0, 0, 0, 0, 0, 0, 0};
+  const std::string zstd = mcap_with_chunk("zstd", frame, claim);
+  EXPECT_NE(first_error(zstd).find("zstd chunk declares 1900000000 bytes uncompressed; its 18 bytes of frames hold "
+                                   "at most 9"),
+            std::string::npos)
+      << first_error(zstd);
+  EXPECT_NE(first_error(mcap_with_chunk("zstd", {1, 2, 3, 4}, 10)).find("its records are not zstd frames"),
+            std::string::npos);
+  const std::string lz4 = mcap_with_chunk("lz4", std::vector<std::uint8_t>(10, 0), claim);
+  EXPECT_NE(first_error(lz4).find("lz4 chunk declares 1900000000 bytes uncompressed; its 10 bytes of frames hold at "
+                                  "most 4196854"),
+            std::string::npos)
+      << first_error(lz4);
+  // The frame itself, declared truly, still reads.
+  EXPECT_EQ(first_error(mcap_with_chunk("zstd", frame, 9)), "");
 }
 
 }  // namespace

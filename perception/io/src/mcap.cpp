@@ -2,6 +2,8 @@
 
 #include <lz4frame.h>
 #include <zlib.h>
+// ZSTD_decompressBound (exported by Debian's libzstd; "static" only in its API promise).
+#define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
 
 #include <algorithm>
@@ -208,6 +210,32 @@ void McapReader::take_definition(std::uint8_t opcode, const std::uint8_t* body, 
   } catch (const std::out_of_range& e) { fail(offset, e.what()); }
 }
 
+void McapReader::check_declared_size(const std::string& compression, const std::uint8_t* records,
+                                     std::size_t records_size, std::uint64_t uncompressed_size,
+                                     std::uint64_t offset) const {
+  if (compression.empty()) {
+    if (records_size != uncompressed_size)
+      fail(offset, "uncompressed Chunk holds " + std::to_string(records_size) + " bytes of records but declares " +
+                       std::to_string(uncompressed_size));
+  } else if (compression == "zstd") {
+    // Exact where every frame states its content size, else zstd's own upper bound.
+    const unsigned long long bound = ZSTD_decompressBound(records, records_size);
+    if (bound == ZSTD_CONTENTSIZE_ERROR) fail(offset, "zstd chunk: its records are not zstd frames");
+    if (uncompressed_size > bound)
+      fail(offset, "zstd chunk declares " + std::to_string(uncompressed_size) + " bytes uncompressed; its " +
+                       std::to_string(records_size) + " bytes of frames hold at most " + std::to_string(bound));
+  } else if (compression == "lz4") {
+    // An LZ4 sequence's match grows by at most 255 bytes per input byte; each block
+    // (at most 4 MiB) may also be stored raw, so this bound holds for any frame.
+    const std::uint64_t bound = 255ull * records_size + (4ull << 20);
+    if (uncompressed_size > bound)
+      fail(offset, "lz4 chunk declares " + std::to_string(uncompressed_size) + " bytes uncompressed; its " +
+                       std::to_string(records_size) + " bytes of frames hold at most " + std::to_string(bound));
+  } else {
+    fail(offset, "Chunk compression '" + compression + "' is not one MCAP defines (none, zstd, lz4)");
+  }
+}
+
 void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t offset) {
   std::uint64_t uncompressed_size = 0;
   std::uint32_t crc = 0;
@@ -226,11 +254,11 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
   if (uncompressed_size > kMaxChunk)
     fail(offset, "Chunk record declares " + std::to_string(uncompressed_size) +
                      " bytes uncompressed (more than 2 GiB: corrupt?)");
+  // The declared size is checked against what the records can hold before it is
+  // allocated: a few corrupt bytes must not claim gigabytes.
+  check_declared_size(compression, records, records_size, uncompressed_size, offset);
   chunk_.resize(static_cast<std::size_t>(uncompressed_size));
   if (compression.empty()) {
-    if (records_size != uncompressed_size)
-      fail(offset, "uncompressed Chunk holds " + std::to_string(records_size) + " bytes of records but declares " +
-                       std::to_string(uncompressed_size));
     if (records_size > 0) std::memcpy(chunk_.data(), records, records_size);
   } else if (compression == "zstd") {
     const std::size_t n = ZSTD_decompress(chunk_.data(), chunk_.size(), records, records_size);
@@ -238,7 +266,7 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
     if (n != uncompressed_size)
       fail(offset, "zstd chunk decompresses to " + std::to_string(n) + " bytes, not the " +
                        std::to_string(uncompressed_size) + " it declares");
-  } else if (compression == "lz4") {
+  } else {  // lz4, the one compression left that check_declared_size lets through
     LZ4F_dctx* dctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION))) fail(offset, "lz4: no context");
     std::size_t in_at = 0, out_at = 0;
@@ -258,8 +286,6 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
     if (rc != 0 || out_at != uncompressed_size)
       fail(offset, "lz4 chunk decompresses to " + std::to_string(out_at) + " bytes, not the " +
                        std::to_string(uncompressed_size) + " it declares" + (rc != 0 ? " (frame incomplete)" : ""));
-  } else {
-    fail(offset, "Chunk compression '" + compression + "' is not one MCAP defines (none, zstd, lz4)");
   }
   if (crc != 0) {
     const std::uint32_t computed = mcap_crc32(0, chunk_.data(), chunk_.size());

@@ -101,6 +101,8 @@ class McapReader {
   /// channels are kept, the rest skipped.
   void take_definition(std::uint8_t opcode, const std::uint8_t* body, std::uint64_t size, std::uint64_t offset);
   void open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t offset);
+  void check_declared_size(const std::string& compression, const std::uint8_t* records, std::size_t records_size,
+                           std::uint64_t uncompressed_size, std::uint64_t offset) const;
   /// A Message record's fields; `offset` is where errors say it is.
   void read_message(const std::uint8_t* body, std::size_t size, std::uint64_t offset, McapMessage& m);
 
