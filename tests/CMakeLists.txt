@@ -16,12 +16,13 @@ enclose_add_test(control_test
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp perception/real_photographs_test.cpp perception/field_calibrations_test.cpp
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp perception/real_photographs_test.cpp perception/field_calibrations_test.cpp perception/tag_first_look_test.cpp
   LIBS enclose::perception enclose::io opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs
        apriltag::apriltag apriltag::apriltag-utils)
+target_compile_definitions(perception_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/replay_threads_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
@@ -44,7 +45,7 @@ if(ENCLOSE_BUILD_BENCHMARKS)
   target_link_libraries(vision_bench PRIVATE enclose::sim benchmark::benchmark enclose_options)
   target_compile_definitions(vision_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(replay_bench bench/replay_bench.cpp)
-  target_link_libraries(replay_bench PRIVATE enclose::io benchmark::benchmark enclose_options)
+  target_link_libraries(replay_bench PRIVATE enclose::io enclose::sim benchmark::benchmark enclose_options)
   target_compile_definitions(replay_bench PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_executable(perception_bench bench/perception_bench.cpp)
   target_link_libraries(perception_bench PRIVATE enclose::perception enclose::render opencv_imgproc

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "enclose/perception/tags.hpp"
 #include "enclose/sim/simulator.hpp"
 
 namespace {
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   // enclose reports the failure in its own one line. A user's own setting wins.
   setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);  // AV_LOG_QUIET
   setenv("OPENCV_LOG_LEVEL", "ERROR", 0);
+  enclose::perception::keep_detector_memory();
   CLI::App app{"enclose: adaptive angle-constrained multirobot target enclosing (Lu, Dai, Jin)"};
   app.require_subcommand(1);
   // Every option's default in --help ([default]), whatever the command.

@@ -271,7 +271,7 @@ Command add_replay_command(CLI::App& app) {
                                                                 method = "area";
     std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear", coding = "auto";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
-    int robot = 0;
+    int robot = 0, threads = 0;
     bool no_video = false, strict = false, no_plots = false;
   };
   auto opt = std::make_shared<Options>();
@@ -323,6 +323,10 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_flag("--no-plots", opt->no_plots, "skip measurements.png");
   cmd->add_flag("--strict", opt->strict,
                 "exit 3 when the footage ends before the frames its container announces (a truncated video)");
+  cmd->add_option("--threads", opt->threads,
+                  "Perception threads for the frames no track chains (acquiring); the measurements are the same for "
+                  "any number (0: the machine's cores)")
+      ->check(CLI::Range(0, 64));
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
   cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
   cmd->add_option("--neighbour", opt->neighbour,
@@ -347,6 +351,7 @@ Command add_replay_command(CLI::App& app) {
     options.perception.edges.transfer =
         parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
     if (opt->coding != "auto") options.lossy = opt->coding == "lossy";
+    options.threads = opt->threads;
     std::unique_ptr<io::FrameSource> source;
     io::BagFrameSource* bag = nullptr;
     std::string calibration_name = opt->calib;
@@ -467,10 +472,10 @@ Command add_replay_command(CLI::App& app) {
     page.table_title = "Measurements";
     page.texts = {{"summary.json", "summary.json"}};
     write_report_page(out, page);
-    const double busy = result.decode_s + result.perception_s;
     std::cout << "replayed " << result.frames << " frames: " << result.valid << " valid (" << std::fixed
               << std::setprecision(1) << 100.0 * result.valid / std::max<std::size_t>(1, result.frames) << "%), "
-              << std::setprecision(3) << (busy > 0 ? result.frames / busy : 0.0) << " frames/s decode + perceive\n"
+              << std::setprecision(1) << (result.wall_s > 0 ? result.frames / result.wall_s : 0.0) << " frames/s ("
+              << result.threads << " perception thread" << (result.threads > 1 ? "s" : "") << ")\n"
               << "wrote " << out.string() << "/{measurements.csv, summary.json, columns.json, report.html"
               << (options.controller ? ", commands.csv" : "") << (opt->no_video ? "" : ", annotated.mp4") << "}\n";
     if (stop.requested()) return stop.exit_code();

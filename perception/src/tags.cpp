@@ -3,14 +3,25 @@
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <stdexcept>
 #include <string>
 
 namespace enclose::perception {
+void keep_detector_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+}
 
 struct TagDetector::Impl {
   apriltag_family_t* family = nullptr;
   apriltag_detector_t* detector = nullptr;
+  int library_min_contrast = 0;  ///< libapriltag's own min_white_black_diff: detect() keeps it
   ~Impl() {
     if (detector) apriltag_detector_destroy(detector);
     if (family) tag36h11_destroy(family);
@@ -22,11 +33,15 @@ TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_un
   if (options.threads < 1) throw std::invalid_argument("tags.threads must be >= 1");
   if (options.max_hamming < 0 || options.max_hamming > 2)
     throw std::invalid_argument("tags.max_hamming must be 0, 1 or 2");
+  if (!(options.first_look_decimate >= 1.0f)) throw std::invalid_argument("tags.first_look_decimate must be >= 1");
+  if (options.first_look_min_contrast < 0 || options.first_look_min_contrast > 255)
+    throw std::invalid_argument("tags.first_look_min_contrast must be in 0..255");
   impl_->family = tag36h11_create();
   impl_->detector = apriltag_detector_create();
   if (!impl_->family || !impl_->detector) throw std::runtime_error("libapriltag: cannot create the tag36h11 detector");
   // The decoder's table size grows steeply with the corrected bits; 2 is libapriltag's default.
   apriltag_detector_add_family_bits(impl_->detector, impl_->family, 2);
+  impl_->library_min_contrast = impl_->detector->qtp.min_white_black_diff;
   impl_->detector->quad_decimate = options.quad_decimate;
   impl_->detector->quad_sigma = options.quad_sigma;
   impl_->detector->nthreads = options.threads;
@@ -36,11 +51,21 @@ TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_un
 TagDetector::~TagDetector() = default;
 
 std::vector<TagDetection> TagDetector::detect(const cv::Mat& gray, cv::Rect roi, float quad_decimate) const {
-  if (gray.empty() || gray.type() != CV_8UC1) throw std::invalid_argument("TagDetector::detect: image must be CV_8UC1");
   if (quad_decimate != 0.0f && !(quad_decimate >= 1.0f))
     throw std::invalid_argument("TagDetector::detect: quad_decimate = " + std::to_string(quad_decimate) +
                                 ": must be 0 (the options') or >= 1");
-  impl_->detector->quad_decimate = quad_decimate > 0.0f ? quad_decimate : options_.quad_decimate;
+  return run(gray, roi, quad_decimate > 0.0f ? quad_decimate : options_.quad_decimate, impl_->library_min_contrast);
+}
+
+std::vector<TagDetection> TagDetector::first_look(const cv::Mat& gray, cv::Rect roi) const {
+  return run(gray, roi, options_.first_look_decimate, options_.first_look_min_contrast);
+}
+
+std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, float quad_decimate,
+                                           int min_contrast) const {
+  if (gray.empty() || gray.type() != CV_8UC1) throw std::invalid_argument("TagDetector::detect: image must be CV_8UC1");
+  impl_->detector->quad_decimate = quad_decimate;
+  impl_->detector->qtp.min_white_black_diff = min_contrast;
   if (roi.area() <= 0) roi = cv::Rect(0, 0, gray.cols, gray.rows);
   roi &= cv::Rect(0, 0, gray.cols, gray.rows);
   std::vector<TagDetection> out;

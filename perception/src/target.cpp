@@ -93,6 +93,8 @@ void validate(const PerceptionOptions& o) {
   require(o.tag_interval >= 1, "tag_interval", o.tag_interval, "must be >= 1");
   require(o.decimated_tags_min_side_px >= 0 && std::isfinite(o.decimated_tags_min_side_px),
           "decimated_tags_min_side_px", o.decimated_tags_min_side_px, "must be finite and >= 0");
+  require(o.acquisition_full_read_every >= 1, "acquisition_full_read_every", o.acquisition_full_read_every,
+          "must be >= 1");
   require(o.rim_margin_px >= 0, "rim_margin_px", o.rim_margin_px, "must be >= 0");
   require(o.min_edge_rows >= 3, "min_edge_rows", o.min_edge_rows, "must be >= 3");
   require(o.min_inlier_fraction > 0 && o.min_inlier_fraction <= 1, "min_inlier_fraction", o.min_inlier_fraction,
@@ -299,6 +301,15 @@ cv::Rect TargetPerception::predicted_region(const Eigen::Matrix3d& R_WC, const T
   return box & cv::Rect(0, 0, camera_.intrinsics.width, camera_.intrinsics.height);
 }
 
+bool operator==(const TrackState& a, const TrackState& b) {
+  const bool same_track = a.track.has_value() == b.track.has_value() &&
+                          (!a.track || (a.track->axis_xy == b.track->axis_xy &&
+                                        a.track->z_bottom == b.track->z_bottom && a.track->z_top == b.track->z_top));
+  return same_track && a.frames_since_tags == b.frames_since_tags && a.lost_frames == b.lost_frames &&
+         a.track_velocity == b.track_velocity && a.track_time == b.track_time && a.has_velocity == b.has_velocity &&
+         a.retry_full_frame == b.retry_full_frame;
+}
+
 cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
   std::ostringstream what;
   what << "frame at t = " << frame.time;
@@ -398,7 +409,11 @@ std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState&
     const double nearest = w.predicted->axis_xy.norm() - target_.radius;
     if (nearest > 0 && K.fy * target_.tag_size / nearest >= options_.decimated_tags_min_side_px) decimate = 2.0f;
   }
-  m.tags = detector_.detect(w.gray, roi, decimate);
+  // Acquiring through footage, most frames hold no tag at all: they take the cheaper first
+  // look, with a full read every acquisition_full_read_every frames for small tags.
+  const std::int64_t every = options_.acquisition_full_read_every;
+  const bool first_look = !track.track && w.frame.index >= 0 && every > 1 && w.frame.index % every != 0;
+  m.tags = first_look ? detector_.first_look(w.gray, roi) : detector_.detect(w.gray, roi, decimate);
   m.tags_searched = true;
   geometry = geometry_from_tags(m.tags, w.R_WC, 0, &w.tag_alternative);
   if (geometry && w.tags_in.area() > 0) {

@@ -3,6 +3,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
+#include <deque>
+#include <exception>
+#include <future>
+#include <memory>
+#include <thread>
+#include <utility>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -172,7 +179,7 @@ std::string ReplaySummary::phi_frame() const {
 }
 
 nlohmann::json ReplaySummary::to_json() const {
-  const double busy = decode_s + perception_s;
+  auto ms_per = [](double s, std::size_t n) { return n ? 1e3 * s / static_cast<double>(n) : 0.0; };
   return {{"frames", frames},
           {"frames_with_camera_pose", frames_with_pose},
           {"phi_frame", phi_frame()},
@@ -182,35 +189,221 @@ nlohmann::json ReplaySummary::to_json() const {
           {"jitter_phi_rad", jitter_phi},
           {"jitter_beta_rad", jitter_beta},
           {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
-          {"ms_per_frame_decode", frames ? 1e3 * decode_s / frames : 0.0},
-          {"ms_per_frame_perception", frames ? 1e3 * perception_s / frames : 0.0},
-          {"frames_per_second_decode_and_perceive", busy > 0 ? frames / busy : 0.0},
+          {"ms_per_frame_decode", ms_per(decode_s, frames)},
+          {"ms_per_frame_perception", ms_per(perception_s, frames)},
+          {"ms_per_frame_acquisition", ms_per(acquisition_s, frames_acquiring)},
+          {"ms_per_frame_tracking", ms_per(tracking_s, frames_tracking)},
+          {"frames_acquiring", frames_acquiring},
+          {"frames_tracking", frames_tracking},
+          {"frames_perceived_again", frames_perceived_again},
+          {"perception_threads", threads},
+          {"cost_definition",
+           "ms of the reading thread's wall time per frame to decode; of the perception threads' CPU time per frame to "
+           "perceive, all frames and those perceived with no track (acquisition) and with one (tracking); "
+           "frames_perceived_again: perceived ahead on a worker from a state the frame before changed"},
+          {"wall_s", wall_s},
+          {"frames_per_second", wall_s > 0 ? frames / wall_s : 0.0},
           {"interrupted", interrupted},
           {"frames_announced", frames_announced ? nlohmann::json(*frames_announced) : nlohmann::json()}};
 }
 
+namespace {
+
+double thread_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// One frame perceived: its measurement, the track state it leaves, its CPU time.
+struct Perceived {
+  perception::Measurement m;
+  perception::TrackState after;
+  double cpu_s = 0;
+};
+
+Perceived perceive_from(perception::TargetPerception& perceiver, const perception::Frame& frame,
+                        perception::TrackState from) {
+  const double c0 = thread_cpu_s();
+  Perceived r;
+  r.m = perceiver.process(frame, from);
+  r.after = std::move(from);
+  r.cpu_s = thread_cpu_s() - c0;
+  return r;
+}
+
+/// A frame between its decoding and its sink call; perceived ahead, on worker
+/// `perceiver`, from the track state `from` when `ahead` is valid.
+struct InFlight {
+  perception::Frame frame;
+  perception::TrackState from;
+  std::future<Perceived> ahead;
+  int perceiver = -1;
+};
+
+/// Decodes and perceives frames in their order through the one track state a single
+/// perceiver would hold, several at once while that state is acquiring
+/// (ReplayOptions::threads): the reading thread decodes ahead and hands each frame to a
+/// free worker; a frame's measurement from a worker is kept only where the worker
+/// started from the state the frame before left, else it is perceived again.
+class OrderedPerception {
+ public:
+  OrderedPerception(const ReplayOptions& options, int threads, io::FrameSource& source, ReplaySummary& summary)
+      : workers_(threads > 1 ? threads : 0), source_(source), summary_(summary), lossy_(options.lossy) {
+    // Perceiver 0 is the reading thread's; 1..workers_ the workers'. A perceiver keeps no
+    // track of its own here (each frame's comes in), only its detector's working memory.
+    // Each takes libapriltag 80-90 ms to make (its decoding table): the workers' are made
+    // in the background, and a worker takes frames once its perceiver is there (a short
+    // clip that is tracked from its first frames never waits for them).
+    auto make = [camera = options.camera, target = options.target, perception = options.perception] {
+      return std::make_unique<perception::TargetPerception>(camera, target, perception);
+    };
+    perceivers_.resize(workers_ + 1);
+    for (int i = 1; i <= workers_; ++i) made_.push_back(std::async(std::launch::async, make));
+    perceivers_[0] = make();
+    owner_.assign(perceivers_.size(), nullptr);
+  }
+  ~OrderedPerception() {
+    for (InFlight& f : window_)
+      if (f.ahead.valid()) f.ahead.wait();
+  }
+  OrderedPerception(const OrderedPerception&) = delete;
+  OrderedPerception& operator=(const OrderedPerception&) = delete;
+
+  /// The next frame, perceived: false at the footage's end. The frame stays valid until
+  /// the next call.
+  bool next(const perception::Frame** frame, Perceived* out) {
+    if (!window_.empty()) window_.pop_front();
+    fill();
+    if (window_.empty()) {
+      // A source that failed midway: every frame decoded before it has gone to the sink.
+      if (source_error_) std::rethrow_exception(std::exchange(source_error_, nullptr));
+      return false;
+    }
+    InFlight& f = window_.front();
+    // While the front frame's worker runs, keep the others busy and decode ahead.
+    while (f.ahead.valid() && f.ahead.wait_for(std::chrono::microseconds(300)) != std::future_status::ready) fill();
+    const bool acquiring = !state_.track;
+    std::optional<Perceived> r;
+    if (f.ahead.valid()) {
+      Perceived ahead = f.ahead.get();
+      if (owner_[f.perceiver] == &f) owner_[f.perceiver] = nullptr;  // (it may have had a frame since)
+      if (f.from == state_)
+        r = std::move(ahead);
+      else
+        ++summary_.frames_perceived_again;  // the frame before it started a track
+    }
+    if (!r) r = perceive_from(*perceivers_[0], f.frame, state_);
+    (acquiring ? summary_.acquisition_s : summary_.tracking_s) += r->cpu_s;
+    ++(acquiring ? summary_.frames_acquiring : summary_.frames_tracking);
+    state_ = r->after;
+    *frame = &f.frame;
+    *out = std::move(*r);
+    return true;
+  }
+
+ private:
+  bool ahead_possible() const { return workers_ > 0 && !state_.track; }
+
+  /// Decoded frames held: two per worker while acquiring, so a worker that finishes
+  /// finds one waiting; one while a track chains each frame to the last.
+  std::size_t depth() const { return ahead_possible() ? static_cast<std::size_t>(workers_) + 1 : 1; }
+
+  /// Decodes up to depth() frames and starts the held frames no worker has on free ones.
+  void fill() {
+    while (!source_done_ && window_.size() < depth()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      window_.emplace_back();
+      perception::Frame& frame = window_.back().frame;
+      bool got = false;
+      try {
+        got = source_.next(frame);
+      } catch (...) {
+        source_error_ = std::current_exception();  // thrown once the frames before it are out
+      }
+      if (got) {
+        if (lossy_) frame.lossy = *lossy_;
+        frame.index = decoded_++;
+      } else {
+        window_.pop_back();
+        source_done_ = true;
+      }
+      summary_.decode_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      start_ahead();
+    }
+    start_ahead();
+  }
+
+  void start_ahead() {
+    if (!ahead_possible()) return;
+    for (InFlight& f : window_) {
+      if (f.ahead.valid() || f.perceiver >= 0) continue;  // started (or perceived) already
+      const int k = free_worker();
+      if (k < 0) return;
+      owner_[k] = &f;
+      f.perceiver = k;
+      f.from = state_;
+      f.ahead = std::async(std::launch::async, perceive_from, std::ref(*perceivers_[k]), std::cref(f.frame), f.from);
+    }
+  }
+
+  /// A worker whose last frame is perceived (its result waits in the frame's future).
+  int free_worker() {
+    for (int k = 1; k <= workers_; ++k) {
+      if (!perceivers_[k]) {
+        std::future<std::unique_ptr<perception::TargetPerception>>& m = made_[k - 1];
+        if (m.wait_for(std::chrono::seconds(0)) != std::future_status::ready) continue;
+        perceivers_[k] = m.get();
+      }
+      if (!owner_[k] || owner_[k]->ahead.wait_for(std::chrono::seconds(0)) == std::future_status::ready) return k;
+    }
+    return -1;
+  }
+
+  int workers_;
+  io::FrameSource& source_;
+  ReplaySummary& summary_;
+  std::optional<bool> lossy_;
+  std::vector<std::unique_ptr<perception::TargetPerception>> perceivers_;
+  std::vector<std::future<std::unique_ptr<perception::TargetPerception>>> made_;  ///< the workers', being made
+  std::vector<InFlight*> owner_;  ///< per perceiver: the frame it was last given, until consumed
+  std::deque<InFlight> window_;
+  perception::TrackState state_;
+  std::int64_t decoded_ = 0;
+  bool source_done_ = false;
+  std::exception_ptr source_error_;
+};
+
+int threads_for(const ReplayOptions& options) {
+  if (options.threads < 0)
+    throw std::runtime_error("replay: threads = " + std::to_string(options.threads) + ": must be >= 0");
+  if (options.threads > 0) return options.threads;
+  return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+}
+
+}  // namespace
+
 ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& options, ReplaySink& sink) {
+  const auto start = std::chrono::steady_clock::now();
   std::optional<OpenLoopLaw> law;
   if (options.controller) law.emplace(*options.controller);
-  perception::TargetPerception perceive(options.camera, options.target, options.perception);
   ReplaySummary summary;
+  summary.threads = threads_for(options);
   summary.frames_announced = source.frame_count();
+  OrderedPerception perceive(options, summary.threads, source, summary);
   std::vector<double> dphi, dbeta;
   std::optional<perception::Measurement> last_valid;
-  perception::Frame frame;
+  const perception::Frame* next_frame = nullptr;
+  Perceived r;
   for (;;) {
     if (options.stop && options.stop->load()) {
       summary.interrupted = true;
       break;
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!source.next(frame)) break;
-    if (options.lossy) frame.lossy = *options.lossy;
-    const auto t1 = std::chrono::steady_clock::now();
-    const perception::Measurement m = perceive.process(frame);
-    const auto t2 = std::chrono::steady_clock::now();
-    summary.decode_s += std::chrono::duration<double>(t1 - t0).count();
-    summary.perception_s += std::chrono::duration<double>(t2 - t1).count();
+    if (!perceive.next(&next_frame, &r)) break;
+    const perception::Frame& frame = *next_frame;
+    const perception::Measurement& m = r.m;
+    summary.perception_s += r.cpu_s;
     ++summary.frames;
     summary.frames_with_pose += frame.pose.known;
     summary.valid += m.valid;
@@ -233,6 +426,7 @@ ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& optio
   }
   summary.jitter_phi = jitter(dphi);
   summary.jitter_beta = jitter(dbeta);
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

@@ -5,20 +5,32 @@
 // with raw sensor_msgs/Image (bgr8, the clip's frames, written once per process with
 // enclose's McapWriter) and of the shipped grey JPEG CompressedImage bag.
 // Targets: 200 MB/s; 800 and 300 frames/s.
+// Acquisition on real-footage-like input, through replay_footage and its perception
+// threads (1 and 2): a real recording with no target (Debian opencv-doc's vtest.avi,
+// 768x576 MPEG-4, pedestrians, decoded as replay reads it; target 150 frames/s of wall
+// time), the same frames with the sample clip shrunk into their middle (a far, small
+// target whose 8-12 px tags only the periodic full reads find), and the target entering
+// mid-clip (the recording's frames, then the sample clip's). The last two are held in
+// memory (decoding left out). frames_per_second is of wall time; cpu_ms_per_frame the
+// process's CPU time (all threads) per frame.
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "enclose/io/bag.hpp"
 #include "enclose/io/calibration.hpp"
 #include "enclose/io/frame_source.hpp"
 #include "enclose/io/mcap.hpp"
+#include "enclose/perception/tags.hpp"
+#include "enclose/sim/replay.hpp"
 
 namespace {
 
@@ -147,9 +159,123 @@ BENCHMARK(BM_ReplayBagRawImage)->Unit(benchmark::kMillisecond)->MinTime(2.0)->Us
 void BM_ReplayBagJpeg(benchmark::State& state) { replay_bag(state, kSample + "/clip.mcap"); }
 BENCHMARK(BM_ReplayBagJpeg)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
+const std::string kVtest = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
+
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+class Discard final : public enclose::sim::ReplaySink {
+ public:
+  void frame(const Frame&, const Measurement&, const enclose::sim::OpenLoopCommand*) override {}
+};
+
+/// Replays what `make_source` gives through replay_footage with state.range(0) threads.
+template <typename MakeSource>
+void replay_acquiring(benchmark::State& state, const CameraModel& camera, MakeSource make_source) {
+  enclose::sim::ReplayOptions options;
+  options.camera = camera;
+  options.threads = static_cast<int>(state.range(0));
+  std::int64_t frames = 0, valid = 0;
+  double cpu = 0, acquisition_ms = 0;
+  for (auto _ : state) {
+    std::unique_ptr<FrameSource> source = make_source();
+    Discard sink;
+    const double c0 = process_cpu_s();
+    const enclose::sim::ReplaySummary s = enclose::sim::replay_footage(*source, options, sink);
+    cpu += process_cpu_s() - c0;
+    frames += static_cast<std::int64_t>(s.frames);
+    valid += static_cast<std::int64_t>(s.valid);
+    acquisition_ms = s.frames_acquiring ? 1e3 * s.acquisition_s / static_cast<double>(s.frames_acquiring) : 0.0;
+  }
+  state.counters["frames_per_second"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["cpu_ms_per_frame"] = 1e3 * cpu / static_cast<double>(frames);
+  state.counters["acquisition_cpu_ms_per_frame"] = acquisition_ms;
+  state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(frames);
+}
+
+CameraModel vtest_camera() {
+  CameraModel c;
+  c.intrinsics = Intrinsics::from_horizontal_fov(768, 576, 1.0);
+  return c;
+}
+
+void BM_ReplayNoTarget(benchmark::State& state) {
+  if (!std::filesystem::exists(kVtest)) {
+    state.SkipWithError((kVtest + " is missing: tools/setup.sh installs opencv-doc").c_str());
+    return;
+  }
+  replay_acquiring(state, vtest_camera(), [] { return std::make_unique<VideoFileSource>(kVtest); });
+}
+BENCHMARK(BM_ReplayNoTarget)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+/// The recording's first `n` frames, decoded once.
+std::vector<Frame> recording(std::size_t n) {
+  std::vector<Frame> out;
+  VideoFileSource source(kVtest);
+  for (Frame f; out.size() < n && source.next(f);) {
+    f.image = f.image.clone();
+    out.push_back(f);
+  }
+  return out;
+}
+
+/// The sample clip's frames, decoded once.
+std::vector<Frame> sample_clip() {
+  std::vector<Frame> out;
+  VideoFileSource source(kSample + "/clip.mp4");
+  for (Frame f; source.next(f);) {
+    f.image = f.image.clone();
+    out.push_back(f);
+  }
+  return out;
+}
+
+void BM_ReplayFarSmallTarget(benchmark::State& state) {
+  if (!std::filesystem::exists(kVtest)) {
+    state.SkipWithError((kVtest + " is missing: tools/setup.sh installs opencv-doc").c_str());
+    return;
+  }
+  static const std::vector<Frame> frames = [] {
+    std::vector<Frame> out = recording(300);
+    const std::vector<Frame> clip = sample_clip();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      cv::Mat small;
+      cv::resize(clip[i % clip.size()].image, small, cv::Size(), 0.3, 0.3, cv::INTER_AREA);
+      small.copyTo(out[i].image(cv::Rect((768 - small.cols) / 2, (576 - small.rows) / 2, small.cols, small.rows)));
+    }
+    return out;
+  }();
+  replay_acquiring(state, vtest_camera(), [] { return std::make_unique<FramesInMemory>(frames); });
+}
+BENCHMARK(BM_ReplayFarSmallTarget)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+void BM_ReplayTargetEntering(benchmark::State& state) {
+  if (!std::filesystem::exists(kVtest)) {
+    state.SkipWithError((kVtest + " is missing: tools/setup.sh installs opencv-doc").c_str());
+    return;
+  }
+  static const std::vector<Frame> frames = [] {
+    std::vector<Frame> out;
+    const std::vector<Frame> clip = sample_clip();
+    for (Frame f : recording(150)) {
+      f.image = f.image(cv::Rect(64, 48, 640, 480)).clone();
+      out.push_back(f);
+    }
+    for (const Frame& f : clip) out.push_back(f);
+    for (std::size_t i = 0; i < out.size(); ++i) out[i].time = static_cast<double>(i) / 30.0;
+    return out;
+  }();
+  replay_acquiring(state, load_calibration(kSample + "/camera.yaml"),
+                   [] { return std::make_unique<FramesInMemory>(frames); });
+}
+BENCHMARK(BM_ReplayTargetEntering)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 }  // namespace
 
 int main(int argc, char** argv) {
+  enclose::perception::keep_detector_memory();  // as the enclose CLI
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   std::error_code ec;

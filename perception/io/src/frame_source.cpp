@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include <opencv2/videoio.hpp>
 
@@ -190,6 +191,24 @@ bool WithTelemetry::next(Frame& frame) {
   if (!source_->next(frame)) return false;
   const TelemetrySample s = telemetry_.at(frame.time);
   frame.pose = CameraPose::of(s.heading, s.pan, s.tilt);
+  return true;
+}
+
+FramesInMemory::FramesInMemory(std::vector<Frame> frames, std::string name)
+    : frames_(std::move(frames)), name_(std::move(name)) {
+  if (frames_.empty()) throw std::invalid_argument(name_ + ": no frames");
+  for (std::size_t i = 1; i < frames_.size(); ++i)
+    if (frames_[i].image.size() != frames_[0].image.size())
+      throw std::invalid_argument(name_ + ": frame " + std::to_string(i) + " is " +
+                                  std::to_string(frames_[i].image.cols) + "x" + std::to_string(frames_[i].image.rows) +
+                                  ", the first " + std::to_string(frames_[0].image.cols) + "x" +
+                                  std::to_string(frames_[0].image.rows) + ": all must have one size");
+}
+
+bool FramesInMemory::next(Frame& frame) {
+  if (at_ >= frames_.size()) return false;
+  frame = frames_[at_++];
+  frame.image = frame.image.clone();
   return true;
 }
 

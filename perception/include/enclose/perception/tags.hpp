@@ -30,7 +30,26 @@ struct TagDetectorOptions {
   bool refine_edges = true;
   int max_hamming = 1;  ///< detections with more bit errors are dropped
   double min_decision_margin = 20.0;
+  /// first_look(): quads found on an image decimated this much (1: none), each then
+  /// refined and decoded on the full image. Decimation 1.5 halves the first look's cost
+  /// again but misses a tenth of the tags of 20-40 px warped, defocused and JPEG-coded into
+  /// real photographs (Tags.FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs
+  /// with it: 25 of 248), so it is not the default.
+  float first_look_decimate = 1.0f;
+  /// first_look(): image regions whose local black-to-white range is below this are not
+  /// segmented (libapriltag's min_white_black_diff, 5 by default). Most of a real scene's
+  /// quad candidates are flat, low-contrast texture below it; a tag this detector keeps
+  /// (decision margin >= 20) spans more. The margin is thin: at 35 the rendered sets lose
+  /// one tag of 20 px or more (a dim one), at 40 two.
+  int first_look_min_contrast = 30;
 };
+
+/// Process-wide, once at start-up (the enclose CLI does): libapriltag allocates and frees
+/// its image-sized working buffers on every detection, and above glibc's mmap threshold
+/// each is a fresh mapping whose pages fault in again, 15-25% of a whole-frame search's
+/// CPU time (more with several threads). This keeps freed memory in the heap for reuse
+/// (glibc's M_MMAP_THRESHOLD 256 MiB, M_TRIM_THRESHOLD 512 MiB). Elsewhere a no-op.
+void keep_detector_memory();
 
 class TagDetector {
  public:
@@ -44,8 +63,16 @@ class TagDetector {
   /// options' for this call (a region whose tags are known to be large); 0 keeps it.
   /// One detector serves one thread at a time (libapriltag's detector keeps working state).
   std::vector<TagDetection> detect(const cv::Mat& gray, cv::Rect roi = {}, float quad_decimate = 0.0f) const;
+  /// A cheaper search of a frame that may hold no tag at all (the options'
+  /// first_look_decimate and first_look_min_contrast): 1.3-1.8x faster than detect() on
+  /// real scenes, 5-10x on rendered ones. No tag of 20 px or more that detect() finds in
+  /// the project's image sets, its path-traced set or real photographs with tags warped
+  /// in is missed (Tags.FirstLookFindsEveryTagOf20PxThatTheFullReadFinds*); a dim small
+  /// one may be.
+  std::vector<TagDetection> first_look(const cv::Mat& gray, cv::Rect roi = {}) const;
 
  private:
+  std::vector<TagDetection> run(const cv::Mat& gray, cv::Rect roi, float quad_decimate, int min_contrast) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   TagDetectorOptions options_;

@@ -71,6 +71,9 @@ struct Frame {
   /// rest on exact pixels then stand down (EdgeOptions::lossy; a colour plane only where
   /// grey finds no edge).
   bool lossy = false;
+  /// The frame's place in its footage (0, 1, 2, ...), or -1 for one that stands alone
+  /// (PerceptionOptions::acquisition_full_read_every).
+  std::int64_t index = -1;
 };
 
 enum class MeasurementStatus : std::uint8_t {
@@ -126,6 +129,13 @@ struct PerceptionOptions {
   /// to the line fit's outlier rejection as on frames without tags. 0: always at the
   /// detector's own resolution.
   double decimated_tags_min_side_px = 28.0;
+  /// Acquiring (no track), the tag search of a frame of footage takes TagDetector::
+  /// first_look (cheaper; every tag of 20 px or more that a full read finds, a dim small
+  /// one not always) except on every this many frames (Frame::index a multiple of it),
+  /// which are read in full, so such a tag is still found within this many frames (a
+  /// second at 30 fps). Frames that stand alone (index -1), the image sets' and the
+  /// simulations', are always read in full. 1: always.
+  int acquisition_full_read_every = 30;
   /// Rows dropped at each end of a generator: the end row is part side, part cap or
   /// background. A far target has few rows (15 at 26 m) and needs the rest.
   double rim_margin_px = 1.5;
@@ -188,6 +198,11 @@ struct TrackState {
   bool has_velocity = false;
   bool retry_full_frame = false;  ///< the last tracked frame failed: tags on the whole image next
 };
+
+/// Field by field: a frame perceived from `a` gives what it gives from `b` (a replay that
+/// perceives frames ahead checks this before it keeps their measurements).
+bool operator==(const TrackState& a, const TrackState& b);
+inline bool operator!=(const TrackState& a, const TrackState& b) { return !(a == b); }
 
 /// Stateful: holds the track between frames (TrackState). One instance per camera.
 class TargetPerception {

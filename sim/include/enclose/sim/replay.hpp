@@ -59,6 +59,12 @@ struct ReplayOptions {
   /// source says (a video or JPEG is, a raw or PNG image is not): a bag of raw frames
   /// decoded from a video still carries the video's ringing and half-resolution colour.
   std::optional<bool> lossy;
+  /// Perception threads. Frames perceived while no track chains them (acquiring: most of a
+  /// real recording, where the target is absent or far) are perceived this many at once,
+  /// each from the track state the one before it left; where a frame does start a track,
+  /// the frames perceived ahead of it are perceived again from it, so the measurements are
+  /// those of one thread, in the frames' order. 0: the machine's cores (at most 8).
+  int threads = 0;
 };
 
 /// Receives every frame as it is replayed (the CLI writes its CSV rows and video here).
@@ -76,7 +82,16 @@ struct ReplaySummary {
   /// phi is in the world frame; the others' in the camera's own level frame.
   std::size_t frames_with_pose = 0;
   double jitter_phi = 0, jitter_beta = 0;  ///< std. dev. of the change between consecutive valid frames [rad]
-  double decode_s = 0, perception_s = 0;
+  double decode_s = 0;                     ///< decoding the frames (the reading thread's wall time)
+  double perception_s = 0;                 ///< perceiving them (the perception threads' CPU time)
+  /// Of perception_s: frames perceived with no track (the tag search, the silhouette
+  /// acquisition) and with one (the predicted edges, the tags every tag_interval frames).
+  double acquisition_s = 0, tracking_s = 0;
+  std::size_t frames_acquiring = 0, frames_tracking = 0;
+  /// Frames perceived ahead of a frame that started a track, perceived again from it.
+  std::size_t frames_perceived_again = 0;
+  int threads = 1;
+  double wall_s = 0;  ///< replay_footage's own wall time, first frame's decoding to the last sink call
   bool interrupted = false;
   std::optional<std::size_t> frames_announced;  ///< what the container says it holds
   /// The container announced more frames than it gave (a copy cut short, a recorder that died).

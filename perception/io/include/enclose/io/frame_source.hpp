@@ -95,4 +95,21 @@ class WithTelemetry final : public FrameSource {
   Telemetry telemetry_;
 };
 
+/// Frames already in memory (a program's own capture, a test's or benchmark's footage),
+/// each handed out as a copy with its own pixels, as a decoder's would be.
+class FramesInMemory final : public FrameSource {
+ public:
+  /// Throws std::invalid_argument for no frames or frames of different sizes.
+  explicit FramesInMemory(std::vector<Frame> frames, std::string name = "frames in memory");
+  bool next(Frame& frame) override;
+  cv::Size size() const override { return frames_.front().image.size(); }
+  std::optional<std::size_t> frame_count() const override { return frames_.size(); }
+  std::string name() const override { return name_; }
+
+ private:
+  std::vector<Frame> frames_;
+  std::string name_;
+  std::size_t at_ = 0;
+};
+
 }  // namespace enclose::io

@@ -1,0 +1,161 @@
+// TagDetector::first_look, the cheaper tag search acquisition takes on most frames of
+// footage, against the full read (TagDetector::detect at full resolution): every tag the
+// full read finds with a side of 20 px or more, first_look finds at the same place. On
+// the project's rendered image sets, its path-traced set (Blender Cycles) and real
+// photographs (Debian's opencv-doc) with tags warped into them as a camera sees them:
+// turned, foreshortened, defocused, noisy, JPEG-coded. Smaller tags it may miss (the
+// counts are printed); acquisition reads those on its periodic full reads.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/perception/tags.hpp"
+
+namespace fs = std::filesystem;
+using namespace enclose::perception;
+
+namespace {
+
+const fs::path kPhotos = "/usr/share/doc/opencv-doc/examples/data";
+
+/// The longest side of a detection's quad [px].
+double longest_side(const TagDetection& d) {
+  double s = 0;
+  for (int k = 0; k < 4; ++k) s = std::max(s, (d.corners_px[(k + 1) % 4] - d.corners_px[k]).norm());
+  return s;
+}
+
+struct Tally {
+  int large = 0, large_missed = 0, small = 0, small_missed = 0;
+  std::vector<std::string> missed;
+};
+
+void compare(const TagDetector& detector, const cv::Mat& gray, const std::string& name, Tally& tally) {
+  const std::vector<TagDetection> full = detector.detect(gray);
+  const std::vector<TagDetection> first = detector.first_look(gray);
+  for (const TagDetection& d : full) {
+    const bool found = std::any_of(first.begin(), first.end(), [&](const TagDetection& e) {
+      return e.id == d.id && (e.center_px - d.center_px).norm() < 1.5;
+    });
+    const bool large = longest_side(d) >= 20.0;
+    (large ? tally.large : tally.small) += 1;
+    if (!found) {
+      (large ? tally.large_missed : tally.small_missed) += 1;
+      if (large) tally.missed.push_back(name + " tag " + std::to_string(d.id));
+    }
+  }
+}
+
+void compare_set(const std::string& set, Tally& tally) {
+  const TagDetector detector;
+  const fs::path dir = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/image_sets" / set / "images";
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) compare(detector, cv::imread(f.string(), cv::IMREAD_GRAYSCALE), f.string(), tally);
+}
+
+/// `photo` with tag36h11 `id` drawn in as a camera would image a printed tag: `side_px`
+/// across, turned by `roll`, foreshortened to `squeeze` of its width, then the whole
+/// image defocused, noisy and JPEG-coded.
+void warp_tag_in(cv::Mat& gray, int id, double side_px, double roll, double squeeze, cv::Point2d centre, double black,
+                 double white) {
+  apriltag_family_t* family = tag36h11_create();
+  image_u8_t* tag = apriltag_to_image(family, id);  // 10 x 10 cells with the white border
+  const int cell = 16;
+  cv::Mat pattern(tag->height * cell, tag->width * cell, CV_8UC1);
+  for (int y = 0; y < pattern.rows; ++y)
+    for (int x = 0; x < pattern.cols; ++x)
+      pattern.at<uint8_t>(y, x) = tag->buf[(y / cell) * tag->stride + x / cell] > 127 ? 255 : 0;
+  image_u8_destroy(tag);
+  tag36h11_destroy(family);
+  // The black square spans the middle 8 of 10 cells: side_px is its side.
+  const double s = side_px / (8.0 * cell);
+  const double c = std::cos(roll), n = std::sin(roll);
+  const double half = pattern.cols / 2.0;
+  std::vector<cv::Point2f> from, to;
+  for (const cv::Point2d p : {cv::Point2d(0, 0), cv::Point2d(pattern.cols, 0), cv::Point2d(pattern.cols, pattern.rows),
+                              cv::Point2d(0, pattern.rows)}) {
+    // Foreshortened about the vertical axis: the far side a little shorter too.
+    const double x = (p.x - half) * s * squeeze, y = (p.y - half) * s * (1.0 - 0.08 * (1.0 - squeeze) * (p.x > half));
+    from.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
+    to.emplace_back(static_cast<float>(centre.x + c * x - n * y), static_cast<float>(centre.y + n * x + c * y));
+  }
+  const cv::Mat H = cv::getPerspectiveTransform(from, to);
+  cv::Mat warped, mask;
+  cv::warpPerspective(pattern, warped, H, gray.size(), cv::INTER_AREA, cv::BORDER_CONSTANT, 0);
+  cv::warpPerspective(cv::Mat(pattern.size(), CV_8UC1, cv::Scalar(255)), mask, H, gray.size(), cv::INTER_AREA,
+                      cv::BORDER_CONSTANT, 0);
+  for (int y = 0; y < gray.rows; ++y)
+    for (int x = 0; x < gray.cols; ++x) {
+      const double a = mask.at<uint8_t>(y, x) / 255.0;
+      if (a <= 0) continue;
+      const double v = black + (white - black) * warped.at<uint8_t>(y, x) / 255.0;
+      gray.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(a * v + (1 - a) * gray.at<uint8_t>(y, x));
+    }
+}
+
+}  // namespace
+
+TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInTheRenderedSets) {
+  Tally t;
+  for (const char* set : {"edges_small", "edges_conditions", "cycles_physical"}) compare_set(set, t);
+  std::cout << "[          ] full read: " << t.large << " tags of 20 px or more, " << t.small
+            << " smaller; first look missed " << t.large_missed << " and " << t.small_missed << "\n";
+  // Measured: 126 and 64; missed 0 and 0 (at first_look_min_contrast 35: 1 of the 126).
+  EXPECT_GE(t.large, 120);
+  EXPECT_EQ(t.large_missed, 0) << ::testing::PrintToString(t.missed);
+}
+
+TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
+  std::vector<fs::path> photos;
+  if (fs::is_directory(kPhotos))
+    for (const auto& e : fs::directory_iterator(kPhotos)) {
+      const std::string ext = e.path().extension().string();
+      if (ext == ".jpg" || ext == ".png") photos.push_back(e.path());
+    }
+  std::sort(photos.begin(), photos.end());
+  ASSERT_GE(photos.size(), 40u) << "opencv-doc's photographs (" << kPhotos
+                                << ") are missing: tools/setup.sh installs them";
+  const TagDetector detector;
+  std::mt19937 rng(7);
+  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  Tally t;
+  for (const fs::path& file : photos) {
+    cv::Mat gray = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+    if (gray.empty() || gray.cols < 256 || gray.rows < 256) continue;
+    if (gray.cols > 1600) cv::resize(gray, gray, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    for (int k = 0; k < 4; ++k) {
+      const double side = uniform(14, 70);
+      warp_tag_in(gray, static_cast<int>(uniform(0, 40)), side, uniform(-0.6, 0.6), uniform(0.35, 1.0),
+                  {uniform(side, gray.cols - side), uniform(side, gray.rows - side)}, uniform(10, 70),
+                  uniform(150, 245));
+    }
+    cv::GaussianBlur(gray, gray, cv::Size(), uniform(0.4, 1.2));
+    cv::Mat noise(gray.size(), CV_16SC1);
+    cv::randn(noise, 0, uniform(1, 5));
+    cv::Mat noisy;
+    gray.convertTo(noisy, CV_16SC1);
+    noisy += noise;
+    noisy.convertTo(gray, CV_8UC1);
+    std::vector<uint8_t> jpeg;
+    cv::imencode(".jpg", gray, jpeg, {cv::IMWRITE_JPEG_QUALITY, static_cast<int>(uniform(70, 95))});
+    compare(detector, cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE), file.filename().string(), t);
+  }
+  std::cout << "[          ] full read: " << t.large << " tags of 20 px or more, " << t.small
+            << " smaller; first look missed " << t.large_missed << " and " << t.small_missed << "\n";
+  // Measured: 248 and 18; missed 0 and 0 (with first_look_decimate 1.5: 25 and 11).
+  EXPECT_GE(t.large, 240);
+  EXPECT_EQ(t.large_missed, 0) << ::testing::PrintToString(t.missed);
+}

@@ -1,0 +1,107 @@
+// replay_footage with several perception threads gives the measurements of one, in the
+// frames' order, on footage where the target comes and goes: frames of a real recording
+// with no target (Debian opencv-doc's vtest.avi, cropped to the sample clip's size), the
+// sample clip, the recording again, the clip again. Frames perceived ahead of one that
+// starts a track are perceived again from it (frames_perceived_again), so the threads
+// cannot change what is measured; with and without the clip's camera pose (telemetry).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "enclose/io/calibration.hpp"
+#include "enclose/io/frame_source.hpp"
+#include "enclose/sim/replay.hpp"
+
+namespace fs = std::filesystem;
+using namespace enclose;
+
+namespace {
+
+const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
+const fs::path kVtest = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
+
+/// The recording's frames (no target), the clip's, the recording's, the clip's again.
+std::vector<perception::Frame> comes_and_goes(bool with_pose) {
+  std::vector<perception::Frame> clip;
+  std::unique_ptr<io::FrameSource> source = std::make_unique<io::VideoFileSource>((kSample / "clip.mp4").string());
+  if (with_pose)
+    source = std::make_unique<io::WithTelemetry>(std::move(source),
+                                                 io::load_telemetry((kSample / "telemetry.csv").string()));
+  for (perception::Frame f; source->next(f);) {
+    f.image = f.image.clone();
+    clip.push_back(f);
+  }
+  std::vector<perception::Frame> empty;
+  io::VideoFileSource recording(kVtest.string());
+  for (perception::Frame f; empty.size() < 40 && recording.next(f);) {
+    perception::Frame e = clip.front();  // the clip's camera pose, the recording's pixels
+    e.image = f.image(cv::Rect(64, 48, clip.front().image.cols, clip.front().image.rows)).clone();
+    empty.push_back(e);
+  }
+  std::vector<perception::Frame> out;
+  const double dt = clip[1].time - clip[0].time;
+  for (const auto* part : {&empty, &clip, &empty, &clip})
+    for (perception::Frame f : *part) {
+      f.time = out.empty() ? 0.0 : out.back().time + dt;
+      out.push_back(f);
+    }
+  return out;
+}
+
+class Collect final : public sim::ReplaySink {
+ public:
+  void frame(const perception::Frame&, const perception::Measurement& m, const sim::OpenLoopCommand*) override {
+    measurements.push_back(m);
+  }
+  std::vector<perception::Measurement> measurements;
+};
+
+sim::ReplaySummary replay(const std::vector<perception::Frame>& frames, int threads, Collect& sink) {
+  sim::ReplayOptions options;
+  options.camera = io::load_calibration((kSample / "camera.yaml").string());
+  options.threads = threads;
+  io::FramesInMemory source(frames);
+  return sim::replay_footage(source, options, sink);
+}
+
+void expect_same_measurements(bool with_pose) {
+  ASSERT_TRUE(fs::exists(kVtest)) << kVtest << " is missing: tools/setup.sh installs opencv-doc";
+  const std::vector<perception::Frame> frames = comes_and_goes(with_pose);
+  Collect one, two, three;
+  const sim::ReplaySummary s1 = replay(frames, 1, one);
+  const sim::ReplaySummary s2 = replay(frames, 2, two);
+  const sim::ReplaySummary s3 = replay(frames, 3, three);
+  ASSERT_EQ(one.measurements.size(), frames.size());
+  // The clip is measured (acquired twice, tracked between), the recording is not.
+  EXPECT_GT(s1.valid, 500u);
+  EXPECT_GT(s1.frames_acquiring, 60u);  // measured 66: the recording, then the track lost on it
+  EXPECT_GT(s1.frames_tracking, 500u);
+  EXPECT_EQ(s1.frames_perceived_again, 0u);
+  for (const sim::ReplaySummary* s : {&s2, &s3}) {
+    EXPECT_EQ(s->frames_acquiring, s1.frames_acquiring);
+    EXPECT_EQ(s->frames_tracking, s1.frames_tracking);
+    EXPECT_GT(s->frames_perceived_again, 0u);  // where the clip starts, frames were ahead
+  }
+  for (const Collect* c : {&two, &three}) {
+    ASSERT_EQ(c->measurements.size(), one.measurements.size());
+    for (std::size_t i = 0; i < one.measurements.size(); ++i) {
+      const perception::Measurement &a = one.measurements[i], &b = c->measurements[i];
+      ASSERT_EQ(a.time, b.time) << "frame " << i;
+      ASSERT_EQ(a.status, b.status) << "frame " << i;
+      ASSERT_EQ(a.valid, b.valid) << "frame " << i;
+      ASSERT_EQ(a.tracked, b.tracked) << "frame " << i;
+      ASSERT_EQ(a.phi, b.phi) << "frame " << i;
+      ASSERT_EQ(a.beta, b.beta) << "frame " << i;
+      ASSERT_EQ(a.tags.size(), b.tags.size()) << "frame " << i;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(ReplayThreads, SeveralThreadsMeasureAsOneAsTheTargetComesAndGoes) { expect_same_measurements(false); }
+
+TEST(ReplayThreads, SeveralThreadsMeasureAsOneWithTheCameraPoseToo) { expect_same_measurements(true); }
