@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -45,6 +46,12 @@ void draw_figures(const std::string& script_name, const char* override_env, cons
 /// in [lo, hi] (open ends where `open`), so "nan", "inf", "-1" and "0.1junk" are refused
 /// with CLI11's one-line message naming the option.
 CLI::Validator finite_in(double lo, double hi, bool open_lo = false, const std::string& what = "");
+
+/// A whole-number option's rule in the project's words (CLI11's own ranges print the
+/// type's limits, 300 digits of a double): the whole text an integer in [lo, hi], or
+/// >= lo where hi is the type's maximum. `what` names the unit or meaning ("1-based").
+CLI::Validator integer_in(long long lo, long long hi = std::numeric_limits<long long>::max(),
+                          const std::string& what = "");
 
 /// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
 std::set<int> parse_tag_ids(const std::string& text, const std::string& option);

@@ -68,7 +68,7 @@ Command add_edge_bench_command(CLI::App& app) {
   cmd->add_option("--rim-reflectance", opt->rim_reflectance,
                   "The target's clear coat: the fraction of the environment it mirrors at grazing incidence, 0 "
                   "(matte) to 1 (a smooth coat), overriding the labels' objects[target].rim_reflectance")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_in(0, 1));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   return [opt]() {
     sim::EdgeBenchOptions options;

@@ -184,7 +184,7 @@ Command add_footage_command(CLI::App& app) {
   make->add_option("--out", opt->out,
                    "Output folder (default: runs/<scenario name>_robot<I>_footage; its parent must exist; an earlier "
                    "clip's files there are removed)");
-  make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(CLI::Range(1, 1000));
+  make->add_option("--robot", opt->robot, "Robot number (1-based)")->check(integer_in(1, 1000, "1-based"));
   make->add_option("--duration", opt->duration, "Seconds of footage")->check(finite_in(0, 86400, true, "seconds"));
   make->add_option("--fps", opt->fps, "Frame rate")->check(finite_in(0, 1000, true, "Hz"));
   make->add_option("--format", opt->format,
@@ -306,7 +306,7 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--rim-reflectance", opt->rim_reflectance,
                   "The target's clear coat: the fraction of the environment it mirrors at grazing incidence, 0 "
                   "(matte) to 1 (a smooth coat)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_in(0, 1));
   cmd->add_option("--edge-method", opt->method, "Edge method: canny, gradient or area (measurement.edge_method)");
   cmd->add_option("--transfer", opt->transfer,
                   "How the footage encodes light: linear, or srgb (most cameras' and video codecs' curve); edges "
@@ -326,9 +326,10 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--threads", opt->threads,
                   "Perception threads for the frames no track chains (acquiring); the measurements are the same for "
                   "any number (0: the machine's cores)")
-      ->check(CLI::Range(0, 64));
+      ->check(integer_in(0, 64));
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
-  cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")->check(CLI::Range(1, 1000));
+  cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")
+      ->check(integer_in(1, 1000, "1-based"));
   cmd->add_option("--neighbour", opt->neighbour,
                   "With --controller: measurements.csv of robot I+1 (else from the scenario)");
   return [opt]() {

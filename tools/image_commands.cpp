@@ -76,7 +76,7 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("--time", opt->time, "Simulated time of the images [s] (ideal measurements up to then)")
       ->check(finite_in(0, 1e7, false, "seconds"));
   cmd->add_option("--robot", opt->robot, "Only this robot's camera (1-based, as everywhere; default: every robot)")
-      ->check(CLI::Range(1, 1000));
+      ->check(integer_in(1, 1000, "1-based"));
   cmd->add_option("--antialiasing", opt->antialiasing, "none | analytic | msaa4 (default: the scenario's)");
   cmd->add_option("--backend", opt->backend, "osmesa | egl (default: the scenario's)");
   return [opt]() {
@@ -145,7 +145,7 @@ Command add_dataset_command(CLI::App& app) {
   make->add_option("--out", opt->out,
                    "Output folder (default: runs/<spec name>; its parent must exist; an earlier set's labels, spec "
                    "and images/ there are removed first)");
-  make->add_option("--limit", opt->limit, "Stop after this many images")->check(CLI::Range(1, 100000000));
+  make->add_option("--limit", opt->limit, "Stop after this many images")->check(integer_in(1, 100000000));
   make->add_flag("--scenes-only", opt->scenes_only,
                  "Write the labels and scenes.jsonl (each image's full scene) but no images: another renderer "
                  "draws them (tools/cycles/make_cycles_set.py)");

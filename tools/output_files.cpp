@@ -8,6 +8,7 @@
 #include <iostream>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 #include <cstring>
 
@@ -113,6 +114,26 @@ CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& 
         if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
           return "'" + text + "' is not a finite number (" + label + ")";
         if (v < lo || v > hi || (open_lo && v == lo)) return "'" + text + "' is outside " + label;
+        return "";
+      },
+      name.str());
+}
+
+CLI::Validator integer_in(long long lo, long long hi, const std::string& what) {
+  std::ostringstream name;
+  name << "INTEGER";
+  if (hi == std::numeric_limits<long long>::max())
+    name << " >= " << lo;
+  else
+    name << " in [" << lo << ", " << hi << "]";
+  if (!what.empty()) name << " (" << what << ")";
+  return CLI::Validator(
+      [lo, hi, label = name.str()](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE) return "'" + text + "' is not an " + label;
+        if (v < lo || v > hi) return "'" + text + "' is outside " + label;
         return "";
       },
       name.str());

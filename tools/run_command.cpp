@@ -318,11 +318,11 @@ Command add_run_command(CLI::App& app) {
       ->take_all();
   cmd->add_option("--seed", opt->seed,
                   "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(integer_in(0));
   cmd->add_option("--bench", opt->bench,
                   "time N repetitions without writing files (a vision run: also with its video, at --video-fps, "
                   "unless --no-video); print a JSON report")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, std::numeric_limits<long long>::max(), "repetitions"));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   cmd->add_flag("--video", opt->video,
                 "write video.mp4 (vision runs do by default): top-down view beside every camera");

@@ -308,7 +308,7 @@ Command add_sweep_command(CLI::App& app) {
   cmd->add_option("sweep", opt->file, "sweep YAML: a base scenario, grid and random axes, seeds or samples");
   cmd->add_option("--out", opt->out, "sweep folder (default: runs/<sweep name>); one run folder per run under runs/");
   cmd->add_option("--jobs,-j", opt->jobs, "local backend: worker processes (default: the core count)")
-      ->check(CLI::Range(1, 1024));
+      ->check(integer_in(1, 1024));
   cmd->add_option("--backend", opt->backend, "local (a process pool) or slurm (one job array)")
       ->check(CLI::IsMember({"local", "slurm"}));
   cmd->add_flag("--resume", opt->resume,
@@ -316,14 +316,14 @@ Command add_sweep_command(CLI::App& app) {
   cmd->add_option("--slurm-option", opt->slurm_options,
                   "slurm backend: an sbatch option for every task, e.g. --slurm-option=--partition=debug (repeatable)");
   cmd->add_option("--max-parallel", opt->max_parallel, "slurm backend: at most this many tasks at once (%M of --array)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(integer_in(0));
   cmd->add_flag("--wait", opt->wait, "slurm backend: wait for the array, then collect");
   cmd->add_option("--wait-timeout", opt->wait_timeout, "slurm backend with --wait: give up after this many s")
       ->check(finite_in(0, 1e7, true, "seconds"));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
   task->add_option("dir", opt->dir, "sweep folder")->required();
-  task->add_option("index", opt->index, "run index, from 0")->required()->check(CLI::NonNegativeNumber);
+  task->add_option("index", opt->index, "run index, from 0")->required()->check(integer_in(0));
   CLI::App* collect =
       cmd->add_subcommand("collect", "aggregate a sweep folder's finished runs; lists failed and missing ones");
   collect->add_option("dir", opt->dir, "sweep folder")->required();
@@ -331,6 +331,19 @@ Command add_sweep_command(CLI::App& app) {
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
+    // An option of the other backend is refused, not ignored: the run would not be the one
+    // asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
+    const std::vector<std::string> slurm_only = {"--slurm-option", "--max-parallel", "--wait", "--wait-timeout"};
+    if (opt->backend == "local")
+      for (const std::string& o : slurm_only)
+        if (cmd->count(o) > 0)
+          throw std::runtime_error(o +
+                                   ": an option of the slurm backend; this sweep runs on --backend local (give "
+                                   "--backend slurm, or leave it out)");
+    if (opt->backend == "slurm" && cmd->count("--jobs") > 0)
+      throw std::runtime_error(
+          "--jobs: an option of the local backend (its worker processes); on --backend slurm the cluster runs the "
+          "tasks (--max-parallel limits them)");
     const StopSignals stop;
     if (cmd->got_subcommand(task)) {
       const fs::path dir = fs::absolute(opt->dir);

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <opencv2/videoio.hpp>
 
@@ -140,6 +142,59 @@ TEST(CliConventions, HelpShowsEveryDefault) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_help");
   EXPECT_NE(run_in(dir, "edge-bench --help").out.find("=tags"), std::string::npos);
   EXPECT_NE(run_in(dir, "footage make --help").out.find("=30"), std::string::npos);
+}
+
+// Every number option of every subcommand (as --help lists them: INT or FLOAT), given a
+// value out of any range, a word and an overflow: exit 2 with one line naming the option
+// and the value in the project's words, never CLI11's own text (its ranges printed the
+// type's limits, a 300-digit double, for --bench 0, --seed -1, --max-parallel -1).
+TEST(CliConventions, EveryNumberOptionRefusesBadValuesInTheProjectsWords) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_numbers");
+  const std::vector<std::pair<std::string, std::string>> commands = {
+      {"run", "none.yaml"},          {"render", "none.yaml"}, {"dataset make", "none.yaml"}, {"edge-bench", "none"},
+      {"footage make", "none.yaml"}, {"replay", "none.mp4"},  {"sweep", "none.yaml"}};
+  int options = 0;
+  for (const auto& [sub, positional] : commands) {
+    std::istringstream help(run_in(dir, sub + " --help").out);
+    for (std::string line; std::getline(help, line);) {
+      std::istringstream words(line);
+      std::string name, type;
+      words >> name >> type;
+      if (name.rfind("-j,", 0) == 0) name = name.substr(3);
+      if (name.rfind("--", 0) != 0 || (type.rfind("INT", 0) != 0 && type.rfind("FLOAT", 0) != 0)) continue;
+      ++options;
+      const bool integer = type.rfind("INT", 0) == 0;
+      for (const std::string value :
+           {std::string("-1"), std::string("abc"), std::string(integer ? "99999999999999999999" : "1e400")}) {
+        const Output r = run_in(dir, sub + " " + positional + " " + name + "=" + value);
+        const std::string what = sub + " " + name + "=" + value + ": " + r.err;
+        EXPECT_EQ(r.code, 2) << what;
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what;
+        EXPECT_NE(r.err.find(name + ": '" + value + "' is "), std::string::npos) << what;
+        for (const char* library : {"Value ", "not in range", "Could not convert", "std::"})
+          EXPECT_EQ(r.err.find(library), std::string::npos) << what;
+        EXPECT_EQ(r.err.find("0000000000000000"), std::string::npos) << what;
+      }
+    }
+  }
+  EXPECT_GE(options, 24);  // measured: 24
+}
+
+TEST(CliConventions, AnOptionOfTheOtherSweepBackendIsRefused) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_backends");
+  const std::string sweep = "sweep " + kSource + "/datasets/sweeps/" + "none.yaml --out s ";
+  for (const char* option : {"--slurm-option=--partition=debug", "--max-parallel 2", "--wait", "--wait-timeout 5"}) {
+    const Output r = run_in(dir, sweep + option);
+    EXPECT_EQ(r.code, 2) << option;
+    const std::string name = std::string(option).substr(0, std::string(option).find_first_of(" ="));
+    EXPECT_NE(r.err.find(name + ": an option of the slurm backend; this sweep runs on --backend local"),
+              std::string::npos)
+        << r.err;
+  }
+  const Output jobs = run_in(dir, sweep + "--backend slurm --jobs 2");
+  EXPECT_EQ(jobs.code, 2);
+  EXPECT_NE(jobs.err.find("--jobs: an option of the local backend"), std::string::npos) << jobs.err;
+  EXPECT_FALSE(fs::exists(dir / "s"));  // refused before anything is written
 }
 
 TEST(CliConventions, PlotRedrawsARunAndSaysWhatIsMissing) {
