@@ -241,25 +241,67 @@ std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int 
   return job;
 }
 
+/// A command's exit status and its output (stdout and stderr together).
+std::pair<int, std::string> run_captured(const std::string& command) {
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return {-1, std::strerror(errno)};
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+enum class JobState { queued, gone, unknown };
+
+/// Where the job array stands. squeue answers for the jobs the controller holds; a
+/// controller busy or restarting makes squeue itself fail ("Socket timed out", exit 1),
+/// which says nothing about the job, so it is asked again with backoff (0.25 s to 4 s),
+/// and then sacct, from the accounting records, where the cluster keeps them. Unknown
+/// when neither answers: the caller keeps waiting. `why`: the last failure.
+JobState job_state(const std::string& job, std::string* why) {
+  auto sacct_state = [&]() -> JobState {
+    const auto [rc, out] = run_captured("sacct -n -X -P -j " + job + " -o State");
+    if (rc != 0 || out.find_first_not_of(" \n") == std::string::npos) {
+      *why = "sacct: " + (rc != 0 ? out.substr(0, out.find('\n')) : std::string("no record of the job"));
+      return JobState::unknown;
+    }
+    for (const char* active : {"PENDING", "RUNNING", "REQUEUED", "RESIZING", "SUSPENDED", "CONFIGURING", "COMPLETING"})
+      if (out.find(active) != std::string::npos) return JobState::queued;
+    return JobState::gone;  // every task in a final state
+  };
+  double backoff_s = 0.25;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const auto [rc, out] = run_captured("squeue -h -j " + job + " -o %i");
+    if (rc == 0) {
+      if (out.find_first_not_of(" \n") != std::string::npos) return JobState::queued;
+      // Left the queue. sacct, where kept, says whether it finished; without it squeue's
+      // empty answer stands.
+      return sacct_state() == JobState::queued ? JobState::queued : JobState::gone;
+    }
+    // A job the controller has already forgotten is an error to squeue too.
+    if (out.find("Invalid job id") != std::string::npos) return JobState::gone;
+    *why = "squeue: " + out.substr(0, out.find('\n'));
+    std::this_thread::sleep_for(std::chrono::duration<double>(backoff_s));
+    backoff_s *= 2;
+  }
+  return sacct_state();
+}
+
 /// Waits until every run has a status.json (finished or failed), or the job has left
 /// Slurm's queue; `timeout` in s.
 void wait_for_runs(const fs::path& dir, const std::string& job, const std::vector<int>& todo, double timeout) {
   const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
   while (!stop_flag()->load()) {
     std::size_t present = 0;
     for (int i : todo) present += sim::read_run_status(dir.string(), i).state != "missing";
     if (present == todo.size()) return;
-    const std::string q = "squeue -h -j " + job + " 2>/dev/null | wc -l";
-    FILE* p = ::popen(q.c_str(), "r");
-    int queued = -1;
-    if (p) {
-      if (std::fscanf(p, "%d", &queued) != 1) queued = -1;
-      ::pclose(p);
-    }
-    if (queued == 0) return;  // the array is gone; collect reports what is missing
+    if (job_state(job, &why) == JobState::gone) return;  // collect reports what is missing
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout)
       throw std::runtime_error("--wait: job " + job + " not finished after " +
-                               std::to_string(static_cast<int>(timeout)) + " s");
+                               std::to_string(static_cast<int>(timeout)) + " s" +
+                               (why.empty() ? "" : " (last failure: " + why + ")"));
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
   }
 }

@@ -94,4 +94,35 @@ grep -q '^#SBATCH --array=0-19%' "$work/out/slurm/array.sbatch"
 grep -q '^#SBATCH --partition=test' "$work/out/slurm/array.sbatch"
 # collect again, as a user would after the fact: the same 20 runs, exit 0.
 "$enclose" sweep collect "$work/out" --no-plots -q
+
+# A controller that does not answer at first: squeue fails its first 6 calls as it does
+# while slurmctld is busy or restarting ("Socket timed out", exit 1), which says nothing
+# about the job. The sweep still waits for every run and collects it (it used to read the
+# failure as "the array is gone" and report the runs missing).
+mkdir -p "$work/flaky"
+real_squeue=$(command -v squeue)
+cat > "$work/flaky/squeue" <<SH
+#!/bin/bash
+n=\$(cat "$work/flaky/calls" 2>/dev/null || echo 0)
+echo \$((n + 1)) > "$work/flaky/calls"
+if [ "\$n" -lt 6 ]; then
+  echo "squeue: error: slurm_load_jobs error: Socket timed out on send/recv operation" >&2
+  exit 1
+fi
+exec "$real_squeue" "\$@"
+SH
+chmod +x "$work/flaky/squeue"
+cat > "$work/flaky.yaml" <<YAML
+name: slurm_flaky
+base: $src/datasets/scenarios/paper_matlab.yaml
+set: {duration: 20}
+seeds: 4
+YAML
+PATH="$work/flaky:$PATH" "$enclose" sweep "$work/flaky.yaml" --out "$work/flaky_out" --backend slurm \
+  --slurm-option=--partition=test --wait --wait-timeout 240 --no-plots -q
+rows=$(grep -c ',ok,' "$work/flaky_out/sweep.csv" || true)
+calls=$(cat "$work/flaky/calls")
+echo "slurm: with squeue failing its first 6 calls ($calls calls in all), $rows of 4 runs ok"
+[ "$rows" = 4 ] || { echo "FAIL: $rows of 4 runs ok with a flaky squeue"; exit 1; }
+[ "$calls" -ge 2 ] || { echo "FAIL: squeue was called $calls times: its failure was not retried"; exit 1; }
 echo "1 passed, 0 failed"
