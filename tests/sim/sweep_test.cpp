@@ -257,5 +257,40 @@ TEST(SweepCli, InterruptStopsCleanlyAndResumeFinishes) {
   EXPECT_EQ(done["finished"], 40);
 }
 
+// A worker killed outright (the OOM killer, kill -9) fails only the run it held: the pool
+// starts another worker and every other run finishes; the dead worker's run says why.
+TEST(SweepCli, AKilledWorkerFailsOnlyItsRun) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("killed_worker");
+  const fs::path file = write_sweep(dir, "set: {duration: 120}\nseeds: 12\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string o = out.string(), f = file.string();
+    execl(ENCLOSE_CLI, ENCLOSE_CLI, "sweep", f.c_str(), "--out", o.c_str(), "--jobs", "2", "--no-plots", "-q",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int k = 0; k < 500 && read_run_status(out.string(), 1).state != "ok"; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // The sweep's worker processes are its children (Linux lists them under /proc).
+  std::ifstream children("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children");
+  pid_t worker = 0;
+  ASSERT_TRUE(children >> worker) << "no worker process of the sweep";
+  ASSERT_EQ(::kill(worker, SIGKILL), 0);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(out / "sweep_summary.json"));
+  EXPECT_EQ(s["missing_runs"].size(), 0u);
+  // The worker held a run when it died (a run takes ~100x longer than its hand-over).
+  ASSERT_EQ(s["failed_runs"].size(), 1u) << s.dump();
+  EXPECT_EQ(s["finished"], 11);
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const int failed = s["failed_runs"][0].is_object() ? s["failed_runs"][0]["index"].get<int>()
+                                                     : s["failed_runs"][0].get<int>();
+  EXPECT_EQ(read_run_status(out.string(), failed).error, "worker killed by signal 9");
+}
+
 }  // namespace
 }  // namespace enclose::sim
