@@ -1,6 +1,8 @@
 #include "output_files.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -72,35 +74,55 @@ RowFile::~RowFile() {
 }
 
 FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir / ".lock") {
+  // flock on an open descriptor: the kernel holds it for this process and drops it when
+  // the process dies however it dies, so a lock is never stale and never stolen (a pid
+  // written into a file after creating it left a moment in which a second process read
+  // pid 0, called the lock stale and removed it). The pid and host in the file are for
+  // the message only.
   char host[256] = {};
   gethostname(host, sizeof host - 1);
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    const int fd = ::open(path_.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
-    if (fd >= 0) {
-      const std::string text = std::to_string(::getpid()) + " " + host + "\n";
-      const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(path_.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd < 0) throw OutputError(path_.string() + ": cannot create the lock (" + std::strerror(errno) + ")");
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      std::ifstream in(path_);
+      long pid = 0;
+      std::string owner_host;
+      in >> pid >> owner_host;
       ::close(fd);
-      if (!ok) throw OutputError(write_error(path_));
-      held_ = true;
-      return;
+      if (err != EWOULDBLOCK) throw OutputError(path_.string() + ": cannot take the lock (" + std::strerror(err) + ")");
+      throw std::runtime_error(
+          dir.string() + ": in use by another " + what +
+          (pid > 0 ? " (pid " + std::to_string(pid) + " on " + owner_host + ", lock " : " (lock ") + path_.string() +
+          ")");
     }
-    std::ifstream in(path_);
-    long pid = 0;
-    std::string owner_host;
-    in >> pid >> owner_host;
-    const bool alive = pid > 0 && (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
-    if (alive)
-      throw std::runtime_error(dir.string() + ": in use by another " + what + " (pid " + std::to_string(pid) + " on " +
-                               owner_host + ", lock " + path_.string() + ")");
-    std::error_code ec;
-    fs::remove(path_, ec);  // stale: its owner died without releasing it
+    // The holder before us removes the file as it lets go: locked, it must still be the
+    // file the path names, else another process may lock the new one; then try again.
+    struct stat held {
+    }, named{};
+    if (::fstat(fd, &held) != 0 || ::stat(path_.c_str(), &named) != 0 || held.st_ino != named.st_ino ||
+        held.st_dev != named.st_dev) {
+      ::close(fd);
+      continue;
+    }
+    const std::string text = std::to_string(::getpid()) + " " + host + "\n";
+    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {
+      ::close(fd);
+      throw OutputError(write_error(path_));
+    }
+    fd_ = fd;
+    return;
   }
-  throw OutputError(path_.string() + ": cannot take the lock");
+  throw OutputError(path_.string() + ": cannot take the lock (its file kept being replaced)");
 }
 
 FolderLock::~FolderLock() {
+  if (fd_ < 0) return;
+  // Removed while still locked, so no process can lock the old file after this one.
   std::error_code ec;
-  if (held_) fs::remove(path_, ec);
+  fs::remove(path_, ec);
+  ::close(fd_);
 }
 
 CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& what) {

@@ -49,9 +49,10 @@ class RowFile {
   std::uintmax_t committed_ = 0;  ///< bytes on disk after the last successful flush
 };
 
-/// The output folder's owner: a lock file (.lock: pid and host) taken with O_EXCL before the
-/// first write and removed at exit. A second writer is refused with a message naming the
-/// owner; a lock whose process is gone (same host) is stale and taken over.
+/// The output folder's owner: .lock, held with flock(LOCK_EX) on an open descriptor from
+/// before the first write to the end (the kernel lets go when the process dies, however it
+/// dies: a lock file left by a dead process is not locked, and is taken over), its pid and
+/// host written for the message. A second writer is refused with a message naming the owner.
 class FolderLock {
  public:
   FolderLock(const std::filesystem::path& dir, const std::string& what);
@@ -61,7 +62,7 @@ class FolderLock {
 
  private:
   std::filesystem::path path_;
-  bool held_ = false;
+  int fd_ = -1;  ///< the locked descriptor, held until destruction
 };
 
 /// One signal policy for every long-running subcommand: while alive, SIGINT and SIGTERM

@@ -400,6 +400,7 @@ Command add_sweep_command(CLI::App& app) {
     }
     if (cmd->got_subcommand(collect)) {
       const fs::path dir = fs::absolute(opt->dir);
+      const FolderLock lock(dir, "sweep");  // its summaries would be written under a running sweep
       const sim::SweepSpec spec = load_folder_spec(dir);
       return collect_and_report(spec, sim::expand_sweep(spec), dir, quiet(), !opt->no_plots);
     }

@@ -1,7 +1,9 @@
 #pragma once
 // Runs the real `enclose` binary for the CLI tests: exit code and stderr.
-#include <unistd.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -46,6 +48,25 @@ inline CliResult run_cli(const std::string& args) {
   s << f.rdbuf();
   std::filesystem::remove(err);
   return {WEXITSTATUS(status), s.str()};
+}
+
+/// Holds `dir`/.lock as a live enclose does (flock on an open descriptor, its pid and host
+/// in the file) until the returned descriptor is closed; -1 where it cannot.
+inline int hold_folder_lock(const std::filesystem::path& dir) {
+  const int fd = ::open((dir / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd < 0) return -1;
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  const std::string text = std::to_string(::getpid()) + " " + host + "\n";
+  if (::write(fd, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
 }
 
 }  // namespace enclose::testing

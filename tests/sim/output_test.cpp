@@ -4,6 +4,7 @@
 // earlier run survives beside a later one. Each case drives the real CLI in a child process.
 #include <gtest/gtest.h>
 #include <fcntl.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -126,15 +127,80 @@ TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
 
 TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   const fs::path out = enclose::testing::fresh_temp_dir("lock");
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  std::ofstream(out / ".lock") << ::getpid() << " " << host << "\n";
+  const int held = enclose::testing::hold_folder_lock(out);
+  ASSERT_GE(held, 0);
   const enclose::testing::CliResult r = enclose::testing::run_cli(
       "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  ::close(held);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("in use by another enclose run (pid " + std::to_string(::getpid())), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
   EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // refused before any write
+  // Its owner gone, the lock file it left (this test's pid still in it) is no lock.
+  EXPECT_TRUE(fs::exists(out / ".lock"));
+  const enclose::testing::CliResult next = enclose::testing::run_cli(
+      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  EXPECT_EQ(next.code, 0) << next.err;
+  EXPECT_FALSE(fs::exists(out / ".lock"));
+}
+
+// The moment the old lock could be stolen in: its owner has the file but has not written
+// its pid yet. A second run must see a lock, not a stale file (it read pid 0, called the
+// lock stale and removed it).
+TEST(RunOutputs, ALockBeingTakenIsNotStale) {
+  const fs::path out = enclose::testing::fresh_temp_dir("lock_empty");
+  const int held = ::open((out / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+  ASSERT_GE(held, 0);
+  ASSERT_EQ(::flock(held, LOCK_EX | LOCK_NB), 0);  // as a lock's owner holds it, the file still empty
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+  ::close(held);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("in use by another enclose run (lock " + (out / ".lock").string() + ")"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(out / "trajectory.csv"));
+}
+
+// Two runs started at the same instant on one new folder, 50 times: exactly one writes
+// each time, the other is refused naming the folder's owner. (The lock's pid used to be
+// written after the file was created: in 2 of 3 tries the second run read pid 0, called
+// the lock stale, removed it and wrote into the same folder.)
+TEST(RunOutputs, TwoRunsStartedAtOnceOnANewFolderNeverBothWrite) {
+  const fs::path root = enclose::testing::fresh_temp_dir("lock_race");
+  const std::string s = scenario("paper_matlab");
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const std::string out = (root / std::to_string(attempt)).string();
+    int go[2];
+    ASSERT_EQ(::pipe(go), 0);
+    pid_t pids[2];
+    for (pid_t& pid : pids) {
+      pid = fork();
+      ASSERT_GE(pid, 0);
+      if (pid == 0) {
+        ::close(go[1]);
+        char c;
+        (void)::read(go[0], &c, 1);  // both wait here until the pipe closes
+        const int devnull = ::open("/dev/null", O_WRONLY);
+        ::dup2(devnull, 1);
+        ::dup2(devnull, 2);
+        execl(ENCLOSE_CLI, ENCLOSE_CLI, "run", s.c_str(), "--duration", "300", "--no-plots", "-q", "--out", out.c_str(),
+              static_cast<char*>(nullptr));
+        _exit(127);
+      }
+    }
+    ::close(go[0]);
+    ::close(go[1]);
+    int ok = 0, refused = 0;
+    for (pid_t pid : pids) {
+      int status = 0;
+      ::waitpid(pid, &status, 0);
+      ASSERT_TRUE(WIFEXITED(status));
+      ok += WEXITSTATUS(status) == 0;
+      refused += WEXITSTATUS(status) == 2;
+    }
+    ASSERT_EQ(ok, 1) << "attempt " << attempt << ": " << ok << " runs wrote into " << out;
+    ASSERT_EQ(refused, 1) << "attempt " << attempt;
+  }
 }
 
 TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {

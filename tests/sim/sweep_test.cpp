@@ -200,23 +200,22 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
   ASSERT_EQ(run_quiet("sweep '" + file.string() + "' --out '" + out.string() + "' --resume --no-plots"), 0);
   EXPECT_EQ(fs::last_write_time(fs::path(run_folder(out.string(), 0)) / "status.json"), before);
   EXPECT_EQ(read_run_status(out.string(), 3).state, "ok");
-  // A live owner's lock refuses a writer and names the owner.
-  std::ofstream(out / ".lock") << ::getpid() << " " << [] {
-    char h[256] = {};
-    gethostname(h, sizeof h - 1);
-    return std::string(h);
-  }() << "\n";
+  // A live owner's lock refuses a writer, and collect, naming the owner.
+  const int held = testing::hold_folder_lock(out);
+  ASSERT_GE(held, 0);
   const testing::CliResult locked =
       testing::run_cli("sweep '" + file.string() + "' --out '" + out.string() + "' --resume --no-plots");
+  const testing::CliResult collect_locked = testing::run_cli("sweep collect '" + out.string() + "' --no-plots");
+  ::close(held);
   EXPECT_EQ(locked.code, 2);
   EXPECT_NE(locked.err.find("in use by another sweep (pid " + std::to_string(::getpid())), std::string::npos)
       << locked.err;
-  // A stale lock (its process gone) is taken over.
-  std::ofstream(out / ".lock") << 999999999 << " "
-                               << "nohost-but-this"
-                               << "\n";
-  fs::remove(out / ".lock");
+  EXPECT_EQ(collect_locked.code, 2);
+  EXPECT_NE(collect_locked.err.find("in use by another sweep"), std::string::npos) << collect_locked.err;
+  // A lock file whose process is gone holds no lock: collect takes it over.
+  std::ofstream(out / ".lock") << 999999999 << " nohost\n";
   EXPECT_EQ(run_quiet("sweep collect '" + out.string() + "' --no-plots"), 0);
+  EXPECT_FALSE(fs::exists(out / ".lock"));
   // A failed run is listed with its message and excluded from the rates.
   const fs::path bad = write_sweep(dir, "set: {duration: 2}\ngrid:\n  robots.list.1.pose: [[2, 3, 0], [9, 9, 0]]\n");
   const fs::path out2 = dir / "out2";
@@ -287,8 +286,8 @@ TEST(SweepCli, AKilledWorkerFailsOnlyItsRun) {
   ASSERT_EQ(s["failed_runs"].size(), 1u) << s.dump();
   EXPECT_EQ(s["finished"], 11);
   EXPECT_EQ(WEXITSTATUS(status), 1);
-  const int failed = s["failed_runs"][0].is_object() ? s["failed_runs"][0]["index"].get<int>()
-                                                     : s["failed_runs"][0].get<int>();
+  const int failed =
+      s["failed_runs"][0].is_object() ? s["failed_runs"][0]["index"].get<int>() : s["failed_runs"][0].get<int>();
   EXPECT_EQ(read_run_status(out.string(), failed).error, "worker killed by signal 9");
 }
 
