@@ -289,7 +289,8 @@ Command add_replay_command(CLI::App& app) {
   cmd->add_option("--odom-topic", opt->odom_topic, "Bag: nav_msgs/msg/Odometry giving the robot's heading");
   cmd->add_option("--tf-frames", opt->tf_frames,
                   "Bag: WORLD[:CAMERA], the camera's optical frame (default: the images' frame_id) in WORLD from "
-                  "/tf and /tf_static, interpolated to each image's stamp");
+                  "/tf and /tf_static, interpolated to each image's stamp (default: the root of the camera frame's "
+                  "tree where the bag's TF holds it; 'none': ignore TF)");
   cmd->add_option("--telemetry", opt->telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
   cmd->add_option("--fps", opt->fps, "Frame rate of an image folder (or override a video's)")
       ->check(finite_in(0, 1000, true, "Hz"));
@@ -442,6 +443,8 @@ Command add_replay_command(CLI::App& app) {
       summary["image_topic"] = bag->image_topic();
       summary["camera_info_topic"] = bag->camera_info_topic();
       summary["times"] = "header.stamp [s] (the log time where a stamp is zero)";
+      summary["camera_pose_source"] =
+          bag->pose_source().empty() ? nlohmann::json() : nlohmann::json(bag->pose_source());
       for (const std::string& w : bag->warnings()) {
         summary["warnings"].push_back(w);
         std::cerr << "enclose: warning: " << w << "\n";

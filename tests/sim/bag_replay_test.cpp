@@ -293,20 +293,40 @@ TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
 }
 
 TEST(BagReplay, PhiWithoutACameraPoseIsNeverCalledTheWorlds) {
-  // The shipped bag replayed bare (no --tf-frames, odometry or telemetry): phi is measured
-  // from the camera's optical axis, and summary.json and columns.json say so.
+  // The shipped bag with its TF set aside (--tf-frames none; no odometry or telemetry):
+  // phi is measured from the camera's optical axis, and summary.json and columns.json say so.
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_bare");
   const enclose::testing::CliResult r = enclose::testing::run_cli(
       "replay '" + std::string(ENCLOSE_SOURCE_DIR) +
-      "/datasets/footage/sample/clip.mcap' --no-video --no-plots -q --out '" + (dir / "out").string() + "'");
+      "/datasets/footage/sample/clip.mcap' --tf-frames none --no-video --no-plots -q --out '" + (dir / "out").string() +
+      "'");
   ASSERT_EQ(r.code, 0) << r.err;
   const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
   EXPECT_EQ(summary["frames_with_camera_pose"], 0);
   EXPECT_EQ(summary["phi_frame"].get<std::string>().rfind("camera: ", 0), 0u) << summary["phi_frame"];
+  EXPECT_TRUE(summary["camera_pose_source"].is_null());
   const json columns = json::parse(enclose::testing::read_text(dir / "out" / "columns.json"));
   const std::string meaning = columns["measurements.csv"]["phi"]["meaning"];
   EXPECT_EQ(meaning.find("world"), std::string::npos) << meaning;
   EXPECT_NE(meaning.find("camera"), std::string::npos) << meaning;
+}
+
+TEST(BagReplay, TheBagsOwnTfPlacesTheCameraByDefault) {
+  // Replayed bare, the shipped bag's /tf holds the images' frame (camera_optical, under
+  // odom): the camera's pose comes from the root of its tree, as --tf-frames odom gives it.
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_tf_default");
+  const std::string bag = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/footage/sample/clip.mcap";
+  const std::string common = " --no-video --no-plots -q --out '";
+  ASSERT_EQ(enclose::testing::run_cli("replay '" + bag + "'" + common + (dir / "bare").string() + "'").code, 0);
+  ASSERT_EQ(
+      enclose::testing::run_cli("replay '" + bag + "' --tf-frames odom" + common + (dir / "odom").string() + "'").code,
+      0);
+  const json summary = json::parse(enclose::testing::read_text(dir / "bare" / "summary.json"));
+  EXPECT_EQ(summary["frames_with_camera_pose"], summary["frames"]);
+  EXPECT_EQ(summary["phi_frame"], "world");
+  EXPECT_EQ(summary["camera_pose_source"], "TF: camera_optical in odom, the root of its tree");
+  EXPECT_EQ(enclose::testing::read_text(dir / "bare" / "measurements.csv"),
+            enclose::testing::read_text(dir / "odom" / "measurements.csv"));
 }
 
 TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {

@@ -290,6 +290,21 @@ void TfBuffer::add(const RosTransform& t, bool is_static) {
   l.rotation.insert(l.rotation.begin() + pos, t.rotation);
 }
 
+std::string TfBuffer::root_of(const std::string& frame) const {
+  if (!parent_.count(frame)) return "";
+  std::string f = frame;
+  for (std::size_t hops = 0; parent_.count(f) && hops < 1000; ++hops) f = parent_.at(f);
+  return f;
+}
+
+std::string BagFrameSource::pose_source() const {
+  std::string s;
+  if (!tf_used_.empty()) s = "TF: " + tf_used_ + (tf_world_is_root_ ? ", the root of its tree" : "");
+  if (!options_.odom_topic.empty() && !odometry_.empty())
+    s += (s.empty() ? "" : "; heading from ") + std::string(s.empty() ? "odometry " : "") + options_.odom_topic;
+  return s;
+}
+
 std::optional<Eigen::Isometry3d> TfBuffer::link_at(const std::string& child, std::int64_t t, std::int64_t slack,
                                                    std::string* why) const {
   const Link& l = links_.at(child);
@@ -389,7 +404,7 @@ void BagFrameSource::absorb(const BagMessage& m, bool inventory) {
       const auto pos = std::upper_bound(odometry_.begin(), odometry_.end(), at,
                                         [](std::int64_t t, const auto& e) { return t < e.first; });
       odometry_.emplace(pos, at, std::move(o));
-    } else if (is_type(type, "tf2_msgs", "TFMessage") && !options_.tf_world.empty()) {
+    } else if (is_type(type, "tf2_msgs", "TFMessage") && options_.tf_world != "none") {
       for (const RosTransform& tr : decode_tf_message(m.data, m.size)) tf_.add(tr, *m.topic == "/tf_static");
     }
   } catch (const RosMessageError& e) {
@@ -497,7 +512,8 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   bool has_tf = !tf_.empty();
   for (const char* t : {"/tf", "/tf_static"})
     has_tf |= streaming_ && topics.count(t) && topics[t].count > 0 && is_type(topics[t].type, "tf2_msgs", "TFMessage");
-  if (!options_.tf_world.empty() && !has_tf)
+  has_tf_ = has_tf && options_.tf_world != "none";
+  if (!options_.tf_world.empty() && options_.tf_world != "none" && !has_tf)
     throw BagError(path + ": --tf-frames " + options_.tf_world + ":" + options_.tf_camera +
                    ": the bag has no TF (tf2_msgs/msg/TFMessage on /tf or /tf_static)");
   if (streaming_) {
@@ -546,14 +562,22 @@ bool BagFrameSource::pose_at(std::int64_t t, const std::string& frame_id, Camera
     heading = yaw_of(lo->second.orientation.slerp(f, hi->second.orientation));
     have_heading = true;
   }
-  if (!options_.tf_world.empty()) {
+  if (has_tf_) {
+    // The world: as given, else the root of the camera frame's tree (TF by default).
     const std::string camera = options_.tf_camera.empty() ? frame_id : options_.tf_camera;
-    const std::optional<Eigen::Isometry3d> T = tf_.lookup(options_.tf_world, camera, t, 200'000'000);
-    if (!T) return false;
-    const Eigen::Vector3d z = T->linear().col(2);
-    yaw = std::atan2(z.y(), z.x());
-    tilt = std::asin(std::clamp(-z.z(), -1.0, 1.0));
-    have_camera = true;
+    const std::string world = options_.tf_world.empty() ? tf_.root_of(camera) : options_.tf_world;
+    std::optional<Eigen::Isometry3d> T;
+    if (!world.empty()) T = tf_.lookup(world, camera, t, 200'000'000);
+    if (T) {
+      const Eigen::Vector3d z = T->linear().col(2);
+      yaw = std::atan2(z.y(), z.x());
+      tilt = std::asin(std::clamp(-z.z(), -1.0, 1.0));
+      have_camera = true;
+      tf_used_ = camera + " in " + world;
+      tf_world_is_root_ = options_.tf_world.empty();
+    } else if (!options_.tf_world.empty()) {
+      return false;  // the frames asked for do not join at this time
+    }
   }
   if (!have_heading && !have_camera) return false;
   if (!have_camera) yaw = heading;
@@ -570,7 +594,7 @@ bool BagFrameSource::next(Frame& frame) {
       return false;
     }
     // The transforms and odometry of the second after the image, for its interpolation.
-    if (!options_.tf_world.empty() || !options_.odom_topic.empty())
+    if (has_tf_ || !options_.odom_topic.empty())
       while (last_log_ < queue_.front().log_time + 1'000'000'000 && read_one()) {}
     const Queued q = std::move(queue_.front());
     queue_.pop_front();

@@ -99,6 +99,9 @@ class TfBuffer {
   std::optional<Eigen::Isometry3d> lookup(const std::string& source, const std::string& target, std::int64_t t_ns,
                                           std::int64_t slack_ns, std::string* why = nullptr) const;
   bool empty() const { return parent_.empty(); }
+  /// The root of `frame`'s tree (the frame that has no parent above it), or "" when
+  /// `frame` has no parent: it is not in the tree, or is a root itself.
+  std::string root_of(const std::string& frame) const;
 
  private:
   struct Link {
@@ -118,7 +121,9 @@ struct BagFootageOptions {
   std::string camera_info_topic;  ///< "": the image topic's sibling camera_info, or the only one
   std::string odom_topic;         ///< heading (and position) from Odometry
   /// TF: the camera's optical frame (z forward, x right, y down; "" = the images'
-  /// header.frame_id) in `tf_world`; its optical axis gives yaw and tilt.
+  /// header.frame_id) in `tf_world`; its optical axis gives yaw and tilt. With `tf_world`
+  /// empty, a bag whose /tf or /tf_static holds the camera's frame gives its pose in the
+  /// root of that frame's tree (TF by default); `tf_world` "none" ignores TF.
   std::string tf_world, tf_camera;
 };
 
@@ -146,6 +151,9 @@ class BagFrameSource final : public FrameSource {
   const std::optional<CameraModel>& camera_info() const { return camera_info_; }
   const std::string& camera_info_topic() const { return camera_info_topic_; }
   std::vector<std::string> warnings() const;
+  /// Where the frames' camera poses come from, in words ("TF: camera_optical in odom, the
+  /// root of its tree", "odometry /odom", ...), or "" when no frame had one.
+  std::string pose_source() const;
   /// Bytes of storage read so far (for throughput figures).
   std::uint64_t bytes_read() const { return reader_->bytes_read(); }
 
@@ -173,6 +181,9 @@ class BagFrameSource final : public FrameSource {
   std::optional<CameraModel> camera_info_;
   std::vector<std::pair<std::int64_t, RosOdometry>> odometry_;
   TfBuffer tf_;
+  bool has_tf_ = false;  ///< the bag holds transforms (/tf, /tf_static)
+  std::string tf_used_;  ///< "CAMERA in WORLD" of the last frame TF placed
+  bool tf_world_is_root_ = false;
   std::unique_ptr<BagReader> reader_;
   std::int64_t last_stamp_ = INT64_MIN;
   bool streaming_ = false, end_ = false;
