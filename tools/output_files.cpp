@@ -75,10 +75,9 @@ RowFile::~RowFile() {
 
 FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir / ".lock") {
   // flock on an open descriptor: the kernel holds it for this process and drops it when
-  // the process dies however it dies, so a lock is never stale and never stolen (a pid
-  // written into a file after creating it left a moment in which a second process read
-  // pid 0, called the lock stale and removed it). The pid and host in the file are for
-  // the message only.
+  // the process dies however it dies, so the lock cannot be stolen (a pid written into a
+  // file after creating it left a moment in which a second process read pid 0, called the
+  // lock stale and removed it). The pid and host in the file name the owner.
   char host[256] = {};
   gethostname(host, sizeof host - 1);
   for (int attempt = 0; attempt < 100; ++attempt) {
@@ -105,6 +104,19 @@ FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir
         held.st_dev != named.st_dev) {
       ::close(fd);
       continue;
+    }
+    // A file that names a live process on this host (or one on another host, which
+    // cannot be asked) is that process's lock even unlocked: a writer that keeps its pid
+    // in the file and no flock, or an older enclose. Only a dead owner's file is taken.
+    long pid = 0;
+    std::string owner_host;
+    std::ifstream(path_) >> pid >> owner_host;
+    const bool other_owner = pid > 0 && pid != ::getpid() &&
+                             (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+    if (other_owner) {
+      ::close(fd);
+      throw std::runtime_error(dir.string() + ": in use by another " + what + " (pid " + std::to_string(pid) + " on " +
+                               owner_host + ", lock " + path_.string() + ")");
     }
     const std::string text = std::to_string(::getpid()) + " " + host + "\n";
     if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {

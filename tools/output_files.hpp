@@ -51,8 +51,9 @@ class RowFile {
 
 /// The output folder's owner: .lock, held with flock(LOCK_EX) on an open descriptor from
 /// before the first write to the end (the kernel lets go when the process dies, however it
-/// dies: a lock file left by a dead process is not locked, and is taken over), its pid and
-/// host written for the message. A second writer is refused with a message naming the owner.
+/// dies), its pid and host written in it. A second writer is refused with a message naming
+/// the owner: while the lock is held, or while the file names a live process on this host
+/// (or any on another); a file whose process is dead on this host is taken over.
 class FolderLock {
  public:
   FolderLock(const std::filesystem::path& dir, const std::string& what);

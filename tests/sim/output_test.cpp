@@ -136,8 +136,15 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   EXPECT_NE(r.err.find("in use by another enclose run (pid " + std::to_string(::getpid())), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
   EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // refused before any write
-  // Its owner gone, the lock file it left (this test's pid still in it) is no lock.
-  EXPECT_TRUE(fs::exists(out / ".lock"));
+  // The lock let go, the file still names this live process: still refused (a writer
+  // that keeps only its pid in the file). A pid dead on this host: taken over.
+  EXPECT_EQ(enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" +
+                                      out.string() + "'")
+                .code,
+            2);
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  std::ofstream(out / ".lock") << 999999999 << " " << host << "\n";
   const enclose::testing::CliResult next = enclose::testing::run_cli(
       "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   EXPECT_EQ(next.code, 0) << next.err;

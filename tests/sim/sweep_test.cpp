@@ -212,8 +212,12 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
       << locked.err;
   EXPECT_EQ(collect_locked.code, 2);
   EXPECT_NE(collect_locked.err.find("in use by another sweep"), std::string::npos) << collect_locked.err;
-  // A lock file whose process is gone holds no lock: collect takes it over.
-  std::ofstream(out / ".lock") << 999999999 << " nohost\n";
+  // A lock file whose process is dead on this host: collect takes it over.
+  std::ofstream(out / ".lock") << 999999999 << " " << [] {
+    char h[256] = {};
+    gethostname(h, sizeof h - 1);
+    return std::string(h);
+  }() << "\n";
   EXPECT_EQ(run_quiet("sweep collect '" + out.string() + "' --no-plots"), 0);
   EXPECT_FALSE(fs::exists(out / ".lock"));
   // A failed run is listed with its message and excluded from the rates.
