@@ -327,6 +327,21 @@ void print_summary(const nlohmann::json& s, const fs::path& dir) {
   std::cout << "results    " << dir.string() << "/ (sweep.csv, sweep_summary.json, runs/)\n";
 }
 
+/// An option of the other backend is refused, not ignored: the sweep would not be the one
+/// asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
+void refuse_other_backends_options(const CLI::App& cmd, const std::string& backend) {
+  if (backend == "local")
+    for (const char* o : {"--slurm-option", "--max-parallel", "--wait", "--wait-timeout"})
+      if (cmd.count(o) > 0)
+        throw std::runtime_error(std::string(o) +
+                                 ": an option of the slurm backend; this sweep runs on --backend local (give "
+                                 "--backend slurm, or leave it out)");
+  if (backend == "slurm" && cmd.count("--jobs") > 0)
+    throw std::runtime_error(
+        "--jobs: an option of the local backend (its worker processes); on --backend slurm the cluster runs the "
+        "tasks (--max-parallel limits them)");
+}
+
 int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
                        bool quiet, bool plots) {
   const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
@@ -373,19 +388,7 @@ Command add_sweep_command(CLI::App& app) {
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
-    // An option of the other backend is refused, not ignored: the run would not be the one
-    // asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
-    const std::vector<std::string> slurm_only = {"--slurm-option", "--max-parallel", "--wait", "--wait-timeout"};
-    if (opt->backend == "local")
-      for (const std::string& o : slurm_only)
-        if (cmd->count(o) > 0)
-          throw std::runtime_error(o +
-                                   ": an option of the slurm backend; this sweep runs on --backend local (give "
-                                   "--backend slurm, or leave it out)");
-    if (opt->backend == "slurm" && cmd->count("--jobs") > 0)
-      throw std::runtime_error(
-          "--jobs: an option of the local backend (its worker processes); on --backend slurm the cluster runs the "
-          "tasks (--max-parallel limits them)");
+    refuse_other_backends_options(*cmd, opt->backend);
     const StopSignals stop;
     if (cmd->got_subcommand(task)) {
       const fs::path dir = fs::absolute(opt->dir);
