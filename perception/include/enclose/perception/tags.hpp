@@ -65,7 +65,7 @@ class TagDetector {
   std::vector<TagDetection> detect(const cv::Mat& gray, cv::Rect roi = {}, float quad_decimate = 0.0f) const;
   /// A cheaper search of a frame that may hold no tag at all (the options'
   /// first_look_decimate and first_look_min_contrast): 1.3-1.8x faster than detect() on
-  /// real scenes, 5-10x on rendered ones. No tag of 20 px or more that detect() finds in
+  /// real scenes, 3-4x on rendered ones. No tag of 20 px or more that detect() finds in
   /// the project's image sets, its path-traced set or real photographs with tags warped
   /// in is missed (Tags.FirstLookFindsEveryTagOf20PxThatTheFullReadFinds*); a dim small
   /// one may be.
