@@ -3,6 +3,8 @@
 // error naming the field, never a read past the message (the ASan suite runs these).
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <cstring>
 #include <vector>
 
@@ -186,26 +188,39 @@ TEST(Mcap, NotAnMcapFileIsOneLineNamingIt) {
 // A chunk's declared uncompressed size is held to what its records can hold before any
 // of it is allocated (the fuzzer's finding: a few bytes that claimed 1.8 GB).
 TEST(Mcap, AChunkClaimingMoreThanItsRecordsHoldIsRefusedBeforeAllocating) {
-  const std::uint64_t claim = 1900000000;  // under the 2 GiB ceiling: only the records can refute it
+  const std::uint64_t claim = 900000000;  // under the 1 GiB ceiling: only the records can refute it
   const std::string none = mcap_with_chunk("", {1, 2, 3}, claim);
-  EXPECT_EQ(first_error(none), none + ": byte 41: uncompressed Chunk holds 3 bytes of records but declares 1900000000");
+  EXPECT_EQ(first_error(none), none + ": byte 41: uncompressed Chunk holds 3 bytes of records but declares 900000000");
   // One zstd frame holding one empty record of an opcode MCAP leaves to extensions
   // (readers skip it), 9 raw bytes, and saying so in its header: zstd's bound is exact.
   const std::vector<std::uint8_t> frame = {0x28, 0xB5, 0x2F, 0xFD, 0x20, 9, 0x49, 0, 0, 0x80, 0, 0, 0, 0, 0, 0, 0, 0};
   const std::string zstd = mcap_with_chunk("zstd", frame, claim);
-  EXPECT_NE(first_error(zstd).find("zstd chunk declares 1900000000 bytes uncompressed; its 18 bytes of frames hold "
+  EXPECT_NE(first_error(zstd).find("zstd chunk declares 900000000 bytes uncompressed; its 18 bytes of frames hold "
                                    "at most 9"),
             std::string::npos)
       << first_error(zstd);
   EXPECT_NE(first_error(mcap_with_chunk("zstd", {1, 2, 3, 4}, 10)).find("its records are not zstd frames"),
             std::string::npos);
   const std::string lz4 = mcap_with_chunk("lz4", std::vector<std::uint8_t>(10, 0), claim);
-  EXPECT_NE(first_error(lz4).find("lz4 chunk declares 1900000000 bytes uncompressed; its 10 bytes of frames hold at "
+  EXPECT_NE(first_error(lz4).find("lz4 chunk declares 900000000 bytes uncompressed; its 10 bytes of frames hold at "
                                   "most 4196854"),
             std::string::npos)
       << first_error(lz4);
   // The frame itself, declared truly, still reads.
   EXPECT_EQ(first_error(mcap_with_chunk("zstd", frame, 9)), "");
+  // A frame whose own header claims the 900 MB (zstd's bound then is that claim) is
+  // decompressed into memory that grows with what it really holds: 9 bytes, an error.
+  const std::vector<std::uint8_t> boastful = {0x28, 0xB5, 0x2F, 0xFD, 0xA0, 0x00, 0xE9, 0xA4, 0x35, 0x49, 0,
+                                              0,    0x80, 0,    0,    0,    0,    0,    0,    0,    0};
+  const std::string boastful_file = mcap_with_chunk("zstd", boastful, claim);
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  const std::string claims = first_error(boastful_file);
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_NE(claims.find("zstd chunk does not decompress"), std::string::npos) << claims;
+  // The peak resident size grew by far less than the claim (allocated whole, it would
+  // have grown by 900 MB: the vector's bytes are zeroed, so every page is touched).
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 100 * 1024) << "KiB";
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 
 namespace enclose::io {
@@ -30,8 +31,9 @@ enum Opcode : std::uint8_t {
 };
 constexpr std::size_t kRecordHeader = 9;  // opcode, uint64 length
 constexpr std::size_t kFooterRecord = kRecordHeader + 8 + 8 + 4;
-// A chunk's declared uncompressed size beyond this is taken as corrupt, not allocated.
-constexpr std::uint64_t kMaxChunk = 1ull << 31;
+// A chunk's declared uncompressed size beyond this is taken as corrupt, not allocated
+// (rosbag2 writes 4 MiB chunks by default; the MCAP library's own writers 8 MiB).
+constexpr std::uint64_t kMaxChunk = 1ull << 30;
 
 std::string hex(std::uint64_t v) {
   std::ostringstream s;
@@ -253,39 +255,65 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
   } catch (const std::out_of_range& e) { fail(offset, e.what()); }
   if (uncompressed_size > kMaxChunk)
     fail(offset, "Chunk record declares " + std::to_string(uncompressed_size) +
-                     " bytes uncompressed (more than 2 GiB: corrupt?)");
+                     " bytes uncompressed (more than 1 GiB: corrupt?)");
   // The declared size is checked against what the records can hold before it is
   // allocated: a few corrupt bytes must not claim gigabytes.
   check_declared_size(compression, records, records_size, uncompressed_size, offset);
-  chunk_.resize(static_cast<std::size_t>(uncompressed_size));
+  const std::size_t declared = static_cast<std::size_t>(uncompressed_size);
   if (compression.empty()) {
-    if (records_size > 0) std::memcpy(chunk_.data(), records, records_size);
-  } else if (compression == "zstd") {
-    const std::size_t n = ZSTD_decompress(chunk_.data(), chunk_.size(), records, records_size);
-    if (ZSTD_isError(n)) fail(offset, std::string("zstd chunk does not decompress (") + ZSTD_getErrorName(n) + ")");
-    if (n != uncompressed_size)
-      fail(offset, "zstd chunk decompresses to " + std::to_string(n) + " bytes, not the " +
-                       std::to_string(uncompressed_size) + " it declares");
-  } else {  // lz4, the one compression left that check_declared_size lets through
-    LZ4F_dctx* dctx = nullptr;
-    if (LZ4F_isError(LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION))) fail(offset, "lz4: no context");
-    std::size_t in_at = 0, out_at = 0;
-    std::size_t rc = 1;
-    while (rc != 0 && in_at < records_size) {
-      std::size_t in_n = records_size - in_at, out_n = chunk_.size() - out_at;
-      rc = LZ4F_decompress(dctx, chunk_.data() + out_at, &out_n, records + in_at, &in_n, nullptr);
-      if (LZ4F_isError(rc)) {
-        LZ4F_freeDecompressionContext(dctx);
-        fail(offset, std::string("lz4 chunk does not decompress (") + LZ4F_getErrorName(rc) + ")");
+    chunk_.assign(records, records + records_size);
+  } else {
+    // The output grows as the decompressor fills it (from 1 MiB, doubling, up to one byte
+    // past the declared size, which tells a chunk that holds more than it says): a
+    // frame's own header can claim any size, so memory follows what is really there.
+    std::size_t produced = 0;
+    chunk_.clear();
+    auto make_room = [&] {
+      if (produced < chunk_.size()) return;
+      if (chunk_.size() > declared)
+        fail(offset, compression + " chunk holds more than the " + std::to_string(declared) + " bytes it declares");
+      chunk_.resize(std::min(declared + 1, std::max<std::size_t>(2 * chunk_.size(), std::size_t(1) << 20)));
+    };
+    std::size_t rc = 1;  // 0: the (last) frame ended
+    if (compression == "zstd") {
+      const std::unique_ptr<ZSTD_DStream, std::size_t (*)(ZSTD_DStream*)> stream(ZSTD_createDStream(),
+                                                                                 ZSTD_freeDStream);
+      if (!stream || ZSTD_isError(ZSTD_initDStream(stream.get()))) fail(offset, "zstd: no decompression context");
+      ZSTD_inBuffer in{records, records_size, 0};
+      for (;;) {
+        make_room();
+        ZSTD_outBuffer out{chunk_.data(), chunk_.size(), produced};
+        rc = ZSTD_decompressStream(stream.get(), &out, &in);
+        if (ZSTD_isError(rc))
+          fail(offset, std::string("zstd chunk does not decompress (") + ZSTD_getErrorName(rc) + ")");
+        produced = out.pos;
+        if (in.pos == in.size && (rc == 0 || out.pos < out.size)) break;  // all read, all flushed
       }
-      in_at += in_n;
-      out_at += out_n;
-      if (in_n == 0 && out_n == 0) break;  // no progress: the output is full
+    } else {  // lz4, the one compression left that check_declared_size lets through
+      LZ4F_dctx* raw = nullptr;
+      if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) fail(offset, "lz4: no context");
+      const std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> dctx(raw, LZ4F_freeDecompressionContext);
+      std::size_t in_at = 0;
+      for (;;) {
+        make_room();
+        std::size_t in_n = records_size - in_at, out_n = chunk_.size() - produced;
+        rc = LZ4F_decompress(dctx.get(), chunk_.data() + produced, &out_n, records + in_at, &in_n, nullptr);
+        if (LZ4F_isError(rc))
+          fail(offset, std::string("lz4 chunk does not decompress (") + LZ4F_getErrorName(rc) + ")");
+        in_at += in_n;
+        produced += out_n;
+        if (rc == 0) break;                                              // the frame ended
+        if (in_at == records_size && produced < chunk_.size()) break;    // all read: cut short
+        if (in_n == 0 && out_n == 0 && produced < chunk_.size()) break;  // no progress
+      }
     }
-    LZ4F_freeDecompressionContext(dctx);
-    if (rc != 0 || out_at != uncompressed_size)
-      fail(offset, "lz4 chunk decompresses to " + std::to_string(out_at) + " bytes, not the " +
-                       std::to_string(uncompressed_size) + " it declares" + (rc != 0 ? " (frame incomplete)" : ""));
+    if (rc != 0)
+      fail(offset, compression + " chunk decompresses to " + std::to_string(produced) + " bytes, not the " +
+                       std::to_string(uncompressed_size) + " it declares (frame incomplete)");
+    if (produced != declared)
+      fail(offset, compression + " chunk decompresses to " + std::to_string(produced) + " bytes, not the " +
+                       std::to_string(uncompressed_size) + " it declares");
+    chunk_.resize(produced);
   }
   if (crc != 0) {
     const std::uint32_t computed = mcap_crc32(0, chunk_.data(), chunk_.size());
