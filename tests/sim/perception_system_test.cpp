@@ -137,7 +137,7 @@ TEST_F(ShippedSet, AnOccludingRobotsTagKeepsItsRowsOutOfTheEdgeSearch) {
       e.insert(e.end(), {r.error_left_px, r.error_right_px});
   const sim::BenchErrorStats line = sim::error_stats(e);
   EXPECT_GE(line.n, 4);
-  EXPECT_LE(line.max, 0.05);
+  EXPECT_LE(line.max, 0.019);  // measured 0.00995 px
 }
 
 TEST(Tags, DetectedCornersMatchTheShippedTruth) {

@@ -70,8 +70,9 @@ TEST(Replay, SampleClipMeasuresTheTruth) {
     sum_beta += eb * eb;
   }
   EXPECT_GE(valid, static_cast<int>(0.95 * (m.size() - 1)));
-  EXPECT_LT(std::sqrt(sum_phi / valid), 1.5e-3);
-  EXPECT_LT(std::sqrt(sum_beta / valid), 1.5e-3);
+  // Measured: phi 2.01e-4 rad RMS, beta 2.22e-4 rad, on every frame.
+  EXPECT_LT(std::sqrt(sum_phi / valid), 4.0e-4);
+  EXPECT_LT(std::sqrt(sum_beta / valid), 4.4e-4);
   std::ifstream js(out / "summary.json");
   const nlohmann::json s = nlohmann::json::parse(js);
   EXPECT_EQ(s["frames"], 301);

@@ -93,8 +93,9 @@ TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
   for (const sim::VisionRobotStats& s : r->stats()) {
     EXPECT_EQ(s.frames, 240);
     EXPECT_GE(s.valid, 200);
-    EXPECT_LT(std::sqrt(s.sum2_beta / s.error_samples), 1e-3);
-    EXPECT_LT(std::sqrt(s.sum2_phi / s.error_samples), 3e-3);
+    // Measured per robot: beta 4.6e-5 to 1.94e-4 rad RMS, phi 1.09e-3 to 1.19e-3 rad.
+    EXPECT_LT(std::sqrt(s.sum2_beta / s.error_samples), 3.8e-4);
+    EXPECT_LT(std::sqrt(s.sum2_phi / s.error_samples), 2.3e-3);
   }
 }
 
