@@ -19,7 +19,7 @@ packages=(cmake g++ make pkg-config
   sqlite3  # the bag tests' .db3 files are written by the sqlite3 CLI
   python3 python3-matplotlib python3-yaml
   python3-camera-calibration-parsers  # ROS's own calibration reader: tests/perception/field_calibrations_test.cpp
-  opencv-doc  # its example photographs: the real-photograph tests (tests/perception/real_photographs_test.cpp)
+  opencv-doc  # its example photographs and vtest.avi: the real-photograph, first-look and replay-threads tests, replay_bench
   slurm-wlm munge  # the sweep's Slurm backend test starts a single-node cluster
   chromium)        # the report page test opens report.html headless
 
