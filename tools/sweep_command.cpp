@@ -207,6 +207,19 @@ std::string self_path() {
   return ec ? "enclose" : p.string();
 }
 
+/// A command's exit status and its output (stdout and stderr together). Throws where no
+/// process can be started for it (no fork, no pipe).
+std::pair<int, std::string> run_captured(const std::string& command) {
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p)
+    throw std::runtime_error("cannot run " + command.substr(0, command.find(' ')) + " (" + std::strerror(errno) + ")");
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
 /// Writes DIR/slurm/array.sbatch for the runs `todo` and submits it; returns the job id.
 std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int count, int max_parallel,
                          const std::vector<std::string>& options) {
@@ -227,29 +240,12 @@ std::string submit_slurm(const fs::path& dir, const std::vector<int>& todo, int 
   script << "exec " << shell_quote(self_path()) << " sweep task " << shell_quote(dir.string())
          << " \"$SLURM_ARRAY_TASK_ID\"\n";
   write_text(sdir / "array.sbatch", script.str());
-  const std::string cmd = "sbatch --parsable " + shell_quote((sdir / "array.sbatch").string()) + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) throw std::runtime_error("cannot run sbatch (" + std::string(std::strerror(errno)) + ")");
-  std::string out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int rc = ::pclose(p);
+  auto [rc, out] = run_captured("sbatch --parsable " + shell_quote((sdir / "array.sbatch").string()));
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   if (rc != 0) throw std::runtime_error("sbatch failed: " + out);
   std::string job = out.substr(0, out.find(';'));
   write_text(sdir / "job_id", job + "\n");
   return job;
-}
-
-/// A command's exit status and its output (stdout and stderr together).
-std::pair<int, std::string> run_captured(const std::string& command) {
-  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (!p) return {-1, std::strerror(errno)};
-  std::string out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 enum class JobState { queued, gone, unknown };

@@ -172,8 +172,8 @@ double jitter(const std::vector<double>& d) {
 std::string ReplaySummary::phi_frame() const {
   if (frames_with_pose == frames) return "world";
   if (frames_with_pose == 0)
-    return "camera: no camera pose was given (a bag's TF with --tf-frames, its odometry with --odom-topic, or "
-           "--telemetry), so phi is measured from the optical axis and beta without the camera's tilt";
+    return "camera: no camera pose was known (no TF holding the images' frame, no --odom-topic, no --telemetry), so "
+           "phi is measured from the optical axis and beta without the camera's tilt";
   return "world on the " + std::to_string(frames_with_pose) + " frames whose camera pose was known, camera on the " +
          std::to_string(frames - frames_with_pose) + " others";
 }
@@ -190,7 +190,7 @@ nlohmann::json ReplaySummary::to_json() const {
           {"jitter_beta_rad", jitter_beta},
           {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
           {"ms_per_frame_decode", ms_per(decode_s, frames)},
-          {"ms_per_frame_perception", ms_per(perception_s, frames)},
+          {"ms_per_frame_perception", ms_per(perception_s(), frames)},
           {"ms_per_frame_acquisition", ms_per(acquisition_s, frames_acquiring)},
           {"ms_per_frame_tracking", ms_per(tracking_s, frames_tracking)},
           {"frames_acquiring", frames_acquiring},
@@ -403,7 +403,6 @@ ReplaySummary replay_footage(io::FrameSource& source, const ReplayOptions& optio
     if (!perceive.next(&next_frame, &r)) break;
     const perception::Frame& frame = *next_frame;
     const perception::Measurement& m = r.m;
-    summary.perception_s += r.cpu_s;
     ++summary.frames;
     summary.frames_with_pose += frame.pose.known;
     summary.valid += m.valid;

@@ -19,6 +19,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <ctime>
 #include <filesystem>
 
@@ -211,22 +212,11 @@ void BM_ReplayNoTarget(benchmark::State& state) {
 }
 BENCHMARK(BM_ReplayNoTarget)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
-/// The recording's first `n` frames, decoded once.
-std::vector<Frame> recording(std::size_t n) {
+/// A video's first `n` frames (all by default), decoded once, each with its own pixels.
+std::vector<Frame> decoded(const std::string& video, std::size_t n = SIZE_MAX) {
   std::vector<Frame> out;
-  VideoFileSource source(kVtest);
+  VideoFileSource source(video);
   for (Frame f; out.size() < n && source.next(f);) {
-    f.image = f.image.clone();
-    out.push_back(f);
-  }
-  return out;
-}
-
-/// The sample clip's frames, decoded once.
-std::vector<Frame> sample_clip() {
-  std::vector<Frame> out;
-  VideoFileSource source(kSample + "/clip.mp4");
-  for (Frame f; source.next(f);) {
     f.image = f.image.clone();
     out.push_back(f);
   }
@@ -239,8 +229,8 @@ void BM_ReplayFarSmallTarget(benchmark::State& state) {
     return;
   }
   static const std::vector<Frame> frames = [] {
-    std::vector<Frame> out = recording(300);
-    const std::vector<Frame> clip = sample_clip();
+    std::vector<Frame> out = decoded(kVtest, 300);
+    const std::vector<Frame> clip = decoded(kSample + "/clip.mp4");
     for (std::size_t i = 0; i < out.size(); ++i) {
       cv::Mat small;
       cv::resize(clip[i % clip.size()].image, small, cv::Size(), 0.3, 0.3, cv::INTER_AREA);
@@ -259,8 +249,8 @@ void BM_ReplayTargetEntering(benchmark::State& state) {
   }
   static const std::vector<Frame> frames = [] {
     std::vector<Frame> out;
-    const std::vector<Frame> clip = sample_clip();
-    for (Frame f : recording(150)) {
+    const std::vector<Frame> clip = decoded(kSample + "/clip.mp4");
+    for (Frame f : decoded(kVtest, 150)) {
       f.image = f.image(cv::Rect(64, 48, 640, 480)).clone();
       out.push_back(f);
     }

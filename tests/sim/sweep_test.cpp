@@ -231,18 +231,24 @@ TEST(SweepCli, LocalPoolCollectsResumesAndRefusesASecondWriter) {
   EXPECT_EQ(s2["all"]["safety"]["runs"], 1);
 }
 
-TEST(SweepCli, InterruptStopsCleanlyAndResumeFinishes) {
-  const fs::path dir = enclose::testing::fresh_temp_dir("interrupt");
-  const fs::path file = write_sweep(dir, "set: {duration: 60}\nseeds: 40\n");
-  const fs::path out = dir / "out";
+/// `enclose sweep FILE --out OUT --jobs 2` started in the background; its pid.
+pid_t start_sweep(const fs::path& file, const fs::path& out) {
   const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
   if (pid == 0) {
     const std::string o = out.string(), f = file.string();
     execl(ENCLOSE_CLI, ENCLOSE_CLI, "sweep", f.c_str(), "--out", o.c_str(), "--jobs", "2", "--no-plots", "-q",
           static_cast<char*>(nullptr));
     _exit(127);
   }
+  return pid;
+}
+
+TEST(SweepCli, InterruptStopsCleanlyAndResumeFinishes) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("interrupt");
+  const fs::path file = write_sweep(dir, "set: {duration: 60}\nseeds: 40\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = start_sweep(file, out);
+  ASSERT_GE(pid, 0);
   // Let a few runs finish, then Ctrl-C.
   for (int k = 0; k < 200 && read_run_status(out.string(), 2).state != "ok"; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -266,14 +272,8 @@ TEST(SweepCli, AKilledWorkerFailsOnlyItsRun) {
   const fs::path dir = enclose::testing::fresh_temp_dir("killed_worker");
   const fs::path file = write_sweep(dir, "set: {duration: 120}\nseeds: 12\n");
   const fs::path out = dir / "out";
-  const pid_t pid = fork();
+  const pid_t pid = start_sweep(file, out);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string o = out.string(), f = file.string();
-    execl(ENCLOSE_CLI, ENCLOSE_CLI, "sweep", f.c_str(), "--out", o.c_str(), "--jobs", "2", "--no-plots", "-q",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   for (int k = 0; k < 500 && read_run_status(out.string(), 1).state != "ok"; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   // The sweep's worker processes are its children (Linux lists them under /proc).
@@ -290,9 +290,7 @@ TEST(SweepCli, AKilledWorkerFailsOnlyItsRun) {
   ASSERT_EQ(s["failed_runs"].size(), 1u) << s.dump();
   EXPECT_EQ(s["finished"], 11);
   EXPECT_EQ(WEXITSTATUS(status), 1);
-  const int failed =
-      s["failed_runs"][0].is_object() ? s["failed_runs"][0]["index"].get<int>() : s["failed_runs"][0].get<int>();
-  EXPECT_EQ(read_run_status(out.string(), failed).error, "worker killed by signal 9");
+  EXPECT_EQ(read_run_status(out.string(), s["failed_runs"][0]["index"].get<int>()).error, "worker killed by signal 9");
 }
 
 }  // namespace

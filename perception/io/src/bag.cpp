@@ -298,11 +298,10 @@ std::string TfBuffer::root_of(const std::string& frame) const {
 }
 
 std::string BagFrameSource::pose_source() const {
-  std::string s;
-  if (!tf_used_.empty()) s = "TF: " + tf_used_ + (tf_world_is_root_ ? ", the root of its tree" : "");
-  if (!options_.odom_topic.empty() && !odometry_.empty())
-    s += (s.empty() ? "" : "; heading from ") + std::string(s.empty() ? "odometry " : "") + options_.odom_topic;
-  return s;
+  const bool odometry = !options_.odom_topic.empty() && !odometry_.empty();
+  if (tf_used_.empty()) return odometry ? "odometry " + options_.odom_topic : "";
+  const std::string tf = "TF: " + tf_used_ + (tf_world_is_root_ ? ", the root of its tree" : "");
+  return odometry ? tf + "; heading from " + options_.odom_topic : tf;
 }
 
 std::optional<Eigen::Isometry3d> TfBuffer::link_at(const std::string& child, std::int64_t t, std::int64_t slack,

@@ -83,10 +83,11 @@ struct ReplaySummary {
   std::size_t frames_with_pose = 0;
   double jitter_phi = 0, jitter_beta = 0;  ///< std. dev. of the change between consecutive valid frames [rad]
   double decode_s = 0;                     ///< decoding the frames (the reading thread's wall time)
-  double perception_s = 0;                 ///< perceiving them (the perception threads' CPU time)
-  /// Of perception_s: frames perceived with no track (the tag search, the silhouette
-  /// acquisition) and with one (the predicted edges, the tags every tag_interval frames).
+  /// Perceiving them (the perception threads' CPU time): the frames perceived with no track
+  /// (the tag search, the silhouette acquisition) and with one (the predicted edges, the
+  /// tags every tag_interval frames).
   double acquisition_s = 0, tracking_s = 0;
+  double perception_s() const { return acquisition_s + tracking_s; }
   std::size_t frames_acquiring = 0, frames_tracking = 0;
   /// Frames perceived ahead of a frame that started a track, perceived again from it.
   std::size_t frames_perceived_again = 0;
