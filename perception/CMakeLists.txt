@@ -16,6 +16,7 @@ add_library(enclose_perception
   src/image.cpp
   src/tags.cpp
   src/edges.cpp
+  src/edge_model.cpp
   src/edge_line_fit.cpp
   src/shading_free.cpp
   src/target.cpp

@@ -49,9 +49,10 @@ Command add_edge_bench_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("edge-bench", "Tangent-edge accuracy of each edge method on an image set");
   cmd->add_option("dataset", opt->dataset, "Image-set folder (labels.jsonl + images)")->required();
-  cmd->add_option("--edge-method", opt->methods,
-                  "Edge methods to compare, comma-separated: canny, gradient, area (measurement.edge_method in a "
-                  "scenario, --edge-method in replay)")
+  cmd->add_option(
+         "--edge-method", opt->methods,
+         "Edge methods to compare, comma-separated: canny, gradient, area, model (measurement.edge_method in a "
+         "scenario, --edge-method in replay)")
       ->delimiter(',');
   cmd->add_option("--out", opt->out,
                   "Output folder (default: runs/<image set name>_edge_bench; its parent must exist). The files an "

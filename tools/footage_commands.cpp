@@ -308,7 +308,8 @@ Command add_replay_command(CLI::App& app) {
                   "The target's clear coat: the fraction of the environment it mirrors at grazing incidence, 0 "
                   "(matte) to 1 (a smooth coat)")
       ->check(finite_in(0, 1));
-  cmd->add_option("--edge-method", opt->method, "Edge method: canny, gradient or area (measurement.edge_method)");
+  cmd->add_option("--edge-method", opt->method,
+                  "Edge method: canny, gradient, area or model (measurement.edge_method)");
   cmd->add_option("--transfer", opt->transfer,
                   "How the footage encodes light: linear, or srgb (most cameras' and video codecs' curve); edges "
                   "are located in linear light");

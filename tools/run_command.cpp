@@ -410,7 +410,13 @@ Command add_run_command(CLI::App& app) {
     if (long_csv) row_files.push_back(long_csv.get());
     // Beside the headers from the start: a run killed midway still says what its columns are.
     sim::write_columns_json(out.string(), kRunTables);
-    RowFlusher flusher(row_files, 20);
+    // Every output row: Linux stops a write() to a file at a page boundary when a fatal
+    // signal arrives, so a SIGKILL during a flush of 20 rows' worth (tens of KiB of
+    // vision.csv, a dozen pages) could leave a partial row (seen once in the kill test).
+    // A flush per output sample writes a row or a few, within one or two pages; only a
+    // kill landing between the two pages of a write that straddles a boundary can still
+    // cut one. The cost: one write() per file per output sample.
+    RowFlusher flusher(row_files, 1);
     observers.add(flusher);
     const auto t0 = std::chrono::steady_clock::now();
     const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());

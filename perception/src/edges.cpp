@@ -1,6 +1,7 @@
 #include "enclose/perception/edges.hpp"
 
 #include "edge_line_fit.hpp"
+#include "edge_model.hpp"
 #include "median.hpp"
 
 #include <algorithm>
@@ -105,6 +106,14 @@ int gradient_peak(const float* p, int size, int lo, int hi) {
     }
   }
   return best;
+}
+
+/// The model method's row (model_row_edge), started at the gradient's peak near `guess`.
+bool locate_model_edge(const float* p, int size, double guess, const EdgeOptions& o, int target_side, int blur,
+                       ProfileEdge* out, double* variance) {
+  const int g0 = static_cast<int>(std::lround(guess));
+  const int peak = gradient_peak(p, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
+  return peak >= 0 && model_row_edge(p, size, peak, guess, o, target_side, blur, out, variance);
 }
 
 /// The covered fraction c in [0, 1] of a mixed pixel holding `value` when the background
@@ -276,6 +285,12 @@ double coat_edge(const float* p, int size, double start, int target_side, double
 
 bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOptions& o, int target_side,
                          ProfileEdge* out, const CoatedRim& rim) {
+  if (o.method == EdgeMethod::model) {
+    // One row alone: the PSF as given (a Gaussian), or the box.
+    if (target_side == 0) return false;
+    const int blur = EdgeProfileModel::instance().nearest_gaussian(std::max(0.0, o.model_blur_sigma_px));
+    return locate_model_edge(raw, size, guess, o, target_side, blur, out, nullptr);
+  }
   const int T = o.transition_half_width_px, F = o.flank_px;
   const int g0 = static_cast<int>(std::lround(guess));
   const int peak = gradient_peak(raw, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
@@ -567,14 +582,19 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   const int target_side = search.side == EdgeSide::left ? +1 : -1;
   const double step =
       std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
-  // One pass over the edge's rows with `ro`, a point from each that gives an edge.
-  auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur) {
+  // One pass over the edge's rows with `ro`, a point from each that gives an edge; every
+  // `every`-th row of them only where that is given. The model method reads them at blur
+  // level `model_blur`, and where `fits` is given leaves there each row's residual.
+  int model_blur = 0;
+  auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur, double every = 1, std::vector<double>* fits = nullptr,
+                       int blur_level = -1) {
+    const int level = blur_level >= 0 ? blur_level : model_blur;
     pts.clear(), contrasts.clear(), impure.clear();
     line.rows_searched = 0;
     const int reach = profile_half_width(ro);
     std::vector<float> profile(2 * reach + 1);
     int last_row = INT32_MIN;
-    for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step) {
+    for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step * every) {
       bool skip = false;
       for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
       if (skip) continue;
@@ -609,9 +629,16 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
         // Only the part of the profile inside the image is searched.
         const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
         ProfileEdge e;
-        if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side, &e,
-                                 search.rim))
+        if (ro.method == EdgeMethod::model) {
+          double rss = std::numeric_limits<double>::infinity();
+          const bool found = locate_model_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side,
+                                               level, &e, &rss);
+          if (fits) fits->push_back(rss);
+          if (!found) continue;
+        } else if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side, &e,
+                                        search.rim)) {
           continue;
+        }
         if (blur) blur->add(profile.data() + lo, hi - lo + 1, e, target_side);
         u_found = start + lo + e.position;
         contrast = e.contrast;
@@ -623,6 +650,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       impure.push_back(impure_pixels);
     }
   };
+  if (o.method == EdgeMethod::model) model_blur = choose_model_blur(row_options, read_rows, step, search);
   BlurProfile blur;
   const bool pooled_window = o.method == EdgeMethod::area && o.fixed_window_half_width <= 0 && !search.rim.active();
   read_rows(row_options, pooled_window ? &blur : nullptr);

@@ -122,7 +122,7 @@ const Entry kColumns[] = {
     // edge-bench: results.csv, one row per image and method.
     {"results.csv", "file", false, "", "image file, relative to the image set"},
     {"results.csv", "group", false, "", "the spec's group"},
-    {"results.csv", "method", false, "", "edge method (canny, gradient, area)"},
+    {"results.csv", "method", false, "", "edge method (canny, gradient, area, model)"},
     {"results.csv", "distance", false, "m", "camera-to-target-centre distance of the view"},
     {"results.csv", "noise", false, "1", "Gaussian noise sigma as a fraction of full scale"},
     {"results.csv", "blur", false, "px", "defocus blur radius"},

@@ -552,7 +552,8 @@ void describe(A& a, VisionLoopSpec& v) {
   a.choice("edge_method", v.edge_method,
            Names<perception::EdgeMethod>{{"canny", perception::EdgeMethod::canny},
                                          {"gradient", perception::EdgeMethod::gradient},
-                                         {"area", perception::EdgeMethod::area}});
+                                         {"area", perception::EdgeMethod::area},
+                                         {"model", perception::EdgeMethod::model}});
   a.choice("render", v.render_regions, Names<bool>{{"regions", true}, {"full", false}});
   a.whole("tag_interval", v.tag_interval, 1, 10000);
   a.whole("hold_frames", v.hold_frames, 0, 100000);

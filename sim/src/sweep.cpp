@@ -17,6 +17,7 @@
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
+#include "enclose/config/input_checks.hpp"
 #include "yaml_reader.hpp"
 
 namespace fs = std::filesystem;
@@ -172,7 +173,11 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
 
 SweepSpec load_sweep_spec(const std::string& path) {
   SweepSpec spec = detail::parse_document(detail::read_config_file(path, "sweep file"), path, build_spec);
-  if (!fs::is_regular_file(spec.base)) throw ConfigError(path + ": base = '" + spec.base + "': no such scenario file");
+  // The error_code overload: a name too long for the file system is no such file, not a
+  // filesystem_error escaping unnamed (fuzz_sweep's first find).
+  std::error_code ec;
+  if (!fs::is_regular_file(spec.base, ec))
+    throw ConfigError(path + ": base = '" + config::printable(spec.base) + "': no such scenario file");
   const std::vector<SweepRun> runs = expand_sweep(spec);
   ScenarioOverrides ov;
   ov.set = runs.front().set(spec);

@@ -84,6 +84,7 @@ BENCHMARK(BM_TrackedSequence)
     ->Arg(static_cast<int>(perception::EdgeMethod::canny))
     ->Arg(static_cast<int>(perception::EdgeMethod::gradient))
     ->Arg(static_cast<int>(perception::EdgeMethod::area))
+    ->Arg(static_cast<int>(perception::EdgeMethod::model))
     ->Unit(benchmark::kMicrosecond)
     ->MinTime(1.0);
 

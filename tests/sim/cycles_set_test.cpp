@@ -39,13 +39,15 @@ Figures figures(const std::vector<sim::ImageResult>& rs) {
 /// The set and its three benchmark runs, made once for the tests below.
 struct Runs {
   sim::ImageSet set;
-  std::vector<sim::ImageResult> truth, rim, tags;
+  std::vector<sim::ImageResult> truth, rim, tags, model_tags;
 };
 
 const Runs& runs() {
   static const Runs r = [] {
-    Runs out{sim::read_image_set(kCyclesSet), {}, {}, {}};
+    Runs out{sim::read_image_set(kCyclesSet), {}, {}, {}, {}};
     sim::EdgeBenchOptions options;
+    options.methods = {perception::EdgeMethod::model};
+    out.model_tags = sim::run_edge_bench(out.set, options);
     options.methods = {perception::EdgeMethod::area};
     out.tags = sim::run_edge_bench(out.set, options);
     options.seed = sim::EdgeBenchSeed::truth;
@@ -100,4 +102,32 @@ TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
   EXPECT_GE(f.detected, 66);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.30);
+}
+
+TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
+  // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
+  // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
+  // steep shading as part of the transition. From the tags, on the 67 views both measure
+  // (133 edges): bias -0.037 px against -0.107, RMS 0.200 px against 0.256. All its views:
+  // 71 of 90 measured, RMS 0.230 px, bias -0.051 px, none false.
+  const std::vector<sim::ImageResult>& area = runs().tags;
+  const std::vector<sim::ImageResult>& model = runs().model_tags;
+  ASSERT_EQ(area.size(), model.size());
+  std::vector<double> a, m;
+  for (std::size_t k = 0; k < area.size(); ++k) {
+    ASSERT_EQ(area[k].image, model[k].image);
+    if (!area[k].valid || !model[k].valid) continue;
+    for (auto side : {&sim::ImageResult::error_left_px, &sim::ImageResult::error_right_px})
+      if (!std::isnan(area[k].*side) && !std::isnan(model[k].*side))
+        a.push_back(area[k].*side), m.push_back(model[k].*side);
+  }
+  const sim::BenchErrorStats sa = sim::error_stats(a), sm = sim::error_stats(m);
+  EXPECT_GE(sm.n, 120);
+  EXPECT_LT(std::abs(sm.bias), 0.5 * std::abs(sa.bias));
+  EXPECT_LT(sm.rms, 0.9 * sa.rms);
+  const Figures f = figures(model);
+  EXPECT_GE(f.detected, 71);
+  EXPECT_EQ(f.false_detections, 0);
+  EXPECT_LE(f.lines.rms, 0.25);
+  EXPECT_LE(std::abs(f.lines.bias), 0.07);
 }

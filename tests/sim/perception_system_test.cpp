@@ -605,7 +605,8 @@ TEST(EdgeBenchCli, WritesItsReportsAndRefusesBadInput) {
 
   const Cli bad_method = run_cli("edge-bench " + kShippedSet + " --edge-method sobel --out '" + out.string() + "'");
   EXPECT_EQ(bad_method.code, 2);
-  EXPECT_EQ(bad_method.err, "enclose: error: --edge-method: edge method = 'sobel': must be canny, gradient or area\n");
+  EXPECT_EQ(bad_method.err,
+            "enclose: error: --edge-method: edge method = 'sobel': must be canny, gradient, area or model\n");
 
   const fs::path set = fs::temp_directory_path() / ("enclose_badset_" + std::to_string(getpid()));
   fs::create_directories(set);

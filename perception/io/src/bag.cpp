@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "enclose/config/input_checks.hpp"
 #include "enclose/io/image_files.hpp"
 
 namespace fs = std::filesystem;
@@ -36,37 +37,48 @@ std::pair<std::vector<std::string>, std::string> folder_files(const fs::path& di
   try {
     root = YAML::LoadFile(meta.string());
   } catch (const YAML::Exception& e) {
-    throw BagError(meta.string() + ": not YAML (" + e.msg + ", line " + std::to_string(e.mark.line + 1) + ")");
+    throw BagError(meta.string() + ": not YAML (" + config::printable(e.msg) + ", line " +
+                   std::to_string(e.mark.line + 1) + ")");
   }
-  const YAML::Node info = root["rosbag2_bagfile_information"];
-  if (!info || !info.IsMap()) throw BagError(meta.string() + ": no rosbag2_bagfile_information map");
-  std::string storage = info["storage_identifier"] ? info["storage_identifier"].as<std::string>("") : "";
-  if (storage != "mcap" && storage != "sqlite3")
-    throw BagError(meta.string() + ": storage_identifier '" + storage + "' is not one this reads (mcap, sqlite3)");
-  const std::string mode = info["compression_mode"] ? info["compression_mode"].as<std::string>("") : "";
-  if (!mode.empty() && mode != "NONE" && mode != "none")
-    throw BagError(meta.string() + ": compression_mode " + mode + " (" +
-                   (info["compression_format"] ? info["compression_format"].as<std::string>("") : "") +
-                   ") is not read; `ros2 bag decompress` it first (MCAP's own chunk compression is)");
-  std::vector<std::string> files;
-  const YAML::Node paths = info["relative_file_paths"];
-  if (paths && paths.IsSequence()) {
-    for (const YAML::Node& p : paths) files.push_back(p.as<std::string>(""));
-  } else if (info["files"] && info["files"].IsSequence()) {
-    for (const YAML::Node& f : info["files"]) files.push_back(f["path"] ? f["path"].as<std::string>("") : "");
+  // yaml-cpp throws on a subscript of a scalar or a sequence (a metadata.yaml that is one
+  // word): any such error is the file's, named (fuzz_rosbag2_folder's first find).
+  try {
+    const YAML::Node info = root["rosbag2_bagfile_information"];
+    if (!info || !info.IsMap()) throw BagError(meta.string() + ": no rosbag2_bagfile_information map");
+    std::string storage = info["storage_identifier"] ? info["storage_identifier"].as<std::string>("") : "";
+    if (storage != "mcap" && storage != "sqlite3")
+      throw BagError(meta.string() + ": storage_identifier '" + config::printable(storage) +
+                     "' is not one this reads (mcap, sqlite3)");
+    const std::string mode = info["compression_mode"] ? info["compression_mode"].as<std::string>("") : "";
+    if (!mode.empty() && mode != "NONE" && mode != "none")
+      throw BagError(
+          meta.string() + ": compression_mode " + config::printable(mode) + " (" +
+          config::printable(info["compression_format"] ? info["compression_format"].as<std::string>("") : "") +
+          ") is not read; `ros2 bag decompress` it first (MCAP's own chunk compression is)");
+    std::vector<std::string> files;
+    const YAML::Node paths = info["relative_file_paths"];
+    if (paths && paths.IsSequence()) {
+      for (const YAML::Node& p : paths) files.push_back(p.as<std::string>(""));
+    } else if (info["files"] && info["files"].IsSequence()) {
+      for (const YAML::Node& f : info["files"]) files.push_back(f["path"] ? f["path"].as<std::string>("") : "");
+    }
+    if (files.empty()) throw BagError(meta.string() + ": relative_file_paths lists no file");
+    for (std::string& f : files) {
+      const std::string named = f;
+      fs::path p = dir / named;
+      // rosbag2 before Humble wrote the folder's name in front of each path.
+      // (error_code overloads: a name too long for the file system is missing, not a throw)
+      std::error_code ec;
+      if (!fs::exists(p, ec) && fs::exists(dir / fs::path(named).filename(), ec)) p = dir / fs::path(named).filename();
+      if (!fs::exists(p, ec))
+        throw BagError(meta.string() + ": relative_file_paths names '" + config::printable(named) +
+                       "', which is missing (" + config::printable(p.string()) + ")");
+      f = p.string();
+    }
+    return {files, storage};
+  } catch (const YAML::Exception& e) {
+    throw BagError(meta.string() + ": not a rosbag2 metadata file (" + config::printable(e.msg) + ")");
   }
-  if (files.empty()) throw BagError(meta.string() + ": relative_file_paths lists no file");
-  for (std::string& f : files) {
-    const std::string named = f;
-    fs::path p = dir / named;
-    // rosbag2 before Humble wrote the folder's name in front of each path.
-    if (!fs::exists(p) && fs::exists(dir / fs::path(named).filename())) p = dir / fs::path(named).filename();
-    if (!fs::exists(p))
-      throw BagError(meta.string() + ": relative_file_paths names '" + named + "', which is missing (" + p.string() +
-                     ")");
-    f = p.string();
-  }
-  return {files, storage};
 }
 
 }  // namespace
@@ -84,20 +96,33 @@ struct BagReader::Sqlite {
   std::vector<std::uint8_t> data;
 
   explicit Sqlite(const std::string& path) : file(path) {
-    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) fail("cannot open as sqlite3");
+    // A constructor that throws runs no destructor: the handles are closed here before
+    // each failure (sqlite3_open_v2 allocates its handle even when it fails), or every
+    // file that is not a rosbag2 database leaked sqlite's memory (fuzz_db3's first find).
+    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+      fail_closing("cannot open as sqlite3");
     const char* query =
         "SELECT messages.id, topics.name, topics.type, topics.serialization_format, messages.timestamp, "
         "messages.data FROM messages JOIN topics ON messages.topic_id = topics.id "
         "ORDER BY messages.timestamp, messages.id";
     if (sqlite3_prepare_v2(db, query, -1, &rows, nullptr) != SQLITE_OK)
-      fail("not a rosbag2 sqlite3 file (its messages and topics tables do not read)");
+      fail_closing("not a rosbag2 sqlite3 file (its messages and topics tables do not read)");
   }
-  ~Sqlite() {
+  ~Sqlite() { close(); }
+  void close() {
     sqlite3_finalize(rows);
     sqlite3_close(db);
+    rows = nullptr, db = nullptr;
+  }
+  // sqlite's own message can quote the damaged schema, newlines and all: made one line.
+  [[noreturn]] void fail_closing(const std::string& what) {
+    const std::string why =
+        file + ": " + what + " (" + (db ? config::printable(sqlite3_errmsg(db)) : "no database") + ")";
+    close();
+    throw BagError(why);
   }
   [[noreturn]] void fail(const std::string& what) const {
-    throw BagError(file + ": " + what + " (" + (db ? sqlite3_errmsg(db) : "no database") + ")");
+    throw BagError(file + ": " + what + " (" + (db ? config::printable(sqlite3_errmsg(db)) : "no database") + ")");
   }
 };
 

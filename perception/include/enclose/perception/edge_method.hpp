@@ -8,7 +8,7 @@
 
 namespace enclose::perception {
 
-enum class EdgeMethod { canny, gradient, area };
+enum class EdgeMethod { canny, gradient, area, model };
 
 inline const char* to_string(EdgeMethod method) {
   switch (method) {
@@ -18,6 +18,8 @@ inline const char* to_string(EdgeMethod method) {
       return "gradient";
     case EdgeMethod::area:
       return "area";
+    case EdgeMethod::model:
+      return "model";
   }
   return "?";
 }
@@ -27,7 +29,8 @@ inline EdgeMethod parse_edge_method(const std::string& name) {
   if (name == "canny") return EdgeMethod::canny;
   if (name == "gradient") return EdgeMethod::gradient;
   if (name == "area") return EdgeMethod::area;
-  throw std::invalid_argument("edge method = '" + name + "': must be canny, gradient or area");
+  if (name == "model") return EdgeMethod::model;
+  throw std::invalid_argument("edge method = '" + name + "': must be canny, gradient, area or model");
 }
 
 }  // namespace enclose::perception

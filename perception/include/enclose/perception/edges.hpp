@@ -10,6 +10,10 @@
 ///  - `gradient`: gradient-maximum interpolation in the manner of Devernay (1995):
 ///    the maximum of the smoothed gradient magnitude along the row, refined by a
 ///    parabola through its three samples.
+///  - `model`: the physical model of a row (perception/src/edge_model.hpp): the
+///    background's side meeting the target's shaded side, a + b sqrt(x) + c x x px inside
+///    the limb, through the pixel's box and a Gaussian PSF fitted per edge, in linear light;
+///    the edge where the model's least-squares residual is least.
 ///  - `area` (default): the partial-area effect (Trujillo-Pino et al. 2013) in
 ///    one dimension. A pixel crossed by a straight edge holds the mix of the two
 ///    intensities in proportion to the area on each side, so over a window that
@@ -72,6 +76,9 @@ struct EdgeOptions {
   /// line's position error grows as 1/sqrt(rows) (EdgeLine::sigma_u_px), not faster; a
   /// far target's tag band and a ground as dark as its side can leave a third usable.
   int min_points = 12;
+  /// Model method: the camera's PSF as a Gaussian sigma [px] beside the pixel's box (0: the
+  /// box alone), where it is known; < 0: fitted per edge (edge_model.hpp).
+  double model_blur_sigma_px = -1;
   /// The image was coded lossily (Frame::lossy): its ringing beside a strong edge leaves
   /// background pixels off the background's level on rows that are not textured, so rows
   /// are not judged by them (ProfileEdge::impure_background).
@@ -189,7 +196,9 @@ struct ProfileEdge {
   int impure_background = 0;
   double target_level = 0;  ///< the target side's level next to the transition (target_side != 0)
 };
-/// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown.
+/// `target_side`: +1 the target lies at higher indices, -1 at lower, 0 unknown (the model
+/// method needs it known; it reads the row with EdgeOptions::model_blur_sigma_px's Gaussian,
+/// or the box where that is < 0: find_edge fits the PSF to the edge's rows instead).
 /// `rim`: the target's coat (EdgeSearch::rim).
 bool locate_profile_edge(const float* profile, int size, double guess, const EdgeOptions& options, int target_side,
                          ProfileEdge* out, const CoatedRim& rim = {});

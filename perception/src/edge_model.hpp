@@ -1,0 +1,145 @@
+#pragma once
+// The physical edge model (EdgeMethod::model): one row of a silhouette edge as the scene's
+// radiance along the row, the background's side meeting the target's lit side at the edge,
+// seen through the camera's point spread function and integrated over each pixel.
+//
+// Along the row, x pixels from the edge towards the target (x < 0 on the background):
+//   background  B(x) = b0 + b1 x                         (x < 0)
+//   target      T(x) = t0 + t1 sqrt(x) + t2 x            (x > 0)
+// A vertical cylinder's side seen at the row's tangent point turns its normal by
+// sqrt(2 x / R) over the x pixels inside the limb (R: the limb's radius in the image, about
+// r f / range), so any shading that is smooth in the surface's normal (Lambert's cosine,
+// a sky's light, Fresnel's reflectance rising to the environment at grazing view) is, to
+// first order, a + b sqrt(x) + c x there: the square root is the geometry of the limb, not
+// of one renderer's shader. A flat-step model reads a limb whose shading rises or falls
+// steeply as part of the transition (0.1-0.3 px inward on the path-traced set).
+//
+// A pixel centred d px from the edge (oriented: towards the target positive) reads
+//   p(d) = integral over x of B or T at x, times K(d - x),
+// K the pixel's box (1 px) convolved with a Gaussian of the PSF's sigma (0: box alone; a
+// lens's defocus, a path tracer's pixel filter, a camera's optics and demosaicing). Given
+// the edge e and sigma, p is linear in (b0, b1, t0, t1, t2): the five basis responses are
+// tabulated once per sigma, the coefficients solved by least squares per trial edge, and
+// e found where the residual is least (variable projection). Sigma is one per edge (its
+// generator lies at one depth), fitted on a sample of the edge's rows.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "enclose/perception/edges.hpp"
+#include "median.hpp"
+
+namespace enclose::perception::detail {
+
+/// One row's fit.
+struct RowModelFit {
+  double position = 0;      ///< the edge, index units (pixel centres at integers)
+  double background = 0;    ///< B at the edge
+  double target_level = 0;  ///< T one pixel inside the edge
+  double contrast = 0;      ///< |target_level - background|
+  double residual_rms = 0;  ///< of the window's pixels about the fitted model, per degree of freedom
+  double rss = 0;           ///< the residual's sum of squares
+};
+
+class EdgeProfileModel {
+ public:
+  /// Pixels read either side of the edge's start, beyond those a blur's tails reach.
+  static constexpr int kBackgroundPixels = 5, kTargetPixels = 5;
+
+  /// The shared tables (built once, on first use; read-only after).
+  static const EdgeProfileModel& instance();
+
+  /// The PSFs tabulated: the pixel's box with a Gaussian of sigma `width` (0: the box alone),
+  /// or with a defocus disc of radius `width`.
+  enum class BlurKind { gaussian, disc };
+  /// The levels of one kind, by width ascending.
+  std::vector<int> blur_levels(BlurKind kind) const;
+  double blur_width(int level) const { return levels_[level].width; }
+  BlurKind blur_kind(int level) const { return levels_[level].kind; }
+  /// The Gaussian level whose sigma is nearest `sigma`.
+  int nearest_gaussian(double sigma) const;
+
+  /// Fits the row `p[0..size)` with the target at higher indices (`target_side` +1) or lower
+  /// (-1), its edge within 1.5 px of the pixel `start`, under blur level `blur`. False where
+  /// the window leaves the profile or the fit is degenerate.
+  bool fit_row(const float* p, int size, int start, int target_side, int blur, RowModelFit* out) const;
+
+ private:
+  /// Trial edges are `kOffsets` offsets from the window's centre pixel, 1 / kSteps px apart,
+  /// -kReach to kReach; the basis responses are tabulated on the same grid, so a trial edge's
+  /// pixels read them exactly.
+  static constexpr int kSteps = 64, kReachSteps = 96, kOffsets = 2 * kReachSteps + 1;
+  /// The background's 1 and x, the target's 1, sqrt(x) and x (the model above).
+  static constexpr int kBases = 5;
+  struct Level {
+    BlurKind kind = BlurKind::gaussian;
+    double width = 0;
+    int background_pixels = 0, target_pixels = 0;  ///< the window: centre - these .. centre + these
+    int count() const { return background_pixels + target_pixels + 1; }
+    /// Per trial offset, an orthonormal basis of the window's five basis responses
+    /// (count() x 5, column-major): the residual of a least-squares fit is then
+    /// y.y - |Q^T y|^2, with no system to solve per trial.
+    std::vector<double> q;
+    /// Per trial offset, the responses themselves (count() x 5, row-major), for the
+    /// coefficients of the edge found.
+    std::vector<double> basis;
+  };
+  EdgeProfileModel();
+  /// The kBases responses of a pixel centred at d = (first + j) / kSteps px from the edge,
+  /// j = 0 .. n - 1, under the PSF (kind, width).
+  static std::vector<double> responses(BlurKind kind, double width, int first, int n);
+  double rss_at(const Level& level, const double* y, double yy, int offset) const;
+  std::vector<Level> levels_;
+};
+
+/// One row's edge by the model at blur level `blur`, its fit started at the pixel `start`
+/// (find_edge: the gradient's peak near the prediction `guess`). A row the model does not
+/// explain (a tag's cells, a texture's edge or an occluder inside the window) is refused by
+/// its own residual: an RMS beyond max_flank_roughness of the contrast and
+/// max_flank_roughness_sigmas of the noise; so is a contrast under min_contrast, or an edge
+/// beyond the search. `variance`, where given, receives the fit's residual variance per
+/// degree of freedom, refused or not.
+bool model_row_edge(const float* p, int size, int start, double guess, const EdgeOptions& o, int target_side, int blur,
+                    ProfileEdge* out, double* variance);
+
+/// The model method's blur for one edge (its generator lies at one depth, so one PSF):
+/// EdgeOptions::model_blur_sigma_px where given, else the tabulated PSF whose fits leave
+/// the least median residual variance over about 12 of the edge's rows (the median: a row
+/// crossing a tag or an occluder does not choose it). Each kind's levels are tried on a
+/// ladder, then beside its best: the residual falls and rises once across them.
+template <class ReadRows>
+int choose_model_blur(const EdgeOptions& o, ReadRows& read_rows, double step, const EdgeSearch& search) {
+  using Kind = EdgeProfileModel::BlurKind;
+  const EdgeProfileModel& model = EdgeProfileModel::instance();
+  if (o.model_blur_sigma_px >= 0) return model.nearest_gaussian(o.model_blur_sigma_px);
+  const double rows = std::max(1.0, (search.v_end - search.v_begin) / step);
+  const double every = std::max(1.0, std::floor(rows / 12.0));
+  std::vector<double> variance;
+  auto score = [&](int level) {
+    if (static_cast<int>(variance.size()) <= level)
+      variance.resize(level + 1, std::numeric_limits<double>::quiet_NaN());
+    if (!std::isnan(variance[level])) return variance[level];
+    std::vector<double> fits;
+    read_rows(o, nullptr, every, &fits, level);
+    return variance[level] = fits.empty() ? std::numeric_limits<double>::infinity() : upper_median(fits);
+  };
+  int best = -1;
+  double best_variance = std::numeric_limits<double>::infinity();
+  for (Kind kind : {Kind::gaussian, Kind::disc}) {
+    const std::vector<int> levels = model.blur_levels(kind);
+    const int n = static_cast<int>(levels.size());
+    int kind_best = 0;
+    for (int k = 0; k < n; k += 2)
+      if (score(levels[k]) < score(levels[kind_best])) kind_best = k;
+    for (int round = 0; round < 2; ++round) {
+      const int centre = kind_best;
+      for (int k : {centre - 1, centre + 1})
+        if (k >= 0 && k < n && score(levels[k]) < score(levels[kind_best])) kind_best = k;
+    }
+    if (score(levels[kind_best]) < best_variance) best_variance = score(levels[kind_best]), best = levels[kind_best];
+  }
+  return std::max(best, 0);
+}
+
+}  // namespace enclose::perception::detail

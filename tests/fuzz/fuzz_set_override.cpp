@@ -1,0 +1,30 @@
+// Fuzz target: `--set KEY.PATH=VALUE` overrides (sim::apply_set_overrides, then the
+// scenario's own validation of what they wrote), on the README's default scenario. Each
+// line of the input is one --set value. An error must be one line, naming the option
+// (`--set ...`) or the scenario file the value landed in.
+#include <cstddef>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "enclose/sim/scenario.hpp"
+#include "fuzz_check.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml";
+  std::vector<std::string> set;
+  std::istringstream lines(std::string(reinterpret_cast<const char*>(data), size));
+  for (std::string line; std::getline(lines, line) && set.size() < 16;) set.push_back(line);
+  enclose::sim::ScenarioOverrides overrides;
+  overrides.set = set;
+  try {
+    enclose::sim::load_scenario(scenario, overrides);
+  } catch (const std::exception& e) {
+    const std::string m = e.what();
+    if (m.find('\n') != std::string::npos) enclose::fuzz::finding("a message of several lines: " + m);
+    if (m.rfind("--set ", 0) != 0 && m.rfind(scenario, 0) != 0)
+      enclose::fuzz::finding("a message naming neither --set nor the scenario: " + m);
+  }
+  return 0;
+}
