@@ -68,7 +68,8 @@ bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& lin
   return on.found && on.inliers >= 0.3 * std::max(1, on.rows_searched);
 }
 
-bool TargetPerception::rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g) const {
+bool TargetPerception::rims_seen(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                 const TargetGeometry& g) const {
   const float* linear = linear_values(options_.edges.transfer);
   const Eigen::Matrix3d R_CW = R_WC.transpose();
   const double r = target_.radius, rho = g.axis_xy.norm();
@@ -76,8 +77,16 @@ bool TargetPerception::rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_W
   const double towards_camera = std::atan2(-g.axis_xy.y(), -g.axis_xy.x());
   const double visible = std::acos(r / rho);  // half the front arc, to the tangent points
   constexpr int kSamples = 24;
+  // The planes a rim may show on: grey, and a colour frame's three channels. A sky whose
+  // brightness crosses the side's along the rim flips grey's step there (a blue side under
+  // a low sun's brown sky: 9 samples brighter, 14 darker), where the blue channel's keeps
+  // one sign: the rim is seen where any one plane shows it.
+  const int planes = colour && colour->type() == CV_8UC3 ? 4 : 1;
+  auto value = [&](int plane, int v, int u) {
+    return plane == 0 ? linear[gray.at<uint8_t>(v, u)] : linear[colour->at<cv::Vec3b>(v, u)[plane - 1]];
+  };
   for (const bool top : {true, false}) {
-    int samples = 0, brighter = 0, darker = 0;
+    int samples = 0, brighter[4] = {}, darker[4] = {};
     for (int i = 0; i < kSamples; ++i) {
       // The middle 60% of the front arc, where the rim runs across the image's columns.
       const double a = towards_camera + 0.6 * visible * (2.0 * (i + 0.5) / kSamples - 1.0);
@@ -89,20 +98,21 @@ bool TargetPerception::rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_W
       const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
       if (u < 0 || u >= gray.cols || v < 4 || v + 4 >= gray.rows) continue;
       ++samples;
-      double above = 0, below = 0;
-      for (int k = 2; k <= 4; ++k) {
-        above += linear[gray.at<uint8_t>(v - k, u)];
-        below += linear[gray.at<uint8_t>(v + k, u)];
+      for (int plane = 0; plane < planes; ++plane) {
+        double above = 0, below = 0;
+        for (int k = 2; k <= 4; ++k) above += value(plane, v - k, u), below += value(plane, v + k, u);
+        const double step = (below - above) / 3.0;
+        brighter[plane] += step >= 0.5 * options_.edges.min_contrast;
+        darker[plane] += step <= -0.5 * options_.edges.min_contrast;
       }
-      const double step = (below - above) / 3.0;
-      brighter += step >= 0.5 * options_.edges.min_contrast;
-      darker += step <= -0.5 * options_.edges.min_contrast;
     }
     // The top rim against one background: one sign along 60% of it. The bottom rim
     // against the ground, whose texture (tiles, gravel) may flip the step's sign: a step
     // of either sign along half of it.
-    const bool seen =
-        samples >= 4 && (top ? std::max(brighter, darker) >= 0.6 * samples : brighter + darker >= 0.5 * samples);
+    bool seen = false;
+    for (int plane = 0; plane < planes; ++plane)
+      seen |= samples >= 4 && (top ? std::max(brighter[plane], darker[plane]) >= 0.6 * samples
+                                   : brighter[plane] + darker[plane] >= 0.5 * samples);
     if (!seen) return false;
   }
   return true;

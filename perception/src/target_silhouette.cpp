@@ -145,9 +145,21 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     g.z_top = g.z_bottom + target_.height;
     Measurement got = measure(gray, colour, R_WC, g, m);
     if (!got.valid) continue;
-    // The width measured must put the target at the range whose rows it fills.
-    const double rho = r / std::sin(got.beta);
-    if (std::abs(rho - c.rho) > 0.1 * c.rho || rho > rho_max) continue;
+    // The width measured must put the target at the range whose rows it fills. Where it
+    // does not, the candidate is placed once more at the width's range and measured there:
+    // the strongest candidate near the target lay 11% off it on a far view (12 m, found at
+    // 13.4 and refused), and its neighbours on the 3% grid are not tried (the same place).
+    double rho = r / std::sin(got.beta);
+    if (std::abs(rho - c.rho) > 0.1 * c.rho && rho <= rho_max && rho > 1.5 * r) {
+      g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
+      const Measurement placed = measure(gray, colour, R_WC, g, m);
+      const double placed_rho = placed.valid ? r / std::sin(placed.beta) : 0.0;
+      if (!placed.valid || std::abs(placed_rho - rho) > 0.1 * rho) continue;
+      got = placed;
+      rho = placed_rho;
+    } else if (std::abs(rho - c.rho) > 0.1 * c.rho || rho > rho_max) {
+      continue;
+    }
     // Its edges must run the whole height the target has at that range (a nearer robot of
     // the same apparent width is shorter; a box or a wall runs on past the ends).
     g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
@@ -170,7 +182,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // lines upright in the world, and its top and bottom rims where its height puts them.
     // (The check stage's other tests hold here by construction: no target tag was read,
     // the range is the width's, and the ends were judged above.)
-    if (!upright(got, R_WC) || !rims_seen(gray, R_WC, g)) continue;
+    if (!upright(got, R_WC) || !rims_seen(gray, colour, R_WC, g)) continue;
     // Measured once more where the first measurement put it: the candidate's range was on
     // a 3% grid, and the rows searched (the rims' margins) follow the range.
     Measurement again = measure(gray, colour, R_WC, g, m);

@@ -90,7 +90,7 @@ struct Rule {
 inline Rule any_number() { return {}; }
 inline Rule greater_than(double lo, const char* unit = "") { return {Rule::Kind::greater, lo, 0, unit}; }
 inline Rule at_least(double lo, const char* unit = "") { return {Rule::Kind::at_least, lo, 0, unit}; }
-inline Rule in_open(double lo, double hi) { return {Rule::Kind::open_interval, lo, hi}; }
+inline Rule in_open(double lo, double hi, const char* unit = "") { return {Rule::Kind::open_interval, lo, hi, unit}; }
 inline Rule in_closed_open(double lo, double hi) { return {Rule::Kind::closed_open, lo, hi}; }
 inline Rule in_closed(double lo, double hi) { return {Rule::Kind::closed, lo, hi}; }
 inline Rule whole_from(int lo, int hi) { return {Rule::Kind::whole, double(lo), double(hi)}; }
@@ -508,8 +508,10 @@ void describe(A& a, IntegratorSpec& s) {
   a.number("rtol", s.rtol, in_open(0, 1));
   a.number("atol", s.atol, greater_than(0));
   a.number("max_step", s.max_step, greater_than(0, "s"));
-  a.number("control_rate", s.control_rate, greater_than(0, "Hz"));
-  a.number("output_rate", s.output_rate, greater_than(0, "Hz"));
+  // Beyond any camera's or logger's rate; unbounded, a sampled run of 1e12 Hz took a step
+  // per picosecond and never ended (the fault corpus's control_rate-2).
+  a.number("control_rate", s.control_rate, in_open(0, 1e5, "Hz"));
+  a.number("output_rate", s.output_rate, in_open(0, 1e5, "Hz"));
   a.whole("prediction_substeps", s.prediction_substeps, 1, 1000);
   a.whole("heading_substeps", s.heading_substeps, 1, 1000);
 }

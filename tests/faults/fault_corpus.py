@@ -369,7 +369,9 @@ def cases(source):
             continue
         for k, rep in enumerate(replacements):
             text = base_text.replace(anchor, rep, 1)
-            C.append(Case("scenario", f"{anchor.split(':')[0]}-{k}", run_args, {0, 2}, names=["{W}/s.yaml"],
+            # Every one is refused (it accepted "0 or 2" until round 3; a control rate of 1e12 Hz
+            # then ran a sampled run that never ended, now refused as beyond (0, 1e5) Hz).
+            C.append(Case("scenario", f"{anchor.split(':')[0]}-{k}", run_args, 2, names=["{W}/s.yaml"],
                           setup=scenario_text(text)))
     # Vision scenarios: the camera block.
     vtext = read(vision_scen).replace("duration: 200", "duration: 0.2")
@@ -380,7 +382,7 @@ def cases(source):
             ("hfov: 90 deg", "calibration: /nonexistent/c.yaml"), ("width: 640", "width: 640.5")]):
         if anchor in vtext:
             text = vtext.replace(anchor, rep, 1)
-            C.append(Case("scenario", f"vision-camera-{k}", run_args + ["--no-video"], {0, 2}, names=["{W}/s.yaml"],
+            C.append(Case("scenario", f"vision-camera-{k}", run_args + ["--no-video"], 2, names=["{W}/s.yaml"],
                           setup=scenario_text(text)))
 
     # --- image-set specs (dataset make).
@@ -393,7 +395,7 @@ def cases(source):
             ("noise: [0, 0.02]", "noise: [0, 5]"), ("lighting: [dim, backlit]", "lighting: [disco]"),
             ("name: edges_small", "name: edges_small\nname: again"), ("groups:", "groups: 5\nx_groups:")]):
         text = stext.replace(anchor, rep, 1)
-        C.append(Case("dataset-spec", f"spec-{k}", dm, {0, 2}, names=["{W}/spec.yaml"],
+        C.append(Case("dataset-spec", f"spec-{k}", dm, 2, names=["{W}/spec.yaml"],
                       setup=(lambda t: lambda w: write(f"{w}/spec.yaml", t))(text), timeout=180))
     big = ("name: big\ncamera: {width: 64, height: 48, hfov: 90 deg}\ngroups:\n"
            "  - {name: d, distance: [" + ", ".join(str(3 + 0.01 * i) for i in range(1000)) + "], noise: [" +
@@ -446,7 +448,9 @@ def cases(source):
         ("cx-1e300", [header, mutated(["camera", "cx"], 1e300)], "", 2),
         ("fx-negative", [header, mutated(["camera", "fx"], -5)], "", 2),
         ("distortion-short", [header, mutated(["camera", "distortion"], [0.1])], "", 2),
-        ("distortion-k1-fold", [header, mutated(["camera", "distortion"], [-0.9, 0, 0, 0, 0])], "", {0, 2}),
+        # Accepted: a lens fitted by calibration often folds past its calibrated field, so only
+        # the renderer, which must warp the whole view, refuses a fold (camera_model_problem).
+        ("distortion-k1-fold", [header, mutated(["camera", "distortion"], [-0.9, 0, 0, 0, 0])], "", 0),
         ("missing-camera", [header, mutated(["camera"], None, delete=True)], "", 2),
         ("missing-truth", [header, mutated(["truth"], None, delete=True)], "", 2),
         ("present-string", [header, mutated(["truth", "target_present"], "yes")], "", 2),
@@ -562,7 +566,8 @@ def cases(source):
                   names=["{W}/v.mp4"], setup=lambda w: write(f"{w}/v.mp4", os.urandom(20000), "wb")))
     C.append(Case("footage", "empty-mp4", ["replay", "{W}/v.mp4", "--calib", calib, "--out", "{W}/out"], 2,
                   names=["{W}/v.mp4"], setup=lambda w: write(f"{w}/v.mp4", b"", "wb")))
-    C.append(Case("footage", "half-mp4", ["replay", "{W}/v.mp4", "--calib", calib, "--out", "{W}/out"], {0, 2},
+    # The sample clip keeps its index (moov) at the end: half of it does not open.
+    C.append(Case("footage", "half-mp4", ["replay", "{W}/v.mp4", "--calib", calib, "--out", "{W}/out"], 2,
                   names=["{W}/v.mp4"],
                   setup=lambda w: write(f"{w}/v.mp4", read(clip, "rb")[: os.path.getsize(clip) // 2], "wb")))
     cut = ["replay", "{W}/cut.mp4", "--calib", "{W}/src/camera.yaml", "--telemetry", "{W}/src/telemetry.csv",

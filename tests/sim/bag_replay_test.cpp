@@ -329,6 +329,26 @@ TEST(BagReplay, TheBagsOwnTfPlacesTheCameraByDefault) {
             enclose::testing::read_text(dir / "odom" / "measurements.csv"));
 }
 
+TEST(BagReplay, ABagOtherToolsWroteIsPlacedByItsOwnTfByDefault) {
+  // The oracle's bag (@mcap/core, @foxglove/rosmsg2-serialization: no code of enclose's)
+  // holds odom -> base_link -> camera_optical on /tf. Replayed bare, its camera's pose comes
+  // from the root of that tree: the same rows as --tf-frames odom, and as the clip.
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_oracle_tf_default");
+  const fs::path bag = write_bag(dir, "clip.mcap", {});
+  const enclose::testing::CliResult bare = enclose::testing::run_cli(
+      "replay '" + bag.string() + "' --coding lossy --no-video --no-plots -q --out '" + (dir / "bare").string() + "'");
+  ASSERT_EQ(bare.code, 0) << bare.err;
+  ASSERT_EQ(replay(bag, dir / "odom").code, 0);
+  EXPECT_EQ(enclose::testing::read_text(dir / "bare" / "measurements.csv"),
+            enclose::testing::read_text(dir / "odom" / "measurements.csv"));
+  expect_same_as_clip(measurements(dir / "bare" / "measurements.csv"), 1e-9);
+  const json summary = json::parse(enclose::testing::read_text(dir / "bare" / "summary.json"));
+  EXPECT_EQ(summary["phi_frame"], "world");
+  EXPECT_EQ(summary["frames_with_camera_pose"], summary["frames"]);
+  EXPECT_EQ(summary["camera_pose_source"], "TF: camera_optical in odom, the root of its tree");
+}
+
 TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   SKIP_WITHOUT_NODE();
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_lz4");

@@ -96,10 +96,12 @@ TEST(PathTracedSet, ADielectricsFresnelRimIsWhatPullsTheEdgesInward) {
 }
 
 TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
-  // As the loop acquires, each view on its own: 66 of 90 measured (the targets ask 95%),
-  // RMS 0.276 px; the robots-only views and every other view give no false bearing.
+  // As the loop acquires, each view on its own: 71 of 90 measured (the targets ask 95%),
+  // RMS 0.268 px; the robots-only views and every other view give no false bearing. Three
+  // of the 71 (4.5, 12 and 14 m) are acquired from their outline since a candidate is
+  // placed again at its width's range and a rim may show in a colour channel only (68).
   const Figures f = figures(runs().tags);
-  EXPECT_GE(f.detected, 66);
+  EXPECT_GE(f.detected, 71);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.30);
 }
@@ -107,9 +109,9 @@ TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
 TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
   // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
-  // steep shading as part of the transition. From the tags, on the 67 views both measure
-  // (133 edges): bias -0.037 px against -0.107, RMS 0.200 px against 0.256. All its views:
-  // 71 of 90 measured, RMS 0.230 px, bias -0.051 px, none false.
+  // steep shading as part of the transition. From the tags, on the 69 views both measure
+  // (137 edges): bias -0.037 px against -0.108, RMS 0.197 px against 0.253. All its views:
+  // 74 of 90 measured, RMS 0.226 px, bias -0.048 px, none false.
   const std::vector<sim::ImageResult>& area = runs().tags;
   const std::vector<sim::ImageResult>& model = runs().model_tags;
   ASSERT_EQ(area.size(), model.size());
@@ -122,11 +124,11 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
         a.push_back(area[k].*side), m.push_back(model[k].*side);
   }
   const sim::BenchErrorStats sa = sim::error_stats(a), sm = sim::error_stats(m);
-  EXPECT_GE(sm.n, 120);
+  EXPECT_GE(sm.n, 130);
   EXPECT_LT(std::abs(sm.bias), 0.5 * std::abs(sa.bias));
   EXPECT_LT(sm.rms, 0.9 * sa.rms);
   const Figures f = figures(model);
-  EXPECT_GE(f.detected, 71);
+  EXPECT_GE(f.detected, 74);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.25);
   EXPECT_LE(std::abs(f.lines.bias), 0.07);

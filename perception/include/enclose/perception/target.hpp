@@ -277,9 +277,11 @@ class TargetPerception {
   MeasurementStatus check_silhouette(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& placed,
                                      const Measurement& m, const std::vector<cv::Rect>& drawn = {},
                                      bool* outside_drawn = nullptr) const;
-  /// Whether the target's top and bottom rims, placed at `g`, show as steps in brightness
-  /// along the middle of their front arcs (the outline acquisition's test).
-  bool rims_seen(const cv::Mat& gray, const Eigen::Matrix3d& R_WC, const TargetGeometry& g) const;
+  /// Whether the target's top and bottom rims, placed at `g`, show as steps along the
+  /// middle of their front arcs, in grey or in any channel of a colour frame (the outline
+  /// acquisition's test).
+  bool rims_seen(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                 const TargetGeometry& g) const;
   /// Whether both lines stand vertical in the world, given the camera's tilt, to within
   /// max_lean_px or max_lean_fraction of their length.
   bool upright(const Measurement& m, const Eigen::Matrix3d& R_WC) const;
