@@ -16,14 +16,21 @@ using namespace detail;
 namespace {
 
 /// Whether two lines, the silhouette's edges, reach both ends of their searches between
-/// them, each over half its search at least.
+/// them, each over half its search at least: the top by either edge to within two rows (a
+/// far target's first row holds the rim's mixed pixels: a 16 m view's edges began 1.8 rows
+/// down, past the 1.77 the ends allow elsewhere), the bottom by either edge. A bottom missed
+/// by both stays a refusal even where a backlit side's lowest rows meet its own shadow and
+/// give no points: accepting edges that came three quarters of the way down took a pair of
+/// lines in opencv-doc's messi5.jpg for the target.
 bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
                        const EdgeSearch& right_search) {
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
-  return half(left, left_search) && half(right, right_search) &&
-         (reaches_top(left, left_search) || reaches_top(right, right_search)) &&
+  auto top = [](const EdgeLine& l, const EdgeSearch& s) {
+    return l.v_min <= s.v_begin + std::max(2.0, end_tolerance(s));
+  };
+  return half(left, left_search) && half(right, right_search) && (top(left, left_search) || top(right, right_search)) &&
          (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
 }
 

@@ -96,12 +96,13 @@ TEST(PathTracedSet, ADielectricsFresnelRimIsWhatPullsTheEdgesInward) {
 }
 
 TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
-  // As the loop acquires, each view on its own: 71 of 90 measured (the targets ask 95%),
-  // RMS 0.268 px; the robots-only views and every other view give no false bearing. Three
-  // of the 71 (4.5, 12 and 14 m) are acquired from their outline since a candidate is
-  // placed again at its width's range and a rim may show in a colour channel only (68).
+  // As the loop acquires, each view on its own: 72 of 90 measured (the targets ask 95%),
+  // RMS 0.266 px; the robots-only views and every other view give no false bearing. Four
+  // of the 72 (4.5, 12, 14 and 16 m) are acquired from their outline since a candidate is
+  // placed again at its width's range, a rim may show in a colour channel only and the top
+  // is reached to within two rows (68 before).
   const Figures f = figures(runs().tags);
-  EXPECT_GE(f.detected, 71);
+  EXPECT_GE(f.detected, 72);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.30);
 }
@@ -109,9 +110,9 @@ TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
 TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
   // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
-  // steep shading as part of the transition. From the tags, on the 69 views both measure
-  // (137 edges): bias -0.037 px against -0.108, RMS 0.197 px against 0.253. All its views:
-  // 74 of 90 measured, RMS 0.226 px, bias -0.048 px, none false.
+  // steep shading as part of the transition. From the tags, on the 70 views both measure
+  // (139 edges): bias -0.036 px against -0.107, RMS 0.195 px against 0.252. All its views:
+  // 75 of 90 measured, RMS 0.224 px, bias -0.047 px, none false.
   const std::vector<sim::ImageResult>& area = runs().tags;
   const std::vector<sim::ImageResult>& model = runs().model_tags;
   ASSERT_EQ(area.size(), model.size());
@@ -128,7 +129,7 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   EXPECT_LT(std::abs(sm.bias), 0.5 * std::abs(sa.bias));
   EXPECT_LT(sm.rms, 0.9 * sa.rms);
   const Figures f = figures(model);
-  EXPECT_GE(f.detected, 74);
+  EXPECT_GE(f.detected, 75);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.25);
   EXPECT_LE(std::abs(f.lines.bias), 0.07);
