@@ -80,21 +80,27 @@ FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir
   // lock stale and removed it). The pid and host in the file name the owner.
   char host[256] = {};
   gethostname(host, sizeof host - 1);
+  // The owner the file names (pid 0: none written yet), and the refusal that names it.
+  long pid = 0;
+  std::string owner_host;
+  auto read_owner = [&] {
+    pid = 0, owner_host.clear();
+    std::ifstream(path_) >> pid >> owner_host;
+  };
+  auto in_use = [&] {
+    return std::runtime_error(dir.string() + ": in use by another " + what +
+                              (pid > 0 ? " (pid " + std::to_string(pid) + " on " + owner_host + ", lock " : " (lock ") +
+                              path_.string() + ")");
+  };
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(path_.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (fd < 0) throw OutputError(path_.string() + ": cannot create the lock (" + std::strerror(errno) + ")");
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
       const int err = errno;
-      std::ifstream in(path_);
-      long pid = 0;
-      std::string owner_host;
-      in >> pid >> owner_host;
+      read_owner();
       ::close(fd);
       if (err != EWOULDBLOCK) throw OutputError(path_.string() + ": cannot take the lock (" + std::strerror(err) + ")");
-      throw std::runtime_error(
-          dir.string() + ": in use by another " + what +
-          (pid > 0 ? " (pid " + std::to_string(pid) + " on " + owner_host + ", lock " : " (lock ") + path_.string() +
-          ")");
+      throw in_use();
     }
     // The holder before us removes the file as it lets go: locked, it must still be the
     // file the path names, else another process may lock the new one; then try again.
@@ -108,15 +114,12 @@ FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir
     // A file that names a live process on this host (or one on another host, which
     // cannot be asked) is that process's lock even unlocked: a writer that keeps its pid
     // in the file and no flock, or an older enclose. Only a dead owner's file is taken.
-    long pid = 0;
-    std::string owner_host;
-    std::ifstream(path_) >> pid >> owner_host;
+    read_owner();
     const bool other_owner = pid > 0 && pid != ::getpid() &&
                              (owner_host != host || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
     if (other_owner) {
       ::close(fd);
-      throw std::runtime_error(dir.string() + ": in use by another " + what + " (pid " + std::to_string(pid) + " on " +
-                               owner_host + ", lock " + path_.string() + ")");
+      throw in_use();
     }
     const std::string text = std::to_string(::getpid()) + " " + host + "\n";
     if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/QR>
 
@@ -85,21 +84,20 @@ EdgeProfileModel::EdgeProfileModel() {
     // target_pixels + 1.5 px.
     const int first = -(level.background_pixels * kSteps + kReachSteps);
     const std::vector<double> table = responses(kind, width, first, (count - 1) * kSteps + 2 * kReachSteps + 1);
-    level.basis.resize(static_cast<std::size_t>(kOffsets) * count * kBases);
-    level.q.resize(level.basis.size());
+    level.q.resize(static_cast<std::size_t>(kOffsets) * count * kBases);
+    level.r.resize(static_cast<std::size_t>(kOffsets) * kBases * kBases);
     Eigen::MatrixXd a(count, kBases);
     for (int offset = 0; offset < kOffsets; ++offset) {
       // The edge `offset - kReachSteps` steps from the centre; pixel k's centre lies k - that from it.
-      double* rows = &level.basis[static_cast<std::size_t>(offset) * count * kBases];
       for (int k = -level.background_pixels; k <= level.target_pixels; ++k) {
-        double* row = rows + kBases * (k + level.background_pixels);
-        const double* r = &table[kBases * static_cast<std::size_t>(k * kSteps - (offset - kReachSteps) - first)];
-        std::copy(r, r + kBases, row);
+        const double* row = &table[kBases * static_cast<std::size_t>(k * kSteps - (offset - kReachSteps) - first)];
         for (int c = 0; c < kBases; ++c) a(k + level.background_pixels, c) = row[c];
       }
       const Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
       const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(count, kBases);
+      const Eigen::MatrixXd r = qr.matrixQR().topRows(kBases).triangularView<Eigen::Upper>();
       std::copy(q.data(), q.data() + count * kBases, &level.q[static_cast<std::size_t>(offset) * count * kBases]);
+      std::copy(r.data(), r.data() + kBases * kBases, &level.r[static_cast<std::size_t>(offset) * kBases * kBases]);
     }
     levels_.push_back(std::move(level));
   }
@@ -124,7 +122,7 @@ int EdgeProfileModel::nearest_gaussian(double sigma) const {
   return best;
 }
 
-double EdgeProfileModel::rss_at(const Level& level, const double* y, double yy, int offset) const {
+double EdgeProfileModel::rss_at(const Level& level, const double* y, double yy, int offset, double* qty) const {
   const int count = level.count();
   const double* q = &level.q[static_cast<std::size_t>(offset) * count * kBases];
   double explained = 0;
@@ -132,6 +130,7 @@ double EdgeProfileModel::rss_at(const Level& level, const double* y, double yy, 
     double dot = 0;
     for (int k = 0; k < count; ++k) dot += q[k] * y[k];
     explained += dot * dot;
+    if (qty) qty[c] = dot;
   }
   return std::max(0.0, yy - explained);
 }
@@ -181,20 +180,15 @@ bool EdgeProfileModel::fit_row(const float* p, int size, int start, int target_s
       centre = static_cast<int>(std::lround(e));  // the window again, centred on the edge found
       continue;
     }
-    // The coefficients at the trial nearest the edge found.
+    // The coefficients at the trial nearest the edge found: R x = Q^T y.
     using Vector = Eigen::Matrix<double, kBases, 1>;
-    const double* rows = &level.basis[static_cast<std::size_t>(best) * count * kBases];
-    Eigen::Matrix<double, kBases, kBases> normal = Eigen::Matrix<double, kBases, kBases>::Zero();
-    Vector rhs = Vector::Zero();
-    for (int k = 0; k < count; ++k) {
-      const Eigen::Map<const Vector> a(rows + kBases * k);
-      normal.noalias() += a * a.transpose();
-      rhs += a * y[k];
-    }
-    const Vector x = normal.ldlt().solve(rhs);
+    Vector qty;
+    rss_at(level, y, yy, best, qty.data());
+    const Eigen::Map<const Eigen::Matrix<double, kBases, kBases>> r(
+        &level.r[static_cast<std::size_t>(best) * kBases * kBases]);
+    const Vector x = r.triangularView<Eigen::Upper>().solve(qty);
     if (!x.allFinite()) return false;
     out->position = e;
-    out->rss = best_rss;
     out->residual_rms = std::sqrt(best_rss / std::max(1, count - kBases - 1));
     out->background = x[0];
     out->target_level = x.tail(kBases - 2).sum();

@@ -39,7 +39,6 @@ struct RowModelFit {
   double target_level = 0;  ///< T one pixel inside the edge
   double contrast = 0;      ///< |target_level - background|
   double residual_rms = 0;  ///< of the window's pixels about the fitted model, per degree of freedom
-  double rss = 0;           ///< the residual's sum of squares
 };
 
 class EdgeProfileModel {
@@ -53,10 +52,9 @@ class EdgeProfileModel {
   /// The PSFs tabulated: the pixel's box with a Gaussian of sigma `width` (0: the box alone),
   /// or with a defocus disc of radius `width`.
   enum class BlurKind { gaussian, disc };
-  /// The levels of one kind, by width ascending.
+  /// The levels of one kind, by width ascending; all levels are 0 .. level_count() - 1.
   std::vector<int> blur_levels(BlurKind kind) const;
-  double blur_width(int level) const { return levels_[level].width; }
-  BlurKind blur_kind(int level) const { return levels_[level].kind; }
+  int level_count() const { return static_cast<int>(levels_.size()); }
   /// The Gaussian level whose sigma is nearest `sigma`.
   int nearest_gaussian(double sigma) const;
 
@@ -67,7 +65,7 @@ class EdgeProfileModel {
 
  private:
   /// Trial edges are `kOffsets` offsets from the window's centre pixel, 1 / kSteps px apart,
-  /// -kReach to kReach; the basis responses are tabulated on the same grid, so a trial edge's
+  /// -kReachSteps to kReachSteps of them; the basis responses are tabulated on the same grid, so a trial edge's
   /// pixels read them exactly.
   static constexpr int kSteps = 64, kReachSteps = 96, kOffsets = 2 * kReachSteps + 1;
   /// The background's 1 and x, the target's 1, sqrt(x) and x (the model above).
@@ -77,19 +75,18 @@ class EdgeProfileModel {
     double width = 0;
     int background_pixels = 0, target_pixels = 0;  ///< the window: centre - these .. centre + these
     int count() const { return background_pixels + target_pixels + 1; }
-    /// Per trial offset, an orthonormal basis of the window's five basis responses
-    /// (count() x 5, column-major): the residual of a least-squares fit is then
-    /// y.y - |Q^T y|^2, with no system to solve per trial.
-    std::vector<double> q;
-    /// Per trial offset, the responses themselves (count() x 5, row-major), for the
-    /// coefficients of the edge found.
-    std::vector<double> basis;
+    /// Per trial offset, the thin QR factors of the window's five basis responses: Q
+    /// (count() x 5, column-major), whose residual of a least-squares fit is y.y - |Q^T y|^2
+    /// with no system to solve per trial, and R (5 x 5, column-major, upper triangular),
+    /// whose R^-1 Q^T y are the coefficients of the edge found.
+    std::vector<double> q, r;
   };
   EdgeProfileModel();
   /// The kBases responses of a pixel centred at d = (first + j) / kSteps px from the edge,
   /// j = 0 .. n - 1, under the PSF (kind, width).
   static std::vector<double> responses(BlurKind kind, double width, int first, int n);
-  double rss_at(const Level& level, const double* y, double yy, int offset) const;
+  /// The residual of the trial `offset`; `qty`, where given, receives Q^T y.
+  double rss_at(const Level& level, const double* y, double yy, int offset, double* qty = nullptr) const;
   std::vector<Level> levels_;
 };
 
@@ -115,10 +112,8 @@ int choose_model_blur(const EdgeOptions& o, ReadRows& read_rows, double step, co
   if (o.model_blur_sigma_px >= 0) return model.nearest_gaussian(o.model_blur_sigma_px);
   const double rows = std::max(1.0, (search.v_end - search.v_begin) / step);
   const double every = std::max(1.0, std::floor(rows / 12.0));
-  std::vector<double> variance;
+  std::vector<double> variance(model.level_count(), std::numeric_limits<double>::quiet_NaN());  // NaN: not tried
   auto score = [&](int level) {
-    if (static_cast<int>(variance.size()) <= level)
-      variance.resize(level + 1, std::numeric_limits<double>::quiet_NaN());
     if (!std::isnan(variance[level])) return variance[level];
     std::vector<double> fits;
     read_rows(o, nullptr, every, &fits, level);

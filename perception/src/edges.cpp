@@ -584,7 +584,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
   // One pass over the edge's rows with `ro`, a point from each that gives an edge; every
   // `every`-th row of them only where that is given. The model method reads them at blur
-  // level `model_blur`, and where `fits` is given leaves there each row's residual.
+  // level `model_blur` (or `blur_level`), and where `fits` is given leaves there each row's
+  // residual variance.
   int model_blur = 0;
   auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur, double every = 1, std::vector<double>* fits = nullptr,
                        int blur_level = -1) {
@@ -630,10 +631,10 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
         const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
         ProfileEdge e;
         if (ro.method == EdgeMethod::model) {
-          double rss = std::numeric_limits<double>::infinity();
+          double variance = std::numeric_limits<double>::infinity();
           const bool found = locate_model_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side,
-                                               level, &e, &rss);
-          if (fits) fits->push_back(rss);
+                                               level, &e, &variance);
+          if (fits) fits->push_back(variance);
           if (!found) continue;
         } else if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side, &e,
                                         search.rim)) {

@@ -21,8 +21,11 @@ constexpr int kRefineHalfWidthPx = 3;
 /// a half, or 8% of a long edge.
 inline double end_tolerance(const EdgeSearch& search) { return std::max(1.5, 0.08 * (search.v_end - search.v_begin)); }
 
-/// Whether a line's inliers reach the top or the bottom end of its search.
-inline bool reaches_top(const EdgeLine& l, const EdgeSearch& s) { return l.v_min <= s.v_begin + end_tolerance(s); }
+/// Whether a line's inliers reach the top or the bottom end of its search (the top to
+/// within `min_rows` at least, where more is allowed than end_tolerance's floor).
+inline bool reaches_top(const EdgeLine& l, const EdgeSearch& s, double min_rows = 0) {
+  return l.v_min <= s.v_begin + std::max(min_rows, end_tolerance(s));
+}
 inline bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
 
 /// The undistorted rows (top, bottom) a vertical segment spans in the image: at level-frame

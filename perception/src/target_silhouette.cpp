@@ -27,10 +27,8 @@ bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSe
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
-  auto top = [](const EdgeLine& l, const EdgeSearch& s) {
-    return l.v_min <= s.v_begin + std::max(2.0, end_tolerance(s));
-  };
-  return half(left, left_search) && half(right, right_search) && (top(left, left_search) || top(right, right_search)) &&
+  return half(left, left_search) && half(right, right_search) &&
+         (reaches_top(left, left_search, 2.0) || reaches_top(right, right_search, 2.0)) &&
          (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
 }
 
@@ -157,15 +155,15 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // the strongest candidate near the target lay 11% off it on a far view (12 m, found at
     // 13.4 and refused), and its neighbours on the 3% grid are not tried (the same place).
     double rho = r / std::sin(got.beta);
-    if (std::abs(rho - c.rho) > 0.1 * c.rho && rho <= rho_max && rho > 1.5 * r) {
+    if (rho > rho_max) continue;
+    if (std::abs(rho - c.rho) > 0.1 * c.rho) {
+      if (!(rho > 1.5 * r)) continue;
       g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
       const Measurement placed = measure(gray, colour, R_WC, g, m);
       const double placed_rho = placed.valid ? r / std::sin(placed.beta) : 0.0;
       if (!placed.valid || std::abs(placed_rho - rho) > 0.1 * rho) continue;
       got = placed;
       rho = placed_rho;
-    } else if (std::abs(rho - c.rho) > 0.1 * c.rho || rho > rho_max) {
-      continue;
     }
     // Its edges must run the whole height the target has at that range (a nearer robot of
     // the same apparent width is shorter; a box or a wall runs on past the ends).

@@ -117,8 +117,7 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
   const std::string outputs = r.text(root, "", "outputs", "summary");
   if (outputs != "summary" && outputs != "all") r.fail("outputs", "'" + outputs + "'", "must be summary or all");
   s.all_outputs = outputs == "all";
-  long long total = s.repeats();
-  for (const auto& g : s.grid) total *= static_cast<long long>(g.second.size());
+  const long long total = s.runs();
   if (total > 1000000) r.fail("grid", std::to_string(total) + " runs", "a sweep may hold at most 1000000 runs");
   return s;
 }

@@ -41,10 +41,7 @@ void decode_all(const std::uint8_t* data, std::size_t size) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   // McapReader reads files: the input goes to one of this process's own.
   static const std::string path = "/tmp/enclose_fuzz_bag_" + std::to_string(getpid()) + ".mcap";
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) return 0;
-  std::fwrite(data, 1, size, f);
-  std::fclose(f);
+  enclose::fuzz::write_input(path, data, size);
   enclose::fuzz::expect_parsed_or_named_error(path.c_str(), [&] {
     enclose::io::McapReader reader(path);
     reader.summary();

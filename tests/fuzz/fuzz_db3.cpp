@@ -14,7 +14,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/enclose_fuzz_db3_" + std::to_string(getpid()) + ".db3";
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), size);
+  enclose::fuzz::write_input(path, data, size);
   enclose::fuzz::expect_parsed_or_named_error(path.c_str(), [&] {
     enclose::io::BagReader reader(path);
     enclose::io::BagMessage m;

@@ -24,8 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fs::copy_file(seeds / "db3" / "tiny.db3", dir / "tiny.db3", fs::copy_options::overwrite_existing);
     return dir;
   }();
-  std::ofstream(folder / "metadata.yaml", std::ios::binary | std::ios::trunc)
-      .write(reinterpret_cast<const char*>(data), size);
+  enclose::fuzz::write_input((folder / "metadata.yaml").string(), data, size);
   enclose::fuzz::expect_parsed_or_named_error(folder.c_str(), [&] {
     enclose::io::BagReader reader(folder.string());
     enclose::io::BagMessage m;

@@ -18,13 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (std::string line; std::getline(lines, line) && set.size() < 16;) set.push_back(line);
   enclose::sim::ScenarioOverrides overrides;
   overrides.set = set;
-  try {
-    enclose::sim::load_scenario(scenario, overrides);
-  } catch (const std::exception& e) {
-    const std::string m = e.what();
-    if (m.find('\n') != std::string::npos) enclose::fuzz::finding("a message of several lines: " + m);
-    if (m.rfind("--set ", 0) != 0 && m.rfind(scenario, 0) != 0)
-      enclose::fuzz::finding("a message naming neither --set nor the scenario: " + m);
-  }
+  enclose::fuzz::expect_parsed_or_named_error({"--set ", scenario},
+                                              [&] { enclose::sim::load_scenario(scenario, overrides); });
   return 0;
 }

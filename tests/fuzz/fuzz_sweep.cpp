@@ -23,15 +23,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return dir;
   }();
   const std::string path = (root / "sweeps" / "input.yaml").string();
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), size);
+  enclose::fuzz::write_input(path, data, size);
   enclose::fuzz::expect_parsed_or_named_error(path.c_str(), [&] {
     const enclose::sim::SweepSpec spec = enclose::sim::load_sweep_spec(path);
     // The loader bounds a sweep at a million runs; expanded here only up to 1000, which
     // exercises every path of the expansion at a few ms an input (10000 ran at 11 inputs/s
     // under the sanitizers).
-    double runs = spec.repeats();
-    for (const auto& axis : spec.grid) runs *= static_cast<double>(axis.second.size());
-    if (runs <= 1000) enclose::sim::expand_sweep(spec);
+    if (spec.runs() <= 1000) enclose::sim::expand_sweep(spec);
   });
   return 0;
 }

@@ -36,33 +36,46 @@ Figures figures(const std::vector<sim::ImageResult>& rs) {
   return f;
 }
 
-/// The set and its three benchmark runs, made once for the tests below.
-struct Runs {
-  sim::ImageSet set;
-  std::vector<sim::ImageResult> truth, rim, tags, model_tags;
-};
+/// The set, and each benchmark run made once on first use: ctest runs every test in a
+/// process of its own, so each computes only the runs it reads.
+const sim::ImageSet& cycles_set() {
+  static const sim::ImageSet set = sim::read_image_set(kCyclesSet);
+  return set;
+}
 
-const Runs& runs() {
-  static const Runs r = [] {
-    Runs out{sim::read_image_set(kCyclesSet), {}, {}, {}, {}};
-    sim::EdgeBenchOptions options;
-    options.methods = {perception::EdgeMethod::model};
-    out.model_tags = sim::run_edge_bench(out.set, options);
-    options.methods = {perception::EdgeMethod::area};
-    out.tags = sim::run_edge_bench(out.set, options);
-    options.seed = sim::EdgeBenchSeed::truth;
-    out.truth = sim::run_edge_bench(out.set, options);
+std::vector<sim::ImageResult> bench(perception::EdgeMethod method, sim::EdgeBenchSeed seed,
+                                    double rim_reflectance = -1) {
+  sim::EdgeBenchOptions options;
+  options.methods = {method};
+  options.seed = seed;
+  if (rim_reflectance >= 0) {
     perception::TargetSpec coated;
-    for (const sim::LabeledImage& im : out.set.images)
+    for (const sim::LabeledImage& im : cycles_set().images)
       if (im.target) {
         coated = *im.target;
         break;
       }
-    coated.rim_reflectance = 0.3;
+    coated.rim_reflectance = rim_reflectance;
     options.target = coated;
-    out.rim = sim::run_edge_bench(out.set, options);
-    return out;
-  }();
+  }
+  return sim::run_edge_bench(cycles_set(), options);
+}
+
+const std::vector<sim::ImageResult>& area_from_tags() {
+  static const auto r = bench(perception::EdgeMethod::area, sim::EdgeBenchSeed::tags);
+  return r;
+}
+const std::vector<sim::ImageResult>& area_from_truth() {
+  static const auto r = bench(perception::EdgeMethod::area, sim::EdgeBenchSeed::truth);
+  return r;
+}
+/// From the truth, told of a rim reflectance of 0.3 (CoatedRim).
+const std::vector<sim::ImageResult>& coated_from_truth() {
+  static const auto r = bench(perception::EdgeMethod::area, sim::EdgeBenchSeed::truth, 0.3);
+  return r;
+}
+const std::vector<sim::ImageResult>& model_from_tags() {
+  static const auto r = bench(perception::EdgeMethod::model, sim::EdgeBenchSeed::tags);
   return r;
 }
 
@@ -71,14 +84,14 @@ const Runs& runs() {
 TEST(PathTracedSet, IsTheShippedSet) {
   // 94 images: 91 with the target (90 of them detectable: both edges at least half
   // visible), 3 with robots only.
-  EXPECT_EQ(runs().set.images.size(), 94u);
-  EXPECT_EQ(figures(runs().truth).detectable, 90);
+  EXPECT_EQ(cycles_set().images.size(), 94u);
+  EXPECT_EQ(figures(area_from_truth()).detectable, 90);
 }
 
 TEST(PathTracedSet, EdgesFromTheTruthAsToday) {
   // Measured when the set was made: 80 of 90 views, line RMS 0.305 px, bias -0.136 px
   // (inward: see the next test), beta RMS 7.6e-4 rad.
-  const Figures f = figures(runs().truth);
+  const Figures f = figures(area_from_truth());
   EXPECT_GE(f.detected, 80);
   EXPECT_LE(f.lines.rms, 0.33);
   EXPECT_LE(std::abs(f.lines.bias), 0.15);
@@ -89,7 +102,7 @@ TEST(PathTracedSet, ADielectricsFresnelRimIsWhatPullsTheEdgesInward) {
   // towards grazing incidence: the side's last pixels take the background's brightness,
   // and a matte edge model puts the silhouette inside. Told of a rim reflectance of 0.3
   // (CoatedRim), the same views measure with half the bias: -0.069 px, RMS 0.266 px.
-  const Figures matte = figures(runs().truth), rim = figures(runs().rim);
+  const Figures matte = figures(area_from_truth()), rim = figures(coated_from_truth());
   EXPECT_LT(matte.lines.bias, -0.10);
   EXPECT_GT(rim.lines.bias, matte.lines.bias + 0.04);
   EXPECT_LT(rim.lines.rms, matte.lines.rms);
@@ -101,7 +114,7 @@ TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
   // of the 72 (4.5, 12, 14 and 16 m) are acquired from their outline since a candidate is
   // placed again at its width's range, a rim may show in a colour channel only and the top
   // is reached to within two rows (68 before).
-  const Figures f = figures(runs().tags);
+  const Figures f = figures(area_from_tags());
   EXPECT_GE(f.detected, 72);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.30);
@@ -113,8 +126,8 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   // steep shading as part of the transition. From the tags, on the 70 views both measure
   // (139 edges): bias -0.036 px against -0.107, RMS 0.195 px against 0.252. All its views:
   // 75 of 90 measured, RMS 0.224 px, bias -0.047 px, none false.
-  const std::vector<sim::ImageResult>& area = runs().tags;
-  const std::vector<sim::ImageResult>& model = runs().model_tags;
+  const std::vector<sim::ImageResult>& area = area_from_tags();
+  const std::vector<sim::ImageResult>& model = model_from_tags();
   ASSERT_EQ(area.size(), model.size());
   std::vector<double> a, m;
   for (std::size_t k = 0; k < area.size(); ++k) {

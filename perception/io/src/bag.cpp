@@ -99,14 +99,13 @@ struct BagReader::Sqlite {
     // A constructor that throws runs no destructor: the handles are closed here before
     // each failure (sqlite3_open_v2 allocates its handle even when it fails), or every
     // file that is not a rosbag2 database leaked sqlite's memory (fuzz_db3's first find).
-    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-      fail_closing("cannot open as sqlite3");
+    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) fail("cannot open as sqlite3");
     const char* query =
         "SELECT messages.id, topics.name, topics.type, topics.serialization_format, messages.timestamp, "
         "messages.data FROM messages JOIN topics ON messages.topic_id = topics.id "
         "ORDER BY messages.timestamp, messages.id";
     if (sqlite3_prepare_v2(db, query, -1, &rows, nullptr) != SQLITE_OK)
-      fail_closing("not a rosbag2 sqlite3 file (its messages and topics tables do not read)");
+      fail("not a rosbag2 sqlite3 file (its messages and topics tables do not read)");
   }
   ~Sqlite() { close(); }
   void close() {
@@ -115,14 +114,12 @@ struct BagReader::Sqlite {
     rows = nullptr, db = nullptr;
   }
   // sqlite's own message can quote the damaged schema, newlines and all: made one line.
-  [[noreturn]] void fail_closing(const std::string& what) {
+  // The handles close before the throw (the destructor then finds nothing to close).
+  [[noreturn]] void fail(const std::string& what) {
     const std::string why =
         file + ": " + what + " (" + (db ? config::printable(sqlite3_errmsg(db)) : "no database") + ")";
     close();
     throw BagError(why);
-  }
-  [[noreturn]] void fail(const std::string& what) const {
-    throw BagError(file + ": " + what + " (" + (db ? config::printable(sqlite3_errmsg(db)) : "no database") + ")");
   }
 };
 
@@ -325,7 +322,7 @@ std::string TfBuffer::root_of(const std::string& frame) const {
 std::string BagFrameSource::pose_source() const {
   const bool odometry = !options_.odom_topic.empty() && !odometry_.empty();
   if (tf_used_.empty()) return odometry ? "odometry " + options_.odom_topic : "";
-  const std::string tf = "TF: " + tf_used_ + (tf_world_is_root_ ? ", the root of its tree" : "");
+  const std::string tf = "TF: " + tf_used_ + (options_.tf_world.empty() ? ", the root of its tree" : "");
   return odometry ? tf + "; heading from " + options_.odom_topic : tf;
 }
 
@@ -598,7 +595,6 @@ bool BagFrameSource::pose_at(std::int64_t t, const std::string& frame_id, Camera
       tilt = std::asin(std::clamp(-z.z(), -1.0, 1.0));
       have_camera = true;
       tf_used_ = camera + " in " + world;
-      tf_world_is_root_ = options_.tf_world.empty();
     } else if (!options_.tf_world.empty()) {
       return false;  // the frames asked for do not join at this time
     }

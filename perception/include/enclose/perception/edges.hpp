@@ -12,7 +12,8 @@
 ///    parabola through its three samples.
 ///  - `model`: the physical model of a row (perception/src/edge_model.hpp): the
 ///    background's side meeting the target's shaded side, a + b sqrt(x) + c x x px inside
-///    the limb, through the pixel's box and a Gaussian PSF fitted per edge, in linear light;
+///    the limb, through the pixel's box and a PSF fitted per edge (a Gaussian or a defocus
+///    disc), in linear light;
 ///    the edge where the model's least-squares residual is least.
 ///  - `area` (default): the partial-area effect (Trujillo-Pino et al. 2013) in
 ///    one dimension. A pixel crossed by a straight edge holds the mix of the two

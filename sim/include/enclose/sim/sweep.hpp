@@ -41,6 +41,15 @@ struct SweepSpec {
 
   /// Runs per grid point.
   int repeats() const { return seeds > 0 ? seeds : (samples > 0 ? samples : 1); }
+  /// Runs in all: the grid's points times repeats() (a sweep file may hold at most 1000000).
+  long long runs() const {
+    long long total = repeats();
+    for (const auto& axis : grid) {
+      total *= static_cast<long long>(axis.second.size());
+      if (total > 1000000000000ll) break;  // past any limit already; no overflow
+    }
+    return total;
+  }
 };
 
 /// One run of a sweep: what it overrides in the base scenario.

@@ -183,7 +183,6 @@ class BagFrameSource final : public FrameSource {
   TfBuffer tf_;
   bool has_tf_ = false;  ///< the bag holds transforms (/tf, /tf_static)
   std::string tf_used_;  ///< "CAMERA in WORLD" of the last frame TF placed
-  bool tf_world_is_root_ = false;
   std::unique_ptr<BagReader> reader_;
   std::int64_t last_stamp_ = INT64_MIN;
   bool streaming_ = false, end_ = false;
