@@ -66,7 +66,7 @@ endforeach()
 install(TARGETS enclose RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY datasets/scenarios datasets/footage datasets/image_sets datasets/sweeps
         DESTINATION ${CMAKE_INSTALL_DATADIR}/enclose/datasets)
-install(FILES tools/plot_run.py tools/plot_edge_bench.py tools/plot_sweep.py tools/plot_replay.py
+install(FILES tools/plot_run.py tools/plot_edge_bench.py tools/plot_sweep.py tools/plot_replay.py tools/plot_budget.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/enclose/tools)
 install(EXPORT encloseTargets NAMESPACE enclose:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/enclose)
 configure_package_config_file(cmake/encloseConfig.cmake.in ${PROJECT_BINARY_DIR}/encloseConfig.cmake

@@ -48,7 +48,8 @@ add_library(enclose_sim_eval
   src/image_set.cpp
   src/image_set_reader.cpp
   src/edge_bench.cpp
-  src/sweep.cpp)
+  src/sweep.cpp
+  src/budget.cpp)
 add_library(enclose::sim_eval ALIAS enclose_sim_eval)
 target_link_libraries(enclose_sim_eval
   PUBLIC enclose::sim_vision

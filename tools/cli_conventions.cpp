@@ -152,8 +152,8 @@ void run_plot_script(const std::string& script_name, const char* override_env, c
 Command add_plot_command(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   CLI::App* cmd = app.add_subcommand(
-      "plot", "Re-draw the figures of a run, a replay, an edge-bench or a sweep folder from its files");
-  cmd->add_option("dir", *dir, "the folder (enclose run, replay, edge-bench or sweep wrote it)")->required();
+      "plot", "Re-draw the figures of a run, a replay, an edge-bench, a budget or a sweep folder from its files");
+  cmd->add_option("dir", *dir, "the folder (enclose run, replay, edge-bench, budget or sweep wrote it)")->required();
   return [dir]() -> int {
     const fs::path d(*dir);
     if (!fs::is_directory(d)) throw std::invalid_argument(*dir + ": not a folder");
@@ -167,6 +167,7 @@ Command add_plot_command(CLI::App& app) {
         {"trajectory.csv", "plot_run.py", "ENCLOSE_PLOT_SCRIPT", "trajectories.png, inputs.png, errors.png"},
         {"measurements.csv", "plot_replay.py", "ENCLOSE_PLOT_REPLAY", "measurements.png"},
         {"results.csv", "plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", "error_vs_distance.png, error_vs_noise.png"},
+        {"budget.csv", "plot_budget.py", "ENCLOSE_PLOT_BUDGET_SCRIPT", "budget.png"},  // before sweep.csv: it has both
         {"sweep.csv", "plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", "the sweep's figures"},
     };
     for (const Kind& k : kinds) {
@@ -182,8 +183,8 @@ Command add_plot_command(CLI::App& app) {
       return 0;
     }
     throw std::invalid_argument(*dir +
-                                ": no trajectory.csv, measurements.csv, results.csv or sweep.csv: not a folder of "
-                                "enclose run, replay, edge-bench or sweep");
+                                ": no trajectory.csv, measurements.csv, results.csv, budget.csv or sweep.csv: not a "
+                                "folder of enclose run, replay, edge-bench, budget or sweep");
   };
 }
 

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   const enclose::tools::Command replay = enclose::tools::add_replay_command(app);
   const enclose::tools::Command bag = enclose::tools::add_bag_command(app);
   const enclose::tools::Command sweep = enclose::tools::add_sweep_command(app);
+  const enclose::tools::Command budget = enclose::tools::add_budget_command(app);
   const enclose::tools::Command plot = enclose::tools::add_plot_command(app);
   enclose::tools::add_output_level_flags(app);
   // A first word that is neither an option nor a subcommand: CLI11 would report only
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("replay")) return replay();
     if (app.got_subcommand("bag")) return bag();
     if (app.got_subcommand("sweep")) return sweep();
+    if (app.got_subcommand("budget")) return budget();
     if (app.got_subcommand("plot")) return plot();
   } catch (const enclose::tools::OutputError& e) {
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";

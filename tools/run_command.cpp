@@ -402,6 +402,8 @@ Command add_run_command(CLI::App& app) {
     std::unique_ptr<RunBag> bag;
     if (opt->bag) {
       if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
+      if (model.vision.loop.geometric_perception)
+        throw std::runtime_error("--bag: measurement.perception = geometry makes no camera images to record");
       bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
       observers.add(*bag);
     }

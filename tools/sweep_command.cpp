@@ -323,12 +323,113 @@ void print_summary(const nlohmann::json& s, const fs::path& dir) {
   std::cout << "results    " << dir.string() << "/ (sweep.csv, sweep_summary.json, runs/)\n";
 }
 
-/// An option of the other backend is refused, not ignored: the sweep would not be the one
-/// asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
+int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
+                       bool quiet, bool plots) {
+  const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
+  if (plots) run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, "sweep.csv and sweep_summary.json");
+  if (!quiet) print_summary(s, dir);
+  return s["failed_runs"].empty() && s["missing_runs"].empty() ? 0 : 1;
+}
+
+/// The runs of the folder's sweep still to run: all, or with --resume those without a
+/// finished run of the same resolved scenario and binary version.
+std::vector<int> runs_to_do(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
+                            bool resume) {
+  std::vector<int> todo;
+  int skipped = 0;
+  for (const sim::SweepRun& r : runs) {
+    if (resume) {
+      const sim::RunStatus st = sim::read_run_status(dir.string(), r.index);
+      if (st.state == "ok" && st.version == version()) {
+        std::string hash;
+        try {
+          hash = sim::run_config_hash(spec, r);
+        } catch (const std::exception&) {}
+        if (hash == st.config_hash) {
+          ++skipped;
+          continue;
+        }
+      }
+    }
+    todo.push_back(r.index);
+  }
+  if (!quiet() && resume)
+    std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
+  return todo;
+}
+
+/// The local pool over `todo`, and timing.json: the pool's own cost beside the runs'.
+void run_on_local_pool(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const std::vector<int>& todo,
+                       const fs::path& dir, int jobs_option) {
+  const int jobs = jobs_option > 0 ? jobs_option : std::max(1u, std::thread::hardware_concurrency());
+  const auto t0 = std::chrono::steady_clock::now();
+  run_local(spec, runs, todo, dir, jobs, !quiet() && isatty(STDERR_FILENO));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The sweep's own cost: worker-seconds spent beyond what the runs report for themselves.
+  double run_seconds = 0.0;
+  for (int i : todo) run_seconds += sim::read_run_status(dir.string(), i).wall_time_s;
+  const double overhead =
+      todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size());
+  write_text(dir / "timing.json", sim::json_text({{"runs_executed", todo.size()},
+                                                  {"workers", jobs},
+                                                  {"wall_time_s", wall},
+                                                  {"run_wall_time_s_total", run_seconds},
+                                                  {"overhead_per_run_s", overhead}}));
+  if (!quiet())
+    std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs
+              << " workers; " << 1000 * overhead
+              << " ms of worker time per run beyond the runs themselves (timing.json)\n";
+}
+
+}  // namespace
+
+void add_sweep_backend_options(CLI::App& cmd, SweepBackend& b, bool always_waits) {
+  cmd.add_option("--jobs,-j", b.jobs, "local backend: worker processes (default: the core count)")
+      ->check(integer_in(1, 1024));
+  cmd.add_option("--backend", b.backend, "local (a process pool) or slurm (one job array)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd.add_flag("--resume", b.resume,
+               "skip runs whose resolved scenario and binary version match a finished run in the folder");
+  cmd.add_option("--slurm-option", b.slurm_options,
+                 "slurm backend: an sbatch option for every task, e.g. --slurm-option=--partition=debug (repeatable)");
+  cmd.add_option("--max-parallel", b.max_parallel, "slurm backend: at most this many tasks at once (%M of --array)")
+      ->check(integer_in(0));
+  if (!always_waits) cmd.add_flag("--wait", b.wait, "slurm backend: wait for the array, then collect");
+  cmd.add_option("--wait-timeout", b.wait_timeout, "slurm backend: give up waiting after this many s")
+      ->check(finite_in(0, 1e7, true, "seconds"));
+}
+
+int run_sweep_folder(const fs::path& dir, const SweepBackend& b, bool plots, const std::string& resume_hint,
+                     const StopSignals& stop) {
+  const sim::SweepSpec spec = load_folder_spec(dir);
+  const std::vector<sim::SweepRun> runs = sim::expand_sweep(spec);
+  const std::vector<int> todo = runs_to_do(spec, runs, dir, b.resume);
+  if (b.backend == "slurm") {
+    if (todo.empty()) return collect_and_report(spec, runs, dir, quiet(), plots);
+    // Runs that will be submitted again must not look finished meanwhile.
+    for (int i : todo) fs::remove(fs::path(sim::run_folder(dir.string(), i)) / "status.json");
+    const std::string job = submit_slurm(dir, todo, static_cast<int>(runs.size()), b.max_parallel, b.slurm_options);
+    if (!quiet())
+      std::cout << "submitted  job array " << job << " (" << todo.size()
+                << " tasks); collect with: enclose sweep collect " << dir.string() << "\n";
+    if (!b.wait) return 0;
+    wait_for_runs(dir, job, todo, b.wait_timeout);
+    if (stop_flag()->load()) return stop.exit_code();
+    return collect_and_report(spec, runs, dir, quiet(), plots);
+  }
+  run_on_local_pool(spec, runs, todo, dir, b.jobs);
+  const int rc = collect_and_report(spec, runs, dir, quiet(), plots && !stop_flag()->load());
+  if (stop_flag()->load()) {
+    std::cerr << "enclose: interrupted; the finished runs are kept (" << resume_hint << " continues)\n";
+    return stop.exit_code();
+  }
+  return rc;
+}
+
 void refuse_other_backends_options(const CLI::App& cmd, const std::string& backend) {
   if (backend == "local")
     for (const char* o : {"--slurm-option", "--max-parallel", "--wait", "--wait-timeout"})
-      if (cmd.count(o) > 0)
+      if (const CLI::Option* given = cmd.get_option_no_throw(o); given && given->count() > 0)
         throw std::runtime_error(std::string(o) +
                                  ": an option of the slurm backend; this sweep runs on --backend local (give "
                                  "--backend slurm, or leave it out)");
@@ -338,41 +439,22 @@ void refuse_other_backends_options(const CLI::App& cmd, const std::string& backe
         "tasks (--max-parallel limits them)");
 }
 
-int collect_and_report(const sim::SweepSpec& spec, const std::vector<sim::SweepRun>& runs, const fs::path& dir,
-                       bool quiet, bool plots) {
-  const nlohmann::json s = sim::collect_sweep(spec, runs, dir.string());
-  if (plots) run_plot_script("plot_sweep.py", "ENCLOSE_PLOT_SWEEP_SCRIPT", dir, "sweep.csv and sweep_summary.json");
-  if (!quiet) print_summary(s, dir);
-  return s["failed_runs"].empty() && s["missing_runs"].empty() ? 0 : 1;
-}
+void write_sweep_folder_spec(const fs::path& dir, const std::string& text) { write_text(dir / kSpecName, text); }
 
-}  // namespace
+bool holds_sweep(const fs::path& dir) { return fs::exists(dir / kSpecName); }
 
 Command add_sweep_command(CLI::App& app) {
   struct Options {
-    std::string file, out, backend = "local", dir;
-    int jobs = 0, index = -1, max_parallel = 0;
-    bool resume = false, no_plots = false, wait = false;
-    double wait_timeout = 3600;
-    std::vector<std::string> slurm_options;
+    std::string file, out, dir;
+    int index = -1;
+    bool no_plots = false;
+    SweepBackend backend;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("sweep", "run a parameter study (datasets/sweeps/README.md)");
-  cmd->add_option("sweep", opt->file, "sweep YAML: a base scenario, grid and random axes, seeds or samples");
+  cmd->add_option("sweep", opt->file, "sweep YAML: a base scenario, cases, grid and random axes, seeds or samples");
   cmd->add_option("--out", opt->out, "sweep folder (default: runs/<sweep name>); one run folder per run under runs/");
-  cmd->add_option("--jobs,-j", opt->jobs, "local backend: worker processes (default: the core count)")
-      ->check(integer_in(1, 1024));
-  cmd->add_option("--backend", opt->backend, "local (a process pool) or slurm (one job array)")
-      ->check(CLI::IsMember({"local", "slurm"}));
-  cmd->add_flag("--resume", opt->resume,
-                "skip runs whose resolved scenario and binary version match a finished run in the folder");
-  cmd->add_option("--slurm-option", opt->slurm_options,
-                  "slurm backend: an sbatch option for every task, e.g. --slurm-option=--partition=debug (repeatable)");
-  cmd->add_option("--max-parallel", opt->max_parallel, "slurm backend: at most this many tasks at once (%M of --array)")
-      ->check(integer_in(0));
-  cmd->add_flag("--wait", opt->wait, "slurm backend: wait for the array, then collect");
-  cmd->add_option("--wait-timeout", opt->wait_timeout, "slurm backend with --wait: give up after this many s")
-      ->check(finite_in(0, 1e7, true, "seconds"));
+  add_sweep_backend_options(*cmd, opt->backend, false);
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   CLI::App* task = cmd->add_subcommand("task", "run one run of a sweep folder (what each Slurm array task calls)");
   task->add_option("dir", opt->dir, "sweep folder")->required();
@@ -384,7 +466,7 @@ Command add_sweep_command(CLI::App& app) {
   cmd->require_subcommand(0, 1);
 
   return [opt, cmd, task, collect]() -> int {
-    refuse_other_backends_options(*cmd, opt->backend);
+    refuse_other_backends_options(*cmd, opt->backend.backend);
     const StopSignals stop;
     if (cmd->got_subcommand(task)) {
       const fs::path dir = fs::absolute(opt->dir);
@@ -410,72 +492,12 @@ Command add_sweep_command(CLI::App& app) {
     make_output_dir(out_dir, "--out");
     const fs::path dir = fs::absolute(out_dir);
     const FolderLock lock(dir, "sweep");
-    if (fs::exists(dir / kSpecName) && !opt->resume)
+    if (holds_sweep(dir) && !opt->backend.resume)
       throw std::runtime_error("--out = '" + out_dir +
                                "': holds a sweep already; --resume continues it, or choose another folder");
     copy_spec_into(opt->file, given, dir);
-    const sim::SweepSpec spec = load_folder_spec(dir);
-    const std::vector<sim::SweepRun> runs = sim::expand_sweep(spec);
-    std::vector<int> todo;
-    int skipped = 0;
-    for (const sim::SweepRun& r : runs) {
-      if (opt->resume) {
-        const sim::RunStatus st = sim::read_run_status(dir.string(), r.index);
-        if (st.state == "ok" && st.version == version()) {
-          std::string hash;
-          try {
-            hash = sim::run_config_hash(spec, r);
-          } catch (const std::exception&) {}
-          if (hash == st.config_hash) {
-            ++skipped;
-            continue;
-          }
-        }
-      }
-      todo.push_back(r.index);
-    }
-    if (!quiet() && opt->resume)
-      std::cout << "resume     " << skipped << " finished runs kept, " << todo.size() << " to run\n";
-    if (opt->backend == "slurm") {
-      if (todo.empty()) return collect_and_report(spec, runs, dir, quiet(), !opt->no_plots);
-      // Runs that will be submitted again must not look finished meanwhile.
-      for (int i : todo) fs::remove(fs::path(sim::run_folder(dir.string(), i)) / "status.json");
-      const std::string job =
-          submit_slurm(dir, todo, static_cast<int>(runs.size()), opt->max_parallel, opt->slurm_options);
-      if (!quiet())
-        std::cout << "submitted  job array " << job << " (" << todo.size()
-                  << " tasks); collect with: enclose sweep collect " << dir.string() << "\n";
-      if (!opt->wait) return 0;
-      wait_for_runs(dir, job, todo, opt->wait_timeout);
-      if (stop_flag()->load()) return stop.exit_code();
-      return collect_and_report(spec, runs, dir, quiet(), !opt->no_plots);
-    }
-    const int jobs = opt->jobs > 0 ? opt->jobs : std::max(1u, std::thread::hardware_concurrency());
-    const auto t0 = std::chrono::steady_clock::now();
-    run_local(spec, runs, todo, dir, jobs, !quiet() && isatty(STDERR_FILENO));
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // The sweep's own cost: worker-seconds spent beyond what the runs report for themselves.
-    double run_seconds = 0.0;
-    for (int i : todo) run_seconds += sim::read_run_status(dir.string(), i).wall_time_s;
-    const nlohmann::json timing = {
-        {"runs_executed", todo.size()},
-        {"workers", jobs},
-        {"wall_time_s", wall},
-        {"run_wall_time_s_total", run_seconds},
-        {"overhead_per_run_s",
-         todo.empty() ? 0.0 : std::max(0.0, (wall * std::min<double>(jobs, todo.size()) - run_seconds) / todo.size())}};
-    write_text(dir / "timing.json", sim::json_text(timing));
-    const int rc = collect_and_report(spec, runs, dir, quiet(), !opt->no_plots && !stop_flag()->load());
-    if (!quiet())
-      std::cout << "timing     " << todo.size() << " runs in " << std::setprecision(3) << wall << " s wall on " << jobs
-                << " workers; " << 1000 * timing["overhead_per_run_s"].get<double>()
-                << " ms of worker time per run beyond the runs themselves (timing.json)\n";
-    if (stop_flag()->load()) {
-      std::cerr << "enclose: sweep interrupted; the finished runs are kept (enclose sweep " << opt->file << " --out "
-                << out_dir << " --resume continues)\n";
-      return stop.exit_code();
-    }
-    return rc;
+    return run_sweep_folder(dir, opt->backend, !opt->no_plots,
+                            "enclose sweep " + opt->file + " --out " + out_dir + " --resume", stop);
   };
 }
 

@@ -557,6 +557,7 @@ void describe(A& a, VisionLoopSpec& v) {
                                          {"area", perception::EdgeMethod::area},
                                          {"model", perception::EdgeMethod::model}});
   a.choice("render", v.render_regions, Names<bool>{{"regions", true}, {"full", false}});
+  a.choice("perception", v.geometric_perception, Names<bool>{{"images", false}, {"geometry", true}});
   a.whole("tag_interval", v.tag_interval, 1, 10000);
   a.whole("hold_frames", v.hold_frames, 0, 100000);
   a.number("outlier", v.outlier_rad, greater_than(0, "rad"));

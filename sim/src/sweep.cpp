@@ -2,11 +2,13 @@
 #include "enclose/sim/sweep.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -55,8 +57,55 @@ int whole(const Reader& r, const YAML::Node& map, const std::string& path, const
   return static_cast<int>(v);
 }
 
+/// `cases:` a list of {name: NAME, set: {KEY.PATH: VALUE, ...}}, names unique.
+void read_cases(const YAML::Node& cases, const Reader& r, SweepSpec& s) {
+  if (!cases.IsSequence() || cases.size() == 0)
+    r.fail("cases", show(cases), "must be a non-empty list of {name: NAME, set: {KEY.PATH: VALUE}}");
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string path = "cases." + std::to_string(i);
+    const YAML::Node c = cases[i];
+    r.require_map(c, path);
+    r.allow_only(c, path, {"name", "set"});
+    if (!c["name"].IsDefined()) r.fail(path + ".name", "", "missing (required): the case's name");
+    const std::string name = r.text(c, path, "name", "");
+    const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char ch) {
+      return std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.';
+    });
+    if (!plain) r.fail(path + ".name", "'" + config::printable(name) + "'", "must be letters, digits, _ - or .");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      r.fail(path + ".name", "'" + name + "'", "names another case already");
+    std::vector<std::string> set;
+    if (const YAML::Node over = c["set"]; over.IsDefined()) {
+      r.require_map(over, path + ".set");
+      for (const auto& kv : over) set.push_back(kv.first.as<std::string>() + "=" + yaml_text(kv.second));
+    }
+    names.push_back(name);
+    s.cases.emplace_back(name, set);
+  }
+  s.grid.insert(s.grid.begin(), {"case", names});
+}
+
+/// `seeds:` a count (--seed 1..N) or a list of seeds.
+void read_seeds(const YAML::Node& root, const Reader& r, SweepSpec& s) {
+  const YAML::Node seeds = root["seeds"];
+  if (!seeds.IsDefined() || !seeds.IsSequence()) {  // an invalid node's IsSequence() throws
+    s.seeds = whole(r, root, "", "seeds", 0, 1000000);
+    return;
+  }
+  if (seeds.size() == 0 || seeds.size() > 1000000)
+    r.fail("seeds", show(seeds), "must be a count or a non-empty list of seeds");
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const double v = r.number(seeds[i], "seeds." + std::to_string(i));
+    if (!(v >= 0 && v == std::floor(v) && v <= 9007199254740992.0))
+      r.fail("seeds." + std::to_string(i), num_str(v), "must be an integer 0 .. 2^53");
+    s.seed_list.push_back(static_cast<long long>(v));
+  }
+  s.seeds = static_cast<int>(s.seed_list.size());
+}
+
 SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
-  r.allow_only(root, "", {"name", "base", "set", "grid", "random", "seeds", "samples", "seed", "outputs"});
+  r.allow_only(root, "", {"name", "base", "set", "cases", "grid", "random", "seeds", "samples", "seed", "outputs"});
   SweepSpec s;
   s.file = r.file();
   s.name = r.text(root, "", "name", fs::path(r.file()).stem().string());
@@ -74,11 +123,13 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
       const std::string key = kv.first.as<std::string>();
       if (!kv.second.IsSequence() || kv.second.size() == 0)
         r.fail("grid." + key, show(kv.second), "must be a non-empty list of values");
+      if (key == "case") r.fail("grid.case", show(kv.second), "'case' is the axis of `cases:`; name the key otherwise");
       std::vector<std::string> values;
       for (const auto& v : kv.second) values.push_back(yaml_text(v));
       s.grid.emplace_back(key, values);
     }
   }
+  if (const YAML::Node cases = root["cases"]; cases.IsDefined()) read_cases(cases, r, s);
   if (const YAML::Node rnd = root["random"]; rnd.IsDefined()) {
     r.require_map(rnd, "random");
     for (const auto& kv : rnd) {
@@ -107,7 +158,7 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
       s.random.push_back(a);
     }
   }
-  s.seeds = whole(r, root, "", "seeds", 0, 1000000);
+  read_seeds(root, r, s);
   s.samples = whole(r, root, "", "samples", 0, 1000000);
   if (s.seeds > 0 && s.samples > 0) r.fail("samples", num_str(s.samples), "give seeds or samples, not both");
   const double seed = r.number(root, "", "seed", 1);
@@ -126,7 +177,13 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
 
 std::vector<std::string> SweepRun::set(const SweepSpec& spec) const {
   std::vector<std::string> out = spec.fixed;
-  for (const auto& [k, v] : params) out.push_back(k + "=" + v);
+  for (const auto& [k, v] : params) {
+    const auto c = std::find_if(spec.cases.begin(), spec.cases.end(), [&](const auto& e) { return e.first == v; });
+    if (k == "case" && c != spec.cases.end())
+      out.insert(out.end(), c->second.begin(), c->second.end());
+    else
+      out.push_back(k + "=" + v);
+  }
   return out;
 }
 
@@ -163,7 +220,9 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
           v = a.choices[std::uniform_int_distribution<std::size_t>(0, a.choices.size() - 1)(rng)];
         run.params.emplace_back(a.key, v);
       }
-      run.seed = spec.seeds > 0 ? k + 1 : static_cast<long long>(rng() % 1000000007ull);
+      run.seed = !spec.seed_list.empty() ? spec.seed_list[static_cast<std::size_t>(k)]
+                 : spec.seeds > 0        ? k + 1
+                                         : static_cast<long long>(rng() % 1000000007ull);
       runs.push_back(run);
     }
   }
@@ -301,21 +360,17 @@ double quantile(std::vector<double> v, double q) {
 
 nlohmann::json null_if_nan(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-// The figures one run contributes; absent fields are NaN.
-struct RunFigures {
-  bool safety_kept = false, precision_kept = false;
-  double tail_radial = NAN, tail_alpha = NAN, tail_closing = NAN;
-  double min_safety_margin = NAN, min_precision_margin = NAN;
-  double guard_events = NAN, wall = NAN, min_robot_target = NAN, min_robot_robot = NAN;
-};
+}  // namespace
 
-RunFigures figures(const nlohmann::json& s) {
+RunFigures run_figures(const nlohmann::json& s) {
   RunFigures f;
   f.safety_kept = !s.value("violated_safety", true);
   f.precision_kept = !s.value("violated_precision", true);
-  f.tail_radial = s.value("max_abs_e_beta_tail", s.value("max_abs_e_rho_tail", NAN));
-  f.tail_alpha = s.value("max_abs_e_alpha_tail", NAN);
-  f.tail_closing = s.value("max_abs_e_alpha_closing_tail", NAN);
+  // value() returns its default's type: a float NAN would round every figure to float.
+  constexpr double none = std::numeric_limits<double>::quiet_NaN();
+  f.tail_radial = s.value("max_abs_e_beta_tail", s.value("max_abs_e_rho_tail", none));
+  f.tail_alpha = s.value("max_abs_e_alpha_tail", none);
+  f.tail_closing = s.value("max_abs_e_alpha_closing_tail", none);
   auto num = [](const nlohmann::json& j, const char* k) {
     return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN;
   };
@@ -336,6 +391,8 @@ RunFigures figures(const nlohmann::json& s) {
   f.min_robot_robot = num(s, "min_robot_robot_distance_m");
   return f;
 }
+
+namespace {
 
 // Rates and distributions over a set of finished runs.
 nlohmann::json aggregate(const std::vector<RunFigures>& v) {
@@ -418,7 +475,7 @@ nlohmann::json collect_sweep(const SweepSpec& spec, const std::vector<SweepRun>&
     if (st.state == "ok") {
       std::ifstream in(fs::path(run_folder(sweep_dir, run.index)) / "summary.json");
       try {
-        f = figures(nlohmann::json::parse(in));
+        f = run_figures(nlohmann::json::parse(in));
       } catch (const nlohmann::json::exception&) {
         failed.push_back({{"index", run.index}, {"error", "summary.json unreadable"}});
         csv << ",,,,,,,,,,,,summary.json unreadable\n";

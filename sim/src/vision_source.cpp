@@ -44,6 +44,36 @@ bool active(const VisionFault& f, VisionFault::Kind kind, int robot, double t) {
   return f.kind == kind && f.robot == robot && t >= f.from && t < f.to;
 }
 
+/// `perception: geometry`: what a perfect perception would report of the frame. The
+/// target's bearing relative to the optical axis is exact (the true camera yaw); the
+/// camera's reported yaw, with the encoders' noise, turns it into the world frame as
+/// perception's own bearings are. Seen only where both tangent edges fall inside the
+/// pinhole's horizontal field of view (lens distortion ignored: at most a pixel or two
+/// at the border).
+perception::Measurement exact_perception(const Model& model, const Eigen::Vector3d& pose, double true_pan,
+                                         const perception::CameraPose& reported, const Eigen::Vector2d& target_W,
+                                         bool sees_nothing, double t) {
+  perception::Measurement m;
+  m.time = t;
+  if (sees_nothing) return m;  // no_target_tag, as a blank image gives
+  const BearingMeasurement truth = true_measurement(model, pose, target_W);
+  const perception::Intrinsics& k = model.vision.mount.model.intrinsics;
+  const double offset = wrap_pi(truth.phi - (pose.z() + true_pan));
+  const double left_limit = std::atan2(k.cx + 0.5, k.fx), right_limit = std::atan2(k.width - 0.5 - k.cx, k.fx);
+  if (!truth.valid || offset + truth.beta >= left_limit || offset - truth.beta <= -right_limit) {
+    m.status = perception::MeasurementStatus::cut_by_border;
+    return m;
+  }
+  m.valid = true;
+  m.status = perception::MeasurementStatus::ok;
+  m.phi = wrap_pi(offset + reported.yaw);
+  m.beta = truth.beta;
+  m.g_left = m.phi + m.beta;
+  m.g_right = m.phi - m.beta;
+  m.quality = 1.0;
+  return m;
+}
+
 }  // namespace
 
 const VisionLoopState& vision_state(const State& state) {
@@ -240,6 +270,10 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
       inside |= j != i && (p_s - pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
     if (inside) ++st.inside_target;
     st.blind_frames += blind;
+    if (loop.geometric_perception) {
+      jobs[i].measured = exact_perception(model, pose[i], vs.pan[i], jobs[i].pose, target_W, blind || inside, t);
+      continue;
+    }
     // Degradations (noise, blur) spread pixels across the regions' borders: whole frames.
     std::vector<cv::Rect> regions;
     if (!blind && !inside && loop.render_regions && !model.vision.degradations.any())
@@ -340,7 +374,7 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
             << "," << csv(m.valid ? m.phi : NAN) << "," << csv(m.valid ? m.beta : NAN) << "," << csv(truth.phi) << ","
             << csv(truth.beta) << "," << csv(vs.pan[i]) << "," << csv(pm.quality) << "\n";
     images_[i] = jobs[i].gray;
-    whole_[i] = jobs[i].drawn.empty();
+    whole_[i] = !loop.geometric_perception && jobs[i].drawn.empty();  // geometry: no image at all
     perceived_[i] = pm;
   }
   run_link(model, t, dt, first, out, vs);

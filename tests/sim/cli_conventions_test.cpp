@@ -226,7 +226,7 @@ TEST(CliConventions, PlotRedrawsARunAndSaysWhatIsMissing) {
   // A folder no command wrote is an input error.
   const Output empty = run_in(dir, "plot .");
   EXPECT_EQ(empty.code, 2);
-  EXPECT_NE(empty.err.find("not a folder of enclose run, replay, edge-bench or sweep"), std::string::npos);
+  EXPECT_NE(empty.err.find("not a folder of enclose run, replay, edge-bench, budget or sweep"), std::string::npos);
 }
 
 }  // namespace

@@ -167,6 +167,42 @@ TEST(SweepExpansion, GridOrderRepeatsAndDrawsAreDeterministic) {
   EXPECT_NE(message("sedes: 3\n").find("unknown key"), std::string::npos);
 }
 
+TEST(SweepCases, NamedOverrideSetsAreTheFirstAxisAndSeedsCanBeListed) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cases");
+  const SweepSpec spec = load_sweep_spec(
+      write_sweep(dir,
+                  "set: {duration: 5}\n"
+                  "cases:\n  - {name: wide, set: {controller.wbar: 0.5, controller.eps: 0.02}}\n  - {name: plain}\n"
+                  "grid: {robots.defaults.gains.k2: [4, 6]}\n"
+                  "seeds: [7, 9]\n")
+          .string());
+  const std::vector<SweepRun> runs = expand_sweep(spec);
+  ASSERT_EQ(runs.size(), 8u);  // 2 cases x 2 grid values x 2 seeds, cases slowest
+  EXPECT_EQ(runs[0].params[0], std::make_pair(std::string("case"), std::string("wide")));
+  EXPECT_EQ(runs[4].params[0].second, "plain");
+  EXPECT_EQ(runs[0].seed, 7);
+  EXPECT_EQ(runs[1].seed, 9);
+  const std::vector<std::string> set = runs[0].set(spec);
+  EXPECT_EQ(set, (std::vector<std::string>{"duration=5", "controller.wbar=0.5", "controller.eps=0.02",
+                                           "robots.defaults.gains.k2=4"}));
+  EXPECT_EQ(runs[4].set(spec), (std::vector<std::string>{"duration=5", "robots.defaults.gains.k2=4"}));
+  auto message = [&](const std::string& body) {
+    try {
+      load_sweep_spec(write_sweep(dir, body).string());
+    } catch (const ConfigError& e) { return std::string(e.what()); }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("cases: [{name: a}, {name: a}]\n").find("cases.1.name = 'a': names another case"),
+            std::string::npos);
+  EXPECT_NE(message("cases: [{set: {controller.eps: 0.02}}]\n").find("cases.0.name"), std::string::npos);
+  EXPECT_NE(message("cases: [{name: 'a b'}]\n").find("letters, digits"), std::string::npos);
+  EXPECT_NE(message("cases: [{name: a, set: {controller.eps: -1}}]\n").find("controller.eps = -1"), std::string::npos);
+  EXPECT_NE(message("cases: []\n").find("non-empty list"), std::string::npos);
+  EXPECT_NE(message("cases: [{name: a}]\ngrid: {case: [1]}\n").find("grid.case"), std::string::npos);
+  EXPECT_NE(message("seeds: [1, -2]\n").find("seeds.1 = -2"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 int run_quiet(const std::string& args) {
   return WEXITSTATUS(std::system((std::string(ENCLOSE_CLI) + " " + args + " >/dev/null 2>&1").c_str()));
 }

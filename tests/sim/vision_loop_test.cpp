@@ -52,10 +52,11 @@ struct Run {
 };
 
 std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
-                         const std::string& name = "paper_gazebo_vision") {
+                         const std::string& name = "paper_gazebo_vision", const std::vector<std::string>& set = {}) {
   auto r = std::make_unique<Run>();
   sim::ScenarioOverrides ov;
   ov.duration = duration;
+  ov.set = set;
   r->model = sim::parse_scenario(scenario_text(extra, name), name + ".yaml", ov);
   r->metrics = std::make_unique<sim::MetricsRecorder>(r->model, tail);
   r->source = std::make_unique<sim::VisionMeasurementSource>(r->model);
@@ -210,4 +211,47 @@ TEST(VisionLoop, RenderModeMustBeRegionsOrFull) {
   } catch (const std::exception& e) {
     EXPECT_STREQ(e.what(), "v.yaml: measurement.render = 'partial': must be regions or full");
   }
+}
+
+TEST(VisionLoop, GeometricPerceptionIsExactUpToTheEncodersAndSeesOnlyTheFieldOfView) {
+  // measurement.perception: geometry (the error budget's camera rows): no images; the
+  // target measured exactly where it lies in view, turned by the reported camera yaw.
+  const auto exact = run("  perception: geometry\n", 4.0, 1.0, "paper_gazebo_vision",
+                         {"measurement.encoder_noise={pan: 0, heading: 0}"});
+  EXPECT_EQ(exact->source->timings().render_s, 0.0);  // nothing rendered
+  EXPECT_TRUE(exact->source->last_images()[0].empty());
+  for (const sim::VisionRobotStats& st : exact->stats()) {
+    EXPECT_EQ(st.valid, st.frames);
+    EXPECT_LT(st.max_phi, 1e-12);
+    EXPECT_EQ(st.max_beta, 0.0);
+  }
+  // With the encoders' noise only phi errs, by the two sigmas together (1e-3 and 5e-4 rad).
+  const auto noisy = run("  perception: geometry\n", 4.0, 1.0);
+  for (const sim::VisionRobotStats& st : noisy->stats()) {
+    const double rms = std::sqrt(st.sum2_phi / st.error_samples);
+    EXPECT_NEAR(rms, std::hypot(1e-3, 5e-4), 0.15 * std::hypot(1e-3, 5e-4));
+    EXPECT_EQ(st.max_beta, 0.0);
+  }
+  // A pan held within 0.05 rad of straight ahead loses robots' targets: cut by the border,
+  // held and predicted as perception's own refusals are.
+  const auto narrow =
+      run("  perception: geometry\n", 2.0, 1.0, "paper_gazebo_vision", {"measurement.pan.max_angle=0.05"});
+  std::int64_t cut = 0, held = 0;
+  for (const sim::VisionRobotStats& st : narrow->stats()) {
+    cut += st.status[static_cast<std::size_t>(perception::MeasurementStatus::cut_by_border)];
+    held += st.held + st.unavailable;
+  }
+  EXPECT_GT(cut, 0);
+  EXPECT_EQ(held, cut);
+}
+
+TEST(VisionLoop, TheSummaryCountsEveryPerceptionStatus) {
+  // The table per status is as long as the statuses (it was 7 for 11: the check stage's
+  // refusals were counted past its end).
+  const auto r = run("  perception: geometry\n", 0.5, 0.2);
+  const nlohmann::json s = sim::vision_summary_json(r->final_state, *r->source, 1.0);
+  const nlohmann::json& status = s["robots"][0]["perception_status"];
+  EXPECT_EQ(status.size(), perception::kMeasurementStatusCount);
+  EXPECT_TRUE(status.contains("edges_run_on"));
+  EXPECT_TRUE(status.contains("width_mismatch"));
 }

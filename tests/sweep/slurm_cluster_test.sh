@@ -95,6 +95,15 @@ grep -q '^#SBATCH --partition=test' "$work/out/slurm/array.sbatch"
 # collect again, as a user would after the fact: the same 20 runs, exit 0.
 "$enclose" sweep collect "$work/out" --no-plots -q
 
+# The error budget's steps as a job array: seven cases of a vision scenario.
+"$enclose" budget "$src/datasets/scenarios/paper_gazebo_vision.yaml" --duration 3 --out "$work/budget" \
+  --backend slurm --slurm-option=--partition=test --wait-timeout 240 --no-plots -q
+steps=$(python3 -c "import json,sys; print(sum(s['state'] == 'ok' for s in json.load(open(sys.argv[1]))['steps']))" \
+  "$work/budget/budget.json")
+echo "slurm: enclose budget ran $steps of 7 steps as a job array"
+[ "$steps" = 7 ] || { echo "FAIL: $steps of 7 budget steps ok on slurm"; exit 1; }
+grep -q '^#SBATCH --array=0-6' "$work/budget/slurm/array.sbatch"
+
 # A controller that does not answer at first: squeue fails its first 6 calls as it does
 # while slurmctld is busy or restarting ("Socket timed out", exit 1), which says nothing
 # about the job. The sweep still waits for every run and collects it (it used to read the

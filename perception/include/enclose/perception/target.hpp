@@ -10,6 +10,7 @@
 /// its horizontal direction has azimuth g_TL (left edge) or g_TR (right edge).
 /// Then phi = (g_TL + g_TR) / 2 and beta = (g_TL - g_TR) / 2 (paper, Sec. II).
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <set>
@@ -91,6 +92,8 @@ enum class MeasurementStatus : std::uint8_t {
   tags_outside,    ///< a target tag read this frame lies outside the lines
   edges_run_on,    ///< the lines go on past the target's top or bottom (a door, a curtain, a wall)
 };
+/// How many MeasurementStatus values there are (tables indexed by status are this long).
+inline constexpr std::size_t kMeasurementStatusCount = static_cast<std::size_t>(MeasurementStatus::edges_run_on) + 1;
 const char* to_string(MeasurementStatus status);
 
 struct Measurement {

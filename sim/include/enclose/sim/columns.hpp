@@ -2,7 +2,7 @@
 /// @file
 /// What each column of enclose's CSV outputs holds: its unit and meaning, one table
 /// for every file (trajectory.csv, events.csv, vision.csv, measurements.csv,
-/// commands.csv, telemetry.csv, truth.csv, results.csv, sweep.csv), written beside them
+/// commands.csv, telemetry.csv, truth.csv, results.csv, sweep.csv, budget.csv), written beside them
 /// as columns.json.
 
 #include <nlohmann/json.hpp>

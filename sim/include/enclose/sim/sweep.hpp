@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -33,11 +34,16 @@ struct SweepSpec {
   std::string base;                ///< the base scenario's path (relative paths are relative to the sweep file)
   std::vector<std::string> fixed;  ///< "KEY=VALUE" applied to every run (`set:`)
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;  ///< key -> values (YAML text)
+  /// `cases:`, named override sets ("KEY=VALUE" each): the grid's first axis, named
+  /// "case", whose values are the cases' names (a run's params hold the name; set()
+  /// expands it into the case's overrides).
+  std::vector<std::pair<std::string, std::vector<std::string>>> cases;
   std::vector<RandomAxis> random;
-  int seeds = 0;             ///< > 0: every grid point run with --seed 1..seeds
-  int samples = 0;           ///< > 0: this many runs per grid point, each with its own draws and seed
-  std::uint64_t seed = 1;    ///< of the random axes' draws and of the samples' seeds
-  bool all_outputs = false;  ///< outputs: all (trajectory.csv and events.csv per run too)
+  int seeds = 0;                     ///< > 0: every grid point run with --seed 1..seeds (or seed_list's)
+  std::vector<long long> seed_list;  ///< `seeds: [7, 9]`: these seeds, not 1..seeds
+  int samples = 0;                   ///< > 0: this many runs per grid point, each with its own draws and seed
+  std::uint64_t seed = 1;            ///< of the random axes' draws and of the samples' seeds
+  bool all_outputs = false;          ///< outputs: all (trajectory.csv and events.csv per run too)
 
   /// Runs per grid point.
   int repeats() const { return seeds > 0 ? seeds : (samples > 0 ? samples : 1); }
@@ -59,7 +65,8 @@ struct SweepRun {
   long long seed = 1;
   int grid_point = 0;  ///< index into the grid's cartesian product
 
-  /// The --set list of this run: the sweep's fixed overrides, then its axes.
+  /// The --set list of this run: the sweep's fixed overrides, then its axes (a case: its
+  /// overrides, in the order written).
   std::vector<std::string> set(const SweepSpec& spec) const;
 };
 
@@ -94,6 +101,15 @@ RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const st
 std::string run_config_hash(const SweepSpec& spec, const SweepRun& run);
 
 RunStatus read_run_status(const std::string& sweep_dir, int index);
+
+/// What one finished run's summary.json says of its constraints; absent fields are NaN.
+struct RunFigures {
+  bool safety_kept = false, precision_kept = false;
+  double tail_radial = NAN, tail_alpha = NAN, tail_closing = NAN;  ///< max |e| over the tail window
+  double min_safety_margin = NAN, min_precision_margin = NAN;      ///< over robots and pairs
+  double guard_events = NAN, wall = NAN, min_robot_target = NAN, min_robot_robot = NAN;
+};
+RunFigures run_figures(const nlohmann::json& summary);
 
 /// 95% Wilson score interval of k successes in n trials.
 std::pair<double, double> wilson_interval(long long k, long long n, double z = 1.959963984540054);

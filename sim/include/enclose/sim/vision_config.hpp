@@ -43,6 +43,14 @@ struct VisionLoopSpec {
   /// pixels of the whole image there, so the measurements are the same. `full`: every
   /// pixel of every frame (a video always gets full frames).
   bool render_regions = true;
+  /// `perception: geometry`: no images are made; each frame measures the target exactly
+  /// (phi and beta from the true geometry, turned by the reported camera yaw, so encoder
+  /// noise still enters) where the target lies whole inside the camera's horizontal field
+  /// of view, and nothing where it does not (status cut_by_border) or the camera is inside
+  /// a body or blind. Everything else of the loop is as with images: the pan servo, the
+  /// hold and outlier gate, the link. `enclose budget` uses it to tell the camera loop's
+  /// share of the error from perception's. `images` (default): render and perceive.
+  bool geometric_perception = false;
   double outlier_rad = 0.06;   ///< |measured - predicted| of phi or beta beyond this: rejected
   double pan_gain = 10.0;      ///< [1/s] pan rate per rad of target offset from the optical axis
   double pan_max_rate = 3.0;   ///< [rad/s]

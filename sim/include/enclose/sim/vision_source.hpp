@@ -30,17 +30,17 @@ class BackgroundWorker;
 /// Per robot: what the camera loop saw and did.
 struct VisionRobotStats {
   std::int64_t frames = 0;
-  std::int64_t valid = 0;                ///< perception gave a measurement that was used
-  std::int64_t tracked = 0;              ///< ... followed from the last frame, no tag read
-  std::int64_t held = 0;                 ///< no usable measurement: predicted from the last target estimate
-  std::int64_t outliers = 0;             ///< measurements rejected against the prediction
-  std::int64_t unavailable = 0;          ///< held too long: the law got no measurement
-  std::int64_t blind_frames = 0;         ///< injected: frames without an image
-  std::int64_t wrong_detections = 0;     ///< injected: measurements moved off the target
-  std::int64_t messages_lost = 0;        ///< this robot's bearings lost on the link
-  std::int64_t messages_stale = 0;       ///< frames its neighbour had only a bearing older than link.timeout
-  std::int64_t inside_target = 0;        ///< frames with the camera inside the target or a robot (no image)
-  std::array<std::int64_t, 7> status{};  ///< perception::MeasurementStatus counts
+  std::int64_t valid = 0;             ///< perception gave a measurement that was used
+  std::int64_t tracked = 0;           ///< ... followed from the last frame, no tag read
+  std::int64_t held = 0;              ///< no usable measurement: predicted from the last target estimate
+  std::int64_t outliers = 0;          ///< measurements rejected against the prediction
+  std::int64_t unavailable = 0;       ///< held too long: the law got no measurement
+  std::int64_t blind_frames = 0;      ///< injected: frames without an image
+  std::int64_t wrong_detections = 0;  ///< injected: measurements moved off the target
+  std::int64_t messages_lost = 0;     ///< this robot's bearings lost on the link
+  std::int64_t messages_stale = 0;    ///< frames its neighbour had only a bearing older than link.timeout
+  std::int64_t inside_target = 0;     ///< frames with the camera inside the target or a robot (no image)
+  std::array<std::int64_t, perception::kMeasurementStatusCount> status{};  ///< per perception::MeasurementStatus
   // Measured - true, over the frames whose measurement was used.
   double sum_phi = 0, sum2_phi = 0, max_phi = 0;
   double sum_beta = 0, sum2_beta = 0, max_beta = 0;
