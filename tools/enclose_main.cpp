@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "render_process.hpp"
 #include "enclose/perception/tags.hpp"
 #include "enclose/sim/simulator.hpp"
 
@@ -21,6 +22,9 @@ std::string one_line(std::string text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The render processes (tools/render_process.hpp): this executable again, not commands.
+  if (argc == 2 && std::string(argv[1]) == "__render-tiles") return enclose::tools::serve_tiles();
+  if (argc == 2 && std::string(argv[1]) == "__render-frames") return enclose::tools::serve_frames();
   // FFmpeg and OpenCV print their own diagnostics to stderr when a video does not open;
   // enclose reports the failure in its own one line. A user's own setting wins.
   setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);  // AV_LOG_QUIET

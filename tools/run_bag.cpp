@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "bag_topics.hpp"
-#include "vision_video.hpp"
+#include "render_process.hpp"
 #include "enclose/render/world.hpp"
 #include "enclose/sim/vision_config.hpp"
 

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "render_process.hpp"
 #include "report_page.hpp"
 #include "output_files.hpp"
 #include "enclose/sim/vision_readers.hpp"
@@ -191,16 +192,32 @@ int video_frame_every(const sim::Model& model, const RunOptions& opt) {
   return std::max(1, static_cast<int>(std::lround(model.integrator.control_rate / opt.video_fps)));
 }
 
+/// Two of every five cameras' region frames drawn by a second render process
+/// (render_process.hpp: one process's GL contexts take turns), at least one camera's. Not
+/// with a video: its tile process and encoder already keep the second core busy, and the
+/// loop was slower with both (the main job 5.6x against 6.4x, the Gazebo run 6.3x against
+/// 6.7x real time; without a video 10.2x and 12.0-12.3x against 7.8x and 8.8x).
+void render_on_both_cores(const sim::Model& model, sim::VisionMeasurementSource& source) {
+  if (auto frames = start_frame_process(model)) source.set_frame_renderer(std::move(frames), (2 * model.n() + 2) / 5);
+}
+
+/// This process's CPU time and its children's that have been waited for (the video's
+/// tile process, reaped when the video closes).
 double process_cpu_s() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  double total = 0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage u{};
+    getrusage(who, &u);
+    total += double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  }
+  return total;
 }
 
 struct BenchTimes {
   std::vector<double> wall, cpu;
   sim::State last;
   std::int64_t video_frames = 0;
+  nlohmann::json stages;  ///< where the last repetition's time went (vision runs)
 
   double median_wall() {
     std::vector<double> w = wall;
@@ -211,12 +228,44 @@ struct BenchTimes {
     std::vector<double> c = cpu;
     std::sort(c.begin(), c.end());
     const double median = median_wall();
-    return {{"wall_time_s_median", median},
-            {"wall_time_s_min", *std::min_element(wall.begin(), wall.end())},
-            {"process_cpu_s_median", c[c.size() / 2]},
-            {"realtime_factor", model.duration / median}};
+    nlohmann::json j = {{"wall_time_s_median", median},
+                        {"wall_time_s_min", *std::min_element(wall.begin(), wall.end())},
+                        {"process_cpu_s_median", c[c.size() / 2]},
+                        {"realtime_factor", model.duration / median}};
+    if (!stages.is_null()) j["stages"] = stages;
+    return j;
   }
 };
+
+/// The cost of each stage of a vision run, in s of its thread's wall time and ms per
+/// camera image: on the loop's thread rendering, the estimator (outlier gate, hold and
+/// predict, pan servo, link), waiting for perception, and control with integration and
+/// the observers (everything outside the cameras); on the perception worker, perception
+/// (overlapping the rendering); with a video, its tiles, map and encoding on its own
+/// worker (overlapping the loop) and the loop's copies for it and waits on it.
+nlohmann::json stage_costs(const sim::VisionTimings& t, double wall_s, const VisionVideo* video) {
+  const double per_image = t.images ? 1e3 / static_cast<double>(t.images) : 0.0;
+  const double waiting = std::max(0.0, t.measure_s - t.render_s - t.estimator_s);
+  nlohmann::json stages = {
+      {"images", t.images},
+      {"loop_thread",
+       {{"render_s", t.render_s},
+        {"estimator_s", t.estimator_s},
+        {"waiting_for_perception_s", waiting},
+        {"control_integration_and_observers_s", std::max(0.0, wall_s - t.measure_s)}}},
+      {"perception_worker", {{"perception_s", t.perception_s}}},
+      {"ms_per_image", {{"render", t.render_s * per_image}, {"perception", t.perception_s * per_image}}}};
+  if (video) {
+    const VisionVideo::Costs& c = video->costs();
+    stages["video_worker"] = {{"tiles_s", c.tiles_s}, {"map_s", c.map_s}, {"encode_s", c.encode_s}};
+    stages["loop_thread"]["video_copies_s"] = c.loop_copy_s;
+    stages["loop_thread"]["waiting_for_video_s"] = c.loop_wait_s;
+    const double frames = static_cast<double>(std::max<std::int64_t>(1, video->frames()));
+    stages["ms_per_video_frame"] = {
+        {"tiles", 1e3 * c.tiles_s / frames}, {"map", 1e3 * c.map_s / frames}, {"encode", 1e3 * c.encode_s / frames}};
+  }
+  return stages;
+}
 
 /// --bench: the scenario run `repetitions` times without files, timed; a JSON report. A
 /// vision run is timed again with its video written (to a temporary file, then removed),
@@ -230,6 +279,8 @@ int bench_run(const sim::Model& model, int repetitions, int video_frame_every) {
       if (times == &with_video && !vision) continue;
       sim::MetricsRecorder metrics(model);
       const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
+      if (auto* cameras = dynamic_cast<sim::VisionMeasurementSource*>(source.get()); cameras && times == &plain)
+        render_on_both_cores(model, *cameras);  // as run does: with a video, its tiles take the other core
       sim::ObserverList observers;
       observers.add(metrics);
       const double cpu0 = process_cpu_s();
@@ -247,6 +298,8 @@ int bench_run(const sim::Model& model, int repetitions, int video_frame_every) {
       }
       times->wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       times->cpu.push_back(process_cpu_s() - cpu0);
+      if (const auto* cameras = dynamic_cast<const sim::VisionMeasurementSource*>(source.get()))
+        times->stages = stage_costs(cameras->timings(), times->wall.back(), video.get());
     }
   }
   std::error_code ec;
@@ -387,6 +440,7 @@ Command add_run_command(CLI::App& app) {
     if (model.measurement == sim::MeasurementKind::vision) {
       vision_log = std::make_unique<RowFile>(out / "vision.csv");
       auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream());
+      if (opt->no_video) render_on_both_cores(model, *v);  // a video's tiles and encoder take the other core
       vision = v.get();
       source = std::move(v);
       vision_log->flush();  // its header is on disk from the start

@@ -1,7 +1,10 @@
 #include "vision_video.hpp"
 
+#include <chrono>
+
 #include "draw_measurement.hpp"
 #include "output_files.hpp"
+#include "render_process.hpp"
 
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -9,6 +12,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <iostream>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -63,21 +68,6 @@ cv::Size video_size(const sim::Model& model) {
   return {kMapPx + kColumns * kPanelW, std::max(kMapPx, rows * kPanelH)};
 }
 
-/// The loop's camera at the tile's size: the same view, pixel centres mapped as
-/// (u + 1/2) s - 1/2; distortion is in normalised coordinates and stays.
-render::CameraMount scaled_mount(const render::CameraMount& mount) {
-  render::CameraMount m = mount;
-  perception::Intrinsics& k = m.model.intrinsics;
-  const double s = std::min(double(kPanelW) / k.width, double(kPanelH) / k.height);
-  k.width = std::max(1, static_cast<int>(std::lround(k.width * s)));
-  k.height = std::max(1, static_cast<int>(std::lround(k.height * s)));
-  k.fx *= s;
-  k.fy *= s;
-  k.cx = (k.cx + 0.5) * s - 0.5;
-  k.cy = (k.cy + 0.5) * s - 0.5;
-  return m;
-}
-
 }  // namespace
 
 /// What one video frame shows, copied on the loop's thread for the worker.
@@ -89,6 +79,7 @@ struct VisionVideo::Frame {
   std::vector<perception::Measurement> measured;
   sim::VisionMeasurementSource::View view;  ///< the cameras when the frame was taken
   std::vector<cv::Mat> whole;               ///< a camera's whole image where it has one, else empty
+  bool tiles_requested = false;             ///< the tile process was asked for this frame's tiles
 };
 
 VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& model,
@@ -100,18 +91,25 @@ VisionVideo::VisionVideo(const std::filesystem::path& path, const sim::Model& mo
       fps_(model.integrator.control_rate / frame_every_),
       size_(video_size(model)),
       writer_(path, fps_, size_),
-      tile_mount_(scaled_mount(model.vision.mount)) {
-  // The tiles' renderer lives on the worker's thread, where its GL context is current.
-  worker_.submit([this] { tile_renderer_ = make_side_renderer(model_); });
+      tile_mount_(scaled_mount(model.vision.mount, kPanelW, kPanelH)),
+      tile_process_(tiles_drawn_here() ? nullptr : std::make_unique<TileProcess>(model, tile_mount_)) {
+  // Without a process of their own the tiles are drawn on the worker's thread, where the
+  // renderer's GL context is current.
+  tile_process_ready_ = tile_process_ && tile_process_->ok();
+  if (tile_process_ && !tile_process_ready_) start_tiles_here(tile_process_->why(), true);
+  if (!tile_process_) start_tiles_here("ENCLOSE_VIDEO_TILES=here", false);
 }
 
-std::unique_ptr<render::Renderer> make_side_renderer(const sim::Model& model) {
-  // Below the loop's threads: this one takes the CPU they leave (the loop waits only when
-  // it falls far behind).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
-  render::RendererOptions o = model.vision.renderer;
-  o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
-  return std::make_unique<render::Renderer>(o);
+bool VisionVideo::tiles_drawn_here() {
+  const char* where = std::getenv("ENCLOSE_VIDEO_TILES");
+  return where && std::string(where) == "here";
+}
+
+void VisionVideo::start_tiles_here(const std::string& why, bool warn) {
+  if (warn)
+    std::cerr << "enclose: warning: the video's tiles are drawn in this process (their own process: " << why
+              << "); the loop runs slower\n";
+  worker_.submit([this] { tile_renderer_ = make_side_renderer(model_); });
 }
 
 VisionVideo::~VisionVideo() {
@@ -126,6 +124,7 @@ void VisionVideo::close() {
   closed_ = true;
   worker_.submit([this] {
     tile_renderer_.reset();
+    tile_process_.reset();
     writer_.close();
   });
   worker_.wait();
@@ -137,6 +136,7 @@ void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {
   if (closed_ || source_.timings().images == last_images_) return;
   last_images_ = source_.timings().images;
   if (camera_frames_++ % frame_every_ != 0) return;
+  const auto c0 = std::chrono::steady_clock::now();
   auto frame = std::make_shared<Frame>();
   frame->t = snap.t;
   frame->pose = snap.pose;
@@ -145,22 +145,41 @@ void VisionVideo::observe(const sim::Model& model, const sim::Snapshot& snap) {
   frame->measured = source_.last_perception();
   frame->view = source_.last_view();
   frame->whole.resize(model.n());
-  for (int i = 0; i < model.n(); ++i)
-    if (source_.last_image_whole(i)) frame->whole[i] = source_.last_images()[i].clone();
+  bool any_drawn = false;
+  for (int i = 0; i < model.n(); ++i) {
+    if (source_.last_image_whole(i))
+      frame->whole[i] = source_.last_images()[i].clone();
+    else
+      any_drawn = true;
+  }
+  // Asked now, so that the process draws them while the worker finishes earlier frames.
+  frame->tiles_requested = any_drawn && tile_process_ready_ && tile_process_->request(frame->view);
   // Up to about a second of frames may wait; beyond that the loop waits for the video.
   // Either way an error of an earlier frame's writing comes out here.
+  const auto c1 = std::chrono::steady_clock::now();
   worker_.wait_for_room(std::max(2, static_cast<int>(fps_)));
+  costs_.loop_copy_s += std::chrono::duration<double>(c1 - c0).count();
+  costs_.loop_wait_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c1).count();
   worker_.submit([this, frame] { draw_and_write(*frame); });
 }
 
 void VisionVideo::draw_and_write(const Frame& frame) {
+  using Clock = std::chrono::steady_clock;
+  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  const auto t0 = Clock::now();
   cv::Mat canvas(size_, CV_8UC3, cv::Scalar(30, 30, 30));
   top_down(frame).copyTo(canvas(cv::Rect(0, 0, kMapPx, kMapPx)));
+  const auto t1 = Clock::now();
+  const std::vector<cv::Mat> drawn = drawn_tiles(frame);
   for (int i = 0; i < model_.n(); ++i) {
     const cv::Rect where(kMapPx + (i % kColumns) * kPanelW, (i / kColumns) * kPanelH, kPanelW, kPanelH);
-    camera_panel(frame, i).copyTo(canvas(where));
+    camera_panel(frame, i, drawn.empty() ? cv::Mat() : drawn[static_cast<std::size_t>(i)]).copyTo(canvas(where));
   }
+  const auto t2 = Clock::now();
   writer_.write(canvas);
+  costs_.map_s += seconds(t0, t1);
+  costs_.tiles_s += seconds(t1, t2);
+  costs_.encode_s += seconds(t2, Clock::now());
 }
 
 void VisionVideo::follow(const Frame& frame) {
@@ -254,7 +273,23 @@ cv::Mat VisionVideo::top_down(const Frame& frame) {
   return img;
 }
 
-cv::Mat VisionVideo::camera_panel(const Frame& frame, int robot) {
+std::vector<cv::Mat> VisionVideo::drawn_tiles(const Frame& frame) {
+  bool any = false;
+  for (const cv::Mat& w : frame.whole) any |= w.empty();
+  if (!any) return {};
+  std::vector<cv::Mat> tiles;
+  if (frame.tiles_requested && tile_process_->receive(tiles)) return tiles;
+  if (!tile_renderer_) {  // tiles_requested was true once: the process exists
+    // The process stopped mid-run: the rest of the video is drawn here (on this worker).
+    std::cerr << "enclose: warning: the video's tile process failed (" << tile_process_->why()
+              << "); drawing its tiles in this process\n";
+    tile_process_ready_ = false;
+    tile_renderer_ = make_side_renderer(model_);
+  }
+  return render_tiles(*tile_renderer_, model_, tile_mount_, frame.view);
+}
+
+cv::Mat VisionVideo::camera_panel(const Frame& frame, int robot, const cv::Mat& drawn) {
   const perception::Measurement& m = frame.measured[robot];
   const cv::Size tile(tile_mount_.model.intrinsics.width, tile_mount_.model.intrinsics.height);
   cv::Mat gray;
@@ -265,9 +300,7 @@ cv::Mat VisionVideo::camera_panel(const Frame& frame, int robot) {
     cv::resize(frame.whole[robot], gray, tile, 0, 0, cv::INTER_AREA);
   } else {
     // The loop drew only where perception read: the same view, drawn at the tile's size.
-    const sim::VisionMeasurementSource::View& v = frame.view;
-    const render::World world = sim::world_at(model_, model_.vision, v.pose, model_.target.position(v.t), 0.0);
-    gray = tile_renderer_->render_gray(render::camera_view(world, robot, tile_mount_, v.pan[robot]));
+    gray = drawn;
     scale = double(tile.width) / model_.vision.mount.model.intrinsics.width;
   }
   cv::Mat bgr;

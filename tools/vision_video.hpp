@@ -5,10 +5,11 @@
 // fitted edges, tags and status drawn, and a legend.
 //
 // What it costs the loop: a copy of what a frame shows, on the loop's thread. The camera
-// tiles are drawn at their display size by a renderer of the video's own (the loop's
-// cameras render only where perception reads), and the map, the tiles and the encoding
-// run on a worker thread, at most a few frames behind the loop (`enclose run --bench`
-// reports the real-time factor with and without the video).
+// tiles are drawn at their display size in a process of their own (render_process.hpp: in
+// this one llvmpipe would make the loop's frames wait for them), and the map and the
+// encoding run on a worker thread, at most a few frames behind the loop (`enclose run
+// --bench` reports the real-time factor with and without the video, and each stage's cost).
+#include <atomic>
 #include <filesystem>
 #include <memory>
 
@@ -20,11 +21,7 @@
 
 namespace enclose::tools {
 
-/// For an observer that draws the cameras itself on its worker thread (the video's tiles,
-/// run --bag's whole frames): call on that worker. Lowers the calling thread's priority,
-/// so the loop's threads keep their pace on two busy cores, and makes a renderer of the
-/// scenario's options for it (its GL context current on that thread; destroy it there).
-std::unique_ptr<render::Renderer> make_side_renderer(const sim::Model& model);
+class TileProcess;  // render_process.hpp
 
 class VisionVideo final : public sim::Observer {
  public:
@@ -41,12 +38,27 @@ class VisionVideo final : public sim::Observer {
   /// errors swallowed there); what was written before a failure stays playable.
   void close();
   std::int64_t frames() const { return writer_.frames(); }
+  /// Where the video's time went (read after close()): on its worker, the camera tiles,
+  /// the map with the composition, the encoding; on the loop's thread, the copies of what
+  /// a frame shows and the waits for the worker to catch up.
+  struct Costs {
+    double tiles_s = 0, map_s = 0, encode_s = 0;
+    double loop_copy_s = 0, loop_wait_s = 0;
+  };
+  const Costs& costs() const { return costs_; }
 
  private:
   struct Frame;
   void draw_and_write(const Frame& frame);  // on the worker
   cv::Mat top_down(const Frame& frame);
-  cv::Mat camera_panel(const Frame& frame, int robot);
+  /// Every robot's tile drawn from the frame's view (from the tile process, or here if it
+  /// has stopped); empty when every robot has a whole image of its own.
+  std::vector<cv::Mat> drawn_tiles(const Frame& frame);
+  cv::Mat camera_panel(const Frame& frame, int robot, const cv::Mat& drawn);
+  /// ENCLOSE_VIDEO_TILES=here: no tile process (where processes cannot be started, or to
+  /// compare the two).
+  static bool tiles_drawn_here();
+  void start_tiles_here(const std::string& why, bool warn);
   /// The map's window: centred on the formation and wide enough for all of it, eased from
   /// frame to frame so that it follows without jumping.
   void follow(const Frame& frame);
@@ -62,8 +74,13 @@ class VisionVideo final : public sim::Observer {
   std::int64_t last_images_ = 0;
   std::int64_t camera_frames_ = 0;
   bool closed_ = false;
+  Costs costs_;  ///< tiles, map and encode written by the worker's jobs, the rest by observe()
   // Touched only by the worker's jobs:
   std::unique_ptr<render::Renderer> tile_renderer_;  ///< made and destroyed on the worker (its GL context's thread)
+  std::unique_ptr<TileProcess> tile_process_;        ///< the tiles' own process
+  /// Whether frames ask the process for their tiles: false once it has failed (the worker
+  /// then draws them itself; frames asked for before that are drawn here too).
+  std::atomic<bool> tile_process_ready_{false};
   Eigen::Vector2d window_centre_ = Eigen::Vector2d::Zero();
   double window_half_width_ = 0;  ///< [m]; 0 until the first frame
   /// Declared last: its destructor runs the jobs still queued while the rest is alive.

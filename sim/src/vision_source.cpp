@@ -44,6 +44,21 @@ bool active(const VisionFault& f, VisionFault::Kind kind, int robot, double t) {
   return f.kind == kind && f.robot == robot && t >= f.from && t < f.to;
 }
 
+bool any_active(const std::vector<VisionFault>& faults, VisionFault::Kind kind, int robot, double t) {
+  return std::any_of(faults.begin(), faults.end(), [&](const VisionFault& f) { return active(f, kind, robot, t); });
+}
+
+/// A camera inside the target or another robot's body sees nothing (and the renderer
+/// refuses such a scene).
+bool camera_inside_a_body(const Model& model, const std::vector<Eigen::Vector3d>& pose, int i,
+                          const Eigen::Vector2d& target_W) {
+  const Eigen::Vector2d p_s = sensor_point(pose[i], model.sensor_offset);
+  bool inside = (p_s - target_W).norm() - model.target_radius <= model.vision.mount.near_m;
+  for (int j = 0; j < model.n(); ++j)
+    inside |= j != i && (p_s - pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
+  return inside;
+}
+
 /// `perception: geometry`: what a perfect perception would report of the frame. The
 /// target's bearing relative to the optical axis is exact (the true camera yaw); the
 /// camera's reported yaw, with the encoders' noise, turns it into the world frame as
@@ -121,13 +136,14 @@ nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSo
             {"perception_s", t.perception_s},
             {"main_thread_other_s", other},
             {"images_rendered_in_regions", t.region_images},
+            {"images_rendered_by_a_second_process", t.remote_images},
             {"images_rerendered_whole", t.full_rerenders},
+            {"estimator_s", t.estimator_s},
+            {"outside_the_cameras_s", std::max(0.0, wall_time_s - t.measure_s)},
             {"render_ms_per_image", t.images ? 1e3 * t.render_s / t.images : 0.0},
             {"perception_ms_per_image", t.images ? 1e3 * t.perception_s / t.images : 0.0},
             {"share_text", share.str()}}}};
 }
-
-namespace {
 
 /// Region frames are small: llvmpipe draws them fastest on the calling thread, while the
 /// perception worker has the other core (9.3x against 8.5x real time with its threads).
@@ -137,7 +153,10 @@ render::RendererOptions loop_renderer_options(const Model& model) {
   return o;
 }
 
-}  // namespace
+void VisionMeasurementSource::set_frame_renderer(std::unique_ptr<FrameRenderer> frames, int robots) {
+  remote_ = std::move(frames);
+  remote_robots_ = std::clamp(robots, 0, model_.n());
+}
 
 VisionMeasurementSource::VisionMeasurementSource(const Model& model, std::ostream* log)
     : model_(model), renderer_(loop_renderer_options(model)), log_(log), worker_(std::make_unique<BackgroundWorker>()) {
@@ -194,6 +213,43 @@ struct VisionMeasurementSource::Job {
   bool rerendered = false;
 };
 
+void VisionMeasurementSource::draw_frame(const Model& model, double t, const render::World& world,
+                                         const VisionLoopState& vs, int i, const std::vector<cv::Rect>& regions,
+                                         bool blank, Job& job) {
+  const auto r0 = std::chrono::steady_clock::now();
+  if (any_active(model.vision.loop.faults, VisionFault::Kind::renderer_error, i, t))
+    throw RunError("robot " + std::to_string(i + 1) + "'s camera at t = " + std::to_string(t) +
+                   " s: the renderer failed (injected fault renderer_error)");
+  if (blank) {
+    // The lens covered (or the target hidden): a frame with nothing in it.
+    job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width, CV_8UC1,
+                       cv::Scalar(0));
+  } else {
+    const render::Scene scene = render::camera_view(world, i, model.vision.mount, vs.pan[i]);
+    if (model.vision.degradations.any()) {
+      const cv::Mat bgr = render::degrade(renderer_.render(scene), model.vision.degradations,
+                                          model.seed + 1000003ull * vs.stats[i].frames + i);
+      cv::cvtColor(bgr, job.gray, cv::COLOR_BGR2GRAY);
+    } else {
+      job.gray = renderer_.render_gray(scene, regions);
+    }
+  }
+  job.drawn = regions;
+  job.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+}
+
+void VisionMeasurementSource::perceive_frame(double t, VisionLoopState& vs, int i, Job& job) {
+  // Each camera goes on from its own track in the run's state (a snapshot copies them).
+  const auto p0 = std::chrono::steady_clock::now();
+  perception::Frame frame;
+  frame.image = job.gray;
+  frame.time = t;
+  frame.pose = job.pose;
+  frame.drawn = job.drawn;
+  job.measured = perception_[i]->process(frame, vs.tracks[i]);
+  job.perception_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
+}
+
 void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
                                                   const std::vector<Eigen::Vector3d>& pose, VisionLoopState& vs,
                                                   std::vector<Job>& jobs) {
@@ -212,62 +268,43 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
   // perceiver, and robot i + 1's view does not depend on robot i's measurement (the pans
   // move after all are measured). The random draws stay in robot order.
   // (Two workers each rendering and perceiving whole robots, with a renderer each, was
-  // tried: slower, 8.0-8.5x against 9.3x, the two llvmpipe contexts contending.)
+  // tried: slower, 8.0-8.5x against 9.3x. llvmpipe rasterizes one process's contexts under
+  // one lock; a FrameRenderer in another process draws in parallel.)
   auto render_frame = [&](int i, const std::vector<cv::Rect>& regions, bool blank) {
-    Job& job = jobs[i];
-    const auto r0 = std::chrono::steady_clock::now();
-    for (const VisionFault& f : loop.faults)
-      if (active(f, VisionFault::Kind::renderer_error, i, t))
-        throw RunError("robot " + std::to_string(i + 1) + "'s camera at t = " + std::to_string(t) +
-                       " s: the renderer failed (injected fault renderer_error)");
-    if (blank) {
-      // The lens covered (or the target hidden): a frame with nothing in it.
-      job.gray = cv::Mat(model.vision.mount.model.intrinsics.height, model.vision.mount.model.intrinsics.width, CV_8UC1,
-                         cv::Scalar(0));
-    } else {
-      const render::Scene scene = render::camera_view(world, i, model.vision.mount, vs.pan[i]);
-      if (model.vision.degradations.any()) {
-        const cv::Mat bgr = render::degrade(renderer_.render(scene), model.vision.degradations,
-                                            model.seed + 1000003ull * vs.stats[i].frames + i);
-        cv::cvtColor(bgr, job.gray, cv::COLOR_BGR2GRAY);
-      } else {
-        job.gray = renderer_.render_gray(scene, regions);
-      }
-    }
-    job.drawn = regions;
-    job.render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    draw_frame(model, t, world, vs, i, regions, blank, jobs[i]);
   };
-  // Each camera goes on from its own track in the run's state (a snapshot copies them).
-  auto perceive = [&jobs, &vs, t, this](int i) {
-    Job& job = jobs[i];
-    const auto p0 = std::chrono::steady_clock::now();
-    perception::Frame frame;
-    frame.image = job.gray;
-    frame.time = t;
-    frame.pose = job.pose;
-    frame.drawn = job.drawn;
-    job.measured = perception_[i]->process(frame, vs.tracks[i]);
-    job.perception_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
-  };
+  auto perceive = [&jobs, &vs, t, this](int i) { perceive_frame(t, vs, i, jobs[i]); };
   // Robot i is perceived on the worker while robot i + 1 renders here: if that throws,
   // the worker must be done with `jobs` and `perceive` before they go.
   const BackgroundWorker::DrainOnExit drain_on_exit(*worker_);
+  // Region frames of the first robots are asked of the remote renderer before the loop
+  // draws the others, and taken after them: both draw at once. (Perceivers are per robot:
+  // the order in which frames reach the worker changes nothing.)
+  std::vector<int> remote;
+  std::vector<std::vector<cv::Rect>> remote_regions(n);
+  auto take_remote = [&](int i) {
+    const auto r0 = std::chrono::steady_clock::now();
+    cv::Mat gray = remote_->receive();
+    jobs[i].render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    if (gray.empty()) {
+      render_frame(i, remote_regions[i], false);  // the remote renderer failed: drawn here
+    } else {
+      jobs[i].gray = gray;
+      jobs[i].drawn = remote_regions[i];
+      ++timings_.remote_images;
+    }
+    worker_->submit([&perceive, i] { perceive(i); });
+  };
   for (int i = 0; i < n; ++i) {
     VisionRobotStats& st = vs.stats[i];
     ++st.frames;
-    bool blind = false;
-    for (const VisionFault& f : loop.faults) blind |= active(f, VisionFault::Kind::blind, i, t);
+    const bool blind = any_active(loop.faults, VisionFault::Kind::blind, i, t);
     // What the robot's compass and pan encoder report: the truth plus their noise.
     const double heading = pose[i].z() + loop.heading_noise * gauss(vs.rng);
     const double pan = vs.pan[i] + loop.pan_noise * gauss(vs.rng);
     jobs[i].pose = perception::CameraPose::of(heading, pan, model.vision.mount.tilt, model.vision.mount.height);
     view_.reported[i] = jobs[i].pose;
-    // A camera inside the target or another robot's body sees nothing (and the
-    // renderer refuses such a scene): a blank frame, counted.
-    const Eigen::Vector2d p_s = sensor_point(pose[i], model.sensor_offset);
-    bool inside = (p_s - target_W).norm() - model.target_radius <= model.vision.mount.near_m;
-    for (int j = 0; j < n; ++j)
-      inside |= j != i && (p_s - pose[j].head<2>()).norm() - model.vision.robot.radius <= model.vision.mount.near_m;
+    const bool inside = camera_inside_a_body(model, pose, i, target_W);  // a blank frame, counted
     if (inside) ++st.inside_target;
     st.blind_frames += blind;
     if (loop.geometric_perception) {
@@ -279,9 +316,21 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
     if (!blind && !inside && loop.render_regions && !model.vision.degradations.any())
       regions = perception_[i]->planned_reads(vs.tracks[i], jobs[i].pose, t);
     timings_.region_images += !regions.empty();
+    // (A renderer fault is raised by render_frame(), here.)
+    if (remote_ && i < remote_robots_ && !regions.empty() &&
+        !any_active(loop.faults, VisionFault::Kind::renderer_error, i, t) &&
+        remote_->request(t, pose, i, vs.pan[i], regions)) {
+      remote.push_back(i);
+      remote_regions[i] = regions;
+      continue;
+    }
     render_frame(i, regions, blind || inside);
     worker_->submit([&perceive, i] { perceive(i); });
   }
+  // Taken after the loop's own frames: taking each as soon as one of those is drawn (for
+  // its perception to overlap) waited on the process more than it saved (3.8-3.9 s against
+  // 3.5-3.7 s for 40 s of the Gazebo run).
+  for (int i : remote) take_remote(i);
   worker_->wait();
   // The tags put an edge outside the drawn regions: the whole image after all.
   for (int i = 0; i < n; ++i)
@@ -295,6 +344,7 @@ void VisionMeasurementSource::render_and_perceive(const Model& model, double t,
 void VisionMeasurementSource::measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
                                       SourceState* state, std::vector<BearingMeasurement>& out) {
   VisionLoopState& vs = source_state<VisionLoopState>(state, "VisionMeasurementSource");
+  const auto m0 = std::chrono::steady_clock::now();
   const VisionLoopSpec& loop = model.vision.loop;
   const int n = model.n();
   const bool first = vs.last_t < 0;
@@ -305,6 +355,7 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
 
   std::vector<Job> jobs(n);
   render_and_perceive(model, t, pose, vs, jobs);
+  const auto e0 = std::chrono::steady_clock::now();
 
   // Per robot in order: what the measurements do (deterministic whatever ran where).
   for (int i = 0; i < n; ++i) {
@@ -378,6 +429,9 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
     perceived_[i] = pm;
   }
   run_link(model, t, dt, first, out, vs);
+  const auto m1 = std::chrono::steady_clock::now();
+  timings_.estimator_s += std::chrono::duration<double>(m1 - e0).count();
+  timings_.measure_s += std::chrono::duration<double>(m1 - m0).count();
 }
 
 void VisionMeasurementSource::run_link(const Model& model, double t, double dt, bool first,

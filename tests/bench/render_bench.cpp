@@ -6,6 +6,9 @@
 #include <sys/resource.h>
 
 #include <cmath>
+#include <future>
+#include <memory>
+#include <vector>
 
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/renderer.hpp"
@@ -76,6 +79,45 @@ void BM_RenderVideoTile(benchmark::State& state) {
   state.counters["cpu_ms_per_frame"] = (process_cpu_ms() - cpu0) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_RenderVideoTile)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Region frames as the vision loop draws them (two edge strips range(0) px wide, 300 rows,
+// rasterized on the calling thread), on one thread or split between two threads with a
+// renderer each: whether llvmpipe's contexts scale across the cores. Measured here they
+// do not (1059 against 1106 images/s for 40 px strips): with rasterization on the calling
+// thread, llvmpipe serializes every context of the process on its screen's one lock, so
+// the vision loop renders on one thread and the second core perceives.
+void BM_RenderRegions(benchmark::State& state) {
+  const int strip = static_cast<int>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  RendererOptions o;
+  o.rasterizer_threads = 0;
+  std::vector<std::unique_ptr<Renderer>> renderers;
+  for (int t = 0; t < threads; ++t) renderers.push_back(std::make_unique<Renderer>(o));
+  const Scene s = five_robot_scene(false);
+  const std::vector<cv::Rect> regions = {cv::Rect(250 - strip / 2, 90, strip, 300),
+                                         cv::Rect(390 - strip / 2, 90, strip, 300)};
+  for (auto& r : renderers)
+    for (int i = 0; i < 10; ++i) r->render_gray(s, regions);
+  const int per_iteration = 10;  // images per thread and iteration
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    auto draw = [&](Renderer& r) {
+      for (int i = 0; i < per_iteration; ++i) benchmark::DoNotOptimize(r.render_gray(s, regions).data);
+    };
+    std::future<void> other;
+    if (threads > 1) other = std::async(std::launch::async, [&] { draw(*renderers[1]); });
+    draw(*renderers[0]);
+    if (other.valid()) other.get();
+  }
+  const double images = static_cast<double>(state.iterations()) * per_iteration * threads;
+  state.counters["images_per_s"] = benchmark::Counter(images, benchmark::Counter::kIsRate);
+  state.counters["cpu_ms_per_image"] = (process_cpu_ms() - cpu0) / images;
+}
+BENCHMARK(BM_RenderRegions)
+    ->ArgsProduct({{40, 120}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0)
+    ->UseRealTime();
 
 void BM_Degrade(benchmark::State& state) {
   Renderer r;

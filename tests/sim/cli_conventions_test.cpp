@@ -1,6 +1,7 @@
 // What every subcommand shares, driven through the real CLI: -q and -v, the --out
 // default, defaults in --help, and `enclose plot` with its interpreter rules.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -114,6 +115,56 @@ TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
               "avc1")
         << name;
   }
+}
+
+// The video's camera tiles are drawn in a process of their own (tools/tile_process.hpp):
+// the same frames as drawn in the run's own process (ENCLOSE_VIDEO_TILES=here), and no
+// warning that it could not be started.
+TEST(CliConventions, TheVideoTilesOwnProcessDrawsWhatTheRunWouldHave) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_video_tiles");
+  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
+  const Output own = run_in(dir, run + " --out own");
+  ASSERT_EQ(own.code, 0) << own.err;
+  EXPECT_EQ(own.err, "");
+  const Output here = run_in(dir, run + " --out here", "ENCLOSE_VIDEO_TILES=here");
+  ASSERT_EQ(here.code, 0) << here.err;
+  cv::VideoCapture a((dir / "own" / "video.mp4").string(), cv::CAP_FFMPEG);
+  cv::VideoCapture b((dir / "here" / "video.mp4").string(), cv::CAP_FFMPEG);
+  ASSERT_TRUE(a.isOpened() && b.isOpened());
+  int frames = 0;
+  for (cv::Mat fa, fb; a.read(fa);) {
+    ASSERT_TRUE(b.read(fb)) << "frame " << frames;
+    EXPECT_EQ(cv::norm(fa, fb, cv::NORM_INF), 0.0) << "frame " << frames;
+    ++frames;
+  }
+  EXPECT_EQ(frames, 20);  // 2 s at 10 fps
+  EXPECT_EQ(enclose::testing::read_text(dir / "own" / "vision.csv"),
+            enclose::testing::read_text(dir / "here" / "vision.csv"));
+}
+
+// Two of the five cameras' region frames are drawn by a second render process
+// (tools/render_process.hpp), in parallel with the loop's own: byte for byte the frames
+// the loop would have drawn, so the run is the same as with every frame drawn in the run's
+// own process (ENCLOSE_LOOP_RENDER=here).
+TEST(CliConventions, TheSecondRenderProcessDrawsTheLoopsOwnFrames) {
+  const fs::path dir = enclose::testing::fresh_temp_dir("cli_frames");
+  const std::string run =
+      "run " + kSource + "/datasets/scenarios/paper_gazebo_vision.yaml --duration 3 --no-plots --no-video -q";
+  const Output both = run_in(dir, run + " --out both");
+  ASSERT_EQ(both.code, 0) << both.err;
+  EXPECT_EQ(both.err, "");
+  ASSERT_EQ(run_in(dir, run + " --out here", "ENCLOSE_LOOP_RENDER=here").code, 0);
+  const std::string measured = enclose::testing::read_text(dir / "here" / "vision.csv");
+  ASSERT_GT(measured.size(), 1000u);
+  EXPECT_EQ(enclose::testing::read_text(dir / "both" / "vision.csv"), measured);
+  EXPECT_EQ(enclose::testing::read_text(dir / "both" / "trajectory.csv"),
+            enclose::testing::read_text(dir / "here" / "trajectory.csv"));
+  auto remote = [&](const char* name) {
+    const nlohmann::json s = nlohmann::json::parse(enclose::testing::read_text(dir / name / "summary.json"));
+    return s["vision"]["time_split"]["images_rendered_by_a_second_process"].get<long>();
+  };
+  EXPECT_GT(remote("both"), 170);  // 2 of 5 cameras x 90 frames, less their whole ones (178 measured)
+  EXPECT_EQ(remote("here"), 0);
 }
 
 // The MP4 is fragmented (a fragment per 2 s key frame): a run killed outright, with no

@@ -21,6 +21,7 @@
 
 #include "enclose/perception/target.hpp"
 #include "enclose/render/renderer.hpp"
+#include "enclose/render/world.hpp"
 #include "enclose/sim/measurement_source.hpp"
 
 namespace enclose::sim {
@@ -48,7 +49,10 @@ struct VisionRobotStats {
 };
 
 struct VisionTimings {
-  double render_s = 0, perception_s = 0;
+  double render_s = 0, perception_s = 0;  ///< render_s: the main thread's, waits for remote frames included
+  std::int64_t remote_images = 0;         ///< drawn by the FrameRenderer
+  double measure_s = 0;    ///< wall time inside measure() (render, waiting on perception, estimator, link)
+  double estimator_s = 0;  ///< of that: the outlier gate, hold and predict, the pan servo and the link
   std::int64_t images = 0;
   std::int64_t region_images = 0;   ///< of those, rendered only where perception reads
   std::int64_t full_rerenders = 0;  ///< ... whose tags put an edge outside: rendered again whole
@@ -83,6 +87,22 @@ struct VisionLoopState final : SourceState {
   std::unique_ptr<SourceState> clone() const override { return std::make_unique<VisionLoopState>(*this); }
 };
 
+/// Draws some cameras' frames somewhere else (another process: tools/render_process.hpp),
+/// while the loop draws the others. One process's GL contexts take turns in llvmpipe; a
+/// second process's do not. The frames must be those the loop's own renderer would draw,
+/// byte for byte (loop_renderer_options()).
+class FrameRenderer {
+ public:
+  virtual ~FrameRenderer() = default;
+  /// Asks for robot `robot`'s frame at time t, the robots at `pose`, its camera panned by
+  /// `pan`, drawn only inside `regions` (not empty); false if it cannot be asked now.
+  virtual bool request(double t, const std::vector<Eigen::Vector3d>& pose, int robot, double pan,
+                       const std::vector<cv::Rect>& regions) = 0;
+  /// The oldest frame asked for and not yet received: grey, the image's size, black
+  /// outside its regions; empty if it failed (the loop then draws it itself).
+  virtual cv::Mat receive() = 0;
+};
+
 /// The vision loop's part of a run's State; std::logic_error when the run is not one.
 const VisionLoopState& vision_state(const State& state);
 
@@ -101,6 +121,10 @@ class VisionMeasurementSource final : public MeasurementSource {
 
   /// Where the wall time went (not state: it differs between identical runs).
   const VisionTimings& timings() const { return timings_; }
+  /// Region frames of the first `robots` robots (a share of the cameras) are drawn by
+  /// `frames` from now on, in parallel with the loop's own (asked for before the loop
+  /// draws the others); a frame it fails is drawn here.
+  void set_frame_renderer(std::unique_ptr<FrameRenderer> frames, int robots);
   /// The last frame of each robot (grey) and its perception result, for video. A tracking
   /// camera's image holds only the regions its perception read (black elsewhere) unless
   /// last_image_whole(): a video draws its own view of such a frame from last_view().
@@ -123,6 +147,11 @@ class VisionMeasurementSource final : public MeasurementSource {
   struct Job;
   void render_and_perceive(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose, VisionLoopState& vs,
                            std::vector<Job>& jobs);
+  /// Robot i's frame drawn here (only `regions` unless empty; blank: nothing in view).
+  void draw_frame(const Model& model, double t, const render::World& world, const VisionLoopState& vs, int i,
+                  const std::vector<cv::Rect>& regions, bool blank, Job& job);
+  /// Robot i's frame perceived (on the worker), from its track in the run's state.
+  void perceive_frame(double t, VisionLoopState& vs, int i, Job& job);
   /// The neighbour link for one frame: rates, losses, deliveries (phase 3 of measure()).
   void run_link(const Model& model, double t, double dt, bool first, const std::vector<BearingMeasurement>& out,
                 VisionLoopState& vs);
@@ -140,7 +169,13 @@ class VisionMeasurementSource final : public MeasurementSource {
   /// Perceives robot i's frame while robot i + 1's renders; declared last, so that its
   /// thread is gone before anything a job uses.
   std::unique_ptr<BackgroundWorker> worker_;
+  std::unique_ptr<FrameRenderer> remote_;  ///< draws the frames of robots < remote_robots_
+  int remote_robots_ = 0;
 };
+
+/// The renderer settings of the loop's own cameras (region frames rasterized on the
+/// calling thread).
+render::RendererOptions loop_renderer_options(const Model& model);
 
 /// summary.json's "vision" block: per robot measurement errors (bias, RMS, max of phi
 /// and beta, against the truth) and fault counts; where the wall time went.
