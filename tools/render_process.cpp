@@ -79,7 +79,11 @@ int serve(const std::function<int(const sim::Model&, const std::vector<std::int3
   if (!read_all(STDIN_FILENO, settings.data(), count * sizeof(std::int32_t))) return 1;
   try {
     sim::Model model = sim::parse_scenario(yaml, "the run's scenario", {}, sim::vision_file_readers());
-    return serve_requests(model, settings);
+    // The first setting of every process: the renderer's shader regions (a command-line
+    // option, not a key of the file).
+    if (settings.empty()) return 1;
+    model.vision.renderer.shader_regions = settings[0] != 0;
+    return serve_requests(model, std::vector<std::int32_t>(settings.begin() + 1, settings.end()));
   } catch (const std::exception& e) {
     std::cerr << "enclose: warning: a render process: " << e.what() << "\n";
     return 1;
@@ -200,8 +204,8 @@ void RenderProcess::stop(const std::string& why) {
 
 TileProcess::TileProcess(const sim::Model& model, const render::CameraMount& tile_mount)
     : process_("__render-tiles", model,
-               {tile_mount.model.intrinsics.width, tile_mount.model.intrinsics.height,
-                model.vision.renderer.shader_regions ? 1 : 0}),
+               {model.vision.renderer.shader_regions ? 1 : 0, tile_mount.model.intrinsics.width,
+                tile_mount.model.intrinsics.height}),
       robots_(model.n()),
       tile_(tile_mount.model.intrinsics.width, tile_mount.model.intrinsics.height) {}
 
@@ -225,10 +229,8 @@ bool TileProcess::receive(std::vector<cv::Mat>& tiles) {
 }
 
 int serve_tiles() {
-  return serve([](const sim::Model& given, const std::vector<std::int32_t>& settings) {
-    if (settings.size() != 3) return 1;
-    sim::Model model = given;
-    model.vision.renderer.shader_regions = settings[2] != 0;
+  return serve([](const sim::Model& model, const std::vector<std::int32_t>& settings) {
+    if (settings.size() != 2) return 1;
     const render::CameraMount mount = scaled_mount(model.vision.mount, settings[0], settings[1]);
     if (mount.model.intrinsics.width != settings[0] || mount.model.intrinsics.height != settings[1])
       throw std::runtime_error("the tile's size does not follow from the scenario's camera");
@@ -307,10 +309,8 @@ std::unique_ptr<FrameProcess> start_frame_process(const sim::Model& model) {
 }
 
 int serve_frames() {
-  return serve([](const sim::Model& given, const std::vector<std::int32_t>& settings) {
-    if (settings.size() != 1) return 1;
-    sim::Model model = given;
-    model.vision.renderer.shader_regions = settings[0] != 0;
+  return serve([](const sim::Model& model, const std::vector<std::int32_t>& settings) {
+    if (!settings.empty()) return 1;
     // The loop's own renderer settings: its frames, byte for byte.
     render::Renderer renderer(sim::loop_renderer_options(model));
     if (!say_ready()) return 1;

@@ -43,7 +43,8 @@ std::vector<cv::Mat> render_tiles(render::Renderer& renderer, const sim::Model& 
                                   const sim::VisionMeasurementSource::View& view);
 
 /// A child process of this executable and the socket to it: started with the resolved
-/// scenario and a few integers of settings; sends and receives whole messages.
+/// scenario and a few integers of settings (the first: the renderer's shader_regions);
+/// sends and receives whole messages.
 class RenderProcess {
  public:
   /// ok() is false where it cannot start (no /proc/self/exe, spawn refused, the scenario
