@@ -177,12 +177,13 @@ SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
 
 std::vector<std::string> SweepRun::set(const SweepSpec& spec) const {
   std::vector<std::string> out = spec.fixed;
-  for (const auto& [k, v] : params) {
-    const auto c = std::find_if(spec.cases.begin(), spec.cases.end(), [&](const auto& e) { return e.first == v; });
-    if (k == "case" && c != spec.cases.end())
+  for (const auto& param : params) {  // (not a structured binding: C++17 lambdas cannot capture one)
+    const std::string& value = param.second;
+    const auto c = std::find_if(spec.cases.begin(), spec.cases.end(), [&](const auto& e) { return e.first == value; });
+    if (param.first == "case" && c != spec.cases.end())
       out.insert(out.end(), c->second.begin(), c->second.end());
     else
-      out.push_back(k + "=" + v);
+      out.push_back(param.first + "=" + value);
   }
   return out;
 }
