@@ -102,7 +102,9 @@ std::unique_ptr<render::Renderer> make_side_renderer(const sim::Model& model) {
   // it falls far behind).
   setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
   render::RendererOptions o = model.vision.renderer;
-  o.rasterizer_threads = -1;  // the loop's renderer, made first, has settled llvmpipe's threads
+  // llvmpipe's threads as they are: settled by the loop's renderer, made first, in the run's
+  // process; llvmpipe's own default in a tile process, which has no other renderer.
+  o.rasterizer_threads = -1;
   return std::make_unique<render::Renderer>(o);
 }
 
@@ -281,7 +283,7 @@ bool FrameProcess::request(double t, const std::vector<Eigen::Vector3d>& pose, i
 cv::Mat FrameProcess::receive() {
   if (pending_.empty()) return {};
   const std::vector<cv::Rect> rects = pending_.front();
-  pending_.erase(pending_.begin());
+  pending_.pop_front();
   cv::Mat out(image_, CV_8UC1, cv::Scalar(0));
   std::vector<std::uint8_t> buffer;
   for (const cv::Rect& r : rects) {

@@ -12,6 +12,7 @@
 //    renderer would draw (sim::FrameRenderer), so that the loop renders on both cores.
 #include <sys/types.h>
 
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -97,7 +98,7 @@ class FrameProcess final : public sim::FrameRenderer {
  private:
   RenderProcess process_;
   cv::Size image_;
-  std::vector<std::vector<cv::Rect>> pending_;  ///< the requests' rectangles, oldest first
+  std::deque<std::vector<cv::Rect>> pending_;  ///< the requests' rectangles, oldest first
 };
 
 /// The loop's frames drawn in a process of their own unless ENCLOSE_LOOP_RENDER=here (or

@@ -1,15 +1,10 @@
 #include "vision_video.hpp"
 
-#include <chrono>
-
 #include "draw_measurement.hpp"
 #include "output_files.hpp"
 #include "render_process.hpp"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

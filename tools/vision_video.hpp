@@ -38,9 +38,10 @@ class VisionVideo final : public sim::Observer {
   /// errors swallowed there); what was written before a failure stays playable.
   void close();
   std::int64_t frames() const { return writer_.frames(); }
-  /// Where the video's time went (read after close()): on its worker, the camera tiles,
-  /// the map with the composition, the encoding; on the loop's thread, the copies of what
-  /// a frame shows and the waits for the worker to catch up.
+  /// Where the video's time went (read after close()): on its worker, the camera tiles
+  /// (drawn there, or the wait for the tile process's answer), the map with the
+  /// composition, the encoding; on the loop's thread, the copies of what a frame shows and
+  /// the waits for the worker to catch up.
   struct Costs {
     double tiles_s = 0, map_s = 0, encode_s = 0;
     double loop_copy_s = 0, loop_wait_s = 0;

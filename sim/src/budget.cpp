@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
@@ -117,6 +118,18 @@ double pooled_rms(const nlohmann::json& summary, const char* which) {
   return n ? std::sqrt(sum / n) : NAN;
 }
 
+/// The figures a budget row shows and compares, by name.
+struct Figure {
+  const char* name;
+  double RunFigures::*field;
+};
+constexpr Figure kFigures[] = {{"max_abs_e_beta_tail", &RunFigures::tail_radial},
+                               {"max_abs_e_alpha_tail", &RunFigures::tail_alpha},
+                               {"max_abs_e_alpha_closing_tail", &RunFigures::tail_closing},
+                               {"min_safety_margin", &RunFigures::min_safety_margin},
+                               {"min_precision_margin", &RunFigures::min_precision_margin}};
+constexpr int kTailFigures = 3;  ///< the first three: errors (bigger is worse)
+
 struct StepFigures {
   std::string state = "missing";
   RunFigures f;  ///< medians over the step's runs (its seeds); kept: by every run
@@ -124,12 +137,10 @@ struct StepFigures {
   double phi_rms = NAN, beta_rms = NAN, invalid = NAN;
 };
 
+/// The median of the values that are numbers (NaN if none is).
 double median(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t h = v.size() / 2;
-  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+  return quantile(std::move(v), 0.5);
 }
 
 /// A step's runs, one per seed: every one must have finished for the step to count.
@@ -157,11 +168,10 @@ StepFigures read_step(const std::string& dir, const std::vector<int>& indices) {
   }
   s.state = each.empty() ? "missing" : "ok";
   s.runs = static_cast<int>(each.size());
-  for (double RunFigures::*field : {&RunFigures::tail_radial, &RunFigures::tail_alpha, &RunFigures::tail_closing,
-                                    &RunFigures::min_safety_margin, &RunFigures::min_precision_margin}) {
+  for (const Figure& figure : kFigures) {
     std::vector<double> v;
-    for (const RunFigures& f : each) v.push_back(f.*field);
-    s.f.*field = median(v);
+    for (const RunFigures& f : each) v.push_back(f.*figure.field);
+    s.f.*figure.field = median(v);
   }
   for (const RunFigures& f : each) {
     s.safety_kept += f.safety_kept;
@@ -174,18 +184,6 @@ StepFigures read_step(const std::string& dir, const std::vector<int>& indices) {
   s.invalid = median(invalid);
   return s;
 }
-
-/// The figures a budget row shows and compares, by name.
-struct Figure {
-  const char* name;
-  double RunFigures::*field;
-};
-constexpr Figure kFigures[] = {{"max_abs_e_beta_tail", &RunFigures::tail_radial},
-                               {"max_abs_e_alpha_tail", &RunFigures::tail_alpha},
-                               {"max_abs_e_alpha_closing_tail", &RunFigures::tail_closing},
-                               {"min_safety_margin", &RunFigures::min_safety_margin},
-                               {"min_precision_margin", &RunFigures::min_precision_margin}};
-constexpr int kTailFigures = 3;  ///< the first three: errors (bigger is worse)
 
 /// Per tail figure: the step adding the most, and its share of the steps' rises.
 nlohmann::json largest_changes(const std::vector<StepFigures>& rows, const std::vector<BudgetStep>& steps) {

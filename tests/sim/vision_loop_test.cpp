@@ -254,4 +254,10 @@ TEST(VisionLoop, TheSummaryCountsEveryPerceptionStatus) {
   EXPECT_EQ(status.size(), perception::kMeasurementStatusCount);
   EXPECT_TRUE(status.contains("edges_run_on"));
   EXPECT_TRUE(status.contains("width_mismatch"));
+  // The count is the statuses': each below it has a name, the one at it none (a status
+  // added after edges_run_on without the count would fail here).
+  for (std::size_t k = 0; k < perception::kMeasurementStatusCount; ++k)
+    EXPECT_STRNE(perception::to_string(static_cast<perception::MeasurementStatus>(k)), "?") << k;
+  EXPECT_STREQ(perception::to_string(static_cast<perception::MeasurementStatus>(perception::kMeasurementStatusCount)),
+               "?");
 }

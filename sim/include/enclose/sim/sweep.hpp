@@ -111,6 +111,10 @@ struct RunFigures {
 };
 RunFigures run_figures(const nlohmann::json& summary);
 
+/// The q-quantile of `v` by linear interpolation between order statistics (numpy's
+/// default); NaN for an empty `v`.
+double quantile(std::vector<double> v, double q);
+
 /// 95% Wilson score interval of k successes in n trials.
 std::pair<double, double> wilson_interval(long long k, long long n, double z = 1.959963984540054);
 
