@@ -16,8 +16,8 @@ enclose_add_test(control_test
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgproc imgcodecs)
 enclose_add_test(perception_test
-  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/edge_model_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp perception/real_photographs_test.cpp perception/field_calibrations_test.cpp perception/tag_first_look_test.cpp
-  LIBS enclose::perception enclose::io opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs
+  SOURCES perception/camera_test.cpp perception/calibration_test.cpp perception/input_checks_test.cpp perception/edges_test.cpp perception/edge_model_test.cpp perception/shading_free_test.cpp perception/footage_test.cpp perception/ros_messages_test.cpp perception/real_photographs_test.cpp perception/field_calibrations_test.cpp perception/tag_first_look_test.cpp perception/mcap_variants_test.cpp
+  LIBS enclose::perception enclose::io nlohmann_json::nlohmann_json opencv_core opencv_calib3d opencv_imgproc opencv_imgcodecs
        apriltag::apriltag apriltag::apriltag-utils)
 target_compile_definitions(perception_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

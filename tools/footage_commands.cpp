@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -488,15 +489,105 @@ Command add_replay_command(CLI::App& app) {
   };
 }
 
+namespace {
+
+/// `rosbag info`'s sizes: 1024-based, one decimal.
+std::string ros1_size(double bytes) {
+  const char* units[] = {"B", "KB", "MB", "GB", "TB"};
+  int u = 0;
+  while (bytes >= 1024 && u < 4) bytes /= 1024, ++u;
+  char t[32];
+  std::snprintf(t, sizeof t, "%.1f %s", bytes, units[u]);
+  return t;
+}
+
+/// `rosbag info`'s times: local calendar time to the hundredth, then the seconds.
+std::string ros1_time(double seconds) {
+  const long long hundredths = std::llround(seconds * 100);
+  const std::time_t whole = static_cast<std::time_t>(hundredths / 100);
+  std::tm local{};
+  localtime_r(&whole, &local);
+  char day[64], t[96];
+  std::strftime(day, sizeof day, "%b %d %Y %H:%M:%S", &local);
+  std::snprintf(t, sizeof t, "%s.%02d (%.2f)", day, static_cast<int>(hundredths % 100), seconds);
+  return t;
+}
+
+/// What `rosbag info` prints for a ROS 1 bag, in its layout.
+void print_ros1_info(const io::BagInfo& b) {
+  const double start = double(b.start_ns) * 1e-9, end = double(b.end_ns) * 1e-9, duration = end - start;
+  const int minutes = static_cast<int>(duration / 60), hours = minutes / 60;
+  char d[64];
+  if (hours > 0)
+    std::snprintf(d, sizeof d, "%dhr %d:%02ds (%ds)", hours, minutes % 60, static_cast<int>(std::fmod(duration, 60)),
+                  static_cast<int>(duration));
+  else if (minutes > 0)
+    std::snprintf(d, sizeof d, "%d:%02ds (%ds)", minutes, static_cast<int>(std::fmod(duration, 60)),
+                  static_cast<int>(duration));
+  else
+    std::snprintf(d, sizeof d, "%.1fs", duration);
+  std::cout << "path:         " << b.path << "\nversion:      2.0\nduration:     " << d
+            << "\nstart:        " << ros1_time(start) << "\nend:          " << ros1_time(end)
+            << "\nsize:         " << ros1_size(double(fs::file_size(b.path))) << "\nmessages:     " << b.messages
+            << "\ncompression:  ";
+  if (b.chunk_compressions.empty()) {
+    std::cout << (b.from_summary ? "none" : "(no index: not counted)") << "\n";
+  } else {
+    std::string c;
+    for (const auto& [name, n] : b.chunk_compressions) {
+      char t[96];
+      if (name == "none")
+        std::snprintf(t, sizeof t, "none [%u/%u chunks]", n, b.chunks);
+      else
+        std::snprintf(t, sizeof t, "%s [%u/%u chunks; %.2f%%]", name.c_str(), n, b.chunks,
+                      100.0 * double(b.compressed_bytes) / double(std::max<std::uint64_t>(1, b.uncompressed_bytes)));
+      c += (c.empty() ? "" : ", ") + std::string(t);
+    }
+    std::cout << c << "\n";
+    if (b.compressed_bytes != b.uncompressed_bytes)
+      std::cout << "uncompressed: " << ros1_size(double(b.uncompressed_bytes))
+                << "\ncompressed:   " << ros1_size(double(b.compressed_bytes)) << "\n";
+  }
+  std::size_t type_width = 0, topic_width = 0, count_width = 0;
+  for (const auto& [type, md5] : b.md5sums) type_width = std::max(type_width, type.size());
+  for (const io::BagTopic& t : b.topics) {
+    topic_width = std::max(topic_width, t.name.size());
+    count_width = std::max(count_width, std::to_string(t.count).size());
+  }
+  bool first = true;
+  for (const auto& [type, md5] : b.md5sums) {
+    std::cout << (first ? "types:        " : "              ") << type << std::string(type_width - type.size(), ' ')
+              << " [" << md5 << "]\n";
+    first = false;
+  }
+  first = true;
+  for (const io::BagTopic& t : b.topics) {
+    const std::string n = std::to_string(t.count);
+    std::cout << (first ? "topics:       " : "              ") << t.name
+              << std::string(topic_width - t.name.size(), ' ') << "   " << std::string(count_width - n.size(), ' ') << n
+              << (t.count == 1 ? " msg " : " msgs") << "    : " << t.type << "\n";
+    first = false;
+  }
+  std::cout << "read from:    " << (b.from_summary ? "the index section" : "a pass over every chunk (no index)")
+            << "\n";
+}
+
+}  // namespace
+
 Command add_bag_command(CLI::App& app) {
   auto path = std::make_shared<std::string>();
-  CLI::App* bag = app.add_subcommand("bag", "ROS 2 bags (MCAP or sqlite3 storage)");
+  CLI::App* bag = app.add_subcommand("bag", "ROS 2 bags (MCAP or sqlite3 storage) and ROS 1 bags");
   bag->require_subcommand(1);
-  CLI::App* info =
-      bag->add_subcommand("info", "Topics, types, message counts and time span of a bag (as ros2 bag info)");
-  info->add_option("bag", *path, "A rosbag2 folder (metadata.yaml), a .mcap or a .db3 file")->required();
+  CLI::App* info = bag->add_subcommand(
+      "info", "Topics, types, message counts and time span of a bag (as ros2 bag info; a ROS 1 bag as rosbag info)");
+  info->add_option("bag", *path, "A rosbag2 folder (metadata.yaml), a .mcap, .db3 or ROS 1 .bag file")->required();
   return [path]() {
     const io::BagInfo b = io::bag_info(*path);
+    if (b.storage == "ros1") {
+      print_ros1_info(b);
+      for (const std::string& w : b.warnings) std::cerr << "enclose: warning: " << w << "\n";
+      return 0;
+    }
     std::uintmax_t bytes = 0;
     for (const std::string& f : b.files) bytes += fs::file_size(f);
     auto seconds = [](std::int64_t ns) {
@@ -517,6 +608,8 @@ Command add_bag_command(CLI::App& app) {
               << "Start:             " << seconds(b.start_ns) << " s (log time)\n"
               << "End:               " << seconds(b.end_ns) << " s\n"
               << "Messages:          " << b.messages << "\n"
+              << "Attachments:       " << b.attachments << "\n"
+              << "Metadata:          " << b.metadata << "\n"
               << "Read from:         " << (b.from_summary ? "the summary sections" : "a pass over every message")
               << "\nTopic information: ";
     std::size_t width = 0;

@@ -13,10 +13,11 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 declare -A ci_runs=([scenario]=10000 [image_set_spec]=10000 [labels]=15000 [calibration]=60000 [telemetry]=80000 [bag]=4000
-  [sweep]=2000 [rosbag2_folder]=60000 [db3]=40000 [jpeg_markers]=2000000 [set_override]=15000)
+  [sweep]=2000 [rosbag2_folder]=60000 [db3]=40000 [jpeg_markers]=2000000 [set_override]=15000
+  [ros1_bag]=20000)
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(scenario image_set_spec labels calibration telemetry bag sweep rosbag2_folder db3 jpeg_markers set_override)
+  targets=(scenario image_set_spec labels calibration telemetry bag sweep rosbag2_folder db3 jpeg_markers set_override ros1_bag)
 fi
 
 work="$(mktemp -d)"

@@ -5,16 +5,19 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(BZip2 REQUIRED)  # ROS 1 bags' bz2 chunks
 
 # Every file and bag format perception's input comes in: calibration files, image files,
 # telemetry, frame sources (image folders, videos, bags), MCAP / rosbag2 and their
-# message encodings, the MCAP writer. It hands perception frames and camera models.
+# message encodings, ROS 1 bags, the MCAP writer. It hands perception frames and camera models.
 add_library(enclose_io
   src/calibration.cpp
   src/image_files.cpp
   src/telemetry.cpp
   src/frame_source.cpp
+  src/chunk_compression.cpp
   src/mcap.cpp
+  src/ros1_bag.cpp
   src/ros_messages.cpp
   src/bag.cpp)
 add_library(enclose::io ALIAS enclose_io)
@@ -22,5 +25,5 @@ target_include_directories(enclose_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
 target_link_libraries(enclose_io
   PUBLIC enclose::perception enclose::config opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio yaml-cpp PkgConfig::ZSTD PkgConfig::LZ4 SQLite::SQLite3
-          ZLIB::ZLIB enclose_options)
+          ZLIB::ZLIB BZip2::BZip2 enclose_options)
 target_compile_features(enclose_io PUBLIC cxx_std_17)

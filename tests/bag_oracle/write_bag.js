@@ -12,7 +12,9 @@
 //   "compression": "" | "zstd" | "lz4", "chunked": true, "summary": true, "chunk_size": N,
 //   "distro": "ros2humble",
 //   "messages": [{"topic", "type": "sensor_msgs/msg/Image", "log_time": "ns as a string",
-//                 "msg": {... the message's fields ...}, "data_file": "path of msg.data's bytes"}]
+//                 "msg": {... the message's fields ...}, "data_file": "path of msg.data's bytes"}
+//                or {"topic", "type", "log_time", "encoding": "json", "schema_encoding":
+//                 "jsonschema", "schema_text", "text": the message's bytes as text}]
 // }
 "use strict";
 const fs = require("fs");
@@ -61,6 +63,9 @@ async function main() {
     return types.get(type);
   };
   const encoded = spec.messages.map((m) => {
+    // A message of another encoding ("json", ...): its text as it is, on a channel of
+    // that encoding with a schema of `schema_encoding` (readers list it, decode no CDR).
+    if (m.encoding) return { ...m, bytes: new TextEncoder().encode(m.text) };
     const msg = m.msg;
     if (m.data_file) msg.data = new Uint8Array(fs.readFileSync(m.data_file));
     const info = typeInfo(m.type);
@@ -117,6 +122,19 @@ async function main() {
   await writer.start({ profile: "ros2", library: "enclose bag oracle (@mcap/core)" });
   const channels = new Map();
   for (const m of encoded) {
+    if (!channels.has(m.topic) && m.encoding) {
+      const schemaId = await writer.registerSchema({
+        name: m.type,
+        encoding: m.schema_encoding,
+        data: new TextEncoder().encode(m.schema_text || ""),
+      });
+      channels.set(m.topic, await writer.registerChannel({
+        topic: m.topic,
+        schemaId,
+        messageEncoding: m.encoding,
+        metadata: new Map(),
+      }));
+    }
     if (!channels.has(m.topic)) {
       const info = typeInfo(m.type);
       const schemaId = await writer.registerSchema({

@@ -4,7 +4,9 @@
 // replay end to end (both passes of BagFrameSource, decode, perceive) of a 640x480 bag
 // with raw sensor_msgs/Image (bgr8, the clip's frames, written once per process with
 // enclose's McapWriter) and of the shipped grey JPEG CompressedImage bag.
-// Targets: 200 MB/s; 800 and 300 frames/s.
+// Targets: 200 MB/s; 800 and 300 frames/s. ROS 1 bags (the clip as raw Images, written
+// by ROS 1's rosbag, uncompressed and lz4 chunks): reading at least as fast as MCAP's, and
+// replay end to end (BM_ReplayRos1Bag).
 // Acquisition on real-footage-like input, through replay_footage and its perception
 // threads (1 and 2): a real recording with no target (Debian opencv-doc's vtest.avi,
 // 768x576 MPEG-4, pedestrians, decoded as replay reads it; target 150 frames/s of wall
@@ -30,6 +32,7 @@
 #include "enclose/io/calibration.hpp"
 #include "enclose/io/frame_source.hpp"
 #include "enclose/io/mcap.hpp"
+#include "enclose/io/ros1_bag.hpp"
 #include "enclose/perception/tags.hpp"
 #include "enclose/sim/replay.hpp"
 
@@ -126,6 +129,85 @@ void BM_McapReadZstd(benchmark::State& state) {
 }
 BENCHMARK(BM_McapReadZstd)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
+/// The same clip as a ROS 1 bag of raw bgr8 Images and TF, written by ROS 1's own rosbag
+/// (tests/bag_oracle/write_ros1_bag.py) in `compression` chunks, once per process; "" when
+/// python3-rosbag is missing.
+std::string ros1_bag(const std::string& compression) {
+  const std::string dir =
+      std::filesystem::temp_directory_path().string() + "/enclose_bench_ros1_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::string out = dir + "/" + compression + ".bag";
+  if (std::filesystem::exists(out)) return out;
+  const Telemetry telemetry = load_telemetry(kSample + "/telemetry.csv");
+  const CameraModel camera = load_calibration(kSample + "/camera.yaml");
+  cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
+  std::FILE* spec = std::fopen((dir + "/spec.json").c_str(), "w");
+  std::fprintf(spec, "{\"out\": \"%s\", \"compression\": \"%s\", \"messages\": [", out.c_str(), compression.c_str());
+  cv::Mat f;
+  for (int k = 0; clip.read(f); ++k) {
+    const std::int64_t ns = 1700000000LL * 1000000000LL + std::llround(k / 30.0 * 1e9);
+    const TelemetrySample t = telemetry.at(k / 30.0);
+    Eigen::Matrix3d optical;  // the optical frame (z forward, x right, y down) in the body's
+    optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(t.heading + t.pan, Eigen::Vector3d::UnitZ()) * optical);
+    const std::string image = dir + "/" + std::to_string(k) + ".bin";
+    std::FILE* data = std::fopen(image.c_str(), "wb");
+    std::fwrite(f.data, 1, f.total() * f.elemSize(), data);
+    std::fclose(data);
+    const long long sec = ns / 1000000000, nsec = ns % 1000000000;
+    if (k == 0) {
+      const Intrinsics& K = camera.intrinsics;
+      const Distortion& D = camera.distortion;
+      std::fprintf(spec,
+                   "{\"topic\": \"/camera/camera_info\", \"type\": \"sensor_msgs/msg/CameraInfo\", \"log_time\": "
+                   "\"%lld\", \"msg\": {\"header\": {\"stamp\": {\"sec\": %lld, \"nanosec\": %lld}, \"frame_id\": "
+                   "\"camera_optical\"}, \"height\": %d, \"width\": %d, \"distortion_model\": \"plumb_bob\", "
+                   "\"d\": [%.17g, %.17g, %.17g, %.17g, %.17g], \"k\": [%.17g, 0, %.17g, 0, %.17g, %.17g, 0, 0, 1], "
+                   "\"r\": [1, 0, 0, 0, 1, 0, 0, 0, 1], \"p\": [%.17g, 0, %.17g, 0, 0, %.17g, %.17g, 0, 0, 0, 1, 0]}},",
+                   static_cast<long long>(ns), sec, nsec, K.height, K.width, D.k1, D.k2, D.p1, D.p2, D.k3, K.fx, K.cx,
+                   K.fy, K.cy, K.fx, K.cx, K.fy, K.cy);
+    }
+    std::fprintf(
+        spec,
+        "%s{\"topic\": \"/tf\", \"type\": \"tf2_msgs/msg/TFMessage\", \"log_time\": \"%lld\", \"msg\": "
+        "{\"transforms\": [{\"header\": {\"stamp\": {\"sec\": %lld, \"nanosec\": %lld}, \"frame_id\": \"odom\"}, "
+        "\"child_frame_id\": \"camera_optical\", \"transform\": {\"translation\": {\"x\": %.9g, \"y\": %.9g, "
+        "\"z\": 0.35}, \"rotation\": {\"x\": %.17g, \"y\": %.17g, \"z\": %.17g, \"w\": %.17g}}}]}},",
+        k ? "," : "", static_cast<long long>(ns), sec, nsec, t.x, t.y, q.x(), q.y(), q.z(), q.w());
+    std::fprintf(spec,
+                 "{\"topic\": \"/camera/image_raw\", \"type\": \"sensor_msgs/msg/Image\", \"log_time\": \"%lld\", "
+                 "\"msg\": {\"header\": {\"stamp\": {\"sec\": %lld, \"nanosec\": %lld}, \"frame_id\": "
+                 "\"camera_optical\"}, \"height\": %d, \"width\": %d, \"encoding\": \"bgr8\", \"is_bigendian\": 0, "
+                 "\"step\": %d}, \"data_file\": \"%s\"}",
+                 static_cast<long long>(ns), sec, nsec, f.rows, f.cols, f.cols * 3, image.c_str());
+  }
+  std::fprintf(spec, "]}\n");
+  std::fclose(spec);
+  const std::string write = "/usr/bin/python3 " + std::string(ENCLOSE_SOURCE_DIR) +
+                            "/tests/bag_oracle/write_ros1_bag.py " + dir + "/spec.json";
+  return std::system(write.c_str()) == 0 ? out : "";
+}
+
+/// ROS 1 bag reading alone, as BM_McapReadZstd reads MCAP: uncompressed and lz4 chunks.
+void BM_Ros1Read(benchmark::State& state, const std::string& compression) {
+  const std::string path = ros1_bag(compression);
+  if (path.empty()) {
+    state.SkipWithError("python3-rosbag is missing: tools/setup.sh installs it");
+    return;
+  }
+  std::int64_t bytes = 0;
+  for (auto _ : state) {
+    Ros1BagReader reader(path);
+    Ros1Message m;
+    while (reader.next(m)) bytes += static_cast<std::int64_t>(m.size);
+  }
+  state.counters["message_MB_per_second"] =
+      benchmark::Counter(static_cast<double>(bytes) / 1e6, benchmark::Counter::kIsRate);
+  state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
+}
+BENCHMARK_CAPTURE(BM_Ros1Read, none, std::string("none"))->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Ros1Read, lz4, std::string("lz4"))->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
 /// Opening the bag (its summary, the read-ahead to the first image and CameraInfo),
 /// reading, decoding and perceiving every frame, as `enclose replay` does; the one fixed
 /// cost left out is TargetPerception's construction (libapriltag's tag36h11 decode table,
@@ -159,6 +241,13 @@ BENCHMARK(BM_ReplayBagRawImage)->Unit(benchmark::kMillisecond)->MinTime(2.0)->Us
 
 void BM_ReplayBagJpeg(benchmark::State& state) { replay_bag(state, kSample + "/clip.mcap"); }
 BENCHMARK(BM_ReplayBagJpeg)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+void BM_ReplayRos1Bag(benchmark::State& state) {
+  const std::string path = ros1_bag("lz4");
+  if (path.empty()) return state.SkipWithError("python3-rosbag is missing: tools/setup.sh installs it");
+  replay_bag(state, path);
+}
+BENCHMARK(BM_ReplayRos1Bag)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 const std::string kVtest = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
 

@@ -2,7 +2,7 @@
 # program per target that runs it on its seed corpus and its saved findings as an
 # ordinary test; with ENCLOSE_FUZZ (clang) each is also a libFuzzer program.
 set(enclose_fuzz_targets scenario image_set_spec labels calibration telemetry bag sweep rosbag2_folder db3 jpeg_markers
-    set_override)
+    set_override ros1_bag)
 set(enclose_fuzz_lib_scenario enclose::sim)
 set(enclose_fuzz_lib_image_set_spec enclose::sim)
 set(enclose_fuzz_lib_labels enclose::sim)
@@ -14,6 +14,7 @@ set(enclose_fuzz_lib_rosbag2_folder enclose::io)
 set(enclose_fuzz_lib_db3 enclose::io)
 set(enclose_fuzz_lib_jpeg_markers enclose::io)
 set(enclose_fuzz_lib_set_override enclose::sim)
+set(enclose_fuzz_lib_ros1_bag enclose::io)
 # Extra seeds kept elsewhere in the repository (the shipped files are valid inputs).
 set(enclose_fuzz_extra_scenario ${PROJECT_SOURCE_DIR}/datasets/scenarios)
 set(enclose_fuzz_extra_image_set_spec ${PROJECT_SOURCE_DIR}/datasets/image_sets/edges_small.yaml)
@@ -26,6 +27,7 @@ set(enclose_fuzz_extra_rosbag2_folder)
 set(enclose_fuzz_extra_db3)
 set(enclose_fuzz_extra_jpeg_markers ${PROJECT_SOURCE_DIR}/datasets/image_sets/cycles_physical/images/000077.jpg)
 set(enclose_fuzz_extra_set_override)
+set(enclose_fuzz_extra_ros1_bag)
 
 foreach(target ${enclose_fuzz_targets})
   set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds/${target} ${enclose_fuzz_extra_${target}})

@@ -1,5 +1,5 @@
 // Fuzz target: MCAP files (io::McapReader, the data section and the summary) and
-// the CDR decoders of every message type a camera bag carries, on whatever the file's
+// the CDR (and ROS 1) decoders of every message type a camera bag carries, on whatever the file's
 // messages hold. A bag error must be one line naming the file; a message that does not
 // decode is a RosMessageError (the replay adds the file and topic); nothing may crash or
 // read past a buffer.
@@ -12,28 +12,14 @@
 
 #include "enclose/io/mcap.hpp"
 #include "enclose/io/ros_messages.hpp"
+#include "decode_messages.hpp"
 #include "fuzz_check.hpp"
 
 namespace {
 
 void decode_all(const std::uint8_t* data, std::size_t size) {
-  using namespace enclose::perception;
-  using namespace enclose::io;
-  try {
-    image_to_mat(decode_image(data, size));
-  } catch (const RosMessageError&) {}
-  try {
-    compressed_to_mat(decode_compressed_image(data, size));
-  } catch (const RosMessageError&) {}
-  try {
-    camera_model_of(decode_camera_info(data, size));
-  } catch (const RosMessageError&) {}
-  try {
-    decode_odometry(data, size);
-  } catch (const RosMessageError&) {}
-  try {
-    decode_tf_message(data, size);
-  } catch (const RosMessageError&) {}
+  enclose::fuzz::decode_messages(data, size, enclose::io::Serialization::cdr);
+  enclose::fuzz::decode_messages(data, size, enclose::io::Serialization::ros1);
 }
 
 }  // namespace

@@ -81,6 +81,13 @@ struct BagSpec {
   int swap_stamps_at = -1;  ///< frames k and k+1 swap their stamps
   int jpeg_quality = 95;
   bool grey = false;  ///< compressed images of the grey frame
+  // ROS 1 bags (write_ros1_bag.py): compression "none", "bz2" or "lz4", and
+  std::string tf_type;              ///< "tf/tfMessage": TF under the older package's name
+  double cut_at = -1;               ///< the closed bag cut at this fraction of its bytes
+  bool unindexed = false;           ///< left as a recorder killed before close() leaves it
+  std::string no_definition_topic;  ///< this topic's connection header without its definition
+  int late_topic_at = -1;           ///< from this frame on, an Odometry on /late as well
+  bool json_topic = false;          ///< MCAP: a /diagnostics channel of message encoding json, each frame
 };
 
 std::int64_t frame_ns(int k) { return kEpochNs + std::llround(k / 30.0 * 1e9); }
@@ -146,6 +153,19 @@ json messages(const fs::path& dir, const BagSpec& spec, const Sample& s = sample
              {"binning_y", 0},
              {"roi", {{"x_offset", 0}, {"y_offset", 0}, {"height", 0}, {"width", 0}, {"do_rectify", false}}}}}});
     }
+    if (spec.json_topic)
+      out.push_back({{"topic", "/diagnostics"},
+                     {"type", "example.Status"},
+                     {"log_time", log},
+                     {"encoding", "json"},
+                     {"schema_encoding", "jsonschema"},
+                     {"schema_text", R"({"type": "object"})"},
+                     {"text", "{\"frame\": " + std::to_string(k) + "}"}});
+    if (spec.late_topic_at >= 0 && k >= spec.late_topic_at) {
+      json late = out[out.size() - (spec.camera_info && k == 0 ? 2 : 1)];  // this frame's odometry
+      late["topic"] = "/late";
+      out.push_back(late);
+    }
     const cv::Mat& f = s.frames[k];
     const fs::path data = dir / ("image_" + std::to_string(k) + ".bin");
     std::vector<std::uint8_t> bytes;
@@ -176,20 +196,27 @@ json messages(const fs::path& dir, const BagSpec& spec, const Sample& s = sample
   return out;
 }
 
-/// Writes the bag with the oracle; `name` ends in .mcap or .db3.
+/// Writes the bag with the oracle; `name` ends in .mcap or .db3 (write_bag.js) or .bag
+/// (write_ros1_bag.py: ROS 1's rosbag).
 fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& spec, const Sample& s = sample()) {
   const fs::path out = dir / name;
-  const bool sqlite = out.extension() == ".db3";
+  const bool sqlite = out.extension() == ".db3", ros1 = out.extension() == ".bag";
   json j = {{"out", sqlite ? (dir / (name + ".sql")).string() : out.string()},
             {"compression", spec.compression},
             {"chunked", spec.chunked},
             {"summary", spec.summary},
             {"chunk_size", 256 * 1024},
             {"messages", messages(dir, spec, s)}};
+  if (!spec.tf_type.empty()) j["tf_type"] = spec.tf_type;
+  if (spec.cut_at >= 0) j["cut_at"] = spec.cut_at;
+  if (spec.unindexed) j["unindexed"] = true;
+  if (!spec.no_definition_topic.empty()) j["no_definition_topic"] = spec.no_definition_topic;
   std::ofstream(dir / "spec.json") << j.dump();
-  const std::string node =
-      "node '" + kSource + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
-  EXPECT_EQ(std::system(node.c_str()), 0) << node;
+  const std::string writer =
+      ros1 ? "/usr/bin/python3 '" + kSource + "/tests/bag_oracle/write_ros1_bag.py' '" + (dir / "spec.json").string() +
+                 "'"
+           : "node '" + kSource + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
+  EXPECT_EQ(std::system(writer.c_str()), 0) << writer;
   if (sqlite) {
     const std::string load = "sqlite3 '" + out.string() + "' < '" + (dir / (name + ".sql")).string() + "'";
     EXPECT_EQ(std::system(load.c_str()), 0) << load;
@@ -398,8 +425,9 @@ TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
   ASSERT_EQ(j.code, 0) << j.err;
   const std::vector<Row> rows = measurements(dir / "jpeg" / "measurements.csv");
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(kFrames));
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    if (rows[k].valid && clip_measurements()[k].valid) EXPECT_NEAR(rows[k].beta, clip_measurements()[k].beta, 2e-3);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (rows[k].valid && clip_measurements()[k].valid) { EXPECT_NEAR(rows[k].beta, clip_measurements()[k].beta, 2e-3); }
+  }
 }
 
 // The shipped sample bag (datasets/footage/sample/clip.mcap: the whole clip as grey JPEG
@@ -559,6 +587,195 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   EXPECT_EQ(order.code, 2);
   EXPECT_NE(order.err.find("does not come after the previous image's"), std::string::npos) << order.err;
   EXPECT_EQ(rows("o"), 21u);  // frames 0..20 measured before the stamp that went back
+}
+
+// An MCAP file is valid with channels of any message encoding: `bag info` lists each with
+// its encoding, and replay decodes the CDR ones and passes over the rest.
+TEST(BagReplay, ChannelsOfOtherEncodingsAreListedAndPassedOver) {
+  SKIP_WITHOUT_NODE();
+  const fs::path dir = enclose::testing::fresh_temp_dir("bag_json");
+  BagSpec with_json, unchunked;
+  with_json.json_topic = true;
+  unchunked.json_topic = true;
+  unchunked.chunked = unchunked.summary = false;
+  for (const auto& [name, spec] :
+       {std::pair<const char*, BagSpec>{"json.mcap", with_json}, {"json_plain.mcap", unchunked}}) {
+    const fs::path bag = write_bag(dir, name, spec);
+    const std::string cmd =
+        std::string(ENCLOSE_CLI) + " bag info '" + bag.string() + "' > '" + (dir / "info.txt").string() + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << name;
+    const std::string info = enclose::testing::read_text(dir / "info.txt");
+    EXPECT_NE(info.find("Topic: /diagnostics        | Type: example.Status | Count: 40 | Serialization Format: json"),
+              std::string::npos)
+        << info;
+    const enclose::testing::CliResult r = replay(bag, dir / (std::string(name) + "_out"));
+    ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    expect_same_as_clip(measurements(dir / (std::string(name) + "_out") / "measurements.csv"), 1e-9);
+  }
+  const enclose::testing::CliResult image = replay(dir / "json.mcap", dir / "as_image", "--image-topic /diagnostics");
+  EXPECT_EQ(image.code, 2);
+  EXPECT_NE(image.err.find("--image-topic /diagnostics is example.Status"), std::string::npos) << image.err;
+}
+
+bool have_rosbag() {
+  return std::system(
+             "/usr/bin/python3 -c 'import rosbag, roslz4, sensor_msgs.msg, nav_msgs.msg, tf2_msgs.msg' "
+             ">/dev/null 2>&1") == 0;
+}
+
+#define SKIP_WITHOUT_ROSBAG()                                                                    \
+  do {                                                                                           \
+    if (!have_rosbag())                                                                          \
+      GTEST_SKIP() << "ROS 1's python3-rosbag (and roslz4, sensor_msgs, nav_msgs, tf2_msgs) is " \
+                      "missing: tools/setup.sh installs it";                                     \
+  } while (0)
+
+// Bags that ROS 1's own rosbag wrote, in each chunk compression and each image form, with
+// the older tf/tfMessage and with TF2's: bare `replay BAG` (TF by default) measures them
+// as the clip with its telemetry, at the images' header stamps.
+TEST(Ros1Bag, BagsRosbagWroteReplayAsTheClipDoes) {
+  SKIP_WITHOUT_ROSBAG();
+  const fs::path dir = enclose::testing::fresh_temp_dir("ros1_bag");
+  BagSpec none, bz2, lz4;
+  none.compression = "none";
+  bz2.compression = "bz2";
+  bz2.images = Images::png;
+  lz4.compression = "lz4";
+  lz4.tf_type = "tf/tfMessage";
+  for (const auto& [name, spec] :
+       {std::pair<const char*, BagSpec>{"none.bag", none}, {"bz2.bag", bz2}, {"lz4.bag", lz4}}) {
+    const fs::path bag = write_bag(dir, name, spec);
+    const fs::path out = dir / (std::string(name) + "_out");
+    const enclose::testing::CliResult r = enclose::testing::run_cli(
+        "replay '" + bag.string() + "' --coding lossy --no-video --no-plots -q --out '" + out.string() + "'");
+    ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    expect_same_as_clip(measurements(out / "measurements.csv"), 1e-9);
+    const json summary = json::parse(enclose::testing::read_text(out / "summary.json"));
+    EXPECT_EQ(summary["camera_pose_source"], "TF: camera_optical in odom, the root of its tree") << name;
+    EXPECT_EQ(summary["phi_frame"], "world") << name;
+    EXPECT_EQ(summary["camera"]["source"]["camera_info_topic"], "/camera/camera_info") << summary["camera"].dump();
+    EXPECT_EQ(summary["camera"]["distortion_model"], "plumb_bob") << name;
+  }
+}
+
+// `bag info` on a ROS 1 bag prints what `rosbag info` (ROS 1's own tool, on PATH from
+// python3-rosbag) prints: the same rows, counts, types with their md5sums, compression.
+TEST(Ros1Bag, BagInfoPrintsWhatRosbagInfoPrints) {
+  SKIP_WITHOUT_ROSBAG();
+  const fs::path dir = enclose::testing::fresh_temp_dir("ros1_info");
+  BagSpec lz4;
+  lz4.compression = "lz4";
+  const fs::path bag = write_bag(dir, "info.bag", lz4);
+  const std::string ours = std::string(ENCLOSE_CLI) + " bag info '" + bag.string() + "' > '" +
+                           (dir / "ours.txt").string() + "'",
+                    theirs = "rosbag info '" + bag.string() + "' > '" + (dir / "theirs.txt").string() + "'";
+  ASSERT_EQ(std::system(ours.c_str()), 0);
+  ASSERT_EQ(std::system(theirs.c_str()), 0);
+  // Row by row, spaces collapsed; rosbag's rates (KB/s) are not printed here.
+  auto rows = [](const fs::path& f) {
+    std::map<std::string, std::vector<std::string>> out;
+    std::ifstream in(f);
+    std::string line, key;
+    while (std::getline(in, line)) {
+      if (line.size() > 13 && line[0] != ' ') key = line.substr(0, line.find(':'));
+      std::string value = line.substr(std::min<std::size_t>(line.size(), 14)), collapsed;
+      for (char c : value)
+        if (c != ' ' || (!collapsed.empty() && collapsed.back() != ' ')) collapsed += c;
+      while (!collapsed.empty() && collapsed.back() == ' ') collapsed.pop_back();
+      out[key].push_back(collapsed);
+    }
+    return out;
+  };
+  const auto a = rows(dir / "ours.txt"), b = rows(dir / "theirs.txt");
+  for (const char* key :
+       {"path", "version", "duration", "start", "end", "size", "messages", "compression", "types", "topics"})
+    EXPECT_EQ(a.count(key) ? a.at(key) : std::vector<std::string>{}, b.at(key)) << key;
+  EXPECT_EQ(a.at("messages"), std::vector<std::string>{"121"});
+}
+
+// A bag a recorder did not close (no index) is read by a pass over its chunks, whole; one
+// cut short mid-chunk keeps the frames before the cut, with a warning, as an MCAP file does.
+TEST(Ros1Bag, UnindexedAndCutShortBagsKeepTheirFrames) {
+  SKIP_WITHOUT_ROSBAG();
+  const fs::path dir = enclose::testing::fresh_temp_dir("ros1_cut");
+  BagSpec unindexed, cut;
+  unindexed.compression = "bz2";
+  unindexed.unindexed = true;
+  cut.compression = "none";
+  cut.cut_at = 0.6;
+  const enclose::testing::CliResult whole = replay(write_bag(dir, "unindexed.bag", unindexed), dir / "u");
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  EXPECT_NE(whole.err.find("no index (index_pos 0"), std::string::npos) << whole.err;
+  expect_same_as_clip(measurements(dir / "u" / "measurements.csv"), 1e-9);
+
+  const enclose::testing::CliResult part = replay(write_bag(dir, "cut.bag", cut), dir / "c");
+  ASSERT_EQ(part.code, 0) << part.err;
+  EXPECT_NE(part.err.find("cut short at byte"), std::string::npos) << part.err;
+  const std::size_t rows = measurements(dir / "c" / "measurements.csv").size();
+  EXPECT_GT(rows, 5u);
+  EXPECT_LT(rows, static_cast<std::size_t>(kFrames));
+  const std::string info = std::string(ENCLOSE_CLI) + " bag info '" + (dir / "cut.bag").string() + "' > '" +
+                           (dir / "info.txt").string() + "' 2>/dev/null";
+  ASSERT_EQ(std::system(info.c_str()), 0);
+  const std::string printed = enclose::testing::read_text(dir / "info.txt");
+  EXPECT_NE(printed.find("read from:    a pass over every chunk (no index)"), std::string::npos) << printed;
+}
+
+// Bad ROS 1 bags: exit 2, one line naming the file, where and what; the frames before stay.
+TEST(Ros1Bag, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
+  SKIP_WITHOUT_ROSBAG();
+  const fs::path dir = enclose::testing::fresh_temp_dir("ros1_bad");
+  auto rows = [&](const std::string& out) { return measurements(dir / out / "measurements.csv").size(); };
+  auto one_line = [](const std::string& err) { return std::count(err.begin(), err.end(), '\n') == 1; };
+
+  // The second of several chunks claims a compression ROS 1 bags do not use.
+  BagSpec small;
+  small.compression = "bz2";
+  const fs::path good = write_bag(dir, "good.bag", small);
+  std::string bytes = enclose::testing::read_text(good);
+  const std::size_t first = bytes.find("compression=bz2"), second = bytes.find("compression=bz2", first + 1);
+  ASSERT_NE(second, std::string::npos) << "the bag has one chunk: make chunk_size smaller";
+  bytes.replace(second, 15, "compression=xz2");
+  std::ofstream(dir / "xz.bag", std::ios::binary) << bytes;
+  const enclose::testing::CliResult comp = replay(dir / "xz.bag", dir / "x");
+  EXPECT_EQ(comp.code, 2) << comp.err;
+  EXPECT_TRUE(one_line(comp.err)) << comp.err;
+  EXPECT_NE(comp.err.find("xz.bag: byte "), std::string::npos) << comp.err;
+  EXPECT_NE(comp.err.find("chunk compression 'xz2' is not one ROS 1 bags use (none, bz2, lz4)"), std::string::npos)
+      << comp.err;
+  EXPECT_GT(rows("x"), 0u);
+
+  // A connection whose header carries no message definition, first used at frame 20.
+  BagSpec no_definition;
+  no_definition.compression = "none";
+  no_definition.late_topic_at = 20;
+  no_definition.no_definition_topic = "/late";
+  const enclose::testing::CliResult def = replay(write_bag(dir, "nodef.bag", no_definition), dir / "d");
+  EXPECT_EQ(def.code, 2) << def.err;
+  EXPECT_TRUE(one_line(def.err)) << def.err;
+  EXPECT_NE(def.err.find("(topic /late) has no message definition in its header"), std::string::npos) << def.err;
+  EXPECT_GE(rows("d"), 15u);
+  EXPECT_LE(rows("d"), 21u);
+
+  // An image of another size than the bag's CameraInfo.
+  BagSpec narrow;
+  narrow.compression = "lz4";
+  narrow.info_width = 700;
+  const enclose::testing::CliResult size = replay(write_bag(dir, "narrow.bag", narrow), dir / "n");
+  EXPECT_EQ(size.code, 2);
+  EXPECT_NE(size.err.find("/camera/camera_info: image size 700x480 differs from the footage's 640x480"),
+            std::string::npos)
+      << size.err;
+
+  // Not format 2.0, and not a bag at all.
+  std::ofstream(dir / "old.bag", std::ios::binary) << "#ROSBAG V1.2\n" << std::string(100, '\0');
+  const enclose::testing::CliResult old = replay(dir / "old.bag", dir / "o");
+  EXPECT_EQ(old.code, 2);
+  EXPECT_NE(old.err.find("old.bag: ROS 1 bag format 1.2 is not read, only 2.0"), std::string::npos) << old.err;
+  std::ofstream(dir / "text.bag") << "hello";
+  const enclose::testing::CliResult text = replay(dir / "text.bag", dir / "t");
+  EXPECT_EQ(text.code, 2);
+  EXPECT_NE(text.err.find("text.bag: not a ROS 1 bag"), std::string::npos) << text.err;
 }
 
 }  // namespace

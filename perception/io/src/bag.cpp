@@ -86,7 +86,8 @@ std::pair<std::vector<std::string>, std::string> folder_files(const fs::path& di
 bool is_bag(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) return fs::exists(fs::path(path) / "metadata.yaml", ec);
-  return has_extension(path, ".mcap") || has_extension(path, ".db3");
+  return has_extension(path, ".mcap") || has_extension(path, ".db3") || has_extension(path, ".bag") ||
+         has_extension(path, ".active");  // what a ROS 1 recorder leaves while (or if killed while) it records
 }
 
 struct BagReader::Sqlite {
@@ -133,8 +134,10 @@ BagReader::BagReader(const std::string& path) : path_(path) {
     files_ = {path}, storage_ = "mcap";
   } else if (has_extension(path, ".db3")) {
     files_ = {path}, storage_ = "sqlite3";
+  } else if (has_extension(path, ".bag") || has_extension(path, ".active")) {
+    files_ = {path}, storage_ = "ros1";
   } else {
-    throw BagError(path + ": not a bag (a rosbag2 folder with metadata.yaml, a .mcap or a .db3 file)");
+    throw BagError(path + ": not a bag (a rosbag2 folder with metadata.yaml, a .mcap, .db3 or ROS 1 .bag file)");
   }
   open_file(0);
 }
@@ -145,13 +148,22 @@ bool BagReader::open_file(std::size_t index) {
   if (mcap_) {
     done_warnings_.insert(done_warnings_.end(), mcap_->warnings().begin(), mcap_->warnings().end());
     done_bytes_ += mcap_->bytes_read();
+    done_attachments_ += mcap_->attachments();
+    done_metadata_ += mcap_->metadata();
+  }
+  if (ros1_) {
+    done_warnings_.insert(done_warnings_.end(), ros1_->warnings().begin(), ros1_->warnings().end());
+    done_bytes_ += ros1_->bytes_read();
   }
   mcap_.reset();
   sqlite_.reset();
+  ros1_.reset();
   file_ = index;
   if (index >= files_.size()) return false;
   const std::string& f = files_[index];
-  if (has_extension(f, ".db3") || (storage_ == "sqlite3" && !has_extension(f, ".mcap")))
+  if (storage_ == "ros1")
+    ros1_ = std::make_unique<Ros1BagReader>(f);
+  else if (has_extension(f, ".db3") || (storage_ == "sqlite3" && !has_extension(f, ".mcap")))
     sqlite_ = std::make_unique<Sqlite>(f);
   else
     mcap_ = std::make_unique<McapReader>(f);
@@ -165,12 +177,10 @@ bool BagReader::next(BagMessage& m) {
       if (mcap_->next(mm)) {
         const McapChannel& c = mcap_->channels().at(mm.channel_id);
         const McapSchema* s = mcap_->schema_of(c);
-        if (c.message_encoding != "cdr")
-          throw BagError(mcap_->path() + ": byte " + std::to_string(mm.offset) + ": topic " + c.topic +
-                         " has message encoding '" + c.message_encoding + "', not ROS 2's cdr");
         m.topic = &c.topic;
         static const std::string no_type;
         m.type = s ? &s->name : &no_type;
+        m.encoding = &c.message_encoding;
         m.log_time = static_cast<std::int64_t>(mm.log_time);
         m.data = mm.data;
         m.size = mm.size;
@@ -189,8 +199,8 @@ bool BagReader::next(BagMessage& m) {
         topic_ = text(1);
         type_ = text(2);
         m.where = sqlite_->file + ": message id " + std::to_string(id);
-        if (const std::string format = text(3); format != "cdr")
-          throw BagError(m.where + ": topic " + topic_ + " has serialization_format '" + format + "', not ROS 2's cdr");
+        encoding_ = text(3);
+        m.encoding = &encoding_;
         m.log_time = sqlite3_column_int64(r, 4);
         const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(r, 5));
         const int n = sqlite3_column_bytes(r, 5);
@@ -202,6 +212,25 @@ bool BagReader::next(BagMessage& m) {
         return true;
       }
       if (rc != SQLITE_DONE) sqlite_->fail("reading its messages");
+    } else if (ros1_) {
+      Ros1Message rm;
+      if (ros1_->next(rm)) {
+        const Ros1Connection& c = ros1_->connections().at(rm.connection);
+        m.where = ros1_->path() + ": byte " + std::to_string(rm.offset);
+        // A type this decodes must have the layout it decodes: genmsg's md5sum of its
+        // definition says so (a bag of another ROS's sensor_msgs would not).
+        if (const std::string md5 = ros1_md5sum(c.type); !md5.empty() && md5 != c.md5sum)
+          throw BagError(m.where + ": topic " + config::printable(c.topic) + ": type " + c.type + " with md5sum " +
+                         config::printable(c.md5sum) + ", not the layout this decodes (" + md5 + ")");
+        static const std::string ros1 = "ros1";
+        m.topic = &c.topic;
+        m.type = &c.type;
+        m.encoding = &ros1;
+        m.log_time = rm.time;
+        m.data = rm.data;
+        m.size = rm.size;
+        return true;
+      }
     }
     if (!open_file(file_ + 1)) return false;
   }
@@ -210,10 +239,23 @@ bool BagReader::next(BagMessage& m) {
 std::vector<std::string> BagReader::warnings() const {
   std::vector<std::string> w = done_warnings_;
   if (mcap_) w.insert(w.end(), mcap_->warnings().begin(), mcap_->warnings().end());
+  if (ros1_) w.insert(w.end(), ros1_->warnings().begin(), ros1_->warnings().end());
   return w;
 }
 
-std::uint64_t BagReader::bytes_read() const { return done_bytes_ + (mcap_ ? mcap_->bytes_read() : 0); }
+std::uint64_t BagReader::attachments() const { return done_attachments_ + (mcap_ ? mcap_->attachments() : 0); }
+std::uint64_t BagReader::metadata() const { return done_metadata_ + (mcap_ ? mcap_->metadata() : 0); }
+
+std::map<std::string, std::string> BagReader::md5sums() const {
+  std::map<std::string, std::string> out;
+  if (ros1_)
+    for (const auto& [id, c] : ros1_->connections()) out[c.type] = c.md5sum;
+  return out;
+}
+
+std::uint64_t BagReader::bytes_read() const {
+  return done_bytes_ + (mcap_ ? mcap_->bytes_read() : 0) + (ros1_ ? ros1_->bytes_read() : 0);
+}
 
 namespace {
 
@@ -228,6 +270,15 @@ std::optional<BagInfo> summary_info(const std::vector<std::string>& files) {
     McapReader r(f);
     const std::optional<McapSummary> s = r.summary();
     if (!s || !s->has_statistics) return std::nullopt;
+    // A summary need not repeat the channels and schemas (they are optional there): then
+    // the data section says which topics the counts belong to.
+    for (const auto& [id, n] : s->channel_message_counts)
+      if (n > 0 && !s->channels.count(id)) return std::nullopt;
+    if (s->message_count > 0 && s->channels.empty()) return std::nullopt;
+    for (const auto& [id, c] : s->channels)
+      if (c.schema_id != 0 && !s->schemas.count(c.schema_id)) return std::nullopt;
+    info.attachments += s->attachment_count;
+    info.metadata += s->metadata_count;
     for (const auto& [id, c] : s->channels) {
       BagTopic& t = topics[c.topic];
       t.name = c.topic;
@@ -252,6 +303,39 @@ std::optional<BagInfo> summary_info(const std::vector<std::string>& files) {
   return info;
 }
 
+/// The topics, counts and span of a ROS 1 bag from its index section; nullopt without one.
+std::optional<BagInfo> ros1_index_info(const std::string& file) {
+  Ros1BagReader r(file);
+  const std::optional<Ros1Index> index = r.index();
+  if (!index) return std::nullopt;
+  std::map<std::string, BagTopic> topics;
+  BagInfo info;
+  for (const auto& [id, c] : index->connections) {
+    BagTopic& t = topics[c.topic];
+    t.name = c.topic;
+    t.type = c.type;
+    t.serialization_format = "ros1";
+    if (auto n = index->counts.find(id); n != index->counts.end()) t.count += n->second;
+    info.md5sums[c.type] = c.md5sum;
+  }
+  for (auto& [name, t] : topics) info.topics.push_back(t);
+  info.messages = index->messages;
+  info.start_ns = index->start, info.end_ns = index->end;
+  info.chunks = index->chunks;
+  info.chunk_compressions = index->chunk_compressions;
+  for (const auto& [c, n] : index->chunk_compressions) info.compressions.push_back(c);
+  info.compressed_bytes = index->compressed_bytes, info.uncompressed_bytes = index->uncompressed_bytes;
+  info.from_summary = true;
+  return info;
+}
+
+/// The summary of a bag without a pass over its data, where its storage has one.
+std::optional<BagInfo> indexed_info(const std::string& storage, const std::vector<std::string>& files) {
+  if (storage == "mcap") return summary_info(files);
+  if (storage == "ros1") return ros1_index_info(files.front());
+  return std::nullopt;
+}
+
 }  // namespace
 
 BagInfo bag_info(const std::string& path) {
@@ -262,7 +346,7 @@ BagInfo bag_info(const std::string& path) {
     storage = probe.storage();
     files = probe.files();
   }
-  if (std::optional<BagInfo> s = storage == "mcap" ? summary_info(files) : std::nullopt) {
+  if (std::optional<BagInfo> s = indexed_info(storage, files)) {
     s->path = path;
     s->storage = storage;
     s->files = files;
@@ -280,7 +364,7 @@ BagInfo bag_info(const std::string& path) {
     BagTopic& t = topics[*m.topic];
     t.name = *m.topic;
     t.type = *m.type;
-    t.serialization_format = "cdr";
+    t.serialization_format = *m.encoding;
     ++t.count;
     ++info.messages;
     info.start_ns = first ? m.log_time : std::min(info.start_ns, m.log_time);
@@ -289,6 +373,9 @@ BagInfo bag_info(const std::string& path) {
   }
   info.warnings = reader.warnings();
   for (auto& [name, t] : topics) info.topics.push_back(t);
+  info.md5sums = reader.md5sums();
+  info.attachments = reader.attachments();
+  info.metadata = reader.metadata();
   return info;
 }
 
@@ -407,9 +494,11 @@ double yaw_of(const Eigen::Quaterniond& q) {
 
 void BagFrameSource::absorb(const BagMessage& m, bool inventory) {
   const std::string& type = *m.type;
+  Serialization serialization;
+  if (!serialization_of(*m.encoding, serialization)) return;  // listed, never decoded (the image topic is checked)
   try {
     if (is_type(type, "sensor_msgs", "CameraInfo")) {
-      if (!infos_.count(*m.topic)) infos_[*m.topic] = decode_camera_info(m.data, m.size);
+      if (!infos_.count(*m.topic)) infos_[*m.topic] = decode_camera_info(m.data, m.size, serialization);
     } else if (is_type(type, "sensor_msgs", "Image") || is_type(type, "sensor_msgs", "CompressedImage")) {
       if (inventory) {
         if (!first_image_.count(*m.topic)) first_image_[*m.topic].assign(m.data, m.data + m.size);
@@ -419,14 +508,15 @@ void BagFrameSource::absorb(const BagMessage& m, bool inventory) {
         queue_.push_back({bytes, m.log_time, m.where});
       }
     } else if (is_type(type, "nav_msgs", "Odometry") && *m.topic == options_.odom_topic) {
-      RosOdometry o = decode_odometry(m.data, m.size);
+      RosOdometry o = decode_odometry(m.data, m.size, serialization);
       const std::int64_t at = o.header.stamp.zero() ? m.log_time : o.header.stamp.nanoseconds();
       // Kept in time order (a recorder may interleave publishers).
       const auto pos = std::upper_bound(odometry_.begin(), odometry_.end(), at,
                                         [](std::int64_t t, const auto& e) { return t < e.first; });
       odometry_.emplace(pos, at, std::move(o));
     } else if (is_type(type, "tf2_msgs", "TFMessage") && options_.tf_world != "none") {
-      for (const RosTransform& tr : decode_tf_message(m.data, m.size)) tf_.add(tr, *m.topic == "/tf_static");
+      for (const RosTransform& tr : decode_tf_message(m.data, m.size, serialization))
+        tf_.add(tr, *m.topic == "/tf_static");
     }
   } catch (const RosMessageError& e) {
     throw BagError(m.where + ": topic " + *m.topic + " (" + type + "): " + e.what());
@@ -458,7 +548,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   std::optional<BagInfo> summary;
   {
     BagReader probe(path);
-    if (probe.storage() == "mcap") summary = summary_info(probe.files());
+    summary = indexed_info(probe.storage(), probe.files());
   }
   if (summary) {
     // Every file's summary lists its topics: one pass, reading a second ahead of each
@@ -475,6 +565,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
         BagTopic& t = topics[*m.topic];
         t.name = *m.topic;
         t.type = *m.type;
+        t.serialization_format = *m.encoding;
         ++t.count;
         absorb(m, true);
       }
@@ -505,6 +596,10 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
                         : "several image topics (" + list_topics(image_topics) + "): choose one with --image-topic"));
   }
   image_type_ = topics[image_topic_].type;
+  if (!serialization_of(topics[image_topic_].serialization_format, image_serialization_))
+    throw BagError(path + ": topic " + image_topic_ + " has message encoding '" +
+                   config::printable(topics[image_topic_].serialization_format) +
+                   "': images are decoded from cdr (ROS 2) or ros1");
   compressed_ = is_type(image_type_, "sensor_msgs", "CompressedImage");
   images_ = topics[image_topic_].count;
   auto has_info = [&](const std::string& name) {
@@ -554,8 +649,9 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   const std::uint8_t* first = streaming_ ? queue_.front().data.data : first_image_[image_topic_].data();
   const std::size_t first_size = streaming_ ? queue_.front().data.total() : first_image_[image_topic_].size();
   try {
-    const cv::Mat img = compressed_ ? compressed_to_mat(decode_compressed_image(first, first_size))
-                                    : image_to_mat(decode_image(first, first_size));
+    const cv::Mat img = compressed_
+                            ? compressed_to_mat(decode_compressed_image(first, first_size, image_serialization_))
+                            : image_to_mat(decode_image(first, first_size, image_serialization_));
     size_ = img.size();
   } catch (const RosMessageError& e) {
     throw BagError(path + ": topic " + image_topic_ + " (" + image_type_ + "), its first message: " + e.what());
@@ -633,12 +729,12 @@ bool BagFrameSource::emit(const std::uint8_t* data, std::size_t size, std::int64
   bool lossy = false;
   try {
     if (compressed_) {
-      const RosCompressedImage c = decode_compressed_image(data, size);
+      const RosCompressedImage c = decode_compressed_image(data, size, image_serialization_);
       header = c.header;
       image = compressed_to_mat(c);
       lossy = is_lossy_jpeg(c.data, c.size);
     } else {
-      const RosImage r = decode_image(data, size);
+      const RosImage r = decode_image(data, size, image_serialization_);
       header = r.header;
       const int channels = r.encoding == "mono8" ? 1 : r.encoding == "bgr8" ? 3 : 0;
       if (owner && channels && r.width > 0 && r.height > 0 && r.step == r.width * std::uint32_t(channels) &&

@@ -1,9 +1,6 @@
 #include "enclose/io/mcap.hpp"
 
-#include <lz4frame.h>
 #include <zlib.h>
-// ZSTD_decompressBound (exported by Debian's libzstd; "static" only in its API promise).
-#define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
 
 #include <algorithm>
@@ -12,6 +9,8 @@
 #include <filesystem>
 #include <memory>
 #include <sstream>
+
+#include "chunk_compression.hpp"
 
 namespace enclose::io {
 namespace {
@@ -26,7 +25,9 @@ enum Opcode : std::uint8_t {
   kChunk = 0x06,
   kMessageIndex = 0x07,
   kChunkIndex = 0x08,
+  kAttachment = 0x09,
   kStatistics = 0x0B,
+  kMetadata = 0x0C,
   kDataEnd = 0x0F,
 };
 constexpr std::size_t kRecordHeader = 9;  // opcode, uint64 length
@@ -195,6 +196,8 @@ const McapSchema* McapReader::schema_of(const McapChannel& channel) const {
 
 void McapReader::take_definition(std::uint8_t opcode, const std::uint8_t* body, std::uint64_t size,
                                  std::uint64_t offset) {
+  attachments_ += opcode == kAttachment;
+  metadata_ += opcode == kMetadata;
   try {
     if (opcode == kSchema) {
       Fields f(body, static_cast<std::size_t>(size), "Schema");
@@ -219,20 +222,10 @@ void McapReader::check_declared_size(const std::string& compression, const std::
     if (records_size != uncompressed_size)
       fail(offset, "uncompressed Chunk holds " + std::to_string(records_size) + " bytes of records but declares " +
                        std::to_string(uncompressed_size));
-  } else if (compression == "zstd") {
-    // Exact where every frame states its content size, else zstd's own upper bound.
-    const unsigned long long bound = ZSTD_decompressBound(records, records_size);
-    if (bound == ZSTD_CONTENTSIZE_ERROR) fail(offset, "zstd chunk: its records are not zstd frames");
-    if (uncompressed_size > bound)
-      fail(offset, "zstd chunk declares " + std::to_string(uncompressed_size) + " bytes uncompressed; its " +
-                       std::to_string(records_size) + " bytes of frames hold at most " + std::to_string(bound));
-  } else if (compression == "lz4") {
-    // An LZ4 sequence's match grows by at most 255 bytes per input byte; each block
-    // (at most 4 MiB) may also be stored raw, so this bound holds for any frame.
-    const std::uint64_t bound = 255ull * records_size + (4ull << 20);
-    if (uncompressed_size > bound)
-      fail(offset, "lz4 chunk declares " + std::to_string(uncompressed_size) + " bytes uncompressed; its " +
-                       std::to_string(records_size) + " bytes of frames hold at most " + std::to_string(bound));
+  } else if (compression == "zstd" || compression == "lz4") {
+    if (const std::string why = detail::check_declared_size(compression, records, records_size, uncompressed_size);
+        !why.empty())
+      fail(offset, why);
   } else {
     fail(offset, "Chunk compression '" + compression + "' is not one MCAP defines (none, zstd, lz4)");
   }
@@ -263,57 +256,8 @@ void McapReader::open_chunk(const std::vector<std::uint8_t>& body, std::uint64_t
   if (compression.empty()) {
     chunk_.assign(records, records + records_size);
   } else {
-    // The output grows as the decompressor fills it (from 1 MiB, doubling, up to one byte
-    // past the declared size, which tells a chunk that holds more than it says): a
-    // frame's own header can claim any size, so memory follows what is really there.
-    std::size_t produced = 0;
-    chunk_.clear();
-    auto make_room = [&] {
-      if (produced < chunk_.size()) return;
-      if (chunk_.size() > declared)
-        fail(offset, compression + " chunk holds more than the " + std::to_string(declared) + " bytes it declares");
-      chunk_.resize(std::min(declared + 1, std::max<std::size_t>(2 * chunk_.size(), std::size_t(1) << 20)));
-    };
-    std::size_t rc = 1;  // 0: the (last) frame ended
-    if (compression == "zstd") {
-      const std::unique_ptr<ZSTD_DStream, std::size_t (*)(ZSTD_DStream*)> stream(ZSTD_createDStream(),
-                                                                                 ZSTD_freeDStream);
-      if (!stream || ZSTD_isError(ZSTD_initDStream(stream.get()))) fail(offset, "zstd: no decompression context");
-      ZSTD_inBuffer in{records, records_size, 0};
-      for (;;) {
-        make_room();
-        ZSTD_outBuffer out{chunk_.data(), chunk_.size(), produced};
-        rc = ZSTD_decompressStream(stream.get(), &out, &in);
-        if (ZSTD_isError(rc))
-          fail(offset, std::string("zstd chunk does not decompress (") + ZSTD_getErrorName(rc) + ")");
-        produced = out.pos;
-        if (in.pos == in.size && (rc == 0 || out.pos < out.size)) break;  // all read, all flushed
-      }
-    } else {  // lz4, the one compression left that check_declared_size lets through
-      LZ4F_dctx* raw = nullptr;
-      if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) fail(offset, "lz4: no context");
-      const std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> dctx(raw, LZ4F_freeDecompressionContext);
-      std::size_t in_at = 0;
-      for (;;) {
-        make_room();
-        std::size_t in_n = records_size - in_at, out_n = chunk_.size() - produced;
-        rc = LZ4F_decompress(dctx.get(), chunk_.data() + produced, &out_n, records + in_at, &in_n, nullptr);
-        if (LZ4F_isError(rc))
-          fail(offset, std::string("lz4 chunk does not decompress (") + LZ4F_getErrorName(rc) + ")");
-        in_at += in_n;
-        produced += out_n;
-        if (rc == 0) break;                                              // the frame ended
-        if (in_at == records_size && produced < chunk_.size()) break;    // all read: cut short
-        if (in_n == 0 && out_n == 0 && produced < chunk_.size()) break;  // no progress
-      }
-    }
-    if (rc != 0)
-      fail(offset, compression + " chunk decompresses to " + std::to_string(produced) + " bytes, not the " +
-                       std::to_string(uncompressed_size) + " it declares (frame incomplete)");
-    if (produced != declared)
-      fail(offset, compression + " chunk decompresses to " + std::to_string(produced) + " bytes, not the " +
-                       std::to_string(uncompressed_size) + " it declares");
-    chunk_.resize(produced);
+    if (const std::string why = detail::decompress(compression, records, records_size, declared, chunk_); !why.empty())
+      fail(offset, why);
   }
   if (crc != 0) {
     const std::uint32_t computed = mcap_crc32(0, chunk_.data(), chunk_.size());
@@ -478,8 +422,8 @@ std::optional<McapSummary> McapReader::summary() {
         s.message_count = r.get<std::uint64_t>("message_count");
         r.get<std::uint16_t>("schema_count");
         r.get<std::uint32_t>("channel_count");
-        r.get<std::uint32_t>("attachment_count");
-        r.get<std::uint32_t>("metadata_count");
+        s.attachment_count = r.get<std::uint32_t>("attachment_count");
+        s.metadata_count = r.get<std::uint32_t>("metadata_count");
         s.chunk_count = r.get<std::uint32_t>("chunk_count");
         s.message_start_time = r.get<std::uint64_t>("message_start_time");
         s.message_end_time = r.get<std::uint64_t>("message_end_time");

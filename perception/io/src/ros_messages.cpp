@@ -13,7 +13,18 @@ using perception::Intrinsics;
 using perception::make_distortion;
 using perception::to_string;
 
-CdrReader::CdrReader(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {
+bool serialization_of(const std::string& encoding, Serialization& out) {
+  if (encoding == "cdr") return out = Serialization::cdr, true;
+  if (encoding == "ros1") return out = Serialization::ros1, true;
+  return false;
+}
+
+CdrReader::CdrReader(const std::uint8_t* data, std::size_t size, Serialization serialization)
+    : p_(data), n_(size), ros1_(serialization == Serialization::ros1) {
+  if (ros1_) {
+    at_ = 0;  // no encapsulation header; always little endian
+    return;
+  }
   if (size < 4)
     throw RosMessageError("CDR: " + std::to_string(size) + " bytes, shorter than the 4-byte encapsulation header");
   // Representation identifier: 0x0000 CDR_BE, 0x0001 CDR_LE (0x0002/0x0003 the PL_CDR
@@ -26,11 +37,13 @@ CdrReader::CdrReader(const std::uint8_t* data, std::size_t size) : p_(data), n_(
 
 void CdrReader::need(std::size_t n, const char* field) const {
   if (n > n_ - at_)
-    throw RosMessageError(std::string("CDR: field '") + field + "' needs " + std::to_string(n) + " bytes at offset " +
-                          std::to_string(at_) + ", the message has " + std::to_string(n_) + " (truncated or corrupt)");
+    throw RosMessageError(std::string(ros1_ ? "ROS 1" : "CDR") + ": field '" + field + "' needs " + std::to_string(n) +
+                          " bytes at offset " + std::to_string(at_) + ", the message has " + std::to_string(n_) +
+                          " (truncated or corrupt)");
 }
 
 void CdrReader::align(std::size_t n) {
+  if (ros1_) return;  // ROS 1 packs its fields
   // Alignment counts from the end of the encapsulation header.
   const std::size_t rel = at_ - 4;
   const std::size_t pad = (n - rel % n) % n;
@@ -65,9 +78,10 @@ double CdrReader::f64(const char* field) {
 std::string CdrReader::string(const char* field) {
   const std::uint32_t n = u32(field);
   need(n, field);
-  // The length counts the NUL; an empty string is length 1 (some writers put 0).
+  // CDR's length counts the NUL; an empty string is length 1 (some writers put 0). ROS 1
+  // writes the characters alone.
   std::size_t chars = n;
-  if (chars > 0 && p_[at_ + chars - 1] == 0) --chars;
+  if (!ros1_ && chars > 0 && p_[at_ + chars - 1] == 0) --chars;
   std::string s(reinterpret_cast<const char*>(p_ + at_), chars);
   at_ += n;
   return s;
@@ -76,8 +90,8 @@ std::string CdrReader::string(const char* field) {
 std::uint32_t CdrReader::sequence(const char* field, std::size_t min_element_bytes) {
   const std::uint32_t count = u32(field);
   if (min_element_bytes > 0 && count > (n_ - at_) / min_element_bytes)
-    throw RosMessageError(std::string("CDR: sequence '") + field + "' of " + std::to_string(count) +
-                          " elements at offset " + std::to_string(at_) + " cannot fit in the " +
+    throw RosMessageError(std::string(ros1_ ? "ROS 1" : "CDR") + ": sequence '" + field + "' of " +
+                          std::to_string(count) + " elements at offset " + std::to_string(at_) + " cannot fit in the " +
                           std::to_string(n_ - at_) + " bytes left (truncated or corrupt)");
   return count;
 }
@@ -93,6 +107,14 @@ namespace {
 
 RosHeader read_header(CdrReader& r) {
   RosHeader h;
+  if (r.ros1()) {
+    r.u32("header.seq");
+    // ROS 1's time is unsigned: a stamp past 2038 keeps its bits in sec's.
+    h.stamp.sec = static_cast<std::int32_t>(r.u32("header.stamp.secs"));
+    h.stamp.nanosec = r.u32("header.stamp.nsecs");
+    h.frame_id = r.string("header.frame_id");
+    return h;
+  }
   h.stamp.sec = r.i32("header.stamp.sec");
   h.stamp.nanosec = r.u32("header.stamp.nanosec");
   h.frame_id = r.string("header.frame_id");
@@ -116,8 +138,8 @@ Eigen::Quaterniond read_quaternion(CdrReader& r, const char* field) {
 
 }  // namespace
 
-RosImage decode_image(const std::uint8_t* data, std::size_t size) {
-  CdrReader r(data, size);
+RosImage decode_image(const std::uint8_t* data, std::size_t size, Serialization s) {
+  CdrReader r(data, size, s);
   RosImage m;
   m.header = read_header(r);
   m.height = r.u32("height");
@@ -130,8 +152,8 @@ RosImage decode_image(const std::uint8_t* data, std::size_t size) {
   return m;
 }
 
-RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size) {
-  CdrReader r(data, size);
+RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size, Serialization s) {
+  CdrReader r(data, size, s);
   RosCompressedImage m;
   m.header = read_header(r);
   m.format = r.string("format");
@@ -140,8 +162,8 @@ RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t
   return m;
 }
 
-RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size) {
-  CdrReader r(data, size);
+RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size, Serialization s) {
+  CdrReader r(data, size, s);
   RosCameraInfo m;
   m.header = read_header(r);
   m.height = r.u32("height");
@@ -159,8 +181,8 @@ RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size) {
   return m;
 }
 
-RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size) {
-  CdrReader r(data, size);
+RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size, Serialization s) {
+  CdrReader r(data, size, s);
   RosOdometry m;
   m.header = read_header(r);
   m.child_frame_id = r.string("child_frame_id");
@@ -170,8 +192,8 @@ RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size) {
   return m;
 }
 
-std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size) {
-  CdrReader r(data, size);
+std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size, Serialization s) {
+  CdrReader r(data, size, s);
   // Each TransformStamped is at least 4 + 4 + 4 (stamp, frame_id) + 4 + 56 bytes.
   const std::uint32_t n = r.sequence("transforms", 72);
   std::vector<RosTransform> out(n);
@@ -185,6 +207,7 @@ std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_
 }
 
 bool is_type(const std::string& type, const char* package, const char* name) {
+  if (type == "tf/tfMessage") return std::strcmp(package, "tf2_msgs") == 0 && std::strcmp(name, "TFMessage") == 0;
   return type == std::string(package) + "/msg/" + name || type == std::string(package) + "/" + name;
 }
 

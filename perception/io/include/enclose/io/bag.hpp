@@ -1,10 +1,13 @@
 #pragma once
 /// @file
-/// ROS 2 bags as footage: a rosbag2 folder (its metadata.yaml naming its .mcap or .db3
-/// files), a bare .mcap file or a bare .db3 (sqlite3 storage) file; the camera's images
+/// Bags as footage: a ROS 2 bag (a rosbag2 folder, its metadata.yaml naming its .mcap or
+/// .db3 files, a bare .mcap file or a bare .db3 (sqlite3 storage) file) or a ROS 1 bag (a
+/// .bag file, format 2.0); the camera's images
 /// (sensor_msgs/msg/Image or CompressedImage), its calibration (CameraInfo) and where it
 /// looked (nav_msgs/msg/Odometry, or TF: tf2_msgs/msg/TFMessage on /tf and /tf_static,
-/// interpolated to each image's stamp) turned into perception Frames.
+/// interpolated to each image's stamp) turned into perception Frames. Messages are decoded
+/// where they are CDR (ROS 2) or ROS 1's serialisation (a ROS 1 bag, or an MCAP channel
+/// of message encoding "ros1"); the others are listed and passed over.
 ///
 /// Time is each message's header.stamp, or its log time where the stamp is zero.
 #include <cstdint>
@@ -18,6 +21,7 @@
 #include "enclose/perception/image.hpp"
 #include "enclose/io/frame_source.hpp"
 #include "enclose/io/mcap.hpp"
+#include "enclose/io/ros1_bag.hpp"
 #include "enclose/io/ros_messages.hpp"
 
 namespace enclose::io {
@@ -30,8 +34,9 @@ using perception::ImageError;
 /// One message of a bag; `data` is valid until the next call on the reader.
 struct BagMessage {
   const std::string* topic = nullptr;
-  const std::string* type = nullptr;  ///< "sensor_msgs/msg/Image"
-  std::int64_t log_time = 0;          ///< [ns]
+  const std::string* type = nullptr;      ///< "sensor_msgs/msg/Image" (ROS 1: "sensor_msgs/Image")
+  const std::string* encoding = nullptr;  ///< "cdr", "ros1", or another (not decoded)
+  std::int64_t log_time = 0;              ///< [ns]
   const std::uint8_t* data = nullptr;
   std::size_t size = 0;
   std::string where;  ///< "FILE: byte N" or "FILE: message id N", for errors
@@ -45,7 +50,7 @@ struct BagTopic {
 /// Every message of a bag in storage order, across its files.
 class BagReader {
  public:
-  /// BagError naming the path when it is none of the three, or a metadata.yaml names a
+  /// BagError naming the path when it is none of the four, or a metadata.yaml names a
   /// file that is missing, or a storage or compression this cannot read.
   explicit BagReader(const std::string& path);
   ~BagReader();
@@ -54,12 +59,17 @@ class BagReader {
   /// The next message; false at the end. BagError naming the file and where.
   bool next(BagMessage& message);
   const std::string& path() const { return path_; }
-  const std::string& storage() const { return storage_; }  ///< "mcap" or "sqlite3"
+  const std::string& storage() const { return storage_; }  ///< "mcap", "sqlite3" or "ros1"
   const std::vector<std::string>& files() const { return files_; }
   /// Truncated files and the like, so far.
   std::vector<std::string> warnings() const;
-  /// Bytes of storage read so far (MCAP), for throughput figures.
+  /// Bytes of storage read so far (MCAP, ROS 1), for throughput figures.
   std::uint64_t bytes_read() const;
+  /// MCAP Attachment and Metadata records met so far.
+  std::uint64_t attachments() const;
+  std::uint64_t metadata() const;
+  /// A ROS 1 bag's types and their md5sums, from the connections read so far.
+  std::map<std::string, std::string> md5sums() const;
 
  private:
   struct Sqlite;
@@ -69,9 +79,10 @@ class BagReader {
   std::size_t file_ = 0;
   std::unique_ptr<McapReader> mcap_;
   std::unique_ptr<Sqlite> sqlite_;
+  std::unique_ptr<Ros1BagReader> ros1_;
   std::vector<std::string> done_warnings_;
-  std::uint64_t done_bytes_ = 0;
-  std::string topic_, type_;  ///< the current message's, for sqlite3
+  std::uint64_t done_bytes_ = 0, done_attachments_ = 0, done_metadata_ = 0;
+  std::string topic_, type_, encoding_;  ///< the current message's, for sqlite3
 };
 
 /// What `enclose bag info` prints.
@@ -80,12 +91,19 @@ struct BagInfo {
   std::vector<std::string> files;
   std::vector<BagTopic> topics;  ///< by name
   std::uint64_t messages = 0;
-  std::int64_t start_ns = 0, end_ns = 0;  ///< log times
-  std::vector<std::string> compressions;  ///< MCAP chunk compressions seen
-  bool from_summary = false;              ///< answered by the files' summary sections, no pass over the data
+  std::int64_t start_ns = 0, end_ns = 0;        ///< log times
+  std::vector<std::string> compressions;        ///< MCAP chunk compressions seen
+  std::uint64_t attachments = 0, metadata = 0;  ///< MCAP Attachment and Metadata records
+  bool from_summary = false;  ///< answered by the files' summary sections (a ROS 1 bag's index), no pass over the data
   std::vector<std::string> warnings;
+  // A ROS 1 bag's, as `rosbag info` prints them:
+  std::map<std::string, std::string> md5sums;  ///< type -> md5sum
+  std::uint32_t chunks = 0;
+  std::map<std::string, std::uint32_t> chunk_compressions;  ///< "bz2" -> chunks (from the index)
+  std::uint64_t compressed_bytes = 0, uncompressed_bytes = 0;
 };
-/// Uses every MCAP file's summary section where it has one, else reads the bag through.
+/// Uses every MCAP file's summary section, or a ROS 1 bag's index, where it has one, else
+/// reads the bag through.
 BagInfo bag_info(const std::string& path);
 
 /// TF: every transform of /tf and /tf_static by (parent, child), looked up along the tree
@@ -176,6 +194,7 @@ class BagFrameSource final : public FrameSource {
   BagFootageOptions options_;
   std::string image_topic_, image_type_, camera_info_topic_;
   bool compressed_ = false;
+  Serialization image_serialization_ = Serialization::cdr;  ///< the image topic's (checked when opened)
   std::size_t images_ = 0, index_ = 0;
   cv::Size size_;
   std::optional<CameraModel> camera_info_;
@@ -193,7 +212,7 @@ class BagFrameSource final : public FrameSource {
   std::int64_t last_log_ = INT64_MIN;
 };
 
-/// True for what BagReader opens: a folder holding metadata.yaml, or a .mcap / .db3 file.
+/// True for what BagReader opens: a folder holding metadata.yaml, or a .mcap / .db3 / .bag file.
 bool is_bag(const std::string& path);
 
 }  // namespace enclose::io

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "enclose/io/byte_buffer.hpp"
+
 namespace enclose::io {
 
 /// A bag that cannot be read on: the message names the file and where (byte offset,
@@ -57,6 +59,7 @@ struct McapSummary {
   std::uint64_t message_count = 0;
   std::uint64_t message_start_time = 0, message_end_time = 0;  ///< [ns]
   std::uint32_t chunk_count = 0;
+  std::uint32_t attachment_count = 0, metadata_count = 0;
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;
   std::map<std::uint16_t, McapSchema> schemas;
   std::map<std::uint16_t, McapChannel> channels;
@@ -92,6 +95,9 @@ class McapReader {
   /// Bytes of the file read so far (for throughput figures).
   std::uint64_t bytes_read() const { return pos_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
+  /// Attachment and Metadata records met so far (skipped, counted).
+  std::uint64_t attachments() const { return attachments_; }
+  std::uint64_t metadata() const { return metadata_; }
 
  private:
   struct Chunk;
@@ -116,11 +122,12 @@ class McapReader {
   std::map<std::uint16_t, McapSchema> schemas_;
   std::map<std::uint16_t, McapChannel> channels_;
   std::vector<std::uint8_t> record_;  ///< the current top-level record's body
-  std::vector<std::uint8_t> chunk_;   ///< the current chunk's records, uncompressed
+  ByteBuffer chunk_;                  ///< the current chunk's records, uncompressed
   std::size_t chunk_pos_ = 0;
   std::uint64_t chunk_offset_ = 0;
   bool in_chunk_ = false;
   std::vector<std::string> warnings_;
+  std::uint64_t attachments_ = 0, metadata_ = 0;
 };
 
 /// Writes an MCAP file: Header (profile "ros2"), Schema and Channel records as they are

@@ -27,10 +27,19 @@ class RosMessageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Reads one CDR-encoded message; errors name the field being read and the offset.
+/// How a message's bytes are laid out: ROS 2's CDR (above), or ROS 1's serialisation
+/// (little endian, no encapsulation header, no alignment, strings as a uint32 length
+/// without a NUL, fixed arrays without a count, time as uint32 secs and nsecs, and a
+/// Header that begins with a uint32 seq).
+enum class Serialization { cdr, ros1 };
+/// "cdr" and "ros1" (an MCAP channel's message_encoding, a rosbag2 serialization_format);
+/// false for any other.
+bool serialization_of(const std::string& encoding, Serialization& out);
+
+/// Reads one message, CDR or ROS 1; errors name the field being read and the offset.
 class CdrReader {
  public:
-  CdrReader(const std::uint8_t* data, std::size_t size);
+  CdrReader(const std::uint8_t* data, std::size_t size, Serialization serialization = Serialization::cdr);
   std::uint8_t u8(const char* field);
   bool boolean(const char* field) { return u8(field) != 0; }
   std::uint16_t u16(const char* field) { return primitive<std::uint16_t>(field); }
@@ -45,6 +54,7 @@ class CdrReader {
   /// `n` bytes in place (a uint8[] payload).
   const std::uint8_t* bytes(const char* field, std::size_t n);
   bool little_endian() const { return little_; }
+  bool ros1() const { return ros1_; }
   std::size_t offset() const { return at_; }
 
  private:
@@ -56,6 +66,7 @@ class CdrReader {
   std::size_t n_;
   std::size_t at_ = 4;
   bool little_ = true;
+  bool ros1_ = false;
 };
 
 /// Writes one message in little-endian CDR (what rmw writes on x86 and ARM).
@@ -133,12 +144,16 @@ struct RosOdometry {
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
 };
 
-RosImage decode_image(const std::uint8_t* data, std::size_t size);
-RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size);
-RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size);
-RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size);
-/// tf2_msgs/msg/TFMessage.
-std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size);
+/// Each type's ROS 2 and ROS 1 forms have their fields in the same order (CameraInfo's
+/// d k r p are ROS 1's D K R P); only the serialisation and the Header differ.
+RosImage decode_image(const std::uint8_t* data, std::size_t size, Serialization s = Serialization::cdr);
+RosCompressedImage decode_compressed_image(const std::uint8_t* data, std::size_t size,
+                                           Serialization s = Serialization::cdr);
+RosCameraInfo decode_camera_info(const std::uint8_t* data, std::size_t size, Serialization s = Serialization::cdr);
+RosOdometry decode_odometry(const std::uint8_t* data, std::size_t size, Serialization s = Serialization::cdr);
+/// tf2_msgs/msg/TFMessage (ROS 1: tf2_msgs/TFMessage or tf/tfMessage).
+std::vector<RosTransform> decode_tf_message(const std::uint8_t* data, std::size_t size,
+                                            Serialization s = Serialization::cdr);
 
 /// sensor_msgs/msg/Image of an 8-bit grey (mono8) or BGR (bgr8) image.
 std::vector<std::uint8_t> encode_image(const RosHeader& header, const cv::Mat& image);
@@ -159,7 +174,8 @@ std::vector<std::uint8_t> encode_target_bearing(const RosHeader& header, double 
 /// enclose_msgs/msg/UnicycleCommand: header; float64 v [m/s], omega [rad/s].
 std::vector<std::uint8_t> encode_unicycle_command(const RosHeader& header, double v, double omega);
 
-/// "sensor_msgs/msg/Image" and the ROS 1 spelling "sensor_msgs/Image" name one type.
+/// "sensor_msgs/msg/Image" and the ROS 1 spelling "sensor_msgs/Image" name one type;
+/// tf2_msgs' TFMessage is also ROS 1's older tf/tfMessage (the same layout and md5sum).
 bool is_type(const std::string& type, const char* package, const char* name);
 
 /// The image as 8-bit grey or BGR: rgb8, bgr8, rgba8, bgra8, mono8, the four bayer_*8
