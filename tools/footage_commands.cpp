@@ -212,7 +212,8 @@ Command add_footage_command(CLI::App& app) {
     make_output_dir(out_dir, "--out");
     const fs::path out = fs::absolute(out_dir);
     const FolderLock lock(out, "enclose footage make");
-    clear_outputs(out, {"clip.mp4", "clip.mcap", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json"});
+    clear_outputs(
+        out, {"clip.mp4", "clip.mcap", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json", "summary.json"});
     write_text(out / "camera.yaml",
                io::ros_camera_info_yaml(model.vision.mount.model, model.name + "_robot" + std::to_string(opt->robot)));
     RowFile telemetry(out / "telemetry.csv", 10);
@@ -259,8 +260,21 @@ Command add_footage_command(CLI::App& app) {
     }
     telemetry.flush();
     truth.flush();
+    // The camera on record, as a replay's summary has it: the footage's own calibration.
+    const nlohmann::json summary = {
+        {"scenario", opt->scenario},
+        {"robot", opt->robot},
+        {"format", opt->format},
+        {"fps", opt->fps},
+        {"frames", frames},
+        {"duration_s", double(frames) / opt->fps},
+        {"interrupted", stop.requested()},
+        {"camera",
+         sim::camera_json(model.vision.mount.model, {{"scenario", opt->scenario}, {"written", "camera.yaml"}})}};
+    sim::write_file_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string() << "/{"
-              << (bag ? "clip.mcap" : "clip.mp4") << ", camera.yaml, telemetry.csv, truth.csv, columns.json}"
+              << (bag ? "clip.mcap" : "clip.mp4")
+              << ", camera.yaml, telemetry.csv, truth.csv, columns.json, summary.json}"
               << (stop.requested() ? ", interrupted" : "") << "\n";
     return stop.requested() ? stop.exit_code() : 0;
   };

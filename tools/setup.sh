@@ -19,7 +19,7 @@ packages=(cmake g++ make pkg-config
   libbz2-dev  # ROS 1 bags' bz2 chunks (lz4 as above)
   sqlite3  # the bag tests' .db3 files are written by the sqlite3 CLI
   python3 python3-matplotlib python3-yaml
-  python3-camera-calibration-parsers  # ROS's own calibration reader: tests/perception/field_calibrations_test.cpp
+  python3-camera-calibration-parsers python3-image-geometry  # ROS's own calibration reader and undistortion: tests/perception/field_calibrations_test.cpp
   python3-rosbag python3-roslz4 python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-tf2-msgs
   # ^ ROS 1's own bag writer and messages: tests/bag_oracle/write_ros1_bag.py writes the ROS 1 bag tests' bags
   opencv-doc  # its example photographs and vtest.avi: the real-photograph, first-look and replay-threads tests, replay_bench

@@ -222,3 +222,65 @@ TEST(FieldCalibrations, CamodocalPinholeIsReadAndMeiRefusedByName) {
             "calib.yaml: model_type = 'MEI': the unified omnidirectional (Mei) model: not a model enclose's camera "
             "represents (pinhole with plumb_bob, rational_polynomial or equidistant distortion)");
 }
+
+namespace {
+
+/// ROS's own undistortion (Debian's python3-image-geometry: PinholeCameraModel.rectifyPoint,
+/// cv2.undistortPoints with K, D, R and P of the CameraInfo) of a grid of raw pixels:
+/// (u, v, rectified u, rectified v) per point.
+std::vector<std::array<double, 4>> rectified_by_ros(const perception::CameraModel& c) {
+  const perception::Intrinsics& k = c.intrinsics;
+  std::ostringstream d, K;
+  d.precision(17), K.precision(17);
+  for (double v : c.distortion.coefficients()) d << (d.tellp() > 0 ? "," : "") << v;
+  K << "[" << k.fx << ",0," << k.cx << ",0," << k.fy << "," << k.cy << ",0,0,1]";
+  const std::string script =
+      "import image_geometry\nfrom sensor_msgs.msg import CameraInfo\nm = image_geometry.PinholeCameraModel()\n"
+      "ci = CameraInfo()\nci.width, ci.height = " +
+      std::to_string(k.width) + ", " + std::to_string(k.height) + "\nci.distortion_model = '" +
+      perception::to_string(c.distortion.model) + "'\nci.D = [" + d.str() + "]\nci.K = " + K.str() +
+      "\nci.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]\nk = ci.K\nci.P = [k[0], 0, k[2], 0, 0, k[4], k[5], 0, 0, 0, 1, 0]\n"
+      "m.fromCameraInfo(ci)\nfor v in range(0, ci.height + 1, 24):\n  for u in range(0, ci.width + 1, 32):\n"
+      "    r = m.rectifyPoint((u, v))\n    print(u, v, repr(float(r[0])), repr(float(r[1])))\n";
+  const std::string path = write_temp(script, ".py");
+  FILE* p = ::popen(("/usr/bin/python3 '" + path + "' 2>&1").c_str(), "r");
+  std::vector<std::array<double, 4>> out;
+  std::array<double, 4> row{};
+  while (p && std::fscanf(p, "%lf %lf %lf %lf", &row[0], &row[1], &row[2], &row[3]) == 4) out.push_back(row);
+  EXPECT_EQ(p ? ::pclose(p) : -1, 0) << "image_geometry (tools/setup.sh installs python3-image-geometry)";
+  fs::remove(path);
+  return out;
+}
+
+}  // namespace
+
+// Undistortion as ROS's image_geometry computes it, for plumb_bob and rational_polynomial
+// (the ini files' lenses). OpenCV's undistortPoints, under rectifyPoint, stops after its
+// default 5 fixed-point iterations; enclose's Newton inverse converges (the distortion of
+// its answer gives the raw pixel back to 1e-9 px). So the two agree to what OpenCV's
+// iterations left: its answer re-distorted misses the raw pixel by a residual r, and the
+// answers differ by r through the inverse lens (a few times r here); and to 1e-9 px where
+// r vanishes.
+TEST(FieldCalibrations, UndistortionAgreesWithRossImageGeometry) {
+  for (const std::string& text : {std::string(kIni5), ini8()}) {
+    const std::string path = write_temp(text, ".ini");
+    const perception::CameraModel camera = io::load_calibration(path);
+    fs::remove(path);
+    SCOPED_TRACE(perception::to_string(camera.distortion.model));
+    const std::vector<std::array<double, 4>> ros = rectified_by_ros(camera);
+    ASSERT_EQ(ros.size(), 21u * 24u);
+    double worst_ratio = 0, worst_residual = 0, worst_difference = 0;
+    for (const auto& [u, v, ru, rv] : ros) {
+      const Eigen::Vector2d raw(u, v), theirs(ru, rv);
+      const Eigen::Vector2d ours = camera.undistorted_pixel(raw);
+      EXPECT_NEAR((camera.distorted_pixel(ours) - raw).norm(), 0.0, 1e-9) << u << "," << v;
+      const double residual = (camera.distorted_pixel(theirs) - raw).norm(), difference = (ours - theirs).norm();
+      EXPECT_LE(difference, 1e-9 + 4 * residual) << u << "," << v << ": residual " << residual;
+      worst_ratio = std::max(worst_ratio, difference / (residual + 1e-12));
+      worst_residual = std::max(worst_residual, residual);
+      worst_difference = std::max(worst_difference, difference);
+    }
+    std::printf("%s: largest difference %.3g px, OpenCV's largest residual %.3g px, ratio %.3g\n",
+                perception::to_string(camera.distortion.model), worst_difference, worst_residual, worst_ratio);
+  }
+}

@@ -656,6 +656,12 @@ TEST(Ros1Bag, BagsRosbagWroteReplayAsTheClipDoes) {
     EXPECT_EQ(summary["camera"]["source"]["camera_info_topic"], "/camera/camera_info") << summary["camera"].dump();
     EXPECT_EQ(summary["camera"]["distortion_model"], "plumb_bob") << name;
   }
+  // Heading from the bag's nav_msgs/Odometry (ROS 1's layout), the pan from TF: the same.
+  const enclose::testing::CliResult odom = replay(dir / "none.bag", dir / "odom", "--odom-topic /odom");
+  ASSERT_EQ(odom.code, 0) << odom.err;
+  expect_same_as_clip(measurements(dir / "odom" / "measurements.csv"), 1e-9);
+  const json summary = json::parse(enclose::testing::read_text(dir / "odom" / "summary.json"));
+  EXPECT_EQ(summary["camera_pose_source"], "TF: camera_optical in odom; heading from /odom");
 }
 
 // `bag info` on a ROS 1 bag prints what `rosbag info` (ROS 1's own tool, on PATH from
@@ -814,6 +820,14 @@ TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
   EXPECT_DOUBLE_EQ(info["k"]["0"].get<double>(), camera.intrinsics.fx);
   EXPECT_DOUBLE_EQ(info["k"]["5"].get<double>(), camera.intrinsics.cy);
   EXPECT_EQ(info["width"], camera.intrinsics.width);
+  // The camera on record in the footage's summary.json: camera.yaml's values.
+  const json summary = json::parse(enclose::testing::read_text(dir / "f" / "summary.json"));
+  EXPECT_EQ(summary["frames"], frames);
+  EXPECT_EQ(summary["camera"]["fx"].get<double>(), camera.intrinsics.fx);
+  EXPECT_EQ(summary["camera"]["cy"].get<double>(), camera.intrinsics.cy);
+  EXPECT_EQ(summary["camera"]["distortion_model"], enclose::perception::to_string(camera.distortion.model));
+  EXPECT_EQ(summary["camera"]["distortion"].get<std::vector<double>>(), camera.distortion.coefficients());
+  EXPECT_EQ(summary["camera"]["source"]["written"], "camera.yaml");
   const enclose::io::Telemetry telemetry = enclose::io::load_telemetry((dir / "f" / "telemetry.csv").string());
   const json& base = topics["/tf"]["first"]["transforms"][0];
   EXPECT_EQ(base["child_frame_id"], "robot1/base_link");
