@@ -73,6 +73,21 @@ foreach(kind options scenario dataset-spec labels calibration telemetry times fo
   set_tests_properties(FaultCorpus.${kind} PROPERTIES TIMEOUT 1200)
 endforeach()
 
+# Durability as SQLite tests I/O (tests/faults/durability.py): each command with its k-th
+# write, fsync, rename or close failing, or killed there, for k over its calls; one test
+# per command so that they run in parallel. The shim is plain C, built without the
+# sanitizers (an LD_PRELOAD library ahead of ASan's runtime is refused): Release only.
+enable_language(C)
+add_library(enclose_fail_io SHARED faults/fail_io.c)
+target_link_libraries(enclose_fail_io PRIVATE ${CMAKE_DL_LIBS})
+set_target_properties(enclose_fail_io PROPERTIES C_STANDARD 11)
+foreach(command run replay dataset-make footage-make footage-make-mcap edge-bench sweep render)
+  add_test(NAME Durability.${command}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
+                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command})
+  set_tests_properties(Durability.${command} PROPERTIES TIMEOUT 1200)
+endforeach()
+
 # The simulation core without the vision layer: a program built against enclose::sim_core
 # alone runs a paper scenario, and neither maps nor loads (dlopen included) any GL,
 # OpenCV, AprilTag, FFmpeg or bag library.

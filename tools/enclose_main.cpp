@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "enclose/io/mcap.hpp"
 #include "output_files.hpp"
 #include "render_process.hpp"
 #include "enclose/perception/tags.hpp"
@@ -85,6 +86,9 @@ int main(int argc, char** argv) {
   } catch (const enclose::tools::OutputError& e) {
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 1;  // a runtime failure: what was written before it is whole
+  } catch (const enclose::io::BagWriteError& e) {
+    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
+    return 1;  // a bag being written failed: what it holds so far reads to its last whole record
   } catch (const enclose::sim::RunError& e) {
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
     return 1;  // the run failed midway; its row files end on whole rows

@@ -110,7 +110,8 @@ class ReplayFiles final : public sim::ReplaySink {
       check_video_written(video_path_, frames_);
       video_.reset();
     }
-    flush();
+    measurements_.close();
+    if (commands_) commands_->close();
   }
 
  private:
@@ -155,7 +156,11 @@ class FootageBag {
     bag_write(bag_, truth_, ns, io::encode_target_bearing(ros_header(ns, optical), truth.phi_W, truth.beta, truth.rho));
   }
 
-  void close() { bag_.close(); }
+  void close() {
+    try {
+      bag_.close();
+    } catch (const io::BagError& e) { throw OutputError(e.what()); }  // a write failed: exit 1
+  }
 
  private:
   io::McapWriter bag_;
@@ -258,8 +263,8 @@ Command add_footage_command(CLI::App& app) {
       video.release();
       check_video_written(out / "clip.mp4", frames);
     }
-    telemetry.flush();
-    truth.flush();
+    telemetry.close();
+    truth.close();
     // The camera on record, as a replay's summary has it: the footage's own calibration.
     const nlohmann::json summary = {
         {"scenario", opt->scenario},

@@ -41,6 +41,8 @@ class LabelsWriter {
     file_.stream() << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     file_.flush();
   }
+  /// The last checkpoint and the close, checked.
+  void close() { file_.close(); }
 
  private:
   RowFile file_;
@@ -124,6 +126,7 @@ Command add_render_command(CLI::App& app) {
       rec["params"] = {{"time", state.t}, {"robot", i + 1}};
       labels.line(rec);
     }
+    labels.close();
     std::cout << "wrote " << (opt->robot > 0 ? 1 : model.n()) << " camera images at t = " << state.t << " s to "
               << out.string() << "\n";
     return 0;
@@ -217,6 +220,8 @@ Command add_dataset_command(CLI::App& app) {
       ++written;
       return true;
     });
+    labels.close();
+    if (scenes) scenes->close();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "wrote " << written << " of " << total << " images to " << out.string() << " in " << std::fixed
               << std::setprecision(2) << seconds << " s (rendering " << (written ? render_ms / written : 0.0)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <iostream>
 #include <cmath>
 #include <cstdlib>
@@ -34,43 +35,87 @@ void write_text(const fs::path& p, const std::string& text) {
   }
 }
 
-RowFile::RowFile(const fs::path& path, int precision) : path_(path), buffer_(1 << 20) {
+RowFile::RowFile(const fs::path& path, int precision) : path_(path) {
   verbose_note("writing " + path.string() + " (row by row)");
-  out_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-  errno = 0;
-  out_.open(path, std::ios::binary | std::ios::trunc);
-  if (!out_) throw OutputError(write_error(path));
   out_.precision(precision);
+  // An earlier run's file goes now: the new one appears with its first rows (flush()).
+  std::error_code ec;
+  fs::remove(path, ec);
 }
 
-void RowFile::flush() {
-  errno = 0;
-  out_.flush();
-  if (!out_) {
-    const std::string why = write_error(path_);
-    // A failed write may have put part of a row on disk: cut back to the last whole one.
-    std::error_code ec;
-    fs::resize_file(path_, committed_, ec);
-    throw OutputError(why);
+namespace {
+
+/// Writes all of `text` to `fd`; false (errno set) on a failed write.
+bool write_all(int fd, const std::string& text) {
+  for (std::size_t at = 0; at < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    at += static_cast<std::size_t>(n);
   }
-  committed_ = static_cast<std::uintmax_t>(out_.tellp());
+  return true;
+}
+
+}  // namespace
+
+void RowFile::flush() { write_rows(false); }
+
+void RowFile::write_rows(bool sync) {
+  if (closed_) return;
+  const std::string text = out_.str();
+  out_.str("");
+  const std::string dir = path_.parent_path().empty() ? "." : path_.parent_path().string();
+  auto fail = [&](const std::string& why) {
+    // A failed write may have put part of a row on disk: cut back to the last whole one.
+    if (fd_ >= 0 && ::ftruncate(fd_, static_cast<off_t>(committed_)) != 0) {}
+    throw OutputError(path_.string() + ": cannot write (" + why + ")");
+  };
+  if (fd_ < 0) {
+    if (text.empty()) return;  // nothing yet: the file appears with its first bytes, never empty
+    // The first rows (the header) go into an unnamed file, on disk before it takes its
+    // name: the file is absent or holds at least its header, never empty or torn. Where
+    // the file system has no O_TMPFILE, it is created under its name.
+    fd_ = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+    const bool unnamed = fd_ >= 0;
+    if (!unnamed) fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd_ < 0) fail(std::strerror(errno));
+    if (!write_all(fd_, text) || ::fdatasync(fd_) != 0) fail(std::strerror(errno));
+    committed_ += text.size();  // whole rows on disk: a failure from here on keeps them
+    last_sync_ = std::chrono::steady_clock::now();
+    if (unnamed) {
+      const std::string self = "/proc/self/fd/" + std::to_string(fd_);
+      if (::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path_.c_str(), AT_SYMLINK_FOLLOW) != 0) fail(std::strerror(errno));
+    }
+    if (!sim::sync_folder(dir)) fail("fsync of its folder: " + std::string(std::strerror(errno)));
+    return;
+  }
+  // The checkpoint: the rows written so far on disk (fdatasync: the data and the size,
+  // not the times), so a power cut keeps them whole. At most one a second: a run that
+  // writes a row per output sample would otherwise wait on the disk for each.
+  const auto now = std::chrono::steady_clock::now();
+  sync = sync || now - last_sync_ >= std::chrono::seconds(1);
+  if (!write_all(fd_, text) || (sync && ::fdatasync(fd_) != 0)) fail(std::strerror(errno));
+  committed_ += text.size();
+  if (sync) last_sync_ = now;
+}
+
+void RowFile::close() {
+  write_rows(true);
+  if (closed_) return;
+  closed_ = true;
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw OutputError(path_.string() + ": cannot write (" + std::strerror(errno) + ")");
 }
 
 RowFile::~RowFile() {
-  out_.flush();
-  const bool failed = !out_;
-  out_.close();
-  // Rows end with a newline: a file that does not was cut by the failed write.
-  std::error_code ec;
-  const std::uintmax_t size = fs::file_size(path_, ec);
-  if (ec || size == committed_) return;
-  bool whole = !failed;
-  if (whole) {
-    std::ifstream in(path_, std::ios::binary);
-    in.seekg(-1, std::ios::end);
-    whole = in.get() == '\n';
-  }
-  if (!whole) fs::resize_file(path_, committed_, ec);
+  if (closed_) return;
+  // A command ending early keeps its whole rows: what is buffered is written if it can
+  // be, and cut back to the last whole row if that fails part-way.
+  try {
+    write_rows(true);
+  } catch (const OutputError&) {}
+  if (fd_ >= 0) ::close(fd_);
 }
 
 FolderLock::FolderLock(const fs::path& dir, const std::string& what) : path_(dir / ".lock") {
@@ -222,16 +267,35 @@ void clear_outputs(const fs::path& dir, const std::vector<std::string>& names) {
     std::error_code ec;
     fs::remove_all(dir / n, ec);  // a folder (dataset make's images/) goes with what it holds
     if (ec) throw OutputError((dir / n).string() + ": cannot remove the earlier run's file (" + ec.message() + ")");
+    // A run killed between naming a replacement and renaming it over the old file leaves
+    // its temporary (sim::write_file_atomically): whole, but not an output.
+    fs::remove(dir / ("." + n + ".tmp"), ec);
   }
 }
 
+namespace {
+
+/// OpenCV's video writer says only that it failed; the OS error its failing write left in
+/// errno is the reason, when it is a write's error (any other errno may be older than
+/// the failure, and would mislead).
+std::string os_reason() {
+  const int e = errno;
+  const bool write_error = e == ENOSPC || e == EIO || e == EDQUOT || e == EFBIG || e == EROFS;
+  return write_error ? std::string(" (") + std::strerror(e) + ")" : std::string();
+}
+
+}  // namespace
+
 cv::VideoWriter open_mp4v_writer(const fs::path& p, double fps, cv::Size size) {
+  errno = 0;
   cv::VideoWriter w(p.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-  if (!w.isOpened()) throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)");
+  if (!w.isOpened())
+    throw OutputError(p.string() + ": cannot open for writing an MP4 (OpenCV FFmpeg backend)" + os_reason());
   return w;
 }
 
 void check_video_written(const fs::path& p, std::size_t frames) {
+  const std::string reason = os_reason();  // what the writer's last failed call left
   cv::VideoCapture back(p.string(), cv::CAP_FFMPEG);
   const double n = back.isOpened() ? back.get(cv::CAP_PROP_FRAME_COUNT) : -1;
   back.release();
@@ -242,7 +306,7 @@ void check_video_written(const fs::path& p, std::size_t frames) {
     throw OutputError(
         p.string() + ": the video was not written whole (" + std::to_string(frames) + " frames written, " +
         (n < 0 ? std::string("the file does not open") : std::to_string(static_cast<long>(n)) + " readable") +
-        "; disk full?), removed");
+        "; disk full?), removed" + reason);
   }
 }
 

@@ -5,10 +5,12 @@
 #include <atomic>
 #include <csignal>
 #include <cstdint>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <opencv2/videoio.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,7 +32,9 @@ std::string write_error(const std::filesystem::path& path);
 /// After any kill the file ends on a whole row.
 class RowFile {
  public:
-  /// `precision`: significant digits of numbers written through stream().
+  /// `precision`: significant digits of numbers written through stream(). An earlier
+  /// file of that name is removed; the new one appears, header and all, at the first
+  /// flush().
   explicit RowFile(const std::filesystem::path& path, int precision = 6);
   /// Writes what is left (a command that ends early still keeps its whole rows); if that
   /// fails part-way, the file is cut back to its last whole row.
@@ -38,14 +42,22 @@ class RowFile {
   RowFile(const RowFile&) = delete;
   RowFile& operator=(const RowFile&) = delete;
   std::ostream& stream() { return out_; }
-  /// Writes what is buffered (whole rows); throws OutputError on failure.
+  /// Writes what is buffered (whole rows), and fdatasync's the file where the last
+  /// checkpoint is a second old or more (after one, a power cut keeps those rows).
+  /// Throws OutputError on failure, the file cut back to its last whole row.
   void flush();
+  /// The last checkpoint, then the file closed; OutputError naming it when any fails.
+  /// (The destructor closes quietly: a command that stops on an error keeps its rows.)
+  void close();
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  void write_rows(bool sync);
   std::filesystem::path path_;
-  std::vector<char> buffer_;
-  std::ofstream out_;
+  std::ostringstream out_;  ///< rows not yet written
+  int fd_ = -1;             ///< the file, from the first flush()
+  bool closed_ = false;
+  std::chrono::steady_clock::time_point last_sync_;
   std::uintmax_t committed_ = 0;  ///< bytes on disk after the last successful flush
 };
 

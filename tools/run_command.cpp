@@ -482,7 +482,7 @@ Command add_run_command(CLI::App& app) {
     if (video) video->close();
     if (bag) bag->close();
     progress.reset();
-    for (RowFile* f : row_files) f->flush();
+    for (RowFile* f : row_files) f->close();
     nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
     if (vision) {
       summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);

@@ -1,5 +1,7 @@
 #include "enclose/sim/report.hpp"
 
+#include "enclose/sim/simulator.hpp"  // RunError
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -48,20 +50,36 @@ bool write_all(int fd, const std::string& text) {
 
 }  // namespace
 
+bool sync_folder(const std::string& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool synced = ::fsync(fd) == 0;
+  const int saved = errno;
+  ::close(fd);
+  errno = saved;
+  return synced;
+}
+
 void write_file_atomically(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path p(path);
   const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-  const fs::path tmp = dir / ("." + p.filename().string() + ".tmp" + std::to_string(::getpid()));
-  auto fail = [&](const std::string& why) { throw std::runtime_error(path + ": cannot write (" + why + ")"); };
-  // An unnamed file in the folder (O_TMPFILE), written whole and then given its name: a
-  // run killed outright (SIGKILL, a power cut) leaves no temporary file behind, only
-  // whole files. Where the file exists already it is linked to the temporary name and
-  // renamed over it, the name held for the instant between the two calls.
+  // One temporary name per output, not per process: the command holds its folder's lock,
+  // so a temporary found there is a killed run's, and it is replaced, not kept beside.
+  const fs::path tmp = dir / ("." + p.filename().string() + ".tmp");
+  // A failed write is a runtime failure (exit 1), not bad input.
+  auto fail = [&](const std::string& why) { throw RunError(path + ": cannot write (" + why + ")"); };
+  auto os_error = [] { return std::string(std::strerror(errno)); };
+  // An unnamed file in the folder (O_TMPFILE), written whole, fsync'ed (its data on disk
+  // before it has a name: a power cut leaves the old file or the new one, never a name
+  // on empty blocks), then given its name, and the folder fsync'ed (the name on disk).
+  // A file that exists already is replaced the same way through the temporary name and
+  // a rename over it; the name is held for the instant between the two calls, and a
+  // run killed in that instant leaves the temporary, which the next write replaces.
   const int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
   if (fd >= 0) {
-    if (!write_all(fd, text)) {
-      const std::string why = std::strerror(errno);
+    if (!write_all(fd, text) || ::fsync(fd) != 0) {
+      const std::string why = os_error();
       ::close(fd);
       fail(why);
     }
@@ -70,38 +88,53 @@ void write_file_atomically(const std::string& path, const std::string& text) {
       return ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0;
     };
     bool named = link_as(p);
-    if (!named && errno == EEXIST) {
+    int link_errno = named ? 0 : errno;
+    if (!named && link_errno == EEXIST) {
       std::error_code ec;
       fs::remove(tmp, ec);
       if (link_as(tmp)) {
-        fs::rename(tmp, p, ec);
-        if (ec) fs::remove(tmp, ec);
-        named = !ec;
+        if (::rename(tmp.c_str(), p.c_str()) == 0) {
+          named = true;
+        } else {
+          link_errno = errno;
+          fs::remove(tmp, ec);
+        }
+      } else {
+        link_errno = errno;
       }
     }
-    ::close(fd);
-    if (named) return;
-  }
-  // No O_TMPFILE on this file system or no /proc to name the file by (or either failed:
-  // this reports the folder's own error): a named temporary beside it, renamed over it.
-  errno = 0;
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      const std::string why = errno ? std::strerror(errno) : "the stream failed";
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail(why);
+    // The data went to disk with fsync: a close that fails now has lost nothing, but it
+    // is said (a network file system reports write errors here).
+    if (::close(fd) != 0 && named) fail(os_error());
+    if (named) {
+      if (!sync_folder(dir.string())) fail("fsync of its folder: " + os_error());
+      return;
     }
+    // linkat refused for a reason other than the file existing (no /proc, a file system
+    // without O_TMPFILE links): the named temporary below reports the folder's own error.
+    if (link_errno != ENOENT && link_errno != EXDEV && link_errno != EPERM && link_errno != EOPNOTSUPP &&
+        link_errno != EINVAL)
+      fail(std::strerror(link_errno));
   }
+  // No O_TMPFILE on this file system: a named temporary beside it, fsync'ed, renamed over it.
+  errno = 0;
+  const int named_fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (named_fd < 0) fail(os_error());
+  const bool written = write_all(named_fd, text) && ::fsync(named_fd) == 0;
+  const std::string why = written ? "" : os_error();
+  const bool closed = ::close(named_fd) == 0;
   std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
+  if (!written || !closed) {
+    const std::string close_why = os_error();
     fs::remove(tmp, ec);
-    fail(ec.message());
+    fail(written ? close_why : why);
   }
+  if (::rename(tmp.c_str(), p.c_str()) != 0) {
+    const std::string rename_why = os_error();
+    fs::remove(tmp, ec);
+    fail(rename_why);
+  }
+  if (!sync_folder(dir.string())) fail("fsync of its folder: " + os_error());
 }
 
 TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every, std::ostream* long_out)

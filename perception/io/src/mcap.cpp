@@ -1,5 +1,6 @@
 #include "enclose/io/mcap.hpp"
 
+#include <unistd.h>
 #include <zlib.h>
 #include <zstd.h>
 
@@ -488,7 +489,7 @@ class Record {
 McapWriter::McapWriter(const std::string& path, std::size_t chunk_bytes, int zstd_level)
     : path_(path), chunk_bytes_(chunk_bytes), level_(zstd_level) {
   file_ = std::fopen(path.c_str(), "wb");
-  if (!file_) throw BagError(path + ": cannot create (" + std::strerror(errno) + ")");
+  if (!file_) throw BagWriteError(path + ": cannot create (" + std::strerror(errno) + ")");
   put(std::vector<std::uint8_t>(kMagic, kMagic + 8), true);
   put(Record(kHeader).text("ros2").text("enclose").done(), true);
 }
@@ -503,7 +504,7 @@ McapWriter::~McapWriter() {
 
 void McapWriter::put(const std::vector<std::uint8_t>& bytes, bool data_section) {
   if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size())
-    throw BagError(path_ + ": byte " + std::to_string(pos_) + ": write failed (" + std::strerror(errno) + ")");
+    throw BagWriteError(path_ + ": byte " + std::to_string(pos_) + ": write failed (" + std::strerror(errno) + ")");
   if (data_section) data_crc_ = mcap_crc32(data_crc_, bytes.data(), bytes.size());
   pos_ += bytes.size();
 }
@@ -532,7 +533,7 @@ std::uint16_t McapWriter::add_channel(const std::string& topic, std::uint16_t sc
 }
 
 void McapWriter::write(std::uint16_t channel, std::uint64_t log_time, const std::uint8_t* data, std::size_t size) {
-  if (closed_) throw BagError(path_ + ": written after it was closed");
+  if (closed_) throw BagWriteError(path_ + ": written after it was closed");
   if (chunk_.empty()) chunk_start_ = log_time;
   chunk_start_ = std::min(chunk_start_, log_time);
   chunk_end_ = std::max(chunk_end_, log_time);
@@ -553,7 +554,7 @@ void McapWriter::flush_chunk() {
   if (chunk_.empty()) return;
   std::vector<std::uint8_t> compressed(ZSTD_compressBound(chunk_.size()));
   const std::size_t n = ZSTD_compress(compressed.data(), compressed.size(), chunk_.data(), chunk_.size(), level_);
-  if (ZSTD_isError(n)) throw BagError(path_ + ": zstd: " + ZSTD_getErrorName(n));
+  if (ZSTD_isError(n)) throw BagWriteError(path_ + ": zstd: " + ZSTD_getErrorName(n));
   const std::uint64_t chunk_at = pos_;
   Record c(kChunk);
   c.put<std::uint64_t>(chunk_start_).put<std::uint64_t>(chunk_end_).put<std::uint64_t>(chunk_.size());
@@ -616,7 +617,15 @@ void McapWriter::close() {
   for (int i = 0; i < 4; ++i) f[f.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   put(f, false);
   put(std::vector<std::uint8_t>(kMagic, kMagic + 8), false);
-  if (std::fflush(file_) != 0) throw BagError(path_ + ": write failed (" + std::strerror(errno) + ")");
+  // The whole file on disk before close says so (a power cut after a bag is reported
+  // written keeps it), and a close that fails is said.
+  std::FILE* f_done = file_;
+  file_ = nullptr;
+  const bool flushed = std::fflush(f_done) == 0 && ::fsync(::fileno(f_done)) == 0;
+  const int saved = errno;
+  const bool closed = std::fclose(f_done) == 0;
+  if (!flushed || !closed)
+    throw BagWriteError(path_ + ": write failed (" + std::strerror(flushed ? errno : saved) + ")");
 }
 
 }  // namespace enclose::io

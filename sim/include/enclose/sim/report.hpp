@@ -78,11 +78,14 @@ struct RunInfo {
 std::string json_text(const nlohmann::json& document);
 
 /// Writes a whole-file result (config.yaml, summary.json, an image, ...) so that a reader
-/// never sees half a file and a run killed midway leaves no temporary file: an unnamed
-/// file in the folder, named when whole (a named temporary renamed over `path` where the
-/// file system has no O_TMPFILE); throws std::runtime_error "<path>: cannot write (<OS
-/// error>)".
+/// never sees half a file, and a run killed midway or a power cut leaves the old file or
+/// the whole new one: an unnamed file in the folder, fsync'ed, named when whole (renamed
+/// over an existing file through `.NAME.tmp`; a named temporary where the file system has
+/// no O_TMPFILE), the folder fsync'ed after; throws RunError (a runtime failure: exit 1)
+/// "<path>: cannot write (<OS error>)".
 void write_file_atomically(const std::string& path, const std::string& text);
+/// fsync of a folder (its entries: names just created or renamed); false with errno set.
+bool sync_folder(const std::string& dir);
 
 nlohmann::json summary_json(const Model& model, const MetricsRecorder& metrics, const State& final_state,
                             const RunInfo& info);

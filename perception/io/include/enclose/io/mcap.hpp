@@ -29,6 +29,13 @@ class BagError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A bag that cannot be written (a full disk, a failed fsync or close): a runtime
+/// failure, where a BagError of reading is bad input.
+class BagWriteError : public BagError {
+ public:
+  using BagError::BagError;
+};
+
 struct McapSchema {
   std::uint16_t id = 0;
   std::string name;      ///< "sensor_msgs/msg/Image"
