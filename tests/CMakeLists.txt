@@ -87,6 +87,14 @@ foreach(command run replay dataset-make footage-make footage-make-mcap edge-benc
                    ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command})
   set_tests_properties(Durability.${command} PROPERTIES TIMEOUT 1200)
 endforeach()
+# The same where the file system has no O_TMPFILE (the shim refuses it): the named
+# temporaries' paths, row files and whole files both.
+foreach(command run dataset-make)
+  add_test(NAME Durability.${command}.WithoutTmpfile
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
+                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --no-tmpfile)
+  set_tests_properties(Durability.${command}.WithoutTmpfile PROPERTIES TIMEOUT 1200)
+endforeach()
 
 # The simulation core without the vision layer: a program built against enclose::sim_core
 # alone runs a paper scenario, and neither maps nor loads (dlopen included) any GL,

@@ -76,16 +76,22 @@ void RowFile::write_rows(bool sync) {
     // name: the file is absent or holds at least its header, never empty or torn. Where
     // the file system has no O_TMPFILE, it is created under its name.
     fd_ = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+    // Without O_TMPFILE (some overlay file systems), a temporary name renamed to the file's.
     const bool unnamed = fd_ >= 0;
-    if (!unnamed) fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    const fs::path tmp = path_.parent_path() / ("." + path_.filename().string() + ".tmp");
+    if (!unnamed) fd_ = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd_ < 0) fail(std::strerror(errno));
-    if (!write_all(fd_, text) || ::fdatasync(fd_) != 0) fail(std::strerror(errno));
+    auto fail_unnamed = [&](const std::string& why) {
+      if (!unnamed) ::unlink(tmp.c_str());  // the file never took its name: nothing is left
+      fail(why);
+    };
+    if (!write_all(fd_, text) || ::fdatasync(fd_) != 0) fail_unnamed(std::strerror(errno));
     committed_ += text.size();  // whole rows on disk: a failure from here on keeps them
     last_sync_ = std::chrono::steady_clock::now();
-    if (unnamed) {
-      const std::string self = "/proc/self/fd/" + std::to_string(fd_);
-      if (::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path_.c_str(), AT_SYMLINK_FOLLOW) != 0) fail(std::strerror(errno));
-    }
+    const std::string self = "/proc/self/fd/" + std::to_string(fd_);
+    if (unnamed ? ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path_.c_str(), AT_SYMLINK_FOLLOW) != 0
+                : ::rename(tmp.c_str(), path_.c_str()) != 0)
+      fail_unnamed(std::strerror(errno));
     if (!sim::sync_folder(dir)) fail("fsync of its folder: " + std::string(std::strerror(errno)));
     return;
   }

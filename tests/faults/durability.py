@@ -15,7 +15,9 @@ decodable where the command finished them), never torn; nothing but a whole temp
 replacement may be left beside them, and only after a kill.
 
 Usage: durability.py ENCLOSE SOURCE_DIR SHIM.so [--command NAME ...] [--max-k N]
-       [--actions error,kill] [--list]
+       [--actions error,kill] [--no-tmpfile] [--list]
+--no-tmpfile runs it all as on a file system without O_TMPFILE (the shim refuses it), so
+the named-temporary paths are the ones tested.
 Prints one line per failing case and a count per command; exits 1 if any case fails.
 """
 import argparse
@@ -119,8 +121,11 @@ def check_folder(out, killed, old):
     return problems
 
 
+NO_TMPFILE = {}
+
+
 def run(enclose, args, out, shim, env_extra, timeout=300):
-    env = dict(os.environ, LD_PRELOAD=shim, ENCLOSE_FAULT_UNDER=os.path.realpath(out), **env_extra)
+    env = dict(os.environ, LD_PRELOAD=shim, ENCLOSE_FAULT_UNDER=os.path.realpath(out), **NO_TMPFILE, **env_extra)
     a = [x.replace("{O}", out) for x in args]
     p = subprocess.run([enclose] + a, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, timeout=timeout)
     return p.returncode, p.stderr.decode("utf-8", "replace")
@@ -142,8 +147,12 @@ def main():
     ap.add_argument("--max-k", type=int, default=12)
     ap.add_argument("--actions", default="error,kill")
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--no-tmpfile", action="store_true",
+                    help="as on a file system without O_TMPFILE: the named-temporary paths")
     opt = ap.parse_args()
     enclose, shim = os.path.realpath(opt.enclose), os.path.realpath(opt.shim)
+    if opt.no_tmpfile:
+        NO_TMPFILE["ENCLOSE_FAULT_NO_TMPFILE"] = "1"
     base = tempfile.mkdtemp(prefix="enclose_durability_")
     failures = 0
     try:

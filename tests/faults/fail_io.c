@@ -13,6 +13,8 @@
 //                         kill (SIGKILL at that call, a crash point)
 //   ENCLOSE_FAULT_COUNTS  file to which, at exit, "write N fsync N rename N close N" is
 //                         appended
+//   ENCLOSE_FAULT_NO_TMPFILE 1: O_TMPFILE opens under the folder fail (EOPNOTSUPP), as
+//                         on a file system without unnamed files
 //   ENCLOSE_FAULT_CHILDREN 1: the processes the command starts count and fail too (each
 //                         its own k-th call); by default only the command's own process
 //
@@ -22,6 +24,8 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
+#include <fcntl.h>
+#include <stdarg.h>
 #include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -160,6 +164,43 @@ int linkat(int from_dir, const char* from, int to_dir, const char* to, int flags
   REAL("linkat", int, (int, const char*, int, const char*, int));
   if (path_counts(to) && should_fail(kRename)) return errno = EIO, -1;
   return real(from_dir, from, to_dir, to, flags);
+}
+
+// ENCLOSE_FAULT_NO_TMPFILE=1: open(..., O_TMPFILE) under the folder fails with
+// EOPNOTSUPP, as on a file system without unnamed files, so the named-temporary paths run.
+static int refuse_tmpfile(const char* path, int flags) {
+  static int refuse = -1;
+  if (refuse < 0) {
+    const char* v = getenv("ENCLOSE_FAULT_NO_TMPFILE");
+    refuse = v && strcmp(v, "1") == 0;
+  }
+  return refuse && (flags & O_TMPFILE) == O_TMPFILE && path_counts(path);
+}
+
+int open(const char* path, int flags, ...) {
+  REAL("open", int, (const char*, int, ...));
+  mode_t mode = 0;
+  if (flags & (O_CREAT | O_TMPFILE)) {
+    va_list args;
+    va_start(args, flags);
+    mode = va_arg(args, mode_t);
+    va_end(args);
+  }
+  if (refuse_tmpfile(path, flags)) return errno = EOPNOTSUPP, -1;
+  return real(path, flags, mode);
+}
+
+int open64(const char* path, int flags, ...) {
+  REAL("open64", int, (const char*, int, ...));
+  mode_t mode = 0;
+  if (flags & (O_CREAT | O_TMPFILE)) {
+    va_list args;
+    va_start(args, flags);
+    mode = va_arg(args, mode_t);
+    va_end(args);
+  }
+  if (refuse_tmpfile(path, flags)) return errno = EOPNOTSUPP, -1;
+  return real(path, flags, mode);
 }
 
 int close(int fd) {
