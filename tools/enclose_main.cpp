@@ -83,25 +83,23 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("sweep")) return sweep();
     if (app.got_subcommand("budget")) return budget();
     if (app.got_subcommand("plot")) return plot();
-  } catch (const enclose::tools::OutputError& e) {
-    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
-    return 1;  // a runtime failure: what was written before it is whole
-  } catch (const enclose::io::BagWriteError& e) {
-    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
-    return 1;  // a bag being written failed: what it holds so far reads to its last whole record
-  } catch (const enclose::sim::RunError& e) {
-    std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
-    return 1;  // the run failed midway; its row files end on whole rows
-  } catch (const cv::Exception& e) {
-    // OpenCV's own text spans lines and names its source files: keep the rule it states.
-    std::cerr << "enclose: error: OpenCV failed in " << e.func << ": " << one_line(e.err) << "\n";
-    return 1;
-  } catch (const std::bad_alloc&) {
-    std::cerr << "enclose: error: out of memory\n";
-    return 1;
   } catch (const std::exception& e) {
+    // Runtime failures, exit 1: a write (files whole as before it, row files on whole rows,
+    // a bag readable to its last whole record) or a run that cannot go on. Else bad input.
+    const bool runtime = dynamic_cast<const enclose::tools::OutputError*>(&e) ||
+                         dynamic_cast<const enclose::io::BagWriteError*>(&e) ||
+                         dynamic_cast<const enclose::sim::RunError*>(&e);
+    if (const auto* cv_error = dynamic_cast<const cv::Exception*>(&e)) {
+      // OpenCV's own text spans lines and names its source files: keep the rule it states.
+      std::cerr << "enclose: error: OpenCV failed in " << cv_error->func << ": " << one_line(cv_error->err) << "\n";
+      return 1;
+    }
+    if (dynamic_cast<const std::bad_alloc*>(&e)) {
+      std::cerr << "enclose: error: out of memory\n";
+      return 1;
+    }
     std::cerr << "enclose: error: " << one_line(e.what()) << "\n";
-    return 2;
+    return runtime ? 1 : 2;
   }
   return 1;
 }

@@ -170,6 +170,13 @@ class FootageBag {
   std::uint16_t image_ = 0, info_ = 0, tf_ = 0, odom_ = 0, truth_ = 0;
 };
 
+/// footage make's summary.json: what was made, and the camera on record (camera.yaml's
+/// values, recorded as a replay's summary records its camera).
+void write_footage_summary(const fs::path& out, const perception::CameraModel& camera, nlohmann::json made) {
+  made["camera"] = sim::camera_json(camera, {{"scenario", made["scenario"]}, {"written", "camera.yaml"}});
+  write_text(out / "summary.json", sim::json_text(made));
+}
+
 }  // namespace
 
 Command add_footage_command(CLI::App& app) {
@@ -265,18 +272,14 @@ Command add_footage_command(CLI::App& app) {
     }
     telemetry.close();
     truth.close();
-    // The camera on record, as a replay's summary has it: the footage's own calibration.
-    const nlohmann::json summary = {
-        {"scenario", opt->scenario},
-        {"robot", opt->robot},
-        {"format", opt->format},
-        {"fps", opt->fps},
-        {"frames", frames},
-        {"duration_s", double(frames) / opt->fps},
-        {"interrupted", stop.requested()},
-        {"camera",
-         sim::camera_json(model.vision.mount.model, {{"scenario", opt->scenario}, {"written", "camera.yaml"}})}};
-    sim::write_file_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
+    write_footage_summary(out, model.vision.mount.model,
+                          {{"scenario", opt->scenario},
+                           {"robot", opt->robot},
+                           {"format", opt->format},
+                           {"fps", opt->fps},
+                           {"frames", frames},
+                           {"duration_s", double(frames) / opt->fps},
+                           {"interrupted", stop.requested()}});
     std::cout << "wrote " << frames << " frames of robot " << opt->robot << " to " << out.string() << "/{"
               << (bag ? "clip.mcap" : "clip.mp4")
               << ", camera.yaml, telemetry.csv, truth.csv, columns.json, summary.json}"
