@@ -177,31 +177,28 @@ static int refuse_tmpfile(const char* path, int flags) {
   return refuse && (flags & O_TMPFILE) == O_TMPFILE && path_counts(path);
 }
 
-int open(const char* path, int flags, ...) {
-  REAL("open", int, (const char*, int, ...));
-  mode_t mode = 0;
-  if (flags & (O_CREAT | O_TMPFILE)) {
-    va_list args;
-    va_start(args, flags);
-    mode = va_arg(args, mode_t);
-    va_end(args);
-  }
+/// open and open64 alike: `which` 0 or 1 names the real function to call.
+static int open_as(int which, const char* path, int flags, mode_t mode) {
+  static int (*real[2])(const char*, int, ...);
+  if (!real[which]) real[which] = (int (*)(const char*, int, ...))dlsym(RTLD_NEXT, which ? "open64" : "open");
   if (refuse_tmpfile(path, flags)) return errno = EOPNOTSUPP, -1;
-  return real(path, flags, mode);
+  return real[which](path, flags, mode);
 }
 
-int open64(const char* path, int flags, ...) {
-  REAL("open64", int, (const char*, int, ...));
-  mode_t mode = 0;
-  if (flags & (O_CREAT | O_TMPFILE)) {
-    va_list args;
-    va_start(args, flags);
-    mode = va_arg(args, mode_t);
-    va_end(args);
+// The mode argument is there only with O_CREAT or O_TMPFILE.
+#define OPEN_WRAPPER(name, which)                  \
+  int name(const char* path, int flags, ...) {     \
+    mode_t mode = 0;                               \
+    if (flags & (O_CREAT | O_TMPFILE)) {           \
+      va_list args;                                \
+      va_start(args, flags);                       \
+      mode = va_arg(args, mode_t);                 \
+      va_end(args);                                \
+    }                                              \
+    return open_as(which, path, flags, mode);      \
   }
-  if (refuse_tmpfile(path, flags)) return errno = EOPNOTSUPP, -1;
-  return real(path, flags, mode);
-}
+OPEN_WRAPPER(open, 0)
+OPEN_WRAPPER(open64, 1)
 
 int close(int fd) {
   REAL("close", int, (int));
