@@ -20,6 +20,21 @@ std::string one_line(std::string text) {
   return text;
 }
 
+/// A first word that is neither an option nor a subcommand is refused here, naming the
+/// subcommands: CLI11 would report only that a subcommand is required.
+bool first_word_is_a_subcommand(CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return true;
+  std::string known;
+  bool found = false;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    found = found || sub->get_name() == argv[1];
+    known += (known.empty() ? "" : ", ") + sub->get_name();
+  }
+  if (!found)
+    std::cerr << "enclose: error: '" << argv[1] << "' is not a subcommand (one of: " << known << "; see --help)\n";
+  return found;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,20 +63,7 @@ int main(int argc, char** argv) {
   const enclose::tools::Command budget = enclose::tools::add_budget_command(app);
   const enclose::tools::Command plot = enclose::tools::add_plot_command(app);
   enclose::tools::add_output_level_flags(app);
-  // A first word that is neither an option nor a subcommand: CLI11 would report only
-  // that a subcommand is required.
-  if (argc > 1 && argv[1][0] != '-') {
-    std::string known;
-    bool found = false;
-    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
-      found = found || sub->get_name() == argv[1];
-      known += (known.empty() ? "" : ", ") + sub->get_name();
-    }
-    if (!found) {
-      std::cerr << "enclose: error: '" << argv[1] << "' is not a subcommand (one of: " << known << "; see --help)\n";
-      return 2;
-    }
-  }
+  if (!first_word_is_a_subcommand(app, argc, argv)) return 2;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -170,6 +170,16 @@ class FootageBag {
   std::uint16_t image_ = 0, info_ = 0, tf_ = 0, odom_ = 0, truth_ = 0;
 };
 
+/// The frames' poses are simulated before the first is rendered: how many is bounded.
+void check_clip_length(double duration, double fps) {
+  constexpr double kMaxFrames = 1e6;
+  if (duration * fps <= kMaxFrames) return;
+  std::ostringstream msg;
+  msg << "--duration " << duration << " s at --fps " << fps << " is " << duration * fps << " frames: at most "
+      << kMaxFrames << " in one clip";
+  throw std::runtime_error(msg.str());
+}
+
 /// footage make's summary.json: what was made, and the camera on record (camera.yaml's
 /// values, recorded as a replay's summary records its camera).
 void write_footage_summary(const fs::path& out, const perception::CameraModel& camera, nlohmann::json made) {
@@ -205,14 +215,7 @@ Command add_footage_command(CLI::App& app) {
                    "/tf, Odometry and the true bearing per frame)")
       ->check(CLI::IsMember({"mp4", "mcap"}));
   return [opt]() {
-    // The frames' poses are simulated before the first is rendered: bound how many.
-    constexpr double kMaxFrames = 1e6;
-    if (opt->duration * opt->fps > kMaxFrames) {
-      std::ostringstream msg;
-      msg << "--duration " << opt->duration << " s at --fps " << opt->fps << " is " << opt->duration * opt->fps
-          << " frames: at most " << kMaxFrames << " in one clip";
-      throw std::runtime_error(msg.str());
-    }
+    check_clip_length(opt->duration, opt->fps);
     const sim::Model model = sim::load_scenario(opt->scenario, {}, sim::vision_file_readers());
     sim::FootageOptions fo;
     fo.robot = opt->robot - 1;
