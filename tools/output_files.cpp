@@ -64,7 +64,6 @@ void RowFile::write_rows(bool sync) {
   if (closed_) return;
   const std::string text = out_.str();
   out_.str("");
-  const std::string dir = path_.parent_path().empty() ? "." : path_.parent_path().string();
   auto fail = [&](const std::string& why) {
     // A failed write may have put part of a row on disk: cut back to the last whole one.
     if (fd_ >= 0 && ::ftruncate(fd_, static_cast<off_t>(committed_)) != 0) {}
@@ -72,27 +71,13 @@ void RowFile::write_rows(bool sync) {
   };
   if (fd_ < 0) {
     if (text.empty()) return;  // nothing yet: the file appears with its first bytes, never empty
-    // The first rows (the header) go into an unnamed file, on disk before it takes its
-    // name: the file is absent or holds at least its header, never empty or torn. Where
-    // the file system has no O_TMPFILE, it is created under its name.
-    fd_ = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
-    // Without O_TMPFILE (some overlay file systems), a temporary name renamed to the file's.
-    const bool unnamed = fd_ >= 0;
-    const fs::path tmp = path_.parent_path() / ("." + path_.filename().string() + ".tmp");
-    if (!unnamed) fd_ = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (fd_ < 0) fail(std::strerror(errno));
-    auto fail_unnamed = [&](const std::string& why) {
-      if (!unnamed) ::unlink(tmp.c_str());  // the file never took its name: nothing is left
-      fail(why);
-    };
-    if (!write_all(fd_, text) || ::fdatasync(fd_) != 0) fail_unnamed(std::strerror(errno));
-    committed_ += text.size();  // whole rows on disk: a failure from here on keeps them
+    // The first rows (the header) are written as a whole file is, on disk before the file
+    // takes its name: it is absent or holds at least its header, never empty or torn.
+    try {
+      fd_ = sim::write_whole_file_and_keep(path_.string(), text);
+    } catch (const sim::RunError& e) { throw OutputError(e.what()); }
+    committed_ += text.size();
     last_sync_ = std::chrono::steady_clock::now();
-    const std::string self = "/proc/self/fd/" + std::to_string(fd_);
-    if (unnamed ? ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path_.c_str(), AT_SYMLINK_FOLLOW) != 0
-                : ::rename(tmp.c_str(), path_.c_str()) != 0)
-      fail_unnamed(std::strerror(errno));
-    if (!sim::sync_folder(dir)) fail("fsync of its folder: " + std::string(std::strerror(errno)));
     return;
   }
   // The checkpoint: the rows written so far on disk (fdatasync: the data and the size,

@@ -60,7 +60,7 @@ bool sync_folder(const std::string& dir) {
   return synced;
 }
 
-void write_file_atomically(const std::string& path, const std::string& text) {
+int write_whole_file_and_keep(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path p(path);
   const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
@@ -70,6 +70,10 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   // A failed write is a runtime failure (exit 1), not bad input.
   auto fail = [&](const std::string& why) { throw RunError(path + ": cannot write (" + why + ")"); };
   auto os_error = [] { return std::string(std::strerror(errno)); };
+  auto close_and_fail = [&](int fd, const std::string& why) {
+    ::close(fd);
+    fail(why);
+  };
   // An unnamed file in the folder (O_TMPFILE), written whole, fsync'ed (its data on disk
   // before it has a name: a power cut leaves the old file or the new one, never a name
   // on empty blocks), then given its name, and the folder fsync'ed (the name on disk).
@@ -78,11 +82,7 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   // run killed in that instant leaves the temporary, which the next write replaces.
   const int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
   if (fd >= 0) {
-    if (!write_all(fd, text) || ::fsync(fd) != 0) {
-      const std::string why = os_error();
-      ::close(fd);
-      fail(why);
-    }
+    if (!write_all(fd, text) || ::fsync(fd) != 0) close_and_fail(fd, os_error());
     const std::string self = "/proc/self/fd/" + std::to_string(fd);
     auto link_as = [&](const fs::path& name) {
       return ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0;
@@ -103,13 +103,11 @@ void write_file_atomically(const std::string& path, const std::string& text) {
         link_errno = errno;
       }
     }
-    // The data went to disk with fsync: a close that fails now has lost nothing, but it
-    // is said (a network file system reports write errors here).
-    if (::close(fd) != 0 && named) fail(os_error());
     if (named) {
-      if (!sync_folder(dir.string())) fail("fsync of its folder: " + os_error());
-      return;
+      if (!sync_folder(dir.string())) close_and_fail(fd, "fsync of its folder: " + os_error());
+      return fd;
     }
+    ::close(fd);
     // linkat refused for a reason other than the file existing (no /proc, a file system
     // without O_TMPFILE links): the named temporary below reports the folder's own error.
     if (link_errno != ENOENT && link_errno != EXDEV && link_errno != EPERM && link_errno != EOPNOTSUPP &&
@@ -120,21 +118,22 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   errno = 0;
   const int named_fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (named_fd < 0) fail(os_error());
-  const bool written = write_all(named_fd, text) && ::fsync(named_fd) == 0;
-  const std::string why = written ? "" : os_error();
-  const bool closed = ::close(named_fd) == 0;
-  std::error_code ec;
-  if (!written || !closed) {
-    const std::string close_why = os_error();
+  auto remove_and_fail = [&](const std::string& why) {
+    std::error_code ec;
     fs::remove(tmp, ec);
-    fail(written ? close_why : why);
-  }
-  if (::rename(tmp.c_str(), p.c_str()) != 0) {
-    const std::string rename_why = os_error();
-    fs::remove(tmp, ec);
-    fail(rename_why);
-  }
-  if (!sync_folder(dir.string())) fail("fsync of its folder: " + os_error());
+    close_and_fail(named_fd, why);
+  };
+  if (!write_all(named_fd, text) || ::fsync(named_fd) != 0) remove_and_fail(os_error());
+  if (::rename(tmp.c_str(), p.c_str()) != 0) remove_and_fail(os_error());
+  if (!sync_folder(dir.string())) close_and_fail(named_fd, "fsync of its folder: " + os_error());
+  return named_fd;
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  // The data went to disk with fsync: a close that fails now has lost nothing, but it is
+  // said (a network file system reports write errors here).
+  if (::close(write_whole_file_and_keep(path, text)) != 0)
+    throw RunError(path + ": cannot write (" + std::strerror(errno) + ")");
 }
 
 TrajectoryCsvWriter::TrajectoryCsvWriter(std::ostream& out, int flush_every, std::ostream* long_out)

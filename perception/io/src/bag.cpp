@@ -217,11 +217,6 @@ bool BagReader::next(BagMessage& m) {
       if (ros1_->next(rm)) {
         const Ros1Connection& c = ros1_->connections().at(rm.connection);
         m.where = ros1_->path() + ": byte " + std::to_string(rm.offset);
-        // A type this decodes must have the layout it decodes: genmsg's md5sum of its
-        // definition says so (a bag of another ROS's sensor_msgs would not).
-        if (const std::string md5 = ros1_md5sum(c.type); !md5.empty() && md5 != c.md5sum)
-          throw BagError(m.where + ": topic " + config::printable(c.topic) + ": type " + c.type + " with md5sum " +
-                         config::printable(c.md5sum) + ", not the layout this decodes (" + md5 + ")");
         static const std::string ros1 = "ros1";
         m.topic = &c.topic;
         m.type = &c.type;

@@ -63,10 +63,6 @@ class HeaderFields {
       }
     return nullptr;
   }
-  bool has(const char* name) const {
-    std::size_t n;
-    return find(name, n) != nullptr;
-  }
   template <std::size_t N>
   const std::uint8_t* fixed(const char* name) const {
     std::size_t n = 0;
@@ -97,11 +93,11 @@ class HeaderFields {
   std::vector<Field> fields_;
 };
 
-/// A message record's two fields, found without building the field list: a chunk holds
-/// thousands of them and only `conn` and `time` matter.
-bool message_fields(const std::uint8_t* p, std::size_t n, std::uint32_t& conn, std::int64_t& time, bool& is_message) {
+/// A record's op and, for a message, its two other fields, found without building the
+/// field list: a chunk holds thousands of messages and only `conn` and `time` matter.
+bool message_fields(const std::uint8_t* p, std::size_t n, std::uint8_t& op, std::uint32_t& conn, std::int64_t& time) {
   bool have_op = false, have_conn = false, have_time = false;
-  is_message = false;
+  op = 0;
   for (std::size_t at = 0; at < n;) {
     if (n - at < 4) return false;
     const std::uint32_t len = u32_at(p + at);
@@ -110,7 +106,7 @@ bool message_fields(const std::uint8_t* p, std::size_t n, std::uint32_t& conn, s
     const auto* f = reinterpret_cast<const char*>(p + at);
     if (len == 4 && std::memcmp(f, "op=", 3) == 0) {
       have_op = true;
-      is_message = p[at + 3] == kMessageData;
+      op = p[at + 3];
     } else if (len == 9 && std::memcmp(f, "conn=", 5) == 0) {
       have_conn = true;
       conn = u32_at(p + at + 5);
@@ -120,7 +116,7 @@ bool message_fields(const std::uint8_t* p, std::size_t n, std::uint32_t& conn, s
     }
     at += len;
   }
-  return have_op && (!is_message || (have_conn && have_time));
+  return have_op && (op != kMessageData || (have_conn && have_time));
 }
 
 /// The md5 of an empty definition (std_msgs/Empty's): the one type whose connection
@@ -275,7 +271,9 @@ void Ros1BagReader::open_chunk(const Record& r) {
     if (r.data_size != size)
       fail(r.offset,
            "uncompressed chunk holds " + std::to_string(r.data_size) + " bytes but declares " + std::to_string(size));
-    chunk_.assign(r.data, r.data + r.data_size);
+    // The records are the data as read: the buffers trade places (no copy of the chunk).
+    chunk_.swap(data_);
+    chunk_.resize(r.data_size);
   } else if (compression == "bz2" || compression == "lz4") {
     std::string why = detail::check_declared_size(compression, r.data, r.data_size, size);
     if (why.empty()) why = detail::decompress(compression, r.data, r.data_size, static_cast<std::size_t>(size), chunk_);
@@ -289,6 +287,22 @@ void Ros1BagReader::open_chunk(const Record& r) {
   in_chunk_ = true;
 }
 
+void Ros1BagReader::check_connection(const Ros1Connection& conn) {
+  if (conn.type.empty() || conn.md5sum.empty() || (conn.message_definition.empty() && conn.md5sum != kEmptyMd5))
+    fail(chunk_offset_, "connection " + std::to_string(conn.id) + " (topic " + config::printable(conn.topic) +
+                            ") has no " +
+                            (conn.type.empty()     ? "type"
+                             : conn.md5sum.empty() ? "md5sum"
+                                                   : "message definition") +
+                            " in its header: its messages cannot be checked against a layout");
+  // A type this decodes must have the layout it decodes: genmsg's md5sum of its
+  // definition says so (a bag of another ROS's sensor_msgs would not).
+  if (const std::string md5 = ros1_md5sum(conn.type); !md5.empty() && md5 != conn.md5sum)
+    fail(chunk_offset_, "topic " + config::printable(conn.topic) + ": type " + conn.type + " with md5sum " +
+                            config::printable(conn.md5sum) + ", not the layout this decodes (" + md5 + ")");
+  checked_.insert(conn.id);
+}
+
 bool Ros1BagReader::next(Ros1Message& m) {
   for (;;) {
     if (in_chunk_) {
@@ -298,38 +312,34 @@ bool Ros1BagReader::next(Ros1Message& m) {
       }
       const std::uint8_t* p = chunk_.data() + chunk_pos_;
       const std::size_t left = chunk_.size() - chunk_pos_;
-      const std::string where =
-          "chunk at byte " + std::to_string(chunk_offset_) + ", its byte " + std::to_string(chunk_pos_);
-      if (left < 4) fail(chunk_offset_, where + ": a record's header length is cut off (corrupt chunk)");
+      // Where a corrupt record sits, in words only when one is met (not per message).
+      const std::size_t record_at = chunk_pos_;
+      auto corrupt = [&](const std::string& what) {
+        fail(chunk_offset_, "chunk at byte " + std::to_string(chunk_offset_) + ", its byte " +
+                                std::to_string(record_at) + ": " + what);
+      };
+      if (left < 4) corrupt("a record's header length is cut off (corrupt chunk)");
       const std::uint32_t hn = u32_at(p);
-      if (hn > left - 4 || left - 4 - hn < 4) fail(chunk_offset_, where + ": a record runs past the chunk (corrupt)");
+      if (hn > left - 4 || left - 4 - hn < 4) corrupt("a record runs past the chunk (corrupt)");
       const std::uint32_t dn = u32_at(p + 4 + hn);
-      if (dn > left - 8 - hn) fail(chunk_offset_, where + ": a record's data runs past the chunk (corrupt)");
+      if (dn > left - 8 - hn) corrupt("a record's data runs past the chunk (corrupt)");
       Record inner{chunk_offset_, p + 4, hn, p + 8 + hn, dn};
       chunk_pos_ += 8 + std::size_t(hn) + dn;
-      bool is_message = false;
-      if (!message_fields(inner.header, hn, m.connection, m.time, is_message))
-        fail(chunk_offset_, where + ": a record header without its op, conn or time field (corrupt)");
-      if (!is_message) {
-        bool connection = false;
+      std::uint8_t op = 0;
+      if (!message_fields(inner.header, hn, op, m.connection, m.time))
+        corrupt("a record header without its op, conn or time field (corrupt)");
+      if (op != kMessageData) {
         try {
-          connection = HeaderFields(inner.header, hn).op() == kConnection;
-        } catch (const std::out_of_range& e) { fail(chunk_offset_, where + ": record header: " + e.what()); }
-        if (connection) take_connection(inner);
+          HeaderFields(inner.header, hn);  // every field well formed, as a message's are found
+        } catch (const std::out_of_range& e) { corrupt(std::string("record header: ") + e.what()); }
+        if (op == kConnection) take_connection(inner);
         continue;  // index data inside a chunk: nothing a reader needs
       }
       auto c = connections_.find(m.connection);
       if (c == connections_.end())
-        fail(chunk_offset_, where + ": a message on connection " + std::to_string(m.connection) +
-                                ", which no connection record before it defines");
-      const Ros1Connection& conn = c->second;
-      if (conn.type.empty() || conn.md5sum.empty() || (conn.message_definition.empty() && conn.md5sum != kEmptyMd5))
-        fail(chunk_offset_, "connection " + std::to_string(conn.id) + " (topic " + config::printable(conn.topic) +
-                                ") has no " +
-                                (conn.type.empty()     ? "type"
-                                 : conn.md5sum.empty() ? "md5sum"
-                                                       : "message definition") +
-                                " in its header: its messages cannot be checked against a layout");
+        corrupt("a message on connection " + std::to_string(m.connection) +
+                ", which no connection record before it defines");
+      if (!checked_.count(m.connection)) check_connection(c->second);
       m.data = inner.data;
       m.size = inner.data_size;
       m.offset = chunk_offset_;

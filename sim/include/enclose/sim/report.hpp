@@ -84,6 +84,9 @@ std::string json_text(const nlohmann::json& document);
 /// no O_TMPFILE), the folder fsync'ed after; throws RunError (a runtime failure: exit 1)
 /// "<path>: cannot write (<OS error>)".
 void write_file_atomically(const std::string& path, const std::string& text);
+/// The same, the file left open for writing on at its end: its descriptor, the caller's
+/// to close (a row file's first rows, to which later rows are appended).
+int write_whole_file_and_keep(const std::string& path, const std::string& text);
 /// fsync of a folder (its entries: names just created or renamed); false with errno set.
 bool sync_folder(const std::string& dir);
 

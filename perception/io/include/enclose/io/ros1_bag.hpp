@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -68,7 +69,7 @@ class Ros1BagReader {
   /// with a warning). BagError naming the file and the byte offset for a chunk of an
   /// unknown compression or that does not decompress, a record without its fields, a
   /// message on a connection never defined, or a connection whose header lacks its
-  /// type, md5sum or message definition.
+  /// type, md5sum or message definition or gives a decoded type another layout's md5sum.
   bool next(Ros1Message& message);
   /// The index section (connections and chunk infos), read through index_pos; nullopt when
   /// the bag has none (index_pos 0, or past the end of a bag cut short). BagError when it
@@ -88,8 +89,11 @@ class Ros1BagReader {
   /// or where it is cut short (a warning then).
   bool read_record(Record& record);
   void open_chunk(const Record& chunk);
-  /// A connection record's fields, checked and kept.
+  /// A connection record's fields, kept.
   void take_connection(const Record& record);
+  /// At a connection's first message: its header names a type, md5sum and definition, and
+  /// a type this project decodes has the md5sum of that layout. BagError otherwise.
+  void check_connection(const Ros1Connection& connection);
 
   std::string path_;
   std::FILE* file_ = nullptr;
@@ -98,6 +102,7 @@ class Ros1BagReader {
   std::uint64_t index_pos_ = 0;
   bool ended_ = false;
   std::map<std::uint32_t, Ros1Connection> connections_;
+  std::set<std::uint32_t> checked_;   ///< connections whose first message has been read
   std::vector<std::uint8_t> header_;  ///< the current top-level record's header
   ByteBuffer data_;                   ///< and its data (grown, never shrunk)
   ByteBuffer chunk_;                  ///< the current chunk's records, uncompressed
