@@ -67,9 +67,7 @@ TEST_F(CsvOutputs, EveryNumberIsItsShortestRoundTripText) {
         EXPECT_TRUE(written_by_the_rule(cell)) << f << ": " << cell;
         numbers += !cell.empty() && (std::isdigit(static_cast<unsigned char>(cell[0])) || cell[0] == '-');
       }
-    if (std::string(f) != "events.csv") {
-      EXPECT_GT(numbers, 100u) << f;
-    }
+    if (std::string(f) != "events.csv") { EXPECT_GT(numbers, 100u) << f; }
   }
   // The rule itself: exact, and short where the double allows.
   EXPECT_EQ(enclose::sim::csv_number(0.2), "0.2");
