@@ -297,7 +297,7 @@ Command add_replay_command(CLI::App& app) {
                                                                 method = "area";
     std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear", coding = "auto";
     double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
-    int robot = 0, threads = 0;
+    int robot = 0, threads = 0, first_look_every = perception::PerceptionOptions{}.acquisition_first_look_every;
     bool no_video = false, strict = false, no_plots = false;
   };
   auto opt = std::make_shared<Options>();
@@ -355,6 +355,10 @@ Command add_replay_command(CLI::App& app) {
                   "Perception threads for the frames no track chains (acquiring); the measurements are the same for "
                   "any number (0: the machine's cores)")
       ->check(integer_in(0, 64));
+  cmd->add_option("--first-look-every", opt->first_look_every,
+                  "Acquiring, a complete tag search (the first look) every this many frames and a coarse one between; "
+                  "a coarse one the next first look overturns is looked at again (1: a first look on every frame)")
+      ->check(integer_in(1, 1000));
   cmd->add_option("--controller", opt->controller, "Scenario whose law to run open loop on the measurements");
   cmd->add_option("--robot", opt->robot, "With --controller: which robot's law (1-based)")
       ->check(integer_in(1, 1000, "1-based"));
@@ -381,6 +385,7 @@ Command add_replay_command(CLI::App& app) {
         parse_for("--transfer", [&] { return perception::parse_transfer(opt->transfer); });
     if (opt->coding != "auto") options.lossy = opt->coding == "lossy";
     options.threads = opt->threads;
+    options.perception.acquisition_first_look_every = opt->first_look_every;
     std::unique_ptr<io::FrameSource> source;
     io::BagFrameSource* bag = nullptr;
     std::string calibration_name = opt->calib;

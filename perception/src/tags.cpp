@@ -36,6 +36,7 @@ TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_un
   if (!(options.first_look_decimate >= 1.0f)) throw std::invalid_argument("tags.first_look_decimate must be >= 1");
   if (options.first_look_min_contrast < 0 || options.first_look_min_contrast > 255)
     throw std::invalid_argument("tags.first_look_min_contrast must be in 0..255");
+  if (!(options.coarse_look_decimate >= 1.0f)) throw std::invalid_argument("tags.coarse_look_decimate must be >= 1");
   impl_->family = tag36h11_create();
   impl_->detector = apriltag_detector_create();
   if (!impl_->family || !impl_->detector) throw std::runtime_error("libapriltag: cannot create the tag36h11 detector");
@@ -59,6 +60,10 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& gray, cv::Rect roi,
 
 std::vector<TagDetection> TagDetector::first_look(const cv::Mat& gray, cv::Rect roi) const {
   return run(gray, roi, options_.first_look_decimate, options_.first_look_min_contrast);
+}
+
+std::vector<TagDetection> TagDetector::coarse_look(const cv::Mat& gray, cv::Rect roi) const {
+  return run(gray, roi, options_.coarse_look_decimate, options_.first_look_min_contrast);
 }
 
 std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, float quad_decimate,

@@ -95,6 +95,8 @@ void validate(const PerceptionOptions& o) {
           "decimated_tags_min_side_px", o.decimated_tags_min_side_px, "must be finite and >= 0");
   require(o.acquisition_full_read_every >= 1, "acquisition_full_read_every", o.acquisition_full_read_every,
           "must be >= 1");
+  require(o.acquisition_first_look_every >= 1, "acquisition_first_look_every", o.acquisition_first_look_every,
+          "must be >= 1");
   require(o.rim_margin_px >= 0, "rim_margin_px", o.rim_margin_px, "must be >= 0");
   require(o.min_edge_rows >= 3, "min_edge_rows", o.min_edge_rows, "must be >= 3");
   require(o.min_inlier_fraction > 0 && o.min_inlier_fraction <= 1, "min_inlier_fraction", o.min_inlier_fraction,
@@ -385,6 +387,16 @@ Measurement TargetPerception::needs_full_frame(const FrameWork& w, TrackState& t
   return none;
 }
 
+TagLook TargetPerception::acquisition_look(const Frame& frame) const {
+  const std::int64_t full = options_.acquisition_full_read_every, first = options_.acquisition_first_look_every;
+  if (frame.index < 0 || full <= 1 || frame.index % full == 0) return TagLook::full;
+  if (frame.no_coarse_look || first <= 1 || frame.index % first == 0) return TagLook::first;
+  // The silhouette acquisition, where the frame allows it, tells the target from other
+  // objects by their tags: it needs every tag a first look reads.
+  if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0) return TagLook::first;
+  return TagLook::coarse;
+}
+
 std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState& track, Measurement& m,
                                                        std::optional<TargetGeometry>& geometry) {
   // Tags: on the full frame to acquire (or after a failed tracked frame), on the
@@ -409,11 +421,26 @@ std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState&
     const double nearest = w.predicted->axis_xy.norm() - target_.radius;
     if (nearest > 0 && K.fy * target_.tag_size / nearest >= options_.decimated_tags_min_side_px) decimate = 2.0f;
   }
-  // Acquiring through footage, most frames hold no tag at all: they take the cheaper first
-  // look, with a full read every acquisition_full_read_every frames for small tags.
-  const std::int64_t every = options_.acquisition_full_read_every;
-  const bool first_look = !track.track && w.frame.index >= 0 && every > 1 && w.frame.index % every != 0;
-  m.tags = first_look ? detector_.first_look(w.gray, roi) : detector_.detect(w.gray, roi, decimate);
+  m.tag_look = track.track ? TagLook::full : acquisition_look(w.frame);
+  switch (m.tag_look) {
+    case TagLook::coarse: {
+      m.tags = detector_.coarse_look(w.gray, roi);
+      // Found on the decimated image, a tag's corners are less certain: where one is the
+      // target's the frame takes the first look after all, and measures as it would.
+      const bool target_seen = std::any_of(m.tags.begin(), m.tags.end(),
+                                           [&](const TagDetection& t) { return target_.tag_ids.count(t.id) > 0; });
+      if (target_seen) {
+        m.tag_look = TagLook::first;
+        m.tags = detector_.first_look(w.gray, roi);
+      }
+      break;
+    }
+    case TagLook::first:
+      m.tags = detector_.first_look(w.gray, roi);
+      break;
+    default:
+      m.tags = detector_.detect(w.gray, roi, decimate);
+  }
   m.tags_searched = true;
   geometry = geometry_from_tags(m.tags, w.R_WC, 0, &w.tag_alternative);
   if (geometry && w.tags_in.area() > 0) {

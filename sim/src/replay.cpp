@@ -8,6 +8,7 @@
 #include <exception>
 #include <future>
 #include <memory>
+#include <set>
 #include <thread>
 #include <utility>
 #include <cmath>
@@ -180,31 +181,38 @@ std::string ReplaySummary::phi_frame() const {
 
 nlohmann::json ReplaySummary::to_json() const {
   auto ms_per = [](double s, std::size_t n) { return n ? 1e3 * s / static_cast<double>(n) : 0.0; };
-  return {{"frames", frames},
-          {"frames_with_camera_pose", frames_with_pose},
-          {"phi_frame", phi_frame()},
-          {"valid", valid},
-          {"detection_rate", frames ? static_cast<double>(valid) / frames : 0.0},
-          {"tracked_without_tags", tracked},
-          {"jitter_phi_rad", jitter_phi},
-          {"jitter_beta_rad", jitter_beta},
-          {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
-          {"ms_per_frame_decode", ms_per(decode_s, frames)},
-          {"ms_per_frame_perception", ms_per(perception_s(), frames)},
-          {"ms_per_frame_acquisition", ms_per(acquisition_s, frames_acquiring)},
-          {"ms_per_frame_tracking", ms_per(tracking_s, frames_tracking)},
-          {"frames_acquiring", frames_acquiring},
-          {"frames_tracking", frames_tracking},
-          {"frames_perceived_again", frames_perceived_again},
-          {"perception_threads", threads},
-          {"cost_definition",
-           "ms of the reading thread's wall time per frame to decode; of the perception threads' CPU time per frame to "
-           "perceive, all frames and those perceived with no track (acquisition) and with one (tracking); "
-           "frames_perceived_again: perceived ahead on a worker from a state the frame before changed"},
-          {"wall_s", wall_s},
-          {"frames_per_second", wall_s > 0 ? frames / wall_s : 0.0},
-          {"interrupted", interrupted},
-          {"frames_announced", frames_announced ? nlohmann::json(*frames_announced) : nlohmann::json()}};
+  return {
+      {"frames", frames},
+      {"frames_with_camera_pose", frames_with_pose},
+      {"phi_frame", phi_frame()},
+      {"valid", valid},
+      {"detection_rate", frames ? static_cast<double>(valid) / frames : 0.0},
+      {"tracked_without_tags", tracked},
+      {"jitter_phi_rad", jitter_phi},
+      {"jitter_beta_rad", jitter_beta},
+      {"jitter_definition", "standard deviation of the change between consecutive valid frames"},
+      {"ms_per_frame_decode", ms_per(decode_s, frames)},
+      {"ms_per_frame_perception", ms_per(perception_s(), frames)},
+      {"ms_per_frame_acquisition", ms_per(acquisition_s, frames_acquiring)},
+      {"ms_per_frame_tracking", ms_per(tracking_s, frames_tracking)},
+      {"frames_acquiring", frames_acquiring},
+      {"frames_tracking", frames_tracking},
+      {"frames_perceived_again", frames_perceived_again},
+      {"coarse_looks_redone", coarse_looks_redone},
+      {"tag_looks",
+       {{"none", tag_looks[0]}, {"coarse", tag_looks[1]}, {"first", tag_looks[2]}, {"full", tag_looks[3]}}},
+      {"perception_threads", threads},
+      {"cost_definition",
+       "ms of the reading thread's wall time per frame to decode; of the perception threads' CPU time per frame to "
+       "perceive, all frames and those perceived with no track (acquisition) and with one (tracking); "
+       "frames_perceived_again: perceived ahead on a worker from a state the frame before changed, or with a "
+       "coarse tag look a first look after it overturned; coarse_looks_redone: frames whose coarse tag look found "
+       "nothing where the next first look found the target, perceived again with a first look; tag_looks: frames by "
+       "the tag search they got (none while tracking between tag reads; coarse, first look, full read)"},
+      {"wall_s", wall_s},
+      {"frames_per_second", wall_s > 0 ? frames / wall_s : 0.0},
+      {"interrupted", interrupted},
+      {"frames_announced", frames_announced ? nlohmann::json(*frames_announced) : nlohmann::json()}};
 }
 
 namespace {
@@ -233,12 +241,15 @@ Perceived perceive_from(perception::TargetPerception& perceiver, const perceptio
 }
 
 /// A frame between its decoding and its sink call; perceived ahead, on worker
-/// `perceiver`, from the track state `from` when `ahead` is valid.
+/// `perceiver`, from the track state `from` when `ahead` is valid, or perceived already
+/// (`done`, from `from`) to confirm a coarse look before it.
 struct InFlight {
   perception::Frame frame;
   perception::TrackState from;
   std::future<Perceived> ahead;
+  std::optional<Perceived> done;
   int perceiver = -1;
+  bool no_coarse_look = false;  ///< a first look after it found the target: this one takes one too
 };
 
 /// Decodes and perceives frames in their order through the one track state a single
@@ -246,10 +257,21 @@ struct InFlight {
 /// (ReplayOptions::threads): the reading thread decodes ahead and hands each frame to a
 /// free worker; a frame's measurement from a worker is kept only where the worker
 /// started from the state the frame before left, else it is perceived again.
+///
+/// Acquiring, most frames take a coarse tag look (PerceptionOptions::
+/// acquisition_first_look_every). One that finds nothing is held until the next frame
+/// with a first look is perceived: where that one finds the target, the frames up to it
+/// are perceived again with a first look. The rule reads only frames and the acquiring
+/// state, so every thread count gives the measurements one thread gives.
 class OrderedPerception {
  public:
   OrderedPerception(const ReplayOptions& options, int threads, io::FrameSource& source, ReplaySummary& summary)
-      : workers_(threads > 1 ? threads : 0), source_(source), summary_(summary), lossy_(options.lossy) {
+      : workers_(threads > 1 ? threads : 0),
+        first_look_every_(options.perception.acquisition_first_look_every),
+        target_tag_ids_(options.target.tag_ids),
+        source_(source),
+        summary_(summary),
+        lossy_(options.lossy) {
     // Perceiver 0 is the reading thread's; 1..workers_ the workers'. A perceiver keeps no
     // track of its own here (each frame's comes in), only its detector's working memory.
     // Each takes libapriltag 80-90 ms to make (its decoding table): the workers' are made
@@ -281,21 +303,22 @@ class OrderedPerception {
       return false;
     }
     InFlight& f = window_.front();
-    // While the front frame's worker runs, keep the others busy and decode ahead.
-    while (f.ahead.valid() && f.ahead.wait_for(std::chrono::microseconds(300)) != std::future_status::ready) fill();
     const bool acquiring = !state_.track;
-    std::optional<Perceived> r;
-    if (f.ahead.valid()) {
-      Perceived ahead = f.ahead.get();
-      if (owner_[f.perceiver] == &f) owner_[f.perceiver] = nullptr;  // (it may have had a frame since)
-      if (f.from == state_)
-        r = std::move(ahead);
-      else
-        ++summary_.frames_perceived_again;  // the frame before it started a track
+    std::optional<Perceived> r = take(f);
+    if (!r) r = perceive(f);
+    if (acquiring && r->m.tag_look == perception::TagLook::coarse && !r->after.track) {
+      if (const InFlight* g = next_first_look_finding_the_target()) {
+        for (InFlight& h : window_) {
+          if (&h == g) break;
+          h.no_coarse_look = true;
+        }
+        ++summary_.coarse_looks_redone;
+        r = perceive(f);
+      }
     }
-    if (!r) r = perceive_from(*perceivers_[0], f.frame, state_);
     (acquiring ? summary_.acquisition_s : summary_.tracking_s) += r->cpu_s;
     ++(acquiring ? summary_.frames_acquiring : summary_.frames_tracking);
+    ++summary_.tag_looks[static_cast<std::size_t>(r->m.tag_look)];
     state_ = r->after;
     *frame = &f.frame;
     *out = std::move(*r);
@@ -305,33 +328,89 @@ class OrderedPerception {
  private:
   bool ahead_possible() const { return workers_ > 0 && !state_.track; }
 
-  /// Decoded frames held: two per worker while acquiring, so a worker that finishes
-  /// finds one waiting; one while a track chains each frame to the last.
-  std::size_t depth() const { return ahead_possible() ? static_cast<std::size_t>(workers_) + 1 : 1; }
+  /// Decoded frames held: while acquiring, two per worker and enough to reach the next
+  /// first look, so a worker that finishes finds one waiting while another is on a full
+  /// read (24 ms on vtest.avi against a coarse look's 3.5; with one per worker its replay
+  /// took 4.85 s against 4.06); one while a track chains each frame to the last.
+  std::size_t depth() const {
+    return ahead_possible() ? static_cast<std::size_t>(2 * workers_ + first_look_every_) : 1;
+  }
 
   /// Decodes up to depth() frames and starts the held frames no worker has on free ones.
   void fill() {
-    while (!source_done_ && window_.size() < depth()) {
-      const auto t0 = std::chrono::steady_clock::now();
-      window_.emplace_back();
-      perception::Frame& frame = window_.back().frame;
-      bool got = false;
-      try {
-        got = source_.next(frame);
-      } catch (...) {
-        source_error_ = std::current_exception();  // thrown once the frames before it are out
-      }
-      if (got) {
-        if (lossy_) frame.lossy = *lossy_;
-        frame.index = decoded_++;
-      } else {
-        window_.pop_back();
-        source_done_ = true;
-      }
-      summary_.decode_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      start_ahead();
-    }
+    while (!source_done_ && window_.size() < depth()) decode_one();
     start_ahead();
+  }
+
+  /// One more frame into the window: false at the footage's end (or a source error,
+  /// thrown once the frames before it are out).
+  bool decode_one() {
+    if (source_done_) return false;
+    const auto t0 = std::chrono::steady_clock::now();
+    window_.emplace_back();
+    perception::Frame& frame = window_.back().frame;
+    bool got = false;
+    try {
+      got = source_.next(frame);
+    } catch (...) { source_error_ = std::current_exception(); }
+    if (got) {
+      if (lossy_) frame.lossy = *lossy_;
+      frame.index = decoded_++;
+    } else {
+      window_.pop_back();
+      source_done_ = true;
+    }
+    summary_.decode_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    start_ahead();
+    return got;
+  }
+
+  /// `f`'s measurement perceived ahead (or to confirm a coarse look), where it was
+  /// perceived from the state the frame before left and with the look it needs.
+  std::optional<Perceived> take(InFlight& f) {
+    if (f.ahead.valid()) {
+      // While its worker runs, keep the others busy and decode ahead.
+      while (f.ahead.wait_for(std::chrono::microseconds(300)) != std::future_status::ready) fill();
+      f.done = f.ahead.get();
+      if (owner_[f.perceiver] == &f) owner_[f.perceiver] = nullptr;  // (it may have had a frame since)
+    }
+    std::optional<Perceived> r = std::exchange(f.done, std::nullopt);
+    if (r && (f.from != state_ || (f.no_coarse_look && r->m.tag_look == perception::TagLook::coarse))) {
+      ++summary_.frames_perceived_again;  // the frame before it started a track, or a coarse look was redone
+      r.reset();
+    }
+    return r;
+  }
+
+  /// `f` perceived on the reading thread from the state the frame before left.
+  Perceived perceive(InFlight& f) {
+    if (!f.no_coarse_look) return perceive_from(*perceivers_[0], f.frame, state_);
+    perception::Frame again = f.frame;  // (a worker may be reading f.frame)
+    again.no_coarse_look = true;
+    return perceive_from(*perceivers_[0], again, state_);
+  }
+
+  /// The next frame after the front one whose look is at least a first look, perceived
+  /// from the acquiring state (kept there for its turn), where it finds the target or one
+  /// of its tags; else none (also at the footage's end).
+  const InFlight* next_first_look_finding_the_target() {
+    for (std::size_t i = 1;; ++i) {
+      if (i == window_.size() && !decode_one()) return nullptr;
+      InFlight& g = window_[i];
+      if (g.no_coarse_look || perceivers_[0]->acquisition_look(g.frame) == perception::TagLook::coarse) continue;
+      std::optional<Perceived> r = take(g);
+      if (!r) r = perceive(g);
+      // Found: a track started, or a tag of the target read (the frames before it then
+      // read theirs too, and end as a first look would end them, measured or not).
+      const bool found = r->after.track.has_value() ||
+                         std::any_of(r->m.tags.begin(), r->m.tags.end(), [&](const perception::TagDetection& t) {
+                           return target_tag_ids_.count(t.id) > 0;
+                         });
+      g.done = std::move(r);
+      g.from = state_;
+      g.perceiver = 0;  // perceived: no worker takes it again
+      return found ? &g : nullptr;
+    }
   }
 
   void start_ahead() {
@@ -361,6 +440,8 @@ class OrderedPerception {
   }
 
   int workers_;
+  int first_look_every_;
+  std::set<int> target_tag_ids_;
   io::FrameSource& source_;
   ReplaySummary& summary_;
   std::optional<bool> lossy_;

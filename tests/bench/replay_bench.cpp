@@ -13,18 +13,25 @@
 // time), the same frames with the sample clip shrunk into their middle (a far, small
 // target whose 8-12 px tags only the periodic full reads find), and the target entering
 // mid-clip (the recording's frames, then the sample clip's). The last two are held in
-// memory (decoding left out). frames_per_second is of wall time; cpu_ms_per_frame the
-// process's CPU time (all threads) per frame.
+// memory (decoding left out); and 1280x960 colour JPEG frames with no target (a folder
+// replay reads: 2x2 mosaics of opencv-doc's photographs, panning; target 60 frames/s).
+// Each runs with the acquisition's look schedule (PerceptionOptions::
+// acquisition_first_look_every) at 1 (a first look on every frame, as before the coarse
+// look) and at its default, so the two are compared in one run. frames_per_second is of
+// wall time; cpu_ms_per_frame the process's CPU time (all threads) per frame.
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <ctime>
 #include <filesystem>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -262,12 +269,14 @@ class Discard final : public enclose::sim::ReplaySink {
   void frame(const Frame&, const Measurement&, const enclose::sim::OpenLoopCommand*) override {}
 };
 
-/// Replays what `make_source` gives through replay_footage with state.range(0) threads.
+/// Replays what `make_source` gives through replay_footage with state.range(0) threads and
+/// a first look every state.range(1) frames.
 template <typename MakeSource>
 void replay_acquiring(benchmark::State& state, const CameraModel& camera, MakeSource make_source) {
   enclose::sim::ReplayOptions options;
   options.camera = camera;
   options.threads = static_cast<int>(state.range(0));
+  options.perception.acquisition_first_look_every = static_cast<int>(state.range(1));
   std::int64_t frames = 0, valid = 0;
   double cpu = 0, acquisition_ms = 0;
   for (auto _ : state) {
@@ -286,6 +295,14 @@ void replay_acquiring(benchmark::State& state, const CameraModel& camera, MakeSo
   state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(frames);
 }
 
+/// threads 1 and 2, each with a first look on every frame and on every default-th.
+void schedules(benchmark::internal::Benchmark* b) {
+  const int every = PerceptionOptions{}.acquisition_first_look_every;
+  b->ArgNames({"threads", "first_look_every"});
+  for (int threads : {1, 2})
+    for (int e : {1, every}) b->Args({threads, e});
+}
+
 CameraModel vtest_camera() {
   CameraModel c;
   c.intrinsics = Intrinsics::from_horizontal_fov(768, 576, 1.0);
@@ -299,7 +316,7 @@ void BM_ReplayNoTarget(benchmark::State& state) {
   }
   replay_acquiring(state, vtest_camera(), [] { return std::make_unique<VideoFileSource>(kVtest); });
 }
-BENCHMARK(BM_ReplayNoTarget)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_ReplayNoTarget)->Apply(schedules)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 /// A video's first `n` frames (all by default), decoded once, each with its own pixels.
 std::vector<Frame> decoded(const std::string& video, std::size_t n = SIZE_MAX) {
@@ -329,7 +346,7 @@ void BM_ReplayFarSmallTarget(benchmark::State& state) {
   }();
   replay_acquiring(state, vtest_camera(), [] { return std::make_unique<FramesInMemory>(frames); });
 }
-BENCHMARK(BM_ReplayFarSmallTarget)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_ReplayFarSmallTarget)->Apply(schedules)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 void BM_ReplayTargetEntering(benchmark::State& state) {
   if (!std::filesystem::exists(kVtest)) {
@@ -350,7 +367,57 @@ void BM_ReplayTargetEntering(benchmark::State& state) {
   replay_acquiring(state, load_calibration(kSample + "/camera.yaml"),
                    [] { return std::make_unique<FramesInMemory>(frames); });
 }
-BENCHMARK(BM_ReplayTargetEntering)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_ReplayTargetEntering)->Apply(schedules)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+std::string jpeg_folder() {
+  return std::filesystem::temp_directory_path().string() + "/enclose_bench_jpeg_" + std::to_string(getpid());
+}
+
+/// 150 colour JPEG frames of 1280x960 (quality 90), written once per process: each a 2x2
+/// mosaic of opencv-doc's photographs at 640x480, four new ones every 10 frames, panning
+/// 3 px a frame. "" when the photographs are missing.
+std::string no_target_jpegs() {
+  static const std::string dir = [] {
+    const std::filesystem::path photos = "/usr/share/doc/opencv-doc/examples/data";
+    std::vector<cv::Mat> tiles;
+    if (std::filesystem::is_directory(photos)) {
+      std::vector<std::filesystem::path> files;
+      for (const auto& e : std::filesystem::directory_iterator(photos))
+        if (e.path().extension() == ".jpg") files.push_back(e.path());
+      std::sort(files.begin(), files.end());
+      for (const auto& f : files) {
+        cv::Mat im = cv::imread(f.string(), cv::IMREAD_COLOR);
+        if (im.cols < 256 || im.rows < 256) continue;
+        cv::resize(im, im, cv::Size(700, 540), 0, 0, cv::INTER_AREA);
+        tiles.push_back(im);
+      }
+    }
+    if (tiles.size() < 4) return std::string();
+    const std::string out = jpeg_folder();
+    std::filesystem::create_directories(out);
+    for (int i = 0; i < 150; ++i) {
+      cv::Mat frame(960, 1280, CV_8UC3);
+      const int shift = 3 * (i % 10);
+      for (int k = 0; k < 4; ++k)
+        tiles[(4 * (i / 10) + k) % tiles.size()](cv::Rect(shift, shift, 640, 480))
+            .copyTo(frame(cv::Rect(640 * (k % 2), 480 * (k / 2), 640, 480)));
+      char name[32];
+      std::snprintf(name, sizeof name, "/%06d.jpg", i);
+      cv::imwrite(out + name, frame, {cv::IMWRITE_JPEG_QUALITY, 90});
+    }
+    return out;
+  }();
+  return dir;
+}
+
+void BM_ReplayNoTargetJpeg1280(benchmark::State& state) {
+  const std::string dir = no_target_jpegs();
+  if (dir.empty()) return state.SkipWithError("opencv-doc's photographs are missing: tools/setup.sh installs them");
+  CameraModel camera;
+  camera.intrinsics = Intrinsics::from_horizontal_fov(1280, 960, 1.0);
+  replay_acquiring(state, camera, [&] { return std::make_unique<ImageFolderSource>(dir, 30.0); });
+}
+BENCHMARK(BM_ReplayNoTargetJpeg1280)->Apply(schedules)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -358,6 +425,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   std::error_code ec;
+  std::filesystem::remove_all(jpeg_folder(), ec);
   std::filesystem::remove(
       std::filesystem::temp_directory_path().string() + "/enclose_bench_raw_" + std::to_string(getpid()) + ".mcap", ec);
   return 0;

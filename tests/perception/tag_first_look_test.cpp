@@ -4,7 +4,9 @@
 // the project's rendered image sets, its path-traced set (Blender Cycles) and real
 // photographs (Debian's opencv-doc) with tags warped into them as a camera sees them:
 // turned, foreshortened, defocused, noisy, JPEG-coded. Smaller tags it may miss (the
-// counts are printed); acquisition reads those on its periodic full reads.
+// counts are printed); acquisition reads those on its periodic full reads. The coarse
+// look (TagDetector::coarse_look) misses more, by design; what it reads, the full read
+// reads at the same place.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -39,22 +41,40 @@ double longest_side(const TagDetection& d) {
 struct Tally {
   int large = 0, large_missed = 0, small = 0, small_missed = 0;
   std::vector<std::string> missed;
+  int coarse_large_missed = 0;        ///< tags of 20 px or more the coarse look missed
+  std::vector<std::string> invented;  ///< coarse-look tags the full read has not at that place
 };
+
+bool same_place(const TagDetection& a, const TagDetection& b) {
+  return a.id == b.id && (a.center_px - b.center_px).norm() < 1.5;
+}
 
 void compare(const TagDetector& detector, const cv::Mat& gray, const std::string& name, Tally& tally) {
   const std::vector<TagDetection> full = detector.detect(gray);
   const std::vector<TagDetection> first = detector.first_look(gray);
+  const std::vector<TagDetection> coarse = detector.coarse_look(gray);
+  for (const TagDetection& c : coarse)
+    if (std::none_of(full.begin(), full.end(), [&](const TagDetection& d) { return same_place(c, d); }))
+      tally.invented.push_back(name + " tag " + std::to_string(c.id));
   for (const TagDetection& d : full) {
-    const bool found = std::any_of(first.begin(), first.end(), [&](const TagDetection& e) {
-      return e.id == d.id && (e.center_px - d.center_px).norm() < 1.5;
-    });
+    const bool found = std::any_of(first.begin(), first.end(), [&](const TagDetection& e) { return same_place(e, d); });
     const bool large = longest_side(d) >= 20.0;
+    if (large && std::none_of(coarse.begin(), coarse.end(), [&](const TagDetection& c) { return same_place(c, d); }))
+      ++tally.coarse_large_missed;
     (large ? tally.large : tally.small) += 1;
     if (!found) {
       (large ? tally.large_missed : tally.small_missed) += 1;
       if (large) tally.missed.push_back(name + " tag " + std::to_string(d.id));
     }
   }
+}
+
+/// The coarse look is not complete (replay confirms it by the next first look), but what
+/// it reads is there: a tag the full read finds at the same place.
+void report_coarse(const Tally& t) {
+  std::cout << "[          ] coarse look missed " << t.coarse_large_missed << " of the " << t.large
+            << " tags of 20 px or more\n";
+  EXPECT_TRUE(t.invented.empty()) << ::testing::PrintToString(t.invented);
 }
 
 void compare_set(const std::string& set, Tally& tally) {
@@ -116,6 +136,7 @@ TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInTheRenderedSets) {
   // Measured: 126 and 64; missed 0 and 0 (at first_look_min_contrast 35: 1 of the 126).
   EXPECT_GE(t.large, 120);
   EXPECT_EQ(t.large_missed, 0) << ::testing::PrintToString(t.missed);
+  report_coarse(t);
 }
 
 TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
@@ -158,4 +179,5 @@ TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
   // Measured: 248 and 18; missed 0 and 0 (with first_look_decimate 1.5: 25 and 11).
   EXPECT_GE(t.large, 240);
   EXPECT_EQ(t.large_missed, 0) << ::testing::PrintToString(t.missed);
+  report_coarse(t);
 }

@@ -280,8 +280,9 @@ TEST(Perception, AcquiringReadsTagsOnlyWhereTheTargetsCanBeAndFindsThemAll) {
           // 0.11 px. The measurement comes from the silhouette, which that does not move.
           for (const perception::TagDetection& ta : a.tags)
             for (const perception::TagDetection& tb : b.tags)
-              if (ta.id == tb.id && target.tag_ids.count(ta.id))
+              if (ta.id == tb.id && target.tag_ids.count(ta.id)) {
                 for (int k = 0; k < 4; ++k) EXPECT_LT((ta.corners_px[k] - tb.corners_px[k]).norm(), 0.2) << where;
+              }
           // A view on the edge of a bound may fall either side of it with a hair's move of
           // the corners: one here has 24 against 25 of 81 rows of an edge agreeing, 30% the bound.
           differing_status += b.status != a.status;

@@ -42,6 +42,15 @@ struct TagDetectorOptions {
   /// (decision margin >= 20) spans more. The margin is thin: at 35 the rendered sets lose
   /// one tag of 20 px or more (a dim one), at 40 two.
   int first_look_min_contrast = 30;
+  /// coarse_look(): quads found on an image decimated this much (libapriltag's
+  /// quad_decimate, which takes every n-th pixel), each decoded and refined on the full
+  /// image, with first_look_min_contrast. On vtest.avi (768x576) 3.5 ms against the first
+  /// look's 13.9 (decimation 2: 6.3). It misses tags decimation thins below a cell: of the
+  /// tags of 20 px or more that the full read finds, 25 of 126 in the rendered sets and 97
+  /// of 248 warped into real photographs (decimation 2: 4 and 42). Replay confirms each
+  /// coarse look that finds nothing by the next first look
+  /// (PerceptionOptions::acquisition_first_look_every).
+  float coarse_look_decimate = 3.0f;
 };
 
 /// Process-wide, once at start-up (the enclose CLI does): libapriltag allocates and frees
@@ -70,6 +79,9 @@ class TagDetector {
   /// in is missed (Tags.FirstLookFindsEveryTagOf20PxThatTheFullReadFinds*); a dim small
   /// one may be.
   std::vector<TagDetection> first_look(const cv::Mat& gray, cv::Rect roi = {}) const;
+  /// Cheaper again, and not complete: the first look's contrast floor on an image
+  /// decimated by coarse_look_decimate. Large tags it finds; narrow or small ones it may not.
+  std::vector<TagDetection> coarse_look(const cv::Mat& gray, cv::Rect roi = {}) const;
 
  private:
   std::vector<TagDetection> run(const cv::Mat& gray, cv::Rect roi, float quad_decimate, int min_contrast) const;

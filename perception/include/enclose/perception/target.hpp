@@ -73,8 +73,20 @@ struct Frame {
   /// grey finds no edge).
   bool lossy = false;
   /// The frame's place in its footage (0, 1, 2, ...), or -1 for one that stands alone
-  /// (PerceptionOptions::acquisition_full_read_every).
+  /// (PerceptionOptions::acquisition_full_read_every, acquisition_first_look_every).
   std::int64_t index = -1;
+  /// Acquiring, take at least the first look whatever the index (a replay perceiving a
+  /// frame again after a coarse look missed a tag the next first look found).
+  bool no_coarse_look = false;
+};
+
+/// Which tag search a frame got: acquiring footage takes the cheaper ones on most frames
+/// (PerceptionOptions::acquisition_first_look_every, acquisition_full_read_every).
+enum class TagLook : std::uint8_t {
+  none,    ///< no tag search this frame (tracking between tag_interval reads)
+  coarse,  ///< TagDetector::coarse_look: not complete
+  first,   ///< TagDetector::first_look: every tag of 20 px or more that a full read finds
+  full,    ///< TagDetector::detect
 };
 
 enum class MeasurementStatus : std::uint8_t {
@@ -110,8 +122,9 @@ struct Measurement {
   double g_left = 0.0, g_right = 0.0;        ///< g_TL, g_TR azimuths [rad]
   double quality = 0.0;                      ///< in [0, 1]: inlier fraction x residual and contrast terms
   EdgeLine left, right;
-  std::vector<TagDetection> tags;  ///< every tag detected this frame (target's and others)
-  bool tags_searched = false;      ///< the tag detector ran on this frame
+  std::vector<TagDetection> tags;    ///< every tag detected this frame (target's and others)
+  bool tags_searched = false;        ///< the tag detector ran on this frame
+  TagLook tag_look = TagLook::none;  ///< and how
   /// The frame's drawn regions miss pixels this measurement needs: nothing was
   /// measured, the perceiver is as it was before the call; process the whole image.
   bool needs_full_frame = false;
@@ -139,6 +152,18 @@ struct PerceptionOptions {
   /// second at 30 fps). Frames that stand alone (index -1), the image sets' and the
   /// simulations', are always read in full. 1: always.
   int acquisition_full_read_every = 30;
+  /// Acquiring through footage, the frames between first looks (index not a multiple of
+  /// this) take TagDetector::coarse_look, a quarter of the first look's cost, which misses
+  /// narrow and small tags; one that reads a target tag takes the first look after all.
+  /// replay_footage holds each frame whose coarse look read no target tag until the next
+  /// first look: where that one reads one (or starts a track), the frames before it are
+  /// perceived again with a first look. So where the next first look reads the target's
+  /// tags, every frame is measured as a first look on every frame would measure it
+  /// (ReplayThreads.CoarseLooksTheNextFirstLookOverturnsAreLookedAgain); a tag seen on
+  /// fewer frames than this, and missed by the coarse look, is lost. Outside replay such a
+  /// tag is found up to this many frames late. Frames the silhouette acquisition may read
+  /// (acquire_from_silhouette, a camera height known) take no coarse look. 1: none.
+  int acquisition_first_look_every = 3;
   /// Rows dropped at each end of a generator: the end row is part side, part cap or
   /// background. A far target has few rows (15 at 26 m) and needs the rest.
   double rim_margin_px = 1.5;
@@ -233,6 +258,11 @@ class TargetPerception {
   /// where the edges will be is known only from the tags: if they land outside,
   /// process() says so (Measurement::needs_full_frame) instead of measuring.
   std::vector<cv::Rect> planned_reads(const TrackState& track, const CameraPose& pose, double time) const;
+  /// The tag search a frame gets while acquiring (no track): a full read where it stands
+  /// alone (index -1) or on every acquisition_full_read_every-th frame, else a first look on
+  /// every acquisition_first_look_every-th (and where Frame::no_coarse_look or the
+  /// silhouette acquisition may run: it needs every other object's tag), else a coarse look.
+  TagLook acquisition_look(const Frame& frame) const;
   std::vector<cv::Rect> planned_reads(const CameraPose& pose, double time) const {
     return planned_reads(state_, pose, time);
   }

@@ -4,6 +4,7 @@
 /// would issue from it (open loop): the pipeline behind `enclose replay`, for programs
 /// that replay footage without the CLI.
 
+#include <array>
 #include <atomic>
 #include <optional>
 #include <string>
@@ -91,6 +92,9 @@ struct ReplaySummary {
   std::size_t frames_acquiring = 0, frames_tracking = 0;
   /// Frames perceived ahead of a frame that started a track, perceived again from it.
   std::size_t frames_perceived_again = 0;
+  std::size_t coarse_looks_redone = 0;  ///< coarse tag looks a first look after them overturned
+  /// Frames by the tag search they got (perception::TagLook: none, coarse, first, full).
+  std::array<std::size_t, 4> tag_looks{};
   int threads = 1;
   double wall_s = 0;  ///< replay_footage's own wall time, first frame's decoding to the last sink call
   bool interrupted = false;
