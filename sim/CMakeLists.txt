@@ -11,6 +11,7 @@ add_subdirectory(config)
 # calibration file is read through the FileReaders a vision program passes in).
 add_library(enclose_sim_core
   src/model.cpp
+  src/state.cpp
   src/dynamics.cpp
   src/measurement_source.cpp
   src/laws.cpp
@@ -36,6 +37,7 @@ add_library(enclose_sim_vision
   src/vision_source.cpp
   src/rendered_footage.cpp
   src/replay.cpp
+  src/replay_input.cpp
   src/vision_readers.cpp)
 add_library(enclose::sim_vision ALIAS enclose_sim_vision)
 target_link_libraries(enclose_sim_vision

@@ -22,7 +22,7 @@ enclose_add_test(perception_test
 target_compile_definitions(perception_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/replay_threads_test.cpp sim/budget_test.cpp
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/replay_threads_test.cpp sim/replay_input_test.cpp sim/budget_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -13,6 +14,15 @@
 namespace enclose::tools {
 
 using Command = std::function<int()>;
+
+/// `cmd`'s flags filled into a `Flags` (by `add_flags(cmd, flags)`), and the command that
+/// runs `run(flags)` on them once parsed: a subcommand as flags plus a job.
+template <typename Flags, typename AddFlags, typename Run>
+Command flags_command(CLI::App* cmd, AddFlags add_flags, Run run) {
+  auto flags = std::make_shared<Flags>();
+  add_flags(cmd, *flags);
+  return [flags, run] { return run(*flags); };
+}
 
 Command add_run_command(CLI::App& app);
 Command add_render_command(CLI::App& app);

@@ -351,162 +351,178 @@ void print_run_report(const RunOptions& options, const sim::Model& model, const 
             << (video ? ", video.mp4" : "") << (options.no_plots ? "" : ", *.png") << ")\n";
 }
 
-}  // namespace
+/// The run's measurements: the cameras (vision.csv beside them) or the ideal source.
+std::unique_ptr<sim::MeasurementSource> measurement_source(const sim::Model& model, const RunOptions& opt,
+                                                           const fs::path& out, std::unique_ptr<RowFile>& vision_log,
+                                                           sim::VisionMeasurementSource*& vision) {
+  if (model.measurement != sim::MeasurementKind::vision) {
+    if (opt.video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
+    return std::make_unique<sim::IdealMeasurementSource>(model);
+  }
+  vision_log = std::make_unique<RowFile>(out / "vision.csv");
+  auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream());
+  if (opt.no_video) render_on_both_cores(model, *v);  // a video's tiles and encoder take the other core
+  vision = v.get();
+  vision_log->flush();  // its header is on disk from the start
+  return v;
+}
 
-Command add_run_command(CLI::App& app) {
-  auto opt = std::make_shared<RunOptions>();
-  CLI::App* cmd = app.add_subcommand("run", "simulate a scenario and write its run folder");
-  cmd->add_option("scenario", opt->scenario,
-                  "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
-  cmd->add_option("--out", opt->out,
+nlohmann::json run_summary(const sim::Model& model, const sim::MetricsRecorder& metrics, const sim::State& final_state,
+                           const sim::RunInfo& info, const sim::VisionMeasurementSource* vision,
+                           const std::string& scenario) {
+  nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
+  if (vision) {
+    summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
+    // The camera every robot's frames were rendered with (the scenario's vision.camera).
+    summary["vision"]["camera"] = sim::camera_json(model.vision.mount.model, {{"scenario", scenario}});
+  }
+  return summary;
+}
+
+/// 130 or 143 for a run a signal stopped, 3 for a violation with --fail-on-violation.
+int run_exit_code(const RunOptions& opt, const sim::MetricsRecorder& metrics, const sim::RunInfo& info,
+                  const StopSignals& stop) {
+  if (info.interrupted) {
+    std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
+    return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
+  }
+  if (opt.fail_on_violation && (metrics.violated_safety() || metrics.violated_precision())) {
+    std::cerr << "enclose: the run violated its " << (metrics.violated_safety() ? "safety bounds" : "precision funnels")
+              << " (--fail-on-violation): exit 3\n";
+    return 3;
+  }
+  return 0;
+}
+
+void add_run_flags(CLI::App* cmd, RunOptions& opt) {
+  cmd->add_option("scenario", opt.scenario, "scenario YAML (default: the paper's MATLAB scenario through the cameras)");
+  cmd->add_option("--out", opt.out,
                   "run folder (default: runs/<scenario name>); its parent must exist. The files this command writes "
                   "are removed from it first; a folder another run is writing (its .lock) is refused");
-  cmd->add_option("--duration", opt->duration, "override the scenario's duration [s]")
+  cmd->add_option("--duration", opt.duration, "override the scenario's duration [s]")
       ->check(finite_in(0, 1e7, true, "seconds"));
-  cmd->add_option("--mode", opt->mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
-  cmd->add_option("--rtol", opt->rtol, "override simulation.rtol (continuous mode)")->check(finite_in(0, 1, true));
-  cmd->add_option("--set", opt->set,
+  cmd->add_option("--mode", opt.mode, "override simulation.mode")->check(CLI::IsMember({"continuous", "sampled"}));
+  cmd->add_option("--rtol", opt.rtol, "override simulation.rtol (continuous mode)")->check(finite_in(0, 1, true));
+  cmd->add_option("--set", opt.set,
                   "KEY.PATH=VALUE: override any scenario key before validation (repeatable; list indices from 0, "
                   "e.g. --set measurement.link.latency=0.066 --set robots.list.2.pose=[1,2,pi/3])")
       ->take_all();
-  cmd->add_option("--seed", opt->seed,
-                  "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
+  cmd->add_option("--seed", opt.seed, "seed of every random stream of the run (measurement.seed, robots.generate.seed)")
       ->check(integer_in(0));
-  cmd->add_option("--bench", opt->bench,
+  cmd->add_option("--bench", opt.bench,
                   "time N repetitions without writing files (a vision run: also with its video, at --video-fps, "
                   "unless --no-video); print a JSON report")
       ->check(integer_in(1, std::numeric_limits<long long>::max(), "repetitions"));
-  cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
-  cmd->add_flag("--video", opt->video,
-                "write video.mp4 (vision runs do by default): top-down view beside every camera");
-  cmd->add_flag("--no-video", opt->no_video, "vision runs: skip video.mp4");
-  cmd->add_flag("--bag", opt->bag,
+  cmd->add_flag("--no-plots", opt.no_plots, "skip the PNG plots");
+  cmd->add_flag("--video", opt.video, "write video.mp4 (vision runs do by default): top-down view beside every camera");
+  cmd->add_flag("--no-video", opt.no_video, "vision runs: skip video.mp4");
+  cmd->add_flag("--bag", opt.bag,
                 "vision runs: also write bag.mcap, a ROS 2 bag of every camera frame (grey PNG), CameraInfo, TF, "
                 "odometry, the measured bearings and the commands (tools/run_bag.hpp)");
-  cmd->add_option("--video-fps", opt->video_fps,
+  cmd->add_option("--video-fps", opt.video_fps,
                   "video.mp4's frame rate: every k-th camera frame, k = round(control_rate / fps), is drawn and "
                   "encoded (on a worker thread) for it, so a lower rate costs less")
       ->check(finite_in(0, 1000, true, "Hz"));
-  cmd->add_flag("--fail-on-violation,--strict", opt->fail_on_violation,
+  cmd->add_flag("--fail-on-violation,--strict", opt.fail_on_violation,
                 "exit 3 when the run crossed a safety bound or a precision funnel (the run folder is written as "
                 "always)");
-  cmd->add_flag("--long", opt->long_format,
+  cmd->add_flag("--long", opt.long_format,
                 "also write trajectory_long.csv: t,robot,quantity,value, one row per value (pandas' long format)");
+}
 
-  return [opt]() -> int {
-    sim::ScenarioOverrides ov;
-    ov.duration = opt->duration;
-    ov.mode = opt->mode;
-    ov.rtol = opt->rtol;
-    ov.set = opt->set;
-    ov.seed = opt->seed;
-    verbose_note("scenario: " + fs::absolute(opt->scenario).string());
-    const sim::Model model = sim::load_scenario(opt->scenario, ov, sim::vision_file_readers());
+int run_scenario(const RunOptions& opt) {
+  sim::ScenarioOverrides ov;
+  ov.duration = opt.duration;
+  ov.mode = opt.mode;
+  ov.rtol = opt.rtol;
+  ov.set = opt.set;
+  ov.seed = opt.seed;
+  verbose_note("scenario: " + fs::absolute(opt.scenario).string());
+  const sim::Model model = sim::load_scenario(opt.scenario, ov, sim::vision_file_readers());
 
-    if (opt->bench > 0) return bench_run(model, opt->bench, video_frame_every(model, *opt));
+  if (opt.bench > 0) return bench_run(model, opt.bench, video_frame_every(model, opt));
 
-    const std::string out_dir = opt->out.empty() ? default_out(model.name) : opt->out;
-    make_output_dir(out_dir, "--out");
-    const fs::path out = fs::absolute(out_dir);
-    const FolderLock lock(out, "enclose run");
-    clear_outputs(out, kRunFiles);
-    write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
+  const std::string out_dir = opt.out.empty() ? default_out(model.name) : opt.out;
+  make_output_dir(out_dir, "--out");
+  const fs::path out = fs::absolute(out_dir);
+  const FolderLock lock(out, "enclose run");
+  clear_outputs(out, kRunFiles);
+  write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
 
-    RowFile csv(out / "trajectory.csv");
-    std::unique_ptr<RowFile> long_csv;
-    if (opt->long_format) long_csv = std::make_unique<RowFile>(out / "trajectory_long.csv");
-    sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30,  // RowFlusher flushes
-                                    long_csv ? &long_csv->stream() : nullptr);
-    writer.write_header(model);
-    csv.flush();  // every row file has its header on disk from the start
-    if (long_csv) long_csv->flush();
-    RowFile events_file(out / "events.csv");
-    sim::EventLogWriter events(events_file.stream());
-    events_file.flush();  // the header is on disk from the start
-    sim::MetricsRecorder metrics(model);
-    sim::ObserverList observers;
-    observers.add(writer);
-    observers.add(events);
-    observers.add(metrics);
-    std::unique_ptr<Progress> progress;
-    if (!quiet() && isatty(STDERR_FILENO)) {
-      progress = std::make_unique<Progress>(model.duration);
-      observers.add(*progress);
-    }
-    const StopSignals stop;
-    std::unique_ptr<sim::MeasurementSource> source;
-    std::unique_ptr<RowFile> vision_log;
-    sim::VisionMeasurementSource* vision = nullptr;
-    if (model.measurement == sim::MeasurementKind::vision) {
-      vision_log = std::make_unique<RowFile>(out / "vision.csv");
-      auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream());
-      if (opt->no_video) render_on_both_cores(model, *v);  // a video's tiles and encoder take the other core
-      vision = v.get();
-      source = std::move(v);
-      vision_log->flush();  // its header is on disk from the start
-    } else {
-      if (opt->video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
-      source = std::make_unique<sim::IdealMeasurementSource>(model);
-    }
-    std::unique_ptr<VisionVideo> video;
-    if (vision && !opt->no_video) {
-      video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, *opt));
-      observers.add(*video);
-    }
-    std::unique_ptr<RunBag> bag;
-    if (opt->bag) {
-      if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
-      if (model.vision.loop.geometric_perception)
-        throw std::runtime_error("--bag: measurement.perception = geometry makes no camera images to record");
-      bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
-      observers.add(*bag);
-    }
-    std::vector<RowFile*> row_files = {&csv, &events_file};
-    if (vision_log) row_files.push_back(vision_log.get());
-    if (long_csv) row_files.push_back(long_csv.get());
-    // Beside the headers from the start: a run killed midway still says what its columns are.
-    sim::write_columns_json(out.string(), kRunTables);
-    // Every output row: Linux stops a write() to a file at a page boundary when a fatal
-    // signal arrives, so a SIGKILL during a flush of 20 rows' worth (tens of KiB of
-    // vision.csv, a dozen pages) could leave a partial row (seen once in the kill test).
-    // A flush per output sample writes a row or a few, within one or two pages; only a
-    // kill landing between the two pages of a write that straddles a boundary can still
-    // cut one. The cost: one write() per file per output sample.
-    RowFlusher flusher(row_files, 1);
-    observers.add(flusher);
-    const auto t0 = std::chrono::steady_clock::now();
-    const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());
-    sim::RunInfo info;
-    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    info.interrupted = stop.requested();
-    if (video) video->close();
-    if (bag) bag->close();
-    progress.reset();
-    for (RowFile* f : row_files) f->close();
-    nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-    if (vision) {
-      summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
-      // The camera every robot's frames were rendered with (the scenario's vision.camera).
-      summary["vision"]["camera"] = sim::camera_json(model.vision.mount.model, {{"scenario", opt->scenario}});
-    }
-    write_text(out / "summary.json", sim::json_text(summary));
-    if (!opt->no_plots && !info.interrupted)
-      run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
-    write_run_report(model, summary, out, vision != nullptr);
-    if (!quiet()) print_run_report(*opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
-    if (info.interrupted) {
-      std::cerr << "enclose: interrupted at t = " << metrics.last_time
-                << " s; the run folder holds what was simulated\n";
-      return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
-    }
-    if (opt->fail_on_violation && (metrics.violated_safety() || metrics.violated_precision())) {
-      std::cerr << "enclose: the run violated its "
-                << (metrics.violated_safety() ? "safety bounds" : "precision funnels")
-                << " (--fail-on-violation): exit 3\n";
-      return 3;
-    }
-    return 0;
-  };
+  RowFile csv(out / "trajectory.csv");
+  std::unique_ptr<RowFile> long_csv;
+  if (opt.long_format) long_csv = std::make_unique<RowFile>(out / "trajectory_long.csv");
+  sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30,  // RowFlusher flushes
+                                  long_csv ? &long_csv->stream() : nullptr);
+  writer.write_header(model);
+  csv.flush();  // every row file has its header on disk from the start
+  if (long_csv) long_csv->flush();
+  RowFile events_file(out / "events.csv");
+  sim::EventLogWriter events(events_file.stream());
+  events_file.flush();  // the header is on disk from the start
+  sim::MetricsRecorder metrics(model);
+  sim::ObserverList observers;
+  observers.add(writer);
+  observers.add(events);
+  observers.add(metrics);
+  std::unique_ptr<Progress> progress;
+  if (!quiet() && isatty(STDERR_FILENO)) {
+    progress = std::make_unique<Progress>(model.duration);
+    observers.add(*progress);
+  }
+  const StopSignals stop;
+  std::unique_ptr<RowFile> vision_log;
+  sim::VisionMeasurementSource* vision = nullptr;
+  const std::unique_ptr<sim::MeasurementSource> source = measurement_source(model, opt, out, vision_log, vision);
+  std::unique_ptr<VisionVideo> video;
+  if (vision && !opt.no_video) {
+    video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, opt));
+    observers.add(*video);
+  }
+  std::unique_ptr<RunBag> bag;
+  if (opt.bag) {
+    if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
+    if (model.vision.loop.geometric_perception)
+      throw std::runtime_error("--bag: measurement.perception = geometry makes no camera images to record");
+    bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
+    observers.add(*bag);
+  }
+  std::vector<RowFile*> row_files = {&csv, &events_file};
+  if (vision_log) row_files.push_back(vision_log.get());
+  if (long_csv) row_files.push_back(long_csv.get());
+  // Beside the headers from the start: a run killed midway still says what its columns are.
+  sim::write_columns_json(out.string(), kRunTables);
+  // Every output row: Linux stops a write() to a file at a page boundary when a fatal
+  // signal arrives, so a SIGKILL during a flush of 20 rows' worth (tens of KiB of
+  // vision.csv, a dozen pages) could leave a partial row (seen once in the kill test).
+  // A flush per output sample writes a row or a few, within one or two pages; only a
+  // kill landing between the two pages of a write that straddles a boundary can still
+  // cut one. The cost: one write() per file per output sample.
+  RowFlusher flusher(row_files, 1);
+  observers.add(flusher);
+  const auto t0 = std::chrono::steady_clock::now();
+  const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());
+  sim::RunInfo info;
+  info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  info.interrupted = stop.requested();
+  if (video) video->close();
+  if (bag) bag->close();
+  progress.reset();
+  for (RowFile* f : row_files) f->close();
+  const nlohmann::json summary = run_summary(model, metrics, final_state, info, vision, opt.scenario);
+  write_text(out / "summary.json", sim::json_text(summary));
+  if (!opt.no_plots && !info.interrupted)
+    run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
+  write_run_report(model, summary, out, vision != nullptr);
+  if (!quiet()) print_run_report(opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
+  return run_exit_code(opt, metrics, info, stop);
+}
+
+}  // namespace
+
+Command add_run_command(CLI::App& app) {
+  return flags_command<RunOptions>(app.add_subcommand("run", "simulate a scenario and write its run folder"),
+                                   add_run_flags, run_scenario);
 }
 
 }  // namespace enclose::tools

@@ -281,6 +281,16 @@ double coat_edge(const float* p, int size, double start, int target_side, double
   return best;
 }
 
+/// The window [l, r]'s pixels wholly on the background's side of the edge at `position`
+/// that do not read as the background's `level` (within `pure`): none on a sharp step; a
+/// texture's edge beside it, or blur.
+int impure_background(const float* p, int l, int r, double position, int target_side, double level, double pure) {
+  int n = 0;
+  for (int i = l; i <= r; ++i)
+    if (target_side * (position - i) >= 0.5 && std::abs(p[i] - level) > pure) ++n;
+  return n;
+}
+
 }  // namespace
 
 bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOptions& o, int target_side,
@@ -353,14 +363,10 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
     e->position = l - 0.5 + left_area;
     // What a sharp step leaves of either side's level: its pixels pure to this.
     const double pure = kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma;
-    // The window's pixels wholly on the background's side of that edge that do not read as
-    // the background: none on a sharp step; a texture's edge beside it, or blur.
-    e->impure_background = 0;
-    if (target_side != 0) {
-      const double level = target_side > 0 ? left.value_at_inner : right.value_at_inner;
-      for (int i = l; i <= r; ++i)
-        if (target_side * (e->position - i) >= 0.5 && std::abs(p[i] - level) > pure) ++e->impure_background;
-    }
+    e->impure_background = target_side == 0
+                               ? 0
+                               : impure_background(p, l, r, e->position, target_side,
+                                                   target_side > 0 ? left.value_at_inner : right.value_at_inner, pure);
     if (t == 1 && target_side != 0 && o.fixed_window_half_width <= 0)
       e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right, pure);
     e->target_level = target_side > 0 ? right.value_at_inner : left.value_at_inner;
@@ -550,28 +556,113 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
+/// Canny's edge map over the band the search's rows cross (its place in `roi`).
+cv::Mat canny_band(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o,
+                   cv::Rect* roi) {
+  const int half = profile_half_width(o);
+  auto at = [&](double v) { return camera.distorted_pixel({search.u0 + search.slope * (v - search.v_ref), v}); };
+  const Eigen::Vector2d a = at(search.v_begin);
+  const Eigen::Vector2d b = at(search.v_end);
+  const int x0 = static_cast<int>(std::floor(std::min(a.x(), b.x()))) - half;
+  const int x1 = static_cast<int>(std::ceil(std::max(a.x(), b.x()))) + half;
+  const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()))) - 2;
+  const int y1 = static_cast<int>(std::ceil(std::max(a.y(), b.y()))) + 2;
+  *roi = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) & cv::Rect(0, 0, gray.cols, gray.rows);
+  cv::Mat map;
+  if (roi->area() > 0) cv::Canny(gray(*roi), map, 2.0 * o.min_contrast, 4.0 * o.min_contrast, 3, true);
+  return map;
+}
+
+/// The area method's second pass where the rows' pooled profile shows a blurred edge.
+template <typename ReadRows>
+void reread_with_pooled_window(const EdgeOptions& row_options, const BlurProfile& blur,
+                               const std::vector<double>& contrasts, ReadRows& read_rows, EdgeLine& line) {
+  // A blur is the same all along an edge (its generator lies at one depth), but each
+  // row's window, grown until its background side settles, is not: a defocus's soft
+  // start settles a row a pixel or two early (a 2 px pillbox's first pixel is within 1%
+  // of the background), and noise settles or unsettles rows at random. A window short of
+  // the transition on the target's side has its flank fitted to the transition's tail
+  // (+0.13 px outward at a 2 px defocus, noise-free), and rows of mixed windows mix
+  // their biases. Where the rows' pooled profile shows a blurred edge (its background
+  // pure only from 2 px out: a sharp edge's is from 0.5 px, a 1 px pillbox's from 1.5
+  // px, which the rows' own windows hold), every row is read again with the one window
+  // that holds its transition, as far past the edge on the target's side as the
+  // background's side takes to settle: the pixels whose centres lie within that
+  // distance of the edge, wherever it falls in the centre pixel.
+  const double settled = blur.settled_distance(kPooledSettle, row_options.noise_sigma, upper_median(contrasts));
+  if (settled >= 2.0) {
+    EdgeOptions wide = row_options;
+    wide.fixed_window_half_width =
+        std::min(static_cast<int>(std::ceil(settled - 0.5)), row_options.transition_half_width_px + 2);
+    read_rows(wide, nullptr);
+    line.window_half_width_px = wide.fixed_window_half_width;
+  }
+}
+
+/// The robust line through the rows' points (weighted by contrast, impure and suspect
+/// rows set aside where they disagree), into `line`.
+void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_sigma, std::vector<Point>& pts,
+                   const std::vector<double>& contrasts, const std::vector<int>& impure, EdgeLine& line) {
+  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
+  line.points = static_cast<int>(pts.size());
+  if (pts.empty()) return;
+  // Each point weighs in the line fit by its precision: a row's position error, from the
+  // image's noise and from any misfit of the edge model in grey levels, goes as one over
+  // its contrast. Rows of low contrast (ground nearly as dark as the side below the
+  // horizon) count less; no row counts more than one of the edge's typical (median)
+  // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
+  const double typical = upper_median(contrasts);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double c = std::min(contrasts[i], typical);
+    pts[i].weight = c * c;
+  }
+  if (o.method == EdgeMethod::area && !o.lossy) mark_impure_rows(noise_sigma, o.settle_fraction, typical, impure, &pts);
+  LineFit fit;
+  if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return;
+  auto rows_in = [](double first, double second) {
+    return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
+  };
+  for (const SuspectRows& band : search.suspect_rows) {
+    int dropped =
+        drop_disagreeing(pts, rows_in(band.first, band.second), true, o.inlier_threshold_px, min_points, &fit);
+    if (dropped < 0 && band.core_first <= band.core_second)
+      dropped = drop_disagreeing(pts, rows_in(band.core_first, band.core_second), true, o.inlier_threshold_px,
+                                 min_points, &fit);
+    line.rows_set_aside += std::max(0, dropped);
+  }
+  line.rows_set_aside +=
+      std::max(0, drop_disagreeing(
+                      pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
+  line.found = true;
+  line.u0 = fit.u0;
+  line.slope = fit.slope;
+  line.v_ref = fit.v_ref;
+  line.inliers = static_cast<int>(fit.inliers.size());
+  line.rms_residual_px = fit.rms;
+  line.sigma_u_px = fit.sigma_u;
+  line.v_min = 1e300;
+  line.v_max = -1e300;
+  double csum = 0;
+  for (int i : fit.inliers) {
+    line.v_min = std::min(line.v_min, pts[i].v);
+    line.v_max = std::max(line.v_max, pts[i].v);
+    csum += contrasts[i];
+    line.inlier_points_px.emplace_back(pts[i].u, pts[i].v);
+  }
+  line.contrast = csum / line.inliers;
+}
+
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   CV_Assert(gray.type() == CV_8UC1 || (gray.type() == CV_32FC1 && o.method != EdgeMethod::canny));
   EdgeLine line;
   const int W = o.search_half_width_px;
   const int half = profile_half_width(o);
 
-  // Canny's edge map over the search band, for the pixel-level baseline.
-  cv::Mat canny_map;
-  cv::Rect canny_roi;
   auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
   auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
-  if (o.method == EdgeMethod::canny) {
-    const Eigen::Vector2d a = to_distorted(predicted_u(search.v_begin), search.v_begin);
-    const Eigen::Vector2d b = to_distorted(predicted_u(search.v_end), search.v_end);
-    const int x0 = static_cast<int>(std::floor(std::min(a.x(), b.x()))) - half;
-    const int x1 = static_cast<int>(std::ceil(std::max(a.x(), b.x()))) + half;
-    const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()))) - 2;
-    const int y1 = static_cast<int>(std::ceil(std::max(a.y(), b.y()))) + 2;
-    canny_roi = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) & cv::Rect(0, 0, gray.cols, gray.rows);
-    if (canny_roi.area() > 0)
-      cv::Canny(gray(canny_roi), canny_map, 2.0 * o.min_contrast, 4.0 * o.min_contrast, 3, true);
-  }
+  // Canny's edge map over the search band, for the pixel-level baseline.
+  cv::Rect canny_roi;
+  const cv::Mat canny_map = o.method == EdgeMethod::canny ? canny_band(gray, camera, search, o, &canny_roi) : cv::Mat();
 
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);
@@ -655,76 +746,8 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   BlurProfile blur;
   const bool pooled_window = o.method == EdgeMethod::area && o.fixed_window_half_width <= 0 && !search.rim.active();
   read_rows(row_options, pooled_window ? &blur : nullptr);
-  if (pooled_window && !contrasts.empty()) {
-    // A blur is the same all along an edge (its generator lies at one depth), but each
-    // row's window, grown until its background side settles, is not: a defocus's soft
-    // start settles a row a pixel or two early (a 2 px pillbox's first pixel is within 1%
-    // of the background), and noise settles or unsettles rows at random. A window short of
-    // the transition on the target's side has its flank fitted to the transition's tail
-    // (+0.13 px outward at a 2 px defocus, noise-free), and rows of mixed windows mix
-    // their biases. Where the rows' pooled profile shows a blurred edge (its background
-    // pure only from 2 px out: a sharp edge's is from 0.5 px, a 1 px pillbox's from 1.5
-    // px, which the rows' own windows hold), every row is read again with the one window
-    // that holds its transition, as far past the edge on the target's side as the
-    // background's side takes to settle: the pixels whose centres lie within that
-    // distance of the edge, wherever it falls in the centre pixel.
-    const double settled = blur.settled_distance(kPooledSettle, row_options.noise_sigma, upper_median(contrasts));
-    if (settled >= 2.0) {
-      EdgeOptions wide = row_options;
-      wide.fixed_window_half_width =
-          std::min(static_cast<int>(std::ceil(settled - 0.5)), o.transition_half_width_px + 2);
-      read_rows(wide, nullptr);
-      line.window_half_width_px = wide.fixed_window_half_width;
-    }
-  }
-  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
-  line.points = static_cast<int>(pts.size());
-  if (pts.empty()) return line;
-  // Each point weighs in the line fit by its precision: a row's position error, from the
-  // image's noise and from any misfit of the edge model in grey levels, goes as one over
-  // its contrast. Rows of low contrast (ground nearly as dark as the side below the
-  // horizon) count less; no row counts more than one of the edge's typical (median)
-  // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
-  const double typical = upper_median(contrasts);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double c = std::min(contrasts[i], typical);
-    pts[i].weight = c * c;
-  }
-  if (o.method == EdgeMethod::area && !o.lossy)
-    mark_impure_rows(row_options.noise_sigma, o.settle_fraction, typical, impure, &pts);
-  LineFit fit;
-  if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return line;
-  auto rows_in = [](double first, double second) {
-    return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
-  };
-  for (const SuspectRows& band : search.suspect_rows) {
-    int dropped =
-        drop_disagreeing(pts, rows_in(band.first, band.second), true, o.inlier_threshold_px, min_points, &fit);
-    if (dropped < 0 && band.core_first <= band.core_second)
-      dropped = drop_disagreeing(pts, rows_in(band.core_first, band.core_second), true, o.inlier_threshold_px,
-                                 min_points, &fit);
-    line.rows_set_aside += std::max(0, dropped);
-  }
-  line.rows_set_aside +=
-      std::max(0, drop_disagreeing(
-                      pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
-  line.found = true;
-  line.u0 = fit.u0;
-  line.slope = fit.slope;
-  line.v_ref = fit.v_ref;
-  line.inliers = static_cast<int>(fit.inliers.size());
-  line.rms_residual_px = fit.rms;
-  line.sigma_u_px = fit.sigma_u;
-  line.v_min = 1e300;
-  line.v_max = -1e300;
-  double csum = 0;
-  for (int i : fit.inliers) {
-    line.v_min = std::min(line.v_min, pts[i].v);
-    line.v_max = std::max(line.v_max, pts[i].v);
-    csum += contrasts[i];
-    line.inlier_points_px.emplace_back(pts[i].u, pts[i].v);
-  }
-  line.contrast = csum / line.inliers;
+  if (pooled_window && !contrasts.empty()) reread_with_pooled_window(row_options, blur, contrasts, read_rows, line);
+  fit_edge_line(search, o, row_options.noise_sigma, pts, contrasts, impure, line);
   return line;
 }
 

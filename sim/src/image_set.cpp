@@ -214,6 +214,22 @@ struct ImageParams {
 };
 
 /// The world, camera and degradations of one image (random choices from rng).
+/// A wall behind the target (seen from direction `psi`) and two crates beside it.
+void add_wall_and_crates(render::World& w, double target_radius, double psi, std::mt19937_64& rng) {
+  // A distribution keeps no state between draws: the same values as the caller's would give.
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
+  const Eigen::Vector2d side(-back.y(), back.x());
+  const double far = target_radius + 2.5 + 3 * uni(rng);
+  w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0), Eigen::Vector3d(0.2, 8.0, 2.0),
+                       std::atan2(back.y(), back.x()), Eigen::Vector3d(0.70, 0.68, 0.62)});
+  for (int sgn : {-1, 1}) {
+    const Eigen::Vector2d c = (target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
+    w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6), uni(rng) * M_PI,
+                         Eigen::Vector3d(0.35, 0.45, 0.60)});
+  }
+}
+
 ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImageParams& params, std::mt19937_64& rng) {
   const double hfov = spec.vision.mount.model.intrinsics.horizontal_fov();
   const double robot_r = spec.vision.robot.radius;
@@ -270,19 +286,7 @@ ImageItem make_item(const ImageSetSpec& spec, const ImageGroup& g, const ImagePa
         break;
       }
     }
-  if (g.clutter) {
-    // A wall behind the target and two crates beside it.
-    const Eigen::Vector2d back = -Eigen::Vector2d(std::cos(psi), std::sin(psi));
-    const Eigen::Vector2d side(-back.y(), back.x());
-    const double far = spec.target_radius + 2.5 + 3 * uni(rng);
-    w.clutter.push_back({Eigen::Vector3d(far * back.x(), far * back.y(), 1.0), Eigen::Vector3d(0.2, 8.0, 2.0),
-                         std::atan2(back.y(), back.x()), Eigen::Vector3d(0.70, 0.68, 0.62)});
-    for (int sgn : {-1, 1}) {
-      const Eigen::Vector2d c = (spec.target_radius + 1.2 + uni(rng)) * (sgn * side) + 0.8 * back;
-      w.clutter.push_back({Eigen::Vector3d(c.x(), c.y(), 0.3), Eigen::Vector3d(0.6, 0.6, 0.6), uni(rng) * M_PI,
-                           Eigen::Vector3d(0.35, 0.45, 0.60)});
-    }
-  }
+  if (g.clutter) add_wall_and_crates(w, spec.target_radius, psi, rng);
   render::CameraMount mount = spec.vision.mount;
   mount.height = params.height;
   mount.tilt = params.tilt;

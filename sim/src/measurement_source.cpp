@@ -60,4 +60,11 @@ void IdealMeasurementSource::measure(const Model& model, double t, const std::ve
   }
 }
 
+// Beside the source, whose initial state it takes (state.cpp holds the other overload).
+State State::initial(const Model& model, const MeasurementSource& source) {
+  State s = initial(model);
+  s.source = SourceStateCopy(source.initial_state(model));
+  return s;
+}
+
 }  // namespace enclose::sim

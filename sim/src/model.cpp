@@ -2,9 +2,6 @@
 
 #include "enclose/sim/model.hpp"
 
-#include "enclose/sim/measurement_source.hpp"
-#include "enclose/sim/state.hpp"
-
 namespace enclose::sim {
 
 namespace {
@@ -90,22 +87,6 @@ Bounds Model::closing_alpha() const {
     b.max -= robots[i].alpha.min;
   }
   return b;
-}
-
-State State::initial(const Model& model) {
-  State s;
-  for (const RobotSpec& r : model.robots) {
-    s.pose.push_back(r.initial_pose);
-    s.vhat.push_back(r.vhat0);
-  }
-  s.events.assign(model.robots.size(), EventCounts{});
-  return s;
-}
-
-State State::initial(const Model& model, const MeasurementSource& source) {
-  State s = initial(model);
-  s.source = SourceStateCopy(source.initial_state(model));
-  return s;
 }
 
 }  // namespace enclose::sim

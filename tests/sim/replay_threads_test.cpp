@@ -70,6 +70,21 @@ sim::ReplaySummary replay(const std::vector<perception::Frame>& frames, int thre
   return sim::replay_footage(source, options, sink);
 }
 
+/// Every frame measured alike: time, status, validity, tracking, phi, beta, tags read.
+void expect_same(const Collect& reference, const Collect& other) {
+  ASSERT_EQ(other.measurements.size(), reference.measurements.size());
+  for (std::size_t i = 0; i < reference.measurements.size(); ++i) {
+    const perception::Measurement &a = reference.measurements[i], &b = other.measurements[i];
+    ASSERT_EQ(a.time, b.time) << "frame " << i;
+    ASSERT_EQ(a.status, b.status) << "frame " << i;
+    ASSERT_EQ(a.valid, b.valid) << "frame " << i;
+    ASSERT_EQ(a.tracked, b.tracked) << "frame " << i;
+    ASSERT_EQ(a.phi, b.phi) << "frame " << i;
+    ASSERT_EQ(a.beta, b.beta) << "frame " << i;
+    ASSERT_EQ(a.tags.size(), b.tags.size()) << "frame " << i;
+  }
+}
+
 void expect_same_measurements(bool with_pose) {
   ASSERT_TRUE(fs::exists(kVtest)) << kVtest << " is missing: tools/setup.sh installs opencv-doc";
   const std::vector<perception::Frame> frames = comes_and_goes(with_pose);
@@ -88,19 +103,7 @@ void expect_same_measurements(bool with_pose) {
     EXPECT_EQ(s->frames_tracking, s1.frames_tracking);
     EXPECT_GT(s->frames_perceived_again, 0u);  // where the clip starts, frames were ahead
   }
-  for (const Collect* c : {&two, &three}) {
-    ASSERT_EQ(c->measurements.size(), one.measurements.size());
-    for (std::size_t i = 0; i < one.measurements.size(); ++i) {
-      const perception::Measurement &a = one.measurements[i], &b = c->measurements[i];
-      ASSERT_EQ(a.time, b.time) << "frame " << i;
-      ASSERT_EQ(a.status, b.status) << "frame " << i;
-      ASSERT_EQ(a.valid, b.valid) << "frame " << i;
-      ASSERT_EQ(a.tracked, b.tracked) << "frame " << i;
-      ASSERT_EQ(a.phi, b.phi) << "frame " << i;
-      ASSERT_EQ(a.beta, b.beta) << "frame " << i;
-      ASSERT_EQ(a.tags.size(), b.tags.size()) << "frame " << i;
-    }
-  }
+  for (const Collect* c : {&two, &three}) expect_same(one, *c);
 }
 
 }  // namespace
@@ -167,17 +170,7 @@ TEST(ReplayThreads, CoarseLooksTheNextFirstLookOverturnsAreLookedAgain) {
     EXPECT_EQ(s1.coarse_looks_redone, s2.coarse_looks_redone);
     EXPECT_GT(s_every.valid, 200u);  // measured 234, 299, 301
     redone += s1.coarse_looks_redone;
-    for (const Collect* c : {&coarse1, &coarse2}) {
-      ASSERT_EQ(c->measurements.size(), every.measurements.size());
-      for (std::size_t i = 0; i < every.measurements.size(); ++i) {
-        const perception::Measurement &a = every.measurements[i], &b = c->measurements[i];
-        ASSERT_EQ(a.status, b.status) << "frame " << i;
-        ASSERT_EQ(a.valid, b.valid) << "frame " << i;
-        ASSERT_EQ(a.tracked, b.tracked) << "frame " << i;
-        ASSERT_EQ(a.phi, b.phi) << "frame " << i;
-        ASSERT_EQ(a.beta, b.beta) << "frame " << i;
-      }
-    }
+    for (const Collect* c : {&coarse1, &coarse2}) expect_same(every, *c);
   }
   EXPECT_GT(redone, 0u);  // measured 2 + 1: the coarse look did miss tags the next first look found
 }

@@ -574,6 +574,34 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
     if (is_type(t.type, "sensor_msgs", "CameraInfo")) info_topics.push_back(name);
   }
   if (deferred && image_topics.empty()) throw BagError(*deferred);
+  choose_image_topic(topics, image_topics);
+  choose_camera_info_topic(info_topics);
+  if (!options_.odom_topic.empty() &&
+      (!topics.count(options_.odom_topic) || !is_type(topics[options_.odom_topic].type, "nav_msgs", "Odometry")))
+    throw BagError(path + ": --odom-topic " + options_.odom_topic + ": no nav_msgs/msg/Odometry topic of that name");
+  bool has_tf = !tf_.empty();
+  for (const char* t : {"/tf", "/tf_static"})
+    has_tf |= streaming_ && topics.count(t) && topics[t].count > 0 && is_type(topics[t].type, "tf2_msgs", "TFMessage");
+  has_tf_ = has_tf && options_.tf_world != "none";
+  if (!options_.tf_world.empty() && options_.tf_world != "none" && !has_tf)
+    throw BagError(path + ": --tf-frames " + options_.tf_world + ":" + options_.tf_camera +
+                   ": the bag has no TF (tf2_msgs/msg/TFMessage on /tf or /tf_static)");
+  if (streaming_) {
+    // Read up to the first image and the calibration (recorders publish it beside the images).
+    while ((queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_))) && read_one()) {}
+    if (queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_)))
+      throw BagError(deferred_ ? *deferred_
+                               : path + ": topic " + (queue_.empty() ? image_topic_ : camera_info_topic_) +
+                                     ": the summary counts messages the file does not hold");
+  }
+  read_calibration_and_size();
+  first_image_.clear();
+  if (!streaming_) reader_ = std::make_unique<BagReader>(path);
+}
+
+void BagFrameSource::choose_image_topic(std::map<std::string, BagTopic>& topics,
+                                        const std::vector<std::string>& image_topics) {
+  const std::string& path = path_;
   if (!options_.image_topic.empty()) {
     if (!topics.count(options_.image_topic))
       throw BagError(path + ": --image-topic " + options_.image_topic +
@@ -597,11 +625,14 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
                    "': images are decoded from cdr (ROS 2) or ros1");
   compressed_ = is_type(image_type_, "sensor_msgs", "CompressedImage");
   images_ = topics[image_topic_].count;
+}
+
+void BagFrameSource::choose_camera_info_topic(const std::vector<std::string>& info_topics) {
+  const std::string& path = path_;
   auto has_info = [&](const std::string& name) {
     return std::find(info_topics.begin(), info_topics.end(), name) != info_topics.end();
   };
 
-  // The calibration: the named topic, else the image topic's sibling camera_info, else the only one.
   if (!options_.camera_info_topic.empty()) {
     if (!has_info(options_.camera_info_topic))
       throw BagError(path + ": --camera-info-topic " + options_.camera_info_topic +
@@ -617,24 +648,10 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
     else if (info_topics.size() == 1)
       camera_info_topic_ = info_topics.front();
   }
-  if (!options_.odom_topic.empty() &&
-      (!topics.count(options_.odom_topic) || !is_type(topics[options_.odom_topic].type, "nav_msgs", "Odometry")))
-    throw BagError(path + ": --odom-topic " + options_.odom_topic + ": no nav_msgs/msg/Odometry topic of that name");
-  bool has_tf = !tf_.empty();
-  for (const char* t : {"/tf", "/tf_static"})
-    has_tf |= streaming_ && topics.count(t) && topics[t].count > 0 && is_type(topics[t].type, "tf2_msgs", "TFMessage");
-  has_tf_ = has_tf && options_.tf_world != "none";
-  if (!options_.tf_world.empty() && options_.tf_world != "none" && !has_tf)
-    throw BagError(path + ": --tf-frames " + options_.tf_world + ":" + options_.tf_camera +
-                   ": the bag has no TF (tf2_msgs/msg/TFMessage on /tf or /tf_static)");
-  if (streaming_) {
-    // Read up to the first image and the calibration (recorders publish it beside the images).
-    while ((queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_))) && read_one()) {}
-    if (queue_.empty() || (!camera_info_topic_.empty() && !infos_.count(camera_info_topic_)))
-      throw BagError(deferred_ ? *deferred_
-                               : path + ": topic " + (queue_.empty() ? image_topic_ : camera_info_topic_) +
-                                     ": the summary counts messages the file does not hold");
-  }
+}
+
+void BagFrameSource::read_calibration_and_size() {
+  const std::string& path = path_;
   if (!camera_info_topic_.empty()) {
     try {
       camera_info_ = camera_model_of(infos_.at(camera_info_topic_));
@@ -651,8 +668,6 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagFootageOptions&
   } catch (const RosMessageError& e) {
     throw BagError(path + ": topic " + image_topic_ + " (" + image_type_ + "), its first message: " + e.what());
   }
-  first_image_.clear();
-  if (!streaming_) reader_ = std::make_unique<BagReader>(path);
 }
 
 BagFrameSource::~BagFrameSource() = default;

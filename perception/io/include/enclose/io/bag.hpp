@@ -181,6 +181,12 @@ class BagFrameSource final : public FrameSource {
   void absorb(const BagMessage& m, bool inventory);
   /// One more message of the single pass; false at the end or at a bad record (kept).
   bool read_one();
+  /// The constructor's steps: the image topic (--image-topic, else the only one), its
+  /// calibration's (--camera-info-topic, else the image topic's sibling, else the only
+  /// one), then the calibration and the image size from the first messages.
+  void choose_image_topic(std::map<std::string, BagTopic>& topics, const std::vector<std::string>& image_topics);
+  void choose_camera_info_topic(const std::vector<std::string>& info_topics);
+  void read_calibration_and_size();
   /// `owner` (optional) holds `data`: a raw bgr8 or mono8 image then shares it, uncopied.
   bool emit(const std::uint8_t* data, std::size_t size, std::int64_t log_time, const std::string& where, Frame& frame,
             const cv::Mat* owner = nullptr);
