@@ -397,7 +397,7 @@ class OrderedPerception {
     for (std::size_t i = 1;; ++i) {
       if (i == window_.size() && !decode_one()) return nullptr;
       InFlight& g = window_[i];
-      if (g.no_coarse_look || perceivers_[0]->acquisition_look(g.frame) == perception::TagLook::coarse) continue;
+      if (!g.no_coarse_look && perceivers_[0]->acquisition_look(g.frame) == perception::TagLook::coarse) continue;
       std::optional<Perceived> r = take(g);
       if (!r) r = perceive(g);
       // Found: a track started, or a tag of the target read (the frames before it then
