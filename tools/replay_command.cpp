@@ -29,10 +29,10 @@ namespace enclose::tools {
 namespace {
 
 struct ReplayFlags {
-  std::string footage, calib, calib_camera, telemetry, times, out = "replay", target_tags, controller, neighbour,
-                                                              method = "area";
-  std::string image_topic, camera_info_topic, odom_topic, tf_frames, transfer = "linear", coding = "auto";
-  double fps = 0, target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
+  sim::ReplayInput input;  ///< the footage's flags, bound to its fields (--tf-frames aside: parsed into them)
+  std::string out = "replay", target_tags, controller, neighbour, method = "area";
+  std::string tf_frames, transfer = "linear", coding = "auto";
+  double target_radius = 1.0, target_height = 1.2, tag_size = 0.3, tag_height = 0.6, rim_reflectance = 0;
   int robot = 0, threads = 0, first_look_every = perception::PerceptionOptions{}.acquisition_first_look_every;
   bool no_video = false, strict = false, no_plots = false;
 };
@@ -123,25 +123,25 @@ class ReplayFiles final : public sim::ReplaySink {
 
 /// The footage, its camera and the camera's pose.
 void add_input_flags(CLI::App* cmd, ReplayFlags& flags) {
-  cmd->add_option("footage", flags.footage,
+  cmd->add_option("footage", flags.input.footage,
                   "A video file, a folder of PNG/JPEG images, or a ROS 2 bag (a rosbag2 folder, a .mcap or .db3 file)")
       ->required();
-  cmd->add_option("--calib", flags.calib,
+  cmd->add_option("--calib", flags.input.calib,
                   "Camera calibration (ROS camera_info or OpenCV FileStorage YAML); a bag's CameraInfo when absent");
-  cmd->add_option("--calib-camera", flags.calib_camera,
+  cmd->add_option("--calib-camera", flags.input.calib_camera,
                   "With --calib: which camera of a Kalibr camchain (cam0, cam1, ...; default cam0)");
-  cmd->add_option("--image-topic", flags.image_topic, "Bag: the image topic (default: the bag's only one)");
-  cmd->add_option("--camera-info-topic", flags.camera_info_topic,
+  cmd->add_option("--image-topic", flags.input.bag.image_topic, "Bag: the image topic (default: the bag's only one)");
+  cmd->add_option("--camera-info-topic", flags.input.bag.camera_info_topic,
                   "Bag: the CameraInfo topic (default: the image topic's sibling camera_info, or the only one)");
-  cmd->add_option("--odom-topic", flags.odom_topic, "Bag: nav_msgs/msg/Odometry giving the robot's heading");
+  cmd->add_option("--odom-topic", flags.input.bag.odom_topic, "Bag: nav_msgs/msg/Odometry giving the robot's heading");
   cmd->add_option("--tf-frames", flags.tf_frames,
                   "Bag: WORLD[:CAMERA], the camera's optical frame (default: the images' frame_id) in WORLD from "
                   "/tf and /tf_static, interpolated to each image's stamp (default: the root of the camera frame's "
                   "tree where the bag's TF holds it; 'none': ignore TF)");
-  cmd->add_option("--telemetry", flags.telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
-  cmd->add_option("--fps", flags.fps, "Frame rate of an image folder (or override a video's)")
+  cmd->add_option("--telemetry", flags.input.telemetry, "CSV: time, pan, heading [, tilt, x, y] (datasets/README.md)");
+  cmd->add_option("--fps", flags.input.fps, "Frame rate of an image folder (or override a video's)")
       ->check(finite_in(0, 1000, true, "Hz"));
-  cmd->add_option("--times", flags.times,
+  cmd->add_option("--times", flags.input.times,
                   "Image folder: a file of one time [s] per image, per line; or 'stamps': each image's name is its "
                   "time (nanoseconds when 16+ digits, else seconds)");
 }
@@ -195,11 +195,9 @@ void add_run_flags(CLI::App* cmd, ReplayFlags& flags) {
                   "With --controller: measurements.csv of robot I+1 (else from the scenario)");
 }
 
+/// The footage's flags with --tf-frames WORLD[:CAMERA] parsed into them.
 sim::ReplayInput replay_input(const ReplayFlags& flags) {
-  sim::ReplayInput input{flags.footage, flags.calib, flags.calib_camera, flags.telemetry, flags.times, flags.fps, {}};
-  input.bag.image_topic = flags.image_topic;
-  input.bag.camera_info_topic = flags.camera_info_topic;
-  input.bag.odom_topic = flags.odom_topic;
+  sim::ReplayInput input = flags.input;
   if (!flags.tf_frames.empty()) {
     const std::size_t colon = flags.tf_frames.find(':');
     input.bag.tf_world = flags.tf_frames.substr(0, colon);
@@ -234,7 +232,7 @@ sim::ReplayOptions replay_options(const ReplayFlags& flags) {
 /// summary.json: the footage, the camera on record, the cost and the warnings (printed too).
 void write_replay_summary(const fs::path& out, const ReplayFlags& flags, const sim::OpenedFootage& in,
                           const sim::ReplaySummary& result) {
-  nlohmann::json summary{{"footage", flags.footage},
+  nlohmann::json summary{{"footage", flags.input.footage},
                          {"calibration", in.calibration_name},
                          {"camera", sim::camera_json(in.camera, in.camera_source)}};
   summary.update(result.to_json());
@@ -251,7 +249,7 @@ void write_replay_summary(const fs::path& out, const ReplayFlags& flags, const s
     }
   }
   if (result.truncated()) {
-    const std::string w = flags.footage + ": read " + std::to_string(result.frames) + " of the " +
+    const std::string w = flags.input.footage + ": read " + std::to_string(result.frames) + " of the " +
                           std::to_string(*result.frames_announced) + " frames the file announces: truncated?";
     summary["warnings"].push_back(w);
     std::cerr << "enclose: warning: " << w << "\n";
@@ -261,8 +259,8 @@ void write_replay_summary(const fs::path& out, const ReplayFlags& flags, const s
 
 void write_replay_report(const fs::path& out, const ReplayFlags& flags, const sim::ReplaySummary& result) {
   ReportPage page;
-  page.title = "enclose replay: " + flags.footage;
-  page.subtitle = "calibration " + flags.calib + (result.interrupted ? " (interrupted)" : "");
+  page.title = "enclose replay: " + flags.input.footage;
+  page.subtitle = "calibration " + flags.input.calib + (result.interrupted ? " (interrupted)" : "");
   const double valid = result.frames ? double(result.valid) / double(result.frames) : NAN;
   page.rows = {{"frames", std::to_string(result.frames), "", std::nullopt},
                {"frames with both edges measured", figure_text(100 * valid, "%"), "", std::nullopt},
@@ -285,7 +283,8 @@ int run_replay(const ReplayFlags& flags) {
   options.camera = in.camera;
   options.controller = sim::open_loop_controller(flags.controller, flags.robot, flags.neighbour);
 
-  const std::string out_dir = flags.out.empty() ? default_out(footage_name(flags.footage) + "_replay") : flags.out;
+  const std::string out_dir =
+      flags.out.empty() ? default_out(footage_name(flags.input.footage) + "_replay") : flags.out;
   make_output_dir(out_dir, "--out");
   const fs::path out = fs::absolute(out_dir);
   // Row files: whole rows on disk after any stop, a write error fails the replay at once.
@@ -293,7 +292,7 @@ int run_replay(const ReplayFlags& flags) {
   const FolderLock lock(out, "enclose replay");
   clear_outputs(out, {"measurements.csv", "commands.csv", "summary.json", "annotated.mp4", "columns.json",
                       "measurements.png", "report.html"});
-  ReplayFiles files(out, options.controller.has_value(), !flags.no_video, flags.fps > 0 ? flags.fps : 30.0,
+  ReplayFiles files(out, options.controller.has_value(), !flags.no_video, flags.input.fps > 0 ? flags.input.fps : 30.0,
                     in.source->size());
   sim::write_columns_json(out.string(), {"measurements.csv", "commands.csv"});
   const StopSignals stop;

@@ -556,13 +556,10 @@ cv::Rect find_edge_footprint(const CameraModel& camera, const EdgeSearch& search
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
-/// Canny's edge map over the band the search's rows cross (its place in `roi`).
-cv::Mat canny_band(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o,
-                   cv::Rect* roi) {
-  const int half = profile_half_width(o);
-  auto at = [&](double v) { return camera.distorted_pixel({search.u0 + search.slope * (v - search.v_ref), v}); };
-  const Eigen::Vector2d a = at(search.v_begin);
-  const Eigen::Vector2d b = at(search.v_end);
+/// Canny's edge map over the band between the search's first and last predicted pixels
+/// `a` and `b` (distorted), `half` wider each side (its place in `roi`).
+cv::Mat canny_band(const cv::Mat& gray, const Eigen::Vector2d& a, const Eigen::Vector2d& b, int half,
+                   const EdgeOptions& o, cv::Rect* roi) {
   const int x0 = static_cast<int>(std::floor(std::min(a.x(), b.x()))) - half;
   const int x1 = static_cast<int>(std::ceil(std::max(a.x(), b.x()))) + half;
   const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()))) - 2;
@@ -662,7 +659,10 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Rect canny_roi;
-  const cv::Mat canny_map = o.method == EdgeMethod::canny ? canny_band(gray, camera, search, o, &canny_roi) : cv::Mat();
+  const cv::Mat canny_map = o.method == EdgeMethod::canny
+                                ? canny_band(gray, to_distorted(predicted_u(search.v_begin), search.v_begin),
+                                             to_distorted(predicted_u(search.v_end), search.v_end), half, o, &canny_roi)
+                                : cv::Mat();
 
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);

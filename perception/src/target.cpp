@@ -387,13 +387,17 @@ Measurement TargetPerception::needs_full_frame(const FrameWork& w, TrackState& t
   return none;
 }
 
+bool reads_a_tag_of(const TargetSpec& target, const std::vector<TagDetection>& tags) {
+  return std::any_of(tags.begin(), tags.end(), [&](const TagDetection& t) { return target.tag_ids.count(t.id) > 0; });
+}
+
 TagLook TargetPerception::acquisition_look(const Frame& frame) const {
   const std::int64_t full = options_.acquisition_full_read_every, first = options_.acquisition_first_look_every;
   if (frame.index < 0 || full <= 1 || frame.index % full == 0) return TagLook::full;
   if (frame.no_coarse_look || first <= 1 || frame.index % first == 0) return TagLook::first;
   // The silhouette acquisition, where the frame allows it, tells the target from other
   // objects by their tags: it needs every tag a first look reads.
-  if (options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0) return TagLook::first;
+  if (silhouette_acquisition_possible(frame)) return TagLook::first;
   return TagLook::coarse;
 }
 
@@ -427,9 +431,7 @@ std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState&
       m.tags = detector_.coarse_look(w.gray, roi);
       // Found on the decimated image, a tag's corners are less certain: where one is the
       // target's the frame takes the first look after all, and measures as it would.
-      const bool target_seen = std::any_of(m.tags.begin(), m.tags.end(),
-                                           [&](const TagDetection& t) { return target_.tag_ids.count(t.id) > 0; });
-      if (target_seen) {
+      if (reads_a_tag_of(target_, m.tags)) {
         m.tag_look = TagLook::first;
         m.tags = detector_.first_look(w.gray, roi);
       }
@@ -484,7 +486,7 @@ bool TargetPerception::look_alike_in_track(const FrameWork& w, const Measurement
 
 Measurement TargetPerception::acquire_from_outline(const FrameWork& w, TrackState& track, Measurement m) {
   const CameraPose& pose = w.frame.pose;
-  if (options_.acquire_from_silhouette && pose.known && pose.height > 0 && w.frame.drawn.empty()) {
+  if (silhouette_acquisition_possible(w.frame)) {
     Measurement s = acquire_by_silhouette(w.gray, w.colour, w.R_WC, pose.height, m, w.tags_in);
     if (s.valid) {
       // Followed from here as if the tags had placed it; they confirm it once readable.

@@ -8,7 +8,6 @@
 #include <exception>
 #include <future>
 #include <memory>
-#include <set>
 #include <thread>
 #include <utility>
 #include <cmath>
@@ -268,7 +267,7 @@ class OrderedPerception {
   OrderedPerception(const ReplayOptions& options, int threads, io::FrameSource& source, ReplaySummary& summary)
       : workers_(threads > 1 ? threads : 0),
         first_look_every_(options.perception.acquisition_first_look_every),
-        target_tag_ids_(options.target.tag_ids),
+        target_(options.target),
         source_(source),
         summary_(summary),
         lossy_(options.lossy) {
@@ -330,8 +329,8 @@ class OrderedPerception {
 
   /// Decoded frames held: while acquiring, two per worker and enough to reach the next
   /// first look, so a worker that finishes finds one waiting while another is on a full
-  /// read (24 ms on vtest.avi against a coarse look's 3.5; with one per worker its replay
-  /// took 4.85 s against 4.06); one while a track chains each frame to the last.
+  /// read (several coarse looks' time; with one per worker vtest.avi's replay took 4.85 s
+  /// against 4.06); one while a track chains each frame to the last.
   std::size_t depth() const {
     return ahead_possible() ? static_cast<std::size_t>(2 * workers_ + first_look_every_) : 1;
   }
@@ -402,10 +401,7 @@ class OrderedPerception {
       if (!r) r = perceive(g);
       // Found: a track started, or a tag of the target read (the frames before it then
       // read theirs too, and end as a first look would end them, measured or not).
-      const bool found = r->after.track.has_value() ||
-                         std::any_of(r->m.tags.begin(), r->m.tags.end(), [&](const perception::TagDetection& t) {
-                           return target_tag_ids_.count(t.id) > 0;
-                         });
+      const bool found = r->after.track.has_value() || perception::reads_a_tag_of(target_, r->m.tags);
       g.done = std::move(r);
       g.from = state_;
       g.perceiver = 0;  // perceived: no worker takes it again
@@ -441,7 +437,7 @@ class OrderedPerception {
 
   int workers_;
   int first_look_every_;
-  std::set<int> target_tag_ids_;
+  perception::TargetSpec target_;
   io::FrameSource& source_;
   ReplaySummary& summary_;
   std::optional<bool> lossy_;

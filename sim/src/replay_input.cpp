@@ -14,12 +14,11 @@ namespace {
 /// A bag's own options are refused for footage that is not a bag, by the flag's name.
 void check_no_bag_options(const ReplayInput& input) {
   const io::BagFootageOptions& b = input.bag;
-  const std::string tf = b.tf_world.empty() ? "" : b.tf_world + (b.tf_camera.empty() ? "" : ":" + b.tf_camera);
-  for (const auto& [flag, value] : {std::pair<const char*, const std::string*>{"--image-topic", &b.image_topic},
-                                    {"--camera-info-topic", &b.camera_info_topic},
-                                    {"--odom-topic", &b.odom_topic},
-                                    {"--tf-frames", &tf}})
-    if (!value->empty()) throw std::invalid_argument(std::string(flag) + ": goes with a bag, not " + input.footage);
+  for (const auto& [flag, given] : {std::pair<const char*, bool>{"--image-topic", !b.image_topic.empty()},
+                                    {"--camera-info-topic", !b.camera_info_topic.empty()},
+                                    {"--odom-topic", !b.odom_topic.empty()},
+                                    {"--tf-frames", !b.tf_world.empty() || !b.tf_camera.empty()}})
+    if (given) throw std::invalid_argument(std::string(flag) + ": goes with a bag, not " + input.footage);
 }
 
 }  // namespace

@@ -7,7 +7,6 @@
 // The coarse tag look acquisition takes between first looks changes nothing measured either.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>

@@ -40,6 +40,8 @@ struct TargetSpec {
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const TargetSpec& spec);
+/// Whether `tags` hold one of the target's (TargetSpec::tag_ids).
+bool reads_a_tag_of(const TargetSpec& target, const std::vector<TagDetection>& tags);
 
 /// The camera's orientation when a frame was taken: optical axis azimuth in the
 /// world (robot heading + pan, CCW from +x) and tilt (positive down). When it is
@@ -345,6 +347,11 @@ class TargetPerception {
   /// Whether the next frame searches tags on the whole image (no track, or the last
   /// tracked frame failed), and whether it searches them at all.
   static bool tags_on_whole_frame(const TrackState& t) { return !t.track || t.retry_full_frame; }
+  /// The silhouette acquisition may run on this frame (acquire_from_outline): it is on, the
+  /// camera's height is known and the whole image is drawn.
+  bool silhouette_acquisition_possible(const Frame& frame) const {
+    return options_.acquire_from_silhouette && frame.pose.known && frame.pose.height > 0 && frame.drawn.empty();
+  }
   bool tags_due_next(const TrackState& t) const {
     return tags_on_whole_frame(t) || t.frames_since_tags + 1 >= options_.tag_interval;
   }
