@@ -659,10 +659,10 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Rect canny_roi;
-  const cv::Mat canny_map = o.method == EdgeMethod::canny
-                                ? canny_band(gray, to_distorted(predicted_u(search.v_begin), search.v_begin),
-                                             to_distorted(predicted_u(search.v_end), search.v_end), half, o, &canny_roi)
-                                : cv::Mat();
+  cv::Mat canny_map;
+  if (o.method == EdgeMethod::canny)
+    canny_map = canny_band(gray, to_distorted(predicted_u(search.v_begin), search.v_begin),
+                           to_distorted(predicted_u(search.v_end), search.v_end), half, o, &canny_roi);
 
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);
