@@ -656,13 +656,12 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   const int half = profile_half_width(o);
 
   auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
-  auto predicted_u = [&](double v) { return search.u0 + search.slope * (v - search.v_ref); };
+  auto predicted = [&](double v) { return to_distorted(search.u0 + search.slope * (v - search.v_ref), v); };
   // Canny's edge map over the search band, for the pixel-level baseline.
   cv::Rect canny_roi;
-  cv::Mat canny_map;
-  if (o.method == EdgeMethod::canny)
-    canny_map = canny_band(gray, to_distorted(predicted_u(search.v_begin), search.v_begin),
-                           to_distorted(predicted_u(search.v_end), search.v_end), half, o, &canny_roi);
+  const cv::Mat canny_map = o.method == EdgeMethod::canny ? canny_band(gray, predicted(search.v_begin),
+                                                                       predicted(search.v_end), half, o, &canny_roi)
+                                                          : cv::Mat();
 
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);
@@ -690,7 +689,7 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       bool skip = false;
       for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
       if (skip) continue;
-      const Eigen::Vector2d pd = to_distorted(predicted_u(v), v);
+      const Eigen::Vector2d pd = predicted(v);
       const int row = static_cast<int>(std::lround(pd.y()));
       if (row < 0 || row >= gray.rows || row == last_row) continue;
       last_row = row;
