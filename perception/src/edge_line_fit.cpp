@@ -43,10 +43,24 @@ bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, L
   return true;
 }
 
+UprightPrior UprightPrior::of(const EdgeSearch& search, const EdgeOptions& o) {
+  UprightPrior upright;
+  if (search.vertical_vanishing.squaredNorm() > 0 && (o.max_lean_px > 0 || o.max_lean_fraction > 0)) {
+    upright.active = true;
+    upright.vx = search.vertical_vanishing.x(), upright.vy = search.vertical_vanishing.y();
+    upright.vw = search.vertical_vanishing.z();
+    upright.v_mid = 0.5 * (search.v_begin + search.v_end);
+    upright.half_span = 0.5 * (search.v_end - search.v_begin);
+    upright.max_lean = std::max(o.max_lean_px, o.max_lean_fraction * (search.v_end - search.v_begin));
+  }
+  return upright;
+}
+
 /// RANSAC on two-point lines (fixed seed: reproducible), then least squares on the
 /// consensus, re-selected until it settles. Rows hidden by a robot or crossing
 /// texture give points off the line; the largest consistent set wins.
-bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out) {
+bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out,
+                 const UprightPrior& upright) {
   const int n = static_cast<int>(pts.size());
   if (n < min_points) return false;
   std::uint32_t state = 0x9E3779B9u;
@@ -64,6 +78,7 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
     const int a = static_cast<int>(next() % n), b = static_cast<int>(next() % n);
     if (std::abs(pts[a].v - pts[b].v) < 2.0) continue;
     const double slope = (pts[b].u - pts[a].u) / (pts[b].v - pts[a].v);
+    if (!upright.admits(pts[a].u, slope, pts[a].v)) continue;
     cons.clear();
     for (int i = 0; i < n; ++i)
       if (std::abs(pts[i].u - (pts[a].u + slope * (pts[i].v - pts[a].v))) < 2 * threshold) cons.push_back(i);
@@ -81,8 +96,18 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
   }
   if (static_cast<int>(best.size()) < min_points) return false;
   LineFit fit;
+  std::vector<int> previous;
   for (int round = 0; round < 5; ++round) {
     if (!least_squares(pts, best, &fit)) return false;
+    // Where the vertical is known: rows of a leaning edge that meets the silhouette lie
+    // within the bound near where they meet, and taken in they tilt the line towards
+    // them and bring in more. The set stops growing where its line would lean off the
+    // prior.
+    if (!upright.admits(fit.u0, fit.slope, fit.v_ref)) {
+      if (previous.empty()) return false;
+      best.swap(previous);
+      break;
+    }
     // The bound adapts to the noise actually present, never below `threshold`; the
     // scale is the residuals' median absolute deviation, which outliers cannot inflate.
     std::vector<double> residuals;
@@ -94,6 +119,7 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
       if (std::abs(pts[i].u - (fit.u0 + fit.slope * (pts[i].v - fit.v_ref))) < bound) next_set.push_back(i);
     if (static_cast<int>(next_set.size()) < min_points) return false;
     if (next_set == best) break;
+    previous = best;
     best.swap(next_set);
   }
   if (!least_squares(pts, best, &fit)) return false;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "enclose/perception/edge_search.hpp"
+
 namespace enclose::perception::detail {
 
 struct Point {
@@ -23,10 +25,32 @@ struct LineFit {
 
 bool least_squares(const std::vector<Point>& pts, const std::vector<int>& idx, LineFit* fit);
 
+/// The directions a silhouette line may take (EdgeSearch::vertical_vanishing): the line
+/// through the world vertical's vanishing point and the candidate's middle row, give or
+/// take `max_lean` px at the ends of the rows searched.
+struct UprightPrior {
+  /// The search's prior (inactive where its vanishing point or the options' lean is unset).
+  static UprightPrior of(const EdgeSearch& search, const EdgeOptions& options);
+  bool active = false;
+  double vx = 0, vy = 0, vw = 0;  ///< the vanishing point, homogeneous (undistorted pixels)
+  double v_mid = 0, half_span = 0, max_lean = 0;
+  /// Whether the line u = u0 + slope (v - v_ref) leans by at most max_lean.
+  bool admits(double u0, double slope, double v_ref) const {
+    if (!active) return true;
+    const double u_mid = u0 + slope * (v_mid - v_ref);
+    const double du = vx - vw * u_mid, dv = vy - vw * v_mid;
+    if (std::abs(dv) < 1e-12) return false;  // the vertical is seen as horizontal here
+    return std::abs(slope - du / dv) * half_span <= max_lean;
+  }
+};
+
 /// RANSAC on two-point lines (fixed seed: reproducible), then least squares on the
 /// consensus, re-selected until it settles. Rows hidden by a robot or crossing
-/// texture give points off the line; the largest consistent set wins.
-bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out);
+/// texture give points off the line; the largest consistent set wins, among the lines
+/// the `upright` prior admits (a robot's edge beside the target's lower half and the
+/// target's upper half together make a leaning line with more rows than either).
+bool robust_line(const std::vector<Point>& pts, double threshold, int min_points, LineFit* out,
+                 const UprightPrior& upright = {});
 
 /// The fit's inliers that `suspect` names are judged by the line the other inliers give;
 /// where they agree they stay (suspicion alone costs no rows). A `band` (rows suspect

@@ -291,6 +291,79 @@ int impure_background(const float* p, int l, int r, double position, int target_
   return n;
 }
 
+/// The gradient or area method's edge on the profile `p` with the window centred on the
+/// pixel `centre` (locate_profile_edge): false where the window leaves the profile, the
+/// flanks are rough or of too little contrast, or (area) a pixel inside it lies beyond
+/// both sides.
+bool measure_window(const float* p, int size, int centre, const EdgeOptions& o, int target_side, ProfileEdge* e) {
+  // The window [l, r] spans the transition; the flanks lie just outside it.
+  const int T = o.transition_half_width_px, F = o.flank_px;
+  const int T_max = std::max(T, o.fixed_window_half_width);
+  // The window grows until the pixels just outside it have settled: as narrow as
+  // the blur allows, because the shading of the target's side near its limb is
+  // steep and a wide window mixes it into the edge's area.
+  const int outer_l = centre - T_max - F - 1, outer_r = centre + T_max + F + 1;
+  if (outer_l < 0 || outer_r >= size) return false;
+  const double rough_contrast = std::abs(p[outer_l] - p[outer_r]);
+  int t = o.fixed_window_half_width > 0 ? o.fixed_window_half_width : 1;
+  for (; t < T && o.fixed_window_half_width <= 0; ++t) {
+    // Only the background side decides: the target's side carries the limb's
+    // shading, which never settles near the edge.
+    const double settle = o.settle_fraction * rough_contrast;
+    const bool left_settled = std::abs(p[centre - t - 1] - p[centre - t - 2]) <= settle;
+    const bool right_settled = std::abs(p[centre + t + 1] - p[centre + t + 2]) <= settle;
+    if (target_side > 0 ? left_settled : target_side < 0 ? right_settled : (left_settled && right_settled)) break;
+  }
+  const int l = centre - t, r = centre + t;
+  if (l - F < 0 || r + F >= size) return false;
+  // The background is flat; only the target's side has a shading trend to follow.
+  const Flank left = fit_flank(p, l - 1, F, -1, target_side < 0);
+  const Flank right = fit_flank(p, r + 1, F, +1, target_side > 0);
+  const double contrast = std::abs(left.value_at_inner - right.value_at_inner);
+  if (contrast < o.min_contrast) return false;
+  const double tolerance = std::max(o.max_flank_roughness * contrast, o.max_flank_roughness_sigmas * o.noise_sigma);
+  if (std::max(left.roughness, right.roughness) > tolerance) return false;
+  e->contrast = contrast;
+  e->background = target_side > 0 ? left.value_at_inner : right.value_at_inner;
+  if (o.method == EdgeMethod::gradient) {
+    const double a = std::abs(p[centre] - p[centre - 2]), b = std::abs(p[centre + 1] - p[centre - 1]),
+                 c = std::abs(p[centre + 2] - p[centre]);
+    const double den = a - 2 * b + c;
+    const double delta = den < 0 ? 0.5 * (a - c) / den : 0.0;
+    if (std::abs(delta) > 1.0) return false;
+    e->position = centre + delta;
+    return true;
+  }
+  // Partial-area effect: each pixel holds L on its left part and R on its right
+  // part, L and R extrapolated linearly from the flanks (shading near the limb).
+  // A step's window lies between its two sides: a tag cell or a texture edge
+  // inside it would not. (Loosely: the limb's shading keeps changing inside it.)
+  const double window_tolerance = std::max(kWindowTolerance * contrast, tolerance);
+  const double lo = std::min(left.value_at_inner, right.value_at_inner) - window_tolerance;
+  const double hi = std::max(left.value_at_inner, right.value_at_inner) + window_tolerance;
+  for (int i = l; i <= r; ++i)
+    if (p[i] < lo || p[i] > hi) return false;
+  double left_area = 0;
+  for (int i = l; i <= r; ++i) {
+    const double L = left.value_at_inner - left.slope * (i - (l - 1));
+    const double R = right.value_at_inner - right.slope * ((r + 1) - i);
+    const double d = L - R;
+    if (std::abs(d) < 0.5 * o.min_contrast) return false;
+    left_area += std::clamp((p[i] - R) / d, -0.5, 1.5);
+  }
+  e->position = l - 0.5 + left_area;
+  // What a sharp step leaves of either side's level: its pixels pure to this.
+  const double pure = kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma;
+  e->impure_background = target_side == 0
+                             ? 0
+                             : impure_background(p, l, r, e->position, target_side,
+                                                 target_side > 0 ? left.value_at_inner : right.value_at_inner, pure);
+  if (t == 1 && target_side != 0 && o.fixed_window_half_width <= 0)
+    e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right, pure);
+  e->target_level = target_side > 0 ? right.value_at_inner : left.value_at_inner;
+  return true;
+}
+
 }  // namespace
 
 bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOptions& o, int target_side,
@@ -301,84 +374,16 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
     const int blur = EdgeProfileModel::instance().nearest_gaussian(std::max(0.0, o.model_blur_sigma_px));
     return locate_model_edge(raw, size, guess, o, target_side, blur, out, nullptr);
   }
-  const int T = o.transition_half_width_px, F = o.flank_px;
   const int g0 = static_cast<int>(std::lround(guess));
   const int peak = gradient_peak(raw, size, g0 - o.search_half_width_px, g0 + o.search_half_width_px);
   if (peak < 0) return false;
-  // The window [l, r] spans the transition; the flanks lie just outside it.
-  const int T_max = std::max(T, o.fixed_window_half_width);
-  auto measure = [&](const float* p, int centre, ProfileEdge* e) {
-    // The window grows until the pixels just outside it have settled: as narrow as
-    // the blur allows, because the shading of the target's side near its limb is
-    // steep and a wide window mixes it into the edge's area.
-    const int outer_l = centre - T_max - F - 1, outer_r = centre + T_max + F + 1;
-    if (outer_l < 0 || outer_r >= size) return false;
-    const double rough_contrast = std::abs(p[outer_l] - p[outer_r]);
-    int t = o.fixed_window_half_width > 0 ? o.fixed_window_half_width : 1;
-    for (; t < T && o.fixed_window_half_width <= 0; ++t) {
-      // Only the background side decides: the target's side carries the limb's
-      // shading, which never settles near the edge.
-      const double settle = o.settle_fraction * rough_contrast;
-      const bool left_settled = std::abs(p[centre - t - 1] - p[centre - t - 2]) <= settle;
-      const bool right_settled = std::abs(p[centre + t + 1] - p[centre + t + 2]) <= settle;
-      if (target_side > 0 ? left_settled : target_side < 0 ? right_settled : (left_settled && right_settled)) break;
-    }
-    const int l = centre - t, r = centre + t;
-    if (l - F < 0 || r + F >= size) return false;
-    // The background is flat; only the target's side has a shading trend to follow.
-    const Flank left = fit_flank(p, l - 1, F, -1, target_side < 0);
-    const Flank right = fit_flank(p, r + 1, F, +1, target_side > 0);
-    const double contrast = std::abs(left.value_at_inner - right.value_at_inner);
-    if (contrast < o.min_contrast) return false;
-    const double tolerance = std::max(o.max_flank_roughness * contrast, o.max_flank_roughness_sigmas * o.noise_sigma);
-    if (std::max(left.roughness, right.roughness) > tolerance) return false;
-    e->contrast = contrast;
-    e->background = target_side > 0 ? left.value_at_inner : right.value_at_inner;
-    if (o.method == EdgeMethod::gradient) {
-      const double a = std::abs(p[centre] - p[centre - 2]), b = std::abs(p[centre + 1] - p[centre - 1]),
-                   c = std::abs(p[centre + 2] - p[centre]);
-      const double den = a - 2 * b + c;
-      const double delta = den < 0 ? 0.5 * (a - c) / den : 0.0;
-      if (std::abs(delta) > 1.0) return false;
-      e->position = centre + delta;
-      return true;
-    }
-    // Partial-area effect: each pixel holds L on its left part and R on its right
-    // part, L and R extrapolated linearly from the flanks (shading near the limb).
-    // A step's window lies between its two sides: a tag cell or a texture edge
-    // inside it would not. (Loosely: the limb's shading keeps changing inside it.)
-    const double window_tolerance = std::max(kWindowTolerance * contrast, tolerance);
-    const double lo = std::min(left.value_at_inner, right.value_at_inner) - window_tolerance;
-    const double hi = std::max(left.value_at_inner, right.value_at_inner) + window_tolerance;
-    for (int i = l; i <= r; ++i)
-      if (p[i] < lo || p[i] > hi) return false;
-    double left_area = 0;
-    for (int i = l; i <= r; ++i) {
-      const double L = left.value_at_inner - left.slope * (i - (l - 1));
-      const double R = right.value_at_inner - right.slope * ((r + 1) - i);
-      const double d = L - R;
-      if (std::abs(d) < 0.5 * o.min_contrast) return false;
-      left_area += std::clamp((p[i] - R) / d, -0.5, 1.5);
-    }
-    e->position = l - 0.5 + left_area;
-    // What a sharp step leaves of either side's level: its pixels pure to this.
-    const double pure = kSharpNeighbourTolerance * contrast + 2.0 * o.noise_sigma;
-    e->impure_background = target_side == 0
-                               ? 0
-                               : impure_background(p, l, r, e->position, target_side,
-                                                   target_side > 0 ? left.value_at_inner : right.value_at_inner, pure);
-    if (t == 1 && target_side != 0 && o.fixed_window_half_width <= 0)
-      e->position = limb_corrected(p, size, e->position, target_side, target_side > 0 ? left : right, pure);
-    e->target_level = target_side > 0 ? right.value_at_inner : left.value_at_inner;
-    return true;
-  };
   ProfileEdge e;
-  if (!measure(raw, peak, &e)) return false;
+  if (!measure_window(raw, size, peak, o, target_side, &e)) return false;
   // Centre the window on the estimate once, so the transition sits mid-window.
   const int centred = static_cast<int>(std::lround(e.position));
   if (o.method == EdgeMethod::area && centred != peak) {
     ProfileEdge again;
-    if (measure(raw, centred, &again)) e = again;
+    if (measure_window(raw, size, centred, o, target_side, &again)) e = again;
   }
   if (rim.active() && target_side != 0) {
     e.position = coat_edge(raw, size, e.position, target_side, e.background, rim);
@@ -570,6 +575,72 @@ cv::Mat canny_band(const cv::Mat& gray, const Eigen::Vector2d& a, const Eigen::V
   return map;
 }
 
+namespace {
+
+/// One row's edge point: its column (distorted), contrast and impure background pixels.
+struct RowPoint {
+  double u = 0, contrast = 0;
+  int impure_pixels = 0;
+};
+
+/// The canny method's point on one row: the edge pixel of `map` (its place `roi`) nearest
+/// the predicted column `c`, within the search's half width.
+bool canny_row_point(const cv::Mat& map, const cv::Rect& roi, int row, int c, const EdgeOptions& o, RowPoint* out) {
+  if (map.empty()) return false;
+  const int r = row - roi.y;
+  if (r < 0 || r >= map.rows) return false;
+  for (int du = 0; du <= o.search_half_width_px; ++du)
+    for (int s : {-1, 1}) {
+      const int col = c + s * du - roi.x;
+      if (col >= 0 && col < map.cols && map.at<uint8_t>(r, col)) {
+        out->u = col + roi.x;
+        out->contrast = o.min_contrast;
+        return true;
+      }
+    }
+  return false;
+}
+
+/// The profile methods' point on one row: the row's pixels around the predicted column
+/// read through the image's transfer curve, then located by the method in `options`.
+struct RowReader {
+  const PlaneValues& value;
+  const EdgeOptions& options;
+  int target_side, model_blur;
+  const CoatedRim& rim;
+  BlurProfile* blur;          ///< where given, each row's profile is pooled into it
+  std::vector<double>* fits;  ///< model method: where given, each row's residual variance
+  std::vector<float> profile{};
+
+  bool read(int row, double predicted_u, RowPoint* out) {
+    const int reach = profile_half_width(options);
+    profile.resize(static_cast<std::size_t>(2 * reach + 1));
+    const int c = static_cast<int>(std::lround(predicted_u));
+    const int start = c - reach, size = static_cast<int>(profile.size());
+    value.read_row(row, start, size, profile.data());
+    // Only the part of the profile inside the image is searched.
+    const int lo = std::max(0, -start), hi = std::min(size - 1, value.cols() - 1 - start);
+    const double guess = predicted_u - start - lo;
+    ProfileEdge e;
+    if (options.method == EdgeMethod::model) {
+      double variance = std::numeric_limits<double>::infinity();
+      const bool found =
+          locate_model_edge(profile.data() + lo, hi - lo + 1, guess, options, target_side, model_blur, &e, &variance);
+      if (fits) fits->push_back(variance);
+      if (!found) return false;
+    } else if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, guess, options, target_side, &e, rim)) {
+      return false;
+    }
+    if (blur) blur->add(profile.data() + lo, hi - lo + 1, e, target_side);
+    out->u = start + lo + e.position;
+    out->contrast = e.contrast;
+    out->impure_pixels = e.impure_background;
+    return true;
+  }
+};
+
+}  // namespace
+
 /// The area method's second pass where the rows' pooled profile shows a blurred edge.
 template <typename ReadRows>
 void reread_with_pooled_window(const EdgeOptions& row_options, const BlurProfile& blur,
@@ -614,8 +685,16 @@ void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_
     pts[i].weight = c * c;
   }
   if (o.method == EdgeMethod::area && !o.lossy) mark_impure_rows(noise_sigma, o.settle_fraction, typical, impure, &pts);
+  const UprightPrior upright = UprightPrior::of(search, o);
   LineFit fit;
-  if (!robust_line(pts, o.inlier_threshold_px, min_points, &fit)) return;
+  const bool found = robust_line(pts, o.inlier_threshold_px, min_points, &fit, upright);
+  if (upright.active && (!found || 2 * fit.inliers.size() < pts.size())) {
+    LineFit free;
+    if (robust_line(pts, o.inlier_threshold_px, min_points, &free) &&
+        !upright.admits(free.u0, free.slope, free.v_ref) && free.inliers.size() > (found ? fit.inliers.size() : 0))
+      line.leaning_inliers = static_cast<int>(free.inliers.size());
+  }
+  if (!found) return;
   auto rows_in = [](double first, double second) {
     return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
   };
@@ -652,9 +731,7 @@ void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   CV_Assert(gray.type() == CV_8UC1 || (gray.type() == CV_32FC1 && o.method != EdgeMethod::canny));
   EdgeLine line;
-  const int W = o.search_half_width_px;
   const int half = profile_half_width(o);
-
   auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
   auto predicted = [&](double v) { return to_distorted(search.u0 + search.slope * (v - search.v_ref), v); };
   // Canny's edge map over the search band, for the pixel-level baseline.
@@ -662,7 +739,6 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   const cv::Mat canny_map = o.method == EdgeMethod::canny ? canny_band(gray, predicted(search.v_begin),
                                                                        predicted(search.v_end), half, o, &canny_roi)
                                                           : cv::Mat();
-
   EdgeOptions row_options = o;
   const PlaneValues value(gray, o.transfer);
   if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(value, search, to_distorted, half);
@@ -679,11 +755,9 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
   int model_blur = 0;
   auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur, double every = 1, std::vector<double>* fits = nullptr,
                        int blur_level = -1) {
-    const int level = blur_level >= 0 ? blur_level : model_blur;
+    RowReader reader{value, ro, target_side, blur_level >= 0 ? blur_level : model_blur, search.rim, blur, fits};
     pts.clear(), contrasts.clear(), impure.clear();
     line.rows_searched = 0;
-    const int reach = profile_half_width(ro);
-    std::vector<float> profile(2 * reach + 1);
     int last_row = INT32_MIN;
     for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step * every) {
       bool skip = false;
@@ -696,49 +770,14 @@ EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSea
       ++line.rows_searched;
       const int c = static_cast<int>(std::lround(pd.x()));
       if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
-      double u_found = 0, contrast = 0;
-      int impure_pixels = 0;
-      if (ro.method == EdgeMethod::canny) {
-        if (canny_map.empty()) continue;
-        const int r = row - canny_roi.y;
-        if (r < 0 || r >= canny_map.rows) continue;
-        int best = -1;
-        for (int du = 0; du <= W && best < 0; ++du)
-          for (int s : {-1, 1}) {
-            const int col = c + s * du - canny_roi.x;
-            if (col >= 0 && col < canny_map.cols && canny_map.at<uint8_t>(r, col)) {
-              best = col;
-              break;
-            }
-          }
-        if (best < 0) continue;
-        u_found = best + canny_roi.x;
-        contrast = ro.min_contrast;
-      } else {
-        const int start = c - reach, size = static_cast<int>(profile.size());
-        value.read_row(row, start, size, profile.data());
-        // Only the part of the profile inside the image is searched.
-        const int lo = std::max(0, -start), hi = std::min(size - 1, gray.cols - 1 - start);
-        ProfileEdge e;
-        if (ro.method == EdgeMethod::model) {
-          double variance = std::numeric_limits<double>::infinity();
-          const bool found = locate_model_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side,
-                                               level, &e, &variance);
-          if (fits) fits->push_back(variance);
-          if (!found) continue;
-        } else if (!locate_profile_edge(profile.data() + lo, hi - lo + 1, pd.x() - start - lo, ro, target_side, &e,
-                                        search.rim)) {
-          continue;
-        }
-        if (blur) blur->add(profile.data() + lo, hi - lo + 1, e, target_side);
-        u_found = start + lo + e.position;
-        contrast = e.contrast;
-        impure_pixels = e.impure_background;
-      }
-      const Eigen::Vector2d pu = camera.undistorted_pixel({u_found, static_cast<double>(row)});
+      RowPoint point;
+      const bool found = ro.method == EdgeMethod::canny ? canny_row_point(canny_map, canny_roi, row, c, ro, &point)
+                                                        : reader.read(row, pd.x(), &point);
+      if (!found) continue;
+      const Eigen::Vector2d pu = camera.undistorted_pixel({point.u, static_cast<double>(row)});
       pts.push_back({pu.y(), pu.x()});
-      contrasts.push_back(contrast);
-      impure.push_back(impure_pixels);
+      contrasts.push_back(point.contrast);
+      impure.push_back(point.impure_pixels);
     }
   };
   if (o.method == EdgeMethod::model) model_blur = choose_model_blur(row_options, read_rows, step, search);

@@ -171,6 +171,7 @@ bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, 
     out->v_end = std::min(out->v_end, 1.5 * K.height);
     out->excluded_rows.clear();
     out->rim.limb_radius_px = limb_radius_px(t, (a + b) / 2);
+    out->vertical_vanishing = K.matrix() * (R_CW * Eigen::Vector3d::UnitZ());
     return true;  // an empty row span is the caller's "too small"
   };
   return make(phi + beta, EdgeSide::left, left) && make(phi - beta, EdgeSide::right, right);
@@ -678,6 +679,10 @@ Measurement TargetPerception::process_with_prior(const Frame& frame, const Targe
 EdgeOptions TargetPerception::frame_edge_options() const {
   EdgeOptions o = options_.edges;
   o.lossy = lossy_;
+  // The check stage's lean (upright) bounds the line fit's candidates too, so the fit
+  // chooses among the lines the check would accept.
+  o.max_lean_px = options_.max_lean_px;
+  o.max_lean_fraction = options_.max_lean_fraction;
   return o;
 }
 

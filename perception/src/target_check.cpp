@@ -43,6 +43,8 @@ bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& lin
   beyond.u0 = line.u0, beyond.slope = line.slope, beyond.v_ref = line.v_ref;
   beyond.suspect_rows.clear();
   beyond.excluded_rows.clear();
+  // Whatever goes on there, leaning or not, is no silhouette's end: no upright prior.
+  beyond.vertical_vanishing.setZero();
   if (top) {
     beyond.v_end = search.v_begin - options_.rim_margin_px - 1.0;
     beyond.v_begin = beyond.v_end - extent;

@@ -392,8 +392,13 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
 Measurement TargetPerception::bearings_from_lines(const Eigen::Matrix3d& R_WC, Measurement m) const {
   const Intrinsics& K = camera_.intrinsics;
   for (const EdgeLine* l : {&m.left, &m.right}) {
-    if (!(l->found && l->inliers >= options_.min_inlier_fraction * l->rows_expected())) {
+    const double needed = options_.min_inlier_fraction * l->rows_expected();
+    if (!(l->found && l->inliers >= needed)) {
       if (l->touches_border) m.status = MeasurementStatus::cut_by_border;
+      // The rows' line leans where the upright ones take too few: the camera's attitude
+      // is not the one reported, or the edge is not a vertical's.
+      else if (l->leaning_inliers >= needed)
+        m.status = MeasurementStatus::not_vertical;
       // Followed without tags and no line at all where the edge should be: gone.
       else if (m.tracked && !l->found)
         m.status = MeasurementStatus::target_lost;

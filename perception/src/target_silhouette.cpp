@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "target_internal.hpp"
 
@@ -15,21 +16,48 @@ using namespace detail;
 
 namespace {
 
+/// Whether an edge that stops short of its search's bottom fades out there: on every row
+/// from its last point to the bottom, the pixels either side of the line (3 each, linear
+/// light) differ by less than `min_contrast`. The side's foot meets ground as dark as
+/// itself there (the ground behind the foot lies in the target's contact shadow); an
+/// edge that ends because another object's structure takes its place shows a step.
+bool fades_out_at_bottom(const cv::Mat& gray, const CameraModel& camera, const float* linear, const EdgeLine& l,
+                         const EdgeSearch& s, double min_contrast) {
+  if (!l.found) return false;
+  for (double v = std::floor(l.v_max) + 1; v <= s.v_end; v += 1) {
+    const Eigen::Vector2d p = camera.distorted_pixel({l.u_at(v), v});
+    const int row = static_cast<int>(std::lround(p.y())), u = static_cast<int>(std::lround(p.x()));
+    if (row < 0 || row >= gray.rows || u - 3 < 0 || u + 3 >= gray.cols) return false;
+    const uint8_t* px = gray.ptr<uint8_t>(row);
+    double step = 0;
+    for (int k = 1; k <= 3; ++k) step += linear[px[u + k]] - linear[px[u - k]];
+    if (std::abs(step) / 3.0 >= min_contrast) return false;
+  }
+  return true;
+}
+
 /// Whether two lines, the silhouette's edges, reach both ends of their searches between
 /// them, each over half its search at least: the top by either edge to within two rows (a
 /// far target's first row holds the rim's mixed pixels: a 16 m view's edges began 1.8 rows
-/// down, past the 1.77 the ends allow elsewhere), the bottom by either edge. A bottom missed
-/// by both stays a refusal even where a backlit side's lowest rows meet its own shadow and
-/// give no points: accepting edges that came three quarters of the way down took a pair of
-/// lines in opencv-doc's messi5.jpg for the target.
+/// down, past the 1.77 the ends allow elsewhere), the bottom by either edge, or by neither
+/// where both fade out below their last points (fades_out_at_bottom) within a quarter of
+/// the search: far views' edges stop 3-5 rows short of the foot on a dark ground. Accepting
+/// edges that came three quarters of the way down whatever lay below took a pair of lines
+/// in opencv-doc's messi5.jpg for the target.
 bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
-                       const EdgeSearch& right_search) {
+                       const EdgeSearch& right_search,
+                       const std::function<bool(const EdgeLine&, const EdgeSearch&)>& fades) {
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
+  auto near_bottom = [](const EdgeLine& l, const EdgeSearch& s) {
+    return l.v_max >= s.v_end - 0.25 * (s.v_end - s.v_begin);
+  };
+  const bool bottom = reaches_bottom(left, left_search) || reaches_bottom(right, right_search) ||
+                      (near_bottom(left, left_search) && near_bottom(right, right_search) && fades(left, left_search) &&
+                       fades(right, right_search));
   return half(left, left_search) && half(right, right_search) &&
-         (reaches_top(left, left_search, 2.0) || reaches_top(right, right_search, 2.0)) &&
-         (reaches_bottom(left, left_search) || reaches_bottom(right, right_search));
+         (reaches_top(left, left_search, 2.0) || reaches_top(right, right_search, 2.0)) && bottom;
 }
 
 }  // namespace
@@ -174,7 +202,11 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // edge's rows where the side's grey matches the background's (a dark side against
     // the ground below the horizon) give no points, and the other edge's rows show that
     // the object goes on there. A nearer robot starts below the target's top on both.
-    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1]);
+    const float* linear = linear_values(options_.edges.transfer);
+    auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
+      return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
+    };
+    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades);
     // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
     // cap's rim goes on past the top.
     for (int k = 0; k < 2 && whole; ++k)

@@ -50,18 +50,29 @@ cv::Mat slanted_edge_image(int w, int h, double u0, double slope, double v_ref, 
   return img;
 }
 
-/// The right silhouette edge (the target on the left) of a 200x160 image, predicted
-/// vertical at column 98, searched over rows 5-155 with the default options.
-EdgeLine find_right_edge_near_98(const cv::Mat& img) {
+/// The camera of the 200x160 test images.
+CameraModel camera_200x160() {
   CameraModel cam;
   cam.intrinsics = Intrinsics::from_horizontal_fov(200, 160, 1.2);
+  return cam;
+}
+
+/// A right silhouette edge's search (the target on the left), predicted vertical at
+/// column 98 over the rows `v_begin` to `v_end`.
+EdgeSearch right_search_near_98(double v_begin, double v_end) {
   EdgeSearch s;
   s.side = EdgeSide::right;
   s.u0 = 98.0;
-  s.v_ref = 80;
-  s.v_begin = 5;
-  s.v_end = 155;
-  return find_edge(img, cam, s, EdgeOptions{});
+  s.v_ref = 0.5 * (v_begin + v_end);
+  s.v_begin = v_begin;
+  s.v_end = v_end;
+  return s;
+}
+
+/// The right silhouette edge of a 200x160 image near column 98, searched over rows 5-155
+/// with the default options.
+EdgeLine find_right_edge_near_98(const cv::Mat& img) {
+  return find_edge(img, camera_200x160(), right_search_near_98(5, 155), EdgeOptions{});
 }
 
 }  // namespace
@@ -373,6 +384,31 @@ TEST(FindEdge, RowsHiddenByAnOccluderAreRejectedByTheRobustFit) {
   ASSERT_TRUE(line.found);
   EXPECT_NEAR(line.u_at(80), 97.3, 0.01);
   EXPECT_LT(line.v_max, 111);
+}
+
+TEST(FindEdge, WhereTheVerticalIsKnownTheLineChosenIsOneTheCheckWouldAccept) {
+  // The silhouette at 97.3 on rows 10-25; below, another object's straight edge, of the
+  // target's colour, goes on from it leaning out by a quarter pixel a row (rows 26-50:
+  // more rows than the silhouette's). Its rows take the line without the prior.
+  cv::Mat img = slanted_edge_image(200, 160, 97.3, 0.0, 80, 40, 200);
+  slanted_edge_image(200, 160, 97.3, 0.25, 26, 40, 200).rowRange(26, 160).copyTo(img.rowRange(26, 160));
+  const CameraModel cam = camera_200x160();
+  EdgeSearch s = right_search_near_98(10, 50);
+  // A level camera: the vertical's vanishing point lies at infinity, straight down.
+  s.vertical_vanishing = cam.intrinsics.matrix() * Eigen::Vector3d(0, 1, 0);
+  EdgeOptions o;
+  const EdgeLine unconstrained = find_edge(img, cam, s, o);
+  ASSERT_TRUE(unconstrained.found);
+  EXPECT_NEAR(unconstrained.slope, 0.25, 0.02);
+  // With the check stage's lean (2 px from the middle row to either end) the line leans
+  // at most that much: the lines meet at a small angle, so RANSAC's band still takes in
+  // rows of both near where they meet, and the line is not the silhouette's exactly.
+  o.max_lean_px = 2.0;
+  o.max_lean_fraction = 0.015;
+  const EdgeLine upright = find_edge(img, cam, s, o);
+  ASSERT_TRUE(upright.found);
+  EXPECT_LE(std::abs(upright.slope) * 0.5 * (s.v_end - s.v_begin), 2.0 + 1e-9);
+  EXPECT_LT(std::abs(upright.u_at(18) - 97.3), std::abs(unconstrained.u_at(18) - 97.3));
 }
 
 TEST(Bearing, EdgeAzimuthsOfAPredictedSilhouetteAreTheTangentDirections) {

@@ -5,9 +5,13 @@
 // figures below say by how much.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "enclose/sim/edge_bench.hpp"
 
@@ -78,6 +82,10 @@ const std::vector<sim::ImageResult>& model_from_tags() {
   static const auto r = bench(perception::EdgeMethod::model, sim::EdgeBenchSeed::tags);
   return r;
 }
+const std::vector<sim::ImageResult>& model_from_truth() {
+  static const auto r = bench(perception::EdgeMethod::model, sim::EdgeBenchSeed::truth);
+  return r;
+}
 
 }  // namespace
 
@@ -89,61 +97,109 @@ TEST(PathTracedSet, IsTheShippedSet) {
 }
 
 TEST(PathTracedSet, EdgesFromTheTruthAsToday) {
-  // Measured when the set was made: 80 of 90 views, line RMS 0.305 px, bias -0.136 px
-  // (inward: see the next test), beta RMS 7.6e-4 rad.
+  // Measured when the set was made with its silhouette bands at 2048 samples (December
+  // 2026): 81 of 90 views, line RMS 0.218 px, bias -0.076 px (inward: see the next test),
+  // beta RMS 6.5e-4 rad. At 128 samples throughout it was 80, 0.305 and -0.136: the path
+  // tracer's own noise at the edges moved them by 0.046 px a render, and inward on the whole.
   const Figures f = figures(area_from_truth());
-  EXPECT_GE(f.detected, 80);
-  EXPECT_LE(f.lines.rms, 0.33);
-  EXPECT_LE(std::abs(f.lines.bias), 0.15);
+  EXPECT_GE(f.detected, 81);
+  EXPECT_LE(f.lines.rms, 0.24);
+  EXPECT_LE(std::abs(f.lines.bias), 0.09);
 }
 
-TEST(PathTracedSet, ADielectricsFresnelRimIsWhatPullsTheEdgesInward) {
-  // A principled BSDF's specular layer (F0 = 0.04) reflects the environment more and more
-  // towards grazing incidence: the side's last pixels take the background's brightness,
-  // and a matte edge model puts the silhouette inside. Told of a rim reflectance of 0.3
-  // (CoatedRim), the same views measure with half the bias: -0.069 px, RMS 0.266 px.
-  const Figures matte = figures(area_from_truth()), rim = figures(coated_from_truth());
-  EXPECT_LT(matte.lines.bias, -0.10);
-  EXPECT_GT(rim.lines.bias, matte.lines.bias + 0.04);
-  EXPECT_LT(rim.lines.rms, matte.lines.rms);
+TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
+  // Both edges err inward (left -0.071 px, right -0.080 px from the truth): no camera
+  // misalignment, which would move them oppositely. A principled BSDF's specular layer
+  // reflects more of the environment towards grazing incidence, so the side's last pixels
+  // take the background's brightness. The coat model (CoatedRim), written for the
+  // project's own Schlick shader, moves the bias outward when told of a rim reflectance
+  // of 0.3 (-0.061 px) but makes the lines worse (RMS 0.271 against 0.218 px): it does not
+  // describe Cycles' rims, and the set's labels claim no finish.
+  const std::vector<sim::ImageResult>& rs = area_from_truth();
+  std::vector<double> left, right;
+  for (const sim::ImageResult& r : rs) {
+    if (!std::isnan(r.error_left_px)) left.push_back(r.error_left_px);
+    if (!std::isnan(r.error_right_px)) right.push_back(r.error_right_px);
+  }
+  EXPECT_LT(sim::error_stats(left).bias, -0.04);
+  EXPECT_LT(sim::error_stats(right).bias, -0.04);
+  const Figures matte = figures(rs), rim = figures(coated_from_truth());
+  EXPECT_GT(rim.lines.bias, matte.lines.bias + 0.01);
+  EXPECT_GT(rim.lines.rms, matte.lines.rms);
 }
 
 TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
-  // As the loop acquires, each view on its own: 72 of 90 measured (the targets ask 95%),
-  // RMS 0.266 px; the robots-only views and every other view give no false bearing. Four
-  // of the 72 (4.5, 12, 14 and 16 m) are acquired from their outline since a candidate is
-  // placed again at its width's range, a rim may show in a colour channel only and the top
-  // is reached to within two rows (68 before).
+  // As the loop acquires, each view on its own: 73 of 90 measured (the targets ask 95%),
+  // RMS 0.211 px, bias -0.077 px; the robots-only views and every other view give no false
+  // bearing. Five of the 73 (4.5, 12, 14 and twice 16 m) are acquired from their outline;
+  // the last, a backlit 16 m view whose edges stop 4-5 rows above the foot, since edges
+  // that fade out there (no step across the line below their last rows) reach the bottom.
   const Figures f = figures(area_from_tags());
-  EXPECT_GE(f.detected, 72);
+  EXPECT_GE(f.detected, 73);
   EXPECT_EQ(f.false_detections, 0);
-  EXPECT_LE(f.lines.rms, 0.30);
+  EXPECT_LE(f.lines.rms, 0.23);
 }
 
-TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
-  // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
-  // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
-  // steep shading as part of the transition. From the tags, on the 70 views both measure
-  // (139 edges): bias -0.036 px against -0.107, RMS 0.195 px against 0.252. All its views:
-  // 75 of 90 measured, RMS 0.224 px, bias -0.047 px, none false.
-  const std::vector<sim::ImageResult>& area = area_from_tags();
-  const std::vector<sim::ImageResult>& model = model_from_tags();
-  ASSERT_EQ(area.size(), model.size());
+namespace {
+
+/// The line errors of the views both results measured: (area's, the model's).
+std::pair<sim::BenchErrorStats, sim::BenchErrorStats> on_shared_views(const std::vector<sim::ImageResult>& area,
+                                                                      const std::vector<sim::ImageResult>& model) {
+  EXPECT_EQ(area.size(), model.size());
   std::vector<double> a, m;
-  for (std::size_t k = 0; k < area.size(); ++k) {
-    ASSERT_EQ(area[k].image, model[k].image);
+  for (std::size_t k = 0; k < std::min(area.size(), model.size()); ++k) {
+    EXPECT_EQ(area[k].image, model[k].image);
     if (!area[k].valid || !model[k].valid) continue;
     for (auto side : {&sim::ImageResult::error_left_px, &sim::ImageResult::error_right_px})
       if (!std::isnan(area[k].*side) && !std::isnan(model[k].*side))
         a.push_back(area[k].*side), m.push_back(model[k].*side);
   }
-  const sim::BenchErrorStats sa = sim::error_stats(a), sm = sim::error_stats(m);
-  EXPECT_GE(sm.n, 130);
-  EXPECT_LT(std::abs(sm.bias), 0.5 * std::abs(sa.bias));
-  EXPECT_LT(sm.rms, 0.9 * sa.rms);
-  const Figures f = figures(model);
-  EXPECT_GE(f.detected, 75);
+  return {sim::error_stats(a), sim::error_stats(m)};
+}
+
+}  // namespace
+
+TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
+  // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
+  // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
+  // steep shading as part of the transition. On the views both measure, from the truth
+  // (163 edges): bias -0.028 px against -0.076, RMS 0.186 px against 0.218; from the tags
+  // (147 edges): -0.041 against -0.077, RMS 0.187 against 0.211.
+  const auto [truth_area, truth_model] = on_shared_views(area_from_truth(), model_from_truth());
+  EXPECT_GE(truth_model.n, 150);
+  EXPECT_LT(std::abs(truth_model.bias), 0.5 * std::abs(truth_area.bias));
+  EXPECT_LT(truth_model.rms, 0.9 * truth_area.rms);
+  const auto [tags_area, tags_model] = on_shared_views(area_from_tags(), model_from_tags());
+  EXPECT_GE(tags_model.n, 130);
+  EXPECT_LT(std::abs(tags_model.bias), 0.6 * std::abs(tags_area.bias));
+  EXPECT_LT(tags_model.rms, 0.95 * tags_area.rms);
+  // All its views from the tags: 80 of 90 measured, RMS 0.222 px, bias -0.046 px, none
+  // false. (Before its outline candidates were measured with the upright prior, it took a
+  // tag's border and a line 2 px inside the limb on a 10 m overcast view, 000070.png, for
+  // a target at 28 m.)
+  const Figures f = figures(model_from_tags());
+  EXPECT_GE(f.detected, 80);
   EXPECT_EQ(f.false_detections, 0);
-  EXPECT_LE(f.lines.rms, 0.25);
-  EXPECT_LE(std::abs(f.lines.bias), 0.07);
+  EXPECT_LE(f.lines.rms, 0.24);
+  EXPECT_LE(std::abs(f.lines.bias), 0.06);
+}
+
+TEST(PathTracedSet, ARobotsEdgeBesideTheSideIsNotTakenWithTheSidesOwnRows) {
+  // Robots stand beside the target's lower half, their edges 3-7 px outside its
+  // silhouette (4 and 8 m). With the line free, the model method took the robot's rows
+  // and the side's upper rows as one leaning line: +2.51 and +1.78 px outward, status
+  // ok. Chosen among the lines upright in the world (EdgeSearch::vertical_vanishing), the
+  // fit keeps to the side's rows or the view is refused as too occluded.
+  int views = 0;
+  for (const std::vector<sim::ImageResult>* rs : {&model_from_truth(), &model_from_tags(), &area_from_truth()})
+    for (const sim::ImageResult& r : *rs) {
+      const nlohmann::json& params = cycles_set().images[r.image].params;
+      if (!params.contains("robots_in_view") || params["robots_in_view"].get<int>() == 0 || !r.valid) continue;
+      ++views;
+      for (double e : {r.error_left_px, r.error_right_px}) {
+        if (std::isnan(e)) continue;
+        EXPECT_LT(e, 0.5) << cycles_set().images[r.image].file;
+      }
+    }
+  EXPECT_GE(views, 2);
 }

@@ -199,6 +199,46 @@ def develop(radiance, look, seed):
     return np.clip(np.round(x * 255.0), 0, 255).astype(np.uint8), exposure
 
 
+def edge_strips(label, half_width):
+    """The rectangles [x0, y0, x1, y1) (pixels, rows top first) around each visible
+    silhouette line of the target, from the label's truth: `half_width` px either side of
+    the line over the rows between its ends, 6 rows past each. Rendered again with many
+    samples, they take the path tracer's sampling noise out of the edges' positions."""
+    cam, truth = label["camera"], label["truth"]
+    w, h = cam["width"], cam["height"]
+    T = np.array(cam["T_WC"], dtype=np.float64)
+    R, t = T[:3, :3], T[:3, 3]
+    strips = []
+    for side in ("left", "right"):
+        edge = truth.get(side)
+        if not truth.get("target_present") or not edge or edge.get("visible_fraction", 0) <= 0:
+            continue
+        rows = []
+        for end in ("top_W", "bottom_W"):
+            p = R.T @ (np.array(edge[end], dtype=np.float64) - t)
+            rows.append(cam["fy"] * p[1] / p[2] + cam["cy"] if p[2] > 0.05 else (0.0 if end == "top_W" else h))
+        y0, y1 = max(0, int(math.floor(min(rows))) - 6), min(h, int(math.ceil(max(rows))) + 7)
+        a, b, c = edge["line_px"]
+        if y1 <= y0 or abs(a) < 1e-9:
+            continue
+        us = [-(b * y + c) / a for y in (y0, y1)]
+        x0, x1 = max(0, int(math.floor(min(us))) - half_width), min(w, int(math.ceil(max(us))) + half_width + 1)
+        if x1 > x0:
+            strips.append([x0, y0, x1, y1])
+    return strips
+
+
+def with_strips(radiance, strips):
+    """The whole render with each strip's pixels from its own render (one pixel in from the
+    rectangle's sides: a border render's own edge pixels are not relied on)."""
+    out = radiance.copy()
+    for s in strips:
+        x0, y0, x1, y1 = s["rect"]
+        strip = np.load(s["out"]).astype(np.float64)
+        out[y0 + 1:y1 - 1, x0 + 1:x1 - 1] = strip[y0 + 1:y1 - 1, x0 + 1:x1 - 1]
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("spec")
@@ -233,6 +273,8 @@ def main():
     render = spec.get("render", {})
     sampling = {"samples": render.get("samples", 256), "adaptive_threshold": render.get("adaptive_threshold", 0.002),
                 "filter_width_px": render.get("filter_width_px", 1.5)}
+    edge_samples = int(render.get("edge_samples", 0))
+    strip_half_width = int(render.get("edge_strip_half_width_px", 16))
     views, looks = [], []
     for i, (label, scene) in enumerate(zip(labels, scenes)):
         g = groups[label["group"]]
@@ -260,6 +302,12 @@ def main():
         # A render is reused only for the same view and sampling: its name holds their hash.
         key = hashlib.sha1(json.dumps([view, sampling], sort_keys=True).encode()).hexdigest()[:16]
         view["out"] = os.path.join(work, f"radiance_{i:06d}_{key}.npy")
+        if edge_samples > 0:
+            view["strips"] = []
+            for rect in edge_strips(label, strip_half_width):
+                strip_key = hashlib.sha1(json.dumps([key, rect, edge_samples]).encode()).hexdigest()[:16]
+                view["strips"].append({"rect": rect, "samples": edge_samples,
+                                       "out": os.path.join(work, f"strip_{i:06d}_{strip_key}.npy")})
         views.append(view)
         looks.append(look)
     ids = {t for s in scenes for c in s["cylinders"] for t in c["tags"]["ids"]}
@@ -276,14 +324,17 @@ def main():
     shutil.copyfile(args.spec, os.path.join(out, "spec.yaml"))
     head = {"format": "enclose-image-set", "version": 1, "name": spec["name"], "spec": "spec.yaml",
             "renderer": f"{version.strip()} Cycles, path traced, {job['samples']} samples (adaptive "
-                        f"{job['adaptive_threshold']}), Blackman-Harris {job['filter_width_px']} px; geometry and "
-                        f"truth by enclose dataset make --scenes-only",
+                        f"{job['adaptive_threshold']})"
+                        + (f", {edge_samples} within {strip_half_width} px of each silhouette line" if edge_samples else "")
+                        + f", Blackman-Harris {job['filter_width_px']} px; geometry and truth by enclose dataset make "
+                        f"--scenes-only",
             "antialiasing": "path traced", "images": len(views)}
     tmp = os.path.join(out, "labels.jsonl.tmp")
     with open(tmp, "w") as f:
         f.write(json.dumps(head) + "\n")
         for i, (label, view, look) in enumerate(zip(labels, views, looks)):
-            image, exposure = develop(np.load(view["out"]).astype(np.float64), look, seed=1000 + i)
+            radiance = with_strips(np.load(view["out"]).astype(np.float64), view.get("strips", []))
+            image, exposure = develop(radiance, look, seed=1000 + i)
             name = f"images/{i:06d}." + ("jpg" if look["jpeg_quality"] else "png")
             pil = Image.fromarray(image[:, :, 0], "L") if image.shape[2] == 1 else Image.fromarray(image, "RGB")
             if look["jpeg_quality"]:

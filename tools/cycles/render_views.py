@@ -293,7 +293,8 @@ def set_camera(cam_rec):
     scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
 
 
-def render_view(view, job, tag_bits, exr_path):
+def build_view(view, job, tag_bits):
+    """The view's scene, its sampling and its EXR output, ready to render."""
     clear_scene()
     scene = bpy.context.scene
     scene.render.engine = "CYCLES"
@@ -329,8 +330,6 @@ def render_view(view, job, tag_bits, exr_path):
     scene.render.image_settings.file_format = "OPEN_EXR"
     scene.render.image_settings.color_depth = "32"
     scene.render.image_settings.exr_codec = "ZIP"
-    scene.render.filepath = exr_path
-    bpy.ops.render.render(write_still=True)
 
 
 def exr_to_npy(exr_path, npy_path):
@@ -343,6 +342,24 @@ def exr_to_npy(exr_path, npy_path):
     bpy.data.images.remove(img)
 
 
+def render_strip(strip, exr_path):
+    """Re-renders the scene built last inside one rectangle (pixels [x0, x1) x [y0, y1),
+    rows top first) with the strip's own sample count and no adaptive stop: a silhouette
+    edge's band, where the path tracer's sampling noise would move the edge."""
+    scene = bpy.context.scene
+    w, h = scene.render.resolution_x, scene.render.resolution_y
+    x0, y0, x1, y1 = strip["rect"]
+    scene.render.use_border = True
+    scene.render.use_crop_to_border = False
+    scene.render.border_min_x, scene.render.border_max_x = x0 / w, x1 / w
+    scene.render.border_min_y, scene.render.border_max_y = 1.0 - y1 / h, 1.0 - y0 / h  # Blender's y runs up
+    scene.cycles.samples = strip["samples"]
+    scene.cycles.use_adaptive_sampling = False
+    scene.render.filepath = exr_path
+    bpy.ops.render.render(write_still=True)
+    scene.render.use_border = False
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     if len(argv) != 1:
@@ -350,13 +367,22 @@ def main():
     with open(argv[0]) as f:
         job = json.load(f)
     for i, view in enumerate(job["views"]):
-        if os.path.exists(view["out"]):
-            continue  # resumable: an interrupted run goes on from the first missing view
+        strips = [s for s in view.get("strips", []) if not os.path.exists(s["out"])]
+        if os.path.exists(view["out"]) and not strips:
+            continue  # resumable: an interrupted run goes on from the first missing render
         exr = view["out"] + ".exr"
-        render_view(view, job, job["tag_bits"], exr)
-        exr_to_npy(exr, view["out"] + ".tmp.npy")
-        os.replace(view["out"] + ".tmp.npy", view["out"])
-        os.remove(exr)
+        build_view(view, job, job["tag_bits"])
+        if not os.path.exists(view["out"]):
+            bpy.context.scene.render.filepath = exr
+            bpy.ops.render.render(write_still=True)
+            exr_to_npy(exr, view["out"] + ".tmp.npy")
+            os.replace(view["out"] + ".tmp.npy", view["out"])
+            os.remove(exr)
+        for strip in strips:
+            render_strip(strip, exr)
+            exr_to_npy(exr, strip["out"] + ".tmp.npy")
+            os.replace(strip["out"] + ".tmp.npy", strip["out"])
+            os.remove(exr)
         print(f"render_views: {i + 1}/{len(job['views'])} {view['out']}", flush=True)
 
 

@@ -2,7 +2,8 @@
 # light. Principled materials (roughness 0.2-0.9, specular, clear coat), sun and sky,
 # hazy sun, overcast, low sun, backlit, a shadow across the side, plain, coloured and
 # textured grounds, photographs behind the target, linear and sRGB, shot and read noise,
-# defocus, JPEG q80-95. Not rendered in CI; rebuild (about an hour on 2 cores) with:
+# defocus, JPEG q80-95. Not rendered in CI; rebuild (about 100 minutes on 2 cores: an hour for
+# the views at 128 samples, half an hour for the silhouette bands at 2048, `edge_samples`) with:
 #   /usr/bin/python3 tools/cycles/make_cycles_set.py datasets/image_sets/cycles_physical.yaml \
 #       --out datasets/image_sets/cycles_physical
 # Each group's `geometry` is an image-set spec group (datasets/README.md); the other lists
@@ -13,7 +14,7 @@ geometry:
   target_radius: 1.0
   sensor_offset: 0.2
   camera: {width: 640, height: 480, hfov: 90 deg, mount_height: 0.35}
-render: {samples: 128, adaptive_threshold: 0.003, filter_width_px: 1.5}
+render: {samples: 128, adaptive_threshold: 0.003, filter_width_px: 1.5, edge_samples: 2048, edge_strip_half_width_px: 16}
 groups:
   - name: range_sun
     geometry: {distance: [1.6, 3, 6.5, 12, 20, 30], image_offset: [-0.45, 0.05, 0.4]}

@@ -281,7 +281,8 @@ class TargetPerception {
   cv::Mat checked_gray(const Frame& frame) const;
   /// `colour`: the frame's BGR image or null; an edge grey cannot find is tried on each
   /// of its channels. `drawn`: Frame::drawn; an edge search reaching outside it sets
-  /// needs_full_frame.
+  /// needs_full_frame. Each edge's line is chosen among those upright in the world
+  /// (EdgeSearch::vertical_vanishing).
   Measurement measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
                       const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {});
   /// measure()'s last stage: the bearing and half-angle from its two lines, or why not.
