@@ -23,7 +23,6 @@
 // e found where the residual is least (variable projection). Sigma is one per edge (its
 // generator lies at one depth), fitted on a sample of the edge's rows.
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -112,8 +111,7 @@ int choose_model_blur(const EdgeOptions& o, ReadRows& read_rows, double step, co
   const EdgeProfileModel& model = EdgeProfileModel::instance();
   if (o.model_blur_sigma_px >= 0) return model.nearest_gaussian(o.model_blur_sigma_px);
   const double rows = std::max(1.0, (search.v_end - search.v_begin) / step);
-  const double every = std::getenv("EB_EVERY") ? std::max(1.0, std::floor(rows / std::atof(std::getenv("EB_EVERY"))))
-                                               : std::max(1.0, std::floor(rows / 12.0));
+  const double every = std::max(1.0, std::floor(rows / 12.0));
   std::vector<double> variance(model.level_count(), std::numeric_limits<double>::quiet_NaN());  // NaN: not tried
   auto score = [&](int level) {
     if (!std::isnan(variance[level])) return variance[level];

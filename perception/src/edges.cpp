@@ -608,13 +608,12 @@ struct RowReader {
   const EdgeOptions& options;
   int target_side, model_blur;
   const CoatedRim& rim;
-  BlurProfile* blur;          ///< where given, each row's profile is pooled into it
-  std::vector<double>* fits;  ///< model method: where given, each row's residual variance
-  std::vector<float> profile{};
+  BlurProfile* blur;                        ///< where given, each row's profile is pooled into it
+  std::vector<double>* fits;                ///< model method: where given, each row's residual variance
+  int reach = profile_half_width(options);  ///< pixels read either side of the predicted column
+  std::vector<float> profile = std::vector<float>(static_cast<std::size_t>(2 * reach + 1));
 
   bool read(int row, double predicted_u, RowPoint* out) {
-    const int reach = profile_half_width(options);
-    profile.resize(static_cast<std::size_t>(2 * reach + 1));
     const int c = static_cast<int>(std::lround(predicted_u));
     const int start = c - reach, size = static_cast<int>(profile.size());
     value.read_row(row, start, size, profile.data());

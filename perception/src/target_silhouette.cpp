@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 
 #include "target_internal.hpp"
 
@@ -44,9 +43,9 @@ bool fades_out_at_bottom(const cv::Mat& gray, const CameraModel& camera, const f
 /// the search: far views' edges stop 3-5 rows short of the foot on a dark ground. Accepting
 /// edges that came three quarters of the way down whatever lay below took a pair of lines
 /// in opencv-doc's messi5.jpg for the target.
+template <class Fades>
 bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
-                       const EdgeSearch& right_search,
-                       const std::function<bool(const EdgeLine&, const EdgeSearch&)>& fades) {
+                       const EdgeSearch& right_search, const Fades& fades) {
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
