@@ -14,6 +14,7 @@ add_library(enclose_render_scene
   src/render_target.cpp
   src/geometry.cpp
   src/scene.cpp
+  src/scene_checks.cpp
   src/world.cpp
   src/ground_truth.cpp
   src/degradations.cpp)

@@ -16,6 +16,7 @@
 #include "output_files.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
+#include "enclose/render/scene_checks.hpp"
 #include "enclose/render/degrade.hpp"
 #include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/image_set.hpp"

@@ -23,7 +23,8 @@ Funnel Funnel::constant(double eU, double eL) {
 BarrierValue universal_barrier(double e, double OU, double OL) {
   assert(OU > 0.0 && OL > 0.0);
   assert(e > -OL && e < OU);
-  return detail::to_value(detail::barrier_terms(e, OU, OL));
+  const detail::BarrierTerms<double> b = detail::barrier_terms(e, OU, OL);
+  return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL};
 }
 
 GuardedError guard_error(double e, double OU, double OL, double margin) {

@@ -45,8 +45,8 @@ Channel evaluate_channel(double e, const Funnel& funnel, double t, double k, dou
   c.e = g.e;
   c.barrier = universal_barrier(g.e, c.funnel.upper, c.funnel.lower);
   const BarrierValue& b = c.barrier;
-  c.core =
-      detail::barrier_core(detail::to_terms(b), c.funnel.upper, c.funnel.lower, c.funnel.d_upper, c.funnel.d_lower, k);
+  const detail::BarrierTerms<double> terms{b.eta, b.deta_de, b.deta_dOU, b.deta_dOL};
+  c.core = detail::barrier_core(terms, c.funnel.upper, c.funnel.lower, c.funnel.d_upper, c.funnel.d_lower, k);
   return c;
 }
 

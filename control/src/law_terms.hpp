@@ -5,8 +5,6 @@
 
 #include <cmath>
 
-#include "enclose/control/barrier.hpp"
-
 namespace enclose::control::detail {
 
 /// OU, OL and their rates at time t (a jet in t gives their time derivatives too).
@@ -15,8 +13,10 @@ struct FunnelTerms {
   T upper, lower, d_upper, d_lower;
 };
 
-template <class T>
-FunnelTerms<T> funnel_terms(const Funnel& f, const T& t) {
+/// `f`: any funnel whose upper and lower sides hold initial, final and rate (control::Funnel);
+/// taken as a template so that these terms depend on no public header.
+template <class T, class FunnelSides>
+FunnelTerms<T> funnel_terms(const FunnelSides& f, const T& t) {
   using std::exp;
   // One exponential serves both sides when they decay at the same rate (the usual case):
   // this runs at every integrator stage for every robot.
@@ -40,10 +40,6 @@ BarrierTerms<T> barrier_terms(const T& e, const T& OU, const T& OL) {
   return {OU * OL * e / (a * b), OU * OL * (OU * OL + e * e) / (a * a * b * b), -OL * e * e / (a * a * b),
           OU * e * e / (a * b * b)};
 }
-
-/// The public value of the barrier terms, and back (the G^-1 law keeps BarrierValue).
-inline BarrierValue to_value(const BarrierTerms<double>& b) { return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}; }
-inline BarrierTerms<double> to_terms(const BarrierValue& b) { return {b.eta, b.deta_de, b.deta_dOU, b.deta_dOL}; }
 
 /// -k OU OL eta - eta/(deta/de) [ (deta/dOU OU')^2 + (deta/dOL OL')^2 ]: the bracket
 /// shared by u1 and u2 of (18)-(19).

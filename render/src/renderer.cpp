@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "enclose/render/geometry.hpp"
+#include "enclose/render/scene_checks.hpp"
 #include "gl_api.hpp"
 #include "distortion_warp.hpp"
 #include "shaders.hpp"

@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <sstream>
 
-#include "enclose/sim/model.hpp"
-#include "config_archive.hpp"
+#include "enclose/render/scene_checks.hpp"
+#include "archive.hpp"
 #include "yaml_reader.hpp"
 
 namespace enclose::sim {
@@ -84,35 +84,5 @@ VisionSpec read_vision(const Reader& r, const YAML::Node& root) {
 }
 
 }  // namespace detail
-
-render::World world_at(const Model& model, const VisionSpec& vision, const std::vector<Eigen::Vector3d>& poses,
-                       const Eigen::Vector2d& target_W, double target_yaw) {
-  render::World w;
-  w.target_center_W = target_W;
-  w.target_radius = model.target_radius;
-  w.target_yaw = target_yaw;
-  w.target = vision.target;
-  w.robot_poses = poses;
-  w.sensor_offset = model.sensor_offset;
-  w.robot = vision.robot;
-  w.clutter = vision.clutter;
-  w.lighting = vision.lighting;
-  w.ground = vision.ground;
-  return w;
-}
-
-void check_field_of_view(const Model& model) {
-  const double hfov = model.vision.mount.model.intrinsics.horizontal_fov();
-  double beta_max = 0;
-  for (const RobotSpec& r : model.robots) beta_max = std::max(beta_max, r.radial.max);
-  // The whole target at beta_max plus 0.1 rad for the pan servo's lag.
-  const double need = 2 * beta_max + 0.1;
-  if (!(hfov >= need)) {
-    std::ostringstream os;
-    os << "horizontal field of view = " << hfov << " rad: must be >= 2 beta_max + 0.1 = " << need
-       << " rad (Remark 1: the whole target in view at beta_max, with room for the pan servo)";
-    throw std::invalid_argument(os.str());
-  }
-}
 
 }  // namespace enclose::sim

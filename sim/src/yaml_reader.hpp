@@ -19,6 +19,7 @@
 
 #include "enclose/config/input_checks.hpp"
 #include "enclose/config/config_error.hpp"
+#include "enclose/config/field_rules.hpp"
 #include "enclose/config/scalar_expression.hpp"
 #include "enclose/sim/file_readers.hpp"
 
@@ -30,11 +31,7 @@ using config::InitialConditionError;
 /// A value as messages show it: short and on one line, whatever the document holds.
 inline std::string show(const YAML::Node& n) { return config::yaml_excerpt(n); }
 
-inline std::string num_str(double v) {
-  std::ostringstream o;
-  o << std::setprecision(6) << v;
-  return o.str();
-}
+inline std::string num_str(double v) { return config::number_text(v); }
 
 /// The shortest decimal text that reads back to the same double (0.2, not
 /// 0.20000000000000001; a generated pose or a drawn value loads back exactly); YAML's
@@ -82,6 +79,10 @@ class Reader {
       if (!ok) fail(join(path, k), "", "unknown key (allowed here: " + list + ")");
     }
   }
+
+  /// A value as messages show it (show()); a member, so that the field lists' checks in
+  /// the structs' headers (generic lambdas) reach it through the reader.
+  static std::string excerpt(const YAML::Node& n) { return show(n); }
 
   static std::string join(const std::string& path, const std::string& key) {
     return path.empty() ? key : path + "." + key;

@@ -10,6 +10,7 @@
 #include "enclose/render/degrade.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
+#include "enclose/render/scene_checks.hpp"
 #include "enclose/render/world.hpp"
 #include "distortion_warp.hpp"
 

@@ -92,16 +92,6 @@ struct Scene {
   int target_index() const;
 };
 
-/// Checks everything the renderer relies on; throws std::invalid_argument whose message
-/// is one line naming the field, its value and the rule (image size, intrinsics, the
-/// camera inside an object or under the ground, tag ids, ...).
-void validate(const Scene& scene);
-
-/// The part of validate() that depends on the camera model alone (the scenario loader
-/// checks it once at load): plumb_bob must be invertible over the whole image and the
-/// undistorted view of plausible size. Throws std::invalid_argument naming camera.distortion.
-void validate_camera_model(const perception::CameraModel& model);
-
 /// tag36h11 spans 10 x 10 cells with its white border, 8 x 8 inside it: a tag's total
 /// width is size * kTagCells / kTagBlackCells.
 constexpr int kTagCells = 10;

@@ -9,10 +9,11 @@
 #include <limits>
 #include <string>
 
-#include "enclose/sim/vision_config.hpp"
 #include <vector>
 
+#include "enclose/config/field_rules.hpp"
 #include "enclose/control/enclosing_law.hpp"
+#include "enclose/sim/vision_config.hpp"
 
 namespace enclose::sim {
 
@@ -102,6 +103,54 @@ struct MeasurementNoise {
   bool any() const { return phi_std > 0 || beta_std > 0 || rho_std > 0; }
 };
 
+// ---- The field lists of the structs above (sim/src/archive.hpp walks them). ----
+
+template <class A>
+void describe(A& a, IntegratorSpec& s) {
+  a.choice("mode", s.mode,
+           config::Names<TimeMode>{{"continuous", TimeMode::continuous}, {"sampled", TimeMode::sampled}});
+  a.number("rtol", s.rtol, config::in_open(0, 1));
+  a.number("atol", s.atol, config::greater_than(0));
+  a.number("max_step", s.max_step, config::greater_than(0, "s"));
+  // Beyond any camera's or logger's rate; unbounded, a sampled run of 1e12 Hz took a step
+  // per picosecond and never ended (the fault corpus's control_rate-2).
+  a.number("control_rate", s.control_rate, config::in_open(0, 1e5, "Hz"));
+  a.number("output_rate", s.output_rate, config::in_open(0, 1e5, "Hz"));
+  a.whole("prediction_substeps", s.prediction_substeps, 1, 1000);
+  a.whole("heading_substeps", s.heading_substeps, 1, 1000);
+}
+
+template <class A>
+void describe(A& a, MeasurementNoise& n) {
+  a.number("phi_std", n.phi_std, config::at_least(0));
+  a.number("beta_std", n.beta_std, config::at_least(0));
+  a.number("rho_std", n.rho_std, config::at_least(0));
+}
+
+template <class A>
+void describe(A& a, control::Gains& g) {
+  a.number("k1", g.k1);
+  a.number("k2", g.k2);
+  a.number("k3", g.k3);
+  a.number("gamma", g.gamma);
+  a.number("sigma", g.sigma);
+}
+
+template <class A>
+void describe(A& a, Bounds& b) {
+  a.number("min", b.min);
+  a.number("desired", b.desired);
+  a.number("max", b.max);
+}
+
+template <class A>
+void describe(A& a, FunnelSpec& f) {
+  a.number("final", f.final);
+  a.number("rate", f.rate);
+  a.optional_number("initial_upper", f.initial_upper);
+  a.optional_number("initial_lower", f.initial_lower);
+}
+
 struct Model {
   std::string name;
   std::string source_file;  ///< where it was loaded from, for messages
@@ -148,5 +197,14 @@ struct Model {
   /// Bounds of the closing pair alpha_{n,1} = 2 pi - sum alpha_{i,i+} (10), implied by the others.
   Bounds closing_alpha() const;
 };
+
+/// The world the cameras see at a simulation snapshot (robot poses, target position).
+render::World world_at(const Model& model, const VisionSpec& vision, const std::vector<Eigen::Vector3d>& poses,
+                       const Eigen::Vector2d& target_W, double target_yaw);
+
+struct Model;
+/// Remark 1 at load time: the camera must see the whole target at beta_max, with
+/// room for the pan servo's lag. Throws std::invalid_argument naming the numbers.
+void check_field_of_view(const Model& model);
 
 }  // namespace enclose::sim

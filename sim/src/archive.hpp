@@ -1,10 +1,11 @@
 #pragma once
-// Config structs that describe themselves (Drake's Serialize(Archive*) pattern): one
-// describe(Archive&, Struct&) per struct lists its fields once, with the rule each value
-// keeps, and every archive walks that list: ReadArchive parses and validates (the
-// allowed keys are the listed ones), WriteArchive emits, FlattenArchive lists every field
-// as path = value (the round-trip test compares models with it). A field added to
-// describe() is parsed, checked, written and compared; one left out is none of these.
+// The archives that walk the config structs' field lists (Drake's Serialize(Archive*)
+// pattern): one describe(Archive&, Struct&) per struct, written beside the struct in its
+// own header (model.hpp, vision_config.hpp, ...), lists its fields once with the rule each
+// value keeps (enclose/config/field_rules.hpp), and every archive walks that list: ReadArchive parses and validates
+// (the allowed keys are the listed ones), WriteArchive emits, FlattenArchive lists every field as path = value (the
+// round-trip test compares models with it). A field added to describe() is parsed, checked, written and compared; one
+// left out is none of these.
 
 #include <yaml-cpp/yaml.h>
 
@@ -16,105 +17,25 @@
 #include <utility>
 #include <vector>
 
-#include "enclose/render/renderer_options.hpp"
-#include "enclose/sim/model.hpp"
+#include "enclose/config/field_rules.hpp"
 #include "yaml_reader.hpp"
 
 namespace enclose::sim::detail {
 
-/// What a number must satisfy, in the words its one-line message uses.
-struct Rule {
-  enum class Kind { any, greater, at_least, open_interval, closed_open, closed, whole, nonzero } kind = Kind::any;
-  double lo = 0, hi = 0;
-  const char* unit = "";     ///< appended to the message: "must be > 0 Hz"
-  const char* note = "";     ///< appended after the unit: ", a fraction of a funnel side"
-  const char* wording = "";  ///< replaces the whole message where the rule has its own words
-
-  bool holds(double x) const {
-    switch (kind) {
-      case Kind::any:
-        return true;
-      case Kind::greater:
-        return x > lo;
-      case Kind::at_least:
-        return x >= lo;
-      case Kind::open_interval:
-        return x > lo && x < hi;
-      case Kind::closed_open:
-        return x >= lo && x < hi;
-      case Kind::closed:
-        return x >= lo && x <= hi;
-      case Kind::whole:
-        return x == std::floor(x) && x >= lo && x <= hi;
-      case Kind::nonzero:
-        return x != 0;
-    }
-    return false;
-  }
-  std::string text() const {
-    if (*wording) return wording;
-    const std::string u = *unit ? std::string(" ") + unit : "";
-    switch (kind) {
-      case Kind::any:
-        return "";
-      case Kind::greater:
-        return "must be > " + num_str(lo) + u + note;
-      case Kind::at_least:
-        return "must be >= " + num_str(lo) + u + note;
-      case Kind::open_interval:
-        return "must be in (" + num_str(lo) + ", " + num_str(hi) + ")" + u + note;
-      case Kind::closed_open:
-        return "must be in [" + num_str(lo) + ", " + num_str(hi) + ")" + u + note;
-      case Kind::closed:
-        return "must be in [" + num_str(lo) + ", " + num_str(hi) + "]" + u + note;
-      case Kind::whole:
-        return "must be a whole number from " + num_str(lo) + " to " + num_str(hi) + note;
-      case Kind::nonzero:
-        return "must be nonzero" + std::string(note);
-    }
-    return "";
-  }
-  /// The same rule, its message followed by `why`.
-  Rule because(const char* why) const {
-    Rule r = *this;
-    r.note = why;
-    return r;
-  }
-  /// The same rule, said in the given words.
-  Rule worded(const char* words) const {
-    Rule r = *this;
-    r.wording = words;
-    return r;
-  }
-};
-inline Rule any_number() { return {}; }
-inline Rule greater_than(double lo, const char* unit = "") { return {Rule::Kind::greater, lo, 0, unit}; }
-inline Rule at_least(double lo, const char* unit = "") { return {Rule::Kind::at_least, lo, 0, unit}; }
-inline Rule in_open(double lo, double hi, const char* unit = "") { return {Rule::Kind::open_interval, lo, hi, unit}; }
-inline Rule in_closed_open(double lo, double hi) { return {Rule::Kind::closed_open, lo, hi}; }
-inline Rule in_closed(double lo, double hi) { return {Rule::Kind::closed, lo, hi}; }
-inline Rule whole_from(int lo, int hi) { return {Rule::Kind::whole, double(lo), double(hi)}; }
-inline Rule nonzero() { return {Rule::Kind::nonzero}; }
-/// A colour channel: each of r, g, b.
-inline Rule channel() { return in_closed(0, 1).worded("each channel must be in [0, 1]"); }
-
-template <class E>
-using Names = std::initializer_list<std::pair<const char*, E>>;
-
-template <class E>
-std::string choice_rule(Names<E> names) {
-  std::string list;
-  std::size_t k = 0;
-  for (const auto& [name, value] : names) {
-    (void)value;
-    list += (k == 0 ? "" : (k + 1 == names.size() ? " or " : ", ")) + std::string(name);
-    ++k;
-  }
-  return "must be " + list;
-}
-
-/// How WriteArchive lays a group out: one `key: {a: 1, b: 2}` line, or a block.
-enum class Style { flow, block };
+// The rules and names the field lists use (enclose/config/field_rules.hpp).
+using config::any_number;
+using config::at_least;
+using config::channel;
+using config::choice_rule;
+using config::greater_than;
+using config::in_closed;
+using config::in_closed_open;
+using config::in_open;
+using config::Names;
+using config::nonzero;
+using config::Rule;
+using config::Style;
+using config::whole_from;
 
 /// A step of validation that needs more than one field (a cross-field rule, a default
 /// derived from another section); ReadArchive runs it where describe() lists it, with the
@@ -499,269 +420,6 @@ class FlattenArchive {
   std::vector<std::pair<std::string, std::string>>& out_;
   std::string path_;
 };
-
-// ---- The field lists. ----
-
-template <class A>
-void describe(A& a, IntegratorSpec& s) {
-  a.choice("mode", s.mode, Names<TimeMode>{{"continuous", TimeMode::continuous}, {"sampled", TimeMode::sampled}});
-  a.number("rtol", s.rtol, in_open(0, 1));
-  a.number("atol", s.atol, greater_than(0));
-  a.number("max_step", s.max_step, greater_than(0, "s"));
-  // Beyond any camera's or logger's rate; unbounded, a sampled run of 1e12 Hz took a step
-  // per picosecond and never ended (the fault corpus's control_rate-2).
-  a.number("control_rate", s.control_rate, in_open(0, 1e5, "Hz"));
-  a.number("output_rate", s.output_rate, in_open(0, 1e5, "Hz"));
-  a.whole("prediction_substeps", s.prediction_substeps, 1, 1000);
-  a.whole("heading_substeps", s.heading_substeps, 1, 1000);
-}
-
-template <class A>
-void describe(A& a, MeasurementNoise& n) {
-  a.number("phi_std", n.phi_std, at_least(0));
-  a.number("beta_std", n.beta_std, at_least(0));
-  a.number("rho_std", n.rho_std, at_least(0));
-}
-
-template <class A>
-void describe(A& a, control::Gains& g) {
-  a.number("k1", g.k1);
-  a.number("k2", g.k2);
-  a.number("k3", g.k3);
-  a.number("gamma", g.gamma);
-  a.number("sigma", g.sigma);
-}
-
-template <class A>
-void describe(A& a, Bounds& b) {
-  a.number("min", b.min);
-  a.number("desired", b.desired);
-  a.number("max", b.max);
-}
-
-template <class A>
-void describe(A& a, FunnelSpec& f) {
-  a.number("final", f.final);
-  a.number("rate", f.rate);
-  a.optional_number("initial_upper", f.initial_upper);
-  a.optional_number("initial_lower", f.initial_lower);
-}
-
-/// The camera loop's fields of `measurement:` (source: vision); faults are a list, read
-/// on their own.
-template <class A>
-void describe(A& a, VisionLoopSpec& v) {
-  a.choice("edge_method", v.edge_method,
-           Names<perception::EdgeMethod>{{"canny", perception::EdgeMethod::canny},
-                                         {"gradient", perception::EdgeMethod::gradient},
-                                         {"area", perception::EdgeMethod::area},
-                                         {"model", perception::EdgeMethod::model}});
-  a.choice("render", v.render_regions, Names<bool>{{"regions", true}, {"full", false}});
-  a.choice("perception", v.geometric_perception, Names<bool>{{"images", false}, {"geometry", true}});
-  a.whole("tag_interval", v.tag_interval, 1, 10000);
-  a.whole("hold_frames", v.hold_frames, 0, 100000);
-  a.number("outlier", v.outlier_rad, greater_than(0, "rad"));
-  a.group("pan", [&](auto& p) {
-    p.number("gain", v.pan_gain, greater_than(0, "1/s"));
-    p.number("max_rate", v.pan_max_rate, greater_than(0, "rad/s"));
-    p.number("max_angle", v.pan_max_angle, greater_than(0, "rad"));
-  });
-  a.group("encoder_noise", [&](auto& n) {
-    n.number("pan", v.pan_noise, at_least(0, "rad"));
-    n.number("heading", v.heading_noise, at_least(0, "rad"));
-  });
-  a.group("link", [&](auto& l) {
-    l.number("latency", v.link_latency, at_least(0, "s"));
-    l.number("loss", v.link_loss, in_closed_open(0, 1));
-    l.number("timeout", v.link_timeout, any_number());
-    l.choice("compensate", v.link_compensate, Names<bool>{{"true", true}, {"false", false}});
-  });
-}
-
-template <class A>
-void describe(A& a, VisionFault& f) {
-  a.choice("kind", f.kind,
-           Names<VisionFault::Kind>{{"blind", VisionFault::Kind::blind},
-                                    {"wrong_detection", VisionFault::Kind::wrong_detection},
-                                    {"link_down", VisionFault::Kind::link_down},
-                                    {"renderer_error", VisionFault::Kind::renderer_error}});
-  a.number("from", f.from);
-  a.number("to", f.to);
-  a.number("phi_offset", f.phi_offset);
-}
-
-template <class A>
-void describe(A& a, render::Degradations& g) {
-  a.number("gaussian_noise", g.gaussian_noise);
-  a.number("shot_noise_full_well", g.shot_noise_full_well);
-  a.number("defocus_px", g.defocus_px);
-  a.number("motion_blur_px", g.motion_blur_px);
-  a.number("motion_blur_angle", g.motion_blur_angle);
-  a.number("exposure", g.exposure);
-  a.number("gamma", g.gamma);
-  a.choice("encoding", g.srgb, Names<bool>{{"linear", false}, {"srgb", true}});
-  a.number("vignetting", g.vignetting);
-  a.whole("jpeg_quality", g.jpeg_quality, 0, 100);
-}
-
-// ---- camera: and scene: (scenario files and image-set specs) ----
-
-template <class A>
-void describe(A& a, render::TagRing& t) {
-  a.ids("ids", t.ids, 0, 586, "tag36h11 ids are integers 0..586", "must be a list of tag36h11 ids");
-  a.number("size", t.size, greater_than(0));
-  a.number("center_height", t.center_height, greater_than(0));
-  a.number("phase", t.phase);
-  a.ids("quarter_turns", t.quarter_turns, 0, 3, "quarter turns are integers 0..3",
-        "must be a list of quarter turns, one per tag");
-}
-
-template <class A>
-void describe(A& a, render::TargetAppearance& t) {
-  a.number("height", t.height, greater_than(0));
-  a.vec("color", t.color, channel());
-  a.vec("top_color", t.top_color, channel());
-  a.group("tags", [&](auto& g) { describe(g, t.tags); });
-  a.number("gloss", t.gloss, in_closed(0, 1));
-  a.number("fresnel_f0", t.fresnel_f0, in_closed(0, 1));
-}
-
-template <class A>
-void describe(A& a, render::RobotAppearance& r) {
-  a.number("radius", r.radius, greater_than(0));
-  a.number("height", r.height, greater_than(0));
-  a.vec("color", r.color, channel());
-  a.vec("top_color", r.top_color, channel());
-  a.whole("first_tag_id", r.first_tag_id, 0, 586);
-  a.whole("tags_per_robot", r.tags_per_robot, 0, 32);
-  a.number("tag_size", r.tag_size, greater_than(0));
-  a.number("tag_center_height", r.tag_center_height, greater_than(0));
-}
-
-template <class A>
-void describe(A& a, render::Lighting& l) {
-  a.vec("sun_direction", l.sun_direction_W);
-  a.check([&](const Reader& r, const YAML::Node& map, const std::string& path) {
-    if (!(l.sun_direction_W.norm() > 0))
-      r.fail(Reader::join(path, "sun_direction"), show(map["sun_direction"]), "must be a non-zero direction");
-  });
-  a.number("sun", l.sun, at_least(0));
-  a.number("ambient", l.ambient, at_least(0));
-  a.vec("background", l.background, channel());
-  a.flag("shadows", l.shadows);
-  a.number("sun_angular_radius", l.sun_angular_radius, in_closed(0, 0.2));
-}
-
-template <class A>
-void describe(A& a, render::Ground& g) {
-  a.flag("visible", g.visible);
-  a.number("tile_size", g.tile_size, greater_than(0));
-  a.vec("color_a", g.color_a, channel());
-  a.vec("color_b", g.color_b, channel());
-}
-
-template <class A>
-void describe(A& a, render::Box& b) {
-  a.required("center", "missing (required)");
-  a.vec("center", b.center_W);
-  a.vec("size", b.size, greater_than(0).worded("every extent must be > 0 m"));
-  a.check([&](const Reader& r, const YAML::Node& map, const std::string& path) {
-    if (b.center_W.z() - 0.5 * b.size.z() < -1e-9)
-      r.fail(Reader::join(path, "center"), show(map["center"]),
-             "the box's bottom (z - size.z / 2) must be >= 0: boxes stand on or above the ground");
-  });
-  a.number("yaw", b.yaw);
-  a.vec("color", b.color, channel());
-}
-
-/// `scene:`: what the cameras see besides the geometry the model fixes.
-template <class A>
-void describe_scene(A& a, VisionSpec& v) {
-  a.group(
-      "target", [&](auto& t) { describe(t, v.target); }, Style::block);
-  a.group(
-      "robots", [&](auto& r) { describe(r, v.robot); }, Style::block);
-  a.group(
-      "lighting", [&](auto& l) { describe(l, v.lighting); }, Style::block);
-  a.group(
-      "ground", [&](auto& g) { describe(g, v.ground); }, Style::block);
-  a.list(
-      "clutter", v.clutter, "must be a list of boxes", [](auto& b, render::Box& box, int, int) { describe(b, box); },
-      [](int, int) { return render::Box{}; }, Style::flow);
-  a.group(
-      "degradations",
-      [&](auto& d) {
-        describe(d, v.degradations);
-        d.check([&](const Reader& r, const YAML::Node&, const std::string&) {
-          try {
-            render::validate(v.degradations);
-          } catch (const std::invalid_argument& e) {
-            throw ConfigError(r.file() + ": scene." + e.what());  // e.what() names the field, value and rule
-          }
-        });
-      },
-      Style::block);
-}
-
-/// Fills the camera's intrinsics from whichever spelling `cam` uses: a calibration file
-/// (a relative path is resolved against the config file's folder), hfov, or fx/fy/cx/cy
-/// with their defaults (vision_config.cpp).
-void read_intrinsics(const Reader& r, const YAML::Node& cam, VisionSpec& v);
-/// The camera model's own rules and the renderer's (a distortion that folds the image),
-/// at load rather than at the first frame of a run.
-void check_camera_model(const Reader& r, const VisionSpec& v);
-
-/// `camera:` as the resolved config writes it: explicit intrinsics, whatever the file
-/// said (hfov, a calibration file: read by read_camera, which fills the intrinsics first,
-/// and never written back, since a calibration path would not travel with the config).
-template <class A>
-void describe_camera(A& a, VisionSpec& v) {
-  perception::Intrinsics& k = v.mount.model.intrinsics;
-  perception::Distortion& d = v.mount.model.distortion;
-  a.input_only("calibration");
-  a.input_only("hfov");
-  a.check([&](const Reader& r, const YAML::Node& cam, const std::string&) { read_intrinsics(r, cam, v); });
-  a.whole("width", k.width, 1, 8192);
-  a.whole("height", k.height, 1, 8192);
-  a.number("fx", k.fx, greater_than(0));
-  a.number("fy", k.fy, greater_than(0));
-  a.number("cx", k.cx);
-  a.number("cy", k.cy);
-  // The lens model first: it says how many coefficients `distortion` holds (5, 8 or 4).
-  a.choice("distortion_model", d.model,
-           Names<perception::DistortionModel>{{"plumb_bob", perception::DistortionModel::plumb_bob},
-                                              {"rational_polynomial", perception::DistortionModel::rational_polynomial},
-                                              {"equidistant", perception::DistortionModel::equidistant}});
-  if (d.model == perception::DistortionModel::rational_polynomial) {
-    Eigen::Matrix<double, 8, 1> c;
-    c << d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6;
-    a.vec("distortion", c);
-    d = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], d.model};
-  } else if (d.model == perception::DistortionModel::equidistant) {
-    Eigen::Matrix<double, 4, 1> c(d.k1, d.k2, d.k3, d.k4);
-    a.vec("distortion", c);
-    d = {c[0], c[1], 0, 0, c[2], c[3], 0, 0, d.model};
-  } else {
-    Eigen::Matrix<double, 5, 1> c(d.k1, d.k2, d.p1, d.p2, d.k3);
-    a.vec("distortion", c);
-    d = {c[0], c[1], c[2], c[3], c[4], 0, 0, 0, d.model};
-  }
-  a.number("mount_height", v.mount.height, greater_than(0));
-  a.number("tilt", v.mount.tilt, in_open(-M_PI / 2, M_PI / 2).worded("must be within (-90, 90) deg"));
-  a.number("near", v.mount.near_m, greater_than(0));
-  a.number("far", v.mount.far_m);
-  a.check([&](const Reader& r, const YAML::Node&, const std::string& path) {
-    if (!(v.mount.far_m > v.mount.near_m))
-      r.fail(Reader::join(path, "far"), num_str(v.mount.far_m), "must be greater than camera.near");
-  });
-  a.choice("antialiasing", v.renderer.antialiasing,
-           Names<render::Antialiasing>{{"none", render::Antialiasing::none},
-                                       {"analytic", render::Antialiasing::analytic},
-                                       {"msaa4", render::Antialiasing::msaa4}});
-  a.choice("backend", v.renderer.backend,
-           Names<render::Backend>{{"osmesa", render::Backend::osmesa}, {"egl", render::Backend::egl}});
-  a.check([&](const Reader& r, const YAML::Node&, const std::string&) { check_camera_model(r, v); });
-}
 
 /// Reads `describe(archive, s)`'s fields of `map` into s.
 template <class T>
