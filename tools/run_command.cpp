@@ -20,6 +20,7 @@
 #include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "run_bag.hpp"
+#include "run_folder.hpp"
 #include "vision_video.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
@@ -31,32 +32,6 @@ namespace fs = std::filesystem;
 namespace enclose::tools {
 
 namespace {
-
-// The files `enclose run` writes: cleared from --out before a run, so none of an earlier
-// run survives beside this one's.
-const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "trajectory_long.csv", "events.csv",
-                                            "vision.csv",  "summary.json",   "columns.json",        "trajectories.png",
-                                            "inputs.png",  "errors.png",     "video.mp4",           "bag.mcap"};
-// The run's CSV files, as columns.json describes them.
-const std::vector<std::string> kRunTables = {"trajectory.csv", "trajectory_long.csv", "events.csv", "vision.csv"};
-
-/// Flushes the run's row files between rows, every `every` output samples, so a kill
-/// leaves each ending on a whole row; a failed write stops the run at once (OutputError).
-class RowFlusher final : public sim::Observer {
- public:
-  RowFlusher(std::vector<RowFile*> files, int every) : files_(std::move(files)), every_(every) {}
-  void observe(const sim::Model&, const sim::Snapshot& snap) override {
-    if (!snap.is_output) return;
-    // The first output row carries trajectory.csv's header: on disk from the start.
-    if (++outputs_ != 1 && outputs_ % every_ != 0) return;
-    for (RowFile* f : files_) f->flush();
-  }
-
- private:
-  std::vector<RowFile*> files_;
-  int every_;
-  long outputs_ = 0;
-};
 
 std::string figure(const nlohmann::json& j, const char* key) {
   if (!j.contains(key) || !j[key].is_number()) return "n/a";
@@ -353,17 +328,14 @@ void print_run_report(const RunOptions& options, const sim::Model& model, const 
 
 /// The run's measurements: the cameras (vision.csv beside them) or the ideal source.
 std::unique_ptr<sim::MeasurementSource> measurement_source(const sim::Model& model, const RunOptions& opt,
-                                                           const fs::path& out, std::unique_ptr<RowFile>& vision_log,
-                                                           sim::VisionMeasurementSource*& vision) {
+                                                           RunFolder& folder, sim::VisionMeasurementSource*& vision) {
   if (model.measurement != sim::MeasurementKind::vision) {
     if (opt.video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
     return std::make_unique<sim::IdealMeasurementSource>(model);
   }
-  vision_log = std::make_unique<RowFile>(out / "vision.csv");
-  auto v = std::make_unique<sim::VisionMeasurementSource>(model, &vision_log->stream());
+  auto v = std::make_unique<sim::VisionMeasurementSource>(model, folder.vision_log());
   if (opt.no_video) render_on_both_cores(model, *v);  // a video's tiles and encoder take the other core
   vision = v.get();
-  vision_log->flush();  // its header is on disk from the start
   return v;
 }
 
@@ -447,23 +419,13 @@ int run_scenario(const RunOptions& opt) {
   const fs::path out = fs::absolute(out_dir);
   const FolderLock lock(out, "enclose run");
   clear_outputs(out, kRunFiles);
-  write_text(out / "config.yaml", sim::resolved_scenario_yaml(model));
-
-  RowFile csv(out / "trajectory.csv");
-  std::unique_ptr<RowFile> long_csv;
-  if (opt.long_format) long_csv = std::make_unique<RowFile>(out / "trajectory_long.csv");
-  sim::TrajectoryCsvWriter writer(csv.stream(), /*flush_every=*/1 << 30,  // RowFlusher flushes
-                                  long_csv ? &long_csv->stream() : nullptr);
-  writer.write_header(model);
-  csv.flush();  // every row file has its header on disk from the start
-  if (long_csv) long_csv->flush();
-  RowFile events_file(out / "events.csv");
-  sim::EventLogWriter events(events_file.stream());
-  events_file.flush();  // the header is on disk from the start
+  RunTables tables;
+  tables.long_format = opt.long_format;
+  tables.vision = model.measurement == sim::MeasurementKind::vision;
+  RunFolder folder(out, model, tables);
   sim::MetricsRecorder metrics(model);
   sim::ObserverList observers;
-  observers.add(writer);
-  observers.add(events);
+  folder.observe_with(observers);
   observers.add(metrics);
   std::unique_ptr<Progress> progress;
   if (!quiet() && isatty(STDERR_FILENO)) {
@@ -471,9 +433,9 @@ int run_scenario(const RunOptions& opt) {
     observers.add(*progress);
   }
   const StopSignals stop;
-  std::unique_ptr<RowFile> vision_log;
   sim::VisionMeasurementSource* vision = nullptr;
-  const std::unique_ptr<sim::MeasurementSource> source = measurement_source(model, opt, out, vision_log, vision);
+  const std::unique_ptr<sim::MeasurementSource> source = measurement_source(model, opt, folder, vision);
+  folder.tables_started();
   std::unique_ptr<VisionVideo> video;
   if (vision && !opt.no_video) {
     video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, opt));
@@ -487,19 +449,6 @@ int run_scenario(const RunOptions& opt) {
     bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
     observers.add(*bag);
   }
-  std::vector<RowFile*> row_files = {&csv, &events_file};
-  if (vision_log) row_files.push_back(vision_log.get());
-  if (long_csv) row_files.push_back(long_csv.get());
-  // Beside the headers from the start: a run killed midway still says what its columns are.
-  sim::write_columns_json(out.string(), kRunTables);
-  // Every output row: Linux stops a write() to a file at a page boundary when a fatal
-  // signal arrives, so a SIGKILL during a flush of 20 rows' worth (tens of KiB of
-  // vision.csv, a dozen pages) could leave a partial row (seen once in the kill test).
-  // A flush per output sample writes a row or a few, within one or two pages; only a
-  // kill landing between the two pages of a write that straddles a boundary can still
-  // cut one. The cost: one write() per file per output sample.
-  RowFlusher flusher(row_files, 1);
-  observers.add(flusher);
   const auto t0 = std::chrono::steady_clock::now();
   const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());
   sim::RunInfo info;
@@ -508,9 +457,8 @@ int run_scenario(const RunOptions& opt) {
   if (video) video->close();
   if (bag) bag->close();
   progress.reset();
-  for (RowFile* f : row_files) f->close();
   const nlohmann::json summary = run_summary(model, metrics, final_state, info, vision, opt.scenario);
-  write_text(out / "summary.json", sim::json_text(summary));
+  folder.finish(summary);
   if (!opt.no_plots && !info.interrupted)
     run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
   write_run_report(model, summary, out, vision != nullptr);

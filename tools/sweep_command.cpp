@@ -26,6 +26,13 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "run_folder.hpp"
+#include "enclose/config/field_rules.hpp"
+#include "enclose/sim/metrics.hpp"
+#include "enclose/sim/scenario.hpp"
+#include "enclose/sim/simulator.hpp"
+#include "enclose/sim/vision_readers.hpp"
+#include "enclose/sim/vision_source.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/sweep.hpp"
 
@@ -36,6 +43,61 @@ namespace enclose::tools {
 namespace {
 
 std::string version() { return ENCLOSE_VERSION; }
+
+/// Executes one run of the sweep into its folder, through the run folder writer `enclose
+/// run` uses (config.yaml, summary.json, and with all_outputs trajectory.csv and
+/// events.csv), status.json last. A failure of the run is recorded in status.json, not
+/// thrown. `stop` (optional) interrupts the simulation.
+sim::RunStatus execute_sweep_run(const sim::SweepSpec& spec, const sim::SweepRun& run, const std::string& sweep_dir,
+                                 const std::string& build_version, const std::atomic<bool>* stop) {
+  const fs::path dir = sim::run_folder(sweep_dir, run.index);
+  fs::create_directories(dir);
+  fs::remove(dir / "status.json");
+  sim::RunStatus st;
+  st.version = build_version;
+  const auto t0 = std::chrono::steady_clock::now();
+  nlohmann::json status = {{"index", run.index}, {"seed", run.seed}, {"version", build_version}};
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& [k, v] : run.params) params[k] = v;
+  status["params"] = params;
+  try {
+    sim::ScenarioOverrides ov;
+    ov.set = run.set(spec);
+    ov.seed = run.seed;
+    const sim::Model model = sim::load_scenario(spec.base, ov, sim::vision_file_readers());
+    RunTables tables;
+    tables.trajectory = spec.all_outputs;
+    RunFolder folder(dir, model, tables);
+    st.config_hash = sim::config_hash(folder.config_yaml());
+    sim::MetricsRecorder metrics(model);
+    sim::ObserverList observers;
+    folder.observe_with(observers);
+    observers.add(metrics);
+    const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
+    folder.tables_started();
+    const auto* vision = dynamic_cast<const sim::VisionMeasurementSource*>(source.get());
+    const sim::State final_state = sim::simulate(model, *source, observers, stop);
+    sim::RunInfo info;
+    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    info.interrupted = stop && stop->load();
+    nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
+    if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
+    folder.finish(summary);
+    st.state = info.interrupted ? "interrupted" : "ok";
+    if (info.interrupted) st.error = "interrupted at t = " + config::number_text(metrics.last_time) + " s";
+    st.wall_time_s = info.wall_time_s;
+  } catch (const std::exception& e) {
+    st.state = "failed";
+    st.error = e.what();
+    st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  status["status"] = st.state;
+  status["config_hash"] = st.config_hash;
+  status["wall_time_s"] = st.wall_time_s;
+  if (!st.error.empty()) status["error"] = st.error;
+  write_text(dir / "status.json", sim::json_text(status));
+  return st;
+}
 
 // The sweep file as the folder keeps it: its base scenario made absolute, so every task
 // (on any node) reads the same study whatever its working directory.
@@ -81,7 +143,7 @@ struct Worker {
   StopSignals::install();
   std::int32_t index;
   while (::read(command, &index, sizeof index) == static_cast<ssize_t>(sizeof index)) {
-    const sim::RunStatus st = sim::execute_sweep_run(spec, runs[index], dir.string(), version(), stop_flag());
+    const sim::RunStatus st = execute_sweep_run(spec, runs[index], dir.string(), version(), stop_flag());
     const std::int32_t reply[2] = {index, st.state == "ok"};
     if (::write(result, reply, sizeof reply) != static_cast<ssize_t>(sizeof reply)) break;
   }
@@ -475,7 +537,7 @@ Command add_sweep_command(CLI::App& app) {
       if (opt->index >= static_cast<int>(runs.size()))
         throw std::runtime_error("index = " + std::to_string(opt->index) + ": the sweep has runs 0 to " +
                                  std::to_string(runs.size() - 1));
-      const sim::RunStatus st = sim::execute_sweep_run(spec, runs[opt->index], dir.string(), version(), stop_flag());
+      const sim::RunStatus st = execute_sweep_run(spec, runs[opt->index], dir.string(), version(), stop_flag());
       if (st.state != "ok") std::cerr << "enclose: run " << opt->index << " failed: " << st.error << "\n";
       return st.state == "ok" ? 0 : 1;
     }

@@ -259,8 +259,10 @@ std::string run_config_hash(const SweepSpec& spec, const SweepRun& run) {
   ScenarioOverrides ov;
   ov.set = run.set(spec);
   ov.seed = run.seed;
-  return fnv1a(resolved_scenario_yaml(load_scenario(spec.base, ov, vision_file_readers())));
+  return config_hash(resolved_scenario_yaml(load_scenario(spec.base, ov, vision_file_readers())));
 }
+
+std::string config_hash(const std::string& config_yaml) { return fnv1a(config_yaml); }
 
 RunStatus read_run_status(const std::string& sweep_dir, int index) {
   RunStatus st;
@@ -277,65 +279,6 @@ RunStatus read_run_status(const std::string& sweep_dir, int index) {
   } catch (const nlohmann::json::exception&) {
     st.state = "missing";  // torn or foreign: the run did not finish
   }
-  return st;
-}
-
-RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const std::string& sweep_dir,
-                            const std::string& version, const std::atomic<bool>* stop) {
-  const fs::path dir = run_folder(sweep_dir, run.index);
-  fs::create_directories(dir);
-  fs::remove(dir / "status.json");
-  RunStatus st;
-  st.version = version;
-  const auto t0 = std::chrono::steady_clock::now();
-  nlohmann::json status = {{"index", run.index}, {"seed", run.seed}, {"version", version}};
-  nlohmann::json params = nlohmann::json::object();
-  for (const auto& [k, v] : run.params) params[k] = v;
-  status["params"] = params;
-  try {
-    ScenarioOverrides ov;
-    ov.set = run.set(spec);
-    ov.seed = run.seed;
-    const Model model = load_scenario(spec.base, ov, vision_file_readers());
-    const std::string config = resolved_scenario_yaml(model);
-    st.config_hash = fnv1a(config);
-    write_atomically(dir / "config.yaml", config);
-    MetricsRecorder metrics(model);
-    ObserverList observers;
-    observers.add(metrics);
-    std::ofstream csv, events_file;
-    std::unique_ptr<TrajectoryCsvWriter> writer;
-    std::unique_ptr<EventLogWriter> events;
-    if (spec.all_outputs) {
-      csv.open(dir / "trajectory.csv");
-      events_file.open(dir / "events.csv");
-      writer = std::make_unique<TrajectoryCsvWriter>(csv);
-      events = std::make_unique<EventLogWriter>(events_file);
-      observers.add(*writer);
-      observers.add(*events);
-    }
-    const std::unique_ptr<MeasurementSource> source = make_measurement_source(model);
-    const auto* vision = dynamic_cast<const VisionMeasurementSource*>(source.get());
-    const State final_state = simulate(model, *source, observers, stop);
-    RunInfo info;
-    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    info.interrupted = stop && stop->load();
-    nlohmann::json summary = summary_json(model, metrics, final_state, info);
-    if (vision) summary["vision"] = vision_summary_json(final_state, *vision, info.wall_time_s);
-    write_atomically(dir / "summary.json", json_text(summary));
-    st.state = info.interrupted ? "interrupted" : "ok";
-    if (info.interrupted) st.error = "interrupted at t = " + num_str(metrics.last_time) + " s";
-    st.wall_time_s = info.wall_time_s;
-  } catch (const std::exception& e) {
-    st.state = "failed";
-    st.error = e.what();
-    st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  status["status"] = st.state;
-  status["config_hash"] = st.config_hash;
-  status["wall_time_s"] = st.wall_time_s;
-  if (!st.error.empty()) status["error"] = st.error;
-  write_atomically(dir / "status.json", json_text(status));
   return st;
 }
 

@@ -91,11 +91,11 @@ struct RunStatus {
 /// The folder of run i under a sweep folder: DIR/runs/000042.
 std::string run_folder(const std::string& sweep_dir, int index);
 
-/// Executes one run into its folder (config.yaml, summary.json, with all_outputs also
-/// trajectory.csv and events.csv), status.json last. A failure of the run is recorded
-/// in status.json, not thrown. `stop` (optional) interrupts the simulation.
-RunStatus execute_sweep_run(const SweepSpec& spec, const SweepRun& run, const std::string& sweep_dir,
-                            const std::string& version, const std::atomic<bool>* stop = nullptr);
+// Executing a run into its folder is the CLI's (tools/sweep_command.cpp): the same run
+// folder writer as `enclose run` (tools/run_folder.hpp).
+
+/// The hash of a resolved scenario's text (FNV-1a, 16 hex digits): status.json's config_hash.
+std::string config_hash(const std::string& config_yaml);
 
 /// The resolved scenario of a run and its hash, as --resume compares them.
 std::string run_config_hash(const SweepSpec& spec, const SweepRun& run);
