@@ -38,11 +38,12 @@ add_library(enclose_sim_vision
   src/rendered_footage.cpp
   src/replay.cpp
   src/replay_input.cpp
+  src/replay_config.cpp
   src/vision_readers.cpp)
 add_library(enclose::sim_vision ALIAS enclose_sim_vision)
 target_link_libraries(enclose_sim_vision
   PUBLIC enclose::sim_core enclose::render enclose::perception enclose::io
-  PRIVATE opencv_imgproc Threads::Threads enclose_options)
+  PRIVATE opencv_imgproc yaml-cpp Threads::Threads enclose_options)
 
 # Evaluation: image sets and the edge benchmark, parameter studies (sweeps run vision
 # scenarios too).

@@ -270,6 +270,29 @@ std::vector<const char*> ReadArchive::keys_of(const YAML::Node& map, Describe& d
 }
 
 /// Emits a struct's fields as YAML (numbers shortest round-trip).
+/// A YAML emitter that writes every floating-point number in its shortest form that reads
+/// back to the same double (0.2, not 0.20000000000000001); the rest passes through.
+class ShortestEmitter {
+ public:
+  template <class T>
+  ShortestEmitter& operator<<(const T& x) {
+    e_ << x;
+    return *this;
+  }
+  ShortestEmitter& operator<<(double x) {
+    if (!std::isfinite(x)) {
+      e_ << x;  // yaml-cpp's .nan / .inf spellings
+      return *this;
+    }
+    e_.Write(shortest_str(x));
+    return *this;
+  }
+  const char* c_str() const { return e_.c_str(); }
+
+ private:
+  YAML::Emitter e_;
+};
+
 template <class Emitter>
 class WriteArchive {
  public:

@@ -676,32 +676,6 @@ Model load_scenario(const std::string& path, const ScenarioOverrides& overrides,
   return parse_scenario(detail::read_config_file(path, "scenario file"), path, overrides, readers);
 }
 
-namespace {
-/// A YAML emitter that writes every floating-point number in its shortest form that reads
-/// back to the same double (0.2, not 0.20000000000000001); the rest passes through.
-class ShortestEmitter {
- public:
-  template <class T>
-  ShortestEmitter& operator<<(const T& x) {
-    e_ << x;
-    return *this;
-  }
-  ShortestEmitter& operator<<(double x) {
-    if (!std::isfinite(x)) {
-      e_ << x;  // yaml-cpp's .nan / .inf spellings
-      return *this;
-    }
-    e_.Write(detail::shortest_str(x));
-    return *this;
-  }
-  const char* c_str() const { return e_.c_str(); }
-
- private:
-  YAML::Emitter e_;
-};
-
-}  // namespace
-
 std::vector<std::pair<std::string, std::string>> model_fields(const Model& model) {
   using detail::shortest_str;
   Model m = model;  // archives take mutable references (one field list reads and writes)
@@ -745,11 +719,11 @@ std::vector<std::pair<std::string, std::string>> model_fields(const Model& model
 
 std::string resolved_scenario_yaml(const Model& model) {
   Model m = model;
-  ShortestEmitter e;
+  detail::ShortestEmitter e;
   for (const std::string& o : m.overrides) e << YAML::Comment("enclose run ... " + o) << YAML::Newline;
   e << YAML::BeginMap;
   RobotDefaults unused;
-  detail::WriteArchive<ShortestEmitter> fields(e);
+  detail::WriteArchive<detail::ShortestEmitter> fields(e);
   describe_scenario(fields, m, unused);
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -99,6 +99,43 @@ TEST(Replay, OpenLoopControllerCommandsFromTheMeasurements) {
   fs::remove_all(out);
 }
 
+TEST(Replay, ItsFolderHoldsItsConfigWhichRunsTheSameReplayAgainFromAnywhere) {
+  const fs::path d = temp_dir("replay_config");
+  fs::create_directories(d / "copy");
+  const std::string controller =
+      " --controller " + (fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample_clip.yaml").string() + " --robot 1";
+  Cli r = cli("replay " + base_args() + " --transfer srgb --target-tags 0,1,2,3,4,5 --no-video --no-plots --out " +
+              (d / "flags").string() + controller);
+  ASSERT_EQ(r.code, 0) << r.err;
+  // Moved elsewhere (its paths are absolute), the file reruns the replay it came from.
+  fs::copy_file(d / "flags" / "replay.yaml", d / "copy" / "replay.yaml");
+  r = cli("replay --config " + (d / "copy" / "replay.yaml").string() + " --no-video --no-plots --out " +
+          (d / "again").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"measurements.csv", "commands.csv", "replay.yaml"}) {
+    std::ifstream a(d / "flags" / f), b(d / "again" / f);
+    std::stringstream sa, sb;
+    sa << a.rdbuf();
+    sb << b.rdbuf();
+    EXPECT_FALSE(sa.str().empty()) << f;
+    EXPECT_EQ(sa.str(), sb.str()) << f;
+  }
+  // What the file says is refused beside it, not merged; a file's bad value names the key.
+  r = cli("replay --config " + (d / "copy" / "replay.yaml").string() + " --edge-method model --out " +
+          (d / "x").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "enclose: error: --edge-method excludes --config (see --help)\n");
+  std::ofstream(d / "bad.yaml") << "footage: {path: clip.mp4}\nperception: {edge_method: sobel}\n";
+  r = cli("replay --config " + (d / "bad.yaml").string() + " --out " + (d / "x").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "enclose: error: " + (d / "bad.yaml").string() +
+                       ": perception.edge_method = 'sobel': must be canny, gradient, area or model\n");
+  r = cli("replay --out " + (d / "x").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("footage: required"), std::string::npos) << r.err;
+  fs::remove_all(d);
+}
+
 TEST(Replay, BadInputsGetOneLineErrors) {
   const fs::path d = temp_dir("replay_bad");
   fs::create_directories(d);

@@ -1,0 +1,52 @@
+#include "enclose/sim/replay_config.hpp"
+
+#include <filesystem>
+
+#include "archive.hpp"
+#include "yaml_reader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace enclose::sim {
+
+namespace {
+
+/// Every path the config names, for resolving and for making absolute.
+std::vector<std::string*> paths_of(ReplayConfig& c) {
+  return {&c.input.footage, &c.input.calib, &c.input.telemetry, &c.controller, &c.neighbour};
+}
+
+}  // namespace
+
+ReplayConfig load_replay_config(const std::string& path) {
+  const std::string text = detail::read_config_file(path, "replay config");
+  return detail::parse_document(text, path, [&](const YAML::Node& root, const detail::Reader& r) {
+    ReplayConfig c;
+    detail::ReadArchive::read(r, root, "", [&](auto& a) { describe(a, c); });
+    if (c.input.footage.empty()) r.fail("footage.path", "", "missing (required): the footage to replay");
+    // --times holds a file's path or the word 'stamps'.
+    const fs::path folder = fs::path(path).parent_path();
+    for (std::string* p : paths_of(c))
+      if (!p->empty() && fs::path(*p).is_relative()) *p = (folder / *p).lexically_normal().string();
+    if (!c.input.times.empty() && c.input.times != "stamps" && fs::path(c.input.times).is_relative())
+      c.input.times = (folder / c.input.times).lexically_normal().string();
+    return c;
+  });
+}
+
+std::string replay_config_yaml(const ReplayConfig& config) {
+  ReplayConfig c = config;  // archives take mutable references (one field list reads and writes)
+  for (std::string* p : paths_of(c))
+    if (!p->empty()) *p = fs::absolute(*p).lexically_normal().string();
+  if (!c.input.times.empty() && c.input.times != "stamps")
+    c.input.times = fs::absolute(c.input.times).lexically_normal().string();
+  detail::ShortestEmitter e;
+  e << YAML::Comment("enclose replay --config this file: the replay that wrote it, again") << YAML::Newline;
+  e << YAML::BeginMap;
+  detail::WriteArchive<detail::ShortestEmitter> fields(e);
+  describe(fields, c);
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace enclose::sim
