@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "target_internal.hpp"
 
@@ -39,18 +40,22 @@ bool fades_out_at_bottom(const cv::Mat& gray, const CameraModel& camera, const f
 /// them, each over half its search at least: the top by either edge to within two rows (a
 /// far target's first row holds the rim's mixed pixels: a 16 m view's edges began 1.8 rows
 /// down, past the 1.77 the ends allow elsewhere), the bottom by either edge, or by neither
-/// where both fade out below their last points (fades_out_at_bottom) within a quarter of
-/// the search: far views' edges stop 3-5 rows short of the foot on a dark ground. Accepting
-/// edges that came three quarters of the way down whatever lay below took a pair of lines
-/// in opencv-doc's messi5.jpg for the target.
-template <class Fades>
+/// where both fade out below their last points (fades_out_at_bottom) and end near the
+/// bottom: within a quarter of the search (far views' edges stop 3-5 rows short of the
+/// foot on a dark ground), or at the horizon `horizon_v(u)` (the undistorted row of the
+/// ground plane's line at infinity) to within two rows: below it the side is seen against
+/// the ground, and a side as dark as the ground shows no edge there (a backlit 9 m view
+/// from 0.35 m: the lower 29% of the side). Accepting edges that came three quarters of
+/// the way down whatever lay below took a pair of lines in opencv-doc's messi5.jpg for the
+/// target.
+template <class Fades, class Horizon>
 bool reaches_both_ends(const EdgeLine& left, const EdgeLine& right, const EdgeSearch& left_search,
-                       const EdgeSearch& right_search, const Fades& fades) {
+                       const EdgeSearch& right_search, const Fades& fades, const Horizon& horizon_v) {
   auto half = [](const EdgeLine& l, const EdgeSearch& s) {
     return l.found && l.v_max - l.v_min >= 0.5 * (s.v_end - s.v_begin);
   };
-  auto near_bottom = [](const EdgeLine& l, const EdgeSearch& s) {
-    return l.v_max >= s.v_end - 0.25 * (s.v_end - s.v_begin);
+  auto near_bottom = [&](const EdgeLine& l, const EdgeSearch& s) {
+    return l.v_max >= std::min(s.v_end - 0.25 * (s.v_end - s.v_begin), horizon_v(l.u_at(l.v_max)) - 2.0);
   };
   const bool bottom = reaches_bottom(left, left_search) || reaches_bottom(right, right_search) ||
                       (near_bottom(left, left_search) && near_bottom(right, right_search) && fades(left, left_search) &&
@@ -202,10 +207,18 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // the ground below the horizon) give no points, and the other edge's rows show that
     // the object goes on there. A nearer robot starts below the target's top on both.
     const float* linear = linear_values(options_.edges.transfer);
+    // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
+    // so that no row counts as reaching it).
+    const Eigen::Vector3d horizon =
+        camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+    auto horizon_v = [&](double u) {
+      return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
+                                           : std::numeric_limits<double>::infinity();
+    };
     auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
       return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
     };
-    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades);
+    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades, horizon_v);
     // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
     // cap's rim goes on past the top.
     for (int k = 0; k < 2 && whole; ++k)

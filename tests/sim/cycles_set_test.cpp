@@ -129,15 +129,34 @@ TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
 }
 
 TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
-  // As the loop acquires, each view on its own: 73 of 90 measured (the targets ask 95%),
-  // RMS 0.211 px, bias -0.077 px; the robots-only views and every other view give no false
-  // bearing. Five of the 73 (4.5, 12, 14 and twice 16 m) are acquired from their outline;
-  // the last, a backlit 16 m view whose edges stop 4-5 rows above the foot, since edges
-  // that fade out there (no step across the line below their last rows) reach the bottom.
+  // As the loop acquires, each view on its own: 74 of 90 measured (the targets ask 95%),
+  // RMS 0.210 px, bias -0.077 px; the robots-only views and every other view give no false
+  // bearing. Six of the 74 (4.5, 9, 12, 14 and twice 16 m) are acquired from their outline;
+  // a backlit 16 m view whose edges stop 4-5 rows above the foot, since edges that fade out
+  // there (no step across the line below their last rows) reach the bottom, and a backlit
+  // 9 m one whose edges stop at the horizon (below).
   const Figures f = figures(area_from_tags());
-  EXPECT_GE(f.detected, 73);
+  EXPECT_GE(f.detected, 74);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.23);
+}
+
+TEST(PathTracedSet, ASideAsDarkAsTheGroundShowsNoEdgeBelowTheHorizonAndIsStillAcquired) {
+  // Backlit at 9 m from 0.35 m: the dark side meets the bright sky above the horizon and a
+  // ground as dark as itself below it, so both edges end at the horizon, 29% of the side
+  // above the foot; the tags (1.3 px a cell) are too small to read. Edges that end at the
+  // horizon and fade out below it reach the bottom (reaches_both_ends); before, the view
+  // was refused as no_target_tag.
+  for (const std::vector<sim::ImageResult>* rs : {&area_from_tags(), &model_from_tags()}) {
+    int seen = 0;
+    for (const sim::ImageResult& r : *rs) {
+      if (cycles_set().images[r.image].file.find("000032.png") == std::string::npos) continue;
+      ++seen;
+      EXPECT_TRUE(r.valid) << perception::to_string(r.status);
+      for (double e : {r.error_left_px, r.error_right_px}) EXPECT_LT(std::abs(e), 0.3);
+    }
+    EXPECT_EQ(seen, 1);
+  }
 }
 
 namespace {
