@@ -81,19 +81,38 @@ enable_language(C)
 add_library(enclose_fail_io SHARED faults/fail_io.c)
 target_link_libraries(enclose_fail_io PRIVATE ${CMAKE_DL_LIBS})
 set_target_properties(enclose_fail_io PROPERTIES C_STANDARD 11)
-foreach(command run replay dataset-make footage-make footage-make-mcap edge-bench sweep render)
-  add_test(NAME Durability.${command}
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
-                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command})
-  set_tests_properties(Durability.${command} PROPERTIES TIMEOUT 1200)
-endforeach()
-# The same where the file system has no O_TMPFILE (the shim refuses it): the named
-# temporaries' paths, row files and whole files both.
-foreach(command run dataset-make)
-  add_test(NAME Durability.${command}.WithoutTmpfile
-           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
-                   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --no-tmpfile)
-  set_tests_properties(Durability.${command}.WithoutTmpfile PROPERTIES TIMEOUT 1200)
+# The suite fails each kind of call at 6 of its calls (the first, the last and 4 spread
+# between: every call where a command makes 6 or fewer); the long sweep, 12 of each (was the
+# suite's until it was half of its time), runs with -DENCLOSE_LONG_CHECKS=ON as the
+# Durability.long.* tests (ctest -L long).
+option(ENCLOSE_LONG_CHECKS "Also register the long fault sweeps (Durability.long.*, label long)" OFF)
+set(durability_runs suite)
+if(ENCLOSE_LONG_CHECKS)
+  list(APPEND durability_runs long)
+endif()
+foreach(run ${durability_runs})
+  if(run STREQUAL "suite")
+    set(prefix Durability)
+    set(max_k 6)
+  else()
+    set(prefix Durability.long)
+    set(max_k 12)
+  endif()
+  foreach(command run replay dataset-make footage-make footage-make-mcap edge-bench sweep render)
+    add_test(NAME ${prefix}.${command}
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
+                     ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --max-k ${max_k})
+    set_tests_properties(${prefix}.${command} PROPERTIES TIMEOUT 2400 LABELS ${run})
+  endforeach()
+  # The same where the file system has no O_TMPFILE (the shim refuses it): the named
+  # temporaries' paths, row files and whole files both.
+  foreach(command run dataset-make)
+    add_test(NAME ${prefix}.${command}.WithoutTmpfile
+             COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
+                     ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --no-tmpfile
+                     --max-k ${max_k})
+    set_tests_properties(${prefix}.${command}.WithoutTmpfile PROPERTIES TIMEOUT 2400 LABELS ${run})
+  endforeach()
 endforeach()
 
 # The simulation core without the vision layer: a program built against enclose::sim_core

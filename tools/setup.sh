@@ -56,15 +56,16 @@ build=build
 flags=(-DCMAKE_BUILD_TYPE=Release)
 targets=(all)
 if [ "${1:-}" = "--sanitize" ]; then
-  # Debug: NDEBUG unset, so Eigen's and enclose's assertions run; -O1 keeps the suite fast.
+  # Debug: NDEBUG unset, so Eigen's and enclose's assertions run; -O1 keeps the suite fast;
+  # line tables are all a sanitizer report needs (file and line per frame), at less compile and link time than -g.
   build=build-asan
   export CC=clang-14 CXX=clang++-14
-  flags=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" -DENCLOSE_FUZZ=ON -DENCLOSE_BUILD_BENCHMARKS=OFF)
+  flags=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-gline-tables-only -O1" -DENCLOSE_FUZZ=ON -DENCLOSE_BUILD_BENCHMARKS=OFF)
 fi
 if [ "${1:-}" = "--tsan" ]; then
   build=build-tsan
   export CC=clang-14 CXX=clang++-14
-  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-g -O1" -DENCLOSE_TSAN=ON
+  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-gline-tables-only -O1" -DENCLOSE_TSAN=ON
          -DENCLOSE_BUILD_BENCHMARKS=OFF)
   targets=(sim_test enclose)
 fi
