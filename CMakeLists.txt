@@ -51,16 +51,16 @@ add_subdirectory(tools)
 # plotting scripts (share/enclose), and find_package(enclose CONFIG).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-foreach(lib options control camera perception io config render_scene render sim_core sim_vision sim_eval sim)
+foreach(lib options control camera perception io config render_scene render sim_core sim_vision sim_eval sim jobs)
   set_target_properties(enclose_${lib} PROPERTIES EXPORT_NAME ${lib})
 endforeach()
 install(TARGETS enclose_options enclose_control enclose_camera enclose_perception enclose_io enclose_config
                 enclose_render_scene enclose_render
-                enclose_sim_core enclose_sim_vision enclose_sim_eval enclose_sim
+                enclose_sim_core enclose_sim_vision enclose_sim_eval enclose_sim enclose_jobs
         EXPORT encloseTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(dir control perception perception/io render sim sim/config)
+foreach(dir control perception perception/io render sim sim/config tools/jobs)
   install(DIRECTORY ${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 install(TARGETS enclose RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -28,6 +28,12 @@ target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE
                                             ENCLOSE_CLI="$<TARGET_FILE:enclose>")
 add_dependencies(sim_test enclose)
 
+# The jobs through the libraries alone, no CLI: dataset make, edge-bench, replay.
+enclose_add_test(jobs_test
+  SOURCES jobs/jobs_test.cpp
+  LIBS enclose::jobs enclose::sim)
+target_compile_definitions(jobs_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The sweep's Slurm backend on a real single-node cluster it starts and stops itself
 # (skipped, exit 77, without root or without slurm-wlm and munge).
 add_test(NAME SweepSlurm.SingleNodeClusterRunsAJobArray

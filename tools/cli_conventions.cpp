@@ -5,6 +5,10 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <sstream>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -20,15 +24,6 @@ namespace fs = std::filesystem;
 
 namespace enclose::tools {
 
-OutputLevel& output_level() {
-  static OutputLevel level = OutputLevel::normal;
-  return level;
-}
-
-void verbose_note(const std::string& message) {
-  if (output_level() == OutputLevel::verbose) std::cerr << "enclose: " << message << "\n";
-}
-
 void add_output_level_flags(CLI::App& app) {
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
     CLI::Option* quiet = sub->add_flag_callback(
@@ -40,6 +35,42 @@ void add_output_level_flags(CLI::App& app) {
     quiet->excludes(verbose);
     add_output_level_flags(*sub);
   }
+}
+
+CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& what) {
+  std::ostringstream name;
+  name << (what.empty() ? "NUMBER" : what) << " in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
+  return CLI::Validator(
+      [lo, hi, open_lo, label = name.str()](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+          return "'" + text + "' is not a finite number (" + label + ")";
+        if (v < lo || v > hi || (open_lo && v == lo)) return "'" + text + "' is outside " + label;
+        return "";
+      },
+      name.str());
+}
+
+CLI::Validator integer_in(long long lo, long long hi, const std::string& what) {
+  std::ostringstream name;
+  name << "INTEGER";
+  if (hi == std::numeric_limits<long long>::max())
+    name << " >= " << lo;
+  else
+    name << " in [" << lo << ", " << hi << "]";
+  if (!what.empty()) name << " (" << what << ")";
+  return CLI::Validator(
+      [lo, hi, label = name.str()](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE) return "'" + text + "' is not an " + label;
+        if (v < lo || v > hi) return "'" + text + "' is outside " + label;
+        return "";
+      },
+      name.str());
 }
 
 std::string default_out(const std::string& name) {

@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "enclose/jobs/output_files.hpp"
+#include "enclose/jobs/output_level.hpp"
+
 namespace enclose::tools {
 
 using Command = std::function<int()>;
@@ -51,7 +54,7 @@ void add_sweep_backend_options(CLI::App& cmd, SweepBackend& backend, bool always
 /// An option of the backend not chosen is refused, not ignored: the sweep would not be the
 /// one asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
 void refuse_other_backends_options(const CLI::App& cmd, const std::string& backend);
-class StopSignals;
+using jobs::StopSignals;
 /// Runs the sweep that `dir`/sweep.yaml holds on the chosen backend and collects it
 /// (sweep.csv, sweep_summary.json; the plots unless `plots` is false). Returns the exit
 /// code: 0 every run finished, 1 a run failed or is missing, 130 / 143 interrupted
@@ -64,12 +67,11 @@ void write_sweep_folder_spec(const std::filesystem::path& dir, const std::string
 /// Whether `dir` holds a sweep already.
 bool holds_sweep(const std::filesystem::path& dir);
 
-/// -q/--quiet and -v/--verbose, the same on every subcommand.
-enum class OutputLevel { quiet, normal, verbose };
-OutputLevel& output_level();
-inline bool quiet() { return output_level() == OutputLevel::quiet; }
-/// With -v: "enclose: MESSAGE" on stderr (what a command reads, writes and runs).
-void verbose_note(const std::string& message);
+/// -q/--quiet and -v/--verbose, the same on every subcommand (enclose/jobs/output_level.hpp).
+using jobs::output_level;
+using jobs::OutputLevel;
+using jobs::quiet;
+using jobs::verbose_note;
 /// Adds -q/--quiet and -v/--verbose to every subcommand of `app`, nested ones included.
 void add_output_level_flags(CLI::App& app);
 /// The --out default, one rule for every command: runs/NAME, NAME being the input's name
@@ -102,10 +104,8 @@ std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
 void run_plot_script(const std::string& script_name, const char* override_env, const std::filesystem::path& dir,
                      const std::string& complete_files);
 
-/// Writes `text` to `path`; throws std::runtime_error naming the file when it cannot.
-void write_text(const std::filesystem::path& path, const std::string& text);
+using jobs::write_text;  ///< atomic; OutputError naming the file (enclose/jobs/output_files.hpp)
 
-/// Creates `dir` (its parent must exist); throws std::runtime_error with a one-line message.
 /// Runs `parse` (a value parser that throws std::invalid_argument naming the value and the
 /// rule) and puts the option or field it came from in front of its message.
 template <typename Parse>
@@ -122,6 +122,7 @@ std::string data_dir();
 /// data_dir() + "/" + relative.
 std::string data_path(const std::string& relative);
 
-void make_output_dir(const std::string& dir, const std::string& option);
+/// Creates `dir` (its parent must exist); std::runtime_error with a one-line message.
+using jobs::make_output_dir;
 
 }  // namespace enclose::tools

@@ -17,7 +17,7 @@ import sys
 from xml.sax.saxutils import escape
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-CMAKE_FILES = ["control", "perception", "perception/io", "render", "sim", "sim/config", "tools"]
+CMAKE_FILES = ["control", "perception", "perception/io", "render", "sim", "sim/config", "tools/jobs", "tools"]
 # Outside dependencies by the names people know them by.
 OUTSIDE = {
     "Eigen3::Eigen": "Eigen", "yaml-cpp": "yaml-cpp", "nlohmann_json::nlohmann_json": "nlohmann-json",

@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
+#include "enclose/jobs/dataset_make.hpp"
 #include "enclose/render/ground_truth.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/render/scene_checks.hpp"
@@ -28,39 +29,7 @@ namespace fs = std::filesystem;
 
 namespace enclose::tools {
 
-namespace {
-
-/// The labels file, one JSON object per line, each on disk as soon as it is written:
-/// an interrupted run leaves a readable file that lists every image written so far,
-/// and a write error fails the command at once (RowFile).
-class LabelsWriter {
- public:
-  LabelsWriter(const fs::path& path, const nlohmann::json& header) : file_(path) { line(header); }
-  void line(const nlohmann::json& j) {
-    // Text in labels comes from scenario and spec files, which are checked to be UTF-8;
-    // replacing is the guard for anything that is not, rather than a throw mid-set.
-    file_.stream() << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-    file_.flush();
-  }
-  /// The last checkpoint and the close, checked.
-  void close() { file_.close(); }
-
- private:
-  RowFile file_;
-};
-
-void write_image(const fs::path& path, const cv::Mat& bgr, bool color) {
-  cv::Mat out = bgr;
-  if (!color) cv::cvtColor(bgr, out, cv::COLOR_BGR2GRAY);
-  // Encoded in memory and written by the checked atomic writer: a full disk is one
-  // error naming the file (not libpng's own message), and a kill never leaves a torn
-  // PNG under a name the labels could list.
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", out, png)) throw OutputError(path.string() + ": cannot encode the image as PNG");
-  write_text(path, std::string(png.begin(), png.end()));
-}
-
-}  // namespace
+using jobs::LabelsWriter;
 
 Command add_render_command(CLI::App& app) {
   struct Options {
@@ -121,7 +90,7 @@ Command add_render_command(CLI::App& app) {
           render::camera_view(world, i, model.vision.mount, render::pan_towards_target(world, i));
       const cv::Mat image = render::degrade(renderer.render(scene), model.vision.degradations, model.seed + i);
       const std::string file = "camera_" + std::to_string(i + 1) + ".png";  // robot numbers are 1-based
-      write_image(out / file, image, true);
+      jobs::write_png(out / file, image, true);
       nlohmann::json rec = sim::image_record(scene, render::compute_ground_truth(scene));
       rec["file"] = file;
       rec["params"] = {{"time", state.t}, {"robot", i + 1}};
@@ -154,80 +123,17 @@ Command add_dataset_command(CLI::App& app) {
                  "Write the labels and scenes.jsonl (each image's full scene) but no images: another renderer "
                  "draws them (tools/cycles/make_cycles_set.py)");
   return [opt]() {
-    const sim::ImageSetSpec spec = sim::load_image_set_spec(opt->spec);
-    const std::size_t described = sim::image_set_size(spec);
-    const std::size_t total = opt->limit >= 0 ? std::min<std::size_t>(described, opt->limit) : described;
-    // A set is made one image at a time and never held: the only bound is the disk's.
-    // Even so a spec this large is a typo rather than a plan; --limit makes it explicit.
-    constexpr std::size_t kMaxImages = 10'000'000;
-    if (total > kMaxImages)
-      throw sim::ConfigError(spec.source_file + ": groups describe " + std::to_string(described) +
-                             " images: more than " + std::to_string(kMaxImages) + " (pass --limit to make a part)");
-    // Every scene is checked before the first image is written (made and dropped again).
-    sim::for_each_image_item(spec, total, [&spec](std::size_t i, const sim::ImageItem& item) {
-      try {
-        render::validate(item.scene);
-      } catch (const std::invalid_argument& e) {
-        throw sim::ConfigError(spec.source_file + ": group '" + item.group + "', image " + std::to_string(i) + ": " +
-                               e.what());
-      }
-      return true;
-    });
-    const std::string out_dir = opt->out.empty() ? default_out(spec.name) : opt->out;
-    make_output_dir(out_dir, "--out");
-    const fs::path out = fs::absolute(out_dir);
-    const FolderLock lock(out, "enclose dataset make");
-    // Images of an earlier set must not survive beside labels that no longer list them.
-    clear_outputs(out, {"labels.jsonl", "spec.yaml", "images", "scenes.jsonl"});
-    if (!opt->scenes_only) fs::create_directories(out / "images");
-    write_text(out / "spec.yaml", read_text_file(opt->spec));
-    // Scenes only: no GL context is made (the images come from another renderer).
-    std::optional<render::Renderer> renderer;
-    if (!opt->scenes_only) renderer.emplace(spec.vision.renderer);
-    LabelsWriter labels(out / "labels.jsonl",
-                        sim::image_set_header(
-                            spec.name, {{"spec", "spec.yaml"},
-                                        {"renderer", renderer ? renderer->description() : "none (scenes only)"},
-                                        {"antialiasing", render::antialiasing_name(spec.vision.renderer.antialiasing)},
-                                        {"images", total}}));
-    std::optional<LabelsWriter> scenes;
-    if (opt->scenes_only)
-      scenes.emplace(out / "scenes.jsonl", nlohmann::json{{"format", "enclose-scenes"}, {"version", 1}});
+    jobs::DatasetMakeConfig config;
+    config.spec = opt->spec;
+    config.limit = opt->limit;
+    config.scenes_only = opt->scenes_only;
+    config.out = opt->out.empty() ? default_out(sim::load_image_set_spec(opt->spec).name) : opt->out;
     const StopSignals stop;
-    const auto t0 = std::chrono::steady_clock::now();
-    std::size_t written = 0;
-    double render_ms = 0;
-    sim::for_each_image_item(spec, total, [&](std::size_t i, const sim::ImageItem& item) {
-      if (stop.requested()) return false;
-      std::ostringstream name;
-      name << "images/" << std::setw(6) << std::setfill('0') << i << ".png";
-      if (renderer) {
-        const auto r0 = std::chrono::steady_clock::now();
-        const cv::Mat clean = renderer->render(item.scene);
-        render_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
-        write_image(out / name.str(), render::degrade(clean, item.degradations, item.seed), spec.color);
-      } else {
-        nlohmann::json scene = sim::scene_record(item.scene);
-        scene["file"] = name.str();
-        scenes->line(scene);
-      }
-      nlohmann::json rec = sim::image_record(item.scene, render::compute_ground_truth(item.scene));
-      rec["file"] = name.str();
-      rec["group"] = item.group;
-      rec["params"] = item.params;
-      // Linear, the default, is left unsaid (earlier sets' labels read the same).
-      if (item.degradations.srgb) rec["camera"]["transfer"] = "srgb";
-      labels.line(rec);
-      ++written;
-      return true;
-    });
-    labels.close();
-    if (scenes) scenes->close();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cout << "wrote " << written << " of " << total << " images to " << out.string() << " in " << std::fixed
-              << std::setprecision(2) << seconds << " s (rendering " << (written ? render_ms / written : 0.0)
-              << " ms per image)" << (stop.requested() ? ", interrupted" : "") << "\n";
-    return stop.requested() ? stop.exit_code() : 0;
+    const jobs::DatasetMakeResult r = jobs::make_dataset(config, stop.flag());
+    std::cout << "wrote " << r.written << " of " << r.total << " images to " << fs::absolute(config.out).string()
+              << " in " << std::fixed << std::setprecision(2) << r.seconds << " s (rendering " << r.render_ms_per_image
+              << " ms per image)" << (r.interrupted ? ", interrupted" : "") << "\n";
+    return r.interrupted ? stop.exit_code() : 0;
   };
 }
 

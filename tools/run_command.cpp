@@ -20,7 +20,7 @@
 #include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "run_bag.hpp"
-#include "run_folder.hpp"
+#include "enclose/jobs/run_folder.hpp"
 #include "vision_video.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
@@ -30,6 +30,9 @@
 namespace fs = std::filesystem;
 
 namespace enclose::tools {
+
+using jobs::RunFolder;
+using jobs::RunTables;
 
 namespace {
 
@@ -80,18 +83,6 @@ std::string data_dir() {
 }
 
 std::string data_path(const std::string& relative) { return data_dir() + "/" + relative; }
-
-void make_output_dir(const std::string& dir, const std::string& option) {
-  const fs::path p = fs::absolute(dir);
-  verbose_note(option + ": " + p.string());
-  const fs::path parent = p.parent_path();
-  if (!fs::is_directory(parent))
-    throw std::runtime_error(option + " = '" + dir + "': its parent folder '" + parent.string() + "' does not exist");
-  std::error_code ec;
-  fs::create_directory(p, ec);
-  if (ec || !fs::is_directory(p))
-    throw std::runtime_error(option + " = '" + dir + "': cannot create the folder (" + ec.message() + ")");
-}
 
 namespace {
 
@@ -418,7 +409,7 @@ int run_scenario(const RunOptions& opt) {
   make_output_dir(out_dir, "--out");
   const fs::path out = fs::absolute(out_dir);
   const FolderLock lock(out, "enclose run");
-  clear_outputs(out, kRunFiles);
+  clear_outputs(out, jobs::kRunFiles);
   RunTables tables;
   tables.long_format = opt.long_format;
   tables.vision = model.measurement == sim::MeasurementKind::vision;

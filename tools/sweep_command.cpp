@@ -26,7 +26,7 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
-#include "run_folder.hpp"
+#include "enclose/jobs/run_folder.hpp"
 #include "enclose/config/field_rules.hpp"
 #include "enclose/sim/metrics.hpp"
 #include "enclose/sim/scenario.hpp"
@@ -39,6 +39,9 @@
 namespace fs = std::filesystem;
 
 namespace enclose::tools {
+
+using jobs::RunFolder;
+using jobs::RunTables;
 
 namespace {
 

@@ -1,5 +1,6 @@
 #pragma once
-// A run folder: what `enclose run` and every run of a sweep write, through one writer.
+/// @file
+/// A run folder: what `enclose run` and every run of a sweep write, through one writer.
 // config.yaml (the resolved scenario) first, then the row files with their headers on disk
 // from the start (trajectory.csv, events.csv, and where asked trajectory_long.csv and
 // vision.csv), columns.json beside them, and summary.json at the end. Row files reach the
@@ -16,9 +17,9 @@
 #include "enclose/sim/model.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/simulator.hpp"
-#include "output_files.hpp"
+#include "enclose/jobs/output_files.hpp"
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 /// Which tables a run folder holds.
 struct RunTables {
@@ -65,4 +66,4 @@ class RunFolder {
   std::vector<RowFile*> row_files() const;
 };
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

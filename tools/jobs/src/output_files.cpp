@@ -1,4 +1,4 @@
-#include "output_files.hpp"
+#include "enclose/jobs/output_files.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -15,12 +15,12 @@
 #include <sstream>
 #include <cstring>
 
-#include "commands.hpp"
+#include "enclose/jobs/output_level.hpp"
 #include "enclose/sim/report.hpp"
 
 namespace fs = std::filesystem;
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 std::string write_error(const fs::path& path) {
   return path.string() + ": cannot write (" + (errno ? std::strerror(errno) : "the stream failed") + ")";
@@ -176,42 +176,6 @@ FolderLock::~FolderLock() {
   ::close(fd_);
 }
 
-CLI::Validator finite_in(double lo, double hi, bool open_lo, const std::string& what) {
-  std::ostringstream name;
-  name << (what.empty() ? "NUMBER" : what) << " in " << (open_lo ? "(" : "[") << lo << ", " << hi << "]";
-  return CLI::Validator(
-      [lo, hi, open_lo, label = name.str()](std::string& text) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-          return "'" + text + "' is not a finite number (" + label + ")";
-        if (v < lo || v > hi || (open_lo && v == lo)) return "'" + text + "' is outside " + label;
-        return "";
-      },
-      name.str());
-}
-
-CLI::Validator integer_in(long long lo, long long hi, const std::string& what) {
-  std::ostringstream name;
-  name << "INTEGER";
-  if (hi == std::numeric_limits<long long>::max())
-    name << " >= " << lo;
-  else
-    name << " in [" << lo << ", " << hi << "]";
-  if (!what.empty()) name << " (" << what << ")";
-  return CLI::Validator(
-      [lo, hi, label = name.str()](std::string& text) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const long long v = std::strtoll(text.c_str(), &end, 10);
-        if (text.empty() || *end != '\0' || errno == ERANGE) return "'" + text + "' is not an " + label;
-        if (v < lo || v > hi) return "'" + text + "' is outside " + label;
-        return "";
-      },
-      name.str());
-}
-
 namespace {
 std::atomic<bool> g_stop_requested{false};
 volatile std::sig_atomic_t g_stop_signal = SIGINT;
@@ -301,6 +265,18 @@ void check_video_written(const fs::path& p, std::size_t frames) {
   }
 }
 
+void make_output_dir(const std::string& dir, const std::string& option) {
+  const fs::path p = fs::absolute(dir);
+  verbose_note(option + ": " + p.string());
+  const fs::path parent = p.parent_path();
+  if (!fs::is_directory(parent))
+    throw std::runtime_error(option + " = '" + dir + "': its parent folder '" + parent.string() + "' does not exist");
+  std::error_code ec;
+  fs::create_directory(p, ec);
+  if (ec || !fs::is_directory(p))
+    throw std::runtime_error(option + " = '" + dir + "': cannot create the folder (" + ec.message() + ")");
+}
+
 std::string read_text_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": cannot open (" + std::strerror(errno) + ")");
@@ -309,4 +285,4 @@ std::string read_text_file(const fs::path& path) {
   return text.str();
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

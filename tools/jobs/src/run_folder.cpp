@@ -1,12 +1,11 @@
-#include "run_folder.hpp"
+#include "enclose/jobs/run_folder.hpp"
 
-#include "commands.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/scenario.hpp"
 
 namespace fs = std::filesystem;
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 const std::vector<std::string> kRunFiles = {"config.yaml", "trajectory.csv", "trajectory_long.csv", "events.csv",
                                             "vision.csv",  "summary.json",   "columns.json",        "trajectories.png",
@@ -80,4 +79,4 @@ void RunFolder::finish(const nlohmann::json& summary) {
   write_text(dir_ / "summary.json", sim::json_text(summary));
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs
