@@ -21,12 +21,20 @@ enclose_add_test(perception_test
        apriltag::apriltag apriltag::apriltag-utils)
 target_compile_definitions(perception_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# sim in two programs: the tests whose code runs threads (the vision loop's perception
+# worker, the step API, replay's perception threads, footage's writers: what the
+# ThreadSanitizer stage of .ci/run builds and runs, sim_loop_test), and the rest (sim_test).
 enclose_add_test(sim_test
-  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/vision_loop_test.cpp sim/replay_test.cpp sim/sweep_test.cpp sim/output_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/step_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/replay_threads_test.cpp sim/replay_input_test.cpp sim/budget_test.cpp
+  SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/sweep_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/budget_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
-target_compile_definitions(sim_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                            ENCLOSE_CLI="$<TARGET_FILE:enclose>")
-add_dependencies(sim_test enclose)
+enclose_add_test(sim_loop_test
+  SOURCES sim/vision_loop_test.cpp sim/step_test.cpp sim/replay_test.cpp sim/replay_threads_test.cpp sim/replay_input_test.cpp sim/output_test.cpp
+  LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
+foreach(program sim_test sim_loop_test)
+  target_compile_definitions(${program} PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                ENCLOSE_CLI="$<TARGET_FILE:enclose>")
+  add_dependencies(${program} enclose)
+endforeach()
 
 # The jobs through the libraries alone, no CLI: dataset make, edge-bench, replay.
 enclose_add_test(jobs_test

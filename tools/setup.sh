@@ -5,7 +5,7 @@
 #   --sanitize  build-asan/: clang, a Debug build (assertions on, -O1) under AddressSanitizer
 #               and UndefinedBehaviorSanitizer, with the libFuzzer targets (tools/run_fuzzers.sh).
 #   --tsan      build-tsan/: clang, ThreadSanitizer, only what the vision-loop and replay
-#               tests need (sim_test and the CLI).
+#               tests need (sim_loop_test and the CLI).
 #   --lint      installs clang-format and clang-tidy only (tools/lint.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -67,7 +67,7 @@ if [ "${1:-}" = "--tsan" ]; then
   export CC=clang-14 CXX=clang++-14
   flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-gline-tables-only -O1" -DENCLOSE_TSAN=ON
          -DENCLOSE_BUILD_BENCHMARKS=OFF)
-  targets=(sim_test enclose)
+  targets=(sim_loop_test enclose)
 fi
 cmake -S . -B "$build" "${flags[@]}" >/dev/null
 cmake --build "$build" -j"$(nproc)" --target "${targets[@]}"

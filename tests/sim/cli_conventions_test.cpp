@@ -215,7 +215,7 @@ TEST(CliConventions, EveryNumberOptionRefusesBadValuesInTheProjectsWords) {
       if (name.rfind("--", 0) != 0 || (type.rfind("INT", 0) != 0 && type.rfind("FLOAT", 0) != 0)) continue;
       ++options;
       const bool integer = type.rfind("INT", 0) == 0;
-      for (const std::string value :
+      for (const std::string& value :
            {std::string("-1"), std::string("abc"), std::string(integer ? "99999999999999999999" : "1e400")}) {
         const Output r = run_in(dir, sub + " " + positional + " " + name + "=" + value);
         const std::string what = sub + " " + name + "=" + value + ": " + r.err;
