@@ -169,6 +169,14 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
   std::vector<SilhouetteCandidate> tried;
+  // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
+  // so that no row counts as reaching it).
+  const Eigen::Vector3d horizon =
+      camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  auto horizon_v = [&](double u) {
+    return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
+                                         : std::numeric_limits<double>::infinity();
+  };
   for (const SilhouetteCandidate& c : candidates) {
     if (tried.size() >= 8) break;
     bool seen = false;
@@ -207,14 +215,6 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // the ground below the horizon) give no points, and the other edge's rows show that
     // the object goes on there. A nearer robot starts below the target's top on both.
     const float* linear = linear_values(options_.edges.transfer);
-    // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
-    // so that no row counts as reaching it).
-    const Eigen::Vector3d horizon =
-        camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
-    auto horizon_v = [&](double u) {
-      return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
-                                           : std::numeric_limits<double>::infinity();
-    };
     auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
       return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
     };

@@ -11,9 +11,13 @@ namespace enclose::sim {
 
 namespace {
 
-/// Every path the config names, for resolving and for making absolute.
-std::vector<std::string*> paths_of(ReplayConfig& c) {
-  return {&c.input.footage, &c.input.calib, &c.input.telemetry, &c.controller, &c.neighbour};
+/// Every path the config names, each given to `f` (the times' file, not the word
+/// 'stamps'): for resolving and for making absolute.
+template <class F>
+void for_each_path(ReplayConfig& c, F&& f) {
+  for (std::string* p : {&c.input.footage, &c.input.calib, &c.input.telemetry, &c.controller, &c.neighbour})
+    if (!p->empty()) f(*p);
+  if (!c.input.times.empty() && c.input.times != "stamps") f(c.input.times);
 }
 
 }  // namespace
@@ -24,22 +28,17 @@ ReplayConfig load_replay_config(const std::string& path) {
     ReplayConfig c;
     detail::ReadArchive::read(r, root, "", [&](auto& a) { describe(a, c); });
     if (c.input.footage.empty()) r.fail("footage.path", "", "missing (required): the footage to replay");
-    // --times holds a file's path or the word 'stamps'.
     const fs::path folder = fs::path(path).parent_path();
-    for (std::string* p : paths_of(c))
-      if (!p->empty() && fs::path(*p).is_relative()) *p = (folder / *p).lexically_normal().string();
-    if (!c.input.times.empty() && c.input.times != "stamps" && fs::path(c.input.times).is_relative())
-      c.input.times = (folder / c.input.times).lexically_normal().string();
+    for_each_path(c, [&](std::string& p) {
+      if (fs::path(p).is_relative()) p = (folder / p).lexically_normal().string();
+    });
     return c;
   });
 }
 
 std::string replay_config_yaml(const ReplayConfig& config) {
   ReplayConfig c = config;  // archives take mutable references (one field list reads and writes)
-  for (std::string* p : paths_of(c))
-    if (!p->empty()) *p = fs::absolute(*p).lexically_normal().string();
-  if (!c.input.times.empty() && c.input.times != "stamps")
-    c.input.times = fs::absolute(c.input.times).lexically_normal().string();
+  for_each_path(c, [](std::string& p) { p = fs::absolute(p).lexically_normal().string(); });
   detail::ShortestEmitter e;
   e << YAML::Comment("enclose replay --config this file: the replay that wrote it, again") << YAML::Newline;
   e << YAML::BeginMap;

@@ -40,13 +40,8 @@ RunFolder::RunFolder(const fs::path& dir, const sim::Model& model, const RunTabl
     trajectory_writer_->write_header(model);
     events_ = std::make_unique<RowFile>(dir_ / "events.csv");
     event_writer_ = std::make_unique<sim::EventLogWriter>(events_->stream());
-    table_names_ = {"trajectory.csv", "events.csv"};
-    if (long_) table_names_.push_back("trajectory_long.csv");
   }
-  if (tables.vision) {
-    vision_ = std::make_unique<RowFile>(dir_ / "vision.csv");
-    table_names_.push_back("vision.csv");
-  }
+  if (tables.vision) { vision_ = std::make_unique<RowFile>(dir_ / "vision.csv"); }
   for (RowFile* f : row_files()) f->flush();  // the headers written so far
 }
 
@@ -63,7 +58,7 @@ void RunFolder::tables_started() {
   for (RowFile* f : row_files()) f->flush();
   // Beside the headers from the start: a run killed midway still says what its columns
   // are (in this order: the tables this run has not opened are absent, and left out).
-  if (!table_names_.empty())
+  if (!row_files().empty())
     sim::write_columns_json(dir_.string(), {"trajectory.csv", "trajectory_long.csv", "events.csv", "vision.csv"});
 }
 

@@ -58,7 +58,6 @@ class RunFolder {
   class Flusher;
   std::filesystem::path dir_;
   std::string config_;
-  std::vector<std::string> table_names_;
   std::unique_ptr<RowFile> trajectory_, long_, events_, vision_;
   std::unique_ptr<sim::TrajectoryCsvWriter> trajectory_writer_;
   std::unique_ptr<sim::EventLogWriter> event_writer_;
