@@ -7,6 +7,8 @@
 #include <malloc.h>
 #endif
 
+#include <opencv2/imgproc.hpp>
+
 #include <stdexcept>
 #include <string>
 
@@ -37,6 +39,8 @@ TagDetector::TagDetector(const TagDetectorOptions& options) : impl_(std::make_un
   if (options.first_look_min_contrast < 0 || options.first_look_min_contrast > 255)
     throw std::invalid_argument("tags.first_look_min_contrast must be in 0..255");
   if (!(options.coarse_look_decimate >= 1.0f)) throw std::invalid_argument("tags.coarse_look_decimate must be >= 1");
+  if (!(options.fine_look_upsample >= 1.0f && options.fine_look_upsample <= 4.0f))
+    throw std::invalid_argument("tags.fine_look_upsample must be in 1..4");
   impl_->family = tag36h11_create();
   impl_->detector = apriltag_detector_create();
   if (!impl_->family || !impl_->detector) throw std::runtime_error("libapriltag: cannot create the tag36h11 detector");
@@ -66,8 +70,12 @@ std::vector<TagDetection> TagDetector::coarse_look(const cv::Mat& gray, cv::Rect
   return run(gray, roi, options_.coarse_look_decimate, options_.first_look_min_contrast);
 }
 
-std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, float quad_decimate,
-                                           int min_contrast) const {
+std::vector<TagDetection> TagDetector::fine_look(const cv::Mat& gray, cv::Rect roi) const {
+  return run(gray, roi, 1.0f, impl_->library_min_contrast, options_.fine_look_upsample);
+}
+
+std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, float quad_decimate, int min_contrast,
+                                           float scale) const {
   if (gray.empty() || gray.type() != CV_8UC1) throw std::invalid_argument("TagDetector::detect: image must be CV_8UC1");
   impl_->detector->quad_decimate = quad_decimate;
   impl_->detector->qtp.min_white_black_diff = min_contrast;
@@ -75,9 +83,14 @@ std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, fl
   roi &= cv::Rect(0, 0, gray.cols, gray.rows);
   std::vector<TagDetection> out;
   if (roi.width < 16 || roi.height < 16) return out;
-  // A view into the caller's pixels: libapriltag only reads the image.
-  image_u8_t image{roi.width, roi.height, static_cast<int32_t>(gray.step[0]),
-                   const_cast<uint8_t*>(gray.ptr<uint8_t>(roi.y, roi.x))};
+  // A view into the caller's pixels (libapriltag only reads the image), or the region
+  // enlarged: cv::resize's pixel centres map as x_region = (x_enlarged + 0.5) / scale - 0.5.
+  cv::Mat enlarged;
+  if (scale != 1.0f) cv::resize(gray(roi), enlarged, cv::Size(), scale, scale, cv::INTER_LINEAR);
+  const cv::Mat& read = scale != 1.0f ? enlarged : gray;
+  const cv::Point at = scale != 1.0f ? cv::Point(0, 0) : roi.tl();
+  image_u8_t image{scale != 1.0f ? read.cols : roi.width, scale != 1.0f ? read.rows : roi.height,
+                   static_cast<int32_t>(read.step[0]), const_cast<uint8_t*>(read.ptr<uint8_t>(at.y, at.x))};
   zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);
   for (int i = 0; i < zarray_size(detections); ++i) {
     apriltag_detection_t* det = nullptr;
@@ -88,8 +101,11 @@ std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, fl
     d.hamming = det->hamming;
     d.decision_margin = det->decision_margin;
     // libapriltag puts pixel centres at +0.5 (a pixel spans [i, i+1)); OpenCV at integers.
-    for (int k = 0; k < 4; ++k) d.corners_px[k] = {det->p[k][0] + roi.x - 0.5, det->p[k][1] + roi.y - 0.5};
-    d.center_px = {det->c[0] + roi.x - 0.5, det->c[1] + roi.y - 0.5};
+    const auto in_image = [&](const double* p) {
+      return Eigen::Vector2d(p[0] / scale + roi.x - 0.5, p[1] / scale + roi.y - 0.5);
+    };
+    for (int k = 0; k < 4; ++k) d.corners_px[k] = in_image(det->p[k]);
+    d.center_px = in_image(det->c);
     out.push_back(d);
   }
   apriltag_detections_destroy(detections);

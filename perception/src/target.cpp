@@ -443,6 +443,13 @@ std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState&
       break;
     default:
       m.tags = detector_.detect(w.gray, roi, decimate);
+      if (!track.track && options_.acquisition_fine_look && !reads_a_tag_of(target_, m.tags)) {
+        std::vector<TagDetection> fine = detector_.fine_look(w.gray, roi);
+        if (reads_a_tag_of(target_, fine)) {
+          m.tags = std::move(fine);
+          m.tag_look = TagLook::fine;
+        }
+      }
   }
   m.tags_searched = true;
   geometry = geometry_from_tags(m.tags, w.R_WC, 0, &w.tag_alternative);
@@ -535,23 +542,26 @@ Measurement TargetPerception::locate_edges(const FrameWork& w, const Measurement
   return placed_by_tags(w, m, geometry);
 }
 
+Measurement TargetPerception::measured_and_checked(const FrameWork& w, const Measurement& m,
+                                                   const TargetGeometry& placed) {
+  Measurement got = measure(w.gray, w.colour, w.R_WC, placed, m, w.frame.drawn);
+  if (got.valid) {
+    bool outside_drawn = false;
+    const MeasurementStatus why = check_silhouette(w.gray, w.R_WC, placed, got, w.frame.drawn, &outside_drawn);
+    if (outside_drawn) {
+      got.valid = false;
+      got.needs_full_frame = true;
+    } else if (why != MeasurementStatus::ok) {
+      got.valid = false;
+      got.status = why;
+    }
+  }
+  return got;
+}
+
 Measurement TargetPerception::placed_by_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry) {
   // A measurement where the tags placed the target, kept only if it passes the check stage.
-  auto checked = [&](const TargetGeometry& placed) {
-    Measurement got = measure(w.gray, w.colour, w.R_WC, placed, m, w.frame.drawn);
-    if (got.valid) {
-      bool outside_drawn = false;
-      const MeasurementStatus why = check_silhouette(w.gray, w.R_WC, placed, got, w.frame.drawn, &outside_drawn);
-      if (outside_drawn) {
-        got.valid = false;
-        got.needs_full_frame = true;
-      } else if (why != MeasurementStatus::ok) {
-        got.valid = false;
-        got.status = why;
-      }
-    }
-    return got;
-  };
+  auto checked = [&](const TargetGeometry& placed) { return measured_and_checked(w, m, placed); };
   Measurement first = checked(geometry);
   if (first.needs_full_frame || first.valid) return first;
   if (w.tag_alternative) {
@@ -582,7 +592,30 @@ Measurement TargetPerception::placed_by_tags(const FrameWork& w, const Measureme
         return alone;
       }
     }
+  if (std::optional<Measurement> around = silhouette_around_tags(w, m, geometry)) return *around;
   return first;
+}
+
+std::optional<Measurement> TargetPerception::silhouette_around_tags(const FrameWork& w, const Measurement& m,
+                                                                    TargetGeometry& geometry) {
+  // A small tag seen nearly face-on fixes its range (its height in the image) and its
+  // bearing well and its turn about the vertical poorly, and the axis lies a radius behind
+  // it along that turn: at 6 m an 18 px tag's pose put the silhouette outside the first
+  // pass. The outline acquisition's candidates at the tags' range, with a target tag
+  // between their lines, are measured instead: the tag gives identity and range, the
+  // silhouette the place. Not placed by the tag's pose, a pair must show what the outline
+  // acquisition asks as well as pass the check stage (a wall's marker between two
+  // vertical edges of a real photograph passes the check stage alone).
+  if (!w.frame.drawn.empty()) return std::nullopt;
+  for (const TargetGeometry& placed : outline_places_around_tags(w.gray, w.R_WC, m.tags, geometry)) {
+    Measurement got = measured_and_checked(w, m, placed);
+    if (!got.valid) continue;
+    TargetGeometry at = placed;
+    if (!outline_holds(w.gray, w.colour, w.R_WC, at, got, w.tags_in)) continue;
+    geometry = placed;
+    return got;
+  }
+  return std::nullopt;
 }
 
 bool TargetPerception::tags_between(const Measurement& found) const {

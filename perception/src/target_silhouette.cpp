@@ -153,12 +153,51 @@ bool TargetPerception::others_tag_inside(const cv::Mat& gray, const EdgeSearch (
         if (!target_.tag_ids.count(t.id)) got.tags.push_back(t);
   }
   for (const TagDetection& t : got.tags) {
+    if (target_.tag_ids.count(t.id)) continue;
     const double v = t.center_px.y(), u = t.center_px.x();
     if (v > search[0].v_begin - 2 * span && v < search[0].v_end + 3 * span && u > got.left.u_at(v) &&
         u < got.right.u_at(v))
       return true;
   }
   return false;
+}
+
+bool TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                     TargetGeometry& g, Measurement& got, cv::Rect tags_in) {
+  const double r = target_.radius;
+  // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
+  // so that no row counts as reaching it).
+  const Eigen::Vector3d horizon =
+      camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  auto horizon_v = [&](double u) {
+    return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
+                                         : std::numeric_limits<double>::infinity();
+  };
+  // Its edges must run the whole height the target has at the range its width gives (a
+  // nearer robot of the same apparent width is shorter; a box or a wall runs on past the
+  // ends).
+  g.axis_xy = r / std::sin(got.beta) * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
+  EdgeSearch search[2];
+  if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) return false;
+  // Its edges must run the whole height between them, each at least half of it: an
+  // edge's rows where the side's grey matches the background's (a dark side against
+  // the ground below the horizon) give no points, and the other edge's rows show that
+  // the object goes on there. A nearer robot starts below the target's top on both.
+  const float* linear = linear_values(options_.edges.transfer);
+  auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
+    return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
+  };
+  bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades, horizon_v);
+  // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
+  // cap's rim goes on past the top.
+  for (int k = 0; k < 2 && whole; ++k)
+    for (int end = 0; end < 2 && whole; ++end)
+      if (end == 1 || g.z_top > 0.05)
+        whole &= !runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0);
+  whole = whole && !others_tag_inside(gray, search, tags_in, got);
+  // Nothing else tells it from texture that happens to match its width and rows: its
+  // lines upright in the world, and its top and bottom rims where its height puts them.
+  return whole && upright(got, R_WC) && rims_seen(gray, colour, R_WC, g);
 }
 
 Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
@@ -169,14 +208,6 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
   std::vector<SilhouetteCandidate> tried;
-  // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
-  // so that no row counts as reaching it).
-  const Eigen::Vector3d horizon =
-      camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
-  auto horizon_v = [&](double u) {
-    return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
-                                         : std::numeric_limits<double>::infinity();
-  };
   for (const SilhouetteCandidate& c : candidates) {
     if (tried.size() >= 8) break;
     bool seen = false;
@@ -203,35 +234,10 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
       const double placed_rho = placed.valid ? r / std::sin(placed.beta) : 0.0;
       if (!placed.valid || std::abs(placed_rho - rho) > 0.1 * rho) continue;
       got = placed;
-      rho = placed_rho;
     }
-    // Its edges must run the whole height the target has at that range (a nearer robot of
-    // the same apparent width is shorter; a box or a wall runs on past the ends).
-    g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
-    EdgeSearch search[2];
-    if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) continue;
-    // Its edges must run the whole height between them, each at least half of it: an
-    // edge's rows where the side's grey matches the background's (a dark side against
-    // the ground below the horizon) give no points, and the other edge's rows show that
-    // the object goes on there. A nearer robot starts below the target's top on both.
-    const float* linear = linear_values(options_.edges.transfer);
-    auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
-      return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
-    };
-    bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades, horizon_v);
-    // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
-    // cap's rim goes on past the top.
-    for (int k = 0; k < 2 && whole; ++k)
-      for (int end = 0; end < 2 && whole; ++end)
-        if (end == 1 || g.z_top > 0.05)
-          whole &= !runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0);
-    whole = whole && !others_tag_inside(gray, search, tags_in, got);
-    if (!whole) continue;
-    // Nothing else tells it from texture that happens to match its width and rows: its
-    // lines upright in the world, and its top and bottom rims where its height puts them.
     // (The check stage's other tests hold here by construction: no target tag was read,
-    // the range is the width's, and the ends were judged above.)
-    if (!upright(got, R_WC) || !rims_seen(gray, colour, R_WC, g)) continue;
+    // the range is the width's.)
+    if (!outline_holds(gray, colour, R_WC, g, got, tags_in)) continue;
     // Measured once more where the first measurement put it: the candidate's range was on
     // a 3% grid, and the rows searched (the rims' margins) follow the range.
     Measurement again = measure(gray, colour, R_WC, g, m);
@@ -241,6 +247,50 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   }
   m.status = MeasurementStatus::no_target_tag;
   return m;
+}
+
+std::vector<TargetGeometry> TargetPerception::outline_places_around_tags(const cv::Mat& gray,
+                                                                         const Eigen::Matrix3d& R_WC,
+                                                                         const std::vector<TagDetection>& tags,
+                                                                         const TargetGeometry& by_tags) const {
+  const double r = target_.radius;
+  const double rho_tags = by_tags.axis_xy.norm();
+  // The target's foot from the tags' centres, each at its elevation and the near side's
+  // distance (a range error of 15% moves it by 15% of the tag's height above the camera),
+  // not from the tags' pose: its axis lies a radius behind the tag and 0.6 m below it, so
+  // a small tag's tilt error of 10 degrees moves the foot by 0.17 m (at 6 m, 9 rows). Not
+  // from the camera's height either where it is known: a view is measured the same
+  // whether or not it is.
+  std::vector<double> tag_azimuths;
+  double z_tags = 0;
+  for (const TagDetection& t : tags) {
+    if (!target_.tag_ids.count(t.id)) continue;
+    const Eigen::Vector3d ray = R_WC * camera_.back_project(t.center_px);
+    tag_azimuths.push_back(std::atan2(ray.y(), ray.x()));
+    z_tags += ray.z() / ray.head<2>().norm() * (rho_tags - r);
+  }
+  if (tag_azimuths.empty()) return {};
+  TargetGeometry placed = by_tags;
+  placed.z_bottom = z_tags / static_cast<double>(tag_azimuths.size()) - target_.tag_center_height;
+  placed.z_top = placed.z_bottom + target_.height;
+  std::vector<TargetGeometry> places;
+  if (tag_azimuths.empty()) return places;
+  for (const SilhouetteCandidate& c : silhouette_candidates(gray, R_WC, -placed.z_bottom)) {
+    if (places.size() >= 8) break;
+    if (std::abs(c.rho - rho_tags) > options_.max_width_range_mismatch * rho_tags) continue;
+    const double beta = std::asin(r / c.rho);
+    const bool holds_a_tag = std::any_of(tag_azimuths.begin(), tag_azimuths.end(),
+                                         [&](double a) { return std::abs(wrap_pi(a - c.azimuth)) < beta; });
+    // Neighbours on the candidates' grid are the same place.
+    const bool repeat = std::any_of(places.begin(), places.end(), [&](const TargetGeometry& p) {
+      const double rho = p.axis_xy.norm(), azimuth = std::atan2(p.axis_xy.y(), p.axis_xy.x());
+      return std::abs(wrap_pi(azimuth - c.azimuth)) < 0.25 * beta && std::abs(rho - c.rho) < 0.05 * c.rho;
+    });
+    if (!holds_a_tag || repeat) continue;
+    placed.axis_xy = c.rho * Eigen::Vector2d(std::cos(c.azimuth), std::sin(c.azimuth));
+    places.push_back(placed);
+  }
+  return places;
 }
 
 cv::Rect TargetPerception::tag_search_band(const Eigen::Matrix3d& R_WC, double height) const {

@@ -181,3 +181,52 @@ TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
   EXPECT_EQ(t.large_missed, 0) << ::testing::PrintToString(t.missed);
   report_coarse(t);
 }
+
+TEST(Tags, FineLookReadsSmallTagsTheFullReadMissesWhatBothReadAtTheSamePlace) {
+  // TagDetector::fine_look (the region read at twice its size) against the full read, on
+  // the shipped sets: it reads tags the full read cannot (the path-traced set's at 6-10 m,
+  // 1.4-2.5 px a cell), and a few the full read finds it does not (their decision margin
+  // falls under 20 when enlarged), which is why acquisition takes it only after a full
+  // read found none of the target's. What both read lies within 0.5 px, corners within
+  // 0.6 px. On opencv-doc's photographs, which hold no tag, it reads none.
+  const TagDetector detector;
+  int both = 0, full_only = 0, fine_only = 0;
+  double worst_corner = 0;
+  for (const char* set : {"edges_small", "edges_conditions", "cycles_physical"}) {
+    const fs::path dir = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/image_sets" / set / "images";
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const cv::Mat gray = cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE);
+      const std::vector<TagDetection> full = detector.detect(gray), fine = detector.fine_look(gray);
+      for (const TagDetection& d : full) {
+        const auto f = std::find_if(fine.begin(), fine.end(), [&](const TagDetection& g) {
+          return g.id == d.id && (g.center_px - d.center_px).norm() < 0.5;
+        });
+        if (f == fine.end()) {
+          ++full_only;
+          continue;
+        }
+        ++both;
+        for (int k = 0; k < 4; ++k) worst_corner = std::max(worst_corner, (f->corners_px[k] - d.corners_px[k]).norm());
+      }
+      for (const TagDetection& g : fine)
+        fine_only += std::none_of(full.begin(), full.end(), [&](const TagDetection& d) { return same_place(d, g); });
+    }
+  }
+  std::cout << "[          ] both " << both << ", full read only " << full_only << ", fine look only " << fine_only
+            << "; corners within " << worst_corner << " px\n";
+  // Measured: both 191, full read only 4, fine look only 12; corners within 0.50 px.
+  EXPECT_GE(both, 180);
+  EXPECT_LE(full_only, 6);
+  EXPECT_GE(fine_only, 10);
+  EXPECT_LT(worst_corner, 0.6);
+  int photos = 0;
+  for (const auto& e : fs::directory_iterator(kPhotos)) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".jpg" && ext != ".png") continue;
+    const cv::Mat gray = cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE);
+    if (gray.empty()) continue;
+    ++photos;
+    EXPECT_TRUE(detector.fine_look(gray).empty()) << e.path();
+  }
+  EXPECT_GE(photos, 40);
+}

@@ -129,17 +129,36 @@ TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
 }
 
 TEST(PathTracedSet, AcquiredFromTheTagsAsTodayAndNeverFalse) {
-  // As the loop acquires, each view on its own: 74 of 90 measured (the targets ask 95%),
-  // RMS 0.210 px, bias -0.077 px; the robots-only views and every other view give no false
-  // bearing. Six of the 74 (4.5, 9, 12, 14 and twice 16 m) are acquired from their outline;
+  // As the loop acquires, each view on its own: 76 of 90 measured (the targets ask 95%),
+  // RMS 0.207 px, bias -0.075 px; the robots-only views and every other view give no false
+  // bearing. Six of the 76 (4.5, 9, 12, 14 and twice 16 m) are acquired from their outline;
   // a backlit 16 m view whose edges stop 4-5 rows above the foot, since edges that fade out
   // there (no step across the line below their last rows) reach the bottom, and a backlit
-  // 9 m one whose edges stop at the horizon (below).
+  // 9 m one whose edges stop at the horizon (below). Two (6 and 12 m) by the outline at
+  // their small tag's range (next test but one).
   const Figures f = figures(area_from_tags());
-  EXPECT_GE(f.detected, 74);
+  EXPECT_GE(f.detected, 76);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.23);
 }
+
+namespace {
+
+/// The view `file` measured from the tags by both methods, each line within `max_error_px`.
+void expect_measured_from_the_tags(const std::string& file, double max_error_px) {
+  for (const std::vector<sim::ImageResult>* rs : {&area_from_tags(), &model_from_tags()}) {
+    int seen = 0;
+    for (const sim::ImageResult& r : *rs) {
+      if (cycles_set().images[r.image].file.find(file) == std::string::npos) continue;
+      ++seen;
+      EXPECT_TRUE(r.valid) << file << ": " << perception::to_string(r.status);
+      for (double e : {r.error_left_px, r.error_right_px}) EXPECT_LT(std::abs(e), max_error_px) << file;
+    }
+    EXPECT_EQ(seen, 1) << file;
+  }
+}
+
+}  // namespace
 
 TEST(PathTracedSet, ASideAsDarkAsTheGroundShowsNoEdgeBelowTheHorizonAndIsStillAcquired) {
   // Backlit at 9 m from 0.35 m: the dark side meets the bright sky above the horizon and a
@@ -147,16 +166,20 @@ TEST(PathTracedSet, ASideAsDarkAsTheGroundShowsNoEdgeBelowTheHorizonAndIsStillAc
   // above the foot; the tags (1.3 px a cell) are too small to read. Edges that end at the
   // horizon and fade out below it reach the bottom (reaches_both_ends); before, the view
   // was refused as no_target_tag.
-  for (const std::vector<sim::ImageResult>* rs : {&area_from_tags(), &model_from_tags()}) {
-    int seen = 0;
-    for (const sim::ImageResult& r : *rs) {
-      if (cycles_set().images[r.image].file.find("000032.png") == std::string::npos) continue;
-      ++seen;
-      EXPECT_TRUE(r.valid) << perception::to_string(r.status);
-      for (double e : {r.error_left_px, r.error_right_px}) EXPECT_LT(std::abs(e), 0.3);
-    }
-    EXPECT_EQ(seen, 1);
-  }
+  expect_measured_from_the_tags("000032.png", 0.3);
+}
+
+TEST(PathTracedSet, ATagReadOnlyWhenEnlargedPlacesTheOutlineSearchAtItsRange) {
+  // 6 m, a daylight sensor's noise, JPEG q90: the one tag in view (18 px, 1.8 px a cell)
+  // is read only by the fine look (TagDetector::fine_look, after the full read found none),
+  // and its pose, turned about the vertical as a small face-on tag's is, put the
+  // silhouette outside the first pass (too_occluded). The outline candidates at the tag's
+  // range with the tag between their lines are measured through the check stage and the
+  // outline acquisition's tests instead (TargetPerception::silhouette_around_tags), with
+  // the foot where the tag's centre puts it. Before both: no_target_tag. (A 12 m view,
+  // 000009.png, whose 11 px tag the full read reads, is gained by the area method the same
+  // way: too_occluded before.)
+  expect_measured_from_the_tags("000075.jpg", 0.2);
 }
 
 namespace {
@@ -192,12 +215,12 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   EXPECT_GE(tags_model.n, 130);
   EXPECT_LT(std::abs(tags_model.bias), 0.6 * std::abs(tags_area.bias));
   EXPECT_LT(tags_model.rms, 0.95 * tags_area.rms);
-  // All its views from the tags: 80 of 90 measured, RMS 0.222 px, bias -0.046 px, none
+  // All its views from the tags: 82 of 90 measured, RMS 0.219 px, bias -0.046 px, none
   // false. (Before its outline candidates were measured with the upright prior, it took a
   // tag's border and a line 2 px inside the limb on a 10 m overcast view, 000070.png, for
   // a target at 28 m.)
   const Figures f = figures(model_from_tags());
-  EXPECT_GE(f.detected, 80);
+  EXPECT_GE(f.detected, 82);
   EXPECT_EQ(f.false_detections, 0);
   EXPECT_LE(f.lines.rms, 0.24);
   EXPECT_LE(std::abs(f.lines.bias), 0.06);

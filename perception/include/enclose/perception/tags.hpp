@@ -51,6 +51,13 @@ struct TagDetectorOptions {
   /// coarse look that finds nothing by the next first look
   /// (PerceptionOptions::acquisition_first_look_every).
   float coarse_look_decimate = 3.0f;
+  /// fine_look(): the region read at this many times its resolution (bilinear). libapriltag
+  /// fits a quad's sides to the pixels along them and samples each cell's centre: below
+  /// about 2.5 px a cell the sides have too few pixels to fit and the cells blur into their
+  /// neighbours at the sample points. Read at twice the size, the path-traced set's tags
+  /// are read in 61 of its 94 views instead of 50 (6.5-10 m: 1.4-1.9 px a cell), with no
+  /// tag read in opencv-doc's photographs either way.
+  float fine_look_upsample = 2.0f;
 };
 
 /// Process-wide, once at start-up (the enclose CLI does): libapriltag allocates and frees
@@ -82,9 +89,14 @@ class TagDetector {
   /// Cheaper again, and not complete: the first look's contrast floor on an image
   /// decimated by coarse_look_decimate. Large tags it finds; narrow or small ones it may not.
   std::vector<TagDetection> coarse_look(const cv::Mat& gray, cv::Rect roi = {}) const;
+  /// Dearer, for tags too small for detect(): the region read at fine_look_upsample times
+  /// its resolution (4x the pixels at 2), corners mapped back to the image's own pixels.
+  std::vector<TagDetection> fine_look(const cv::Mat& gray, cv::Rect roi = {}) const;
 
  private:
-  std::vector<TagDetection> run(const cv::Mat& gray, cv::Rect roi, float quad_decimate, int min_contrast) const;
+  /// Tags in `gray`'s `roi`, read at `scale` times its size (1: as it is).
+  std::vector<TagDetection> run(const cv::Mat& gray, cv::Rect roi, float quad_decimate, int min_contrast,
+                                float scale = 1.0f) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   TagDetectorOptions options_;

@@ -89,6 +89,7 @@ enum class TagLook : std::uint8_t {
   coarse,  ///< TagDetector::coarse_look: not complete
   first,   ///< TagDetector::first_look: every tag of 20 px or more that a full read finds
   full,    ///< TagDetector::detect
+  fine,    ///< TagDetector::fine_look, after a full read that found no target tag
 };
 
 enum class MeasurementStatus : std::uint8_t {
@@ -186,6 +187,11 @@ struct PerceptionOptions {
   /// camera below the tags that is the image above the horizon, so the ground's texture
   /// (most of the detector's work) is not read.
   double tag_search_min_distance = 0.5;
+  /// Acquiring (no track), where a full read finds none of the target's tags, its search
+  /// region is read again at TagDetector's fine_look_upsample (2x): tags of 1.4-2.5 px a
+  /// cell, too small for libapriltag at their own size, are read (the path-traced set:
+  /// see perception/README.md). Costs a few ms on such frames only; never while tracking.
+  bool acquisition_fine_look = true;
   /// The check stage, where the tags placed the target: the range its measured width gives,
   /// r / sin(beta), may differ from the tags' by this fraction of it (a tag's pose places
   /// the axis to a few percent; see perception/README.md for what was measured).
@@ -304,6 +310,18 @@ class TargetPerception {
   /// outside it has its own region searched for other objects' tags.
   Measurement acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
                                     double camera_height, Measurement m, cv::Rect tags_in = {});
+  /// What tells an outline found without the tags' pose from texture that fits its width:
+  /// its edges run the whole height the target has at the range its width gives (`g`'s
+  /// ends; its axis is set to the measurement's place) and no farther, no other object's
+  /// tag lies between them, both stand upright, and its top and bottom rims show.
+  bool outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC, TargetGeometry& g,
+                     Measurement& got, cv::Rect tags_in);
+  /// The outline candidates (strongest first, up to 8 places) at the range `by_tags` gives,
+  /// within max_width_range_mismatch, whose lines hold one of `tags`' target tags between
+  /// them, their foot where the tags' centres put it.
+  std::vector<TargetGeometry> outline_places_around_tags(const cv::Mat& gray, const Eigen::Matrix3d& R_WC,
+                                                         const std::vector<TagDetection>& tags,
+                                                         const TargetGeometry& by_tags) const;
   /// The check stage: whether lines measured where `placed` (from the tags) put the target
   /// behave as its silhouette would: the target's tags between them, their separation
   /// fitting the tags' range, both vertical in the world, neither going on past the
@@ -367,6 +385,13 @@ class TargetPerception {
   /// `geometry`: where the target was looked for; set to where it was found.
   Measurement locate_edges(const FrameWork& w, const Measurement& m, TargetGeometry& geometry);
   Measurement placed_by_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry);
+  /// Measured where `placed` puts the target and kept only if the check stage passes
+  /// (check_silhouette); otherwise invalid with its reason, or needs_full_frame.
+  Measurement measured_and_checked(const FrameWork& w, const Measurement& m, const TargetGeometry& placed);
+  /// Where the tags' pose finds no silhouette: the outline candidates at the tags' range
+  /// whose lines hold a target tag between them, each measured and checked; the first that
+  /// passes, or nothing.
+  std::optional<Measurement> silhouette_around_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry);
   void update_track(TrackState& track, const Measurement& m, const TargetGeometry& geometry, double time) const;
   /// The frame needs the whole image after all: the track as it was, nothing measured.
   Measurement needs_full_frame(const FrameWork& w, TrackState& track) const;
