@@ -61,6 +61,10 @@ const char* to_string(MeasurementStatus s) {
       return "tags_outside";
     case MeasurementStatus::edges_run_on:
       return "edges_run_on";
+    case MeasurementStatus::ends_missing:
+      return "ends_missing";
+    case MeasurementStatus::rims_missing:
+      return "rims_missing";
   }
   return "?";
 }
@@ -508,6 +512,9 @@ Measurement TargetPerception::acquire_from_outline(const FrameWork& w, TrackStat
       track.lost_frames = 0;
       return s;
     }
+    // Why the strongest look-alike was refused, or no_target_tag where none was seen.
+    m.status = s.status;
+    return m;
   }
   m.status = MeasurementStatus::no_target_tag;
   return m;
@@ -611,7 +618,7 @@ std::optional<Measurement> TargetPerception::silhouette_around_tags(const FrameW
     Measurement got = measured_and_checked(w, m, placed);
     if (!got.valid) continue;
     TargetGeometry at = placed;
-    if (!outline_holds(w.gray, w.colour, w.R_WC, at, got, w.tags_in)) continue;
+    if (outline_holds(w.gray, w.colour, w.R_WC, at, got, w.tags_in) != MeasurementStatus::ok) continue;
     geometry = placed;
     return got;
   }

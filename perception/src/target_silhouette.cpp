@@ -162,8 +162,9 @@ bool TargetPerception::others_tag_inside(const cv::Mat& gray, const EdgeSearch (
   return false;
 }
 
-bool TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                                     TargetGeometry& g, Measurement& got, cv::Rect tags_in) {
+MeasurementStatus TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour,
+                                                  const Eigen::Matrix3d& R_WC, TargetGeometry& g, Measurement& got,
+                                                  cv::Rect tags_in) {
   const double r = target_.radius;
   // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
   // so that no row counts as reaching it).
@@ -178,7 +179,8 @@ bool TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour,
   // ends).
   g.axis_xy = r / std::sin(got.beta) * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
   EdgeSearch search[2];
-  if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1])) return false;
+  if (!predict_silhouette(camera_, R_WC, g, r, options_.rim_margin_px, &search[0], &search[1]))
+    return MeasurementStatus::ends_missing;
   // Its edges must run the whole height between them, each at least half of it: an
   // edge's rows where the side's grey matches the background's (a dark side against
   // the ground below the horizon) give no points, and the other edge's rows show that
@@ -187,17 +189,20 @@ bool TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour,
   auto fades = [&](const EdgeLine& l, const EdgeSearch& s) {
     return fades_out_at_bottom(gray, camera_, linear, l, s, options_.edges.min_contrast);
   };
-  bool whole = reaches_both_ends(got.left, got.right, search[0], search[1], fades, horizon_v);
+  if (!reaches_both_ends(got.left, got.right, search[0], search[1], fades, horizon_v))
+    return MeasurementStatus::ends_missing;
   // Past either end no straight edge goes on (runs_on_past_end); seen from above, the
   // cap's rim goes on past the top.
-  for (int k = 0; k < 2 && whole; ++k)
-    for (int end = 0; end < 2 && whole; ++end)
-      if (end == 1 || g.z_top > 0.05)
-        whole &= !runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0);
-  whole = whole && !others_tag_inside(gray, search, tags_in, got);
+  for (int k = 0; k < 2; ++k)
+    for (int end = 0; end < 2; ++end)
+      if ((end == 1 || g.z_top > 0.05) && runs_on_past_end(gray, k == 0 ? got.left : got.right, search[k], end == 0))
+        return MeasurementStatus::edges_run_on;
+  if (others_tag_inside(gray, search, tags_in, got)) return MeasurementStatus::wrong_identity;
   // Nothing else tells it from texture that happens to match its width and rows: its
   // lines upright in the world, and its top and bottom rims where its height puts them.
-  return whole && upright(got, R_WC) && rims_seen(gray, colour, R_WC, g);
+  if (!upright(got, R_WC)) return MeasurementStatus::not_vertical;
+  if (!rims_seen(gray, colour, R_WC, g)) return MeasurementStatus::rims_missing;
+  return MeasurementStatus::ok;
 }
 
 Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const cv::Mat* colour,
@@ -208,6 +213,11 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
   std::vector<SilhouetteCandidate> tried;
+  // The strongest pair of lines refused as a look-alike, and why: the view's status.
+  MeasurementStatus refused = MeasurementStatus::no_target_tag;
+  auto refuse = [&](MeasurementStatus why) {
+    if (refused == MeasurementStatus::no_target_tag) refused = why;
+  };
   for (const SilhouetteCandidate& c : candidates) {
     if (tried.size() >= 8) break;
     bool seen = false;
@@ -232,12 +242,19 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
       g.axis_xy = rho * Eigen::Vector2d(std::cos(got.phi), std::sin(got.phi));
       const Measurement placed = measure(gray, colour, R_WC, g, m);
       const double placed_rho = placed.valid ? r / std::sin(placed.beta) : 0.0;
-      if (!placed.valid || std::abs(placed_rho - rho) > 0.1 * rho) continue;
+      if (!placed.valid || std::abs(placed_rho - rho) > 0.1 * rho) {
+        if (placed.valid) refuse(MeasurementStatus::width_mismatch);
+        continue;
+      }
       got = placed;
     }
     // (The check stage's other tests hold here by construction: no target tag was read,
     // the range is the width's.)
-    if (!outline_holds(gray, colour, R_WC, g, got, tags_in)) continue;
+    if (const MeasurementStatus why = outline_holds(gray, colour, R_WC, g, got, tags_in);
+        why != MeasurementStatus::ok) {
+      refuse(why);
+      continue;
+    }
     // Measured once more where the first measurement put it: the candidate's range was on
     // a 3% grid, and the rows searched (the rims' margins) follow the range.
     Measurement again = measure(gray, colour, R_WC, g, m);
@@ -245,7 +262,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     got.from_silhouette = true;
     return got;
   }
-  m.status = MeasurementStatus::no_target_tag;
+  m.status = refused;
   return m;
 }
 

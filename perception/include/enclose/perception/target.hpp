@@ -106,9 +106,16 @@ enum class MeasurementStatus : std::uint8_t {
   not_vertical,    ///< a line is not vertical in the world, given the camera's tilt
   tags_outside,    ///< a target tag read this frame lies outside the lines
   edges_run_on,    ///< the lines go on past the target's top or bottom (a door, a curtain, a wall)
+  // Acquiring from the outline (no target tag read): a pair of lines as wide as the target
+  // where its height puts it, refused as a look-alike. The strongest refused pair's reason
+  // is the view's status (with edges_run_on, not_vertical, width_mismatch, and
+  // wrong_identity where another object's tag lies between the lines); no_target_tag
+  // where no pair of lines was found at all.
+  ends_missing,  ///< the lines do not run the target's whole height (a nearer, shorter object)
+  rims_missing,  ///< the target's top and bottom rims do not show between the lines (texture)
 };
 /// How many MeasurementStatus values there are (tables indexed by status are this long).
-inline constexpr std::size_t kMeasurementStatusCount = static_cast<std::size_t>(MeasurementStatus::edges_run_on) + 1;
+inline constexpr std::size_t kMeasurementStatusCount = static_cast<std::size_t>(MeasurementStatus::rims_missing) + 1;
 const char* to_string(MeasurementStatus status);
 
 struct Measurement {
@@ -312,10 +319,11 @@ class TargetPerception {
                                     double camera_height, Measurement m, cv::Rect tags_in = {});
   /// What tells an outline found without the tags' pose from texture that fits its width:
   /// its edges run the whole height the target has at the range its width gives (`g`'s
-  /// ends; its axis is set to the measurement's place) and no farther, no other object's
-  /// tag lies between them, both stand upright, and its top and bottom rims show.
-  bool outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC, TargetGeometry& g,
-                     Measurement& got, cv::Rect tags_in);
+  /// ends; its axis is set to the measurement's place; else ends_missing) and no farther
+  /// (edges_run_on), no other object's tag lies between them (wrong_identity), both stand
+  /// upright (not_vertical), and its top and bottom rims show (rims_missing). ok, or why not.
+  MeasurementStatus outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
+                                  TargetGeometry& g, Measurement& got, cv::Rect tags_in);
   /// The outline candidates (strongest first, up to 8 places) at the range `by_tags` gives,
   /// within max_width_range_mismatch, whose lines hold one of `tags`' target tags between
   /// them, their foot where the tags' centres put it.
