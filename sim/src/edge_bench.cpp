@@ -233,6 +233,8 @@ MethodSummary summarize(const ImageSet& set, const std::vector<ImageResult>& res
     all.push_back(&r);
     const LabeledImage& im = set.images[r.image];
     s.negatives += !im.target_present;
+    if (!r.valid && (r.detectable || !im.target_present))
+      ++s.unmeasured[im.target_present ? "detectable" : "no target"][perception::to_string(r.status)];
     if (!im.target_present) continue;  // negatives count in the totals, not in the breakdowns
     for (const char* key : {"distance", "noise", "blur", "camera_height", "jpeg_quality"}) {
       const std::string k = number_key(im.params, key);
@@ -264,6 +266,7 @@ nlohmann::json to_json(const MethodSummary& s) {
   nlohmann::json j{{"method", perception::to_string(s.method)}, {"negatives", s.negatives}, {"all", row_json(s.all)}};
   for (const auto& [name, values] : s.breakdowns)
     for (const auto& [value, row] : values) j["by_" + name][value] = row_json(row);
+  j["unmeasured"] = s.unmeasured;
   return j;
 }
 
@@ -318,6 +321,12 @@ std::string markdown_report(const ImageSet& set, const std::vector<MethodSummary
         row(std::string(perception::to_string(s.method)) + ", " + value, *r);
     }
   }
+  // The statuses say why: a look-alike refused (perception/README.md, item 7), or nothing found.
+  md << "\n## Views not measured, by status\n\n| method | views | status | count |\n|---|---|---|---|\n";
+  for (const MethodSummary& s : summaries)
+    for (const auto& [views, statuses] : s.unmeasured)
+      for (const auto& [status, count] : statuses)
+        md << "| " << perception::to_string(s.method) << " | " << views << " | " << status << " | " << count << " |\n";
   return md.str();
 }
 

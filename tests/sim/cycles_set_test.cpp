@@ -245,3 +245,23 @@ TEST(PathTracedSet, ARobotsEdgeBesideTheSideIsNotTakenWithTheSidesOwnRows) {
     }
   EXPECT_GE(views, 2);
 }
+
+TEST(PathTracedSet, TheReportSaysWhyEachViewWentUnmeasured) {
+  // The edge benchmark's summary counts the unmeasured views by status: every detectable
+  // view not measured once, the robots-only view among the images without the target. A
+  // look-alike refused from its outline says why (here a robot's lines run on past the
+  // target's height: edges_run_on); no_target_tag is left for views where no pair of lines
+  // was found.
+  const sim::MethodSummary s = sim::summarize(cycles_set(), area_from_tags(), perception::EdgeMethod::area);
+  int unmeasured = 0, outline_refusals = 0;
+  for (const auto& [status, count] : s.unmeasured.at("detectable")) {
+    unmeasured += count;
+    if (status == "ends_missing" || status == "rims_missing" || status == "edges_run_on") outline_refusals += count;
+  }
+  EXPECT_EQ(unmeasured, s.all.detectable - s.all.detected);
+  EXPECT_GE(outline_refusals, 4);  // measured: 5 ends_missing, 1 rims_missing
+  EXPECT_EQ(s.unmeasured.at("no target").at("edges_run_on"), 1);
+  const std::string md = sim::markdown_report(cycles_set(), {s}, {});
+  EXPECT_NE(md.find("## Views not measured, by status"), std::string::npos);
+  EXPECT_NE(md.find("| area | no target | edges_run_on | 1 |"), std::string::npos);
+}

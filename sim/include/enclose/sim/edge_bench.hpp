@@ -69,6 +69,9 @@ struct MethodSummary {
   int negatives = 0;  ///< images without the target
   /// breakdowns["distance"]["3"] etc.: by distance, noise, blur, occlusion, group.
   std::map<std::string, std::map<std::string, BenchRow>> breakdowns;
+  /// Why views were not measured: unmeasured["detectable"]["too_occluded"] counts the
+  /// detectable views that ended so, unmeasured["no target"][...] the images without it.
+  std::map<std::string, std::map<std::string, int>> unmeasured;
 };
 
 /// Runs every method on every image. `progress(done, total)` may be empty.
