@@ -85,12 +85,13 @@ std::vector<TagDetection> TagDetector::run(const cv::Mat& gray, cv::Rect roi, fl
   if (roi.width < 16 || roi.height < 16) return out;
   // A view into the caller's pixels (libapriltag only reads the image), or the region
   // enlarged: cv::resize's pixel centres map as x_region = (x_enlarged + 0.5) / scale - 0.5.
-  cv::Mat enlarged;
-  if (scale != 1.0f) cv::resize(gray(roi), enlarged, cv::Size(), scale, scale, cv::INTER_LINEAR);
-  const cv::Mat& read = scale != 1.0f ? enlarged : gray;
-  const cv::Point at = scale != 1.0f ? cv::Point(0, 0) : roi.tl();
-  image_u8_t image{scale != 1.0f ? read.cols : roi.width, scale != 1.0f ? read.rows : roi.height,
-                   static_cast<int32_t>(read.step[0]), const_cast<uint8_t*>(read.ptr<uint8_t>(at.y, at.x))};
+  cv::Mat read = gray(roi);
+  if (scale != 1.0f) {
+    cv::Mat enlarged;
+    cv::resize(read, enlarged, cv::Size(), scale, scale, cv::INTER_LINEAR);
+    read = enlarged;
+  }
+  image_u8_t image{read.cols, read.rows, static_cast<int32_t>(read.step[0]), read.ptr<uint8_t>()};
   zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);
   for (int i = 0; i < zarray_size(detections); ++i) {
     apriltag_detection_t* det = nullptr;

@@ -568,13 +568,12 @@ Measurement TargetPerception::measured_and_checked(const FrameWork& w, const Mea
 
 Measurement TargetPerception::placed_by_tags(const FrameWork& w, const Measurement& m, TargetGeometry& geometry) {
   // A measurement where the tags placed the target, kept only if it passes the check stage.
-  auto checked = [&](const TargetGeometry& placed) { return measured_and_checked(w, m, placed); };
-  Measurement first = checked(geometry);
+  Measurement first = measured_and_checked(w, m, geometry);
   if (first.needs_full_frame || first.valid) return first;
   if (w.tag_alternative) {
     // The tags' other pose: kept if the silhouette is where it says.
     const std::optional<TargetGeometry> other = geometry_from_tags(m.tags, w.R_WC, 1);
-    Measurement second = checked(*other);
+    Measurement second = measured_and_checked(w, m, *other);
     if (second.needs_full_frame || second.valid) {
       if (second.valid) geometry = *other;
       return second;
@@ -592,7 +591,7 @@ Measurement TargetPerception::placed_by_tags(const FrameWork& w, const Measureme
       bool alternative = false;
       const std::optional<TargetGeometry> single = geometry_from_tags({*own[k]}, w.R_WC, choice, &alternative);
       if (!single || (choice == 1 && !alternative)) continue;
-      Measurement alone = checked(*single);
+      Measurement alone = measured_and_checked(w, m, *single);
       if (alone.needs_full_frame) return alone;
       if (alone.valid) {
         geometry = *single;
@@ -614,11 +613,12 @@ std::optional<Measurement> TargetPerception::silhouette_around_tags(const FrameW
   // acquisition asks as well as pass the check stage (a wall's marker between two
   // vertical edges of a real photograph passes the check stage alone).
   if (!w.frame.drawn.empty()) return std::nullopt;
+  const Eigen::Vector3d horizon = horizon_line(camera_.intrinsics, w.R_WC);
   for (const TargetGeometry& placed : outline_places_around_tags(w.gray, w.R_WC, m.tags, geometry)) {
     Measurement got = measured_and_checked(w, m, placed);
     if (!got.valid) continue;
     TargetGeometry at = placed;
-    if (outline_holds(w.gray, w.colour, w.R_WC, at, got, w.tags_in) != MeasurementStatus::ok) continue;
+    if (outline_holds(w.gray, w.colour, w.R_WC, horizon, at, got, w.tags_in) != MeasurementStatus::ok) continue;
     geometry = placed;
     return got;
   }

@@ -28,6 +28,11 @@ inline bool reaches_top(const EdgeLine& l, const EdgeSearch& s, double min_rows 
 }
 inline bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
 
+/// The ground plane's line at infinity in undistorted pixels, K^-T R_CW z (h . (u, v, 1) = 0).
+inline Eigen::Vector3d horizon_line(const Intrinsics& K, const Eigen::Matrix3d& R_WC) {
+  return K.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+}
+
 /// The undistorted rows (top, bottom) a vertical segment spans in the image: at level-frame
 /// position `xy`, from height z0 to z1 relative to the optical centre. Nothing when an end
 /// lies within `near` metres of the camera plane.

@@ -163,13 +163,11 @@ bool TargetPerception::others_tag_inside(const cv::Mat& gray, const EdgeSearch (
 }
 
 MeasurementStatus TargetPerception::outline_holds(const cv::Mat& gray, const cv::Mat* colour,
-                                                  const Eigen::Matrix3d& R_WC, TargetGeometry& g, Measurement& got,
-                                                  cv::Rect tags_in) {
+                                                  const Eigen::Matrix3d& R_WC, const Eigen::Vector3d& horizon,
+                                                  TargetGeometry& g, Measurement& got, cv::Rect tags_in) {
   const double r = target_.radius;
-  // The horizon, K^-T R_CW z: v at u (+inf where the camera looks straight down or up,
-  // so that no row counts as reaching it).
-  const Eigen::Vector3d horizon =
-      camera_.intrinsics.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  // The horizon's row at u (+inf where the camera looks straight down or up, so that no
+  // row counts as reaching it).
   auto horizon_v = [&](double u) {
     return std::abs(horizon.y()) > 1e-12 ? -(horizon.x() * u + horizon.z()) / horizon.y()
                                          : std::numeric_limits<double>::infinity();
@@ -213,6 +211,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
   const std::vector<SilhouetteCandidate> candidates = silhouette_candidates(gray, R_WC, camera_height);
   // The strongest few distinct candidates are measured, as if the tags had placed them.
   std::vector<SilhouetteCandidate> tried;
+  const Eigen::Vector3d horizon = horizon_line(camera_.intrinsics, R_WC);
   // The strongest pair of lines refused as a look-alike, and why: the view's status.
   MeasurementStatus refused = MeasurementStatus::no_target_tag;
   auto refuse = [&](MeasurementStatus why) {
@@ -235,7 +234,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     // does not, the candidate is placed once more at the width's range and measured there:
     // the strongest candidate near the target lay 11% off it on a far view (12 m, found at
     // 13.4 and refused), and its neighbours on the 3% grid are not tried (the same place).
-    double rho = r / std::sin(got.beta);
+    const double rho = r / std::sin(got.beta);
     if (rho > rho_max) continue;
     if (std::abs(rho - c.rho) > 0.1 * c.rho) {
       if (!(rho > 1.5 * r)) continue;
@@ -250,7 +249,7 @@ Measurement TargetPerception::acquire_by_silhouette(const cv::Mat& gray, const c
     }
     // (The check stage's other tests hold here by construction: no target tag was read,
     // the range is the width's.)
-    if (const MeasurementStatus why = outline_holds(gray, colour, R_WC, g, got, tags_in);
+    if (const MeasurementStatus why = outline_holds(gray, colour, R_WC, horizon, g, got, tags_in);
         why != MeasurementStatus::ok) {
       refuse(why);
       continue;
@@ -291,7 +290,6 @@ std::vector<TargetGeometry> TargetPerception::outline_places_around_tags(const c
   placed.z_bottom = z_tags / static_cast<double>(tag_azimuths.size()) - target_.tag_center_height;
   placed.z_top = placed.z_bottom + target_.height;
   std::vector<TargetGeometry> places;
-  if (tag_azimuths.empty()) return places;
   for (const SilhouetteCandidate& c : silhouette_candidates(gray, R_WC, -placed.z_bottom)) {
     if (places.size() >= 8) break;
     if (std::abs(c.rho - rho_tags) > options_.max_width_range_mismatch * rho_tags) continue;

@@ -184,8 +184,8 @@ TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
 
 TEST(Tags, FineLookReadsSmallTagsTheFullReadMissesWhatBothReadAtTheSamePlace) {
   // TagDetector::fine_look (the region read at twice its size) against the full read, on
-  // the shipped sets: it reads tags the full read cannot (the path-traced set's at 6-10 m,
-  // 1.4-2.5 px a cell), and a few the full read finds it does not (their decision margin
+  // the shipped sets: it reads tags the full read cannot (0.9-2.5 px a cell across; 3 of
+  // them in the path-traced set, at 5-6 m), and a few the full read finds it does not (their decision margin
   // falls under 20 when enlarged), which is why acquisition takes it only after a full
   // read found none of the target's. What both read lies within 0.5 px, corners within
   // 0.6 px. On opencv-doc's photographs, which hold no tag, it reads none.

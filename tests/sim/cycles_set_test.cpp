@@ -170,14 +170,14 @@ TEST(PathTracedSet, ASideAsDarkAsTheGroundShowsNoEdgeBelowTheHorizonAndIsStillAc
 }
 
 TEST(PathTracedSet, ATagReadOnlyWhenEnlargedPlacesTheOutlineSearchAtItsRange) {
-  // 6 m, a daylight sensor's noise, JPEG q90: the one tag in view (18 px, 1.8 px a cell)
+  // 6 m, a daylight sensor's noise, JPEG q90: the one tag in view (18 px, 2.3 px a cell)
   // is read only by the fine look (TagDetector::fine_look, after the full read found none),
   // and its pose, turned about the vertical as a small face-on tag's is, put the
   // silhouette outside the first pass (too_occluded). The outline candidates at the tag's
   // range with the tag between their lines are measured through the check stage and the
   // outline acquisition's tests instead (TargetPerception::silhouette_around_tags), with
   // the foot where the tag's centre puts it. Before both: no_target_tag. (A 12 m view,
-  // 000009.png, whose 11 px tag the full read reads, is gained by the area method the same
+  // 000009.png, whose 9 px tag the full read reads, is gained by the area method the same
   // way: too_occluded before.)
   expect_measured_from_the_tags("000075.jpg", 0.2);
 }

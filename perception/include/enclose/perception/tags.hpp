@@ -54,9 +54,9 @@ struct TagDetectorOptions {
   /// fine_look(): the region read at this many times its resolution (bilinear). libapriltag
   /// fits a quad's sides to the pixels along them and samples each cell's centre: below
   /// about 2.5 px a cell the sides have too few pixels to fit and the cells blur into their
-  /// neighbours at the sample points. Read at twice the size, the path-traced set's tags
-  /// are read in 61 of its 94 views instead of 50 (6.5-10 m: 1.4-1.9 px a cell), with no
-  /// tag read in opencv-doc's photographs either way.
+  /// neighbours at the sample points. Read at twice the size, the three shipped sets give
+  /// 12 tags detect() does not read (0.9-2.5 px a cell across; 3 of them in the path-traced
+  /// set, at 5-6 m), and opencv-doc's photographs none (Tags.FineLookReadsSmallTags*).
   float fine_look_upsample = 2.0f;
 };
 

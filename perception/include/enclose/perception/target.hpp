@@ -195,9 +195,9 @@ struct PerceptionOptions {
   /// (most of the detector's work) is not read.
   double tag_search_min_distance = 0.5;
   /// Acquiring (no track), where a full read finds none of the target's tags, its search
-  /// region is read again at TagDetector's fine_look_upsample (2x): tags of 1.4-2.5 px a
-  /// cell, too small for libapriltag at their own size, are read (the path-traced set:
-  /// see perception/README.md). Costs a few ms on such frames only; never while tracking.
+  /// region is read again at TagDetector's fine_look_upsample (2x): tags of 0.9-2.5 px a
+  /// cell across, too small for libapriltag at their own size, are read (see
+  /// perception/README.md). Costs a few ms on such frames only; never while tracking.
   bool acquisition_fine_look = true;
   /// The check stage, where the tags placed the target: the range its measured width gives,
   /// r / sin(beta), may differ from the tags' by this fraction of it (a tag's pose places
@@ -322,8 +322,10 @@ class TargetPerception {
   /// ends; its axis is set to the measurement's place; else ends_missing) and no farther
   /// (edges_run_on), no other object's tag lies between them (wrong_identity), both stand
   /// upright (not_vertical), and its top and bottom rims show (rims_missing). ok, or why not.
+  /// `horizon`: the frame's detail::horizon_line.
   MeasurementStatus outline_holds(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                                  TargetGeometry& g, Measurement& got, cv::Rect tags_in);
+                                  const Eigen::Vector3d& horizon, TargetGeometry& g, Measurement& got,
+                                  cv::Rect tags_in);
   /// The outline candidates (strongest first, up to 8 places) at the range `by_tags` gives,
   /// within max_width_range_mismatch, whose lines hold one of `tags`' target tags between
   /// them, their foot where the tags' centres put it.
