@@ -708,6 +708,7 @@ void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_
   line.rows_set_aside +=
       std::max(0, drop_disagreeing(
                       pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
+  line.fitted_slope = fit.slope;
   line.found = true;
   line.u0 = fit.u0;
   line.slope = fit.slope;

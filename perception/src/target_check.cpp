@@ -19,7 +19,8 @@ namespace {
 
 /// How far a line's ends lie from the world-vertical line through its middle [px]:
 /// vertical lines in the world meet at the image of the vertical's vanishing point.
-double lean_px(const EdgeLine& line, const Eigen::Vector3d& vanishing) {
+double lean_px(EdgeLine line, const Eigen::Vector3d& vanishing) {
+  line.slope = line.fitted_slope;  // the lean the rows show
   const double mid_v = 0.5 * (line.v_min + line.v_max);
   Eigen::Vector3d vertical = Eigen::Vector3d(line.u_at(mid_v), mid_v, 1.0).cross(vanishing);
   const double norm = std::hypot(vertical.x(), vertical.y());
@@ -40,7 +41,9 @@ bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& lin
   const double length = search.v_end - search.v_begin;
   const double extent = std::max(12.0, 2.0 * length);
   EdgeSearch beyond = search;
-  beyond.u0 = line.u0, beyond.slope = line.slope, beyond.v_ref = line.v_ref;
+  // Followed as its rows put it (EdgeLine::fitted_slope), not as the silhouette would go:
+  // what is asked is whether the edge found goes on.
+  beyond.u0 = line.u0, beyond.slope = line.fitted_slope, beyond.v_ref = line.v_ref;
   beyond.suspect_rows.clear();
   beyond.excluded_rows.clear();
   // Whatever goes on there, leaning or not, is no silhouette's end: no upright prior.
@@ -59,6 +62,11 @@ bool TargetPerception::runs_on_past_end(const cv::Mat& gray, const EdgeLine& lin
   if (inside < std::max(6.0, 0.25 * extent)) return false;
   EdgeOptions narrow = frame_edge_options();
   narrow.search_half_width_px = 2;
+  // Asked of the area method whatever measured the edge: its flanks must be flat for a
+  // row to give a point. The edge model's free shading terms fit a step of three to five
+  // noise sigmas into a flat, noisy sky (a dim sensor's, 7 grey levels), and a third of a
+  // 2 px search's rows then line up by chance.
+  if (narrow.method == EdgeMethod::model) narrow.method = EdgeMethod::area;
   // A few rows on the line are enough to say it goes on: another object's tag or texture
   // just past the end may leave no more than that.
   narrow.min_points = 3;

@@ -178,7 +178,10 @@ class EdgeLocator {
     outside_drawn = outside_drawn_;
     if (outside_drawn || !colour_) return line;
     free_line_.reset();
-    shading_free_for_grey(k, line);
+    // Not on a lossy frame (Frame::lossy): its colour is coded at half grey's resolution
+    // (JPEG's and H.264's 4:2:0 chroma), and a line on a plane made from it is off by up to
+    // 1.5 px (a 12 m JPEG view of the path-traced set, -1.0 px on its shading-free plane).
+    if (!lossy_) shading_free_for_grey(k, line);
     strongest_plane(k, line);
     return line;
   }
@@ -410,6 +413,19 @@ Measurement TargetPerception::bearings_from_lines(const Eigen::Matrix3d& R_WC, M
     if (u < options_.border_margin_px || u > K.width - 1 - options_.border_margin_px) {
       m.status = MeasurementStatus::cut_by_border;
       return m;
+    }
+  }
+  // Where the camera's attitude is trusted (the upright prior is on), each line is the
+  // world vertical's image through its rows' weighted centroid: a silhouette's generator
+  // is vertical, so only its position is measured, not its lean as well (beta's RMS error
+  // on the path-traced set from the tags 1.1e-3 -> 5.1e-4 rad, on edges_conditions
+  // 1.6e-4 -> 4.8e-5). The rows' own slope stays in EdgeLine::fitted_slope; every test of
+  // the rows (the lean, what runs on past an end) reads that one.
+  if (options_.max_lean_px > 0 || options_.max_lean_fraction > 0) {
+    const Eigen::Vector3d vanishing = K.matrix() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+    for (EdgeLine* l : {&m.left, &m.right}) {
+      const double du = vanishing.x() - vanishing.z() * l->u0, dv = vanishing.y() - vanishing.z() * l->v_ref;
+      if (std::abs(dv) > 1e-12) l->slope = du / dv;
     }
   }
   m.g_left = edge_azimuth(camera_, R_WC, m.left);

@@ -115,6 +115,21 @@ TEST_F(ConditionsSet, NoiseAndBlurLeaveNoSystematicBias) {
   EXPECT_LE(std::abs(s.bias), 0.03);
 }
 
+TEST_F(ConditionsSet, LinesUprightInTheWorldGiveBetaToAFewMicroradians) {
+  // Each measured line is the world vertical through its rows' weighted centroid (the
+  // camera's attitude is known here), its lean not measured: beta's RMS error from the
+  // tags 1.6e-4 -> 4.6e-5 rad, from the truth 9.1e-5 -> 4.4e-5 (the flat target:
+  // 1e-4). The rows' own slope is kept, and differs from the line's.
+  std::vector<double> from_tags, from_truth;
+  for (const sim::ImageResult& r : *tags_)
+    if (!std::isnan(r.error_beta)) from_tags.push_back(r.error_beta);
+  for (const sim::ImageResult& r : *truth_)
+    if (!std::isnan(r.error_beta)) from_truth.push_back(r.error_beta);
+  EXPECT_GE(from_tags.size(), 54u);
+  EXPECT_LE(sim::error_stats(from_tags).rms, 7e-5);
+  EXPECT_LE(sim::error_stats(from_truth).rms, 6e-5);
+}
+
 TEST_F(ConditionsSet, AHeavyDefocusLeavesNoSystematicBias) {
   // A 2 and a 3 px pillbox defocus at 5 m, noise-free and with 2% noise. Measured from the
   // truth: RMS 0.053 px, bias -0.005 px. While each row's window grew until its background

@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "enclose/io/image_files.hpp"
+#include "enclose/perception/target.hpp"
 #include "enclose/sim/edge_bench.hpp"
 
 using namespace enclose;
@@ -101,10 +103,79 @@ TEST(PathTracedSet, EdgesFromTheTruthAsToday) {
   // 2026): 81 of 90 views, line RMS 0.218 px, bias -0.076 px (inward: see the next test),
   // beta RMS 6.5e-4 rad. At 128 samples throughout it was 80, 0.305 and -0.136: the path
   // tracer's own noise at the edges moved them by 0.046 px a render, and inward on the whole.
+  // Since each measured line is the world vertical through its rows and a JPEG view's
+  // colour is not read (next tests): 80 of 90, RMS 0.209 px, bias -0.066 px, beta RMS
+  // 5.1e-4 rad (the view lost, 000079.jpg at 24 m, was measured on its half-resolution
+  // colour, -0.34 and +0.51 px off by the model method).
   const Figures f = figures(area_from_truth());
-  EXPECT_GE(f.detected, 81);
-  EXPECT_LE(f.lines.rms, 0.24);
-  EXPECT_LE(std::abs(f.lines.bias), 0.09);
+  EXPECT_GE(f.detected, 80);
+  EXPECT_LE(f.lines.rms, 0.23);
+  EXPECT_LE(std::abs(f.lines.bias), 0.08);
+}
+
+TEST(PathTracedSet, EachLineIsTheWorldVerticalThroughItsRowsWhichHalvesBetasError) {
+  // A silhouette's generator is vertical in the world: where the camera's attitude is known
+  // only the line's position is measured, through its rows' weighted centroid, not its
+  // lean as well. From the tags, area: beta RMS 1.1e-3 -> 5.1e-4 rad; model 6.4e-4 ->
+  // 3.5e-4 (the lines' own RMS 0.207 -> 0.210 and 0.173 -> 0.155 px).
+  std::vector<double> beta_area, beta_model;
+  for (const sim::ImageResult& r : area_from_tags())
+    if (!std::isnan(r.error_beta)) beta_area.push_back(r.error_beta);
+  for (const sim::ImageResult& r : model_from_tags())
+    if (!std::isnan(r.error_beta)) beta_model.push_back(r.error_beta);
+  EXPECT_GE(beta_area.size(), 76u);
+  EXPECT_LE(sim::error_stats(beta_area).rms, 6.5e-4);
+  EXPECT_LE(sim::error_stats(beta_model).rms, 4.5e-4);
+}
+
+TEST(PathTracedSet, WhetherAnEdgeGoesOnPastTheTopIsAskedOfFlatFlanks) {
+  // A dim sensor's view at 2.5 m (000065.png, sky noise 7 grey levels): past the right
+  // limb's top the edge model's free shading terms fit steps of 3-5 sigmas into the flat
+  // sky, and 16 of 39 rows lined up by chance: `edges_run_on` once its lines were upright.
+  // The run-on test reads rows with the area method, whose flanks must be flat.
+  for (const sim::ImageResult& r : model_from_tags()) {
+    const std::string& file = cycles_set().images[r.image].file;
+    if (file.size() >= 10 && file.compare(file.size() - 10, 10, "000065.png") == 0) {
+      EXPECT_TRUE(r.valid) << perception::to_string(r.status);
+      EXPECT_LT(std::abs(r.error_left_px), 0.3);
+      EXPECT_LT(std::abs(r.error_right_px), 0.3);
+    }
+  }
+}
+
+TEST(PathTracedSet, OnAJpegViewNoLineComesFromItsHalfResolutionColour) {
+  // JPEG codes colour at half grey's resolution (4:2:0). On a 12 m overcast view
+  // (000077.jpg, green satin against a grey sky) grey's left line is short, and the
+  // shading-free plane, made from the colour, gave one 1.0 px inside the limb (model
+  // method, from the truth). Read as the lossy frame it is, no colour plane is used.
+  const sim::LabeledImage* view = nullptr;
+  for (const sim::LabeledImage& im : cycles_set().images)
+    if (im.file.size() >= 10 && im.file.compare(im.file.size() - 10, 10, "000077.jpg") == 0) view = &im;
+  ASSERT_NE(view, nullptr);
+  bool lossy = false;
+  perception::Frame frame;
+  frame.image = io::read_image(view->file, &lossy);
+  frame.pose = view->pose;
+  ASSERT_TRUE(lossy);
+  perception::TargetGeometry g;
+  g.axis_xy = view->target_center_W - view->position_W.head<2>();
+  g.z_bottom = -view->position_W.z();
+  g.z_top = view->target->height - view->position_W.z();
+  auto measure = [&](bool told_lossy) {
+    perception::PerceptionOptions o;
+    o.edges.method = perception::EdgeMethod::model;
+    o.edges.transfer = view->transfer;
+    perception::TargetPerception perceive(view->camera, *view->target, o);
+    frame.lossy = told_lossy;
+    return perceive.process_with_prior(frame, g);
+  };
+  const perception::Measurement as_lossy = measure(true), as_lossless = measure(false);
+  ASSERT_TRUE(as_lossy.valid);
+  EXPECT_EQ(as_lossy.left.channel, -1);
+  EXPECT_EQ(as_lossy.right.channel, -1);
+  // The same pixels, told lossless, take the colour plane's line on the left.
+  ASSERT_TRUE(as_lossless.valid);
+  EXPECT_EQ(as_lossless.left.channel, perception::kShadingFreeChannel);
 }
 
 TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
@@ -215,15 +286,16 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   EXPECT_GE(tags_model.n, 130);
   EXPECT_LT(std::abs(tags_model.bias), 0.6 * std::abs(tags_area.bias));
   EXPECT_LT(tags_model.rms, 0.95 * tags_area.rms);
-  // All its views from the tags: 82 of 90 measured, RMS 0.219 px, bias -0.046 px, none
-  // false. (Before its outline candidates were measured with the upright prior, it took a
-  // tag's border and a line 2 px inside the limb on a 10 m overcast view, 000070.png, for
-  // a target at 28 m.)
+  // All its views from the tags: 81 of 90 measured, RMS 0.155 px, bias -0.031 px, none
+  // false (82, 0.219 and -0.046 before JPEG views' colour was left unread: the view lost,
+  // 000079.jpg, was -0.34 and +1.58 px off on it). (Before its outline candidates were
+  // measured with the upright prior, it took a tag's border and a line 2 px inside the
+  // limb on a 10 m overcast view, 000070.png, for a target at 28 m.)
   const Figures f = figures(model_from_tags());
-  EXPECT_GE(f.detected, 82);
+  EXPECT_GE(f.detected, 81);
   EXPECT_EQ(f.false_detections, 0);
-  EXPECT_LE(f.lines.rms, 0.24);
-  EXPECT_LE(std::abs(f.lines.bias), 0.06);
+  EXPECT_LE(f.lines.rms, 0.18);
+  EXPECT_LE(std::abs(f.lines.bias), 0.045);
 }
 
 TEST(PathTracedSet, ARobotsEdgeBesideTheSideIsNotTakenWithTheSidesOwnRows) {

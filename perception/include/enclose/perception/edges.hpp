@@ -42,8 +42,13 @@ constexpr int kShadingFreeChannel = 3;
 /// A fitted silhouette line, in undistorted pixel coordinates.
 struct EdgeLine {
   bool found = false;
-  /// u = u0 + slope * (v - v_ref): near-vertical parametrisation.
+  /// u = u0 + slope * (v - v_ref): near-vertical parametrisation. In a measurement
+  /// (TargetPerception::bearings_from_lines), where the camera's attitude is trusted, the
+  /// world vertical's image through the rows' weighted centroid (u0 at v_ref).
   double u0 = 0, slope = 0, v_ref = 0;
+  /// The rows' own least-squares slope: the lean they show. Tests of the rows (the lean,
+  /// what runs on past an end) read this one.
+  double fitted_slope = 0;
   double v_min = 0, v_max = 0;  ///< span of the inlier rows
   int rows_searched = 0;        ///< rows in the search range
   int points = 0;               ///< rows where an edge point was found
