@@ -1,12 +1,28 @@
 include(GoogleTest)
 
-# One gtest program per folder under test; each test case is registered with CTest.
+# One gtest program per folder under test; each test case is registered with CTest, but
+# for the WHOLE_SUITES, each registered as one CTest test: their cases share benchmark runs
+# over a shipped image set, computed once per process (CTest runs each case in a process of
+# its own, so registered case by case the path-traced set's 16 cases ran its five
+# benchmarks 27 times: 64 s of the Release suite's CPU, four to five times that under the
+# sanitizers).
 function(enclose_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;WHOLE_SUITES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main enclose_options)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  set(filter "")
+  foreach(suite ${ARG_WHOLE_SUITES})
+    string(APPEND filter "${suite}.*:")
+    add_test(NAME ${suite} COMMAND ${name} --gtest_filter=${suite}.*)
+    set_tests_properties(${suite} PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 1500)
+  endforeach()
+  if(filter)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${filter}"
+                         PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endif()
 endfunction()
 
 enclose_add_test(control_test
@@ -26,7 +42,8 @@ target_compile_definitions(perception_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT
 # ThreadSanitizer stage of .ci/run builds and runs, sim_loop_test), and the rest (sim_test).
 enclose_add_test(sim_test
   SOURCES sim/simulation_test.cpp sim/validation_test.cpp sim/image_set_test.cpp sim/perception_system_test.cpp sim/conditions_set_test.cpp sim/sweep_test.cpp sim/csv_output_test.cpp sim/cli_conventions_test.cpp sim/report_page_test.cpp sim/bag_replay_test.cpp sim/cycles_set_test.cpp sim/budget_test.cpp
-  LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
+  LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs
+  WHOLE_SUITES PathTracedSet ConditionsSet ShippedSet CsvOutputs)
 enclose_add_test(sim_loop_test
   SOURCES sim/vision_loop_test.cpp sim/step_test.cpp sim/replay_test.cpp sim/replay_threads_test.cpp sim/replay_input_test.cpp sim/output_test.cpp
   LIBS enclose::sim nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
