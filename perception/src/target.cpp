@@ -175,7 +175,7 @@ bool predict_silhouette(const CameraModel& camera, const Eigen::Matrix3d& R_WC, 
     out->v_end = std::min(out->v_end, 1.5 * K.height);
     out->excluded_rows.clear();
     out->rim.limb_radius_px = limb_radius_px(t, (a + b) / 2);
-    out->vertical_vanishing = K.matrix() * (R_CW * Eigen::Vector3d::UnitZ());
+    out->vertical_vanishing = vertical_vanishing(K, R_WC);
     return true;  // an empty row span is the caller's "too small"
   };
   return make(phi + beta, EdgeSide::left, left) && make(phi - beta, EdgeSide::right, right);

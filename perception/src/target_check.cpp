@@ -17,16 +17,18 @@ using namespace detail;
 
 namespace {
 
-/// How far a line's ends lie from the world-vertical line through its middle [px]:
-/// vertical lines in the world meet at the image of the vertical's vanishing point.
-double lean_px(EdgeLine line, const Eigen::Vector3d& vanishing) {
-  line.slope = line.fitted_slope;  // the lean the rows show
+/// How far a line's ends, as its rows put them, lie from the world-vertical line through
+/// its middle [px]: vertical lines in the world meet at the image of the vertical's
+/// vanishing point.
+double lean_px(const EdgeLine& line, const Eigen::Vector3d& vanishing) {
+  // The line as its rows put it (EdgeLine::fitted_slope): the lean they show.
+  auto u_at = [&](double v) { return line.u0 + line.fitted_slope * (v - line.v_ref); };
   const double mid_v = 0.5 * (line.v_min + line.v_max);
-  Eigen::Vector3d vertical = Eigen::Vector3d(line.u_at(mid_v), mid_v, 1.0).cross(vanishing);
+  Eigen::Vector3d vertical = Eigen::Vector3d(u_at(mid_v), mid_v, 1.0).cross(vanishing);
   const double norm = std::hypot(vertical.x(), vertical.y());
   if (!(norm > 0)) return 0.0;
   vertical /= norm;
-  auto distance = [&](double v) { return std::abs(vertical.dot(Eigen::Vector3d(line.u_at(v), v, 1.0))); };
+  auto distance = [&](double v) { return std::abs(vertical.dot(Eigen::Vector3d(u_at(v), v, 1.0))); };
   return std::max(distance(line.v_min), distance(line.v_max));
 }
 
@@ -129,7 +131,7 @@ bool TargetPerception::rims_seen(const cv::Mat& gray, const cv::Mat* colour, con
 }
 
 bool TargetPerception::upright(const Measurement& m, const Eigen::Matrix3d& R_WC) const {
-  const Eigen::Vector3d vanishing = camera_.intrinsics.matrix() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d vanishing = vertical_vanishing(camera_.intrinsics, R_WC);
   for (const EdgeLine* l : {&m.left, &m.right})
     if (lean_px(*l, vanishing) > std::max(options_.max_lean_px, options_.max_lean_fraction * (l->v_max - l->v_min)))
       return false;

@@ -28,6 +28,12 @@ inline bool reaches_top(const EdgeLine& l, const EdgeSearch& s, double min_rows 
 }
 inline bool reaches_bottom(const EdgeLine& l, const EdgeSearch& s) { return l.v_max >= s.v_end - end_tolerance(s); }
 
+/// The world vertical's vanishing point in undistorted pixels, K R_CW z (homogeneous): the
+/// image of every vertical line, a silhouette's generator among them, passes through it.
+inline Eigen::Vector3d vertical_vanishing(const Intrinsics& K, const Eigen::Matrix3d& R_WC) {
+  return K.matrix() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+}
+
 /// The ground plane's line at infinity in undistorted pixels, K^-T R_CW z (h . (u, v, 1) = 0).
 inline Eigen::Vector3d horizon_line(const Intrinsics& K, const Eigen::Matrix3d& R_WC) {
   return K.matrix().transpose().inverse() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());

@@ -176,12 +176,14 @@ class EdgeLocator {
     outside_drawn_ = false;
     EdgeLine line = two_passes(gray_, search_[k]);
     outside_drawn = outside_drawn_;
-    if (outside_drawn || !colour_) return line;
+    // No colour plane on a lossy frame (Frame::lossy): its colour is coded at half grey's
+    // resolution (JPEG's and H.264's 4:2:0 chroma) and sits up to half a pixel off it. On
+    // the sample clip's H.264 frames the strongest plane's lines moved both edges one way
+    // (phi's RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took); on a 12 m JPEG view
+    // of the path-traced set the shading-free plane's line lay 1.0 px inside the limb.
+    if (outside_drawn || !colour_ || lossy_) return line;
     free_line_.reset();
-    // Not on a lossy frame (Frame::lossy): its colour is coded at half grey's resolution
-    // (JPEG's and H.264's 4:2:0 chroma), and a line on a plane made from it is off by up to
-    // 1.5 px (a 12 m JPEG view of the path-traced set, -1.0 px on its shading-free plane).
-    if (!lossy_) shading_free_for_grey(k, line);
+    shading_free_for_grey(k, line);
     strongest_plane(k, line);
     return line;
   }
@@ -295,12 +297,9 @@ class EdgeLocator {
   /// (no shading for the edge model to follow) or the strongest colour channel. A row's
   /// error from the model's misfit and from quantisation goes as one over the step; the
   /// other plane is taken where its step is at least twice grey's (grey averages the
-  /// channels' noise down by no more than that) and it sees as many rows, or nearly. Not
-  /// on a lossy frame (Frame::lossy), whose colour has half grey's resolution: on the
-  /// sample clip's H.264 frames the colour plane's lines moved both edges one way, phi's
-  /// RMS error 2.5e-4 -> 3.2e-4 rad on the 49 frames it took, beta's unchanged.
+  /// channels' noise down by no more than that) and it sees as many rows, or nearly.
   void strongest_plane(int k, EdgeLine& line) {
-    if (lossy_ || options_.edges.method == EdgeMethod::canny || !line.found || line.channel != -1) return;
+    if (options_.edges.method == EdgeMethod::canny || !line.found || line.channel != -1) return;
     const EdgeSearch& s = search_[k];
     const Eigen::Vector3d step = colour_step(*colour_, options_.edges.transfer, camera_, line, s.side);
     // The BGR weights of the grey conversion (BT.601, cv::COLOR_BGR2GRAY).
@@ -419,10 +418,10 @@ Measurement TargetPerception::bearings_from_lines(const Eigen::Matrix3d& R_WC, M
   // world vertical's image through its rows' weighted centroid: a silhouette's generator
   // is vertical, so only its position is measured, not its lean as well (beta's RMS error
   // on the path-traced set from the tags 1.1e-3 -> 5.1e-4 rad, on edges_conditions
-  // 1.6e-4 -> 4.8e-5). The rows' own slope stays in EdgeLine::fitted_slope; every test of
+  // 1.6e-4 -> 4.6e-5). The rows' own slope stays in EdgeLine::fitted_slope; every test of
   // the rows (the lean, what runs on past an end) reads that one.
   if (options_.max_lean_px > 0 || options_.max_lean_fraction > 0) {
-    const Eigen::Vector3d vanishing = K.matrix() * (R_WC.transpose() * Eigen::Vector3d::UnitZ());
+    const Eigen::Vector3d vanishing = vertical_vanishing(K, R_WC);
     for (EdgeLine* l : {&m.left, &m.right}) {
       const double du = vanishing.x() - vanishing.z() * l->u0, dv = vanishing.y() - vanishing.z() * l->v_ref;
       if (std::abs(dv) > 1e-12) l->slope = du / dv;

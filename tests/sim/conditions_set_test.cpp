@@ -119,7 +119,7 @@ TEST_F(ConditionsSet, LinesUprightInTheWorldGiveBetaToAFewMicroradians) {
   // Each measured line is the world vertical through its rows' weighted centroid (the
   // camera's attitude is known here), its lean not measured: beta's RMS error from the
   // tags 1.6e-4 -> 4.6e-5 rad, from the truth 9.1e-5 -> 4.4e-5 (the flat target:
-  // 1e-4). The rows' own slope is kept, and differs from the line's.
+  // 1e-4). (The rows' own slope is kept in EdgeLine::fitted_slope for the lean test.)
   std::vector<double> from_tags, from_truth;
   for (const sim::ImageResult& r : *tags_)
     if (!std::isnan(r.error_beta)) from_tags.push_back(r.error_beta);

@@ -133,14 +133,17 @@ TEST(PathTracedSet, WhetherAnEdgeGoesOnPastTheTopIsAskedOfFlatFlanks) {
   // limb's top the edge model's free shading terms fit steps of 3-5 sigmas into the flat
   // sky, and 16 of 39 rows lined up by chance: `edges_run_on` once its lines were upright.
   // The run-on test reads rows with the area method, whose flanks must be flat.
+  int seen = 0;
   for (const sim::ImageResult& r : model_from_tags()) {
     const std::string& file = cycles_set().images[r.image].file;
     if (file.size() >= 10 && file.compare(file.size() - 10, 10, "000065.png") == 0) {
+      ++seen;
       EXPECT_TRUE(r.valid) << perception::to_string(r.status);
       EXPECT_LT(std::abs(r.error_left_px), 0.3);
       EXPECT_LT(std::abs(r.error_right_px), 0.3);
     }
   }
+  EXPECT_EQ(seen, 1);
 }
 
 TEST(PathTracedSet, OnAJpegViewNoLineComesFromItsHalfResolutionColour) {
