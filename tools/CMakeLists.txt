@@ -1,10 +1,7 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_subdirectory(jobs)
-# The videos for people are H.264 through FFmpeg's own libraries (h264_writer.hpp says why).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
-add_executable(enclose enclose_main.cpp run_command.cpp image_commands.cpp edge_bench_command.cpp vision_video.cpp render_process.cpp footage_commands.cpp replay_command.cpp sweep_command.cpp budget_command.cpp cli_conventions.cpp report_page.cpp h264_writer.cpp run_bag.cpp)
-target_link_libraries(enclose PRIVATE enclose::jobs enclose::sim opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio PkgConfig::FFMPEG CLI11::CLI11 nlohmann_json::nlohmann_json enclose_options)
+add_executable(enclose enclose_main.cpp run_command.cpp image_commands.cpp edge_bench_command.cpp vision_video.cpp render_process.cpp footage_commands.cpp replay_command.cpp sweep_command.cpp budget_command.cpp cli_conventions.cpp run_bag.cpp)
+target_link_libraries(enclose PRIVATE enclose::jobs enclose::sim opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio CLI11::CLI11 nlohmann_json::nlohmann_json enclose_options)
 # The build's version: what --resume compares a finished run against.
 execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE ENCLOSE_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -12,7 +12,6 @@
 
 #include "commands.hpp"
 #include "output_files.hpp"
-#include "report_page.hpp"
 #include "enclose/sim/budget.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/scenario.hpp"

@@ -11,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "enclose/jobs/figures.hpp"
 #include "enclose/jobs/output_files.hpp"
 #include "enclose/jobs/output_level.hpp"
+#include "enclose/jobs/report_page.hpp"
 
 namespace enclose::tools {
 
@@ -74,16 +76,19 @@ using jobs::quiet;
 using jobs::verbose_note;
 /// Adds -q/--quiet and -v/--verbose to every subcommand of `app`, nested ones included.
 void add_output_level_flags(CLI::App& app);
-/// The --out default, one rule for every command: runs/NAME, NAME being the input's name
-/// (the scenario's, the sweep's, the image set's, the footage's) and, for a command that
-/// does not make a run, what it makes (_render, _footage, _replay, _edge_bench). Creates runs/.
-std::string default_out(const std::string& name);
-/// The interpreter that draws figures: $ENCLOSE_PYTHON, else python3 (or python) on PATH;
-/// throws std::runtime_error saying how to get one.
-std::string python_for_plots();
-/// Runs tools/SCRIPT_NAME (or $OVERRIDE_ENV) on `dir`; throws std::runtime_error with a
-/// one-line reason (no interpreter, no matplotlib, the script failed).
-void draw_figures(const std::string& script_name, const char* override_env, const std::filesystem::path& dir);
+using jobs::default_out;  ///< runs/NAME (enclose/jobs/output_files.hpp)
+/// Data files and figures, as every job finds them (enclose/jobs/figures.hpp).
+using jobs::data_dir;
+using jobs::data_path;
+using jobs::draw_figures;
+using jobs::python_for_plots;
+using jobs::run_plot_script;
+/// report.html beside a command's files (enclose/jobs/report_page.hpp).
+using jobs::figure_text;
+using jobs::rebuild_report_page;
+using jobs::ReportPage;
+using jobs::ReportRow;
+using jobs::write_report_page;
 
 /// A number option's rule, checked where it enters: the whole text must be a finite number
 /// in [lo, hi] (open ends where `open`), so "nan", "inf", "-1" and "0.1junk" are refused
@@ -99,11 +104,6 @@ CLI::Validator integer_in(long long lo, long long hi = std::numeric_limits<long 
 /// Tag ids from "0,1,2"; throws std::runtime_error naming the option.
 std::set<int> parse_tag_ids(const std::string& text, const std::string& option);
 
-/// draw_figures after a command's own files: a failure is a warning naming
-/// `complete_files`, never fatal.
-void run_plot_script(const std::string& script_name, const char* override_env, const std::filesystem::path& dir,
-                     const std::string& complete_files);
-
 using jobs::write_text;  ///< atomic; OutputError naming the file (enclose/jobs/output_files.hpp)
 
 /// Runs `parse` (a value parser that throws std::invalid_argument naming the value and the
@@ -114,13 +114,6 @@ auto parse_for(const std::string& option, Parse&& parse) {
     return parse();
   } catch (const std::invalid_argument& e) { throw std::invalid_argument(option + ": " + e.what()); }
 }
-
-/// Where the data the CLI defaults to lives (scenarios, sample footage, plotting
-/// scripts): PREFIX/share/enclose when installed, else the source tree; ENCLOSE_DATA_DIR
-/// overrides.
-std::string data_dir();
-/// data_dir() + "/" + relative.
-std::string data_path(const std::string& relative);
 
 /// Creates `dir` (its parent must exist); std::runtime_error with a one-line message.
 using jobs::make_output_dir;

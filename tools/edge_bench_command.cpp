@@ -8,11 +8,8 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "report_page.hpp"
 #include "output_files.hpp"
-#include "enclose/sim/columns.hpp"
-#include "enclose/sim/edge_bench.hpp"
-#include "enclose/sim/report.hpp"
+#include "enclose/jobs/edge_bench.hpp"
 
 namespace fs = std::filesystem;
 
@@ -75,107 +72,40 @@ void add_edge_bench_flags(CLI::App* cmd, EdgeBenchFlags& opt) {
   cmd->add_flag("--no-plots", opt.no_plots, "skip the PNG plots");
 }
 
-sim::EdgeBenchOptions bench_options(const EdgeBenchFlags& opt) {
-  sim::EdgeBenchOptions options;
-  options.methods.clear();
+/// The flags as the job's config, each value checked where it names its flag.
+jobs::EdgeBenchConfig bench_config(const EdgeBenchFlags& opt) {
+  jobs::EdgeBenchConfig config;
+  config.dataset = opt.dataset;
+  config.out = opt.out;
+  config.methods.clear();
   for (const std::string& m : opt.methods) {
-    options.methods.push_back(parse_for("--edge-method", [&] { return perception::parse_edge_method(m); }));
+    config.methods.push_back(parse_for("--edge-method", [&] { return perception::parse_edge_method(m); }));
   }
   if (!opt.transfer.empty())
-    options.transfer = parse_for("--transfer", [&] { return perception::parse_transfer(opt.transfer); });
+    config.transfer = parse_for("--transfer", [&] { return perception::parse_transfer(opt.transfer); });
   if (opt.seed == "tags")
-    options.seed = sim::EdgeBenchSeed::tags;
+    config.predict_from = sim::EdgeBenchSeed::tags;
   else if (opt.seed == "truth")
-    options.seed = sim::EdgeBenchSeed::truth;
+    config.predict_from = sim::EdgeBenchSeed::truth;
   else
     throw std::runtime_error("--predict-from = '" + opt.seed + "': must be tags or truth");
-  return options;
-}
-
-/// --target-tags, --target-radius, --rim-reflectance over the labels' target (none given:
-/// the labels' own, image by image).
-std::optional<perception::TargetSpec> target_override(const EdgeBenchFlags& opt, const sim::ImageSet& set) {
-  if (opt.target_tags.empty() && opt.target_radius <= 0 && opt.rim_reflectance < 0) return std::nullopt;
-  perception::TargetSpec t;
-  for (const sim::LabeledImage& im : set.images)
-    if (im.target) {
-      t = *im.target;
-      break;
-    }
-  if (!opt.target_tags.empty()) t.tag_ids = parse_tag_ids(opt.target_tags, "--target-tags");
-  if (opt.target_radius > 0) t.radius = opt.target_radius;
-  if (opt.rim_reflectance >= 0) t.rim_reflectance = opt.rim_reflectance;
-  return t;
-}
-
-void write_edge_bench_report(const fs::path& out, const EdgeBenchFlags& opt, const sim::ImageSet& set,
-                             const std::vector<sim::MethodSummary>& summaries, bool interrupted) {
-  ReportPage page;
-  page.title = "enclose edge-bench: " + set.name;
-  page.subtitle = std::to_string(set.images.size()) + " images of " + fs::absolute(opt.dataset).string() +
-                  ", silhouette predicted from " + opt.seed + (interrupted ? " (interrupted)" : "");
-  for (const sim::MethodSummary& m : summaries) {
-    const std::string name = perception::to_string(m.method);
-    const sim::BenchRow& a = m.all;
-    page.rows.push_back({name + ": detected / detectable",
-                         std::to_string(a.detected) + " / " + std::to_string(a.detectable), "", std::nullopt});
-    page.rows.push_back({name + ": tangent-line error, bias / RMS",
-                         figure_text(a.line_px.bias, "px") + " / " + figure_text(a.line_px.rms, "px"), "",
-                         std::nullopt});
-    page.rows.push_back({name + ": beta error, bias / RMS",
-                         figure_text(a.beta.bias, "rad") + " / " + figure_text(a.beta.rms, "rad"), "", std::nullopt});
-    page.rows.push_back(
-        {name + ": false detections", std::to_string(a.false_detections), "0", a.false_detections == 0});
-  }
-  page.figures = {"error_vs_distance.png", "error_vs_noise.png"};
-  page.texts = {{"report.md", "report.md"}};
-  write_report_page(out, page);
+  config.target_radius = opt.target_radius;
+  config.rim_reflectance = opt.rim_reflectance;
+  config.plots = !opt.no_plots;
+  return config;
 }
 
 int run_edge_bench_command(const EdgeBenchFlags& opt) {
-  sim::EdgeBenchOptions options = bench_options(opt);
-  const sim::ImageSet set = sim::read_image_set(opt.dataset);
-  if (set.images.empty())
-    throw std::runtime_error((fs::path(opt.dataset) / "labels.jsonl").string() +
-                             ": holds no image records (a header only): nothing to measure");
-  for (const std::string& w : set.warnings) std::cerr << "enclose: warning: " << w << "\n";
-  options.target = target_override(opt, set);
-  const std::string out_dir = opt.out.empty() ? default_out(set.name + "_edge_bench") : opt.out;
-  make_output_dir(out_dir, "--out");
-  const fs::path out = fs::absolute(out_dir);
-  const FolderLock lock(out, "enclose edge-bench");
-  clear_outputs(out, {"results.csv", "summary.json", "report.md", "columns.json", "report.html",
-                      "error_vs_distance.png", "error_vs_noise.png"});
-
+  jobs::EdgeBenchConfig config = bench_config(opt);
+  if (!opt.target_tags.empty()) config.target_tags = parse_tag_ids(opt.target_tags, "--target-tags");
   const StopSignals stop;
-  options.stop = stop.flag();
-  const std::vector<sim::ImageResult> results = sim::run_edge_bench(set, options);
-  std::vector<sim::MethodSummary> summaries;
-  nlohmann::json summary{{"dataset", fs::absolute(opt.dataset).string()},
-                         {"name", set.name},
-                         {"images", set.images.size()},
-                         {"predict_from", opt.seed},
-                         {"methods", nlohmann::json::array()},
-                         {"warnings", set.warnings},
-                         {"interrupted", stop.requested()},
-                         {"images_measured", results.size() / std::max<std::size_t>(1, options.methods.size())}};
-  for (perception::EdgeMethod m : options.methods) {
-    summaries.push_back(sim::summarize(set, results, m));
-    summary["methods"].push_back(sim::to_json(summaries.back()));
-  }
-  write_text(out / "results.csv", sim::results_csv(set, results));
-  sim::write_columns_json(out.string(), {"results.csv"});
-  write_text(out / "summary.json", sim::json_text(summary));
-  const std::string md = sim::markdown_report(set, summaries, options);
-  write_text(out / "report.md", md);
-  if (!opt.no_plots && !stop.requested())
-    run_plot_script("plot_edge_bench.py", "ENCLOSE_PLOT_EDGE_BENCH", out, "results.csv and summary.json");
-  write_edge_bench_report(out, opt, set, summaries, stop.requested());
-  std::cout << md.substr(0, md.find("\n## ")) << "\nwrote " << out.string()
+  const jobs::EdgeBenchReport report = jobs::edge_bench(config, stop.flag());
+  const std::string& md = report.markdown;
+  std::cout << md.substr(0, md.find("\n## ")) << "\nwrote " << report.out
             << "/{results.csv, summary.json, report.md, report.html"
-            << (opt.no_plots || stop.requested() ? "" : ", *.png") << "}" << (stop.requested() ? ", interrupted" : "")
-            << "\n";
-  return stop.requested() ? stop.exit_code() : 0;
+            << (opt.no_plots || report.interrupted ? "" : ", *.png") << "}"
+            << (report.interrupted ? ", interrupted" : "") << "\n";
+  return report.interrupted ? stop.exit_code() : 0;
 }
 
 }  // namespace

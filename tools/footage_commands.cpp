@@ -16,11 +16,10 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "report_page.hpp"
 #include "output_files.hpp"
-#include "draw_measurement.hpp"
+#include "enclose/jobs/draw_measurement.hpp"
 #include "bag_topics.hpp"
-#include "h264_writer.hpp"
+#include "enclose/jobs/h264_writer.hpp"
 #include "enclose/io/bag.hpp"
 #include "enclose/io/calibration.hpp"
 #include "enclose/io/frame_source.hpp"

@@ -15,7 +15,6 @@
 
 #include "commands.hpp"
 #include "render_process.hpp"
-#include "report_page.hpp"
 #include "output_files.hpp"
 #include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/vision_source.hpp"
@@ -68,21 +67,6 @@ class Progress final : public sim::Observer {
 std::string default_scenario() { return data_path("datasets/scenarios/paper_matlab_vision.yaml"); }
 
 }  // namespace
-
-std::string data_dir() {
-  // An installed enclose (PREFIX/bin/enclose) reads PREFIX/share/enclose; a build tree's
-  // reads the source tree it was built from. ENCLOSE_DATA_DIR overrides both.
-  if (const char* env = std::getenv("ENCLOSE_DATA_DIR")) return env;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const fs::path installed = exe.parent_path().parent_path() / "share" / "enclose";
-    if (fs::is_directory(installed / "datasets", ec)) return installed.string();
-  }
-  return ENCLOSE_SOURCE_DIR;
-}
-
-std::string data_path(const std::string& relative) { return data_dir() + "/" + relative; }
 
 namespace {
 

@@ -14,7 +14,7 @@ packages=(cmake g++ make pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopencv-dev
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # H.264 video (tools/h264_writer.hpp)
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # H.264 video (enclose/jobs/h264_writer.hpp)
   libzstd-dev liblz4-dev libsqlite3-dev zlib1g-dev  # ROS 2 bags: MCAP chunks, sqlite3 storage
   libbz2-dev  # ROS 1 bags' bz2 chunks (lz4 as above)
   sqlite3  # the bag tests' .db3 files are written by the sqlite3 CLI

@@ -1,6 +1,6 @@
 #include "vision_video.hpp"
 
-#include "draw_measurement.hpp"
+#include "enclose/jobs/draw_measurement.hpp"
 #include "output_files.hpp"
 #include "render_process.hpp"
 
@@ -300,7 +300,7 @@ cv::Mat VisionVideo::camera_panel(const Frame& frame, int robot, const cv::Mat& 
   }
   cv::Mat bgr;
   cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
-  draw_measurement(bgr, m, scale);
+  jobs::draw_measurement(bgr, m, scale);
   cv::Mat panel(kPanelH, kPanelW, CV_8UC3, cv::Scalar(0, 0, 0));
   bgr.copyTo(panel(cv::Rect((kPanelW - tile.width) / 2, (kPanelH - tile.height) / 2, tile.width, tile.height)));
   char line[112];

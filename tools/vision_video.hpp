@@ -17,7 +17,7 @@
 #include "enclose/sim/background_worker.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
-#include "h264_writer.hpp"
+#include "enclose/jobs/h264_writer.hpp"
 
 namespace enclose::tools {
 
@@ -70,7 +70,7 @@ class VisionVideo final : public sim::Observer {
   int frame_every_;
   double fps_;
   cv::Size size_;
-  H264Writer writer_;
+  jobs::H264Writer writer_;
   render::CameraMount tile_mount_;  ///< the loop's camera scaled to the tile
   std::int64_t last_images_ = 0;
   std::int64_t camera_frames_ = 0;

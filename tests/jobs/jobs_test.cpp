@@ -1,6 +1,6 @@
 // The jobs without the CLI: a program makes an image set (jobs::make_dataset), measures it
-// (sim::run_edge_bench) and replays recorded footage (sim::replay_footage, from a replay
-// config as replay.yaml holds it) through the libraries alone.
+// (jobs::edge_bench, its folder) and replays recorded footage (sim::replay_footage and
+// jobs::replay, from a replay config as replay.yaml holds it) through the libraries alone.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,6 +10,8 @@
 
 #include "enclose/config/config_error.hpp"
 #include "enclose/jobs/dataset_make.hpp"
+#include "enclose/jobs/edge_bench.hpp"
+#include "enclose/jobs/replay.hpp"
 #include "enclose/sim/edge_bench.hpp"
 #include "enclose/sim/image_set_reader.hpp"
 #include "enclose/sim/replay.hpp"
@@ -50,21 +52,36 @@ TEST(Jobs, AnImageSetMadeThroughTheLibraryIsMeasuredThroughItToo) {
   EXPECT_EQ(made.written, 6u);
   EXPECT_EQ(made.total, 6u);
   EXPECT_FALSE(made.interrupted);
-  const sim::ImageSet set = sim::read_image_set(out.string());
-  ASSERT_EQ(set.images.size(), 6u);
-  sim::EdgeBenchOptions options;
-  options.methods = {perception::EdgeMethod::area};
-  options.seed = sim::EdgeBenchSeed::truth;
-  const std::vector<sim::ImageResult> results = sim::run_edge_bench(set, options);
-  ASSERT_EQ(results.size(), 6u);
-  int measured = 0;
-  for (const sim::ImageResult& r : results) {
-    if (!r.valid) continue;
-    ++measured;
-    EXPECT_LT(std::abs(r.error_left_px), 0.1);
-    EXPECT_LT(std::abs(r.error_right_px), 0.1);
-  }
-  EXPECT_GE(measured, 3);
+  // The bench as a job: its folder written, its figures through the numbers it measured.
+  jobs::EdgeBenchConfig bench;
+  bench.dataset = out.string();
+  bench.out = out.string() + "_bench";
+  bench.methods = {perception::EdgeMethod::area};
+  bench.predict_from = sim::EdgeBenchSeed::truth;
+  bench.plots = false;
+  const jobs::EdgeBenchReport report = jobs::edge_bench(bench);
+  EXPECT_FALSE(report.interrupted);
+  for (const char* f : {"results.csv", "columns.json", "summary.json", "report.md", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(fs::path(bench.out) / f)) << f;
+  EXPECT_FALSE(fs::exists(fs::path(bench.out) / "error_vs_distance.png"));
+  ASSERT_EQ(report.summaries.size(), 1u);
+  const sim::BenchRow& all = report.summaries[0].all;
+  EXPECT_EQ(all.images, 6);
+  EXPECT_GE(all.detected, 3);
+  EXPECT_EQ(all.false_detections, 0);
+  EXPECT_LT(all.line_px.rms, 0.1);
+  EXPECT_NE(report.markdown.find("area"), std::string::npos);
+  // results.csv has a header and one row per image.
+  std::ifstream csv(fs::path(bench.out) / "results.csv");
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 7);
+  // A stop already asked for measures nothing and says so.
+  const std::atomic<bool> stop{true};
+  const jobs::EdgeBenchReport stopped = jobs::edge_bench(bench, &stop);
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_EQ(stopped.summaries[0].all.detected, 0);
+  fs::remove_all(bench.out);
   // A bad spec is the library's error too, naming the file.
   std::ofstream(out.string() + "_bad.yaml") << "name: x\ngroups: 3\n";
   config.spec = out.string() + "_bad.yaml";
@@ -91,5 +108,27 @@ TEST(Jobs, FootageReplaysFromItsConfigThroughTheLibrary) {
   EXPECT_EQ(summary.frames, 301u);
   EXPECT_EQ(sink.frames, 301);
   EXPECT_GE(sink.valid, 285);
+
+  // The replay as a job: its folder, and the replay.yaml it writes replays the same.
+  jobs::ReplayRun run;
+  run.out = (d / "out").string();
+  run.video = false;
+  run.plots = false;
+  const jobs::ReplayReport report = jobs::replay(config, run);
+  EXPECT_EQ(report.summary.frames, 301u);
+  EXPECT_EQ(report.summary.valid, static_cast<std::size_t>(sink.valid));
+  EXPECT_FALSE(report.controller);
+  for (const char* f : {"measurements.csv", "columns.json", "summary.json", "replay.yaml", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(d / "out" / f)) << f;
+  EXPECT_FALSE(fs::exists(d / "out" / "annotated.mp4"));
+  EXPECT_FALSE(fs::exists(d / "out" / "commands.csv"));
+  const auto text = [](const fs::path& f) {
+    std::ifstream file(f);
+    return std::string(std::istreambuf_iterator<char>(file), {});
+  };
+  const std::string first = text(d / "out" / "measurements.csv");
+  run.out = (d / "again").string();
+  jobs::replay(sim::load_replay_config((d / "out" / "replay.yaml").string()), run);
+  EXPECT_EQ(text(d / "again" / "measurements.csv"), first);
   fs::remove_all(d);
 }

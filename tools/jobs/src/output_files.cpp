@@ -285,4 +285,12 @@ std::string read_text_file(const fs::path& path) {
   return text.str();
 }
 
+std::string default_out(const std::string& name) {
+  std::error_code ec;
+  fs::create_directories("runs", ec);
+  if (ec)
+    throw std::runtime_error("--out: not given, and its default folder runs/ cannot be created (" + ec.message() + ")");
+  return "runs/" + name;
+}
+
 }  // namespace enclose::jobs

@@ -124,4 +124,9 @@ std::string read_text_file(const std::filesystem::path& path);
 /// survives beside this run's; throws OutputError when one cannot be removed.
 void clear_outputs(const std::filesystem::path& dir, const std::vector<std::string>& names);
 
+/// The --out default, one rule for every job: runs/NAME, NAME being the input's name
+/// (the scenario's, the sweep's, the image set's, the footage's) and, for a job that
+/// does not make a run, what it makes (_render, _footage, _replay, _edge_bench). Creates runs/.
+std::string default_out(const std::string& name);
+
 }  // namespace enclose::jobs

@@ -14,7 +14,7 @@
 
 #include <opencv2/core.hpp>
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 class H264Writer {
  public:
@@ -45,4 +45,4 @@ class H264Writer {
   std::int64_t frames_ = 0;
 };
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 struct ReportRow {
   std::string what;          ///< "tail |e_beta|, last 10 s"
@@ -40,4 +40,4 @@ bool rebuild_report_page(const std::filesystem::path& dir);
 /// A number with its unit, 4 significant digits ("0.01873 rad").
 std::string figure_text(double value, const std::string& unit);
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

@@ -6,7 +6,7 @@
 
 #include "enclose/perception/target.hpp"
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 /// `scale`: the image is the camera's scaled by this much (a video tile drawn at its
 /// display size); pixel centres map as (u + 1/2) scale - 1/2.
@@ -25,4 +25,4 @@ inline void draw_measurement(cv::Mat& bgr, const perception::Measurement& m, dou
                m.valid ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), width, cv::LINE_AA);
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

@@ -1,6 +1,6 @@
-#include "h264_writer.hpp"
+#include "enclose/jobs/h264_writer.hpp"
 
-#include "output_files.hpp"
+#include "enclose/jobs/output_files.hpp"
 
 #include <cmath>
 #include <iostream>
@@ -14,7 +14,7 @@ extern "C" {
 
 #include <opencv2/core.hpp>
 
-namespace enclose::tools {
+namespace enclose::jobs {
 namespace {
 
 std::string av_error(int code) {
@@ -187,4 +187,4 @@ void H264Writer::close() {
   if (rc < 0) throw OutputError(path_.string() + ": finishing the video: " + av_error(rc));
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs

@@ -1,4 +1,4 @@
-#include "report_page.hpp"
+#include "enclose/jobs/report_page.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -7,12 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
-#include "output_files.hpp"
+#include "enclose/jobs/output_files.hpp"
 
 namespace fs = std::filesystem;
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 namespace {
 
@@ -245,4 +244,4 @@ bool rebuild_report_page(const fs::path& dir) {
   return true;
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs
