@@ -6,6 +6,12 @@ include(GoogleTest)
 # its own, so registered case by case the path-traced set's 16 cases ran its five
 # benchmarks 27 times: 64 s of the Release suite's CPU, four to five times that under the
 # sanitizers).
+# A fresh clone has no CTest cost data, and CTest -j2 then starts tests in the order they are
+# added: these long ones (12-50 s each in Release, whole CLI runs and whole suites) come
+# after every gtest case, so the suite ended on one core running the last of them. A cost
+# makes CTest start them first and fill both cores' ends with the short cases.
+set(kLongTestCost 20)
+
 function(enclose_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;WHOLE_SUITES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -14,7 +20,8 @@ function(enclose_add_test name)
   foreach(suite ${ARG_WHOLE_SUITES})
     string(APPEND filter "${suite}.*:")
     add_test(NAME ${suite} COMMAND ${name} --gtest_filter=${suite}.*)
-    set_tests_properties(${suite} PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 1500)
+    set_tests_properties(${suite} PROPERTIES ENVIRONMENT "ENCLOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 1500
+                                             COST ${kLongTestCost})
   endforeach()
   if(filter)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${filter}"
@@ -63,7 +70,8 @@ target_compile_definitions(jobs_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURC
 # (skipped, exit 77, without root or without slurm-wlm and munge).
 add_test(NAME SweepSlurm.SingleNodeClusterRunsAJobArray
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_cluster_test.sh $<TARGET_FILE:enclose> ${PROJECT_SOURCE_DIR})
-set_tests_properties(SweepSlurm.SingleNodeClusterRunsAJobArray PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+set_tests_properties(SweepSlurm.SingleNodeClusterRunsAJobArray PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400
+                                                                          COST ${kLongTestCost})
 
 if(ENCLOSE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -101,7 +109,7 @@ foreach(kind options scenario dataset-spec labels calibration telemetry times fo
   add_test(NAME FaultCorpus.${kind}
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/fault_corpus.py $<TARGET_FILE:enclose>
                    ${PROJECT_SOURCE_DIR} --kind ${kind})
-  set_tests_properties(FaultCorpus.${kind} PROPERTIES TIMEOUT 1200)
+  set_tests_properties(FaultCorpus.${kind} PROPERTIES TIMEOUT 1200 COST ${kLongTestCost})
 endforeach()
 
 # Durability as SQLite tests I/O (tests/faults/durability.py): each command with its k-th
@@ -133,7 +141,7 @@ foreach(run ${durability_runs})
     add_test(NAME ${prefix}.${command}
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
                      ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --max-k ${max_k})
-    set_tests_properties(${prefix}.${command} PROPERTIES TIMEOUT 2400 LABELS ${run})
+    set_tests_properties(${prefix}.${command} PROPERTIES TIMEOUT 2400 LABELS ${run} COST ${kLongTestCost})
   endforeach()
   # The same where the file system has no O_TMPFILE (the shim refuses it): the named
   # temporaries' paths, row files and whole files both.
@@ -142,7 +150,8 @@ foreach(run ${durability_runs})
              COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/faults/durability.py $<TARGET_FILE:enclose>
                      ${PROJECT_SOURCE_DIR} $<TARGET_FILE:enclose_fail_io> --command ${command} --no-tmpfile
                      --max-k ${max_k})
-    set_tests_properties(${prefix}.${command}.WithoutTmpfile PROPERTIES TIMEOUT 2400 LABELS ${run})
+    set_tests_properties(${prefix}.${command}.WithoutTmpfile PROPERTIES TIMEOUT 2400 LABELS ${run}
+                                                                        COST ${kLongTestCost})
   endforeach()
 endforeach()
 

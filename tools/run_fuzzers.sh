@@ -22,18 +22,18 @@ fi
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-status=0
-for t in "${targets[@]}"; do
-  exe="build-asan/tests/fuzz/fuzz_$t"
-  if [ ! -x "$exe" ]; then echo "run_fuzzers: $exe missing: build it with tools/setup.sh --sanitize" >&2; exit 2; fi
+
+# One target, its report in $work/$t/report; returns 1 on a finding.
+fuzz_one() {
+  local t="$1" exe="build-asan/tests/fuzz/fuzz_$1" p f
+  local inputs=() existing=() seeds=() budget=()
   IFS=';' read -r -a inputs < "build-asan/tests/fuzz/fuzz_$t.inputs"
-  existing=()
   for p in "${inputs[@]}"; do [ -e "$p" ] && existing+=("$p"); done
   mkdir -p "$work/$t/corpus" "$work/$t/findings"
+  exec > "$work/$t/report" 2>&1
   echo "== fuzz_$t for ${seconds}$([ "$seconds" = ci ] && echo " (seed 1, ${ci_runs[$t]} inputs)" || echo " s") (seeds: ${existing[*]})"
   # Inputs from a folder or files go in as seeds; libFuzzer reads files given in a
   # folder only, so single files are copied into the working corpus.
-  seeds=()
   for p in "${existing[@]}"; do
     if [ -d "$p" ]; then seeds+=("$p"); else cp "$p" "$work/$t/corpus/"; fi
   done
@@ -43,15 +43,34 @@ for t in "${targets[@]}"; do
       "$exe" "${budget[@]}" -timeout=60 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
       -artifact_prefix="$work/$t/findings/" "$work/$t/corpus" "${seeds[@]}" > "$work/$t/log" 2>&1; then
     grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::new_units_added)" "$work/$t/log" || true
-  else
-    status=1
-    tail -40 "$work/$t/log"
-    mkdir -p "tests/fuzz/regressions/$t"
-    for f in "$work/$t/findings"/*; do
-      [ -e "$f" ] || continue
-      cp "$f" "tests/fuzz/regressions/$t/"
-      echo "run_fuzzers: finding saved as tests/fuzz/regressions/$t/$(basename "$f") (replayed by ctest from now on)"
-    done
+    return 0
   fi
+  tail -40 "$work/$t/log"
+  mkdir -p "tests/fuzz/regressions/$t"
+  for f in "$work/$t/findings"/*; do
+    [ -e "$f" ] || continue
+    cp "$f" "tests/fuzz/regressions/$t/"
+    echo "run_fuzzers: finding saved as tests/fuzz/regressions/$t/$(basename "$f") (replayed by ctest from now on)"
+  done
+  return 1
+}
+
+for t in "${targets[@]}"; do
+  exe="build-asan/tests/fuzz/fuzz_$t"
+  if [ ! -x "$exe" ]; then echo "run_fuzzers: $exe missing: build it with tools/setup.sh --sanitize" >&2; exit 2; fi
+done
+# As many targets at once as there are cores (each libFuzzer process is single-threaded,
+# and its seed and input count make its run the same whatever runs beside it); the
+# reports are printed in the targets' order.
+parallel=$(nproc)
+for t in "${targets[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$parallel" ]; do wait -n || true; done
+  (fuzz_one "$t" && rc=0 || rc=$?; echo "$rc" > "$work/$t.rc") &
+done
+wait
+status=0
+for t in "${targets[@]}"; do
+  cat "$work/$t/report"
+  [ "$(cat "$work/$t.rc" 2>/dev/null)" = 0 ] || status=1
 done
 exit $status
