@@ -15,6 +15,7 @@
 #include "enclose/jobs/output_files.hpp"
 #include "enclose/jobs/output_level.hpp"
 #include "enclose/jobs/report_page.hpp"
+#include "enclose/jobs/sweep.hpp"
 
 namespace enclose::tools {
 
@@ -40,35 +41,18 @@ Command add_sweep_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_budget_command(CLI::App& app);
 
-/// How a sweep folder's runs are scheduled: `enclose sweep`'s options, and `enclose budget`'s.
-struct SweepBackend {
-  std::string backend = "local";  ///< local (a process pool) or slurm (one job array)
-  int jobs = 0;                   ///< local: worker processes (0: the core count)
-  int max_parallel = 0;           ///< slurm: %M of --array (0: no limit)
-  bool resume = false;
-  bool wait = false;  ///< slurm: wait for the array, then collect
-  double wait_timeout = 3600;
-  std::vector<std::string> slurm_options;
-};
+/// How a sweep folder's runs are scheduled (enclose/jobs/sweep.hpp).
+using jobs::SweepBackend;
 /// Registers --jobs, --backend, --resume, --slurm-option, --max-parallel, --wait (unless
 /// the command always waits) and --wait-timeout on `cmd`.
 void add_sweep_backend_options(CLI::App& cmd, SweepBackend& backend, bool always_waits);
 /// An option of the backend not chosen is refused, not ignored: the sweep would not be the
 /// one asked for (a --max-parallel that throttles nothing, a --wait that does not wait).
 void refuse_other_backends_options(const CLI::App& cmd, const std::string& backend);
+using jobs::holds_sweep;
+using jobs::run_sweep_folder;
 using jobs::StopSignals;
-/// Runs the sweep that `dir`/sweep.yaml holds on the chosen backend and collects it
-/// (sweep.csv, sweep_summary.json; the plots unless `plots` is false). Returns the exit
-/// code: 0 every run finished, 1 a run failed or is missing, 130 / 143 interrupted
-/// (`resume_hint`, the command that continues, is printed then); slurm without wait: 0
-/// once submitted.
-int run_sweep_folder(const std::filesystem::path& dir, const SweepBackend& backend, bool plots,
-                     const std::string& resume_hint, const StopSignals& stop);
-/// Writes `text` as `dir`'s sweep (dir/sweep.yaml), what run_sweep_folder and every task read.
-void write_sweep_folder_spec(const std::filesystem::path& dir, const std::string& text);
-/// Whether `dir` holds a sweep already.
-bool holds_sweep(const std::filesystem::path& dir);
-
+using jobs::write_sweep_folder_spec;
 /// -q/--quiet and -v/--verbose, the same on every subcommand (enclose/jobs/output_level.hpp).
 using jobs::output_level;
 using jobs::OutputLevel;

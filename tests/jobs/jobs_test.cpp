@@ -1,6 +1,7 @@
 // The jobs without the CLI: a program makes an image set (jobs::make_dataset), measures it
 // (jobs::edge_bench, its folder) and replays recorded footage (sim::replay_footage and
-// jobs::replay, from a replay config as replay.yaml holds it) through the libraries alone.
+// jobs::replay, from a replay config as replay.yaml holds it) and runs a sweep (jobs::start_sweep,
+// a task, collect) through the libraries alone.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,12 +12,15 @@
 #include "enclose/config/config_error.hpp"
 #include "enclose/jobs/dataset_make.hpp"
 #include "enclose/jobs/edge_bench.hpp"
+#include "enclose/jobs/output_level.hpp"
 #include "enclose/jobs/replay.hpp"
+#include "enclose/jobs/sweep.hpp"
 #include "enclose/sim/edge_bench.hpp"
 #include "enclose/sim/image_set_reader.hpp"
 #include "enclose/sim/replay.hpp"
 #include "enclose/sim/replay_config.hpp"
 #include "enclose/sim/replay_input.hpp"
+#include "enclose/sim/sweep.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose;
@@ -130,5 +134,33 @@ TEST(Jobs, FootageReplaysFromItsConfigThroughTheLibrary) {
   run.out = (d / "again").string();
   jobs::replay(sim::load_replay_config((d / "out" / "replay.yaml").string()), run);
   EXPECT_EQ(text(d / "again" / "measurements.csv"), first);
+  fs::remove_all(d);
+}
+
+TEST(Jobs, ASweepRunsOnTheLocalPoolAndItsTasksAndCollectRunThroughTheLibrary) {
+  const fs::path d = fresh_dir("sweep");
+  fs::create_directories(d);
+  std::ofstream(d / "study.yaml") << "base: " << (kSource / "datasets/scenarios/paper_matlab.yaml").string()
+                                  << "\nset: {duration: 2}\ngrid: {controller.eps: [0.01, 0.02]}\n";
+  jobs::OutputLevel& level = jobs::output_level();
+  level = jobs::OutputLevel::quiet;
+  jobs::SweepBackend backend;
+  backend.jobs = 2;
+  const jobs::StopSignals stop;
+  const fs::path out = d / "out";
+  EXPECT_EQ(jobs::start_sweep((d / "study.yaml").string(), out.string(), backend, false, stop), 0);
+  for (const char* f : {"sweep.yaml", "sweep.csv", "sweep_summary.json", "timing.json"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path run = sim::run_folder(out.string(), i);
+    for (const char* f : {"config.yaml", "summary.json", "status.json"})
+      EXPECT_TRUE(fs::is_regular_file(run / f)) << run / f;
+  }
+  // The same folder again is refused without resume; one task again, then collect.
+  EXPECT_THROW(jobs::start_sweep((d / "study.yaml").string(), out.string(), backend, false, stop), std::runtime_error);
+  EXPECT_EQ(jobs::run_sweep_task(out, 1, nullptr), 0);
+  EXPECT_THROW(jobs::run_sweep_task(out, 2, nullptr), std::runtime_error);
+  EXPECT_EQ(jobs::collect_sweep_folder(out, false), 0);
+  level = jobs::OutputLevel::normal;
   fs::remove_all(d);
 }
