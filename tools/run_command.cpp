@@ -19,7 +19,7 @@
 #include "enclose/sim/vision_readers.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "run_bag.hpp"
-#include "enclose/jobs/run_folder.hpp"
+#include "enclose/jobs/run.hpp"
 #include "vision_video.hpp"
 #include "enclose/sim/columns.hpp"
 #include "enclose/sim/report.hpp"
@@ -29,9 +29,6 @@
 namespace fs = std::filesystem;
 
 namespace enclose::tools {
-
-using jobs::RunFolder;
-using jobs::RunTables;
 
 namespace {
 
@@ -69,54 +66,6 @@ std::string default_scenario() { return data_path("datasets/scenarios/paper_matl
 }  // namespace
 
 namespace {
-
-// report.html: the summary against the scenario's bands (the funnels' final widths, or the
-// safety bounds without precision constraints), the figures, the video, the events, the config.
-void write_run_report(const sim::Model& model, const nlohmann::json& summary, const fs::path& out, bool vision) {
-  const bool bearing = model.variant == control::Variant::bearing;
-  const std::string radial = bearing ? "beta" : "rho", unit = bearing ? "rad" : "m";
-  const bool interrupted = summary.value("interrupted", false);
-  auto num = [&](const char* key) {
-    return summary.contains(key) && summary[key].is_number() ? summary[key].get<double>() : NAN;
-  };
-  ReportPage page;
-  page.title = "enclose run: " + model.name;
-  page.subtitle = model.description +
-                  (interrupted ? " (interrupted at t = " + figure_text(num("simulated_until_s"), "s") + ")" : "");
-  auto kept = [&](const char* what, const char* key) {
-    const bool violated = summary.value(key, false);
-    page.rows.push_back({what, violated ? "violated" : "kept", "never crossed", !violated});
-  };
-  kept("safety bounds (7), (11)", "violated_safety");
-  if (model.precision) kept("precision funnels", "violated_precision");
-  const std::string tail = "last " + figure_text(num("tail_window_s"), "s");
-  auto band_row = [&](const std::string& what, double value, double band, const std::string& u) {
-    const bool known = std::isfinite(value);
-    page.rows.push_back({what + ", " + tail, known ? figure_text(value, u) : "n/a (not reached)",
-                         "<= " + figure_text(band, u), known ? std::optional<bool>(value <= band) : std::nullopt});
-  };
-  if (model.precision) {
-    band_row("tail |e_" + radial + "|", num(("max_abs_e_" + radial + "_tail").c_str()), model.radial_funnel.final,
-             unit);
-    band_row("tail |e_alpha|, controlled pairs", num("max_abs_e_alpha_tail"), model.alpha_funnel.final, "rad");
-  }
-  page.rows.push_back({"tail |e_alpha|, closing pair (implied by (10), not controlled), " + tail,
-                       figure_text(num("max_abs_e_alpha_closing_tail"), "rad"), "", std::nullopt});
-  page.rows.push_back({"closest robot to target centre", figure_text(num("min_robot_target_distance_m"), "m"),
-                       "> " + figure_text(model.target_radius + model.robot_radius, "m") + " (r0 + r_i)",
-                       num("min_robot_target_distance_m") > model.target_radius + model.robot_radius});
-  page.rows.push_back({"closest two robots", figure_text(num("min_robot_robot_distance_m"), "m"), "", std::nullopt});
-  page.rows.push_back({"barrier-guard events", figure_text(num("barrier_guard_events"), ""), "", std::nullopt});
-  page.rows.push_back({"simulated / wall time",
-                       figure_text(num("simulated_until_s"), "s") + " in " + figure_text(num("wall_time_s"), "s"), "",
-                       std::nullopt});
-  page.figures = {"errors.png", "trajectories.png", "inputs.png"};
-  if (vision) page.video = "video.mp4";
-  page.table_csv = "events.csv";
-  page.table_title = "Events (barrier guard, unusable measurements)";
-  page.texts = {{"Resolved config (config.yaml)", "config.yaml"}};
-  write_report_page(out, page);
-}
 
 struct RunOptions {
   std::string scenario = default_scenario();
@@ -273,14 +222,16 @@ int bench_run(const sim::Model& model, int repetitions, int video_frame_every) {
 }
 
 /// What a run prints when it is done (the figures with their units).
-void print_run_report(const RunOptions& options, const sim::Model& model, const sim::MetricsRecorder& metrics,
-                      const sim::State& final_state, const sim::RunInfo& info, const nlohmann::json& summary,
-                      const sim::VisionMeasurementSource* vision, const fs::path& out, bool video) {
+void print_run_report(const RunOptions& options, const jobs::RunReport& run, bool video) {
+  const sim::Model& model = run.model;
+  const nlohmann::json& summary = run.summary;
+  const sim::RunInfo& info = run.info;
+  const bool vision = model.measurement == sim::MeasurementKind::vision;
   std::cout << "scenario   " << model.name << " (" << options.scenario << ")\n"
-            << "simulated  " << metrics.last_time << " s in " << info.wall_time_s << " s wall, " << final_state.steps
-            << " steps, " << final_state.rhs_evaluations << " law evaluations\n"
-            << "safety     " << (metrics.violated_safety() ? "VIOLATED" : "kept") << ", precision "
-            << (metrics.violated_precision() ? "VIOLATED" : "kept") << "\n"
+            << "simulated  " << run.simulated_until << " s in " << info.wall_time_s << " s wall, "
+            << run.final_state.steps << " steps, " << run.final_state.rhs_evaluations << " law evaluations\n"
+            << "safety     " << (run.violated_safety ? "VIOLATED" : "kept") << ", precision "
+            << (run.violated_precision ? "VIOLATED" : "kept") << "\n"
             << "tail |e|   "
             << figure(summary,
                       model.variant == control::Variant::bearing ? "max_abs_e_beta_tail" : "max_abs_e_rho_tail")
@@ -293,48 +244,23 @@ void print_run_report(const RunOptions& options, const sim::Model& model, const 
                           ", tail |e_theta| " + figure(summary, "max_abs_e_theta_tail") +
                           " rad (Remark 6 heading loop)\n"
                     : std::string())
-            << (vision ? "vision     " + std::to_string(vision->timings().images) + " images rendered and perceived, " +
+            << (vision ? "vision     " + std::to_string(run.vision_images) + " images rendered and perceived, " +
                              summary["vision"]["time_split"]["share_text"].get<std::string>() + "\n"
                        : std::string())
-            << "results    " << out.string() << "/ (config.yaml, trajectory.csv, events.csv, summary.json, columns.json"
+            << "results    " << run.out << "/ (config.yaml, trajectory.csv, events.csv, summary.json, columns.json"
             << (options.long_format ? ", trajectory_long.csv" : "") << (vision ? ", vision.csv" : "")
             << (video ? ", video.mp4" : "") << (options.no_plots ? "" : ", *.png") << ")\n";
 }
 
-/// The run's measurements: the cameras (vision.csv beside them) or the ideal source.
-std::unique_ptr<sim::MeasurementSource> measurement_source(const sim::Model& model, const RunOptions& opt,
-                                                           RunFolder& folder, sim::VisionMeasurementSource*& vision) {
-  if (model.measurement != sim::MeasurementKind::vision) {
-    if (opt.video) throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
-    return std::make_unique<sim::IdealMeasurementSource>(model);
-  }
-  auto v = std::make_unique<sim::VisionMeasurementSource>(model, folder.vision_log());
-  if (opt.no_video) render_on_both_cores(model, *v);  // a video's tiles and encoder take the other core
-  vision = v.get();
-  return v;
-}
-
-nlohmann::json run_summary(const sim::Model& model, const sim::MetricsRecorder& metrics, const sim::State& final_state,
-                           const sim::RunInfo& info, const sim::VisionMeasurementSource* vision,
-                           const std::string& scenario) {
-  nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-  if (vision) {
-    summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
-    // The camera every robot's frames were rendered with (the scenario's vision.camera).
-    summary["vision"]["camera"] = sim::camera_json(model.vision.mount.model, {{"scenario", scenario}});
-  }
-  return summary;
-}
-
 /// 130 or 143 for a run a signal stopped, 3 for a violation with --fail-on-violation.
-int run_exit_code(const RunOptions& opt, const sim::MetricsRecorder& metrics, const sim::RunInfo& info,
-                  const StopSignals& stop) {
-  if (info.interrupted) {
-    std::cerr << "enclose: interrupted at t = " << metrics.last_time << " s; the run folder holds what was simulated\n";
+int run_exit_code(const RunOptions& opt, const jobs::RunReport& run, const StopSignals& stop) {
+  if (run.info.interrupted) {
+    std::cerr << "enclose: interrupted at t = " << run.simulated_until
+              << " s; the run folder holds what was simulated\n";
     return stop.exit_code();  // 130 for SIGINT, 143 for SIGTERM
   }
-  if (opt.fail_on_violation && (metrics.violated_safety() || metrics.violated_precision())) {
-    std::cerr << "enclose: the run violated its " << (metrics.violated_safety() ? "safety bounds" : "precision funnels")
+  if (opt.fail_on_violation && (run.violated_safety || run.violated_precision)) {
+    std::cerr << "enclose: the run violated its " << (run.violated_safety ? "safety bounds" : "precision funnels")
               << " (--fail-on-violation): exit 3\n";
     return 3;
   }
@@ -377,68 +303,69 @@ void add_run_flags(CLI::App* cmd, RunOptions& opt) {
                 "also write trajectory_long.csv: t,robot,quantity,value, one row per value (pandas' long format)");
 }
 
+/// What the CLI adds to a run (jobs::RunAddOn): the progress line on a terminal, video.mp4,
+/// bag.mcap, and without a video a second render process for the cameras.
+class CliRunAddOns final : public jobs::RunAddOn {
+ public:
+  explicit CliRunAddOns(const RunOptions& opt) : opt_(opt) {}
+  void source_made(const sim::Model& model, sim::VisionMeasurementSource* vision) override {
+    if (!vision && opt_.video)
+      throw std::runtime_error("--video: needs a vision scenario (measurement.source: vision)");
+    if (vision && opt_.no_video)
+      render_on_both_cores(model, *vision);  // a video's tiles and encoder take the other core
+  }
+  void observe(const sim::Model& model, sim::VisionMeasurementSource* vision, const fs::path& out,
+               sim::ObserverList& observers) override {
+    if (!quiet() && isatty(STDERR_FILENO)) {
+      progress_ = std::make_unique<Progress>(model.duration);
+      observers.add(*progress_);
+    }
+    if (vision && !opt_.no_video) {
+      video_ = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, opt_));
+      observers.add(*video_);
+    }
+    if (opt_.bag) {
+      if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
+      if (model.vision.loop.geometric_perception)
+        throw std::runtime_error("--bag: measurement.perception = geometry makes no camera images to record");
+      bag_ = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
+      observers.add(*bag_);
+    }
+  }
+  void close() override {
+    if (video_) video_->close();
+    if (bag_) bag_->close();
+    progress_.reset();
+  }
+  bool video() const { return video_ != nullptr; }
+
+ private:
+  const RunOptions& opt_;
+  std::unique_ptr<Progress> progress_;
+  std::unique_ptr<VisionVideo> video_;
+  std::unique_ptr<RunBag> bag_;
+};
+
 int run_scenario(const RunOptions& opt) {
-  sim::ScenarioOverrides ov;
-  ov.duration = opt.duration;
-  ov.mode = opt.mode;
-  ov.rtol = opt.rtol;
-  ov.set = opt.set;
-  ov.seed = opt.seed;
-  verbose_note("scenario: " + fs::absolute(opt.scenario).string());
-  const sim::Model model = sim::load_scenario(opt.scenario, ov, sim::vision_file_readers());
-
-  if (opt.bench > 0) return bench_run(model, opt.bench, video_frame_every(model, opt));
-
-  const std::string out_dir = opt.out.empty() ? default_out(model.name) : opt.out;
-  make_output_dir(out_dir, "--out");
-  const fs::path out = fs::absolute(out_dir);
-  const FolderLock lock(out, "enclose run");
-  clear_outputs(out, jobs::kRunFiles);
-  RunTables tables;
-  tables.long_format = opt.long_format;
-  tables.vision = model.measurement == sim::MeasurementKind::vision;
-  RunFolder folder(out, model, tables);
-  sim::MetricsRecorder metrics(model);
-  sim::ObserverList observers;
-  folder.observe_with(observers);
-  observers.add(metrics);
-  std::unique_ptr<Progress> progress;
-  if (!quiet() && isatty(STDERR_FILENO)) {
-    progress = std::make_unique<Progress>(model.duration);
-    observers.add(*progress);
+  jobs::RunConfig config;
+  config.scenario = opt.scenario;
+  config.overrides.duration = opt.duration;
+  config.overrides.mode = opt.mode;
+  config.overrides.rtol = opt.rtol;
+  config.overrides.set = opt.set;
+  config.overrides.seed = opt.seed;
+  config.out = opt.out;
+  config.long_format = opt.long_format;
+  config.plots = !opt.no_plots;
+  if (opt.bench > 0) {
+    const sim::Model model = jobs::load_run_model(config);
+    return bench_run(model, opt.bench, video_frame_every(model, opt));
   }
   const StopSignals stop;
-  sim::VisionMeasurementSource* vision = nullptr;
-  const std::unique_ptr<sim::MeasurementSource> source = measurement_source(model, opt, folder, vision);
-  folder.tables_started();
-  std::unique_ptr<VisionVideo> video;
-  if (vision && !opt.no_video) {
-    video = std::make_unique<VisionVideo>(out / "video.mp4", model, *vision, video_frame_every(model, opt));
-    observers.add(*video);
-  }
-  std::unique_ptr<RunBag> bag;
-  if (opt.bag) {
-    if (!vision) throw std::runtime_error("--bag: needs a vision scenario (measurement.source: vision)");
-    if (model.vision.loop.geometric_perception)
-      throw std::runtime_error("--bag: measurement.perception = geometry makes no camera images to record");
-    bag = std::make_unique<RunBag>(out / "bag.mcap", model, *vision);
-    observers.add(*bag);
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  const sim::State final_state = sim::simulate(model, *source, observers, stop.flag());
-  sim::RunInfo info;
-  info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  info.interrupted = stop.requested();
-  if (video) video->close();
-  if (bag) bag->close();
-  progress.reset();
-  const nlohmann::json summary = run_summary(model, metrics, final_state, info, vision, opt.scenario);
-  folder.finish(summary);
-  if (!opt.no_plots && !info.interrupted)
-    run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
-  write_run_report(model, summary, out, vision != nullptr);
-  if (!quiet()) print_run_report(opt, model, metrics, final_state, info, summary, vision, out, video != nullptr);
-  return run_exit_code(opt, metrics, info, stop);
+  CliRunAddOns add_ons(opt);
+  const jobs::RunReport run = jobs::run(config, stop.flag(), {&add_ons});
+  if (!quiet()) print_run_report(opt, run, add_ons.video());
+  return run_exit_code(opt, run, stop);
 }
 
 }  // namespace

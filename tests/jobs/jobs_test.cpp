@@ -1,7 +1,8 @@
-// The jobs without the CLI: a program makes an image set (jobs::make_dataset), measures it
-// (jobs::edge_bench, its folder) and replays recorded footage (sim::replay_footage and
-// jobs::replay, from a replay config as replay.yaml holds it) and runs a sweep (jobs::start_sweep,
-// a task, collect) through the libraries alone.
+// The jobs without the CLI, through the libraries alone: a program makes an image set
+// (jobs::make_dataset) and measures it (jobs::edge_bench, its folder); replays recorded
+// footage (sim::replay_footage, and jobs::replay from a replay config as replay.yaml holds
+// it); runs a sweep (jobs::start_sweep, a task, collect); and runs a scenario (jobs::run,
+// with an add-on as the CLI's video is).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include "enclose/jobs/edge_bench.hpp"
 #include "enclose/jobs/output_level.hpp"
 #include "enclose/jobs/replay.hpp"
+#include "enclose/jobs/run.hpp"
 #include "enclose/jobs/sweep.hpp"
 #include "enclose/sim/edge_bench.hpp"
 #include "enclose/sim/image_set_reader.hpp"
@@ -162,5 +164,60 @@ TEST(Jobs, ASweepRunsOnTheLocalPoolAndItsTasksAndCollectRunThroughTheLibrary) {
   EXPECT_THROW(jobs::run_sweep_task(out, 2, nullptr), std::runtime_error);
   EXPECT_EQ(jobs::collect_sweep_folder(out, false), 0);
   level = jobs::OutputLevel::normal;
+  fs::remove_all(d);
+}
+
+namespace {
+/// An add-on as the CLI's video and bag are: it sees every step and is closed at the end.
+class CountingAddOn final : public jobs::RunAddOn, public sim::Observer {
+ public:
+  void source_made(const sim::Model&, sim::VisionMeasurementSource* vision) override {
+    made = true;
+    if (refuse) throw std::runtime_error("--thing: needs a vision scenario");
+    EXPECT_EQ(vision, nullptr);
+  }
+  void observe(const sim::Model&, sim::VisionMeasurementSource*, const fs::path& out,
+               sim::ObserverList& observers) override {
+    EXPECT_TRUE(fs::is_regular_file(out / "config.yaml"));
+    observers.add(*this);
+  }
+  void observe(const sim::Model&, const sim::Snapshot&) override { ++steps; }
+  void close() override { closed = true; }
+  bool refuse = false, made = false, closed = false;
+  int steps = 0;
+};
+}  // namespace
+
+TEST(Jobs, AScenarioRunsIntoItsFolderThroughTheLibraryWithWhatAProgramAdds) {
+  const fs::path d = fresh_dir("run");
+  fs::create_directories(d);
+  jobs::RunConfig config;
+  config.scenario = (kSource / "datasets/scenarios/paper_matlab.yaml").string();
+  config.overrides.duration = 2;
+  config.out = (d / "out").string();
+  config.plots = false;
+  CountingAddOn add_on;
+  const jobs::RunReport run = jobs::run(config, nullptr, {&add_on});
+  EXPECT_TRUE(add_on.made);
+  EXPECT_TRUE(add_on.closed);
+  EXPECT_GT(add_on.steps, 10);
+  EXPECT_FALSE(run.info.interrupted);
+  EXPECT_NEAR(run.simulated_until, 2.0, 1e-9);
+  EXPECT_FALSE(run.violated_safety);
+  EXPECT_EQ(run.vision_images, 0u);
+  EXPECT_EQ(run.summary["interrupted"], false);
+  for (const char* f : {"config.yaml", "trajectory.csv", "events.csv", "columns.json", "summary.json", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(d / "out" / f)) << f;
+  // A stop asked before the first step: the folder is finished with what was simulated.
+  const std::atomic<bool> stop{true};
+  const jobs::RunReport stopped = jobs::run(config, &stop);
+  EXPECT_TRUE(stopped.info.interrupted);
+  EXPECT_LT(stopped.simulated_until, 0.1);
+  EXPECT_EQ(stopped.summary["interrupted"], true);
+  // An add-on that cannot serve the run stops it with its own error.
+  CountingAddOn refusing;
+  refusing.refuse = true;
+  EXPECT_THROW(jobs::run(config, nullptr, {&refusing}), std::runtime_error);
+  EXPECT_FALSE(refusing.closed);
   fs::remove_all(d);
 }

@@ -9,6 +9,7 @@ add_library(enclose_jobs
   src/figures.cpp      # data files and the plotting scripts
   src/report_page.cpp  # report.html
   src/run_folder.cpp
+  src/run.cpp
   src/dataset_make.cpp
   src/edge_bench.cpp
   src/replay.cpp
