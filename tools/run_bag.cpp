@@ -4,12 +4,19 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "bag_topics.hpp"
+#include "enclose/jobs/bag_topics.hpp"
+#include "output_files.hpp"
 #include "render_process.hpp"
 #include "enclose/render/world.hpp"
 #include "enclose/sim/vision_config.hpp"
 
 namespace enclose::tools {
+
+using jobs::bag_channel;
+using jobs::bag_write;
+using jobs::robot_odometry;
+using jobs::robot_transforms;
+using jobs::ros_header;
 
 struct RunBag::Frame {
   sim::VisionMeasurementSource::View view;

@@ -1,8 +1,8 @@
 // The jobs without the CLI, through the libraries alone: a program makes an image set
 // (jobs::make_dataset) and measures it (jobs::edge_bench, its folder); replays recorded
 // footage (sim::replay_footage, and jobs::replay from a replay config as replay.yaml holds
-// it); runs a sweep (jobs::start_sweep, a task, collect); and runs a scenario (jobs::run,
-// with an add-on as the CLI's video is).
+// it) and footage it made (jobs::make_footage); runs a sweep (jobs::start_sweep, a task, collect); and runs a scenario
+// (jobs::run, with an add-on as the CLI's video is).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +13,7 @@
 #include "enclose/config/config_error.hpp"
 #include "enclose/jobs/dataset_make.hpp"
 #include "enclose/jobs/edge_bench.hpp"
+#include "enclose/jobs/footage_make.hpp"
 #include "enclose/jobs/output_level.hpp"
 #include "enclose/jobs/replay.hpp"
 #include "enclose/jobs/run.hpp"
@@ -219,5 +220,35 @@ TEST(Jobs, AScenarioRunsIntoItsFolderThroughTheLibraryWithWhatAProgramAdds) {
   refusing.refuse = true;
   EXPECT_THROW(jobs::run(config, nullptr, {&refusing}), std::runtime_error);
   EXPECT_FALSE(refusing.closed);
+  fs::remove_all(d);
+}
+
+TEST(Jobs, FootageMadeThroughTheLibraryReplaysThroughItToo) {
+  const fs::path d = fresh_dir("footage");
+  fs::create_directories(d);
+  jobs::FootageConfig config;
+  config.scenario = (kSource / "datasets/footage/sample_clip.yaml").string();
+  config.out = (d / "clip").string();
+  config.duration = 1;
+  config.fps = 10;
+  const jobs::FootageReport made = jobs::make_footage(config);
+  EXPECT_EQ(made.frames, 11u);  // t = 0, 0.1, ..., 1 s (the sample clip's 10 s at 30 Hz: 301)
+  EXPECT_FALSE(made.interrupted);
+  for (const char* f : {"clip.mp4", "camera.yaml", "telemetry.csv", "truth.csv", "columns.json", "summary.json"})
+    EXPECT_TRUE(fs::is_regular_file(d / "clip" / f)) << f;
+  sim::ReplayConfig replay;
+  replay.input.footage = (d / "clip" / "clip.mp4").string();
+  replay.input.calib = (d / "clip" / "camera.yaml").string();
+  replay.input.telemetry = (d / "clip" / "telemetry.csv").string();
+  jobs::ReplayRun run;
+  run.out = (d / "replay").string();
+  run.video = false;
+  run.plots = false;
+  const jobs::ReplayReport replayed = jobs::replay(replay, run);
+  EXPECT_EQ(replayed.summary.frames, 11u);
+  EXPECT_GE(replayed.summary.valid, 9u);
+  // A clip too long to simulate first is refused before anything is rendered.
+  config.duration = 1e6;
+  EXPECT_THROW(jobs::make_footage(config), std::runtime_error);
   fs::remove_all(d);
 }

@@ -11,6 +11,7 @@ add_library(enclose_jobs
   src/run_folder.cpp
   src/run.cpp
   src/dataset_make.cpp
+  src/footage_make.cpp
   src/edge_bench.cpp
   src/replay.cpp
   src/sweep_folder.cpp

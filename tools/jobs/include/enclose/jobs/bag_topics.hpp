@@ -7,9 +7,9 @@
 
 #include "enclose/io/mcap.hpp"
 #include "enclose/io/ros_messages.hpp"
-#include "output_files.hpp"
+#include "enclose/jobs/output_files.hpp"
 
-namespace enclose::tools {
+namespace enclose::jobs {
 
 inline io::RosHeader ros_header(std::int64_t ns, const std::string& frame_id) {
   io::RosHeader h;
@@ -63,4 +63,4 @@ inline io::RosOdometry robot_odometry(const io::RosTransform& base) {
   return odom;
 }
 
-}  // namespace enclose::tools
+}  // namespace enclose::jobs
