@@ -14,6 +14,8 @@ add_library(enclose_sim_core
   src/state.cpp
   src/dynamics.cpp
   src/measurement_source.cpp
+  src/neighbour_link.cpp
+  src/bearing_estimator.cpp
   src/laws.cpp
   src/simulator.cpp
   src/formation.cpp

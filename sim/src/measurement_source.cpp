@@ -23,41 +23,43 @@ Eigen::Vector2d measured_target_position(const Model& model, const Eigen::Vector
   return sensor_point(pose, model.sensor_offset) + rho * control::bearing_vector(m.phi);
 }
 
-namespace {
-
-/// The ideal source's only dynamic state: where its noise generator is.
-struct IdealSourceState final : SourceState {
-  explicit IdealSourceState(std::uint64_t seed) : rng(seed) {}
-  std::unique_ptr<SourceState> clone() const override { return std::make_unique<IdealSourceState>(*this); }
-  std::mt19937_64 rng;
-};
-
-}  // namespace
-
-IdealMeasurementSource::IdealMeasurementSource(const Model& model) : noise_(model.noise) {}
+IdealMeasurementSource::IdealMeasurementSource(const Model& model)
+    : noise_(model.noise), link_(model.link), link_active_(model.link.active()) {}
 
 std::unique_ptr<SourceState> IdealMeasurementSource::initial_state(const Model& model) const {
-  return std::make_unique<IdealSourceState>(model.seed);
+  return std::make_unique<IdealSourceState>(model.seed, model.n());
 }
 
 void IdealMeasurementSource::measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose,
                                      SourceState* state, std::vector<BearingMeasurement>& out) {
   const Eigen::Vector2d p0 = model.target.position(t);
   out.resize(pose.size());
-  if (!noise_.any()) {
-    for (std::size_t i = 0; i < pose.size(); ++i) out[i] = true_measurement(model, pose[i], p0);
-    return;
+  for (std::size_t i = 0; i < pose.size(); ++i) out[i] = true_measurement(model, pose[i], p0);
+  if (!noise_.any() && !model.link.active()) return;
+  IdealSourceState& s = source_state<IdealSourceState>(state, "IdealMeasurementSource");
+  if (noise_.any()) {
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (std::size_t i = 0; i < pose.size(); ++i) {
+      // Draw all three every time so one robot's stream does not depend on another's validity.
+      const double n_phi = gauss(s.rng), n_beta = gauss(s.rng), n_rho = gauss(s.rng);
+      out[i].phi += noise_.phi_std * n_phi;
+      out[i].beta += noise_.beta_std * n_beta;
+      out[i].rho += noise_.rho_std * n_rho;
+    }
   }
-  std::mt19937_64& rng = source_state<IdealSourceState>(state, "IdealMeasurementSource").rng;
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  for (std::size_t i = 0; i < pose.size(); ++i) {
-    out[i] = true_measurement(model, pose[i], p0);
-    // Draw all three every time so one robot's stream does not depend on another's validity.
-    const double n_phi = gauss(rng), n_beta = gauss(rng), n_rho = gauss(rng);
-    out[i].phi += noise_.phi_std * n_phi;
-    out[i].beta += noise_.beta_std * n_beta;
-    out[i].rho += noise_.rho_std * n_rho;
+  if (model.link.active()) {
+    // Sampled mode only (the scenario checks it): one call per measurement tick.
+    const bool first = s.last_t < 0;
+    const double dt = first ? 1.0 / model.integrator.control_rate : t - s.last_t;
+    s.last_t = t;
+    transmit_bearings(model.link, t, dt, first, out, std::vector<char>(out.size(), 0), s.rng, s.link);
   }
+}
+
+const std::vector<BearingMeasurement>* IdealMeasurementSource::communicated(double t, const SourceState* state) {
+  if (!link_active_) return nullptr;
+  received_bearings(link_, t, source_state<const IdealSourceState>(state, "IdealMeasurementSource").link, received_);
+  return &received_;
 }
 
 // Beside the source, whose initial state it takes (state.cpp holds the other overload).

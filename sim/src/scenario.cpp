@@ -378,12 +378,18 @@ void describe_measurement(A& a, Model& m) {
   a.choice("source", m.measurement,
            Names<MeasurementKind>{{"ideal", MeasurementKind::ideal}, {"vision", MeasurementKind::vision}});
   VisionLoopSpec& v = m.vision.loop;
+  // The link, any source's: written after the camera loop's fields, where it was when it
+  // was the loop's own.
+  auto describe_link = [&] {
+    a.group("link", [&](auto& l) { describe(l, m.link); });
+    a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
+      if (!(m.link.timeout > m.link.latency))
+        r.fail("measurement.link.timeout", num_str(m.link.timeout), "must be > measurement.link.latency");
+    });
+  };
   if (m.measurement == MeasurementKind::vision) {
     describe(a, v);
-    a.check([&](const Reader& r, const YAML::Node&, const std::string&) {
-      if (!(v.link_timeout > v.link_latency))
-        r.fail("measurement.link.timeout", num_str(v.link_timeout), "must be > measurement.link.latency");
-    });
+    describe_link();
     const int robots = m.n();
     a.list(
         "faults", v.faults, "must be a list",
@@ -401,6 +407,7 @@ void describe_measurement(A& a, Model& m) {
     describe(vision_keys, v);
     for (const char* k : vision_keys.keys) a.refuse(k, "only with measurement.source: vision");
     a.refuse("faults", "only with measurement.source: vision");
+    describe_link();
     a.group("noise", [&](auto& g) { describe(g, m.noise); });
   }
   a.count("seed", m.seed);
@@ -418,6 +425,10 @@ void check_measurement(const Reader& r, const Model& m) {
     if (m.variant != control::Variant::bearing)
       r.fail("controller.law", "position", "measurement.source: vision measures bearings: needs law: bearing");
   }
+  if (m.link.active() && it.mode == TimeMode::continuous)
+    r.fail("measurement.link", "latency " + num_str(m.link.latency) + ", loss " + num_str(m.link.loss),
+           "needs simulation.mode: sampled (a message per control tick; continuous time measures at every "
+           "integrator stage)");
   if (m.noise.any() && it.mode == TimeMode::continuous)
     r.fail("measurement.noise", "",
            "needs simulation.mode: sampled (noise drawn at every integrator stage breaks error control)");

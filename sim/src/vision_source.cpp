@@ -22,12 +22,6 @@ namespace {
 
 using perception::wrap_pi;
 
-/// After this many frames without a used measurement the last target estimate is
-/// stale enough that the outlier test would lock perception out: accept again.
-constexpr int kReacquireAfterFrames = 5;
-/// Bearings (frames) in the least-squares rate sent with each message.
-constexpr std::size_t kRateWindow = 6;
-
 perception::TargetSpec target_spec(const Model& model) {
   const render::TargetAppearance& look = model.vision.target;
   perception::TargetSpec t;
@@ -100,7 +94,10 @@ const VisionLoopState& vision_state(const State& state) {
 
 nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSource& source, double wall_time_s) {
   nlohmann::json robots = nlohmann::json::array();
-  for (const VisionRobotStats& s : vision_state(state).stats) {
+  const VisionLoopState& vs = vision_state(state);
+  const LinkState& link = vs.link;
+  for (std::size_t i = 0; i < vs.stats.size(); ++i) {
+    const VisionRobotStats& s = vs.stats[i];
     const double n = std::max<std::int64_t>(1, s.error_samples);
     nlohmann::json status;
     for (std::size_t k = 0; k < s.status.size(); ++k)
@@ -114,8 +111,8 @@ nlohmann::json vision_summary_json(const State& state, const VisionMeasurementSo
          {"unavailable", s.unavailable},
          {"blind_frames", s.blind_frames},
          {"wrong_detections_injected", s.wrong_detections},
-         {"messages_lost", s.messages_lost},
-         {"messages_stale", s.messages_stale},
+         {"messages_lost", link.lost[i]},
+         {"messages_stale", link.stale[i]},
          {"camera_inside_a_body", s.inside_target},
          {"perception_status", status},
          {"phi_error", {{"bias", s.sum_phi / n}, {"rms", std::sqrt(s.sum2_phi / n)}, {"max", s.max_phi}}},
@@ -191,15 +188,8 @@ std::unique_ptr<SourceState> VisionMeasurementSource::initial_state(const Model&
     vs->pan.push_back(wrap_pi(std::atan2(to.y(), to.x()) - pose.z()));
   }
   vs->tracks.assign(n, perception::TrackState{});
-  vs->has_anchor.assign(n, false);
-  vs->anchor.assign(n, Eigen::Vector2d::Zero());
-  vs->held_frames.assign(n, 0);
-  vs->delivered.assign(n, BearingMeasurement{});
-  vs->delivered_rate.assign(n, 0.0);
-  vs->sent_at.assign(n, 0.0);
-  vs->phi_rate.assign(n, 0.0);
-  vs->rate_history.resize(n);
-  vs->in_flight.resize(n);
+  vs->estimator = EstimatorState(n);
+  vs->link = LinkState(n);
   vs->stats.resize(n);
   return vs;
 }
@@ -373,24 +363,11 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
       }
 
     const BearingMeasurement truth = true_measurement(model, pose[i], target_W);
-    BearingMeasurement predicted;
-    if (vs.has_anchor[i]) predicted = true_measurement(model, pose[i], vs.anchor[i]);
-    bool outlier = false;
-    BearingMeasurement m;
-    if (pm.valid) {
-      outlier = vs.has_anchor[i] && vs.held_frames[i] < kReacquireAfterFrames && predicted.valid &&
-                (std::abs(wrap_pi(pm.phi - predicted.phi)) > loop.outlier_rad ||
-                 std::abs(pm.beta - predicted.beta) > loop.outlier_rad);
-      st.outliers += outlier;
-    }
-    if (pm.valid && !outlier) {
-      m.phi = pm.phi;
-      m.beta = pm.beta;
-      m.rho = model.target_radius / std::sin(pm.beta);
-      m.valid = true;
-      vs.anchor[i] = measured_target_position(model, pose[i], m);
-      vs.has_anchor[i] = true;
-      vs.held_frames[i] = 0;
+    const Estimate estimate = estimate_bearing(model, loop, i, pose[i], pm.valid, pm.phi, pm.beta, vs.estimator);
+    const BearingMeasurement& m = estimate.m;
+    const bool outlier = estimate.outlier;
+    st.outliers += outlier;
+    if (estimate.used) {
       ++st.valid;
       st.tracked += pm.tracked;
       const double ep = wrap_pi(m.phi - truth.phi), eb = m.beta - truth.beta;
@@ -401,106 +378,37 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
       st.sum2_beta += eb * eb;
       st.max_beta = std::max(st.max_beta, std::abs(eb));
       ++st.error_samples;
-    } else if (vs.has_anchor[i] && vs.held_frames[i] < loop.hold_frames && predicted.valid) {
-      // Hold: the last target estimate, seen from where odometry says the robot is now.
-      m = predicted;
-      ++vs.held_frames[i];
+    } else if (estimate.held) {
       ++st.held;
     } else {
-      ++vs.held_frames[i];
       ++st.unavailable;
     }
     out[i] = m;
 
-    // The pan servo: proportional on the target's offset from the optical axis, rate
-    // and angle limited; it follows the prediction while the measurement is held.
-    if (m.valid) {
-      const double error = wrap_pi(m.phi - (pose[i].z() + vs.pan[i]));
-      const double step = std::clamp(loop.pan_gain * error * dt, -loop.pan_max_rate * dt, loop.pan_max_rate * dt);
-      vs.pan[i] = std::clamp(wrap_pi(vs.pan[i] + step), -loop.pan_max_angle, loop.pan_max_angle);
-    }
+    // The pan servo follows the prediction while the measurement is held.
+    if (m.valid) vs.pan[i] = servo_pan(loop, vs.pan[i], pose[i].z(), m.phi, dt);
     if (log_)
       *log_ << csv(t) << "," << i + 1 << "," << pm.valid << "," << (pm.valid && !outlier) << ","
-            << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.held_frames[i] > 0) << "," << outlier
-            << "," << csv(m.valid ? m.phi : NAN) << "," << csv(m.valid ? m.beta : NAN) << "," << csv(truth.phi) << ","
-            << csv(truth.beta) << "," << csv(vs.pan[i]) << "," << csv(pm.quality) << "\n";
+            << perception::to_string(pm.status) << "," << pm.tracked << "," << (vs.estimator.held_frames[i] > 0) << ","
+            << outlier << "," << csv(m.valid ? m.phi : NAN) << "," << csv(m.valid ? m.beta : NAN) << ","
+            << csv(truth.phi) << "," << csv(truth.beta) << "," << csv(vs.pan[i]) << "," << csv(pm.quality) << "\n";
     images_[i] = jobs[i].gray;
     whole_[i] = !loop.geometric_perception && jobs[i].drawn.empty();  // geometry: no image at all
     perceived_[i] = pm;
   }
-  run_link(model, t, dt, first, out, vs);
+  // The neighbour link for this frame (a fault may hold a robot's messages back).
+  std::vector<char> down(n, 0);
+  for (int i = 0; i < n; ++i)
+    for (const VisionFault& f : loop.faults) down[i] |= active(f, VisionFault::Kind::link_down, i, t);
+  transmit_bearings(model.link, t, dt, first, out, down, vs.rng, vs.link);
   const auto m1 = std::chrono::steady_clock::now();
   timings_.estimator_s += std::chrono::duration<double>(m1 - e0).count();
   timings_.measure_s += std::chrono::duration<double>(m1 - m0).count();
 }
 
-void VisionMeasurementSource::run_link(const Model& model, double t, double dt, bool first,
-                                       const std::vector<BearingMeasurement>& out, VisionLoopState& vs) {
-  // Each robot's bearing (with its rate) is delivered after the latency, unless lost;
-  // the receiver extrapolates it over its age.
-  const VisionLoopSpec& loop = model.vision.loop;
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  for (int i = 0; i < model.n(); ++i) {
-    if (out[i].valid) {
-      // The rate is the least-squares slope of the last few bearings (unwrapped):
-      // a frame-to-frame difference would pass the measurement noise straight on.
-      std::deque<std::pair<double, double>>& h = vs.rate_history[i];
-      const double unwrapped = h.empty() ? out[i].phi : h.back().second + wrap_pi(out[i].phi - h.back().second);
-      h.emplace_back(t, unwrapped);
-      while (h.size() > kRateWindow) h.pop_front();
-      while (!h.empty() && t - h.front().first > kRateWindow * dt + 1e-9) h.pop_front();
-      vs.phi_rate[i] = 0.0;
-      if (h.size() >= 3) {
-        double mt = 0, mp = 0;
-        for (const auto& [ht, hp] : h) {
-          mt += ht;
-          mp += hp;
-        }
-        mt /= h.size();
-        mp /= h.size();
-        double stt = 0, stp = 0;
-        for (const auto& [ht, hp] : h) {
-          stt += (ht - mt) * (ht - mt);
-          stp += (ht - mt) * (hp - mp);
-        }
-        if (stt > 0) vs.phi_rate[i] = stp / stt;
-      }
-    } else {
-      vs.rate_history[i].clear();
-    }
-    bool down = false;
-    for (const VisionFault& f : loop.faults) down |= active(f, VisionFault::Kind::link_down, i, t);
-    const bool lost = !first && (down || (loop.link_loss > 0 && uniform(vs.rng) < loop.link_loss));
-    if (lost)
-      ++vs.stats[i].messages_lost;
-    else
-      vs.in_flight[i].push_back({t + loop.link_latency, t, vs.phi_rate[i], out[i]});
-    if (first) {  // the robots start knowing each other's bearings
-      vs.delivered[i] = out[i];
-      vs.sent_at[i] = t;
-    }
-    while (!vs.in_flight[i].empty() && vs.in_flight[i].front().deliver_at <= t + 1e-9) {
-      vs.delivered[i] = vs.in_flight[i].front().m;
-      vs.delivered_rate[i] = vs.in_flight[i].front().phi_rate;
-      vs.sent_at[i] = vs.in_flight[i].front().measured_at;
-      vs.in_flight[i].pop_front();
-    }
-    const double age = t - vs.sent_at[i];
-    // Counted, not acted on: stopping the follower on a stale bearing (tried) did worse
-    // than steering on the last received one.
-    if (vs.delivered[i].valid && age > loop.link_timeout + 1e-9) ++vs.stats[i].messages_stale;
-  }
-}
-
 const std::vector<BearingMeasurement>* VisionMeasurementSource::communicated(double t, const SourceState* state) {
-  const auto& vs = source_state<const VisionLoopState>(state, "VisionMeasurementSource");
-  const VisionLoopSpec& loop = model_.vision.loop;
-  for (std::size_t i = 0; i < received_.size(); ++i) {
-    received_[i] = vs.delivered[i];
-    const double age = std::clamp(t - vs.sent_at[i], 0.0, loop.link_timeout);
-    if (loop.link_compensate && received_[i].valid)
-      received_[i].phi = wrap_pi(received_[i].phi + vs.delivered_rate[i] * age);
-  }
+  received_bearings(model_.link, t, source_state<const VisionLoopState>(state, "VisionMeasurementSource").link,
+                    received_);
   return &received_;
 }
 

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "enclose/sim/bearing_estimator.hpp"
 #include "enclose/sim/dynamics.hpp"
 #include "enclose/sim/laws.hpp"
 #include "enclose/sim/measurement_source.hpp"
@@ -196,6 +197,123 @@ TEST(SampledMode, NoiseIsSeededAndGuardEventsAreCountedNeverNaN) {
   }
 }
 
+// The neighbour link is a stage of its own (neighbour_link.hpp): an ideal run has it too.
+// Its messages reach the neighbours exactly `latency` late (no compensation: the bearing
+// as it was measured then), and a lossy link loses about its share of them.
+TEST(NeighbourLink, AnIdealRunsNeighboursGetTheBearingsALatencyLate) {
+  ScenarioOverrides o;
+  o.mode = "sampled";
+  o.duration = 3;
+  o.set = {"measurement.link={latency: 0.1, compensate: false}"};
+  const Model m = load_scenario(scenario_path("paper_gazebo"), o);
+  ASSERT_TRUE(m.link.active());
+  IdealMeasurementSource source(m);
+  State state = State::initial(m, source);
+  const int ticks_late = static_cast<int>(std::lround(0.1 * m.integrator.control_rate));  // 3 at 30 Hz
+  std::vector<std::vector<BearingMeasurement>> measured, received;
+  std::vector<BearingMeasurement> now;
+  for (int tick = 0; tick < 60; ++tick) {
+    // What the stepper does on a measurement tick: measure, then ask what the link holds.
+    // The target moves (a circle), so each tick's bearings differ.
+    const double t = tick / m.integrator.control_rate;
+    source.measure(m, t, state.pose, state.source.get(), now);
+    measured.push_back(now);
+    const std::vector<BearingMeasurement>* got = source.communicated(t, state.source.get());
+    ASSERT_NE(got, nullptr);
+    received.push_back(*got);
+  }
+  ASSERT_NE(measured[0][0].phi, measured[ticks_late][0].phi);
+  for (int tick = ticks_late; tick < 60; ++tick)
+    for (int i = 0; i < m.n(); ++i)
+      EXPECT_EQ(received[tick][i].phi, measured[tick - ticks_late][i].phi) << "tick " << tick << ", robot " << i + 1;
+  // Before the first message arrives, the robots hold each other's first bearings.
+  EXPECT_EQ(received[1][0].phi, measured[0][0].phi);
+
+  // Without latency or loss the link is the identity, and the source says so (null: the
+  // measurements themselves), so an ideal run without one is what it was.
+  ScenarioOverrides sampled;
+  sampled.mode = "sampled";
+  const Model plain = load_scenario(scenario_path("paper_gazebo"), sampled);
+  IdealMeasurementSource plain_source(plain);
+  const State plain_state = State::initial(plain, plain_source);
+  EXPECT_EQ(plain_source.communicated(0.0, plain_state.source.get()), nullptr);
+}
+
+TEST(NeighbourLink, ALossyLinkChangesTheRunAndCountsItsLosses) {
+  ScenarioOverrides o;
+  o.mode = "sampled";
+  o.duration = 10;
+  const RunResult base = run(load_scenario(scenario_path("paper_gazebo"), o));
+  o.set = {"measurement.link={latency: 0.033, loss: 0.2}"};
+  const Model m = load_scenario(scenario_path("paper_gazebo"), o);
+  MetricsRecorder metrics(m);
+  IdealMeasurementSource source(m);
+  const State s = simulate(m, source, metrics);
+  std::int64_t lost = 0;
+  const LinkState& link = dynamic_cast<const IdealSourceState&>(*s.source.get()).link;
+  for (int i = 0; i < m.n(); ++i) lost += link.lost[i];
+  // One message per robot and measurement tick, the first (t = 0) never lost.
+  const double sent = m.n() * 10 * m.integrator.control_rate;
+  EXPECT_GT(lost, 0.15 * sent);
+  EXPECT_LT(lost, 0.25 * sent);
+  bool differs = false;
+  for (int i = 0; i < m.n(); ++i) differs |= s.pose[i] != base.state.pose[i];
+  EXPECT_TRUE(differs);
+  EXPECT_FALSE(s.pose[0].hasNaN());
+}
+
+TEST(NeighbourLink, ALinkInContinuousTimeIsRefusedByName) {
+  ScenarioOverrides o;
+  o.set = {"measurement.link.latency=0.05"};
+  try {
+    load_scenario(scenario_path("paper_gazebo"), o);
+    FAIL() << "accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("measurement.link"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("needs simulation.mode: sampled"), std::string::npos) << e.what();
+  }
+}
+
+// The camera loop's estimator stage on its own (bearing_estimator.hpp): a measurement far
+// off the prediction is rejected and the prediction held, for hold_frames at most; once
+// the estimate has gone 5 frames without a measurement any valid one is taken again.
+TEST(BearingEstimator, GatesHoldsThenGivesUpAndReacquires) {
+  const Model m = load_scenario(scenario_path("paper_gazebo"));
+  VisionLoopSpec loop;
+  loop.outlier_rad = 0.06;
+  loop.hold_frames = 8;
+  const Eigen::Vector3d pose = m.robots[0].initial_pose;
+  const BearingMeasurement truth = true_measurement(m, pose, m.target.position(0.0));
+  EstimatorState state(m.n());
+  Estimate e = estimate_bearing(m, loop, 0, pose, true, truth.phi, truth.beta, state);
+  EXPECT_TRUE(e.used);
+  EXPECT_EQ(e.m.phi, truth.phi);
+  e = estimate_bearing(m, loop, 0, pose, true, truth.phi + 0.3, truth.beta, state);
+  EXPECT_TRUE(e.outlier);
+  EXPECT_TRUE(e.held);
+  EXPECT_NEAR(e.m.phi, truth.phi, 1e-12);  // the estimate seen from the same pose
+  for (int k = 2; k <= 8; ++k) EXPECT_TRUE(estimate_bearing(m, loop, 0, pose, false, 0, 0, state).held) << k;
+  e = estimate_bearing(m, loop, 0, pose, false, 0, 0, state);  // the ninth frame without one
+  EXPECT_FALSE(e.held);
+  EXPECT_FALSE(e.m.valid);
+  e = estimate_bearing(m, loop, 0, pose, true, truth.phi + 0.3, truth.beta, state);
+  EXPECT_TRUE(e.used);  // stale: the camera is believed again
+  EXPECT_EQ(state.held_frames[0], 0);
+  // The other robots' estimates were never touched.
+  EXPECT_FALSE(state.has_anchor[1]);
+}
+
+TEST(PanServo, TurnsTowardsTheTargetWithinItsRateAndAngle) {
+  VisionLoopSpec loop;
+  loop.pan_gain = 10;
+  loop.pan_max_rate = 3;
+  loop.pan_max_angle = 1.0;
+  EXPECT_NEAR(servo_pan(loop, 0.0, 0.0, 0.01, 1.0 / 30), 10 * 0.01 / 30, 1e-15);  // proportional
+  EXPECT_NEAR(servo_pan(loop, 0.0, 0.0, 2.0, 1.0 / 30), 3.0 / 30, 1e-15);         // rate limited
+  EXPECT_EQ(servo_pan(loop, 0.99, 0.0, 2.0, 1.0 / 30), 1.0);                      // angle limited
+  EXPECT_NEAR(servo_pan(loop, 0.2, 0.5, 0.7, 1.0 / 30), 0.2, 1e-15);              // on target: stays
+}
+
 TEST(Kinematics, ArcIsExactAgainstFineIntegration) {
   const Eigen::Vector3d p0(1.0, -2.0, 0.7);
   for (double w : {0.0, 1e-8, 0.3, -2.5}) {
@@ -323,7 +441,7 @@ TEST(Scenario, ResolvedConfigKeepsEveryKeyTheFileWrites) {
 TEST(Scenario, ModelFieldsNameTheFieldThatDiffers) {
   const Model a = load_scenario(scenario_path("paper_gazebo_vision"));
   for (const auto& change : std::vector<std::pair<std::string, std::function<void(Model&)>>>{
-           {"measurement.link.timeout", [](Model& m) { m.vision.loop.link_timeout += 1e-12; }},
+           {"measurement.link.timeout", [](Model& m) { m.link.timeout += 1e-12; }},
            {"robots.list[2].gains.k2", [](Model& m) { m.robots[2].law.gains.k2 *= 2; }},
            {"scene.degradations.gamma", [](Model& m) { m.vision.degradations.gamma = 2.2; }}}) {
     Model b = a;

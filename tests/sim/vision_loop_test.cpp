@@ -49,6 +49,7 @@ struct Run {
   CommandCheck commands;
   sim::State final_state;
   const std::vector<sim::VisionRobotStats>& stats() const { return sim::vision_state(final_state).stats; }
+  const sim::LinkState& link() const { return sim::vision_state(final_state).link; }
 };
 
 std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
@@ -124,8 +125,8 @@ TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
   EXPECT_EQ(s[1].blind_frames, 15);  // 1.0 <= t < 1.5 at 30 Hz
   EXPECT_GE(s[1].held, 15);          // bridged by prediction, not passed on as nothing
   EXPECT_EQ(s[1].unavailable, 0);
-  EXPECT_GE(s[2].messages_lost, 30);   // the link down for 30 frames, plus random 2% losses
-  EXPECT_GE(s[2].messages_stale, 20);  // older than the 0.25 s timeout from t = 1.25 s on
+  EXPECT_GE(r->link().lost[2], 30);   // the link down for 30 frames, plus random 2% losses
+  EXPECT_GE(r->link().stale[2], 20);  // older than the 0.25 s timeout from t = 1.25 s on
   EXPECT_EQ(s[0].wrong_detections, 3);
   EXPECT_GE(s[0].outliers, 3);  // each rejected against the prediction
   EXPECT_FALSE(r->commands.non_finite);

@@ -5,9 +5,9 @@
 
 #include <Eigen/Core>
 
-#include "enclose/sim/model.hpp"
-
 namespace enclose::sim {
+
+struct Model;  // model.hpp (which holds the link, whose messages are these)
 
 /// The bearing-angle measurement a law consumes (perception::Measurement is the image-side
 /// result it is made from).

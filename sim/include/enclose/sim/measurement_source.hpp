@@ -13,6 +13,7 @@
 
 #include "enclose/sim/measurement.hpp"
 #include "enclose/sim/model.hpp"
+#include "enclose/sim/neighbour_link.hpp"
 #include "enclose/sim/state.hpp"
 
 namespace enclose::sim {
@@ -48,16 +49,32 @@ T& source_state(S* state, const char* source_name) {
   return *typed;
 }
 
-/// Exact geometry plus optional zero-mean Gaussian noise from a seeded generator.
+/// The ideal source's dynamic state: where its noise generator is, and its link's.
+struct IdealSourceState final : SourceState {
+  IdealSourceState(std::uint64_t seed, int robots) : rng(seed), link(robots) {}
+  std::unique_ptr<SourceState> clone() const override { return std::make_unique<IdealSourceState>(*this); }
+  std::mt19937_64 rng;  ///< the noise's draws, then the link's losses, per measurement
+  LinkState link;
+  double last_t = -1;  ///< the last measurement's time (none yet: negative)
+};
+
+/// Exact geometry plus optional zero-mean Gaussian noise from a seeded generator, and the
+/// model's neighbour link where it has latency or loss.
 class IdealMeasurementSource final : public MeasurementSource {
  public:
   explicit IdealMeasurementSource(const Model& model);
   std::unique_ptr<SourceState> initial_state(const Model& model) const override;
   void measure(const Model& model, double t, const std::vector<Eigen::Vector3d>& pose, SourceState* state,
                std::vector<BearingMeasurement>& out) override;
+  /// Where the model's link has latency or loss, the bearings it has delivered
+  /// (neighbour_link.hpp); else null, the measurements themselves.
+  const std::vector<BearingMeasurement>* communicated(double t, const SourceState* state) override;
 
  private:
   MeasurementNoise noise_;
+  LinkSpec link_;
+  bool link_active_ = false;
+  std::vector<BearingMeasurement> received_;  ///< communicated()'s answer
 };
 
 }  // namespace enclose::sim

@@ -13,6 +13,7 @@
 
 #include "enclose/config/field_rules.hpp"
 #include "enclose/control/enclosing_law.hpp"
+#include "enclose/sim/neighbour_link.hpp"
 #include "enclose/sim/vision_config.hpp"
 
 namespace enclose::sim {
@@ -183,6 +184,9 @@ struct Model {
   IntegratorSpec integrator;
   MeasurementKind measurement = MeasurementKind::ideal;
   MeasurementNoise noise;
+  /// `measurement.link`: how each robot's bearing reaches its neighbours, whatever
+  /// measures it (the cameras or the ideal source).
+  LinkSpec link;
   VisionSpec vision;  ///< the `camera:` and `scene:` sections (renderer, images)
   std::uint64_t seed = 1;
   /// The command-line overrides this model was loaded with ("--set KEY=VALUE", "--seed N"),

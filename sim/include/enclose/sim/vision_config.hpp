@@ -64,13 +64,6 @@ struct VisionLoopSpec {
   double pan_max_angle = 3.2;  ///< [rad] |pan| limit
   double pan_noise = 0.0;      ///< pan-encoder noise sigma [rad]
   double heading_noise = 0.0;  ///< compass noise sigma [rad]
-  double link_latency = 0.0;   ///< [s] neighbour bearing delivery delay
-  double link_loss = 0.0;      ///< probability a neighbour message is lost
-  /// A neighbour bearing older than this is counted as stale (it stays in use) [s].
-  double link_timeout = 0.25;
-  /// Each message carries the sender's bearing rate; the receiver extrapolates the
-  /// bearing over the message's age (at most link_timeout).
-  bool link_compensate = true;
   std::vector<VisionFault> faults;
 };
 
@@ -90,7 +83,7 @@ struct VisionSpec {
 // camera: and scene: hold (sim/src/archive.hpp walks them). ----
 
 /// The camera loop's fields of `measurement:` (source: vision); faults are a list, read
-/// on their own.
+/// on their own, and the link (any source's) is Model::link.
 template <class A>
 void describe(A& a, VisionLoopSpec& v) {
   a.choice("edge_method", v.edge_method,
@@ -111,12 +104,6 @@ void describe(A& a, VisionLoopSpec& v) {
   a.group("encoder_noise", [&](auto& n) {
     n.number("pan", v.pan_noise, config::at_least(0, "rad"));
     n.number("heading", v.heading_noise, config::at_least(0, "rad"));
-  });
-  a.group("link", [&](auto& l) {
-    l.number("latency", v.link_latency, config::at_least(0, "s"));
-    l.number("loss", v.link_loss, config::in_closed_open(0, 1));
-    l.number("timeout", v.link_timeout, config::any_number());
-    l.choice("compensate", v.link_compensate, config::Names<bool>{{"true", true}, {"false", false}});
   });
 }
 

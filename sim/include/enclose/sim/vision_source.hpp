@@ -22,6 +22,7 @@
 #include "enclose/perception/target.hpp"
 #include "enclose/render/renderer.hpp"
 #include "enclose/render/world.hpp"
+#include "enclose/sim/bearing_estimator.hpp"
 #include "enclose/sim/measurement_source.hpp"
 
 namespace enclose::sim {
@@ -38,8 +39,6 @@ struct VisionRobotStats {
   std::int64_t unavailable = 0;       ///< held too long: the law got no measurement
   std::int64_t blind_frames = 0;      ///< injected: frames without an image
   std::int64_t wrong_detections = 0;  ///< injected: measurements moved off the target
-  std::int64_t messages_lost = 0;     ///< this robot's bearings lost on the link
-  std::int64_t messages_stale = 0;    ///< frames its neighbour had only a bearing older than link.timeout
   std::int64_t inside_target = 0;     ///< frames with the camera inside the target or a robot (no image)
   std::array<std::int64_t, perception::kMeasurementStatusCount> status{};  ///< per perception::MeasurementStatus
   // Measured - true, over the frames whose measurement was used.
@@ -58,28 +57,15 @@ struct VisionTimings {
   std::int64_t full_rerenders = 0;  ///< ... whose tags put an edge outside: rendered again whole
 };
 
-/// Everything the camera loop carries from one frame to the next: the pan servos, each
-/// camera's track, the held target estimates, the neighbour link's queues, the noise
+/// Everything the camera loop carries from one frame to the next, stage by stage: the pan
+/// servos' angles (servo_pan), each camera's track (the perceiver's, passed to it), the
+/// estimator's target estimates (estimate_bearing), the neighbour link's queues, the noise
 /// generator and the counts. Part of the run's State (State::source).
 struct VisionLoopState final : SourceState {
-  /// A bearing on the link: delivered at deliver_at, measured at measured_at.
-  struct Message {
-    double deliver_at = 0;
-    double measured_at = 0;
-    double phi_rate = 0;  ///< the sender's bearing rate estimate [rad/s]
-    BearingMeasurement m;
-  };
   std::vector<double> pan;                     ///< per robot pan angle [rad]
   std::vector<perception::TrackState> tracks;  ///< per camera
-  std::vector<bool> has_anchor;
-  std::vector<Eigen::Vector2d> anchor;  ///< last target position each robot measured
-  std::vector<int> held_frames;
-  std::vector<BearingMeasurement> delivered;  ///< the last message as delivered (before extrapolation)
-  std::vector<double> delivered_rate;
-  std::vector<double> sent_at;                                      ///< when the bearing in `delivered` was measured
-  std::vector<double> phi_rate;                                     ///< each robot's own bearing rate estimate [rad/s]
-  std::vector<std::deque<std::pair<double, double>>> rate_history;  ///< (t, unwrapped phi) per robot
-  std::vector<std::deque<Message>> in_flight;
+  EstimatorState estimator;                    ///< the outlier gate's and hold's (bearing_estimator.hpp)
+  LinkState link;                              ///< the neighbour link's queues and counts (neighbour_link.hpp)
   std::vector<VisionRobotStats> stats;
   std::mt19937_64 rng;
   double last_t = -1;  ///< the last frame's time (none yet: negative)
@@ -152,9 +138,6 @@ class VisionMeasurementSource final : public MeasurementSource {
                   const std::vector<cv::Rect>& regions, bool blank, Job& job);
   /// Robot i's frame perceived (on the worker), from its track in the run's state.
   void perceive_frame(double t, VisionLoopState& vs, int i, Job& job);
-  /// The neighbour link for one frame: rates, losses, deliveries (phase 3 of measure()).
-  void run_link(const Model& model, double t, double dt, bool first, const std::vector<BearingMeasurement>& out,
-                VisionLoopState& vs);
 
   const Model& model_;
   render::Renderer renderer_;
