@@ -18,25 +18,16 @@ namespace fs = std::filesystem;
 namespace enclose::tools {
 namespace {
 
-struct FootageFlags {
-  std::string scenario = data_path("datasets/footage/sample_clip.yaml");
-  std::string out;
-  int robot = 1;
-  double duration = 10;
-  double fps = 30;
-  std::string format = "mp4";
-};
-
-int make_footage(const FootageFlags& opt) {
+/// The job's config with the CLI's default scenario (the flags bind straight into it).
+jobs::FootageConfig default_footage_config() {
   jobs::FootageConfig config;
-  config.scenario = opt.scenario;
-  config.out = opt.out;
-  config.robot = opt.robot;
-  config.duration = opt.duration;
-  config.fps = opt.fps;
-  config.format = opt.format;
+  config.scenario = data_path("datasets/footage/sample_clip.yaml");
+  return config;
+}
+
+int run_footage_make(const jobs::FootageConfig& opt) {
   const StopSignals stop;
-  const jobs::FootageReport made = jobs::make_footage(config, stop.flag());
+  const jobs::FootageReport made = jobs::make_footage(opt, stop.flag());
   std::cout << "wrote " << made.frames << " frames of robot " << opt.robot << " to " << made.out << "/{"
             << (opt.format == "mcap" ? "clip.mcap" : "clip.mp4")
             << ", camera.yaml, telemetry.csv, truth.csv, columns.json, summary.json}"
@@ -47,7 +38,7 @@ int make_footage(const FootageFlags& opt) {
 }  // namespace
 
 Command add_footage_command(CLI::App& app) {
-  auto opt = std::make_shared<FootageFlags>();
+  auto opt = std::make_shared<jobs::FootageConfig>(default_footage_config());
   CLI::App* footage = app.add_subcommand("footage", "Rendered footage for enclose replay");
   footage->require_subcommand(1);
   CLI::App* make =
@@ -63,7 +54,7 @@ Command add_footage_command(CLI::App& app) {
                    "mp4: clip.mp4 (MPEG-4 Part 2); mcap: clip.mcap, a ROS 2 bag (PNG CompressedImage, CameraInfo, "
                    "/tf, Odometry and the true bearing per frame)")
       ->check(CLI::IsMember({"mp4", "mcap"}));
-  return [opt] { return make_footage(*opt); };
+  return [opt] { return run_footage_make(*opt); };
 }
 
 namespace {

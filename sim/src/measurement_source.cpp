@@ -23,8 +23,7 @@ Eigen::Vector2d measured_target_position(const Model& model, const Eigen::Vector
   return sensor_point(pose, model.sensor_offset) + rho * control::bearing_vector(m.phi);
 }
 
-IdealMeasurementSource::IdealMeasurementSource(const Model& model)
-    : noise_(model.noise), link_(model.link), link_active_(model.link.active()) {}
+IdealMeasurementSource::IdealMeasurementSource(const Model& model) : noise_(model.noise), link_(model.link) {}
 
 std::unique_ptr<SourceState> IdealMeasurementSource::initial_state(const Model& model) const {
   return std::make_unique<IdealSourceState>(model.seed, model.n());
@@ -35,7 +34,7 @@ void IdealMeasurementSource::measure(const Model& model, double t, const std::ve
   const Eigen::Vector2d p0 = model.target.position(t);
   out.resize(pose.size());
   for (std::size_t i = 0; i < pose.size(); ++i) out[i] = true_measurement(model, pose[i], p0);
-  if (!noise_.any() && !model.link.active()) return;
+  if (!noise_.any() && !link_.active()) return;
   IdealSourceState& s = source_state<IdealSourceState>(state, "IdealMeasurementSource");
   if (noise_.any()) {
     std::normal_distribution<double> gauss(0.0, 1.0);
@@ -47,17 +46,17 @@ void IdealMeasurementSource::measure(const Model& model, double t, const std::ve
       out[i].rho += noise_.rho_std * n_rho;
     }
   }
-  if (model.link.active()) {
+  if (link_.active()) {
     // Sampled mode only (the scenario checks it): one call per measurement tick.
     const bool first = s.last_t < 0;
     const double dt = first ? 1.0 / model.integrator.control_rate : t - s.last_t;
     s.last_t = t;
-    transmit_bearings(model.link, t, dt, first, out, std::vector<char>(out.size(), 0), s.rng, s.link);
+    transmit_bearings(link_, t, dt, first, out, {}, s.rng, s.link);
   }
 }
 
 const std::vector<BearingMeasurement>* IdealMeasurementSource::communicated(double t, const SourceState* state) {
-  if (!link_active_) return nullptr;
+  if (!link_.active()) return nullptr;
   received_bearings(link_, t, source_state<const IdealSourceState>(state, "IdealMeasurementSource").link, received_);
   return &received_;
 }

@@ -57,7 +57,8 @@ void transmit_bearings(const LinkSpec& spec, double t, double dt, bool first,
     } else {
       state.rate_history[i].clear();
     }
-    const bool lost = !first && (down[i] || (spec.loss > 0 && uniform(rng) < spec.loss));
+    const bool is_down = !down.empty() && down[i];
+    const bool lost = !first && (is_down || (spec.loss > 0 && uniform(rng) < spec.loss));
     if (lost)
       ++state.lost[i];
     else

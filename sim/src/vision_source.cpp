@@ -397,9 +397,9 @@ void VisionMeasurementSource::measure(const Model& model, double t, const std::v
     perceived_[i] = pm;
   }
   // The neighbour link for this frame (a fault may hold a robot's messages back).
-  std::vector<char> down(n, 0);
-  for (int i = 0; i < n; ++i)
-    for (const VisionFault& f : loop.faults) down[i] |= active(f, VisionFault::Kind::link_down, i, t);
+  std::vector<char> down;  // empty: no fault, no robot's link down
+  if (!loop.faults.empty())
+    for (int i = 0; i < n; ++i) down.push_back(any_active(loop.faults, VisionFault::Kind::link_down, i, t));
   transmit_bearings(model.link, t, dt, first, out, down, vs.rng, vs.link);
   const auto m1 = std::chrono::steady_clock::now();
   timings_.estimator_s += std::chrono::duration<double>(m1 - e0).count();

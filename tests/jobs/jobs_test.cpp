@@ -47,6 +47,15 @@ class CountingSink final : public sim::ReplaySink {
   int frames = 0, valid = 0;
 };
 
+/// A replay job into `out` writing only its tables (no video, no plots).
+jobs::ReplayRun tables_only(const fs::path& out) {
+  jobs::ReplayRun run;
+  run.out = out.string();
+  run.video = false;
+  run.plots = false;
+  return run;
+}
+
 }  // namespace
 
 TEST(Jobs, AnImageSetMadeThroughTheLibraryIsMeasuredThroughItToo) {
@@ -117,11 +126,7 @@ TEST(Jobs, FootageReplaysFromItsConfigThroughTheLibrary) {
   EXPECT_GE(sink.valid, 285);
 
   // The replay as a job: its folder, and the replay.yaml it writes replays the same.
-  jobs::ReplayRun run;
-  run.out = (d / "out").string();
-  run.video = false;
-  run.plots = false;
-  const jobs::ReplayReport report = jobs::replay(config, run);
+  const jobs::ReplayReport report = jobs::replay(config, tables_only(d / "out"));
   EXPECT_EQ(report.summary.frames, 301u);
   EXPECT_EQ(report.summary.valid, static_cast<std::size_t>(sink.valid));
   EXPECT_FALSE(report.controller);
@@ -134,8 +139,7 @@ TEST(Jobs, FootageReplaysFromItsConfigThroughTheLibrary) {
     return std::string(std::istreambuf_iterator<char>(file), {});
   };
   const std::string first = text(d / "out" / "measurements.csv");
-  run.out = (d / "again").string();
-  jobs::replay(sim::load_replay_config((d / "out" / "replay.yaml").string()), run);
+  jobs::replay(sim::load_replay_config((d / "out" / "replay.yaml").string()), tables_only(d / "again"));
   EXPECT_EQ(text(d / "again" / "measurements.csv"), first);
   fs::remove_all(d);
 }
@@ -240,11 +244,7 @@ TEST(Jobs, FootageMadeThroughTheLibraryReplaysThroughItToo) {
   replay.input.footage = (d / "clip" / "clip.mp4").string();
   replay.input.calib = (d / "clip" / "camera.yaml").string();
   replay.input.telemetry = (d / "clip" / "telemetry.csv").string();
-  jobs::ReplayRun run;
-  run.out = (d / "replay").string();
-  run.video = false;
-  run.plots = false;
-  const jobs::ReplayReport replayed = jobs::replay(replay, run);
+  const jobs::ReplayReport replayed = jobs::replay(replay, tables_only(d / "replay"));
   EXPECT_EQ(replayed.summary.frames, 11u);
   EXPECT_GE(replayed.summary.valid, 9u);
   // A clip too long to simulate first is refused before anything is rendered.

@@ -91,10 +91,11 @@ def design(d, model, limb, psf):
     s = d[:, None] + t[None, :]
     back, side = s < 0, s > 0
     x = np.maximum(s, 0)
-    cos_a, sin_a = np.interp(x, x_tab, np.cos(a_tab)), np.interp(x, x_tab, np.sin(a_tab))
-    mirror = (1 - 0.04) * np.interp(x, x_tab, (1 - mu_tab) ** 5) if model == "limb+fresnel" else 0 * x
-    if model == "sqrt":  # the model method's own terms (edge_model.hpp), for comparison
+    if model == "sqrt":  # the model method's own terms (edge_model.hpp): with t0, 1 - x spans x
         cos_a, sin_a = 1 - x, np.sqrt(x)
+    else:
+        cos_a, sin_a = np.interp(x, x_tab, np.cos(a_tab)), np.interp(x, x_tab, np.sin(a_tab))
+    mirror = (1 - 0.04) * np.interp(x, x_tab, (1 - mu_tab) ** 5) if model == "limb+fresnel" else 0 * x
     cols = [back + side * mirror, back * np.minimum(s, 0), side * (1 - mirror), side * (1 - mirror) * cos_a,
             side * (1 - mirror) * sin_a]
     return np.stack([(c * w).sum(1) for c in cols], 1)

@@ -72,8 +72,7 @@ class IdealMeasurementSource final : public MeasurementSource {
 
  private:
   MeasurementNoise noise_;
-  LinkSpec link_;
-  bool link_active_ = false;
+  LinkSpec link_;                             ///< the model's (communicated() is given no model)
   std::vector<BearingMeasurement> received_;  ///< communicated()'s answer
 };
 

@@ -61,8 +61,9 @@ struct LinkState {
 
 /// One frame on the link at time t (dt after the last; `first`: the run's first frame,
 /// when the robots start knowing each other's bearings): each robot's bearing `sent[i]`,
-/// with its rate, goes out, and is lost where `down[i]` (a fault) or with probability
-/// spec.loss (drawn from `rng`), else delivered spec.latency later.
+/// with its rate, goes out, and is lost where `down[i]` (a fault; `down` empty: no robot's
+/// link is down) or with probability spec.loss (drawn from `rng`), else delivered
+/// spec.latency later.
 void transmit_bearings(const LinkSpec& spec, double t, double dt, bool first,
                        const std::vector<BearingMeasurement>& sent, const std::vector<char>& down, std::mt19937_64& rng,
                        LinkState& state);

@@ -10,7 +10,6 @@
 
 #include <array>
 #include <chrono>
-#include <deque>
 #include <memory>
 #include <ostream>
 #include <random>
