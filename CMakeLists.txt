@@ -18,17 +18,20 @@ add_library(enclose_options INTERFACE)
 target_compile_features(enclose_options INTERFACE cxx_std_17)
 target_compile_options(enclose_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 if(ENCLOSE_SANITIZE OR ENCLOSE_FUZZ)
-  # With ENCLOSE_FUZZ every enclose library also carries libFuzzer's coverage hooks, so one
-  # build serves the sanitized test suite and the fuzz targets (ASan provides the hooks'
-  # default bodies for ordinary programs).
-  set(enclose_sanitizers -fsanitize=address,undefined)
-  if(ENCLOSE_FUZZ)
-    set(enclose_sanitizers -fsanitize=fuzzer-no-link,address,undefined)
-  endif()
-  target_compile_options(enclose_options INTERFACE ${enclose_sanitizers} -fno-omit-frame-pointer
+  target_compile_options(enclose_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
   target_link_options(enclose_options INTERFACE -fsanitize=address,undefined)
 endif()
+# With ENCLOSE_FUZZ the libraries that parse outside input (and the fuzz targets) also carry
+# libFuzzer's coverage hooks, so one build serves the sanitized test suite and the fuzz
+# targets (ASan provides the hooks' default bodies for ordinary programs). Only those: the
+# hooks' comparison tracing is a call per compare, and in the renderer's and perception's
+# per-pixel loops it was most of the sanitized suite's time, feedback no parser needs.
+function(enclose_parses_input target)
+  if(ENCLOSE_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 if(ENCLOSE_TSAN)
   target_compile_options(enclose_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(enclose_options INTERFACE -fsanitize=thread)

@@ -32,6 +32,7 @@ target_link_libraries(enclose_sim_core
          nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp enclose_options)
 target_compile_features(enclose_sim_core PUBLIC cxx_std_17)
+enclose_parses_input(enclose_sim_core)
 
 # The vision layer: the camera loop (render -> perception) as a measurement source, and
 # rendered footage.
@@ -46,6 +47,7 @@ add_library(enclose::sim_vision ALIAS enclose_sim_vision)
 target_link_libraries(enclose_sim_vision
   PUBLIC enclose::sim_core enclose::render enclose::perception enclose::io
   PRIVATE opencv_imgproc yaml-cpp Threads::Threads enclose_options)
+enclose_parses_input(enclose_sim_vision)  # replay's inputs and telemetry
 
 # Evaluation: image sets and the edge benchmark, parameter studies (sweeps run vision
 # scenarios too).
@@ -59,6 +61,7 @@ add_library(enclose::sim_eval ALIAS enclose_sim_eval)
 target_link_libraries(enclose_sim_eval
   PUBLIC enclose::sim_vision
   PRIVATE yaml-cpp opencv_imgproc enclose_options)
+enclose_parses_input(enclose_sim_eval)  # image-set specs, labels, sweep files
 
 # All of sim, for programs that want everything (the CLI, the tests).
 add_library(enclose_sim INTERFACE)

@@ -63,7 +63,7 @@ endforeach()
 # The jobs through the libraries alone, no CLI: dataset make, edge-bench, replay.
 enclose_add_test(jobs_test
   SOURCES jobs/jobs_test.cpp
-  LIBS enclose::jobs enclose::sim)
+  LIBS enclose::jobs enclose::sim yaml-cpp)
 target_compile_definitions(jobs_test PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The sweep's Slurm backend on a real single-node cluster it starts and stops itself

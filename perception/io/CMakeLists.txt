@@ -27,3 +27,4 @@ target_link_libraries(enclose_io
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio yaml-cpp PkgConfig::ZSTD PkgConfig::LZ4 SQLite::SQLite3
           ZLIB::ZLIB BZip2::BZip2 enclose_options)
 target_compile_features(enclose_io PUBLIC cxx_std_17)
+enclose_parses_input(enclose_io)

@@ -11,7 +11,7 @@
 #include <random>
 
 #include "enclose/render/geometry.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/archive.hpp"
 
 namespace enclose::sim {
 
@@ -27,118 +27,28 @@ const char* object_kind(int object_id) {
 
 using detail::num_str;
 using detail::Reader;
-using detail::show;
 
-template <typename T>
-std::vector<T> list(const Reader& r, const YAML::Node& map, const std::string& path, const char* key,
-                    std::vector<T> fallback) {
-  const YAML::Node n = map[key];
-  if (!n.IsDefined()) return fallback;
-  const std::string p = Reader::join(path, key);
-  YAML::Node seq = n.IsSequence() ? n : YAML::Node(YAML::NodeType::Sequence);
-  if (!n.IsSequence()) seq.push_back(n);
-  if (seq.size() == 0) r.fail(p, show(n), "must not be empty");
-  std::vector<T> out;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const std::string pi = p + "[" + std::to_string(i) + "]";
-    if constexpr (std::is_same_v<T, std::string>) {
-      if (!seq[i].IsScalar()) r.fail(pi, show(seq[i]), "must be a name");
-      out.push_back(seq[i].Scalar());
-    } else {
-      const double v = r.number(seq[i], pi);
-      if constexpr (std::is_same_v<T, int>) {
-        if (v != std::floor(v) || v < 0 || v > 8) r.fail(pi, show(seq[i]), "must be an integer in 0..8");
-        out.push_back(static_cast<int>(v));
-      } else {
-        out.push_back(v);
-      }
+/// The rules between the groups and the spec around them: at least one group, and every
+/// distance outside the target and the robot and within half the far plane.
+void check_groups(const Reader& r, const ImageSetSpec& s) {
+  if (s.groups.empty()) r.fail("groups", "[]", "must be a non-empty list of image groups");
+  const double min_distance = s.target_radius + s.vision.robot.radius;
+  for (std::size_t k = 0; k < s.groups.size(); ++k)
+    for (std::size_t i = 0; i < s.groups[k].distance.size(); ++i) {
+      const double d = s.groups[k].distance[i];
+      if (!(d > min_distance && d < 0.5 * s.vision.mount.far_m))
+        r.fail("groups[" + std::to_string(k) + "].distance[" + std::to_string(i) + "]", num_str(d),
+               "the camera must stand outside the target: distance > target_radius + robot radius (" +
+                   num_str(min_distance) + " m) and within half the far plane");
     }
-  }
-  return out;
-}
-
-void check_all(const Reader& r, const std::string& path, const std::vector<double>& v, double lo, double hi,
-               const std::string& rule) {
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (!(v[i] >= lo && v[i] <= hi)) r.fail(path + "[" + std::to_string(i) + "]", num_str(v[i]), rule);
-}
-
-ImageGroup read_group(const Reader& r, const YAML::Node& n, const std::string& p, const ImageSetSpec& spec) {
-  r.allow_only(n, p,
-               {"name", "count", "distance", "image_offset", "tilt", "camera_height", "noise", "blur", "motion_blur",
-                "lighting", "shading", "encoding", "tag_turns", "occluders", "robots_in_view", "target", "clutter"});
-  ImageGroup g;
-  g.name = r.text(n, p, "name", "group");
-  const double count = r.number(n, p, "count", 1);
-  if (count != std::floor(count) || count < 1 || count > 10000)
-    r.fail(p + ".count", num_str(count), "must be an integer in 1..10000");
-  g.count = static_cast<int>(count);
-  g.distance = list<double>(r, n, p, "distance", g.distance);
-  const double min_distance = spec.target_radius + spec.vision.robot.radius;
-  for (std::size_t i = 0; i < g.distance.size(); ++i)
-    if (!(g.distance[i] > min_distance && g.distance[i] < 0.5 * spec.vision.mount.far_m))
-      r.fail(p + ".distance[" + std::to_string(i) + "]", num_str(g.distance[i]),
-             "the camera must stand outside the target: distance > target_radius + robot radius (" +
-                 num_str(min_distance) + " m) and within half the far plane");
-  g.image_offset = list<double>(r, n, p, "image_offset", g.image_offset);
-  check_all(r, p + ".image_offset", g.image_offset, -1.5, 1.5, "must be in [-1.5, 1.5] (fractions of half the hfov)");
-  g.tilt = list<double>(r, n, p, "tilt", g.tilt);
-  check_all(r, p + ".tilt", g.tilt, -1.2, 1.2, "must be within +-1.2 rad");
-  g.camera_height = list<double>(r, n, p, "camera_height", g.camera_height);
-  check_all(r, p + ".camera_height", g.camera_height, 0.01, 50, "must be in (0, 50] m");
-  g.noise = list<double>(r, n, p, "noise", g.noise);
-  check_all(r, p + ".noise", g.noise, 0, 1, "must be in [0, 1] (fraction of full scale)");
-  g.blur = list<double>(r, n, p, "blur", g.blur);
-  check_all(r, p + ".blur", g.blur, 0, 50, "must be in [0, 50] px");
-  g.motion_blur = list<double>(r, n, p, "motion_blur", g.motion_blur);
-  check_all(r, p + ".motion_blur", g.motion_blur, 0, 100, "must be in [0, 100] px");
-  g.lighting = list<std::string>(r, n, p, "lighting", g.lighting);
-  for (std::size_t i = 0; i < g.lighting.size(); ++i)
-    if (g.lighting[i] != "normal" && g.lighting[i] != "dim" && g.lighting[i] != "backlit" &&
-        g.lighting[i] != "flat_sky" && g.lighting[i] != "low_sun" && g.lighting[i] != "shadow_across")
-      r.fail(p + ".lighting[" + std::to_string(i) + "]", "'" + g.lighting[i] + "'",
-             "must be normal, dim, backlit, flat_sky, low_sun or shadow_across");
-  auto names = [&](const char* key, std::vector<std::string> fallback, const std::vector<std::string>& allowed,
-                   const char* rule) {
-    std::vector<std::string> v = list<std::string>(r, n, p, key, std::move(fallback));
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (std::find(allowed.begin(), allowed.end(), v[i]) == allowed.end())
-        r.fail(p + "." + key + "[" + std::to_string(i) + "]", "'" + v[i] + "'", rule);
-    return v;
-  };
-  g.shading = names("shading", g.shading, {"matte", "glossy"}, "must be matte or glossy");
-  g.encoding = names("encoding", g.encoding, {"linear", "srgb"}, "must be linear or srgb");
-  g.tag_turns = list<int>(r, n, p, "tag_turns", g.tag_turns);
-  for (std::size_t i = 0; i < g.tag_turns.size(); ++i)
-    if (g.tag_turns[i] > 3)
-      r.fail(p + ".tag_turns[" + std::to_string(i) + "]", num_str(g.tag_turns[i]), "must be 0..3");
-  g.occluders = list<int>(r, n, p, "occluders", g.occluders);
-  g.robots_in_view = list<int>(r, n, p, "robots_in_view", g.robots_in_view);
-  g.target = r.boolean(n, p, "target", true);
-  g.clutter = r.boolean(n, p, "clutter", false);
-  return g;
 }
 
 ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
-  r.allow_only(root, "", {"name", "seed", "target_radius", "sensor_offset", "color", "camera", "scene", "groups"});
+  r.require_map(root, "");
   ImageSetSpec s;
   s.source_file = r.file();
-  s.name = r.text(root, "", "name", s.name);
-  const double seed = r.number(root, "", "seed", 1);
-  // Seeds are integers a double holds exactly (up to 2^53), so they also convert safely.
-  if (seed != std::floor(seed) || seed < 0 || seed > 9007199254740992.0)
-    r.fail("seed", num_str(seed), "must be an integer 0 .. 2^53");
-  s.seed = static_cast<std::uint64_t>(seed);
-  s.target_radius = r.number(root, "", "target_radius", s.target_radius);
-  if (!(s.target_radius > 0)) r.fail("target_radius", num_str(s.target_radius), "must be > 0 m");
-  s.sensor_offset = r.number(root, "", "sensor_offset", s.sensor_offset);
-  s.color = r.boolean(root, "", "color", true);
-  s.vision = detail::read_vision(r, root);
-  const YAML::Node groups = root["groups"];
-  if (!groups.IsDefined() || !groups.IsSequence() || groups.size() == 0)
-    r.fail("groups", show(groups), "must be a non-empty list of image groups");
-  for (std::size_t i = 0; i < groups.size(); ++i)
-    s.groups.push_back(read_group(r, groups[i], "groups[" + std::to_string(i) + "]", s));
+  detail::read_fields(r, root, "", s);
+  check_groups(r, s);
   return s;
 }
 

@@ -8,7 +8,7 @@
 
 #include "enclose/sim/measurement.hpp"
 #include "enclose/sim/model.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/yaml_reader.hpp"
 
 namespace enclose::sim::detail {
 

@@ -2,8 +2,8 @@
 
 #include <filesystem>
 
-#include "archive.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/archive.hpp"
+#include "enclose/sim/yaml_reader.hpp"
 
 namespace fs = std::filesystem;
 

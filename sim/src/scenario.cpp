@@ -15,9 +15,9 @@
 #include <algorithm>
 
 #include "enclose/sim/measurement.hpp"
-#include "archive.hpp"
+#include "enclose/sim/archive.hpp"
 #include "initial_layout.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/yaml_reader.hpp"
 
 namespace enclose::sim {
 

@@ -20,7 +20,7 @@
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
 #include "enclose/config/input_checks.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/archive.hpp"
 
 namespace fs = std::filesystem;
 
@@ -31,12 +31,6 @@ using detail::Reader;
 using detail::show;
 
 namespace {
-
-std::string yaml_text(const YAML::Node& n) {
-  YAML::Emitter e;
-  e << YAML::Flow << n;
-  return e.c_str();
-}
 
 // FNV-1a: a hash that is the same in every build, for --resume.
 std::string fnv1a(const std::string& s) {
@@ -49,139 +43,52 @@ std::string fnv1a(const std::string& s) {
 
 void write_atomically(const fs::path& p, const std::string& text) { write_file_atomically(p.string(), text); }
 
-int whole(const Reader& r, const YAML::Node& map, const std::string& path, const char* key, int lo, int hi) {
-  const double v = r.number(map, path, key, 0);
-  if (!(v >= lo && v <= hi && v == std::floor(v)))
-    r.fail(Reader::join(path, key), num_str(v),
-           "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
-  return static_cast<int>(v);
-}
-
-/// `cases:` a list of {name: NAME, set: {KEY.PATH: VALUE, ...}}, names unique.
-void read_cases(const YAML::Node& cases, const Reader& r, SweepSpec& s) {
-  if (!cases.IsSequence() || cases.size() == 0)
-    r.fail("cases", show(cases), "must be a non-empty list of {name: NAME, set: {KEY.PATH: VALUE}}");
+/// The rules between a sweep file's fields (its field list is sweep.hpp's): the base made
+/// absolute, the cases' names and their axis, seeds or samples, the size.
+void check_sweep(const Reader& r, SweepSpec& s) {
+  const fs::path base = s.base;
+  s.base =
+      fs::absolute(base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
+  for (const auto& axis : s.grid)
+    if (axis.first == "case") r.fail("grid.case", "", "'case' is the axis of `cases:`; name the key otherwise");
   std::vector<std::string> names;
-  for (std::size_t i = 0; i < cases.size(); ++i) {
-    const std::string path = "cases." + std::to_string(i);
-    const YAML::Node c = cases[i];
-    r.require_map(c, path);
-    r.allow_only(c, path, {"name", "set"});
-    if (!c["name"].IsDefined()) r.fail(path + ".name", "", "missing (required): the case's name");
-    const std::string name = r.text(c, path, "name", "");
+  for (std::size_t i = 0; i < s.cases.size(); ++i) {
+    const std::string& name = s.cases[i].name;
+    const std::string path = "cases[" + std::to_string(i) + "].name";
     const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char ch) {
       return std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.';
     });
-    if (!plain) r.fail(path + ".name", "'" + config::printable(name) + "'", "must be letters, digits, _ - or .");
+    if (!plain) r.fail(path, "'" + config::printable(name) + "'", "must be letters, digits, _ - or .");
     if (std::find(names.begin(), names.end(), name) != names.end())
-      r.fail(path + ".name", "'" + name + "'", "names another case already");
-    std::vector<std::string> set;
-    if (const YAML::Node over = c["set"]; over.IsDefined()) {
-      r.require_map(over, path + ".set");
-      for (const auto& kv : over) set.push_back(kv.first.as<std::string>() + "=" + yaml_text(kv.second));
-    }
+      r.fail(path, "'" + name + "'", "names another case already");
     names.push_back(name);
-    s.cases.emplace_back(name, set);
   }
-  s.grid.insert(s.grid.begin(), {"case", names});
-}
-
-/// `seeds:` a count (--seed 1..N) or a list of seeds.
-void read_seeds(const YAML::Node& root, const Reader& r, SweepSpec& s) {
-  const YAML::Node seeds = root["seeds"];
-  if (!seeds.IsDefined() || !seeds.IsSequence()) {  // an invalid node's IsSequence() throws
-    s.seeds = whole(r, root, "", "seeds", 0, 1000000);
-    return;
-  }
-  if (seeds.size() == 0 || seeds.size() > 1000000)
-    r.fail("seeds", show(seeds), "must be a count or a non-empty list of seeds");
-  for (std::size_t i = 0; i < seeds.size(); ++i) {
-    const double v = r.number(seeds[i], "seeds." + std::to_string(i));
-    if (!(v >= 0 && v == std::floor(v) && v <= 9007199254740992.0))
-      r.fail("seeds." + std::to_string(i), num_str(v), "must be an integer 0 .. 2^53");
-    s.seed_list.push_back(static_cast<long long>(v));
-  }
-  s.seeds = static_cast<int>(s.seed_list.size());
+  if (!s.cases.empty()) s.grid.insert(s.grid.begin(), {"case", names});
+  if (s.seeds > 0 && s.samples > 0) r.fail("samples", num_str(s.samples), "give seeds or samples, not both");
+  const long long total = s.runs();
+  if (total > 1000000) r.fail("grid", std::to_string(total) + " runs", "a sweep may hold at most 1000000 runs");
 }
 
 SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
-  r.allow_only(root, "", {"name", "base", "set", "cases", "grid", "random", "seeds", "samples", "seed", "outputs"});
+  r.require_map(root, "");
   SweepSpec s;
   s.file = r.file();
-  s.name = r.text(root, "", "name", fs::path(r.file()).stem().string());
-  if (!root["base"].IsDefined()) r.fail("base", "", "missing (required): the base scenario file");
-  const fs::path base = r.text(root, "", "base", "");
-  s.base =
-      fs::absolute(base.is_absolute() ? base : fs::path(r.file()).parent_path() / base).lexically_normal().string();
-  if (const YAML::Node set = root["set"]; set.IsDefined()) {
-    r.require_map(set, "set");
-    for (const auto& kv : set) s.fixed.push_back(kv.first.as<std::string>() + "=" + yaml_text(kv.second));
-  }
-  if (const YAML::Node grid = root["grid"]; grid.IsDefined()) {
-    r.require_map(grid, "grid");
-    for (const auto& kv : grid) {
-      const std::string key = kv.first.as<std::string>();
-      if (!kv.second.IsSequence() || kv.second.size() == 0)
-        r.fail("grid." + key, show(kv.second), "must be a non-empty list of values");
-      if (key == "case") r.fail("grid.case", show(kv.second), "'case' is the axis of `cases:`; name the key otherwise");
-      std::vector<std::string> values;
-      for (const auto& v : kv.second) values.push_back(yaml_text(v));
-      s.grid.emplace_back(key, values);
-    }
-  }
-  if (const YAML::Node cases = root["cases"]; cases.IsDefined()) read_cases(cases, r, s);
-  if (const YAML::Node rnd = root["random"]; rnd.IsDefined()) {
-    r.require_map(rnd, "random");
-    for (const auto& kv : rnd) {
-      const std::string key = kv.first.as<std::string>();
-      const std::string path = "random." + key;
-      r.allow_only(kv.second, path, {"uniform", "normal", "choice"});
-      if (kv.second.size() != 1)
-        r.fail(path, show(kv.second), "must be one of {uniform: [a, b]}, {normal: [mean, std]}, {choice: [...]}");
-      RandomAxis a;
-      a.key = key;
-      const std::string kind = kv.second.begin()->first.as<std::string>();
-      const YAML::Node arg = kv.second.begin()->second;
-      if (kind == "choice") {
-        a.kind = RandomAxis::Kind::choice;
-        if (!arg.IsSequence() || arg.size() == 0)
-          r.fail(path + ".choice", show(arg), "must be a non-empty list of values");
-        for (const auto& v : arg) a.choices.push_back(yaml_text(v));
-      } else {
-        a.kind = kind == "uniform" ? RandomAxis::Kind::uniform : RandomAxis::Kind::normal;
-        const Eigen::VectorXd ab = r.vector(arg, path + "." + kind, 2);
-        a.a = ab[0];
-        a.b = ab[1];
-        if (kind == "uniform" && !(a.a <= a.b)) r.fail(path + ".uniform", show(arg), "must be [a, b] with a <= b");
-        if (kind == "normal" && !(a.b >= 0)) r.fail(path + ".normal", show(arg), "must be [mean, std] with std >= 0");
-      }
-      s.random.push_back(a);
-    }
-  }
-  read_seeds(root, r, s);
-  s.samples = whole(r, root, "", "samples", 0, 1000000);
-  if (s.seeds > 0 && s.samples > 0) r.fail("samples", num_str(s.samples), "give seeds or samples, not both");
-  const double seed = r.number(root, "", "seed", 1);
-  if (!(seed >= 0 && seed == std::floor(seed) && seed <= 9007199254740992.0))
-    r.fail("seed", num_str(seed), "must be an integer 0 .. 2^53");
-  s.seed = static_cast<std::uint64_t>(seed);
-  const std::string outputs = r.text(root, "", "outputs", "summary");
-  if (outputs != "summary" && outputs != "all") r.fail("outputs", "'" + outputs + "'", "must be summary or all");
-  s.all_outputs = outputs == "all";
-  const long long total = s.runs();
-  if (total > 1000000) r.fail("grid", std::to_string(total) + " runs", "a sweep may hold at most 1000000 runs");
+  s.name = fs::path(r.file()).stem().string();
+  detail::read_fields(r, root, "", s);
+  check_sweep(r, s);
   return s;
 }
 
 }  // namespace
 
 std::vector<std::string> SweepRun::set(const SweepSpec& spec) const {
-  std::vector<std::string> out = spec.fixed;
+  std::vector<std::string> out;
+  for (const auto& [key, value] : spec.fixed) out.push_back(key + "=" + value);
   for (const auto& param : params) {  // (not a structured binding: C++17 lambdas cannot capture one)
     const std::string& value = param.second;
-    const auto c = std::find_if(spec.cases.begin(), spec.cases.end(), [&](const auto& e) { return e.first == value; });
+    const auto c = std::find_if(spec.cases.begin(), spec.cases.end(), [&](const auto& e) { return e.name == value; });
     if (param.first == "case" && c != spec.cases.end())
-      out.insert(out.end(), c->second.begin(), c->second.end());
+      for (const auto& [key, v] : c->set) out.push_back(key + "=" + v);
     else
       out.push_back(param.first + "=" + value);
   }
@@ -228,6 +135,27 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec) {
     }
   }
   return runs;
+}
+
+void detail::read_seeds(const Reader& r, const std::string& text, SweepSpec& s) {
+  const YAML::Node seeds = YAML::Load(text);
+  s.seed_list.clear();
+  if (!seeds.IsSequence()) {
+    const double v = r.number(seeds, "seeds");
+    if (!(v >= 0 && v <= 1000000 && v == std::floor(v)))
+      r.fail("seeds", num_str(v), "must be a whole number from 0 to 1000000");
+    s.seeds = static_cast<int>(v);
+    return;
+  }
+  if (seeds.size() == 0 || seeds.size() > 1000000)
+    r.fail("seeds", show(seeds), "must be a count or a non-empty list of seeds");
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const double v = r.number(seeds[i], "seeds[" + std::to_string(i) + "]");
+    if (!(v >= 0 && v == std::floor(v) && v <= 9007199254740992.0))
+      r.fail("seeds[" + std::to_string(i) + "]", num_str(v), "must be an integer 0 .. 2^53");
+    s.seed_list.push_back(static_cast<long long>(v));
+  }
+  s.seeds = static_cast<int>(s.seed_list.size());
 }
 
 SweepSpec load_sweep_spec(const std::string& path) {

@@ -5,8 +5,8 @@
 #include <sstream>
 
 #include "enclose/render/scene_checks.hpp"
-#include "archive.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/archive.hpp"
+#include "enclose/sim/yaml_reader.hpp"
 
 namespace enclose::sim {
 

@@ -37,6 +37,7 @@ foreach(target ${enclose_fuzz_targets})
     target_link_libraries(fuzz_${target} PRIVATE ${enclose_fuzz_lib_${target}} enclose_options)
     target_compile_definitions(fuzz_${target} PRIVATE ENCLOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    enclose_parses_input(fuzz_${target})
     # Read by tools/run_fuzzers.sh: where this target's seeds and findings live.
     file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${target}.inputs "${regressions};${seeds}\n")
   endif()

@@ -2,7 +2,8 @@
 // (jobs::make_dataset) and measures it (jobs::edge_bench, its folder); replays recorded
 // footage (sim::replay_footage, and jobs::replay from a replay config as replay.yaml holds
 // it) and footage it made (jobs::make_footage); runs a sweep (jobs::start_sweep, a task, collect); and runs a scenario
-// (jobs::run, with an add-on as the CLI's video is).
+// (jobs::run, with an add-on as the CLI's video is). Every job's config, an image-set spec and a
+// sweep file are files through their field lists (describe()), written and read back.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -18,7 +19,9 @@
 #include "enclose/jobs/replay.hpp"
 #include "enclose/jobs/run.hpp"
 #include "enclose/jobs/sweep.hpp"
+#include "enclose/sim/archive.hpp"
 #include "enclose/sim/edge_bench.hpp"
+#include "enclose/sim/image_set.hpp"
 #include "enclose/sim/image_set_reader.hpp"
 #include "enclose/sim/replay.hpp"
 #include "enclose/sim/replay_config.hpp"
@@ -251,4 +254,111 @@ TEST(Jobs, FootageMadeThroughTheLibraryReplaysThroughItToo) {
   config.duration = 1e6;
   EXPECT_THROW(jobs::make_footage(config), std::runtime_error);
   fs::remove_all(d);
+}
+
+namespace {
+
+/// `config` written as its file, read back: every field the same; and a file with one bad
+/// value refused in one line naming the file, the key, the value and the rule.
+template <class Config>
+void round_trips(const Config& config, const std::string& name, const std::string& bad_key, const std::string& bad_line,
+                 const std::string& rule) {
+  const fs::path dir = fresh_dir("config_" + name);
+  fs::create_directories(dir);
+  const fs::path file = dir / (name + ".yaml");
+  std::ofstream(file) << sim::config_yaml(config, "enclose " + name);
+  const Config back = sim::load_config<Config>(file.string(), name + " config");
+  EXPECT_EQ(sim::config_fields(back), sim::config_fields(config)) << name;
+  EXPECT_FALSE(sim::config_fields(config).empty());
+  std::ofstream(dir / "bad.yaml") << bad_line << "\n";
+  try {
+    sim::load_config<Config>((dir / "bad.yaml").string(), name + " config");
+    ADD_FAILURE() << name << ": " << bad_line << " was accepted";
+  } catch (const config::ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    EXPECT_NE(m.find((dir / "bad.yaml").string() + ": " + bad_key), std::string::npos) << m;
+    EXPECT_NE(m.find(rule), std::string::npos) << m;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+
+TEST(JobConfigs, EveryJobsConfigIsAFileThatReadsBackTheSameAndRefusesABadValueByName) {
+  jobs::RunConfig run;
+  run.scenario = "datasets/scenarios/paper_matlab.yaml";
+  run.overrides.duration = 3;
+  run.overrides.mode = "sampled";
+  run.overrides.set = {"controller.eps=0.02", "robots.list[2].pose=[1, 2, pi/3]"};
+  run.overrides.seed = 7;
+  run.long_format = true;
+  round_trips(run, "run", "overrides.seed", "overrides: {seed: 1.5}", "must be an integer 0 .. 2^53");
+
+  jobs::EdgeBenchConfig bench;
+  bench.dataset = "datasets/image_sets/edges_small";
+  bench.methods = {perception::EdgeMethod::area, perception::EdgeMethod::model};
+  bench.predict_from = sim::EdgeBenchSeed::truth;
+  bench.target_tags = {3, 4, 5};
+  bench.target_radius = 0.5;
+  bench.transfer = perception::Transfer::srgb;
+  round_trips(bench, "edge_bench", "edge_methods[1]", "dataset: x\nedge_methods: [area, sobel]",
+              "must be canny, gradient, area or model");
+
+  jobs::FootageConfig footage;
+  footage.scenario = "datasets/scenarios/paper_matlab_vision.yaml";
+  footage.robot = 2;
+  footage.duration = 2.5;
+  footage.format = "mcap";
+  round_trips(footage, "footage", "fps", "fps: 0", "must be > 0 Hz");
+
+  jobs::DatasetMakeConfig make;
+  make.spec = "datasets/image_sets/edges_small.yaml";
+  make.out = "/tmp/x";
+  make.limit = 3;
+  round_trips(make, "dataset_make", "limit", "limit: -2", "must be a whole number of images");
+
+  jobs::SweepBackend backend;
+  backend.backend = "slurm";
+  backend.max_parallel = 4;
+  backend.slurm_options = {"--partition=debug"};
+  round_trips(backend, "sweep_backend", "backend", "backend: pbs", "must be local or slurm");
+}
+
+TEST(JobConfigs, ImageSetSpecsAndSweepsGoThroughTheSameFieldListsBothWays) {
+  // The shipped specs, written from their field lists and read back: the same spec.
+  for (const char* spec : {"edges_small.yaml", "edges_conditions.yaml"}) {
+    const sim::ImageSetSpec s = sim::load_image_set_spec((kSource / "datasets/image_sets" / spec).string());
+    const fs::path file = fresh_dir("spec") += ".yaml";
+    std::ofstream(file) << sim::config_yaml(s, "");
+    const sim::ImageSetSpec back = sim::load_image_set_spec(file.string());
+    EXPECT_EQ(sim::config_fields(back), sim::config_fields(s)) << spec;
+    EXPECT_EQ(sim::image_set_size(back), sim::image_set_size(s)) << spec;
+    fs::remove(file);
+  }
+  // And one with cases, listed seeds and a random axis of each kind.
+  const fs::path cases = fresh_dir("cases") += ".yaml";
+  std::ofstream(cases) << "name: cases\nbase: " << (kSource / "datasets/scenarios/paper_matlab.yaml").string()
+                       << "\nset: {duration: 1}\ncases:\n"
+                          "  - {name: sampled, set: {simulation.mode: sampled, measurement: {source: ideal}}}\n"
+                          "  - {name: plain}\ngrid: {robots.defaults.gains.k2: [4, 6]}\n"
+                          "random: {controller.eps: {uniform: [0.01, 0.03]}, controller.wbar: {normal: [0.5, 0.01]},"
+                          " duration: {choice: [1, 2]}}\nseeds: [7, 9]\n";
+  for (const std::string& sweep : {(kSource / "datasets/sweeps/sampling_rate.yaml").string(),
+                                   (kSource / "datasets/sweeps/vision_noise_latency.yaml").string(),
+                                   (kSource / "datasets/sweeps/initial_conditions.yaml").string(), cases.string()}) {
+    sim::SweepSpec s = sim::load_sweep_spec(sweep);
+    const fs::path file = fresh_dir("sweep") += ".yaml";
+    std::ofstream(file) << sim::config_yaml(s, "");
+    const sim::SweepSpec back = sim::load_sweep_spec(file.string());
+    EXPECT_EQ(sim::config_fields(back), sim::config_fields(s)) << sweep;
+    const std::vector<sim::SweepRun> a = sim::expand_sweep(s), b = sim::expand_sweep(back);
+    ASSERT_EQ(a.size(), b.size()) << sweep;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].set(s), b[i].set(back)) << sweep << " run " << i;
+      EXPECT_EQ(a[i].seed, b[i].seed) << sweep << " run " << i;
+    }
+    fs::remove(file);
+  }
+  fs::remove(cases);
 }

@@ -192,14 +192,16 @@ TEST(SweepCases, NamedOverrideSetsAreTheFirstAxisAndSeedsCanBeListed) {
     } catch (const ConfigError& e) { return std::string(e.what()); }
     return std::string("no error");
   };
-  EXPECT_NE(message("cases: [{name: a}, {name: a}]\n").find("cases.1.name = 'a': names another case"),
+  EXPECT_NE(message("cases: [{name: a}, {name: a}]\n").find("cases[1].name = 'a': names another case"),
             std::string::npos);
-  EXPECT_NE(message("cases: [{set: {controller.eps: 0.02}}]\n").find("cases.0.name"), std::string::npos);
+  EXPECT_NE(message("cases: [{set: {controller.eps: 0.02}}]\n").find("cases[0].name"), std::string::npos);
   EXPECT_NE(message("cases: [{name: 'a b'}]\n").find("letters, digits"), std::string::npos);
   EXPECT_NE(message("cases: [{name: a, set: {controller.eps: -1}}]\n").find("controller.eps = -1"), std::string::npos);
-  EXPECT_NE(message("cases: []\n").find("non-empty list"), std::string::npos);
+  // An empty list is no cases (as the sweep's file, written back, says it).
+  EXPECT_EQ(message("cases: []\n"), "no error");
+  EXPECT_NE(message("cases: {name: a}\n").find("must be a non-empty list"), std::string::npos);
   EXPECT_NE(message("cases: [{name: a}]\ngrid: {case: [1]}\n").find("grid.case"), std::string::npos);
-  EXPECT_NE(message("seeds: [1, -2]\n").find("seeds.1 = -2"), std::string::npos);
+  EXPECT_NE(message("seeds: [1, -2]\n").find("seeds[1] = -2"), std::string::npos);
   fs::remove_all(dir);
 }
 

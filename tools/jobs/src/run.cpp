@@ -86,28 +86,19 @@ sim::Model load_run_model(const RunConfig& config) {
   return sim::load_scenario(config.scenario, config.overrides, sim::vision_file_readers());
 }
 
-RunReport run(const RunConfig& config, const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons) {
+RunReport execute_run(const sim::Model& model, RunFolder& folder, const fs::path& out, const std::string& scenario,
+                      const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons) {
   RunReport report;
-  report.model = load_run_model(config);
-  const sim::Model& model = report.model;
-  const std::string out_dir = config.out.empty() ? default_out(model.name) : config.out;
-  make_output_dir(out_dir, "--out");
-  const fs::path out = fs::absolute(out_dir);
+  report.model = model;
   report.out = out.string();
-  const FolderLock lock(out, "enclose run");
-  clear_outputs(out, kRunFiles);
-  RunTables tables;
-  tables.long_format = config.long_format;
-  tables.vision = model.measurement == sim::MeasurementKind::vision;
-  RunFolder folder(out, model, tables);
   sim::MetricsRecorder metrics(model);
   sim::ObserverList observers;
   folder.observe_with(observers);
   observers.add(metrics);
-  // The cameras (vision.csv beside them) or the ideal source.
+  // The cameras (vision.csv beside them where the folder holds it) or the ideal source.
   std::unique_ptr<sim::MeasurementSource> source;
   sim::VisionMeasurementSource* vision = nullptr;
-  if (tables.vision) {
+  if (model.measurement == sim::MeasurementKind::vision) {
     auto cameras = std::make_unique<sim::VisionMeasurementSource>(model, folder.vision_log());
     vision = cameras.get();
     source = std::move(cameras);
@@ -122,15 +113,30 @@ RunReport run(const RunConfig& config, const std::atomic<bool>* stop, const std:
   report.info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report.info.interrupted = stop && stop->load();
   for (RunAddOn* a : add_ons) a->close();
-  report.summary = run_summary(model, metrics, report.final_state, report.info, vision, config.scenario);
+  report.summary = run_summary(model, metrics, report.final_state, report.info, vision, scenario);
   folder.finish(report.summary);
-  if (config.plots && !report.info.interrupted)
-    run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
-  write_run_report(model, report.summary, out, vision != nullptr);
   report.simulated_until = metrics.last_time;
   report.violated_safety = metrics.violated_safety();
   report.violated_precision = metrics.violated_precision();
   report.vision_images = vision ? vision->timings().images : 0;
+  return report;
+}
+
+RunReport run(const RunConfig& config, const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons) {
+  const sim::Model model = load_run_model(config);
+  const std::string out_dir = config.out.empty() ? default_out(model.name) : config.out;
+  make_output_dir(out_dir, "--out");
+  const fs::path out = fs::absolute(out_dir);
+  const FolderLock lock(out, "enclose run");
+  clear_outputs(out, kRunFiles);
+  RunTables tables;
+  tables.long_format = config.long_format;
+  tables.vision = model.measurement == sim::MeasurementKind::vision;
+  RunFolder folder(out, model, tables);
+  RunReport report = execute_run(model, folder, out, config.scenario, stop, add_ons);
+  if (config.plots && !report.info.interrupted)
+    run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
+  write_run_report(model, report.summary, out, tables.vision);
   return report;
 }
 

@@ -27,6 +27,7 @@
 #include "enclose/jobs/figures.hpp"
 #include "enclose/jobs/output_files.hpp"
 #include "enclose/jobs/output_level.hpp"
+#include "enclose/jobs/run.hpp"
 #include "enclose/jobs/run_folder.hpp"
 #include "enclose/sim/metrics.hpp"
 #include "enclose/sim/report.hpp"
@@ -46,8 +47,8 @@ namespace {
 
 std::string version() { return build_version(); }
 
-/// Executes one run of the sweep into its folder, through the run folder writer `enclose
-/// run` uses (config.yaml, summary.json, and with all_outputs trajectory.csv and
+/// Executes one run of the sweep into its folder as `enclose run` does (execute_run: the
+/// run folder writer's config.yaml, summary.json, and with all_outputs trajectory.csv and
 /// events.csv), status.json last. A failure of the run is recorded in status.json, not
 /// thrown. `stop` (optional) interrupts the simulation.
 sim::RunStatus execute_sweep_run(const sim::SweepSpec& spec, const sim::SweepRun& run, const std::string& sweep_dir,
@@ -71,23 +72,10 @@ sim::RunStatus execute_sweep_run(const sim::SweepSpec& spec, const sim::SweepRun
     tables.trajectory = spec.all_outputs;
     RunFolder folder(dir, model, tables);
     st.config_hash = sim::config_hash(folder.config_yaml());
-    sim::MetricsRecorder metrics(model);
-    sim::ObserverList observers;
-    folder.observe_with(observers);
-    observers.add(metrics);
-    const std::unique_ptr<sim::MeasurementSource> source = sim::make_measurement_source(model);
-    folder.tables_started();
-    const auto* vision = dynamic_cast<const sim::VisionMeasurementSource*>(source.get());
-    const sim::State final_state = sim::simulate(model, *source, observers, stop);
-    sim::RunInfo info;
-    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    info.interrupted = stop && stop->load();
-    nlohmann::json summary = sim::summary_json(model, metrics, final_state, info);
-    if (vision) summary["vision"] = sim::vision_summary_json(final_state, *vision, info.wall_time_s);
-    folder.finish(summary);
-    st.state = info.interrupted ? "interrupted" : "ok";
-    if (info.interrupted) st.error = "interrupted at t = " + config::number_text(metrics.last_time) + " s";
-    st.wall_time_s = info.wall_time_s;
+    const RunReport report = execute_run(model, folder, dir, spec.base, stop);
+    st.state = report.info.interrupted ? "interrupted" : "ok";
+    if (report.info.interrupted) st.error = "interrupted at t = " + config::number_text(report.simulated_until) + " s";
+    st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } catch (const std::exception& e) {
     st.state = "failed";
     st.error = e.what();

@@ -16,7 +16,7 @@ namespace enclose::sim {
 
 /// One group of images: the Cartesian product of its lists, `count` times each.
 struct ImageGroup {
-  std::string name;
+  std::string name = "group";
   int count = 1;
   std::vector<double> distance{3.0};  ///< camera centre to target axis [m]
   std::vector<double> image_offset{
@@ -46,6 +46,50 @@ struct ImageSetSpec {
   VisionSpec vision;
   std::vector<ImageGroup> groups;
 };
+
+/// The field lists (enclose/sim/archive.hpp walks them). Each list of a group may be given
+/// as one value. A group's distances are checked against the spec's target and robot in
+/// image_set.cpp (the rule needs both).
+template <class A>
+void describe(A& a, ImageGroup& g) {
+  a.text("name", g.name);
+  a.whole("count", g.count, 1, 10000, "must be an integer in 1..10000");
+  a.values("distance", g.distance);
+  a.values("image_offset", g.image_offset,
+           config::in_closed(-1.5, 1.5).worded("must be in [-1.5, 1.5] (fractions of half the hfov)"));
+  a.values("tilt", g.tilt, config::in_closed(-1.2, 1.2).worded("must be within +-1.2 rad"));
+  a.values("camera_height", g.camera_height, config::in_closed(0.01, 50).worded("must be in (0, 50] m"));
+  a.values("noise", g.noise, config::in_closed(0, 1).worded("must be in [0, 1] (fraction of full scale)"));
+  a.values("blur", g.blur, config::in_closed(0, 50).worded("must be in [0, 50] px"));
+  a.values("motion_blur", g.motion_blur, config::in_closed(0, 100).worded("must be in [0, 100] px"));
+  a.words("lighting", g.lighting, {"normal", "dim", "backlit", "flat_sky", "low_sun", "shadow_across"},
+          "must be normal, dim, backlit, flat_sky, low_sun or shadow_across");
+  a.words("shading", g.shading, {"matte", "glossy"}, "must be matte or glossy");
+  a.words("encoding", g.encoding, {"linear", "srgb"}, "must be linear or srgb");
+  a.wholes("tag_turns", g.tag_turns, 0, 3, "must be 0..3");
+  a.wholes("occluders", g.occluders, 0, 8, "must be an integer in 0..8");
+  a.wholes("robots_in_view", g.robots_in_view, 0, 8, "must be an integer in 0..8");
+  a.flag("target", g.target);
+  a.flag("clutter", g.clutter);
+}
+
+/// `check_groups` (image_set.cpp): the rules between a group and the spec around it.
+template <class A>
+void describe(A& a, ImageSetSpec& s) {
+  a.text("name", s.name);
+  a.count("seed", s.seed);
+  a.number("target_radius", s.target_radius, config::greater_than(0, "m"));
+  a.number("sensor_offset", s.sensor_offset);
+  a.flag("color", s.color);
+  a.group(
+      "camera", [&](auto& c) { describe_camera(c, s.vision); }, config::Style::block);
+  a.group(
+      "scene", [&](auto& c) { describe_scene(c, s.vision); }, config::Style::block);
+  a.required("groups", "must be a non-empty list of image groups");
+  a.list(
+      "groups", s.groups, "must be a non-empty list of image groups",
+      [](auto& g, ImageGroup& group, int, int) { describe(g, group); }, [](int, int) { return ImageGroup(); });
+}
 
 /// Parses and validates a spec; throws ConfigError (one line: file, key, value, rule).
 ImageSetSpec parse_image_set_spec(const std::string& yaml_text, const std::string& file_for_messages);

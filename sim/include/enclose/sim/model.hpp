@@ -104,7 +104,7 @@ struct MeasurementNoise {
   bool any() const { return phi_std > 0 || beta_std > 0 || rho_std > 0; }
 };
 
-// ---- The field lists of the structs above (sim/src/archive.hpp walks them). ----
+// ---- The field lists of the structs above (enclose/sim/archive.hpp walks them). ----
 
 template <class A>
 void describe(A& a, IntegratorSpec& s) {

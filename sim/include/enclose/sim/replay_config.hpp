@@ -32,7 +32,7 @@ struct ReplayConfig {
   std::string neighbour;   ///< with a controller: measurements.csv of robot robot+1 ("": the scenario's)
 };
 
-/// The field list (sim/src/archive.hpp walks it). Paths are as the file says; a loaded
+/// The field list (enclose/sim/archive.hpp walks it). Paths are as the file says; a loaded
 /// config has them resolved against the file's folder.
 template <class A>
 void describe(A& a, ReplayConfig& c) {

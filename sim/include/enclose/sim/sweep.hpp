@@ -17,7 +17,16 @@
 #include <utility>
 #include <vector>
 
+#include "enclose/config/field_rules.hpp"
+
 namespace enclose::sim {
+
+struct SweepSpec;
+namespace detail {
+class Reader;
+/// `seeds:` as its YAML text: a count, or a non-empty list of seeds (sweep.cpp).
+void read_seeds(const Reader& r, const std::string& text, SweepSpec& s);
+}  // namespace detail
 
 /// One random axis: uniform [a, b], normal (mean a, std b), or a choice among values.
 struct RandomAxis {
@@ -28,16 +37,21 @@ struct RandomAxis {
   std::vector<std::string> choices;  ///< YAML text of each value
 };
 
+/// A named set of overrides (`cases:`).
+struct SweepCase {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> set;  ///< KEY.PATH -> VALUE (YAML text), in the file's order
+};
+
 struct SweepSpec {
   std::string file;  ///< the sweep file, for messages
   std::string name;
-  std::string base;                ///< the base scenario's path (relative paths are relative to the sweep file)
-  std::vector<std::string> fixed;  ///< "KEY=VALUE" applied to every run (`set:`)
+  std::string base;  ///< the base scenario's path (relative paths are relative to the sweep file)
+  std::vector<std::pair<std::string, std::string>> fixed;  ///< `set:` KEY.PATH -> VALUE applied to every run
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;  ///< key -> values (YAML text)
-  /// `cases:`, named override sets ("KEY=VALUE" each): the grid's first axis, named
-  /// "case", whose values are the cases' names (a run's params hold the name; set()
-  /// expands it into the case's overrides).
-  std::vector<std::pair<std::string, std::vector<std::string>>> cases;
+  /// `cases:`: the grid's first axis, named "case", whose values are the cases' names (a
+  /// run's params hold the name; set() expands it into the case's overrides).
+  std::vector<SweepCase> cases;
   std::vector<RandomAxis> random;
   int seeds = 0;                     ///< > 0: every grid point run with --seed 1..seeds (or seed_list's)
   std::vector<long long> seed_list;  ///< `seeds: [7, 9]`: these seeds, not 1..seeds
@@ -57,6 +71,78 @@ struct SweepSpec {
     return total;
   }
 };
+
+/// The field lists (enclose/sim/archive.hpp walks them); the rules between fields, and the
+/// cases' axis, are sweep.cpp's (check_sweep).
+template <class A>
+void describe(A& a, RandomAxis& x) {
+  // One of three keys names the distribution; each list is read only where given.
+  std::vector<double> uniform, normal;
+  if (x.kind == RandomAxis::Kind::uniform) uniform = {x.a, x.b};
+  if (x.kind == RandomAxis::Kind::normal) normal = {x.a, x.b};
+  a.values("uniform", uniform);
+  a.values("normal", normal);
+  a.texts("choice", x.choices, "must be a non-empty list of values");
+  a.check([&](const auto& r, const auto& map, const std::string& path) {
+    if (map.size() != 1)
+      r.fail(path, r.excerpt(map), "must be one of {uniform: [a, b]}, {normal: [mean, std]}, {choice: [...]}");
+    const bool is_uniform = map["uniform"].IsDefined(), is_normal = map["normal"].IsDefined();
+    x.kind = is_uniform ? RandomAxis::Kind::uniform : is_normal ? RandomAxis::Kind::normal : RandomAxis::Kind::choice;
+    if (x.kind == RandomAxis::Kind::choice) return;
+    const std::vector<double>& ab = is_uniform ? uniform : normal;
+    const std::string at = r.join(path, is_uniform ? "uniform" : "normal");
+    if (ab.size() != 2) r.fail(at, r.excerpt(map.begin()->second), "must be a list of 2 numbers");
+    x.a = ab[0];
+    x.b = ab[1];
+    if (is_uniform && !(x.a <= x.b)) r.fail(at, r.excerpt(map["uniform"]), "must be [a, b] with a <= b");
+    if (is_normal && !(x.b >= 0)) r.fail(at, r.excerpt(map["normal"]), "must be [mean, std] with std >= 0");
+  });
+}
+
+template <class A>
+void describe(A& a, SweepCase& c) {
+  a.required("name", "missing (required): the case's name");
+  a.text("name", c.name);
+  a.entries("set", c.set, "must be a mapping of keys",
+            [](auto& e, std::string& value, const std::string&) { e.text(value); });
+}
+
+template <class A>
+void describe(A& a, SweepSpec& s) {
+  a.text("name", s.name);
+  a.required("base", "missing (required): the base scenario file");
+  a.text("base", s.base);
+  a.entries("set", s.fixed, "must be a mapping of keys",
+            [](auto& e, std::string& value, const std::string&) { e.text(value); });
+  a.list(
+      "cases", s.cases, "must be a non-empty list of {name: NAME, set: {KEY.PATH: VALUE}} ([]: none)",
+      [](auto& c, SweepCase& k, int, int) { describe(c, k); }, [](int, int) { return SweepCase(); });
+  // The file's grid: the spec's axes but the cases' ("case", first; check_sweep adds it).
+  std::vector<std::pair<std::string, std::vector<std::string>>> grid(
+      s.grid.begin() + (!s.cases.empty() && !s.grid.empty() && s.grid.front().first == "case"), s.grid.end());
+  a.entries("grid", grid, "must be a mapping of keys",
+            [](auto& e, std::vector<std::string>& values, const std::string&) {
+              e.texts(values, "must be a non-empty list of values");
+            });
+  s.grid = grid;
+  std::vector<std::pair<std::string, RandomAxis>> random;
+  for (const RandomAxis& x : s.random) random.emplace_back(x.key, x);
+  a.entries("random", random, "must be a mapping of keys", [](auto& e, RandomAxis& x, const std::string& key) {
+    x.key = key;
+    e.fields([&](auto& f) { describe(f, x); });
+  });
+  s.random.clear();
+  for (const auto& kv : random) s.random.push_back(kv.second);
+  // `seeds:` a count (--seed 1..N) or a list of seeds: its text, read by check_sweep.
+  std::string seeds = s.seed_list.empty() ? std::to_string(s.seeds) : "";
+  for (std::size_t i = 0; i < s.seed_list.size(); ++i)
+    seeds += (i ? ", " : "[") + std::to_string(s.seed_list[i]) + (i + 1 == s.seed_list.size() ? "]" : "");
+  a.value("seeds", [&](auto& e) { e.text(seeds); });
+  a.check([&](const auto& r, const auto&, const std::string&) { detail::read_seeds(r, seeds, s); });
+  a.whole("samples", s.samples, 0, 1000000);
+  a.count("seed", s.seed);
+  a.choice("outputs", s.all_outputs, config::Names<bool>{{"summary", false}, {"all", true}});
+}
 
 /// One run of a sweep: what it overrides in the base scenario.
 struct SweepRun {

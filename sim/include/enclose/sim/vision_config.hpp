@@ -80,7 +80,7 @@ struct VisionSpec {
 };
 
 // ---- The field lists of the structs above and of the render structs a scenario's
-// camera: and scene: hold (sim/src/archive.hpp walks them). ----
+// camera: and scene: hold (enclose/sim/archive.hpp walks them). ----
 
 /// The camera loop's fields of `measurement:` (source: vision); faults are a list, read
 /// on their own, and the link (any source's) is Model::link.

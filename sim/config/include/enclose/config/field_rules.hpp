@@ -6,7 +6,7 @@
 /// over the archive, `describe(A& a, S& s)`, written beside the struct in the struct's
 /// own header; it uses only these words, so that header needs no YAML and no archive.
 /// The archives that walk the lists (read and check, write, list keys, flatten) are the
-/// simulation core's own (sim/src/archive.hpp).
+/// simulation core's own (enclose/sim/archive.hpp).
 
 #include <cmath>
 #include <initializer_list>

@@ -7,6 +7,9 @@
 #include <atomic>
 #include <cstddef>
 #include <string>
+#include <vector>
+
+#include "enclose/config/field_rules.hpp"
 
 namespace enclose::jobs {
 
@@ -18,6 +21,21 @@ struct FootageConfig {
   double fps = 30;             ///< frame rate
   std::string format = "mp4";  ///< mp4: clip.mp4; mcap: clip.mcap
 };
+
+/// The field list (enclose/sim/archive.hpp walks it): the footage as a file.
+template <class A>
+void describe(A& a, FootageConfig& c) {
+  a.text("scenario", c.scenario);
+  a.optional_text("out", c.out);
+  a.whole("robot", c.robot, 1, 1000, "must be a robot number (1-based)");
+  a.number("duration", c.duration, config::greater_than(0, "s"));
+  a.number("fps", c.fps, config::greater_than(0, "Hz"));
+  a.text("format", c.format);
+  a.check([&](const auto& r, const auto&, const std::string& path) {
+    if (c.format != "mp4" && c.format != "mcap")
+      r.fail(r.join(path, "format"), "'" + c.format + "'", "must be mp4 or mcap");
+  });
+}
 
 struct FootageReport {
   std::string out;  ///< the folder written (absolute)

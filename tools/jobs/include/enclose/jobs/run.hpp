@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "enclose/config/field_rules.hpp"
+#include "enclose/jobs/run_folder.hpp"
 #include "enclose/sim/model.hpp"
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
@@ -29,6 +31,31 @@ struct RunConfig {
   bool long_format = false;          ///< trajectory_long.csv too
   bool plots = true;                 ///< the PNG figures (python3 with matplotlib)
 };
+
+/// The field list (enclose/sim/archive.hpp walks it): the run as a file (the scenario's
+/// own settings are the scenario's; these are what the command line adds to them).
+template <class A>
+void describe(A& a, RunConfig& c) {
+  a.text("scenario", c.scenario);
+  a.group(
+      "overrides",
+      [&](auto& o) {
+        sim::ScenarioOverrides& v = c.overrides;
+        o.number("duration", v.duration, config::Rule{}.worded("must be a number of seconds (< 0: the scenario's)"));
+        o.optional_text("mode", v.mode);
+        o.number("rtol", v.rtol);
+        o.words("set", v.set, {}, "");
+        double seed = static_cast<double>(v.seed);
+        o.number("seed", seed,
+                 config::Rule{config::Rule::Kind::whole, -1, 9007199254740992.0}.worded(
+                     "must be an integer 0 .. 2^53 (-1: the scenario's)"));
+        v.seed = static_cast<long long>(seed);
+      },
+      config::Style::block);
+  a.optional_text("out", c.out);
+  a.flag("long_format", c.long_format);
+  a.flag("plots", c.plots);
+}
 
 /// What a program adds to a run beside its folder's tables. Each call may throw (naming
 /// its option) for a run it cannot serve; the run folder then holds what was written.
@@ -63,6 +90,14 @@ struct RunReport {
 /// simulated (report.info.interrupted).
 RunReport run(const RunConfig& config, const std::atomic<bool>* stop = nullptr,
               const std::vector<RunAddOn*>& add_ons = {});
+
+/// One scenario simulated into its folder, what run() and every run of a sweep do: the
+/// metrics, the measurement source (the cameras, their frames logged to the folder's
+/// vision.csv where it holds one, or the ideal source), the add-ons, the simulation and
+/// summary.json. `scenario` is the file the model came from (summary.json names it).
+RunReport execute_run(const sim::Model& model, RunFolder& folder, const std::filesystem::path& out,
+                      const std::string& scenario, const std::atomic<bool>* stop,
+                      const std::vector<RunAddOn*>& add_ons = {});
 
 /// The scenario `config` names with its overrides applied (what run() simulates).
 sim::Model load_run_model(const RunConfig& config);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "enclose/config/field_rules.hpp"
 #include "enclose/jobs/output_files.hpp"
 
 namespace enclose::jobs {
@@ -24,6 +25,22 @@ struct SweepBackend {
   double wait_timeout = 3600;
   std::vector<std::string> slurm_options;
 };
+
+/// The field list (enclose/sim/archive.hpp walks it): how a sweep is scheduled, as a file.
+template <class A>
+void describe(A& a, SweepBackend& b) {
+  a.text("backend", b.backend);
+  a.check([&](const auto& r, const auto&, const std::string& path) {
+    if (b.backend != "local" && b.backend != "slurm")
+      r.fail(r.join(path, "backend"), "'" + b.backend + "'", "must be local or slurm");
+  });
+  a.whole("jobs", b.jobs, 0, 4096, "must be a number of worker processes (0: the core count)");
+  a.whole("max_parallel", b.max_parallel, 0, 1000000, "must be a number of tasks at once (0: no limit)");
+  a.flag("resume", b.resume);
+  a.flag("wait", b.wait);
+  a.number("wait_timeout", b.wait_timeout, config::greater_than(0, "s"));
+  a.words("slurm_options", b.slurm_options, {}, "");
+}
 
 /// The build's version (git describe): what --resume compares a finished run against.
 std::string build_version();

@@ -33,6 +33,14 @@ inline std::string show(const YAML::Node& n) { return config::yaml_excerpt(n); }
 
 inline std::string num_str(double v) { return config::number_text(v); }
 
+/// A YAML value as one line of YAML text (a scenario value given in a sweep, kept to be
+/// written at its key later).
+inline std::string flow_text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
 /// The shortest decimal text that reads back to the same double (0.2, not
 /// 0.20000000000000001; a generated pose or a drawn value loads back exactly); YAML's
 /// spellings for the non-finite.

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "enclose/config/field_rules.hpp"
-#include "yaml_reader.hpp"
+#include "enclose/sim/yaml_reader.hpp"
 
 namespace enclose::sim::detail {
 
@@ -50,6 +50,15 @@ using Check = std::function<void(const Reader&, const YAML::Node& map, const std
 //   group(key, fields, Style)         variant(key, E&, names, fields(archive, E), words)
 //   list(key, vector<T>&, what, element(archive, T&, i, n), first(i, n) -> T, Style)
 //   points(key, vector<Vector2d>&, min, words)    ids(key, vector<int>&, lo, hi, words, what)
+//   values(key, vector<double>&, Rule each)       one number or a list (a list of one)
+//   wholes(key, vector<int>&, lo, hi, words)      words(key, vector<string>&, allowed ({}: any), rule)
+//   texts(key, vector<string>&, what)   a non-empty list of YAML values, each kept as its text
+//   value(key, element(entry))   one value whose form varies (a count or a list), read by element
+//   entries(key, vector<pair<string, T>>&, what, element(entry, T&, name))  a mapping whose
+//                        keys are the file's (scenario paths); element reads each value
+//                        through the entry: entry.text(string&) (any YAML value, as text),
+//                        entry.texts(vector<string>&, what) (a list of them), or
+//                        entry.fields(describe) (a mapping of listed keys)
 //   refuse(key, why)     a key that does not apply here (read: an error naming why)
 //   input_only(key)      a key read by the loader's own code and never written back
 //   required(key, words) read: an error when the key is missing
@@ -166,6 +175,77 @@ class ReadArchive {
       v.push_back(static_cast<int>(id));
     }
   }
+  void values(const char* key, std::vector<double>& v, Rule each = {}) {
+    each_value(key, v, [&](const YAML::Node& x, const std::string& p) {
+      const double d = r_.number(x, p);
+      if (!each.holds(d)) r_.fail(p, num_str(d), each.text());
+      return d;
+    });
+  }
+  void wholes(const char* key, std::vector<int>& v, int lo, int hi, const char* words) {
+    each_value(key, v, [&](const YAML::Node& x, const std::string& p) {
+      const double d = r_.number(x, p);
+      if (!whole_from(lo, hi).holds(d)) r_.fail(p, num_str(d), words);
+      return static_cast<int>(d);
+    });
+  }
+  void words(const char* key, std::vector<std::string>& v, std::initializer_list<const char*> allowed,
+             const char* rule) {
+    each_value(key, v, [&](const YAML::Node& x, const std::string& p) {
+      if (!x.IsScalar()) r_.fail(p, show(x), "must be a name");
+      if (allowed.size() == 0) return x.Scalar();  // any text
+      for (const char* a : allowed)
+        if (x.Scalar() == a) return x.Scalar();
+      r_.fail(p, "'" + x.Scalar() + "'", rule);
+    });
+  }
+  void texts(const char* key, std::vector<std::string>& v, const char* what) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    Entry(r_, n, at(key)).texts(v, what);
+  }
+  template <class Element>
+  void value(const char* key, Element&& element) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    Entry e(r_, n, at(key));
+    element(e);
+  }
+  template <class T, class Element>
+  void entries(const char* key, std::vector<std::pair<std::string, T>>& v, const char* what, Element&& element) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsMap()) r_.fail(at(key), show(n), what);
+    v.clear();
+    for (const auto& kv : n) {
+      const std::string name = kv.first.as<std::string>();
+      T item{};
+      Entry e(r_, kv.second, at(key) + "." + name);
+      element(e, item, name);
+      v.emplace_back(name, std::move(item));
+    }
+  }
+  /// One value of entries(): the node itself, with its path, read as the element wants.
+  class Entry {
+   public:
+    Entry(const Reader& r, YAML::Node node, std::string path) : r_(r), node_(std::move(node)), path_(std::move(path)) {}
+    void text(std::string& v) { v = flow_text(node_); }
+    void texts(std::vector<std::string>& v, const char* what) {
+      if (!node_.IsSequence() || node_.size() == 0) r_.fail(path_, show(node_), what);
+      v.clear();
+      for (const auto& x : node_) v.push_back(flow_text(x));
+    }
+    /// Its fields, when the value is a mapping that describe() lists.
+    template <class Describe>
+    void fields(Describe&& describe) {
+      ReadArchive::read(r_, node_, path_, describe);
+    }
+
+   private:
+    const Reader& r_;
+    YAML::Node node_;
+    std::string path_;
+  };
   void refuse(const char* key, const std::string& why) {
     if (map_[key].IsDefined()) r_.fail(at(key), "", why);
   }
@@ -180,6 +260,20 @@ class ReadArchive {
   template <class Describe>
   static std::vector<const char*> keys_of(const YAML::Node& map, Describe& describe);
   std::string at(const char* key) const { return Reader::join(path_, key); }
+  /// A list's elements, or a lone value as a list of one (its path then key[0]); a list
+  /// given empty is refused.
+  template <class T, class Each>
+  void each_value(const char* key, std::vector<T>& v, Each&& each) {
+    const YAML::Node n = map_[key];
+    if (!n.IsDefined()) return;
+    v.clear();
+    if (!n.IsSequence()) {
+      v.push_back(each(n, at(key) + "[0]"));
+      return;
+    }
+    if (n.size() == 0) r_.fail(at(key), show(n), "must not be empty");
+    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(each(n[i], at(key) + "[" + std::to_string(i) + "]"));
+  }
   const Reader& r_;
   YAML::Node map_;
   std::string path_;
@@ -192,18 +286,24 @@ class KeyArchive {
  public:
   explicit KeyArchive(const YAML::Node* map = nullptr) : map_(map) {}
   std::vector<const char*> keys;
-  template <class... Rest>
-  void number(const char* key, Rest&&...) {
-    add(key);
+  // The calls that name one key and touch no value: the key is all this archive keeps.
+#define ENCLOSE_KEY_ONLY(call)            \
+  template <class... Rest>                \
+  void call(const char* key, Rest&&...) { \
+    add(key);                             \
   }
-  template <class... Rest>
-  void optional_number(const char* key, Rest&&...) {
-    add(key);
-  }
-  template <class... Rest>
-  void whole(const char* key, Rest&&...) {
-    add(key);
-  }
+  ENCLOSE_KEY_ONLY(number)
+  ENCLOSE_KEY_ONLY(optional_number)
+  ENCLOSE_KEY_ONLY(whole)
+  ENCLOSE_KEY_ONLY(list)
+  ENCLOSE_KEY_ONLY(points)
+  ENCLOSE_KEY_ONLY(ids)
+  ENCLOSE_KEY_ONLY(values)
+  ENCLOSE_KEY_ONLY(wholes)
+  ENCLOSE_KEY_ONLY(entries)
+  ENCLOSE_KEY_ONLY(texts)
+  ENCLOSE_KEY_ONLY(value)
+#undef ENCLOSE_KEY_ONLY
   void count(const char* key, std::uint64_t&) { add(key); }
   void flag(const char* key, bool&) { add(key); }
   void text(const char* key, std::string&) { add(key); }
@@ -235,18 +335,7 @@ class KeyArchive {
       }
     for (const auto& [name, value] : names) fields(*this, value);
   }
-  template <class... Rest>
-  void list(const char* key, Rest&&...) {
-    add(key);
-  }
-  template <class... Rest>
-  void points(const char* key, Rest&&...) {
-    add(key);
-  }
-  template <class... Rest>
-  void ids(const char* key, Rest&&...) {
-    add(key);
-  }
+  void words(const char* key, std::vector<std::string>&, std::initializer_list<const char*>, const char*) { add(key); }
   void refuse(const char* key, const std::string&) { add(key); }
   void input_only(const char* key) { add(key); }
   void required(const char*, const std::string&) {}
@@ -348,10 +437,59 @@ class WriteArchive {
     e_ << YAML::EndSeq;
   }
   void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) {
-    e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (int id : v) e_ << id;
-    e_ << YAML::EndSeq;
+    if (v.empty()) e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;  // none
+    flow_list(key, v);
   }
+  void values(const char* key, std::vector<double>& v, Rule = {}) { flow_list(key, v); }
+  void wholes(const char* key, std::vector<int>& v, int, int, const char*) { flow_list(key, v); }
+  void words(const char* key, std::vector<std::string>& v, std::initializer_list<const char*>, const char*) {
+    flow_list(key, v);
+  }
+  void texts(const char* key, std::vector<std::string>& v, const char* what) {
+    if (v.empty()) return;
+    e_ << YAML::Key << key << YAML::Value;
+    Entry(e_).texts(v, what);
+  }
+  template <class Element>
+  void value(const char* key, Element&& element) {
+    e_ << YAML::Key << key << YAML::Value;
+    Entry e(e_);
+    element(e);
+  }
+  template <class T, class Element>
+  void entries(const char* key, std::vector<std::pair<std::string, T>>& v, const char*, Element&& element) {
+    e_ << YAML::Key << key << YAML::Value;
+    if (v.empty()) e_ << YAML::Flow;  // `key: {}`
+    e_ << YAML::BeginMap;
+    for (auto& [name, item] : v) {
+      e_ << YAML::Key << name << YAML::Value;
+      Entry e(e_);
+      element(e, item, name);
+    }
+    e_ << YAML::EndMap;
+  }
+  /// One value of entries(), written as the element says: as YAML text, or as fields.
+  class Entry {
+   public:
+    explicit Entry(Emitter& e) : e_(e) {}
+    /// The value as the YAML text it was read from (a scenario value, a list of them).
+    void text(std::string& v) { e_ << YAML::Load(v); }
+    void texts(std::vector<std::string>& v, const char*) {
+      e_ << YAML::Flow << YAML::BeginSeq;
+      for (const std::string& x : v) e_ << YAML::Load(x);
+      e_ << YAML::EndSeq;
+    }
+    template <class Describe>
+    void fields(Describe&& describe) {
+      e_ << YAML::Flow << YAML::BeginMap;
+      WriteArchive a(e_);
+      describe(a);
+      e_ << YAML::EndMap;
+    }
+
+   private:
+    Emitter& e_;
+  };
   void refuse(const char*, const std::string&) {}
   void input_only(const char*) {}
   void required(const char*, const std::string&) {}
@@ -371,6 +509,14 @@ class WriteArchive {
     e_ << YAML::BeginMap;
     body();
     e_ << YAML::EndMap;
+  }
+  /// A list read is never empty: an empty one is a field not given (RandomAxis's), not written.
+  template <class T>
+  void flow_list(const char* key, const std::vector<T>& v) {
+    if (v.empty()) return;
+    e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const T& x : v) e_ << x;
+    e_ << YAML::EndSeq;
   }
   Emitter& e_;
 };
@@ -428,10 +574,44 @@ class FlattenArchive {
       for (int k = 0; k < 2; ++k)
         add(std::string(key) + "[" + std::to_string(i) + "][" + std::to_string(k) + "]", shortest_str(v[i][k]));
   }
-  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) {
-    for (std::size_t i = 0; i < v.size(); ++i)
-      add(std::string(key) + "[" + std::to_string(i) + "]", std::to_string(v[i]));
+  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) { each(key, v); }
+  void values(const char* key, std::vector<double>& v, Rule = {}) { each(key, v); }
+  void wholes(const char* key, std::vector<int>& v, int, int, const char*) { each(key, v); }
+  void texts(const char* key, std::vector<std::string>& v, const char*) { each(key, v); }
+  template <class Element>
+  void value(const char* key, Element&& element) {
+    Entry e(out_, Reader::join(path_, key));
+    element(e);
   }
+  void words(const char* key, std::vector<std::string>& v, std::initializer_list<const char*>, const char*) {
+    each(key, v);
+  }
+  template <class T, class Element>
+  void entries(const char* key, std::vector<std::pair<std::string, T>>& v, const char*, Element&& element) {
+    for (auto& [name, item] : v) {
+      Entry e(out_, Reader::join(Reader::join(path_, key), name));
+      element(e, item, name);
+    }
+  }
+  /// One value of entries(), listed as its text or as its fields.
+  class Entry {
+   public:
+    Entry(std::vector<std::pair<std::string, std::string>>& out, std::string path)
+        : out_(out), path_(std::move(path)) {}
+    void text(std::string& v) { out_.emplace_back(path_, v); }
+    void texts(std::vector<std::string>& v, const char*) {
+      for (std::size_t i = 0; i < v.size(); ++i) out_.emplace_back(path_ + "[" + std::to_string(i) + "]", v[i]);
+    }
+    template <class Describe>
+    void fields(Describe&& describe) {
+      FlattenArchive a(out_, path_);
+      describe(a);
+    }
+
+   private:
+    std::vector<std::pair<std::string, std::string>>& out_;
+    std::string path_;
+  };
   void refuse(const char*, const std::string&) {}
   void input_only(const char*) {}
   void required(const char*, const std::string&) {}
@@ -440,6 +620,18 @@ class FlattenArchive {
 
  private:
   void add(const std::string& key, std::string value) { out_.emplace_back(Reader::join(path_, key), std::move(value)); }
+  template <class T>
+  void each(const char* key, const std::vector<T>& v) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string k = std::string(key) + "[" + std::to_string(i) + "]";
+      if constexpr (std::is_same_v<T, std::string>)
+        add(k, v[i]);
+      else if constexpr (std::is_same_v<T, double>)
+        add(k, shortest_str(v[i]));
+      else
+        add(k, std::to_string(v[i]));
+    }
+  }
   std::vector<std::pair<std::string, std::string>>& out_;
   std::string path_;
 };
@@ -459,3 +651,42 @@ void flatten_fields(std::vector<std::pair<std::string, std::string>>& out, const
 }
 
 }  // namespace enclose::sim::detail
+
+namespace enclose::sim {
+
+/// A config struct read from a YAML file through its field list (describe(a, config)):
+/// keys the list does not name are refused, each value is checked against its rule, and a
+/// key left out keeps `config`'s value. Throws config::ConfigError naming the file, the
+/// key, the value and the rule.
+template <class Config>
+Config load_config(const std::string& path, const std::string& what, Config config = Config{}) {
+  const std::string text = detail::read_config_file(path, what);
+  return detail::parse_document(text, path, [&](const YAML::Node& root, const detail::Reader& r) {
+    r.require_map(root, "");
+    detail::read_fields(r, root, "", config);
+    return config;
+  });
+}
+
+/// `config` as the YAML file load_config reads back, its fields in their list's order,
+/// `comment` on the first line.
+template <class Config>
+std::string config_yaml(Config config, const std::string& comment) {
+  detail::ShortestEmitter e;
+  if (!comment.empty()) e << YAML::Comment(comment) << YAML::Newline;
+  e << YAML::BeginMap;
+  detail::WriteArchive<detail::ShortestEmitter> fields(e);
+  describe(fields, config);
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+/// Every field of `config` as (path, exact text): two configs are the same job when these are equal.
+template <class Config>
+std::vector<std::pair<std::string, std::string>> config_fields(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> out;
+  detail::flatten_fields(out, "", config);
+  return out;
+}
+
+}  // namespace enclose::sim
