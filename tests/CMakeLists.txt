@@ -120,9 +120,9 @@ enable_language(C)
 add_library(enclose_fail_io SHARED faults/fail_io.c)
 target_link_libraries(enclose_fail_io PRIVATE ${CMAKE_DL_LIBS})
 set_target_properties(enclose_fail_io PROPERTIES C_STANDARD 11)
-# The suite fails each kind of call at 6 of its calls (the first, the last and 4 spread
-# between: every call where a command makes 6 or fewer); the long sweep, 12 of each (was the
-# suite's until it was half of its time), runs with -DENCLOSE_LONG_CHECKS=ON as the
+# The suite fails each kind of call at 4 of its calls (the first, the last and 2 spread
+# between: every call where a command makes 4 or fewer; 6 until CI's 30 minutes needed the
+# 40 s it saves); the long sweep, 12 of each, runs with -DENCLOSE_LONG_CHECKS=ON as the
 # Durability.long.* tests (ctest -L long).
 option(ENCLOSE_LONG_CHECKS "Also register the long fault sweeps (Durability.long.*, label long)" OFF)
 set(durability_runs suite)
@@ -132,7 +132,7 @@ endif()
 foreach(run ${durability_runs})
   if(run STREQUAL "suite")
     set(prefix Durability)
-    set(max_k 6)
+    set(max_k 4)
   else()
     set(prefix Durability.long)
     set(max_k 12)
