@@ -86,10 +86,10 @@ sim::Model load_run_model(const RunConfig& config) {
   return sim::load_scenario(config.scenario, config.overrides, sim::vision_file_readers());
 }
 
-RunReport execute_run(const sim::Model& model, RunFolder& folder, const fs::path& out, const std::string& scenario,
+RunReport execute_run(const sim::Model& model, RunFolder& folder, const std::string& scenario,
                       const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons) {
+  const fs::path& out = folder.dir();
   RunReport report;
-  report.model = model;
   report.out = out.string();
   sim::MetricsRecorder metrics(model);
   sim::ObserverList observers;
@@ -123,7 +123,7 @@ RunReport execute_run(const sim::Model& model, RunFolder& folder, const fs::path
 }
 
 RunReport run(const RunConfig& config, const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons) {
-  const sim::Model model = load_run_model(config);
+  sim::Model model = load_run_model(config);
   const std::string out_dir = config.out.empty() ? default_out(model.name) : config.out;
   make_output_dir(out_dir, "--out");
   const fs::path out = fs::absolute(out_dir);
@@ -133,10 +133,11 @@ RunReport run(const RunConfig& config, const std::atomic<bool>* stop, const std:
   tables.long_format = config.long_format;
   tables.vision = model.measurement == sim::MeasurementKind::vision;
   RunFolder folder(out, model, tables);
-  RunReport report = execute_run(model, folder, out, config.scenario, stop, add_ons);
+  RunReport report = execute_run(model, folder, config.scenario, stop, add_ons);
   if (config.plots && !report.info.interrupted)
     run_plot_script("plot_run.py", "ENCLOSE_PLOT_SCRIPT", out, "trajectory.csv and summary.json");
   write_run_report(model, report.summary, out, tables.vision);
+  report.model = std::move(model);
   return report;
 }
 

@@ -72,7 +72,7 @@ sim::RunStatus execute_sweep_run(const sim::SweepSpec& spec, const sim::SweepRun
     tables.trajectory = spec.all_outputs;
     RunFolder folder(dir, model, tables);
     st.config_hash = sim::config_hash(folder.config_yaml());
-    const RunReport report = execute_run(model, folder, dir, spec.base, stop);
+    const RunReport report = execute_run(model, folder, spec.base, stop);
     st.state = report.info.interrupted ? "interrupted" : "ok";
     if (report.info.interrupted) st.error = "interrupted at t = " + config::number_text(report.simulated_until) + " s";
     st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

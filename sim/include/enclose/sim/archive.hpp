@@ -14,6 +14,7 @@
 #include <functional>
 #include <initializer_list>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -436,10 +437,7 @@ class WriteArchive {
     for (const Eigen::Vector2d& p : v) seq(p);
     e_ << YAML::EndSeq;
   }
-  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) {
-    if (v.empty()) e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;  // none
-    flow_list(key, v);
-  }
+  void ids(const char* key, std::vector<int>& v, int, int, const char*, const char*) { flow_list(key, v, true); }
   void values(const char* key, std::vector<double>& v, Rule = {}) { flow_list(key, v); }
   void wholes(const char* key, std::vector<int>& v, int, int, const char*) { flow_list(key, v); }
   void words(const char* key, std::vector<std::string>& v, std::initializer_list<const char*>, const char*) {
@@ -510,10 +508,11 @@ class WriteArchive {
     body();
     e_ << YAML::EndMap;
   }
-  /// A list read is never empty: an empty one is a field not given (RandomAxis's), not written.
+  /// A list read is never empty: an empty one is a field not given (RandomAxis's), not
+  /// written, unless `empty_too` (ids: `tags: []`, none).
   template <class T>
-  void flow_list(const char* key, const std::vector<T>& v) {
-    if (v.empty()) return;
+  void flow_list(const char* key, const std::vector<T>& v, bool empty_too = false) {
+    if (v.empty() && !empty_too) return;
     e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (const T& x : v) e_ << x;
     e_ << YAML::EndSeq;
@@ -537,7 +536,8 @@ class FlattenArchive {
   void optional_text(const char* key, std::string& v) { add(key, v); }
   template <class E>
   void choice(const char* key, E& v, Names<E> names, const char* = "") {
-    std::string text = "(unnamed value " + std::to_string(static_cast<int>(v)) + ")";
+    std::string text;
+    if constexpr (std::is_enum_v<E>) text = "(unnamed value " + std::to_string(static_cast<int>(v)) + ")";
     for (const auto& [name, value] : names)
       if (v == value) {
         text = name;

@@ -48,7 +48,7 @@ void describe(A& a, EdgeBenchConfig& c) {
   c.target_tags = {tags.begin(), tags.end()};
   a.number("target_radius", c.target_radius, config::at_least(0, "m").because(" (0: the labels')"));
   a.number("rim_reflectance", c.rim_reflectance,
-           config::Rule{config::Rule::Kind::closed, -1, 1}.worded("must be in [0, 1] (-1: the labels')"));
+           config::Rule{config::Rule::Kind::closed, -1, 1}.worded("must be in [-1, 1] (below 0: the labels')"));
   enum class Curve { labels, linear, srgb };
   Curve curve = !c.transfer ? Curve::labels : *c.transfer == perception::Transfer::srgb ? Curve::srgb : Curve::linear;
   a.choice("transfer", curve,

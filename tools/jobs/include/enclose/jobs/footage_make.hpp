@@ -7,7 +7,6 @@
 #include <atomic>
 #include <cstddef>
 #include <string>
-#include <vector>
 
 #include "enclose/config/field_rules.hpp"
 
@@ -30,11 +29,7 @@ void describe(A& a, FootageConfig& c) {
   a.whole("robot", c.robot, 1, 1000, "must be a robot number (1-based)");
   a.number("duration", c.duration, config::greater_than(0, "s"));
   a.number("fps", c.fps, config::greater_than(0, "Hz"));
-  a.text("format", c.format);
-  a.check([&](const auto& r, const auto&, const std::string& path) {
-    if (c.format != "mp4" && c.format != "mcap")
-      r.fail(r.join(path, "format"), "'" + c.format + "'", "must be mp4 or mcap");
-  });
+  a.choice("format", c.format, config::Names<std::string>{{"mp4", "mp4"}, {"mcap", "mcap"}});
 }
 
 struct FootageReport {

@@ -41,7 +41,7 @@ void describe(A& a, RunConfig& c) {
       "overrides",
       [&](auto& o) {
         sim::ScenarioOverrides& v = c.overrides;
-        o.number("duration", v.duration, config::Rule{}.worded("must be a number of seconds (< 0: the scenario's)"));
+        o.number("duration", v.duration);  // < 0: the scenario's
         o.optional_text("mode", v.mode);
         o.number("rtol", v.rtol);
         o.words("set", v.set, {}, "");
@@ -95,9 +95,9 @@ RunReport run(const RunConfig& config, const std::atomic<bool>* stop = nullptr,
 /// metrics, the measurement source (the cameras, their frames logged to the folder's
 /// vision.csv where it holds one, or the ideal source), the add-ons, the simulation and
 /// summary.json. `scenario` is the file the model came from (summary.json names it).
-RunReport execute_run(const sim::Model& model, RunFolder& folder, const std::filesystem::path& out,
-                      const std::string& scenario, const std::atomic<bool>* stop,
-                      const std::vector<RunAddOn*>& add_ons = {});
+/// The report's `model` is left empty (the caller has it).
+RunReport execute_run(const sim::Model& model, RunFolder& folder, const std::string& scenario,
+                      const std::atomic<bool>* stop, const std::vector<RunAddOn*>& add_ons = {});
 
 /// The scenario `config` names with its overrides applied (what run() simulates).
 sim::Model load_run_model(const RunConfig& config);

@@ -40,6 +40,8 @@ class RunFolder {
   RunFolder(const RunFolder&) = delete;
   RunFolder& operator=(const RunFolder&) = delete;
 
+  /// The folder written (as given).
+  const std::filesystem::path& dir() const { return dir_; }
   /// The resolved scenario written as config.yaml.
   const std::string& config_yaml() const { return config_; }
   /// The stream the vision source logs its frames to (vision.csv); nullptr without it.

@@ -29,11 +29,7 @@ struct SweepBackend {
 /// The field list (enclose/sim/archive.hpp walks it): how a sweep is scheduled, as a file.
 template <class A>
 void describe(A& a, SweepBackend& b) {
-  a.text("backend", b.backend);
-  a.check([&](const auto& r, const auto&, const std::string& path) {
-    if (b.backend != "local" && b.backend != "slurm")
-      r.fail(r.join(path, "backend"), "'" + b.backend + "'", "must be local or slurm");
-  });
+  a.choice("backend", b.backend, config::Names<std::string>{{"local", "local"}, {"slurm", "slurm"}});
   a.whole("jobs", b.jobs, 0, 4096, "must be a number of worker processes (0: the core count)");
   a.whole("max_parallel", b.max_parallel, 0, 1000000, "must be a number of tasks at once (0: no limit)");
   a.flag("resume", b.resume);
