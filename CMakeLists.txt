@@ -12,6 +12,19 @@ option(ENCLOSE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ENCLOSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ENCLOSE_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang; implies ENCLOSE_SANITIZE)" OFF)
 option(ENCLOSE_TSAN "Build with ThreadSanitizer" OFF)
+option(ENCLOSE_UNITY_BUILD "Compile each target's sources six to a translation unit (a fresh build in about 60% of the time; an edit recompiles its six)" ON)
+
+# A fresh build's time is the compiler generating the same inline code of the same headers
+# (CLI11, yaml-cpp, nlohmann-json, Eigen, OpenCV, gtest) once per source file: the CLI's 12
+# files took 103 s of CPU, 40 s as two batches. Batches of six keep two cores busy to the
+# end. File-local names must then differ between the files of one target (a clash is a
+# compile error; where two differ only in their parameter types, the better match would
+# be called silently, so each file's helpers have names of their own). The renderer is
+# compiled file by file: GL/osmesa.h and GL/glcorearb.h cannot share a translation unit.
+if(ENCLOSE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 6)
+endif()
 
 # Warnings and sanitizers travel with the project's own targets only.
 add_library(enclose_options INTERFACE)

@@ -39,3 +39,6 @@ target_link_libraries(enclose_render
   PUBLIC enclose::render_scene opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs apriltag::apriltag apriltag::apriltag-utils PkgConfig::OSMESA PkgConfig::EGL enclose_options)
 target_compile_features(enclose_render PUBLIC cxx_std_17)
+# File by file under ENCLOSE_UNITY_BUILD: gl_context.cpp's GL/osmesa.h brings GL/gl.h, whose
+# GL 1.1 guard makes GL/glcorearb.h (gl_api.hpp) skip the entry points gl_api.hpp names.
+set_target_properties(enclose_render PROPERTIES UNITY_BUILD OFF)

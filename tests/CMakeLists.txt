@@ -16,6 +16,13 @@ function(enclose_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;WHOLE_SUITES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main enclose_options)
+  # Unoptimised: the programs' own code is assertions and set-up, the work they measure
+  # runs in the libraries (optimised as built); -O0 halves the largest test files' compile
+  # time (bag_replay_test.cpp 16 -> 8 s) and the Release suite's CPU time did not move.
+  target_compile_options(${name} PRIVATE -O0)
+  # gtest's TEST_F classes derive from fixtures kept file-local; GCC warns of that in an
+  # included file, which is what a unity build makes of every source.
+  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
   set(filter "")
   foreach(suite ${ARG_WHOLE_SUITES})
     string(APPEND filter "${suite}.*:")

@@ -97,7 +97,7 @@ void add_perception_flags(CLI::App* cmd, ReplayFlags& flags) {
 }
 
 /// Outputs, threads, the tag search's schedule, the open-loop controller.
-void add_run_flags(CLI::App* cmd, ReplayFlags& flags) {
+void add_replay_run_flags(CLI::App* cmd, ReplayFlags& flags) {
   cmd->add_option("--out", flags.out,
                   "Output folder (default: runs/<footage name>_replay; an earlier replay's files there are removed "
                   "first)");
@@ -168,7 +168,7 @@ Command add_replay_command(CLI::App& app) {
   auto add_flags = [](CLI::App* cmd, ReplayFlags& flags) {
     add_input_flags(cmd, flags);
     add_perception_flags(cmd, flags);
-    add_run_flags(cmd, flags);
+    add_replay_run_flags(cmd, flags);
     CLI::Option* config = cmd->add_option("--config", flags.config_file,
                                           "replay.yaml (what a replay writes in its folder): the footage, camera, "
                                           "target, perception and controller from the file, run again");

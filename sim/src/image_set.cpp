@@ -43,7 +43,7 @@ void check_groups(const Reader& r, const ImageSetSpec& s) {
     }
 }
 
-ImageSetSpec build_spec(const YAML::Node& root, const Reader& r) {
+ImageSetSpec build_image_set_spec(const YAML::Node& root, const Reader& r) {
   r.require_map(root, "");
   ImageSetSpec s;
   s.source_file = r.file();
@@ -107,7 +107,7 @@ render::Lighting lighting_preset(const std::string& name, const render::Lighting
 }  // namespace
 
 ImageSetSpec parse_image_set_spec(const std::string& yaml_text, const std::string& file) {
-  return detail::parse_document(yaml_text, file, build_spec, &vision_file_readers());
+  return detail::parse_document(yaml_text, file, build_image_set_spec, &vision_file_readers());
 }
 
 ImageSetSpec load_image_set_spec(const std::string& path) {

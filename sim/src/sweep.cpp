@@ -69,7 +69,7 @@ void check_sweep(const Reader& r, SweepSpec& s) {
   if (total > 1000000) r.fail("grid", std::to_string(total) + " runs", "a sweep may hold at most 1000000 runs");
 }
 
-SweepSpec build_spec(const YAML::Node& root, const Reader& r) {
+SweepSpec build_sweep_spec(const YAML::Node& root, const Reader& r) {
   r.require_map(root, "");
   SweepSpec s;
   s.file = r.file();
@@ -159,7 +159,7 @@ void detail::read_seeds(const Reader& r, const std::string& text, SweepSpec& s) 
 }
 
 SweepSpec load_sweep_spec(const std::string& path) {
-  SweepSpec spec = detail::parse_document(detail::read_config_file(path, "sweep file"), path, build_spec);
+  SweepSpec spec = detail::parse_document(detail::read_config_file(path, "sweep file"), path, build_sweep_spec);
   // The error_code overload: a name too long for the file system is no such file, not a
   // filesystem_error escaping unnamed (fuzz_sweep's first find).
   std::error_code ec;

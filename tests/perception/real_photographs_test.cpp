@@ -19,26 +19,23 @@
 #include <opencv2/imgproc.hpp>
 
 #include "enclose/perception/target.hpp"
+#include "opencv_doc_photographs.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose::perception;
 
 namespace {
 
-const fs::path kPhotos = "/usr/share/doc/opencv-doc/examples/data";
+using enclose::testing::kOpencvDocData;
 
 /// The photographs: colour or grey JPEGs and PNGs of at least 256 x 256.
 std::vector<fs::path> photographs() {
   std::vector<fs::path> out;
-  if (!fs::is_directory(kPhotos)) return out;
-  for (const auto& e : fs::directory_iterator(kPhotos)) {
-    const std::string ext = e.path().extension().string();
-    if (ext != ".jpg" && ext != ".png") continue;
-    const cv::Mat m = cv::imread(e.path().string(), cv::IMREAD_COLOR);
+  for (const fs::path& file : enclose::testing::opencv_doc_photo_files()) {
+    const cv::Mat m = cv::imread(file.string(), cv::IMREAD_COLOR);
     if (m.empty() || m.cols < 256 || m.rows < 256) continue;
-    out.push_back(e.path());
+    out.push_back(file);
   }
-  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -84,7 +81,7 @@ Measurement perceive(const cv::Mat& image, double height) {
 
 TEST(RealPhotographs, NoTargetTagNoBearing) {
   const std::vector<fs::path> photos = photographs();
-  ASSERT_GE(photos.size(), 40u) << kPhotos << ": install Debian's opencv-doc (tools/setup.sh does)";
+  ASSERT_GE(photos.size(), 40u) << kOpencvDocData << ": install Debian's opencv-doc (tools/setup.sh does)";
   for (const fs::path& file : photos) {
     const cv::Mat frame = as_frame(file);
     // A robot's camera at 0.35 m and at 1.2 m: the silhouette search reads other rows.
@@ -98,7 +95,7 @@ TEST(RealPhotographs, NoTargetTagNoBearing) {
 
 TEST(RealPhotographs, TheTargetsTagsOnAWallGiveNoBearing) {
   const std::vector<fs::path> photos = photographs();
-  ASSERT_GE(photos.size(), 40u) << kPhotos << ": install Debian's opencv-doc (tools/setup.sh does)";
+  ASSERT_GE(photos.size(), 40u) << kOpencvDocData << ": install Debian's opencv-doc (tools/setup.sh does)";
   std::mt19937 rng(11);
   int refused_by_check = 0, views = 0, read = 0;
   std::map<std::string, int> statuses;

@@ -23,13 +23,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "enclose/perception/tags.hpp"
+#include "opencv_doc_photographs.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose::perception;
 
 namespace {
 
-const fs::path kPhotos = "/usr/share/doc/opencv-doc/examples/data";
+using enclose::testing::kOpencvDocData;
 
 /// The longest side of a detection's quad [px].
 double longest_side(const TagDetection& d) {
@@ -140,14 +141,8 @@ TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInTheRenderedSets) {
 }
 
 TEST(Tags, FirstLookFindsEveryTagOf20PxThatTheFullReadFindsInRealPhotographs) {
-  std::vector<fs::path> photos;
-  if (fs::is_directory(kPhotos))
-    for (const auto& e : fs::directory_iterator(kPhotos)) {
-      const std::string ext = e.path().extension().string();
-      if (ext == ".jpg" || ext == ".png") photos.push_back(e.path());
-    }
-  std::sort(photos.begin(), photos.end());
-  ASSERT_GE(photos.size(), 40u) << "opencv-doc's photographs (" << kPhotos
+  const std::vector<fs::path> photos = enclose::testing::opencv_doc_photo_files();
+  ASSERT_GE(photos.size(), 40u) << "opencv-doc's photographs (" << kOpencvDocData
                                 << ") are missing: tools/setup.sh installs them";
   const TagDetector detector;
   std::mt19937 rng(7);
@@ -220,13 +215,11 @@ TEST(Tags, FineLookReadsSmallTagsTheFullReadMissesWhatBothReadAtTheSamePlace) {
   EXPECT_GE(fine_only, 10);
   EXPECT_LT(worst_corner, 0.6);
   int photos = 0;
-  for (const auto& e : fs::directory_iterator(kPhotos)) {
-    const std::string ext = e.path().extension().string();
-    if (ext != ".jpg" && ext != ".png") continue;
-    const cv::Mat gray = cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE);
+  for (const fs::path& file : enclose::testing::opencv_doc_photo_files()) {
+    const cv::Mat gray = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
     if (gray.empty()) continue;
     ++photos;
-    EXPECT_TRUE(detector.fine_look(gray).empty()) << e.path();
+    EXPECT_TRUE(detector.fine_look(gray).empty()) << file;
   }
   EXPECT_GE(photos, 40);
 }

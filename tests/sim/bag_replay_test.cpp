@@ -21,14 +21,15 @@
 #include "cli_runner.hpp"
 #include "enclose/io/calibration.hpp"
 #include "enclose/io/telemetry.hpp"
+#include "source_paths.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const std::string kSource = ENCLOSE_SOURCE_DIR;
-const std::string kSample = kSource + "/datasets/footage/sample";
+using enclose::testing::kFootageSample;
+using enclose::testing::kSourceDir;
 constexpr int kFrames = 40;
 constexpr std::int64_t kEpochNs = 1700000000LL * 1000000000LL;
 
@@ -37,7 +38,7 @@ bool have_node() { return std::system("command -v node >/dev/null 2>&1") == 0; }
 #define SKIP_WITHOUT_NODE()                                                                             \
   do {                                                                                                  \
     if (!have_node()) GTEST_SKIP() << "Node.js is missing: the bag oracles (tests/bag_oracle) need it"; \
-    ASSERT_TRUE(fs::exists(kSource + "/tests/bag_oracle/node_modules/@mcap/core"))                      \
+    ASSERT_TRUE(fs::exists(kSourceDir + "/tests/bag_oracle/node_modules/@mcap/core"))                   \
         << "run `npm ci` in tests/bag_oracle (tools/setup.sh does)";                                    \
   } while (0)
 
@@ -56,11 +57,11 @@ struct Sample {
 
 Sample load_sample(int frames) {
   Sample out;
-  cv::VideoCapture clip(kSample + "/clip.mp4", cv::CAP_FFMPEG);
+  cv::VideoCapture clip(kFootageSample.string() + "/clip.mp4", cv::CAP_FFMPEG);
   cv::Mat f;
   while (static_cast<int>(out.frames.size()) < frames && clip.read(f)) out.frames.push_back(f.clone());
-  out.telemetry = enclose::io::load_telemetry(kSample + "/telemetry.csv");
-  out.camera = enclose::io::load_calibration(kSample + "/camera.yaml");
+  out.telemetry = enclose::io::load_telemetry(kFootageSample.string() + "/telemetry.csv");
+  out.camera = enclose::io::load_calibration(kFootageSample.string() + "/camera.yaml");
   return out;
 }
 
@@ -213,9 +214,9 @@ fs::path write_bag(const fs::path& dir, const std::string& name, const BagSpec& 
   if (!spec.no_definition_topic.empty()) j["no_definition_topic"] = spec.no_definition_topic;
   std::ofstream(dir / "spec.json") << j.dump();
   const std::string writer =
-      ros1 ? "/usr/bin/python3 '" + kSource + "/tests/bag_oracle/write_ros1_bag.py' '" + (dir / "spec.json").string() +
-                 "'"
-           : "node '" + kSource + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
+      ros1 ? "/usr/bin/python3 '" + kSourceDir + "/tests/bag_oracle/write_ros1_bag.py' '" +
+                 (dir / "spec.json").string() + "'"
+           : "node '" + kSourceDir + "/tests/bag_oracle/write_bag.js' '" + (dir / "spec.json").string() + "'";
   EXPECT_EQ(std::system(writer.c_str()), 0) << writer;
   if (sqlite) {
     const std::string load = "sqlite3 '" + out.string() + "' < '" + (dir / (name + ".sql")).string() + "'";
@@ -255,8 +256,9 @@ std::vector<Row> measurements(const fs::path& csv) {
 std::vector<Row> replay_clip() {
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_clip");
   const enclose::testing::CliResult r =
-      enclose::testing::run_cli("replay " + kSample + "/clip.mp4 --calib " + kSample + "/camera.yaml --telemetry " +
-                                kSample + "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
+      enclose::testing::run_cli("replay " + kFootageSample.string() + "/clip.mp4 --calib " + kFootageSample.string() +
+                                "/camera.yaml --telemetry " + kFootageSample.string() +
+                                "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
   EXPECT_EQ(r.code, 0) << r.err;
   return measurements(dir / "out" / "measurements.csv");
 }
@@ -435,7 +437,7 @@ TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
 // the clip's truth as the clip itself does (Replay.SampleClipMeasuresTheTruth's bounds).
 // ENCLOSE_WRITE_SAMPLE_BAG=1 writes it again first.
 TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
-  const fs::path shipped = kSample + "/clip.mcap";
+  const fs::path shipped = kFootageSample.string() + "/clip.mcap";
   if (std::getenv("ENCLOSE_WRITE_SAMPLE_BAG")) {
     SKIP_WITHOUT_NODE();
     const fs::path dir = enclose::testing::fresh_temp_dir("bag_sample");
@@ -451,7 +453,7 @@ TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
   const enclose::testing::CliResult r = replay(shipped, dir / "out");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<Row> bag = measurements(dir / "out" / "measurements.csv");
-  std::ifstream truth_file(kSample + "/truth.csv");
+  std::ifstream truth_file(kFootageSample.string() + "/truth.csv");
   std::string line;
   std::getline(truth_file, line);
   std::size_t k = 0;
@@ -800,7 +802,7 @@ TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
   const fs::path bag = dir / "f" / "clip.mcap";
   ASSERT_TRUE(fs::exists(bag));
   EXPECT_FALSE(fs::exists(dir / "f" / "clip.mp4"));
-  const std::string read = "node '" + kSource + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
+  const std::string read = "node '" + kSourceDir + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
                            (dir / "read.json").string() + "'";
   ASSERT_EQ(std::system(read.c_str()), 0) << read;
   const json r = json::parse(enclose::testing::read_text(dir / "read.json"));
@@ -875,13 +877,13 @@ TEST(BagWriter, ARunsBagReplaysToTheRunsMeasurements) {
   SKIP_WITHOUT_NODE();
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_run");
   const enclose::testing::CliResult run = enclose::testing::run_cli(
-      "run " + kSource +
+      "run " + kSourceDir +
       "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --bag --no-video --no-plots -q "
       "--out '" +
       (dir / "run").string() + "'");
   ASSERT_EQ(run.code, 0) << run.err;
   const fs::path bag = dir / "run" / "bag.mcap";
-  const std::string read = "node '" + kSource + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
+  const std::string read = "node '" + kSourceDir + "/tests/bag_oracle/read_bag.js' '" + bag.string() + "' > '" +
                            (dir / "read.json").string() + "'";
   ASSERT_EQ(std::system(read.c_str()), 0) << read;
   const json r = json::parse(enclose::testing::read_text(dir / "read.json"));

@@ -15,6 +15,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "cli_runner.hpp"
+#include "source_paths.hpp"
 
 namespace {
 
@@ -37,11 +38,11 @@ Output run_in(const fs::path& cwd, const std::string& args, const std::string& e
   return r;
 }
 
-const std::string kSource = ENCLOSE_SOURCE_DIR;
+using enclose::testing::kSourceDir;
 
 TEST(CliConventions, QuietPrintsNothingAndVerboseSaysWhatIsWritten) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_qv");
-  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots --out r";
+  const std::string run = "run " + kSourceDir + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots --out r";
   const Output normal = run_in(dir, run);
   ASSERT_EQ(normal.code, 0) << normal.err;
   EXPECT_NE(normal.out.find("safety     kept"), std::string::npos);
@@ -63,14 +64,15 @@ TEST(CliConventions, QuietPrintsNothingAndVerboseSaysWhatIsWritten) {
 
 TEST(CliConventions, OutDefaultsToRunsSlashTheInputsName) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_out");
-  const Output run = run_in(dir, "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 1 --no-plots -q");
+  const Output run =
+      run_in(dir, "run " + kSourceDir + "/datasets/scenarios/paper_matlab.yaml --duration 1 --no-plots -q");
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_TRUE(fs::exists(dir / "runs" / "paper_matlab" / "summary.json"));
-  const Output render = run_in(dir, "render " + kSource + "/datasets/scenarios/paper_gazebo.yaml --robot 1 -q");
+  const Output render = run_in(dir, "render " + kSourceDir + "/datasets/scenarios/paper_gazebo.yaml --robot 1 -q");
   ASSERT_EQ(render.code, 0) << render.err;
   EXPECT_TRUE(fs::exists(dir / "runs" / "paper_gazebo_render" / "camera_1.png"));
   const Output bench =
-      run_in(dir, "edge-bench " + kSource + "/datasets/image_sets/edges_small --edge-method area --no-plots -q");
+      run_in(dir, "edge-bench " + kSourceDir + "/datasets/image_sets/edges_small --edge-method area --no-plots -q");
   ASSERT_EQ(bench.code, 0) << bench.err;
   EXPECT_TRUE(fs::exists(dir / "runs" / "edges_small_edge_bench" / "results.csv"));
 }
@@ -78,7 +80,7 @@ TEST(CliConventions, OutDefaultsToRunsSlashTheInputsName) {
 TEST(CliConventions, FailOnViolationExitsThreeOnlyWhenAConstraintWasCrossed) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_violation");
   const std::string run =
-      "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --no-plots -q --out r --duration 20";
+      "run " + kSourceDir + "/datasets/scenarios/paper_matlab.yaml --no-plots -q --out r --duration 20";
   // Robots held to 5 cm/s cannot keep the formation's funnels.
   const Output slow = run_in(dir, run + " --set robots.max_speed=0.05 --fail-on-violation");
   EXPECT_EQ(slow.code, 3) << slow.err;
@@ -93,7 +95,8 @@ TEST(CliConventions, FailOnViolationExitsThreeOnlyWhenAConstraintWasCrossed) {
 // and the measurements are the same with any video rate or none.
 TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_video");
-  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
+  const std::string run =
+      "run " + kSourceDir + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
   ASSERT_EQ(run_in(dir, run + " --no-video --out none").code, 0);
   ASSERT_EQ(run_in(dir, run + " --out ten").code, 0);  // the default, 10 fps
   ASSERT_EQ(run_in(dir, run + " --video-fps 30 --out thirty").code, 0);
@@ -122,7 +125,8 @@ TEST(CliConventions, TheVideoAtItsOwnRateLeavesTheMeasurementsAlone) {
 // warning that it could not be started.
 TEST(CliConventions, TheVideoTilesOwnProcessDrawsWhatTheRunWouldHave) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_video_tiles");
-  const std::string run = "run " + kSource + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
+  const std::string run =
+      "run " + kSourceDir + "/datasets/scenarios/paper_matlab_vision.yaml --duration 2 --no-plots -q";
   const Output own = run_in(dir, run + " --out own");
   ASSERT_EQ(own.code, 0) << own.err;
   EXPECT_EQ(own.err, "");
@@ -149,7 +153,7 @@ TEST(CliConventions, TheVideoTilesOwnProcessDrawsWhatTheRunWouldHave) {
 TEST(CliConventions, TheSecondRenderProcessDrawsTheLoopsOwnFrames) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_frames");
   const std::string run =
-      "run " + kSource + "/datasets/scenarios/paper_gazebo_vision.yaml --duration 3 --no-plots --no-video -q";
+      "run " + kSourceDir + "/datasets/scenarios/paper_gazebo_vision.yaml --duration 3 --no-plots --no-video -q";
   const Output both = run_in(dir, run + " --out both");
   ASSERT_EQ(both.code, 0) << both.err;
   EXPECT_EQ(both.err, "");
@@ -172,7 +176,7 @@ TEST(CliConventions, TheSecondRenderProcessDrawsTheLoopsOwnFrames) {
 TEST(CliConventions, AVideoKilledMidwayStillPlays) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_video_kill");
   const std::string script =
-      "cd '" + dir.string() + "' && (" + ENCLOSE_CLI + " run " + kSource +
+      "cd '" + dir.string() + "' && (" + ENCLOSE_CLI + " run " + kSourceDir +
       "/datasets/scenarios/paper_matlab_vision.yaml --out k -q --no-plots & pid=$!; "
       "for i in $(seq 1200); do s=$(stat -c%s k/video.mp4 2>/dev/null || echo 0); [ \"$s\" -gt 400000 ] && break; "
       "sleep 0.05; done; kill -9 $pid; wait $pid; echo $? > status)";
@@ -233,7 +237,7 @@ TEST(CliConventions, EveryNumberOptionRefusesBadValuesInTheProjectsWords) {
 
 TEST(CliConventions, AnOptionOfTheOtherSweepBackendIsRefused) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_backends");
-  const std::string sweep = "sweep " + kSource + "/datasets/sweeps/" + "none.yaml --out s ";
+  const std::string sweep = "sweep " + kSourceDir + "/datasets/sweeps/" + "none.yaml --out s ";
   for (const char* option : {"--slurm-option=--partition=debug", "--max-parallel 2", "--wait", "--wait-timeout 5"}) {
     const Output r = run_in(dir, sweep + option);
     EXPECT_EQ(r.code, 2) << option;
@@ -251,7 +255,8 @@ TEST(CliConventions, AnOptionOfTheOtherSweepBackendIsRefused) {
 TEST(CliConventions, PlotRedrawsARunAndSaysWhatIsMissing) {
   const fs::path dir = enclose::testing::fresh_temp_dir("cli_plot");
   ASSERT_EQ(
-      run_in(dir, "run " + kSource + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out r").code,
+      run_in(dir, "run " + kSourceDir + "/datasets/scenarios/paper_matlab.yaml --duration 2 --no-plots -q --out r")
+          .code,
       0);
   EXPECT_FALSE(fs::exists(dir / "r" / "errors.png"));
   const std::string page_before = enclose::testing::read_text(dir / "r" / "report.html");

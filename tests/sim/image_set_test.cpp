@@ -27,12 +27,7 @@ fs::path write_spec(const std::string& name, const std::string& text) {
   return p;
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using enclose::testing::read_text;
 
 TEST(DatasetMake, BadSpecsGetOneLineErrors) {
   const std::vector<std::pair<std::string, std::string>> cases = {
@@ -92,10 +87,10 @@ TEST(DatasetMake, WritesImagesAndOneLabelLineEachDeterministically) {
     EXPECT_NEAR(rows[1]["truth"]["beta"].get<double>(), std::asin(1.0 / 3.0), 1e-9);
     EXPECT_FALSE(rows[3]["truth"]["target_present"].get<bool>());
     for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_TRUE(fs::exists(out / rows[i]["file"].get<std::string>()));
-    labels.push_back(read_file(out / "labels.jsonl").substr(read_file(out / "labels.jsonl").find('\n')));
+    labels.push_back(read_text(out / "labels.jsonl").substr(read_text(out / "labels.jsonl").find('\n')));
     if (k == 1) {
       const fs::path first = fs::temp_directory_path() / "enclose_tiny_0";
-      EXPECT_EQ(read_file(first / "images/000001.png"), read_file(out / "images/000001.png"));
+      EXPECT_EQ(read_text(first / "images/000001.png"), read_text(out / "images/000001.png"));
     }
   }
   EXPECT_EQ(labels[0], labels[1]);

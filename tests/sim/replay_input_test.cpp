@@ -12,13 +12,14 @@
 #include "enclose/io/calibration.hpp"
 #include "enclose/sim/replay.hpp"
 #include "enclose/sim/replay_input.hpp"
+#include "source_paths.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose;
 
 namespace {
 
-const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
+using enclose::testing::kFootageSample;
 
 class CountValid final : public sim::ReplaySink {
  public:
@@ -43,12 +44,12 @@ std::string thrown(F f) {
 
 TEST(ReplayInput, ABagWithoutACalibrationIsReadWithItsCameraInfo) {
   sim::ReplayInput input;
-  input.footage = (kSample / "clip.mcap").string();
+  input.footage = (kFootageSample / "clip.mcap").string();
   const sim::OpenedFootage in = sim::open_replay_input(input);
   ASSERT_NE(in.bag, nullptr);
   EXPECT_EQ(in.calibration_name, input.footage + " /camera/camera_info");
   EXPECT_EQ(in.camera_source.value("camera_info_topic", ""), "/camera/camera_info");
-  const perception::CameraModel file = io::load_calibration((kSample / "camera.yaml").string());
+  const perception::CameraModel file = io::load_calibration((kFootageSample / "camera.yaml").string());
   EXPECT_EQ(in.camera.intrinsics.width, file.intrinsics.width);
   EXPECT_NEAR(in.camera.intrinsics.fx, file.intrinsics.fx, 1e-9);
   EXPECT_NEAR(in.camera.intrinsics.cx, file.intrinsics.cx, 1e-9);
@@ -56,9 +57,9 @@ TEST(ReplayInput, ABagWithoutACalibrationIsReadWithItsCameraInfo) {
 
 TEST(ReplayInput, TheSampleClipReplaysThroughTheLibraryAsTheCliReplaysIt) {
   sim::ReplayInput input;
-  input.footage = (kSample / "clip.mp4").string();
-  input.calib = (kSample / "camera.yaml").string();
-  input.telemetry = (kSample / "telemetry.csv").string();
+  input.footage = (kFootageSample / "clip.mp4").string();
+  input.calib = (kFootageSample / "camera.yaml").string();
+  input.telemetry = (kFootageSample / "telemetry.csv").string();
   sim::OpenedFootage in = sim::open_replay_input(input);
   EXPECT_EQ(in.bag, nullptr);
   EXPECT_EQ(in.camera_source.value("file", ""), input.calib);
@@ -76,12 +77,12 @@ TEST(ReplayInput, TheSampleClipReplaysThroughTheLibraryAsTheCliReplaysIt) {
 }
 
 TEST(ReplayInput, OptionsThatDoNotGoTogetherAreRefusedByTheirFlags) {
-  const std::string clip = (kSample / "clip.mp4").string();
+  const std::string clip = (kFootageSample / "clip.mp4").string();
   sim::ReplayInput video;
   video.footage = clip;
   EXPECT_EQ(thrown<std::invalid_argument>([&] { sim::open_replay_input(video); }),
             "--calib is required (the footage is not a bag)");
-  video.calib = (kSample / "camera.yaml").string();
+  video.calib = (kFootageSample / "camera.yaml").string();
   video.bag.image_topic = "/camera/image_raw";
   EXPECT_EQ(thrown<std::invalid_argument>([&] { sim::open_replay_input(video); }),
             "--image-topic: goes with a bag, not " + clip);

@@ -14,12 +14,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli_runner.hpp"
+#include "source_paths.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
+using enclose::testing::kFootageSample;
 
 using Cli = enclose::testing::CliResult;
 Cli cli(const std::string& args) { return enclose::testing::run_cli(args); }
@@ -43,8 +44,8 @@ fs::path temp_dir(const std::string& name) {
 }
 
 std::string base_args() {
-  return (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --telemetry " +
-         (kSample / "telemetry.csv").string();
+  return (kFootageSample / "clip.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() +
+         " --telemetry " + (kFootageSample / "telemetry.csv").string();
 }
 
 }  // namespace
@@ -54,7 +55,7 @@ TEST(Replay, SampleClipMeasuresTheTruth) {
   const Cli r = cli("replay " + base_args() + " --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const auto m = read_csv(out / "measurements.csv");
-  const auto truth = read_csv(kSample / "truth.csv");
+  const auto truth = read_csv(kFootageSample / "truth.csv");
   ASSERT_EQ(m.size(), truth.size());
   ASSERT_EQ(m[0][0], "time");
   ASSERT_EQ(m[0][3], "valid");
@@ -141,18 +142,18 @@ TEST(Replay, BadInputsGetOneLineErrors) {
   fs::create_directories(d);
   const fs::path out = d / "out";
   // A calibration for another image size.
-  std::ifstream cam_in(kSample / "camera.yaml");
+  std::ifstream cam_in(kFootageSample / "camera.yaml");
   std::stringstream cam;
   cam << cam_in.rdbuf();
   std::string small = cam.str();
   small.replace(small.find("image_width: 640"), 16, "image_width: 800");
   std::ofstream(d / "small.yaml") << small;
-  Cli r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (d / "small.yaml").string() + " --out " +
-              out.string());
+  Cli r = cli("replay " + (kFootageSample / "clip.mp4").string() + " --calib " + (d / "small.yaml").string() +
+              " --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.err, "enclose: error: " + (d / "small.yaml").string() +
-                       ": image size 800x480 differs from the footage's 640x480 (" + (kSample / "clip.mp4").string() +
-                       ")\n");
+                       ": image size 800x480 differs from the footage's 640x480 (" +
+                       (kFootageSample / "clip.mp4").string() + ")\n");
   // A controller without the robot whose law it runs (robot numbers are 1-based).
   r = cli("replay " + base_args() + " --no-video --out " + out.string() + " --controller " +
           std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo_vision.yaml");
@@ -161,23 +162,23 @@ TEST(Replay, BadInputsGetOneLineErrors) {
       << r.err;
   // Telemetry without a heading column, and with time running backwards.
   std::ofstream(d / "tel1.csv") << "time,pan\n0,0\n";
-  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() +
+  r = cli("replay " + (kFootageSample / "clip.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() +
           " --telemetry " + (d / "tel1.csv").string() + " --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tel1.csv:1: heading: missing column"), std::string::npos) << r.err;
   std::ofstream(d / "tel2.csv") << "time,pan,heading\n0,0,0\n0.2,0,0\n0.1,0,0\n";
-  r = cli("replay " + (kSample / "clip.mp4").string() + " --calib " + (kSample / "camera.yaml").string() +
+  r = cli("replay " + (kFootageSample / "clip.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() +
           " --telemetry " + (d / "tel2.csv").string() + " --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tel2.csv:4: time: time = 0.1 after 0.2: must increase"), std::string::npos) << r.err;
   // Unreadable and empty videos.
   std::ofstream(d / "text.mp4") << "not a video";
-  r = cli("replay " + (d / "text.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " +
+  r = cli("replay " + (d / "text.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() + " --out " +
           out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("text.mp4: cannot open as a video"), std::string::npos) << r.err;
   std::ofstream(d / "empty.mp4").close();
-  r = cli("replay " + (d / "empty.mp4").string() + " --calib " + (kSample / "camera.yaml").string() + " --out " +
+  r = cli("replay " + (d / "empty.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() + " --out " +
           out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("empty.mp4: video file is empty"), std::string::npos) << r.err;
@@ -185,7 +186,7 @@ TEST(Replay, BadInputsGetOneLineErrors) {
   fs::create_directories(d / "imgs");
   cv::imwrite((d / "imgs/a.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
   cv::imwrite((d / "imgs/b.png").string(), cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)));
-  r = cli("replay " + (d / "imgs").string() + " --fps 30 --calib " + (kSample / "camera.yaml").string() +
+  r = cli("replay " + (d / "imgs").string() + " --fps 30 --calib " + (kFootageSample / "camera.yaml").string() +
           " --no-video --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("b.png: size = 320x240: differs from the first image's 640x480"), std::string::npos) << r.err;

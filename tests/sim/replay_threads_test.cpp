@@ -16,22 +16,24 @@
 #include "enclose/io/calibration.hpp"
 #include "enclose/io/frame_source.hpp"
 #include "enclose/sim/replay.hpp"
+#include "source_paths.hpp"
 
 namespace fs = std::filesystem;
 using namespace enclose;
 
 namespace {
 
-const fs::path kSample = fs::path(ENCLOSE_SOURCE_DIR) / "datasets/footage/sample";
+using enclose::testing::kFootageSample;
 const fs::path kVtest = "/usr/share/doc/opencv-doc/examples/data/vtest.avi";
 
 /// The recording's frames (no target), the clip's, the recording's, the clip's again.
 std::vector<perception::Frame> comes_and_goes(bool with_pose) {
   std::vector<perception::Frame> clip;
-  std::unique_ptr<io::FrameSource> source = std::make_unique<io::VideoFileSource>((kSample / "clip.mp4").string());
+  std::unique_ptr<io::FrameSource> source =
+      std::make_unique<io::VideoFileSource>((kFootageSample / "clip.mp4").string());
   if (with_pose)
     source = std::make_unique<io::WithTelemetry>(std::move(source),
-                                                 io::load_telemetry((kSample / "telemetry.csv").string()));
+                                                 io::load_telemetry((kFootageSample / "telemetry.csv").string()));
   for (perception::Frame f; source->next(f);) {
     f.image = f.image.clone();
     clip.push_back(f);
@@ -63,7 +65,7 @@ class Collect final : public sim::ReplaySink {
 
 sim::ReplaySummary replay(const std::vector<perception::Frame>& frames, int threads, Collect& sink) {
   sim::ReplayOptions options;
-  options.camera = io::load_calibration((kSample / "camera.yaml").string());
+  options.camera = io::load_calibration((kFootageSample / "camera.yaml").string());
   options.threads = threads;
   io::FramesInMemory source(frames);
   return sim::replay_footage(source, options, sink);
@@ -123,7 +125,7 @@ std::vector<perception::Frame> small_target_enters(double scale) {
     f.image = f.image(cv::Rect(64, 48, 640, 480)).clone();
     recording.push_back(f);
   }
-  io::VideoFileSource sample((kSample / "clip.mp4").string());
+  io::VideoFileSource sample((kFootageSample / "clip.mp4").string());
   for (perception::Frame f; sample.next(f);) {
     perception::Frame e = recording[clip.size() % recording.size()];
     e.image = e.image.clone();
@@ -141,7 +143,7 @@ std::vector<perception::Frame> small_target_enters(double scale) {
 sim::ReplaySummary replay_with_looks(const std::vector<perception::Frame>& frames, int threads, int first_look_every,
                                      Collect& sink) {
   sim::ReplayOptions options;
-  options.camera = io::load_calibration((kSample / "camera.yaml").string());
+  options.camera = io::load_calibration((kFootageSample / "camera.yaml").string());
   options.threads = threads;
   options.perception.acquisition_first_look_every = first_look_every;
   io::FramesInMemory source(frames);

@@ -20,13 +20,12 @@
 #include "enclose/sim/report.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
+#include "source_paths.hpp"
 
 namespace enclose::sim {
 namespace {
 
-std::string scenario_path(const std::string& name) {
-  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using enclose::testing::scenario_path;
 
 struct RunResult {
   Model model;

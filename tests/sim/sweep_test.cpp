@@ -17,15 +17,14 @@
 #include "cli_runner.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/sweep.hpp"
+#include "source_paths.hpp"
 
 namespace enclose::sim {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string scenario_path(const std::string& name) {
-  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using enclose::testing::scenario_path;
 
 TEST(Overrides, SetReachesKeysAndListIndicesAndIsValidatedLikeTheFile) {
   ScenarioOverrides ov;

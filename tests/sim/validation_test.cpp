@@ -13,20 +13,16 @@
 #include "enclose/io/calibration.hpp"
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/vision_readers.hpp"
+#include "cli_runner.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_file(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using enclose::testing::read_text;
 
 const std::string& matlab_text() {
-  static const std::string t = read_file(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
+  static const std::string t = read_text(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
   return t;
 }
 
@@ -37,12 +33,12 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return text;
 }
 
-struct CliResult {
+struct ScenarioRunResult {
   int exit_code;
   std::string err;
 };
 
-CliResult run_cli(const std::string& yaml, const std::string& out_dir = "") {
+ScenarioRunResult run_scenario_text(const std::string& yaml, const std::string& out_dir = "") {
   const fs::path dir = fs::temp_directory_path() / ("enclose_validation_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path file = dir / "bad.yaml";
@@ -52,7 +48,7 @@ CliResult run_cli(const std::string& yaml, const std::string& out_dir = "") {
                           (out_dir.empty() ? (dir / "out").string() : out_dir) + "' 2>'" + err.string() +
                           "' >/dev/null";
   const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(err.string())};
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(err.string())};
 }
 
 struct Rule {
@@ -155,7 +151,7 @@ class ValidationTest : public ::testing::TestWithParam<Rule> {};
 
 TEST_P(ValidationTest, OneLineErrorAndExitCode2) {
   const Rule& rule = GetParam();
-  const CliResult r = run_cli(rule.yaml);
+  const ScenarioRunResult r = run_scenario_text(rule.yaml);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   ASSERT_FALSE(r.err.empty());
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // exactly one line
@@ -186,7 +182,7 @@ TEST_P(OptionValidation, OneLineErrorNamingTheOptionAndExitCode2) {
   const fs::path err = dir / "stderr.txt";
   const std::string cmd = std::string(ENCLOSE_CLI) + " " + c.args + " 2>'" + err.string() + "' >/dev/null";
   const int status = std::system(cmd.c_str());
-  const std::string message = read_file(err.string());
+  const std::string message = read_text(err.string());
   EXPECT_EQ(WEXITSTATUS(status), 2) << message;
   EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
   EXPECT_NE(message.find(c.option), std::string::npos) << message;
@@ -228,14 +224,14 @@ TEST(Cli, VersionNamesTheBuild) {
   const fs::path out = fs::temp_directory_path() / ("enclose_version_" + std::to_string(::getpid()) + ".txt");
   const int status = std::system((std::string(ENCLOSE_CLI) + " --version >'" + out.string() + "'").c_str());
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  EXPECT_EQ(read_file(out.string()).rfind("enclose 0.", 0), 0u) << read_file(out.string());
+  EXPECT_EQ(read_text(out.string()).rfind("enclose 0.", 0), 0u) << read_text(out.string());
 }
 
 TEST(Cli, MissingScenarioFileAndMissingOutputParent) {
   const std::string cmd = std::string(ENCLOSE_CLI) + " run /nonexistent/x.yaml -q --no-plots 2>/dev/null";
   const int s1 = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(s1), 2);
-  const CliResult r = run_cli(matlab_text(), "/nonexistent/dir/out");
+  const ScenarioRunResult r = run_scenario_text(matlab_text(), "/nonexistent/dir/out");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
 }
@@ -248,7 +244,7 @@ TEST(Cli, AGoodScenarioRunsAndWritesItsRunFolder) {
                           "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (const char* f : {"config.yaml", "trajectory.csv", "summary.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
-  const std::string summary = read_file((out / "summary.json").string());
+  const std::string summary = read_text((out / "summary.json").string());
   EXPECT_NE(summary.find("\"violated_safety\": false"), std::string::npos);
   EXPECT_NE(summary.find("\"duration_s\": 2.0"), std::string::npos);
 }
