@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "enclose/config/config_error.hpp"
@@ -189,10 +190,12 @@ class CountingAddOn final : public jobs::RunAddOn, public sim::Observer {
     EXPECT_TRUE(fs::is_regular_file(out / "config.yaml"));
     observers.add(*this);
   }
-  void observe(const sim::Model&, const sim::Snapshot&) override { ++steps; }
+  void observe(const sim::Model&, const sim::Snapshot&) override {
+    if (++steps == fail_at_step) throw std::runtime_error("thing.csv: no space left on device");
+  }
   void close() override { closed = true; }
   bool refuse = false, made = false, closed = false;
-  int steps = 0;
+  int steps = 0, fail_at_step = -1;
 };
 }  // namespace
 
@@ -227,6 +230,21 @@ TEST(Jobs, AScenarioRunsIntoItsFolderThroughTheLibraryWithWhatAProgramAdds) {
   refusing.refuse = true;
   EXPECT_THROW(jobs::run(config, nullptr, {&refusing}), std::runtime_error);
   EXPECT_FALSE(refusing.closed);
+  // A run failing midway (here one add-on's write): every add-on is closed, then the
+  // error is the run's, and the tables hold whole rows of what was simulated.
+  CountingAddOn failing, beside;
+  failing.fail_at_step = 20;
+  try {
+    jobs::run(config, nullptr, {&beside, &failing});
+    ADD_FAILURE() << "the failed write did not stop the run";
+  } catch (const std::runtime_error& e) { EXPECT_STREQ(e.what(), "thing.csv: no space left on device"); }
+  EXPECT_TRUE(failing.closed);
+  EXPECT_TRUE(beside.closed);
+  EXPECT_EQ(beside.steps, 20);
+  std::ifstream file(d / "out" / "trajectory.csv");
+  const std::string trajectory{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+  ASSERT_FALSE(trajectory.empty());
+  EXPECT_EQ(trajectory.back(), '\n');
   fs::remove_all(d);
 }
 

@@ -109,7 +109,20 @@ RunReport execute_run(const sim::Model& model, RunFolder& folder, const std::str
   folder.tables_started();
   for (RunAddOn* a : add_ons) a->observe(model, vision, out, observers);
   const auto t0 = std::chrono::steady_clock::now();
-  report.final_state = sim::simulate(model, *source, observers, stop);
+  try {
+    report.final_state = sim::simulate(model, *source, observers, stop);
+  } catch (...) {
+    // A run failing midway (a write refused, a step that throws): the add-ons' files are
+    // finished while the source they read from is alive, so a video or a bag holds what
+    // was simulated; the run's own error is the one reported.
+    for (RunAddOn* a : add_ons) {
+      try {
+        a->close();
+      } catch (const std::exception&) {  // NOLINT(bugprone-empty-catch): the first error is the run's
+      }
+    }
+    throw;
+  }
   report.info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report.info.interrupted = stop && stop->load();
   for (RunAddOn* a : add_ons) a->close();

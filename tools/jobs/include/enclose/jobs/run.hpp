@@ -68,7 +68,9 @@ class RunAddOn {
   /// Its observers, after the folder's tables and the metrics, before the first step.
   virtual void observe(const sim::Model&, sim::VisionMeasurementSource* /*vision*/,
                        const std::filesystem::path& /*out*/, sim::ObserverList&) {}
-  /// The simulation has ended (run out or interrupted): its files closed, before the summary.
+  /// The simulation has ended (run out, interrupted, or failed midway, the run's error then
+  /// rethrown after every add-on's close): its files closed, before the summary, while the
+  /// measurement source is alive.
   virtual void close() {}
 };
 
