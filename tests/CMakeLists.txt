@@ -16,10 +16,12 @@ function(enclose_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;WHOLE_SUITES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main enclose_options)
-  # Unoptimised: the programs' own code is assertions and set-up, the work they measure
-  # runs in the libraries (optimised as built); -O0 halves the largest test files' compile
-  # time (bag_replay_test.cpp 16 -> 8 s) and the Release suite's CPU time did not move.
-  target_compile_options(${name} PRIVATE -O0)
+  # Unoptimised in Release: the programs' own code is assertions and set-up, the work they
+  # measure runs in the libraries (optimised as built); -O0 halves the largest test files'
+  # compile time (bag_replay_test.cpp 16 -> 8 s) and the Release suite's CPU time did not
+  # move. Not under the sanitizers: there the tests' own pixel loops at -O0 made the ASan
+  # suite 341 s against 269-311 s at the build's -O1.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O0>)
   # gtest's TEST_F classes derive from fixtures kept file-local; GCC warns of that in an
   # included file, which is what a unity build makes of every source.
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
@@ -184,3 +186,11 @@ set_tests_properties(Package.AConsumerBuildsAgainstTheInstalledTree PROPERTIES T
 # The house: the architecture picture in the README is what the CMakeLists draw.
 add_test(NAME House.ArchitecturePictureIsCurrent
          COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/draw_architecture.py --check)
+# The size rules (no function over 100 lines, no file over 800, no include cycle) and no
+# two file-local helpers of one name in a folder (a unity batch would overload them), on
+# the tree; and that rule's own check finds a planted pair.
+add_test(NAME House.SizesAndFileLocalNamesHold
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/house_sizes.py --check ${PROJECT_SOURCE_DIR})
+add_test(NAME House.FileLocalHelpersAUnityBatchWouldOverloadAreFound
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/house/unity_clash_test.py
+                 ${PROJECT_SOURCE_DIR}/tools/house_sizes.py)

@@ -1,6 +1,15 @@
 #!/usr/bin/env python3
 """The house's size rules, measured: functions (lambdas included) over a line limit, source
-files over a line limit, and include cycles among the project's own headers and sources.
+files over a line limit, include cycles among the project's own headers and sources, and
+file-local functions of one name in two source files of a folder.
+
+The unity build (CMakeLists.txt: ENCLOSE_UNITY_BUILD) compiles a target's sources six to a
+translation unit, so two files' file-local helpers (in an anonymous namespace, or static)
+meet there: of one signature they fail to compile, but of two they overload, and a call
+that matched its own file's helper through a conversion silently takes the other file's
+exact match (two tests' read_file(std::string) and read_file(path) did). Files are grouped
+by folder, which holds the sources of one target (tests/sim those of two: a name unique to
+the folder is unique to each).
 
 Usage: tools/house_sizes.py [--max-function N] [--max-file N] [--check] [ROOT]
 Prints one line per finding; with --check exits 1 when there is any.
@@ -164,6 +173,62 @@ def functions(path):
     return found
 
 
+def file_local_functions(path):
+    """{name: line} of the free functions a source file keeps to itself: defined directly in
+    an anonymous namespace (not a class's members there), or `static` at namespace scope."""
+    code = strip_code(open(path, encoding="utf-8", errors="replace").read())
+    line_of, line = [], 1
+    for ch in code:
+        line_of.append(line)
+        if ch == "\n":
+            line += 1
+    stack = []  # per open brace: 'anon', 'namespace', 'function', or 'other'
+    found = {}
+    for i, ch in enumerate(code):
+        if ch == "{":
+            head = code[max(0, i - 200):i]
+            if re.search(r"\bnamespace\s*$", head):
+                stack.append("anon")
+                continue
+            if re.search(r"\bnamespace\s+[\w:]+\s*$", head) or re.search(r'extern\s*$', head):
+                stack.append("namespace")
+                continue
+            kind, start = body_kind(code, i)
+            at_namespace_scope = all(k in ("anon", "namespace") for k in stack)
+            if kind == "function" and at_namespace_scope:
+                name = code[start:code.find("(", start)].strip()
+                decl = code[code.rfind("\n", 0, start) + 1:start]
+                local = "anon" in stack or re.search(r"\bstatic\b", decl)
+                # Upper-case names are macros (gtest's TEST and TEST_P bodies), not functions.
+                if local and "::" not in name and not name.startswith("operator") and not name.isupper():
+                    found.setdefault(name, line_of[start])
+            stack.append("function" if kind else "other")
+        elif ch == "}" and stack:
+            stack.pop()
+    return found
+
+
+def unity_clashes(root, files):
+    """'FILE:LINE: NAME' findings for file-local functions whose name another source file of
+    the same folder also keeps to itself."""
+    by_folder = {}
+    for f in files:
+        if f.endswith(".cpp"):
+            by_folder.setdefault(os.path.dirname(f), []).append(f)
+    findings = []
+    for folder, sources in sorted(by_folder.items()):
+        seen = {}
+        for f in sorted(sources):
+            for name, line in file_local_functions(f).items():
+                seen.setdefault(name, []).append((os.path.relpath(f, root), line))
+        for name, where in sorted(seen.items()):
+            if len(where) > 1:
+                places = ", ".join(f"{r}:{n}" for r, n in where)
+                findings.append(f"file-local {name} in {len(where)} files of {os.path.relpath(folder, root)} "
+                                f"(one unity batch would overload them): {places}")
+    return findings
+
+
 def project_files(root):
     for folder in FOLDERS:
         for dirpath, dirs, files in os.walk(os.path.join(root, folder)):
@@ -245,6 +310,9 @@ def main():
                 findings.append(f"function {rel}:{first} {name}: {length} lines (limit {args.max_function})")
     for c in cycles(include_graph(root, files)):
         findings.append("include cycle: " + " -> ".join(c))
+    tests = [os.path.join(d, f) for d, _, fs in os.walk(os.path.join(root, "tests")) if "node_modules" not in d
+             for f in sorted(fs) if f.endswith(".cpp")]
+    findings.extend(unity_clashes(root, files + tests))
     for line in findings:
         print(line)
     print(f"house_sizes: {len(files)} files, {len(findings)} findings", file=sys.stderr)

@@ -13,14 +13,14 @@ bool Degradations::any() const {
 
 namespace {
 
-[[noreturn]] void fail(const char* field, double v, const char* rule) {
+[[noreturn]] void fail_degradation(const char* field, double v, const char* rule) {
   std::ostringstream o;
   o << "degradations." << field << " = " << v << ": " << rule;
   throw std::invalid_argument(o.str());
 }
 
 void check_range(const char* field, double v, double lo, double hi, const char* rule) {
-  if (!(std::isfinite(v) && v >= lo && v <= hi)) fail(field, v, rule);
+  if (!(std::isfinite(v) && v >= lo && v <= hi)) fail_degradation(field, v, rule);
 }
 
 }  // namespace
@@ -34,8 +34,10 @@ void validate(const Degradations& d) {
   check_range("exposure", d.exposure, 1e-3, 100, "must be in [0.001, 100]");
   check_range("gamma", d.gamma, 0.1, 10, "must be in [0.1, 10]");
   check_range("vignetting", d.vignetting, 0, 0.9, "must be in [0, 0.9]");
-  if (d.srgb && d.gamma != 1.0) fail("gamma", d.gamma, "must be 1 with encoding srgb (the sRGB curve replaces it)");
-  if (d.jpeg_quality < 0 || d.jpeg_quality > 100) fail("jpeg_quality", d.jpeg_quality, "must be 0 (off) or 1..100");
+  if (d.srgb && d.gamma != 1.0)
+    fail_degradation("gamma", d.gamma, "must be 1 with encoding srgb (the sRGB curve replaces it)");
+  if (d.jpeg_quality < 0 || d.jpeg_quality > 100)
+    fail_degradation("jpeg_quality", d.jpeg_quality, "must be 0 (off) or 1..100");
 }
 
 }  // namespace enclose::render

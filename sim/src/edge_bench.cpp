@@ -205,7 +205,7 @@ BenchRow make_row(const std::vector<const ImageResult*>& rs) {
   return row;
 }
 
-nlohmann::json stats_json(const BenchErrorStats& s) {
+nlohmann::json bench_stats_json(const BenchErrorStats& s) {
   return {{"n", s.n}, {"bias", s.bias}, {"rms", s.rms}, {"p95", s.p95}, {"max", s.max}};
 }
 
@@ -215,9 +215,9 @@ nlohmann::json row_json(const BenchRow& r) {
           {"detected", r.detected},
           {"detection_rate", r.detectable ? static_cast<double>(r.detected) / r.detectable : 0.0},
           {"false_detections", r.false_detections},
-          {"line_error_px", stats_json(r.line_px)},
-          {"phi_error_rad", stats_json(r.phi)},
-          {"beta_error_rad", stats_json(r.beta)},
+          {"line_error_px", bench_stats_json(r.line_px)},
+          {"phi_error_rad", bench_stats_json(r.phi)},
+          {"beta_error_rad", bench_stats_json(r.beta)},
           {"ms_per_frame", r.ms_mean}};
 }
 

@@ -291,7 +291,7 @@ void expect_same_as_clip(const std::vector<Row>& bag, double tolerance,
 
 /// The bags hold the clip's frames as its decoder gave them: H.264's pixels in a lossless
 /// container, said to be lossy as the clip itself is (--coding), so they are measured alike.
-enclose::testing::CliResult replay(const fs::path& bag, const fs::path& out, const std::string& extra = "") {
+enclose::testing::CliResult replay_bag(const fs::path& bag, const fs::path& out, const std::string& extra = "") {
   return enclose::testing::run_cli("replay '" + bag.string() +
                                    "' --coding lossy --tf-frames odom --no-video --no-plots -q --out '" + out.string() +
                                    "' " + extra);
@@ -302,7 +302,7 @@ TEST(BagReplay, ZstdMcapWithRawImagesMeasuresAsTheClipDoes) {
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_zstd");
   const fs::path bag = write_bag(dir, "clip.mcap", {});
   // Calibration from the bag's CameraInfo, pose from TF at each image's stamp.
-  const enclose::testing::CliResult r = replay(bag, dir / "out");
+  const enclose::testing::CliResult r = replay_bag(bag, dir / "out");
   ASSERT_EQ(r.code, 0) << r.err;
   expect_same_as_clip(measurements(dir / "out" / "measurements.csv"), 1e-9);
   const json summary = json::parse(enclose::testing::read_text(dir / "out" / "summary.json"));
@@ -368,7 +368,7 @@ TEST(BagReplay, ABagOtherToolsWroteIsPlacedByItsOwnTfByDefault) {
   const enclose::testing::CliResult bare = enclose::testing::run_cli(
       "replay '" + bag.string() + "' --coding lossy --no-video --no-plots -q --out '" + (dir / "bare").string() + "'");
   ASSERT_EQ(bare.code, 0) << bare.err;
-  ASSERT_EQ(replay(bag, dir / "odom").code, 0);
+  ASSERT_EQ(replay_bag(bag, dir / "odom").code, 0);
   EXPECT_EQ(enclose::testing::read_text(dir / "bare" / "measurements.csv"),
             enclose::testing::read_text(dir / "odom" / "measurements.csv"));
   expect_same_as_clip(measurements(dir / "bare" / "measurements.csv"), 1e-9);
@@ -384,7 +384,7 @@ TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   BagSpec lz4;
   lz4.compression = "lz4";
   lz4.images = Images::png;  // lossless: the same pixels
-  const enclose::testing::CliResult a = replay(write_bag(dir, "lz4.mcap", lz4), dir / "a");
+  const enclose::testing::CliResult a = replay_bag(write_bag(dir, "lz4.mcap", lz4), dir / "a");
   ASSERT_EQ(a.code, 0) << a.err;
   expect_same_as_clip(measurements(dir / "a" / "measurements.csv"), 1e-9);
   BagSpec plain;
@@ -392,7 +392,7 @@ TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   plain.summary = false;
   plain.images = Images::mono8;  // the grey perception makes of bgr8 itself
   const enclose::testing::CliResult b =
-      replay(write_bag(dir, "plain.mcap", plain), dir / "b", "--odom-topic /odom");  // heading from odometry
+      replay_bag(write_bag(dir, "plain.mcap", plain), dir / "b", "--odom-topic /odom");  // heading from odometry
   ASSERT_EQ(b.code, 0) << b.err;
   // Grey images are measured on grey alone: where the clip's colour frames let the
   // shading-free plane read rows of an edge that grey cannot (perception's colour
@@ -403,7 +403,7 @@ TEST(BagReplay, Lz4UnchunkedAndSummaryLessBagsAndPngImagesToo) {
   BagSpec grey_png;
   grey_png.images = Images::png;
   grey_png.grey = true;
-  const enclose::testing::CliResult c = replay(write_bag(dir, "grey_png.mcap", grey_png), dir / "c");
+  const enclose::testing::CliResult c = replay_bag(write_bag(dir, "grey_png.mcap", grey_png), dir / "c");
   ASSERT_EQ(c.code, 0) << c.err;
   expect_same_as_clip(measurements(dir / "c" / "measurements.csv"), 1e-9, grey, 0.0);
 }
@@ -417,13 +417,13 @@ TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
                                                      "  storage_identifier: sqlite3\n  relative_file_paths:\n"
                                                      "    - rosbag_0.db3\n  compression_format: \"\"\n"
                                                      "  compression_mode: \"\"\n";
-  const enclose::testing::CliResult r = replay(dir / "rosbag", dir / "out");
+  const enclose::testing::CliResult r = replay_bag(dir / "rosbag", dir / "out");
   ASSERT_EQ(r.code, 0) << r.err;
   expect_same_as_clip(measurements(dir / "out" / "measurements.csv"), 1e-9);
   // JPEG: close, not equal.
   BagSpec jpeg;
   jpeg.images = Images::jpeg;
-  const enclose::testing::CliResult j = replay(write_bag(dir, "jpeg.db3", jpeg), dir / "jpeg");
+  const enclose::testing::CliResult j = replay_bag(write_bag(dir, "jpeg.db3", jpeg), dir / "jpeg");
   ASSERT_EQ(j.code, 0) << j.err;
   const std::vector<Row> rows = measurements(dir / "jpeg" / "measurements.csv");
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(kFrames));
@@ -450,7 +450,7 @@ TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
   }
   EXPECT_LE(fs::file_size(shipped), 3u << 20);
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_shipped");
-  const enclose::testing::CliResult r = replay(shipped, dir / "out");
+  const enclose::testing::CliResult r = replay_bag(shipped, dir / "out");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<Row> bag = measurements(dir / "out" / "measurements.csv");
   std::ifstream truth_file(kFootageSample.string() + "/truth.csv");
@@ -517,7 +517,7 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
 
   // Cut mid-record: a warning, the frames before it.
   const enclose::testing::CliResult cut =
-      replay(write("cut.mcap", bytes.substr(0, bytes.size() * 6 / 10)), dir / "cut");
+      replay_bag(write("cut.mcap", bytes.substr(0, bytes.size() * 6 / 10)), dir / "cut");
   EXPECT_EQ(cut.code, 0) << cut.err;
   EXPECT_NE(cut.err.find("truncated at byte"), std::string::npos) << cut.err;
   EXPECT_GT(rows("cut"), 5u);
@@ -534,7 +534,7 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   ASSERT_GE(chunks.size(), 3u);
   std::string flipped = bytes;
   flipped[chunks[2] + 200] ^= 0x40;
-  const enclose::testing::CliResult crc = replay(write("crc.mcap", flipped), dir / "crc");
+  const enclose::testing::CliResult crc = replay_bag(write("crc.mcap", flipped), dir / "crc");
   EXPECT_EQ(crc.code, 2) << crc.err;
   EXPECT_TRUE(one_line(crc.err)) << crc.err;
   EXPECT_NE(crc.err.find("crc.mcap: byte " + std::to_string(chunks[2])), std::string::npos) << crc.err;
@@ -543,32 +543,32 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   std::string unknown = bytes;
   const std::size_t z = unknown.find("zstd", chunks[1]);
   unknown.replace(z, 4, "zstx");
-  const enclose::testing::CliResult comp = replay(write("comp.mcap", unknown), dir / "comp");
+  const enclose::testing::CliResult comp = replay_bag(write("comp.mcap", unknown), dir / "comp");
   EXPECT_EQ(comp.code, 2);
   EXPECT_NE(comp.err.find("Chunk compression 'zstx' is not one MCAP defines"), std::string::npos) << comp.err;
 
-  const enclose::testing::CliResult topic = replay(good, dir / "t", "--image-topic /nope");
+  const enclose::testing::CliResult topic = replay_bag(good, dir / "t", "--image-topic /nope");
   EXPECT_EQ(topic.code, 2);
   EXPECT_NE(topic.err.find("--image-topic /nope: no such topic (image topics: /camera/image_raw)"), std::string::npos)
       << topic.err;
 
   BagSpec no_info;
   no_info.camera_info = false;
-  const enclose::testing::CliResult info = replay(write_bag(dir, "noinfo.mcap", no_info), dir / "i");
+  const enclose::testing::CliResult info = replay_bag(write_bag(dir, "noinfo.mcap", no_info), dir / "i");
   EXPECT_EQ(info.code, 2);
   EXPECT_NE(info.err.find("the bag has no CameraInfo for it; give the calibration with --calib"), std::string::npos)
       << info.err;
 
   BagSpec yuv;
   yuv.encoding = "yuv422";
-  const enclose::testing::CliResult enc = replay(write_bag(dir, "yuv.mcap", yuv), dir / "y");
+  const enclose::testing::CliResult enc = replay_bag(write_bag(dir, "yuv.mcap", yuv), dir / "y");
   EXPECT_EQ(enc.code, 2);
   EXPECT_NE(enc.err.find("topic /camera/image_raw (sensor_msgs/msg/Image)"), std::string::npos) << enc.err;
   EXPECT_NE(enc.err.find("image encoding 'yuv422' is not supported"), std::string::npos) << enc.err;
 
   BagSpec narrow;
   narrow.info_width = 700;
-  const enclose::testing::CliResult size = replay(write_bag(dir, "narrow.mcap", narrow), dir / "n");
+  const enclose::testing::CliResult size = replay_bag(write_bag(dir, "narrow.mcap", narrow), dir / "n");
   EXPECT_EQ(size.code, 2);
   EXPECT_NE(size.err.find("/camera/camera_info: image size 700x480 differs from the footage's 640x480"),
             std::string::npos)
@@ -577,7 +577,7 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   fs::create_directories(dir / "folder");
   std::ofstream(dir / "folder" / "metadata.yaml")
       << "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: [gone_0.mcap]\n";
-  const enclose::testing::CliResult missing = replay(dir / "folder", dir / "m");
+  const enclose::testing::CliResult missing = replay_bag(dir / "folder", dir / "m");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("metadata.yaml: relative_file_paths names 'gone_0.mcap', which is missing"),
             std::string::npos)
@@ -585,7 +585,7 @@ TEST(BagReplay, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
 
   BagSpec backwards;
   backwards.swap_stamps_at = 20;
-  const enclose::testing::CliResult order = replay(write_bag(dir, "order.mcap", backwards), dir / "o");
+  const enclose::testing::CliResult order = replay_bag(write_bag(dir, "order.mcap", backwards), dir / "o");
   EXPECT_EQ(order.code, 2);
   EXPECT_NE(order.err.find("does not come after the previous image's"), std::string::npos) << order.err;
   EXPECT_EQ(rows("o"), 21u);  // frames 0..20 measured before the stamp that went back
@@ -610,11 +610,12 @@ TEST(BagReplay, ChannelsOfOtherEncodingsAreListedAndPassedOver) {
     EXPECT_NE(info.find("Topic: /diagnostics        | Type: example.Status | Count: 40 | Serialization Format: json"),
               std::string::npos)
         << info;
-    const enclose::testing::CliResult r = replay(bag, dir / (std::string(name) + "_out"));
+    const enclose::testing::CliResult r = replay_bag(bag, dir / (std::string(name) + "_out"));
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
     expect_same_as_clip(measurements(dir / (std::string(name) + "_out") / "measurements.csv"), 1e-9);
   }
-  const enclose::testing::CliResult image = replay(dir / "json.mcap", dir / "as_image", "--image-topic /diagnostics");
+  const enclose::testing::CliResult image =
+      replay_bag(dir / "json.mcap", dir / "as_image", "--image-topic /diagnostics");
   EXPECT_EQ(image.code, 2);
   EXPECT_NE(image.err.find("--image-topic /diagnostics is example.Status"), std::string::npos) << image.err;
 }
@@ -659,7 +660,7 @@ TEST(Ros1Bag, BagsRosbagWroteReplayAsTheClipDoes) {
     EXPECT_EQ(summary["camera"]["distortion_model"], "plumb_bob") << name;
   }
   // Heading from the bag's nav_msgs/Odometry (ROS 1's layout), the pan from TF: the same.
-  const enclose::testing::CliResult odom = replay(dir / "none.bag", dir / "odom", "--odom-topic /odom");
+  const enclose::testing::CliResult odom = replay_bag(dir / "none.bag", dir / "odom", "--odom-topic /odom");
   ASSERT_EQ(odom.code, 0) << odom.err;
   expect_same_as_clip(measurements(dir / "odom" / "measurements.csv"), 1e-9);
   const json summary = json::parse(enclose::testing::read_text(dir / "odom" / "summary.json"));
@@ -711,12 +712,12 @@ TEST(Ros1Bag, UnindexedAndCutShortBagsKeepTheirFrames) {
   unindexed.unindexed = true;
   cut.compression = "none";
   cut.cut_at = 0.6;
-  const enclose::testing::CliResult whole = replay(write_bag(dir, "unindexed.bag", unindexed), dir / "u");
+  const enclose::testing::CliResult whole = replay_bag(write_bag(dir, "unindexed.bag", unindexed), dir / "u");
   ASSERT_EQ(whole.code, 0) << whole.err;
   EXPECT_NE(whole.err.find("no index (index_pos 0"), std::string::npos) << whole.err;
   expect_same_as_clip(measurements(dir / "u" / "measurements.csv"), 1e-9);
 
-  const enclose::testing::CliResult part = replay(write_bag(dir, "cut.bag", cut), dir / "c");
+  const enclose::testing::CliResult part = replay_bag(write_bag(dir, "cut.bag", cut), dir / "c");
   ASSERT_EQ(part.code, 0) << part.err;
   EXPECT_NE(part.err.find("cut short at byte"), std::string::npos) << part.err;
   const std::size_t rows = measurements(dir / "c" / "measurements.csv").size();
@@ -745,7 +746,7 @@ TEST(Ros1Bag, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   ASSERT_NE(second, std::string::npos) << "the bag has one chunk: make chunk_size smaller";
   bytes.replace(second, 15, "compression=xz2");
   std::ofstream(dir / "xz.bag", std::ios::binary) << bytes;
-  const enclose::testing::CliResult comp = replay(dir / "xz.bag", dir / "x");
+  const enclose::testing::CliResult comp = replay_bag(dir / "xz.bag", dir / "x");
   EXPECT_EQ(comp.code, 2) << comp.err;
   EXPECT_TRUE(one_line(comp.err)) << comp.err;
   EXPECT_NE(comp.err.find("xz.bag: byte "), std::string::npos) << comp.err;
@@ -758,7 +759,7 @@ TEST(Ros1Bag, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   no_definition.compression = "none";
   no_definition.late_topic_at = 20;
   no_definition.no_definition_topic = "/late";
-  const enclose::testing::CliResult def = replay(write_bag(dir, "nodef.bag", no_definition), dir / "d");
+  const enclose::testing::CliResult def = replay_bag(write_bag(dir, "nodef.bag", no_definition), dir / "d");
   EXPECT_EQ(def.code, 2) << def.err;
   EXPECT_TRUE(one_line(def.err)) << def.err;
   EXPECT_NE(def.err.find("(topic /late) has no message definition in its header"), std::string::npos) << def.err;
@@ -769,7 +770,7 @@ TEST(Ros1Bag, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
   BagSpec narrow;
   narrow.compression = "lz4";
   narrow.info_width = 700;
-  const enclose::testing::CliResult size = replay(write_bag(dir, "narrow.bag", narrow), dir / "n");
+  const enclose::testing::CliResult size = replay_bag(write_bag(dir, "narrow.bag", narrow), dir / "n");
   EXPECT_EQ(size.code, 2);
   EXPECT_NE(size.err.find("/camera/camera_info: image size 700x480 differs from the footage's 640x480"),
             std::string::npos)
@@ -777,11 +778,11 @@ TEST(Ros1Bag, BadBagsGetOneLineErrorsAndKeepWhatCameBefore) {
 
   // Not format 2.0, and not a bag at all.
   std::ofstream(dir / "old.bag", std::ios::binary) << "#ROSBAG V1.2\n" << std::string(100, '\0');
-  const enclose::testing::CliResult old = replay(dir / "old.bag", dir / "o");
+  const enclose::testing::CliResult old = replay_bag(dir / "old.bag", dir / "o");
   EXPECT_EQ(old.code, 2);
   EXPECT_NE(old.err.find("old.bag: ROS 1 bag format 1.2 is not read, only 2.0"), std::string::npos) << old.err;
   std::ofstream(dir / "text.bag") << "hello";
-  const enclose::testing::CliResult text = replay(dir / "text.bag", dir / "t");
+  const enclose::testing::CliResult text = replay_bag(dir / "text.bag", dir / "t");
   EXPECT_EQ(text.code, 2);
   EXPECT_NE(text.err.find("text.bag: not a ROS 1 bag"), std::string::npos) << text.err;
 }
@@ -844,7 +845,7 @@ TEST(BagWriter, FootageMakeWritesABagOthersReadAndReplayMeasures) {
   EXPECT_DOUBLE_EQ(topics["/robot1/target_truth"]["first"]["beta"].get<double>(), beta0);
 
   // Replayed with nothing but the bag: the truth, as the clip's own bounds.
-  const enclose::testing::CliResult rep = replay(bag, dir / "r");
+  const enclose::testing::CliResult rep = replay_bag(bag, dir / "r");
   ASSERT_EQ(rep.code, 0) << rep.err;
   const std::vector<Row> m = measurements(dir / "r" / "measurements.csv");
   ASSERT_EQ(m.size(), static_cast<std::size_t>(frames));

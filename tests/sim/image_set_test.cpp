@@ -19,7 +19,6 @@ namespace {
 
 using Result = enclose::testing::CliResult;
 using enclose::testing::run_cli;
-Result run(const std::string& args) { return run_cli(args); }
 
 fs::path write_spec(const std::string& name, const std::string& text) {
   fs::path p = fs::temp_directory_path() / name;
@@ -50,7 +49,7 @@ TEST(DatasetMake, BadSpecsGetOneLineErrors) {
     const fs::path spec = write_spec("enclose_bad_spec_" + std::to_string(i++) + ".yaml", text);
     const fs::path out = fs::temp_directory_path() / "enclose_bad_out";
     fs::remove_all(out);
-    const Result r = run("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
+    const Result r = run_cli("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
     EXPECT_EQ(r.code, 2) << text;
     EXPECT_NE(r.err.find(expect), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(spec.string()), std::string::npos) << r.err;
@@ -60,8 +59,8 @@ TEST(DatasetMake, BadSpecsGetOneLineErrors) {
 }
 
 TEST(DatasetMake, MissingOutputParentIsRefused) {
-  const Result r = run("dataset make " + std::string(ENCLOSE_SOURCE_DIR) +
-                       "/datasets/image_sets/edges_small.yaml --out /nonexistent/parent/set");
+  const Result r = run_cli("dataset make " + std::string(ENCLOSE_SOURCE_DIR) +
+                           "/datasets/image_sets/edges_small.yaml --out /nonexistent/parent/set");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("parent folder '/nonexistent/parent' does not exist"), std::string::npos) << r.err;
 }
@@ -75,7 +74,7 @@ TEST(DatasetMake, WritesImagesAndOneLabelLineEachDeterministically) {
   for (int k = 0; k < 2; ++k) {
     const fs::path out = fs::temp_directory_path() / ("enclose_tiny_" + std::to_string(k));
     fs::remove_all(out);
-    const Result r = run("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
+    const Result r = run_cli("dataset make '" + spec.string() + "' --out '" + out.string() + "'");
     ASSERT_EQ(r.code, 0) << r.err;
     std::ifstream f(out / "labels.jsonl");
     std::string line;
@@ -99,8 +98,8 @@ TEST(DatasetMake, WritesImagesAndOneLabelLineEachDeterministically) {
 TEST(Render, ScenarioCameraImagesAtATime) {
   const fs::path out = fs::temp_directory_path() / "enclose_render_cli";
   fs::remove_all(out);
-  const Result r = run("render " + std::string(ENCLOSE_SOURCE_DIR) +
-                       "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" + out.string() + "'");
+  const Result r = run_cli("render " + std::string(ENCLOSE_SOURCE_DIR) +
+                           "/datasets/scenarios/paper_gazebo.yaml --time 5 --out '" + out.string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   for (int i = 1; i <= 5; ++i) EXPECT_TRUE(fs::exists(out / ("camera_" + std::to_string(i) + ".png")));
   std::ifstream f(out / "labels.jsonl");
@@ -120,7 +119,7 @@ TEST(Render, RobotNumbersAreOneBased) {
   const fs::path out = fs::temp_directory_path() / "enclose_render_one_robot";
   fs::remove_all(out);
   const std::string scenario = std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_gazebo.yaml";
-  const Result r = run("render " + scenario + " --robot 2 --out '" + out.string() + "'");
+  const Result r = run_cli("render " + scenario + " --robot 2 --out '" + out.string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out / "camera_2.png"));
   EXPECT_FALSE(fs::exists(out / "camera_1.png"));
@@ -130,7 +129,7 @@ TEST(Render, RobotNumbersAreOneBased) {
   std::getline(f, header);
   std::getline(f, first);
   EXPECT_EQ(nlohmann::json::parse(first)["params"]["robot"].get<int>(), 2);
-  const Result bad = run("render " + scenario + " --robot 6 --out '" + out.string() + "'");
+  const Result bad = run_cli("render " + scenario + " --robot 6 --out '" + out.string() + "'");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--robot = 6: the scenario has robots 1..5"), std::string::npos) << bad.err;
 }

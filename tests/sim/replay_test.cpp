@@ -25,17 +25,7 @@ using enclose::testing::kFootageSample;
 using Cli = enclose::testing::CliResult;
 Cli cli(const std::string& args) { return enclose::testing::run_cli(args); }
 
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
+using enclose::testing::read_csv;
 
 fs::path temp_dir(const std::string& name) {
   fs::path d = fs::temp_directory_path() / ("enclose_" + name + "_" + std::to_string(getpid()));

@@ -17,7 +17,7 @@
 namespace enclose::sim {
 namespace {
 
-std::string scenario_text(const std::string& name) {
+std::string shipped_scenario_text(const std::string& name) {
   std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
   std::stringstream s;
   s << f.rdbuf();
@@ -28,7 +28,7 @@ Model load(const std::string& name, double duration, std::vector<std::string> se
   ScenarioOverrides ov;
   ov.duration = duration;
   ov.set = std::move(set);
-  return parse_scenario(scenario_text(name), name + ".yaml", ov);
+  return parse_scenario(shipped_scenario_text(name), name + ".yaml", ov);
 }
 
 /// Every snapshot a run reports, as numbers, so that two runs compare exactly.

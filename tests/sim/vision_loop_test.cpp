@@ -52,8 +52,9 @@ struct Run {
   const sim::LinkState& link() const { return sim::vision_state(final_state).link; }
 };
 
-std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
-                         const std::string& name = "paper_gazebo_vision", const std::vector<std::string>& set = {}) {
+std::unique_ptr<Run> run_vision(const std::string& extra, double duration, double tail,
+                                const std::string& name = "paper_gazebo_vision",
+                                const std::vector<std::string>& set = {}) {
   auto r = std::make_unique<Run>();
   sim::ScenarioOverrides ov;
   ov.duration = duration;
@@ -71,7 +72,7 @@ std::unique_ptr<Run> run(const std::string& extra, double duration, double tail,
 }  // namespace
 
 TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
-  const auto r = run("", 8.0, 2.0);
+  const auto r = run_vision("", 8.0, 2.0);
   EXPECT_FALSE(r->metrics->violated_safety());
   EXPECT_FALSE(r->metrics->violated_precision());
   EXPECT_FALSE(r->commands.non_finite);
@@ -104,7 +105,7 @@ TEST(VisionLoop, ShortRunKeepsSafetyAndConverges) {
 // Remark 6 through the cameras (camera on the axle, heading loop closed between frames on
 // the robot's heading): the first 8 s keep every true constraint and the heading funnel.
 TEST(VisionLoop, CameraOnTheAxleKeepsSafetyThroughItsHeadingLoop) {
-  const auto r = run("", 8.0, 2.0, "paper_gazebo_d0_vision");
+  const auto r = run_vision("", 8.0, 2.0, "paper_gazebo_d0_vision");
   ASSERT_TRUE(r->model.heading_loop);
   EXPECT_FALSE(r->metrics->violated_safety());
   EXPECT_FALSE(r->metrics->violated_precision());
@@ -115,12 +116,12 @@ TEST(VisionLoop, CameraOnTheAxleKeepsSafetyThroughItsHeadingLoop) {
 }
 
 TEST(VisionLoop, FaultsAreSurvivedAndCounted) {
-  const auto r =
-      run("  faults:\n"
-          "    - {kind: blind, robot: 2, from: 1.0, to: 1.5}\n"
-          "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
-          "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
-          3.0, 1.0);
+  const auto r = run_vision(
+      "  faults:\n"
+      "    - {kind: blind, robot: 2, from: 1.0, to: 1.5}\n"
+      "    - {kind: link_down, robot: 3, from: 1.0, to: 2.0}\n"
+      "    - {kind: wrong_detection, robot: 1, from: 2.0, to: 2.1, phi_offset: 0.3}\n",
+      3.0, 1.0);
   const std::vector<sim::VisionRobotStats>& s = r->stats();
   EXPECT_EQ(s[1].blind_frames, 15);  // 1.0 <= t < 1.5 at 30 Hz
   EXPECT_GE(s[1].held, 15);          // bridged by prediction, not passed on as nothing
@@ -145,7 +146,7 @@ TEST(VisionLoop, ARendererFailingMidFrameStopsTheRunCleanly) {
     const std::string fault =
         "  faults:\n    - {kind: renderer_error, robot: " + std::to_string(robot) + ", from: 0.3, to: 1.0}\n";
     try {
-      run(fault, 1.0, 0.5);
+      run_vision(fault, 1.0, 0.5);
       ADD_FAILURE() << "robot " << robot << ": the run went on";
     } catch (const sim::RunError& e) {
       const std::string m = e.what();
@@ -184,8 +185,8 @@ TEST(VisionLoop, RenderingOnlyWhatPerceptionReadsGivesTheSameRun) {
   // measurement.render: regions draws only the windows each tracking perceiver will
   // read; the pixels there are the full image's, so every measurement, command and
   // state is the same as with full frames, bit for bit.
-  const auto regions = run("", 2.0, 1.0);
-  const auto full = run("  render: full\n", 2.0, 1.0);
+  const auto regions = run_vision("", 2.0, 1.0);
+  const auto full = run_vision("  render: full\n", 2.0, 1.0);
   EXPECT_TRUE(regions->model.vision.loop.render_regions);
   EXPECT_FALSE(full->model.vision.loop.render_regions);
   const sim::VisionTimings& t = regions->source->timings();
@@ -217,8 +218,8 @@ TEST(VisionLoop, RenderModeMustBeRegionsOrFull) {
 TEST(VisionLoop, GeometricPerceptionIsExactUpToTheEncodersAndSeesOnlyTheFieldOfView) {
   // measurement.perception: geometry (the error budget's camera rows): no images; the
   // target measured exactly where it lies in view, turned by the reported camera yaw.
-  const auto exact = run("  perception: geometry\n", 4.0, 1.0, "paper_gazebo_vision",
-                         {"measurement.encoder_noise={pan: 0, heading: 0}"});
+  const auto exact = run_vision("  perception: geometry\n", 4.0, 1.0, "paper_gazebo_vision",
+                                {"measurement.encoder_noise={pan: 0, heading: 0}"});
   EXPECT_EQ(exact->source->timings().render_s, 0.0);  // nothing rendered
   EXPECT_TRUE(exact->source->last_images()[0].empty());
   for (const sim::VisionRobotStats& st : exact->stats()) {
@@ -227,7 +228,7 @@ TEST(VisionLoop, GeometricPerceptionIsExactUpToTheEncodersAndSeesOnlyTheFieldOfV
     EXPECT_EQ(st.max_beta, 0.0);
   }
   // With the encoders' noise only phi errs, by the two sigmas together (1e-3 and 5e-4 rad).
-  const auto noisy = run("  perception: geometry\n", 4.0, 1.0);
+  const auto noisy = run_vision("  perception: geometry\n", 4.0, 1.0);
   for (const sim::VisionRobotStats& st : noisy->stats()) {
     const double rms = std::sqrt(st.sum2_phi / st.error_samples);
     EXPECT_NEAR(rms, std::hypot(1e-3, 5e-4), 0.15 * std::hypot(1e-3, 5e-4));
@@ -236,7 +237,7 @@ TEST(VisionLoop, GeometricPerceptionIsExactUpToTheEncodersAndSeesOnlyTheFieldOfV
   // A pan held within 0.05 rad of straight ahead loses robots' targets: cut by the border,
   // held and predicted as perception's own refusals are.
   const auto narrow =
-      run("  perception: geometry\n", 2.0, 1.0, "paper_gazebo_vision", {"measurement.pan.max_angle=0.05"});
+      run_vision("  perception: geometry\n", 2.0, 1.0, "paper_gazebo_vision", {"measurement.pan.max_angle=0.05"});
   std::int64_t cut = 0, held = 0;
   for (const sim::VisionRobotStats& st : narrow->stats()) {
     cut += st.status[static_cast<std::size_t>(perception::MeasurementStatus::cut_by_border)];
@@ -249,7 +250,7 @@ TEST(VisionLoop, GeometricPerceptionIsExactUpToTheEncodersAndSeesOnlyTheFieldOfV
 TEST(VisionLoop, TheSummaryCountsEveryPerceptionStatus) {
   // The table per status is as long as the statuses (it was 7 for 11: the check stage's
   // refusals were counted past its end).
-  const auto r = run("  perception: geometry\n", 0.5, 0.2);
+  const auto r = run_vision("  perception: geometry\n", 0.5, 0.2);
   const nlohmann::json s = sim::vision_summary_json(r->final_state, *r->source, 1.0);
   const nlohmann::json& status = s["robots"][0]["perception_status"];
   EXPECT_EQ(status.size(), perception::kMeasurementStatusCount);
