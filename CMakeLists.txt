@@ -19,7 +19,8 @@ option(ENCLOSE_UNITY_BUILD "Compile each target's sources six to a translation u
 # files took 103 s of CPU, 40 s as two batches. Batches of six keep two cores busy to the
 # end. File-local names must then differ between the files of one target (a clash is a
 # compile error; where two differ only in their parameter types, the better match would
-# be called silently, so each file's helpers have names of their own). The renderer is
+# be called silently, so each file's helpers have names of their own: tools/house_sizes.py
+# lists any two that do not, CTest's House.SizesAndFileLocalNamesHold). The renderer is
 # compiled file by file: GL/osmesa.h and GL/glcorearb.h cannot share a translation unit.
 if(ENCLOSE_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD ON)

@@ -20,7 +20,7 @@ function(enclose_add_test name)
   # measure runs in the libraries (optimised as built); -O0 halves the largest test files'
   # compile time (bag_replay_test.cpp 16 -> 8 s) and the Release suite's CPU time did not
   # move. Not under the sanitizers: there the tests' own pixel loops at -O0 made the ASan
-  # suite 341 s against 269-311 s at the build's -O1.
+  # suite 341 s against 266 s at the build's -O1 (fresh-clone CI runs of 38ba4e4, bfbba93).
   target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O0>)
   # gtest's TEST_F classes derive from fixtures kept file-local; GCC warns of that in an
   # included file, which is what a unity build makes of every source.
@@ -130,9 +130,9 @@ add_library(enclose_fail_io SHARED faults/fail_io.c)
 target_link_libraries(enclose_fail_io PRIVATE ${CMAKE_DL_LIBS})
 set_target_properties(enclose_fail_io PROPERTIES C_STANDARD 11)
 # The suite fails each kind of call at 4 of its calls (the first, the last and 2 spread
-# between: every call where a command makes 4 or fewer; 6 until CI's 30 minutes needed the
-# 40 s it saves); the long sweep, 12 of each, runs with -DENCLOSE_LONG_CHECKS=ON as the
-# Durability.long.* tests (ctest -L long).
+# between: every call where a command makes 4 or fewer; 6 until CI's 30 minutes: the ten
+# tests summed 163 s with 4, 199-228 s with 6, measured at stop 48); the long sweep, 12 of
+# each, runs with -DENCLOSE_LONG_CHECKS=ON as the Durability.long.* tests (ctest -L long).
 option(ENCLOSE_LONG_CHECKS "Also register the long fault sweeps (Durability.long.*, label long)" OFF)
 set(durability_runs suite)
 if(ENCLOSE_LONG_CHECKS)

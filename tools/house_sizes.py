@@ -150,15 +150,19 @@ def body_kind(code, brace):
     return "function", start
 
 
-def functions(path):
-    text = open(path, encoding="utf-8", errors="replace").read()
-    code = strip_code(text)
-    line_of = []
-    line = 1
+def line_numbers(code):
+    """The 1-based line of each character of `code`."""
+    line_of, line = [], 1
     for ch in code:
         line_of.append(line)
         if ch == "\n":
             line += 1
+    return line_of
+
+
+def functions(path):
+    code = strip_code(open(path, encoding="utf-8", errors="replace").read())
+    line_of = line_numbers(code)
     stack = []
     found = []
     for i, ch in enumerate(code):
@@ -175,13 +179,10 @@ def functions(path):
 
 def file_local_functions(path):
     """{name: line} of the free functions a source file keeps to itself: defined directly in
-    an anonymous namespace (not a class's members there), or `static` at namespace scope."""
+    an anonymous namespace (not a class's members there), or `static` at namespace scope
+    (`static` on the name's own line: a return type on the line before hides it)."""
     code = strip_code(open(path, encoding="utf-8", errors="replace").read())
-    line_of, line = [], 1
-    for ch in code:
-        line_of.append(line)
-        if ch == "\n":
-            line += 1
+    line_of = line_numbers(code)
     stack = []  # per open brace: 'anon', 'namespace', 'function', or 'other'
     found = {}
     for i, ch in enumerate(code):
@@ -209,8 +210,8 @@ def file_local_functions(path):
 
 
 def unity_clashes(root, files):
-    """'FILE:LINE: NAME' findings for file-local functions whose name another source file of
-    the same folder also keeps to itself."""
+    """One finding per name that two or more source files of one folder each keep file-local,
+    with every FILE:LINE that defines it."""
     by_folder = {}
     for f in files:
         if f.endswith(".cpp"):

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The house's habits, checked: clang-format (every C++ file tracked, .clang-format) and,
-# with --tidy, clang-tidy's bugprone and performance checks (.clang-tidy) on every
-# source file (build-tidy/compile_commands.json, configured without the unity build). Exit 1 on any finding.
+# with --tidy, clang-tidy's bugprone and performance checks (.clang-tidy) on every source
+# file (build-tidy/compile_commands.json, configured without the unity build). Exit 1 on any
+# finding.
 # Usage: tools/lint.sh [--tidy]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -2,8 +2,9 @@
 """tools/house_sizes.py finds the file-local helpers a unity batch would overload: two
 files of one folder, each with its own read_file in an anonymous namespace (of two
 signatures, so they compile together and one file's call can take the other's), and a
-static twice beside an anonymous one; a class's member of the same name, a name in a named namespace and gtest's
-TEST bodies are not findings. Usage: unity_clash_test.py TOOLS_HOUSE_SIZES_PY"""
+static twice beside an anonymous one; a class's member of the same name, a name in a
+named namespace and gtest's TEST bodies are not findings.
+Usage: unity_clash_test.py TOOLS_HOUSE_SIZES_PY"""
 import os
 import subprocess
 import sys

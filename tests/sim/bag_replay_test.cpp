@@ -57,11 +57,11 @@ struct Sample {
 
 Sample load_sample(int frames) {
   Sample out;
-  cv::VideoCapture clip(kFootageSample.string() + "/clip.mp4", cv::CAP_FFMPEG);
+  cv::VideoCapture clip((kFootageSample / "clip.mp4").string(), cv::CAP_FFMPEG);
   cv::Mat f;
   while (static_cast<int>(out.frames.size()) < frames && clip.read(f)) out.frames.push_back(f.clone());
-  out.telemetry = enclose::io::load_telemetry(kFootageSample.string() + "/telemetry.csv");
-  out.camera = enclose::io::load_calibration(kFootageSample.string() + "/camera.yaml");
+  out.telemetry = enclose::io::load_telemetry((kFootageSample / "telemetry.csv").string());
+  out.camera = enclose::io::load_calibration((kFootageSample / "camera.yaml").string());
   return out;
 }
 
@@ -255,10 +255,10 @@ std::vector<Row> measurements(const fs::path& csv) {
 /// The clip itself, replayed with its telemetry: what every bag of it must give.
 std::vector<Row> replay_clip() {
   const fs::path dir = enclose::testing::fresh_temp_dir("bag_clip");
-  const enclose::testing::CliResult r =
-      enclose::testing::run_cli("replay " + kFootageSample.string() + "/clip.mp4 --calib " + kFootageSample.string() +
-                                "/camera.yaml --telemetry " + kFootageSample.string() +
-                                "/telemetry.csv --no-video --no-plots -q --out " + (dir / "out").string());
+  const enclose::testing::CliResult r = enclose::testing::run_cli(
+      "replay " + (kFootageSample / "clip.mp4").string() + " --calib " + (kFootageSample / "camera.yaml").string() +
+      " --telemetry " + (kFootageSample / "telemetry.csv").string() + " --no-video --no-plots -q --out " +
+      (dir / "out").string());
   EXPECT_EQ(r.code, 0) << r.err;
   return measurements(dir / "out" / "measurements.csv");
 }
@@ -437,7 +437,7 @@ TEST(BagReplay, Sqlite3StorageAndARosbag2Folder) {
 // the clip's truth as the clip itself does (Replay.SampleClipMeasuresTheTruth's bounds).
 // ENCLOSE_WRITE_SAMPLE_BAG=1 writes it again first.
 TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
-  const fs::path shipped = kFootageSample.string() + "/clip.mcap";
+  const fs::path shipped = kFootageSample / "clip.mcap";
   if (std::getenv("ENCLOSE_WRITE_SAMPLE_BAG")) {
     SKIP_WITHOUT_NODE();
     const fs::path dir = enclose::testing::fresh_temp_dir("bag_sample");
@@ -453,7 +453,7 @@ TEST(BagReplay, TheShippedSampleBagMeasuresTheTruth) {
   const enclose::testing::CliResult r = replay_bag(shipped, dir / "out");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<Row> bag = measurements(dir / "out" / "measurements.csv");
-  std::ifstream truth_file(kFootageSample.string() + "/truth.csv");
+  std::ifstream truth_file(kFootageSample / "truth.csv");
   std::string line;
   std::getline(truth_file, line);
   std::size_t k = 0;

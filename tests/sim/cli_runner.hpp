@@ -19,9 +19,9 @@ struct CliResult {
   std::string err;  ///< everything the command wrote to stderr
 };
 
-/// The whole file as text ("" when it cannot be read).
+/// The whole file, byte for byte ("" when it cannot be read).
 inline std::string read_text(const std::filesystem::path& p) {
-  std::ifstream f(p);
+  std::ifstream f(p, std::ios::binary);
   std::stringstream s;
   s << f.rdbuf();
   return s.str();

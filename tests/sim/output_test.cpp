@@ -18,14 +18,13 @@
 
 #include "cli_runner.hpp"
 #include "enclose/sim/report.hpp"
+#include "source_paths.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string scenario(const std::string& name) {
-  return std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using enclose::testing::scenario_path;
 
 // Every line complete, the header first.
 void expect_whole_rows(const fs::path& p, const std::string& header_start) {
@@ -44,7 +43,7 @@ void expect_whole_rows(const fs::path& p, const std::string& header_start) {
 int run_and_signal(const fs::path& out, int sig) {
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string o = out.string(), s = scenario("paper_gazebo_vision");
+    const std::string o = out.string(), s = scenario_path("paper_gazebo_vision");
     execl(ENCLOSE_CLI, ENCLOSE_CLI, "run", s.c_str(), "--out", o.c_str(), "--no-video", "--no-plots", "-q",
           static_cast<char*>(nullptr));
     _exit(127);
@@ -87,7 +86,7 @@ TEST(RunOutputs, SigkillLeavesWholeRowsAndAStaleLockThatTheNextRunTakesOver) {
   // The next run into the folder takes the stale lock, and clears the killed run's files:
   // an ideal run leaves no vision.csv behind.
   const enclose::testing::CliResult r = enclose::testing::run_cli(
-      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+      "run " + scenario_path("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(fs::exists(out / "vision.csv"));
   EXPECT_FALSE(fs::exists(out / ".lock"));
@@ -98,7 +97,7 @@ TEST(FootageOutputs, SigtermClosesAPlayableClipAndWholeRows) {
   const fs::path out = enclose::testing::fresh_temp_dir("footage");
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string o = out.string(), s = scenario("paper_gazebo_vision");
+    const std::string o = out.string(), s = scenario_path("paper_gazebo_vision");
     execl(ENCLOSE_CLI, ENCLOSE_CLI, "footage", "make", s.c_str(), "--out", o.c_str(), "--duration", "600",
           static_cast<char*>(nullptr));
     _exit(127);
@@ -130,7 +129,7 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   const int held = enclose::testing::hold_folder_lock(out);
   ASSERT_GE(held, 0);
   const enclose::testing::CliResult r = enclose::testing::run_cli(
-      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+      "run " + scenario_path("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   ::close(held);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("in use by another enclose run (pid " + std::to_string(::getpid())), std::string::npos) << r.err;
@@ -138,7 +137,7 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // refused before any write
   // The lock let go, the file still names this live process: still refused (a writer
   // that keeps only its pid in the file). A pid dead on this host: taken over.
-  EXPECT_EQ(enclose::testing::run_cli("run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" +
+  EXPECT_EQ(enclose::testing::run_cli("run " + scenario_path("paper_matlab") + " --duration 1 --no-plots -q --out '" +
                                       out.string() + "'")
                 .code,
             2);
@@ -146,7 +145,7 @@ TEST(RunOutputs, AFolderInUseIsRefusedNamingItsOwner) {
   gethostname(host, sizeof host - 1);
   std::ofstream(out / ".lock") << 999999999 << " " << host << "\n";
   const enclose::testing::CliResult next = enclose::testing::run_cli(
-      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+      "run " + scenario_path("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   EXPECT_EQ(next.code, 0) << next.err;
   EXPECT_FALSE(fs::exists(out / ".lock"));
 }
@@ -160,7 +159,7 @@ TEST(RunOutputs, ALockBeingTakenIsNotStale) {
   ASSERT_GE(held, 0);
   ASSERT_EQ(::flock(held, LOCK_EX | LOCK_NB), 0);  // as a lock's owner holds it, the file still empty
   const enclose::testing::CliResult r = enclose::testing::run_cli(
-      "run " + scenario("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
+      "run " + scenario_path("paper_matlab") + " --duration 1 --no-plots -q --out '" + out.string() + "'");
   ::close(held);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("in use by another enclose run (lock " + (out / ".lock").string() + ")"), std::string::npos)
@@ -174,7 +173,7 @@ TEST(RunOutputs, ALockBeingTakenIsNotStale) {
 // the lock stale, removed it and wrote into the same folder.)
 TEST(RunOutputs, TwoRunsStartedAtOnceOnANewFolderNeverBothWrite) {
   const fs::path root = enclose::testing::fresh_temp_dir("lock_race");
-  const std::string s = scenario("paper_matlab");
+  const std::string s = scenario_path("paper_matlab");
   for (int attempt = 0; attempt < 50; ++attempt) {
     const std::string out = (root / std::to_string(attempt)).string();
     int go[2];
@@ -216,7 +215,8 @@ TEST(RunOutputs, AWriteErrorFailsTheRunNamingTheFileAndKeepsWholeRows) {
   // with EFBIG as they would with ENOSPC.
   const std::string err = (out / "stderr.txt").string();
   const std::string cmd = "bash -c \"ulimit -f 200; trap '' XFSZ; '" + std::string(ENCLOSE_CLI) + "' run " +
-                          scenario("paper_matlab") + " --no-plots -q --out '" + out.string() + "' 2>'" + err + "'\"";
+                          scenario_path("paper_matlab") + " --no-plots -q --out '" + out.string() + "' 2>'" + err +
+                          "'\"";
   const int status = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 1);
   const std::string message = enclose::testing::read_text(err);

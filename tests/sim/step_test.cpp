@@ -13,22 +13,17 @@
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
+#include "cli_runner.hpp"
+#include "source_paths.hpp"
 
 namespace enclose::sim {
 namespace {
-
-std::string shipped_scenario_text(const std::string& name) {
-  std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 Model load(const std::string& name, double duration, std::vector<std::string> set = {}) {
   ScenarioOverrides ov;
   ov.duration = duration;
   ov.set = std::move(set);
-  return parse_scenario(shipped_scenario_text(name), name + ".yaml", ov);
+  return parse_scenario(enclose::testing::read_text(enclose::testing::scenario_path(name)), name + ".yaml", ov);
 }
 
 /// Every snapshot a run reports, as numbers, so that two runs compare exactly.

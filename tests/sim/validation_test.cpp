@@ -14,6 +14,7 @@
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/vision_readers.hpp"
 #include "cli_runner.hpp"
+#include "source_paths.hpp"
 
 namespace {
 
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 using enclose::testing::read_text;
 
 const std::string& matlab_text() {
-  static const std::string t = read_text(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/paper_matlab.yaml");
+  static const std::string t = read_text(enclose::testing::scenario_path("paper_matlab"));
   return t;
 }
 

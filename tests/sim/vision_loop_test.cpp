@@ -13,16 +13,15 @@
 #include "enclose/sim/scenario.hpp"
 #include "enclose/sim/simulator.hpp"
 #include "enclose/sim/vision_source.hpp"
+#include "cli_runner.hpp"
+#include "source_paths.hpp"
 
 using namespace enclose;
 
 namespace {
 
 std::string scenario_text(const std::string& extra_measurement_lines, const std::string& name = "paper_gazebo_vision") {
-  std::ifstream f(std::string(ENCLOSE_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml");
-  std::stringstream s;
-  s << f.rdbuf();
-  std::string text = s.str();
+  std::string text = enclose::testing::read_text(enclose::testing::scenario_path(name));
   const std::string anchor = "  link: {latency: 0.033, loss: 0.02}\n";
   const std::size_t at = text.find(anchor);
   EXPECT_NE(at, std::string::npos);
