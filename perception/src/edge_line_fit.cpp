@@ -128,4 +128,89 @@ bool robust_line(const std::vector<Point>& pts, double threshold, int min_points
   return true;
 }
 
+namespace {
+
+/// Marks the rows of a sharp edge whose window's background was not the background
+/// (ProfileEdge::impure_background; `impure` holds each point's count). Blur is the same
+/// all along an edge, its generator lying at one depth: where most rows show a sharp step
+/// (none impure), a row with background pixels off the background's level has another
+/// transition beside the silhouette (a ground tile's edge, seen from above), which the
+/// area sum takes in as part of the target's: 0.3-0.7 px off, often inside RANSAC's bound.
+/// Only where that test is decided by the image, not its noise (two pixels' difference,
+/// 2 sigma, below the settle bound). The rows marked are dropped only where each leaves
+/// the others' line (drop_disagreeing). A lossily coded image's ringing beside an edge
+/// would mark clean rows, and is not judged so (EdgeOptions::lossy: find_edge does not
+/// call this).
+void mark_impure_rows(double noise_sigma, double settle_fraction, double typical_contrast,
+                      const std::vector<int>& impure, std::vector<Point>* pts) {
+  if (pts->empty()) return;
+  if (!(2.0 * std::sqrt(2.0) * noise_sigma < settle_fraction * typical_contrast)) return;
+  if (upper_median(impure) > 0) return;
+  for (std::size_t i = 0; i < pts->size(); ++i) (*pts)[i].impure = impure[i] > 0;
+}
+
+}  // namespace
+
+/// The robust line through the rows' points (weighted by contrast, impure and suspect
+/// rows set aside where they disagree), into `line`.
+void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_sigma, std::vector<Point>& pts,
+                   const std::vector<double>& contrasts, const std::vector<int>& impure, EdgeLine& line) {
+  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
+  line.points = static_cast<int>(pts.size());
+  if (pts.empty()) return;
+  // Each point weighs in the line fit by its precision: a row's position error, from the
+  // image's noise and from any misfit of the edge model in grey levels, goes as one over
+  // its contrast. Rows of low contrast (ground nearly as dark as the side below the
+  // horizon) count less; no row counts more than one of the edge's typical (median)
+  // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
+  const double typical = upper_median(contrasts);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double c = std::min(contrasts[i], typical);
+    pts[i].weight = c * c;
+  }
+  if (o.method == EdgeMethod::area && !o.lossy) mark_impure_rows(noise_sigma, o.settle_fraction, typical, impure, &pts);
+  const UprightPrior upright = UprightPrior::of(search, o);
+  LineFit fit;
+  const bool found = robust_line(pts, o.inlier_threshold_px, min_points, &fit, upright);
+  if (upright.active && (!found || 2 * fit.inliers.size() < pts.size())) {
+    LineFit free;
+    if (robust_line(pts, o.inlier_threshold_px, min_points, &free) &&
+        !upright.admits(free.u0, free.slope, free.v_ref) && free.inliers.size() > (found ? fit.inliers.size() : 0))
+      line.leaning_inliers = static_cast<int>(free.inliers.size());
+  }
+  if (!found) return;
+  auto rows_in = [](double first, double second) {
+    return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
+  };
+  for (const SuspectRows& band : search.suspect_rows) {
+    int dropped =
+        drop_disagreeing(pts, rows_in(band.first, band.second), true, o.inlier_threshold_px, min_points, &fit);
+    if (dropped < 0 && band.core_first <= band.core_second)
+      dropped = drop_disagreeing(pts, rows_in(band.core_first, band.core_second), true, o.inlier_threshold_px,
+                                 min_points, &fit);
+    line.rows_set_aside += std::max(0, dropped);
+  }
+  line.rows_set_aside +=
+      std::max(0, drop_disagreeing(
+                      pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
+  line.fitted_slope = fit.slope;
+  line.found = true;
+  line.u0 = fit.u0;
+  line.slope = fit.slope;
+  line.v_ref = fit.v_ref;
+  line.inliers = static_cast<int>(fit.inliers.size());
+  line.rms_residual_px = fit.rms;
+  line.sigma_u_px = fit.sigma_u;
+  line.v_min = 1e300;
+  line.v_max = -1e300;
+  double csum = 0;
+  for (int i : fit.inliers) {
+    line.v_min = std::min(line.v_min, pts[i].v);
+    line.v_max = std::max(line.v_max, pts[i].v);
+    csum += contrasts[i];
+    line.inlier_points_px.emplace_back(pts[i].u, pts[i].v);
+  }
+  line.contrast = csum / line.inliers;
+}
+
 }  // namespace enclose::perception::detail

@@ -111,4 +111,9 @@ int drop_disagreeing(const std::vector<Point>& pts, const Suspect& suspect, bool
   return static_cast<int>(in_set.size());
 }
 
+/// The robust line through an edge's row points (weighted by contrast; impure rows and
+/// the search's suspect bands set aside where they disagree with the others), into `line`.
+void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_sigma, std::vector<Point>& pts,
+                   const std::vector<double>& contrasts, const std::vector<int>& impure, EdgeLine& line);
+
 }  // namespace enclose::perception::detail

@@ -14,9 +14,16 @@ namespace {
 /// The PSFs tabulated. Gaussians [sigma, px]: sharp (the box of an ideal sensor, a path
 /// tracer's narrow pixel filter) to soft optics. Discs [radius, px]: a lens's defocus in
 /// geometric optics, whose line spread is a half ellipse, not a Gaussian (a 3 px disc read
-/// with the nearest Gaussian put the edge 0.9 px out under 2% noise).
+/// with the nearest Gaussian put the edge 0.9 px out under 2% noise). Each also as a filter
+/// on the sampled image (BlurKind::sampled_*), the blur of an image-processing pipeline or
+/// of a simulation's post-process, which spreads whole pixels, not the scene: read with
+/// the continuous PSFs alone a 1 px filtered disc put edges 0.09-0.13 px inward,
+/// noise-free (edges_small), a lit limb's under 1-3 px 0.16-0.33 px with the area method
+/// (EdgeModel.ABlurAppliedToTheSampledImageIsReadAsTheFilterItIs). A Gaussian filter
+/// narrower than 0.6 px leaves its centre tap nearly alone, as the continuous ones do.
 constexpr double kGaussianSigmas[] = {0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2};
 constexpr double kDiscRadii[] = {1.0, 1.5, 2.0, 2.5, 3.0, 4.0};
+constexpr double kSampledGaussianSigmas[] = {0.6, 0.8, 1.0, 1.3, 1.7, 2.2};
 
 double positive_power(double y, double power) { return y > 0 ? std::pow(y, power) : 0.0; }
 
@@ -26,7 +33,10 @@ std::vector<double> EdgeProfileModel::responses(BlurKind kind, double width, int
   constexpr double h = 1.0 / kSteps;
   // The target side's functions x^p (p = 0, 1/2, 1 for x > 0) integrated over a pixel
   // centred at d, analytically, on the grid widened by the PSF's reach.
-  const int pad = static_cast<int>(std::ceil((kind == BlurKind::gaussian ? 6.0 : 1.0) * width * kSteps));
+  const bool sampled = kind == BlurKind::sampled_gaussian || kind == BlurKind::sampled_disc;
+  const bool gaussian = kind == BlurKind::gaussian || kind == BlurKind::sampled_gaussian;
+  const int pad = sampled ? (static_cast<int>(std::ceil((gaussian ? 4.0 : 1.0) * width)) + 1) * kSteps
+                          : static_cast<int>(std::ceil((gaussian ? 6.0 : 1.0) * width * kSteps));
   const int wide = n + 2 * pad;
   constexpr int kTarget = kBases - 2;
   constexpr double kPowers[kTarget] = {0.0, 0.5, 1.0};
@@ -39,16 +49,23 @@ std::vector<double> EdgeProfileModel::responses(BlurKind kind, double width, int
     }
   }
   // Then the PSF's line spread, sampled on the same grid and normalised to sum 1: a
-  // Gaussian's is a Gaussian, a disc's of radius r is sqrt(r^2 - z^2).
-  std::vector<double> weights(2 * pad + 1, 1.0);
+  // Gaussian's is a Gaussian, a disc's of radius r is sqrt(r^2 - z^2). A filter on the
+  // sampled image has taps at whole pixels only, each the line spread integrated over its
+  // pixel.
+  auto spread = [&](double z) {
+    return gaussian ? std::exp(-0.5 * std::pow(z / width, 2)) : std::sqrt(std::max(0.0, width * width - z * z));
+  };
+  std::vector<double> weights(2 * pad + 1, sampled ? 0.0 : 1.0);
   if (width > 0) {
-    double total = 0;
     for (int k = -pad; k <= pad; ++k) {
-      const double z = k * h;
-      weights[k + pad] = kind == BlurKind::gaussian ? std::exp(-0.5 * std::pow(z / width, 2))
-                                                    : std::sqrt(std::max(0.0, width * width - z * z));
-      total += weights[k + pad];
+      if (!sampled) {
+        weights[k + pad] = spread(k * h);
+      } else if (k % kSteps == 0) {
+        for (int sub = -kSteps / 2; sub < kSteps / 2; ++sub) weights[k + pad] += spread(k * h + (sub + 0.5) * h);
+      }
     }
+    double total = 0;
+    for (double w : weights) total += w;
     for (double& w : weights) w /= total;
   }
   std::vector<double> out(kBases * static_cast<std::size_t>(n));
@@ -69,13 +86,17 @@ EdgeProfileModel::EdgeProfileModel() {
   std::vector<std::pair<BlurKind, double>> psfs;
   for (double sigma : kGaussianSigmas) psfs.emplace_back(BlurKind::gaussian, sigma);
   for (double radius : kDiscRadii) psfs.emplace_back(BlurKind::disc, radius);
+  for (double sigma : kSampledGaussianSigmas) psfs.emplace_back(BlurKind::sampled_gaussian, sigma);
+  for (double radius : kDiscRadii) psfs.emplace_back(BlurKind::sampled_disc, radius);
   for (const auto& [kind, width] : psfs) {
     Level level;
     level.kind = kind;
     level.width = width;
     // The window holds the transition's tails (two sigmas, or the disc's radius, past the
     // mixed pixel) and the side pixels beyond them that fix the shading.
-    const double reach = kind == BlurKind::gaussian ? 2.0 * width : width;
+    // A filter's taps reach half a pixel further: the whole of their pixels.
+    const double reach = (kind == BlurKind::gaussian || kind == BlurKind::sampled_gaussian ? 2.0 * width : width) +
+                         (kind == BlurKind::sampled_gaussian || kind == BlurKind::sampled_disc ? 0.5 : 0.0);
     const int tails = std::max(0, static_cast<int>(std::ceil(reach)) - 1);
     level.background_pixels = kBackgroundPixels + tails;
     level.target_pixels = kTargetPixels + tails;

@@ -16,12 +16,13 @@
 //
 // A pixel centred d px from the edge (oriented: towards the target positive) reads
 //   p(d) = integral over x of B or T at x, times K(d - x),
-// K the pixel's box (1 px) convolved with a Gaussian of the PSF's sigma (0: box alone; a
-// lens's defocus, a path tracer's pixel filter, a camera's optics and demosaicing). Given
-// the edge e and sigma, p is linear in (b0, b1, t0, t1, t2): the five basis responses are
-// tabulated once per sigma, the coefficients solved by least squares per trial edge, and
-// e found where the residual is least (variable projection). Sigma is one per edge (its
-// generator lies at one depth), fitted on a sample of the edge's rows.
+// K the pixel's box (1 px) convolved with the PSF: a Gaussian (0: box alone; a path
+// tracer's pixel filter, a camera's optics and demosaicing) or a defocus disc, of the
+// optics or as a filter on the sampled image (taps at whole pixels). Given the edge e and
+// the PSF, p is linear in (b0, b1, t0, t1, t2): the five basis responses are tabulated
+// once per PSF, the coefficients solved by least squares per trial edge, and e found where
+// the residual is least (variable projection). The PSF is one per target (both
+// generators lie at one depth), fitted on a sample of the edges' rows (choose_model_blur).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -50,8 +51,10 @@ class EdgeProfileModel {
   static const EdgeProfileModel& instance();
 
   /// The PSFs tabulated: the pixel's box with a Gaussian of sigma `width` (0: the box alone),
-  /// or with a defocus disc of radius `width`.
-  enum class BlurKind { gaussian, disc };
+  /// or with a defocus disc of radius `width`; sampled_*: the same applied as a filter on
+  /// the sampled image, its taps at whole pixels (each its pixel's integral of the PSF's
+  /// line spread), then the box.
+  enum class BlurKind { gaussian, disc, sampled_gaussian, sampled_disc };
   /// The levels of one kind, by width ascending; all levels are 0 .. level_count() - 1.
   std::vector<int> blur_levels(BlurKind kind) const;
   int level_count() const { return static_cast<int>(levels_.size()); }
@@ -100,28 +103,25 @@ class EdgeProfileModel {
 bool model_row_edge(const float* p, int size, int start, double guess, const EdgeOptions& o, int target_side, int blur,
                     ProfileEdge* out, double* variance);
 
-/// The model method's blur for one edge (its generator lies at one depth, so one PSF):
-/// EdgeOptions::model_blur_sigma_px where given, else the tabulated PSF whose fits leave
-/// the least median residual variance over about 12 of the edge's rows (the median: a row
-/// crossing a tag or an occluder does not choose it). Each kind's levels are tried on a
-/// ladder, then beside its best: the residual falls and rises once across them.
-template <class ReadRows>
-int choose_model_blur(const EdgeOptions& o, ReadRows& read_rows, double step, const EdgeSearch& search) {
+/// The model method's blur for one edge, or for a target's edges together (their
+/// generators lie at one depth, so one PSF): EdgeOptions::model_blur_sigma_px's Gaussian
+/// where given, else the tabulated PSF whose `score(level)` is least (find_edge: the log of
+/// the median residual variance of the fits on about 12 of each edge's rows, summed over
+/// the edges). Each kind's levels are tried on a ladder, then beside its best: the residual
+/// falls and rises once across them.
+template <class Score>
+int choose_model_blur(const EdgeOptions& o, const Score& score_of) {
   using Kind = EdgeProfileModel::BlurKind;
   const EdgeProfileModel& model = EdgeProfileModel::instance();
   if (o.model_blur_sigma_px >= 0) return model.nearest_gaussian(o.model_blur_sigma_px);
-  const double rows = std::max(1.0, (search.v_end - search.v_begin) / step);
-  const double every = std::max(1.0, std::floor(rows / 12.0));
-  std::vector<double> variance(model.level_count(), std::numeric_limits<double>::quiet_NaN());  // NaN: not tried
+  std::vector<double> scores(model.level_count(), std::numeric_limits<double>::quiet_NaN());  // NaN: not tried
   auto score = [&](int level) {
-    if (!std::isnan(variance[level])) return variance[level];
-    std::vector<double> fits;
-    read_rows(o, nullptr, every, &fits, level);
-    return variance[level] = fits.empty() ? std::numeric_limits<double>::infinity() : upper_median(fits);
+    if (std::isnan(scores[level])) scores[level] = score_of(level);
+    return scores[level];
   };
   int best = -1;
-  double best_variance = std::numeric_limits<double>::infinity();
-  for (Kind kind : {Kind::gaussian, Kind::disc}) {
+  double best_score = std::numeric_limits<double>::infinity();
+  for (Kind kind : {Kind::gaussian, Kind::disc, Kind::sampled_gaussian, Kind::sampled_disc}) {
     const std::vector<int> levels = model.blur_levels(kind);
     const int n = static_cast<int>(levels.size());
     int kind_best = 0;
@@ -132,7 +132,7 @@ int choose_model_blur(const EdgeOptions& o, ReadRows& read_rows, double step, co
       for (int k : {centre - 1, centre + 1})
         if (k >= 0 && k < n && score(levels[k]) < score(levels[kind_best])) kind_best = k;
     }
-    if (score(levels[kind_best]) < best_variance) best_variance = score(levels[kind_best]), best = levels[kind_best];
+    if (score(levels[kind_best]) < best_score) best_score = score(levels[kind_best]), best = levels[kind_best];
   }
   return std::max(best, 0);
 }

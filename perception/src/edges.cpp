@@ -44,12 +44,6 @@ const float* linear_values(Transfer transfer) {
 
 double coat_rim_reflectance(double gloss, double f0) { return gloss * (1 - f0) / (1 - gloss * f0); }
 
-Eigen::Vector3d EdgeLine::homogeneous() const {
-  // u - slope v - (u0 - slope v_ref) = 0, normalised.
-  Eigen::Vector3d l(1.0, -slope, -(u0 - slope * v_ref));
-  return l / std::hypot(1.0, slope);
-}
-
 namespace {
 
 /// Window pixels may leave the two sides' range by this fraction of the contrast.
@@ -398,25 +392,6 @@ bool locate_profile_edge(const float* raw, int size, double guess, const EdgeOpt
 
 namespace {
 
-/// Marks the rows of a sharp edge whose window's background was not the background
-/// (ProfileEdge::impure_background; `impure` holds each point's count). Blur is the same
-/// all along an edge, its generator lying at one depth: where most rows show a sharp step
-/// (none impure), a row with background pixels off the background's level has another
-/// transition beside the silhouette (a ground tile's edge, seen from above), which the
-/// area sum takes in as part of the target's: 0.3-0.7 px off, often inside RANSAC's bound.
-/// Only where that test is decided by the image, not its noise (two pixels' difference,
-/// 2 sigma, below the settle bound). The rows marked are dropped only where each leaves
-/// the others' line (drop_disagreeing). A lossily coded image's ringing beside an edge
-/// would mark clean rows, and is not judged so (EdgeOptions::lossy: find_edge does not
-/// call this).
-void mark_impure_rows(double noise_sigma, double settle_fraction, double typical_contrast,
-                      const std::vector<int>& impure, std::vector<Point>* pts) {
-  if (pts->empty()) return;
-  if (!(2.0 * std::sqrt(2.0) * noise_sigma < settle_fraction * typical_contrast)) return;
-  if (upper_median(impure) > 0) return;
-  for (std::size_t i = 0; i < pts->size(); ++i) (*pts)[i].impure = impure[i] > 0;
-}
-
 /// One edge plane's pixels as linear intensities: an 8-bit plane through its transfer
 /// curve, a float plane (shading_free_plane: linear already) as it is.
 class PlaneValues {
@@ -661,131 +636,153 @@ void reread_with_pooled_window(const EdgeOptions& row_options, const BlurProfile
     EdgeOptions wide = row_options;
     wide.fixed_window_half_width =
         std::min(static_cast<int>(std::ceil(settled - 0.5)), row_options.transition_half_width_px + 2);
-    read_rows(wide, nullptr);
+    read_rows(wide);
     line.window_half_width_px = wide.fixed_window_half_width;
   }
 }
 
-/// The robust line through the rows' points (weighted by contrast, impure and suspect
-/// rows set aside where they disagree), into `line`.
-void fit_edge_line(const EdgeSearch& search, const EdgeOptions& o, double noise_sigma, std::vector<Point>& pts,
-                   const std::vector<double>& contrasts, const std::vector<int>& impure, EdgeLine& line) {
-  const int min_points = std::clamp(line.rows_searched / 3, std::min(5, o.min_points), o.min_points);
-  line.points = static_cast<int>(pts.size());
-  if (pts.empty()) return;
-  // Each point weighs in the line fit by its precision: a row's position error, from the
-  // image's noise and from any misfit of the edge model in grey levels, goes as one over
-  // its contrast. Rows of low contrast (ground nearly as dark as the side below the
-  // horizon) count less; no row counts more than one of the edge's typical (median)
-  // contrast, so a few rows of odd contrast (a tag's white border) cannot take the line.
-  const double typical = upper_median(contrasts);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double c = std::min(contrasts[i], typical);
-    pts[i].weight = c * c;
-  }
-  if (o.method == EdgeMethod::area && !o.lossy) mark_impure_rows(noise_sigma, o.settle_fraction, typical, impure, &pts);
-  const UprightPrior upright = UprightPrior::of(search, o);
-  LineFit fit;
-  const bool found = robust_line(pts, o.inlier_threshold_px, min_points, &fit, upright);
-  if (upright.active && (!found || 2 * fit.inliers.size() < pts.size())) {
-    LineFit free;
-    if (robust_line(pts, o.inlier_threshold_px, min_points, &free) &&
-        !upright.admits(free.u0, free.slope, free.v_ref) && free.inliers.size() > (found ? fit.inliers.size() : 0))
-      line.leaning_inliers = static_cast<int>(free.inliers.size());
-  }
-  if (!found) return;
-  auto rows_in = [](double first, double second) {
-    return [first, second](const Point& p) { return p.v >= first && p.v <= second; };
+namespace {
+
+/// One edge's rows as find_edge reads them: each row's predicted column through the lens,
+/// its pixels through the plane's transfer curve, the noise estimated once from the band
+/// where the options do not give it (options()).
+class EdgeRows {
+ public:
+  /// One pass's points, a row each that gives an edge.
+  struct Pass {
+    std::vector<Point> pts;
+    std::vector<double> contrasts;
+    std::vector<int> impure;
+    int rows_searched = 0;
+    bool touches_border = false;
   };
-  for (const SuspectRows& band : search.suspect_rows) {
-    int dropped =
-        drop_disagreeing(pts, rows_in(band.first, band.second), true, o.inlier_threshold_px, min_points, &fit);
-    if (dropped < 0 && band.core_first <= band.core_second)
-      dropped = drop_disagreeing(pts, rows_in(band.core_first, band.core_second), true, o.inlier_threshold_px,
-                                 min_points, &fit);
-    line.rows_set_aside += std::max(0, dropped);
+
+  EdgeRows(const cv::Mat& plane, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o)
+      : plane_(plane), camera_(camera), search_(search), options_(o), value_(plane, o.transfer) {
+    half_ = profile_half_width(o);
+    // Canny's edge map over the search band, for the pixel-level baseline.
+    if (o.method == EdgeMethod::canny)
+      canny_map_ = canny_band(plane, predicted(search.v_begin), predicted(search.v_end), half_, o, &canny_roi_);
+    if (options_.noise_sigma <= 0)
+      options_.noise_sigma = estimate_noise(
+          value_, search,
+          [&](double u, double v) {
+            return camera.distorted_pixel({u, v});
+          },
+          half_);
+    target_side_ = search.side == EdgeSide::left ? +1 : -1;
+    step_ = std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
   }
-  line.rows_set_aside +=
-      std::max(0, drop_disagreeing(
-                      pts, [](const Point& p) { return p.impure; }, false, o.inlier_threshold_px, min_points, &fit));
-  line.fitted_slope = fit.slope;
-  line.found = true;
-  line.u0 = fit.u0;
-  line.slope = fit.slope;
-  line.v_ref = fit.v_ref;
-  line.inliers = static_cast<int>(fit.inliers.size());
-  line.rms_residual_px = fit.rms;
-  line.sigma_u_px = fit.sigma_u;
-  line.v_min = 1e300;
-  line.v_max = -1e300;
-  double csum = 0;
-  for (int i : fit.inliers) {
-    line.v_min = std::min(line.v_min, pts[i].v);
-    line.v_max = std::max(line.v_max, pts[i].v);
-    csum += contrasts[i];
-    line.inlier_points_px.emplace_back(pts[i].u, pts[i].v);
+
+  /// The options rows are read with: the caller's, the noise estimated where not given.
+  const EdgeOptions& options() const { return options_; }
+
+  /// One pass over the rows with `ro`, every `every`-th of them; the model method reads at
+  /// blur level `model_blur` and, where `fits` is given, leaves there each row's residual
+  /// variance; the area method pools each row's profile into `blur` where given.
+  void read(const EdgeOptions& ro, int model_blur, BlurProfile* blur, double every, std::vector<double>* fits,
+            Pass& out) const {
+    RowReader reader{value_, ro, target_side_, model_blur, search_.rim, blur, fits};
+    out.pts.clear(), out.contrasts.clear(), out.impure.clear();
+    out.rows_searched = 0;
+    int last_row = INT32_MIN;
+    for (double v = std::ceil(search_.v_begin); v <= search_.v_end; v += step_ * every) {
+      bool skip = false;
+      for (const auto& [lo, hi] : search_.excluded_rows) skip |= (v >= lo && v <= hi);
+      if (skip) continue;
+      const Eigen::Vector2d pd = predicted(v);
+      const int row = static_cast<int>(std::lround(pd.y()));
+      if (row < 0 || row >= plane_.rows || row == last_row) continue;
+      last_row = row;
+      ++out.rows_searched;
+      const int c = static_cast<int>(std::lround(pd.x()));
+      if (c - half_ < 0 || c + half_ >= plane_.cols) out.touches_border = true;
+      RowPoint point;
+      const bool found = ro.method == EdgeMethod::canny ? canny_row_point(canny_map_, canny_roi_, row, c, ro, &point)
+                                                        : reader.read(row, pd.x(), &point);
+      if (!found) continue;
+      const Eigen::Vector2d pu = camera_.undistorted_pixel({point.u, static_cast<double>(row)});
+      out.pts.push_back({pu.y(), pu.x()});
+      out.contrasts.push_back(point.contrast);
+      out.impure.push_back(point.impure_pixels);
+    }
   }
-  line.contrast = csum / line.inliers;
+
+  /// The model method's score of blur level `level` on this edge: the log of the median
+  /// residual variance of its fits on about 12 of the rows (the median: a row crossing a
+  /// tag or an occluder does not choose the PSF); NaN where the edge has no row to read.
+  double model_score(int level) const {
+    const double rows = std::max(1.0, (search_.v_end - search_.v_begin) / step_);
+    std::vector<double> fits;
+    Pass ignored;
+    read(options_, level, nullptr, std::max(1.0, std::floor(rows / 12.0)), &fits, ignored);
+    if (fits.empty()) return std::numeric_limits<double>::quiet_NaN();
+    return std::log(upper_median(std::move(fits)));
+  }
+
+ private:
+  Eigen::Vector2d predicted(double v) const {
+    return camera_.distorted_pixel({search_.u0 + search_.slope * (v - search_.v_ref), v});
+  }
+
+  const cv::Mat& plane_;
+  const CameraModel& camera_;
+  const EdgeSearch& search_;
+  EdgeOptions options_;
+  const PlaneValues value_;
+  int half_ = 0, target_side_ = 1;
+  double step_ = 1;
+  cv::Rect canny_roi_;
+  cv::Mat canny_map_;
+};
+
+/// The blur level that `edges` together fit best: the sum of their scores (EdgeRows::
+/// model_score), over the edges that have rows. Each edge's noise and contrast are its
+/// own, and a sum of logs weighs each edge's preference alike whatever its scale (the
+/// likelihood of Gaussian residuals, each edge's variance its own).
+int shared_model_blur(const EdgeOptions& o, const std::vector<const EdgeRows*>& edges) {
+  return choose_model_blur(o, [&](int level) {
+    double total = 0;
+    int scored = 0;
+    for (const EdgeRows* e : edges) {
+      const double s = e->model_score(level);
+      if (!std::isnan(s)) total += s, ++scored;
+    }
+    return scored > 0 ? total : std::numeric_limits<double>::infinity();
+  });
+}
+
+}  // namespace
+
+int choose_shared_psf(const cv::Mat& plane, const CameraModel& camera, const std::vector<EdgeSearch>& searches,
+                      const EdgeOptions& o) {
+  if (o.method != EdgeMethod::model || o.model_blur_sigma_px >= 0 || searches.empty()) return -1;
+  CV_Assert(plane.type() == CV_8UC1 || plane.type() == CV_32FC1);
+  std::vector<EdgeRows> rows;
+  rows.reserve(searches.size());
+  for (const EdgeSearch& s : searches) rows.emplace_back(plane, camera, s, o);
+  std::vector<const EdgeRows*> edges;
+  for (const EdgeRows& r : rows) edges.push_back(&r);
+  return shared_model_blur(o, edges);
 }
 
 EdgeLine find_edge(const cv::Mat& gray, const CameraModel& camera, const EdgeSearch& search, const EdgeOptions& o) {
   CV_Assert(gray.type() == CV_8UC1 || (gray.type() == CV_32FC1 && o.method != EdgeMethod::canny));
+  const EdgeRows rows(gray, camera, search, o);
   EdgeLine line;
-  const int half = profile_half_width(o);
-  auto to_distorted = [&](double u, double v) { return camera.distorted_pixel({u, v}); };
-  auto predicted = [&](double v) { return to_distorted(search.u0 + search.slope * (v - search.v_ref), v); };
-  // Canny's edge map over the search band, for the pixel-level baseline.
-  cv::Rect canny_roi;
-  const cv::Mat canny_map = o.method == EdgeMethod::canny ? canny_band(gray, predicted(search.v_begin),
-                                                                       predicted(search.v_end), half, o, &canny_roi)
-                                                          : cv::Mat();
-  EdgeOptions row_options = o;
-  const PlaneValues value(gray, o.transfer);
-  if (row_options.noise_sigma <= 0) row_options.noise_sigma = estimate_noise(value, search, to_distorted, half);
-  std::vector<Point> pts;
-  std::vector<double> contrasts;
-  std::vector<int> impure;
-  const int target_side = search.side == EdgeSide::left ? +1 : -1;
-  const double step =
-      std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
-  // One pass over the edge's rows with `ro`, a point from each that gives an edge; every
-  // `every`-th row of them only where that is given. The model method reads them at blur
-  // level `model_blur` (or `blur_level`), and where `fits` is given leaves there each row's
-  // residual variance.
   int model_blur = 0;
-  auto read_rows = [&](const EdgeOptions& ro, BlurProfile* blur, double every = 1, std::vector<double>* fits = nullptr,
-                       int blur_level = -1) {
-    RowReader reader{value, ro, target_side, blur_level >= 0 ? blur_level : model_blur, search.rim, blur, fits};
-    pts.clear(), contrasts.clear(), impure.clear();
-    line.rows_searched = 0;
-    int last_row = INT32_MIN;
-    for (double v = std::ceil(search.v_begin); v <= search.v_end; v += step * every) {
-      bool skip = false;
-      for (const auto& [lo, hi] : search.excluded_rows) skip |= (v >= lo && v <= hi);
-      if (skip) continue;
-      const Eigen::Vector2d pd = predicted(v);
-      const int row = static_cast<int>(std::lround(pd.y()));
-      if (row < 0 || row >= gray.rows || row == last_row) continue;
-      last_row = row;
-      ++line.rows_searched;
-      const int c = static_cast<int>(std::lround(pd.x()));
-      if (c - half < 0 || c + half >= gray.cols) line.touches_border = true;
-      RowPoint point;
-      const bool found = ro.method == EdgeMethod::canny ? canny_row_point(canny_map, canny_roi, row, c, ro, &point)
-                                                        : reader.read(row, pd.x(), &point);
-      if (!found) continue;
-      const Eigen::Vector2d pu = camera.undistorted_pixel({point.u, static_cast<double>(row)});
-      pts.push_back({pu.y(), pu.x()});
-      contrasts.push_back(point.contrast);
-      impure.push_back(point.impure_pixels);
-    }
-  };
-  if (o.method == EdgeMethod::model) model_blur = choose_model_blur(row_options, read_rows, step, search);
+  if (o.method == EdgeMethod::model) model_blur = o.model_psf >= 0 ? o.model_psf : shared_model_blur(o, {&rows});
+  EdgeRows::Pass pass;
   BlurProfile blur;
   const bool pooled_window = o.method == EdgeMethod::area && o.fixed_window_half_width <= 0 && !search.rim.active();
-  read_rows(row_options, pooled_window ? &blur : nullptr);
-  if (pooled_window && !contrasts.empty()) reread_with_pooled_window(row_options, blur, contrasts, read_rows, line);
-  fit_edge_line(search, o, row_options.noise_sigma, pts, contrasts, impure, line);
+  rows.read(rows.options(), model_blur, pooled_window ? &blur : nullptr, 1, nullptr, pass);
+  if (pooled_window && !pass.contrasts.empty()) {
+    auto read_again = [&](const EdgeOptions& ro) { rows.read(ro, model_blur, nullptr, 1, nullptr, pass); };
+    reread_with_pooled_window(rows.options(), blur, pass.contrasts, read_again, line);
+  }
+  line.rows_searched = pass.rows_searched;
+  line.touches_border = pass.touches_border;
+  fit_edge_line(search, o, rows.options().noise_sigma, pass.pts, pass.contrasts, pass.impure, line);
   return line;
 }
 

@@ -314,7 +314,7 @@ bool operator==(const TrackState& a, const TrackState& b) {
                                         a.track->z_bottom == b.track->z_bottom && a.track->z_top == b.track->z_top));
   return same_track && a.frames_since_tags == b.frames_since_tags && a.lost_frames == b.lost_frames &&
          a.track_velocity == b.track_velocity && a.track_time == b.track_time && a.has_velocity == b.has_velocity &&
-         a.retry_full_frame == b.retry_full_frame;
+         a.retry_full_frame == b.retry_full_frame && a.model_psf == b.model_psf;
 }
 
 cv::Mat TargetPerception::checked_gray(const Frame& frame) const {
@@ -340,6 +340,7 @@ struct TargetPerception::FrameWork {
   bool retry_full_frame_before;
   bool tag_alternative = false;  ///< a tag's other upright IPPE pose places the target elsewhere
   cv::Rect tags_in;              ///< where the tags were searched when acquiring (empty: everywhere)
+  int carried_psf = -1;          ///< the track's model PSF (TrackState::model_psf)
 };
 
 namespace {
@@ -365,7 +366,8 @@ Measurement TargetPerception::process(const Frame& frame, TrackState& track) {
               track.frames_since_tags,
               track.retry_full_frame,
               false,
-              {}};
+              {},
+              track.model_psf};
   lossy_ = frame.lossy;
   Measurement m;
   m.time = frame.time;
@@ -474,6 +476,7 @@ std::optional<Measurement> TargetPerception::read_tags(FrameWork& w, TrackState&
   }
   if (!geometry && track.track && look_alike_in_track(w, m)) {
     track.track.reset();
+    track.model_psf = -1;
     m.status = MeasurementStatus::wrong_identity;
     return m;
   }
@@ -545,7 +548,14 @@ Measurement TargetPerception::locate_edges(const FrameWork& w, const Measurement
   }
   // Followed without tags: the track is the identity, as the tags confirm every
   // tag_interval frames (a look-alike's tag in its silhouette drops it: wrong_identity).
-  if (m.tracked) return measure(w.gray, w.colour, w.R_WC, geometry, m, w.frame.drawn);
+  // The edge model reads with the track's PSF; where that finds no target (the focus or
+  // the motion blur changed since it was chosen) the frame chooses its own.
+  if (m.tracked) {
+    Measurement got = measure(w.gray, w.colour, w.R_WC, geometry, m, w.frame.drawn, w.carried_psf);
+    if (!got.valid && !got.needs_full_frame && w.carried_psf >= 0)
+      got = measure(w.gray, w.colour, w.R_WC, geometry, m, w.frame.drawn);
+    return got;
+  }
   return placed_by_tags(w, m, geometry);
 }
 
@@ -653,9 +663,11 @@ void TargetPerception::update_track(TrackState& track, const Measurement& m, con
     track.track = next;
     track.track_time = time;
     track.lost_frames = 0;
+    track.model_psf = m.model_psf;
   } else if (track.track && ++track.lost_frames > kMaxLostFrames) {
     track.track.reset();
     track.has_velocity = false;
+    track.model_psf = -1;
   } else if (!track.track && !m.tracked && !refused_by_check(m.status)) {
     // Acquired from tags but not measured: follow the tag-based geometry next time (not
     // where the lines there failed the check stage: that is not the target).
@@ -663,6 +675,7 @@ void TargetPerception::update_track(TrackState& track, const Measurement& m, con
     track.track_time = time;
     track.has_velocity = false;
     track.lost_frames = 0;
+    track.model_psf = -1;
   }
   // A tracked frame that failed: look for the tags on the whole next frame.
   if (!m.valid && m.tracked) track.retry_full_frame = true;

@@ -342,10 +342,29 @@ class EdgeLocator {
 
 }  // namespace
 
+/// A predicted edge outside the image over all its rows: cut by the border.
+bool TargetPerception::predicted_outside(const EdgeSearch& s) const {
+  const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
+  const double lo = options_.border_margin_px, hi = camera_.intrinsics.width - 1 - options_.border_margin_px;
+  return (ua < lo && ub < lo) || (ua > hi && ub > hi);
+}
+
+/// The model method's PSF for both edges (choose_shared_psf), read on the grey plane over
+/// the edges inside the image and the drawn regions; the colour planes are read with it too
+/// (the lens blurs every plane alike).
+int TargetPerception::shared_psf(const cv::Mat& gray, const std::vector<cv::Rect>& drawn, const EdgeSearch (&search)[2],
+                                 const EdgeOptions& wide) const {
+  if (wide.method != EdgeMethod::model) return -1;
+  std::vector<EdgeSearch> inside;
+  for (const EdgeSearch& s : search)
+    if (!predicted_outside(s) && drawn_covers(drawn, find_edge_footprint(camera_, s, wide), gray.size()))
+      inside.push_back(s);
+  return choose_shared_psf(gray, camera_, inside, wide);
+}
+
 Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                                      const TargetGeometry& geometry, Measurement m,
-                                      const std::vector<cv::Rect>& drawn) {
-  const Intrinsics& K = camera_.intrinsics;
+                                      const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn,
+                                      int model_psf) {
   EdgeSearch search[2];
   if (!predict_silhouette(camera_, R_WC, geometry, target_.radius, options_.rim_margin_px, &search[0], &search[1])) {
     m.status = MeasurementStatus::target_lost;
@@ -360,18 +379,16 @@ Measurement TargetPerception::measure(const cv::Mat& gray, const cv::Mat* colour
     return m;
   }
   mark_rows(camera_, target_, options_.edges, R_WC, geometry, m.tags, search);
-  const EdgeOptions wide = first_pass_options(m.tracked, width_px);
+  EdgeOptions wide = first_pass_options(m.tracked, width_px);
   EdgeOptions narrow = frame_edge_options();
   narrow.search_half_width_px = std::min(kRefineHalfWidthPx, options_.edges.search_half_width_px);
+  m.model_psf = wide.model_psf = narrow.model_psf = model_psf >= 0 ? model_psf : shared_psf(gray, drawn, search, wide);
   EdgeLocator locator(camera_, options_, gray, colour, drawn, search, wide, narrow, m.tracked, lossy_);
   EdgeLine lines[2];
   bool cut = false;
   for (int k = 0; k < 2; ++k) {
     const EdgeSearch& s = search[k];
-    // A predicted edge outside the image over all its rows: cut by the border.
-    const double ua = s.u0 + s.slope * (s.v_begin - s.v_ref), ub = s.u0 + s.slope * (s.v_end - s.v_ref);
-    const double lo = options_.border_margin_px, hi = K.width - 1 - options_.border_margin_px;
-    if ((ua < lo && ub < lo) || (ua > hi && ub > hi)) {
+    if (predicted_outside(s)) {
       cut = true;
       continue;
     }

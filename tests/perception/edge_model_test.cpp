@@ -127,6 +127,124 @@ TEST(EdgeModel, AnEdgeWhosePsfIsNotGivenIsReadWithThePsfItsRowsFit) {
   }
 }
 
+namespace {
+
+/// `row` filtered on its pixels (a blur applied to the sampled image, as an image-processing
+/// pipeline or a simulation's post-process applies it): a disc of radius `radius` px whose
+/// taps are its line spread, sqrt(r^2 - z^2), integrated over each pixel by quadrature.
+std::vector<float> pixel_filtered(const std::vector<float>& p, double radius) {
+  const int reach = static_cast<int>(std::ceil(radius));
+  std::vector<double> taps(2 * reach + 1, 0.0);
+  double total = 0;
+  for (int m = -reach; m <= reach; ++m) {
+    for (int s = 0; s < 256; ++s) {
+      const double z = m - 0.5 + (s + 0.5) / 256;
+      taps[m + reach] += std::sqrt(std::max(0.0, radius * radius - z * z));
+    }
+    total += taps[m + reach];
+  }
+  std::vector<float> out(p.size());
+  const int n = static_cast<int>(p.size());
+  for (int i = 0; i < n; ++i) {
+    double sum = 0;
+    for (int m = -reach; m <= reach; ++m) sum += taps[m + reach] * p[std::clamp(i - m, 0, n - 1)];
+    out[i] = static_cast<float>(sum / total);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(EdgeModel, ABlurAppliedToTheSampledImageIsReadAsTheFilterItIs) {
+  // A filter on the pixels spreads whole pixels, not the scene: the PSF it makes is its
+  // taps at whole-pixel offsets times the pixel's box, not a continuous disc's. The model
+  // tabulates both (BlurKind::sampled_*); find_edge chooses. A sharp lit limb filtered by a
+  // disc of 1, 2 and 3 px, 120 rows each its own phase.
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(120, 140, 1.2);
+  for (double radius : {1.0, 2.0, 3.0}) {
+    Limb l;
+    cv::Mat image(140, 120, CV_32FC1);
+    const double u0 = 60.2, slope = 0.03, v_ref = 70;
+    for (int v = 0; v < image.rows; ++v) {
+      l.edge = u0 + slope * (v - v_ref);
+      const std::vector<float> p = pixel_filtered(row(l, image.cols), radius);
+      for (int u = 0; u < image.cols; ++u) image.at<float>(v, u) = p[u];
+    }
+    EdgeSearch s;
+    s.side = EdgeSide::left;
+    s.u0 = 61.0, s.slope = 0, s.v_ref = v_ref, s.v_begin = 10, s.v_end = 130;
+    EdgeOptions o;
+    o.method = EdgeMethod::model;
+    const EdgeLine line = find_edge(image, cam, s, o);
+    o.method = EdgeMethod::area;
+    const EdgeLine area = find_edge(image, cam, s, o);
+    ASSERT_TRUE(line.found && area.found) << radius;
+    std::cout << "filtered disc " << radius << " px: model line off by " << line.u_at(v_ref) - u0 << " px ("
+              << line.inliers << "/" << line.rows_searched << " rows), area " << area.u_at(v_ref) - u0 << " px\n";
+    EXPECT_NEAR(line.u_at(v_ref), u0, 0.01) << radius;
+    EXPECT_GE(line.inliers, line.rows_searched * 9 / 10) << radius;
+  }
+}
+
+TEST(EdgeModel, ATargetsTwoEdgesAreReadWithThePsfBothFit) {
+  // Both generators of a silhouette lie at one depth, so one PSF blurs both
+  // (choose_shared_psf). A left edge of strong contrast and a right one of weak contrast
+  // (the ground behind it nearly as dark as the side), both under the same filtered 2 px
+  // disc and 2 grey levels of noise: the weak edge's rows alone choose a PSF by their noise
+  // as much as by their blur; chosen from both edges' rows it is the blur's more often.
+  CameraModel cam;
+  cam.intrinsics = Intrinsics::from_horizontal_fov(200, 140, 1.2);
+  const double v_ref = 70;
+  std::vector<EdgeSearch> s(2);
+  s[0].side = EdgeSide::left, s[0].u0 = 41;
+  s[1].side = EdgeSide::right, s[1].u0 = 159;
+  for (EdgeSearch& e : s) e.slope = 0, e.v_ref = v_ref, e.v_begin = 10, e.v_end = 130;
+  EdgeOptions o;
+  o.method = EdgeMethod::model;
+  auto image_of = [&](float noise_sigma, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> noise(0.0f, noise_sigma);
+    Limb strong, weak;
+    weak.background = 85, weak.background_slope = 0.3;
+    cv::Mat image(140, 200, CV_32FC1);
+    for (int v = 0; v < image.rows; ++v) {
+      strong.edge = 40.3 + 0.02 * (v - v_ref);
+      weak.edge = 199 - (159.6 + 0.02 * (v - v_ref));  // mirrored: the target to the left
+      const std::vector<float> a = row(strong, 100), b = row(weak, 100);
+      std::vector<float> p(200);
+      for (int u = 0; u < 100; ++u) p[u] = a[u], p[199 - u] = b[u];
+      p = pixel_filtered(p, 2.0);
+      for (int u = 0; u < 200; ++u) image.at<float>(v, u) = p[u] + (noise_sigma > 0 ? noise(rng) : 0.0f);
+    }
+    return image;
+  };
+  // The blur's PSF: what each edge chooses alone without noise.
+  const cv::Mat clean = image_of(0, 0);
+  const int blur = choose_shared_psf(clean, cam, {s[0]}, o);
+  ASSERT_GE(blur, 0);
+  ASSERT_EQ(choose_shared_psf(clean, cam, {s[1]}, o), blur);
+  ASSERT_EQ(choose_shared_psf(clean, cam, s, o), blur);
+  constexpr int kSeeds = 12;
+  int weak_alone = 0, strong_alone = 0, both = 0;
+  for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+    const cv::Mat image = image_of(2.0f, seed);
+    weak_alone += choose_shared_psf(image, cam, {s[1]}, o) == blur;
+    both += choose_shared_psf(image, cam, s, o) == blur;
+    strong_alone += choose_shared_psf(image, cam, {s[0]}, o) == blur;
+  }
+  std::cout << "the blur's PSF chosen in " << kSeeds << " noisy images: by the weak edge alone " << weak_alone
+            << ", the strong one alone " << strong_alone << ", both edges " << both << "\n";
+  // Measured: 2, 8 and 5 of 12. Each edge's preference weighs alike, so the weak edge's
+  // noise still moves the choice; the strong edge's rows make it the blur's more often.
+  // (The others were near it: a continuous 2 px disc, a 1.3 px Gaussian.)
+  EXPECT_GT(both, weak_alone);
+  EXPECT_GE(strong_alone, both);
+  // Not the model's method: no PSF.
+  o.method = EdgeMethod::area;
+  EXPECT_EQ(choose_shared_psf(clean, cam, s, o), -1);
+}
+
 TEST(EdgeModel, ARowTheModelDoesNotExplainIsRefusedByItsResidual) {
   // A tag's cells crossing the window: black and white pixels beside the edge.
   Limb l;

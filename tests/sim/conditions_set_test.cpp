@@ -142,6 +142,32 @@ TEST_F(ConditionsSet, AHeavyDefocusLeavesNoSystematicBias) {
   EXPECT_LE(std::abs(s.bias), 0.03);
 }
 
+TEST_F(ConditionsSet, TheEdgeModelReadsBlurredViewsWithOnePsfForBothEdgesAndAFilterAsAFilter) {
+  // The edge model's PSF is one per target (choose_shared_psf) and its table holds blurs
+  // applied to the sampled image (this renderer's defocus is a filter on its pixels).
+  // From the tags, the blurred groups: chosen per edge among the optics' PSFs alone, a
+  // noisy 2 and 3 px view's edges came out +0.58 and +0.77 px, the heavy group 0.285 px
+  // RMS and the 1 px group 0.058; measured now 0.047 and 0.035 px, worst 0.09 px.
+  sim::ImageSet blurred = *set_;
+  blurred.images.clear();
+  for (const sim::LabeledImage& im : set_->images)
+    if (im.group == "heavy_blur" || im.group == "noise_blur") blurred.images.push_back(im);
+  sim::EdgeBenchOptions tags;
+  tags.methods = {perception::EdgeMethod::model};
+  const std::vector<sim::ImageResult> rs = sim::run_edge_bench(blurred, tags);
+  const sim::BenchErrorStats heavy = line_stats(blurred, rs, in_group("heavy_blur"));
+  const sim::BenchErrorStats light = line_stats(blurred, rs, in_group("noise_blur"));
+  EXPECT_EQ(heavy.n, 8);
+  EXPECT_EQ(light.n, 16);
+  EXPECT_LE(heavy.rms, 0.07);
+  EXPECT_LE(light.rms, 0.05);
+  for (const sim::ImageResult& r : rs)
+    for (double e : {r.error_left_px, r.error_right_px}) {
+      if (std::isnan(e)) continue;
+      EXPECT_LT(std::abs(e), 0.15) << blurred.images[r.image].file;
+    }
+}
+
 TEST_F(ConditionsSet, SrgbImagesAreMeasuredInLinearLight) {
   // The clean ones (the noisy shadowed views have their own test).
   const auto srgb = [](const sim::LabeledImage& im) {

@@ -277,10 +277,10 @@ std::pair<sim::BenchErrorStats, sim::BenchErrorStats> on_shared_views(const std:
 
 TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   // EdgeMethod::model reads the side's shading near the limb as a + b sqrt(x) + c x through
-  // a PSF fitted per edge, where the area method's flat or linear flanks read the rim's
-  // steep shading as part of the transition. On the views both measure, from the truth
-  // (163 edges): bias -0.028 px against -0.076, RMS 0.186 px against 0.218; from the tags
-  // (147 edges): -0.041 against -0.077, RMS 0.187 against 0.211.
+  // one PSF fitted to both edges, where the area method's flat or linear flanks read the
+  // rim's steep shading as part of the transition. On the views both measure, from the
+  // truth (161 edges): bias -0.028 px against -0.066, RMS 0.154 px against 0.209; from the
+  // tags (153 edges): -0.033 against -0.077, RMS 0.139 against 0.210.
   const auto [truth_area, truth_model] = on_shared_views(area_from_truth(), model_from_truth());
   EXPECT_GE(truth_model.n, 150);
   EXPECT_LT(std::abs(truth_model.bias), 0.5 * std::abs(truth_area.bias));
@@ -288,17 +288,18 @@ TEST(PathTracedSet, ThePhysicalEdgeModelTakesMostOfTheRimsBiasOut) {
   const auto [tags_area, tags_model] = on_shared_views(area_from_tags(), model_from_tags());
   EXPECT_GE(tags_model.n, 130);
   EXPECT_LT(std::abs(tags_model.bias), 0.6 * std::abs(tags_area.bias));
-  EXPECT_LT(tags_model.rms, 0.95 * tags_area.rms);
-  // All its views from the tags: 81 of 90 measured, RMS 0.155 px, bias -0.031 px, none
-  // false (82, 0.219 and -0.046 before JPEG views' colour was left unread: the view lost,
+  EXPECT_LT(tags_model.rms, 0.75 * tags_area.rms);
+  // All its views from the tags: 81 of 90 measured, RMS 0.138 px, bias -0.026 px, none
+  // false (0.155 and -0.031 with a PSF per edge, the optics' PSFs alone; 82, 0.219 and
+  // -0.046 before JPEG views' colour was left unread: the view lost,
   // 000079.jpg, was -0.34 and +1.58 px off on it). (Before its outline candidates were
   // measured with the upright prior, it took a tag's border and a line 2 px inside the
   // limb on a 10 m overcast view, 000070.png, for a target at 28 m.)
   const Figures f = figures(model_from_tags());
   EXPECT_GE(f.detected, 81);
   EXPECT_EQ(f.false_detections, 0);
-  EXPECT_LE(f.lines.rms, 0.18);
-  EXPECT_LE(std::abs(f.lines.bias), 0.045);
+  EXPECT_LE(f.lines.rms, 0.15);
+  EXPECT_LE(std::abs(f.lines.bias), 0.035);
 }
 
 TEST(PathTracedSet, ARobotsEdgeBesideTheSideIsNotTakenWithTheSidesOwnRows) {

@@ -472,6 +472,48 @@ TEST(Perception, FollowsTheTargetWhenNoTagIsReadable) {
   EXPECT_NEAR(m.beta, truth.beta, 3e-4);
 }
 
+TEST(Perception, TheModelMethodsTrackedFramesReadWithThePsfItsLastTagFrameChose) {
+  // The edge model's PSF is chosen on a frame that reads the target's tags and carried by
+  // the track to the frames between (TrackState::model_psf). Here the camera's focus goes
+  // soft from frame 6 on (a 1.3 px Gaussian filter on the image), a tracked frame: read
+  // with the carried PSF its rows are refused, so it chooses its own, and the track
+  // carries that one on.
+  render::Renderer r;
+  View v = basic_view(3.5);
+  perception::PerceptionOptions options;
+  options.tag_interval = 4;
+  options.edges.method = perception::EdgeMethod::model;
+  perception::TargetPerception p(v.mount.model, perception::TargetSpec{}, options);
+  perception::TrackState track;
+  const render::GroundTruth truth = render::compute_ground_truth(v.scene());
+  int chosen = -1, sharp_psf = -1, soft_psf = -1, tracked = 0;
+  for (int k = 0; k < 14; ++k) {
+    perception::Frame f = frame_of(r, v, k / 30.0);
+    if (k >= 6) cv::GaussianBlur(f.image, f.image, cv::Size(), 1.3);
+    const perception::Measurement m = p.process(f, track);
+    ASSERT_TRUE(m.valid) << k << ": " << perception::to_string(m.status);
+    EXPECT_NEAR(m.beta, truth.beta, 3e-4) << k;
+    ASSERT_GE(m.model_psf, 0) << k;
+    EXPECT_EQ(track.model_psf, m.model_psf) << k;
+    if (k == 6) { EXPECT_FALSE(m.tags_searched) << "frame 6 is a tracked frame"; }
+    if (m.tags_searched || k == 6) {
+      chosen = m.model_psf;
+      (k < 6 ? sharp_psf : soft_psf) = chosen;
+    } else {
+      ++tracked;
+      EXPECT_EQ(m.model_psf, chosen) << k << ": a tracked frame reads with its tag frame's PSF";
+    }
+  }
+  EXPECT_GE(tracked, 8);
+  std::cout << "PSF levels: sharp " << sharp_psf << ", soft " << soft_psf << "\n";
+  ASSERT_GE(sharp_psf, 0);
+  ASSERT_GE(soft_psf, 0);
+  EXPECT_NE(soft_psf, sharp_psf) << "the frame whose focus went soft chose again";
+  // Another method reads with no model PSF.
+  perception::TargetPerception area(v.mount.model, perception::TargetSpec{}, perception::PerceptionOptions{});
+  EXPECT_EQ(area.process(frame_of(r, v)).model_psf, -1);
+}
+
 TEST(Perception, TrackedFramesReadTheTargetsTagsAtEveryRangeTheFullImageDoes) {
   // While tracking, a region whose nearest tag is predicted at 28 px or more is read at
   // half resolution (PerceptionOptions::decimated_tags_min_side_px); a smaller one at full

@@ -1,10 +1,13 @@
 #pragma once
 /// @file
 /// What one silhouette edge's search is given (the image's transfer curve, the options,
-/// the predicted line and its rows, the target's coat) and what one row's search gives
-/// (ProfileEdge): shared by the edge locators (edges.hpp) and the physical edge model
-/// (perception/src/edge_model.hpp), which edges.cpp calls.
+/// the predicted line and its rows, the target's coat), what one row's search gives
+/// (ProfileEdge) and the line the rows make (EdgeLine): shared by the edge locators
+/// (edges.hpp), the physical edge model (perception/src/edge_model.hpp) and the line fit
+/// (perception/src/edge_line_fit.hpp), which edges.cpp calls.
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -60,6 +63,10 @@ struct EdgeOptions {
   /// Model method: the camera's PSF as a Gaussian sigma [px] beside the pixel's box (0: the
   /// box alone), where it is known; < 0: fitted per edge (edge_model.hpp).
   double model_blur_sigma_px = -1;
+  /// Model method: the PSF chosen for a target's edges together (choose_shared_psf: an
+  /// index into the edge model's table of PSFs), read on every row where >= 0; < 0: each
+  /// edge fits its own (or model_blur_sigma_px's).
+  int model_psf = -1;
   /// The lean allowed a line off the world vertical (EdgeSearch::vertical_vanishing) over
   /// the search's rows, from their middle to either end: the larger of max_lean_px and
   /// max_lean_fraction of the rows searched. 0 and 0: no line is refused for its lean.
@@ -141,6 +148,51 @@ struct ProfileEdge {
   /// and twice the noise. None on a sharp step; blur, or a texture's edge beside it, gives some.
   int impure_background = 0;
   double target_level = 0;  ///< the target side's level next to the transition (target_side != 0)
+};
+
+/// A fitted silhouette line, in undistorted pixel coordinates.
+struct EdgeLine {
+  bool found = false;
+  /// u = u0 + slope * (v - v_ref): near-vertical parametrisation. In a measurement
+  /// (TargetPerception::bearings_from_lines), where the camera's attitude is trusted, the
+  /// world vertical's image through the rows' weighted centroid (u0 at v_ref).
+  double u0 = 0, slope = 0, v_ref = 0;
+  /// The rows' own least-squares slope: the lean they show. Tests of the rows (the lean,
+  /// what runs on past an end) read this one.
+  double fitted_slope = 0;
+  double v_min = 0, v_max = 0;  ///< span of the inlier rows
+  int rows_searched = 0;        ///< rows in the search range
+  int points = 0;               ///< rows where an edge point was found
+  int inliers = 0;
+  /// Inliers dropped with a suspect band that disagreed with the rest (EdgeSearch::
+  /// suspect_rows): rows that saw the edge through texture, not rows hidden from it.
+  int rows_set_aside = 0;
+  /// Where the line was chosen among the upright ones (EdgeSearch::vertical_vanishing) and
+  /// took under half the rows with a point: the inliers of the best line through them that
+  /// leans beyond the prior (0: none leans, or none was fitted). A camera whose tilt is
+  /// misreported sees the silhouette lean so, and is told apart from an occluded edge.
+  int leaning_inliers = 0;
+  /// The rows the inliers are counted against: searched, less those set aside.
+  int rows_expected() const { return std::max(1, rows_searched - rows_set_aside); }
+  double rms_residual_px = 0;   ///< of the inliers
+  double sigma_u_px = 0;        ///< standard error of the line's position at v_ref
+  double contrast = 0;          ///< mean |L - R| of the inliers (grey levels)
+  bool touches_border = false;  ///< some search window hit the image border
+  /// Area method: the half width of the window every row was read with, where the rows'
+  /// pooled profile showed a blurred edge; 0 where each row chose its own.
+  int window_half_width_px = 0;
+  /// The image plane it was found on: -1 grey, 0..2 a BGR colour channel,
+  /// kShadingFreeChannel (edges.hpp) the colour image's shading-free plane (shading_free.hpp).
+  int channel = -1;
+  std::vector<Eigen::Vector2d> inlier_points_px;  ///< undistorted, for drawing and diagnostics
+
+  double u_at(double v) const { return u0 + slope * (v - v_ref); }
+  /// The line as a u + b v + c = 0, a^2 + b^2 = 1, with a > 0.
+  Eigen::Vector3d homogeneous() const {
+    // u - slope v - (u0 - slope v_ref) = 0, normalised.
+    const Eigen::Vector3d l(1.0, -slope, -(u0 - slope * v_ref));
+    return l / std::hypot(1.0, slope);
+  }
 };
 
 }  // namespace enclose::perception

@@ -132,6 +132,9 @@ struct Measurement {
   double g_left = 0.0, g_right = 0.0;        ///< g_TL, g_TR azimuths [rad]
   double quality = 0.0;                      ///< in [0, 1]: inlier fraction x residual and contrast terms
   EdgeLine left, right;
+  /// The model method's PSF both edges were read with (EdgeOptions::model_psf), which the
+  /// track carries to the tracked frames that follow; -1 for the other methods.
+  int model_psf = -1;
   std::vector<TagDetection> tags;    ///< every tag detected this frame (target's and others)
   bool tags_searched = false;        ///< the tag detector ran on this frame
   TagLook tag_look = TagLook::none;  ///< and how
@@ -240,6 +243,11 @@ struct TrackState {
   double track_time = 0.0;                                   ///< when `track` was measured
   bool has_velocity = false;
   bool retry_full_frame = false;  ///< the last tracked frame failed: tags on the whole image next
+  /// The model method's PSF (Measurement::model_psf) as last chosen, on a frame that read
+  /// the target's tags or acquired it: the tracked frames between read with it, as the
+  /// target's depth, and so its blur, changes little over tag_interval frames (a tracked
+  /// frame then costs no PSF choice, most of the model method's time). -1: none yet.
+  int model_psf = -1;
 };
 
 /// Field by field: a frame perceived from `a` gives what it gives from `b` (a replay that
@@ -296,8 +304,16 @@ class TargetPerception {
   /// of its channels. `drawn`: Frame::drawn; an edge search reaching outside it sets
   /// needs_full_frame. Each edge's line is chosen among those upright in the world
   /// (EdgeSearch::vertical_vanishing).
+  /// `model_psf`: the model method's PSF to read with (the track's), or < 0 to choose one.
   Measurement measure(const cv::Mat& gray, const cv::Mat* colour, const Eigen::Matrix3d& R_WC,
-                      const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {});
+                      const TargetGeometry& geometry, Measurement m, const std::vector<cv::Rect>& drawn = {},
+                      int model_psf = -1);
+  /// Whether an edge's predicted line lies outside the image over all its rows.
+  bool predicted_outside(const EdgeSearch& s) const;
+  /// measure()'s PSF for the model method, one for both edges (choose_shared_psf); -1 for
+  /// the other methods.
+  int shared_psf(const cv::Mat& gray, const std::vector<cv::Rect>& drawn, const EdgeSearch (&search)[2],
+                 const EdgeOptions& wide) const;
   /// measure()'s last stage: the bearing and half-angle from its two lines, or why not.
   Measurement bearings_from_lines(const Eigen::Matrix3d& R_WC, Measurement m) const;
   /// The edge options measure() uses for the first pass of an edge.
