@@ -18,6 +18,7 @@ add_library(enclose_perception
   src/edges.cpp
   src/edge_model.cpp
   src/edge_line_fit.cpp
+  src/coat_rim.cpp
   src/shading_free.cpp
   src/target.cpp
   src/target_measure.cpp

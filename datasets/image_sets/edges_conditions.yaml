@@ -1,6 +1,6 @@
 # The conditions edges_small does not reach (issue 14): far targets down to ~21 px wide,
 # cameras above the target's top, a sky as bright as the target's lit side, a glossy
-# (Schlick-Fresnel) target whose rim takes the sky's brightness, sRGB-encoded images,
+# (Fresnel) target whose rim takes the sky's brightness, sRGB-encoded images,
 # heavy blur, tags mounted turned or upside down, long soft shadows on the ground beside
 # the silhouette (a low sun), a post's shadow across the target's side a pixel or two
 # inside one edge (also sRGB-encoded with 2% noise); plus views without the target.

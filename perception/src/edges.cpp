@@ -1,6 +1,7 @@
 #include "enclose/perception/edges.hpp"
 
 #include "edge_line_fit.hpp"
+#include "coat_rim.hpp"
 #include "edge_model.hpp"
 #include "median.hpp"
 
@@ -41,8 +42,6 @@ const float* linear_values(Transfer transfer) {
   static const Tables tables;
   return transfer == Transfer::srgb ? tables.srgb : tables.linear;
 }
-
-double coat_rim_reflectance(double gloss, double f0) { return gloss * (1 - f0) / (1 - gloss * f0); }
 
 namespace {
 
@@ -193,86 +192,6 @@ double limb_corrected(const float* p, int size, double position, int target_side
     e = next;
   }
   return e;
-}
-
-/// The integral of (1 - u)^5 u over [0, U] (U capped at 1): the coat's rim term
-/// (1 - sqrt(2 x / R))^5 integrated over x from 0 is R times this at U = sqrt(2 x / R),
-/// since dx = R u du.
-double rim_integral(double U) {
-  U = std::min(U, 1.0);
-  return U * U * (1.0 / 2 + U * (-5.0 / 3 + U * (5.0 / 2 + U * (-2.0 + U * (5.0 / 6 - U / 7.0)))));
-}
-
-/// How badly the coat's model fits a row with its edge at `e` (CoatedRim): each target
-/// pixel covering the inward distances [lo, hi] holds D (1 - G) + B G, G the coat's mean
-/// excess over it, so D = (p - B G) / (1 - G) is what a matte side would show, and that
-/// must be the body's smooth shading near the limb over the 8 pixels beyond the mixed
-/// one, D(x) = a + b sqrt(x) (the Lambertian limb's leading terms: a term in x, its next,
-/// is too weakly fixed over these pixels and took the rim's place, 0.03 px inward on the
-/// glossy views).
-/// The mixed pixel, covering c of its width, holds B - c (1 - G) (B - D). The sum of
-/// squared residuals of both, D's coefficients fitted for this e.
-double coat_misfit(const float* p, int size, double e, int target_side, double background, const CoatedRim& rim) {
-  constexpr int kInner = 8;
-  const int mixed = static_cast<int>(std::lround(e));
-  const int last = mixed + target_side * kInner;
-  if (mixed < 0 || mixed >= size || last < 0 || last >= size) return std::numeric_limits<double>::infinity();
-  // Pixel k >= 1 beyond the mixed one spans the inward distances [covered + k - 1,
-  // covered + k]: the coat's integral at those boundaries, shared by neighbours.
-  const double covered = 0.5 + target_side * (mixed - e);
-  const double R = rim.limb_radius_px;
-  double integral[kInner + 1];
-  for (int j = 0; j <= kInner; ++j) integral[j] = R * rim_integral(std::sqrt(2.0 * (covered + j) / R));
-  double root_x[kInner], d[kInner];                 // sqrt of each pixel centre's inward distance; its matte value
-  double s1 = 0, sx = 0, sxx = 0, sy = 0, sxy = 0;  // least squares of d on (1, sqrt(x))
-  for (int k = 1; k <= kInner; ++k) {
-    const double g = std::min(rim.reflectance * (integral[k] - integral[k - 1]), 0.95);
-    const double root = std::sqrt(covered + k - 0.5);
-    root_x[k - 1] = root;
-    d[k - 1] = (p[mixed + target_side * k] - background * g) / (1.0 - g);
-    s1 += 1, sx += root, sxx += root * root, sy += d[k - 1], sxy += root * d[k - 1];
-  }
-  const double den = s1 * sxx - sx * sx;
-  if (!(den > 0)) return std::numeric_limits<double>::infinity();
-  const double b = (s1 * sxy - sx * sy) / den, a = (sy - b * sx) / s1;
-  double sum = 0;
-  for (int k = 0; k < kInner; ++k) sum += (d[k] - a - b * root_x[k]) * (d[k] - a - b * root_x[k]);
-  if (covered > 0) {
-    const double g = std::min(rim.reflectance * integral[0] / covered, 0.95);
-    const double predicted = background - covered * (1.0 - g) * (background - a - b * std::sqrt(0.5 * covered));
-    sum += (p[mixed] - predicted) * (p[mixed] - predicted);
-  }
-  return sum;
-}
-
-/// A coated rim's edge (CoatedRim): where the coat's model fits the row best. The matte
-/// estimate `start` lies up to a few tenths inward of it (the rim looks like background):
-/// the misfit is sampled from half a pixel inward to a pixel outward of it, then refined
-/// by parabolas through the best sample and its neighbours. NaN where no sample fits.
-double coat_edge(const float* p, int size, double start, int target_side, double background, const CoatedRim& rim) {
-  auto misfit = [&](double at) { return coat_misfit(p, size, at, target_side, background, rim); };
-  double best = start, best_misfit = std::numeric_limits<double>::infinity(), spacing = 0.4;
-  for (double outward : {-0.45, -0.05, 0.35, 0.75}) {
-    const double at = start - target_side * outward;
-    const double m = misfit(at);
-    if (m < best_misfit) best = at, best_misfit = m;
-  }
-  if (!std::isfinite(best_misfit)) return std::numeric_limits<double>::quiet_NaN();
-  for (int round = 0; round < 4; ++round) {
-    spacing *= round == 0 ? 0.5 : 0.3;
-    const double ml = misfit(best - spacing), mr = misfit(best + spacing);
-    if (ml < best_misfit || mr < best_misfit) {  // the minimum lies beyond a neighbour: move there first
-      const bool left = ml < mr;
-      best += left ? -spacing : spacing;
-      best_misfit = left ? ml : mr;
-      continue;
-    }
-    const double curvature = ml - 2 * best_misfit + mr;
-    if (!(curvature > 0)) break;
-    const double at = best + 0.5 * (ml - mr) / curvature * spacing, m = misfit(at);
-    if (m < best_misfit) best = at, best_misfit = m;
-  }
-  return best;
 }
 
 /// The window [l, r]'s pixels wholly on the background's side of the edge at `position`

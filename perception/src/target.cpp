@@ -80,6 +80,7 @@ void validate(const TargetSpec& s) {
   for (int id : s.tag_ids) require(id >= 0 && id < 587, "target.tag_ids", id, "tag36h11 ids are 0..586");
   require(s.rim_reflectance >= 0 && s.rim_reflectance <= 1, "target.rim_reflectance", s.rim_reflectance,
           "must be in [0, 1]");
+  require(s.coat_f0 >= 0 && s.coat_f0 <= 0.99, "target.coat_f0", s.coat_f0, "must be in [0, 0.99]");
 }
 
 void validate(const PerceptionOptions& o) {

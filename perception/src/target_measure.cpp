@@ -135,7 +135,7 @@ void mark_rows(const CameraModel& camera, const TargetSpec& target, const EdgeOp
   }
   // Rows where a detected tag reaches an edge's window: its texture breaks the flank.
   const int reach = edges.search_half_width_px + edges.transition_half_width_px + edges.flank_px;
-  for (EdgeSearch& s : search) s.rim.reflectance = target.rim_reflectance;
+  for (EdgeSearch& s : search) s.rim.reflectance = target.rim_reflectance, s.rim.f0 = target.coat_f0;
   for (EdgeSearch& s : search)
     for (const TagDetection& t : tags) {
       double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;

@@ -122,7 +122,7 @@ uniform float u_tag_phase;
 uniform float u_tag_total;   // edge of a tag with its white border [m]
 uniform float u_tag_z;
 uniform float u_rim_trigger;  // approximate rim distance [px] below which to check exactly
-uniform float u_gloss;        // Schlick-Fresnel coat (scene.hpp, Cylinder::gloss); 0: Lambertian
+uniform float u_gloss;        // a Fresnel coat (scene.hpp, Cylinder::gloss); 0: Lambertian
 uniform float u_f0;
 uniform vec3 u_env_up;        // radiance the coat reflects from above the horizon (the sky)
 uniform vec3 u_env_down;      // and from below it where there is no ground
@@ -268,6 +268,19 @@ vec3 environment(vec3 p, vec3 r, float spread) {
   return mix(u_ground_lit_a, u_ground_lit_b, 0.5 - 0.5 * (d.x * d.y) / (w.x * w.y));
 }
 
+// The Fresnel equations' reflectance of an unpolarised ray meeting a dielectric at
+// incidence cos_i, the dielectric's index from its reflectance at normal incidence,
+// f0 = ((n - 1) / (n + 1))^2 (perception's fresnel_reflectance, edge_search.hpp, is the
+// same physics; neither takes its rim from the other).
+float fresnel(float cos_i, float f0) {
+  float root = sqrt(clamp(f0, 0.0, 0.99));
+  float n = (1.0 + root) / (1.0 - root);
+  float g = sqrt(n * n - 1.0 + cos_i * cos_i);
+  float a = (g - cos_i) / (g + cos_i);
+  float b = (cos_i * (g + cos_i) - 1.0) / (cos_i * (g - cos_i) + 1.0);
+  return 0.5 * a * a * (1.0 + b * b);
+}
+
 // Radiance leaving a surface point p towards the camera along `ray`: Lambert, and with a
 // coat its Fresnel-weighted reflection of the environment (the branch is on a uniform).
 // `footprint_px`: the image width the value stands for (a sample's spacing).
@@ -280,9 +293,7 @@ vec3 shaded(vec3 albedo, vec3 normal, vec3 ray, vec3 p, float footprint_px) {
   if (u_gloss > 0.0) {
     vec3 v = normalize(ray);
     float cos_i = clamp(-dot(v, normal), 0.0, 1.0);
-    float grazing = 1.0 - cos_i;
-    float g2 = grazing * grazing;
-    float f = u_f0 + (1.0 - u_f0) * g2 * g2 * grazing;
+    float f = fresnel(cos_i, u_f0);
     vec3 r = reflect(v, normal);
     // Across a footprint of one pixel the surface point moves by depth / (fx cos i) and
     // the normal turns by that over the radius; the reflection turns twice as much.

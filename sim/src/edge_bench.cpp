@@ -48,7 +48,7 @@ bool same_camera(const perception::CameraModel& a, const perception::CameraModel
 
 bool same_target(const perception::TargetSpec& a, const perception::TargetSpec& b) {
   return a.radius == b.radius && a.height == b.height && a.tag_ids == b.tag_ids && a.tag_size == b.tag_size &&
-         a.tag_center_height == b.tag_center_height && a.rim_reflectance == b.rim_reflectance;
+         a.tag_center_height == b.tag_center_height && a.rim_reflectance == b.rim_reflectance && a.coat_f0 == b.coat_f0;
 }
 
 /// A measurement's errors against the image's labels; a valid measurement of an image

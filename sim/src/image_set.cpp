@@ -351,7 +351,10 @@ nlohmann::json image_record(const render::Scene& scene, const render::GroundTrut
                         {"height", c.height},          {"tag_ids", c.tags.ids},
                         {"tag_size", c.tags.size},     {"tag_center_height", c.tags.center_height}};
     // A matte side, the default, is left unsaid (earlier sets' labels read the same).
-    if (c.gloss > 0) o["rim_reflectance"] = perception::coat_rim_reflectance(c.gloss, c.fresnel_f0);
+    if (c.gloss > 0) {
+      o["rim_reflectance"] = perception::coat_rim_reflectance(c.gloss, c.fresnel_f0);
+      o["coat_f0"] = c.fresnel_f0;
+    }
     objects.push_back(o);
   }
   rec["objects"] = objects;

@@ -74,6 +74,25 @@ EdgeLabel read_edge(const LineContext& c, const json& j, const std::string& path
   return e;
 }
 
+/// The target's object of a record (`objects[]`, kind target), as perception is told it.
+perception::TargetSpec read_target(const LineContext& c, const json& o) {
+  perception::TargetSpec t;
+  t.radius = c.number(o, "radius", "objects[target].");
+  t.height = c.number(o, "height", "objects[target].");
+  t.tag_size = c.number(o, "tag_size", "objects[target].");
+  t.tag_center_height = c.number(o, "tag_center_height", "objects[target].");
+  if (o.contains("rim_reflectance")) t.rim_reflectance = c.number(o, "rim_reflectance", "objects[target].");
+  if (o.contains("coat_f0")) t.coat_f0 = c.number(o, "coat_f0", "objects[target].");
+  t.tag_ids.clear();
+  const json& ids = c.at(o, "tag_ids", "objects[target].");
+  if (!ids.is_array()) c.fail("objects[target].tag_ids", "must be an array of tag ids");
+  for (const json& id : ids) t.tag_ids.insert(c.integer_value(id, "objects[target].tag_ids", 0, 1 << 20));
+  try {
+    perception::validate(t);
+  } catch (const std::invalid_argument& e) { c.fail("objects[target]", e.what()); }
+  return t;
+}
+
 LabeledImage read_record(const LineContext& c, const json& j, const fs::path& dir) {
   LabeledImage im;
   im.line = c.line;
@@ -125,22 +144,8 @@ LabeledImage read_record(const LineContext& c, const json& j, const fs::path& di
     if (!objects.is_array()) c.fail("objects", "must be an array");
     for (const json& o : objects) {
       if (!o.is_object() || c.string(o, "kind", "objects[].") != "target") continue;
-      perception::TargetSpec t;
-      t.radius = c.number(o, "radius", "objects[target].");
-      t.height = c.number(o, "height", "objects[target].");
-      t.tag_size = c.number(o, "tag_size", "objects[target].");
-      t.tag_center_height = c.number(o, "tag_center_height", "objects[target].");
-      if (o.contains("rim_reflectance")) t.rim_reflectance = c.number(o, "rim_reflectance", "objects[target].");
-      t.tag_ids.clear();
-      const json& ids = c.at(o, "tag_ids", "objects[target].");
-      if (!ids.is_array()) c.fail("objects[target].tag_ids", "must be an array of tag ids");
-      for (const json& id : ids) t.tag_ids.insert(c.integer_value(id, "objects[target].tag_ids", 0, 1 << 20));
-      try {
-        perception::validate(t);
-      } catch (const std::invalid_argument& e) { c.fail("objects[target]", e.what()); }
-      const Eigen::VectorXd centre = c.vector(o, "center_W", "objects[target].", 2);
-      im.target_center_W = centre;
-      im.target = t;
+      im.target = read_target(c, o);
+      im.target_center_W = c.vector(o, "center_W", "objects[target].", 2);
     }
   }
   const json& truth = c.at(j, "truth", "");

@@ -31,6 +31,7 @@ perception::TargetSpec target_spec(const Model& model) {
   t.tag_size = look.tags.size;
   t.tag_center_height = look.tags.center_height;
   t.rim_reflectance = perception::coat_rim_reflectance(look.gloss, look.fresnel_f0);
+  t.coat_f0 = look.fresnel_f0;
   return t;
 }
 

@@ -734,8 +734,11 @@ TEST(Coat, AGlossyRimTakesTheBrightnessOfWhatItMirrors) {
   // Beside the rim: the sky above, the ground below; the coat's pixel next to the edge.
   EXPECT_GT(grey(b, sky_row, inside), grey(a, sky_row, inside) + 25);
   EXPECT_LT(grey(b, ground_row, inside), grey(a, ground_row, inside) - 10);
-  // Far from the rim the coat reflects little (f0 = 0.04): the body shows.
-  EXPECT_NEAR(grey(b, sky_row, far_inside), grey(a, sky_row, far_inside), 12);
+  // Far from the rim the coat reflects little (f0 = 0.04): the body shows. 13 grey levels
+  // brighter there: the Fresnel equations' reflectance at that pixel's incidence (about
+  // 0.07) mirrors the bright sky (Schlick's approximation, the shader's until December
+  // 2026, reflects less at middle incidences: 12).
+  EXPECT_NEAR(grey(b, sky_row, far_inside), grey(a, sky_row, far_inside), 16);
   // The coat changes the target's pixels and nothing else.
   const Eigen::Vector3d& rl = t.right.line_px;
   const double right_edge = -rl.z() / rl.x();

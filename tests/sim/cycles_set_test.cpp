@@ -185,10 +185,12 @@ TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
   // Both edges err inward (left -0.071 px, right -0.080 px from the truth): no camera
   // misalignment, which would move them oppositely. A principled BSDF's specular layer
   // reflects more of the environment towards grazing incidence, so the side's last pixels
-  // take the background's brightness. The coat model (CoatedRim), written for the
-  // project's own Schlick shader, moves the bias outward when told of a rim reflectance
-  // of 0.3 (-0.061 px) but makes the lines worse (RMS 0.271 against 0.218 px): it does not
-  // describe Cycles' rims, and the set's labels claim no finish.
+  // take the background's brightness. The coat model (CoatedRim: a clear coat's rim from
+  // the Fresnel equations, a dielectric of index 1.5) does not mend it: told of a rim
+  // reflectance of 0.3, bias -0.063 px and RMS 0.231 px on the whole set against the
+  // matte reading's -0.066 and 0.209 (at 1, +0.224 and 0.328). A principled BSDF's rim is
+  // not a coat mixed over a Lambertian body, and the set's labels claim no finish. (With
+  // Schlick's rim, the project's shader's until December 2026: -0.061 and 0.271.)
   const std::vector<sim::ImageResult>& rs = area_from_truth();
   std::vector<double> left, right;
   for (const sim::ImageResult& r : rs) {
@@ -198,7 +200,7 @@ TEST(PathTracedSet, BothEdgesErrInwardWhichOurOwnShadersCoatModelDoesNotMend) {
   EXPECT_LT(sim::error_stats(left).bias, -0.04);
   EXPECT_LT(sim::error_stats(right).bias, -0.04);
   const Figures matte = figures(rs), rim = figures(coated_from_truth());
-  EXPECT_GT(rim.lines.bias, matte.lines.bias + 0.01);
+  EXPECT_LT(rim.lines.bias, -0.04);
   EXPECT_GT(rim.lines.rms, matte.lines.rms);
 }
 

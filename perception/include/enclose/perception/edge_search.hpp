@@ -78,12 +78,13 @@ struct EdgeOptions {
   bool lossy = false;
 };
 
-/// A target's clear coat, as its silhouette edge shows it. A coat's Schlick-Fresnel term
-/// F = f0 + (1 - f0)(1 - cos i)^5 climbs to 1 as the view grazes the surface, so the rim
-/// takes the brightness of what lies beside it and the transition starts inside the
-/// target: read as a matte edge it comes out up to 0.3 px inward. With a reflectance set,
-/// the rim's excess, reflectance (1 - cos i)^5 (B - D) for background B and body D, is
-/// taken out of the target's pixels before the edge is located.
+/// A target's clear coat, as its silhouette edge shows it. A dielectric coat's reflectance
+/// F(cos i), from the Fresnel equations (an unpolarised ray; fresnel_reflectance), climbs
+/// from f0 at normal incidence to 1 as the view grazes the surface, so the rim takes the
+/// brightness of what lies beside it and the transition starts inside the target: read as
+/// a matte edge it comes out up to 0.3 px inward. With a reflectance set, the rim's
+/// excess, reflectance S(cos i) (B - D) for background B and body D, S = (F - f0) / (1 -
+/// f0) its shape, is taken out of the target's pixels before the edge is located.
 struct CoatedRim {
   /// The fraction of the environment's radiance, beyond the body's, the coat mirrors at
   /// grazing incidence: 0 matte, 1 a smooth clear coat whatever its f0
@@ -93,13 +94,22 @@ struct CoatedRim {
   /// seen at cos i = sqrt(2 x / limb_radius_px) (about R f / (distance to the tangent
   /// point), with the row's obliquity). 0: unknown (no rim model).
   double limb_radius_px = 0;
+  /// The coat's reflectance at normal incidence, which fixes the rim's shape S: 0.04, a
+  /// dielectric of index 1.5 (lacquer, paint, most plastics).
+  double f0 = 0.04;
   bool active() const { return reflectance > 0 && limb_radius_px > 0; }
 };
 
+/// The Fresnel equations' reflectance of an unpolarised ray meeting a dielectric at
+/// incidence cos_i, the dielectric's index n given by its reflectance at normal incidence,
+/// f0 = ((n - 1) / (n + 1))^2 (in [0, 0.99]): 1/2 ((g - c) / (g + c))^2 (1 + ((c (g + c) -
+/// 1) / (c (g - c) + 1))^2), g = sqrt(n^2 - 1 + c^2).
+double fresnel_reflectance(double cos_i, double f0);
+
 /// CoatedRim::reflectance of a coat of weight `gloss` and normal reflectance `f0` mixed
 /// over a Lambertian body (the renderer's Cylinder::gloss, fresnel_f0): the body then
-/// shows D = L (1 - g f0) + E g f0 and the rim D + g (1 - f0)(1 - cos i)^5 (E - L), so the
-/// excess over D is g (1 - f0) / (1 - g f0) of E - D.
+/// shows D = L (1 - g f0) + E g f0 and the rim D + g (F - f0) (E - L), so the excess over
+/// D is g (1 - f0) / (1 - g f0) of S (E - D).
 double coat_rim_reflectance(double gloss, double f0);
 
 /// A band of rows (undistorted) that may hold texture at the silhouette (EdgeSearch::

@@ -37,6 +37,9 @@ struct TargetSpec {
   /// clear coat mirrors at grazing incidence (CoatedRim, edges.hpp): 0 matte, 1 a smooth
   /// coat. The edges are then located in the profile a matte side would give.
   double rim_reflectance = 0.0;
+  /// The coat's reflectance at normal incidence (CoatedRim::f0): with the Fresnel
+  /// equations it fixes the rim's shape. 0.04: a dielectric of index 1.5.
+  double coat_f0 = 0.04;
 };
 /// Throws std::invalid_argument "field = value: rule".
 void validate(const TargetSpec& spec);

@@ -36,7 +36,8 @@ struct Cylinder {
   Eigen::Vector3d top_color{0.55, 0.30, 0.15};
   TagRing tags;
   /// A glossy side: a clear coat reflecting the sky (above the horizon) or the ground
-  /// (below it) with Schlick's Fresnel factor F = f0 + (1 - f0)(1 - cos i)^5, weighted
+  /// (below it) with the Fresnel equations' reflectance F(cos i) of a dielectric whose
+  /// reflectance at normal incidence is `fresnel_f0` (an unpolarised ray), weighted
   /// by `gloss`, over the Lambertian base weighted by 1 - gloss F. At the silhouette the
   /// view grazes the surface (cos i -> 0, F -> 1): the rim takes the environment's
   /// brightness, as real painted and plastic targets do. 0: Lambertian only.

@@ -64,6 +64,7 @@ void describe(A& a, ReplayConfig& c) {
         t.number("tag_size", s.tag_size, config::greater_than(0, "m"));
         t.number("tag_height", s.tag_center_height, config::at_least(0, "m"));
         t.number("rim_reflectance", s.rim_reflectance, config::in_closed(0, 1));
+        t.number("coat_f0", s.coat_f0, config::in_closed(0, 0.99));
       },
       config::Style::block);
   a.group(
