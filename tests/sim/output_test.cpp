@@ -167,14 +167,17 @@ TEST(RunOutputs, ALockBeingTakenIsNotStale) {
   EXPECT_FALSE(fs::exists(out / "trajectory.csv"));
 }
 
-// Two runs started at the same instant on one new folder, 50 times: exactly one writes
+// Two runs started at the same instant on one new folder, 25 times: exactly one writes
 // each time, the other is refused naming the folder's owner. (The lock's pid used to be
 // written after the file was created: in 2 of 3 tries the second run read pid 0, called
-// the lock stale, removed it and wrote into the same folder.)
+// the lock stale, removed it and wrote into the same folder.) Each run lasts about 1.4 s
+// (900 s simulated), so the two overlap even on a loaded machine: with 0.4 s runs (300 s)
+// a fresh-clone CI run once saw the second start after the first had finished and let go,
+// both then writing in turn, as they should, which this test cannot tell from the race.
 TEST(RunOutputs, TwoRunsStartedAtOnceOnANewFolderNeverBothWrite) {
   const fs::path root = enclose::testing::fresh_temp_dir("lock_race");
   const std::string s = scenario_path("paper_matlab");
-  for (int attempt = 0; attempt < 50; ++attempt) {
+  for (int attempt = 0; attempt < 25; ++attempt) {
     const std::string out = (root / std::to_string(attempt)).string();
     int go[2];
     ASSERT_EQ(::pipe(go), 0);
@@ -189,7 +192,7 @@ TEST(RunOutputs, TwoRunsStartedAtOnceOnANewFolderNeverBothWrite) {
         const int devnull = ::open("/dev/null", O_WRONLY);
         ::dup2(devnull, 1);
         ::dup2(devnull, 2);
-        execl(ENCLOSE_CLI, ENCLOSE_CLI, "run", s.c_str(), "--duration", "300", "--no-plots", "-q", "--out", out.c_str(),
+        execl(ENCLOSE_CLI, ENCLOSE_CLI, "run", s.c_str(), "--duration", "900", "--no-plots", "-q", "--out", out.c_str(),
               static_cast<char*>(nullptr));
         _exit(127);
       }
