@@ -25,7 +25,7 @@ namespace {
 /// u = cos i): the rim term S(sqrt(2 x / R)) integrated over x from 0 is R times this at
 /// U = sqrt(2 x / R), since dx = R u du. Tabulated for f0 = 0, 0.01, .. 0.99 and U on a
 /// grid of 1/1024 (Simpson's rule between nodes), read by linear interpolation in both:
-/// built once, on first use (about 10^5 evaluations of the Fresnel equations).
+/// built once, on first use (2 x 10^5 evaluations of the Fresnel equations).
 class RimIntegrals {
  public:
   static constexpr int kF0Steps = 99, kUSteps = 1024;
@@ -48,10 +48,12 @@ class RimIntegrals {
     for (int j = 0; j <= kF0Steps; ++j) {
       const double f0 = 0.01 * j;
       auto integrand = [&](double u) { return (fresnel_reflectance(u, f0) - f0) / (1 - f0) * u; };
-      double sum = 0;
+      double sum = 0, at_a = integrand(0.0);
       for (int i = 1; i <= kUSteps; ++i) {
         const double a = static_cast<double>(i - 1) / kUSteps, b = static_cast<double>(i) / kUSteps;
-        sum += (b - a) / 6 * (integrand(a) + 4 * integrand(0.5 * (a + b)) + integrand(b));
+        const double at_b = integrand(b);
+        sum += (b - a) / 6 * (at_a + 4 * integrand(0.5 * (a + b)) + at_b);
+        at_a = at_b;
         table_[static_cast<std::size_t>(j) * (kUSteps + 1) + i] = sum;
       }
     }

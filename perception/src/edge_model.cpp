@@ -17,15 +17,21 @@ namespace {
 /// with the nearest Gaussian put the edge 0.9 px out under 2% noise). Each also as a filter
 /// on the sampled image (BlurKind::sampled_*), the blur of an image-processing pipeline or
 /// of a simulation's post-process, which spreads whole pixels, not the scene: read with
-/// the continuous PSFs alone a 1 px filtered disc put edges 0.09-0.13 px inward,
-/// noise-free (edges_small), a lit limb's under 1-3 px 0.16-0.33 px with the area method
-/// (EdgeModel.ABlurAppliedToTheSampledImageIsReadAsTheFilterItIs). A Gaussian filter
-/// narrower than 0.6 px leaves its centre tap nearly alone, as the continuous ones do.
+/// the continuous PSFs alone a 1 px filtered disc put edges 0.09-0.11 px inward,
+/// noise-free (edges_small); a lit limb under a 1-3 px filter comes out 0.16-0.33 px off
+/// with the area method, within 0.001 px with these
+/// (EdgeModel.ABlurAppliedToTheSampledImageIsReadAsTheFilterItIs). Gaussian filters are
+/// tabulated from 0.6 px; narrower ones were not tried.
 constexpr double kGaussianSigmas[] = {0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2};
 constexpr double kDiscRadii[] = {1.0, 1.5, 2.0, 2.5, 3.0, 4.0};
 constexpr double kSampledGaussianSigmas[] = {0.6, 0.8, 1.0, 1.3, 1.7, 2.2};
 
 double positive_power(double y, double power) { return y > 0 ? std::pow(y, power) : 0.0; }
+
+using BlurKind = EdgeProfileModel::BlurKind;
+/// A filter on the sampled image (taps at whole pixels), not the optics' blur.
+bool is_filter(BlurKind kind) { return kind == BlurKind::sampled_gaussian || kind == BlurKind::sampled_disc; }
+bool is_gaussian(BlurKind kind) { return kind == BlurKind::gaussian || kind == BlurKind::sampled_gaussian; }
 
 }  // namespace
 
@@ -33,8 +39,7 @@ std::vector<double> EdgeProfileModel::responses(BlurKind kind, double width, int
   constexpr double h = 1.0 / kSteps;
   // The target side's functions x^p (p = 0, 1/2, 1 for x > 0) integrated over a pixel
   // centred at d, analytically, on the grid widened by the PSF's reach.
-  const bool sampled = kind == BlurKind::sampled_gaussian || kind == BlurKind::sampled_disc;
-  const bool gaussian = kind == BlurKind::gaussian || kind == BlurKind::sampled_gaussian;
+  const bool sampled = is_filter(kind), gaussian = is_gaussian(kind);
   const int pad = sampled ? (static_cast<int>(std::ceil((gaussian ? 4.0 : 1.0) * width)) + 1) * kSteps
                           : static_cast<int>(std::ceil((gaussian ? 6.0 : 1.0) * width * kSteps));
   const int wide = n + 2 * pad;
@@ -57,13 +62,11 @@ std::vector<double> EdgeProfileModel::responses(BlurKind kind, double width, int
   };
   std::vector<double> weights(2 * pad + 1, sampled ? 0.0 : 1.0);
   if (width > 0) {
-    for (int k = -pad; k <= pad; ++k) {
-      if (!sampled) {
-        weights[k + pad] = spread(k * h);
-      } else if (k % kSteps == 0) {
-        for (int sub = -kSteps / 2; sub < kSteps / 2; ++sub) weights[k + pad] += spread(k * h + (sub + 0.5) * h);
-      }
-    }
+    if (!sampled)
+      for (int k = -pad; k <= pad; ++k) weights[k + pad] = spread(k * h);
+    else
+      for (int m = -pad / kSteps; m <= pad / kSteps; ++m)
+        for (int sub = -kSteps / 2; sub < kSteps / 2; ++sub) weights[m * kSteps + pad] += spread(m + (sub + 0.5) * h);
     double total = 0;
     for (double w : weights) total += w;
     for (double& w : weights) w /= total;
@@ -95,8 +98,7 @@ EdgeProfileModel::EdgeProfileModel() {
     // The window holds the transition's tails (two sigmas, or the disc's radius, past the
     // mixed pixel) and the side pixels beyond them that fix the shading.
     // A filter's taps reach half a pixel further: the whole of their pixels.
-    const double reach = (kind == BlurKind::gaussian || kind == BlurKind::sampled_gaussian ? 2.0 * width : width) +
-                         (kind == BlurKind::sampled_gaussian || kind == BlurKind::sampled_disc ? 0.5 : 0.0);
+    const double reach = (is_gaussian(kind) ? 2.0 * width : width) + (is_filter(kind) ? 0.5 : 0.0);
     const int tails = std::max(0, static_cast<int>(std::ceil(reach)) - 1);
     level.background_pixels = kBackgroundPixels + tails;
     level.target_pixels = kTargetPixels + tails;

@@ -1,7 +1,7 @@
 #include "enclose/perception/edges.hpp"
 
-#include "edge_line_fit.hpp"
 #include "coat_rim.hpp"
+#include "edge_line_fit.hpp"
 #include "edge_model.hpp"
 #include "median.hpp"
 
@@ -352,13 +352,12 @@ class PlaneValues {
 
 /// Noise sigma [grey levels] from the second differences along rows of the search
 /// band: sigma = 1.4826 median|d2| / sqrt(6), robust to the edge and texture.
-template <class ToDistorted>
-double estimate_noise(const PlaneValues& value, const EdgeSearch& search, const ToDistorted& to_distorted, int half) {
+double estimate_noise(const PlaneValues& value, const EdgeSearch& search, const CameraModel& camera, int half) {
   std::vector<float> d2;
   const double span = search.v_end - search.v_begin;
   for (int k = 0; k < 16; ++k) {
     const double v = search.v_begin + span * (k + 0.5) / 16;
-    const Eigen::Vector2d pd = to_distorted(search.u0 + search.slope * (v - search.v_ref), v);
+    const Eigen::Vector2d pd = camera.distorted_pixel({search.u0 + search.slope * (v - search.v_ref), v});
     const int row = static_cast<int>(std::lround(pd.y())), c = static_cast<int>(std::lround(pd.x()));
     if (row < 0 || row >= value.rows()) continue;
     for (int col = std::max(1, c - half); col <= std::min(value.cols() - 2, c + half); ++col)
@@ -582,15 +581,10 @@ class EdgeRows {
     // Canny's edge map over the search band, for the pixel-level baseline.
     if (o.method == EdgeMethod::canny)
       canny_map_ = canny_band(plane, predicted(search.v_begin), predicted(search.v_end), half_, o, &canny_roi_);
-    if (options_.noise_sigma <= 0)
-      options_.noise_sigma = estimate_noise(
-          value_, search,
-          [&](double u, double v) {
-            return camera.distorted_pixel({u, v});
-          },
-          half_);
+    if (options_.noise_sigma <= 0) options_.noise_sigma = estimate_noise(value_, search, camera, half_);
     target_side_ = search.side == EdgeSide::left ? +1 : -1;
     step_ = std::max<double>(o.row_step, std::ceil((search.v_end - search.v_begin) / std::max(1, o.max_rows)));
+    model_every_ = std::max(1.0, std::floor(std::max(1.0, (search.v_end - search.v_begin) / step_) / 12.0));
   }
 
   /// The options rows are read with: the caller's, the noise estimated where not given.
@@ -631,10 +625,9 @@ class EdgeRows {
   /// residual variance of its fits on about 12 of the rows (the median: a row crossing a
   /// tag or an occluder does not choose the PSF); NaN where the edge has no row to read.
   double model_score(int level) const {
-    const double rows = std::max(1.0, (search_.v_end - search_.v_begin) / step_);
     std::vector<double> fits;
     Pass ignored;
-    read(options_, level, nullptr, std::max(1.0, std::floor(rows / 12.0)), &fits, ignored);
+    read(options_, level, nullptr, model_every_, &fits, ignored);
     if (fits.empty()) return std::numeric_limits<double>::quiet_NaN();
     return std::log(upper_median(std::move(fits)));
   }
@@ -651,6 +644,7 @@ class EdgeRows {
   const PlaneValues value_;
   int half_ = 0, target_side_ = 1;
   double step_ = 1;
+  double model_every_ = 1;  ///< model_score reads every this-many-th row: about 12 of them
   cv::Rect canny_roi_;
   cv::Mat canny_map_;
 };

@@ -79,6 +79,27 @@ double worst_row_error(Limb l, EdgeMethod method, double sigma_given) {
   return worst;
 }
 
+/// A near-vertical edge on 120 rows of a 120 x 140 image, each row its own phase: `l`'s
+/// rows (target to the right of u = kU0 + kSlope (v - kVRef)), each passed through
+/// `filter`; and the search for it, a pixel off.
+constexpr double kU0 = 60.2, kSlope = 0.03, kVRef = 70;
+template <class Filter>
+cv::Mat slanted_limb(Limb l, const Filter& filter) {
+  cv::Mat image(140, 120, CV_32FC1);
+  for (int v = 0; v < image.rows; ++v) {
+    l.edge = kU0 + kSlope * (v - kVRef);
+    const std::vector<float> p = filter(row(l, image.cols));
+    for (int u = 0; u < image.cols; ++u) image.at<float>(v, u) = p[u];
+  }
+  return image;
+}
+EdgeSearch slanted_limb_search() {
+  EdgeSearch s;
+  s.side = EdgeSide::left;
+  s.u0 = 61.0, s.slope = 0, s.v_ref = kVRef, s.v_begin = 10, s.v_end = 130;
+  return s;
+}
+
 }  // namespace
 
 TEST(EdgeModel, ALitLimbsEdgeIsFoundWhereTheStepModelsReadItsShadingAsTransition) {
@@ -104,16 +125,9 @@ TEST(EdgeModel, AnEdgeWhosePsfIsNotGivenIsReadWithThePsfItsRowsFit) {
     Limb l;
     l.disc = disc;
     l.blur = disc ? 2.0 : 0.45;
-    cv::Mat image(140, 120, CV_32FC1);
-    const double u0 = 60.2, slope = 0.03, v_ref = 70;
-    for (int v = 0; v < image.rows; ++v) {
-      l.edge = u0 + slope * (v - v_ref);
-      const std::vector<float> p = row(l, image.cols);
-      for (int u = 0; u < image.cols; ++u) image.at<float>(v, u) = p[u];
-    }
-    EdgeSearch s;
-    s.side = EdgeSide::left;
-    s.u0 = 61.0, s.slope = 0, s.v_ref = v_ref, s.v_begin = 10, s.v_end = 130;
+    const cv::Mat image = slanted_limb(l, [](std::vector<float> p) { return p; });
+    const double u0 = kU0, slope = kSlope, v_ref = kVRef;
+    const EdgeSearch s = slanted_limb_search();
     EdgeOptions o;
     o.method = EdgeMethod::model;
     const EdgeLine line = find_edge(image, cam, s, o);
@@ -163,17 +177,9 @@ TEST(EdgeModel, ABlurAppliedToTheSampledImageIsReadAsTheFilterItIs) {
   CameraModel cam;
   cam.intrinsics = Intrinsics::from_horizontal_fov(120, 140, 1.2);
   for (double radius : {1.0, 2.0, 3.0}) {
-    Limb l;
-    cv::Mat image(140, 120, CV_32FC1);
-    const double u0 = 60.2, slope = 0.03, v_ref = 70;
-    for (int v = 0; v < image.rows; ++v) {
-      l.edge = u0 + slope * (v - v_ref);
-      const std::vector<float> p = pixel_filtered(row(l, image.cols), radius);
-      for (int u = 0; u < image.cols; ++u) image.at<float>(v, u) = p[u];
-    }
-    EdgeSearch s;
-    s.side = EdgeSide::left;
-    s.u0 = 61.0, s.slope = 0, s.v_ref = v_ref, s.v_begin = 10, s.v_end = 130;
+    const cv::Mat image = slanted_limb(Limb{}, [&](const std::vector<float>& p) { return pixel_filtered(p, radius); });
+    const double u0 = kU0, v_ref = kVRef;
+    const EdgeSearch s = slanted_limb_search();
     EdgeOptions o;
     o.method = EdgeMethod::model;
     const EdgeLine line = find_edge(image, cam, s, o);

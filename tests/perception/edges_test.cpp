@@ -497,6 +497,16 @@ TEST(Options, InvalidSettingsNameTheField) {
 
 namespace {
 
+/// An unpolarised ray's reflectance on a dielectric of `index`, written here from Snell's
+/// law and the s- and p-polarised amplitude ratios (perception's fresnel_reflectance uses
+/// another form of the same equations).
+double snell_reflectance(double cos_i, double index) {
+  const double sin_t = std::sqrt(std::max(0.0, 1 - cos_i * cos_i)) / index, cos_t = std::sqrt(1 - sin_t * sin_t);
+  const double rs = (cos_i - index * cos_t) / (cos_i + index * cos_t);
+  const double rp = (index * cos_i - cos_t) / (index * cos_i + cos_t);
+  return 0.5 * (rs * rs + rp * rp);
+}
+
 /// A row across a coated limb, integrated numerically (independent of the closed form
 /// perception uses): background `bg` left of `edge`, then a Lambertian side lit from
 /// 1.2 rad off its limb normal, mixed with the background by the Fresnel equations' rim
@@ -517,13 +527,7 @@ std::vector<float> coated_limb_profile(int n, double edge, double bg, double lim
       const double r = std::min(x / limb_radius, 1.0);
       const double cos_i = std::sqrt(std::max(0.0, 2 * r - r * r));
       const double body = 40 + 60 * std::max(0.0, std::cos(1.2) * (1 - r) + std::sin(1.2) * cos_i);
-      // Snell's law into index 1.5, then the two polarisations' amplitude ratios.
-      const double index = 1.5, sin_t = std::sqrt(std::max(0.0, 1 - cos_i * cos_i)) / index;
-      const double cos_t = std::sqrt(1 - sin_t * sin_t);
-      const double rs = (cos_i - index * cos_t) / (cos_i + index * cos_t);
-      const double rp = (index * cos_i - cos_t) / (index * cos_i + cos_t);
-      const double f = 0.5 * (rs * rs + rp * rp), f0 = 0.04;
-      const double fresnel = reflectance * (f - f0) / (1 - f0);
+      const double f0 = 0.04, fresnel = reflectance * (snell_reflectance(cos_i, 1.5) - f0) / (1 - f0);
       sum += body * (1 - fresnel) + bg * fresnel;
     }
     p[i] = static_cast<float>(std::round(sum / kSub));
@@ -539,10 +543,8 @@ TEST(ProfileEdge, TheCoatsReflectanceIsTheFresnelEquations) {
   for (double index : {1.5, 2.0}) {
     const double f0 = std::pow((index - 1) / (index + 1), 2);
     for (double angle = 0; angle < 1.5707; angle += 0.05) {
-      const double cos_i = std::cos(angle), sin_t = std::sin(angle) / index, cos_t = std::sqrt(1 - sin_t * sin_t);
-      const double rs = (cos_i - index * cos_t) / (cos_i + index * cos_t);
-      const double rp = (index * cos_i - cos_t) / (index * cos_i + cos_t);
-      EXPECT_NEAR(fresnel_reflectance(cos_i, f0), 0.5 * (rs * rs + rp * rp), 1e-12) << index << " " << angle;
+      const double cos_i = std::cos(angle);
+      EXPECT_NEAR(fresnel_reflectance(cos_i, f0), snell_reflectance(cos_i, index), 1e-12) << index << " " << angle;
     }
     EXPECT_NEAR(fresnel_reflectance(1.0, f0), f0, 1e-12);
     EXPECT_NEAR(fresnel_reflectance(0.0, f0), 1.0, 1e-12);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,15 @@ std::vector<sim::ImageResult>* ConditionsSet::tags_ = nullptr;
 
 auto in_group(const std::string& g) {
   return [g](const sim::LabeledImage& im) { return im.group == g; };
+}
+
+/// The set with only the images of `groups`.
+sim::ImageSet only_groups(const sim::ImageSet& set, const std::set<std::string>& groups) {
+  sim::ImageSet kept = set;
+  kept.images.clear();
+  for (const sim::LabeledImage& im : set.images)
+    if (groups.count(im.group)) kept.images.push_back(im);
+  return kept;
 }
 
 }  // namespace
@@ -148,10 +158,7 @@ TEST_F(ConditionsSet, TheEdgeModelReadsBlurredViewsWithOnePsfForBothEdgesAndAFil
   // From the tags, the blurred groups: chosen per edge among the optics' PSFs alone, a
   // noisy 2 and 3 px view's edges came out +0.58 and +0.77 px, the heavy group 0.285 px
   // RMS and the 1 px group 0.058; measured now 0.047 and 0.035 px, worst 0.09 px.
-  sim::ImageSet blurred = *set_;
-  blurred.images.clear();
-  for (const sim::LabeledImage& im : set_->images)
-    if (im.group == "heavy_blur" || im.group == "noise_blur") blurred.images.push_back(im);
+  const sim::ImageSet blurred = only_groups(*set_, {"heavy_blur", "noise_blur"});
   sim::EdgeBenchOptions tags;
   tags.methods = {perception::EdgeMethod::model};
   const std::vector<sim::ImageResult> rs = sim::run_edge_bench(blurred, tags);
@@ -264,13 +271,8 @@ TEST_F(ConditionsSet, AGlossyRimIsMeasuredWithTheCoatsModel) {
   EXPECT_LE(s.rms, 0.04);
   // The same images read as matte: the edge comes out inward by about 0.3 px (the issue's
   // path-traced images: 0.3 px at 10-12 m).
-  sim::ImageSet glossy = *set_;
-  glossy.images.clear();
-  for (sim::LabeledImage im : set_->images)
-    if (im.group == "glossy") {
-      im.target->rim_reflectance = 0.0;
-      glossy.images.push_back(im);
-    }
+  sim::ImageSet glossy = only_groups(*set_, {"glossy"});
+  for (sim::LabeledImage& im : glossy.images) im.target->rim_reflectance = 0.0;
   sim::EdgeBenchOptions truth;
   truth.seed = sim::EdgeBenchSeed::truth;
   truth.methods = {perception::EdgeMethod::area};
@@ -311,10 +313,7 @@ TEST_F(ConditionsSet, AShadowAcrossTheRimIsMeasuredOnTheShadingFreePlane) {
 TEST_F(ConditionsSet, EveryEdgeMethodMeasuresTheShadowedViews) {
   // The shading-free plane is a float plane: gradient reads it too; canny, the 8-bit
   // pixel-level baseline, keeps to grey and the channels (it once threw on this group).
-  sim::ImageSet shadowed = *set_;
-  shadowed.images.clear();
-  for (const sim::LabeledImage& im : set_->images)
-    if (im.group == "shadow_on_target") shadowed.images.push_back(im);
+  const sim::ImageSet shadowed = only_groups(*set_, {"shadow_on_target"});
   ASSERT_EQ(shadowed.images.size(), 4u);
   sim::EdgeBenchOptions o;
   o.seed = sim::EdgeBenchSeed::truth;

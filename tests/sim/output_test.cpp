@@ -171,9 +171,10 @@ TEST(RunOutputs, ALockBeingTakenIsNotStale) {
 // each time, the other is refused naming the folder's owner. (The lock's pid used to be
 // written after the file was created: in 2 of 3 tries the second run read pid 0, called
 // the lock stale, removed it and wrote into the same folder.) Each run lasts about 1.4 s
-// (900 s simulated), so the two overlap even on a loaded machine: with 0.4 s runs (300 s)
-// a fresh-clone CI run once saw the second start after the first had finished and let go,
-// both then writing in turn, as they should, which this test cannot tell from the race.
+// (900 s simulated), so the two overlap even on a loaded machine. With 0.4 s runs (300 s)
+// a fresh-clone CI run once saw both write; the lock (FolderLock) admits that only where
+// the second takes it after the first has let go, both then writing in turn as they
+// should, which this test cannot tell from the race it guards.
 TEST(RunOutputs, TwoRunsStartedAtOnceOnANewFolderNeverBothWrite) {
   const fs::path root = enclose::testing::fresh_temp_dir("lock_race");
   const std::string s = scenario_path("paper_matlab");

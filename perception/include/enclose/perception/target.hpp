@@ -136,7 +136,8 @@ struct Measurement {
   double quality = 0.0;                      ///< in [0, 1]: inlier fraction x residual and contrast terms
   EdgeLine left, right;
   /// The model method's PSF both edges were read with (EdgeOptions::model_psf), which the
-  /// track carries to the tracked frames that follow; -1 for the other methods.
+  /// track carries to the tracked frames that follow; -1 for the other methods, or where
+  /// no edge lay inside the image and the drawn regions to choose one from.
   int model_psf = -1;
   std::vector<TagDetection> tags;    ///< every tag detected this frame (target's and others)
   bool tags_searched = false;        ///< the tag detector ran on this frame
@@ -247,7 +248,8 @@ struct TrackState {
   bool has_velocity = false;
   bool retry_full_frame = false;  ///< the last tracked frame failed: tags on the whole image next
   /// The model method's PSF (Measurement::model_psf) as last chosen, on a frame that read
-  /// the target's tags or acquired it: the tracked frames between read with it, as the
+  /// the target's tags or acquired it, or a tracked frame that found no target with the
+  /// PSF it was given: the tracked frames between read with it, as the
   /// target's depth, and so its blur, changes little over tag_interval frames (a tracked
   /// frame then costs no PSF choice, most of the model method's time). -1: none yet.
   int model_psf = -1;
